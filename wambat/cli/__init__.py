@@ -1,0 +1,69 @@
+"""The `wambat` command: a thin layer over the library.
+
+Each module in this package (whose name does not start with `_`) defines
+`register(subparsers, common)`, which adds one subcommand whose parser has
+`common` among its parents and sets `func` to a function `run(args)` that returns a
+JSON-able result. Results are printed as JSON with `--json`, else as an indented
+listing (or by the command's own `formatter`). Progress goes to stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import pkgutil
+import sys
+from collections.abc import Sequence
+
+from wambat import __version__
+from wambat.errors import WambatError
+from wambat.output import print_human, print_json
+
+__all__ = ["build_parser", "main"]
+
+
+def _common_options() -> argparse.ArgumentParser:
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--json", action="store_true", help="print the result as JSON")
+    common.add_argument("--config", action="append", default=[], metavar="FILE",
+                        help="TOML file overriding configuration values (repeatable)")
+    common.add_argument("--quiet", action="store_true", help="no progress output on stderr")
+    return common
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="wambat", description="Batting an in-flight object to a target with a WAM arm.")
+    parser.add_argument("--version", action="version", version=f"wambat {__version__}")
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
+    common = _common_options()
+    for info in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
+        if info.name.startswith("_"):
+            continue
+        module = importlib.import_module(f"{__name__}.{info.name}")
+        module.register(subparsers, common)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        result = args.func(args)
+    except WambatError as err:
+        print(f"wambat {args.command}: error: {err}", file=sys.stderr)
+        return 2
+    if result is None:
+        return 0
+    if args.json:
+        print_json(result)
+    else:
+        getattr(args, "formatter", print_human)(result)
+    return int(getattr(args, "exit_code", 0))
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

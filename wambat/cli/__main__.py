@@ -1,0 +1,5 @@
+import sys
+
+from wambat.cli import main
+
+sys.exit(main())

@@ -1,0 +1,31 @@
+"""The project's exceptions.
+
+Every error raised by wambat derives from `WambatError`. Bad input raises
+`InputError`, which is also a `ValueError`, with the parameter, its value and the
+rule it breaks in the message. Expected outcomes (no feasible state, no crossing)
+are return values, never exceptions.
+"""
+
+from __future__ import annotations
+
+__all__ = ["ConfigError", "InputError", "WambatError"]
+
+
+class WambatError(Exception):
+    """Base class of every error raised by wambat."""
+
+
+class InputError(WambatError, ValueError):
+    """A parameter has a value outside its allowed range or shape."""
+
+
+class ConfigError(InputError):
+    """A configuration file is missing, unreadable, or has a bad value.
+
+    The message names the file, the key and the value.
+    """
+
+    def __init__(self, path: object, key: str, message: str):
+        self.path = str(path)
+        self.key = key
+        super().__init__(f"{self.path}: {key}: {message}")

@@ -1,0 +1,120 @@
+"""Shared validators for user input, so that error messages stay uniform.
+
+Each function checks one rule and raises `InputError` naming the parameter, its
+value and the rule; it returns the (converted) value when the rule holds.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from wambat.errors import InputError
+
+__all__ = [
+    "finite",
+    "finite_array",
+    "in_closed",
+    "interval",
+    "non_negative",
+    "positive",
+    "spd",
+    "unit_vector",
+]
+
+
+def _fmt(value: object) -> str:
+    arr = np.asarray(value)
+    if arr.ndim == 0:
+        return repr(arr.item())
+    return np.array2string(arr, precision=6, threshold=12)
+
+
+def finite(name: str, value: float) -> float:
+    """Return `value` as a float; it must be a finite number."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError) as err:
+        raise InputError(f"{name} = {value!r} must be a number") from err
+    if not math.isfinite(x):
+        raise InputError(f"{name} = {x!r} must be finite")
+    return x
+
+
+def finite_array(name: str, value: object, shape: tuple[int | None, ...] | None = None) -> np.ndarray:
+    """Return `value` as a float array; every entry finite, trailing shape `shape`.
+
+    `None` in `shape` matches any length. The shape is checked on the trailing axes.
+    """
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as err:
+        raise InputError(f"{name} = {value!r} must be an array of numbers") from err
+    if shape is not None:
+        tail = arr.shape[arr.ndim - len(shape):] if arr.ndim >= len(shape) else None
+        if tail is None or any(s is not None and s != t for s, t in zip(shape, tail)):
+            want = "(" + ", ".join("n" if s is None else str(s) for s in shape) + ")"
+            raise InputError(f"{name} has shape {arr.shape}, expected trailing shape {want}")
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"{name} = {_fmt(arr)} must be finite")
+    return arr
+
+
+def positive(name: str, value: float) -> float:
+    """Return `value`; it must be finite and > 0."""
+    x = finite(name, value)
+    if x <= 0.0:
+        raise InputError(f"{name} = {x!r} must be > 0")
+    return x
+
+
+def non_negative(name: str, value: float) -> float:
+    """Return `value`; it must be finite and >= 0."""
+    x = finite(name, value)
+    if x < 0.0:
+        raise InputError(f"{name} = {x!r} must be >= 0")
+    return x
+
+
+def in_closed(name: str, value: float, lo: float, hi: float) -> float:
+    """Return `value`; it must be finite and lie in [lo, hi]."""
+    x = finite(name, value)
+    if not lo <= x <= hi:
+        raise InputError(f"{name} = {x!r} must lie in [{lo}, {hi}]")
+    return x
+
+
+def interval(name: str, value: object) -> tuple[float, float]:
+    """Return `value` as (lo, hi); two finite numbers with lo < hi."""
+    try:
+        lo, hi = (float(v) for v in value)  # type: ignore[union-attr]
+    except (TypeError, ValueError) as err:
+        raise InputError(f"{name} = {value!r} must be a pair [min, max]") from err
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        raise InputError(f"{name} = [{lo}, {hi}] must be finite")
+    if not lo < hi:
+        raise InputError(f"{name} = [{lo}, {hi}] must have min < max")
+    return lo, hi
+
+
+def unit_vector(name: str, value: object, tol: float = 1e-9) -> np.ndarray:
+    """Return `value` as a float array of unit vectors along the last axis."""
+    arr = finite_array(name, value)
+    norm = np.linalg.norm(arr, axis=-1)
+    if np.any(np.abs(norm - 1.0) > tol):
+        raise InputError(f"{name} = {_fmt(arr)} must have unit length (|{name}| = {_fmt(norm)})")
+    return arr
+
+
+def spd(name: str, value: object) -> np.ndarray:
+    """Return `value` as a square array; it must be symmetric positive definite."""
+    arr = finite_array(name, value)
+    if arr.ndim < 2 or arr.shape[-1] != arr.shape[-2]:
+        raise InputError(f"{name} has shape {arr.shape}, expected a square matrix")
+    scale = max(1.0, float(np.max(np.abs(arr))))
+    if np.any(np.abs(arr - np.swapaxes(arr, -1, -2)) > 1e-9 * scale):
+        raise InputError(f"{name} = {_fmt(arr)} must be symmetric")
+    if np.any(np.linalg.eigvalsh(arr) <= 0.0):
+        raise InputError(f"{name} = {_fmt(arr)} must be positive definite")
+    return arr
