@@ -1,18 +1,37 @@
 """Projectile flight of the batted object (Section 3.1, Appendices C, D of Jia, Gardner, Mu 2019).
 
-- `dynamics`: the acceleration of eq. (35), its Jacobian (91) and the reference integration.
+- `dynamics`: the acceleration of eq. (35), its Jacobian (91) and the reference integration
+  `simulate_reference` (scipy solve_ivp, DOP853, rtol 1e-10, atol 1e-12).
+- `closed_form`: gravity only (32) and the paper's closed-form approximation (80), (85).
+- `rk4`: the accurate cheap predictor, fixed-step RK4 of (35) with dense output.
+- `predictors`: the registry `PREDICTORS` ("closed_form", "rk4", "gravity") with one interface.
+- `crossing`: the task test of Section 6 step 2(b)ii (`task_test`).
 """
 
+from wambat.flight.closed_form import closed_form, gravity_only
+from wambat.flight.crossing import Crossing, task_test
 from wambat.flight.dynamics import (
     GRAVITY,
     acceleration,
     acceleration_jacobian,
     simulate_reference,
 )
+from wambat.flight.predictors import PREDICTORS, Predictor, get_predictor
+from wambat.flight.rk4 import DenseTrajectory, rk4, rk4_trajectory
 
 __all__ = [
     "GRAVITY",
+    "PREDICTORS",
+    "Crossing",
+    "DenseTrajectory",
+    "Predictor",
     "acceleration",
     "acceleration_jacobian",
+    "closed_form",
+    "get_predictor",
+    "gravity_only",
+    "rk4",
+    "rk4_trajectory",
     "simulate_reference",
+    "task_test",
 ]

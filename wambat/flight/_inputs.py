@@ -1,0 +1,67 @@
+"""Validation and broadcasting of the inputs every predictor shares (internal)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from wambat.errors import InputError
+from wambat.validate import finite_array
+
+__all__ = ["FlightInputs", "flight_inputs", "check_times"]
+
+
+@dataclass(frozen=True)
+class FlightInputs:
+    """Start states and coefficients broadcast to one batch shape `batch`.
+
+    p0, v0: batch + (2,) [m, m/s]; omega, e_d, e_m: batch.
+    """
+
+    p0: np.ndarray
+    v0: np.ndarray
+    omega: np.ndarray
+    e_d: np.ndarray
+    e_m: np.ndarray
+
+    @property
+    def batch(self) -> tuple[int, ...]:
+        return self.omega.shape
+
+
+def flight_inputs(p0, v0, omega, e_d, e_m) -> FlightInputs:
+    """Validate (finite; e_d ≥ 0) and broadcast the start state and coefficients."""
+    p0 = finite_array("p0", p0, shape=(2,))
+    v0 = finite_array("v0", v0, shape=(2,))
+    omega = finite_array("omega", omega)
+    e_d = finite_array("e_d", e_d)
+    e_m = finite_array("e_m", e_m)
+    if np.any(e_d < 0.0):
+        raise InputError(f"e_d = {e_d} must be >= 0 (drag opposes the velocity)")
+    try:
+        batch = np.broadcast_shapes(p0.shape[:-1], v0.shape[:-1], omega.shape, e_d.shape,
+                                    e_m.shape)
+    except ValueError as err:
+        raise InputError(
+            f"shapes do not broadcast: p0 {p0.shape}, v0 {v0.shape}, omega {omega.shape}, "
+            f"e_d {e_d.shape}, e_m {e_m.shape}") from err
+    return FlightInputs(
+        p0=np.broadcast_to(p0, batch + (2,)), v0=np.broadcast_to(v0, batch + (2,)),
+        omega=np.broadcast_to(omega, batch), e_d=np.broadcast_to(e_d, batch),
+        e_m=np.broadcast_to(e_m, batch))
+
+
+def check_times(t, batch: tuple[int, ...]) -> np.ndarray:
+    """Validate times t ≥ 0 [s], shape (T,) or broadcastable to batch + (T,)."""
+    t = finite_array("t", t)
+    if t.ndim == 0:
+        raise InputError(f"t = {t} must be an array of times with a last (time) axis")
+    if np.any(t < 0.0):
+        raise InputError(f"t = {t} must be >= 0 (times from the start state)")
+    try:
+        np.broadcast_shapes(batch + (1,), t.shape)
+    except ValueError as err:
+        raise InputError(f"t has shape {t.shape}, which does not broadcast with the batch "
+                         f"shape {batch} + (T,)") from err
+    return t
