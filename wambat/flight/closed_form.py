@@ -86,8 +86,9 @@ def closed_form_eval(fi: FlightInputs, t: np.ndarray, g: float = GRAVITY):
     tt = t * t
     vx = a - e_d * a * int_s + k * (0.5 * g * tt - b0 * t)  # eq. (80), (81)
     vy = b0 - e_d * int_bs + (k * a - g) * t  # eq. (80), (82)
-    px = _expand(fi.p0[..., 0]) + a * t - e_d * a * dint_s + k * (g * tt * t / 6.0 - 0.5 * b0 * tt)  # eq. (85), (86)
-    py = _expand(fi.p0[..., 1]) + b0 * t - e_d * dint_bs + 0.5 * (k * a - g) * tt  # eq. (85), (87)
+    px0, py0 = _expand(fi.p0[..., 0]), _expand(fi.p0[..., 1])
+    px = px0 + a * t - e_d * a * dint_s + k * (g * tt * t / 6.0 - 0.5 * b0 * tt)  # eq. (85), (86)
+    py = py0 + b0 * t - e_d * dint_bs + 0.5 * (k * a - g) * tt  # eq. (85), (87)
     p = np.stack(np.broadcast_arrays(px, py), axis=-1)
     v = np.stack(np.broadcast_arrays(vx, vy), axis=-1)
     return p, v

@@ -19,10 +19,10 @@ from functools import partial
 import numpy as np
 
 from wambat.errors import InputError
-from wambat.flight import closed_form as _cf
-from wambat.flight import rk4 as _rk4
 from wambat.flight._inputs import FlightInputs, flight_inputs
+from wambat.flight.closed_form import closed_form, closed_form_eval, gravity_only, gravity_only_eval
 from wambat.flight.dynamics import GRAVITY
+from wambat.flight.rk4 import DEFAULT_MAX_STEP, integrate, rk4
 from wambat.validate import finite_array
 
 __all__ = ["PREDICTORS", "Predictor", "get_predictor"]
@@ -51,23 +51,23 @@ class Predictor:
 
 
 def _closed_form_evaluator(fi: FlightInputs, t_end: np.ndarray, g: float) -> Callable:
-    return partial(_cf.closed_form_eval, fi, g=g)
+    return partial(closed_form_eval, fi, g=g)
 
 
 def _gravity_evaluator(fi: FlightInputs, t_end: np.ndarray, g: float) -> Callable:
-    return partial(_cf.gravity_only_eval, fi, g=g)
+    return partial(gravity_only_eval, fi, g=g)
 
 
 def _rk4_evaluator(fi: FlightInputs, t_end: np.ndarray, g: float) -> Callable:
-    return _rk4._integrate(fi, t_end, _rk4.DEFAULT_MAX_STEP, g)
+    return integrate(fi, t_end, DEFAULT_MAX_STEP, g)
 
 
 PREDICTORS: dict[str, Predictor] = {
     "closed_form": Predictor("closed_form", "Appendix C closed form, eqs. (80), (85)",
-                             _cf.closed_form, _closed_form_evaluator),
+                             closed_form, _closed_form_evaluator),
     "rk4": Predictor("rk4", "fixed-step RK4 of eq. (35), quintic Hermite dense output",
-                     _rk4.rk4, _rk4_evaluator),
-    "gravity": Predictor("gravity", "gravity only, eq. (32)", _cf.gravity_only,
+                     rk4, _rk4_evaluator),
+    "gravity": Predictor("gravity", "gravity only, eq. (32)", gravity_only,
                          _gravity_evaluator),
 }
 

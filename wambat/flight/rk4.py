@@ -22,7 +22,7 @@ from wambat.flight._inputs import FlightInputs, check_times, flight_inputs
 from wambat.flight.dynamics import GRAVITY, acceleration
 from wambat.validate import finite_array, positive
 
-__all__ = ["DEFAULT_MAX_STEP", "DenseTrajectory", "rk4", "rk4_trajectory"]
+__all__ = ["DEFAULT_MAX_STEP", "DenseTrajectory", "integrate", "rk4", "rk4_trajectory"]
 
 DEFAULT_MAX_STEP = 0.05  # longest RK4 step [s]: ≈ 4 µm worst error over 0.8 s, Table 2 objects
 
@@ -89,13 +89,14 @@ def _hermite(p0, v0, a0, p1, v1, a1, s, h):
     d_p1 = 30 * s2 - 60 * s3 + 30 * s4
     d_v1 = -12 * s2 + 28 * s3 - 15 * s4
     d_a1 = 1.5 * s2 - 4 * s3 + 2.5 * s4
-    inv_h = np.divide(1.0, h, out=np.zeros_like(np.asarray(h, dtype=float)), where=np.asarray(h) > 0)
+    h = np.asarray(h, dtype=float)
+    inv_h = np.divide(1.0, h, out=np.zeros_like(h), where=h > 0.0)
     v = v0 * d_v0 + v1 * d_v1 + dp * (d_p1 * inv_h) + h * (a0 * d_a0 + a1 * d_a1)
     return p, v
 
 
-def _integrate(fi: FlightInputs, t_end: np.ndarray, max_step: float, g: float) -> DenseTrajectory:
-    """RK4 nodes for every start state of `fi` over [0, t_end] (batch-shaped, ≥ 0)."""
+def integrate(fi: FlightInputs, t_end: np.ndarray, max_step: float, g: float) -> DenseTrajectory:
+    """RK4 nodes of every start state of `fi` over [0, t_end] (batch, ≥ 0); no validation."""
     n = max(1, math.ceil(float(np.max(t_end, initial=0.0)) / max_step))
     h = t_end / n  # batch
     hv = h[..., None]
@@ -131,7 +132,7 @@ def rk4_trajectory(p0, v0, omega, e_d, e_m, t_end, g: float = GRAVITY,
     t_end = finite_array("t_end", t_end)
     if np.any(t_end < 0.0):
         raise InputError(f"t_end = {t_end} must be >= 0")
-    return _integrate(fi, np.broadcast_to(t_end, fi.batch).astype(float),
+    return integrate(fi, np.broadcast_to(t_end, fi.batch).astype(float),
                       positive("max_step", max_step), g)
 
 
@@ -143,7 +144,7 @@ def rk4(p0, v0, omega, e_d, e_m, t, g: float = GRAVITY, max_step: float = DEFAUL
     fi = flight_inputs(p0, v0, omega, e_d, e_m)
     t = check_times(t, fi.batch)
     t_end = np.broadcast_to(np.max(t, axis=-1), fi.batch) if t.shape[-1] else np.zeros(fi.batch)
-    dense = _integrate(fi, np.array(t_end, dtype=float), positive("max_step", max_step), g)
+    dense = integrate(fi, np.array(t_end, dtype=float), positive("max_step", max_step), g)
     return dense(t)
 
 
