@@ -1,0 +1,320 @@
+"""The EKF for the object's position and velocity during its incoming flight (Appendix D).
+
+Built on `filterpy.kalman.ExtendedKalmanFilter`, whose own `predict()` is linear in F: the
+prior is obtained here by integrating the state and its covariance over the (possibly
+irregular) interval between frames (`propagation.propagate`, Appendix D 2(a)), and
+filterpy's `update(z, HJacobian, Hx)` then corrects it with the measured position, eq. (90):
+y = H x + ε, H = (U₂, 0), R = diag(1.11e-5, 1.11e-5) m².
+
+Initialisation (Appendix D step 1, "an average of noisy measurements from the first five
+frames"): the first five valid positions are fitted by least squares with the gravity-only
+motion p(t) = p₁ + v₁ (t - t₁) - ½ g (t - t₁)² ŷ (drag changes that by < 1 mm over five
+frames); x₀ = (p₁, v₁) at the first frame's time t₁, P₀ = diag(100, 100, 100, 100), and the
+five frames are then filtered in order, so that no measurement is lost.
+
+Bad input never reaches the filter: a non-finite or out-of-field position is refused and
+counted; a position whose normalized innovation squared exceeds the χ² gate is refused and
+counted; no position means a prediction-only step. After `max_consecutive_gated` refused
+positions in a row the filter restarts from scratch (counted in `resets`).
+
+With `estimate_coefficients=True` the state is augmented with (e_d, e_m) (constant, prior
+`coefficient_prior` = (mean, σ) each) to estimate them online (Section 9.1).
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+from filterpy.kalman import ExtendedKalmanFilter
+
+from wambat.errors import InputError
+from wambat.estimation.propagation import DEFAULT_MAX_STEP, propagate
+from wambat.flight import GRAVITY
+from wambat.validate import finite, non_negative, positive
+
+__all__ = [
+    "DEFAULT_GATE_CHI2",
+    "EKFSettings",
+    "FilterCounters",
+    "FilterStep",
+    "FlightEKF",
+    "FrameStatus",
+    "initial_state",
+]
+
+DEFAULT_GATE_CHI2 = 18.42  # χ²(2 dof) quantile at 1 - 1e-4: about 1 good frame in 10⁴ refused
+PAPER_R = 1.11e-5          # measurement noise variance per coordinate [m²], Appendix D
+PAPER_P0 = 100.0           # initial variance of every state variable, Appendix D step 1
+INIT_FRAMES = 5            # frames averaged for the initial state, Appendix D step 1
+INIT_OUTLIER_SIGMA = 6.0   # an initial-fit residual beyond this many σ drops that frame
+
+
+class FrameStatus(enum.Enum):
+    """What the filter did with one frame."""
+
+    INITIALIZING = "initializing"        # measurement buffered for the initial state
+    UPDATED = "updated"                  # predicted and corrected by the measurement
+    PREDICTED = "predicted"              # no measurement: prediction only
+    GATED = "gated"                      # measurement refused by the χ² gate; prediction only
+    REJECTED_NONFINITE = "rejected_nonfinite"  # NaN / inf measurement; prediction only
+    REJECTED_OUTSIDE = "rejected_outside"      # outside the camera's field; prediction only
+    REJECTED_TIME = "rejected_time"      # frame time not after the previous one: ignored
+    RESET = "reset"                      # too many gated in a row: restarted from this frame
+
+
+@dataclass
+class FilterCounters:
+    """How many frames ended in each way since the filter was created (never reset)."""
+
+    frames: int = 0
+    updates: int = 0
+    predictions_only: int = 0   # frames without a measurement
+    gated: int = 0
+    rejected_nonfinite: int = 0
+    rejected_outside: int = 0
+    rejected_time: int = 0
+    resets: int = 0
+
+    def copy(self) -> FilterCounters:
+        return replace(self)
+
+
+@dataclass(frozen=True)
+class EKFSettings:
+    """Parameters of the flight EKF (defaults: the paper's Appendix D and Table 2 dumbbell)."""
+
+    e_d: float = 0.0738                   # drag constant of eq. (35) [1/m]
+    e_m: float = 0.0016                   # lift constant of eq. (35)
+    measurement_noise: float = PAPER_R    # R per coordinate [m²]
+    initial_variance: float = PAPER_P0    # P₀ diagonal [m², (m/s)²]
+    process_noise: float = 0.0            # q: white-noise acceleration density [m²/s³]; 0 = paper
+    gate_chi2: float = DEFAULT_GATE_CHI2  # NIS threshold of the gate (inf: no gating)
+    max_consecutive_gated: int = 6        # this many refused in a row restarts the filter
+    init_frames: int = INIT_FRAMES
+    max_step: float = DEFAULT_MAX_STEP    # RK4 step bound [s]
+    field: tuple[float, float, float, float] | None = None  # (x_min, x_max, y_min, y_max) [m]
+    estimate_coefficients: bool = False   # augment the state with (e_d, e_m), Section 9.1
+    coefficient_prior: tuple[float, float, float, float] = (0.05, 0.05, 0.0, 0.005)
+    # (e_d mean, e_d σ, e_m mean, e_m σ) of the augmented state's prior
+    g: float = GRAVITY                    # [m/s²]
+
+    def __post_init__(self):
+        non_negative("e_d", self.e_d)
+        finite("e_m", self.e_m)
+        positive("measurement_noise", self.measurement_noise)
+        positive("initial_variance", self.initial_variance)
+        non_negative("process_noise", self.process_noise)
+        positive("gate_chi2", self.gate_chi2)
+        positive("max_consecutive_gated", self.max_consecutive_gated)
+        if int(self.init_frames) < 2:
+            raise InputError(f"init_frames = {self.init_frames!r} must be >= 2")
+        positive("max_step", self.max_step)
+        if self.field is not None:
+            x0, x1, y0, y1 = (finite("field", f) for f in self.field)
+            if not (x0 < x1 and y0 < y1):
+                    raise InputError(f"field = {self.field!r} must be (x_min, x_max, y_min, y_max)"
+                                 " with min < max")
+        for i, name in enumerate(("e_d prior mean", "e_d prior sigma", "e_m prior mean",
+                                  "e_m prior sigma")):
+            (positive if i % 2 else finite)(f"coefficient_prior {name}", self.coefficient_prior[i])
+
+    @property
+    def dim_x(self) -> int:
+        return 6 if self.estimate_coefficients else 4
+
+
+@dataclass(frozen=True)
+class FilterStep:
+    """The filter after one frame: state at time t (None while initializing)."""
+
+    t: float
+    status: FrameStatus
+    x: np.ndarray | None          # (4,) p, v [m, m/s] or (6,) with e_d, e_m
+    P: np.ndarray | None          # (n, n)
+    nis: float                    # normalized innovation squared of this frame (nan if none)
+    counters: FilterCounters
+
+
+def initial_state(t: np.ndarray, z: np.ndarray, g: float = GRAVITY) -> tuple[np.ndarray, np.ndarray]:
+    """Least-squares (p₁, v₁) at t[0] from positions z (n, 2) at times t (n,), gravity known.
+
+    Fits p(t) = p₁ + v₁ τ - ½ g τ² ŷ, τ = t - t[0]. Returns x₀ (4,) and the residuals (n, 2).
+    """
+    tau = t - t[0]
+    a = np.stack([np.ones_like(tau), tau], axis=1)        # (n, 2)
+    target = z + np.stack([np.zeros_like(tau), 0.5 * g * tau * tau], axis=1)
+    coef, *_ = np.linalg.lstsq(a, target, rcond=None)      # (2, 2): rows p₁, v₁
+    return np.concatenate([coef[0], coef[1]]), target - a @ coef
+
+
+def _h_jacobian(x: np.ndarray) -> np.ndarray:
+    H = np.zeros((2, x.shape[0]))
+    H[0, 0] = H[1, 1] = 1.0                                # H = (U₂, 0), eq. (90)
+    return H
+
+
+def _hx(x: np.ndarray) -> np.ndarray:
+    return x[:2]
+
+
+class FlightEKF:
+    """Online EKF of Appendix D: `step(t, z, omega)` once per camera frame."""
+
+    def __init__(self, settings: EKFSettings | None = None):
+        self.settings = settings or EKFSettings()
+        self.counters = FilterCounters()
+        self._restart()
+
+    def _restart(self) -> None:
+        s = self.settings
+        self._ekf = ExtendedKalmanFilter(dim_x=s.dim_x, dim_z=2)
+        self._ekf.R = np.eye(2) * s.measurement_noise
+        self._t: float | None = None          # time of the current estimate
+        self._buffer: list[tuple[float, np.ndarray, float]] = []   # (t, z, ω) before init
+        self._last_t: float | None = None      # time of the last accepted frame
+        self._n_gated_row = 0
+        self.n_updates_since_init = 0
+
+    # ----------------------------------------------------------------- state access
+    @property
+    def initialized(self) -> bool:
+        return self._t is not None
+
+    @property
+    def t(self) -> float | None:
+        return self._t
+
+    @property
+    def x(self) -> np.ndarray | None:
+        return None if self._t is None else self._ekf.x.copy()
+
+    @property
+    def P(self) -> np.ndarray | None:
+        return None if self._t is None else self._ekf.P.copy()
+
+    def coefficients(self) -> tuple[float, float]:
+        """(e_d, e_m) in use: the augmented state's estimate, else the settings' constants."""
+        if self.settings.estimate_coefficients and self._t is not None:
+            return float(self._ekf.x[4]), float(self._ekf.x[5])
+        return self.settings.e_d, self.settings.e_m
+
+    # ----------------------------------------------------------------- filtering
+    def _propagate_to(self, t: float, omega: float) -> None:
+        s = self.settings
+        e_d, e_m = self.coefficients()
+        x, P = propagate(self._ekf.x, self._ekf.P, t - self._t, omega, e_d, e_m,
+                         s.process_noise, s.g, s.max_step)
+        self._ekf.x, self._ekf.P = x, P
+        self._ekf.x_prior, self._ekf.P_prior = x.copy(), P.copy()
+        self._t = t
+
+    def _correct(self, z: np.ndarray, gate: bool) -> tuple[bool, float]:
+        """Gate z on its NIS, then filterpy's EKF update; returns (accepted, NIS)."""
+        P = self._ekf.P
+        y = z - self._ekf.x[:2]
+        S = P[:2, :2] + self._ekf.R
+        nis = float(y @ np.linalg.solve(S, y))
+        if gate and not nis <= self.settings.gate_chi2:
+            return False, nis
+        self._ekf.update(z, _h_jacobian, _hx)
+        self._ekf.P = 0.5 * (self._ekf.P + self._ekf.P.T)
+        return True, nis
+
+    def _initialize(self) -> None:
+        s = self.settings
+        ts = np.array([b[0] for b in self._buffer])
+        zs = np.array([b[1] for b in self._buffer])
+        x0, res = initial_state(ts, zs, s.g)
+        worst = int(np.argmax(np.max(np.abs(res), axis=1)))
+        if np.max(np.abs(res[worst])) > INIT_OUTLIER_SIGMA * math.sqrt(s.measurement_noise):
+            del self._buffer[worst]             # an outlier among the first frames: wait
+            return
+        if s.estimate_coefficients:
+            ed, ed_sig, em, em_sig = s.coefficient_prior
+            x0 = np.concatenate([x0, [ed, em]])
+            P0 = np.diag([s.initial_variance] * 4 + [ed_sig ** 2, em_sig ** 2])
+        else:
+            P0 = np.eye(4) * s.initial_variance
+        self._ekf.x, self._ekf.P = x0, P0
+        self._t = float(ts[0])
+        for t_i, z_i, w_i in self._buffer:     # filter the initial frames themselves
+            self._propagate_to(t_i, w_i)
+            self._correct(z_i, gate=False)
+            self.n_updates_since_init += 1
+        self._buffer = []
+
+    def _inside(self, z: np.ndarray) -> bool:
+        f = self.settings.field
+        return f is None or (f[0] <= z[0] <= f[1] and f[2] <= z[1] <= f[3])
+
+    def step(self, t: float, z: np.ndarray | None, omega: float = 0.0) -> FilterStep:
+        """Process the frame taken at time t [s] with measured position z (2,) [m] or None.
+
+        omega: the object's angular velocity over the interval ending at t [rad/s] (the
+        EKF's input, from the spin fit). Never raises on bad measurements: the returned
+        status says what happened.
+        """
+        c = self.counters
+        c.frames += 1
+        t = float(t)
+        if not math.isfinite(t) or (self._last_t is not None and t <= self._last_t):
+            c.rejected_time += 1
+            return self._result(t, FrameStatus.REJECTED_TIME, math.nan)
+        self._last_t = t
+        status = None
+        if z is None:
+            c.predictions_only += 1
+            status = FrameStatus.PREDICTED
+        else:
+            z = np.asarray(z, dtype=float).reshape(2)
+            if not np.all(np.isfinite(z)):
+                c.rejected_nonfinite += 1
+                status = FrameStatus.REJECTED_NONFINITE
+            elif not self._inside(z):
+                c.rejected_outside += 1
+                status = FrameStatus.REJECTED_OUTSIDE
+        if not self.initialized:
+            if status is None:
+                self._buffer.append((t, z, float(omega)))
+                if len(self._buffer) >= self.settings.init_frames:
+                    self._initialize()
+                if self.initialized:
+                    c.updates += self.settings.init_frames
+                    return self._result(t, FrameStatus.UPDATED, math.nan)
+                return self._result(t, FrameStatus.INITIALIZING, math.nan)
+            return self._result(t, status, math.nan)
+        self._propagate_to(t, float(omega))
+        if status is not None:
+            return self._result(t, status, math.nan)
+        accepted, nis = self._correct(z, gate=True)
+        if accepted:
+            self._n_gated_row = 0
+            c.updates += 1
+            self.n_updates_since_init += 1
+            return self._result(t, FrameStatus.UPDATED, nis)
+        c.gated += 1
+        self._n_gated_row += 1
+        if self._n_gated_row >= self.settings.max_consecutive_gated:
+            c.resets += 1
+            self._restart()
+            self._last_t = t
+            self._buffer.append((t, z, float(omega)))
+            return self._result(t, FrameStatus.RESET, nis)
+        return self._result(t, FrameStatus.GATED, nis)
+
+    def _result(self, t: float, status: FrameStatus, nis: float) -> FilterStep:
+        return FilterStep(t=t, status=status, x=self.x, P=self.P, nis=nis,
+                          counters=self.counters.copy())
+
+    def predict(self, t: float, omega: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """(x, P) propagated from the current estimate to time t ≥ self.t, without changing it."""
+        if self._t is None:
+            raise RuntimeError("the filter is not initialized yet")
+        s = self.settings
+        e_d, e_m = self.coefficients()
+        return propagate(self._ekf.x, self._ekf.P, max(t - self._t, 0.0), omega, e_d, e_m,
+                         s.process_noise, s.g, s.max_step)
+

@@ -1,0 +1,217 @@
+"""The hybrid motion estimator of Section 3.2: EKF for (p, v), least squares for (θ_o, ω_o).
+
+`HybridEstimator.update(t, position_or_None, angle_or_None)` is called once per camera frame
+(Algorithm 1, lines 2-5) and returns an `Estimate`: position, velocity and their covariance
+from the flight EKF (Appendix D), θ_o and ω_o with their σ from the quadratic fit of the
+angles (`wambat.spin`), the counters of refused input, and the convergence test of
+Algorithm 1 line 6. The fit's ω_o (at the middle of each inter-frame interval) is the EKF's
+input in the Magnus term of eq. (89).
+
+`predict(t_star)` gives (p, v, P, θ_o, ω_o) at a future batting time t* (lines 9-10): p, v
+and P by integrating eqs. (88)-(91) from the current estimate in steps of at most 10 ms,
+with ω_o from the spin fit's extrapolation along the way; θ_o, ω_o by extrapolating the fit.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from wambat.estimation.convergence import ConvergenceCriterion, ConvergenceReport
+from wambat.estimation.ekf import EKFSettings, FilterCounters, FlightEKF, FrameStatus
+from wambat.estimation.propagation import propagate
+from wambat.spin import FULL_TURN, SpinTracker
+from wambat.validate import finite, positive
+
+__all__ = ["Estimate", "HybridEstimator", "HybridSettings", "Prediction", "SpinCounters"]
+
+DEFAULT_ANGLE_SIGMA = math.radians(1.5)  # detector's orientation noise (issue: below 2°) [rad]
+_NAN2 = np.full(2, math.nan)
+
+
+@dataclass(frozen=True)
+class HybridSettings:
+    """Parameters of the hybrid estimator."""
+
+    ekf: EKFSettings = field(default_factory=EKFSettings)
+    track_spin: bool = True                   # False for the ping-pong ball (Section 8)
+    angle_sigma: float = DEFAULT_ANGLE_SIGMA  # σ_θ of a measured angle [rad]
+    angle_period: float = FULL_TURN           # symmetry period of the measured angle [rad]
+    angle_gate_sigma: float = 5.0             # angle outlier gate [σ]
+    omega_default: float = 0.0                # ω_o used before / without a spin fit [rad/s]
+    criterion: ConvergenceCriterion = field(default_factory=ConvergenceCriterion)
+
+    def __post_init__(self):
+        positive("angle_sigma", self.angle_sigma)
+        positive("angle_period", self.angle_period)
+        positive("angle_gate_sigma", self.angle_gate_sigma)
+        finite("omega_default", self.omega_default)
+
+    @classmethod
+    def from_config(cls, object_name: str, overrides=(), **changes) -> HybridSettings:
+        """Settings for a configured object (Table 2 e_d, e_m) and camera (R): wambat.config.
+
+        `changes` replace fields of the EKF settings (e.g. process_noise=...) or of these.
+        """
+        from wambat.config import load_camera, load_object
+
+        obj = load_object(object_name, overrides=overrides)
+        cam = load_camera(overrides=overrides)
+        ekf_fields = set(EKFSettings.__dataclass_fields__)
+        ekf = EKFSettings(e_d=obj.e_d, e_m=obj.e_m, measurement_noise=cam.measurement_noise,
+                          **{k: v for k, v in changes.items() if k in ekf_fields})
+        rest = {k: v for k, v in changes.items() if k not in ekf_fields}
+        rest.setdefault("track_spin", obj.shape != "ball")
+        return cls(ekf=ekf, **rest)
+
+
+@dataclass
+class SpinCounters:
+    """What happened to the measured angles."""
+
+    accepted: int = 0
+    missing: int = 0            # frames without an angle
+    rejected_nonfinite: int = 0
+    gated: int = 0              # outliers refused by the spin fit's gate
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """The object's state after one frame (NaN entries before the EKF is initialized)."""
+
+    t: float                        # [s]
+    initialized: bool
+    position: np.ndarray            # (2,) [m]
+    velocity: np.ndarray            # (2,) [m/s]
+    covariance: np.ndarray          # (4, 4) of (p, v) [m², m²/s, m²/s²]
+    position_sigma: np.ndarray      # (2,) [m]
+    velocity_sigma: np.ndarray      # (2,) [m/s]
+    theta: float                    # θ_o(t) from the fit, continuous [rad]
+    omega: float                    # ω_o(t) [rad/s]
+    theta_sigma: float              # [rad]
+    omega_sigma: float              # [rad/s]
+    converged: bool                 # Algorithm 1 line 6
+    convergence: ConvergenceReport
+    status: FrameStatus
+    nis: float                      # this frame's normalized innovation squared
+    counters: FilterCounters
+    spin_counters: SpinCounters
+    e_d: float                      # coefficients in use (online estimates if enabled)
+    e_m: float
+    coefficient_sigma: tuple[float, float]  # σ of (e_d, e_m); nan when not estimated
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """State predicted at a future time t* (Algorithm 1, lines 9-10)."""
+
+    t: float
+    position: np.ndarray     # (2,) [m]
+    velocity: np.ndarray     # (2,) [m/s]
+    covariance: np.ndarray   # (4, 4)
+    theta: float             # [rad]
+    omega: float             # [rad/s]
+    theta_sigma: float
+    omega_sigma: float
+
+
+class HybridEstimator:
+    """Per-frame estimator for the planner (Section 3.2)."""
+
+    def __init__(self, settings: HybridSettings | None = None):
+        self.settings = settings or HybridSettings()
+        s = self.settings
+        self.ekf = FlightEKF(s.ekf)
+        self.spin = SpinTracker(angle_sigma=s.angle_sigma, period=s.angle_period,
+                                gate_sigma=s.angle_gate_sigma) if s.track_spin else None
+        self.spin_counters = SpinCounters()
+        self._nis: deque[float] = deque(maxlen=s.criterion.nis_window)
+        self._t_prev: float | None = None
+
+    def _omega_at(self, t: float) -> float:
+        pred = None if self.spin is None else self.spin.predict(t)
+        return self.settings.omega_default if pred is None else float(pred.omega)
+
+    def _add_angle(self, t: float, angle) -> None:
+        c = self.spin_counters
+        if self.spin is None:
+            return
+        if angle is None:
+            c.missing += 1
+        elif not math.isfinite(float(angle)):
+            c.rejected_nonfinite += 1
+        elif self.spin.add(t, float(angle)):
+            c.accepted += 1
+        else:
+            c.gated = self.spin.n_rejected
+
+    def update(self, t: float, measurement=None, angle=None) -> Estimate:
+        """Process the frame taken at t [s]: measured position (2,) [m] or None, angle [rad] or None."""
+        t = float(t)
+        if self._t_prev is None or t > self._t_prev:
+            self._add_angle(t, angle)
+        t_mid = t if self._t_prev is None else 0.5 * (self._t_prev + t)
+        step = self.ekf.step(t, measurement, self._omega_at(t_mid))
+        if step.status is not FrameStatus.REJECTED_TIME:
+            self._t_prev = t
+        if step.status is FrameStatus.RESET:
+            self._nis.clear()
+        if step.status is FrameStatus.UPDATED and math.isfinite(step.nis):
+            self._nis.append(step.nis)
+        return self._estimate(t, step.status, step.nis)
+
+    def _spin_at(self, t: float) -> tuple[float, float, float, float]:
+        pred = None if self.spin is None else self.spin.predict(t)
+        if pred is None:
+            w = self.settings.omega_default if self.spin is None else math.nan
+            return math.nan, w, math.nan, math.nan
+        return float(pred.theta), float(pred.omega), float(pred.theta_sigma), float(pred.omega_sigma)
+
+    def _estimate(self, t: float, status: FrameStatus, nis: float) -> Estimate:
+        x, P = self.ekf.x, self.ekf.P
+        theta, omega, theta_sig, omega_sig = self._spin_at(t)
+        spin_sigma = None if self.spin is None else omega_sig
+        report = self.settings.criterion.check(
+            P, self.ekf.n_updates_since_init, self._nis, spin_sigma,
+            0 if self.spin is None else self.spin.n)
+        e_d, e_m = self.ekf.coefficients()
+        if x is None:
+            pos = vel = _NAN2.copy()
+            cov = np.full((4, 4), math.nan)
+            coef_sig = (math.nan, math.nan)
+        else:
+            pos, vel, cov = x[:2], x[2:4], P[:4, :4]
+            coef_sig = ((math.sqrt(P[4, 4]), math.sqrt(P[5, 5])) if x.shape[0] == 6
+                        else (math.nan, math.nan))
+        d = np.sqrt(np.diag(cov))
+        return Estimate(
+            t=t, initialized=x is not None, position=pos, velocity=vel, covariance=cov,
+            position_sigma=d[:2], velocity_sigma=d[2:4], theta=theta, omega=omega,
+            theta_sigma=theta_sig, omega_sigma=omega_sig, converged=report.converged,
+            convergence=report, status=status, nis=nis, counters=self.ekf.counters.copy(),
+            spin_counters=replace(self.spin_counters), e_d=e_d, e_m=e_m,
+            coefficient_sigma=coef_sig)
+
+    def predict(self, t_star: float) -> Prediction:
+        """(p, v, P, θ_o, ω_o) at t* ≥ the last frame's time (see the module docstring).
+
+        Raises RuntimeError before the EKF is initialized (check `Estimate.initialized`).
+        """
+        t0 = self.ekf.t
+        if t0 is None:
+            raise RuntimeError("the estimator is not initialized yet (first frames pending)")
+        t_star = float(t_star)
+        s = self.settings.ekf
+        e_d, e_m = self.ekf.coefficients()
+        x, P = self.ekf.x, self.ekf.P
+        n = max(1, math.ceil((t_star - t0) / s.max_step - 1e-9))
+        edges = np.linspace(t0, max(t_star, t0), n + 1)
+        for a, b in zip(edges[:-1], edges[1:]):
+            x, P = propagate(x, P, b - a, self._omega_at(0.5 * (a + b)), e_d, e_m,
+                             s.process_noise, s.g, s.max_step)
+        theta, omega, theta_sig, omega_sig = self._spin_at(t_star)
+        return Prediction(t=t_star, position=x[:2], velocity=x[2:4], covariance=P[:4, :4],
+                          theta=theta, omega=omega, theta_sigma=theta_sig, omega_sigma=omega_sig)

@@ -1,0 +1,223 @@
+"""Rotation and angular velocity of the flying object by quadratic least squares (Section 3.2).
+
+The paper estimates the object's rotation angle θ_o by fitting a quadratic in time to the
+angles measured in the frames so far; the fit's derivative approximates ω_o(t), and both are
+extrapolated to the batting time t* (Algorithm 1, line 10; Fig. 5(a)). This module holds
+
+- `unwrap_angles` / `unwrap_to`: angles measured modulo the object's symmetry period made
+  continuous (2π for the dumbbell with its orange marker and the square with its "T" of
+  tapes, Section 8; π or π/2 for the bare shapes);
+- `fit_spin`: the batch quadratic least-squares fit with its covariance (a `SpinFit`);
+- `SpinTracker`: the online version, fed one angle per frame, unwrapping each new angle
+  against the current fit's prediction (robust to missed frames) and gating outliers.
+
+Angles in rad (counter-clockwise about the normal of Π), times in s, ω in rad/s.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from wambat.errors import InputError
+from wambat.validate import finite_array, positive
+
+__all__ = [
+    "FULL_TURN",
+    "SpinFit",
+    "SpinPrediction",
+    "SpinTracker",
+    "fit_spin",
+    "unwrap_angles",
+    "unwrap_to",
+]
+
+FULL_TURN = 2.0 * math.pi  # period of an angle with a full orientation marker [rad]
+_N_COEF = 3  # θ(t) = c0 + c1 τ + c2 τ², τ = t - t_ref
+MIN_FRAMES = _N_COEF  # fewest angles that determine the quadratic
+
+
+def unwrap_angles(theta: np.ndarray, period: float = FULL_TURN) -> np.ndarray:
+    """Make a sequence of angles known modulo `period` continuous along the last axis.
+
+    theta: (..., n) [rad]; consecutive samples must differ (in truth) by less than
+    period / 2. An object symmetric under a rotation by 2π/k has period 2π/k.
+    Returns (..., n) [rad] with theta[..., 0] unchanged.
+    """
+    return np.unwrap(np.asarray(theta, dtype=float), period=period, axis=-1)
+
+
+def unwrap_to(angle, reference, period: float = FULL_TURN):
+    """The representative of `angle` (mod `period`) closest to `reference`. Broadcasts. [rad]"""
+    angle = np.asarray(angle, dtype=float)
+    return angle + period * np.round((np.asarray(reference, dtype=float) - angle) / period)
+
+
+@dataclass(frozen=True)
+class SpinPrediction:
+    """Rotation angle and angular velocity predicted by a fit at times t (any shape)."""
+
+    t: np.ndarray             # [s]
+    theta: np.ndarray         # θ_o(t) [rad], continuous (unwrapped)
+    omega: np.ndarray         # ω_o(t) = dθ_o/dt [rad/s]
+    theta_sigma: np.ndarray   # standard deviation of θ_o(t) from the fit's covariance [rad]
+    omega_sigma: np.ndarray   # standard deviation of ω_o(t) [rad/s]
+
+
+@dataclass(frozen=True)
+class SpinFit:
+    """θ(t) ≈ c0 + c1 (t - t_ref) + c2 (t - t_ref)², the quadratic fit of Section 3.2.
+
+    `covariance` is that of (c0, c1, c2): σ² (AᵀA)⁻¹ with σ the given angle noise, or the
+    residual standard deviation when none was given (needs more than three angles).
+    """
+
+    t_ref: float                 # [s]
+    coefficients: np.ndarray     # (3,) [rad, rad/s, rad/s²]
+    covariance: np.ndarray       # (3, 3)
+    n: int                       # number of angles fitted
+    residual_rms: float          # [rad]
+
+    def predict(self, t) -> SpinPrediction:
+        """θ_o, ω_o and their σ at times t (any shape) by evaluating / differentiating the fit."""
+        t = np.asarray(t, dtype=float)
+        tau = t - self.t_ref
+        one, zero = np.ones_like(tau), np.zeros_like(tau)
+        g_theta = np.stack([one, tau, tau * tau], axis=-1)      # ∂θ/∂c
+        g_omega = np.stack([zero, one, 2.0 * tau], axis=-1)     # ∂ω/∂c
+        c, cov = self.coefficients, self.covariance
+        return SpinPrediction(
+            t=t,
+            theta=g_theta @ c,
+            omega=g_omega @ c,
+            theta_sigma=np.sqrt(np.einsum("...i,ij,...j->...", g_theta, cov, g_theta)),
+            omega_sigma=np.sqrt(np.einsum("...i,ij,...j->...", g_omega, cov, g_omega)),
+        )
+
+
+def _solve_normal(ata: np.ndarray, atb: np.ndarray, btb: float, n: int,
+                  sigma: float | None, t_ref: float) -> SpinFit | None:
+    """The fit from the normal equations; None when they are singular (repeated times)."""
+    try:
+        inv = np.linalg.inv(ata)
+    except np.linalg.LinAlgError:
+        return None
+    if not np.all(np.isfinite(inv)) or np.linalg.cond(ata) > 1e14:
+        return None
+    c = inv @ atb
+    sse = max(btb - 2.0 * c @ atb + c @ ata @ c, 0.0)  # Σ residual²
+    rms = math.sqrt(sse / n)
+    if sigma is None:
+        dof = n - _N_COEF
+        var = sse / dof if dof > 0 else math.inf
+    else:
+        var = sigma * sigma
+    return SpinFit(t_ref=t_ref, coefficients=c, covariance=var * inv, n=n, residual_rms=rms)
+
+
+def fit_spin(t, theta, sigma: float | None = None, period: float | None = FULL_TURN) -> SpinFit:
+    """Quadratic least-squares fit of the rotation angles θ_i measured at times t_i (Section 3.2).
+
+    t, theta: (n,) [s, rad], n ≥ 3 distinct times in increasing order; theta is unwrapped
+    with `period` first (pass period=None if it is already continuous). sigma: the angle
+    noise [rad] for the covariance (None: estimated from the residuals).
+    """
+    t = finite_array("t", t)
+    theta = finite_array("theta", theta)
+    if t.ndim != 1 or theta.shape != t.shape:
+        raise InputError(f"t and theta have shapes {t.shape}, {theta.shape}; expected equal (n,)")
+    if t.size < MIN_FRAMES:
+        raise InputError(f"n = {t.size} angles given; the quadratic fit needs at least {MIN_FRAMES}")
+    if np.any(np.diff(t) <= 0.0):
+        raise InputError("t must be strictly increasing")
+    if sigma is not None:
+        sigma = positive("sigma", sigma)
+    if period is not None:
+        theta = unwrap_angles(theta, positive("period", period))
+    t_ref = float(t[0])
+    tau = t - t_ref
+    a = np.stack([np.ones_like(tau), tau, tau * tau], axis=-1)
+    fit = _solve_normal(a.T @ a, a.T @ theta, float(theta @ theta), t.size, sigma, t_ref)
+    if fit is None:
+        raise InputError("t does not determine a quadratic (times too close together)")
+    return fit
+
+
+class SpinTracker:
+    """Online quadratic fit of θ_o(t): one `add(t, angle)` per frame with a detected angle.
+
+    Each angle (known modulo `period`) is unwrapped against the current fit's prediction at
+    t once the fit exists (so several missed frames do not break unwrapping), else against
+    the previous angle. Once `gate_after` angles are in, an angle farther than `gate_sigma`
+    standard deviations (of measurement noise and prediction together) from the prediction
+    is rejected and counted. The fit is updated by accumulating the normal equations, so an
+    update costs O(1).
+    """
+
+    def __init__(self, angle_sigma: float = math.radians(1.5), period: float = FULL_TURN,
+                 gate_sigma: float = 5.0, gate_after: int = 8):
+        self.angle_sigma = positive("angle_sigma", angle_sigma)  # detector noise [rad]
+        self.period = positive("period", period)                 # symmetry period [rad]
+        self.gate_sigma = positive("gate_sigma", gate_sigma)
+        self.gate_after = max(int(gate_after), MIN_FRAMES + 1)
+        self.n_rejected = 0
+        self._t_ref: float | None = None
+        self._last: tuple[float, float] | None = None   # (t, unwrapped θ)
+        self._ata = np.zeros((_N_COEF, _N_COEF))
+        self._atb = np.zeros(_N_COEF)
+        self._btb = 0.0
+        self._n = 0
+        self._fit: SpinFit | None = None
+
+    @property
+    def n(self) -> int:
+        """Number of angles in the fit."""
+        return self._n
+
+    @property
+    def fit(self) -> SpinFit | None:
+        """The current fit, None before three angles at distinct times."""
+        return self._fit
+
+    def add(self, t: float, angle: float) -> bool:
+        """Add the angle measured at time t; returns whether it was accepted into the fit.
+
+        Non-finite values and times not after the previous angle are refused (not counted
+        as outliers); outliers beyond the gate are refused and counted in `n_rejected`.
+        """
+        if not (math.isfinite(t) and math.isfinite(angle)):
+            return False
+        if self._last is not None and t <= self._last[0]:
+            return False
+        if self._fit is not None:
+            pred = self._fit.predict(t)
+            theta = float(unwrap_to(angle, pred.theta, self.period))
+            if self._n >= self.gate_after:
+                scale = math.hypot(self.angle_sigma, float(pred.theta_sigma))
+                if abs(theta - float(pred.theta)) > self.gate_sigma * scale:
+                    self.n_rejected += 1
+                    return False
+        elif self._last is not None:
+            theta = float(unwrap_to(angle, self._last[1], self.period))
+        else:
+            theta = float(angle)
+            self._t_ref = float(t)
+        tau = t - self._t_ref
+        row = np.array([1.0, tau, tau * tau])
+        self._ata += np.outer(row, row)
+        self._atb += row * theta
+        self._btb += theta * theta
+        self._n += 1
+        self._last = (float(t), theta)
+        if self._n >= MIN_FRAMES:
+            fit = _solve_normal(self._ata, self._atb, self._btb, self._n, self.angle_sigma,
+                                self._t_ref)
+            if fit is not None:
+                self._fit = fit
+        return True
+
+    def predict(self, t) -> SpinPrediction | None:
+        """θ_o, ω_o and their σ at times t from the current fit; None before it exists."""
+        return None if self._fit is None else self._fit.predict(t)
