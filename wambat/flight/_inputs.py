@@ -9,7 +9,7 @@ import numpy as np
 from wambat.errors import InputError
 from wambat.validate import finite_array
 
-__all__ = ["FlightInputs", "flight_inputs", "check_times"]
+__all__ = ["FlightInputs", "broadcast_inputs", "check_times", "flight_inputs"]
 
 
 @dataclass(frozen=True)
@@ -50,6 +50,14 @@ def flight_inputs(p0, v0, omega, e_d, e_m) -> FlightInputs:
         p0=np.broadcast_to(p0, batch + (2,)), v0=np.broadcast_to(v0, batch + (2,)),
         omega=np.broadcast_to(omega, batch), e_d=np.broadcast_to(e_d, batch),
         e_m=np.broadcast_to(e_m, batch))
+
+
+def broadcast_inputs(p0, v0, omega, e_d, e_m) -> FlightInputs:
+    """Broadcast without validation (internal callers whose values are already checked)."""
+    p0, v0, *rest = (np.asarray(x, dtype=float) for x in (p0, v0, omega, e_d, e_m))
+    batch = np.broadcast_shapes(p0.shape[:-1], v0.shape[:-1], *(x.shape for x in rest))
+    return FlightInputs(np.broadcast_to(p0, batch + (2,)), np.broadcast_to(v0, batch + (2,)),
+                        *(np.broadcast_to(x, batch) for x in rest))
 
 
 def check_times(t, batch: tuple[int, ...]) -> np.ndarray:
