@@ -197,9 +197,11 @@ class FlightFit:
     """Result of `fit_flights` for F flights with shared coefficients.
 
     p0, v0: (F, 2) state at each flight's first sample [m, m/s]; e_d: shared drag constant;
-    k: shared product e_m·ω (or e_m when the spins were given); covariance: (2 + 4F, 2 + 4F) of (e_d, k, p0_1, v0_1, ...)
-    under noise R; sigma_e_d, sigma_k; covariance_scaled: the same scaled by the residual variance;
-    residual_rms: (F,) per flight [m]; success, message: from least_squares.
+    k: shared product e_m·ω (or e_m when the spins were given);
+    covariance: (2 + 4F, 2 + 4F) of (e_d, k, p0_1, v0_1, ...) under noise R = R (JᵀJ)⁻¹;
+    sigma_e_d, sigma_k: its first two standard deviations; covariance_scaled: (JᵀJ)⁻¹ scaled by
+    the residual variance instead of R; residual_rms: (F,) per flight [m]; success, message:
+    from least_squares.
     """
 
     p0: np.ndarray
