@@ -303,7 +303,7 @@ def _check_one(W, n, v, mu, e) -> None:
                          "(2, 2), (2,), (2,); use solve_batch for batches")
     non_negative("mu", mu)
     in_closed("e", e, 0.0, 1.0)
-    vn = float(n @ v)
+    vn = float(n[0] * v[0] + n[1] * v[1])  # as the kernel computes it
     if not vn < 0.0:
         raise InputError(f"v . n = {vn!r} must be < 0: no impact (the bodies do not approach "
                          f"along n = {n.tolist()}, v = {v.tolist()})")
@@ -326,13 +326,14 @@ def solve(W, n, v, mu: float, e: float, hypothesis: str = "stronge") -> ImpactRe
         args = None
     if args is None:
         _check_one(W, n, v, mu, e)
-        raise InputError(f"W, n, v = {W!r}, {n!r}, {v!r} must be a (2, 2) matrix and two 2-vectors")
+        raise InputError(f"W, n, v = {W!r}, {n!r}, {v!r} must be a (2, 2) matrix and 2-vectors")
     with np.errstate(all="ignore"):
         out = _kernel(*args, restitution, _ScalarOps)
         ok = _valid(*args, out, _ScalarOps)
     if not ok:
-        _check_one(Wa, na, va, mu, e)  # raises for every rejected input
-        raise AssertionError(f"closed form failed for valid input W={W}, n={n}, v={v}")
+        _check_one(Wa, na, va, mu, e)  # raises for every rule the input breaks
+        raise InputError(f"W = {Wa.tolist()}, n = {na.tolist()}, v = {va.tolist()}, mu = {mu!r}: "
+                         "the closed form is not finite (W nearly singular or values too large)")
     impulse, v_after = np.array(out["impulse"]), np.array(out["v_after"])
     impulse.flags.writeable = v_after.flags.writeable = False
     scalars = {k: float(out[k]) for k in ImpactBatch.__dataclass_fields__
