@@ -1,0 +1,348 @@
+"""The paper's trajectory generator: the quartic (59) with its exact range checks (60)-(64).
+
+Joint k switches at t_a from its current trajectory to
+
+    θ(t) = c0 + c1 s + c2 s² + c3 s³ + c4 s⁴,  s = t − t_a ∈ [0, τ],       eq. (59)
+
+continuous in angle, velocity and acceleration at t_a and reaching (φ_k, ω_k) at t* = t_a + τ;
+the coefficients are eqs. (92)-(96) (re-derived; the printed (95), (96) are right).
+
+Two exact checks of eq. (60), θ ∈ Φ, θ̇ ∈ Ω, θ̈ ∈ Ψ on [t_a, t*]:
+
+(a) `extrema` / `check`: the extreme values of θ, θ̇, θ̈ over [0, τ] from the endpoints and the
+    real roots in (0, τ) of the cubic θ̇ (97) and the quadratic θ̈ (eqs. (61), (62)) and the
+    vertex of θ̈ (eq. (64)), all in closed form (`wambat.trajectory._roots`);
+(b) `reachable_velocities` / `reachable_angles`: for fixed φ_k the trajectory is affine in
+    ω_k, so each constraint at each time is a half-line in ω_k and the passing set is one
+    interval, [sup of lower bounds, inf of upper bounds] over t. The binding times are the
+    stationary points of the bound as a function of time — roots of a quartic (angle), a
+    cubic (velocity) and a quadratic (acceleration) in closed form — plus t* and the times
+    where the constraint does not depend on ω_k. See docs/trajectory.md for the derivation.
+The same holds with the roles of φ_k and ω_k exchanged.
+
+Times are scaled to u = s/τ ∈ [0, 1] inside; C_i = c_i τ^i.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.polynomial import polynomial as npoly
+
+from wambat.trajectory._roots import root_candidates
+from wambat.trajectory.base import (
+    CheckResult,
+    JointLimits,
+    StartState,
+    Terminal,
+    Violation,
+    validate_problem,
+)
+from wambat.trajectory.intervals import IntervalUnion
+
+__all__ = [
+    "QuarticExtrema",
+    "QuarticGenerator",
+    "QuarticTrajectory",
+    "check",
+    "coefficients",
+    "extrema",
+    "plan",
+    "reachable_angles",
+    "reachable_velocities",
+]
+
+
+def _unit_coefficients(phi_a, omega_a, psi_a, phi, omega, tau) -> tuple[np.ndarray, ...]:
+    """C_i = c_i τ^i of θ(u) = Σ C_i u^i, u = s/τ (each array of the broadcast shape)."""
+    dphi = phi - phi_a
+    w_a = omega_a * tau
+    a_a = psi_a * tau * tau
+    C0 = phi_a + 0.0 * dphi                                 # eq. (92)
+    C1 = w_a + 0.0 * dphi                                   # eq. (93)
+    C2 = 0.5 * a_a + 0.0 * dphi                             # eq. (94)
+    C3 = 4.0 * dphi - (omega + 3.0 * omega_a) * tau - a_a   # eq. (95) × τ³
+    C4 = -3.0 * dphi + (omega + 2.0 * omega_a) * tau + 0.5 * a_a  # eq. (96) × τ⁴
+    return C0, C1, C2, C3, C4
+
+
+def coefficients(start: StartState, terminal: Terminal, tau: float) -> np.ndarray:
+    """(..., 5) coefficients c0..c4 of eq. (59) in s = t − t_a [rad/s^i], eqs. (92)-(96)."""
+    phi_a, omega_a, psi_a = start.arrays()
+    C = _unit_coefficients(phi_a, omega_a, psi_a, np.asarray(terminal.angle, float),
+                           np.asarray(terminal.velocity, float), tau)
+    return np.stack([C[i] / tau**i for i in range(5)], axis=-1)
+
+
+@dataclass(frozen=True)
+class QuarticExtrema:
+    """Extreme values over [t_a, t*] of angle [rad], velocity, acceleration, jerk (arrays)."""
+
+    angle: tuple[np.ndarray, np.ndarray]
+    velocity: tuple[np.ndarray, np.ndarray]
+    acceleration: tuple[np.ndarray, np.ndarray]
+    jerk: tuple[np.ndarray, np.ndarray]
+
+
+def _inside(u: np.ndarray) -> np.ndarray:
+    return (u > 0.0) & (u < 1.0)
+
+
+def _range_at(values_end: list[np.ndarray], values_in: np.ndarray, mask: np.ndarray):
+    """min, max over the endpoint values and the masked interior candidate values (..., k)."""
+    lo = np.minimum.reduce(values_end)
+    hi = np.maximum.reduce(values_end)
+    lo = np.minimum(lo, np.min(np.where(mask, values_in, np.inf), axis=-1))
+    hi = np.maximum(hi, np.max(np.where(mask, values_in, -np.inf), axis=-1))
+    return lo, hi
+
+
+def _extrema_unit(C, phi, omega, tau) -> QuarticExtrema:
+    C0, C1, C2, C3, C4 = C
+    # angle: stationary points = real roots of the cubic θ̇ (97) in (0, τ), eq. (61)
+    u = root_candidates(np.stack([C1, 2 * C2, 3 * C3, 4 * C4], axis=-1))
+    m = _inside(u)
+    th = (((C4[..., None] * u + C3[..., None]) * u + C2[..., None]) * u + C1[..., None]) * u \
+        + C0[..., None]
+    angle = _range_at([C0, phi + 0.0 * C0], th, m)
+    # velocity: roots of the quadratic θ̈ in (0, τ), eq. (62)
+    u = root_candidates(np.stack([2 * C2, 6 * C3, 12 * C4], axis=-1))
+    m = _inside(u)
+    w = (((4 * C4[..., None] * u + 3 * C3[..., None]) * u + 2 * C2[..., None]) * u
+         + C1[..., None]) / tau
+    velocity = _range_at([C1 / tau, omega + 0.0 * C0], w, m)
+    # acceleration: endpoints (63) and the vertex u = −C3/(4 C4) of θ̈, eq. (64)
+    with np.errstate(all="ignore"):
+        uv = (-C3 / (4.0 * C4))[..., None]
+    m = _inside(uv)
+    acc_v = ((12 * C4[..., None] * uv + 6 * C3[..., None]) * uv + 2 * C2[..., None]) / tau**2
+    acc_end = (2 * C2 + 6 * C3 + 12 * C4) / tau**2   # eq. (63)
+    acceleration = _range_at([2 * C2 / tau**2, acc_end], acc_v, m)
+    j0 = 6 * C3 / tau**3
+    j1 = (6 * C3 + 24 * C4) / tau**3
+    return QuarticExtrema(angle, velocity, acceleration, (np.minimum(j0, j1), np.maximum(j0, j1)))
+
+
+def extrema(start: StartState, terminal: Terminal, tau: float, limits: JointLimits
+            ) -> QuarticExtrema:
+    """Exact extreme values of θ, θ̇, θ̈ and the jerk of the quartic over [t_a, t*].
+
+    start, terminal broadcast to a batch shape S; each field of the result is (min, max) of
+    shape S. Raises `InputError` on bad input (see `validate_problem`).
+    """
+    phi_a, omega_a, psi_a, tau = validate_problem(start, tau, limits, terminal)
+    phi = np.asarray(terminal.angle, dtype=float)
+    omega = np.asarray(terminal.velocity, dtype=float)
+    C = np.broadcast_arrays(*_unit_coefficients(phi_a, omega_a, psi_a, phi, omega, tau))
+    phi, omega = np.broadcast_arrays(phi, omega, C[0])[:2]
+    return _extrema_unit(C, phi, omega, tau)
+
+
+def _violations(ext: QuarticExtrema, limits: JointLimits, tol: float,
+                with_jerk: bool) -> CheckResult:
+    fields = [("angle", Violation.ANGLE), ("velocity", Violation.VELOCITY),
+              ("acceleration", Violation.ACCELERATION)]
+    if with_jerk:
+        fields.append(("jerk", Violation.JERK))
+    reason = np.zeros(np.shape(ext.angle[0]), dtype=np.int64)
+    for name, flag in fields:
+        lo, hi = getattr(limits, name)
+        vmin, vmax = getattr(ext, name)
+        reason |= np.where((vmin < lo - tol) | (vmax > hi + tol), int(flag), 0)
+    return CheckResult(reason == 0, reason)
+
+
+def check(start: StartState, terminal: Terminal, tau: float, limits: JointLimits,
+          tol: float = 0.0, with_jerk: bool = False) -> CheckResult:
+    """Exact check (60) of the quartics to the terminal states, vectorized: form (a).
+
+    A limit passes when every value lies in [min − tol, max + tol]. The jerk range is
+    checked only with `with_jerk` (the paper's quartic has no jerk limit).
+    """
+    return _violations(extrema(start, terminal, tau, limits), limits, tol, with_jerk)
+
+
+# --- form (b): the passing set of one terminal variable for the other fixed -----------------
+
+# θ(u) = P(u) + x·B(u), x the free variable (W = ω τ, or φ); B's ascending coefficients:
+_BASIS = {"velocity": (0.0, 0.0, 0.0, -1.0, 1.0),   # W (u⁴ − u³): eqs. (95), (96) in ω_k
+          "angle": (0.0, 0.0, 0.0, 4.0, -3.0)}      # φ (4u³ − 3u⁴)
+# For each derivative order k of θ: (lowest, degree) of the stationarity polynomial
+# D = P⁽ᵏ⁺¹⁾B⁽ᵏ⁾ − (P⁽ᵏ⁾ − L) B⁽ᵏ⁺¹⁾ after its known factor u^lowest and the cancelled leading
+# term are dropped (docs/trajectory.md); the same for both bases.
+_STATIONARY = {0: (2, 4), 1: (1, 3), 2: (0, 2)}
+_INTERIOR_ZEROS = {  # zeros of B⁽ᵏ⁾ inside (0, 1): there the constraint does not involve x
+    "velocity": {0: (), 1: (0.75,), 2: (0.5,)},
+    "angle": {0: (), 1: (), 2: (2.0 / 3.0,)},
+}
+
+
+def _poly_products(P: list[np.ndarray], B: np.ndarray) -> list[np.ndarray]:
+    """Coefficients of P(u)·B(u) for a batch polynomial P (list of arrays), constant B."""
+    out = [0.0 * P[0] for _ in range(len(P) + len(B) - 1)]
+    for i, p in enumerate(P):
+        for j, b in enumerate(B):
+            if b != 0.0:
+                out[i + j] = out[i + j] + b * p
+    return out
+
+
+def _derivative(P: list[np.ndarray]) -> list[np.ndarray]:
+    return [i * P[i] for i in range(1, len(P))] or [0.0 * P[0]]
+
+
+def stationarity_polynomial(P: list[np.ndarray], B: np.ndarray, L: np.ndarray
+                            ) -> list[np.ndarray]:
+    """All coefficients of D = P′B − (P − L)B′ (used by tests to check the truncation)."""
+    F = list(P)
+    F[0] = F[0] - L
+    a = _poly_products(_derivative(P), B)
+    b = _poly_products(F, npoly.polyder(B))
+    n = max(len(a), len(b))
+    a += [0.0 * P[0]] * (n - len(a))
+    b += [0.0 * P[0]] * (n - len(b))
+    return [x - y for x, y in zip(a, b)]
+
+
+def _bounds_order(P: list[np.ndarray], B: np.ndarray, k: int, limits_k: tuple[float, float],
+                  zeros: tuple[float, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Lower bound, upper bound on x and a feasibility mask from the order-k constraint.
+
+    P: θ⁽ᵏ⁾'s x-free part (list of arrays, in u); B: θ⁽ᵏ⁾'s coefficient of x (constants);
+    limits_k: the range of d^kθ/du^k (the joint range × τ^k).
+    """
+    shape = np.shape(P[0])
+    lowest, degree = _STATIONARY[k]
+    L = np.array(limits_k).reshape((2,) + (1,) * len(shape))   # (2, 1...) lower, upper limit
+    D = stationarity_polynomial(P, B, L)[lowest:lowest + degree + 1]
+    D = np.stack(np.broadcast_arrays(*D), axis=-1)            # (2, S, degree + 1)
+    u = root_candidates(D)                                    # (2, S, degree)
+    u = np.where(_inside(u), u, np.nan)
+    if npoly.polyval(1.0, B) != 0.0:                          # t* binds directly
+        u = np.concatenate([u, np.ones(u.shape[:-1] + (1,))], axis=-1)
+    Pu = _eval(P, u)
+    Bu = npoly.polyval(u, B)
+    with np.errstate(all="ignore"):
+        H = (L[..., None] - Pu) / Bu                          # the bound on x at time u
+    side = np.array([-1.0, 1.0]).reshape((2,) + (1,) * (len(shape) + 1))
+    upper_here = side * Bu > 0.0          # lower limit & B < 0, or upper limit & B > 0
+    valid = np.isfinite(H)
+    upper = np.min(np.where(valid & upper_here, H, np.inf), axis=(0, -1))
+    lower = np.max(np.where(valid & ~upper_here, H, -np.inf), axis=(0, -1))
+    ok = np.ones(shape, dtype=bool)
+    singular = list(zeros) + ([1.0] if npoly.polyval(1.0, B) == 0.0 else [])
+    for r in singular:                                         # x-free constraint at u = r
+        value = sum(p * r**i for i, p in enumerate(P))
+        ok &= (value >= limits_k[0]) & (value <= limits_k[1])
+    return lower, upper, ok
+
+
+def _eval(P: list[np.ndarray], u: np.ndarray) -> np.ndarray:
+    """Σ P_i u^i with P_i of shape S and u of shape (2, S, k)."""
+    out = P[-1][..., None] * u
+    for p in P[-2:0:-1]:
+        out = (out + p[..., None]) * u
+    return out + P[0][..., None] if len(P) > 1 else P[0][..., None] + 0.0 * u
+
+
+def _reachable(start: StartState, tau: float, limits: JointLimits, given: np.ndarray,
+               free: str) -> IntervalUnion:
+    phi_a, omega_a, psi_a, tau = validate_problem(start, tau, limits)
+    from wambat.validate import finite_array
+
+    given = finite_array("phi" if free == "velocity" else "omega", given)
+    if free == "velocity":    # x = W = ω τ, given φ
+        C = _unit_coefficients(phi_a, omega_a, psi_a, given, 0.0, tau)
+    else:                     # x = φ, given ω
+        C = _unit_coefficients(phi_a, omega_a, psi_a, 0.0, given, tau)
+    P = list(np.broadcast_arrays(*C))
+    B = np.array(_BASIS[free])
+    lower = np.full(P[0].shape, -np.inf)
+    upper = np.full(P[0].shape, np.inf)
+    ok = np.ones(P[0].shape, dtype=bool)
+    for k, name in enumerate(("angle", "velocity", "acceleration")):
+        lo_k, hi_k = (v * tau**k for v in getattr(limits, name))
+        lo, hi, ok_k = _bounds_order(P, B, k, (lo_k, hi_k), _INTERIOR_ZEROS[free][k])
+        lower = np.maximum(lower, lo)
+        upper = np.minimum(upper, hi)
+        ok &= ok_k
+        P = _derivative(P)
+        B = npoly.polyder(B)
+    if free == "velocity":
+        lower, upper = lower / tau, upper / tau
+    return IntervalUnion.from_bounds(np.where(ok, lower, np.nan), np.where(ok, upper, np.nan))
+
+
+def reachable_velocities(start: StartState, tau: float, limits: JointLimits,
+                         phi: np.ndarray | float) -> IntervalUnion:
+    """For each terminal angle φ_k, the terminal velocities ω_k whose quartic passes (60).
+
+    start and phi broadcast to a batch shape S; returns one interval per element (empty where
+    none passes), exact up to rounding: form (b), Section 6 steps 1 and 2(a).
+    """
+    return _reachable(start, tau, limits, phi, "velocity")
+
+
+def reachable_angles(start: StartState, tau: float, limits: JointLimits,
+                     omega: np.ndarray | float) -> IntervalUnion:
+    """For each terminal velocity ω_k, the terminal angles φ_k whose quartic passes (60)."""
+    return _reachable(start, tau, limits, omega, "angle")
+
+
+@dataclass(frozen=True)
+class QuarticTrajectory:
+    """The quartic (59) of a batch of joints: coefficients (..., 5) in s = t − t_a [s]."""
+
+    coefficients: np.ndarray
+    duration: float
+    ok: np.ndarray
+    reason: np.ndarray
+
+    def sample(self, s: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(angle, velocity, acceleration) at times s (m,) from t_a: shapes batch + (m,)."""
+        s = np.asarray(s, dtype=float)
+        c = self.coefficients[..., None, :] if s.ndim else self.coefficients
+        c0, c1, c2, c3, c4 = (c[..., i] for i in range(5))
+        angle = (((c4 * s + c3) * s + c2) * s + c1) * s + c0
+        velocity = ((4 * c4 * s + 3 * c3) * s + 2 * c2) * s + c1
+        acceleration = (12 * c4 * s + 6 * c3) * s + 2 * c2
+        return angle, velocity, acceleration
+
+    def jerk(self, s: np.ndarray | float) -> np.ndarray:
+        """Jerk [rad/s³] at times s (m,): shape batch + (m,)."""
+        s = np.asarray(s, dtype=float)
+        c = self.coefficients[..., None, :] if s.ndim else self.coefficients
+        return 24 * c[..., 4] * s + 6 * c[..., 3]
+
+
+def plan(start: StartState, terminal: Terminal, tau: float, limits: JointLimits,
+         tol: float = 0.0) -> QuarticTrajectory:
+    """The quartics to the terminal states with their exact check (status in ok/reason)."""
+    result = check(start, terminal, tau, limits, tol)
+    return QuarticTrajectory(coefficients(start, terminal, float(tau)), float(tau),
+                             result.ok, result.reason)
+
+
+class QuarticGenerator:
+    """The paper's generator behind the common `Generator` interface.
+
+    tol: slack [same units as each limit] allowed by `check` and `plan` (default exact).
+    """
+
+    name = "quartic"
+
+    def __init__(self, tol: float = 0.0):
+        self.tol = float(tol)
+
+    def plan(self, start, terminal, tau, limits) -> QuarticTrajectory:
+        return plan(start, terminal, tau, limits, self.tol)
+
+    def check(self, start, terminal, tau, limits) -> CheckResult:
+        return check(start, terminal, tau, limits, self.tol)
+
+    def reachable_velocities(self, start, tau, limits, phi) -> IntervalUnion:
+        return reachable_velocities(start, tau, limits, phi)
+
+    def reachable_angles(self, start, tau, limits, omega) -> IntervalUnion:
+        return reachable_angles(start, tau, limits, omega)
