@@ -80,6 +80,18 @@ class SpinFit:
     n: int                       # number of angles fitted
     residual_rms: float          # [rad]
 
+    def at(self, t: float) -> tuple[float, float, float, float]:
+        """(θ_o, ω_o, σ_θ, σ_ω) at one time t [s]: `predict` for a scalar, in plain floats (fast)."""
+        tau = float(t) - self.t_ref
+        c, C = self.coefficients, self.covariance
+        theta = c[0] + tau * (c[1] + tau * c[2])
+        omega = c[1] + 2.0 * tau * c[2]
+        g = (1.0, tau, tau * tau)
+        var_theta = sum(g[i] * C[i, j] * g[j] for i in range(3) for j in range(3))
+        var_omega = C[1, 1] + 4.0 * tau * C[1, 2] + 4.0 * tau * tau * C[2, 2]
+        return (float(theta), float(omega), math.sqrt(max(var_theta, 0.0)),
+                math.sqrt(max(var_omega, 0.0)))
+
     def predict(self, t) -> SpinPrediction:
         """θ_o, ω_o and their σ at times t (any shape) by evaluating / differentiating the fit."""
         t = np.asarray(t, dtype=float)
@@ -104,7 +116,8 @@ def _solve_normal(ata: np.ndarray, atb: np.ndarray, btb: float, n: int,
         inv = np.linalg.inv(ata)
     except np.linalg.LinAlgError:
         return None
-    if not np.all(np.isfinite(inv)) or np.linalg.cond(ata) > 1e14:
+    scale = float(np.prod(np.diag(ata)))
+    if not np.all(np.isfinite(inv)) or abs(np.linalg.det(ata)) <= 1e-14 * scale:
         return None
     c = inv @ atb
     sse = max(btb - 2.0 * c @ atb + c @ ata @ c, 0.0)  # Σ residual²
@@ -192,11 +205,11 @@ class SpinTracker:
         if self._last is not None and t <= self._last[0]:
             return False
         if self._fit is not None:
-            pred = self._fit.predict(t)
-            theta = float(unwrap_to(angle, pred.theta, self.period))
+            theta_pred, _, theta_sigma, _ = self._fit.at(t)
+            theta = angle + self.period * round((theta_pred - angle) / self.period)  # unwrap_to
             if self._n >= self.gate_after:
-                scale = math.hypot(self.angle_sigma, float(pred.theta_sigma))
-                if abs(theta - float(pred.theta)) > self.gate_sigma * scale:
+                scale = math.hypot(self.angle_sigma, theta_sigma)
+                if abs(theta - theta_pred) > self.gate_sigma * scale:
                     self.n_rejected += 1
                     return False
         elif self._last is not None:

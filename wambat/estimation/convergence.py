@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from scipy.stats import chi2
@@ -65,7 +66,7 @@ class ConvergenceCriterion:
         positive("max_omega_sigma", self.max_omega_sigma)
         positive("min_spin_frames", self.min_spin_frames)
 
-    @property
+    @cached_property
     def nis_limit(self) -> float:
         """Upper bound on the window's mean NIS: χ²_{2W}(p) / W (2 measured coordinates)."""
         w = int(self.nis_window)

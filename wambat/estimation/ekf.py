@@ -215,8 +215,9 @@ class FlightEKF:
         """Gate z on its NIS, then filterpy's EKF update; returns (accepted, NIS)."""
         P = self._ekf.P
         y = z - self._ekf.x[:2]
-        S = P[:2, :2] + self._ekf.R
-        nis = float(y @ np.linalg.solve(S, y))
+        r = self.settings.measurement_noise
+        a, b, d = P[0, 0] + r, P[0, 1], P[1, 1] + r           # S = H P Hᵀ + R (2 × 2)
+        nis = float((d * y[0] * y[0] - 2.0 * b * y[0] * y[1] + a * y[1] * y[1]) / (a * d - b * b))
         if gate and not nis <= self.settings.gate_chi2:
             return False, nis
         self._ekf.update(z, _h_jacobian, _hx)

@@ -132,8 +132,8 @@ class HybridEstimator:
         self._t_prev: float | None = None
 
     def _omega_at(self, t: float) -> float:
-        pred = None if self.spin is None else self.spin.predict(t)
-        return self.settings.omega_default if pred is None else float(pred.omega)
+        fit = None if self.spin is None else self.spin.fit
+        return self.settings.omega_default if fit is None else fit.at(t)[1]
 
     def _add_angle(self, t: float, angle) -> None:
         c = self.spin_counters
@@ -164,11 +164,11 @@ class HybridEstimator:
         return self._estimate(t, step.status, step.nis)
 
     def _spin_at(self, t: float) -> tuple[float, float, float, float]:
-        pred = None if self.spin is None else self.spin.predict(t)
-        if pred is None:
+        fit = None if self.spin is None else self.spin.fit
+        if fit is None:
             w = self.settings.omega_default if self.spin is None else math.nan
             return math.nan, w, math.nan, math.nan
-        return float(pred.theta), float(pred.omega), float(pred.theta_sigma), float(pred.omega_sigma)
+        return fit.at(t)
 
     def _estimate(self, t: float, status: FrameStatus, nis: float) -> Estimate:
         x, P = self.ekf.x, self.ekf.P
