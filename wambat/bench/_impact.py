@@ -1,0 +1,38 @@
+"""Impact timings for `wambat bench physics` (merged there under the key "impact").
+
+Measures the real code path: `solve_batch` on a batch of 1e5 random valid impacts
+(`wambat.impact.examples.random_impacts`, seed 42) under both hypotheses, and the
+scalar `solve` on the Fig. 3(c) instance, with `timeit_per_call`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from wambat.bench import timeit_per_call
+from wambat.impact import solve, solve_batch
+from wambat.impact.examples import fig3_instance, random_impacts
+from wambat.output import Progress
+
+__all__ = ["BATCH", "measure"]
+
+BATCH = 100_000  # rows per solve_batch call
+
+
+def measure(progress_enabled: bool = True, batch: int = BATCH) -> dict:
+    """Batched impact solves per second (both hypotheses) and the scalar solve time [us]."""
+    W, n, v, mu, e = random_impacts(np.random.default_rng(42), batch)
+    out: dict = {"batch_size": batch}
+    progress = Progress("impact", total=3, enabled=progress_enabled)
+    for hypothesis in ("stronge", "poisson"):
+        t = timeit_per_call(lambda h=hypothesis: solve_batch(W, n, v, mu, e, h), min_time=1.0)
+        out[f"batch_solves_per_s_{hypothesis}"] = batch / t["best_s"]
+        out[f"batch_solves_per_s_{hypothesis}_median"] = batch / t["median_s"]
+        progress.update()
+    f = fig3_instance("c")
+    t = timeit_per_call(lambda: solve(f.W, f.n, f.v, f.mu, f.e))
+    out["scalar_solve_us"] = t["best_s"] * 1e6
+    out["scalar_solve_us_median"] = t["median_s"] * 1e6
+    progress.update()
+    progress.close()
+    return out
