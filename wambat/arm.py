@@ -218,7 +218,7 @@ class Arm:
             "locked": dict(self.config.locked),
             "l1": p.l1, "l2": p.l2, "phi_b": p.phi_b, "l_b": p.l_b,
             "face_offset": d.face_offset,
-            "angle_map": {"phi = sign * q + offset": True, "joints": list(PLANAR_JOINTS),
+            "angle_map": {"rule": "phi_i = sign_i * q_i + offset_i", "joints": list(PLANAR_JOINTS),
                           "signs": d.signs.tolist(), "offsets": d.offsets.tolist()},
             "plane": {"origin_world": d.origin.tolist(), "x_world": d.x_axis.tolist(),
                       "y_world": d.y_axis.tolist(), "normal_world": d.normal_axis.tolist()},

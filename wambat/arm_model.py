@@ -143,7 +143,7 @@ def derive(config: ArmConfig, full: pin.Model, reduced: pin.Model) -> Derived:
                           f"and {PLANAR_JOINTS[1]} {math.asin(min(gap, 1.0)):.4g} rad from "
                           "parallel: the arm would not move in one plane")
     k = axes[0]
-    up = -np.asarray(reduced.gravity.linear) / np.linalg.norm(reduced.gravity.linear)
+    up = -np.asarray(reduced.gravity.linear) / np.linalg.norm(reduced.gravity.linear) + 0.0
     if abs(float(k @ up)) > TOL:
         raise ConfigError(config.source, "locked", f"{locked} tilts the plane of motion "
                           f"{math.asin(min(abs(float(k @ up)), 1.0)):.4g} rad from vertical")

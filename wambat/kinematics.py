@@ -42,6 +42,9 @@ __all__ = [
 ]
 
 
+ON_BAT_SLACK = 1e-12  # [m] round-off allowed at the tip in (44) (l_b is measured from the model)
+
+
 @dataclass(frozen=True)
 class PlanarModel:
     """The planar arm: geometry of Fig. 6 / 7(b) and the two bodies' inertial parameters.
@@ -144,7 +147,7 @@ def on_bat(model: PlanarModel, a: np.ndarray, side: object) -> np.ndarray:
     """Mask (...): the offset `a` lies on the bat, ∓a ∈ (0, l_b]. eq. (44)"""
     s = check_side(side)
     u = -s * np.asarray(a, dtype=float)  # eq. (44): ∓ t̂ᵀ(c - l1 l̂1 - l2 l̂2)
-    return (u > 0.0) & (u <= model.l_b)
+    return (u > 0.0) & (u <= model.l_b + ON_BAT_SLACK)
 
 
 def contact_jacobian(model: PlanarModel, phi: np.ndarray, a: np.ndarray, side: object,
@@ -162,7 +165,7 @@ def contact_jacobian(model: PlanarModel, phi: np.ndarray, a: np.ndarray, side: o
 
 def contact_velocity(model: PlanarModel, phi: np.ndarray, omega: np.ndarray, a: np.ndarray,
                      side: object, offset: float = 0.0) -> np.ndarray:
-    """Velocity u_b (..., 2) [m/s] of the bat point at offset a; omega: (..., 2) [rad/s]. eq. (52)"""
+    """Velocity u_b (..., 2) [m/s] of the bat point at offset a; omega (..., 2) [rad/s]. eq. (52)"""
     omega = np.asarray(omega, dtype=float)
     J = contact_jacobian(model, phi, a, side, offset)
     return np.einsum("...ij,...j->...i", J, omega)  # eq. (52)
