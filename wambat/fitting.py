@@ -227,13 +227,16 @@ def _initial_state(t: np.ndarray, pos: np.ndarray, n_first: int = 12):
 def fit_flights(flights: Sequence[Throw], e_d0: float = 0.1, k0: float = 0.0,
                 noise_variance: float = PAPER_NOISE_VARIANCE, g: float = GRAVITY,
                 max_step: float = FIT_MAX_STEP, initial: FlightFit | None = None,
-                spin_known: bool = False) -> FlightFit:
+                spin_known: bool = False, loss: str = "linear",
+                f_scale: float = 0.005) -> FlightFit:
     """Fit every flight's start state and shared coefficients (e_d, k) on the model (35).
 
     flights: Throws (v0 and p0 are ignored: the start state is estimated). spin_known False:
     k = e_m·ω, one product shared by all flights (spin not measured); True: k = e_m, and each
     flight uses its own Throw.omega. e_d0, k0: start values; initial: a previous fit of the
-    same flights (or of a superset, reindexed by the caller) to start from.
+    same flights (or of a superset, reindexed by the caller) to start from. loss, f_scale [m]:
+    as in scipy.optimize.least_squares ("soft_l1" makes the fit robust to outlying samples;
+    the covariance is then that of the linearized problem at the solution).
     """
     flights = list(flights)
     if not flights:
@@ -272,7 +275,8 @@ def fit_flights(flights: Sequence[Throw], e_d0: float = 0.1, k0: float = 0.0,
     for i in range(F):
         sparsity[i * n_max * 2:(i + 1) * n_max * 2, 2 + 4 * i: 6 + 4 * i] = 1
     sol = least_squares(residuals, x0, jac_sparsity=sparsity if F > 1 else None,
-                        x_scale="jac", method="trf", xtol=1e-12, ftol=1e-12, gtol=1e-12)
+                        x_scale="jac", method="trf", loss=loss, f_scale=f_scale,
+                        xtol=1e-12, ftol=1e-12, gtol=1e-12)
     J = sol.jac.toarray() if hasattr(sol.jac, "toarray") else np.asarray(sol.jac)
     JtJ_inv = np.linalg.pinv(J.T @ J)
     n_obs, n_par = 2 * int(mask.sum()), x0.shape[0]

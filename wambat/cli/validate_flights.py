@@ -1,0 +1,104 @@
+"""`wambat validate-flights [DIR]`: fit and check the flight predictors on measured flights.
+
+The logic is in `wambat.flight_validation`; this module reads the files, prints the table and
+optionally plots the per-flight errors.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from wambat.errors import InputError
+from wambat.flight import PREDICTORS
+from wambat.flight_validation import DEFAULT_START, validate_class
+from wambat.flightdata import DEFAULT_FLIGHT_DIR, load_flight_classes
+from wambat.output import Progress
+
+
+def register(subparsers, common) -> None:
+    p = subparsers.add_parser(
+        "validate-flights", parents=[common],
+        help="fit e_d, e_m·ω per flight class of measured flights and report the "
+             "leave-one-out prediction errors of each predictor")
+    p.add_argument("directory", nargs="?", default=str(DEFAULT_FLIGHT_DIR), metavar="DIR",
+                   help="folder of *.hdf5 flight files (default: tests/data/real-ball-flights)")
+    p.add_argument("--start", type=float, default=DEFAULT_START,
+                   help="time after the first sample where predictions start [s] (0.1)")
+    p.add_argument("--limit", type=int, default=None,
+                   help="use only the first N flights of each file (fast checks)")
+    p.add_argument("--per-flight", action="store_true", help="also list every flight")
+    p.add_argument("--plot", metavar="PNG", default=None, help="plot the errors to this file")
+    p.set_defaults(func=run, formatter=_print_table)
+
+
+def run(args: argparse.Namespace) -> dict:
+    if args.limit is not None and args.limit < 2:
+        raise InputError(f"--limit = {args.limit} must be >= 2 (leave-one-out)")
+    classes = load_flight_classes(Path(args.directory), limit=args.limit)
+    total = sum(2 * len(c.flights) + 1 for c in classes)
+    bar = Progress("validate-flights (fits)", total, enabled=not args.quiet)
+    reports = [validate_class(c, t_start=args.start, progress=bar.update) for c in classes]
+    bar.close()
+    out = {
+        "directory": str(args.directory),
+        "t_start_s": args.start,
+        "predictors": list(PREDICTORS),
+        "error": "distance in the flight's vertical plane between the prediction from the "
+                 "state at t_start (own whole-flight fit) and the last pre-bounce sample, "
+                 "with leave-one-out class coefficients [m]",
+        "classes": [_class_row(r) for r in reports],
+    }
+    if args.per_flight:
+        out["flights"] = [{**vars(fp)} for r in reports for fp in r.per_flight]
+    if args.plot:
+        _plot(reports, Path(args.plot))
+        out["plot"] = str(args.plot)
+    return out
+
+
+def _class_row(r) -> dict:
+    return {
+        "class": r.name, "flights": r.flights,
+        "e_d": r.e_d, "e_m_omega": r.k, "sigma_e_d": r.sigma_e_d, "sigma_e_m_omega": r.sigma_k,
+        "e_d_eq105": r.e_d_linear, "e_m_omega_eq105": r.k_linear,
+        "median_error_m": r.median_error, "worst_error_m": r.worst_error,
+        "median_fit_rms_m": float(np.median([fp.fit_rms for fp in r.per_flight])),
+    }
+
+
+def _print_table(result: dict) -> None:
+    names = result["predictors"]
+    head = f"{'class':24s} {'n':>3s} {'e_d':>7s} {'e_m·ω':>7s}  " + "  ".join(
+        f"{n + ' med/max [mm]':>24s}" for n in names)
+    print(head)
+    for row in result["classes"]:
+        med, worst = row["median_error_m"], row["worst_error_m"]
+        cells = "  ".join(f"{1e3 * med[n]:11.1f} / {1e3 * worst[n]:8.1f}" for n in names)
+        print(f"{row['class']:24s} {row['flights']:3d} {row['e_d']:7.4f} {row['e_m_omega']:7.3f}  "
+              f"{cells}")
+    if "plot" in result:
+        print(f"plot: {result['plot']}")
+
+
+def _plot(reports, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(reports), figsize=(4 * len(reports), 4), sharey=True,
+                             squeeze=False)
+    for ax, r in zip(axes[0], reports, strict=True):
+        names = list(r.median_error)
+        data = [[1e3 * fp.errors[n] for fp in r.per_flight] for n in names]
+        ax.boxplot(data, tick_labels=names)
+        ax.set_yscale("log")
+        ax.set_title(f"{r.name} ({r.flights})", fontsize=9)
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0][0].set_ylabel("error at last pre-bounce sample [mm]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
