@@ -177,3 +177,43 @@ def test_theorem4_delta_equals_sigma():
     np.testing.assert_allclose(r.impulse, expected, rtol=1e-12)
     assert (r.sequence, r.final_mode, r.I_ns) == ("c-r", "slip", np.inf)
     assert r.v_after @ t == pytest.approx(v @ t, rel=1e-12)
+
+
+def test_paper_energy_forms_give_the_same_restitution_end():
+    """The printed quadratics (27), (29) with c_1 and (30) with c_2, built literally from
+    Phi_1 (19) and Phi_2 (20), have the solver's I_nr as their root beyond I_nc, and (28)
+    is the vertex of Phi_2 (compression ends where E' = 0), on 1e4 random impacts."""
+    W, n, v, mu, e = random_impacts(np.random.default_rng(7), 10_000)
+    r = solve_batch(W, n, v, mu, e)
+    t = _tangent(n)
+    nWn = np.einsum("ki,kij,kj->k", n, W, n)
+    nWt = np.einsum("ki,kij,kj->k", n, W, t)
+    p1 = nWn + r.rate_initial * nWt  # n^T W delta
+    p2 = nWn + r.rate_after * nWt  # n^T W sigma
+    vn = np.einsum("ki,ki->k", n, v)
+    Ins, Inc = r.I_ns, r.I_nc
+
+    def phi1(x):  # eq. (19)
+        return -vn * x - 0.5 * p1 * x**2
+
+    def phi2(x):  # eq. (20)
+        return -vn * x - p1 * Ins * x - 0.5 * p2 * (x - Ins) ** 2
+
+    def larger_root(A, B, C):  # A x^2 + B x + C = 0 with A < 0: the larger root, naively
+        # (the discriminant is ~0 and may round negative when e = 0: a double root at I_nc)
+        return (-B - np.sqrt(np.maximum(B * B - 4 * A * C, 0.0))) / (2 * A)
+
+    cr, scr, csr = r.sequence == 0, r.sequence == 1, r.sequence == 2
+    with np.errstate(invalid="ignore"):
+        root27 = larger_root(-0.5 * p1, -vn, (e**2 - 1) * phi1(Inc))  # eq. (27)
+        B = -(vn + (p1 - p2) * Ins)
+        c1 = (e**2 - 1) * phi2(Inc) + e**2 * (phi1(Ins) - phi2(Ins)) - 0.5 * p2 * Ins**2
+        c2 = (e**2 - 1) * phi1(Inc) + phi1(Ins) - phi2(Ins) - 0.5 * p2 * Ins**2
+        root29 = larger_root(-0.5 * p2, B, c1)  # eq. (29)
+        root30 = larger_root(-0.5 * p2, B, c2)  # eq. (30)
+    np.testing.assert_allclose(root27[cr], r.I_nr[cr], rtol=1e-7)
+    np.testing.assert_allclose(root29[scr], r.I_nr[scr], rtol=1e-7)
+    np.testing.assert_allclose(root30[csr], r.I_nr[csr], rtol=1e-7)
+    inc28 = -(vn[scr] + (p1 - p2)[scr] * Ins[scr]) / p2[scr]  # eq. (28)
+    np.testing.assert_allclose(inc28, Inc[scr], rtol=1e-9)
+    assert cr.sum() > 1000 and scr.sum() > 1000 and csr.sum() > 200
