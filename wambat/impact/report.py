@@ -28,6 +28,7 @@ V_OBJECT = (0.0, -3.0)  # incoming object velocity: falling at 3 m/s [m/s]
 OMEGA_OBJECT = 0.0  # [rad/s]
 CORNER_TILT = np.deg2rad(20.0)  # square: corner contact, diagonal 20 deg off the normal
 DUMBBELL_TILT = np.deg2rad(45.0)  # dumbbell: hit on one ball, rod 45 deg off the normal
+FLIGHT_TIME = 0.5  # [s] flight after which the position difference is quoted (gravity cancels)
 
 
 def fig3_rows() -> list[dict]:
@@ -119,6 +120,7 @@ def arm_effect_rows(arm=None, phi=PHI_66, omega=OMEGA_66, v_o=V_OBJECT,
             "speed_change_rel": float((np.linalg.norm(v1) - np.linalg.norm(v0))
                                       / np.linalg.norm(v0)),
             "velocity_change_rel": float(np.linalg.norm(v1 - v0) / np.linalg.norm(v0)),
+            "position_change_mm": float(1e3 * FLIGHT_TIME * np.linalg.norm(v1 - v0)),
             "direction_change_deg": float(np.degrees(np.arctan2(
                 v0[0] * v1[1] - v0[1] * v1[0], v0 @ v1))),
             "omega_change_rel": float((w1 - w0) / w0) if w0 != 0.0 else float("nan"),
@@ -148,15 +150,18 @@ def markdown() -> str:
             "dissipated_restitution", "energy_created")) + " |")
     lines += ["", "Section 2.6, Fig. 3(c) under Poisson:", ""]
     lines += [f"- {k} = {v:.6g}" for k, v in poisson_check().items()]
-    lines += ["", "| object | m [kg] | arm m_eff along n [kg] | v_o+ (57) | v_o+ (arm) "
-              "| |dv_o+|/|v_o+| | speed change | direction change [deg] | w_o+ (57) | w_o+ (arm) "
-              "| Delta theta_dot [rad/s] |", "|" + "---|" * 11]
+    lines += ["", "| object | m [kg] | arm m_eff along n [kg] | v_o+ (57) [m/s] "
+              "| v_o+ (arm) [m/s] | ‖Δv_o+‖/‖v_o+‖ | speed change | direction change [deg] "
+              f"| Δp after {FLIGHT_TIME} s [mm] | ω_o+ (57) | ω_o+ (arm) | Δθ̇ (56) [rad/s] |",
+              "|" + "---|" * 12]
     for r in arm_effect_rows():
         lines.append("| " + " | ".join((
             r["object"], _fmt(r["mass"], 4), _fmt(r["arm_effective_mass_n"], 4),
             _fmt(r["v_after_rigid"], 4), _fmt(r["v_after_arm"], 4),
             f"{100 * r['velocity_change_rel']:.2f} %", f"{100 * r['speed_change_rel']:.2f} %",
-            _fmt(r["direction_change_deg"], 3), _fmt(r["omega_after_rigid"], 4),
+            _fmt(r["direction_change_deg"], 3),
+            f"{r['position_change_mm']:.1f}",
+            _fmt(r["omega_after_rigid"], 4),
             _fmt(r["omega_after_arm"], 4), _fmt(r["joint_velocity_jump"], 3))) + " |")
     return "\n".join(lines)
 
