@@ -20,7 +20,14 @@ from wambat.impact.inertia import (
 from wambat.impact.solve import solve
 from wambat.impact.velocities import object_after, point_velocity
 
-__all__ = ["arm_effect_rows", "contact_offsets", "fig3_rows", "markdown", "poisson_check"]
+__all__ = [
+    "arm_effect_along_bat",
+    "arm_effect_rows",
+    "contact_offsets",
+    "fig3_rows",
+    "markdown",
+    "poisson_check",
+]
 
 PHI_66 = (-0.1563, 1.9659)  # batting pose of eq. (66) [rad]
 OMEGA_66 = (-0.5103, -1.3199)  # joint velocities of eq. (66) [rad/s]
@@ -131,6 +138,15 @@ def arm_effect_rows(arm=None, phi=PHI_66, omega=OMEGA_66, v_o=V_OBJECT,
     return rows
 
 
+def arm_effect_along_bat(arm=None, offsets=(0.0, 0.05, 0.105, 0.16, 0.21)) -> list[dict]:
+    """`arm_effect_rows` at several contact offsets a along the bat [m] (pose (66))."""
+    if arm is None:
+        from wambat.arm import load_arm
+
+        arm = load_arm()
+    return [{"a": a, "rows": arm_effect_rows(arm, a=a)} for a in offsets]
+
+
 def _fmt(x, digits=5):
     if isinstance(x, (list, tuple)):
         return "(" + ", ".join(_fmt(y, digits) for y in x) + ")"
@@ -163,6 +179,14 @@ def markdown() -> str:
             f"{r['position_change_mm']:.1f}",
             _fmt(r["omega_after_rigid"], 4),
             _fmt(r["omega_after_arm"], 4), _fmt(r["joint_velocity_jump"], 3))) + " |")
+    sweep = arm_effect_along_bat()
+    names = [r["object"] for r in sweep[0]["rows"]]
+    lines += ["", "| a [m] | arm m_eff along n [kg] | " + " | ".join(
+        f"‖Δv_o+‖/‖v_o+‖ {k}" for k in names) + " |", "|" + "---|" * (2 + len(names))]
+    for item in sweep:
+        rows = item["rows"]
+        lines.append(f"| {item['a']:.3f} | {rows[0]['arm_effective_mass_n']:.3f} | " + " | ".join(
+            f"{100 * r['velocity_change_rel']:.2f} %" for r in rows) + " |")
     return "\n".join(lines)
 
 
