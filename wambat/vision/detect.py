@@ -1,0 +1,318 @@
+"""Detection of the flying object in a camera frame: sub-pixel centroid and orientation.
+
+Section 8 of Jia, Gardner, Mu (IJRR 2019): the position is that of the object's centre;
+the dumbbell's orientation is the vector from its centre to the orange ball; the cork
+square's comes from its two tapes in a "T".
+
+Method, in a window of the frame (a tracking window, or the box found by a coarse
+full-frame search):
+1. brightness V = max(B, G, R); the backdrop level is the median V of the window's
+   border, the object level the median V inside the thresholded silhouette;
+2. the largest connected component above half-way between the two is the object;
+3. its centroid is the first moment of the coverage c = (V − backdrop)/(object − backdrop),
+   clipped to [0, 1], over the component dilated by a few pixels. The renderer gives
+   every face of an object the same V, so c is the anti-aliased area coverage and the
+   centroid is sub-pixel (it is also the mid-exposure centroid of a motion-blurred image);
+4. what is measured: the centroid of the silhouette is not exactly the image of the
+   centre (the perspective silhouette of a sphere is an ellipse-like outline, and the
+   distortion bends it). For the ball the offset is predicted from the camera model —
+   the projected outline of the sphere's tangent circle — and subtracted, so `center`
+   is the image of the ball's centre; `centroid` keeps the raw measurement. For the
+   dumbbell and square, symmetric about Π, the offset is second order and not corrected;
+5. orientation (in Π, counter-clockwise from world x): dumbbell — the centroid of
+   the orange weight max(R − B, 0) mapped to Π, minus the centre; square — the major
+   principal axis of the tapes' weight max(B − R, 0), its second moments carried to
+   the tapes' plane z = thickness/2 by the local Jacobian of the image → plane map,
+   its sign from the side of the T's centroid (the bar end).
+No detection is a result (`found=False` with a reason), never an exception.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from wambat.vision.render import Appearance
+
+__all__ = ["DetectorSettings", "Detection", "ball_silhouette_offset", "detect",
+           "detect_full_frame", "detect_in_window", "plane_centroid", "plane_covariance"]
+
+_NAN2 = (math.nan, math.nan)
+_DISK2 = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (5, 5))  # radius-2 disc
+_MIXED_WITH_BACKDROP = 0.7  # below this fraction of the object's brightness a pixel is part backdrop
+
+
+@dataclass(frozen=True)
+class DetectorSettings:
+    """Thresholds of the detector."""
+
+    min_contrast: float = 40.0   # object − backdrop brightness needed to see anything [DN]
+    min_area: float = 12.0       # [px] smallest silhouette
+    dilate_px: int = 3           # margin around the silhouette for the moments [px]
+    marker_min: float = 20.0     # smallest colour difference counted as marker [DN]
+    coarse_step: int = 4         # decimation of the full-frame search [px]
+    correct_ball_offset: bool = True
+
+
+@dataclass(frozen=True)
+class Detection:
+    """One frame's measurement; `found=False` carries the reason and NaN values."""
+
+    found: bool
+    reason: str
+    centroid: tuple[float, float] = _NAN2  # silhouette centroid (u, v) [px]
+    center: tuple[float, float] = _NAN2    # image of the object's centre (u, v) [px]
+    position: tuple[float, float] = _NAN2  # centre in Π (x, y) [m]
+    angle: float = math.nan                # θ_o [rad] in (−π, π]; NaN for the ball
+    area: float = 0.0                      # silhouette area (sum of coverage) [px²]
+    window: tuple[int, int, int, int] = (0, 0, 0, 0)  # (u0, v0, w, h) searched [px]
+
+
+def _missed(reason: str, window) -> Detection:
+    return Detection(found=False, reason=reason, window=tuple(int(x) for x in window))
+
+
+def ball_silhouette_offset(camera, radius: float, world: np.ndarray, n: int = 96) -> np.ndarray:
+    """Silhouette centroid minus the centre's image (..., 2) [px] of spheres centred at `world`.
+
+    The outline is the projection of the circle where the cone of rays from the camera
+    centre touches the sphere; its polygon centroid (shoelace) is compared with the
+    projection of the centre. world: (..., 2) on Π [m].
+    """
+    w = np.asarray(world, float)
+    S = np.concatenate([w, np.zeros(w.shape[:-1] + (1,))], axis=-1)   # (..., 3)
+    a = camera.origin - S
+    D = np.linalg.norm(a, axis=-1, keepdims=True)
+    axis = a / D
+    e1 = np.cross(axis, [0.0, 1.0, 0.0])                               # axis is never along y
+    e1 /= np.linalg.norm(e1, axis=-1, keepdims=True)
+    e2 = np.cross(axis, e1)
+    c_t = S + axis * (radius * radius / D)                              # tangent circle centre
+    r_t = radius * np.sqrt(1.0 - (radius / D) ** 2)
+    phi = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+    ring = (c_t[..., None, :] + r_t * (np.cos(phi)[:, None] * e1[..., None, :]
+                                       + np.sin(phi)[:, None] * e2[..., None, :]))
+    uv = camera.project(ring)                                            # (..., n, 2)
+    x, y = uv[..., 0], uv[..., 1]
+    xs, ys = np.roll(x, -1, axis=-1), np.roll(y, -1, axis=-1)
+    cross = x * ys - xs * y
+    area = cross.sum(axis=-1) / 2
+    cx = ((x + xs) * cross).sum(axis=-1) / (6 * area)
+    cy = ((y + ys) * cross).sum(axis=-1) / (6 * area)
+    return np.stack([cx, cy], axis=-1) - camera.project(w)
+
+
+def _plane_derivatives(camera, mu: np.ndarray, z: float, step: float):
+    """X(μ), J, H and ∇a/a of the image → plane-z map at μ from a 3 × 3 stencil of `step` px.
+
+    H: (2, 2, 2) with H[l, j, k] = ∂²X_l/∂u_j∂u_k; a = |det J| is the area element.
+    """
+    o = np.array([-1.0, 0.0, 1.0]) * step
+    grid = np.stack(np.meshgrid(o, o, indexing="ij"), axis=-1) + mu        # [i_u, i_v, 2]
+    X = camera._to_plane_raw(grid.reshape(-1, 2), z).reshape(3, 3, 2)
+    J = np.stack([(X[2, 1] - X[0, 1]), (X[1, 2] - X[1, 0])], axis=-1) / (2 * step)
+    h_uu = (X[2, 1] - 2 * X[1, 1] + X[0, 1]) / step**2
+    h_vv = (X[1, 2] - 2 * X[1, 1] + X[1, 0]) / step**2
+    h_uv = (X[2, 2] - X[2, 0] - X[0, 2] + X[0, 0]) / (4 * step**2)
+    H = np.stack([np.stack([h_uu, h_uv], -1), np.stack([h_uv, h_vv], -1)], -1)  # [l, j, k]
+    Ji = np.linalg.inv(J)
+    g = np.array([np.trace(Ji @ H[:, :, 0]), np.trace(Ji @ H[:, :, 1])])  # ∂_k det J / det J
+    return X[1, 1], J, H, g
+
+
+def plane_centroid(camera, mu: np.ndarray, cov: np.ndarray, z: float = 0.0,
+                   step: float = 4.0) -> np.ndarray:
+    """Centroid (2,) [m] on the plane z of a planar shape with image centroid mu [px], covariance cov [px²].
+
+    With X(u) the image → plane map, J its Jacobian, H its Hessian and a = |det J| the
+    area element, the area centroid on the plane is, to second order in the extent,
+        p̄ = X(μ) + J Σ ∇a/a + ½ Σ_jk H_jk Σ_jk,
+    which removes the bias of the lens's curvature (0.4 px for the dumbbell at the field's
+    edge, where X(μ) alone is off).
+    """
+    X0, J, H, g = _plane_derivatives(camera, np.asarray(mu, float), z, step)
+    return X0 + J @ (cov @ g) + 0.5 * np.einsum("ljk,jk->l", H, cov)
+
+
+def plane_covariance(camera, mu: np.ndarray, cov: np.ndarray, m3: np.ndarray, z: float = 0.0,
+                     step: float = 4.0) -> np.ndarray:
+    """Covariance (2, 2) [m²] on the plane z of a shape with image moments mu, cov, m3 [px, px², px³].
+
+    To third order: Σ_w = J Σ Jᵀ + ½ (A + Aᵀ) + J (Σ_k ∇a_k/a M3[:, :, k]) Jᵀ with
+    A = J T, T_il = Σ_jk H_ljk M3_ijk. The third-moment terms matter for the square's
+    "T", which is not centrally symmetric (up to 3° of axis error without them).
+    """
+    _, J, H, g = _plane_derivatives(camera, np.asarray(mu, float), z, step)
+    A = J @ np.einsum("ljk,ijk->il", H, m3)
+    return J @ cov @ J.T + 0.5 * (A + A.T) + J @ np.einsum("k,ijk->ij", g, m3) @ J.T
+
+
+def _value(img: np.ndarray) -> np.ndarray:
+    return img.max(axis=2).astype(np.float32)
+
+
+def detect_in_window(image: np.ndarray, camera, app: Appearance,
+                     window: tuple[int, int, int, int], origin: tuple[int, int] = (0, 0),
+                     settings: DetectorSettings = DetectorSettings()) -> Detection:
+    """Detect the object inside `window` = (u0, v0, w, h) [px, full-frame coordinates].
+
+    image: BGR uint8, the full frame or a part of it whose pixel [0, 0] is at `origin`.
+    """
+    H, W = image.shape[:2]
+    ou, ov = (int(x) for x in origin)
+    u0, v0, w, h = (int(x) for x in window)
+    u0, v0 = max(u0, ou), max(v0, ov)
+    w, h = min(w, ou + W - u0), min(h, ov + H - v0)
+    win = (u0, v0, w, h)
+    if w < 3 or h < 3:
+        return _missed("window lies outside the image", win)
+    roi = image[v0 - ov:v0 - ov + h, u0 - ou:u0 - ou + w]
+    V = _value(roi)
+    border = np.concatenate([V[0], V[-1], V[1:-1, 0], V[1:-1, -1]])
+    bg = float(np.median(border))
+    peak = float(V.max())
+    if peak - bg < settings.min_contrast:
+        return _missed(f"no object: contrast {peak - bg:.0f} < {settings.min_contrast:.0f} DN", win)
+    mask = (V > bg + 0.5 * (peak - bg)).astype(np.uint8)
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    k = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+    x, y, bw, bh, area = stats[k]
+    if area < settings.min_area:
+        return _missed(f"object too small: {area} px < {settings.min_area:.0f} px", win)
+    m = settings.dilate_px
+    if x < m or y < m or x + bw > w - m or y + bh > h - m:
+        edge = "image" if (w, h) == (camera.width, camera.height) else "window"
+        return _missed(f"object touches the {edge} border", win)
+    sl = np.s_[y - m:y + bh + m, x - m:x + bw + m]
+    comp = (labels[sl] == k).astype(np.uint8)
+    region = cv2.dilate(comp, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * m + 1,) * 2)) > 0
+    level = float(np.median(V[sl][comp > 0]))
+    c = np.clip((V[sl] - bg) / max(level - bg, 1.0), 0.0, 1.0) * region
+    off_u, off_v = u0 + x - m, v0 + y - m
+    mass, centroid, cov = _weighted_moments(c, (off_u, off_v))
+    if app.shape == "ball":
+        center = centroid
+        if settings.correct_ball_offset:
+            w0 = camera.image_to_world(centroid).world
+            center = centroid - ball_silhouette_offset(camera, app.ball_radius, w0)
+        pos = camera.image_to_world(center)
+        world = pos.world
+    else:
+        world = plane_centroid(camera, centroid, cov)
+        center = camera.project(world)
+        pos = camera.image_to_world(center)
+    if not bool(pos.valid):
+        return _missed("object centre maps outside the image", win)
+    angle = math.nan
+    if app.shape != "ball":
+        patch = roi[sl].astype(np.float64)
+        if app.shape == "dumbbell":
+            angle = _dumbbell_angle(camera, patch[..., 2] - patch[..., 0], region,
+                                    (off_u, off_v), world, settings)
+        else:
+            angle = _square_angle(camera, app, patch, comp > 0, (off_u, off_v), world, settings)
+        if math.isnan(angle):
+            return Detection(found=False, reason="orientation marker not found",
+                             centroid=tuple(centroid), center=tuple(center),
+                             position=tuple(world), area=mass, window=win)
+    return Detection(found=True, reason="ok", centroid=tuple(centroid), center=tuple(center),
+                     position=tuple(world), angle=angle, area=mass, window=win)
+
+
+def _weighted_moments(wgt: np.ndarray, offset, third: bool = False):
+    """Mass, centroid (+ offset) [px], covariance [px²] (and third moments (2, 2, 2) [px³])."""
+    s = float(wgt.sum())
+    if s <= 0.0:
+        return s, np.full(2, np.nan), np.full((2, 2), np.nan)
+    ys, xs = np.arange(wgt.shape[0], dtype=float), np.arange(wgt.shape[1], dtype=float)
+    mu = np.array([wgt.sum(axis=0) @ xs, wgt.sum(axis=1) @ ys]) / s
+    dx, dy = xs - mu[0], ys - mu[1]
+    wx = wgt * dx[None, :]
+    cov = np.array([[wx.sum(axis=0) @ dx, wx.sum(axis=1) @ dy],
+                    [0.0, wgt.sum(axis=1) @ (dy * dy)]]) / s
+    cov[1, 0] = cov[0, 1]
+    if not third:
+        return s, mu + np.asarray(offset, float), cov
+    m3 = np.empty((2, 2, 2))
+    d = (dx[None, :], dy[:, None])
+    for i in range(2):
+        for j in range(i, 2):
+            for k in range(j, 2):
+                val = float((wgt * d[i] * d[j] * d[k]).sum()) / s
+                for p in {(i, j, k), (i, k, j), (j, i, k), (j, k, i), (k, i, j), (k, j, i)}:
+                    m3[p] = val
+    return s, mu + np.asarray(offset, float), cov, m3
+
+
+def _dumbbell_angle(camera, diff, region, offset, centre_w, settings) -> float:
+    wgt = np.where(region & (diff > settings.marker_min), diff, 0.0)
+    s, mu, _ = _weighted_moments(wgt, offset)
+    if s <= 0.0:
+        return math.nan
+    marker = camera.image_to_world(mu).world
+    d = marker - centre_w
+    return math.atan2(d[1], d[0])
+
+
+def _square_angle(camera, app, patch, region, offset, centre_w, settings) -> float:
+    diff = patch[..., 0] - patch[..., 2]                      # B − R: tape > 0 > cork
+    V = patch.max(axis=2)
+    level = float(np.median(V[region]))
+    bright = region & (V > 0.9 * level)
+    cork_sel, tape_sel = bright & (diff < -settings.marker_min), bright & (diff > settings.marker_min)
+    if not tape_sel.any() or not cork_sel.any():
+        return math.nan
+    # linear unmixing of tape and cork along B − R: partial pixels at the tapes' edges
+    # count by their fraction; pixels mixed with the backdrop (dim) are left out
+    d_cork, d_tape = float(np.median(diff[cork_sel])), float(np.median(diff[tape_sel]))
+    frac = np.clip((diff - d_cork) / (d_tape - d_cork), 0.0, 1.0)
+    near = cv2.dilate((region & (frac > 0.5)).astype(np.uint8), _DISK2) > 0
+    wgt = np.where(near & (V > _MIXED_WITH_BACKDROP * level), frac, 0.0)
+    s, mu, cov, m3 = _weighted_moments(wgt, offset, third=True)
+    if s <= 0.0:
+        return math.nan
+    z = app.thickness / 2                                   # the tapes lie on the front face
+    evals, evecs = np.linalg.eigh(plane_covariance(camera, mu, cov, m3, z))
+    axis = evecs[:, 1]                                      # major axis: the T's stem (body x)
+    t_centroid = camera.image_to_world(mu, z=z).world
+    if np.dot(axis, t_centroid - centre_w) < 0:             # the bar end is body +x
+        axis = -axis
+    return math.atan2(axis[1], axis[0])
+
+
+def detect_full_frame(image: np.ndarray, camera, app: Appearance, origin: tuple[int, int] = (0, 0),
+                      settings: DetectorSettings = DetectorSettings()) -> Detection:
+    """Search all of `image` (pixel [0, 0] at `origin`): a decimated threshold finds the
+    object, then `detect_in_window` measures it."""
+    H, W = image.shape[:2]
+    s = settings.coarse_step
+    coarse = np.ascontiguousarray(image[::s, ::s, 2])      # red: high on every object
+    mean = float(cv2.mean(coarse)[0])
+    _, peak, _, _ = cv2.minMaxLoc(coarse)
+    if peak - mean < settings.min_contrast:
+        return _missed(f"no object: contrast {peak - mean:.0f} < {settings.min_contrast:.0f} DN",
+                       (*origin, W, H))
+    _, mask = cv2.threshold(coarse, mean + 0.5 * (peak - mean), 255, cv2.THRESH_BINARY)
+    n, _, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    k = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+    x, y, bw, bh, _ = stats[k]
+    pad = 2 * s + settings.dilate_px + 2
+    window = (origin[0] + x * s - pad, origin[1] + y * s - pad, bw * s + 2 * pad, bh * s + 2 * pad)
+    return detect_in_window(image, camera, app, window, origin, settings)
+
+
+def detect(image: np.ndarray, camera, app: Appearance, window=None, origin: tuple[int, int] = (0, 0),
+           settings: DetectorSettings = DetectorSettings()) -> Detection:
+    """Detect in `window` (u0, v0, w, h) [px], or in all of `image` when it is None.
+
+    `origin`: full-frame coordinates of image[0, 0] (a rendered window); default (0, 0).
+    """
+    if image.ndim != 3 or image.shape[2] != 3 or image.dtype != np.uint8:
+        return _missed(f"image must be BGR uint8 (h, w, 3), got {image.dtype} {image.shape}",
+                       (0, 0, 0, 0))
+    if window is None:
+        return detect_full_frame(image, camera, app, origin, settings)
+    return detect_in_window(image, camera, app, window, origin, settings)
