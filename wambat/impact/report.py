@@ -18,7 +18,7 @@ from wambat.impact.inertia import (
     joint_velocity_jump,
 )
 from wambat.impact.solve import solve
-from wambat.impact.velocities import object_after, point_velocity
+from wambat.impact.velocities import bat_after, kinetic_energy, object_after, point_velocity
 
 __all__ = [
     "arm_effect_along_bat",
@@ -62,7 +62,15 @@ def poisson_check() -> dict:
     n, t = f.n, np.array([f.n[1], -f.n[0]])
     delta, sigma = n - f.mu * t, n + p.rate_after * t
     first = 0.5 * n @ f.W @ (delta - sigma) * p.I_ns**2
+    vo, wo = object_after(f.v_o, f.omega_o, f.m_o, f.sigma_o, f.r_o, p.impulse)
+    vb, wb = bat_after(f.v_b, f.omega_b, f.m_b, f.sigma_b, f.r_b, p.impulse)
+    bodies_before = (kinetic_energy(f.m_o, f.sigma_o, f.v_o, f.omega_o)
+                     + kinetic_energy(f.m_b, f.sigma_b, f.v_b, f.omega_b))
+    bodies_after = (kinetic_energy(f.m_o, f.sigma_o, vo, wo)
+                    + kinetic_energy(f.m_b, f.sigma_b, vb, wb))
     return {"E_r": p.residual_energy,
+            "bodies_kinetic_before": float(bodies_before),
+            "bodies_kinetic_after": float(bodies_after),
             "formula_with_I_nc": first + 0.5 * (1 - f.e**2) * (n @ f.W @ sigma) * p.I_nc**2,
             "formula_as_printed_I_ns": first + 0.5 * (1 - f.e**2) * (n @ f.W @ sigma) * p.I_ns**2,
             "kinetic_before": p.kinetic_before, "kinetic_after": p.kinetic_after,
