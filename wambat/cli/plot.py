@@ -1,0 +1,61 @@
+"""`wambat plot NAME`: figures as PNG files (matplotlib, Agg backend).
+
+- `estimate`: the hybrid estimator on a synthetic flight, estimated vs true position, velocity
+  and spin with ±3σ bands (Fig. 5-style); prints the summary errors.
+- `coefficients`: online (augmented EKF) vs offline (Appendix G) e_d, e_m errors vs frames.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from wambat.config import OBJECT_NAMES
+from wambat.errors import InputError
+
+
+def _estimate(args: argparse.Namespace) -> dict:
+    from wambat.estimation.hybrid import HybridSettings
+    from wambat.estimation.report import estimate_run, plot_estimate
+
+    if args.frames < 10:
+        raise InputError(f"--frames = {args.frames} must be >= 10")
+    changes = {"process_noise": args.process_noise} if args.process_noise else {}
+    settings = HybridSettings.from_config(args.object, overrides=args.config, **changes)
+    run = estimate_run(args.object, seed=args.seed, n_frames=args.frames, settings=settings)
+    out = plot_estimate(run, args.out)
+    return {"figure": str(out), **run.summary}
+
+
+def _coefficients(args: argparse.Namespace) -> dict:
+    from wambat.estimation.coefficients import coefficient_study
+    from wambat.estimation.report import plot_coefficients
+
+    if args.flights < 1:
+        raise InputError(f"--flights = {args.flights} must be >= 1")
+    study = coefficient_study(n_flights=args.flights, seed=args.seed,
+                              progress_enabled=not args.quiet)
+    out = plot_coefficients(study, args.out)
+    return {"figure": str(out), "flights_per_object": args.flights, "seed": args.seed, **study}
+
+
+def register(subparsers, common) -> None:
+    parser = subparsers.add_parser("plot", parents=[common], help="draw a figure as PNG")
+    sub = parser.add_subparsers(dest="plot_name", metavar="NAME", required=True)
+
+    p = sub.add_parser("estimate", parents=[common],
+                       help="hybrid estimator vs truth on a synthetic flight (Fig. 5-style)")
+    p.add_argument("--object", choices=OBJECT_NAMES, default="dumbbell")
+    p.add_argument("--seed", type=int, default=42)
+    p.add_argument("--frames", type=int, default=99, help="frames of the flight (Fig. 5: 99)")
+    p.add_argument("--process-noise", type=float, default=0.0, metavar="Q",
+                   help="white acceleration noise density q [m²/s³] (default 0, the paper)")
+    p.add_argument("--out", type=Path, default=Path("estimate.png"))
+    p.set_defaults(func=_estimate)
+
+    p = sub.add_parser("coefficients", parents=[common],
+                       help="online vs offline e_d, e_m estimates vs number of frames")
+    p.add_argument("--flights", type=int, default=20, help="synthetic flights per object")
+    p.add_argument("--seed", type=int, default=42)
+    p.add_argument("--out", type=Path, default=Path("coefficients.png"))
+    p.set_defaults(func=_coefficients)
