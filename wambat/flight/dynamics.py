@@ -15,7 +15,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from wambat.errors import InputError
-from wambat.validate import finite_array
+from wambat.flight._inputs import check_times, flight_inputs
 
 __all__ = [
     "GRAVITY",
@@ -76,18 +76,13 @@ def simulate_reference(p0, v0, omega, e_d, e_m, t, g: float = GRAVITY,
     rtol / atol and evaluated by the integrator's dense output at t.
     Returns p (..., T, 2) [m] and v (..., T, 2) [m/s]; t = 0 gives the initial state exactly.
     """
-    p0 = finite_array("p0", p0, shape=(2,))
-    v0 = finite_array("v0", v0, shape=(2,))
-    t = finite_array("t", t)
+    fi = flight_inputs(p0, v0, omega, e_d, e_m)
+    t = check_times(t, ())
     if t.ndim != 1:
         raise InputError(f"t has shape {t.shape}, expected a 1-D array of times")
-    if np.any(t < 0.0):
-        raise InputError(f"t = {t} must be >= 0 (times from the start state)")
-    params = [finite_array(n, x) for n, x in (("omega", omega), ("e_d", e_d), ("e_m", e_m))]
-    batch = np.broadcast_shapes(p0.shape[:-1], v0.shape[:-1], *(x.shape for x in params))
-    p0 = np.broadcast_to(p0, batch + (2,)).reshape(-1, 2)
-    v0 = np.broadcast_to(v0, batch + (2,)).reshape(-1, 2)
-    omega_f, e_d_f, e_m_f = (np.broadcast_to(x, batch).reshape(-1) for x in params)
+    batch = fi.batch
+    p0, v0 = fi.p0.reshape(-1, 2), fi.v0.reshape(-1, 2)
+    omega_f, e_d_f, e_m_f = (x.reshape(-1) for x in (fi.omega, fi.e_d, fi.e_m))
     n = p0.shape[0]
     n_t = t.shape[0]
     p_out = np.empty((n, n_t, 2))
