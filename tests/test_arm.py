@@ -39,7 +39,7 @@ def dh_chain(q: np.ndarray) -> list[np.ndarray]:
 
     T = tr(0, 0, BASE_HEIGHT)
     out = [T]
-    for (a, alpha, d), theta in zip(DH, q):
+    for (a, alpha, d), theta in zip(DH, q, strict=True):
         T = T @ rz(theta) @ tr(0, 0, d) @ tr(a, 0, 0) @ rx(alpha)
         out.append(T)
     out.append(T @ tr(0, 0, TOOL_D))
@@ -65,7 +65,7 @@ def test_urdf_frames_equal_direct_dh_products_over_random_configurations(arm):
     worst = 0.0
     for q in rng.uniform(-math.pi, math.pi, (200, 4)):
         pin.framesForwardKinematics(model, data, q)
-        for fid, T in zip(ids, dh_chain(q)):
+        for fid, T in zip(ids, dh_chain(q), strict=True):
             worst = max(worst, float(np.abs(data.oMf[fid].homogeneous - T).max()))
     assert worst < 1e-12
 
@@ -126,7 +126,7 @@ def test_reduced_model_poses_equal_full_model_at_the_locked_angles(arm):
 
 
 def test_planar_frames_follow_the_closed_form_and_stay_in_one_plane(arm):
-    """Mount = l1 l̂1 + l2 l̂2; tip = mount + l_b (cos, sin)(φ1+φ2+φ_b); depth along the normal fixed."""
+    """Mount = l1 l̂1 + l2 l̂2; tip = mount + l_b (cos, sin)(φ1+φ2+φ_b); constant depth."""
     ref = arm.reference
     rng = np.random.default_rng(42)
     phi = rng.uniform(-3, 3, (100, 2))
@@ -231,3 +231,27 @@ def test_summary_lists_the_derived_model(arm):
     assert s["bodies"]["m1"] == pytest.approx(3.8749 + 1.8023)
     assert s["bodies"]["m2"] == pytest.approx(1.0651 + 0.3433)
     assert s["angle_map"]["signs"] == [1.0, 1.0]
+
+
+def test_wambat_info_json_prints_the_model_and_library_versions(capsys):
+    """`wambat info --json`: derived l1, the (66) mass matrix equal to crba, pin's version."""
+    import json
+
+    from wambat.cli import main
+
+    assert main(["info", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["arm"]["l1"] == pytest.approx(0.5518, abs=1e-3)
+    ref = out["reference_pose"]
+    assert ref["phi"] == [-0.1563, 1.9659]
+    assert np.allclose(ref["mass_matrix"], ref["mass_matrix_pinocchio_crba"], atol=1e-12)
+    assert out["libraries"]["pin"] == pin.__version__
+
+
+def test_wambat_info_with_a_missing_urdf_exits_2_naming_the_path(tmp_path, capsys):
+    from wambat.cli import main
+
+    override = tmp_path / "over.toml"
+    override.write_text('[arm]\nurdf = "/nowhere/wam.urdf"\n')
+    assert main(["info", "--config", str(override)]) == 2
+    assert "'/nowhere/wam.urdf': no such URDF file" in capsys.readouterr().err

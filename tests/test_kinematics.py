@@ -32,8 +32,8 @@ def samples(arm):
 def test_contact_point_equals_pinocchio_placement_over_1e4_configurations(arm, samples):
     """eq. (42) vs Pinocchio's bat_mount placement of the point at offset a: < 1e-9 m."""
     phi, a, side, _, _ = samples
-    err = np.linalg.norm(arm.contact_point(phi, a, side) - arm.reference.contact_point(phi, a, side),
-                         axis=-1)
+    closed, ref = arm.contact_point(phi, a, side), arm.reference.contact_point(phi, a, side)
+    err = np.linalg.norm(closed - ref, axis=-1)
     assert err.max() < 1e-9
 
 
@@ -67,7 +67,7 @@ def test_jacobian_equals_pinocchio_frame_jacobian_and_finite_differences(arm, sa
         for k in range(2):
             e = np.zeros(2)
             e[k] = h
-            fd = (arm.contact_point(phi + e, a, side, off) - arm.contact_point(phi - e, a, side, off))
+            fd = arm.contact_point(phi + e, a, side, off) - arm.contact_point(phi - e, a, side, off)
             assert np.abs(J[..., k] - fd / (2 * h)).max() < 1e-7
 
 

@@ -52,7 +52,7 @@ class Derived:
     notes: tuple[str, ...]       # facts worth reporting (ranges, locks outside limits)
 
     def to_planar(self, p: np.ndarray) -> np.ndarray:
-        """World points (..., 3) -> planar coordinates (..., 2) [m] (depth along the normal dropped)."""
+        """World points (..., 3) -> planar coordinates (..., 2) [m]; the depth is dropped."""
         d = np.asarray(p, dtype=float) - self.origin
         return np.stack([d @ self.x_axis, d @ self.y_axis], axis=-1)
 
@@ -82,7 +82,8 @@ def load_models(config: ArmConfig) -> tuple[pin.Model, pin.Model]:
     try:
         full = pin.buildModelFromUrdf(str(path))
     except (RuntimeError, ValueError) as err:
-        raise ConfigError(config.source, "urdf", f"= {str(path)!r} is not a valid URDF: {err}") from err
+        raise ConfigError(config.source, "urdf",
+                          f"= {str(path)!r} is not a valid URDF: {err}") from err
     full.gravity.linear = np.array([0.0, 0.0, -GRAVITY])  # URDF convention: z up
     names = [full.names[i] for i in range(1, full.njoints)]
     for name in (*PLANAR_JOINTS, *config.locked):
@@ -115,7 +116,8 @@ def _urdf_bat_box(config: ArmConfig) -> tuple[float, np.ndarray]:
     box = None if link is None else link.find("collision/geometry/box")
     if mass is None or box is None:
         raise ConfigError(config.source, "urdf",
-                          f"{config.urdf}: link {BAT_BOARD_LINK!r} needs an inertial mass and a box")
+                          f"{config.urdf}: link {BAT_BOARD_LINK!r} needs an inertial mass "
+                          "and a collision box")
     return float(mass.get("value")), np.array([float(x) for x in box.get("size").split()])
 
 
@@ -139,8 +141,9 @@ def derive(config: ArmConfig, full: pin.Model, reduced: pin.Model) -> Derived:
     locked = ", ".join(f"{k} = {v:g}" for k, v in config.locked.items())
     gap = float(np.linalg.norm(np.cross(axes[0], axes[1])))
     if gap > TOL:
-        raise ConfigError(config.source, "locked", f"{locked} leaves the axes of {PLANAR_JOINTS[0]} "
-                          f"and {PLANAR_JOINTS[1]} {math.asin(min(gap, 1.0)):.4g} rad from "
+        raise ConfigError(config.source, "locked", f"{locked} leaves the axes of "
+                          f"{PLANAR_JOINTS[0]} and {PLANAR_JOINTS[1]} "
+                          f"{math.asin(min(gap, 1.0)):.4g} rad from "
                           "parallel: the arm would not move in one plane")
     k = axes[0]
     up = -np.asarray(reduced.gravity.linear) / np.linalg.norm(reduced.gravity.linear) + 0.0
@@ -182,8 +185,8 @@ def derive(config: ArmConfig, full: pin.Model, reduced: pin.Model) -> Derived:
     # Which URDF face is the paper's front (a mirroring lock swaps them).
     dot = float(face_normal("front") @ n_front)
     if abs(abs(dot) - 1.0) > TOL:
-        raise ConfigError(config.source, "urdf", f"frame {BAT_FRAMES['front']} (z = outward normal) "
-                          "is not normal to the bat in the plane of motion")
+        raise ConfigError(config.source, "urdf", f"frame {BAT_FRAMES['front']} "
+                          "(z = outward normal) is not normal to the bat in the plane of motion")
     faces = {"front": "front", "back": "back"} if dot > 0 else {"front": "back", "back": "front"}
     face = {}
     for key, s in (("front", 1.0), ("back", -1.0)):
@@ -231,8 +234,8 @@ def derive(config: ArmConfig, full: pin.Model, reduced: pin.Model) -> Derived:
     qidx = tuple(full.joints[j].idx_q for j in fids)
     wam = []
     for i, qi in enumerate(qidx):
-        ends = sorted(signs[i] * np.array([full.lowerPositionLimit[qi], full.upperPositionLimit[qi]])
-                      + offsets[i])
+        urdf_range = np.array([full.lowerPositionLimit[qi], full.upperPositionLimit[qi]])
+        ends = sorted(signs[i] * urdf_range + offsets[i])
         wam.append((float(ends[0]), float(ends[1])))
     lo4, hi4 = full.lowerPositionLimit[qidx[1]], full.upperPositionLimit[qidx[1]]
     phi2 = np.array(config.joints[1].angle)
@@ -251,7 +254,7 @@ def derive(config: ArmConfig, full: pin.Model, reduced: pin.Model) -> Derived:
         if not full.lowerPositionLimit[qi] <= angle_ <= full.upperPositionLimit[qi]:
             notes.append(f"{name} locked at {angle_:g} rad, outside its URDF range "
                          f"[{full.lowerPositionLimit[qi]:g}, {full.upperPositionLimit[qi]:g}]")
-    for i, (lim, w) in enumerate(zip(config.joints, wam)):
+    for i, (lim, w) in enumerate(zip(config.joints, wam, strict=True)):
         if max(abs(lim.angle[0] - w[0]), abs(lim.angle[1] - w[1])) > 1e-3:
             notes.append(f"config Φ{i + 1} = [{lim.angle[0]:g}, {lim.angle[1]:g}] differs from "
                          f"{PLANAR_JOINTS[i]}'s URDF range as φ{i + 1} = [{w[0]:.4f}, {w[1]:.4f}]")
@@ -259,12 +262,13 @@ def derive(config: ArmConfig, full: pin.Model, reduced: pin.Model) -> Derived:
         notes.append(f"the URDF's {BAT_FRAMES['front']} is the paper's back side here "
                      "(mirrored forearm): frame_ids['front'] is bat_back")
     if phi_b * config.paper.phi_b < 0:
-        notes.append(f"φ_b = {phi_b:.4f} has the opposite sign of the paper's {config.paper.phi_b}: "
-                     "this locking mirrors the forearm and bat")
+        notes.append(f"φ_b = {phi_b:.4f} has the opposite sign of the paper's "
+                     f"{config.paper.phi_b}: this locking mirrors the forearm and bat")
     return Derived(
         planar=model, signs=_readonly(signs), offsets=_readonly(offsets), origin=_readonly(origin),
         x_axis=_readonly(x_axis), y_axis=_readonly(up), normal_axis=_readonly(k),
-        face_offset=face["front"], face_frames=MappingProxyType(face_frames), wam_ranges=(wam[0], wam[1]),
+        face_offset=face["front"], face_frames=MappingProxyType(face_frames),
+        wam_ranges=(wam[0], wam[1]),
         q_locked=_readonly(_q_locked(full, config)),
         planar_q_index=qidx, notes=tuple(notes))
 

@@ -19,10 +19,10 @@ __all__ = ["PinocchioArm"]
 
 def _batch(*arrays: np.ndarray, tails: tuple[int, ...]) -> tuple[tuple[int, ...], list[np.ndarray]]:
     """Broadcast arrays over their batch axes (trailing dims `tails`) and flatten the batch."""
-    shapes = [np.shape(a)[: np.ndim(a) - t] for a, t in zip(arrays, tails)]
+    shapes = [np.shape(a)[: np.ndim(a) - t] for a, t in zip(arrays, tails, strict=True)]
     batch = np.broadcast_shapes(*shapes)
     flat = []
-    for a, t in zip(arrays, tails):
+    for a, t in zip(arrays, tails, strict=True):
         a = np.asarray(a, dtype=float)
         tail = a.shape[a.ndim - t:] if t else ()
         flat.append(np.broadcast_to(a, batch + tail).reshape((-1,) + tail))

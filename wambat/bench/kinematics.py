@@ -23,7 +23,7 @@ from wambat.ik import solve
 from wambat.output import Progress
 
 NAME = "kinematics"
-HELP = "forward kinematics, Jacobian, mass matrix, inverse dynamics and IK: closed form vs Pinocchio"
+HELP = "arm FK, Jacobian, mass matrix, inverse dynamics and IK: closed form vs Pinocchio"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -65,7 +65,8 @@ def run(args: argparse.Namespace, progress_enabled: bool) -> dict:
         return data.oMf[fid].translation
 
     def pin_jac(qi):
-        return pin.computeFrameJacobian(model, data, qi, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        return pin.computeFrameJacobian(model, data, qi, fid,
+                                        pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
 
     cases = {
         "forward_kinematics": (
@@ -87,7 +88,8 @@ def run(args: argparse.Namespace, progress_enabled: bool) -> dict:
             lambda: K.inverse_dynamics(P, phi[0], omega[0], alpha[0]),
             lambda: K.inverse_dynamics(P, phi, omega, alpha),
             lambda: pin.rnea(model, data, q0, v0, a0),
-            lambda: [pin.rnea(model, data, qi, vi, ai) for qi, vi, ai in zip(q[:m], qd[:m], qdd[:m])]),
+            lambda: [pin.rnea(model, data, qi, vi, ai)
+                     for qi, vi, ai in zip(q[:m], qd[:m], qdd[:m], strict=True)]),
         "inverse_kinematics": (
             lambda: solve(P, c[0], ang[0], side=1, ranges=ranges),
             lambda: solve(P, c, ang, side=1, ranges=ranges),
