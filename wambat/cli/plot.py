@@ -3,6 +3,7 @@
 - `estimate`: the hybrid estimator on a synthetic flight, estimated vs true position, velocity
   and spin with ±3σ bands (Fig. 5-style); prints the summary errors.
 - `coefficients`: online (augmented EKF) vs offline (Appendix G) e_d, e_m errors vs frames.
+- `process-noise`: the table (no figure) of what the process-noise option changes.
 """
 
 from __future__ import annotations
@@ -39,6 +40,14 @@ def _coefficients(args: argparse.Namespace) -> dict:
     return {"figure": str(out), "flights_per_object": args.flights, "seed": args.seed, **study}
 
 
+def _process_noise(args: argparse.Namespace) -> dict:
+    from wambat.estimation.report import process_noise_study
+
+    if args.flights < 3:
+        raise InputError(f"--flights = {args.flights} must be >= 3")
+    return process_noise_study(n_flights=args.flights, seed=args.seed)
+
+
 def register(subparsers, common) -> None:
     parser = subparsers.add_parser("plot", parents=[common], help="draw a figure as PNG")
     sub = parser.add_subparsers(dest="plot_name", metavar="NAME", required=True)
@@ -59,3 +68,9 @@ def register(subparsers, common) -> None:
     p.add_argument("--seed", type=int, default=42)
     p.add_argument("--out", type=Path, default=Path("coefficients.png"))
     p.set_defaults(func=_coefficients)
+
+    p = sub.add_parser("process-noise", parents=[common],
+                       help="table (no figure): NEES and errors vs process noise q and e_d error")
+    p.add_argument("--flights", type=int, default=60)
+    p.add_argument("--seed", type=int, default=42)
+    p.set_defaults(func=_process_noise)

@@ -227,3 +227,54 @@ def plot_coefficients(study: dict, path: str | Path) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def process_noise_study(qs=(0.0, 0.01, 0.1, 1.0), e_d_scales=(1.0, 0.7, 1.3),
+                        n_flights: int = 60, frame: int = 47, seed: int = 42,
+                        online: bool = True) -> dict:
+    """What the process-noise option changes: for each filter e_d = scale × true e_d (model
+    mismatch when scale ≠ 1) and q [m²/s³], over `n_flights` flights (the three objects in
+    turn, constant spin): mean 4-D NEES of (p, v) at `frame` (4 when consistent), median and
+    95th percentile of |v error| there [cm/s], median |position error| 0.1 s later [mm] and the
+    mean 2-D NEES of that prediction (2 when consistent), and the resets (lost tracks).
+    online: add, per scale, a row with q = 0 and e_d, e_m estimated online (augmented EKF,
+    prior e_d = scale × true ± 0.05, e_m = true ± 0.005), marked "online": true."""
+    from wambat.estimation.coefficients import TABLE2
+    from wambat.estimation.ekf import EKFSettings
+
+    names = list(TABLE2)
+    horizon = 14  # frames ≈ 0.1 s at 142 fps
+    rows = []
+    for scale in e_d_scales:
+        for q in list(qs) + (["online"] if online else []):
+            rng = np.random.default_rng(seed)
+            nees, verr, perr, pnees, resets = [], [], [], [], 0
+            for i in range(n_flights):
+                name = names[i % 3]
+                e_d, e_m = TABLE2[name]
+                fl = synthetic_flight(rng, e_d, e_m, shape=name, n_frames=frame + horizon,
+                                      spin_decay=None)
+                aug = q == "online"
+                ekf = EKFSettings(e_d=scale * e_d, e_m=e_m, process_noise=0.0 if aug else q,
+                                  estimate_coefficients=aug,
+                                  coefficient_prior=(scale * e_d, 0.05, e_m, 0.005))
+                est = HybridEstimator(HybridSettings(ekf=ekf, track_spin=name != "pingpong"))
+                for k in range(frame):
+                    e = est.update(fl.t[k], fl.z[k], fl.angle[k])
+                resets += e.counters.resets
+                if not e.initialized:
+                    continue
+                d = np.concatenate([e.position - fl.p[frame - 1], e.velocity - fl.v[frame - 1]])
+                nees.append(d @ np.linalg.solve(e.covariance, d))
+                verr.append(np.linalg.norm(d[2:]))
+                pr = est.predict(fl.t[frame - 1 + horizon])
+                dp = pr.position - fl.p[frame - 1 + horizon]
+                perr.append(np.linalg.norm(dp))
+                pnees.append(dp @ np.linalg.solve(pr.covariance[:2, :2], dp))
+            rows.append({"e_d_scale": scale, "q": 0.0 if q == "online" else q,
+                         "online": q == "online", "nees_pv": float(np.mean(nees)),
+                         "v_error_cm_s_median": float(np.median(verr) * 100),
+                         "v_error_cm_s_p95": float(np.percentile(verr, 95) * 100),
+                         "prediction_0p1s_error_mm_median": float(np.median(perr) * 1e3),
+                         "prediction_nees_p": float(np.mean(pnees)), "resets": int(resets)})
+    return {"frame": frame, "flights": n_flights, "rows": rows}
