@@ -1,0 +1,134 @@
+"""Rendered frames → detection: sub-pixel centroids, orientation from the markers, tracking.
+
+Frames are rendered in small windows around the object (full frames only for the
+tracker). Truth is the projection of the object's true centre (mid-exposure) and θ_o.
+Motion: 6 m/s with a 1 ms exposure (3 px of blur at the centre), spinning at 15 rad/s.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from wambat.vision.camera import Camera
+from wambat.vision.detect import ball_silhouette_offset, detect
+from wambat.vision.render import Pose, appearance, object_window, render_frame
+from wambat.vision.tracker import TrackMode, TrackState, track
+
+POSITIONS = [(1.5, 0.0), (3.3, 0.7), (-0.4, -0.7), (0.4, 0.5)]  # centre, corners of the field
+
+
+@pytest.fixture(scope="module")
+def cam():
+    return Camera.from_config()
+
+
+def _detect(cam, app, pose, rng, exposure=0.0, **kw):
+    frame = render_frame(cam, app, pose, window=object_window(cam, app, pose, exposure, margin=10),
+                         exposure=exposure, rng=rng, **kw)
+    return detect(frame.image, cam, app, origin=frame.origin)
+
+
+def _angle_error(a, b):
+    return abs((a - b + math.pi) % (2 * math.pi) - math.pi)
+
+
+def test_ball_at_rest_below_0_3_px(cam):
+    """Static ping pong ball over the field: centre error < 0.3 px (measured ≈ 0.02 px)."""
+    rng = np.random.default_rng(42)
+    app = appearance("pingpong")
+    errs = []
+    for pos in POSITIONS:
+        for _ in range(3):
+            p = np.array(pos) + rng.uniform(-0.01, 0.01, 2)
+            d = _detect(cam, app, Pose(tuple(p)), rng)
+            assert d.found, d.reason
+            errs.append(np.linalg.norm(np.array(d.center) - cam.project(p)))
+    assert max(errs) < 0.3
+    assert max(errs) < 0.05  # what it actually reaches
+
+
+def test_ball_in_motion_below_1_px(cam):
+    """6 m/s, 1 ms exposure: the blurred centroid is the mid-exposure centre to < 1 px."""
+    rng = np.random.default_rng(42)
+    app = appearance("pingpong")
+    for pos in POSITIONS:
+        heading = rng.uniform(0, 2 * math.pi)
+        vel = 6.0 * np.array([math.cos(heading), math.sin(heading)])
+        d = _detect(cam, app, Pose(pos, velocity=tuple(vel)), rng, exposure=1e-3)
+        assert d.found, d.reason
+        assert np.linalg.norm(np.array(d.center) - cam.project(np.array(pos))) < 1.0
+
+
+def test_ball_silhouette_offset_matches_dense_rendering(cam):
+    """The predicted silhouette-centroid offset equals a noise-free 8×8-supersampled render's."""
+    rng = np.random.default_rng(42)
+    app = appearance("pingpong")
+    p = np.array([3.3, 0.7])
+    pose = Pose(tuple(p))
+    frame = render_frame(cam, app, pose, window=object_window(cam, app, pose, margin=6),
+                         noise_sigma=0.0, supersample=8, rng=rng)
+    img = frame.image.max(axis=2).astype(float) - 38.0           # backdrop V = max(BGR)
+    img = np.clip(img / (235.0 - 38.0), 0, 1)
+    img[img < 0.01] = 0.0
+    v, u = np.mgrid[0:img.shape[0], 0:img.shape[1]]
+    centroid = np.array([(img * u).sum(), (img * v).sum()]) / img.sum() + frame.origin
+    measured = centroid - cam.project(p)
+    predicted = ball_silhouette_offset(cam, app.ball_radius, p)
+    assert np.linalg.norm(measured - predicted) < 0.01
+
+
+@pytest.mark.parametrize("name", ["dumbbell", "square"])
+def test_orientation_below_2_degrees(cam, name):
+    """Angle sweep at the centre and the corners, at rest and in motion: error < 2°; centre < 0.3 px."""
+    rng = np.random.default_rng(42)
+    app = appearance(name)
+    worst, worst_px = 0.0, 0.0
+    for k, pos in enumerate([(1.5, 0.0), (3.3, 0.7), (-0.4, -0.7)]):
+        for ang in np.linspace(-math.pi, math.pi, 6, endpoint=False) + 0.3 * k:
+            moving = rng.random() < 0.5
+            pose = Pose(pos, ang, velocity=(-6.0, 1.0) if moving else (0.0, 0.0),
+                        angular_velocity=15.0 if moving else 0.0)
+            d = _detect(cam, app, pose, rng, exposure=1e-3 if moving else 0.0, supersample=3)
+            assert d.found, d.reason
+            worst = max(worst, _angle_error(d.angle, ang))
+            worst_px = max(worst_px, np.linalg.norm(np.array(d.center) - cam.project(np.array(pos))))
+    assert math.degrees(worst) < 2.0
+    assert worst_px < 0.3
+
+
+def test_no_object_is_a_result_not_an_exception(cam):
+    """Empty frames, wrong images and objects cut by the window edge give found=False + reason."""
+    rng = np.random.default_rng(42)
+    app = appearance("pingpong")
+    empty = render_frame(cam, app, Pose((50.0, 50.0)), window=(0, 0, 200, 100), rng=rng)
+    d = detect(empty.image, cam, app)
+    assert not d.found and d.reason.startswith("no object")
+    assert math.isnan(d.center[0])
+    bad = detect(np.zeros((10, 10), np.float32), cam, app)
+    assert not bad.found and "BGR uint8" in bad.reason
+    p = np.array([1.5, 0.0])
+    frame = render_frame(cam, app, Pose(tuple(p)), window=(900, 450, 250, 200), rng=rng)
+    uv = cam.project(p)
+    cut = detect(frame.image, cam, app, window=(int(uv[0]) - 2, 450, 40, 200), origin=frame.origin)
+    assert not cut.found and "border" in cut.reason
+
+
+def test_tracking_window_then_loss_then_full_frame_recovery(cam):
+    """Frame 1 full search; frame 2 in the window; frame 3 empty (miss); frame 4 far away: full search finds it."""
+    rng = np.random.default_rng(42)
+    app = appearance("pingpong")
+    def frame(p):
+        return render_frame(cam, app, Pose(p), rng=rng).image
+    state = TrackState()
+    s1 = track(frame((2.0, 0.2)), state, cam, app)
+    assert s1.detection.found and s1.mode == TrackMode.FULL
+    s2 = track(frame((1.97, 0.2)), s1.state, cam, app)
+    assert s2.detection.found and s2.mode == TrackMode.WINDOW
+    assert s2.window[2] < 70
+    s3 = track(frame((50.0, 0.0)), s2.state, cam, app)
+    assert not s3.detection.found and s3.state.misses == 1
+    p4 = np.array([0.5, -0.4])
+    s4 = track(frame(tuple(p4)), s3.state, cam, app)
+    assert s4.detection.found and s4.mode == TrackMode.FULL and s4.state.misses == 0
+    assert np.linalg.norm(np.array(s4.detection.center) - cam.project(p4)) < 0.3
