@@ -396,3 +396,22 @@ def test_predict_before_initialisation_raises(flight):
         est.predict(0.1)
     with pytest.raises(RuntimeError, match="not initialized"):
         FlightEKF().predict(0.1)
+
+
+def test_plot_estimate_command(tmp_path, capsys):
+    """`wambat plot estimate --json` writes a PNG and prints the summary: converged at frame
+    19, final position error below 3 mm and velocity error below 2 cm/s, no refused input."""
+    import json
+
+    from wambat.cli import main
+
+    out = tmp_path / "estimate.png"
+    assert main(["plot", "estimate", "--object", "dumbbell", "--seed", "1", "--out", str(out),
+                 "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert summary["converged_at_frame"] == 19
+    assert summary["position_error_mm"]["final"] < 3.0
+    assert summary["velocity_error_cm_s"]["final"] < 2.0
+    assert summary["counters"]["gated"] == 0 and summary["spin_counters"]["accepted"] == 99
+    assert main(["plot", "estimate", "--frames", "3", "--out", str(out)]) == 2

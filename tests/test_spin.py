@@ -56,7 +56,7 @@ def test_tracker_equals_batch_fit_and_survives_a_gap():
     keep[40:86] = False  # 46 frames ≈ 0.32 s at ≈ 10.5 rad/s: the object turns > π unseen
     assert theta[86] - theta[39] > math.pi
     tracker = SpinTracker(angle_sigma=1.5 * DEG)
-    for ti, mi in zip(t[keep], meas[keep]):
+    for ti, mi in zip(t[keep], meas[keep], strict=False):
         assert tracker.add(ti, mi)
     batch = fit_spin(t[keep], theta[keep] + wrap(meas[keep] - theta[keep]), sigma=1.5 * DEG,
                      period=None)
@@ -108,7 +108,7 @@ def test_tracker_gates_an_outlier_and_refuses_nan():
     rng = np.random.default_rng(42)
     t, _, _, meas = fig5_pattern(rng, 142.0, n_frames=40)
     clean, dirty = SpinTracker(), SpinTracker()
-    for k, (ti, mi) in enumerate(zip(t, meas)):
+    for k, (ti, mi) in enumerate(zip(t, meas, strict=False)):
         clean.add(ti, mi)
         if k == 20:
             assert not dirty.add(ti, mi + 40 * DEG)

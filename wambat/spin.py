@@ -81,7 +81,7 @@ class SpinFit:
     residual_rms: float          # [rad]
 
     def at(self, t: float) -> tuple[float, float, float, float]:
-        """(θ_o, ω_o, σ_θ, σ_ω) at one time t [s]: `predict` for a scalar, in plain floats (fast)."""
+        """(θ_o, ω_o, σ_θ, σ_ω) at one time t [s]: `predict` for a scalar, as floats (fast)."""
         tau = float(t) - self.t_ref
         c, C = self.coefficients, self.covariance
         theta = c[0] + tau * (c[1] + tau * c[2])
@@ -142,7 +142,8 @@ def fit_spin(t, theta, sigma: float | None = None, period: float | None = FULL_T
     if t.ndim != 1 or theta.shape != t.shape:
         raise InputError(f"t and theta have shapes {t.shape}, {theta.shape}; expected equal (n,)")
     if t.size < MIN_FRAMES:
-        raise InputError(f"n = {t.size} angles given; the quadratic fit needs at least {MIN_FRAMES}")
+        raise InputError(f"n = {t.size} angles given; the quadratic fit needs at least "
+                         f"{MIN_FRAMES}")
     if np.any(np.diff(t) <= 0.0):
         raise InputError("t must be strictly increasing")
     if sigma is not None:

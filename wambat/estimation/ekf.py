@@ -138,7 +138,8 @@ class FilterStep:
     counters: FilterCounters
 
 
-def initial_state(t: np.ndarray, z: np.ndarray, g: float = GRAVITY) -> tuple[np.ndarray, np.ndarray]:
+def initial_state(t: np.ndarray, z: np.ndarray,
+                  g: float = GRAVITY) -> tuple[np.ndarray, np.ndarray]:
     """Least-squares (p₁, v₁) at t[0] from positions z (n, 2) at times t (n,), gravity known.
 
     Fits p(t) = p₁ + v₁ τ - ½ g τ² ŷ, τ = t - t[0]. Returns x₀ (4,) and the residuals (n, 2).

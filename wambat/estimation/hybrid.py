@@ -149,7 +149,10 @@ class HybridEstimator:
             c.gated = self.spin.n_rejected
 
     def update(self, t: float, measurement=None, angle=None) -> Estimate:
-        """Process the frame taken at t [s]: measured position (2,) [m] or None, angle [rad] or None."""
+        """Process the frame taken at t [s].
+
+        measurement: position (2,) [m] or None; angle: rotation angle [rad] or None.
+        """
         t = float(t)
         if self._t_prev is None or t > self._t_prev:
             self._add_angle(t, angle)
@@ -209,7 +212,7 @@ class HybridEstimator:
         x, P = self.ekf.x, self.ekf.P
         n = max(1, math.ceil((t_star - t0) / s.max_step - 1e-9))
         edges = np.linspace(t0, max(t_star, t0), n + 1)
-        for a, b in zip(edges[:-1], edges[1:]):
+        for a, b in zip(edges[:-1], edges[1:], strict=False):
             x, P = propagate(x, P, b - a, self._omega_at(0.5 * (a + b)), e_d, e_m,
                              s.process_noise, s.g, s.max_step)
         theta, omega, theta_sig, omega_sig = self._spin_at(t_star)

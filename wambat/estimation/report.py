@@ -60,6 +60,8 @@ def estimate_run(object_name: str = "dumbbell", seed: int = 42, n_frames: int = 
     after = slice(conv if conv is not None else n_frames, n_frames)
     perr = np.linalg.norm(pos - fl.p, axis=1)
     verr = np.linalg.norm(vel - fl.v, axis=1)
+    perr_rms = float(np.sqrt(np.mean(perr[after] ** 2)))
+    verr_rms = float(np.sqrt(np.mean(verr[after] ** 2)))
     last = estimates[-1]
     summary = {
         "object": object_name, "seed": seed, "frames": n_frames, "fps": 142.0,
@@ -67,9 +69,9 @@ def estimate_run(object_name: str = "dumbbell", seed: int = 42, n_frames: int = 
         "converged_at_frame": None if conv is None else conv + 1,
         "converged_at_time_s": None if conv is None else float(fl.t[conv]),
         "position_error_mm": {"final": float(perr[-1] * 1e3),
-                              "rms_after_convergence": float(np.sqrt(np.mean(perr[after] ** 2)) * 1e3)},
+                              "rms_after_convergence": perr_rms * 1e3},
         "velocity_error_cm_s": {"final": float(verr[-1] * 1e2),
-                                "rms_after_convergence": float(np.sqrt(np.mean(verr[after] ** 2)) * 1e2)},
+                                "rms_after_convergence": verr_rms * 1e2},
         "final_sigma": {"position_mm": (last.position_sigma * 1e3).tolist(),
                         "velocity_cm_s": (last.velocity_sigma * 1e2).tolist()},
         "counters": last.counters, "spin_counters": last.spin_counters,
@@ -140,7 +142,8 @@ def plot_estimate(run: EstimateRun, path: str | Path) -> Path:
     ax = axes[1, 1]
     _band(ax, t, (vel[:, 0] - fl.v[:, 0]) * 1e2, vsig[:, 0] * 1e2, "tab:blue", "v_x error")
     _band(ax, t, (vel[:, 1] - fl.v[:, 1]) * 1e2, vsig[:, 1] * 1e2, "tab:orange", "v_y error")
-    ax.set(xlabel="t [s]", ylabel="[cm/s]", title="(d) velocity error with ±3σ bands", ylim=(-10, 10))
+    ax.set(xlabel="t [s]", ylabel="[cm/s]", title="(d) velocity error with ±3σ bands",
+           ylim=(-10, 10))
     ax.legend(fontsize=8)
 
     ax, ax2 = axes[2, 0], axes[2, 1]
@@ -152,7 +155,7 @@ def plot_estimate(run: EstimateRun, path: str | Path) -> Path:
         meas = unwrap_angles(fl.angle)
         ax.plot(0.5 * (t[1:] + t[:-1]), np.diff(meas) / np.diff(t), color="0.7", lw=0.8,
                 label="difference quotients of measured θ")
-        for n, c in zip(FIG5_FRAMES, ("tab:green", "tab:purple")):
+        for n, c in zip(FIG5_FRAMES, ("tab:green", "tab:purple"), strict=False):
             fit = fit_spin(t[:n], fl.angle[:n])
             w = fit.predict(t).omega
             ax.plot(t[:n], w[:n], color=c, lw=1.5, label=f"d/dt of quadratic fit, frames 1-{n}")
