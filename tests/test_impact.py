@@ -247,3 +247,12 @@ def test_point_velocity_is_rigid_motion():
     r = np.array([0.3, -0.2])
     u = point_velocity(np.array([1.0, 2.0]), 4.0, r)
     np.testing.assert_allclose(u, [1.0 + 4.0 * 0.2, 2.0 + 4.0 * 0.3])
+
+
+def test_docs_fig3_table_is_current():
+    """docs/impact.md holds the Fig. 3 table exactly as wambat.impact.report computes it."""
+    from wambat.impact.report import fig3_markdown
+    from wambat.paths import REPO_ROOT
+
+    doc = (REPO_ROOT / "docs" / "impact.md").read_text(encoding="utf-8")
+    assert fig3_markdown() in doc

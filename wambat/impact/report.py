@@ -24,6 +24,7 @@ __all__ = [
     "arm_effect_along_bat",
     "arm_effect_rows",
     "contact_offsets",
+    "fig3_markdown",
     "fig3_rows",
     "markdown",
     "poisson_check",
@@ -163,8 +164,8 @@ def _fmt(x, digits=5):
     return f"{x:.{digits}g}"
 
 
-def markdown() -> str:
-    """The tables of docs/impact.md as Markdown."""
+def fig3_markdown() -> str:
+    """The Fig. 3 table of docs/impact.md as Markdown."""
     lines = ["| inst. | mu | hyp. | sequence | final | I_nc | I_ns | I_nr | I_r | T- | T+ "
              "| D_fric | D_rest | created |", "|" + "---|" * 14]
     for r in fig3_rows():
@@ -172,6 +173,12 @@ def markdown() -> str:
             "instance", "mu", "hypothesis", "sequence", "final_mode", "I_nc", "I_ns", "I_nr",
             "impulse", "kinetic_before", "kinetic_after", "dissipated_friction",
             "dissipated_restitution", "energy_created")) + " |")
+    return "\n".join(lines)
+
+
+def markdown() -> str:
+    """The tables of docs/impact.md as Markdown."""
+    lines = [fig3_markdown()]
     lines += ["", "Section 2.6, Fig. 3(c) under Poisson:", ""]
     lines += [f"- {k} = {v:.6g}" for k, v in poisson_check().items()]
     lines += ["", "| object | m [kg] | arm m_eff along n [kg] | v_o+ (57) [m/s] "
