@@ -255,3 +255,23 @@ def test_wambat_info_with_a_missing_urdf_exits_2_naming_the_path(tmp_path, capsy
     override.write_text('[arm]\nurdf = "/nowhere/wam.urdf"\n')
     assert main(["info", "--config", str(override)]) == 2
     assert "'/nowhere/wam.urdf': no such URDF file" in capsys.readouterr().err
+
+
+def test_urdf_inertias_are_physically_consistent(arm):
+    """Every body inertia about its COM is positive definite and obeys the triangle inequality."""
+    full = arm.full_model
+    for j in range(1, full.njoints):
+        eig = np.linalg.eigvalsh(full.inertias[j].inertia)
+        assert eig.min() > 0
+        assert eig[0] + eig[1] >= eig[2]
+
+
+def test_geometry_models_hold_primitives_on_the_reduced_joints(arm):
+    """Visuals and collisions are boxes, cylinders and spheres; the board sits on J2's joint."""
+    visual, collision = arm.geometry_models()
+    kinds = {type(g.geometry).__name__ for g in [*visual.geometryObjects,
+                                                  *collision.geometryObjects]}
+    assert kinds <= {"Box", "Cylinder", "Sphere"}
+    board = visual.geometryObjects[visual.getGeometryId("bat_board_0")]
+    assert arm.model.names[board.parentJoint] == "wam_j4"
+    assert visual.ngeoms == 8 and collision.ngeoms == 7

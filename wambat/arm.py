@@ -18,7 +18,8 @@ line, so l2 and φ_b are the paper's for both faces); `face_offset` = h/2 is pas
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 import pinocchio as pin
@@ -50,7 +51,7 @@ def load_arm(config: ArmConfig | None = None) -> Arm:
     return Arm(config, full, reduced, derive(config, full, reduced))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False, eq=False)
 class Arm:
     """The planar arm of Fig. 6 made of the WAM; all methods vectorized over batch axes.
 
@@ -59,9 +60,13 @@ class Arm:
     """
 
     config: ArmConfig
-    full_model: pin.Model
-    model: pin.Model          # reduced: the joints (wam_j2, wam_j4) = (J1, J2)
-    derived: Derived
+    full_model: pin.Model = field(compare=False)
+    model: pin.Model = field(compare=False)  # reduced: the joints (wam_j2, wam_j4) = (J1, J2)
+    derived: Derived = field(compare=False)
+
+    def __repr__(self) -> str:
+        return (f"Arm(urdf={str(self.config.urdf)!r}, configuration={self.config.configuration!r}, "
+                f"l1={self.l1:.6f}, l2={self.l2:.6f}, phi_b={self.phi_b:.6f}, l_b={self.l_b:.6f})")
 
     # ------------------------------------------------------------------ figures
     @property
@@ -114,12 +119,22 @@ class Arm:
         """URDF frame names of the bat's mount, tip, and the paper's front and back faces."""
         return {"mount": BAT_FRAMES["mount"], "tip": BAT_FRAMES["tip"], **self.derived.face_frames}
 
-    @property
+    @cached_property
     def reference(self):
-        """The same quantities computed with Pinocchio (loops over the batch)."""
+        """The same quantities computed with Pinocchio (`wambat.arm_reference.PinocchioArm`)."""
         from wambat.arm_reference import PinocchioArm
 
         return PinocchioArm(self)
+
+    def geometry_models(self) -> tuple[pin.GeometryModel, pin.GeometryModel]:
+        """(visual, collision) geometry of the URDF's primitives, attached to `model`'s joints."""
+        path = str(self.config.urdf)
+        geoms = [pin.buildGeomFromUrdf(self.full_model, path, kind)
+                 for kind in (pin.GeometryType.VISUAL, pin.GeometryType.COLLISION)]
+        locked = sorted(self.full_model.getJointId(n) for n in self.config.locked)
+        _, reduced_geoms = pin.buildReducedModel(self.full_model, geoms, locked,
+                                                 np.array(self.derived.q_locked))
+        return reduced_geoms[0], reduced_geoms[1]
 
     # ------------------------------------------------------------------ angles
     def planar_from_wam(self, q: np.ndarray) -> np.ndarray:

@@ -3,7 +3,7 @@
 Per call, for one state and for a batch of states: forward kinematics (the contact point
 of eq. 42; Pinocchio: framesForwardKinematics + the bat frame placement), the contact
 Jacobian (Pinocchio: computeFrameJacobian, LOCAL_WORLD_ALIGNED), the mass matrix
-(Pinocchio: crba), inverse dynamics (Pinocchio: rnea) and the closed-form inverse
+(Pinocchio: crba), inverse and forward dynamics (Pinocchio: rnea, aba) and the closed-form inverse
 kinematics (45)-(49), which has no Pinocchio counterpart. Pinocchio batches are Python
 loops over its per-state calls on the reduced 2-DOF model.
 """
@@ -23,7 +23,7 @@ from wambat.ik import solve
 from wambat.output import Progress
 
 NAME = "kinematics"
-HELP = "arm FK, Jacobian, mass matrix, inverse dynamics and IK: closed form vs Pinocchio"
+HELP = "arm FK, Jacobian, mass matrix, dynamics and IK: closed form vs Pinocchio"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -59,6 +59,8 @@ def run(args: argparse.Namespace, progress_enabled: bool) -> dict:
     fid = arm.frame_ids["mount"]
     ranges = (arm.limits[0].angle, arm.limits[1].angle)
     q0, v0, a0 = q[0], qd[0], qdd[0]
+    tau = K.inverse_dynamics(P, phi, omega, alpha)
+    tau_q = arm.derived.signs * tau
 
     def pin_fk(qi):
         pin.framesForwardKinematics(model, data, qi)
@@ -90,6 +92,12 @@ def run(args: argparse.Namespace, progress_enabled: bool) -> dict:
             lambda: pin.rnea(model, data, q0, v0, a0),
             lambda: [pin.rnea(model, data, qi, vi, ai)
                      for qi, vi, ai in zip(q[:m], qd[:m], qdd[:m], strict=True)]),
+        "forward_dynamics": (
+            lambda: K.forward_dynamics(P, phi[0], omega[0], tau[0]),
+            lambda: K.forward_dynamics(P, phi, omega, tau),
+            lambda: pin.aba(model, data, q0, v0, tau_q[0]),
+            lambda: [pin.aba(model, data, qi, vi, ti)
+                     for qi, vi, ti in zip(q[:m], qd[:m], tau_q[:m], strict=True)]),
         "inverse_kinematics": (
             lambda: solve(P, c[0], ang[0], side=1, ranges=ranges),
             lambda: solve(P, c, ang, side=1, ranges=ranges),
