@@ -20,6 +20,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from wambat.errors import InputError
 
@@ -48,7 +49,7 @@ def _body_term(m: np.ndarray, sigma: np.ndarray, r: np.ndarray) -> np.ndarray:
     return np.eye(2) / m + rp[..., :, None] * rp[..., None, :] / sigma
 
 
-def inverse_inertia_object(m_o, sigma_o, r_o) -> np.ndarray:
+def inverse_inertia_object(m_o: ArrayLike, sigma_o: ArrayLike, r_o: ArrayLike) -> np.ndarray:
     """W of the object against an immovable bat, eq. (57).
 
     m_o: (...) object mass [kg]; sigma_o: (...) its moment of inertia [kg m^2];
@@ -58,7 +59,8 @@ def inverse_inertia_object(m_o, sigma_o, r_o) -> np.ndarray:
     return _body_term(m_o, sigma_o, r_o)  # eq. (57)
 
 
-def inverse_inertia_free(m_o, sigma_o, r_o, m_b, sigma_b, r_b) -> np.ndarray:
+def inverse_inertia_free(m_o: ArrayLike, sigma_o: ArrayLike, r_o: ArrayLike, m_b: ArrayLike,
+                         sigma_b: ArrayLike, r_b: ArrayLike) -> np.ndarray:
     """W of two free rigid bodies (object and bat), eq. (5).
 
     m_*, sigma_*: (...) masses [kg] and moments of inertia [kg m^2]; r_o, r_b: (..., 2)
@@ -68,7 +70,8 @@ def inverse_inertia_free(m_o, sigma_o, r_o, m_b, sigma_b, r_b) -> np.ndarray:
     return _body_term(m_o, sigma_o, r_o) + _body_term(m_b, sigma_b, r_b)
 
 
-def inverse_inertia_arm(m_o, sigma_o, r_o, J, M) -> np.ndarray:
+def inverse_inertia_arm(m_o: ArrayLike, sigma_o: ArrayLike, r_o: ArrayLike, J: ArrayLike,
+                        M: ArrayLike) -> np.ndarray:
     """W of the object against the bat on an arm of finite inertia: W_o + J M^-1 J^T.
 
     J: (..., 2, k) Jacobian of the bat's contact point, u_b = J theta_dot [m/rad];
@@ -83,7 +86,7 @@ def inverse_inertia_arm(m_o, sigma_o, r_o, J, M) -> np.ndarray:
     return inverse_inertia_object(m_o, sigma_o, r_o) + J @ MinvJt
 
 
-def joint_velocity_jump(J, M, impulse) -> np.ndarray:
+def joint_velocity_jump(J: ArrayLike, M: ArrayLike, impulse: ArrayLike) -> np.ndarray:
     """The arm's joint-velocity change at impact, eq. (56): d(theta_dot) = -M^-1 J^T I.
 
     J: (..., 2, k) [m/rad]; M: (..., k, k) [kg m^2]; impulse: (..., 2) on the object
@@ -103,7 +106,8 @@ INVERSE_INERTIA: dict[str, Callable[..., np.ndarray]] = {
 _KIND_ARGS = {"object": (), "free": ("m_b", "sigma_b", "r_b"), "arm": ("J", "M")}
 
 
-def inverse_inertia(m_o, sigma_o, r_o, *, kind: str | None = None, **bat) -> np.ndarray:
+def inverse_inertia(m_o: ArrayLike, sigma_o: ArrayLike, r_o: ArrayLike, *, kind: str | None = None,
+                    **bat) -> np.ndarray:
     """W of the contact problem in one of three forms, chosen by keyword.
 
     - `inverse_inertia(m_o, sigma_o, r_o)`: immovable bat, eq. (57);

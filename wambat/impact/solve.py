@@ -26,6 +26,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from wambat.errors import InputError
 from wambat.validate import finite_array, in_closed, non_negative, spd, unit_vector
@@ -261,7 +262,8 @@ def _valid(W11, W12, W21, W22, nx, ny, vx, vy, mu, e, out, ops):
     return ok
 
 
-def solve_batch(W, n, v, mu, e, hypothesis: str = "stronge") -> ImpactBatch:
+def solve_batch(W: ArrayLike, n: ArrayLike, v: ArrayLike, mu: ArrayLike, e: ArrayLike,
+                hypothesis: str = "stronge") -> ImpactBatch:
     """Solve many impacts at once; bad rows give valid = False and NaN, never an exception.
 
     W: (..., 2, 2) inverse inertia [1/kg]; n: (..., 2) unit normal into the object;
@@ -309,7 +311,8 @@ def _check_one(W, n, v, mu, e) -> None:
                          f"along n = {n.tolist()}, v = {v.tolist()})")
 
 
-def solve(W, n, v, mu: float, e: float, hypothesis: str = "stronge") -> ImpactResult:
+def solve(W: ArrayLike, n: ArrayLike, v: ArrayLike, mu: float, e: float,
+          hypothesis: str = "stronge") -> ImpactResult:
     """Solve one impact; raises `InputError` (a ValueError) naming a bad value.
 
     W: (2, 2) symmetric positive definite inverse inertia [1/kg], eq. (5) or (57);
