@@ -21,7 +21,6 @@ E drops to e^2 E_c at the end of compression and the impact ends at E = 0) and
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -29,6 +28,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from wambat.errors import InputError
+from wambat.impact._ops import ArrayOps as _ArrayOps
+from wambat.impact._ops import ScalarOps as _ScalarOps
 from wambat.validate import finite_array, in_closed, non_negative, spd, unit_vector
 
 __all__ = [
@@ -133,48 +134,6 @@ class ImpactResult:
     residual_energy: float
     energy_created: float
     hypothesis: str
-
-
-class _ArrayOps:
-    """Elementwise operations of the kernel on NumPy arrays (the batch path)."""
-
-    where = staticmethod(np.where)
-    sign = staticmethod(np.sign)
-    abs = staticmethod(np.abs)
-    sqrt = staticmethod(np.sqrt)
-    minimum = staticmethod(np.minimum)
-    maximum = staticmethod(np.maximum)
-
-
-class _ScalarOps:
-    """The same operations on NumPy float64 scalars, ~20x cheaper than on 0-d arrays.
-
-    Both branches of `where` are evaluated, as with np.where; float64 division by
-    zero gives inf/nan (under errstate) instead of raising. Results are bitwise
-    those of _ArrayOps (IEEE arithmetic, correctly rounded sqrt).
-    """
-
-    @staticmethod
-    def where(cond, x, y):
-        return x if cond else y
-
-    @staticmethod
-    def sign(x):
-        return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0 * x)
-
-    abs = staticmethod(abs)
-
-    @staticmethod
-    def sqrt(x):
-        return math.sqrt(x) if x >= 0.0 else math.nan
-
-    @staticmethod
-    def minimum(x, y):
-        return y if y < x else x
-
-    @staticmethod
-    def maximum(x, y):
-        return y if y > x else x
 
 
 def _kernel(W11, W12, W21, W22, nx, ny, vx, vy, mu, e, restitution, ops) -> dict:
