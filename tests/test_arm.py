@@ -275,3 +275,12 @@ def test_geometry_models_hold_primitives_on_the_reduced_joints(arm):
     board = visual.geometryObjects[visual.getGeometryId("bat_board_0")]
     assert arm.model.names[board.parentJoint] == "wam_j4"
     assert visual.ngeoms == 8 and collision.ngeoms == 7
+
+
+def test_urdf_joint_limits_are_the_manuals(arm):
+    """Ranges J1 ±2.6, J2 ±2.0, J3 ±2.8, J4 [-0.9, 3.1] rad; continuous torques 63/84/50/27 N m."""
+    full = arm.full_model
+    assert full.lowerPositionLimit.tolist() == [-2.6, -2.0, -2.8, -0.9]
+    assert full.upperPositionLimit.tolist() == [2.6, 2.0, 2.8, 3.1]
+    assert full.effortLimit.tolist() == [63.0, 84.0, 50.0, 27.0]
+    assert [arm.limits[0].torque, arm.limits[1].torque] == [(-84.0, 84.0), (-27.0, 27.0)]
