@@ -98,7 +98,7 @@
   </link>
 
   <!-- ===================== joint 2 = the paper's J1 ===================== -->
-  <!-- Range: manual, +-2.0 rad. Effort: 1.490 N m x ~56.5 (differential) ~ 84 N m (derived).
+  <!-- Range: manual, +-2.0 rad. Effort: two 1.490 N m motors through the J2/J3 differential, 2 x 28.25 ~ 84 N m (derived).
        Velocity: the paper's Omega_1 = 1.6 rad/s (its own choice; config/arm.toml is authoritative). -->
   <joint name="wam_j2" type="revolute">
     <parent link="wam_link1"/>
@@ -132,8 +132,8 @@
   </link>
 
   <!-- ===================== joint 3 (locked in this project) ===================== -->
-  <!-- Range: manual, +-2.8 rad. Effort: 1.490 N m x ~33.6 (differential) ~ 50 N m (derived).
-       Velocity: locked, never read; the paper's J2 figure (5 rad/s) as a placeholder-free bound. -->
+  <!-- Range: manual, +-2.8 rad. Effort: 2 x 1.490 N m x 16.82 ~ 50 N m (derived).
+       Velocity: the joint is locked, so this is never read; the paper's J2 figure (5 rad/s). -->
   <joint name="wam_j3" type="revolute">
     <parent link="wam_link2"/>
     <child link="wam_j3_rotor"/>
