@@ -115,7 +115,8 @@ def closed_form_basis(v0, omega, t, g: float = GRAVITY) -> np.ndarray:
 FIT_MODELS = ("closed_form", "rk4")  # model of p(t) in `fit_coefficients`
 _FD_STEP = 1e-6  # central-difference step in (e_d, e_m) for the rk4 model's M(t)
 _GN_MAX_ITER = 20  # Gauss-Newton iterations of the rk4 model (it converges in 3-4)
-_GN_TOL = 1e-13  # stop when the (e_d, e_m) update is below this
+_GN_RTOL = 1e-9  # stop when |Δ(e_d, e_m)| < _GN_RTOL |(e_d, e_m)| + _GN_ATOL
+_GN_ATOL = 1e-12
 
 
 def _linearization(th: Throw, theta: np.ndarray, model: str, g: float):
@@ -181,7 +182,8 @@ def fit_coefficients(throws: Throw | Sequence[Throw], noise_variance: float = PA
                              f"be fitted when omega = 0 in every throw")
         A_inv = np.linalg.inv(A)
         theta_new = A_inv @ rhs  # eq. (105)
-        converged = lin_model == model and np.max(np.abs(theta_new - theta)) < _GN_TOL
+        converged = lin_model == model and np.all(
+            np.abs(theta_new - theta) < _GN_RTOL * np.abs(theta_new) + _GN_ATOL)
         theta = theta_new
         if converged:
             break
