@@ -22,7 +22,7 @@
   here in kg m^2. Link 4 is the 4-DOF forearm (blank outer link).
 
   Bat (paper, Sections 4.1 and 5.2; mount inferred, see docs/arm.md): a slim rectangular board,
-  length l_b = 0.21 m, mass 0.3433 kg; width 0.06 m (normal to the work plane) and thickness
+  length l_b = 0.21 m, mass 0.3433 kg; width 0.15 m (normal to the work plane) and thickness
   0.015 m are this project's estimates (config/arm.toml [bat]). Its centre line lies on the
   forearm axis z4 and starts at the mounting point 0.405 m along z4 from the DH frame 4 origin,
   i.e. 0.405 m along the forearm from the elbow and -0.045 m (= a_4) laterally from the joint-4
@@ -238,7 +238,7 @@
   </link>
 
   <!-- Board: centre at 0.105 m (l_b / 2) along the bat axis. Mass 0.3433 kg (paper). Inertia of a
-       uniform box (thickness 0.015 along x, width 0.06 along y, length 0.21 along z):
+       uniform box (thickness 0.015 along x, width 0.15 along y, length 0.21 along z; 727 kg/m^3, a hardwood):
        Ixx = m (w^2 + l^2) / 12, Iyy = m (t^2 + l^2) / 12, Izz = m (t^2 + w^2) / 12. -->
   <joint name="bat_board_joint" type="fixed">
     <parent link="bat_mount"/>
@@ -249,15 +249,15 @@
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.3433"/>
-      <inertia ixx="0.00136461750" ixy="0" ixz="0"
-               iyy="0.00126806437" iyz="0" izz="0.00010942687"/>
+      <inertia ixx="0.00190531500" ixy="0" ixz="0"
+               iyy="0.00126806437" iyz="0" izz="0.00065012437"/>
     </inertial>
     <visual>
-      <geometry><box size="0.015 0.06 0.21"/></geometry>
+      <geometry><box size="0.015 0.15 0.21"/></geometry>
       <material name="bat_wood"/>
     </visual>
     <collision>
-      <geometry><box size="0.015 0.06 0.21"/></geometry>
+      <geometry><box size="0.015 0.15 0.21"/></geometry>
     </collision>
   </link>
 
