@@ -6,21 +6,22 @@ frame (Fig. 9): from the state (φ_a, ω_a, ψ_a) at t_a the arm must reach the 
 (59) and checks it with (61)-(64); this module optimizes the whole remaining swing instead.
 The QP as built (details and measurements in docs/trajectory-dynamics.md):
 
-* knots i = 0..M; the last n sit at t* − (M − i) Δ, Δ = b control periods (b = 5: 10 ms),
-  so successive cycles share them; the first used interval, from t_a, is shorter (its
-  length is a matrix value); unused leading intervals have length 0;
-* per joint and knot the state (θ, θ̇, θ̈), with θ̈ linear between knots: the input is the
-  piecewise-constant jerk (θ̈_{i+1} − θ̈_i) / h_i; the dynamics rows are exact for it;
-* the start state pinned at the first used knot, the terminal (φ, ω) at knot M as an
-  equality, and at every later knot Φ, Ω (tightened by the largest overshoot a segment can
-  have, so they hold between knots too), Ψ and the jerk limit as inequalities;
+* a fixed grid of knots i = 0..M at t* − (M − i) Δ, Δ = b control periods (b = 10: 20 ms),
+  so successive cycles share their knots; the swing starts at the first knot s after t_a;
+* from t_a to knot s (a lead-in shorter than Δ) the jerk is given: the previous plan's, or
+  0 (the arm keeps following its current trajectory up to the next knot, as in Fig. 9);
+* per joint the variables θ̈_0..θ̈_M and θ_0, θ̇_0; θ̈ is linear between knots (the input is
+  a piecewise-constant jerk), so θ_i, θ̇_i are linear in them (exact, condensed rows);
+* the state at knot s pinned, the terminal (φ, ω) at knot M as an equality, and at every
+  later knot Φ, Ω (tightened by the largest overshoot a segment can have, so they hold
+  between knots too), Ψ and the jerk limit as inequalities; knots before s are free;
 * cost Σ w_j (Δθ̈ / (Δ J_max))² Δ + w_a (θ̈ / Ψ_max)² Δ (smoothness and effort);
 * optionally the joint torques, linearized about the previous plan with Pinocchio's RNEA
   derivatives, as inequality rows (`TorqueRows`), re-linearized a bounded number of times.
 
-One OSQP problem of fixed sparsity is kept: each cycle updates the bound vectors and, when
-the interval lengths or the torque rows change, the matrix values (`update(Ax=...)`); OSQP's
-warm start begins from the previous solution, whose knots sit at the same times before t*.
+The matrix does not depend on τ or t_a: a new cycle only changes the bound vectors, OSQP
+keeps its factorization, and its warm start begins from the previous solution, whose knots
+sit at the same times. Only the torque rows change matrix values (`update(Ax=...)`).
 """
 
 from __future__ import annotations
@@ -45,25 +46,34 @@ from wambat.trajectory.base import (
     validate_problem,
 )
 from wambat.trajectory.intervals import IntervalUnion
-from wambat.validate import positive
+from wambat.validate import finite_array, positive
 
 __all__ = [
+    "ArmMpc",
+    "ArmPlan",
+    "JerkSpline",
+    "MpcGenerator",
+    "MpcStatus",
     "QPResult",
     "QPStatus",
     "SwingQP",
     "SwingQPSettings",
     "TorqueRows",
-    "interval_lengths",
+    "knot_grid",
     "segment_margins",
+    "spline_violations",
 ]
 
 # A solution of OSQP meets its constraints to about eps (no polishing, to keep re-solves
 # cheap): the QP's bounds are pulled in by this fraction of each range so that the solution
 # still lies inside the true ones.
-SOLVER_MARGIN = 1e-4
+SOLVER_MARGIN = 5e-4
 # OSQP's step size: the measured optimal rho of the swing QP is 1e-4..1e-3 (its cost is small
 # next to its constraints); starting there saves most of the adaptive-rho iterations.
 RHO = 1e-3
+# OSQP tests for convergence every this many iterations (default 25): a warm re-solve often
+# needs fewer, and a test costs about one iteration.
+CHECK_EVERY = 5
 
 
 class QPStatus(enum.Enum):
@@ -73,6 +83,7 @@ class QPStatus(enum.Enum):
     INFEASIBLE = "infeasible"            # OSQP proved the constraints cannot all be met
     MAX_ITERATIONS = "max_iterations"    # OSQP stopped before converging
     SOLVER_ERROR = "solver_error"        # any other OSQP status
+    HORIZON_TOO_SHORT = "horizon_too_short"  # no full knot interval before t*
 
 
 @dataclass(frozen=True)
@@ -80,11 +91,11 @@ class SwingQPSettings:
     """Parameters of the swing QP."""
 
     control_period: float = 0.002     # [s] libbarrett's 500 Hz loop
-    knot_periods: int = 5             # b: knots every b control periods (Δ = b · period)
+    knot_periods: int = 10            # b: knots every b control periods (Δ = b · period)
     max_horizon: float = 0.6          # [s] longest remaining swing; fixes the QP's size
     jerk_weight: float = 1.0          # w_j of Σ (jerk / J_max)² Δ
     acceleration_weight: float = 0.1  # w_a of Σ (θ̈ / Ψ_max)² Δ
-    eps: float = 1e-6                 # OSQP eps_abs = eps_rel
+    eps: float = 1e-4                 # OSQP eps_abs = eps_rel
     max_iter: int = 4000              # OSQP iterations per solve
 
     def __post_init__(self) -> None:
@@ -115,7 +126,8 @@ class TorqueRows:
     """Joint torques linearized about a reference plan at the knots 0..M.
 
     tau: (M+1, 2) τ(x̄) [N m]; d_angle, d_velocity, d_acceleration: (M+1, 2, 2) ∂τ/∂(θ, θ̇, θ̈)
-    (row: torque, column: joint); reference: (2, M+1, 3) the states x̄ linearized about.
+    (row: torque, column: joint); reference: (2, M+1, 3) the states x̄ linearized about;
+    margin: (2,) [N m] by which the rows shrink the torque ranges (the excess between knots).
     """
 
     tau: np.ndarray
@@ -123,35 +135,29 @@ class TorqueRows:
     d_velocity: np.ndarray
     d_acceleration: np.ndarray
     reference: np.ndarray
+    margin: np.ndarray
 
 
 @dataclass(frozen=True)
 class QPResult:
     """Outcome of one QP solve.
 
-    knots: (K, n + 1, 3) (θ, θ̇, θ̈) at the used knots (t_a, then t* − (n − 1) Δ .. t*),
-    straight from OSQP; lengths: (n,) their interval lengths [s]; both empty unless solved.
+    knots: (K, n + 1, 3) (θ, θ̇, θ̈) at the knots s..M (t_a + h0, then every Δ up to t*),
+    straight from OSQP; lead_in: h0 [s]; both meaningful only if solved.
     """
 
     status: QPStatus
     iterations: int     # OSQP iterations
-    solve_time: float   # [s] OSQP's update (incl. refactorization) + solve time
+    solve_time: float   # [s] OSQP's update (incl. any refactorization) + solve time
     knots: np.ndarray
-    lengths: np.ndarray
+    lead_in: float
 
 
-def interval_lengths(tau: float, spacing: float, m: int) -> np.ndarray:
-    """(m,) interval lengths [s]: zeros, one interval of (0, Δ], then Δ; they sum to τ.
-
-    Raises InputError when τ needs more than m intervals.
-    """
-    n = max(1, int(math.ceil(tau / spacing - 1e-9)))  # intervals actually used
-    if n > m:
-        raise InputError(f"tau = {tau!r} s exceeds the MPC's max_horizon = {m * spacing!r} s")
-    lengths = np.zeros(m)
-    lengths[m - n + 1:] = spacing
-    lengths[m - n] = tau - (n - 1) * spacing
-    return lengths
+def knot_grid(tau: float, spacing: float) -> tuple[int, float]:
+    """(n, h0): n full intervals of length Δ end at t*, after a lead-in of h0 ∈ [0, Δ) [s]."""
+    n = int(math.floor(tau / spacing + 1e-9))
+    h0 = tau - n * spacing
+    return n, (h0 if h0 > 1e-12 else 0.0)
 
 
 def segment_margins(h: float, acceleration: float, jerk: float) -> tuple[float, float]:
@@ -162,6 +168,13 @@ def segment_margins(h: float, acceleration: float, jerk: float) -> tuple[float, 
     (|θ̇| ≤ Ψ d + J d²/2 within d ≤ h/2 of the nearer end). Returns (angle, velocity).
     """
     return acceleration * h**2 / 8.0 + jerk * h**3 / 48.0, jerk * h**2 / 8.0
+
+
+def lead_in(start: np.ndarray, jerk: np.ndarray, h0: float) -> np.ndarray:
+    """(..., 3) state after h0 [s] of constant jerk (...) from start (..., 3) (θ, θ̇, θ̈)."""
+    th, om, al = start[..., 0], start[..., 1], start[..., 2]
+    return np.stack([th + om * h0 + al * h0**2 / 2 + jerk * h0**3 / 6,
+                     om + al * h0 + jerk * h0**2 / 2, al + jerk * h0], axis=-1)
 
 
 def _status(info: object) -> QPStatus:
@@ -180,15 +193,36 @@ def _abs_max(pair: Sequence[float]) -> float:
     return max(abs(float(v)) for v in pair)
 
 
+def condensed_maps(m: int, spacing: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Knot times t (M+1,) and the maps C_θ, C_θ̇ (M+1, M+1): θ_i = θ_0 + θ̇_0 t_i + C_θ[i] θ̈.
+
+    With θ̈ linear on interval j (length L from t_j): θ̇_i gains L/2 (θ̈_j + θ̈_{j+1}) and θ_i
+    gains ((t_i − t_j) L/2 − L²/6) θ̈_j + ((t_i − t_j) L/2 − L²/3) θ̈_{j+1} for every
+    interval before knot i.
+    """
+    L = spacing
+    t = np.arange(m + 1) * L
+    before = np.arange(m)[None, :] < np.arange(m + 1)[:, None]   # (M+1, M)
+    dt = t[:, None] - t[None, :-1]
+    c_theta = np.zeros((m + 1, m + 1))
+    c_theta[:, :-1] += np.where(before, dt * L / 2 - L**2 / 6, 0.0)
+    c_theta[:, 1:] += np.where(before, dt * L / 2 - L**2 / 3, 0.0)
+    half = np.where(before, L / 2, 0.0)
+    c_omega = np.zeros((m + 1, m + 1))
+    c_omega[:, :-1] += half
+    c_omega[:, 1:] += half
+    return t, c_theta, c_omega
+
+
 class SwingQP:
     """One OSQP problem of fixed sparsity for K joints (K = 2 with torque rows).
 
-    Variables: θ̈ at the knots 0..M of each joint (z[j (M+1) + i]); θ and θ̇ at the knots are
-    affine in them (exact for θ̈ linear between knots), so their range rows are dense lower
-    triangles — condensed, because ADMM converges in hundreds rather than thousands of
-    iterations on it (measured; see the docs). limits: K `JointLimits` (finite jerk ranges).
-    with_torque: two torque rows per knot, set by `solve(..., torque=TorqueRows)`. Reuse one
-    instance across cycles: every `solve` warm-starts from the previous solution.
+    Variables per joint j: z[j] = (θ_0, θ̇_0, θ̈_0..θ̈_M). The range rows of θ_i and θ̇_i are
+    dense lower triangles (condensed: ADMM needs far fewer iterations than on the sparse form
+    with the states as variables and dynamics equalities; measured, see the docs).
+    limits: K `JointLimits` (finite jerk ranges). with_torque: two torque rows per knot, set
+    by `solve(..., torque=TorqueRows)`. Reuse one instance across cycles: every `solve`
+    warm-starts from the previous solution.
     """
 
     def __init__(self, limits: Sequence[object], settings: SwingQPSettings | None = None,
@@ -204,97 +238,68 @@ class SwingQP:
         self.with_torque = with_torque
         self.m = self.settings.intervals
         self.spacing = self.settings.knot_spacing
-        self.n_var = self.k * (self.m + 1)
-        self._lengths = np.full(self.m, self.spacing)
+        self.nj = self.m + 3                       # variables per joint
+        self.n_var = self.k * self.nj
+        self.times, c_theta, c_omega = condensed_maps(self.m, self.spacing)
+        n1 = self.m + 1
+        ones = np.ones((n1, 1))
+        # rows of θ_i, θ̇_i, θ̈_i in the variables of one joint: (M+1, M+3) each
+        self.row_maps = (np.hstack([ones, self.times[:, None], c_theta]),
+                         np.hstack([0 * ones, ones, c_omega]),
+                         np.hstack([0 * ones, 0 * ones, np.eye(n1)]))
         self._torque_key: object = None
         self._box = self._box_limits()
         self._build()
 
     # ------------------------------------------------------------------ structure
-    def _blocks(self, lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Knot times t (M+1,) and the maps C_θ, C_θ̇ (M+1, M+1): θ_i = θ_a + θ̇_a t_i + C_θ[i] θ̈.
-
-        With θ̈ linear on interval j (length L_j from t_j): θ̇_i gains L_j/2 (θ̈_j + θ̈_{j+1}) and
-        θ_i gains ((t_i − t_j) L_j/2 − L_j²/6) θ̈_j + ((t_i − t_j) L_j/2 − L_j²/3) θ̈_{j+1}
-        for every interval before knot i.
-        """
-        m = self.m
-        t = np.concatenate([[0.0], np.cumsum(lengths)])
-        i = np.arange(m + 1)[:, None]
-        j = np.arange(m)[None, :]
-        before = j < i                                     # (M+1, M) interval j ends by knot i
-        dt = t[:, None] - t[None, :-1]                     # t_i − t_j
-        w_left = np.where(before, dt * lengths / 2 - lengths**2 / 6, 0.0)
-        w_right = np.where(before, dt * lengths / 2 - lengths**2 / 3, 0.0)
-        c_theta = np.zeros((m + 1, m + 1))
-        c_theta[:, :-1] += w_left
-        c_theta[:, 1:] += w_right
-        half = np.where(before, lengths / 2, 0.0)
-        c_omega = np.zeros((m + 1, m + 1))
-        c_omega[:, :-1] += half
-        c_omega[:, 1:] += half
-        return t, c_theta, c_omega
-
-    def _dense(self, lengths: np.ndarray, torque: TorqueRows | None) -> np.ndarray:
+    def _dense(self, torque: TorqueRows | None) -> np.ndarray:
         """The constraint matrix as a dense array (rows: θ, θ̇, θ̈, jerk, torque)."""
-        k, m = self.k, self.m
-        _, c_theta, c_omega = self._blocks(lengths)
+        k, m, nj = self.k, self.m, self.nj
         n1 = m + 1
         a = np.zeros((self.n_con, self.n_var))
-        diff = np.eye(m, n1, 1) - np.eye(m, n1)             # θ̈_{i+1} − θ̈_i
+        jerk = np.hstack([np.zeros((m, 2)), np.eye(m, n1, 1) - np.eye(m, n1)])
         for j in range(k):
-            cols = slice(j * n1, (j + 1) * n1)
-            a[self.rows_angle.start + j * n1:][:n1, cols] = c_theta
-            a[self.rows_velocity.start + j * n1:][:n1, cols] = c_omega
-            a[self.rows_acceleration.start + j * n1:][:n1, cols] = np.eye(n1)
-            a[self.rows_jerk.start + j * m:][:m, cols] = diff
+            cols = slice(j * nj, (j + 1) * nj)
+            for comp in range(3):
+                a[(comp * k + j) * n1:][:n1, cols] = self.row_maps[comp]
+            a[self.rows_jerk.start + j * m:][:m, cols] = jerk
         if self.with_torque and torque is not None:
+            r0 = self.rows_torque.start
             for q in range(2):
                 for j in range(2):
-                    block = (torque.d_angle[:, q, j, None] * c_theta
-                             + torque.d_velocity[:, q, j, None] * c_omega
-                             + np.diag(torque.d_acceleration[:, q, j]))
-                    a[self.rows_torque.start + q::2][:n1, j * n1:(j + 1) * n1] = block
+                    block = sum(d[:, q, j, None] * rm for d, rm in
+                                zip((torque.d_angle, torque.d_velocity, torque.d_acceleration),
+                                    self.row_maps))
+                    a[r0 + q::2][:n1, j * nj:(j + 1) * nj] = block
         return a
 
     def _build(self) -> None:
         k, m = self.k, self.m
         n1 = m + 1
-        r = 0
-        self.rows_angle = slice(r, r + k * n1)
-        r += k * n1
-        self.rows_velocity = slice(r, r + k * n1)
-        r += k * n1
-        self.rows_acceleration = slice(r, r + k * n1)
-        r += k * n1
-        self.rows_jerk = slice(r, r + k * m)
-        r += k * m
-        self.rows_torque = slice(r, r + (2 * n1 if self.with_torque else 0))
+        self.rows_jerk = slice(3 * k * n1, 3 * k * n1 + k * m)
+        self.rows_torque = slice(self.rows_jerk.stop,
+                                 self.rows_jerk.stop + (2 * n1 if self.with_torque else 0))
         self.n_con = self.rows_torque.stop
-        # sparsity: lower triangles for θ, θ̇ (and both joints' torque rows), as built by _dense
-        mask = np.zeros((self.n_con, self.n_var), dtype=bool)
-        tri = np.tril(np.ones((n1, n1), dtype=bool))
-        for j in range(k):
-            cols = slice(j * n1, (j + 1) * n1)
-            mask[self.rows_angle.start + j * n1:][:n1, cols] = tri
-            mask[self.rows_velocity.start + j * n1:][:n1, cols] = tri
-            mask[self.rows_acceleration.start + j * n1:][:n1, cols] = np.eye(n1, dtype=bool)
-            mask[self.rows_jerk.start + j * m:][:m, cols] = (np.eye(m, n1, 1) + np.eye(m, n1)) > 0
-        if self.with_torque:
-            for q in range(2):
-                mask[self.rows_torque.start + q::2][:n1] = np.tile(tri, (1, 2))
+        mask = self._dense(None) != 0
+        if self.with_torque:   # both joints' θ_0, θ̇_0 and θ̈_0..θ̈_i for the torques at knot i
+            pattern = np.hstack([np.ones((n1, 2), bool), np.tril(np.ones((n1, n1), bool))])
+            mask[self.rows_torque] = np.repeat(np.tile(pattern, (1, 2)), 2, axis=0)
+        for comp in range(2):  # keep structural zeros of the θ, θ̇ rows
+            for j in range(k):
+                mask[(comp * k + j) * n1:][:n1, j * self.nj:(j + 1) * self.nj] |= np.hstack(
+                    [np.ones((n1, 2), bool), np.tril(np.ones((n1, n1), bool))])
         pattern = sp.csc_matrix(mask.astype(float))
         self._pat_cols = np.repeat(np.arange(self.n_var), np.diff(pattern.indptr))
         self._pat_rows = pattern.indices.copy()
         self._indptr = pattern.indptr.copy()
-        a = self._matrix(self._dense(self._lengths, None))
         self._l = np.zeros(self.n_con)
         self._u = np.zeros(self.n_con)
         s = self.settings
         self.solver = osqp.OSQP()
-        self.solver.setup(self._cost(), np.zeros(self.n_var), a, self._l, self._u,
-                          verbose=False, warm_starting=True, polishing=False, rho=RHO,
-                          eps_abs=s.eps, eps_rel=s.eps, max_iter=s.max_iter)
+        self.solver.setup(self._cost(), np.zeros(self.n_var), self._matrix(self._dense(None)),
+                          self._l, self._u, verbose=False, warm_starting=True, polishing=False,
+                          rho=RHO, eps_abs=s.eps, eps_rel=s.eps, max_iter=s.max_iter,
+                          check_termination=CHECK_EVERY)
 
     def _matrix(self, dense: np.ndarray) -> sp.csc_matrix:
         return sp.csc_matrix((dense[self._pat_rows, self._pat_cols], self._pat_rows.copy(),
@@ -308,67 +313,71 @@ class SwingQP:
             cj = 2.0 * s.jerk_weight / (dt * _abs_max(lim.jerk) ** 2)
             ca = 2.0 * s.acceleration_weight * dt / _abs_max(lim.acceleration) ** 2
             diff = sp.eye(m, m + 1, 1) - sp.eye(m, m + 1)
-            blocks.append(cj * (diff.T @ diff) + ca * sp.eye(m + 1))
+            blocks += [sp.csc_matrix((2, 2)), cj * (diff.T @ diff) + ca * sp.eye(m + 1)]
         return sp.triu(sp.block_diag(blocks), format="csc")
 
     def _box_limits(self) -> dict[str, np.ndarray]:
-        """(K, 3) knot bounds (Φ, Ω tightened for the segments) and (K, 2) jerk bounds."""
-        lo, hi, jerk = np.zeros((self.k, 3)), np.zeros((self.k, 3)), np.zeros((self.k, 2))
+        """(3, K) knot bounds (Φ, Ω tightened for the segments) and (K, 2) jerk bounds."""
+        lo, hi, jerk = np.zeros((3, self.k)), np.zeros((3, self.k)), np.zeros((self.k, 2))
         for j, lim in enumerate(self.limits):
             m_angle, m_vel = segment_margins(self.spacing, _abs_max(lim.acceleration),
                                              _abs_max(lim.jerk))
             for comp, (a, b), extra in ((0, lim.angle, m_angle), (1, lim.velocity, m_vel),
                                         (2, lim.acceleration, 0.0)):
                 pad = extra + SOLVER_MARGIN * (b - a)
-                lo[j, comp], hi[j, comp] = a + pad, b - pad
+                lo[comp, j], hi[comp, j] = a + pad, b - pad
             a, b = lim.jerk
             jerk[j] = a + SOLVER_MARGIN * (b - a), b - SOLVER_MARGIN * (b - a)
         return {"lo": lo, "hi": hi, "jerk": jerk}
 
     # ------------------------------------------------------------------ solve
     def solve(self, start: np.ndarray, angle_range: np.ndarray, velocity_range: np.ndarray,
-              tau: float, torque: TorqueRows | None = None) -> QPResult:
+              tau: float, start_jerk: np.ndarray | None = None,
+              torque: TorqueRows | None = None) -> QPResult:
         """Solve for one swing, warm-started from the previous call's solution.
 
         start: (K, 3) (θ, θ̇, θ̈) at t_a; angle_range, velocity_range: (K, 2) allowed φ, ω at
-        t* (lo = hi for the equality); tau: t* − t_a [s]. torque (with_torque only): the
-        linearized rows; None leaves them unbounded. Raises InputError if τ > max_horizon.
+        t* (lo = hi for the equality); tau: t* − t_a [s]; start_jerk: (K,) jerk of the
+        lead-in to the first knot [rad/s³] (default 0); torque (with_torque only): the
+        linearized rows (None leaves them unbounded). Raises InputError if τ > max_horizon.
         """
         k, m = self.k, self.m
         n1 = m + 1
-        start = np.asarray(start, dtype=float)
-        lengths = interval_lengths(tau, self.spacing, m)
-        s = int(np.argmax(lengths > 0))             # the start knot
-        t = np.concatenate([[0.0], np.cumsum(lengths)])
+        n, h0 = knot_grid(tau, self.spacing)
+        if n > m:
+            raise InputError(f"tau = {tau!r} s exceeds the MPC's max_horizon = "
+                             f"{m * self.spacing!r} s")
+        if n < 1:
+            return QPResult(QPStatus.HORIZON_TOO_SHORT, 0, 0.0, np.zeros((k, 0, 3)), h0)
+        s = m - n                                   # the first knot after t_a
+        jerk0 = np.zeros(k) if start_jerk is None else np.asarray(start_jerk, dtype=float)
+        x_s = lead_in(np.asarray(start, dtype=float), jerk0, h0)     # (K, 3)
         lo = np.full((3, k, n1), -np.inf)          # rows θ, θ̇, θ̈ per joint and knot
         hi = np.full((3, k, n1), np.inf)
-        lo[:, :, s + 1:] = self._box["lo"].T[:, :, None]
-        hi[:, :, s + 1:] = self._box["hi"].T[:, :, None]
-        for bound, (rng, comp) in ((0, (angle_range, 0)), (1, (velocity_range, 1))):
+        lo[:, :, s + 1:] = self._box["lo"][:, :, None]
+        hi[:, :, s + 1:] = self._box["hi"][:, :, None]
+        for comp, rng in ((0, angle_range), (1, velocity_range)):
             rng = np.asarray(rng, dtype=float)
             exact = rng[:, 0] == rng[:, 1]          # an equality is not tightened
             lo[comp, :, m] = np.where(exact, rng[:, 0], np.maximum(lo[comp, :, m], rng[:, 0]))
             hi[comp, :, m] = np.where(exact, rng[:, 1], np.minimum(hi[comp, :, m], rng[:, 1]))
-        lo[2, :, s] = hi[2, :, s] = start[:, 2]     # θ̈ at t_a is the start's
-        # θ, θ̇ rows hold C z; their constant parts θ_a + θ̇_a t_i and θ̇_a move to the bounds
-        offset = np.stack([start[:, :1] + start[:, 1:2] * t, np.broadcast_to(start[:, 1:2], (k, n1))])
-        lo[:2] -= offset
-        hi[:2] -= offset
+        lo[:, :, s] = hi[:, :, s] = x_s.T
         l, u = self._l, self._u
         l[: 3 * k * n1] = lo.reshape(-1)
         u[: 3 * k * n1] = hi.reshape(-1)
-        l[self.rows_jerk] = (self._box["jerk"][:, :1] * lengths).reshape(-1)
-        u[self.rows_jerk] = (self._box["jerk"][:, 1:] * lengths).reshape(-1)
+        jlo = np.full((k, m), -np.inf)
+        jhi = np.full((k, m), np.inf)
+        jlo[:, s:] = self._box["jerk"][:, :1] * self.spacing
+        jhi[:, s:] = self._box["jerk"][:, 1:] * self.spacing
+        l[self.rows_jerk] = jlo.reshape(-1)
+        u[self.rows_jerk] = jhi.reshape(-1)
         if self.with_torque:
             tlo = np.full((n1, 2), -np.inf)
             thi = np.full((n1, 2), np.inf)
             if torque is not None:
-                # τ ≈ τ̄ + Dθ (θ − θ̄) + Dθ̇ (θ̇ − θ̇̄) + Dθ̈ (θ̈ − θ̈̄), θ = offθ + C_θ z, θ̇ = offθ̇ + C_θ̇ z
-                ref = np.asarray(torque.reference)                       # (2, M+1, 3)
-                const = (torque.tau
-                         + np.einsum("nqj,jn->nq", torque.d_angle, offset[0] - ref[:, :, 0])
-                         + np.einsum("nqj,jn->nq", torque.d_velocity, offset[1] - ref[:, :, 1])
-                         - np.einsum("nqj,jn->nq", torque.d_acceleration, ref[:, :, 2]))
+                # τ ≈ τ̄ + D (x − x̄) ∈ [τ_lo, τ_hi]  ⇔  D x ∈ [τ_lo − τ̄ + D x̄, τ_hi − τ̄ + D x̄]
+                d = np.stack([torque.d_angle, torque.d_velocity, torque.d_acceleration], axis=2)
+                const = torque.tau - np.einsum("nqcj,jnc->nq", d, torque.reference)
                 t_lo = np.array([lim.torque[0] for lim in self.limits]) + torque.margin
                 t_hi = np.array([lim.torque[1] for lim in self.limits]) - torque.margin
                 tlo[s + 1:] = (t_lo - const)[s + 1:]
@@ -376,24 +385,35 @@ class SwingQP:
             l[self.rows_torque] = tlo.reshape(-1)
             u[self.rows_torque] = thi.reshape(-1)
         update = {"l": l, "u": u}
-        if not np.array_equal(lengths, self._lengths) or torque is not self._torque_key:
-            self._lengths, self._torque_key = lengths, torque
-            update["Ax"] = self._matrix(self._dense(lengths, torque)).data
+        if self.with_torque and torque is not self._torque_key:
+            self._torque_key = torque
+            update["Ax"] = self._matrix(self._dense(torque)).data
         self.solver.update(**update)
         res = self.solver.solve()
         status = _status(res.info)
         elapsed = float(res.info.solve_time + res.info.update_time)
         if status is not QPStatus.SOLVED:
-            return QPResult(status, int(res.info.iter), elapsed, np.zeros((k, 0, 3)), np.zeros(0))
-        alpha = np.asarray(res.x).reshape(k, n1)
-        _, c_theta, c_omega = self._blocks(lengths)
-        knots = np.stack([offset[0] + alpha @ c_theta.T, offset[1] + alpha @ c_omega.T, alpha],
-                         axis=-1)                                           # (K, M+1, 3)
-        return QPResult(status, int(res.info.iter), elapsed, knots[:, s:], lengths[s:].copy())
+            return QPResult(status, int(res.info.iter), elapsed, np.zeros((k, 0, 3)), h0)
+        z = np.asarray(res.x).reshape(k, self.nj)
+        knots = np.stack([z @ rm.T for rm in self.row_maps], axis=-1)   # (K, M+1, 3)
+        return QPResult(status, int(res.info.iter), elapsed, knots[:, s:].copy(), h0)
+
+    def knot_offsets(self, tau: float) -> np.ndarray:
+        """(M+1,) time of each knot after t_a [s] (knots before the first one: 0)."""
+        n, h0 = knot_grid(tau, self.spacing)
+        rel = (np.arange(self.m + 1) - (self.m - n)) * self.spacing + h0
+        return np.maximum(rel, 0.0)
 
     def reset(self) -> None:
         """Forget the previous solution: the next `solve` starts cold (from zero)."""
         self.solver.warm_start(x=np.zeros(self.n_var), y=np.zeros(self.n_con))
+
+
+def swing_lengths(tau: float, spacing: float) -> np.ndarray:
+    """(n',) segment lengths of the swing from t_a: the lead-in h0 (if > 0), then n × Δ."""
+    n, h0 = knot_grid(tau, spacing)
+    full = np.full(n, spacing)
+    return np.concatenate([[h0], full]) if h0 > 0 else full
 
 
 # ---------------------------------------------------------------------- the trajectory
@@ -456,11 +476,13 @@ def integrate(start: np.ndarray, alpha: np.ndarray, lengths: np.ndarray) -> np.n
 
 
 def correct_terminal(start: np.ndarray, alpha: np.ndarray, lengths: np.ndarray,
-                     angle: np.ndarray, velocity: np.ndarray) -> np.ndarray:
-    """θ̈ (..., n + 1) moved by the least-norm change (θ̈ at t_a kept) that lands on (φ, ω).
+                     angle: np.ndarray | float, velocity: np.ndarray | float,
+                     fixed: int = 1) -> np.ndarray:
+    """θ̈ (..., n + 1) moved by the least-norm change that lands exactly on (φ, ω) at the end.
 
     OSQP meets the terminal equalities to about eps; the terminal (θ, θ̇) are linear in θ̈
-    (the weights of `SwingQP._blocks` for the last knot), so two equations fix them exactly.
+    (the weights of `condensed_maps` for the last knot), so two equations fix them. The
+    first `fixed` values (θ̈ at t_a, and at the end of a given lead-in) are kept.
     """
     t = np.concatenate([[0.0], np.cumsum(lengths)])
     tau = t[-1]
@@ -469,13 +491,34 @@ def correct_terminal(start: np.ndarray, alpha: np.ndarray, lengths: np.ndarray,
     g[1, 1:] += lengths / 2
     g[0, :-1] += (tau - t[:-1]) * lengths / 2 - lengths**2 / 6
     g[0, 1:] += (tau - t[:-1]) * lengths / 2 - lengths**2 / 3
-    g = g[:, 1:]
+    g = g[:, fixed:]
     end = integrate(start, alpha, lengths)[..., -1, :2]
-    residual = np.stack([angle, velocity], axis=-1) - end          # (..., 2)
+    residual = np.stack(np.broadcast_arrays(angle, velocity), axis=-1) - end   # (..., 2)
     step = np.linalg.solve(g @ g.T, residual[..., None])[..., 0]
     out = np.array(alpha, dtype=float)
-    out[..., 1:] += step @ g
+    out[..., fixed:] += step @ g
     return out
+
+
+def swing_knots(start: np.ndarray, res: QPResult, spacing: float,
+                terminal: tuple[np.ndarray, np.ndarray] | None = None
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """The swing from t_a as (knots (K, n' + 1, 3), lengths (n',)) from a solved QP.
+
+    start: (K, 3); the lead-in (if h0 > 0) becomes the first segment; θ, θ̇ are integrated
+    exactly from the start and θ̈, then corrected onto terminal = (φ (K,), ω (K,)) if given.
+    """
+    n = res.knots.shape[1] - 1
+    alpha = res.knots[:, :, 2]
+    lengths = np.full(n, spacing)
+    fixed = 1
+    if res.lead_in > 0:
+        alpha = np.concatenate([start[:, 2:3], alpha], axis=1)
+        lengths = np.concatenate([[res.lead_in], lengths])
+        fixed = 2
+    if terminal is not None:
+        alpha = correct_terminal(start, alpha, lengths, terminal[0], terminal[1], fixed)
+    return integrate(start, alpha, lengths), lengths
 
 
 def spline_violations(spline_knots: np.ndarray, lengths: np.ndarray, limits: object,
@@ -520,6 +563,7 @@ def spline_violations(spline_knots: np.ndarray, lengths: np.ndarray, limits: obj
 # ---------------------------------------------------------------------- the generator
 
 _FAILURE_FLAGS = {QPStatus.INFEASIBLE: Violation.DURATION,
+                  QPStatus.HORIZON_TOO_SHORT: Violation.DURATION,
                   QPStatus.MAX_ITERATIONS: Violation.SOLVER,
                   QPStatus.SOLVER_ERROR: Violation.SOLVER}
 
@@ -554,25 +598,27 @@ class MpcGenerator:
 
     def _solve_one(self, qp: SwingQP, start: np.ndarray, angle: tuple[float, float],
                    velocity: tuple[float, float], tau: float
-                   ) -> tuple[QPStatus, np.ndarray | None, np.ndarray]:
-        """Solve, correct the terminal exactly when it is an equality; returns knots or None."""
+                   ) -> tuple[QPStatus, np.ndarray | None, np.ndarray | None]:
+        """Solve one element; returns (status, knots, lengths) of the swing (None if failed).
+
+        A terminal equality is met exactly (`correct_terminal`); a range keeps OSQP's value.
+        """
         res = qp.solve(start[None], np.array([angle]), np.array([velocity]), tau)
         if res.status is not QPStatus.SOLVED:
-            return res.status, None, res.lengths
-        alpha = res.knots[0, :, 2]
+            return res.status, None, None
         end = res.knots[0, -1]
         phi = angle[0] if angle[0] == angle[1] else end[0]
         omega = velocity[0] if velocity[0] == velocity[1] else end[1]
-        alpha = correct_terminal(start, alpha, res.lengths, phi, omega)
-        return res.status, integrate(start, alpha, res.lengths), res.lengths
+        knots, lengths = swing_knots(start[None], res, qp.spacing,
+                                     (np.array([phi]), np.array([omega])))
+        return res.status, knots[0], lengths
 
     def plan(self, start: StartState, terminal: Terminal, tau: float,
              limits: JointLimits) -> JerkSpline:
         """The QP's trajectories, batch = broadcast of start and terminal; see `JerkSpline`."""
         phi_a, omega_a, psi_a, tau = validate_problem(start, tau, limits, terminal)
         qp = self.qp(limits)
-        lengths = interval_lengths(tau, qp.spacing, qp.m)
-        lengths = lengths[np.argmax(lengths > 0):]
+        lengths = swing_lengths(tau, qp.spacing)
         arrays = np.broadcast_arrays(phi_a, omega_a, psi_a, np.asarray(terminal.angle, float),
                                      np.asarray(terminal.velocity, float))
         shape = arrays[0].shape
@@ -605,7 +651,7 @@ class MpcGenerator:
                   velocity: tuple[float, float], tau: float, limits: JointLimits
                   ) -> np.ndarray | None:
         """Terminal (θ, θ̇) of a verified trajectory meeting the ranges, or None."""
-        st, kn, lengths = self._solve_one(qp, x0, angle, velocity, tau)
+        _, kn, lengths = self._solve_one(qp, x0, angle, velocity, tau)
         if kn is None or spline_violations(kn, lengths, limits) != 0:
             return None
         return kn[-1, :2]
@@ -663,3 +709,145 @@ class MpcGenerator:
                          omega: np.ndarray | float) -> IntervalUnion:
         """For each terminal velocity ω_k, the φ_k the QP reaches (sampled search + bisection)."""
         return self._reachable(start, tau, limits, omega, fixed_is_angle=False)
+
+
+# ---------------------------------------------------------------------- both joints, torques
+
+
+class MpcStatus(enum.Enum):
+    """Outcome of an `ArmMpc` plan."""
+
+    SOLVED = "solved"                    # kinematic limits exactly, torques within tolerance
+    INFEASIBLE = "infeasible"            # OSQP: the (linearized) constraints cannot be met
+    MAX_ITERATIONS = "max_iterations"    # OSQP stopped before converging
+    SOLVER_ERROR = "solver_error"
+    TORQUE_LIMIT = "torque_limit"        # kinematically fine; exact torques still over
+
+
+@dataclass(frozen=True)
+class ArmPlan:
+    """A two-joint swing from `ArmMpc.plan`.
+
+    trajectory: `JerkSpline` with batch (2,) (joints J1, J2), or None if no QP solved;
+    iterations: OSQP iterations over all SQP steps; qp_solves: SQP steps; solve_time: OSQP's
+    time [s]; torque: the exact check (`wambat.trajectory.torque.TorqueCheck`) of the
+    final trajectory, or None.
+    """
+
+    status: MpcStatus
+    trajectory: JerkSpline | None
+    iterations: int
+    qp_solves: int
+    solve_time: float
+    torque: object | None
+
+
+class ArmMpc:
+    """The swing QP for both joints, optionally with the torque limits (SQP-like).
+
+    arm: `wambat.arm.Arm` (dynamics and `.limits`); limits: override the two JointLimits.
+    Each `plan` warm-starts OSQP from the previous plan, and linearizes the torques about the
+    previous plan (shifted so that both end at t*) or, at the first plan, about the
+    kinematic solution; then up to `sqp_iterations` times: solve, measure the exact torques
+    every `check_step` s (`check_torque`), shrink the rows' ranges by the excess found
+    between knots, re-linearize about the new solution.
+    """
+
+    def __init__(self, arm: object, settings: SwingQPSettings | None = None,
+                 limits: Sequence[object] | None = None, torque_limits: bool = True,
+                 sqp_iterations: int = 5, torque_tolerance: float = 1e-3,
+                 check_step: float = 5e-4):
+        from wambat.trajectory import torque as torque_mod
+
+        self._torque = torque_mod
+        self.arm = arm
+        self.limits = tuple(arm.limits if limits is None else limits)
+        for j, lim in enumerate(self.limits):
+            validate_limits(lim, f"limits[{j}]")
+        if int(sqp_iterations) != sqp_iterations or sqp_iterations < 1:
+            raise InputError(f"sqp_iterations = {sqp_iterations!r} must be an integer >= 1")
+        self.settings = settings or SwingQPSettings()
+        self.torque_limits = torque_limits
+        self.sqp_iterations = int(sqp_iterations)
+        self.torque_tolerance = positive("torque_tolerance", torque_tolerance)
+        self.check_step = positive("check_step", check_step)
+        self.qp = SwingQP(self.limits, self.settings, with_torque=torque_limits)
+        self._previous: JerkSpline | None = None
+
+    def reset(self) -> None:
+        """Forget the previous plan (the next one starts cold)."""
+        self._previous = None
+        self.qp.reset()
+
+    def _linearize(self, ref: np.ndarray, margin: np.ndarray) -> TorqueRows:
+        tau, dq, dv, da = self._torque.rnea_linearization(self.arm, ref[:, :, 0].T,
+                                                          ref[:, :, 1].T, ref[:, :, 2].T)
+        return TorqueRows(tau, dq, dv, da, ref, margin.copy())
+
+    def _reference(self, traj: JerkSpline, tau: float, shift: float) -> np.ndarray:
+        """(2, M+1, 3) states of `traj` at the QP's knots; `traj` starts `shift` s earlier."""
+        return np.stack(traj.sample(self.qp.knot_offsets(tau) + shift), axis=-1)
+
+    def plan(self, start: np.ndarray, terminal: np.ndarray, tau: float,
+             start_jerk: np.ndarray | None = None) -> ArmPlan:
+        """Plan both joints from start (2, 3) (φ_a, ω_a, ψ_a per joint) to terminal (2, 2)
+        (φ_k, ω_k per joint) at t* = t_a + tau [s]. Bad input raises InputError.
+
+        start_jerk (2,): jerk of the lead-in to the first knot; default: the previous plan's
+        jerk at t_a when the start lies on it (t* kept), else 0.
+        """
+        start = finite_array("start", start, shape=(2, 3))
+        terminal = finite_array("terminal", terminal, shape=(2, 2))
+        for j, lim in enumerate(self.limits):
+            validate_problem(StartState(*start[j]), tau, lim, Terminal(*terminal[j]))
+        tau = float(tau)
+        prev = self._previous
+        shift = prev.duration - tau if prev is not None else 0.0
+        on_previous = (prev is not None and 0.0 <= shift <= prev.duration and np.allclose(
+            np.stack(prev.sample(shift), axis=-1), start, rtol=0.0, atol=1e-9))
+        if start_jerk is None:
+            start_jerk = prev.jerk(shift) if on_previous else np.zeros(2)
+        start_jerk = finite_array("start_jerk", start_jerk, shape=(2,))
+        angle = np.repeat(terminal[:, :1], 2, axis=1)
+        velocity = np.repeat(terminal[:, 1:], 2, axis=1)
+        margin = np.zeros(2)
+        rows = None
+        if self.torque_limits and prev is not None:
+            rows = self._linearize(self._reference(prev, tau, max(shift, 0.0)), margin)
+        iterations, solves, elapsed = 0, 0, 0.0
+        best: tuple | None = None
+        failure = MpcStatus.SOLVER_ERROR
+        for _ in range(self.sqp_iterations + 1):
+            res = self.qp.solve(start, angle, velocity, tau, start_jerk, torque=rows)
+            iterations += res.iterations
+            solves += 1
+            elapsed += res.solve_time
+            if res.status is not QPStatus.SOLVED:
+                failure = (MpcStatus.INFEASIBLE if res.status is QPStatus.HORIZON_TOO_SHORT
+                           else MpcStatus(res.status.value))
+                break
+            knots, lengths = swing_knots(start, res, self.qp.spacing,
+                                         (terminal[:, 0], terminal[:, 1]))
+            reason = np.array([spline_violations(knots[j], lengths, self.limits[j])
+                               for j in range(2)])
+            traj = JerkSpline(np.concatenate([[0.0], np.cumsum(lengths)]), knots,
+                              reason == 0, reason)
+            check = self._torque.check_torque(self.arm, traj, tau, self.check_step,
+                                              self.limits, tol=self.torque_tolerance)
+            best = (traj, check)
+            if check.ok or not self.torque_limits:
+                break
+            if rows is not None:  # the rows held at the knots; the rest is between them
+                margin = margin + np.maximum(check.excess, 0.0)
+            rows = self._linearize(self._reference(traj, tau, 0.0), margin)
+        if best is None:
+            return ArmPlan(failure, None, iterations, solves, elapsed, None)
+        traj, check = best
+        if not np.all(traj.ok):
+            status = MpcStatus.SOLVER_ERROR
+        elif self.torque_limits and not check.ok:
+            status = MpcStatus.TORQUE_LIMIT
+        else:
+            status = MpcStatus.SOLVED
+        self._previous = traj
+        return ArmPlan(status, traj, iterations, solves, elapsed, check)
