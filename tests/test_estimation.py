@@ -219,6 +219,22 @@ def test_nan_and_out_of_field_never_reach_the_filter(flight, bad, status, counte
     np.testing.assert_array_equal(ea.covariance, eb.covariance)
 
 
+def test_in_view_predicate_refuses_unseen_positions(flight):
+    """A camera-visibility predicate (here: x > 1 m) refuses positions it rejects as
+    out-of-field, and a predicate that raises ValueError counts as "not seen"."""
+    def in_view(p):
+        if p[1] > 5.0:
+            raise ValueError("cannot project")
+        return p[0] > 1.0
+
+    est = HybridEstimator(settings_for("dumbbell"), in_view=in_view)
+    run(est, flight, 20)
+    e = est.update(flight.t[20], [0.5, 0.0], flight.angle[20])
+    assert e.status is FrameStatus.REJECTED_OUTSIDE
+    e = est.update(flight.t[21], [2.0, 6.0], flight.angle[21])
+    assert e.status is FrameStatus.REJECTED_OUTSIDE and e.counters.rejected_outside == 2
+
+
 def test_missing_frames_are_prediction_only(flight):
     """Frames 20-29 without detection: status PREDICTED, position σ grows, the error at
     frame 29 stays within 3σ, and filtering resumes at frame 30."""

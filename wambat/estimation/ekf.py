@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import enum
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -162,10 +163,17 @@ def _hx(x: np.ndarray) -> np.ndarray:
 
 
 class FlightEKF:
-    """Online EKF of Appendix D: `step(t, z, omega)` once per camera frame."""
+    """Online EKF of Appendix D: `step(t, z, omega)` once per camera frame.
 
-    def __init__(self, settings: EKFSettings | None = None):
+    in_view: optional predicate on a world position (2,) [m], False when the camera cannot see
+    it (e.g. `lambda p: bool(cam.in_image(cam.project(p)))` with `wambat.vision.Camera`); such
+    positions are refused like those outside `settings.field`.
+    """
+
+    def __init__(self, settings: EKFSettings | None = None,
+                 in_view: Callable[[np.ndarray], bool] | None = None):
         self.settings = settings or EKFSettings()
+        self.in_view = in_view
         self.counters = FilterCounters()
         self._restart()
 
@@ -250,7 +258,14 @@ class FlightEKF:
 
     def _inside(self, z: np.ndarray) -> bool:
         f = self.settings.field
-        return f is None or (f[0] <= z[0] <= f[1] and f[2] <= z[1] <= f[3])
+        if f is not None and not (f[0] <= z[0] <= f[1] and f[2] <= z[1] <= f[3]):
+            return False
+        if self.in_view is None:
+            return True
+        try:
+            return bool(self.in_view(z))
+        except ValueError:  # includes InputError: a position the camera model cannot map
+            return False
 
     def step(self, t: float, z: np.ndarray | None, omega: float = 0.0) -> FilterStep:
         """Process the frame taken at time t [s] with measured position z (2,) [m] or None.

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -119,12 +120,16 @@ class Prediction:
 
 
 class HybridEstimator:
-    """Per-frame estimator for the planner (Section 3.2)."""
+    """Per-frame estimator for the planner (Section 3.2).
 
-    def __init__(self, settings: HybridSettings | None = None):
+    in_view: optional predicate "the camera sees world position p (2,)" (see `FlightEKF`).
+    """
+
+    def __init__(self, settings: HybridSettings | None = None,
+                 in_view: Callable[[np.ndarray], bool] | None = None):
         self.settings = settings or HybridSettings()
         s = self.settings
-        self.ekf = FlightEKF(s.ekf)
+        self.ekf = FlightEKF(s.ekf, in_view=in_view)
         self.spin = SpinTracker(angle_sigma=s.angle_sigma, period=s.angle_period,
                                 gate_sigma=s.angle_gate_sigma) if s.track_spin else None
         self.spin_counters = SpinCounters()
