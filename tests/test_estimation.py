@@ -117,7 +117,7 @@ def sweep():
     rows = []
     for i in range(200):
         name = OBJECTS[i % 3]
-        fl = synthetic_flight(rng, *TABLE2[name], shape=name, n_frames=41, spin_decay=None)
+        fl = synthetic_flight(rng, *TABLE2[name], object_name=name, n_frames=41, spin_decay=None)
         est = run(HybridEstimator(settings_for(name)), fl, 41)
         rows.append({"e30": est[29].position - fl.p[29], "P30": est[29].covariance,
                      "x30": np.concatenate([est[29].position, est[29].velocity])
@@ -163,7 +163,7 @@ def test_irregular_frames_stay_consistent():
     nees = []
     for i in range(60):
         name = OBJECTS[i % 3]
-        fl = synthetic_flight(rng, *TABLE2[name], shape=name, n_frames=40, spin_decay=None,
+        fl = synthetic_flight(rng, *TABLE2[name], object_name=name, n_frames=40, spin_decay=None,
                               frame_jitter=0.2)
         e = run(HybridEstimator(settings_for(name)), fl, 40)[-1]
         d = e.position - fl.p[39]
@@ -293,7 +293,7 @@ def test_convergence_flips_at_a_sensible_frame():
     rng = np.random.default_rng(42)
     for i in range(9):
         name = OBJECTS[i % 3]
-        fl = synthetic_flight(rng, *TABLE2[name], shape=name, n_frames=60)
+        fl = synthetic_flight(rng, *TABLE2[name], object_name=name, n_frames=60)
         flags = [e.converged for e in run(HybridEstimator(settings_for(name)), fl, 60)]
         first = flags.index(True) + 1
         assert 15 <= first <= 22, (name, first)
@@ -304,7 +304,7 @@ def test_convergence_refuses_an_inconsistent_filter():
     """With the true noise 3× the R the filter assumes (NIS ≈ 18), the NIS condition keeps
     the flag off although the covariance is small."""
     rng = np.random.default_rng(42)
-    fl = synthetic_flight(rng, *TABLE2["pingpong"], shape="pingpong", n_frames=40,
+    fl = synthetic_flight(rng, *TABLE2["pingpong"], object_name="pingpong", n_frames=40,
                           noise=9 * R)
     est = run(HybridEstimator(settings_for("pingpong", gate_chi2=1e9)), fl, 40)[-1]
     assert not est.converged and est.convergence.failing == ("nis",)
@@ -330,7 +330,7 @@ def test_prediction_ahead_is_consistent():
     nees, inside, w_ok = [], [], []
     for i in range(90):
         name = OBJECTS[i % 3]
-        fl = synthetic_flight(rng, *TABLE2[name], shape=name, n_frames=60)
+        fl = synthetic_flight(rng, *TABLE2[name], object_name=name, n_frames=60)
         est = HybridEstimator(settings_for(name))
         run(est, fl, 45)
         pred = est.predict(fl.t[58])
@@ -355,7 +355,7 @@ def test_process_noise_restores_consistency_under_a_wrong_drag_constant():
         for i in range(30):
             name = OBJECTS[i % 3]
             e_d, e_m = TABLE2[name]
-            fl = synthetic_flight(rng, e_d, e_m, shape=name, n_frames=47, spin_decay=None)
+            fl = synthetic_flight(rng, e_d, e_m, object_name=name, n_frames=47, spin_decay=None)
             s = HybridSettings(ekf=EKFSettings(e_d=scale * e_d, e_m=e_m, process_noise=q),
                                track_spin=name != "pingpong")
             e = run(HybridEstimator(s), fl, 47)[-1]

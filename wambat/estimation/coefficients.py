@@ -86,7 +86,8 @@ def coefficient_study(n_flights: int = 20, frames: Sequence[int] = (20, 40, 60, 
         errs = {m: {"e_d": [[] for _ in frames], "e_m": [[] for _ in frames]}
                 for m in (("online", "offline_105", "offline_nls") if offline else ("online",))}
         for _ in range(n_flights):
-            fl = synthetic_flight(rng, e_d, e_m, shape=name, n_frames=n_total, spin_decay=None)
+            fl = synthetic_flight(rng, e_d, e_m, object_name=name, n_frames=n_total,
+                                  spin_decay=None)
             track = track_coefficients(fl, settings)
             for j, n in enumerate(frames):
                 errs["online"]["e_d"][j].append(track.e_d[n - 1] / e_d - 1.0)

@@ -46,7 +46,7 @@ def estimate_run(object_name: str = "dumbbell", seed: int = 42, n_frames: int = 
     """Run the estimator (configured from wambat.config for `object_name`) on a seeded flight."""
     settings = settings or HybridSettings.from_config(object_name)
     fl = synthetic_flight(np.random.default_rng(seed), settings.ekf.e_d, settings.ekf.e_m,
-                          n_frames=n_frames, shape=object_name,
+                          n_frames=n_frames, object_name=object_name,
                           noise=settings.ekf.measurement_noise)
     if not settings.track_spin:  # the ping-pong ball: no angle measured (Section 8)
         fl = SyntheticFlight(**{**fl.__dict__, "angle": np.full(n_frames, math.nan)})
@@ -255,7 +255,7 @@ def process_noise_study(qs=(0.0, 0.01, 0.1, 1.0), e_d_scales=(1.0, 0.7, 1.3),
             for i in range(n_flights):
                 name = names[i % 3]
                 e_d, e_m = TABLE2[name]
-                fl = synthetic_flight(rng, e_d, e_m, shape=name, n_frames=frame + horizon,
+                fl = synthetic_flight(rng, e_d, e_m, object_name=name, n_frames=frame + horizon,
                                       spin_decay=None)
                 aug = q == "online"
                 ekf = EKFSettings(e_d=scale * e_d, e_m=e_m, process_noise=0.0 if aug else q,

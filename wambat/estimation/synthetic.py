@@ -45,12 +45,12 @@ class SyntheticFlight:
     e_m: float
 
 
-def random_launch(rng: np.random.Generator, shape: str = "dumbbell"):
-    """(p0 (2,), v0 (2,), ω₀) of one throw drawn as in the module docstring."""
+def random_launch(rng: np.random.Generator, object_name: str = "dumbbell"):
+    """(p0 (2,), v0 (2,), ω₀) of one throw of "pingpong", "dumbbell" or "square" (docstring)."""
     p0 = np.array([rng.uniform(3.2, 3.5), rng.uniform(-0.7, -0.3)])
     speed, angle = rng.uniform(5.0, 8.0), math.radians(rng.uniform(20.0, 40.0))
     v0 = speed * np.array([-math.cos(angle), math.sin(angle)])
-    lo, hi = _SPIN_RANGE.get(shape, (0.0, 0.0))
+    lo, hi = _SPIN_RANGE.get(object_name, (0.0, 0.0))
     omega0 = rng.uniform(lo, hi) * rng.choice([-1.0, 1.0])
     return p0, v0, float(omega0)
 
@@ -67,17 +67,17 @@ def _integrate_decaying_spin(p0, v0, omega0, tau, e_d, e_m, t, g):
 
 def synthetic_flight(rng: np.random.Generator, e_d: float, e_m: float, *,
                      n_frames: int = 85, fps: float = 142.0, noise: float = 1.11e-5,
-                     angle_sigma: float = math.radians(1.5), shape: str = "dumbbell",
+                     angle_sigma: float = math.radians(1.5), object_name: str = "dumbbell",
                      launch=None, spin_decay: float | None = SPIN_DECAY,
                      theta0: float = 0.3, frame_jitter: float = 0.0,
                      g: float = GRAVITY) -> SyntheticFlight:
     """One flight of n_frames frames from t = 0 at `fps` [1/s].
 
-    launch: (p0, v0, ω₀) or None to draw one with `random_launch(rng, shape)`. spin_decay:
+    launch: (p0, v0, ω₀) or None to draw one with `random_launch(rng, object_name)`. spin_decay:
     τ_spin [s] or None for a constant ω₀. frame_jitter: std of frame-time jitter as a
     fraction of the frame period (irregular frames; times stay increasing).
     """
-    p0, v0, omega0 = launch if launch is not None else random_launch(rng, shape)
+    p0, v0, omega0 = launch if launch is not None else random_launch(rng, object_name)
     p0, v0 = np.asarray(p0, float), np.asarray(v0, float)
     dt = 1.0 / fps
     t = np.arange(n_frames) * dt
