@@ -15,6 +15,7 @@ from wambat.impact import (
     joint_velocity_jump,
     kinetic_energy,
     object_after,
+    object_after_impact,
     perp,
     point_velocity,
     solve_batch,
@@ -174,3 +175,29 @@ def test_finite_arm_inertia_effect_on_the_paper_objects():
     assert ball["velocity_change_rel"] == pytest.approx(
         ball["mass"] / ball["arm_effective_mass_n"], rel=0.5)
     assert 0.5 < ball["arm_effective_mass_n"] < 5.0
+
+
+def test_object_after_impact_composes_eq2_W_solve_and_eqs6_7():
+    """object_after_impact = (2) + W (57 or arm form) + solve_batch + (6), (7), batched,
+    with NaN rows where the bodies separate."""
+    rng = np.random.default_rng(RNG_SEED)
+    N = 500
+    m, s, r = _random_bodies(rng, N)
+    J, M = _random_arm(rng, N)
+    th = rng.uniform(0, 2 * np.pi, N)
+    n = np.stack((np.cos(th), np.sin(th)), -1)
+    v_o, w_o, u_b = rng.normal(size=(N, 2)), rng.normal(size=N), rng.normal(size=(N, 2))
+    mu, e = rng.uniform(0, 1, N), rng.uniform(0, 1, N)
+    v = point_velocity(v_o, w_o, r) - u_b
+    approaching = np.einsum("ki,ki->k", v, n) < 0
+    for kw, W in (({}, inverse_inertia_object(m, s, r)),
+                  ({"J": J, "M": M}, inverse_inertia_arm(m, s, r, J, M))):
+        out = object_after_impact(v_o, w_o, m, s, r, n, u_b, mu, e, **kw)
+        res = solve_batch(W, n, v, mu, e)
+        np.testing.assert_array_equal(out.valid, approaching)
+        vo1, wo1 = object_after(v_o, w_o, m, s, r, res.impulse)
+        np.testing.assert_array_equal(out.v, vo1)
+        np.testing.assert_array_equal(out.omega, wo1)
+        assert np.all(np.isnan(out.v[~approaching])) and np.all(np.isfinite(out.v[approaching]))
+    with pytest.raises(InputError, match="J and M must be given together"):
+        object_after_impact(v_o, w_o, m, s, r, n, u_b, mu, e, J=J)

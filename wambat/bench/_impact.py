@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from wambat.bench import timeit_per_call
-from wambat.impact import solve, solve_batch
+from wambat.impact import object_after_impact, solve, solve_batch
 from wambat.impact.examples import fig3_instance, random_impacts
 from wambat.output import Progress
 
@@ -20,15 +20,26 @@ BATCH = 100_000  # rows per solve_batch call
 
 
 def measure(progress_enabled: bool = True, batch: int = BATCH) -> dict:
-    """Batched impact solves per second (both hypotheses) and the scalar solve time [us]."""
+    """Batched impact solves per second (both hypotheses), batched `object_after_impact`
+    per second (ping-pong ball, eq. 57) and the scalar `solve` time [us]."""
     W, n, v, mu, e = random_impacts(np.random.default_rng(42), batch)
     out: dict = {"batch_size": batch}
-    progress = Progress("impact", total=3, enabled=progress_enabled)
+    progress = Progress("impact", total=4, enabled=progress_enabled)
     for hypothesis in ("stronge", "poisson"):
         t = timeit_per_call(lambda h=hypothesis: solve_batch(W, n, v, mu, e, h), min_time=1.0)
         out[f"batch_solves_per_s_{hypothesis}"] = batch / t["best_s"]
         out[f"batch_solves_per_s_{hypothesis}_median"] = batch / t["median_s"]
         progress.update()
+    # the planner's call: object motion after the strike, W of eq. (57), from object state
+    m_o, sigma_o = np.full(batch, 0.0027), np.full(batch, 7.2e-7)  # a ping-pong ball
+    r_o = -0.02 * n  # contact on the ball's surface
+    v_o = np.random.default_rng(7).normal(scale=3.0, size=(batch, 2))
+    omega_o = np.zeros(batch)
+    u_b = v_o - v  # so that the contact velocities are those of the batch above
+    t = timeit_per_call(lambda: object_after_impact(v_o, omega_o, m_o, sigma_o, r_o, n, u_b,
+                                                    mu, e), min_time=1.0)
+    out["object_after_impact_per_s"] = batch / t["best_s"]
+    progress.update()
     f = fig3_instance("c")
     t = timeit_per_call(lambda: solve(f.W, f.n, f.v, f.mu, f.e))
     out["scalar_solve_us"] = t["best_s"] * 1e6

@@ -8,10 +8,21 @@
   on an arm of finite inertia (W_o + J M^-1 J^T, from eq. 56), and
   `joint_velocity_jump` for the arm's Delta theta_dot of eq. (56);
 - `object_after`, `bat_after`, `contact_velocity`: eqs. (1), (2), (6), (7);
+- `object_after_impact`: the batted object's v_o^+, omega_o^+ in one batched call;
 - `integrate_batch`: an independent numerical integration of the impact in I_n,
   the reference the closed form is tested against.
 """
 
+from wambat.impact.batting import BattedObject, object_after_impact
+from wambat.impact.closed_form import (
+    FINAL_MODES,
+    HYPOTHESES,
+    SEQUENCES,
+    ImpactBatch,
+    ImpactResult,
+    solve,
+    solve_batch,
+)
 from wambat.impact.inertia import (
     INVERSE_INERTIA,
     inverse_inertia,
@@ -20,15 +31,6 @@ from wambat.impact.inertia import (
     inverse_inertia_object,
     joint_velocity_jump,
     perp,
-)
-from wambat.impact.solve import (
-    FINAL_MODES,
-    HYPOTHESES,
-    SEQUENCES,
-    ImpactBatch,
-    ImpactResult,
-    solve,
-    solve_batch,
 )
 from wambat.impact.velocities import (
     bat_after,
@@ -40,6 +42,7 @@ from wambat.impact.velocities import (
 )
 
 __all__ = [
+    "BattedObject",
     "FINAL_MODES",
     "HYPOTHESES",
     "INVERSE_INERTIA",
@@ -56,6 +59,7 @@ __all__ = [
     "joint_velocity_jump",
     "kinetic_energy",
     "object_after",
+    "object_after_impact",
     "perp",
     "point_velocity",
     "solve",

@@ -1,6 +1,6 @@
 """Elementwise operations of the impact kernel, for arrays and for scalars.
 
-`wambat.impact.solve._kernel` is written once against these names, so the batch path
+`wambat.impact.closed_form._kernel` is written once against these names, so the batch path
 (NumPy arrays) and the scalar `solve` (float64 scalars, about 20x cheaper than 0-d
 arrays) run the same formulas and give bitwise the same numbers.
 """

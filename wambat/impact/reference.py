@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wambat.impact.solve import _hypothesis
+from wambat.impact.closed_form import _hypothesis
 
 __all__ = ["ReferenceBatch", "integrate_batch"]
 

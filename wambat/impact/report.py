@@ -11,13 +11,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from wambat.impact.closed_form import solve
 from wambat.impact.examples import FIG3_LABELS, fig3_instance
 from wambat.impact.inertia import (
     inverse_inertia_arm,
     inverse_inertia_object,
     joint_velocity_jump,
 )
-from wambat.impact.solve import solve
 from wambat.impact.velocities import bat_after, kinetic_energy, object_after, point_velocity
 
 __all__ = [

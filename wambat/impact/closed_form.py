@@ -239,18 +239,20 @@ def solve_batch(W: ArrayLike, n: ArrayLike, v: ArrayLike, mu: ArrayLike, e: Arra
     with np.errstate(all="ignore"):
         out = _kernel(*args, restitution, _ArrayOps)
         valid = _valid(*args, out, _ArrayOps)
+    shape, all_valid = valid.shape, bool(valid.all())  # the planner's usual case: no masking
     fields = {"valid": valid}
     for name in ImpactBatch.__dataclass_fields__:
         if name == "valid":
             continue
         x = out[name]
-        if name in ("sequence", "final_mode"):
-            x = np.where(valid, x, INVALID).astype(np.int8)
-        elif name in ("impulse", "v_after"):
-            x = np.where(valid[..., None], np.stack(np.broadcast_arrays(*x), axis=-1), np.nan)
+        if name in ("impulse", "v_after"):
+            x, fill, mask = np.stack(np.broadcast_arrays(*x), axis=-1), np.nan, valid[..., None]
         else:
-            x = np.where(valid, x, np.nan)
-        fields[name] = x  # valid has the full broadcast shape, so x has it too
+            fill, mask = (INVALID if name in ("sequence", "final_mode") else np.nan), valid
+        x = np.asarray(x) if all_valid else np.where(mask, x, fill)
+        if x.shape[:len(shape)] != shape:  # an input-independent field: give it the batch shape
+            x = np.broadcast_to(x, shape + x.shape[len(shape):]).copy()
+        fields[name] = x.astype(np.int8) if name in ("sequence", "final_mode") else x
     return ImpactBatch(**fields)
 
 
