@@ -14,6 +14,8 @@ by about DEGENERATE/|p'|, and one Newton step on the full polynomial removes mos
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 __all__ = ["DEGENERATE", "polyval", "root_candidates"]
@@ -23,69 +25,91 @@ _SQRT3 = np.sqrt(3.0)
 _TWO_PI_3 = 2.0 * np.pi / 3.0
 
 
-def polyval(c: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """Σ c[..., i] x^i by Horner; c: (..., n+1) ascending coefficients, x broadcast to (...)."""
-    n = c.shape[-1] - 1
-    out = c[..., n] * np.ones_like(x) if n == 0 else c[..., n] * x + c[..., n - 1]
+def polyval(c: Sequence[np.ndarray], x: np.ndarray) -> np.ndarray:
+    """Σ c[i] x^i by Horner; c: ascending coefficients (arrays broadcasting against x)."""
+    n = len(c) - 1
+    if n == 0:
+        return c[0] + 0.0 * x
+    out = c[n] * x + c[n - 1]
     for i in range(n - 2, -1, -1):
-        out = out * x + c[..., i]
+        out = out * x + c[i]
     return out
 
 
-def _polish(c: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """One Newton step on Σ c_i x^i from x (..., k), kept only where it lowers |p(x)|."""
-    n = c.shape[-1] - 1
-    cc = c[..., None, :]
-    dcc = (c[..., 1:] * np.arange(1, n + 1))[..., None, :]
-    p = polyval(cc, x)
-    x_new = x - p / polyval(dcc, x)
-    return np.where(np.abs(polyval(cc, x_new)) < np.abs(p), x_new, x)
+def _polish(c: Sequence[np.ndarray], roots: list[np.ndarray]) -> list[np.ndarray]:
+    """One Newton step on Σ c_i x^i from each root, kept only where it lowers |p(x)|."""
+    dc = [i * c[i] for i in range(1, len(c))]
+    out = []
+    for x in roots:
+        p = polyval(c, x)
+        x_new = x - p / polyval(dc, x)
+        out.append(np.where(np.abs(polyval(c, x_new)) < np.abs(p), x_new, x))
+    return out
 
 
-def _quadratic(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """Real parts of the roots of a x² + b x + c (a may be 0): (..., 2), inf/NaN if none."""
+def _quadratic(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> list[np.ndarray]:
+    """Real parts of the roots of a x² + b x + c (a may be 0); inf/NaN where none."""
     disc = b * b - 4.0 * a * c
     sq = np.sqrt(np.abs(disc))
     q = -0.5 * (b + np.copysign(sq, b))  # no cancellation
-    r1 = np.where(disc >= 0.0, q / a, -0.5 * b / a)
-    r2 = np.where(disc >= 0.0, c / q, r1)
+    real = disc >= 0.0
+    r1 = np.where(real, q / a, -0.5 * b / a)
+    r2 = np.where(real, c / q, r1)
     r2 = np.where(a == 0.0, -c / b, r2)
-    return np.stack([r1, r2], axis=-1)
+    return [r1, r2]
 
 
-def _cubic(b: np.ndarray, c: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Monic cubic x³ + b x² + c x + d: real parts of its roots (..., 3) and its largest real root.
-
-    Trigonometric form for three real roots, Cardano (written without cancellation) otherwise;
-    a complex pair contributes its real part.
-    """
+def _depressed(b: np.ndarray, c: np.ndarray, d: np.ndarray):
+    """x = y − b/3 turns x³ + b x² + c x + d into y³ − 3 mp y + q: returns shift, q/2, mp, Δ."""
     shift = b / 3.0
-    p = c - b * shift
-    q = (2.0 * shift * shift - c) * shift + d
-    half_q = 0.5 * q
-    mp = -p / 3.0
-    delta = half_q * half_q - mp * mp * mp
+    mp = (b * shift - c) / 3.0
+    half_q = 0.5 * ((2.0 * shift * shift - c) * shift + d)
+    return shift, half_q, mp, half_q * half_q - mp * mp * mp
+
+
+def _cardano(half_q: np.ndarray, mp: np.ndarray, delta: np.ndarray) -> np.ndarray:
+    """The real root of y³ − 3 mp y + q where Δ > 0: y = A + mp/A, A = −sign(q)·cbrt(|q|/2 + √Δ)
+    (written without cancellation)."""
+    A = -np.copysign(np.cbrt(np.abs(half_q) + np.sqrt(np.abs(delta))), half_q)
+    return np.where(A != 0.0, A + mp / A, 0.0)
+
+
+def _trig(half_q: np.ndarray, mp: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where Δ ≤ 0 (so mp ≥ 0): √mp, cos α, sin α with cos 3α = −q/(2 mp^{3/2}); the roots are
+    2√mp cos(α − 2πk/3), k = 0, 1, 2, the first the largest."""
+    smp = np.sqrt(np.abs(mp))
+    arg = np.where(mp > 0.0, -half_q / (mp * smp), 0.0)  # mp = 0: triple root
+    cos_a = np.cos(np.arccos(np.clip(arg, -1.0, 1.0)) / 3.0)
+    return smp, cos_a, np.sqrt(np.maximum(1.0 - cos_a * cos_a, 0.0))
+
+
+def _cubic(b: np.ndarray, c: np.ndarray, d: np.ndarray) -> list[np.ndarray]:
+    """Real parts of the roots of the monic cubic x³ + b x² + c x + d.
+
+    Trigonometric form for three real roots, Cardano otherwise; a complex pair contributes its
+    real part.
+    """
+    shift, half_q, mp, delta = _depressed(b, c, d)
     one = delta > 0.0
-    # one real root: y = A + mp/A, A = −sign(q)·cbrt(|q|/2 + √Δ)
-    A = -np.copysign(np.cbrt(np.abs(half_q) + np.sqrt(np.abs(delta))), q)
-    y1 = A + np.where(A != 0.0, mp / np.where(A != 0.0, A, 1.0), 0.0)
-    # three real roots (Δ ≤ 0 implies mp ≥ 0)
-    mpp = np.maximum(mp, 0.0)
-    smp = np.sqrt(mpp)
-    arg = -half_q / np.where(mpp > 0.0, mpp * smp, 1.0)
-    ang = np.arccos(np.clip(arg, -1.0, 1.0)) / 3.0
-    r = 2.0 * smp
-    t0 = r * np.cos(ang)
-    t1 = r * np.cos(ang - _TWO_PI_3)
-    t2 = r * np.cos(ang + _TWO_PI_3)
+    y1 = _cardano(half_q, mp, delta)
+    smp, cos_a, sin_a = _trig(half_q, mp)
+    t0 = 2.0 * smp * cos_a
+    t1 = smp * (_SQRT3 * sin_a - cos_a)     # 2√mp cos(α − 2π/3)
+    t2 = -smp * (_SQRT3 * sin_a + cos_a)    # 2√mp cos(α + 2π/3)
     half = -0.5 * y1
-    roots = np.stack([np.where(one, y1, t0), np.where(one, half, t1), np.where(one, half, t2)],
-                     axis=-1) - shift[..., None]
-    return roots, roots[..., 0]
+    return [np.where(one, y1, t0) - shift, np.where(one, half, t1) - shift,
+            np.where(one, half, t2) - shift]
 
 
-def _quartic(b: np.ndarray, c: np.ndarray, d: np.ndarray, e: np.ndarray) -> np.ndarray:
-    """Real parts of the roots (..., 4) of the monic quartic x⁴ + b x³ + c x² + d x + e.
+def _cubic_largest(b: np.ndarray, c: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """The largest real root of the monic cubic x³ + b x² + c x + d."""
+    shift, half_q, mp, delta = _depressed(b, c, d)
+    smp, cos_a, _ = _trig(half_q, mp)
+    return np.where(delta > 0.0, _cardano(half_q, mp, delta), 2.0 * smp * cos_a) - shift
+
+
+def _quartic(b: np.ndarray, c: np.ndarray, d: np.ndarray, e: np.ndarray) -> list[np.ndarray]:
+    """Real parts of the roots of the monic quartic x⁴ + b x³ + c x² + d x + e.
 
     Ferrari with the largest real root m ≥ 0 of the resolvent 8m³ + 8p m² + (2p² − 8r) m − q²
     (one exists since the resolvent is −q² ≤ 0 at m = 0); at m = 0 the depressed quartic is
@@ -96,57 +120,58 @@ def _quartic(b: np.ndarray, c: np.ndarray, d: np.ndarray, e: np.ndarray) -> np.n
     p = c - 0.375 * b2
     q = (0.125 * b2 - 0.5 * c) * b + d
     r = (-3.0 / 256.0 * b2 + c / 16.0) * b2 - 0.25 * b * d + e
-    _, m = _cubic(p, 0.25 * p * p - r, -0.125 * q * q)
-    m = np.maximum(m, 0.0)
+    m = np.maximum(_cubic_largest(p, 0.25 * p * p - r, -0.125 * q * q), 0.0)
     s = np.sqrt(2.0 * m)
-    scale = np.abs(p) + np.sqrt(np.abs(r))
-    biq = s <= 1e-12 * scale
-    t = np.where(biq, 0.0, q / np.where(biq, 1.0, 2.0 * s))
+    biq = s <= 1e-12 * (np.abs(p) + np.sqrt(np.abs(r)))
+    t = q / (2.0 * s)
     h = 0.5 * p + m
     # y² + s y + (h − t) = 0 and y² − s y + (h + t) = 0; a negative discriminant gives ∓s/2
-    d1 = s * s - 4.0 * (h - t)
-    d2 = s * s - 4.0 * (h + t)
-    e1 = 0.5 * np.sqrt(np.maximum(d1, 0.0))
-    e2 = 0.5 * np.sqrt(np.maximum(d2, 0.0))
-    # biquadratic y⁴ + p y² + r = 0: y² = z = (−p ± √(p² − 4r))/2; real parts ±√z or 0
-    disc = np.sqrt(np.maximum(p * p - 4.0 * r, 0.0))
-    z1 = np.sqrt(np.maximum(0.5 * (-p + disc), 0.0))
-    z2 = np.sqrt(np.maximum(0.5 * (-p - disc), 0.0))
+    e1 = 0.5 * np.sqrt(np.maximum(s * s - 4.0 * (h - t), 0.0))
+    e2 = 0.5 * np.sqrt(np.maximum(s * s - 4.0 * (h + t), 0.0))
     hs = 0.5 * s
-    roots = np.stack([np.where(biq, z1, -hs + e1), np.where(biq, -z1, -hs - e1),
-                      np.where(biq, z2, hs + e2), np.where(biq, -z2, hs - e2)], axis=-1)
-    return roots - shift[..., None]
+    roots = [-hs + e1 - shift, -hs - e1 - shift, hs + e2 - shift, hs - e2 - shift]
+    if np.any(biq):
+        # biquadratic y⁴ + p y² + r = 0: y² = (−p ± √(p² − 4r))/2; real parts ±√z or 0
+        disc = np.sqrt(np.maximum(p * p - 4.0 * r, 0.0))
+        z1 = np.sqrt(np.maximum(0.5 * (-p + disc), 0.0))
+        z2 = np.sqrt(np.maximum(0.5 * (-p - disc), 0.0))
+        roots = [np.where(biq, z - shift, x) for z, x in zip((z1, -z1, z2, -z2), roots)]
+    return roots
 
 
-def root_candidates(c: np.ndarray) -> np.ndarray:
-    """Real parts of the roots of Σ c[..., i] x^i, polished: (..., n) for degree n ∈ {1..4}.
+def root_candidates(c: Sequence[np.ndarray], polish: bool = True) -> list[np.ndarray]:
+    """Real parts of the roots of Σ c[i] x^i (ascending coefficient arrays), degree n ∈ {1..4}.
 
-    c: (..., n+1) ascending real coefficients. Entries are NaN/inf where a polynomial has
-    fewer roots (lower degree, identically zero). A negligible leading coefficient lowers the
-    degree for that element (see the module docstring).
+    Returns n arrays of the broadcast shape; entries are NaN/inf where a polynomial has fewer
+    roots (lower degree, identically zero). A negligible leading coefficient lowers the degree
+    for that element (see the module docstring). `polish`: one Newton step on each root.
     """
-    c = np.asarray(c, dtype=float)
-    n = c.shape[-1] - 1
+    c = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in c))
     with np.errstate(all="ignore"):
-        return _root_candidates(c, n)
+        return _root_candidates(c, len(c) - 1, polish)
 
 
-def _root_candidates(c: np.ndarray, n: int) -> np.ndarray:
+def _root_candidates(c: list[np.ndarray], n: int, polish: bool) -> list[np.ndarray]:
     if n == 1:
-        return (-c[..., 0] / c[..., 1])[..., None]
+        return [-c[0] / c[1]]
     if n == 2:
-        return _polish(c, _quadratic(c[..., 2], c[..., 1], c[..., 0]))
-    lead = c[..., n]
-    degenerate = np.abs(lead) <= DEGENERATE * np.max(np.abs(c[..., :n]), axis=-1)
+        roots = _quadratic(c[2], c[1], c[0])
+        return _polish(c, roots) if polish else roots
+    lead = c[n]
+    scale = np.abs(c[0])
+    for x in c[1:n]:
+        scale = np.maximum(scale, np.abs(x))
+    degenerate = np.abs(lead) <= DEGENERATE * scale
     inv = 1.0 / lead
     if n == 3:
-        full = _cubic(c[..., 2] * inv, c[..., 1] * inv, c[..., 0] * inv)[0]
+        roots = _cubic(c[2] * inv, c[1] * inv, c[0] * inv)
     elif n == 4:
-        full = _quartic(c[..., 3] * inv, c[..., 2] * inv, c[..., 1] * inv, c[..., 0] * inv)
+        roots = _quartic(c[3] * inv, c[2] * inv, c[1] * inv, c[0] * inv)
     else:
         raise ValueError(f"root_candidates handles degree 1 to 4, got {n}")
     if np.any(degenerate):
         idx = np.nonzero(degenerate)
-        lower = _root_candidates(c[idx][..., :n], n - 1)
-        full[idx] = np.concatenate([lower, np.full(lower.shape[:-1] + (1,), np.nan)], axis=-1)
-    return _polish(c, full)
+        lower = _root_candidates([x[idx] for x in c[:n]], n - 1, polish)
+        for x, y in zip(roots, lower + [np.nan]):
+            x[idx] = y
+    return _polish(c, roots) if polish else roots

@@ -40,6 +40,7 @@ from wambat.trajectory.base import (
     validate_problem,
 )
 from wambat.trajectory.intervals import IntervalUnion
+from wambat.validate import finite_array
 
 __all__ = [
     "QuarticExtrema",
@@ -89,36 +90,34 @@ def _inside(u: np.ndarray) -> np.ndarray:
     return (u > 0.0) & (u < 1.0)
 
 
-def _range_at(values_end: list[np.ndarray], values_in: np.ndarray, mask: np.ndarray):
-    """min, max over the endpoint values and the masked interior candidate values (..., k)."""
-    lo = np.minimum.reduce(values_end)
-    hi = np.maximum.reduce(values_end)
-    lo = np.minimum(lo, np.min(np.where(mask, values_in, np.inf), axis=-1))
-    hi = np.maximum(hi, np.max(np.where(mask, values_in, -np.inf), axis=-1))
+def _range_at(ends: list[np.ndarray], candidates: list[np.ndarray], values) -> tuple:
+    """(min, max) over the endpoint values and values(u) at the candidates u inside (0, 1)."""
+    lo = np.minimum(ends[0], ends[1])
+    hi = np.maximum(ends[0], ends[1])
+    for u in candidates:
+        v = values(u)
+        inside = _inside(u)
+        lo = np.minimum(lo, np.where(inside, v, np.inf))
+        hi = np.maximum(hi, np.where(inside, v, -np.inf))
     return lo, hi
 
 
 def _extrema_unit(C, phi, omega, tau) -> QuarticExtrema:
     C0, C1, C2, C3, C4 = C
     # angle: stationary points = real roots of the cubic θ̇ (97) in (0, τ), eq. (61)
-    u = root_candidates(np.stack([C1, 2 * C2, 3 * C3, 4 * C4], axis=-1))
-    m = _inside(u)
-    th = (((C4[..., None] * u + C3[..., None]) * u + C2[..., None]) * u + C1[..., None]) * u \
-        + C0[..., None]
-    angle = _range_at([C0, phi + 0.0 * C0], th, m)
+    roots = root_candidates([C1, 2 * C2, 3 * C3, 4 * C4])
+    angle = _range_at([C0, phi], roots,
+                      lambda u: (((C4 * u + C3) * u + C2) * u + C1) * u + C0)
     # velocity: roots of the quadratic θ̈ in (0, τ), eq. (62)
-    u = root_candidates(np.stack([2 * C2, 6 * C3, 12 * C4], axis=-1))
-    m = _inside(u)
-    w = (((4 * C4[..., None] * u + 3 * C3[..., None]) * u + 2 * C2[..., None]) * u
-         + C1[..., None]) / tau
-    velocity = _range_at([C1 / tau, omega + 0.0 * C0], w, m)
-    # acceleration: endpoints (63) and the vertex u = −C3/(4 C4) of θ̈, eq. (64)
+    roots = root_candidates([2 * C2, 6 * C3, 12 * C4])
+    velocity = _range_at([C1 / tau, omega], roots,
+                         lambda u: (((4 * C4 * u + 3 * C3) * u + 2 * C2) * u + C1) / tau)
+    # acceleration: endpoints, t* being eq. (63), and the vertex u = −C3/(4 C4), eq. (64)
     with np.errstate(all="ignore"):
-        uv = (-C3 / (4.0 * C4))[..., None]
-    m = _inside(uv)
-    acc_v = ((12 * C4[..., None] * uv + 6 * C3[..., None]) * uv + 2 * C2[..., None]) / tau**2
+        vertex = -C3 / (4.0 * C4)
     acc_end = (2 * C2 + 6 * C3 + 12 * C4) / tau**2   # eq. (63)
-    acceleration = _range_at([2 * C2 / tau**2, acc_end], acc_v, m)
+    acceleration = _range_at([2 * C2 / tau**2, acc_end], [vertex],
+                             lambda u: ((12 * C4 * u + 6 * C3) * u + 2 * C2) / tau**2)
     j0 = 6 * C3 / tau**3
     j1 = (6 * C3 + 24 * C4) / tau**3
     return QuarticExtrema(angle, velocity, acceleration, (np.minimum(j0, j1), np.maximum(j0, j1)))
@@ -194,7 +193,7 @@ def _derivative(P: list[np.ndarray]) -> list[np.ndarray]:
 
 def stationarity_polynomial(P: list[np.ndarray], B: np.ndarray, L: np.ndarray
                             ) -> list[np.ndarray]:
-    """All coefficients of D = P′B − (P − L)B′ (used by tests to check the truncation)."""
+    """All coefficients of D = P′B − (P − L)B′ (the reference for the truncation in tests)."""
     F = list(P)
     F[0] = F[0] - L
     a = _poly_products(_derivative(P), B)
@@ -205,70 +204,107 @@ def stationarity_polynomial(P: list[np.ndarray], B: np.ndarray, L: np.ndarray
     return [x - y for x, y in zip(a, b)]
 
 
-def _bounds_order(P: list[np.ndarray], B: np.ndarray, k: int, limits_k: tuple[float, float],
-                  zeros: tuple[float, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+@dataclass(frozen=True)
+class _Order:
+    """Constants of the order-k constraint for one free variable (built once at import)."""
+
+    B: tuple[float, ...]          # coefficients of x in d^kθ/du^k
+    D_of_P: np.ndarray            # (degree + 1, 5 − k): stationarity coefficients from P⁽ᵏ⁾
+    D_of_L: np.ndarray            # (degree + 1,): their part proportional to the limit L
+    endpoint: bool                # B(1) ≠ 0: u = 1 is a candidate binding time
+    singular: tuple[float, ...]   # zeros of B in (0, 1] where the constraint is x-free
+
+
+def _build_orders(free: str) -> tuple[_Order, ...]:
+    orders = []
+    B = np.array(_BASIS[free])
+    for k in range(3):
+        lowest, degree = _STATIONARY[k]
+        n = 5 - k
+        cols = []
+        for i in range(n):   # the linear map P ↦ D is read off unit vectors
+            unit = [np.zeros(()) for _ in range(n)]
+            unit[i] = np.ones(())
+            cols.append([float(x) for x in stationarity_polynomial(unit, B, np.zeros(()))])
+        D_of_P = np.array(cols).T
+        one = [np.zeros(()) for _ in range(n)]
+        D_of_L = np.array([float(x) for x in stationarity_polynomial(one, B, np.ones(()))])
+        window = slice(lowest, lowest + degree + 1)
+        dropped = np.abs(np.delete(D_of_P, window, axis=0)).max()
+        assert dropped == 0.0 and np.abs(np.delete(D_of_L, window)).max() == 0.0
+        endpoint = npoly.polyval(1.0, B) != 0.0
+        singular = _INTERIOR_ZEROS[free][k] + (() if endpoint else (1.0,))
+        orders.append(_Order(tuple(B), D_of_P[window], D_of_L[window], endpoint, singular))
+        B = npoly.polyder(B)
+    return tuple(orders)
+
+
+_ORDERS = {free: _build_orders(free) for free in _BASIS}
+
+
+def _horner(c, u):
+    """Σ c[i] u^i for coefficients c (rows of an array, or floats) and points u."""
+    out = c[-1] * u
+    for ci in c[-2:0:-1]:
+        out = (out + ci) * u
+    return out + c[0]
+
+
+def _bounds_order(P: np.ndarray, order: _Order, limits_k: tuple[float, float]
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Lower bound, upper bound on x and a feasibility mask from the order-k constraint.
 
-    P: θ⁽ᵏ⁾'s x-free part (list of arrays, in u); B: θ⁽ᵏ⁾'s coefficient of x (constants);
-    limits_k: the range of d^kθ/du^k (the joint range × τ^k).
+    P: (5 − k, S) coefficients of θ⁽ᵏ⁾'s x-free part in u; limits_k: the range of d^kθ/du^k
+    (the joint range × τ^k). Every time u in (0, 1] gives a valid half-line for x; the
+    binding ones are the stationary points of the bound H(u) = (L − P(u))/B(u) and u = 1,
+    so the result is exact when those are among the candidates (closed-form roots of the
+    stationarity polynomial; extra candidates only add valid constraints).
     """
-    shape = np.shape(P[0])
-    lowest, degree = _STATIONARY[k]
+    shape = P.shape[1:]
     L = np.array(limits_k).reshape((2,) + (1,) * len(shape))   # (2, 1...) lower, upper limit
-    D = stationarity_polynomial(P, B, L)[lowest:lowest + degree + 1]
-    D = np.stack(np.broadcast_arrays(*D), axis=-1)            # (2, S, degree + 1)
-    u = root_candidates(D)                                    # (2, S, degree)
-    u = np.where(_inside(u), u, np.nan)
-    if npoly.polyval(1.0, B) != 0.0:                          # t* binds directly
-        u = np.concatenate([u, np.ones(u.shape[:-1] + (1,))], axis=-1)
-    Pu = _eval(P, u)
-    Bu = npoly.polyval(u, B)
+    D0 = np.tensordot(order.D_of_P, P, axes=1)                 # (degree + 1, S)
+    D = [D0[j] + L * order.D_of_L[j] for j in range(D0.shape[0])]   # each (2, S)
+    candidates = root_candidates(D, polish=False)
+    if order.endpoint:
+        candidates.append(np.ones((2,) + shape))
+    side = np.array([-1.0, 1.0]).reshape((2,) + (1,) * len(shape))
+    upper = np.full((2,) + shape, np.inf)
+    lower = np.full((2,) + shape, -np.inf)
     with np.errstate(all="ignore"):
-        H = (L[..., None] - Pu) / Bu                          # the bound on x at time u
-    side = np.array([-1.0, 1.0]).reshape((2,) + (1,) * (len(shape) + 1))
-    upper_here = side * Bu > 0.0          # lower limit & B < 0, or upper limit & B > 0
-    valid = np.isfinite(H)
-    upper = np.min(np.where(valid & upper_here, H, np.inf), axis=(0, -1))
-    lower = np.max(np.where(valid & ~upper_here, H, -np.inf), axis=(0, -1))
+        for u in candidates:
+            Bu = _horner(order.B, u)
+            H = (L - _horner(P, u)) / Bu                        # the bound on x at time u
+            H = np.where((u > 0.0) & (u <= 1.0), H, np.nan)
+            is_upper = side * Bu > 0.0    # lower limit & B < 0, or upper limit & B > 0
+            upper = np.fmin(upper, np.where(is_upper, H, np.inf))
+            lower = np.fmax(lower, np.where(is_upper, -np.inf, H))
     ok = np.ones(shape, dtype=bool)
-    singular = list(zeros) + ([1.0] if npoly.polyval(1.0, B) == 0.0 else [])
-    for r in singular:                                         # x-free constraint at u = r
-        value = sum(p * r**i for i, p in enumerate(P))
+    for r in order.singular:                                   # x-free constraint at u = r
+        value = _horner(P, r)
         ok &= (value >= limits_k[0]) & (value <= limits_k[1])
-    return lower, upper, ok
-
-
-def _eval(P: list[np.ndarray], u: np.ndarray) -> np.ndarray:
-    """Σ P_i u^i with P_i of shape S and u of shape (2, S, k)."""
-    out = P[-1][..., None] * u
-    for p in P[-2:0:-1]:
-        out = (out + p[..., None]) * u
-    return out + P[0][..., None] if len(P) > 1 else P[0][..., None] + 0.0 * u
+    return np.maximum(lower[0], lower[1]), np.minimum(upper[0], upper[1]), ok
 
 
 def _reachable(start: StartState, tau: float, limits: JointLimits, given: np.ndarray,
                free: str) -> IntervalUnion:
     phi_a, omega_a, psi_a, tau = validate_problem(start, tau, limits)
-    from wambat.validate import finite_array
-
     given = finite_array("phi" if free == "velocity" else "omega", given)
     if free == "velocity":    # x = W = ω τ, given φ
         C = _unit_coefficients(phi_a, omega_a, psi_a, given, 0.0, tau)
     else:                     # x = φ, given ω
         C = _unit_coefficients(phi_a, omega_a, psi_a, 0.0, given, tau)
-    P = list(np.broadcast_arrays(*C))
-    B = np.array(_BASIS[free])
-    lower = np.full(P[0].shape, -np.inf)
-    upper = np.full(P[0].shape, np.inf)
-    ok = np.ones(P[0].shape, dtype=bool)
+    P = np.array(np.broadcast_arrays(*C))                     # (5, S)
+    shape = P.shape[1:]
+    lower = np.full(shape, -np.inf)
+    upper = np.full(shape, np.inf)
+    ok = np.ones(shape, dtype=bool)
     for k, name in enumerate(("angle", "velocity", "acceleration")):
         lo_k, hi_k = (v * tau**k for v in getattr(limits, name))
-        lo, hi, ok_k = _bounds_order(P, B, k, (lo_k, hi_k), _INTERIOR_ZEROS[free][k])
+        lo, hi, ok_k = _bounds_order(P, _ORDERS[free][k], (lo_k, hi_k))
         lower = np.maximum(lower, lo)
         upper = np.minimum(upper, hi)
         ok &= ok_k
-        P = _derivative(P)
-        B = npoly.polyder(B)
+        P = P[1:] * np.arange(1.0, P.shape[0]).reshape((-1,) + (1,) * len(shape))  # d/du
     if free == "velocity":
         lower, upper = lower / tau, upper / tau
     return IntervalUnion.from_bounds(np.where(ok, lower, np.nan), np.where(ok, upper, np.nan))
