@@ -41,7 +41,7 @@ __all__ = ["DetectorSettings", "Detection", "ball_silhouette_offset", "detect",
            "detect_full_frame", "detect_in_window", "plane_centroid", "plane_covariance"]
 
 _NAN2 = (math.nan, math.nan)
-_DISK2 = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (5, 5))  # radius-2 disc
+_STENCIL = np.stack(np.meshgrid([-1.0, 0.0, 1.0], [-1.0, 0.0, 1.0], indexing="ij"), axis=-1)
 _MIXED_WITH_BACKDROP = 0.7  # below this fraction of the object's brightness a pixel is part backdrop
 
 
@@ -105,26 +105,41 @@ def ball_silhouette_offset(camera, radius: float, world: np.ndarray, n: int = 96
     return np.stack([cx, cy], axis=-1) - camera.project(w)
 
 
-def _plane_derivatives(camera, mu: np.ndarray, z: float, step: float):
-    """X(μ), J, H and ∇a/a of the image → plane-z map at μ from a 3 × 3 stencil of `step` px.
+@dataclass(frozen=True)
+class _PlaneDerivatives:
+    """The image → plane-z map near image points (n of them): value, Jacobian, Hessian, ∇a/a."""
 
-    H: (2, 2, 2) with H[l, j, k] = ∂²X_l/∂u_j∂u_k; a = |det J| is the area element.
+    X: np.ndarray   # (n, 2) [m]
+    J: np.ndarray   # (n, 2, 2) [m/px], J[:, l, j] = ∂X_l/∂u_j
+    H: np.ndarray   # (n, 2, 2, 2) [m/px²], H[:, l, j, k] = ∂²X_l/∂u_j∂u_k
+    g: np.ndarray   # (n, 2) [1/px], ∂_k det J / det J
+
+
+def _plane_derivatives(camera, mu: np.ndarray, z: np.ndarray | float = 0.0,
+                       step: float = 4.0) -> _PlaneDerivatives:
+    """Derivatives of the image → plane-z map at points mu (n, 2) [px] from 3 × 3 stencils.
+
+    One call of the camera's undistortion for all stencils. The map to z = h is the map to
+    z = 0 scaled about the camera's foot point by 1 − h/o_z (rays meet parallel planes at
+    proportional distances), so every plane shares the same undistorted rays.
     """
-    o = np.array([-1.0, 0.0, 1.0]) * step
-    grid = np.stack(np.meshgrid(o, o, indexing="ij"), axis=-1) + mu        # [i_u, i_v, 2]
-    X = camera._to_plane_raw(grid.reshape(-1, 2), z).reshape(3, 3, 2)
-    J = np.stack([(X[2, 1] - X[0, 1]), (X[1, 2] - X[1, 0])], axis=-1) / (2 * step)
-    h_uu = (X[2, 1] - 2 * X[1, 1] + X[0, 1]) / step**2
-    h_vv = (X[1, 2] - 2 * X[1, 1] + X[1, 0]) / step**2
-    h_uv = (X[2, 2] - X[2, 0] - X[0, 2] + X[0, 0]) / (4 * step**2)
-    H = np.stack([np.stack([h_uu, h_uv], -1), np.stack([h_uv, h_vv], -1)], -1)  # [l, j, k]
+    mu = np.atleast_2d(np.asarray(mu, float))
+    pts = _STENCIL[None] * step + mu[:, None, None, :]                         # (n, 3, 3, 2)
+    X = camera._to_plane_raw(pts.reshape(-1, 2), 0.0).reshape(pts.shape)
+    k = 1.0 - np.broadcast_to(np.asarray(z, float), mu.shape[:1]) / camera.origin[2]
+    X = camera.origin[:2] + k[:, None, None, None] * (X - camera.origin[:2])
+    J = np.stack([(X[:, 2, 1] - X[:, 0, 1]), (X[:, 1, 2] - X[:, 1, 0])], axis=-1) / (2 * step)
+    h_uu = (X[:, 2, 1] - 2 * X[:, 1, 1] + X[:, 0, 1]) / step**2
+    h_vv = (X[:, 1, 2] - 2 * X[:, 1, 1] + X[:, 1, 0]) / step**2
+    h_uv = (X[:, 2, 2] - X[:, 2, 0] - X[:, 0, 2] + X[:, 0, 0]) / (4 * step**2)
+    H = np.stack([np.stack([h_uu, h_uv], -1), np.stack([h_uv, h_vv], -1)], -1)  # [n, l, j, k]
     Ji = np.linalg.inv(J)
-    g = np.array([np.trace(Ji @ H[:, :, 0]), np.trace(Ji @ H[:, :, 1])])  # ∂_k det J / det J
-    return X[1, 1], J, H, g
+    g = np.einsum("nlj,njlk->nk", Ji, H.transpose(0, 2, 1, 3))                  # tr(J⁻¹ ∂_k J)
+    return _PlaneDerivatives(X=X[:, 1, 1], J=J, H=H, g=g)
 
 
 def plane_centroid(camera, mu: np.ndarray, cov: np.ndarray, z: float = 0.0,
-                   step: float = 4.0) -> np.ndarray:
+                   step: float = 4.0, deriv: _PlaneDerivatives | None = None) -> np.ndarray:
     """Centroid (2,) [m] on the plane z of a planar shape with image centroid mu [px], covariance cov [px²].
 
     With X(u) the image → plane map, J its Jacobian, H its Hessian and a = |det J| the
@@ -133,25 +148,34 @@ def plane_centroid(camera, mu: np.ndarray, cov: np.ndarray, z: float = 0.0,
     which removes the bias of the lens's curvature (0.4 px for the dumbbell at the field's
     edge, where X(μ) alone is off).
     """
-    X0, J, H, g = _plane_derivatives(camera, np.asarray(mu, float), z, step)
+    d = deriv if deriv is not None else _plane_derivatives(camera, mu, z, step)
+    X0, J, H, g = d.X[0], d.J[0], d.H[0], d.g[0]
     return X0 + J @ (cov @ g) + 0.5 * np.einsum("ljk,jk->l", H, cov)
 
 
 def plane_covariance(camera, mu: np.ndarray, cov: np.ndarray, m3: np.ndarray, z: float = 0.0,
-                     step: float = 4.0) -> np.ndarray:
+                     step: float = 4.0, deriv: _PlaneDerivatives | None = None) -> np.ndarray:
     """Covariance (2, 2) [m²] on the plane z of a shape with image moments mu, cov, m3 [px, px², px³].
 
     To third order: Σ_w = J Σ Jᵀ + ½ (A + Aᵀ) + J (Σ_k ∇a_k/a M3[:, :, k]) Jᵀ with
     A = J T, T_il = Σ_jk H_ljk M3_ijk. The third-moment terms matter for the square's
-    "T", which is not centrally symmetric (up to 3° of axis error without them).
+    "T", which is not centrally symmetric.
     """
-    _, J, H, g = _plane_derivatives(camera, np.asarray(mu, float), z, step)
+    d = deriv if deriv is not None else _plane_derivatives(camera, mu, z, step)
+    J, H, g = d.J[0], d.H[0], d.g[0]
     A = J @ np.einsum("ljk,ijk->il", H, m3)
     return J @ cov @ J.T + 0.5 * (A + A.T) + J @ np.einsum("k,ijk->ij", g, m3) @ J.T
 
 
+def _median(a: np.ndarray) -> float:
+    """Median (upper one for even sizes) of a 1-D array: np.median's overhead is ~30 µs."""
+    k = a.size // 2
+    return float(np.partition(a, k)[k])
+
+
 def _value(img: np.ndarray) -> np.ndarray:
-    return img.max(axis=2).astype(np.float32)
+    """max(B, G, R) as float32 (elementwise: NumPy's reduce over a length-3 axis is slow)."""
+    return np.maximum(np.maximum(img[..., 0], img[..., 1]), img[..., 2]).astype(np.float32)
 
 
 def detect_in_window(image: np.ndarray, camera, app: Appearance,
@@ -172,54 +196,105 @@ def detect_in_window(image: np.ndarray, camera, app: Appearance,
     roi = image[v0 - ov:v0 - ov + h, u0 - ou:u0 - ou + w]
     V = _value(roi)
     border = np.concatenate([V[0], V[-1], V[1:-1, 0], V[1:-1, -1]])
-    bg = float(np.median(border))
+    bg = _median(border)
     peak = float(V.max())
     if peak - bg < settings.min_contrast:
         return _missed(f"no object: contrast {peak - bg:.0f} < {settings.min_contrast:.0f} DN", win)
     mask = (V > bg + 0.5 * (peak - bg)).astype(np.uint8)
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
-    k = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
-    x, y, bw, bh, area = stats[k]
-    if area < settings.min_area:
-        return _missed(f"object too small: {area} px < {settings.min_area:.0f} px", win)
+    contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    best = max(contours, key=cv2.contourArea)               # the largest blob is the object
+    x, y, bw, bh = cv2.boundingRect(best)
     m = settings.dilate_px
     if x < m or y < m or x + bw > w - m or y + bh > h - m:
         edge = "image" if (w, h) == (camera.width, camera.height) else "window"
         return _missed(f"object touches the {edge} border", win)
     sl = np.s_[y - m:y + bh + m, x - m:x + bw + m]
-    comp = (labels[sl] == k).astype(np.uint8)
-    region = cv2.dilate(comp, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * m + 1,) * 2)) > 0
-    level = float(np.median(V[sl][comp > 0]))
-    c = np.clip((V[sl] - bg) / max(level - bg, 1.0), 0.0, 1.0) * region
-    off_u, off_v = u0 + x - m, v0 + y - m
-    mass, centroid, cov = _weighted_moments(c, (off_u, off_v))
+    comp = np.zeros((bh + 2 * m, bw + 2 * m), np.uint8)
+    cv2.drawContours(comp, [best], -1, 1, thickness=cv2.FILLED, offset=(m - x, m - y))
+    comp &= mask[sl]
+    area = int(np.count_nonzero(comp))
+    if area < settings.min_area:
+        return _missed(f"object too small: {area} px < {settings.min_area:.0f} px", win)
+    inside = comp > 0
+    region = cv2.dilate(comp, _disc(m)) > 0
+    Vs = V[sl]
+    level = _median(Vs[inside])
+    c = np.clip((Vs - bg) / max(level - bg, 1.0), 0.0, 1.0) * region
+    offset = (u0 - ou + x - m + ou, v0 - ov + y - m + ov)    # full-frame (u, v) of patch [0, 0]
+    mass, centroid, cov = _weighted_moments(c, offset)
     if app.shape == "ball":
-        center = centroid
-        if settings.correct_ball_offset:
-            w0 = camera.image_to_world(centroid).world
-            center = centroid - ball_silhouette_offset(camera, app.ball_radius, w0)
-        pos = camera.image_to_world(center)
-        world = pos.world
+        return _ball(camera, app, centroid, mass, win, settings)
+    patch = roi[sl].astype(np.float64)
+    if app.shape == "dumbbell":
+        marker = _orange_marker(patch, region, offset, settings)
+        z_marker = 0.0                                      # the orange ball is centred on Π
     else:
+        marker = _tape_marker(patch, Vs, inside, offset, settings)
+        z_marker = app.thickness / 2                        # the tapes lie on the front face
+    if marker is None:
         world = plane_centroid(camera, centroid, cov)
-        center = camera.project(world)
-        pos = camera.image_to_world(center)
-    if not bool(pos.valid):
+        return Detection(found=False, reason="orientation marker not found",
+                         centroid=tuple(centroid), center=tuple(camera.project(world)),
+                         position=tuple(world), area=mass, window=win)
+    mu_m, cov_m, m3_m = marker
+    d = _plane_derivatives(camera, np.stack([centroid, mu_m]), np.array([0.0, z_marker]))
+    world = plane_centroid(camera, centroid, cov, deriv=d)
+    center = camera.project(world)
+    if not bool(camera.in_image(center)):
         return _missed("object centre maps outside the image", win)
-    angle = math.nan
-    if app.shape != "ball":
-        patch = roi[sl].astype(np.float64)
-        if app.shape == "dumbbell":
-            angle = _dumbbell_angle(camera, patch[..., 2] - patch[..., 0], region,
-                                    (off_u, off_v), world, settings)
-        else:
-            angle = _square_angle(camera, app, patch, comp > 0, (off_u, off_v), world, settings)
-        if math.isnan(angle):
-            return Detection(found=False, reason="orientation marker not found",
-                             centroid=tuple(centroid), center=tuple(center),
-                             position=tuple(world), area=mass, window=win)
+    if app.shape == "dumbbell":
+        direction = d.X[1] - world                          # centre → orange ball
+    else:
+        one = _PlaneDerivatives(X=d.X[1:], J=d.J[1:], H=d.H[1:], g=d.g[1:])
+        _, evecs = np.linalg.eigh(plane_covariance(camera, mu_m, cov_m, m3_m, deriv=one))
+        direction = evecs[:, 1]                             # major axis: the T's stem (body x)
+        if np.dot(direction, d.X[1] - world) < 0:           # the bar end is body +x
+            direction = -direction
+    angle = math.atan2(direction[1], direction[0])
     return Detection(found=True, reason="ok", centroid=tuple(centroid), center=tuple(center),
                      position=tuple(world), angle=angle, area=mass, window=win)
+
+
+def _disc(radius: int) -> np.ndarray:
+    return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1))
+
+
+def _ball(camera, app, centroid, mass, win, settings) -> Detection:
+    center = centroid
+    if settings.correct_ball_offset:
+        w0 = camera.image_to_world(centroid).world
+        center = centroid - ball_silhouette_offset(camera, app.ball_radius, w0)
+    pos = camera.image_to_world(center)
+    if not bool(pos.valid):
+        return _missed("object centre maps outside the image", win)
+    return Detection(found=True, reason="ok", centroid=tuple(centroid), center=tuple(center),
+                     position=tuple(pos.world), area=mass, window=win)
+
+
+def _orange_marker(patch, region, offset, settings):
+    """Centroid of the orange weight max(R − B, 0) (white, tube and backdrop have R ≈ B)."""
+    diff = patch[..., 2] - patch[..., 0]
+    wgt = np.where(region & (diff > settings.marker_min), diff, 0.0)
+    s, mu, cov = _weighted_moments(wgt, offset)
+    return None if s <= 0.0 else (mu, cov, None)
+
+
+def _tape_marker(patch, V, inside, offset, settings):
+    """Moments (centroid, covariance, third moments) of the tapes' coverage, or None."""
+    diff = patch[..., 0] - patch[..., 2]                      # B − R: tape > 0 > cork
+    level = float(_median(V[inside]))
+    bright = inside & (V > 0.9 * level)
+    cork_sel, tape_sel = bright & (diff < -settings.marker_min), bright & (diff > settings.marker_min)
+    if not tape_sel.any() or not cork_sel.any():
+        return None
+    # linear unmixing of tape and cork along B − R: partial pixels at the tapes' edges
+    # count by their fraction; pixels mixed with the backdrop (dim) are left out
+    d_cork, d_tape = _median(diff[cork_sel]), _median(diff[tape_sel])
+    frac = np.clip((diff - d_cork) / (d_tape - d_cork), 0.0, 1.0)
+    near = cv2.dilate((inside & (frac > 0.5)).astype(np.uint8), _disc(2)) > 0
+    wgt = np.where(near & (V > _MIXED_WITH_BACKDROP * level), frac, 0.0)
+    s, mu, cov, m3 = _weighted_moments(wgt, offset, third=True)
+    return None if s <= 0.0 else (mu, cov, m3)
 
 
 def _weighted_moments(wgt: np.ndarray, offset, third: bool = False):
@@ -245,42 +320,6 @@ def _weighted_moments(wgt: np.ndarray, offset, third: bool = False):
                 for p in {(i, j, k), (i, k, j), (j, i, k), (j, k, i), (k, i, j), (k, j, i)}:
                     m3[p] = val
     return s, mu + np.asarray(offset, float), cov, m3
-
-
-def _dumbbell_angle(camera, diff, region, offset, centre_w, settings) -> float:
-    wgt = np.where(region & (diff > settings.marker_min), diff, 0.0)
-    s, mu, _ = _weighted_moments(wgt, offset)
-    if s <= 0.0:
-        return math.nan
-    marker = camera.image_to_world(mu).world
-    d = marker - centre_w
-    return math.atan2(d[1], d[0])
-
-
-def _square_angle(camera, app, patch, region, offset, centre_w, settings) -> float:
-    diff = patch[..., 0] - patch[..., 2]                      # B − R: tape > 0 > cork
-    V = patch.max(axis=2)
-    level = float(np.median(V[region]))
-    bright = region & (V > 0.9 * level)
-    cork_sel, tape_sel = bright & (diff < -settings.marker_min), bright & (diff > settings.marker_min)
-    if not tape_sel.any() or not cork_sel.any():
-        return math.nan
-    # linear unmixing of tape and cork along B − R: partial pixels at the tapes' edges
-    # count by their fraction; pixels mixed with the backdrop (dim) are left out
-    d_cork, d_tape = float(np.median(diff[cork_sel])), float(np.median(diff[tape_sel]))
-    frac = np.clip((diff - d_cork) / (d_tape - d_cork), 0.0, 1.0)
-    near = cv2.dilate((region & (frac > 0.5)).astype(np.uint8), _DISK2) > 0
-    wgt = np.where(near & (V > _MIXED_WITH_BACKDROP * level), frac, 0.0)
-    s, mu, cov, m3 = _weighted_moments(wgt, offset, third=True)
-    if s <= 0.0:
-        return math.nan
-    z = app.thickness / 2                                   # the tapes lie on the front face
-    evals, evecs = np.linalg.eigh(plane_covariance(camera, mu, cov, m3, z))
-    axis = evecs[:, 1]                                      # major axis: the T's stem (body x)
-    t_centroid = camera.image_to_world(mu, z=z).world
-    if np.dot(axis, t_centroid - centre_w) < 0:             # the bar end is body +x
-        axis = -axis
-    return math.atan2(axis[1], axis[0])
 
 
 def detect_full_frame(image: np.ndarray, camera, app: Appearance, origin: tuple[int, int] = (0, 0),

@@ -1,0 +1,137 @@
+"""Per-frame cost of perception, and the calibrations' held-out residuals.
+
+Measured on rendered frames of the design camera (config/camera.toml), each object at
+(3.0, 0.5) m in Π (off-axis, where the distortion is strong):
+- detection on the full 2048 × 1088 frame (decimated search + measurement) and in the
+  tracking window the tracker would use (`tracker.tracking_window`, default margin);
+- image → Π mapping per point (one point per call) and batched, for the camera model
+  (the true camera), the OpenCV calibration and the grid mapping of Appendix F;
+- the estimation path's per-frame cost from `wambat.bench._estimation.measure()`
+  (left out, with a note, if that module is missing), and the sum tracking-window
+  detection + estimation per frame against the 1 ms target;
+- held-out residuals [mm] of both calibrations on random points of Π, inside the measured
+  grid and in the extrapolated band.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from wambat.bench import timeit_per_call
+from wambat.output import Progress
+from wambat.vision.camera import Camera
+from wambat.vision.cv_calibration import calibrate
+from wambat.vision.detect import detect
+from wambat.vision.grid_calibration import GridLayout, fit_grid, synthetic_vertices
+from wambat.vision.render import Pose, appearance, render_frame
+from wambat.vision.tracker import tracking_window
+
+NAME = "vision"
+HELP = "detection (full frame, tracking window), image→Π mapping, calibration residuals"
+
+TARGET_PER_FRAME_S = 1e-3     # tracking-window detection + estimation (issue 5)
+BENCH_POSITION = (3.0, 0.5)   # [m] in Π, towards a corner of the field
+OBJECTS = ("pingpong", "dumbbell", "square")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--min-time", type=float, default=0.3, help="seconds per timing")
+    parser.add_argument("--batch", type=int, default=10_000, help="points per batched mapping call")
+    parser.add_argument("--held-out", type=int, default=20_000, help="held-out points for residuals")
+    parser.add_argument("--no-estimation", action="store_true",
+                        help="skip the estimation timing (wambat.bench._estimation)")
+
+
+def _t(fn, min_time: float) -> dict:
+    r = timeit_per_call(fn, min_time=min_time)
+    return {"best_ms": r["best_s"] * 1e3, "median_ms": r["median_s"] * 1e3}
+
+
+def _residuals(mapped, p: np.ndarray, inside: np.ndarray) -> dict:
+    err = np.linalg.norm(mapped.world - p, axis=-1) * 1e3
+    out = {}
+    for name, sel in (("measured_grid", inside), ("extrapolated_band", ~inside),
+                      ("full_field", np.ones_like(inside))):
+        ok = sel & mapped.valid
+        out[name] = {"mean_mm": float(np.mean(err[ok])), "max_mm": float(np.max(err[ok])),
+                     "points": int(sel.sum()), "not_mapped": int((sel & ~mapped.valid).sum())}
+    return out
+
+
+def run(args: argparse.Namespace, progress_enabled: bool) -> dict:
+    cam = Camera.from_config()
+    rng = np.random.default_rng(42)
+    bar = Progress("vision bench", 4, progress_enabled)
+    detection = {}
+    window_ms = {}
+    for name in OBJECTS:
+        app = appearance(name)
+        frame = render_frame(cam, app, Pose(BENCH_POSITION, 0.7), rng=rng).image
+        win = tracking_window(cam, app, cam.project(np.array(BENCH_POSITION)))
+        full = _t(lambda f=frame, a=app: detect(f, cam, a), args.min_time)
+        inwin = _t(lambda f=frame, a=app, w=win: detect(f, cam, a, window=w), args.min_time)
+        ok = detect(frame, cam, app).found and detect(frame, cam, app, window=win).found
+        detection[name] = {"full_frame": full, "tracking_window": {**inwin, "window_px": win[2:]},
+                           "found": ok}
+        window_ms[name] = inwin["median_ms"]
+    bar.update()
+
+    layout = GridLayout.centred((float(cam.origin[0]), float(cam.origin[1])))
+    measured = synthetic_vertices(cam, layout, 0.1, rng)
+    grid = fit_grid(measured, layout)
+    grid_raw = fit_grid(measured, layout, normalize=False)
+    cv = calibrate(cam, layout, measured, rng=rng)
+    q1 = cam.project(np.array([[2.0, 0.3]]))
+    qb = rng.uniform([250.0, 200.0], [1800.0, 900.0], (args.batch, 2))
+    mappers = {"camera_model": cam.image_to_world, "opencv_calibration": cv.camera.image_to_world,
+               "grid_appendix_f": grid.image_to_world,
+               "grid_appendix_f_newton": lambda q: grid.image_to_world(q, method="newton")}
+    mapping = {}
+    for name, fn in mappers.items():
+        one = _t(lambda f=fn: f(q1), args.min_time)
+        batch = timeit_per_call(lambda f=fn: f(qb), min_time=args.min_time)
+        mapping[name] = {"one_point_us": one["median_ms"] * 1e3,
+                         "batched_per_point_us": batch["median_s"] / args.batch * 1e6,
+                         "batch": args.batch}
+    bar.update()
+
+    m = layout.spacing / 4
+    p = rng.uniform([layout.xs[0] + m, layout.ys[-1] + m], [layout.xs[-1] - m, layout.ys[0] - m],
+                    (args.held_out, 2))
+    inside = (p[:, 0] >= layout.xs[layout.extra_left]) & (p[:, 1] >= layout.ys[-1 - layout.extra_down])
+    q = cam.project(p)
+    residuals = {"opencv_calibration": {**_residuals(cv.camera.image_to_world(q), p, inside),
+                                        "calibrate_rms_px": cv.rms_px, "views": cv.n_views},
+                 "grid_appendix_f": _residuals(grid.image_to_world(q), p, inside),
+                 "grid_unnormalized_coefficients": _residuals(grid_raw.image_to_world(q), p, inside),
+                 "setup": {"vertex_noise_px": 0.1, "chessboard_noise_px": 0.1,
+                           "held_out_points": args.held_out}}
+    bar.update()
+
+    out = {"setup": {"camera": "config/camera.toml", "position_m": BENCH_POSITION,
+                     "frame_px": [cam.width, cam.height]},
+           "detection_ms": detection, "image_to_world": mapping, "calibration_residuals": residuals}
+    if args.no_estimation:
+        out["estimation_note"] = "skipped (--no-estimation)"
+    else:
+        try:
+            from wambat.bench._estimation import measure
+        except ImportError as err:
+            out["estimation_note"] = f"wambat.bench._estimation not available: {err}"
+        else:
+            est = measure(progress_enabled)
+            out["estimation"] = est
+            per_frame_us = est["hybrid_update_per_frame"]["median_us"]
+            out["per_frame_budget"] = {
+                "target_ms": TARGET_PER_FRAME_S * 1e3,
+                "estimation_update_ms": per_frame_us / 1e3,
+                **{f"{k}_window_plus_estimation_ms": v + per_frame_us / 1e3
+                   for k, v in window_ms.items()},
+                "within_target": {k: v + per_frame_us / 1e3 < TARGET_PER_FRAME_S * 1e3
+                                  for k, v in window_ms.items()},
+            }
+    bar.update()
+    bar.close()
+    return out
