@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from wambat.errors import InputError
-from wambat.spin import SpinTracker, fit_spin, unwrap_angles, unwrap_to
+from wambat.spin import SpinTracker, constant_rate_filter, fit_spin, unwrap_angles, unwrap_to
 
 DEG = math.pi / 180.0
 
@@ -129,3 +129,21 @@ def test_bad_input_messages():
         fit_spin([0.0, 0.1, 0.2], [0.0, 1.0, 2.0], sigma=-1.0)
     with pytest.raises(InputError, match="theta = .* must be finite"):
         fit_spin([0.0, 0.1, 0.2], [0.0, math.nan, 2.0])
+
+
+def test_constant_rate_filter_lags_a_drifting_spin():
+    """Section 3.2: the filter with dω/dt = 0 'barely updates' — on the Fig. 5 pattern its ω at
+    frame 86 is off by more than the quadratic fit's (median over 50 seeds, ≥ 3× larger), and
+    on a truly constant ω it is accurate (< 0.2 rad/s)."""
+    rng = np.random.default_rng(42)
+    kf_err, fit_err = [], []
+    for _ in range(50):
+        t, theta, omega, meas = fig5_pattern(rng, 142.0)
+        cont = unwrap_angles(meas)
+        _, w_kf, _ = constant_rate_filter(t[:86], cont[:86], 1.5 * DEG)
+        kf_err.append(abs(w_kf[-1] - omega[85]))
+        fit_err.append(abs(fit_spin(t[:86], meas[:86], sigma=1.5 * DEG).at(t[85])[1] - omega[85]))
+    assert np.median(kf_err) > 3.0 * np.median(fit_err)
+    t = np.arange(86) / 142.0
+    _, w_kf, _ = constant_rate_filter(t, 0.3 + 10.0 * t + rng.normal(0, 1.5 * DEG, 86), 1.5 * DEG)
+    assert abs(w_kf[-1] - 10.0) < 0.2

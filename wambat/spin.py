@@ -9,7 +9,9 @@ extrapolated to the batting time t* (Algorithm 1, line 10; Fig. 5(a)). This modu
   tapes, Section 8; π or π/2 for the bare shapes);
 - `fit_spin`: the batch quadratic least-squares fit with its covariance (a `SpinFit`);
 - `SpinTracker`: the online version, fed one angle per frame, unwrapping each new angle
-  against the current fit's prediction (robust to missed frames) and gating outliers.
+  against the current fit's prediction (robust to missed frames) and gating outliers;
+- `constant_rate_filter`: the paper's rejected alternative, a Kalman filter on (θ_o, ω_o) with
+  dθ/dt = ω, dω/dt = 0 (Section 3.2, "the second EKF" of Fig. 5(a)), for comparison.
 
 Angles in rad (counter-clockwise about the normal of Π), times in s, ω in rad/s.
 """
@@ -29,6 +31,7 @@ __all__ = [
     "SpinFit",
     "SpinPrediction",
     "SpinTracker",
+    "constant_rate_filter",
     "fit_spin",
     "unwrap_angles",
     "unwrap_to",
@@ -235,3 +238,30 @@ class SpinTracker:
     def predict(self, t) -> SpinPrediction | None:
         """θ_o, ω_o and their σ at times t from the current fit; None before it exists."""
         return None if self._fit is None else self._fit.predict(t)
+
+
+def constant_rate_filter(t, theta, sigma: float, initial_variance: float = 100.0):
+    """Kalman filter on (θ_o, ω_o) with dθ/dt = ω_o, dω/dt = 0 (the "second EKF" of Section 3.2).
+
+    The model is linear, so this is a plain Kalman filter; with no process noise (as the paper
+    describes it) its gain decays like 1/n and ω_o "barely updates after the first few frames"
+    when the true ω_o drifts. t, theta: (n,) [s, rad], theta continuous; sigma: angle noise
+    [rad]; P₀ = initial_variance · I. Returns θ̂ (n,), ω̂ (n,) and σ_ω (n,) after each frame.
+    """
+    t = finite_array("t", t)
+    theta = finite_array("theta", theta)
+    r = positive("sigma", sigma) ** 2
+    x = np.array([theta[0], 0.0])
+    P = np.eye(2) * positive("initial_variance", initial_variance)
+    out = np.empty((3, t.size))
+    t_prev = t[0]
+    for k in range(t.size):
+        dt = t[k] - t_prev
+        F = np.array([[1.0, dt], [0.0, 1.0]])
+        x, P = F @ x, F @ P @ F.T
+        gain = P[:, 0] / (P[0, 0] + r)                      # H = (1, 0)
+        x = x + gain * (theta[k] - x[0])
+        P = P - np.outer(gain, P[0, :])
+        out[:, k] = x[0], x[1], math.sqrt(P[1, 1])
+        t_prev = t[k]
+    return out[0], out[1], out[2]

@@ -18,7 +18,7 @@ import numpy as np
 
 from wambat.estimation.hybrid import Estimate, HybridEstimator, HybridSettings
 from wambat.estimation.synthetic import SyntheticFlight, synthetic_flight
-from wambat.spin import fit_spin, unwrap_angles, unwrap_to
+from wambat.spin import constant_rate_filter, fit_spin, unwrap_angles, unwrap_to
 
 __all__ = ["EstimateRun", "estimate_run", "plot_coefficients", "plot_estimate"]
 
@@ -75,6 +75,7 @@ def estimate_run(object_name: str = "dumbbell", seed: int = 42, n_frames: int = 
         "final_sigma": {"position_mm": (last.position_sigma * 1e3).tolist(),
                         "velocity_cm_s": (last.velocity_sigma * 1e2).tolist()},
         "counters": last.counters, "spin_counters": last.spin_counters,
+        "angle_sigma_rad": settings.angle_sigma,
     }
     if settings.track_spin:
         om = np.array([e.omega for e in estimates])
@@ -91,6 +92,11 @@ def estimate_run(object_name: str = "dumbbell", seed: int = 42, n_frames: int = 
                 "theta_error_deg": math.degrees(float(unwrap_to(th, fl.theta[b - 1]))
                                                 - fl.theta[b - 1])}
     return EstimateRun(object_name, seed, fl, estimates, summary)
+
+
+def settings_sigma(run: EstimateRun) -> float:
+    """The angle noise σ_θ [rad] the run's estimator assumed."""
+    return run.summary["angle_sigma_rad"]
 
 
 def _band(ax, t, value, sigma, color, label):
@@ -160,13 +166,16 @@ def plot_estimate(run: EstimateRun, path: str | Path) -> Path:
             w = fit.predict(t).omega
             ax.plot(t[:n], w[:n], color=c, lw=1.5, label=f"d/dt of quadratic fit, frames 1-{n}")
             ax.plot(t[n - 1:], w[n - 1:], color=c, lw=1.5, ls="--")
+        _, w_kf, _ = constant_rate_filter(t, meas, settings_sigma(run))
+        ax.plot(t, w_kf, color="tab:brown", lw=1, ls="-.",
+                label="Kalman filter with dω/dt = 0 (Sec. 3.2's second EKF)")
         ax.plot(t, fl.omega, "k-", lw=1, label="true ω")
         ax.plot(t, om, "r-", lw=1, label="online estimate")
         ax.fill_between(t, om - 3 * osig, om + 3 * osig, color="r", alpha=0.12, lw=0)
         ax.set(xlabel="t [s]", ylabel="ω_o [rad/s]", title="(e) angular velocity (cf. Fig. 5(a))")
         lim = np.nanmax(np.abs(fl.omega))
         ax.set_ylim(np.sign(fl.omega[0]) * lim - 6, np.sign(fl.omega[0]) * lim + 6)
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=7, loc="lower left")
         _band(ax2, t, np.degrees(th - fl.theta), np.degrees(tsig), "tab:red", "θ_o error")
         ax2.set(xlabel="t [s]", ylabel="[deg]", title="(f) rotation angle error with ±3σ band",
                 ylim=(-6, 6))
