@@ -256,3 +256,31 @@ def test_docs_fig3_table_is_current():
 
     doc = (REPO_ROOT / "docs" / "impact.md").read_text(encoding="utf-8")
     assert fig3_markdown() in doc
+
+
+def test_solve_raises_exactly_for_the_rows_solve_batch_rejects():
+    """On rows with injected bad values (separating, mu < 0, e outside [0, 1], non-unit or
+    non-finite n, asymmetric or indefinite W, inf/nan anywhere), `solve_batch` never raises
+    and `solve` raises InputError exactly where `valid` is False."""
+    rng = np.random.default_rng(42)
+    N = 400
+    W, n, v, mu, e = random_impacts(rng, N)
+    kind = rng.integers(0, 10, N)
+    W, n, v, mu, e = W.copy(), n.copy(), v.copy(), mu.copy(), e.copy()
+    v[kind == 1] *= -1.0
+    mu[kind == 2] = -rng.uniform(0.01, 1.0, (kind == 2).sum())
+    e[kind == 3] = 1.0 + rng.uniform(0.01, 1.0, (kind == 3).sum())
+    n[kind == 4] *= 1.0 + rng.choice([-1, 1], ((kind == 4).sum(), 1)) * 1e-6
+    W[kind == 5, 0, 1] += 1e-3 * np.abs(W[kind == 5]).max(axis=(1, 2))
+    W[kind == 6] *= -1.0
+    v[kind == 7, 0] = np.nan
+    W[kind == 8, 1, 1] = np.inf
+    b = solve_batch(W, n, v, mu, e)
+    assert not b.valid[(kind >= 1) & (kind <= 8)].any()
+    assert b.valid[(kind == 0) | (kind == 9)].all()
+    for i in range(N):
+        if b.valid[i]:
+            assert solve(W[i], n[i], v[i], mu[i], e[i]).I_nr == b.I_nr[i]
+        else:
+            with pytest.raises(InputError):
+                solve(W[i], n[i], v[i], mu[i], e[i])
