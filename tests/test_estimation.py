@@ -345,6 +345,25 @@ def test_prediction_ahead_is_consistent():
     assert np.mean(w_ok) >= 0.95
 
 
+def test_predict_with_the_flight_predictors():
+    """predict(t*) by default equals wambat.flight's "rk4" predictor for the ball (ω = 0) to
+    1e-7 m; the paper's closed form (37)-(38) differs from it by < 2 mm over 0.1 s; an unknown
+    name raises InputError listing the valid ones."""
+    fl = synthetic_flight(np.random.default_rng(3), *TABLE2["pingpong"], object_name="pingpong",
+                          n_frames=40)
+    est = HybridEstimator(settings_for("pingpong"))
+    run(est, fl, 30)
+    t_star = fl.t[29] + 0.1
+    ours, rk4 = est.predict(t_star), est.predict(t_star, predictor="rk4")
+    closed = est.predict(t_star, predictor="closed_form")
+    assert np.max(np.abs(ours.position - rk4.position)) < 1e-7
+    assert np.max(np.abs(ours.velocity - rk4.velocity)) < 1e-6
+    assert np.max(np.abs(ours.position - closed.position)) < 2e-3
+    np.testing.assert_array_equal(ours.covariance, closed.covariance)
+    with pytest.raises(InputError, match="predictor = 'spline' is not one of"):
+        est.predict(t_star, predictor="spline")
+
+
 def test_process_noise_restores_consistency_under_a_wrong_drag_constant():
     """Filter e_d = 0.7 × true: without process noise the 4-D NEES at frame 47 is ≫ 4
     (overconfident); q = 0.1 m²/s³ brings it to ≲ 4 at the cost of velocity accuracy when

@@ -24,6 +24,7 @@ import numpy as np
 from wambat.estimation.convergence import ConvergenceCriterion, ConvergenceReport
 from wambat.estimation.ekf import EKFSettings, FilterCounters, FlightEKF, FrameStatus
 from wambat.estimation.propagation import propagate
+from wambat.flight import get_predictor
 from wambat.spin import FULL_TURN, SpinTracker
 from wambat.validate import finite, positive
 
@@ -203,11 +204,16 @@ class HybridEstimator:
             spin_counters=replace(self.spin_counters), e_d=e_d, e_m=e_m,
             coefficient_sigma=coef_sig)
 
-    def predict(self, t_star: float) -> Prediction:
+    def predict(self, t_star: float, predictor: str | None = None) -> Prediction:
         """(p, v, P, θ_o, ω_o) at t* ≥ the last frame's time (see the module docstring).
 
-        Raises RuntimeError before the EKF is initialized (check `Estimate.initialized`).
+        predictor: None integrates (88)-(89) with the fit's ω_o(t) along the way; a name of
+        `wambat.flight.PREDICTORS` ("closed_form" = the paper's (37)-(38) of Algorithm 1
+        line 9, "rk4", "gravity") takes p, v from that predictor with ω_o held at its current
+        value (P is still integrated). Raises RuntimeError before the EKF is initialized
+        (check `Estimate.initialized`) and InputError for an unknown predictor.
         """
+        chosen = None if predictor is None else get_predictor(predictor)
         t0 = self.ekf.t
         if t0 is None:
             raise RuntimeError("the estimator is not initialized yet (first frames pending)")
@@ -220,6 +226,12 @@ class HybridEstimator:
         for a, b in zip(edges[:-1], edges[1:], strict=False):
             x, P = propagate(x, P, b - a, self._omega_at(0.5 * (a + b)), e_d, e_m,
                              s.process_noise, s.g, s.max_step)
+        position, velocity = x[:2], x[2:4]
+        if chosen is not None:
+            x0 = self.ekf.x
+            p, v = chosen.predict(x0[:2], x0[2:4], self._omega_at(t0), e_d, e_m,
+                                  np.array([max(t_star - t0, 0.0)]), g=s.g)
+            position, velocity = p[0], v[0]
         theta, omega, theta_sig, omega_sig = self._spin_at(t_star)
-        return Prediction(t=t_star, position=x[:2], velocity=x[2:4], covariance=P[:4, :4],
+        return Prediction(t=t_star, position=position, velocity=velocity, covariance=P[:4, :4],
                           theta=theta, omega=omega, theta_sigma=theta_sig, omega_sigma=omega_sig)
