@@ -25,7 +25,7 @@ from wambat.vision.camera import Camera
 from wambat.vision.cv_calibration import calibrate
 from wambat.vision.detect import detect
 from wambat.vision.grid_calibration import GridLayout, fit_grid, synthetic_vertices
-from wambat.vision.render import Pose, appearance, render_frame
+from wambat.vision.render import Pose, appearance, object_window, render_frame
 from wambat.vision.tracker import tracking_window
 
 NAME = "vision"
@@ -40,6 +40,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--min-time", type=float, default=0.3, help="seconds per timing")
     parser.add_argument("--batch", type=int, default=10_000, help="points per batched mapping call")
     parser.add_argument("--held-out", type=int, default=20_000, help="held-out points for residuals")
+    parser.add_argument("--accuracy-poses", type=int, default=8,
+                        help="random poses per object and condition for the accuracy sweep (0: skip)")
     parser.add_argument("--no-estimation", action="store_true",
                         help="skip the estimation timing (wambat.bench._estimation)")
 
@@ -60,10 +62,45 @@ def _residuals(mapped, p: np.ndarray, inside: np.ndarray) -> dict:
     return out
 
 
+def accuracy(cam: Camera, n_poses: int, rng: np.random.Generator) -> dict:
+    """Detection error on rendered frames: random poses over the field, at rest and in motion.
+
+    Motion: 6 m/s in a random direction, 1 ms exposure, 15 rad/s spin. Errors: |center −
+    image of the true centre| [px], |θ detected − θ true| [deg].
+    """
+    out = {}
+    for name in OBJECTS:
+        app = appearance(name)
+        for cond, speed, exposure, spin in (("rest", 0.0, 0.0, 0.0), ("motion", 6.0, 1e-3, 15.0)):
+            px, deg, missed = [], [], 0
+            for _ in range(n_poses):
+                p = rng.uniform([-0.4, -0.7], [3.4, 0.7])
+                head = rng.uniform(0, 2 * np.pi)
+                pose = Pose(tuple(p), float(rng.uniform(-np.pi, np.pi)),
+                            (speed * np.cos(head), speed * np.sin(head)), spin)
+                f = render_frame(cam, app, pose, window=object_window(cam, app, pose, exposure, 10),
+                                 exposure=exposure, rng=rng)
+                d = detect(f.image, cam, app, origin=f.origin)
+                if not d.found:
+                    missed += 1
+                    continue
+                px.append(float(np.linalg.norm(np.array(d.center) - cam.project(p))))
+                if app.shape != "ball":
+                    deg.append(float(np.degrees(abs((d.angle - pose.angle + np.pi) % (2 * np.pi) - np.pi))))
+            entry = {"poses": n_poses, "missed": missed,
+                     "center_px": {"mean": float(np.mean(px)), "max": float(np.max(px))}}
+            if deg:
+                entry["angle_deg"] = {"mean": float(np.mean(deg)), "max": float(np.max(deg))}
+            out[f"{name}_{cond}"] = entry
+    out["setup"] = {"motion": "6 m/s, 1 ms exposure, 15 rad/s", "noise_sigma_dn": 2.0,
+                    "field_m": [[-0.4, 3.4], [-0.7, 0.7]]}
+    return out
+
+
 def run(args: argparse.Namespace, progress_enabled: bool) -> dict:
     cam = Camera.from_config()
     rng = np.random.default_rng(42)
-    bar = Progress("vision bench", 4, progress_enabled)
+    bar = Progress("vision bench", 5, progress_enabled)
     detection = {}
     window_ms = {}
     for name in OBJECTS:
@@ -113,6 +150,9 @@ def run(args: argparse.Namespace, progress_enabled: bool) -> dict:
     out = {"setup": {"camera": "config/camera.toml", "position_m": BENCH_POSITION,
                      "frame_px": [cam.width, cam.height]},
            "detection_ms": detection, "image_to_world": mapping, "calibration_residuals": residuals}
+    if args.accuracy_poses > 0:
+        out["detection_accuracy"] = accuracy(cam, args.accuracy_poses, rng)
+    bar.update()
     if args.no_estimation:
         out["estimation_note"] = "skipped (--no-estimation)"
     else:

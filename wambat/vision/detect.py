@@ -75,34 +75,37 @@ def _missed(reason: str, window) -> Detection:
     return Detection(found=False, reason=reason, window=tuple(int(x) for x in window))
 
 
-def ball_silhouette_offset(camera, radius: float, world: np.ndarray, n: int = 96) -> np.ndarray:
+def ball_silhouette_offset(camera, radius: float, world: np.ndarray, n: int = 32) -> np.ndarray:
     """Silhouette centroid minus the centre's image (..., 2) [px] of spheres centred at `world`.
 
     The outline is the projection of the circle where the cone of rays from the camera
     centre touches the sphere; its polygon centroid (shoelace) is compared with the
-    projection of the centre. world: (..., 2) on Π [m].
+    projection of the centre. world: (..., 2) on Π [m]. n = 32 outline points are within
+    1e-4 px of n = 256.
     """
     w = np.asarray(world, float)
     S = np.concatenate([w, np.zeros(w.shape[:-1] + (1,))], axis=-1)   # (..., 3)
     a = camera.origin - S
-    D = np.linalg.norm(a, axis=-1, keepdims=True)
+    D = np.sqrt(np.sum(a * a, axis=-1, keepdims=True))
     axis = a / D
-    e1 = np.cross(axis, [0.0, 1.0, 0.0])                               # axis is never along y
-    e1 /= np.linalg.norm(e1, axis=-1, keepdims=True)
-    e2 = np.cross(axis, e1)
+    e1 = np.stack([-axis[..., 2], np.zeros(axis.shape[:-1]), axis[..., 0]], -1)  # axis × y
+    e1 /= np.sqrt(np.sum(e1 * e1, axis=-1, keepdims=True))
+    e2 = np.stack([axis[..., 1] * e1[..., 2] - axis[..., 2] * e1[..., 1],
+                   axis[..., 2] * e1[..., 0] - axis[..., 0] * e1[..., 2],
+                   axis[..., 0] * e1[..., 1] - axis[..., 1] * e1[..., 0]], -1)   # axis × e1
     c_t = S + axis * (radius * radius / D)                              # tangent circle centre
     r_t = radius * np.sqrt(1.0 - (radius / D) ** 2)
     phi = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
-    ring = (c_t[..., None, :] + r_t * (np.cos(phi)[:, None] * e1[..., None, :]
-                                       + np.sin(phi)[:, None] * e2[..., None, :]))
-    uv = camera.project(ring)                                            # (..., n, 2)
-    x, y = uv[..., 0], uv[..., 1]
+    ring = (c_t[..., None, :] + r_t[..., None] * (np.cos(phi)[:, None] * e1[..., None, :]
+                                                  + np.sin(phi)[:, None] * e2[..., None, :]))
+    uv = camera.project(np.concatenate([ring, S[..., None, :]], axis=-2))  # (..., n + 1, 2)
+    x, y = uv[..., :n, 0], uv[..., :n, 1]
     xs, ys = np.roll(x, -1, axis=-1), np.roll(y, -1, axis=-1)
     cross = x * ys - xs * y
     area = cross.sum(axis=-1) / 2
     cx = ((x + xs) * cross).sum(axis=-1) / (6 * area)
     cy = ((y + ys) * cross).sum(axis=-1) / (6 * area)
-    return np.stack([cx, cy], axis=-1) - camera.project(w)
+    return np.stack([cx, cy], axis=-1) - uv[..., n, :]
 
 
 @dataclass(frozen=True)
