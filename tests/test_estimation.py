@@ -450,3 +450,21 @@ def test_plot_estimate_command(tmp_path, capsys):
     assert summary["velocity_error_cm_s"]["final"] < 2.0
     assert summary["counters"]["gated"] == 0 and summary["spin_counters"]["accepted"] == 99
     assert main(["plot", "estimate", "--frames", "3", "--out", str(out)]) == 2
+
+
+def test_measured_topspin_flights_need_the_online_coefficients(tmp_path):
+    """On the 15 measured topspin ping-pong flights (tests/data/real-ball-flights, 179 Hz, no
+    angles), the paper's filter with Table 2's e_d and no Magnus term gates many frames and
+    restarts (measured: 94 gated, 15 resets), while the filter estimating e_d and e_m·ω online
+    never restarts, has mean NIS < 2 and predicts 0.1 s ahead of frame 60 within 5 mm (median;
+    measured 2.7 mm)."""
+    from wambat.estimation.report import real_flight_study
+    from wambat.paths import TEST_DATA_DIR
+
+    (tmp_path / "mn5008_topspin.hdf5").symlink_to(
+        TEST_DATA_DIR / "real-ball-flights" / "mn5008_topspin.hdf5")  # only this flight class
+    res = real_flight_study(directory=tmp_path)["classes"]["mn5008_topspin"]
+    assert res["table2"]["resets"] >= 5 and res["table2"]["gated"] >= 50
+    assert res["online"]["resets"] == 0 and res["online"]["nis_mean"] < 2.0
+    assert res["online"]["prediction"]["60"]["error_mm_median"] < 5.0
+

@@ -4,6 +4,7 @@
   and spin with ±3σ bands (Fig. 5-style); prints the summary errors.
 - `coefficients`: online (augmented EKF) vs offline (Appendix G) e_d, e_m errors vs frames.
 - `process-noise`: the table (no figure) of what the process-noise option changes.
+- `real-flights`: the table (no figure) of the estimator on the measured ping-pong flights.
 """
 
 from __future__ import annotations
@@ -48,6 +49,12 @@ def _process_noise(args: argparse.Namespace) -> dict:
     return process_noise_study(n_flights=args.flights, seed=args.seed)
 
 
+def _real_flights(args: argparse.Namespace) -> dict:
+    from wambat.estimation.report import real_flight_study
+
+    return real_flight_study()
+
+
 def register(subparsers, common) -> None:
     parser = subparsers.add_parser("plot", parents=[common], help="draw a figure as PNG")
     sub = parser.add_subparsers(dest="plot_name", metavar="NAME", required=True)
@@ -74,3 +81,7 @@ def register(subparsers, common) -> None:
     p.add_argument("--flights", type=int, default=60)
     p.add_argument("--seed", type=int, default=42)
     p.set_defaults(func=_process_noise)
+
+    p = sub.add_parser("real-flights", parents=[common],
+                       help="table (no figure): the estimator on the measured ping-pong flights")
+    p.set_defaults(func=_real_flights)

@@ -290,3 +290,66 @@ def process_noise_study(qs=(0.0, 0.01, 0.1, 1.0), e_d_scales=(1.0, 0.7, 1.3),
                          "prediction_0p1s_error_mm_median": float(np.median(perr) * 1e3),
                          "prediction_nees_p": float(np.mean(pnees)), "resets": int(resets)})
     return {"frame": frame, "flights": n_flights, "rows": rows}
+
+
+def real_flight_study(prediction_frames=(30, 60), horizon: float = 0.1,
+                      measurement_noise: float = 1.11e-5, directory=None) -> dict:
+    """The estimator on the measured ping-pong flights (tests/data/real-ball-flights, ~179 Hz,
+    via `wambat.flightdata`): no angles, so ω_o is unknown.
+
+    Two filters per flight: "table2" (the paper's: fixed e_d = 0.1064, e_m ω = 0) and "online"
+    (e_d and the product e_m·ω estimated in the augmented state, ω input 1, prior e_d = 0.1064
+    ± 0.05, e_m·ω = 0 ± 0.05). Per flight class: mean NIS, gated frames, resets, and for a
+    prediction `horizon` s ahead from each frame of `prediction_frames`, the median distance to
+    the measured position there [mm] and the mean 2-D NEES (with R added; 2 when consistent).
+    """
+    from wambat.estimation.ekf import EKFSettings
+    from wambat.flightdata import DEFAULT_FLIGHT_DIR, load_flight_classes
+
+    variants = {
+        "table2": HybridSettings(ekf=EKFSettings(e_d=0.1064, e_m=0.0,
+                                                 measurement_noise=measurement_noise),
+                                 track_spin=False),
+        "online": HybridSettings(ekf=EKFSettings(e_d=0.1064, e_m=0.0,
+                                                 measurement_noise=measurement_noise,
+                                                 estimate_coefficients=True,
+                                                 coefficient_prior=(0.1064, 0.05, 0.0, 0.05)),
+                                 track_spin=False, omega_default=1.0),
+    }
+    R2 = measurement_noise * np.eye(2)
+    out = {"measurement_noise_m2": measurement_noise, "horizon_s": horizon, "classes": {}}
+    for fc in load_flight_classes(directory or DEFAULT_FLIGHT_DIR):
+        entry = {"flights": len(fc.flights),
+                 "frames_per_flight": float(np.mean([f.t.size for f in fc.flights]))}
+        for vname, settings in variants.items():
+            nis, gated, resets, eds, ks = [], 0, 0, [], []
+            perr = {k: [] for k in prediction_frames}
+            pnees = {k: [] for k in prediction_frames}
+            for f in fc.flights:
+                est = HybridEstimator(settings)
+                for k in range(f.t.size):
+                    e = est.update(f.t[k], f.positions[k], None)
+                    if math.isfinite(e.nis):
+                        nis.append(e.nis)
+                    j = int(np.searchsorted(f.t, f.t[k] + horizon))
+                    if k in perr and j < f.t.size and e.initialized:
+                        pr = est.predict(f.t[j])
+                        d = pr.position - f.positions[j]
+                        perr[k].append(float(np.linalg.norm(d)))
+                        pnees[k].append(float(d @ np.linalg.solve(pr.covariance[:2, :2] + R2, d)))
+                gated += e.counters.gated
+                resets += e.counters.resets
+                eds.append(e.e_d)
+                ks.append(e.e_m)
+            res = {"nis_mean": float(np.mean(nis)), "gated": gated, "resets": resets,
+                   "prediction": {str(k): {"n": len(perr[k]),
+                                           "error_mm_median": float(np.median(perr[k]) * 1e3)
+                                           if perr[k] else None,
+                                           "nees_mean": float(np.mean(pnees[k]))
+                                           if pnees[k] else None} for k in prediction_frames}}
+            if vname == "online":
+                res["final_e_d_median"] = float(np.median(eds))
+                res["final_e_m_omega_median"] = float(np.median(ks))
+            entry[vname] = res
+        out["classes"][fc.name] = entry
+    return out
