@@ -458,7 +458,7 @@ def test_measured_topspin_flights_need_the_online_coefficients(tmp_path):
     restarts (measured: 94 gated, 15 resets), while the filter estimating e_d and e_m·ω online
     never restarts, has mean NIS < 2 and predicts 0.1 s ahead of frame 60 within 5 mm (median;
     measured 2.7 mm)."""
-    from wambat.estimation.report import real_flight_study
+    from wambat.estimation.studies import real_flight_study
     from wambat.paths import TEST_DATA_DIR
 
     (tmp_path / "mn5008_topspin.hdf5").symlink_to(

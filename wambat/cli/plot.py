@@ -42,7 +42,7 @@ def _coefficients(args: argparse.Namespace) -> dict:
 
 
 def _process_noise(args: argparse.Namespace) -> dict:
-    from wambat.estimation.report import process_noise_study
+    from wambat.estimation.studies import process_noise_study
 
     if args.flights < 3:
         raise InputError(f"--flights = {args.flights} must be >= 3")
@@ -50,7 +50,7 @@ def _process_noise(args: argparse.Namespace) -> dict:
 
 
 def _real_flights(args: argparse.Namespace) -> dict:
-    from wambat.estimation.report import real_flight_study
+    from wambat.estimation.studies import real_flight_study
 
     return real_flight_study()
 

@@ -4,7 +4,8 @@
 - `propagation`: its continuous-discrete propagation, eqs. (88)-(91), by fixed-step RK4;
 - `convergence`: the test of Algorithm 1 line 6;
 - `hybrid`: `HybridEstimator`, EKF plus the angle fit of `wambat.spin`, called per frame;
-- `coefficients`: e_d, e_m online (augmented EKF) and offline (Appendix G least squares);
+- `coefficients`: e_d, e_m online (augmented EKF) vs the offline fits of `wambat.fitting`;
+- `report`, `studies`: the Fig. 5-style figure and the measured studies behind docs/estimation.md;
 - `synthetic`: synthetic flights with noisy measurements for tests, plots and benchmarks.
 """
 
