@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from wambat.config import GRAVITY  # g = 9.81 m/s², defined once for the project
 from wambat.errors import InputError
 from wambat.flight._inputs import check_times, flight_inputs
 
@@ -25,11 +26,6 @@ __all__ = [
     "acceleration_jacobian",
     "simulate_reference",
 ]
-
-try:  # the lead's configuration module defines g once for the whole project
-    from wambat.config import GRAVITY
-except ImportError:  # pragma: no cover - until wambat.config lands
-    GRAVITY = 9.81  # gravitational acceleration [m/s²]
 
 REFERENCE_RTOL = 1e-10  # relative tolerance of the reference integration
 REFERENCE_ATOL = 1e-12  # absolute tolerance of the reference integration [m, m/s]
