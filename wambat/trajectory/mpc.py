@@ -269,7 +269,7 @@ class SwingQP:
                 for j in range(2):
                     block = sum(d[:, q, j, None] * rm for d, rm in
                                 zip((torque.d_angle, torque.d_velocity, torque.d_acceleration),
-                                    self.row_maps))
+                                    self.row_maps, strict=True))
                     a[r0 + q::2][:n1, j * nj:(j + 1) * nj] = block
         return a
 
@@ -333,13 +333,15 @@ class SwingQP:
     # ------------------------------------------------------------------ solve
     def solve(self, start: np.ndarray, angle_range: np.ndarray, velocity_range: np.ndarray,
               tau: float, start_jerk: np.ndarray | None = None,
-              torque: TorqueRows | None = None) -> QPResult:
+              torque: TorqueRows | None = None, guess: np.ndarray | None = None) -> QPResult:
         """Solve for one swing, warm-started from the previous call's solution.
 
         start: (K, 3) (θ, θ̇, θ̈) at t_a; angle_range, velocity_range: (K, 2) allowed φ, ω at
         t* (lo = hi for the equality); tau: t* − t_a [s]; start_jerk: (K,) jerk of the
         lead-in to the first knot [rad/s³] (default 0); torque (with_torque only): the
-        linearized rows (None leaves them unbounded). Raises InputError if τ > max_horizon.
+        linearized rows (None leaves them unbounded); guess: (K, M+1) θ̈ at the knots to start
+        OSQP's primal iterate from (e.g. the previous plan, exact where OSQP's own iterate is
+        only eps-accurate), duals kept. Raises InputError if τ > max_horizon.
         """
         k, m = self.k, self.m
         n1 = m + 1
@@ -389,7 +391,13 @@ class SwingQP:
             self._torque_key = torque
             update["Ax"] = self._matrix(self._dense(torque)).data
         self.solver.update(**update)
-        res = self.solver.solve()
+        if guess is not None:
+            guess = np.asarray(guess, dtype=float)
+            omega0 = x_s[:, 1] - guess @ self.row_maps[1][s, 2:]
+            theta0 = x_s[:, 0] - omega0 * self.times[s] - guess @ self.row_maps[0][s, 2:]
+            self.solver.warm_start(x=np.concatenate([theta0[:, None], omega0[:, None], guess],
+                                                    axis=1).reshape(-1))
+        res = self.solver.solve(raise_error=False)
         status = _status(res.info)
         elapsed = float(res.info.solve_time + res.info.update_time)
         if status is not QPStatus.SOLVED:
@@ -478,11 +486,12 @@ def integrate(start: np.ndarray, alpha: np.ndarray, lengths: np.ndarray) -> np.n
 def correct_terminal(start: np.ndarray, alpha: np.ndarray, lengths: np.ndarray,
                      angle: np.ndarray | float, velocity: np.ndarray | float,
                      fixed: int = 1) -> np.ndarray:
-    """θ̈ (..., n + 1) moved by the least-norm change that lands exactly on (φ, ω) at the end.
+    """θ̈ (..., n + 1) changed so that the swing lands exactly on (φ, ω) at the end.
 
-    OSQP meets the terminal equalities to about eps; the terminal (θ, θ̇) are linear in θ̈
-    (the weights of `condensed_maps` for the last knot), so two equations fix them. The
-    first `fixed` values (θ̈ at t_a, and at the end of a given lead-in) are kept.
+    OSQP meets the terminal equalities only to about eps; the terminal (θ, θ̇) are linear in
+    θ̈ (the weights of `condensed_maps` for the last knot), so two equations fix them. The
+    change is the least-norm change of the segments' jerks (smooth, so the jerk limits keep
+    their margin), keeping the first `fixed` values of θ̈ (at t_a, and after a lead-in).
     """
     t = np.concatenate([[0.0], np.cumsum(lengths)])
     tau = t[-1]
@@ -491,13 +500,14 @@ def correct_terminal(start: np.ndarray, alpha: np.ndarray, lengths: np.ndarray,
     g[1, 1:] += lengths / 2
     g[0, :-1] += (tau - t[:-1]) * lengths / 2 - lengths**2 / 6
     g[0, 1:] += (tau - t[:-1]) * lengths / 2 - lengths**2 / 3
-    g = g[:, fixed:]
+    # θ̈_i += Σ_{k < i} δ_k for i ≥ fixed: δ_k is the change of θ̈ across segment k ≥ fixed − 1
+    cum = np.tril(np.ones((len(t), len(t) - 1)), -1)[:, fixed - 1:]
+    cum[:fixed] = 0.0
+    g = (g @ cum) * lengths[fixed - 1:]                   # per unit jerk change
     end = integrate(start, alpha, lengths)[..., -1, :2]
     residual = np.stack(np.broadcast_arrays(angle, velocity), axis=-1) - end   # (..., 2)
-    step = np.linalg.solve(g @ g.T, residual[..., None])[..., 0]
-    out = np.array(alpha, dtype=float)
-    out[..., fixed:] += step @ g
-    return out
+    step = np.linalg.solve(g @ g.T, residual[..., None])[..., 0] @ g          # jerk changes
+    return np.array(alpha, dtype=float) + (step * lengths[fixed - 1:]) @ cum.T
 
 
 def swing_knots(start: np.ndarray, res: QPResult, spacing: float,
@@ -721,6 +731,7 @@ class MpcStatus(enum.Enum):
     INFEASIBLE = "infeasible"            # OSQP: the (linearized) constraints cannot be met
     MAX_ITERATIONS = "max_iterations"    # OSQP stopped before converging
     SOLVER_ERROR = "solver_error"
+    LIMIT_VIOLATION = "limit_violation"  # OSQP solved, but its accuracy left a range exceeded
     TORQUE_LIMIT = "torque_limit"        # kinematically fine; exact torques still over
 
 
@@ -812,13 +823,17 @@ class ArmMpc:
         velocity = np.repeat(terminal[:, 1:], 2, axis=1)
         margin = np.zeros(2)
         rows = None
+        guess = None
+        if on_previous:
+            guess = self._reference(prev, tau, shift)[:, :, 2]
         if self.torque_limits and prev is not None:
             rows = self._linearize(self._reference(prev, tau, max(shift, 0.0)), margin)
         iterations, solves, elapsed = 0, 0, 0.0
         best: tuple | None = None
         failure = MpcStatus.SOLVER_ERROR
         for _ in range(self.sqp_iterations + 1):
-            res = self.qp.solve(start, angle, velocity, tau, start_jerk, torque=rows)
+            res = self.qp.solve(start, angle, velocity, tau, start_jerk, torque=rows, guess=guess)
+            guess = None
             iterations += res.iterations
             solves += 1
             elapsed += res.solve_time
@@ -844,7 +859,7 @@ class ArmMpc:
             return ArmPlan(failure, None, iterations, solves, elapsed, None)
         traj, check = best
         if not np.all(traj.ok):
-            status = MpcStatus.SOLVER_ERROR
+            status = MpcStatus.LIMIT_VIOLATION
         elif self.torque_limits and not check.ok:
             status = MpcStatus.TORQUE_LIMIT
         else:

@@ -1,0 +1,254 @@
+"""The OSQP swing QP (wambat.trajectory.mpc): limits on a dense grid, exact terminal state,
+warm start, torque rows, reachable sets and input errors."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from scipy.optimize import linprog
+
+from wambat.arm import load_arm
+from wambat.errors import InputError
+from wambat.trajectory import GENERATORS
+from wambat.trajectory.base import StartState, Terminal, Violation
+from wambat.trajectory.mpc import (
+    ArmMpc,
+    JerkSpline,
+    integrate,
+    MpcGenerator,
+    MpcStatus,
+    SwingQPSettings,
+    spline_violations,
+)
+
+DENSE = 1e-4  # [s] 10 kHz
+
+
+@pytest.fixture(scope="module")
+def arm():
+    return load_arm()
+
+
+@pytest.fixture(scope="module")
+def limits(arm):
+    return arm.limits
+
+
+def dense_worst(traj, limits_k, duration, joint=None):
+    """Worst excess over each range on a 10 kHz grid (angle, velocity, acceleration), and
+    over the jerk range at the segment midpoints."""
+    t = np.append(np.arange(0.0, duration, DENSE), duration)
+    values = traj.sample(t)
+    if joint is not None:
+        values = [v[joint] for v in values]
+    out = {}
+    for name, v in zip(("angle", "velocity", "acceleration"), values, strict=True):
+        lo, hi = getattr(limits_k, name)
+        out[name] = float(np.max(np.maximum(v - hi, lo - v)))
+    mid = 0.5 * (traj.times[1:] + traj.times[:-1])
+    jerk = traj.jerk(mid) if joint is None else traj.jerk(mid)[joint]
+    lo, hi = limits_k.jerk
+    out["jerk"] = float(np.max(np.maximum(jerk - hi, lo - jerk)))
+    return out
+
+
+def test_plans_pass_dense_check_and_meet_terminal_state(limits):
+    """Seeded random reachable problems: every planned swing stays inside Φ, Ω, Ψ on a
+    10 kHz grid and inside the jerk range on every segment, starts at the start state and
+    meets (φ_k, ω_k) at t* to 1e-6."""
+    rng = np.random.default_rng(42)
+    gen = MpcGenerator()
+    solved = 0
+    for _ in range(12):
+        j = int(rng.integers(2))
+        lim = limits[j]
+        lo, hi = lim.angle
+        phi_a = rng.uniform(lo + 0.5, hi - 0.5)
+        omega_a = rng.uniform(*lim.velocity) * 0.3
+        tau = float(rng.uniform(0.25, 0.5))
+        # a terminal state the quartic-free QP reaches: a modest move
+        phi = phi_a + omega_a * tau + rng.uniform(-0.3, 0.3)
+        omega = omega_a + rng.uniform(-0.5, 0.5) * lim.velocity[1] * 0.5
+        start = StartState(phi_a, omega_a, 0.0)
+        traj = gen.plan(start, Terminal(phi, omega), tau, lim)
+        if not traj.ok:
+            assert traj.status != "solved" or traj.reason != 0
+            continue
+        solved += 1
+        worst = dense_worst(traj, lim, tau)
+        assert max(worst.values()) <= 1e-9, worst
+        th, om, al = traj.sample(np.array([0.0, tau]))
+        assert abs(th[0] - phi_a) < 1e-12 and abs(om[0] - omega_a) < 1e-12 and abs(al[0]) < 1e-12
+        assert abs(th[1] - phi) < 1e-6 and abs(om[1] - omega) < 1e-6
+    assert solved >= 8
+
+
+def test_exact_segment_check_agrees_with_dense_sampling(limits):
+    """spline_violations (closed-form extrema per segment) flags exactly the random jerk
+    splines whose 10 kHz samples leave a range (ties within 1e-6 of a limit excepted)."""
+    rng = np.random.default_rng(42)
+    lim = limits[1]
+    lengths = np.full(15, 0.02)
+    times = np.concatenate([[0.0], np.cumsum(lengths)])
+    disagreements = 0
+    for _ in range(200):
+        start = np.array([rng.uniform(0.0, 2.0), rng.uniform(-4.0, 4.0), 0.0])
+        alpha = np.concatenate([[0.0], rng.uniform(-70, 70, 15)])
+
+        knots = integrate(start, alpha, lengths)
+        flags = int(spline_violations(knots, lengths, lim))
+        traj = JerkSpline(times, knots, np.array(True), np.array(0))
+        worst = dense_worst(traj, lim, times[-1])
+        dense = 0
+        for name, flag in (("angle", Violation.ANGLE), ("velocity", Violation.VELOCITY),
+                           ("acceleration", Violation.ACCELERATION), ("jerk", Violation.JERK)):
+            if worst[name] > 1e-6:
+                dense |= int(flag)
+            elif worst[name] > -1e-6:          # a tie: accept either answer
+                flags &= ~int(flag)
+        disagreements += flags != dense
+    assert disagreements == 0
+
+
+def test_registered_under_mpc():
+    """GENERATORS['mpc'] is this module's generator, with the shared interface."""
+    assert GENERATORS["mpc"] is MpcGenerator
+    gen = GENERATORS["mpc"]()
+    assert gen.name == "mpc"
+
+
+def test_infeasible_terminal_reports_why(limits):
+    """A terminal velocity beyond Ω fails the velocity check (58); a move too far for τ is
+    infeasible for OSQP (reported as DURATION: t* cannot be met within the limits)."""
+    gen = MpcGenerator()
+    traj = gen.plan(StartState(1.0), Terminal(np.array([1.2, 3.0]), np.array([6.0, 0.0])),
+                    0.3, limits[1])
+    assert traj.ok.tolist() == [False, False]
+    assert traj.reason.tolist() == [int(Violation.VELOCITY), int(Violation.DURATION)]
+    assert traj.status.tolist() == ["solved", "infeasible"]
+
+
+def test_warm_start_needs_fewer_iterations(arm):
+    """Replanning one camera frame (7 ms) later from the state on the previous plan: the
+    warm re-solve needs far fewer OSQP iterations than a cold solve of the same problem."""
+    terminal = np.array([[0.8, 0.5], [1.5, 2.0]])
+    start = np.array([[0.5, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    mpc = ArmMpc(arm, torque_limits=False)
+    tau = 0.4
+    first = mpc.plan(start, terminal, tau)
+    assert first.status is MpcStatus.SOLVED
+    warm_iters, cold_iters = [], []
+    for _ in range(3):
+        traj = mpc._previous
+        start = np.stack(traj.sample(0.007), axis=-1)
+        jerk = traj.jerk(0.007)
+        tau -= 0.007
+        warm = mpc.plan(start, terminal, tau)
+        cold = ArmMpc(arm, torque_limits=False).plan(start, terminal, tau, start_jerk=jerk)
+        assert warm.status is MpcStatus.SOLVED and cold.status is MpcStatus.SOLVED
+        warm_iters.append(warm.iterations)
+        cold_iters.append(cold.iterations)
+        end = np.stack(warm.trajectory.sample(tau), axis=-1)[:, :2]
+        assert np.max(np.abs(end - terminal)) < 1e-6
+    assert sum(warm_iters) * 2 <= sum(cold_iters), (warm_iters, cold_iters)
+
+
+def test_torque_rows_bring_peak_below_a_tightened_limit(arm):
+    """With J2's torque limit set to 70 % of the unconstrained swing's peak, the kinematic
+    plan exceeds it and the torque-constrained (SQP) plan stays within it on the dense
+    exact-RNEA check, still meeting the terminal state."""
+    terminal = np.array([[0.6, 1.0], [2.2, 4.0]])
+    start = np.array([[0.4, 0.0, 0.0], [0.8, 0.0, 0.0]])
+    tau = 0.45
+    free = ArmMpc(arm, torque_limits=False).plan(start, terminal, tau)
+    assert free.status is MpcStatus.SOLVED
+    peak = free.torque.peak[1]
+    tight = 0.8 * peak   # J2's gravity torque along the swing stays below ~3 N m
+    limits = (arm.limits[0], dataclasses.replace(arm.limits[1], torque=(-tight, tight)))
+    over = ArmMpc(arm, limits=limits, torque_limits=False).plan(start, terminal, tau)
+    assert over.torque.excess[1] > 0.2 * tight
+    plan = ArmMpc(arm, limits=limits).plan(start, terminal, tau)
+    assert plan.status is MpcStatus.SOLVED, plan.status
+    assert plan.torque.peak[1] <= tight + 1e-3
+    assert plan.torque.excess[1] <= 1e-3
+    assert plan.qp_solves >= 2
+    end = np.stack(plan.trajectory.sample(tau), axis=-1)[:, :2]
+    assert np.max(np.abs(end - terminal)) < 1e-6
+    for j in range(2):
+        assert max(dense_worst(plan.trajectory, limits[j], tau, joint=j).values()) <= 1e-9
+
+
+def _lp_velocity_range(gen, lim, start, phi, tau):
+    """Min and max terminal ω over the QP's own constraint rows, by HiGHS (an LP)."""
+    qp = gen.qp(lim)
+    qp.solve(np.array([start]), np.array([[phi, phi]]), np.array([lim.velocity]), tau)
+    a = qp._dense(None)
+    lo, hi = qp._l.copy(), qp._u.copy()
+    eq = lo == hi
+    up = np.isfinite(hi) & ~eq
+    dn = np.isfinite(lo) & ~eq
+    a_ub = np.vstack([a[up], -a[dn]])
+    b_ub = np.concatenate([hi[up], -lo[dn]])
+    row = qp.row_maps[1][qp.m]
+    out = []
+    for sign in (1.0, -1.0):
+        res = linprog(sign * row, A_ub=a_ub, b_ub=b_ub, A_eq=a[eq], b_eq=lo[eq],
+                      bounds=(None, None), method="highs")
+        out.append(sign * res.fun if res.status == 0 else np.nan)
+    return out
+
+
+def test_reachable_velocities_match_an_lp_and_are_verified(limits):
+    """The bisection's interval per φ matches min/max ω of an LP (HiGHS) over the same
+    constraints to within 3 mrad/s (the terminal equality may sit on Ω itself, the range rows
+    are tightened), and both ends plan into passing trajectories (with more OSQP iterations:
+    near the boundary ADMM converges slowly)."""
+    gen = MpcGenerator(SwingQPSettings(max_iter=20000), bisection_tol=1e-3)
+    lim = limits[0]
+    start = StartState(0.5, 0.5, 0.0)
+    phis = np.array([0.6, 0.75, 0.9])
+    sets = gen.reachable_velocities(start, 0.3, lim, phis)
+    for phi, ivl in zip(phis, sets, strict=True):
+        lp = _lp_velocity_range(gen, lim, [0.5, 0.5, 0.0], phi, 0.3)
+        pairs = ivl.to_list()
+        if np.isnan(lp[0]):
+            assert pairs == []
+            continue
+        (a, b), = pairs
+        assert abs(a - lp[0]) < 3e-3 and abs(b - lp[1]) < 3e-3 + 1e-2 * (b == lim.velocity[1])
+        ends = gen.plan(start, Terminal(phi, np.array([a, b])), 0.3, lim)
+        assert ends.ok.all()
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"tau": 0.0}, "tau = 0.0 must be > 0"),
+        ({"tau": float("nan")}, "tau = nan must be finite"),
+        ({"tau": 0.9}, "tau = 0.9 s exceeds the MPC's max_horizon"),
+        ({"start": StartState(float("inf"))}, "start.angle = inf must be finite"),
+        ({"start": StartState(3.5)}, "start.angle = 3.5 lies outside the joint range"),
+        ({"start": StartState(1.0, 6.0)}, "start.velocity = 6.0 lies outside"),
+        ({"terminal": Terminal(1.0, float("nan"))}, "terminal.velocity = nan must be finite"),
+    ],
+)
+def test_bad_inputs_raise_input_error(limits, kwargs, message):
+    """τ ≤ 0, non-finite values, a start outside the limits, too long a horizon."""
+    args = {"start": StartState(1.0), "terminal": Terminal(1.2, 0.0), "tau": 0.3,
+            "limits": limits[1]}
+    args.update(kwargs)
+    with pytest.raises(InputError, match=message.replace("(", r"\(")):
+        MpcGenerator().plan(**args)
+
+
+def test_bad_limits_and_settings_raise_input_error(limits, arm):
+    """Limits with min ≥ max and bad settings name the value."""
+    bad = dataclasses.replace(limits[1], velocity=(5.0, -5.0))
+    with pytest.raises(InputError, match=r"limits.velocity = \[5.0, -5.0\] must have min < max"):
+        MpcGenerator().plan(StartState(1.0), Terminal(1.2, 0.0), 0.3, bad)
+    with pytest.raises(InputError, match="knot_periods = 2.5 must be an integer"):
+        SwingQPSettings(knot_periods=2.5)
+    with pytest.raises(InputError, match="start has shape"):
+        ArmMpc(arm).plan(np.zeros((2, 2)), np.zeros((2, 2)), 0.3)

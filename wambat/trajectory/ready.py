@@ -1,0 +1,168 @@
+"""Time-optimal ready motions between throws, with toppra.
+
+Before a throw the arm moves from its rest pose to the start pose of the coming swing
+(Jia, Gardner, Mu, IJRR 2019, Section 8: the arm waits still in its starting configuration
+until the first estimate arrives). This module parametrizes a joint path — a straight line in
+joint space, or a cubic spline through given waypoints — time-optimally under the joint
+velocity, acceleration and torque limits (toppra's `JointTorqueConstraint` with the arm's
+inverse dynamics), starting and ending at rest.
+
+toppra enforces its limits only at its grid points; between them acceleration and torque
+can exceed them by a few percent (../shared/ECOSYSTEM-NOTES.md). So the limits handed to
+toppra are shrunk by `margin`, the constant-acceleration parametrizer is used (piecewise
+constant s̈, exact between grid points for the path parameter), and the result is checked
+on a dense grid: `ReadyMotion.worst` holds the worst use of each limit there.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import toppra as ta
+import toppra.algorithm as algo
+import toppra.constraint as constraint
+
+from wambat.errors import InputError
+from wambat.trajectory.base import Violation
+from wambat.validate import finite_array, in_closed, positive
+
+__all__ = ["ReadyMotion", "ReadySettings", "ReadyTrajectory", "ready_motion"]
+
+
+@dataclass(frozen=True)
+class ReadySettings:
+    """Parameters of the ready motion."""
+
+    margin: float = 0.05        # limits given to toppra are (1 − margin) × the joint limits
+    gridpoints: int = 101       # toppra's grid along the path
+    check_step: float = 1e-4    # [s] dense check (10 kHz)
+
+    def __post_init__(self) -> None:
+        in_closed("margin", self.margin, 0.0, 0.5)
+        if int(self.gridpoints) != self.gridpoints or self.gridpoints < 3:
+            raise InputError(f"gridpoints = {self.gridpoints!r} must be an integer >= 3")
+        positive("check_step", self.check_step)
+
+
+@dataclass(frozen=True)
+class ReadyTrajectory:
+    """The two joints' ready motion on s ∈ [0, duration] (the trajectory protocol of base).
+
+    `sample(s)` returns (angle, velocity, acceleration), each of shape (2,) + s.shape.
+    """
+
+    spline: object     # toppra's parametrized path (a scipy-like callable with order)
+    duration: float
+    ok: bool
+    reason: int
+
+    def sample(self, s: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        s = np.clip(np.asarray(s, dtype=float), 0.0, self.duration)
+        flat = s.reshape(-1)
+        out = [np.asarray(self.spline(flat, order)).reshape(s.shape + (2,)) for order in (0, 1, 2)]
+        return tuple(np.moveaxis(v, -1, 0) for v in out)
+
+    def jerk(self, s: np.ndarray | float) -> None:
+        """No closed-form jerk (s̈ is piecewise constant): validators differentiate."""
+        return None
+
+
+@dataclass(frozen=True)
+class ReadyMotion:
+    """A ready motion and its dense check.
+
+    worst: per limit name ("velocity", "acceleration", "torque") the largest |value| / limit
+    on the dense grid (2,) — ≤ 1 means within the limit; excess: the same as the largest
+    amount over the limit (2,) [units of the limit], ≤ 0 inside; end_error: |θ(T) − target|.
+    """
+
+    trajectory: ReadyTrajectory
+    duration: float
+    worst: dict
+    excess: dict
+    end_error: float
+
+
+def _path(start: np.ndarray, target: np.ndarray, waypoints: np.ndarray | None
+          ) -> ta.SplineInterpolator:
+    """A joint path through start, the waypoints and target, with s ∈ [0, 1]."""
+    points = [start] + ([] if waypoints is None else list(waypoints)) + [target]
+    points = np.asarray(points)
+    seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    if np.any(seg <= 1e-9):
+        raise InputError("ready motion path has coincident points (start, waypoints, target)")
+    ss = np.concatenate([[0.0], np.cumsum(seg)]) / np.sum(seg)
+    if len(points) == 2:   # straight line: a linear spline has no overshoot
+        return ta.SplineInterpolator(ss, points, bc_type="natural")
+    return ta.SplineInterpolator(ss, points, bc_type="clamped")
+
+
+def ready_motion(arm: object, start: np.ndarray, target: np.ndarray,
+                 waypoints: np.ndarray | None = None, limits: object = None,
+                 settings: ReadySettings | None = None) -> ReadyMotion:
+    """Time-optimal motion from rest at `start` (2,) to rest at `target` (2,) [rad].
+
+    arm: `wambat.arm.Arm` (inverse dynamics, `.limits`); waypoints: (k, 2) joint poses the
+    path passes through (default: the straight joint-space line); limits: two `JointLimits`
+    (default `arm.limits`; angle, velocity, acceleration, torque ranges are used).
+    Raises InputError for poses outside the angle ranges or non-finite input; a problem
+    toppra cannot solve (e.g. torque limits below gravity) raises InputError as well.
+    """
+    settings = settings or ReadySettings()
+    limits = arm.limits if limits is None else limits
+    start = finite_array("start", start, shape=(2,))
+    target = finite_array("target", target, shape=(2,))
+    if waypoints is not None:
+        waypoints = finite_array("waypoints", waypoints, shape=(None, 2))
+    for name, pose in (("start", start), ("target", target)):
+        for j, lim in enumerate(limits):
+            lo, hi = lim.angle
+            if not lo <= pose[j] <= hi:
+                raise InputError(f"{name}[{j}] = {pose[j]!r} lies outside the joint range "
+                                 f"[{lo}, {hi}]")
+    scale = 1.0 - settings.margin
+    vlim = np.array([lim.velocity for lim in limits], dtype=float) * scale
+    alim = np.array([lim.acceleration for lim in limits], dtype=float) * scale
+    tlim = np.array([lim.torque for lim in limits], dtype=float) * scale
+    path = _path(start, target, waypoints)
+
+    def inverse_dynamics(q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        return arm.inverse_dynamics(q, qd, qdd)
+
+    constraints = [
+        constraint.JointVelocityConstraint(vlim),
+        constraint.JointAccelerationConstraint(alim),
+        constraint.JointTorqueConstraint(inverse_dynamics, tlim, np.zeros(2),
+                                         discretization_scheme=constraint.DiscretizationType.Interpolation),
+    ]
+    grid = np.linspace(0.0, 1.0, int(settings.gridpoints))
+    solver = algo.TOPPRA(constraints, path, gridpoints=grid, parametrizer="ParametrizeConstAccel")
+    traj = solver.compute_trajectory(0.0, 0.0)
+    if traj is None:
+        raise InputError(f"ready motion from {start.tolist()} to {target.tolist()} is not "
+                         f"feasible under the limits (toppra found no parametrization)")
+    duration = float(traj.duration)
+    ready = ReadyTrajectory(traj, duration, True, 0)
+    times = np.append(np.arange(0.0, duration, settings.check_step), duration)
+    q, qd, qdd = (v.T for v in ready.sample(times))                    # (m, 2)
+    tau = arm.inverse_dynamics(q, qd, qdd)
+    worst, excess = {}, {}
+    reason = Violation.NONE
+    for name, values, flag in (("velocity", qd, Violation.VELOCITY),
+                               ("acceleration", qdd, Violation.ACCELERATION),
+                               ("torque", tau, Violation.TORQUE)):
+        lo = np.array([getattr(lim, name)[0] for lim in limits])
+        hi = np.array([getattr(lim, name)[1] for lim in limits])
+        ratio = np.maximum(values / hi, values / lo)                     # both ends signed
+        worst[name] = np.max(ratio, axis=0)
+        excess[name] = np.max(np.maximum(values - hi, lo - values), axis=0)
+        if np.any(excess[name] > 0):
+            reason |= flag
+    angle_lo = np.array([lim.angle[0] for lim in limits])
+    angle_hi = np.array([lim.angle[1] for lim in limits])
+    if np.any((q < angle_lo) | (q > angle_hi)):
+        reason |= Violation.ANGLE
+    ready = ReadyTrajectory(traj, duration, reason == Violation.NONE, int(reason))
+    end_error = float(np.max(np.abs(ready.sample(duration)[0] - target)))
+    return ReadyMotion(ready, duration, worst, excess, end_error)
