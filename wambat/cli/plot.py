@@ -23,6 +23,8 @@ def _estimate(args: argparse.Namespace) -> dict:
     if args.frames < 10:
         raise InputError(f"--frames = {args.frames} must be >= 10")
     changes = {"process_noise": args.process_noise} if args.process_noise else {}
+    if args.online_coefficients:
+        changes["estimate_coefficients"] = True
     settings = HybridSettings.from_config(args.object, overrides=args.config, **changes)
     run = estimate_run(args.object, seed=args.seed, n_frames=args.frames, settings=settings)
     out = plot_estimate(run, args.out)
@@ -66,6 +68,8 @@ def register(subparsers, common) -> None:
     p.add_argument("--frames", type=int, default=99, help="frames of the flight (Fig. 5: 99)")
     p.add_argument("--process-noise", type=float, default=0.0, metavar="Q",
                    help="white acceleration noise density q [m²/s³] (default 0, the paper)")
+    p.add_argument("--online-coefficients", action="store_true",
+                   help="estimate e_d, e_m in the filter state (Section 9.1)")
     p.add_argument("--out", type=Path, default=Path("estimate.png"))
     p.set_defaults(func=_estimate)
 

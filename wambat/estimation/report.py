@@ -77,6 +77,10 @@ def estimate_run(object_name: str = "dumbbell", seed: int = 42, n_frames: int = 
         "counters": last.counters, "spin_counters": last.spin_counters,
         "angle_sigma_rad": settings.angle_sigma,
     }
+    if settings.ekf.estimate_coefficients:
+        summary["coefficients_online"] = {"e_d": last.e_d, "e_m": last.e_m,
+                                          "sigma": list(last.coefficient_sigma),
+                                          "true": [fl.e_d, fl.e_m]}
     if settings.track_spin:
         om = np.array([e.omega for e in estimates])
         summary["omega_error_rad_s"] = {"final": float(om[-1] - fl.omega[-1]),
