@@ -217,6 +217,18 @@ def test_predictor_per_state_times_match_shared_times(name):
     assert np.allclose(p3[:, ::-1], p1, atol=1e-12)
 
 
+@pytest.mark.parametrize("name", list(PREDICTORS))
+def test_times_may_carry_their_own_batch_axes(name):
+    """One start state, times (3, 4): the output is (3, 4, 2), row i equal to predicting t[i]."""
+    t = np.array([[0.0, 0.1, 0.2, 0.3], [0.0, 0.2, 0.4, 0.6], [0.1, 0.3, 0.5, 0.7]])
+    pred = get_predictor(name)
+    p, v = pred.predict([0.0, 1.0], [4.0, 3.0], 20.0, E_D, E_M, t)
+    assert p.shape == (3, 4, 2) and v.shape == (3, 4, 2)
+    for i in range(3):
+        pi, _ = pred.predict([0.0, 1.0], [4.0, 3.0], 20.0, E_D, E_M, t[i])
+        assert np.allclose(p[i], pi, atol=2e-5)
+
+
 def test_rk4_trajectory_dense_output_between_nodes():
     """The dense output between RK4 nodes is as accurate as at the nodes (< 20 µm)."""
     v0, w = launch_grid(n_angles=4)

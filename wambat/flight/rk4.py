@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from wambat.errors import InputError
-from wambat.flight._inputs import FlightInputs, check_times, flight_inputs
+from wambat.flight._inputs import FlightInputs, broadcast_inputs, check_times, flight_inputs
 from wambat.flight.dynamics import GRAVITY, acceleration
 from wambat.validate import finite_array, positive
 
@@ -143,7 +143,11 @@ def rk4(p0, v0, omega, e_d, e_m, t, g: float = GRAVITY, max_step: float = DEFAUL
     """
     fi = flight_inputs(p0, v0, omega, e_d, e_m)
     t = check_times(t, fi.batch)
-    t_end = np.broadcast_to(np.max(t, axis=-1), fi.batch) if t.shape[-1] else np.zeros(fi.batch)
+    batch = np.broadcast_shapes(fi.batch, t.shape[:-1])  # t may carry batch axes of its own
+    if batch != fi.batch:
+        fi = broadcast_inputs(*(np.broadcast_to(x, batch + x.shape[len(fi.batch):])
+                                for x in (fi.p0, fi.v0, fi.omega, fi.e_d, fi.e_m)))
+    t_end = np.broadcast_to(np.max(t, axis=-1), batch) if t.shape[-1] else np.zeros(batch)
     dense = integrate(fi, np.array(t_end, dtype=float), positive("max_step", max_step), g)
     return dense(t)
 
