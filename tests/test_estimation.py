@@ -422,6 +422,11 @@ def test_settings_validation_messages():
         ConvergenceCriterion(nis_probability=2.0)
 
 
+def test_wrong_measurement_shape_raises(flight):
+    with pytest.raises(InputError, match=r"measurement has shape \(3,\), expected \(2,\)"):
+        HybridEstimator(settings_for("dumbbell")).update(0.0, [1.0, 2.0, 3.0], None)
+
+
 def test_predict_before_initialisation_raises(flight):
     est = HybridEstimator(settings_for("dumbbell"))
     e = est.update(flight.t[0], flight.z[0], flight.angle[0])

@@ -271,8 +271,9 @@ class FlightEKF:
         """Process the frame taken at time t [s] with measured position z (2,) [m] or None.
 
         omega: the object's angular velocity over the interval ending at t [rad/s] (the
-        EKF's input, from the spin fit). Never raises on bad measurements: the returned
-        status says what happened.
+        EKF's input, from the spin fit). Never raises on bad measured values (NaN, out of
+        view, outliers, stale times): the returned status says what happened. A z of the
+        wrong shape is a caller's bug and raises InputError.
         """
         c = self.counters
         c.frames += 1
@@ -286,7 +287,9 @@ class FlightEKF:
             c.predictions_only += 1
             status = FrameStatus.PREDICTED
         else:
-            z = np.asarray(z, dtype=float).reshape(2)
+            z = np.asarray(z, dtype=float)
+            if z.shape != (2,):
+                raise InputError(f"measurement has shape {z.shape}, expected (2,) world (x, y) [m]")
             if not np.all(np.isfinite(z)):
                 c.rejected_nonfinite += 1
                 status = FrameStatus.REJECTED_NONFINITE
