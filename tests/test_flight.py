@@ -123,6 +123,32 @@ def test_closed_form_solves_eq77_exactly(v0):
     assert np.max(np.abs(p - p_ref)) < 1e-9 and np.max(np.abs(v - v_ref)) < 1e-9
 
 
+def test_closed_form_solves_eq77_on_random_launches():
+    """Seeded sweep: 40 random launches (|v| ≤ 8 m/s, |ω| ≤ 60, Table 2 coefficients), closed
+    form vs one DOP853 integration of (77) for all of them, to 1e-9."""
+    rng = np.random.default_rng(42)
+    n = 40
+    v0, w = rng.uniform(-8, 8, (n, 2)), rng.uniform(-60, 60, n)
+    obj = rng.integers(0, 3, n)
+    e_d = np.array([OBJECTS[k][0] for k in OBJECT_NAMES])[obj]
+    e_m = np.array([OBJECTS[k][1] for k in OBJECT_NAMES])[obj]
+    t = np.linspace(0.0, 0.8, 9)
+
+    def f(tau, y):
+        y = y.reshape(n, 4)
+        b = v0[:, 1] - G * tau
+        s = np.hypot(v0[:, 0], b)
+        acc = np.stack([-e_d * s * v0[:, 0] - e_m * w * b, -G - e_d * s * b + e_m * w * v0[:, 0]],
+                       -1)
+        return np.concatenate([y[:, 2:], acc], axis=1).reshape(-1)
+
+    y0 = np.concatenate([np.zeros((n, 2)), v0], axis=1).reshape(-1)
+    sol = solve_ivp(f, (0, 0.8), y0, t_eval=t, method="DOP853", rtol=1e-12, atol=1e-14)
+    ref = sol.y.T.reshape(len(t), n, 4).swapaxes(0, 1)
+    p, v = closed_form([0.0, 0.0], v0, w, e_d, e_m, t)
+    assert np.max(np.abs(p - ref[..., :2])) < 1e-9 and np.max(np.abs(v - ref[..., 2:])) < 1e-9
+
+
 def test_closed_form_is_continuous_at_vertical_launch():
     """v_ox = 0 (the ln term's coefficient vanishes) is the limit of v_ox → 0 from both sides."""
     t = np.linspace(0.0, 0.8, 9)
