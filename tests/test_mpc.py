@@ -16,10 +16,10 @@ from wambat.trajectory.base import StartState, Terminal, Violation
 from wambat.trajectory.mpc import (
     ArmMpc,
     JerkSpline,
-    integrate,
     MpcGenerator,
     MpcStatus,
     SwingQPSettings,
+    integrate,
     spline_violations,
 )
 

@@ -119,7 +119,7 @@ def ready_motion(arm: object, start: np.ndarray, target: np.ndarray,
         for j, lim in enumerate(limits):
             lo, hi = lim.angle
             if not lo <= pose[j] <= hi:
-                raise InputError(f"{name}[{j}] = {pose[j]!r} lies outside the joint range "
+                raise InputError(f"{name}[{j}] = {float(pose[j])!r} lies outside the joint range "
                                  f"[{lo}, {hi}]")
     scale = 1.0 - settings.margin
     vlim = np.array([lim.velocity for lim in limits], dtype=float) * scale

@@ -64,7 +64,8 @@ def sample_swing(trajectory: object, times: np.ndarray) -> tuple[np.ndarray, ...
     if isinstance(trajectory, Sequence):
         if len(trajectory) != 2:
             raise InputError(f"trajectory has {len(trajectory)} joints, expected 2")
-        parts = [np.stack(v, axis=-1) for v in zip(*(t.sample(times) for t in trajectory), strict=True)]
+        samples = [t.sample(times) for t in trajectory]
+        parts = [np.stack(v, axis=-1) for v in zip(*samples, strict=True)]
     else:
         parts = [np.moveaxis(np.asarray(v), 0, -1) for v in trajectory.sample(times)]
         if parts[0].shape[-1] != 2:
