@@ -284,3 +284,28 @@ def test_solve_raises_exactly_for_the_rows_solve_batch_rejects():
         else:
             with pytest.raises(InputError):
                 solve(W[i], n[i], v[i], mu[i], e[i])
+
+
+def test_blocked_large_batches_equal_small_batches():
+    """Batches beyond one block (CHUNK rows) give bitwise the results of small batches, for
+    a 2-D batch shape with a broadcast scalar e and invalid rows scattered through it."""
+    from wambat.impact.closed_form import CHUNK
+
+    rng = np.random.default_rng(42)
+    N = 2 * CHUNK + 123
+    W, n, v, mu, _ = random_impacts(rng, N)
+    v[rng.random(N) < 0.02] *= -1.0  # some separating rows
+    shape = (3, N // 3)
+    N = 3 * (N // 3)
+    W, n, v, mu = W[:N], n[:N], v[:N], mu[:N]
+    big = solve_batch(W.reshape(shape + (2, 2)), n.reshape(shape + (2,)),
+                      v.reshape(shape + (2,)), mu.reshape(shape), 0.7)
+    assert big.impulse.shape == shape + (2,) and big.sequence.dtype == np.int8
+    assert 0 < (~big.valid).sum() < 0.05 * N
+    for lo in range(0, N, 1000):
+        sl = slice(lo, lo + 1000)
+        small = solve_batch(W[sl], n[sl], v[sl], mu[sl], 0.7)
+        for name in ("valid", "impulse", "I_nr", "I_ns", "sequence", "final_mode",
+                     "dissipated_friction", "kinetic_after", "rate_initial"):
+            np.testing.assert_array_equal(getattr(big, name).reshape((N,) + getattr(
+                small, name).shape[1:])[sl], getattr(small, name), err_msg=name)

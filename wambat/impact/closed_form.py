@@ -221,6 +221,31 @@ def _valid(W11, W12, W21, W22, nx, ny, vx, vy, mu, e, out, ops):
     return ok
 
 
+def _solve_rows(args, restitution) -> tuple[dict, np.ndarray]:
+    """Kernel + validity + masking on one block of rows (1-D or broadcastable arrays)."""
+    with np.errstate(all="ignore"):
+        out = _kernel(*args, restitution, _ArrayOps)
+        valid = _valid(*args, out, _ArrayOps)
+    shape, all_valid = valid.shape, bool(valid.all())  # the planner's usual case: no masking
+    fields = {}
+    for name in _FIELDS:
+        x = out[name]
+        if name in ("impulse", "v_after"):
+            x, fill, mask = np.stack(np.broadcast_arrays(*x), axis=-1), np.nan, valid[..., None]
+        else:
+            fill, mask = (INVALID if name in _CODES else np.nan), valid
+        x = np.asarray(x) if all_valid else np.where(mask, x, fill)
+        if x.shape[:len(shape)] != shape:  # an input-independent field: give it the batch shape
+            x = np.broadcast_to(x, shape + x.shape[len(shape):])
+        fields[name] = x
+    return fields, valid
+
+
+_FIELDS = tuple(k for k in ImpactBatch.__dataclass_fields__ if k != "valid")
+_CODES = ("sequence", "final_mode")
+CHUNK = 8192  # rows per block: keeps the kernel's temporaries in cache (about 1.5x faster)
+
+
 def solve_batch(W: ArrayLike, n: ArrayLike, v: ArrayLike, mu: ArrayLike, e: ArrayLike,
                 hypothesis: str = "stronge") -> ImpactBatch:
     """Solve many impacts at once; bad rows give valid = False and NaN, never an exception.
@@ -234,26 +259,30 @@ def solve_batch(W: ArrayLike, n: ArrayLike, v: ArrayLike, mu: ArrayLike, e: Arra
     W = np.asarray(W, dtype=float)
     n = np.asarray(n, dtype=float)
     v = np.asarray(v, dtype=float)
-    args = (W[..., 0, 0], W[..., 0, 1], W[..., 1, 0], W[..., 1, 1], n[..., 0], n[..., 1],
-            v[..., 0], v[..., 1], np.asarray(mu, dtype=float), np.asarray(e, dtype=float))
-    with np.errstate(all="ignore"):
-        out = _kernel(*args, restitution, _ArrayOps)
-        valid = _valid(*args, out, _ArrayOps)
-    shape, all_valid = valid.shape, bool(valid.all())  # the planner's usual case: no masking
-    fields = {"valid": valid}
-    for name in ImpactBatch.__dataclass_fields__:
-        if name == "valid":
-            continue
-        x = out[name]
-        if name in ("impulse", "v_after"):
-            x, fill, mask = np.stack(np.broadcast_arrays(*x), axis=-1), np.nan, valid[..., None]
-        else:
-            fill, mask = (INVALID if name in ("sequence", "final_mode") else np.nan), valid
-        x = np.asarray(x) if all_valid else np.where(mask, x, fill)
-        if x.shape[:len(shape)] != shape:  # an input-independent field: give it the batch shape
-            x = np.broadcast_to(x, shape + x.shape[len(shape):]).copy()
-        fields[name] = x.astype(np.int8) if name in ("sequence", "final_mode") else x
-    return ImpactBatch(**fields)
+    mu = np.asarray(mu, dtype=float)
+    e = np.asarray(e, dtype=float)
+    shape = np.broadcast_shapes(W.shape[:-2], n.shape[:-1], v.shape[:-1], mu.shape, e.shape)
+    cols = (W[..., 0, 0], W[..., 0, 1], W[..., 1, 0], W[..., 1, 1], n[..., 0], n[..., 1],
+            v[..., 0], v[..., 1], mu, e)
+    size = int(np.prod(shape))
+    if size <= CHUNK:
+        fields, valid = _solve_rows(cols, restitution)
+        fields = {k: np.array(x, dtype=np.int8 if k in _CODES else float) for k, x in
+                  fields.items()}  # own, writeable arrays
+        return ImpactBatch(valid=valid, **fields)
+    # flatten to rows (a column constant over the batch stays a scalar) and solve by blocks
+    cols = [c if c.ndim == 0 else np.broadcast_to(c, shape).reshape(size) for c in cols]
+    valid = np.empty(size, dtype=bool)
+    fields = {k: np.empty((size, 2) if k in ("impulse", "v_after") else size,
+                          dtype=np.int8 if k in _CODES else float) for k in _FIELDS}
+    for lo in range(0, size, CHUNK):
+        block = slice(lo, lo + CHUNK)
+        part, valid[block] = _solve_rows([c if c.ndim == 0 else c[block] for c in cols],
+                                         restitution)
+        for k, x in part.items():
+            fields[k][block] = x
+    return ImpactBatch(valid=valid.reshape(shape),
+                       **{k: x.reshape(shape + x.shape[1:]) for k, x in fields.items()})
 
 
 def _check_one(W, n, v, mu, e) -> None:
