@@ -22,7 +22,8 @@ def setup():
     m = layout.spacing / 4
     p = rng.uniform([layout.xs[0] + m, layout.ys[-1] + m], [layout.xs[-1] - m, layout.ys[0] - m],
                     (4000, 2))
-    inside = (p[:, 0] >= layout.xs[layout.extra_left]) & (p[:, 1] >= layout.ys[-1 - layout.extra_down])
+    inside = ((p[:, 0] >= layout.xs[layout.extra_left])
+              & (p[:, 1] >= layout.ys[-1 - layout.extra_down]))
     return cam, layout, measured, p, inside
 
 
@@ -71,7 +72,8 @@ def test_grid_maps_its_own_vertices_back(setup):
     _, layout, measured, _, _ = setup
     gm = fit_grid(measured, layout)
     q = gm.vertices[5:20, 10:60] + 1e-9        # nudge off the curves
-    np.testing.assert_allclose(gm.image_to_world(q).world, layout.vertices()[5:20, 10:60], atol=1e-6)
+    np.testing.assert_allclose(gm.image_to_world(q).world, layout.vertices()[5:20, 10:60],
+                               atol=1e-6)
 
 
 def test_held_out_residuals_and_the_better_one_under_1_mm(setup):
@@ -87,7 +89,8 @@ def test_held_out_residuals_and_the_better_one_under_1_mm(setup):
     assert np.mean(grid[inside]) < 1.0
     assert np.max(grid[inside]) < 5.0
     assert np.median(grid[~inside]) > np.median(grid[inside])
-    assert np.median(grid_raw[~inside]) < np.median(grid[~inside])   # un-normalized extrapolates better
+    # un-normalized coefficients extrapolate better
+    assert np.median(grid_raw[~inside]) < np.median(grid[~inside])
     # OpenCV: the better one, under 1 mm over the full field
     assert np.max(cv) < 1.0
     assert np.max(cv) < np.max(grid)

@@ -80,7 +80,7 @@ def test_ball_silhouette_offset_matches_dense_rendering(cam):
 
 @pytest.mark.parametrize("name", ["dumbbell", "square"])
 def test_orientation_below_2_degrees(cam, name):
-    """Angle sweep at the centre and the corners, at rest and in motion: error < 2°; centre < 0.3 px."""
+    """Angle sweep at the centre and corners, at rest and moving: error < 2°, centre < 0.3 px."""
     rng = np.random.default_rng(42)
     app = appearance(name)
     worst, worst_px = 0.0, 0.0
@@ -92,7 +92,8 @@ def test_orientation_below_2_degrees(cam, name):
             d = _detect(cam, app, pose, rng, exposure=1e-3 if moving else 0.0, supersample=3)
             assert d.found, d.reason
             worst = max(worst, _angle_error(d.angle, ang))
-            worst_px = max(worst_px, np.linalg.norm(np.array(d.center) - cam.project(np.array(pos))))
+            err_px = np.linalg.norm(np.array(d.center) - cam.project(np.array(pos)))
+            worst_px = max(worst_px, err_px)
     assert math.degrees(worst) < 2.0
     assert worst_px < 0.3
 
@@ -115,7 +116,7 @@ def test_no_object_is_a_result_not_an_exception(cam):
 
 
 def test_tracking_window_then_loss_then_full_frame_recovery(cam):
-    """Frame 1 full search; frame 2 in the window; frame 3 empty (miss); frame 4 far away: full search finds it."""
+    """Frames: 1 full search; 2 in the window; 3 empty (a miss); 4 far off, found by full search."""
     rng = np.random.default_rng(42)
     app = appearance("pingpong")
     def frame(p):
@@ -132,3 +133,33 @@ def test_tracking_window_then_loss_then_full_frame_recovery(cam):
     s4 = track(frame(tuple(p4)), s3.state, cam, app)
     assert s4.detection.found and s4.mode == TrackMode.FULL and s4.state.misses == 0
     assert np.linalg.norm(np.array(s4.detection.center) - cam.project(p4)) < 0.3
+
+
+def test_plane_moments_match_exact_mapping_of_dense_points(cam):
+    """plane_centroid / plane_covariance (moments carried by J, H, ∇a) equal the moments of
+    densely sampled image points each mapped exactly to Π, weighted by the area element."""
+    from wambat.vision.detect import plane_centroid, plane_covariance
+
+    rng = np.random.default_rng(42)
+    # a "T" in Π near a corner of the field, sampled uniformly in the world, then imaged
+    body = np.concatenate([rng.uniform([0.014, -0.028], [0.026, 0.028], (30000, 2)),
+                           rng.uniform([-0.026, -0.006], [0.014, 0.006], (21000, 2))])
+    c, s = math.cos(0.8), math.sin(0.8)
+    world = body @ np.array([[c, s], [-s, c]]) + [-0.3, -0.7]
+    uv = cam.project(world)
+    # image moments of the same shape need image-uniform weights: 1 / area element
+    J = cam.jacobian_to_world(uv)
+    w = 1.0 / np.abs(np.linalg.det(J))
+    mu = w @ uv / w.sum()
+    d = uv - mu
+    cov = (d * w[:, None]).T @ d / w.sum()
+    m3 = np.einsum("n,ni,nj,nk->ijk", w, d, d, d) / w.sum()
+    true_mean = world.mean(axis=0)
+    true_cov = np.cov((world - true_mean).T, bias=True)
+    err = np.linalg.norm(plane_centroid(cam, mu, cov) - true_mean)                 # [m]
+    assert err < 3e-5
+    assert np.linalg.norm(cam.image_to_world(mu).world - true_mean) > 5 * err       # uncorrected
+    C = plane_covariance(cam, mu, cov, m3)
+    np.testing.assert_allclose(C, true_cov, rtol=0, atol=3e-7)
+    axis = lambda M: math.atan2(np.linalg.eigh(M)[1][1, 1], np.linalg.eigh(M)[1][0, 1])  # noqa: E731
+    assert math.degrees(abs(axis(C) - axis(true_cov))) < 0.1

@@ -13,7 +13,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from wambat.vision import Camera, Pose, appearance, detect, render_frame
+from wambat.vision import Camera, Pose, appearance, render_frame
+from wambat.vision.detect import detect
 from wambat.vision.render import BACKGROUND, object_window
 
 cam = Camera.from_config()
@@ -32,7 +33,8 @@ for name, pose, exposure in scene:
     frame[v0:v0 + h, u0:u0 + w] = f.image
     windows.append(win)
 frame = np.clip(np.rint(frame + rng.normal(0.0, 2.0, frame.shape)), 0, 255).astype(np.uint8)
-dets = [detect(frame, cam, appearance(n), window=w) for (n, _, _), w in zip(scene, windows)]
+dets = [detect(frame, cam, appearance(n), window=w)
+        for (n, _, _), w in zip(scene, windows, strict=True)]
 
 out = frame.copy()
 for x in np.arange(-1.5, 4.51, 0.25):          # the grid of Π, distorted by the lens
@@ -42,13 +44,15 @@ for y in np.arange(-1.5, 1.51, 0.25):
     pts = cam.project(np.stack([np.linspace(-1.6, 4.6, 300), np.full(300, y)], -1))
     cv2.polylines(out, [np.round(pts * 4).astype(np.int32)], False, (70, 70, 70), 1, cv2.LINE_AA, 2)
 crops = []
-for (name, pose, _), d, win in zip(scene, dets, windows):
+for (name, pose, _), d, win in zip(scene, dets, windows, strict=True):
     u0, v0, w, h = win
-    crop = cv2.resize(frame[v0:v0 + h, u0:u0 + w], None, fx=4, fy=4, interpolation=cv2.INTER_NEAREST)
+    crop = cv2.resize(frame[v0:v0 + h, u0:u0 + w], None, fx=4, fy=4,
+                      interpolation=cv2.INTER_NEAREST)
     c = (np.array(d.center) - [u0, v0]) * 4 + 1.5
     cv2.drawMarker(crop, tuple(int(round(v)) for v in c), (0, 255, 0), cv2.MARKER_CROSS, 16, 1)
     if not math.isnan(d.angle):
-        tip = cam.project(np.array(d.position) + 0.05 * np.array([math.cos(d.angle), math.sin(d.angle)]))
+        arrow = 0.05 * np.array([math.cos(d.angle), math.sin(d.angle)])  # 5 cm in Π
+        tip = cam.project(np.array(d.position) + arrow)
         t = (tip - [u0, v0]) * 4 + 1.5
         cv2.arrowedLine(crop, tuple(int(round(v)) for v in c), tuple(int(round(v)) for v in t),
                         (0, 255, 0), 2, cv2.LINE_AA, tipLength=0.2)
@@ -56,7 +60,8 @@ for (name, pose, _), d, win in zip(scene, dets, windows):
     label = f"{name}: {err:.2f} px"
     if not math.isnan(d.angle):
         label += f", {math.degrees(abs(d.angle - pose.angle)):.2f} deg"
-    cv2.putText(crop, label, (4, 14), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (255, 255, 255), 1, cv2.LINE_AA)
+    cv2.putText(crop, label, (4, 14), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (255, 255, 255), 1,
+                cv2.LINE_AA)
     crops.append(crop)
     cv2.rectangle(out, (u0, v0), (u0 + w, v0 + h), (0, 200, 255), 2)
 small = cv2.resize(out, (1024, 544), interpolation=cv2.INTER_AREA)

@@ -39,9 +39,11 @@ OBJECTS = ("pingpong", "dumbbell", "square")
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--min-time", type=float, default=0.3, help="seconds per timing")
     parser.add_argument("--batch", type=int, default=10_000, help="points per batched mapping call")
-    parser.add_argument("--held-out", type=int, default=20_000, help="held-out points for residuals")
+    parser.add_argument("--held-out", type=int, default=20_000,
+                        help="held-out points for residuals")
     parser.add_argument("--accuracy-poses", type=int, default=8,
-                        help="random poses per object and condition for the accuracy sweep (0: skip)")
+                        help="random poses per object and condition in the accuracy sweep"
+                             " (0: skip)")
     parser.add_argument("--no-estimation", action="store_true",
                         help="skip the estimation timing (wambat.bench._estimation)")
 
@@ -86,7 +88,8 @@ def accuracy(cam: Camera, n_poses: int, rng: np.random.Generator) -> dict:
                     continue
                 px.append(float(np.linalg.norm(np.array(d.center) - cam.project(p))))
                 if app.shape != "ball":
-                    deg.append(float(np.degrees(abs((d.angle - pose.angle + np.pi) % (2 * np.pi) - np.pi))))
+                    wrapped = (d.angle - pose.angle + np.pi) % (2 * np.pi) - np.pi
+                    deg.append(float(np.degrees(abs(wrapped))))
             entry = {"poses": n_poses, "missed": missed,
                      "center_px": {"mean": float(np.mean(px)), "max": float(np.max(px))}}
             if deg:
@@ -137,12 +140,14 @@ def run(args: argparse.Namespace, progress_enabled: bool) -> dict:
     m = layout.spacing / 4
     p = rng.uniform([layout.xs[0] + m, layout.ys[-1] + m], [layout.xs[-1] - m, layout.ys[0] - m],
                     (args.held_out, 2))
-    inside = (p[:, 0] >= layout.xs[layout.extra_left]) & (p[:, 1] >= layout.ys[-1 - layout.extra_down])
+    inside = ((p[:, 0] >= layout.xs[layout.extra_left])
+              & (p[:, 1] >= layout.ys[-1 - layout.extra_down]))
     q = cam.project(p)
     residuals = {"opencv_calibration": {**_residuals(cv.camera.image_to_world(q), p, inside),
                                         "calibrate_rms_px": cv.rms_px, "views": cv.n_views},
                  "grid_appendix_f": _residuals(grid.image_to_world(q), p, inside),
-                 "grid_unnormalized_coefficients": _residuals(grid_raw.image_to_world(q), p, inside),
+                 "grid_unnormalized_coefficients":
+                     _residuals(grid_raw.image_to_world(q), p, inside),
                  "setup": {"vertex_noise_px": 0.1, "chessboard_noise_px": 0.1,
                            "held_out_points": args.held_out}}
     bar.update()

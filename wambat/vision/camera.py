@@ -66,7 +66,7 @@ class Camera:
     def __post_init__(self) -> None:
         K = finite_array("K", self.K, (3, 3))
         if K.shape != (3, 3) or K[0, 0] <= 0 or K[1, 1] <= 0:
-            raise ValueError(f"K = {K} must be a 3 × 3 intrinsic matrix with positive focal lengths")
+            raise ValueError(f"K = {K} must be a 3 × 3 intrinsic matrix with focal lengths > 0")
         positive("width", self.width)
         positive("height", self.height)
         object.__setattr__(self, "K", _readonly(K))
@@ -144,7 +144,8 @@ class Camera:
         valid = self.in_image(q) & (s > 0)
         return PlanePoints(world=np.where(valid[..., None], world, np.nan), valid=valid)
 
-    def jacobian_to_world(self, pixels: np.ndarray, z: float = 0.0, step: float = 0.5) -> np.ndarray:
+    def jacobian_to_world(self, pixels: np.ndarray, z: float = 0.0,
+                          step: float = 0.5) -> np.ndarray:
         """∂(world x, y)/∂(u, v) (..., 2, 2) [m/px] by central differences of `image_to_world`."""
         q = finite_array("pixels", pixels, (2,))
         cols = []

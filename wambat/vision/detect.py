@@ -42,7 +42,7 @@ __all__ = ["DetectorSettings", "Detection", "ball_silhouette_offset", "detect",
 
 _NAN2 = (math.nan, math.nan)
 _STENCIL = np.stack(np.meshgrid([-1.0, 0.0, 1.0], [-1.0, 0.0, 1.0], indexing="ij"), axis=-1)
-_MIXED_WITH_BACKDROP = 0.7  # below this fraction of the object's brightness a pixel is part backdrop
+_MIN_UNMIX_DET = 1.0  # [DN²] cork, tape and backdrop colours must span the (B, R) plane
 
 
 @dataclass(frozen=True)
@@ -143,7 +143,9 @@ def _plane_derivatives(camera, mu: np.ndarray, z: np.ndarray | float = 0.0,
 
 def plane_centroid(camera, mu: np.ndarray, cov: np.ndarray, z: float = 0.0,
                    step: float = 4.0, deriv: _PlaneDerivatives | None = None) -> np.ndarray:
-    """Centroid (2,) [m] on the plane z of a planar shape with image centroid mu [px], covariance cov [px²].
+    """Centroid (2,) [m] on the plane z of a planar shape (image centroid mu [px], covariance cov).
+
+    cov: (2, 2) [px²].
 
     With X(u) the image → plane map, J its Jacobian, H its Hessian and a = |det J| the
     area element, the area centroid on the plane is, to second order in the extent,
@@ -158,7 +160,7 @@ def plane_centroid(camera, mu: np.ndarray, cov: np.ndarray, z: float = 0.0,
 
 def plane_covariance(camera, mu: np.ndarray, cov: np.ndarray, m3: np.ndarray, z: float = 0.0,
                      step: float = 4.0, deriv: _PlaneDerivatives | None = None) -> np.ndarray:
-    """Covariance (2, 2) [m²] on the plane z of a shape with image moments mu, cov, m3 [px, px², px³].
+    """Covariance (2, 2) [m²] on the plane z of a shape of image moments mu, cov, m3 [px, px², px³].
 
     To third order: Σ_w = J Σ Jᵀ + ½ (A + Aᵀ) + J (Σ_k ∇a_k/a M3[:, :, k]) Jᵀ with
     A = J T, T_il = Σ_jk H_ljk M3_ijk. The third-moment terms matter for the square's
@@ -232,7 +234,9 @@ def detect_in_window(image: np.ndarray, camera, app: Appearance,
         marker = _orange_marker(patch, region, offset, settings)
         z_marker = 0.0                                      # the orange ball is centred on Π
     else:
-        marker = _tape_marker(patch, Vs, inside, offset, settings)
+        rim = np.concatenate([roi[0], roi[-1], roi[1:-1, 0], roi[1:-1, -1]])
+        backdrop = (_median(rim[:, 0].astype(float)), _median(rim[:, 2].astype(float)))
+        marker = _tape_marker(patch, Vs, inside, backdrop, offset, settings)
         z_marker = app.thickness / 2                        # the tapes lie on the front face
     if marker is None:
         world = plane_centroid(camera, centroid, cov)
@@ -282,20 +286,32 @@ def _orange_marker(patch, region, offset, settings):
     return None if s <= 0.0 else (mu, cov, None)
 
 
-def _tape_marker(patch, V, inside, offset, settings):
-    """Moments (centroid, covariance, third moments) of the tapes' coverage, or None."""
-    diff = patch[..., 0] - patch[..., 2]                      # B − R: tape > 0 > cork
-    level = float(_median(V[inside]))
+def _tape_marker(patch, V, inside, backdrop_br, offset, settings):
+    """Centroid, covariance [px, px²] and weights of the tapes' coverage, or None.
+
+    Each pixel's colour (B, R) is unmixed linearly into cork, tape and backdrop (their
+    fractions sum to one), so partial pixels count by their tape fraction at the tapes'
+    edges and at the square's border alike; the endmembers are the medians of the clearly
+    cork and clearly tape pixels and the window border. Noise on the fraction is about
+    0.015 per pixel at 2 DN; only pixels within 2 px of the tapes are summed.
+    """
+    B, R = patch[..., 0], patch[..., 2]
+    diff = B - R                                              # tape > 0 > cork
+    level = _median(V[inside])
     bright = inside & (V > 0.9 * level)
-    cork_sel, tape_sel = bright & (diff < -settings.marker_min), bright & (diff > settings.marker_min)
+    cork_sel = bright & (diff < -settings.marker_min)
+    tape_sel = bright & (diff > settings.marker_min)
     if not tape_sel.any() or not cork_sel.any():
         return None
-    # linear unmixing of tape and cork along B − R: partial pixels at the tapes' edges
-    # count by their fraction; pixels mixed with the backdrop (dim) are left out
-    d_cork, d_tape = _median(diff[cork_sel]), _median(diff[tape_sel])
-    frac = np.clip((diff - d_cork) / (d_tape - d_cork), 0.0, 1.0)
+    M = np.array([[_median(B[cork_sel]), _median(B[tape_sel]), backdrop_br[0]],
+                  [_median(R[cork_sel]), _median(R[tape_sel]), backdrop_br[1]],
+                  [1.0, 1.0, 1.0]])                           # columns: cork, tape, backdrop
+    if abs(np.linalg.det(M)) < _MIN_UNMIX_DET:
+        return None
+    row = np.linalg.inv(M)[1]                                 # tape fraction from (B, R, 1)
+    frac = row[0] * B + row[1] * R + row[2]
     near = cv2.dilate((inside & (frac > 0.5)).astype(np.uint8), _disc(2)) > 0
-    wgt = np.where(near & (V > _MIXED_WITH_BACKDROP * level), frac, 0.0)
+    wgt = np.where(near, frac, 0.0)
     s, mu, cov, m3 = _weighted_moments(wgt, offset, third=True)
     return None if s <= 0.0 else (mu, cov, m3)
 
@@ -346,7 +362,8 @@ def detect_full_frame(image: np.ndarray, camera, app: Appearance, origin: tuple[
     return detect_in_window(image, camera, app, window, origin, settings)
 
 
-def detect(image: np.ndarray, camera, app: Appearance, window=None, origin: tuple[int, int] = (0, 0),
+def detect(image: np.ndarray, camera, app: Appearance, window=None,
+           origin: tuple[int, int] = (0, 0),
            settings: DetectorSettings = DetectorSettings()) -> Detection:
     """Detect in `window` (u0, v0, w, h) [px], or in all of `image` when it is None.
 

@@ -95,7 +95,8 @@ def synthetic_vertices(camera, layout: GridLayout, noise_px: float = 0.1,
 def _quadratic_fits(t: np.ndarray, s: np.ndarray, normalize: bool = True) -> np.ndarray:
     """Per curve (leading axis) least-squares s = c2 t² + c1 t + c0 → unit (c3=1, c2, c1, c0)."""
     A = np.stack([t * t, t, np.ones_like(t)], axis=-1)                  # (n, m, 3)
-    c = np.linalg.solve(np.einsum("nmi,nmj->nij", A, A), np.einsum("nmi,nm->ni", A, s)[..., None])[..., 0]
+    AtA = np.einsum("nmi,nmj->nij", A, A)
+    c = np.linalg.solve(AtA, np.einsum("nmi,nm->ni", A, s)[..., None])[..., 0]
     vec = np.concatenate([np.ones((c.shape[0], 1)), c], axis=1)          # (a3, a2, a1, a0)
     return vec / np.linalg.norm(vec, axis=1, keepdims=True) if normalize else vec
 
@@ -201,7 +202,8 @@ def fit_grid(image_vertices: np.ndarray, layout: GridLayout, normalize: bool = T
         raise ValueError(f"image_vertices has shape {q.shape}, expected ({n_r}, {n_c}, 2)")
     rows_m = _quadratic_fits(q[..., 0], q[..., 1], normalize)            # v(u) per row
     cols_m = _quadratic_fits(q[..., 1].T, q[..., 0].T, normalize)        # u(v) per column
-    rows = np.concatenate([rows_m, _extrapolate(rows_m, np.arange(n_r + 1, n_r + layout.extra_down + 1.0))])
+    down = np.arange(n_r + 1, n_r + layout.extra_down + 1.0)           # indices 28..32
+    rows = np.concatenate([rows_m, _extrapolate(rows_m, down)])
     cols = np.concatenate([_extrapolate(cols_m, np.arange(1.0 - layout.extra_left, 1.0)), cols_m])
     # Newton starts: measured vertices; a regular lattice for the extrapolated ones
     pitch = (q[-1, -1] - q[0, 0]) / np.array([n_c - 1, n_r - 1])

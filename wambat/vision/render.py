@@ -79,7 +79,7 @@ def appearance(name_or_config) -> Appearance:
 
 
 def tape_rectangles(edge: float) -> np.ndarray:
-    """The T's two tapes as (2, 4) rows (centre x, centre y, half x, half y) in the body frame [m]."""
+    """The T's two tapes: (2, 4) rows (centre x, centre y, half x, half y), body frame [m]."""
     return np.array([_T_BAR, _T_STEM]) * edge
 
 
@@ -193,7 +193,8 @@ def _cast(app: Appearance, o: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np
     return hit, col
 
 
-def render_frame(camera, app: Appearance, pose: Pose, *, window: tuple[int, int, int, int] | None = None,
+def render_frame(camera, app: Appearance, pose: Pose, *,
+                 window: tuple[int, int, int, int] | None = None,
                  exposure: float = 0.0, noise_sigma: float = 2.0, supersample: int = 4,
                  blur_step_px: float = 0.25, rng: np.random.Generator | None = None) -> Frame:
     """Render the object at `pose` as the camera sees it.

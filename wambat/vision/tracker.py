@@ -46,7 +46,8 @@ class TrackStep:
     window: tuple[int, int, int, int] | None          # the tracking window tried, if any
 
 
-def tracking_window(camera, app: Appearance, center_px, margin_px: float = 20.0) -> tuple[int, int, int, int]:
+def tracking_window(camera, app: Appearance, center_px,
+                    margin_px: float = 20.0) -> tuple[int, int, int, int]:
     """Square window (u0, v0, w, h) [px] around `center_px` that holds the object plus a margin."""
     r = bounding_radius(app) / camera.metres_per_pixel() + margin_px
     u, v = center_px
@@ -57,8 +58,9 @@ def tracking_window(camera, app: Appearance, center_px, margin_px: float = 20.0)
 def track(image: np.ndarray, state: TrackState, camera, app: Appearance,
           predicted_px: tuple[float, float] | None = None, margin_px: float = 20.0,
           origin: tuple[int, int] = (0, 0),
-          settings: DetectorSettings = DetectorSettings()) -> TrackStep:
+          settings: DetectorSettings | None = None) -> TrackStep:
     """Detect the object in this frame, in a window around the prediction when there is one."""
+    settings = settings if settings is not None else DetectorSettings()
     guess = predicted_px
     if guess is None and state.last is not None:
         guess = (state.last[0] + state.velocity[0] * (state.misses + 1),
