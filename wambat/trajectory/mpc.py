@@ -363,14 +363,19 @@ class SwingQP:
             exact = rng[:, 0] == rng[:, 1]          # an equality is not tightened
             lo[comp, :, m] = np.where(exact, rng[:, 0], np.maximum(lo[comp, :, m], rng[:, 0]))
             hi[comp, :, m] = np.where(exact, rng[:, 1], np.minimum(hi[comp, :, m], rng[:, 1]))
-        lo[:, :, s] = hi[:, :, s] = x_s.T
+        # knots up to s are pinned to the lead-in cubic (extended backwards before t_a): all
+        # equalities, so a cycle that moves s only turns one knot's rows into equalities
+        rel = (np.arange(s + 1) - s) * self.spacing + h0            # knot times after t_a
+        pinned = lead_in(np.asarray(start, dtype=float)[:, None, :], jerk0[:, None], rel)
+        lo[:, :, : s + 1] = hi[:, :, : s + 1] = np.moveaxis(pinned, -1, 0)
         l, u = self._l, self._u
         l[: 3 * k * n1] = lo.reshape(-1)
         u[: 3 * k * n1] = hi.reshape(-1)
-        jlo = np.full((k, m), -np.inf)
-        jhi = np.full((k, m), np.inf)
-        jlo[:, s:] = self._box["jerk"][:, :1] * self.spacing
-        jhi[:, s:] = self._box["jerk"][:, 1:] * self.spacing
+        jlo = np.repeat(self._box["jerk"][:, :1] * self.spacing, m, axis=1)
+        jhi = np.repeat(self._box["jerk"][:, 1:] * self.spacing, m, axis=1)
+        head = (jerk0 * self.spacing)[:, None]                       # the pinned intervals
+        jlo[:, :s] = np.minimum(jlo[:, :s], head)
+        jhi[:, :s] = np.maximum(jhi[:, :s], head)
         l[self.rows_jerk] = jlo.reshape(-1)
         u[self.rows_jerk] = jhi.reshape(-1)
         if self.with_torque:
@@ -451,24 +456,36 @@ class JerkSpline:
         """batch + (n,) jerk of each segment [rad/s³]."""
         return np.diff(self.knots[..., 2], axis=-1) / np.diff(self.times)
 
-    def _segment(self, s: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, tuple]:
+    def _gather(self, values: np.ndarray, s: np.ndarray | float
+                ) -> tuple[np.ndarray, np.ndarray]:
+        """values (batch + (n,)) per segment at times s, and the time into the segment.
+
+        s: shared times (m,) or scalar -> batch + s.shape; or per-element times of shape
+        batch + (m,) (as the dense validator's refinement passes) -> batch + (m,).
+        """
         s = np.clip(np.asarray(s, dtype=float), 0.0, self.duration)
         seg = np.clip(np.searchsorted(self.times, s, side="right") - 1, 0, len(self.times) - 2)
-        return seg, s - self.times[seg], s.shape
+        batch = values.shape[:-1]
+        if batch and s.ndim == len(batch) + 1 and s.shape[:-1] == batch:
+            return np.take_along_axis(values, seg, axis=-1), s - self.times[seg]
+        return values[..., seg], s - self.times[seg]
 
     def sample(self, s: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(angle, velocity, acceleration), each batch + s.shape, at times s [s] from t_a."""
-        seg, d, _ = self._segment(s)
-        x = self.knots[..., seg, :]                    # batch + s.shape + (3,)
-        j = self.jerks[..., seg]
-        th, om, al = x[..., 0], x[..., 1], x[..., 2]
+        """(angle, velocity, acceleration) at times s [s] from t_a (see `_gather` for shapes)."""
+        seg_values = np.concatenate([self.knots[..., :-1, :], self.jerks[..., None]], axis=-1)
+        flat = np.moveaxis(seg_values, -1, 0)                  # (4,) + batch + (n,)
+        if flat.ndim == 2:
+            gathered, d = self._gather(flat, s)                # shared times: one gather
+        else:
+            parts = [self._gather(v, s) for v in flat]
+            gathered, d = np.stack([p[0] for p in parts]), parts[0][1]
+        th, om, al, j = gathered
         return (th + om * d + al * d**2 / 2 + j * d**3 / 6, om + al * d + j * d**2 / 2,
                 al + j * d)
 
     def jerk(self, s: np.ndarray | float) -> np.ndarray:
-        """batch + s.shape: the jerk at times s [rad/s³] (right-continuous)."""
-        seg, _, _ = self._segment(s)
-        return self.jerks[..., seg]
+        """The jerk at times s [rad/s³] (right-continuous; shapes as `sample`)."""
+        return self._gather(self.jerks, s)[0]
 
 
 def integrate(start: np.ndarray, alpha: np.ndarray, lengths: np.ndarray) -> np.ndarray:

@@ -1,0 +1,194 @@
+"""Measurements of the MPC, torque check and ready motion (merged by `wambat bench trajectory`).
+
+`measure(progress_enabled) -> dict`:
+
+- `mpc`: the two-joint swing QP (`ArmMpc`) cold (fresh problem) and warm (replanning every
+  camera frame, 7 ms, from the state on the previous plan, with and without noise on the
+  terminal state): OSQP iterations and times (median and max), wall time per cycle; the
+  same with the torque rows (WAM limits, and J2's limit at 80 % of the free swing's peak);
+  one cold solve with knots every 2 ms (the grid the QP is not built on by default);
+- `torque_check`: one swing checked every 0.5 ms, closed form and Pinocchio RNEA;
+- `ready_motion`: toppra under velocity, acceleration and torque limits, and its dense check;
+- `reachable_area`: area of the reachable (φ_k, ω_k) set at t* for the MPC and the quartic
+  over a grid of φ_k, and their ratio, for three start states per joint.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+
+from wambat.arm import load_arm
+from wambat.bench import timeit_per_call
+from wambat.output import Progress
+from wambat.trajectory.base import StartState
+from wambat.trajectory.mpc import ArmMpc, MpcGenerator, SwingQPSettings
+from wambat.trajectory.ready import ready_motion
+from wambat.trajectory.torque import check_torque
+
+__all__ = ["measure"]
+
+FRAME = 1.0 / 142.0        # [s] camera period (about 7 ms)
+TAU = 0.4                  # [s] remaining swing at the first plan
+START = np.array([[0.5, 0.0, 0.0], [1.0, 0.0, 0.0]])
+TERMINAL = np.array([[0.8, 0.5], [1.5, 2.0]])
+TORQUE_START = np.array([[0.4, 0.0, 0.0], [0.8, 0.0, 0.0]])
+TORQUE_TERMINAL = np.array([[0.6, 1.0], [2.2, 4.0]])
+REST, READY = np.array([1.5, 0.0]), np.array([0.3, 2.0])
+REACH_TAU = 0.3            # [s]
+REACH_POINTS = 41          # φ_k grid per start state
+REACH_STARTS = {           # joint index -> three (φ_a, ω_a, ψ_a)
+    0: [(0.5, 0.0, 0.0), (1.5, 0.8, 0.0), (0.2, -0.5, 2.0)],
+    1: [(1.0, 0.0, 0.0), (2.0, 2.0, 0.0), (0.0, -3.0, 20.0)],
+}
+
+
+def _stats(values: list[float]) -> dict:
+    arr = np.asarray(values, dtype=float)
+    return {"median": float(np.median(arr)), "max": float(np.max(arr)), "n": int(arr.size)}
+
+
+def _replan(arm, start, terminal, tau, cycles: int, noise: float, limits=None,
+            torque_limits: bool = False, seed: int = 42) -> dict:
+    """Plan once cold, then `cycles` warm re-plans one frame apart; per-cycle figures."""
+    rng = np.random.default_rng(seed)
+    mpc = ArmMpc(arm, limits=limits, torque_limits=torque_limits)
+    t0 = time.perf_counter()
+    first = mpc.plan(start, terminal, tau)
+    cold_wall = time.perf_counter() - t0
+    iters, osqp_t, wall, solves, statuses = [], [], [], [], []
+    traj = first.trajectory
+    for _ in range(cycles):
+        if traj is None or tau - FRAME < 2 * mpc.qp.spacing:
+            break
+        start = np.stack(traj.sample(FRAME), axis=-1)
+        tau -= FRAME
+        term = terminal + noise * rng.normal(size=terminal.shape) * np.array([0.01, 0.05])
+        t0 = time.perf_counter()
+        plan = mpc.plan(start, term, tau)
+        wall.append(time.perf_counter() - t0)
+        iters.append(plan.iterations)
+        osqp_t.append(plan.solve_time)
+        solves.append(plan.qp_solves)
+        statuses.append(plan.status.value)
+        traj = plan.trajectory
+    return {
+        "cold": {"status": first.status.value, "iterations": first.iterations,
+                 "qp_solves": first.qp_solves, "osqp_s": first.solve_time, "wall_s": cold_wall},
+        "warm_iterations": _stats(iters), "warm_osqp_s": _stats(osqp_t),
+        "warm_wall_s": _stats(wall), "warm_qp_solves": _stats(solves),
+        "warm_solved": sum(s == "solved" for s in statuses), "cycles": len(statuses),
+    }
+
+
+def _cold_times(arm, settings: SwingQPSettings) -> dict:
+    """A fresh problem each call (setup excluded: `reset` then `plan`)."""
+    mpc = ArmMpc(arm, settings, torque_limits=False)
+    plan = mpc.plan(START, TERMINAL, TAU)
+
+    def run() -> None:
+        mpc.reset()
+        mpc.plan(START, TERMINAL, TAU)
+
+    timing = timeit_per_call(run, min_time=0.5)
+    return {"status": plan.status.value, "iterations": plan.iterations,
+            "osqp_s": plan.solve_time, "wall_best_s": timing["best_s"],
+            "wall_median_s": timing["median_s"], "knots": mpc.qp.m + 1,
+            "variables": mpc.qp.n_var, "constraints": mpc.qp.n_con}
+
+
+def _reachable_area(progress: Progress) -> dict:
+    from wambat.trajectory import quartic
+
+    arm_limits = load_arm().limits
+    gen = MpcGenerator(bisection_tol=2e-3)
+    out = {}
+    for joint, starts in REACH_STARTS.items():
+        lim = arm_limits[joint]
+        phi = np.linspace(*lim.angle, REACH_POINTS)
+        dphi = phi[1] - phi[0]
+        rows = []
+        for st in starts:
+            start = StartState(*st)
+            t0 = time.perf_counter()
+            mpc_set = gen.reachable_velocities(start, REACH_TAU, lim, phi)
+            mpc_time = time.perf_counter() - t0
+            quartic_set = quartic.reachable_velocities(start, REACH_TAU, lim, phi)
+            a_mpc = float(np.sum(mpc_set.measure()) * dphi)
+            a_q = float(np.sum(quartic_set.measure()) * dphi)
+            rows.append({"start": list(st), "area_mpc": a_mpc, "area_quartic": a_q,
+                         "area_ratio": a_mpc / a_q if a_q > 0 else float("inf"),
+                         "mpc_time_s": mpc_time})
+            progress.update()
+        out[f"joint{joint + 1}"] = rows
+    out["tau_s"] = REACH_TAU
+    out["phi_points"] = REACH_POINTS
+    out["method"] = ("area = Σ |reachable ω-interval| · Δφ over the φ grid; MPC intervals by "
+                     "bisection with QP feasibility (tol 2e-3 rad/s), quartic exact")
+    return out
+
+
+def measure(progress_enabled: bool = True) -> dict:
+    """Run every measurement; returns a JSON-able dict (times in seconds)."""
+    arm = load_arm()
+    progress = Progress("trajectory dynamics", total=12, enabled=progress_enabled)
+    result: dict = {"mpc": {}}
+    settings = SwingQPSettings()
+    result["mpc"]["grid"] = {"knot_spacing_s": settings.knot_spacing,
+                             "max_horizon_s": settings.max_horizon, "eps": settings.eps}
+    result["mpc"]["cold"] = _cold_times(arm, settings)
+    progress.update()
+    result["mpc"]["replan"] = _replan(arm, START, TERMINAL, TAU, 30, noise=0.0)
+    progress.update()
+    result["mpc"]["replan_noisy_terminal"] = _replan(arm, START, TERMINAL, TAU, 30, noise=1.0)
+    progress.update()
+    result["mpc"]["replan_torque_rows"] = _replan(arm, TORQUE_START, TORQUE_TERMINAL, 0.45, 30,
+                                                  noise=0.0, torque_limits=True)
+    progress.update()
+    free = ArmMpc(arm, torque_limits=False).plan(TORQUE_START, TORQUE_TERMINAL, 0.45)
+    tight = 0.8 * free.torque.peak[1]
+    limits = (arm.limits[0], dataclasses.replace(arm.limits[1], torque=(-tight, tight)))
+    bound = _replan(arm, TORQUE_START, TORQUE_TERMINAL, 0.45, 30, noise=0.0, limits=limits,
+                    torque_limits=True)
+    bound["j2_torque_limit"] = float(tight)
+    bound["j2_peak_free"] = float(free.torque.peak[1])
+    result["mpc"]["replan_torque_binding"] = bound
+    progress.update()
+    fine = SwingQPSettings(knot_periods=1)
+    result["mpc"]["cold_2ms_knots"] = _cold_once(arm, fine)
+    progress.update()
+
+    swing = free.trajectory
+    result["torque_check"] = {
+        "closed_form_s": timeit_per_call(lambda: check_torque(arm, swing))["median_s"],
+        "rnea_s": timeit_per_call(lambda: check_torque(arm, swing, method="rnea"),
+                                  min_time=0.3, repeat=3)["median_s"],
+        "samples": int(check_torque(arm, swing).times.size), "step_s": 5e-4,
+    }
+    progress.update()
+    motion = ready_motion(arm, REST, READY)
+    result["ready_motion"] = {
+        "time_s": timeit_per_call(lambda: ready_motion(arm, REST, READY), min_time=0.5,
+                                  repeat=3)["median_s"],
+        "duration_s": motion.duration,
+        "worst_use": {k: v.tolist() for k, v in motion.worst.items()},
+        "end_error_rad": motion.end_error, "from": REST.tolist(), "to": READY.tolist(),
+    }
+    progress.update()
+    result["reachable_area"] = _reachable_area(progress)
+    progress.close()
+    return result
+
+
+def _cold_once(arm, settings: SwingQPSettings) -> dict:
+    """One cold solve (no repetitions: slow on a fine grid)."""
+    t0 = time.perf_counter()
+    mpc = ArmMpc(arm, settings, torque_limits=False)
+    setup = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    plan = mpc.plan(START, TERMINAL, TAU)
+    return {"status": plan.status.value, "iterations": plan.iterations,
+            "osqp_s": plan.solve_time, "wall_s": time.perf_counter() - t0, "setup_s": setup,
+            "knots": mpc.qp.m + 1, "max_iter": settings.max_iter}
