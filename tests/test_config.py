@@ -132,3 +132,29 @@ def test_tau_p_must_fit_in_one_frame(tmp_path):
     over.write_text("[camera]\ntau_p = 0.01\n")
     with pytest.raises(ConfigError, match=r"tau_p: = 0\.01 must lie in \(0\.0, 0\.00704"):
         load_camera(overrides=[over])
+
+
+def test_environment_overrides_reach_every_loader(tmp_path, monkeypatch):
+    over = tmp_path / "env.toml"
+    over.write_text("[arm.joint1]\nvelocity = [-1.0, 1.0]\n[camera]\nfps = 150.0\n")
+    monkeypatch.setenv("WAMBAT_CONFIG", str(over))
+    assert load_arm().joints[0].velocity == (-1.0, 1.0)
+    assert load_camera().fps == 150.0
+
+
+def test_cli_config_flag_changes_the_derived_model(tmp_path, capsys):
+    """--config reaches the loaders deep inside a command: a turned base turns the plane."""
+    import json
+
+    from wambat.cli import main
+
+    assert main(["info", "--json"]) == 0
+    default = json.loads(capsys.readouterr().out)["arm"]["plane"]["x_world"]
+    over = tmp_path / "turned.toml"
+    over.write_text("[arm.locked]\nwam_j1 = 0.5\n")
+    assert main(["info", "--json", "--config", str(over)]) == 0
+    turned = json.loads(capsys.readouterr().out)["arm"]["plane"]["x_world"]
+    assert default == pytest.approx([-1.0, 0.0, 0.0], abs=1e-12)
+    assert turned == pytest.approx([-math.cos(0.5), -math.sin(0.5), 0.0], abs=1e-9)
+    assert main(["info", "--config", str(tmp_path / "missing.toml")]) == 2
+    assert "missing.toml: no such file" in capsys.readouterr().err

@@ -5,7 +5,8 @@ Files: `config/arm.toml` (Fig. 7(b) of the paper and the WAM's limits),
 `config/camera.toml` (Section 8, Appendices D and G), `config/experiments.toml`
 (the targets of Section 8).
 
-Any value can be overridden by user files (`--config my.toml` on the command line):
+Any value can be overridden by user files (`--config my.toml` on the command line,
+which sets `WAMBAT_CONFIG` for every loader; `overrides=[...]` in Python):
 an override file holds tables named after the file they change — `[arm]`,
 `[arm.joint1]`, `[camera.lens]`, `[objects.pingpong]`, `[experiments.targets.board]` —
 and is merged key by key over the defaults. Every loader validates on construction:
@@ -16,6 +17,7 @@ a missing key, a value outside its physical range or a non-finite value raises
 from __future__ import annotations
 
 import math
+import os
 import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -27,6 +29,7 @@ from wambat.errors import ConfigError
 from wambat.paths import CONFIG_DIR, REPO_ROOT
 
 __all__ = [
+    "CONFIG_ENV",
     "GRAVITY",
     "OBJECT_NAMES",
     "ArmConfig",
@@ -37,6 +40,7 @@ __all__ = [
     "ObjectConfig",
     "PaperArm",
     "Target",
+    "environment_overrides",
     "load_arm",
     "load_camera",
     "load_experiments",
@@ -44,6 +48,7 @@ __all__ = [
 ]
 
 GRAVITY = 9.81  # [m/s²]
+CONFIG_ENV = "WAMBAT_CONFIG"  # override files for every loader, set by `wambat --config`
 OBJECT_NAMES = ("pingpong", "dumbbell", "square")
 SHAPES = ("ball", "dumbbell", "square")
 TARGET_KINDS = ("board", "pins", "net", "rings")
@@ -70,14 +75,25 @@ def _merge(base: dict, over: Mapping) -> dict:
     return out
 
 
+def environment_overrides() -> tuple[Path, ...]:
+    """Override files named in `WAMBAT_CONFIG` (separated by the OS path separator).
+
+    The `wambat` command sets it from `--config`, so that every loader called by a
+    command, however deep, sees the user's files. Explicit `overrides=` come after it.
+    """
+    value = os.environ.get(CONFIG_ENV, "")
+    return tuple(Path(p) for p in value.split(os.pathsep) if p)
+
+
 def _load(default: Path, section: Sequence[str], overrides: Sequence[Path | str]) -> tuple[dict, str]:
     """The default file merged with the `section` tables of each override file.
 
-    Returns the merged table and a description of the sources for error messages.
+    Override files are those of `WAMBAT_CONFIG`, then `overrides`. Returns the merged
+    table and a description of the sources for error messages.
     """
     data = _read_toml(default)
     sources = [str(default)]
-    for path in overrides:
+    for path in (*environment_overrides(), *overrides):
         table: Any = _read_toml(Path(path))
         for name in section:
             table = table.get(name, {}) if isinstance(table, Mapping) else {}

@@ -11,11 +11,13 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import pkgutil
 import sys
 from collections.abc import Sequence
 
 from wambat import __version__
+from wambat.config import CONFIG_ENV
 from wambat.errors import WambatError
 from wambat.output import print_human, print_json
 
@@ -51,17 +53,34 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    prior = os.environ.get(CONFIG_ENV)
+    if args.config:
+        missing = [p for p in args.config if not os.path.isfile(p)]
+        if missing:
+            print(f"wambat {args.command}: error: --config {missing[0]}: no such file",
+                  file=sys.stderr)
+            return 2
+        os.environ[CONFIG_ENV] = os.pathsep.join([p for p in [prior] if p] + args.config)
     try:
         result = args.func(args)
     except WambatError as err:
         print(f"wambat {args.command}: error: {err}", file=sys.stderr)
         return 2
+    finally:  # a command run from Python (tests, notebooks) leaves the environment as it was
+        if prior is None:
+            os.environ.pop(CONFIG_ENV, None)
+        else:
+            os.environ[CONFIG_ENV] = prior
     if result is None:
         return 0
-    if args.json:
-        print_json(result)
-    else:
-        getattr(args, "formatter", print_human)(result)
+    try:
+        if args.json:
+            print_json(result)
+        else:
+            getattr(args, "formatter", print_human)(result)
+        sys.stdout.flush()
+    except BrokenPipeError:  # e.g. `wambat info --json | head`: the reader left, not an error
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
     return int(getattr(args, "exit_code", 0))
 
 
