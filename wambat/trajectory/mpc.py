@@ -801,10 +801,12 @@ class ArmMpc:
         self.check_step = positive("check_step", check_step)
         self.qp = SwingQP(self.limits, self.settings, with_torque=torque_limits)
         self._previous: JerkSpline | None = None
+        self._margin = np.zeros(2)
 
     def reset(self) -> None:
         """Forget the previous plan (the next one starts cold)."""
         self._previous = None
+        self._margin = np.zeros(2)
         self.qp.reset()
 
     def _linearize(self, ref: np.ndarray, margin: np.ndarray) -> TorqueRows:
@@ -838,7 +840,8 @@ class ArmMpc:
         start_jerk = finite_array("start_jerk", start_jerk, shape=(2,))
         angle = np.repeat(terminal[:, :1], 2, axis=1)
         velocity = np.repeat(terminal[:, 1:], 2, axis=1)
-        margin = np.zeros(2)
+        # the excess found between knots in the previous cycle is kept as the rows' margin
+        margin = self._margin.copy() if prev is not None else np.zeros(2)
         rows = None
         guess = None
         if on_previous:
@@ -882,4 +885,5 @@ class ArmMpc:
         else:
             status = MpcStatus.SOLVED
         self._previous = traj
+        self._margin = margin
         return ArmPlan(status, traj, iterations, solves, elapsed, check)
