@@ -89,7 +89,7 @@ def test_orientation_below_2_degrees(cam, name):
             moving = rng.random() < 0.5
             pose = Pose(pos, ang, velocity=(-6.0, 1.0) if moving else (0.0, 0.0),
                         angular_velocity=15.0 if moving else 0.0)
-            d = _detect(cam, app, pose, rng, exposure=1e-3 if moving else 0.0, supersample=3)
+            d = _detect(cam, app, pose, rng, exposure=1e-3 if moving else 0.0)
             assert d.found, d.reason
             worst = max(worst, _angle_error(d.angle, ang))
             err_px = np.linalg.norm(np.array(d.center) - cam.project(np.array(pos)))
