@@ -67,7 +67,7 @@ __all__ = [
 # A solution of OSQP meets its constraints to about eps (no polishing, to keep re-solves
 # cheap): the QP's bounds are pulled in by this fraction of each range so that the solution
 # still lies inside the true ones.
-SOLVER_MARGIN = 5e-4
+SOLVER_MARGIN = 2e-3
 # OSQP's step size: the measured optimal rho of the swing QP is 1e-4..1e-3 (its cost is small
 # next to its constraints); starting there saves most of the adaptive-rho iterations.
 RHO = 1e-3
@@ -507,22 +507,25 @@ def correct_terminal(start: np.ndarray, alpha: np.ndarray, lengths: np.ndarray,
 
     OSQP meets the terminal equalities only to about eps; the terminal (θ, θ̇) are linear in
     θ̈ (the weights of `condensed_maps` for the last knot), so two equations fix them. The
-    change is the least-norm change of the segments' jerks (smooth, so the jerk limits keep
-    their margin), keeping the first `fixed` values of θ̈ (at t_a, and after a lead-in).
+    change is the least-norm change of the segments' jerks that also keeps the terminal θ̈
+    (so the jerk and acceleration limits keep their margins), and it keeps the first `fixed`
+    values of θ̈ (at t_a, and after a lead-in).
     """
     t = np.concatenate([[0.0], np.cumsum(lengths)])
     tau = t[-1]
-    g = np.zeros((2, len(t)))
+    g = np.zeros((3, len(t)))
     g[1, :-1] += lengths / 2
     g[1, 1:] += lengths / 2
     g[0, :-1] += (tau - t[:-1]) * lengths / 2 - lengths**2 / 6
     g[0, 1:] += (tau - t[:-1]) * lengths / 2 - lengths**2 / 3
+    g[2, -1] = 1.0
     # θ̈_i += Σ_{k < i} δ_k for i ≥ fixed: δ_k is the change of θ̈ across segment k ≥ fixed − 1
     cum = np.tril(np.ones((len(t), len(t) - 1)), -1)[:, fixed - 1:]
     cum[:fixed] = 0.0
     g = (g @ cum) * lengths[fixed - 1:]                   # per unit jerk change
     end = integrate(start, alpha, lengths)[..., -1, :2]
-    residual = np.stack(np.broadcast_arrays(angle, velocity), axis=-1) - end   # (..., 2)
+    target = np.stack(np.broadcast_arrays(angle, velocity), axis=-1)
+    residual = np.concatenate([target - end, np.zeros(end.shape[:-1] + (1,))], axis=-1)
     step = np.linalg.solve(g @ g.T, residual[..., None])[..., 0] @ g          # jerk changes
     return np.array(alpha, dtype=float) + (step * lengths[fixed - 1:]) @ cum.T
 
@@ -814,6 +817,32 @@ class ArmMpc:
                                                           ref[:, :, 1].T, ref[:, :, 2].T)
         return TorqueRows(tau, dq, dv, da, ref, margin.copy())
 
+    def _guess(self, prev: JerkSpline, start: np.ndarray, start_jerk: np.ndarray,
+               terminal: np.ndarray, tau: float, shift: float) -> np.ndarray:
+        """(2, M+1) θ̈ at the knots: the previous plan, moved onto the new terminal state.
+
+        The previous plan's θ̈ at the new knots, changed by the least-norm jerk change that
+        reaches the (new) (φ_k, ω_k) exactly: a primal start that meets the equalities.
+        """
+        qp = self.qp
+        rel = qp.knot_offsets(tau)
+        alpha = np.stack(prev.sample(rel + shift), axis=-1)[:, :, 2]     # (2, M+1)
+        n, h0 = knot_grid(tau, qp.spacing)
+        s = qp.m - n
+        swing = alpha[:, s:]
+        lengths = np.full(n, qp.spacing)
+        fixed = 1
+        if h0 > 0:
+            swing = np.concatenate([start[:, 2:3], swing], axis=1)
+            lengths = np.concatenate([[h0], lengths])
+            fixed = 2
+        swing[:, fixed - 1] = lead_in(start, start_jerk, h0)[:, 2]
+        swing = correct_terminal(start, swing, lengths, terminal[:, 0], terminal[:, 1], fixed)
+        alpha[:, s:] = swing[:, fixed - 1:]
+        alpha[:, :s] = lead_in(start[:, None, :], start_jerk[:, None],
+                               (np.arange(s) - s) * qp.spacing + h0)[..., 2]
+        return alpha
+
     def _reference(self, traj: JerkSpline, tau: float, shift: float) -> np.ndarray:
         """(2, M+1, 3) states of `traj` at the QP's knots; `traj` starts `shift` s earlier."""
         return np.stack(traj.sample(self.qp.knot_offsets(tau) + shift), axis=-1)
@@ -845,7 +874,7 @@ class ArmMpc:
         rows = None
         guess = None
         if on_previous:
-            guess = self._reference(prev, tau, shift)[:, :, 2]
+            guess = self._guess(prev, start, start_jerk, terminal, tau, shift)
         if self.torque_limits and prev is not None:
             rows = self._linearize(self._reference(prev, tau, max(shift, 0.0)), margin)
         iterations, solves, elapsed = 0, 0, 0.0
