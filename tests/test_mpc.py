@@ -268,3 +268,16 @@ def test_failures_say_why(arm):
     far = np.array([[3.5, 0.0], [2.2, 4.0]])
     plan = ArmMpc(arm, torque_limits=False).plan(start, far, 0.2)
     assert plan.status is MpcStatus.INFEASIBLE and plan.trajectory is None
+
+
+def test_reported_torques_are_pinocchio_rnea(arm):
+    """With torque_method="rnea" the plan's torque check is Pinocchio's RNEA and agrees with
+    the closed form to 1e-9 N m."""
+    start = np.array([[0.4, 0.0, 0.0], [0.8, 0.0, 0.0]])
+    terminal = np.array([[0.6, 1.0], [2.2, 4.0]])
+    a = ArmMpc(arm, torque_method="rnea").plan(start, terminal, 0.45)
+    b = ArmMpc(arm).plan(start, terminal, 0.45)
+    assert a.status is MpcStatus.SOLVED and b.status is MpcStatus.SOLVED
+    assert np.max(np.abs(a.torque.torques - b.torque.torques)) < 1e-9
+    with pytest.raises(InputError, match="torque_method = 'aba' is unknown"):
+        ArmMpc(arm, torque_method="aba")

@@ -780,14 +780,15 @@ class ArmMpc:
     Each `plan` warm-starts OSQP from the previous plan, and linearizes the torques about the
     previous plan (shifted so that both end at t*) or, at the first plan, about the
     kinematic solution; then up to `sqp_iterations` times: solve, measure the exact torques
-    every `check_step` s (`check_torque`), shrink the rows' ranges by the excess found
-    between knots, re-linearize about the new solution.
+    every `check_step` s (`check_torque` with `torque_method`: "closed_form", equal to
+    Pinocchio's RNEA to 1e-9 N m, or "rnea" itself), shrink the rows' ranges by the excess
+    found between knots, re-linearize about the new solution.
     """
 
     def __init__(self, arm: object, settings: SwingQPSettings | None = None,
                  limits: Sequence[object] | None = None, torque_limits: bool = True,
                  sqp_iterations: int = 5, torque_tolerance: float = 1e-3,
-                 check_step: float = 5e-4):
+                 check_step: float = 5e-4, torque_method: str = "closed_form"):
         from wambat.trajectory import torque as torque_mod
 
         self._torque = torque_mod
@@ -802,6 +803,10 @@ class ArmMpc:
         self.sqp_iterations = int(sqp_iterations)
         self.torque_tolerance = positive("torque_tolerance", torque_tolerance)
         self.check_step = positive("check_step", check_step)
+        if torque_method not in torque_mod.METHODS:
+            raise InputError(f"torque_method = {torque_method!r} is unknown; valid: "
+                             f"{', '.join(torque_mod.METHODS)}")
+        self.torque_method = torque_method
         self.qp = SwingQP(self.limits, self.settings, with_torque=torque_limits)
         self._previous: JerkSpline | None = None
         self._margin = np.zeros(2)
@@ -897,7 +902,8 @@ class ArmMpc:
             traj = JerkSpline(np.concatenate([[0.0], np.cumsum(lengths)]), knots,
                               reason == 0, reason)
             check = self._torque.check_torque(self.arm, traj, tau, self.check_step,
-                                              self.limits, tol=self.torque_tolerance)
+                                              self.limits, self.torque_method,
+                                              tol=self.torque_tolerance)
             best = (traj, check)
             if check.ok or not self.torque_limits:
                 break
