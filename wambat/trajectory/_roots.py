@@ -147,8 +147,10 @@ def root_candidates(c: Sequence[np.ndarray], polish: bool = True) -> list[np.nda
     for that element (see the module docstring). `polish`: one Newton step on each root.
     """
     c = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in c))
+    shape = c[0].shape
     with np.errstate(all="ignore"):
-        return _root_candidates(c, len(c) - 1, polish)
+        roots = _root_candidates([np.atleast_1d(x) for x in c], len(c) - 1, polish)
+    return [r.reshape(shape) for r in roots]
 
 
 def _root_candidates(c: list[np.ndarray], n: int, polish: bool) -> list[np.ndarray]:

@@ -42,23 +42,7 @@ __all__ = [
     "validate_problem",
 ]
 
-try:  # the project's configuration type, once it exists
-    from wambat.config import JointLimits  # type: ignore[attr-defined]
-except ImportError:  # pragma: no cover - until wambat/config.py lands
-
-    @dataclass(frozen=True)
-    class JointLimits:  # type: ignore[no-redef]
-        """Ranges of one joint, each (min, max): the shape of `wambat.config.JointLimits`.
-
-        angle [rad] (Φ), velocity [rad/s] (Ω), acceleration [rad/s²] (Ψ), jerk [rad/s³],
-        torque [N·m].
-        """
-
-        angle: tuple[float, float]
-        velocity: tuple[float, float]
-        acceleration: tuple[float, float]
-        jerk: tuple[float, float] = (-np.inf, np.inf)
-        torque: tuple[float, float] = (-np.inf, np.inf)
+from wambat.config import JointLimits  # angle, velocity, acceleration, jerk, torque
 
 
 class Violation(enum.IntFlag):
@@ -121,7 +105,9 @@ class Trajectory(Protocol):
     """A planned joint trajectory on s = t − t_a ∈ [0, duration] (batched or single).
 
     `sample(s)` takes times s of shape (m,) (or a scalar) and returns (angle, velocity,
-    acceleration), each of shape batch + s.shape [rad, rad/s, rad/s²]. `jerk(s)` has the same
+    acceleration), each of shape batch + s.shape [rad, rad/s, rad/s²]; batched trajectories
+    should also accept per-element times of shape batch + (m,) (the validator's fine pass
+    uses them when they work). `jerk(s)` has the same
     shape [rad/s³], or the method returns None where a generator has no closed-form jerk (the
     validator then differentiates). `ok`/`reason` say whether the trajectory respects every
     limit it was planned under (`Violation` flags); a failed plan is a return value.

@@ -73,7 +73,8 @@ def coefficients(start: StartState, terminal: Terminal, tau: float) -> np.ndarra
     phi_a, omega_a, psi_a = start.arrays()
     C = _unit_coefficients(phi_a, omega_a, psi_a, np.asarray(terminal.angle, float),
                            np.asarray(terminal.velocity, float), tau)
-    return np.stack([C[i] / tau**i for i in range(5)], axis=-1)
+    c3, c4 = C[3] / tau**3, C[4] / tau**4
+    return np.stack(np.broadcast_arrays(phi_a, omega_a, 0.5 * psi_a, c3, c4), axis=-1)
 
 
 @dataclass(frozen=True)
