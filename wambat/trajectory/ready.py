@@ -49,7 +49,8 @@ class ReadySettings:
 class ReadyTrajectory:
     """The two joints' ready motion on s ∈ [0, duration] (the trajectory protocol of base).
 
-    `sample(s)` returns (angle, velocity, acceleration), each of shape (2,) + s.shape.
+    `sample(s)` returns (angle, velocity, acceleration), each of shape (2,) + s.shape, or,
+    for per-element times s of shape (2, m) (joint j at times s[j]), each of shape (2, m).
     """
 
     spline: object     # toppra's parametrized path (a scipy-like callable with order)
@@ -60,8 +61,11 @@ class ReadyTrajectory:
     def sample(self, s: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         s = np.clip(np.asarray(s, dtype=float), 0.0, self.duration)
         flat = s.reshape(-1)
-        out = [np.asarray(self.spline(flat, order)).reshape(s.shape + (2,)) for order in (0, 1, 2)]
-        return tuple(np.moveaxis(v, -1, 0) for v in out)
+        out = [np.moveaxis(np.asarray(self.spline(flat, order)).reshape(s.shape + (2,)), -1, 0)
+               for order in (0, 1, 2)]                         # each (2,) + s.shape
+        if s.ndim == 2 and s.shape[0] == 2:                    # per-joint times
+            return tuple(v[[0, 1], [0, 1]] for v in out)
+        return tuple(out)
 
     def jerk(self, s: np.ndarray | float) -> None:
         """No closed-form jerk (s̈ is piecewise constant): validators differentiate."""
