@@ -281,3 +281,21 @@ def test_reported_torques_are_pinocchio_rnea(arm):
     assert np.max(np.abs(a.torque.torques - b.torque.torques)) < 1e-9
     with pytest.raises(InputError, match="torque_method = 'aba' is unknown"):
         ArmMpc(arm, torque_method="aba")
+
+
+def test_replan_after_t_star_moves(arm):
+    """When the batting time moves (t* later by 6 ms) the re-plan, told the elapsed time,
+    still starts from the previous plan's lead-in and meets the new terminal state."""
+    mpc = ArmMpc(arm, torque_limits=False)
+    start = np.array([[0.5, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    terminal = np.array([[0.8, 0.5], [1.5, 2.0]])
+    first = mpc.plan(start, terminal, 0.4)
+    frame = 0.007
+    start2 = np.stack(first.trajectory.sample(frame), axis=-1)
+    tau2 = 0.4 - frame + 0.006
+    plan = mpc.plan(start2, terminal, tau2, elapsed=frame)
+    assert plan.status is MpcStatus.SOLVED
+    lead = plan.trajectory.times[1]
+    assert np.allclose(plan.trajectory.jerk(0.5 * lead), first.trajectory.jerk(frame))
+    end = np.stack(plan.trajectory.sample(tau2), axis=-1)[:, :2]
+    assert np.max(np.abs(end - terminal)) < 1e-6

@@ -853,12 +853,13 @@ class ArmMpc:
         return np.stack(traj.sample(self.qp.knot_offsets(tau) + shift), axis=-1)
 
     def plan(self, start: np.ndarray, terminal: np.ndarray, tau: float,
-             start_jerk: np.ndarray | None = None) -> ArmPlan:
+             start_jerk: np.ndarray | None = None, elapsed: float | None = None) -> ArmPlan:
         """Plan both joints from start (2, 3) (φ_a, ω_a, ψ_a per joint) to terminal (2, 2)
         (φ_k, ω_k per joint) at t* = t_a + tau [s]. Bad input raises InputError.
 
-        start_jerk (2,): jerk of the lead-in to the first knot; default: the previous plan's
-        jerk at t_a when the start lies on it (t* kept), else 0.
+        elapsed [s]: time from the previous plan's t_a to this t_a (default: the change of τ,
+        i.e. t* kept); start_jerk (2,): jerk of the lead-in to the first knot (default: the
+        previous plan's jerk at t_a when the start lies on it, else 0).
         """
         start = finite_array("start", start, shape=(2, 3))
         terminal = finite_array("terminal", terminal, shape=(2, 2))
@@ -866,7 +867,10 @@ class ArmMpc:
             validate_problem(StartState(*start[j]), tau, lim, Terminal(*terminal[j]))
         tau = float(tau)
         prev = self._previous
-        shift = prev.duration - tau if prev is not None else 0.0
+        if elapsed is not None:
+            shift = positive("elapsed", elapsed)
+        else:
+            shift = prev.duration - tau if prev is not None else 0.0
         on_previous = (prev is not None and 0.0 <= shift <= prev.duration and np.allclose(
             np.stack(prev.sample(shift), axis=-1), start, rtol=0.0, atol=1e-9))
         if start_jerk is None:
