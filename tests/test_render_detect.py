@@ -78,8 +78,8 @@ def test_ball_silhouette_offset_matches_dense_rendering(cam):
     assert np.linalg.norm(measured - predicted) < 0.01
 
 
-@pytest.mark.parametrize("name", ["dumbbell", "square"])
-def test_orientation_below_2_degrees(cam, name):
+@pytest.mark.parametrize(("name", "supersample"), [("dumbbell", 3), ("square", 4)])
+def test_orientation_below_2_degrees(cam, name, supersample):
     """Angle sweep at the centre and corners, at rest and moving: error < 2°, centre < 0.3 px."""
     rng = np.random.default_rng(42)
     app = appearance(name)
@@ -89,7 +89,8 @@ def test_orientation_below_2_degrees(cam, name):
             moving = rng.random() < 0.5
             pose = Pose(pos, ang, velocity=(-6.0, 1.0) if moving else (0.0, 0.0),
                         angular_velocity=15.0 if moving else 0.0)
-            d = _detect(cam, app, pose, rng, exposure=1e-3 if moving else 0.0)
+            d = _detect(cam, app, pose, rng, exposure=1e-3 if moving else 0.0,
+                        supersample=supersample)
             assert d.found, d.reason
             worst = max(worst, _angle_error(d.angle, ang))
             err_px = np.linalg.norm(np.array(d.center) - cam.project(np.array(pos)))

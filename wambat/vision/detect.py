@@ -29,6 +29,7 @@ No detection is a result (`found=False` with a reason), never an exception.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -262,7 +263,9 @@ def detect_in_window(image: np.ndarray, camera, app: Appearance,
                      position=tuple(world), angle=angle, area=mass, window=win)
 
 
+@functools.lru_cache(maxsize=8)
 def _disc(radius: int) -> np.ndarray:
+    """Disc-shaped structuring element of the given radius [px] (cached constant)."""
     return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1))
 
 

@@ -196,7 +196,7 @@ def _cast(app: Appearance, o: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np
 def render_frame(camera, app: Appearance, pose: Pose, *,
                  window: tuple[int, int, int, int] | None = None,
                  exposure: float = 0.0, noise_sigma: float = 2.0, supersample: int = 4,
-                 blur_step_px: float = 0.25, rng: np.random.Generator | None = None) -> Frame:
+                 blur_step_px: float = 0.5, rng: np.random.Generator | None = None) -> Frame:
     """Render the object at `pose` as the camera sees it.
 
     window: (u0, v0, w, h) [px] of the full frame to render (None: the full frame);

@@ -9,6 +9,7 @@ without one, the last image position advanced by the last image velocity.
 
 from __future__ import annotations
 
+import enum
 import math
 from dataclasses import dataclass
 
@@ -20,7 +21,7 @@ from wambat.vision.render import Appearance, bounding_radius
 __all__ = ["TrackMode", "TrackState", "TrackStep", "track", "tracking_window"]
 
 
-class TrackMode:
+class TrackMode(str, enum.Enum):
     """Where the frame was searched."""
 
     WINDOW = "window"
@@ -42,7 +43,7 @@ class TrackStep:
 
     detection: Detection
     state: TrackState
-    mode: str
+    mode: TrackMode
     window: tuple[int, int, int, int] | None          # the tracking window tried, if any
 
 
