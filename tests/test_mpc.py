@@ -22,6 +22,7 @@ from wambat.trajectory.mpc import (
     integrate,
     spline_violations,
 )
+from wambat.trajectory.validator import validate
 
 DENSE = 1e-4  # [s] 10 kHz
 
@@ -36,28 +37,42 @@ def limits(arm):
     return arm.limits
 
 
-def dense_worst(traj, limits_k, duration, joint=None):
-    """Worst excess over each range on a 10 kHz grid (angle, velocity, acceleration), and
+class _Joint:
+    """One joint of a two-joint plan, for the one-joint validator."""
+
+    def __init__(self, traj, joint):
+        self.traj, self.joint, self.duration = traj, joint, traj.duration
+
+    def sample(self, s):
+        return tuple(v[self.joint] for v in self.traj.sample(s))
+
+    def jerk(self, s):
+        return self.traj.jerk(s)[self.joint]
+
+
+def referee(traj, limits_k, joint=None):
+    """The dense validator (20 kHz, refined extremes): worst violation per limit."""
+    report = validate(traj if joint is None else _Joint(traj, joint), limits_k)
+    return {name: float(np.max(rep.violation)) for name, rep in report.limits.items()}
+
+
+def dense_worst(traj, limits_k, duration):
+    """Signed worst excess over each range on a plain 10 kHz grid (negative: headroom), and
     over the jerk range at the segment midpoints."""
     t = np.append(np.arange(0.0, duration, DENSE), duration)
-    values = traj.sample(t)
-    if joint is not None:
-        values = [v[joint] for v in values]
     out = {}
-    for name, v in zip(("angle", "velocity", "acceleration"), values, strict=True):
+    for name, v in zip(("angle", "velocity", "acceleration"), traj.sample(t), strict=True):
         lo, hi = getattr(limits_k, name)
         out[name] = float(np.max(np.maximum(v - hi, lo - v)))
-    mid = 0.5 * (traj.times[1:] + traj.times[:-1])
-    jerk = traj.jerk(mid) if joint is None else traj.jerk(mid)[joint]
+    jerk = traj.jerk(0.5 * (traj.times[1:] + traj.times[:-1]))
     lo, hi = limits_k.jerk
     out["jerk"] = float(np.max(np.maximum(jerk - hi, lo - jerk)))
     return out
 
 
 def test_plans_pass_dense_check_and_meet_terminal_state(limits):
-    """Seeded random reachable problems: every planned swing stays inside Φ, Ω, Ψ on a
-    10 kHz grid and inside the jerk range on every segment, starts at the start state and
-    meets (φ_k, ω_k) at t* to 1e-6."""
+    """Seeded random reachable problems: every planned swing passes the dense validator
+    (Φ, Ω, Ψ and jerk), starts at the start state and meets (φ_k, ω_k) at t* to 1e-6."""
     rng = np.random.default_rng(42)
     gen = MpcGenerator()
     solved = 0
@@ -77,8 +92,8 @@ def test_plans_pass_dense_check_and_meet_terminal_state(limits):
             assert traj.status != "solved" or traj.reason != 0
             continue
         solved += 1
-        worst = dense_worst(traj, lim, tau)
-        assert max(worst.values()) <= 1e-9, worst
+        worst = referee(traj, lim)
+        assert max(worst.values()) == 0.0, worst
         th, om, al = traj.sample(np.array([0.0, tau]))
         assert abs(th[0] - phi_a) < 1e-12 and abs(om[0] - omega_a) < 1e-12 and abs(al[0]) < 1e-12
         assert abs(th[1] - phi) < 1e-6 and abs(om[1] - omega) < 1e-6
@@ -152,6 +167,8 @@ def test_warm_start_needs_fewer_iterations(arm):
         cold_iters.append(cold.iterations)
         end = np.stack(warm.trajectory.sample(tau), axis=-1)[:, :2]
         assert np.max(np.abs(end - terminal)) < 1e-6
+        for j in range(2):
+            assert max(referee(warm.trajectory, arm.limits[j], joint=j).values()) == 0.0
     assert sum(warm_iters) * 2 <= sum(cold_iters), (warm_iters, cold_iters)
 
 
@@ -177,7 +194,7 @@ def test_torque_rows_bring_peak_below_a_tightened_limit(arm):
     end = np.stack(plan.trajectory.sample(tau), axis=-1)[:, :2]
     assert np.max(np.abs(end - terminal)) < 1e-6
     for j in range(2):
-        assert max(dense_worst(plan.trajectory, limits[j], tau, joint=j).values()) <= 1e-9
+        assert max(referee(plan.trajectory, limits[j], joint=j).values()) == 0.0
 
 
 def _lp_velocity_range(gen, lim, start, phi, tau):

@@ -11,7 +11,9 @@ toppra enforces its limits only at its grid points; between them acceleration an
 can exceed them by a few percent (../shared/ECOSYSTEM-NOTES.md). So the limits handed to
 toppra are shrunk by `margin`, the constant-acceleration parametrizer is used (piecewise
 constant s̈, exact between grid points for the path parameter), and the result is checked
-on a dense grid: `ReadyMotion.worst` holds the worst use of each limit there.
+on a dense grid by the shared validator (`wambat.trajectory.validator.validate`, per joint,
+with the torques as its torque callback): `ReadyMotion.worst` holds the worst use of each
+limit there. toppra does not limit jerk (s̈ jumps at grid points), so jerk is not reported.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ import toppra.constraint as constraint
 
 from wambat.errors import InputError
 from wambat.trajectory.base import Violation
+from wambat.trajectory.validator import validate
 from wambat.validate import finite_array, in_closed, positive
 
 __all__ = ["ReadyMotion", "ReadySettings", "ReadyTrajectory", "ready_motion"]
@@ -148,25 +151,42 @@ def ready_motion(arm: object, start: np.ndarray, target: np.ndarray,
                          f"feasible under the limits (toppra found no parametrization)")
     duration = float(traj.duration)
     ready = ReadyTrajectory(traj, duration, True, 0)
-    times = np.append(np.arange(0.0, duration, settings.check_step), duration)
-    q, qd, qdd = (v.T for v in ready.sample(times))                    # (m, 2)
-    tau = arm.inverse_dynamics(q, qd, qdd)
-    worst, excess = {}, {}
+
+    def torques(times: np.ndarray, joint: int) -> np.ndarray:
+        q, qd, qdd = (np.moveaxis(v, 0, -1) for v in ready.sample(times))
+        return arm.inverse_dynamics(q, qd, qdd)[..., joint]
+
+    worst = {"velocity": np.zeros(2), "acceleration": np.zeros(2), "torque": np.zeros(2)}
+    excess = {name: np.zeros(2) for name in worst}
     reason = Violation.NONE
-    for name, values, flag in (("velocity", qd, Violation.VELOCITY),
-                               ("acceleration", qdd, Violation.ACCELERATION),
-                               ("torque", tau, Violation.TORQUE)):
-        lo = np.array([getattr(lim, name)[0] for lim in limits])
-        hi = np.array([getattr(lim, name)[1] for lim in limits])
-        ratio = np.maximum(values / hi, values / lo)                     # both ends signed
-        worst[name] = np.max(ratio, axis=0)
-        excess[name] = np.max(np.maximum(values - hi, lo - values), axis=0)
-        if np.any(excess[name] > 0):
-            reason |= flag
-    angle_lo = np.array([lim.angle[0] for lim in limits])
-    angle_hi = np.array([lim.angle[1] for lim in limits])
-    if np.any((q < angle_lo) | (q > angle_hi)):
-        reason |= Violation.ANGLE
+    flags = {"angle": Violation.ANGLE, "velocity": Violation.VELOCITY,
+             "acceleration": Violation.ACCELERATION, "torque": Violation.TORQUE}
+    for j, lim in enumerate(limits):
+        report = validate(_Joint(ready, j), lim, rate_hz=1.0 / settings.check_step,
+                          torque=lambda times, *_, j=j: torques(times, j))
+        for name, flag in flags.items():
+            rep = report.limits[name]
+            over = max(float(rep.max) - rep.hi, rep.lo - float(rep.min))
+            if over > 0:
+                reason |= flag
+            if name in worst:
+                worst[name][j] = max(float(rep.max) / rep.hi, float(rep.min) / rep.lo)
+                excess[name][j] = over
     ready = ReadyTrajectory(traj, duration, reason == Violation.NONE, int(reason))
     end_error = float(np.max(np.abs(ready.sample(duration)[0] - target)))
     return ReadyMotion(ready, duration, worst, excess, end_error)
+
+
+class _Joint:
+    """One joint of a ReadyTrajectory, for the one-joint validator."""
+
+    def __init__(self, trajectory: ReadyTrajectory, joint: int):
+        self.trajectory = trajectory
+        self.joint = joint
+        self.duration = trajectory.duration
+
+    def sample(self, s: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return tuple(v[self.joint] for v in self.trajectory.sample(s))
+
+    def jerk(self, s: np.ndarray | float) -> None:
+        return None
