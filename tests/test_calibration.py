@@ -104,7 +104,7 @@ def test_grid_bad_input(setup):
         gm.image_to_world(np.array([[np.nan, 1.0]]))
     out = gm.image_to_world(np.array([[5.0, 5.0], [1000.0, 500.0]]))
     assert out.valid.tolist() == [False, True] and np.isnan(out.world[0]).all()
-    with pytest.raises(ValueError, match="expected \\(27, 71, 2\\)"):
+    with pytest.raises(InputError, match="expected \\(27, 71, 2\\)"):
         fit_grid(measured[:20], layout)
-    with pytest.raises(ValueError, match="must be 'closed' or 'newton'"):
+    with pytest.raises(InputError, match="must be 'closed' or 'newton'"):
         gm.image_to_world(np.array([[1000.0, 500.0]]), method="secant")

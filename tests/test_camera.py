@@ -88,6 +88,8 @@ def test_bad_input(cam):
         cam.project(np.array([[np.inf, 0.0]]))
     with pytest.raises(InputError, match="expected trailing shape"):
         cam.image_to_world(np.zeros((3, 3)))
+    with pytest.raises(InputError, match="expected trailing 2 or 3"):
+        cam.project(np.zeros((3, 4)))
     res = cam.image_to_world(np.array([[100.0, 100.0], [-50.0, 10.0], [10.0, 2000.0]]))
     assert res.valid.tolist() == [True, False, False]
     assert np.isnan(res.world[1:]).all()

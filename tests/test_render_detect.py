@@ -126,6 +126,8 @@ def test_tracking_window_then_loss_then_full_frame_recovery(cam):
     s1 = track(frame((2.0, 0.2)), state, cam, app)
     assert s1.detection.found and s1.mode == TrackMode.FULL
     s2 = track(frame((1.97, 0.2)), s1.state, cam, app)
+    nan_guess = track(frame((1.97, 0.2)), s1.state, cam, app, predicted_px=(np.nan, np.nan))
+    assert nan_guess.detection.found and nan_guess.mode == TrackMode.FULL   # NaN: no window
     assert s2.detection.found and s2.mode == TrackMode.WINDOW
     assert s2.window[2] < 70
     s3 = track(frame((50.0, 0.0)), s2.state, cam, app)

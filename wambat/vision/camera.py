@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+from wambat.errors import InputError
 from wambat.validate import finite_array, positive
 
 __all__ = ["Camera", "PlanePoints", "UNDISTORT_CRITERIA", "default_camera"]
@@ -66,7 +67,7 @@ class Camera:
     def __post_init__(self) -> None:
         K = finite_array("K", self.K, (3, 3))
         if K.shape != (3, 3) or K[0, 0] <= 0 or K[1, 1] <= 0:
-            raise ValueError(f"K = {K} must be a 3 × 3 intrinsic matrix with focal lengths > 0")
+            raise InputError(f"K = {K} must be a 3 × 3 intrinsic matrix with focal lengths > 0")
         positive("width", self.width)
         positive("height", self.height)
         object.__setattr__(self, "K", _readonly(K))
@@ -99,7 +100,7 @@ class Camera:
         """Image points [px] (..., 2) of world points (..., 2) on Π or (..., 3) in space."""
         p = finite_array("points", points)
         if p.ndim == 0 or p.shape[-1] not in (2, 3):
-            raise ValueError(f"points has shape {p.shape}, expected trailing 2 or 3")
+            raise InputError(f"points has shape {p.shape}, expected trailing 2 or 3")
         if p.shape[-1] == 2:
             p = np.concatenate([p, np.zeros(p.shape[:-1] + (1,))], axis=-1)
         flat = np.ascontiguousarray(p.reshape(-1, 3))

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from wambat.errors import WambatError
 from wambat.validate import non_negative
 from wambat.vision.camera import Camera
 from wambat.vision.grid_calibration import GridLayout
@@ -96,7 +97,7 @@ def calibrate(true_camera: Camera, layout: GridLayout, plane_vertices_px: np.nda
     q = np.asarray(plane_vertices_px, float).reshape(-1, 2)
     ok, rvec, tvec = cv2.solvePnP(world3, q, K, dist, flags=cv2.SOLVEPNP_ITERATIVE)
     if not ok:
-        raise RuntimeError("cv2.solvePnP failed to locate the work plane")
+        raise WambatError("cv2.solvePnP failed to locate the work plane")
     rvec, tvec = cv2.solvePnPRefineLM(world3, q, K, dist, rvec, tvec)
     cam = Camera(K=K, dist=dist.reshape(-1)[:5], rvec=rvec.reshape(3), tvec=tvec.reshape(3),
                  width=true_camera.width, height=true_camera.height)

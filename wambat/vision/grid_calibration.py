@@ -34,6 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from wambat.errors import InputError
 from wambat.validate import finite_array, non_negative
 from wambat.vision.camera import PlanePoints
 
@@ -137,7 +138,7 @@ class GridMap:
         """
         q = finite_array("pixels", pixels, (2,))
         if method not in ("closed", "newton"):
-            raise ValueError(f"method = {method!r} must be 'closed' or 'newton'")
+            raise InputError(f"method = {method!r} must be 'closed' or 'newton'")
         i, j, f, g = self.cells(q)
         valid = (i >= 0) & (i < self.layout.n_rows - 1) & (j >= 0) & (j < self.layout.n_cols - 1)
         ic, jc = np.clip(i, 0, self.layout.n_rows - 2), np.clip(j, 0, self.layout.n_cols - 2)
@@ -199,7 +200,7 @@ def fit_grid(image_vertices: np.ndarray, layout: GridLayout, normalize: bool = T
     rs, cs = layout.measured()
     n_r, n_c = rs.stop - rs.start, cs.stop - cs.start
     if q.shape[:2] != (n_r, n_c):
-        raise ValueError(f"image_vertices has shape {q.shape}, expected ({n_r}, {n_c}, 2)")
+        raise InputError(f"image_vertices has shape {q.shape}, expected ({n_r}, {n_c}, 2)")
     rows_m = _quadratic_fits(q[..., 0], q[..., 1], normalize)            # v(u) per row
     cols_m = _quadratic_fits(q[..., 1].T, q[..., 0].T, normalize)        # u(v) per column
     down = np.arange(n_r + 1, n_r + layout.extra_down + 1.0)           # indices 28..32
