@@ -273,7 +273,8 @@ def test_bad_limits_and_settings_raise_input_error(limits, arm):
 
 def test_failures_say_why(arm):
     """A torque limit below what any swing needs gives TORQUE_LIMIT (with the measured
-    excess); too few OSQP iterations give MAX_ITERATIONS; an unreachable state INFEASIBLE."""
+    excess); too few OSQP iterations give MAX_ITERATIONS, too little time TIME_LIMIT; an
+    unreachable state INFEASIBLE."""
     start = np.array([[0.4, 0.0, 0.0], [0.8, 0.0, 0.0]])
     terminal = np.array([[0.6, 1.0], [2.2, 4.0]])
     weak = (arm.limits[0], dataclasses.replace(arm.limits[1], torque=(-1.0, 1.0)))
@@ -282,6 +283,8 @@ def test_failures_say_why(arm):
     assert plan.torque.excess[1] > 1.0
     short = ArmMpc(arm, SwingQPSettings(max_iter=5), torque_limits=False)
     assert short.plan(start, terminal, 0.45).status is MpcStatus.MAX_ITERATIONS
+    hurried = ArmMpc(arm, SwingQPSettings(time_limit=1e-6), torque_limits=False)
+    assert hurried.plan(start, terminal, 0.45).status is MpcStatus.TIME_LIMIT
     far = np.array([[3.5, 0.0], [2.2, 4.0]])
     plan = ArmMpc(arm, torque_limits=False).plan(start, far, 0.2)
     assert plan.status is MpcStatus.INFEASIBLE and plan.trajectory is None

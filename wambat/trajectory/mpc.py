@@ -82,6 +82,7 @@ class QPStatus(enum.Enum):
     SOLVED = "solved"
     INFEASIBLE = "infeasible"            # OSQP proved the constraints cannot all be met
     MAX_ITERATIONS = "max_iterations"    # OSQP stopped before converging
+    TIME_LIMIT = "time_limit"            # OSQP ran out of its time budget
     SOLVER_ERROR = "solver_error"        # any other OSQP status
     HORIZON_TOO_SHORT = "horizon_too_short"  # no full knot interval before t*
 
@@ -97,6 +98,7 @@ class SwingQPSettings:
     acceleration_weight: float = 0.1  # w_a of Σ (θ̈ / Ψ_max)² Δ
     eps: float = 1e-4                 # OSQP eps_abs = eps_rel
     max_iter: int = 4000              # OSQP iterations per solve
+    time_limit: float = 0.0           # [s] OSQP time budget per solve (0: none)
 
     def __post_init__(self) -> None:
         positive("control_period", self.control_period)
@@ -107,6 +109,8 @@ class SwingQPSettings:
             raise InputError(f"acceleration_weight = {self.acceleration_weight!r} must be >= 0")
         if self.max_iter < 1:
             raise InputError(f"max_iter = {self.max_iter!r} must be >= 1")
+        if not self.time_limit >= 0.0:
+            raise InputError(f"time_limit = {self.time_limit!r} must be >= 0")
         if int(self.knot_periods) != self.knot_periods or self.knot_periods < 1:
             raise InputError(f"knot_periods = {self.knot_periods!r} must be an integer >= 1")
 
@@ -186,6 +190,8 @@ def _status(info: object) -> QPStatus:
         return QPStatus.INFEASIBLE
     if val in (osqp.SolverStatus.OSQP_MAX_ITER_REACHED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE):
         return QPStatus.MAX_ITERATIONS
+    if val == osqp.SolverStatus.OSQP_TIME_LIMIT_REACHED:
+        return QPStatus.TIME_LIMIT
     return QPStatus.SOLVER_ERROR
 
 
@@ -299,7 +305,8 @@ class SwingQP:
         self.solver.setup(self._cost(), np.zeros(self.n_var), self._matrix(self._dense(None)),
                           self._l, self._u, verbose=False, warm_starting=True, polishing=False,
                           rho=RHO, eps_abs=s.eps, eps_rel=s.eps, max_iter=s.max_iter,
-                          check_termination=CHECK_EVERY)
+                          check_termination=CHECK_EVERY,
+                          **({"time_limit": s.time_limit} if s.time_limit > 0 else {}))
 
     def _matrix(self, dense: np.ndarray) -> sp.csc_matrix:
         return sp.csc_matrix((dense[self._pat_rows, self._pat_cols], self._pat_rows.copy(),
@@ -594,6 +601,7 @@ def spline_violations(spline_knots: np.ndarray, lengths: np.ndarray, limits: obj
 
 _FAILURE_FLAGS = {QPStatus.INFEASIBLE: Violation.DURATION,
                   QPStatus.HORIZON_TOO_SHORT: Violation.DURATION,
+                  QPStatus.TIME_LIMIT: Violation.SOLVER,
                   QPStatus.MAX_ITERATIONS: Violation.SOLVER,
                   QPStatus.SOLVER_ERROR: Violation.SOLVER}
 
@@ -750,6 +758,7 @@ class MpcStatus(enum.Enum):
     SOLVED = "solved"                    # kinematic limits exactly, torques within tolerance
     INFEASIBLE = "infeasible"            # OSQP: the (linearized) constraints cannot be met
     MAX_ITERATIONS = "max_iterations"    # OSQP stopped before converging
+    TIME_LIMIT = "time_limit"            # OSQP ran out of its time budget
     SOLVER_ERROR = "solver_error"
     LIMIT_VIOLATION = "limit_violation"  # OSQP solved, but its accuracy left a range exceeded
     TORQUE_LIMIT = "torque_limit"        # kinematically fine; exact torques still over
