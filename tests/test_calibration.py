@@ -108,3 +108,21 @@ def test_grid_bad_input(setup):
         fit_grid(measured[:20], layout)
     with pytest.raises(InputError, match="must be 'closed' or 'newton'"):
         gm.image_to_world(np.array([[1000.0, 500.0]]), method="secant")
+
+
+def test_detection_through_the_opencv_calibration(setup):
+    """The detector run with the OpenCV-estimated camera puts a rendered ball within 0.3 mm
+    of its true position in Π, over the field."""
+    from wambat.vision.detect import detect
+    from wambat.vision.render import Pose, appearance, object_window, render_frame
+
+    cam, layout, measured, _, _ = setup
+    est = calibrate(cam, layout, measured, rng=np.random.default_rng(7)).camera
+    app = appearance("pingpong")
+    rng = np.random.default_rng(42)
+    for p in [(1.5, 0.0), (3.3, 0.7), (-0.4, -0.7)]:
+        pose = Pose(p)
+        f = render_frame(cam, app, pose, window=object_window(cam, app, pose, margin=10), rng=rng)
+        d = detect(f.image, est, app, origin=f.origin)
+        assert d.found
+        assert np.linalg.norm(np.array(d.position) - p) < 3e-4

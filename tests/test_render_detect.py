@@ -113,7 +113,11 @@ def test_no_object_is_a_result_not_an_exception(cam):
     frame = render_frame(cam, app, Pose(tuple(p)), window=(900, 450, 250, 200), rng=rng)
     uv = cam.project(p)
     cut = detect(frame.image, cam, app, window=(int(uv[0]) - 2, 450, 40, 200), origin=frame.origin)
-    assert not cut.found and "border" in cut.reason
+    assert not cut.found and cut.reason == "object touches the window border"
+    p_edge = cam.image_to_world(np.array([3.0, 500.0])).world          # half out of the image
+    edge = render_frame(cam, app, Pose(tuple(p_edge)), window=(0, 400, 200, 200), rng=rng)
+    off = detect(edge.image, cam, app, origin=edge.origin)
+    assert not off.found and off.reason == "object touches the image border"
 
 
 def test_tracking_window_then_loss_then_full_frame_recovery(cam):

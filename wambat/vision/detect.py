@@ -212,7 +212,10 @@ def detect_in_window(image: np.ndarray, camera, app: Appearance,
     x, y, bw, bh = cv2.boundingRect(best)
     m = settings.dilate_px
     if x < m or y < m or x + bw > w - m or y + bh > h - m:
-        edge = "image" if (w, h) == (camera.width, camera.height) else "window"
+        at_image_edge = ((x < m and u0 == 0) or (y < m and v0 == 0)
+                         or (x + bw > w - m and u0 + w >= camera.width)
+                         or (y + bh > h - m and v0 + h >= camera.height))
+        edge = "image" if at_image_edge else "window"
         return _missed(f"object touches the {edge} border", win)
     sl = np.s_[y - m:y + bh + m, x - m:x + bw + m]
     comp = np.zeros((bh + 2 * m, bw + 2 * m), np.uint8)
