@@ -10,16 +10,20 @@ Measured on rendered frames of the design camera (config/camera.toml), each obje
   (left out, with a note, if that module is missing), and the sum tracking-window
   detection + estimation per frame against the 1 ms target;
 - held-out residuals [mm] of both calibrations on random points of Π, inside the measured
-  grid and in the extrapolated band.
+  grid and in the extrapolated band; and of the grid mapping for weaker lenses (the
+  config's distortion coefficients scaled by 0.5 and 0.25);
+- detection accuracy on rendered frames (random poses, at rest and in motion).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 
 import numpy as np
 
 from wambat.bench import timeit_per_call
+from wambat.config import load_camera
 from wambat.output import Progress
 from wambat.vision.camera import Camera
 from wambat.vision.cv_calibration import calibrate
@@ -100,6 +104,34 @@ def accuracy(cam: Camera, n_poses: int, rng: np.random.Generator) -> dict:
     return out
 
 
+def grid_vs_lens_strength(cfg, scales=(1.0, 0.5, 0.25), n_points: int = 20_000) -> dict:
+    """Held-out residuals [mm] of the grid mapping for the config's distortion scaled down."""
+    out = {}
+    for scale in scales:
+        cam = Camera.from_config(dataclasses.replace(
+            cfg, distortion=tuple(float(k) * scale for k in cfg.distortion)))
+        rng = np.random.default_rng(42)
+        layout = GridLayout.centred(cfg.center)
+        measured = synthetic_vertices(cam, layout, 0.1, rng)
+        p, inside = _held_out(layout, n_points, rng)
+        q = cam.project(p)
+        out[f"distortion_x{scale:g}"] = {
+            "normalized": _residuals(fit_grid(measured, layout).image_to_world(q), p, inside),
+            "not_normalized": _residuals(fit_grid(measured, layout, normalize=False)
+                                         .image_to_world(q), p, inside)}
+    return out
+
+
+def _held_out(layout: GridLayout, n: int, rng: np.random.Generator):
+    """Random points of Π a quarter square inside the extended grid, and the measured-part mask."""
+    m = layout.spacing / 4
+    p = rng.uniform([layout.xs[0] + m, layout.ys[-1] + m], [layout.xs[-1] - m, layout.ys[0] - m],
+                    (n, 2))
+    inside = ((p[:, 0] >= layout.xs[layout.extra_left])
+              & (p[:, 1] >= layout.ys[-1 - layout.extra_down]))
+    return p, inside
+
+
 def run(args: argparse.Namespace, progress_enabled: bool) -> dict:
     cam = Camera.from_config()
     rng = np.random.default_rng(42)
@@ -137,17 +169,14 @@ def run(args: argparse.Namespace, progress_enabled: bool) -> dict:
                          "batch": args.batch}
     bar.update()
 
-    m = layout.spacing / 4
-    p = rng.uniform([layout.xs[0] + m, layout.ys[-1] + m], [layout.xs[-1] - m, layout.ys[0] - m],
-                    (args.held_out, 2))
-    inside = ((p[:, 0] >= layout.xs[layout.extra_left])
-              & (p[:, 1] >= layout.ys[-1 - layout.extra_down]))
+    p, inside = _held_out(layout, args.held_out, rng)
     q = cam.project(p)
     residuals = {"opencv_calibration": {**_residuals(cv.camera.image_to_world(q), p, inside),
                                         "calibrate_rms_px": cv.rms_px, "views": cv.n_views},
                  "grid_appendix_f": _residuals(grid.image_to_world(q), p, inside),
                  "grid_unnormalized_coefficients":
                      _residuals(grid_raw.image_to_world(q), p, inside),
+                 "grid_vs_lens_strength": grid_vs_lens_strength(load_camera()),
                  "setup": {"vertex_noise_px": 0.1, "chessboard_noise_px": 0.1,
                            "held_out_points": args.held_out}}
     bar.update()
