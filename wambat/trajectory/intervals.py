@@ -152,5 +152,11 @@ class IntervalUnion:
             return iter(self.to_list())
         return (IntervalUnion(self.lo[i], self.hi[i]) for i in range(self.lo.shape[0]))
 
+    def __getitem__(self, index) -> IntervalUnion:
+        """The sub-union of batch element(s) `index` (indexes the batch axes only)."""
+        if self.lo.ndim == 1:
+            raise IndexError("an IntervalUnion of batch shape () has no elements to index")
+        return IntervalUnion(self.lo[index], self.hi[index])
+
     def __len__(self) -> int:
         return len(self.to_list()) if self.lo.ndim == 1 else self.lo.shape[0]
