@@ -147,7 +147,7 @@ def run(args: argparse.Namespace, progress_enabled: bool) -> dict:
         ok = detect(frame, cam, app).found and detect(frame, cam, app, window=win).found
         detection[name] = {"full_frame": full, "tracking_window": {**inwin, "window_px": win[2:]},
                            "found": ok}
-        window_ms[name] = inwin["median_ms"]
+        window_ms[name] = (inwin["best_ms"], inwin["median_ms"])
     bar.update()
 
     layout = GridLayout.centred((float(cam.origin[0]), float(cam.origin[1])))
@@ -197,14 +197,16 @@ def run(args: argparse.Namespace, progress_enabled: bool) -> dict:
         else:
             est = measure(progress_enabled)
             out["estimation"] = est
-            per_frame_us = est["hybrid_update_per_frame"]["median_us"]
+            per_frame_ms = est["hybrid_update_per_frame"]["median_us"] / 1e3
+            target = TARGET_PER_FRAME_S * 1e3
             out["per_frame_budget"] = {
-                "target_ms": TARGET_PER_FRAME_S * 1e3,
-                "estimation_update_ms": per_frame_us / 1e3,
-                **{f"{k}_window_plus_estimation_ms": v + per_frame_us / 1e3
-                   for k, v in window_ms.items()},
-                "within_target": {k: v + per_frame_us / 1e3 < TARGET_PER_FRAME_S * 1e3
-                                  for k, v in window_ms.items()},
+                "target_ms": target,
+                "estimation_update_median_ms": per_frame_ms,
+                "note": "window detection (best / median of timeit runs) + the estimator's "
+                        "median per-frame update",
+                **{name: {"best_ms": best + per_frame_ms, "median_ms": med + per_frame_ms,
+                          "median_within_target": med + per_frame_ms < target}
+                   for name, (best, med) in window_ms.items()},
             }
     bar.update()
     bar.close()

@@ -42,6 +42,8 @@ __all__ = ["DetectorSettings", "Detection", "ball_silhouette_offset", "detect",
            "detect_full_frame", "detect_in_window", "plane_centroid", "plane_covariance"]
 
 _NAN2 = (math.nan, math.nan)
+# m3[i, j, k] = E[d_i d_j d_k] (0: u, 1: v) depends only on how many indices are v
+_M3_NV = np.indices((2, 2, 2)).sum(axis=0)
 _STENCIL = np.stack(np.meshgrid([-1.0, 0.0, 1.0], [-1.0, 0.0, 1.0], indexing="ij"), axis=-1)
 _MIN_UNMIX_DET = 1.0  # [DN²] cork, tape and backdrop colours must span the (B, R) plane
 
@@ -240,7 +242,7 @@ def detect_in_window(image: np.ndarray, camera, app: Appearance,
     else:
         rim = np.concatenate([roi[0], roi[-1], roi[1:-1, 0], roi[1:-1, -1]])
         backdrop = (_median(rim[:, 0].astype(float)), _median(rim[:, 2].astype(float)))
-        marker = _tape_marker(patch, Vs, inside, backdrop, offset, settings)
+        marker = _tape_marker(patch, Vs, inside, level, backdrop, offset, settings)
         z_marker = app.thickness / 2                        # the tapes lie on the front face
     if marker is None:
         world = plane_centroid(camera, centroid, cov)
@@ -292,7 +294,7 @@ def _orange_marker(patch, region, offset, settings):
     return None if s <= 0.0 else (mu, cov, None)
 
 
-def _tape_marker(patch, V, inside, backdrop_br, offset, settings):
+def _tape_marker(patch, V, inside, level, backdrop_br, offset, settings):
     """Centroid, covariance [px, px²] and weights of the tapes' coverage, or None.
 
     Each pixel's colour (B, R) is unmixed linearly into cork, tape and backdrop (their
@@ -303,7 +305,6 @@ def _tape_marker(patch, V, inside, backdrop_br, offset, settings):
     """
     B, R = patch[..., 0], patch[..., 2]
     diff = B - R                                              # tape > 0 > cork
-    level = _median(V[inside])
     bright = inside & (V > 0.9 * level)
     cork_sel = bright & (diff < -settings.marker_min)
     tape_sel = bright & (diff > settings.marker_min)
@@ -323,28 +324,26 @@ def _tape_marker(patch, V, inside, backdrop_br, offset, settings):
 
 
 def _weighted_moments(wgt: np.ndarray, offset, third: bool = False):
-    """Mass, centroid (+ offset) [px], covariance [px²] (and third moments (2, 2, 2) [px³])."""
+    """Mass, centroid (+ offset) [px], covariance [px²] (and third moments (2, 2, 2) [px³]).
+
+    All central moments E[dv^p du^q] up to order 3 come from one product Pvᵀ W Pu of the
+    weight image with the powers of the pixel offsets from the centroid.
+    """
     s = float(wgt.sum())
     if s <= 0.0:
-        return s, np.full(2, np.nan), np.full((2, 2), np.nan)
+        return (s, np.full(2, np.nan), np.full((2, 2), np.nan)) + ((np.full((2, 2, 2), np.nan),)
+                                                                   if third else ())
     ys, xs = np.arange(wgt.shape[0], dtype=float), np.arange(wgt.shape[1], dtype=float)
     mu = np.array([wgt.sum(axis=0) @ xs, wgt.sum(axis=1) @ ys]) / s
-    dx, dy = xs - mu[0], ys - mu[1]
-    wx = wgt * dx[None, :]
-    cov = np.array([[wx.sum(axis=0) @ dx, wx.sum(axis=1) @ dy],
-                    [0.0, wgt.sum(axis=1) @ (dy * dy)]]) / s
-    cov[1, 0] = cov[0, 1]
+    order = 4 if third else 3
+    Pu = np.vander(xs - mu[0], order, increasing=True)           # (w, order): 1, du, du², ...
+    Pv = np.vander(ys - mu[1], order, increasing=True)
+    M = Pv.T @ wgt @ Pu / s                                       # M[p, q] = E[dv^p du^q]
+    cov = np.array([[M[0, 2], M[1, 1]], [M[1, 1], M[2, 0]]])
+    centre = mu + np.asarray(offset, float)
     if not third:
-        return s, mu + np.asarray(offset, float), cov
-    m3 = np.empty((2, 2, 2))
-    d = (dx[None, :], dy[:, None])
-    for i in range(2):
-        for j in range(i, 2):
-            for k in range(j, 2):
-                val = float((wgt * d[i] * d[j] * d[k]).sum()) / s
-                for p in {(i, j, k), (i, k, j), (j, i, k), (j, k, i), (k, i, j), (k, j, i)}:
-                    m3[p] = val
-    return s, mu + np.asarray(offset, float), cov, m3
+        return s, centre, cov
+    return s, centre, cov, M[_M3_NV, 3 - _M3_NV]
 
 
 def detect_full_frame(image: np.ndarray, camera, app: Appearance, origin: tuple[int, int] = (0, 0),
