@@ -79,3 +79,16 @@ def test_bad_inputs_raise_input_error(arm):
     weak = (dataclasses.replace(arm.limits[0], torque=(-5.0, 5.0)), arm.limits[1])
     with pytest.raises(InputError, match="not feasible under the limits"):
         ready_motion(arm, REST, TARGET, limits=weak)
+
+
+def test_timing_equals_toppras_constant_acceleration_parametrizer(arm):
+    """The vectorized sampling reproduces toppra's ParametrizeConstAccel exactly (1e-12)."""
+    from toppra.parametrizer import ParametrizeConstAccel
+
+    motion = ready_motion(arm, REST, TARGET)
+    traj = motion.trajectory
+    ref = ParametrizeConstAccel(traj.path, traj.grid, traj.speed)
+    t = np.linspace(0.0, motion.duration, 777)
+    for order in range(3):
+        assert np.max(np.abs(ref(t, order).T - traj.sample(t)[order])) < 1e-12
+    assert abs(ref.duration - motion.duration) < 1e-12

@@ -52,26 +52,50 @@ class ReadySettings:
 class ReadyTrajectory:
     """The two joints' ready motion on s ∈ [0, duration] (the trajectory protocol of base).
 
-    `sample(s)` returns (angle, velocity, acceleration), each of shape (2,) + s.shape, or,
-    for per-element times s of shape (2, m) (joint j at times s[j]), each of shape (2, m).
+    The path p(u) (toppra spline, u ∈ [0, 1]) timed with a constant path acceleration ü
+    between toppra's grid points (the formulas of toppra's `ParametrizeConstAccel`, here
+    vectorized): u(t), u̇(t) from the grid's path velocities, q = p(u), q̇ = p' u̇,
+    q̈ = p'' u̇² + p' ü. `sample(s)` returns (angle, velocity, acceleration), each of shape
+    (2,) + s.shape, or, for per-element times s of shape (2, m) (joint j at times s[j]),
+    each of shape (2, m).
     """
 
-    spline: object     # toppra's parametrized path (a scipy-like callable with order)
-    duration: float
+    path: object           # toppra SplineInterpolator: path(u, order) -> (..., 2)
+    grid: np.ndarray       # (g,) path positions u_i of toppra's grid
+    speed: np.ndarray      # (g,) path velocities u̇ at them
     ok: bool
     reason: int
 
+    @property
+    def times(self) -> np.ndarray:
+        """(g,) time of each grid point [s]."""
+        du = np.diff(self.grid)
+        return np.concatenate([[0.0], np.cumsum(2 * du / (self.speed[:-1] + self.speed[1:]))])
+
+    @property
+    def duration(self) -> float:
+        return float(self.times[-1])
+
+    def _timing(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        ts = self.times
+        i = np.clip(np.searchsorted(ts, t, side="right") - 1, 0, len(ts) - 2)
+        v0 = self.speed[i]
+        acc = (self.speed[i + 1] ** 2 - v0**2) / (2 * (self.grid[i + 1] - self.grid[i]))
+        dt = t - ts[i]
+        return self.grid[i] + v0 * dt + 0.5 * acc * dt**2, v0 + acc * dt, acc
+
     def sample(self, s: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         s = np.clip(np.asarray(s, dtype=float), 0.0, self.duration)
-        flat = s.reshape(-1)
-        out = [np.moveaxis(np.asarray(self.spline(flat, order)).reshape(s.shape + (2,)), -1, 0)
-               for order in (0, 1, 2)]                         # each (2,) + s.shape
+        u, ud, udd = (v[..., None] for v in self._timing(s.reshape(-1)))
+        p0, p1, p2 = (np.asarray(self.path(u[:, 0], order)) for order in (0, 1, 2))
+        out = [np.moveaxis(v.reshape(s.shape + (2,)), -1, 0)
+               for v in (p0, p1 * ud, p2 * ud**2 + p1 * udd)]   # each (2,) + s.shape
         if s.ndim == 2 and s.shape[0] == 2:                    # per-joint times
             return tuple(v[[0, 1], [0, 1]] for v in out)
         return tuple(out)
 
     def jerk(self, s: np.ndarray | float) -> None:
-        """No closed-form jerk (s̈ is piecewise constant): validators differentiate."""
+        """No closed-form jerk (ü is piecewise constant): validators differentiate."""
         return None
 
 
@@ -146,11 +170,13 @@ def ready_motion(arm: object, start: np.ndarray, target: np.ndarray,
     grid = np.linspace(0.0, 1.0, int(settings.gridpoints))
     solver = algo.TOPPRA(constraints, path, gridpoints=grid, parametrizer="ParametrizeConstAccel")
     traj = solver.compute_trajectory(0.0, 0.0)
-    if traj is None:
+    if traj is None or solver.problem_data.sd_vec is None:
         raise InputError(f"ready motion from {start.tolist()} to {target.tolist()} is not "
                          f"feasible under the limits (toppra found no parametrization)")
-    duration = float(traj.duration)
-    ready = ReadyTrajectory(traj, duration, True, 0)
+    grid = np.asarray(solver.problem_data.gridpoints, dtype=float)
+    speed = np.asarray(solver.problem_data.sd_vec, dtype=float)
+    ready = ReadyTrajectory(path, grid, speed, True, 0)
+    duration = ready.duration
 
     def torques(times: np.ndarray, joint: int) -> np.ndarray:
         q, qd, qdd = (np.moveaxis(v, 0, -1) for v in ready.sample(times))
@@ -172,7 +198,7 @@ def ready_motion(arm: object, start: np.ndarray, target: np.ndarray,
             if name in worst:
                 worst[name][j] = max(float(rep.max) / rep.hi, float(rep.min) / rep.lo)
                 excess[name][j] = over
-    ready = ReadyTrajectory(traj, duration, reason == Violation.NONE, int(reason))
+    ready = ReadyTrajectory(path, grid, speed, reason == Violation.NONE, int(reason))
     end_error = float(np.max(np.abs(ready.sample(duration)[0] - target)))
     return ReadyMotion(ready, duration, worst, excess, end_error)
 
