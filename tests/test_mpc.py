@@ -319,3 +319,17 @@ def test_replan_after_t_star_moves(arm):
     assert np.allclose(plan.trajectory.jerk(0.5 * lead), first.trajectory.jerk(frame))
     end = np.stack(plan.trajectory.sample(tau2), axis=-1)[:, :2]
     assert np.max(np.abs(end - terminal)) < 1e-6
+
+
+def test_segment_check_with_one_limit_per_joint(limits):
+    """spline_violations over a (2, ...) batch with one JointLimits per joint equals the
+    per-joint calls."""
+    rng = np.random.default_rng(42)
+    lengths = np.full(10, 0.02)
+    knots = np.stack([integrate(np.array([1.0, rng.uniform(-3, 3), 0.0]),
+                                np.concatenate([[0.0], rng.uniform(-40, 40, 10)]), lengths)
+                      for _ in range(2)])
+    both = spline_violations(knots, lengths, limits)
+    assert both.tolist() == [int(spline_violations(knots[j], lengths, limits[j]))
+                             for j in range(2)]
+    assert both[0] != 0   # J1's ranges are far tighter: the same kind of spline fails them

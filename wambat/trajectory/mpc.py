@@ -562,8 +562,9 @@ def spline_violations(spline_knots: np.ndarray, lengths: np.ndarray, limits: obj
                       tol: float = 1e-9) -> np.ndarray:
     """batch: exact `Violation` flags of a jerk spline against one joint's limits.
 
-    Acceleration is linear on a segment (extremes at knots), velocity peaks where θ̈ = 0,
-    the angle where θ̇ = 0 (roots of a quadratic); all inside each segment, closed form.
+    limits: one `JointLimits`, or a sequence of them along the first batch axis (one per
+    joint). Acceleration is linear on a segment (extremes at knots), velocity peaks where
+    θ̈ = 0, the angle where θ̇ = 0 (roots of a quadratic); all inside each segment, closed form.
     """
     x = spline_knots
     th, om, al = x[..., :-1, 0], x[..., :-1, 1], x[..., :-1, 2]
@@ -586,10 +587,20 @@ def spline_violations(spline_knots: np.ndarray, lengths: np.ndarray, limits: obj
         ins = (r > 0) & (r < h)
         cand_a.append(np.where(ins, th + om * r + al * r**2 / 2 + j * r**3 / 6, th))
     reason = np.zeros(x.shape[:-2], dtype=np.int64)
-    for flag, values, (lo, hi) in ((Violation.ANGLE, cand_a, limits.angle),
-                                   (Violation.VELOCITY, cand_v, limits.velocity),
-                                   (Violation.ACCELERATION, [x[..., 2]], limits.acceleration),
-                                   (Violation.JERK, [j], limits.jerk)):
+    per_joint = isinstance(limits, Sequence)
+    extra = (1,) * (x.ndim - 3)                      # broadcast one joint's bounds
+
+    def bounds(name: str) -> tuple[np.ndarray, np.ndarray]:
+        if not per_joint:
+            return getattr(limits, name)
+        pairs = np.array([getattr(lim, name) for lim in limits], dtype=float)
+        return (pairs[:, 0].reshape((-1,) + extra + (1,)),
+                pairs[:, 1].reshape((-1,) + extra + (1,)))
+
+    for flag, values, (lo, hi) in ((Violation.ANGLE, cand_a, bounds("angle")),
+                                   (Violation.VELOCITY, cand_v, bounds("velocity")),
+                                   (Violation.ACCELERATION, [x[..., 2]], bounds("acceleration")),
+                                   (Violation.JERK, [j], bounds("jerk"))):
         bad = np.zeros(reason.shape, dtype=bool)
         for v in values:
             bad |= np.any((v < lo - tol) | (v > hi + tol), axis=-1)
@@ -910,8 +921,7 @@ class ArmMpc:
                 break
             knots, lengths = swing_knots(start, res, self.qp.spacing,
                                          (terminal[:, 0], terminal[:, 1]))
-            reason = np.array([spline_violations(knots[j], lengths, self.limits[j])
-                               for j in range(2)])
+            reason = spline_violations(knots, lengths, self.limits)
             traj = JerkSpline(np.concatenate([[0.0], np.cumsum(lengths)]), knots,
                               reason == 0, reason)
             check = self._torque.check_torque(self.arm, traj, tau, self.check_step,
