@@ -899,13 +899,13 @@ class ArmMpc:
         angle = np.repeat(terminal[:, :1], 2, axis=1)
         velocity = np.repeat(terminal[:, 1:], 2, axis=1)
         # the excess found between knots in the previous cycle is kept as the rows' margin
-        margin = self._margin.copy() if prev is not None else np.zeros(2)
+        margin = self._margin.copy() if on_previous else np.zeros(2)
         rows = None
         guess = None
         if on_previous:
             guess = self._guess(prev, start, start_jerk, terminal, tau, shift)
-        if self.torque_limits and prev is not None:
-            rows = self._linearize(self._reference(prev, tau, max(shift, 0.0)), margin)
+        if self.torque_limits and on_previous:
+            rows = self._linearize(self._reference(prev, tau, shift), margin)
         iterations, solves, elapsed = 0, 0, 0.0
         best: tuple | None = None
         failure = MpcStatus.SOLVER_ERROR
