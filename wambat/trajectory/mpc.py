@@ -798,7 +798,7 @@ class ArmMpc:
 
     arm: `wambat.arm.Arm` (dynamics and `.limits`); limits: override the two JointLimits.
     Each `plan` warm-starts OSQP from the previous plan, and linearizes the torques about the
-    previous plan (shifted so that both end at t*) or, at the first plan, about the
+    previous plan (sampled `elapsed` later) when the start lies on it, else about the
     kinematic solution; then up to `sqp_iterations` times: solve, measure the exact torques
     every `check_step` s (`check_torque` with `torque_method`: "closed_form", equal to
     Pinocchio's RNEA to 1e-9 N m, or "rnea" itself), shrink the rows' ranges by the excess
