@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import time
 
 import numpy as np
 
@@ -55,6 +56,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def _t(fn, min_time: float) -> dict:
     r = timeit_per_call(fn, min_time=min_time)
     return {"best_ms": r["best_s"] * 1e3, "median_ms": r["median_s"] * 1e3}
+
+
+def _cpu_ms(fn, calls: int = 100, repeat: int = 5) -> float:
+    """Best CPU time per call [ms] (time.process_time: robust to other processes' load)."""
+    fn()
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.process_time()
+        for _ in range(calls):
+            fn()
+        best = min(best, (time.process_time() - t0) / calls)
+    return best * 1e3
 
 
 def _residuals(mapped, p: np.ndarray, inside: np.ndarray) -> dict:
@@ -144,6 +157,8 @@ def run(args: argparse.Namespace, progress_enabled: bool) -> dict:
         win = tracking_window(cam, app, cam.project(np.array(BENCH_POSITION)))
         full = _t(lambda f=frame, a=app: detect(f, cam, a), args.min_time)
         inwin = _t(lambda f=frame, a=app, w=win: detect(f, cam, a, window=w), args.min_time)
+        inwin["cpu_ms"] = _cpu_ms(lambda f=frame, a=app, w=win: detect(f, cam, a, window=w))
+        full["cpu_ms"] = _cpu_ms(lambda f=frame, a=app: detect(f, cam, a), calls=20)
         ok = detect(frame, cam, app).found and detect(frame, cam, app, window=win).found
         detection[name] = {"full_frame": full, "tracking_window": {**inwin, "window_px": win[2:]},
                            "found": ok}
