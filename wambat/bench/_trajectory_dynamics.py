@@ -6,7 +6,8 @@
   camera frame, 7 ms, from the state on the previous plan, with and without noise on the
   terminal state): OSQP iterations and times (median and max), wall time per cycle; the
   same with the torque rows (WAM limits, and J2's limit at 80 % of the free swing's peak);
-  one cold solve with knots every 2 ms (the grid the QP is not built on by default);
+  one cold solve with knots every 2 ms (the grid the QP is not built on by default), and
+  the re-planning figures for knots every 10, 20 and 40 ms;
 - `torque_check`: one swing checked every 0.5 ms, closed form and Pinocchio RNEA;
 - `ready_motion`: toppra under velocity, acceleration and torque limits, and its dense check;
 - `reachable_area`: area of the reachable (φ_k, ω_k) set at t* for the MPC and the quartic
@@ -51,10 +52,11 @@ def _stats(values: list[float]) -> dict:
 
 
 def _replan(arm, start, terminal, tau, cycles: int, noise: float, limits=None,
-            torque_limits: bool = False, seed: int = 42) -> dict:
+            torque_limits: bool = False, seed: int = 42,
+            settings: SwingQPSettings | None = None) -> dict:
     """Plan once cold, then `cycles` warm re-plans one frame apart; per-cycle figures."""
     rng = np.random.default_rng(seed)
-    mpc = ArmMpc(arm, limits=limits, torque_limits=torque_limits)
+    mpc = ArmMpc(arm, settings, limits=limits, torque_limits=torque_limits)
     t0 = time.perf_counter()
     first = mpc.plan(start, terminal, tau)
     cold_wall = time.perf_counter() - t0
@@ -156,6 +158,13 @@ def measure(progress_enabled: bool = True) -> dict:
     bound["j2_peak_free"] = float(free.torque.peak[1])
     result["mpc"]["replan_torque_binding"] = bound
     progress.update()
+    sweep = {}
+    for periods in (5, 10, 20):
+        grid = SwingQPSettings(knot_periods=periods)
+        sweep[f"{periods * 2}ms"] = {
+            "exact": _replan(arm, START, TERMINAL, TAU, 28, noise=0.0, settings=grid),
+            "noisy": _replan(arm, START, TERMINAL, TAU, 28, noise=1.0, settings=grid)}
+    result["mpc"]["knot_spacing_sweep"] = sweep
     fine = SwingQPSettings(knot_periods=1)
     result["mpc"]["cold_2ms_knots"] = _cold_once(arm, fine)
     progress.update()
