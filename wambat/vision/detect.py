@@ -4,26 +4,27 @@ Section 8 of Jia, Gardner, Mu (IJRR 2019): the position is that of the object's 
 the dumbbell's orientation is the vector from its centre to the orange ball; the cork
 square's comes from its two tapes in a "T".
 
-Method, in a window of the frame (a tracking window, or the box found by a coarse
+Method, in a window of the frame (a tracking window, or the box found by a decimated
 full-frame search):
 1. brightness V = max(B, G, R); the backdrop level is the median V of the window's
-   border, the object level the median V inside the thresholded silhouette;
-2. the largest connected component above half-way between the two is the object;
-3. its centroid is the first moment of the coverage c = (V − backdrop)/(object − backdrop),
-   clipped to [0, 1], over the component dilated by a few pixels. The renderer gives
-   every face of an object the same V, so c is the anti-aliased area coverage and the
-   centroid is sub-pixel (it is also the mid-exposure centroid of a motion-blurred image);
-4. what is measured: the centroid of the silhouette is not exactly the image of the
-   centre (the perspective silhouette of a sphere is an ellipse-like outline, and the
-   distortion bends it). For the ball the offset is predicted from the camera model —
-   the projected outline of the sphere's tangent circle — and subtracted, so `center`
-   is the image of the ball's centre; `centroid` keeps the raw measurement. For the
-   dumbbell and square, symmetric about Π, the offset is second order and not corrected;
-5. orientation (in Π, counter-clockwise from world x): dumbbell — the centroid of
-   the orange weight max(R − B, 0) mapped to Π, minus the centre; square — the major
-   principal axis of the tapes' weight max(B − R, 0), its second moments carried to
-   the tapes' plane z = thickness/2 by the local Jacobian of the image → plane map,
-   its sign from the side of the T's centroid (the bar end).
+   border, the object level the median V inside the silhouette, the largest external
+   contour above half-way between the two;
+2. the silhouette's centroid is the first moment of the coverage
+   c = clip((V − backdrop)/(object − backdrop), 0, 1) over the silhouette dilated by a few
+   pixels. The renderer gives every face of an object the same V, so c is the
+   anti-aliased area coverage and the centroid is sub-pixel (for a motion-blurred image,
+   the mid-exposure centroid);
+3. what is measured: the silhouette's centroid is not the image of the centre. For the
+   dumbbell and square the detector returns the area centroid in Π (`plane_centroid`:
+   second order in the object's extent, which removes the lens curvature's bias); for
+   the ball it subtracts the predicted offset of the sphere's perspective silhouette
+   (`ball_silhouette_offset`). `centroid` keeps the raw measurement, `center` is the
+   image of the centre, `position` the centre in Π;
+4. orientation (in Π, counter-clockwise from world x): dumbbell — the centroid of the
+   orange weight max(R − B, 0) mapped to Π, minus the centre; square — each pixel's
+   (B, R) unmixed into cork, tape and backdrop, the tape fraction's moments carried to the
+   tapes' plane z = thickness/2 to third order (`plane_covariance`), its major principal
+   axis (the T's stem), signed by the side of the T's centroid (the bar end).
 No detection is a result (`found=False` with a reason), never an exception.
 """
 
@@ -208,30 +209,18 @@ def detect_in_window(image: np.ndarray, camera, app: Appearance,
     peak = float(V.max())
     if peak - bg < settings.min_contrast:
         return _missed(f"no object: contrast {peak - bg:.0f} < {settings.min_contrast:.0f} DN", win)
-    mask = (V > bg + 0.5 * (peak - bg)).astype(np.uint8)
-    contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
-    best = max(contours, key=cv2.contourArea)               # the largest blob is the object
-    x, y, bw, bh = cv2.boundingRect(best)
+    found = _silhouette(V, bg, peak, win, camera, settings)
+    if isinstance(found, str):
+        return _missed(found, win)
+    x, y, comp = found
     m = settings.dilate_px
-    if x < m or y < m or x + bw > w - m or y + bh > h - m:
-        at_image_edge = ((x < m and u0 == 0) or (y < m and v0 == 0)
-                         or (x + bw > w - m and u0 + w >= camera.width)
-                         or (y + bh > h - m and v0 + h >= camera.height))
-        edge = "image" if at_image_edge else "window"
-        return _missed(f"object touches the {edge} border", win)
-    sl = np.s_[y - m:y + bh + m, x - m:x + bw + m]
-    comp = np.zeros((bh + 2 * m, bw + 2 * m), np.uint8)
-    cv2.drawContours(comp, [best], -1, 1, thickness=cv2.FILLED, offset=(m - x, m - y))
-    comp &= mask[sl]
-    area = int(np.count_nonzero(comp))
-    if area < settings.min_area:
-        return _missed(f"object too small: {area} px < {settings.min_area:.0f} px", win)
+    sl = np.s_[y - m:y - m + comp.shape[0], x - m:x - m + comp.shape[1]]
     inside = comp > 0
     region = cv2.dilate(comp, _disc(m)) > 0
     Vs = V[sl]
     level = _median(Vs[inside])
     c = np.clip((Vs - bg) / max(level - bg, 1.0), 0.0, 1.0) * region
-    offset = (u0 - ou + x - m + ou, v0 - ov + y - m + ov)    # full-frame (u, v) of patch [0, 0]
+    offset = (u0 + x - m, v0 + y - m)                       # full-frame (u, v) of patch [0, 0]
     mass, centroid, cov = _weighted_moments(c, offset)
     if app.shape == "ball":
         return _ball(camera, app, centroid, mass, win, settings)
@@ -268,6 +257,28 @@ def detect_in_window(image: np.ndarray, camera, app: Appearance,
                      position=tuple(world), angle=angle, area=mass, window=win)
 
 
+def _silhouette(V, bg, peak, win, camera, settings):
+    """(x, y, mask) of the largest blob above half-way, padded by `dilate_px`; or a reason."""
+    u0, v0, w, h = win
+    mask = (V > bg + 0.5 * (peak - bg)).astype(np.uint8)
+    contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    best = max(contours, key=cv2.contourArea)               # the largest blob is the object
+    x, y, bw, bh = cv2.boundingRect(best)
+    m = settings.dilate_px
+    if x < m or y < m or x + bw > w - m or y + bh > h - m:
+        at_image_edge = ((x < m and u0 == 0) or (y < m and v0 == 0)
+                         or (x + bw > w - m and u0 + w >= camera.width)
+                         or (y + bh > h - m and v0 + h >= camera.height))
+        return f"object touches the {'image' if at_image_edge else 'window'} border"
+    comp = np.zeros((bh + 2 * m, bw + 2 * m), np.uint8)
+    cv2.drawContours(comp, [best], -1, 1, thickness=cv2.FILLED, offset=(m - x, m - y))
+    comp &= mask[y - m:y + bh + m, x - m:x + bw + m]
+    area = int(np.count_nonzero(comp))
+    if area < settings.min_area:
+        return f"object too small: {area} px < {settings.min_area:.0f} px"
+    return x, y, comp
+
+
 @functools.lru_cache(maxsize=8)
 def _disc(radius: int) -> np.ndarray:
     """Disc-shaped structuring element of the given radius [px] (cached constant)."""
@@ -295,7 +306,7 @@ def _orange_marker(patch, region, offset, settings):
 
 
 def _tape_marker(patch, V, inside, level, backdrop_br, offset, settings):
-    """Centroid, covariance [px, px²] and weights of the tapes' coverage, or None.
+    """Centroid, covariance and third moments [px, px², px³] of the tapes' coverage, or None.
 
     Each pixel's colour (B, R) is unmixed linearly into cork, tape and backdrop (their
     fractions sum to one), so partial pixels count by their tape fraction at the tapes'
