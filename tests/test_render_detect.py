@@ -137,7 +137,10 @@ def test_tracking_window_then_loss_then_full_frame_recovery(cam):
     s3 = track(frame((50.0, 0.0)), s2.state, cam, app)
     assert not s3.detection.found and s3.state.misses == 1
     p4 = np.array([0.5, -0.4])
-    s4 = track(frame(tuple(p4)), s3.state, cam, app)
+    img4 = frame(tuple(p4))
+    told = track(img4, s3.state, cam, app, predicted_px=tuple(cam.project(p4) + 5.0))
+    assert told.detection.found and told.mode == TrackMode.WINDOW        # the estimator's guess
+    s4 = track(img4, s3.state, cam, app)
     assert s4.detection.found and s4.mode == TrackMode.FULL and s4.state.misses == 0
     assert np.linalg.norm(np.array(s4.detection.center) - cam.project(p4)) < 0.3
 
