@@ -62,20 +62,23 @@ def _replan(arm, start, terminal, tau, cycles: int, noise: float, limits=None,
     cold_wall = time.perf_counter() - t0
     iters, osqp_t, wall, solves, statuses = [], [], [], [], []
     traj = first.trajectory
+    age = 0.0    # time since the t_a of the plan the arm follows
     for _ in range(cycles):
-        if traj is None or tau - FRAME < 2 * mpc.qp.spacing:
+        age += FRAME
+        if traj is None or tau - FRAME < 2 * mpc.qp.spacing or age > traj.duration:
             break
-        start = np.stack(traj.sample(FRAME), axis=-1)
+        start = np.stack(traj.sample(age), axis=-1)
         tau -= FRAME
         term = terminal + noise * rng.normal(size=terminal.shape) * np.array([0.01, 0.05])
         t0 = time.perf_counter()
-        plan = mpc.plan(start, term, tau)
+        plan = mpc.plan(start, term, tau, elapsed=age)
         wall.append(time.perf_counter() - t0)
         iters.append(plan.iterations)
         osqp_t.append(plan.solve_time)
         solves.append(plan.qp_solves)
         statuses.append(plan.status.value)
-        traj = plan.trajectory
+        if plan.trajectory is not None and plan.status.value == "solved":
+            traj, age = plan.trajectory, 0.0   # else the arm keeps following the old plan
     return {
         "cold": {"status": first.status.value, "iterations": first.iterations,
                  "qp_solves": first.qp_solves, "osqp_s": first.solve_time, "wall_s": cold_wall},

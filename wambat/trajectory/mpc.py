@@ -68,9 +68,9 @@ __all__ = [
 # cheap): the QP's bounds are pulled in by this fraction of each range so that the solution
 # still lies inside the true ones.
 SOLVER_MARGIN = 2e-3
-# OSQP's step size: the measured optimal rho of the swing QP is 1e-4..1e-3 (its cost is small
-# next to its constraints); starting there saves most of the adaptive-rho iterations.
-RHO = 1e-3
+# OSQP's initial step size: OSQP estimates the optimal rho of the swing QP at 1e-4..1e-3 (its
+# cost is small next to its constraints); 1e-4 needed the fewest iterations cold and warm.
+RHO = 1e-4
 # OSQP tests for convergence every this many iterations (default 25): a warm re-solve often
 # needs fewer, and a test costs about one iteration.
 CHECK_EVERY = 5
@@ -802,7 +802,8 @@ class ArmMpc:
     kinematic solution; then up to `sqp_iterations` times: solve, measure the exact torques
     every `check_step` s (`check_torque` with `torque_method`: "closed_form", equal to
     Pinocchio's RNEA to 1e-9 N m, or "rnea" itself), shrink the rows' ranges by the excess
-    found between knots, re-linearize about the new solution.
+    found between knots, re-linearize about the new solution. "The previous plan" is the last
+    one returned SOLVED (the one the arm follows; others are dropped by the planner).
     """
 
     def __init__(self, arm: object, settings: SwingQPSettings | None = None,
@@ -906,7 +907,7 @@ class ArmMpc:
             guess = self._guess(prev, start, start_jerk, terminal, tau, shift)
         if self.torque_limits and on_previous:
             rows = self._linearize(self._reference(prev, tau, shift), margin)
-        iterations, solves, elapsed = 0, 0, 0.0
+        iterations, solves, osqp_time = 0, 0, 0.0
         best: tuple | None = None
         failure = MpcStatus.SOLVER_ERROR
         for _ in range(self.sqp_iterations + 1):
@@ -914,7 +915,7 @@ class ArmMpc:
             guess = None
             iterations += res.iterations
             solves += 1
-            elapsed += res.solve_time
+            osqp_time += res.solve_time
             if res.status is not QPStatus.SOLVED:
                 failure = (MpcStatus.INFEASIBLE if res.status is QPStatus.HORIZON_TOO_SHORT
                            else MpcStatus(res.status.value))
@@ -934,7 +935,7 @@ class ArmMpc:
                 margin = margin + np.maximum(check.excess, 0.0)
             rows = self._linearize(self._reference(traj, tau, 0.0), margin)
         if best is None:
-            return ArmPlan(failure, None, iterations, solves, elapsed, None)
+            return ArmPlan(failure, None, iterations, solves, osqp_time, None)
         traj, check = best
         if not np.all(traj.ok):
             status = MpcStatus.LIMIT_VIOLATION
@@ -942,6 +943,7 @@ class ArmMpc:
             status = MpcStatus.TORQUE_LIMIT
         else:
             status = MpcStatus.SOLVED
-        self._previous = traj
-        self._margin = margin
-        return ArmPlan(status, traj, iterations, solves, elapsed, check)
+        if status is MpcStatus.SOLVED:   # the plan the arm will follow
+            self._previous = traj
+            self._margin = margin
+        return ArmPlan(status, traj, iterations, solves, osqp_time, check)
