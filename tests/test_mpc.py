@@ -333,3 +333,37 @@ def test_segment_check_with_one_limit_per_joint(limits):
     assert both.tolist() == [int(spline_violations(knots[j], lengths, limits[j]))
                              for j in range(2)]
     assert both[0] != 0   # J1's ranges are far tighter: the same kind of spline fails them
+
+
+def test_osqp_verdicts_agree_with_an_lp_and_solved_plans_pass(arm):
+    """On 30 seeded random two-joint problems (about a quarter reachable) OSQP's verdict,
+    solved or infeasible, equals HiGHS's feasibility of the same rows, and every plan that
+    ArmMpc returns SOLVED passes the validator with no violation at all."""
+    rng = np.random.default_rng(42)
+    qp = ArmMpc(arm, torque_limits=False).qp
+    mpc = ArmMpc(arm)
+    solved = 0
+    for _ in range(30):
+        start = np.array([[rng.uniform(0, 3), rng.uniform(-1, 1), rng.uniform(-4, 4)],
+                          [rng.uniform(-0.5, 2.7), rng.uniform(-3, 3), rng.uniform(-30, 30)]])
+        tau = float(rng.uniform(0.1, 0.55))
+        term = np.array([[start[0, 0] + rng.uniform(-0.4, 0.4), rng.uniform(-1.5, 1.5)],
+                         [start[1, 0] + rng.uniform(-1, 1), rng.uniform(-4.5, 4.5)]])
+        qp.reset()
+        res = qp.solve(start, np.repeat(term[:, :1], 2, 1), np.repeat(term[:, 1:], 2, 1), tau)
+        a, lo, hi = qp._dense(None), qp._l.copy(), qp._u.copy()
+        eq = lo == hi
+        up, dn = np.isfinite(hi) & ~eq, np.isfinite(lo) & ~eq
+        lp = linprog(np.zeros(qp.n_var), A_ub=np.vstack([a[up], -a[dn]]),
+                     b_ub=np.r_[hi[up], -lo[dn]], A_eq=a[eq], b_eq=lo[eq],
+                     bounds=(None, None), method="highs")
+        assert (lp.status == 0) == (res.status.value == "solved")
+        mpc.reset()
+        plan = mpc.plan(start, term, tau)
+        if plan.status is MpcStatus.SOLVED:
+            solved += 1
+            for j in range(2):
+                assert max(referee(plan.trajectory, arm.limits[j], joint=j).values()) == 0.0
+            end = np.stack(plan.trajectory.sample(tau), axis=-1)[:, :2]
+            assert np.max(np.abs(end - term)) < 1e-6
+    assert solved >= 4
