@@ -173,6 +173,8 @@ GOOD = fig3_instance("b")
         ({"W": -GOOD.W}, "must be positive definite"),
         ({"W": [[1.0, 0.5], [0.0, 1.0]]}, "must be symmetric"),
         ({"W": [[1.0, 2.0], [2.0, 1.0]]}, "must be positive definite"),
+        ({"W": [[1.0, 1.0], [1.0, 1.0]]}, "must be positive definite"),  # singular
+        ({"W": [[0.6, 0.5], [0.5 + 1.2e-9, 0.6]]}, "must be symmetric"),  # as validate.spd
         ({"W": np.eye(3)}, "W has shape (3, 3), expected trailing shape (2, 2)"),
         ({"v": [1.0, 2.0, 3.0]}, "v has shape (3,)"),
         ({"hypothesis": "newton"}, "hypothesis = 'newton' must be one of ['poisson', 'stronge']"),
@@ -309,3 +311,24 @@ def test_blocked_large_batches_equal_small_batches():
                      "dissipated_friction", "kinetic_after", "rate_initial"):
             np.testing.assert_array_equal(getattr(big, name).reshape((N,) + getattr(
                 small, name).shape[1:])[sl], getattr(small, name), err_msg=name)
+
+
+def test_exactly_singular_W_is_rejected():
+    """W = u u^T (exactly singular, positive semi-definite) is not a valid impact: the
+    contact-frame determinant a c - b^2 may round to a tiny positive number, so validity
+    also needs det W > 0 from W's entries (before: 764 of these 2000 rows passed as valid)."""
+    rng = np.random.default_rng(42)
+    N = 2000
+    u = rng.integers(1, 20, (N, 2)).astype(float)
+    W = u[:, :, None] * u[:, None, :]
+    th = rng.uniform(0.0, 2.0 * np.pi, N)
+    n = np.stack((np.cos(th), np.sin(th)), axis=-1)
+    t = np.stack((n[:, 1], -n[:, 0]), axis=-1)
+    v = -n + rng.normal(size=(N, 1)) * t
+    b = solve_batch(W, n, v, 0.5, 0.5)
+    assert not b.valid.any() and np.all(np.isnan(b.impulse))
+    for i in range(0, N, 100):
+        with pytest.raises(InputError, match="must be positive definite"):
+            solve(W[i], n[i], v[i], 0.5, 0.5)
+    # the same rows made definite by a small diagonal are valid
+    assert solve_batch(W + 1e-3 * np.eye(2), n, v, 0.5, 0.5).valid.all()

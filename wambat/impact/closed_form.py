@@ -46,7 +46,7 @@ SEQUENCES = ("c-r", "s-c-r", "c-s-r")  # event sequences of Section 2.5; batch c
 FINAL_MODES = ("slip", "stick", "reverse")  # contact mode at the end; batch code = index
 INVALID = -1  # sequence / final-mode code of a rejected batch row
 UNIT_TOL = 1e-9  # allowed | |n| - 1 |, as wambat.validate.unit_vector
-SYMMETRY_TOL = 1e-9  # allowed |W12 - W21| relative to max(1, max |W_ij|)
+SYMMETRY_TOL = 1e-9  # allowed |W12 - W21| relative to max(1, max |W_ij|), as validate.spd
 
 
 def _stronge(e, p1, p2, I_nc, I_ns, E_c, scr, csr, ops):
@@ -211,10 +211,14 @@ def _valid(W11, W12, W21, W22, nx, ny, vx, vy, mu, e, out, ops):
 
     Non-finite input fails the comparisons (NaN) or the finiteness of the result.
     """
-    scale = ops.maximum(ops.maximum(ops.abs(W11), ops.abs(W22)), ops.abs(W12) + 1.0)
-    ok = ops.abs(W12 - W21) <= SYMMETRY_TOL * scale
+    scale = ops.maximum(ops.maximum(ops.abs(W11), ops.abs(W22)),
+                        ops.maximum(ops.maximum(ops.abs(W12), ops.abs(W21)), 1.0))
+    ok = ops.abs(W12 - W21) <= SYMMETRY_TOL * scale  # the rule of wambat.validate.spd
     ok = ok & (ops.abs(ops.sqrt(nx * nx + ny * ny) - 1.0) <= UNIT_TOL)
-    ok = ok & (W11 > 0.0) & (out["_det"] > 0.0) & (out["_a"] > 0.0) & (out["_vn"] < 0.0)
+    # positive definite: det W > 0 from the entries (exact for an exactly singular W, where
+    # the contact-frame ac - b^2 may round to a tiny positive number), and in the contact frame
+    ok = ok & (W11 > 0.0) & (W11 * W22 - W12 * W21 > 0.0) & (out["_det"] > 0.0)
+    ok = ok & (out["_a"] > 0.0) & (out["_vn"] < 0.0)
     ok = ok & (mu >= 0.0) & (mu < np.inf) & (e >= 0.0) & (e <= 1.0)
     for x in (out["I_nr"], *out["impulse"], *out["v_after"], out["kinetic_before"]):
         ok = ok & (ops.abs(x) < np.inf)
@@ -325,6 +329,9 @@ def solve(W: ArrayLike, n: ArrayLike, v: ArrayLike, mu: float, e: float,
         ok = _valid(*args, out, _ScalarOps)
     if not ok:
         _check_one(Wa, na, va, mu, e)  # raises for every rule the input breaks
+        det = Wa[0, 0] * Wa[1, 1] - Wa[0, 1] * Wa[1, 0]
+        if not det > 0.0:  # singular W whose rounded eigenvalues passed validate.spd
+            raise InputError(f"W = {Wa.tolist()} must be positive definite (det W = {det!r})")
         raise InputError(f"W = {Wa.tolist()}, n = {na.tolist()}, v = {va.tolist()}, mu = {mu!r}: "
                          "the closed form is not finite (W nearly singular or values too large)")
     impulse, v_after = np.array(out["impulse"]), np.array(out["v_after"])
