@@ -11,11 +11,16 @@ from wambat.cli import main
 from wambat.errors import InputError
 from wambat.flightdata import (
     DEFAULT_FLIGHT_DIR,
+    FlightClass,
+    MeasuredFlight,
     load_flight_class,
     load_flight_classes,
     planar_projection,
     pre_bounce_end,
+    regular_times,
 )
+from wambat.flight import simulate_reference
+from wambat.flight_validation import validate_class
 
 
 def test_projection_recovers_a_rotated_vertical_plane():
@@ -75,3 +80,76 @@ def test_validate_flights_on_a_subset(capsys):
 def test_validate_flights_rejects_a_limit_below_two(capsys):
     assert main(["validate-flights", "--limit", "1", "--quiet"]) == 2
     assert "--limit = 1 must be >= 2" in capsys.readouterr().err
+
+
+def test_regular_times_recovers_the_frame_clock_through_jitter_and_missing_frames():
+    """Stamps = regular 5.5564 ms clock + 0.3 ms rms jitter, with 5 frames missing: the frame
+    clock is recovered to < 0.2 ms (the slope's error over 0.58 s; the raw stamps are off by up
+    to ≈ 1 ms), and to < 0.1 ms rms (stamps: 0.3 ms); a stamp series
+    whose frame count cannot be inferred (rms > 1 ms from any line) is kept as recorded."""
+    rng = np.random.default_rng(42)
+    period = 5.5564e-3
+    index = np.delete(np.arange(105), [7, 30, 31, 60, 90])
+    truth = 3.0 + period * index
+    stamps = truth + rng.normal(0.0, 3e-4, truth.shape)
+    t, rms, ok = regular_times(stamps)
+    assert ok and 2e-4 < rms < 4e-4
+    err = t - (truth - truth[0])
+    raw_err = (stamps - stamps[0]) - (truth - truth[0])
+    assert np.max(np.abs(err)) < 2e-4 < np.max(np.abs(raw_err)) and t[0] == 0.0
+    assert np.sqrt(np.mean(err**2)) < 1e-4 < np.sqrt(np.mean(raw_err**2))
+    bad = np.cumsum(rng.uniform(1e-3, 1e-2, 100))  # no common period
+    t_bad, rms_bad, ok_bad = regular_times(bad)
+    assert not ok_bad and rms_bad > 1e-3 and np.array_equal(t_bad, bad - bad[0])
+
+
+def test_real_flights_keep_their_stamps_and_the_frame_clock_is_regular():
+    """Loading with regularize_times: t is the frame clock (equal steps of ≈ 5.556 ms or whole
+    multiples) for almost every flight, and the recorded stamps are kept alongside, within
+    1 ms of it."""
+    cls = load_flight_class(DEFAULT_FLIGHT_DIR / "mn5008_backspin.hdf5", regularize_times=True)
+    regular = [f for f in cls.flights if f.regular]
+    assert len(regular) >= 14
+    for f in regular:
+        steps = np.diff(f.t) / 5.5564e-3
+        assert np.allclose(steps, np.round(steps), atol=2e-3)
+        assert f.clock_rms < 1e-3 and np.sqrt(np.mean((f.t - f.stamps) ** 2)) < 2e-3
+
+
+def _synthetic_class(outlier: float):
+    """Three flights of (35) (e_d = 0.14, e_m·ω = 0.45) sampled at 180 Hz with 1 mm noise;
+    the second one with a tracking outlier of `outlier` metres at sample 30."""
+    rng = np.random.default_rng(42)
+    flights = []
+    for i, (speed, angle) in enumerate([(5.2, 0.25), (5.4, 0.27), (5.0, 0.22)]):
+        t = np.arange(100) / 180.0
+        v0 = speed * np.array([np.cos(angle), np.sin(angle)])
+        p, _ = simulate_reference(np.array([0.0, 1.06]), v0, 1.0, 0.14, 0.45, t)
+        p = p + rng.normal(0.0, 1e-3, p.shape)
+        if i == 1:
+            p[30, 1] += outlier
+        flights.append(MeasuredFlight(f"syn/{i}", t, p, np.zeros(100), np.array([1.0, 0.0]),
+                                      np.zeros(3), stamps=t))
+    return FlightClass("syn", DEFAULT_FLIGHT_DIR, tuple(flights), ())
+
+
+def test_outlier_gate_drops_a_tracking_outlier_and_keeps_the_coefficients():
+    """A 50 mm outlier in one of three synthetic flights: the gate drops exactly that sample,
+    the own fit of that flight then recovers e_d and e_m·ω within 3 %, and the leave-one-out
+    RK4 errors stay at the noise level (< 5 mm); without the gate that flight's own e_m·ω is
+    pulled by the outlier (more than 5x further from the truth)."""
+    gated = validate_class(_synthetic_class(0.05))
+    assert [fp.dropped for fp in gated.per_flight] == [0, 1, 0]
+    assert gated.per_flight[1].own_e_d == pytest.approx(0.14, rel=0.03)
+    assert gated.per_flight[1].own_k == pytest.approx(0.45, rel=0.03)
+    assert gated.worst_error["rk4"] < 5e-3
+    assert all(fp.regular_clock for fp in gated.per_flight)
+    ungated = validate_class(_synthetic_class(0.05), outlier_gate=None)
+    assert ungated.per_flight[1].dropped == 0
+    assert (abs(ungated.per_flight[1].own_k - 0.45)
+            > 5 * abs(gated.per_flight[1].own_k - 0.45))
+
+
+def test_validate_class_rejects_an_unknown_clock():
+    with pytest.raises(InputError, match=r"clock = 'gps' is not one of \['frame', 'stamps'\]"):
+        validate_class(_synthetic_class(0.0), clock="gps")

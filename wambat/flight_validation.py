@@ -2,13 +2,19 @@
 
 Per flight class (one file of `wambat.flightdata`):
 1. each flight alone: start state, e_d and k = e_m·ω by `fitting.fit_flights` (the model
-   "fitted to that whole flight"); its state at `t_start` (0.1 s) is the ideal estimate;
+   "fitted to that whole flight"); its state at `t_start` (0.1 s) is the ideal estimate.
+   Samples further than `outlier_gate` (10 mm, ≈ 7σ of the 1.3 mm noise) from that fit are
+   tracking outliers: they are dropped and the flight is refitted (never the last sample, which
+   is the prediction target);
 2. the class: shared e_d, k (start states free) over all its flights, and, for comparison, the
    paper's linear fit (105) over the class with the start velocities of step 1 and ω = 1;
 3. leave one out: shared e_d, k fitted on the other flights of the class;
 4. each flight predicted from its state at t_start to its last pre-bounce sample with every
    predictor, using the leave-one-out coefficients; the error is the distance in the plane
    between the prediction and the measured last sample.
+
+For diagnosis each flight is also predicted by RK4 with its own coefficients (step 1), which
+no predictor can know: the floor that the class-coefficient scatter sits on.
 """
 
 from __future__ import annotations
@@ -21,12 +27,24 @@ import numpy as np
 from wambat.errors import InputError
 from wambat.fitting import FlightFit, Throw, fit_coefficients, fit_flights
 from wambat.flight import PREDICTORS, rk4_trajectory
-from wambat.flightdata import FlightClass, MeasuredFlight
+from wambat.flightdata import FlightClass, MeasuredFlight, regular_times
 from wambat.validate import positive
 
-__all__ = ["ClassReport", "FlightPrediction", "validate_class"]
+__all__ = ["CLOCKS", "ClassReport", "FlightPrediction", "validate_class"]
 
 DEFAULT_START = 0.1  # time after the first sample at which predictions start [s]
+DEFAULT_OUTLIER_GATE = 0.01  # a sample this far from its flight's own fit is dropped [m]
+CLOCKS = ("frame", "stamps")  # time base: the frame clock (`flightdata.regular_times`) or raw
+
+
+def _on_clock(f: MeasuredFlight, clock: str) -> MeasuredFlight:
+    """The flight on the chosen time base (the frame clock only where it could be inferred)."""
+    if f.stamps is None:
+        return f
+    if clock == "stamps":
+        return replace(f, t=f.stamps, regular=False)
+    t, _, ok = regular_times(f.stamps)
+    return replace(f, t=t, regular=True) if ok else replace(f, t=f.stamps, regular=False)
 
 
 @dataclass(frozen=True)
@@ -43,6 +61,9 @@ class FlightPrediction:
     loo_e_d: float
     loo_k: float
     errors: dict  # predictor name -> error [m]
+    dropped: int = 0  # samples dropped by the outlier gate
+    own_coefficients_error: float = float("nan")  # RK4 with the flight's own e_d, k [m]
+    regular_clock: bool = False  # times are the frame clock (`flightdata.regular_times`)
 
 
 @dataclass(frozen=True)
@@ -60,10 +81,31 @@ class ClassReport:
     median_error: dict
     worst_error: dict
     per_flight: tuple[FlightPrediction, ...]
+    own_e_d_std: float = float("nan")  # spread of the flights' own e_d
+    own_k_std: float = float("nan")
+    median_own_coefficients_error: float = float("nan")  # [m]
 
 
 def _throw(f: MeasuredFlight) -> Throw:
     return Throw(f.t, f.positions)
+
+
+def _own_fit(th: Throw, gate: float | None, loss: str):
+    """The flight's own fit, refitted without the samples further than `gate` from it.
+
+    Returns (fit, throw used, number of samples dropped); the last sample is always kept.
+    """
+    own = fit_flights([th], loss=loss)
+    if gate is None:
+        return own, th, 0
+    p, _ = rk4_trajectory(own.p0[0], own.v0[0], 1.0, own.e_d, own.k, th.t[-1] - th.t[0],
+                          max_step=0.01)(th.t - th.t[0])
+    keep = np.linalg.norm(p - th.positions, axis=-1) <= gate
+    keep[-1] = True
+    if keep.all():
+        return own, th, 0
+    kept = Throw(th.t[keep], th.positions[keep])
+    return fit_flights([kept], initial=own, loss=loss), kept, int((~keep).sum())
 
 
 def _subset(fit: FlightFit, keep: np.ndarray) -> FlightFit:
@@ -73,20 +115,31 @@ def _subset(fit: FlightFit, keep: np.ndarray) -> FlightFit:
 def validate_class(cls: FlightClass, t_start: float = DEFAULT_START,
                    predictors: Sequence[str] = tuple(PREDICTORS),
                    progress: Callable[[], None] | None = None,
-                   loss: str = "linear") -> ClassReport:
+                   loss: str = "linear",
+                   outlier_gate: float | None = DEFAULT_OUTLIER_GATE,
+                   clock: str = "frame") -> ClassReport:
     """Fit and leave-one-out prediction errors of one flight class (see the module docstring).
 
-    progress: called once per flight fit (for a progress bar).
+    progress: called once per flight fit (for a progress bar). outlier_gate [m]: None keeps
+    every sample. clock: "frame" times the samples by the camera's frame clock inferred from
+    the stamps (`flightdata.regular_times`; the stamps jitter by ≈ 0.3 ms), "stamps" by the
+    recorded stamps.
     """
+    if clock not in CLOCKS:
+        raise InputError(f"clock = {clock!r} is not one of {list(CLOCKS)}")
     t_start = positive("t_start", t_start)
-    flights = list(cls.flights)
+    if outlier_gate is not None:
+        outlier_gate = positive("outlier_gate", outlier_gate)
+    flights = [_on_clock(f, clock) for f in cls.flights]
     if len(flights) < 2:
         raise InputError(f"class {cls.name!r} has {len(flights)} flights: leave-one-out needs >= 2")
     tick = progress or (lambda: None)
-    throws = [_throw(f) for f in flights]
-    own = []
-    for th in throws:  # step 1
-        own.append(fit_flights([th], loss=loss))
+    own, throws, dropped = [], [], []
+    for f in flights:  # step 1
+        o, th, n_drop = _own_fit(_throw(f), outlier_gate, loss)
+        own.append(o)
+        throws.append(th)
+        dropped.append(n_drop)
         tick()
     e_d_med = float(np.median([o.e_d for o in own]))
     k_med = float(np.median([o.k for o in own]))
@@ -113,12 +166,16 @@ def validate_class(cls: FlightClass, t_start: float = DEFAULT_START,
         for name in predictors:
             p, _ = PREDICTORS[name].predict(p_s, v_s, 1.0, loo.e_d, loo.k, np.array([horizon]))
             errors[name] = float(np.linalg.norm(p[0] - f.positions[-1]))
+        p_own, _ = PREDICTORS["rk4"].predict(p_s, v_s, 1.0, o.e_d, o.k, np.array([horizon]))
         per_flight.append(FlightPrediction(
             f.name, int(f.t.shape[0]), horizon, o.e_d, o.k, float(o.residual_rms[0]),
-            float(np.sqrt(np.mean(f.out_of_plane**2))), loo.e_d, loo.k, errors))
+            float(np.sqrt(np.mean(f.out_of_plane**2))), loo.e_d, loo.k, errors, dropped[j],
+            float(np.linalg.norm(p_own[0] - f.positions[-1])), bool(f.regular)))
     errs = {n: np.array([fp.errors[n] for fp in per_flight]) for n in predictors}
     return ClassReport(
         cls.name, len(flights), whole.e_d, whole.k, whole.sigma_e_d, whole.sigma_k,
         linear.e_d, linear.e_m,
         {n: float(np.median(e)) for n, e in errs.items()},
-        {n: float(np.max(e)) for n, e in errs.items()}, tuple(per_flight))
+        {n: float(np.max(e)) for n, e in errs.items()}, tuple(per_flight),
+        float(np.std([o.e_d for o in own])), float(np.std([o.k for o in own])),
+        float(np.median([fp.own_coefficients_error for fp in per_flight])))

@@ -6,6 +6,13 @@ is cut before its table bounce (the sample of minimum z; that sample and everyth
 are dropped) and projected onto its own vertical plane: the horizontal direction u is the least
 squares line through the (x, y) samples (principal axis), oriented along the motion;
 x' = (xy - xy₀)·u is the horizontal distance from the first sample and y' = z.
+
+Time stamps: the recorded stamps jitter by about 0.3 ms rms around a regular frame clock
+(period 5.5564 ms, the same in every flight to 1e-5; a frame is missing now and then). At 5 m/s
+that jitter is 1.5 mm of apparent position error. `regular_times` replaces the stamps by the
+frame clock: frame indices from the stamp differences rounded to whole periods, then the least
+squares line stamp = t₀ + P·index. It uses the stamps only (no positions) and falls back to the
+raw stamps when the line leaves more than 1 ms rms (a frame count that could not be inferred).
 """
 
 from __future__ import annotations
@@ -26,10 +33,12 @@ __all__ = [
     "load_flight_classes",
     "planar_projection",
     "pre_bounce_end",
+    "regular_times",
 ]
 
 DEFAULT_FLIGHT_DIR = TEST_DATA_DIR / "real-ball-flights"
 MIN_SAMPLES = 20  # a flight with fewer pre-bounce samples is skipped
+MAX_CLOCK_RMS = 1e-3  # stamps further than this (rms) from the frame clock are kept as recorded [s]
 
 
 @dataclass(frozen=True)
@@ -38,7 +47,10 @@ class MeasuredFlight:
 
     name: "<file stem>/<index>"; t: (n,) times from the first sample [s]; positions: (n, 2)
     (x', y') [m]; out_of_plane: (n,) horizontal distance from the plane [m]; direction: (2,)
-    unit horizontal direction in the world; origin: (3,) first sample in the world [m].
+    unit horizontal direction in the world; origin: (3,) first sample in the world [m];
+    stamps: (n,) recorded time stamps from the first one [s] (t is either these or the frame
+    clock, see `regular_times`); clock_rms: rms of stamps minus the frame clock [s];
+    regular: whether t is the frame clock.
     """
 
     name: str
@@ -47,6 +59,9 @@ class MeasuredFlight:
     out_of_plane: np.ndarray
     direction: np.ndarray
     origin: np.ndarray
+    stamps: np.ndarray | None = None
+    clock_rms: float = float("nan")
+    regular: bool = False
 
 
 @dataclass(frozen=True)
@@ -62,6 +77,29 @@ class FlightClass:
 def pre_bounce_end(z: np.ndarray) -> int:
     """Number of samples before the bounce (the index of the minimum of z)."""
     return int(np.argmin(z))
+
+
+def regular_times(stamps: np.ndarray, max_rms: float = MAX_CLOCK_RMS):
+    """The frame clock behind jittered time stamps.
+
+    stamps: (n,) increasing [s]. The nominal period is the median stamp difference; each
+    difference is rounded to a whole number (≥ 1) of periods to count frames, and the line
+    stamp ≈ t₀ + P·index is fitted by least squares. Returns (times (n,) from the first one [s],
+    rms of stamps minus the line [s], ok); when that rms exceeds `max_rms` the frame count is not
+    trusted, ok is False and the raw stamps (from the first one) are returned.
+    """
+    stamps = np.asarray(stamps, dtype=float)
+    raw = stamps - stamps[0]
+    if stamps.shape[0] < 3:
+        return raw, float("nan"), False
+    dt = np.diff(stamps)
+    index = np.concatenate([[0.0], np.cumsum(np.maximum(1.0, np.round(dt / np.median(dt))))])
+    A = np.column_stack([np.ones_like(index), index])
+    line = A @ np.linalg.lstsq(A, stamps, rcond=None)[0]
+    rms = float(np.sqrt(np.mean((stamps - line) ** 2)))
+    if not rms <= max_rms:
+        return raw, rms, False
+    return line - line[0], rms, True
 
 
 def planar_projection(positions: np.ndarray):
@@ -82,8 +120,12 @@ def planar_projection(positions: np.ndarray):
     return plane, centred @ normal, u
 
 
-def load_flight_class(path: str | Path, limit: int | None = None) -> FlightClass:
-    """Read one HDF5 file of flights; `limit` keeps only the first flights (by index)."""
+def load_flight_class(path: str | Path, limit: int | None = None,
+                      regularize_times: bool = False) -> FlightClass:
+    """Read one HDF5 file of flights; `limit` keeps only the first flights (by index).
+
+    regularize_times: t is the frame clock of `regular_times` (else the recorded stamps).
+    """
     import h5py  # a dependency only of this reader
 
     path = Path(path)
@@ -105,15 +147,20 @@ def load_flight_class(path: str | Path, limit: int | None = None) -> FlightClass
                 continue
             pos, stamps = pos[:n], stamps[:n]
             plane, off, u = planar_projection(pos)
-            flights.append(MeasuredFlight(name, stamps - stamps[0], plane, off, u, pos[0].copy()))
+            clock, clock_rms, ok = regular_times(stamps)
+            regular = bool(regularize_times and ok)
+            flights.append(MeasuredFlight(name, clock if regular else stamps - stamps[0], plane,
+                                          off, u, pos[0].copy(), stamps - stamps[0], clock_rms,
+                                          regular))
     return FlightClass(path.stem, path, tuple(flights), tuple(skipped))
 
 
 def load_flight_classes(directory: str | Path = DEFAULT_FLIGHT_DIR,
-                        limit: int | None = None) -> list[FlightClass]:
+                        limit: int | None = None,
+                        regularize_times: bool = False) -> list[FlightClass]:
     """Every `*.hdf5` file of `directory` as a flight class, sorted by name."""
     directory = Path(directory)
     files = sorted(directory.glob("*.hdf5"))
     if not files:
         raise InputError(f"directory {str(directory)!r} holds no *.hdf5 flight files")
-    return [load_flight_class(f, limit) for f in files]
+    return [load_flight_class(f, limit, regularize_times) for f in files]

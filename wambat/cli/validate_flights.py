@@ -13,7 +13,12 @@ import numpy as np
 
 from wambat.errors import InputError
 from wambat.flight import PREDICTORS
-from wambat.flight_validation import DEFAULT_START, validate_class
+from wambat.flight_validation import (
+    CLOCKS,
+    DEFAULT_OUTLIER_GATE,
+    DEFAULT_START,
+    validate_class,
+)
 from wambat.flightdata import DEFAULT_FLIGHT_DIR, load_flight_classes
 from wambat.output import Progress
 
@@ -29,6 +34,12 @@ def register(subparsers, common) -> None:
                    help="time after the first sample where predictions start [s] (0.1)")
     p.add_argument("--limit", type=int, default=None,
                    help="use only the first N flights of each file (fast checks)")
+    p.add_argument("--clock", choices=CLOCKS, default="frame",
+                   help="time base: the camera frame clock inferred from the stamps (default) "
+                        "or the recorded stamps (they jitter by about 0.3 ms)")
+    p.add_argument("--outlier-gate", type=float, default=DEFAULT_OUTLIER_GATE, metavar="M",
+                   help="drop samples further than M from their flight's own fit (0.01 m); "
+                        "0 keeps every sample")
     p.add_argument("--per-flight", action="store_true", help="also list every flight")
     p.add_argument("--plot", metavar="PNG", default=None, help="plot the errors to this file")
     p.set_defaults(func=run, formatter=_print_table)
@@ -40,11 +51,15 @@ def run(args: argparse.Namespace) -> dict:
     classes = load_flight_classes(Path(args.directory), limit=args.limit)
     total = sum(2 * len(c.flights) + 1 for c in classes)
     bar = Progress("validate-flights (fits)", total, enabled=not args.quiet)
-    reports = [validate_class(c, t_start=args.start, progress=bar.update) for c in classes]
+    gate = args.outlier_gate if args.outlier_gate > 0 else None
+    reports = [validate_class(c, t_start=args.start, progress=bar.update, outlier_gate=gate,
+                              clock=args.clock) for c in classes]
     bar.close()
     out = {
         "directory": str(args.directory),
         "t_start_s": args.start,
+        "clock": args.clock,
+        "outlier_gate_m": gate,
         "predictors": list(PREDICTORS),
         "error": "distance in the flight's vertical plane between the prediction from the "
                  "state at t_start (own whole-flight fit) and the last pre-bounce sample, "
@@ -66,6 +81,10 @@ def _class_row(r) -> dict:
         "e_d_eq105": r.e_d_linear, "e_m_omega_eq105": r.k_linear,
         "median_error_m": r.median_error, "worst_error_m": r.worst_error,
         "median_fit_rms_m": float(np.median([fp.fit_rms for fp in r.per_flight])),
+        "own_e_d_std": r.own_e_d_std, "own_e_m_omega_std": r.own_k_std,
+        "median_error_own_coefficients_m": r.median_own_coefficients_error,
+        "dropped_samples": int(sum(fp.dropped for fp in r.per_flight)),
+        "frame_clock_flights": int(sum(fp.regular_clock for fp in r.per_flight)),
     }
 
 
