@@ -9,6 +9,8 @@ import pytest
 
 from wambat.cli import main
 from wambat.errors import InputError
+from wambat.flight import simulate_reference
+from wambat.flight_validation import validate_class
 from wambat.flightdata import (
     DEFAULT_FLIGHT_DIR,
     FlightClass,
@@ -19,8 +21,6 @@ from wambat.flightdata import (
     pre_bounce_end,
     regular_times,
 )
-from wambat.flight import simulate_reference
-from wambat.flight_validation import validate_class
 
 
 def test_projection_recovers_a_rotated_vertical_plane():
