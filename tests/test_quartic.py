@@ -231,3 +231,18 @@ def test_bad_inputs_raise_input_error_naming_the_value(kwargs, message):
     if "terminal" not in kwargs:
         with pytest.raises(ValueError, match=message):
             Q.reachable_velocities(args["start"], args["tau"], args["limits"], 1.0)
+
+
+@pytest.mark.parametrize("start", [StartState(1.1, 0.0, 0.0), StartState(0.0, 0.0, 0.0),
+                                   StartState(1.0, 2.0, -20.0), StartState(2.5, -4.0, 30.0)])
+def test_reachable_width_is_concave_in_phi_on_round_grids(start):
+    """The passing set is convex in (φ, ω) (an intersection of half-planes), so its width per
+    φ is concave on its support: no isolated gaps, also at round values of φ where a
+    stationarity root lands exactly on t* (a former bug at φ = 0.6)."""
+    phi = np.linspace(-0.9, 3.1, 2001)
+    for tau in (0.1, 0.3, 0.5):
+        w = Q.reachable_velocities(start, tau, J2, phi).measure()
+        support = np.nonzero(w > 0)[0]
+        inner = np.arange(support[0] + 1, support[-1])
+        assert np.all(w[inner] > 0)
+        assert np.all(w[inner] >= 0.5 * (w[inner - 1] + w[inner + 1]) - 1e-9)

@@ -172,6 +172,9 @@ _BASIS = {"velocity": (0.0, 0.0, 0.0, -1.0, 1.0),   # W (u⁴ − u³): eqs. (95
 # D = P⁽ᵏ⁺¹⁾B⁽ᵏ⁾ − (P⁽ᵏ⁾ − L) B⁽ᵏ⁺¹⁾ after its known factor u^lowest and the cancelled leading
 # term are dropped (docs/trajectory.md); the same for both bases.
 _STATIONARY = {0: (2, 4), 1: (1, 3), 2: (0, 2)}
+ROUNDING = 1e-12   # relative slack of the x-free checks (a given φ_k, ω_k on its limit)
+NEAR_START = {1: 1e-6, 2: 1e-4, 3: 1e-3}   # where H is garbage next to u = 0 (B ~ u^m)
+SIDE_STEP = 1e-6   # offset of the extra candidates beside a zero of B (degenerate case)
 _INTERIOR_ZEROS = {  # zeros of B⁽ᵏ⁾ inside (0, 1): there the constraint does not involve x
     "velocity": {0: (), 1: (0.75,), 2: (0.5,)},
     "angle": {0: (), 1: (), 2: (2.0 / 3.0,)},
@@ -214,6 +217,7 @@ class _Order:
     D_of_L: np.ndarray            # (degree + 1,): their part proportional to the limit L
     endpoint: bool                # B(1) ≠ 0: u = 1 is a candidate binding time
     singular: tuple[float, ...]   # zeros of B in (0, 1] where the constraint is x-free
+    zero_order: int               # B(u) ~ b_m u^m as u → 0: m
 
 
 def _build_orders(free: str) -> tuple[_Order, ...]:
@@ -235,7 +239,8 @@ def _build_orders(free: str) -> tuple[_Order, ...]:
         assert dropped == 0.0 and np.abs(np.delete(D_of_L, window)).max() == 0.0
         endpoint = npoly.polyval(1.0, B) != 0.0
         singular = _INTERIOR_ZEROS[free][k] + (() if endpoint else (1.0,))
-        orders.append(_Order(tuple(B), D_of_P[window], D_of_L[window], endpoint, singular))
+        orders.append(_Order(tuple(B), D_of_P[window], D_of_L[window], endpoint, singular,
+                             int(np.nonzero(B)[0][0])))
         B = npoly.polyder(B)
     return tuple(orders)
 
@@ -249,6 +254,31 @@ def _horner(c, u):
     for ci in c[-2:0:-1]:
         out = (out + ci) * u
     return out + c[0]
+
+
+def _start_on_limit(P: np.ndarray, order: _Order, L: np.ndarray):
+    """The bound at u → 0⁺ where the start value P(0) sits exactly on the limit L.
+
+    There B ~ b_m u^m and H = (L − P(u))/B(u) tends to −P_m/b_m if P_1..P_{m−1} vanish
+    (a tangential start), else to ±∞: non-binding, or infeasible when the start moves out
+    of the range. Elsewhere (start strictly inside) nothing. Returns lower, upper bounds
+    (2, S) (NaN where none) and a feasibility mask (2, S).
+    """
+    m = order.zero_order
+    b_m = order.B[m]
+    side = np.array([-1.0, 1.0]).reshape((2,) + (1,) * (P.ndim - 1))
+    is_upper = side * b_m > 0.0                      # lower limit & B < 0, or upper & B > 0
+    slack = ROUNDING * max(1.0, float(np.max(np.abs(L))))
+    on = np.abs(P[0] - L) <= slack                   # (2, S), as in `_bounds_order`
+    ok = np.ones(on.shape, dtype=bool)
+    undecided = on.copy()
+    for j in range(1, m):
+        lead = np.where(undecided & (np.abs(P[j]) > slack), P[j], 0.0)
+        h_sign = -np.sign(lead) * np.sign(b_m)       # H → h_sign·∞
+        ok &= ~((lead != 0.0) & ((is_upper & (h_sign < 0)) | (~is_upper & (h_sign > 0))))
+        undecided &= lead == 0.0
+    H = np.where(undecided, -P[m] / b_m, np.nan)
+    return np.where(is_upper, np.nan, H), np.where(is_upper, H, np.nan), ok
 
 
 def _bounds_order(P: np.ndarray, order: _Order, limits_k: tuple[float, float]
@@ -266,6 +296,21 @@ def _bounds_order(P: np.ndarray, order: _Order, limits_k: tuple[float, float]
     D0 = np.tensordot(order.D_of_P, P, axes=1)                 # (degree + 1, S)
     D = [D0[j] + L * order.D_of_L[j] for j in range(D0.shape[0])]   # each (2, S)
     candidates = root_candidates(D, polish=False)
+    # Beside a zero r of B, H = (L − P)/B is 0/0-like and rounding makes it garbage; there the
+    # binding point is r itself only when the x-free value P(r) sits exactly on the limit.
+    # Drop candidates within SIDE_STEP of r and bound from both sides at r ± SIDE_STEP instead
+    # (valid constraints always, binding only in that degenerate case, to O(SIDE_STEP)).
+    for r in order.singular:
+        candidates = [np.where(np.abs(u - r) < SIDE_STEP, np.nan, u) for u in candidates]
+    # likewise beside u = 0 (B ~ u^m) where the start value sits on the limit; the bound
+    # there is the exact limit from `_start_on_limit`
+    on = np.abs(P[0] - L) <= ROUNDING * max(1.0, abs(limits_k[0]), abs(limits_k[1]))
+    near0 = NEAR_START[order.zero_order]
+    candidates = [np.where(on & (u < near0), np.nan, u) for u in candidates]
+    for r in order.singular:
+        candidates.append(np.full((2,) + shape, r - SIDE_STEP))
+        if r < 1.0:
+            candidates.append(np.full((2,) + shape, r + SIDE_STEP))
     if order.endpoint:
         candidates.append(np.ones((2,) + shape))
     side = np.array([-1.0, 1.0]).reshape((2,) + (1,) * len(shape))
@@ -275,14 +320,19 @@ def _bounds_order(P: np.ndarray, order: _Order, limits_k: tuple[float, float]
         for u in candidates:
             Bu = _horner(order.B, u)
             H = (L - _horner(P, u)) / Bu                        # the bound on x at time u
-            H = np.where((u > 0.0) & (u <= 1.0), H, np.nan)
+            # a candidate at a zero of B (u = 1 for the angle) carries no bound on x
+            H = np.where((u > 0.0) & (u <= 1.0) & np.isfinite(H), H, np.nan)
             is_upper = side * Bu > 0.0    # lower limit & B < 0, or upper limit & B > 0
             upper = np.fmin(upper, np.where(is_upper, H, np.inf))
             lower = np.fmax(lower, np.where(is_upper, -np.inf, H))
-    ok = np.ones(shape, dtype=bool)
+    s_lo, s_hi, s_ok = _start_on_limit(P, order, L)
+    lower = np.fmax(lower, s_lo)
+    upper = np.fmin(upper, s_hi)
+    ok = s_ok[0] & s_ok[1]
+    slack = ROUNDING * max(abs(limits_k[0]), abs(limits_k[1]))
     for r in order.singular:                                   # x-free constraint at u = r
-        value = _horner(P, r)
-        ok &= (value >= limits_k[0]) & (value <= limits_k[1])
+        value = _horner(P, r)   # at u = 1 this is φ_k or ω_k τ, up to rounding
+        ok &= (value >= limits_k[0] - slack) & (value <= limits_k[1] + slack)
     return np.maximum(lower[0], lower[1]), np.minimum(upper[0], upper[1]), ok
 
 

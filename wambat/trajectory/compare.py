@@ -1,0 +1,104 @@
+"""Reachable terminal states (φ_k, ω_k) at t* of two generators, their areas and a plot.
+
+For a start state at t_a and a duration τ, a generator's reachable set is
+{(φ_k, ω_k) : its trajectory to (φ_k, ω_k) passes every limit}. Its area in the φ–ω plane
+[rad²/s] is ∫ |reachable ω_k(φ_k)| dφ_k (trapezoid rule over a φ grid spanning Φ). The
+quartic's set is convex (an intersection of half-planes, see `quartic`), computed exactly per
+φ on a fine grid; ruckig's (free terminal acceleration in Ψ, the jerk limit) by its sampled
+search on a coarser grid. Used by `wambat compare-limits` and `wambat bench trajectory`.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from wambat.trajectory import make_generator
+from wambat.trajectory.base import JointLimits, StartState
+from wambat.trajectory.intervals import IntervalUnion
+
+__all__ = ["Region", "reachable_region", "compare", "plot_regions"]
+
+
+@dataclass(frozen=True)
+class Region:
+    """One generator's reachable set sampled on a φ grid.
+
+    phi: (n,) [rad]; sets: IntervalUnion of shape (n,) of ω_k [rad/s]; area [rad²/s];
+    seconds: time taken to compute it.
+    """
+
+    generator: str
+    phi: np.ndarray
+    sets: IntervalUnion
+    area: float
+    seconds: float
+
+    def summary(self) -> dict:
+        widths = self.sets.measure()
+        reach = self.phi[widths > 0]
+        return {"generator": self.generator, "area": self.area, "n_phi": int(len(self.phi)),
+                "phi_range": [float(reach.min()), float(reach.max())] if len(reach) else None,
+                "max_width": float(widths.max()), "seconds": self.seconds}
+
+
+def reachable_region(generator: str, start: StartState, tau: float, limits: JointLimits,
+                     n_phi: int, **options) -> Region:
+    """The reachable set of `generator` ("quartic", "ruckig", "mpc") on n_phi angles over Φ."""
+    gen = make_generator(generator, **options)
+    phi = np.linspace(limits.angle[0], limits.angle[1], n_phi)
+    t0 = time.perf_counter()
+    sets = gen.reachable_velocities(start, tau, limits, phi)
+    seconds = time.perf_counter() - t0
+    area = float(np.trapezoid(sets.measure(), phi))
+    return Region(generator, phi, sets, area, seconds)
+
+
+def compare(start: StartState, tau: float, limits: JointLimits, n_phi_quartic: int = 2001,
+            n_phi_ruckig: int = 81, ruckig_options: dict | None = None
+            ) -> tuple[Region, Region, float]:
+    """Quartic and ruckig regions and area_ratio = ruckig area / quartic area (NaN if 0)."""
+    quartic = reachable_region("quartic", start, tau, limits, n_phi_quartic)
+    ruckig = reachable_region("ruckig", start, tau, limits, n_phi_ruckig,
+                              **(ruckig_options or {}))
+    ratio = ruckig.area / quartic.area if quartic.area > 0 else float("nan")
+    return quartic, ruckig, ratio
+
+
+def plot_regions(regions: list[Region], path: Path, title: str,
+                 limits: JointLimits, start: StartState) -> Path:
+    """Draw the regions in the φ–ω plane (filled, one colour each) as a PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    colours = {"quartic": "#1f77b4", "ruckig": "#ff7f0e", "mpc": "#2ca02c"}
+    fig, ax = plt.subplots(figsize=(8, 5.5), dpi=120)
+    for region in sorted(regions, key=lambda r: -r.area):
+        c = colours.get(region.generator, "grey")
+        lo, hi = region.sets.lo, region.sets.hi
+        for k in range(lo.shape[-1]):
+            has = np.isfinite(lo[:, k])
+            ax.fill_between(region.phi, np.where(has, lo[:, k], 0), np.where(has, hi[:, k], 0),
+                            where=has, color=c, alpha=0.35, linewidth=0,
+                            label=f"{region.generator}: area {region.area:.3f} rad²/s"
+                            if k == 0 else None)
+            ax.plot(region.phi[has], lo[has, k], color=c, lw=1.2)
+            ax.plot(region.phi[has], hi[has, k], color=c, lw=1.2)
+    ax.axhline(limits.velocity[0], color="k", ls=":", lw=0.8)
+    ax.axhline(limits.velocity[1], color="k", ls=":", lw=0.8, label="Ω limits")
+    ax.plot([float(start.angle)], [float(start.velocity)], "k*", ms=10, label="start state")
+    ax.set_xlabel("terminal angle φ_k at t* [rad]")
+    ax.set_ylabel("terminal velocity ω_k at t* [rad/s]")
+    ax.set_title(title, fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=9)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path)
+    plt.close(fig)
+    return path
