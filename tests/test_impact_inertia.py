@@ -160,21 +160,30 @@ def test_contact_velocity_is_eq2():
 
 
 def test_finite_arm_inertia_effect_on_the_paper_objects():
-    """At the batting pose (66) with the WAM model, the arm-inclusive W changes the object's
-    post-impact velocity by well under 5 %, and more for heavier objects (ball < dumbbell <
-    square); the arm's effective mass along n is about 1.4 kg."""
+    """At the batting pose (66) with the WAM model, contact in the middle of the bat's front
+    face (on the bat: eq. 44), the arm-inclusive W changes the object's post-impact velocity
+    by 0.3-1 % (ball) to under 10 % (square), more for heavier objects (ball < dumbbell <
+    square), about m_o / m_eff for the centred ball hit; the arm's effective mass along n
+    falls from the mount to the tip of the bat (the change grows towards the tip)."""
     pytest.importorskip("pinocchio")
     arm_module = pytest.importorskip("wambat.arm")
-    from wambat.impact.report import arm_effect_rows
+    from wambat.impact.report import arm_effect_along_bat, arm_effect_rows
 
-    rows = {r["object"]: r for r in arm_effect_rows(arm_module.load_arm())}
-    change = [rows[k]["velocity_change_rel"] for k in ("pingpong", "dumbbell", "square")]
-    assert 0.0 < change[0] < change[1] < change[2] < 0.05
-    # first-order estimate: the relative change is about m_o / m_eff for a centred ball hit
+    arm = arm_module.load_arm()
+    rows = {r["object"]: r for r in arm_effect_rows(arm)}
     ball = rows["pingpong"]
+    assert arm.on_bat(np.asarray(ball["a"]), ball["side"])
+    assert ball["a"] == pytest.approx(-0.5 * arm.l_b)
+    change = [rows[k]["velocity_change_rel"] for k in ("pingpong", "dumbbell", "square")]
+    assert 0.003 < change[0] < change[1] < change[2] < 0.10
     assert ball["velocity_change_rel"] == pytest.approx(
         ball["mass"] / ball["arm_effective_mass_n"], rel=0.5)
-    assert 0.5 < ball["arm_effective_mass_n"] < 5.0
+    assert 0.2 < ball["arm_effective_mass_n"] < 2.0
+    sweep = arm_effect_along_bat(arm)
+    m_eff = [item["rows"][0]["arm_effective_mass_n"] for item in sweep]
+    assert all(x > y for x, y in zip(m_eff, m_eff[1:]))  # lighter towards the tip
+    with pytest.raises(ValueError, match="is not on the bat"):
+        arm_effect_rows(arm, a=0.5 * arm.l_b, side=1)  # behind the mount, off the bat
 
 
 def test_object_after_impact_composes_eq2_W_solve_and_eqs6_7():

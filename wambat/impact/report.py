@@ -97,8 +97,9 @@ def arm_effect_rows(arm=None, phi=PHI_66, omega=OMEGA_66, v_o=V_OBJECT,
                     omega_o=OMEGA_OBJECT, a: float | None = None, side: int = 1) -> list[dict]:
     """Post-impact object motion with W of eq. (57) vs the arm-inclusive W, per object.
 
-    arm: a `wambat.arm.Arm` (default `load_arm()`); the contact is at offset a along
-    the bat's front face (default: the bat's middle, a = l_b / 2).
+    arm: a `wambat.arm.Arm` (default `load_arm()`); the contact is at signed offset a
+    along t̂ from the bat's mount on face `side` (default: the bat's middle,
+    a = -side l_b / 2; a point on the bat has -side a in (0, l_b], eq. 44).
     """
     from wambat.config import OBJECT_NAMES, load_object
 
@@ -107,7 +108,10 @@ def arm_effect_rows(arm=None, phi=PHI_66, omega=OMEGA_66, v_o=V_OBJECT,
 
         arm = load_arm()
     phi, omega = np.asarray(phi, float), np.asarray(omega, float)
-    a = 0.5 * arm.l_b if a is None else a
+    a = -side * 0.5 * arm.l_b if a is None else a
+    if not arm.on_bat(np.asarray(a, float), side):
+        raise ValueError(f"a = {a!r} on side {side} is not on the bat (-side a must lie in "
+                         f"(0, {arm.l_b:.4g}])")
     off = arm.face_offset
     n, t = arm.normal(phi, side), arm.tangent(phi, side)
     u_b = arm.contact_velocity(phi, omega, a, side, off)
@@ -128,7 +132,7 @@ def arm_effect_rows(arm=None, phi=PHI_66, omega=OMEGA_66, v_o=V_OBJECT,
         (r0, v0, w0), (r1, v1, w1) = out["rigid"], out["arm"]
         dtheta = joint_velocity_jump(J, M, r1.impulse)
         rows.append({
-            "object": name, "mass": m, "e": e, "mu": mu,
+            "object": name, "mass": m, "e": e, "mu": mu, "a": float(a), "side": side,
             "arm_effective_mass_n": float(1.0 / (n @ A @ n)),
             "sequence": (r0.sequence, r1.sequence), "final_mode": (r0.final_mode, r1.final_mode),
             "v_after_rigid": v0.tolist(), "v_after_arm": v1.tolist(),
@@ -147,13 +151,15 @@ def arm_effect_rows(arm=None, phi=PHI_66, omega=OMEGA_66, v_o=V_OBJECT,
     return rows
 
 
-def arm_effect_along_bat(arm=None, offsets=(0.0, 0.05, 0.105, 0.16, 0.21)) -> list[dict]:
-    """`arm_effect_rows` at several contact offsets a along the bat [m] (pose (66))."""
+def arm_effect_along_bat(arm=None, distances=(0.005, 0.05, 0.105, 0.16, 0.21),
+                         side: int = 1) -> list[dict]:
+    """`arm_effect_rows` at several distances u from the bat's mount along the bat [m]
+    (pose (66)); the signed offset of eq. (42) is a = -side u."""
     if arm is None:
         from wambat.arm import load_arm
 
         arm = load_arm()
-    return [{"a": a, "rows": arm_effect_rows(arm, a=a)} for a in offsets]
+    return [{"u": u, "rows": arm_effect_rows(arm, a=-side * u, side=side)} for u in distances]
 
 
 def _fmt(x, digits=5):
@@ -196,11 +202,11 @@ def markdown() -> str:
             _fmt(r["omega_after_arm"], 4), _fmt(r["joint_velocity_jump"], 3))) + " |")
     sweep = arm_effect_along_bat()
     names = [r["object"] for r in sweep[0]["rows"]]
-    lines += ["", "| a [m] | arm m_eff along n [kg] | " + " | ".join(
+    lines += ["", "| u [m] from the mount | arm m_eff along n [kg] | " + " | ".join(
         f"‖Δv_o+‖/‖v_o+‖ {k}" for k in names) + " |", "|" + "---|" * (2 + len(names))]
     for item in sweep:
         rows = item["rows"]
-        lines.append(f"| {item['a']:.3f} | {rows[0]['arm_effective_mass_n']:.3f} | " + " | ".join(
+        lines.append(f"| {item['u']:.3f} | {rows[0]['arm_effective_mass_n']:.3f} | " + " | ".join(
             f"{100 * r['velocity_change_rel']:.2f} %" for r in rows) + " |")
     return "\n".join(lines)
 
