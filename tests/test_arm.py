@@ -85,6 +85,128 @@ def test_inertials_are_the_published_figures_in_dh_frames(arm):
     assert np.allclose(link3.act(np.array([-38.26e-3, 207.51e-3, 0.03e-3])), com3_world, atol=1e-12)
 
 
+# libbarrett wam4.conf (wam-facts.md), typed here independently of the URDF: mass [kg],
+# COM in DH frame i [m], inertia about the COM in DH-frame axes (Ixx, Ixy, Ixz, Iyy, Iyz, Izz)
+# [1e-6 kg m²].
+PUBLISHED = [
+    (10.7677, (-4.43e-3, 121.89e-3, -0.66e-3),
+     (134880.33, -2130.41, -124.85, 113283.69, 685.55, 90463.30)),
+    (3.8749, (-2.37e-3, 31.06e-3, 15.42e-3),
+     (21409.58, 271.72, 24.61, 13778.75, -1819.20, 15589.06)),
+    (1.8023, (-38.26e-3, 207.51e-3, 0.03e-3),
+     (59110.77, -2496.12, 7.38, 3245.50, -17.67, 59270.43)),
+    (1.0651, (10.95e-3, -0.03e-3, 140.54e-3), (18485.77, 2.19, -1608.68, 18916.58, 5.15, 1975.17)),
+]
+
+
+def _published_bodies() -> list[tuple[float, np.ndarray, np.ndarray, int]]:
+    """(mass, COM, inertia about COM, DH frame index) of the 4 links and the bat (paper's box)."""
+    out = []
+    for i, (m, c, (xx, xy, xz, yy, yz, zz)) in enumerate(PUBLISHED, start=1):
+        inertia = 1e-6 * np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+        out.append((m, np.array(c), inertia, i))
+    m, t, w, length = 0.3433, 0.015, 0.15, 0.21  # thickness along x4, width along y4, length z4
+    box = m / 12 * np.diag([w**2 + length**2, t**2 + length**2, t**2 + w**2])
+    out.append((m, np.array([0.0, 0.0, BAT_MOUNT_D + length / 2]), box, 4))
+    return out
+
+
+def test_every_body_inertia_is_the_published_table_in_the_dh_frame(arm):
+    """Pinocchio's body of wam_j<i> (mass, COM, inertia about the COM, in the joint frame) equals
+    libbarrett's link i placed by the DH row Tz(d) Tx(a) Rx(α), the bat merged into body 4 (1e-11).
+    This sees every tensor entry, including link 1's, which the joint-space dynamics cannot."""
+    full = arm.full_model
+    for i in range(1, 5):
+        a, alpha, d = DH[i - 1]
+        c, s = math.cos(alpha), math.sin(alpha)
+        rot = np.array([[1.0, 0, 0], [0, c, -s], [0, s, c]])  # joint frame <- DH frame i
+        offset = np.array([a, 0.0, d])
+        parts = [(m, rot @ com + offset, rot @ inertia @ rot.T)
+                 for m, com, inertia, k in _published_bodies() if k == i]
+        mass = sum(p[0] for p in parts)
+        com = sum(p[0] * p[1] for p in parts) / mass
+        about_com = sum(I + m * ((r - com) @ (r - com) * np.eye(3) - np.outer(r - com, r - com))
+                        for m, r, I in parts)
+        body = full.inertias[full.getJointId(f"wam_j{i}")]
+        assert body.mass == pytest.approx(mass, abs=1e-12)
+        assert np.abs(body.lever - com).max() < 1e-12
+        assert np.abs(body.inertia - about_com).max() < 1e-11  # bat's box written to 1e-11
+
+
+def test_full_model_dynamics_equal_a_direct_jacobian_sum_of_the_published_bodies(arm):
+    """crba and generalized gravity of the 4-DOF model = Σ m JvᵀJv + JωᵀIJω and -Σ m Jvᵀ g, built
+    from the DH chain and the published table alone, over 200 random q of all 4 joints (1e-10)."""
+    full = arm.full_model
+    data = full.createData()
+    rng = np.random.default_rng(42)
+    bodies = _published_bodies()
+    worst_m = worst_g = 0.0
+    for q in rng.uniform(-math.pi, math.pi, (200, 4)):
+        T = dh_chain(q)
+        M, G = np.zeros((4, 4)), np.zeros(4)
+        for m, com, inertia, k in bodies:
+            p = T[k][:3, :3] @ com + T[k][:3, 3]
+            Jv, Jw = np.zeros((3, 4)), np.zeros((3, 4))
+            for j in range(k):  # joint j + 1 turns about z of DH frame j
+                Jw[:, j] = T[j][:3, 2]
+                Jv[:, j] = np.cross(T[j][:3, 2], p - T[j][:3, 3])
+            R = T[k][:3, :3]
+            M += m * Jv.T @ Jv + Jw.T @ (R @ inertia @ R.T) @ Jw
+            G += m * 9.81 * Jv[2]  # holding torque against gravity along -z (URDF z up)
+        Mp = pin.crba(full, data, q)
+        Mp = np.triu(Mp) + np.triu(Mp, 1).T
+        worst_m = max(worst_m, float(np.abs(Mp - M).max()))
+        G_pin = pin.computeGeneralizedGravity(full, data, q)
+        worst_g = max(worst_g, float(np.abs(G_pin - G).max()))
+    assert worst_m < 1e-10
+    assert worst_g < 1e-10
+
+
+def test_bat_frames_of_the_full_model_follow_the_dh_chain(arm):
+    """Over 200 random q of all 4 joints: bat_mount = DH frame 4 moved 0.405 m along z4, bat_tip
+    0.21 m further, bat_front / bat_back at mid-length ∓h/2 along x4 with outward normals ∓x4."""
+    full, data = arm.full_model, arm.full_model.createData()
+    rng = np.random.default_rng(42)
+    h2, mid = 0.0075, BAT_MOUNT_D + 0.105
+    worst = 0.0
+    for q in rng.uniform(-math.pi, math.pi, (200, 4)):
+        pin.framesForwardKinematics(full, data, q)
+        T4 = dh_chain(q)[4]
+        x4, z4, o4 = T4[:3, 0], T4[:3, 2], T4[:3, 3]
+        expected = {"bat_mount": (o4 + BAT_MOUNT_D * z4, z4), "bat_tip": (o4 + 0.615 * z4, z4),
+                    "bat_front": (o4 + mid * z4 - h2 * x4, -x4),
+                    "bat_back": (o4 + mid * z4 + h2 * x4, x4)}
+        for name, (pos, z_axis) in expected.items():
+            M = data.oMf[full.getFrameId(name)]
+            worst = max(worst, float(np.abs(M.translation - pos).max()),
+                        float(np.abs(M.rotation[:, 2] - z_axis).max()))
+    assert worst < 1e-12
+
+
+def test_front_side_is_visited_first_counterclockwise_from_the_mount(arm):
+    """Section 4.1: walking the bat's rectangle counterclockwise from the mid-point of its
+    mount-end edge, the first long side reached is the one Pinocchio's front frame sits on."""
+    ref, h2 = arm.reference, arm.face_offset
+    assert arm.frame_names["front"] == "bat_front"  # configuration a: the URDF names agree
+    rng = np.random.default_rng(42)
+    for phi in rng.uniform(-3, 3, (20, 2)):
+        mount = ref.frame_position(phi, "bat_mount")
+        axis = ref.frame_position(phi, "bat_tip") - mount
+        axis /= np.linalg.norm(axis)
+        side = np.array([-axis[1], axis[0]])  # one of the two in-plane normals
+        corners = [mount + h2 * side, mount - h2 * side]  # the two ends of the mount edge
+        # counterclockwise about the rectangle's centre: the corner ahead of the mount-end
+        # mid-point is the one with positive cross product (mid-point -> corner) × (centre)
+        centre = mount + 0.5 * arm.l_b * axis
+        def ccw(u, v):
+            return u[0] * v[1] - u[1] * v[0]
+
+        ahead = [c for c in corners if ccw(mount - centre, c - centre) > 0][0]
+        first_long_side_mid = ahead + 0.5 * arm.l_b * axis
+        front = ref.frame_position(phi, arm.frame_names["front"])
+        assert np.abs(front - first_long_side_mid).max() < 1e-12
+
+
 def test_derived_planar_figures_match_the_paper(arm, config):
     """l1, l2 within 1 mm and φ_b within 1 mrad of Fig. 7(b); l_b = 0.21 m; faces ±h/2."""
     assert abs(arm.l1 - config.paper.l1) < 1e-3

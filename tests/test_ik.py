@@ -160,3 +160,35 @@ def test_bad_inputs_are_refused_with_their_values(arm):
         solve(arm.planar, np.zeros(2), 0.0, side=2)
     with pytest.raises(InputError, match=r"ranges\[0\] = \[1.0, 0.0\] must have min < max"):
         solve(arm.planar, np.zeros(2), 0.0, ranges=((1.0, 0.0), (0.0, 1.0)))
+
+
+def test_tangent_contact_at_the_arccos_boundary_gives_one_double_solution(arm):
+    """Link 1 along n̂ (φ2 = ±π/2 - φ_b): the argument of (47) is 1 up to round-off; both branches
+    exist and return the generating pose. Pushed 1e-6 m further along n̂, nothing exists."""
+    for s, phi1 in ((1, 0.3), (1, 2.5), (-1, 1.0), (-1, -0.2)):
+        phi = np.array([phi1, s * math.pi / 2 - arm.phi_b])
+        c = arm.contact_point(phi, -s * 0.1, s)
+        ang = float(_normal_angle(arm, phi, s))
+        sol = arm.inverse_kinematics(c, ang, side=s)
+        assert sol.exists.all()
+        err = np.abs(np.remainder(sol.phi - phi + math.pi, 2 * math.pi) - math.pi).max()
+        assert err < 1e-7  # arccos near 1 amplifies round-off: sqrt(2 · 1e-16)
+        far = c + 1e-6 * np.array([math.cos(ang), math.sin(ang)])
+        assert not arm.inverse_kinematics(far, ang, side=s).exists.any()
+
+
+def test_candidates_are_wrapped_into_the_ranges(arm):
+    """Poses with φ1 in (π, 3.571] (beyond atan2's range) are returned as themselves, in range,
+    and every candidate lies in [Φ_k min, Φ_k min + 2π)."""
+    rng = np.random.default_rng(42)
+    (lo1, _), (lo2, hi2) = (j.angle for j in arm.limits)
+    phi = np.stack([rng.uniform(math.pi + 0.01, 3.57, 200), rng.uniform(lo2, hi2, 200)], -1)
+    side = rng.choice([-1, 1], 200)
+    a = -side * rng.uniform(1e-3, arm.l_b, 200)
+    sol = arm.inverse_kinematics(arm.contact_point(phi, a, side), _normal_angle(arm, phi, side))
+    # 1e-9: one sample lies 1.6e-4 rad from the tangent pose, where arccos amplifies round-off
+    match = (np.abs(sol.phi - phi[:, None, :]).max(-1) < 1e-9) & (sol.side == side[:, None])
+    assert np.all((match & sol.valid).any(-1))
+    ok = sol.exists
+    assert np.all((sol.phi[ok][:, 0] >= lo1) & (sol.phi[ok][:, 0] < lo1 + 2 * math.pi))
+    assert np.all((sol.phi[ok][:, 1] >= lo2) & (sol.phi[ok][:, 1] < lo2 + 2 * math.pi))

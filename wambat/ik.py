@@ -30,7 +30,7 @@ class IKSolutions:
 
     `phi` is NaN where `exists` is False. Angles are wrapped into [Φ_k min, Φ_k min + 2π)
     when ranges are given (so an in-range representative is found if one exists), else
-    into (-π, π].
+    into [-π, π).
     """
 
     phi: np.ndarray        # (..., K, 2) [rad] candidate (φ1, φ2)
