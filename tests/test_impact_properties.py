@@ -217,3 +217,66 @@ def test_paper_energy_forms_give_the_same_restitution_end():
     inc28 = -(vn[scr] + (p1 - p2)[scr] * Ins[scr]) / p2[scr]  # eq. (28)
     np.testing.assert_allclose(inc28, Inc[scr], rtol=1e-9)
     assert cr.sum() > 1000 and scr.sum() > 1000 and csr.sum() > 200
+
+
+def _edge_impacts(rng, N):
+    """N rows of each edge class: |t^T W n| = mu t^T W t exactly (v_t^- of either sign, and
+    v_t^- = 0), nearly tangential approach (1e-7..1e-3 rad), tiny |v_n| (1e-9..1e-6 of |v|),
+    very anisotropic W (condition number 1e5..1e7). Axis-aligned normals where v_n or v_t
+    must be exact. Returns (W, n, v, mu, e, class index)."""
+    W, n, v, mu, e = random_impacts(rng, 5 * N, zero_tangential=0.0, frictionless=0.0)
+    cls = np.repeat(np.arange(5), N)
+    axes = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]])
+    speed = 10.0 ** rng.uniform(-1.0, 1.0, 5 * N)
+    sgn = rng.choice([-1.0, 1.0], 5 * N)
+    k = cls == 1  # v_t = 0 exactly on the stick boundary
+    n[k] = axes[rng.integers(0, 4, k.sum())]
+    v[k] = -speed[k, None] * n[k]
+    for j, (lo, hi) in ((2, (-7.0, -3.0)), (3, (-9.0, -6.0))):
+        k = cls == j
+        n[k] = axes[rng.integers(0, 4, k.sum())]
+        small = 10.0 ** rng.uniform(lo, hi, k.sum())
+        vn = -speed[k] * (np.sin(small) if j == 2 else small)
+        vt = sgn[k] * speed[k] * (np.cos(small) if j == 2 else 1.0)
+        v[k] = vn[:, None] * n[k] + vt[:, None] * _tangent(n[k])
+    k = cls == 4
+    phi = rng.uniform(0.0, np.pi, k.sum())
+    lam = 10.0 ** rng.uniform(-1.0, 1.0, k.sum())
+    lam2 = lam * 10.0 ** rng.uniform(5.0, 7.0, k.sum())
+    c, s = np.cos(phi), np.sin(phi)
+    W[k, 0, 0] = lam * c * c + lam2 * s * s
+    W[k, 1, 1] = lam * s * s + lam2 * c * c
+    W[k, 0, 1] = W[k, 1, 0] = (lam - lam2) * c * s
+    t = _tangent(n)
+    b = np.einsum("ki,kij,kj->k", t, W, n)
+    cc = np.einsum("ki,kij,kj->k", t, W, t)
+    k = cls <= 1
+    mu[k] = np.abs(b[k]) / cc[k]
+    return W, n, v, mu, e, cls
+
+
+@pytest.mark.parametrize("hypothesis", ["stronge", "poisson"])
+def test_edge_classes_match_numerical_integration(hypothesis):
+    """On the friction-cone boundary |t^T W n| = mu t^T W t (v_t^- != 0 and = 0), nearly
+    tangential approach, tiny |v_n| and very anisotropic W, the closed form equals the
+    numerical integration in I_n to 1e-6 relative (impulse, I_nr, v+, energies) and gives
+    the same sequence; on the boundary the final mode may read stick, slip or reverse slip
+    at zero rate (rounding decides; the impulse is the same), elsewhere it must agree.
+    400 rows per class."""
+    W, n, v, mu, e, cls = _edge_impacts(np.random.default_rng(42), 400)
+    c = solve_batch(W, n, v, mu, e, hypothesis)
+    assert c.valid.all()
+    r = integrate_batch(W, n, v, mu, e, hypothesis)
+    rel = np.linalg.norm(r.impulse - c.impulse, axis=-1) / np.linalg.norm(c.impulse, axis=-1)
+    assert rel.max() < 1e-6
+    assert np.max(np.abs(r.I_nr - c.I_nr) / c.I_nr) < 1e-6
+    dv = np.linalg.norm(r.v_after - c.v_after, axis=-1) / np.linalg.norm(v, axis=-1)
+    assert dv.max() < 1e-6
+    T0 = c.kinetic_before
+    for name in ("dissipated_friction", "dissipated_restitution"):
+        assert np.max(np.abs(getattr(r, name) - getattr(c, name)) / T0) < 1e-6, name
+    np.testing.assert_array_equal(r.sequence, c.sequence)
+    boundary = cls <= 1
+    np.testing.assert_array_equal(r.final_mode[~boundary], c.final_mode[~boundary])
+    # the classes are what they claim: every boundary row reaches v_t = 0 or starts there
+    assert np.all(np.isfinite(r.I_ns[cls == 1]))
