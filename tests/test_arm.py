@@ -209,6 +209,8 @@ def test_front_side_is_visited_first_counterclockwise_from_the_mount(arm):
 
 def test_derived_planar_figures_match_the_paper(arm, config):
     """l1, l2 within 1 mm and φ_b within 1 mrad of Fig. 7(b); l_b = 0.21 m; faces ±h/2."""
+    paper = config.paper
+    assert (paper.l1, paper.l2, paper.phi_b, paper.l_b) == (0.5518, 0.4075, 0.1107, 0.21)  # Fig. 7b
     assert abs(arm.l1 - config.paper.l1) < 1e-3
     assert abs(arm.l2 - config.paper.l2) < 1e-3
     assert abs(arm.phi_b - config.paper.phi_b) < 1e-3
