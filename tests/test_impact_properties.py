@@ -117,20 +117,25 @@ def test_closed_form_matches_numerical_integration(hypothesis, seed, mu_max):
     _compare_with_integration(seed, mu_max, hypothesis, rows=5000)
 
 
+THEOREM4_ROWS = 50  # rows per example: 200 examples x 50 = 1e4 configurations per run
+
+
 @settings(max_examples=200, deadline=None)
-@given(seed=seeds, mu=st.floats(0.0, 2.0), e=st.floats(0.0, 1.0),
-       hypothesis=st.sampled_from(["stronge", "poisson"]))
-def test_theorem4_frictionless(seed, mu, e, hypothesis):
+@given(seed=seeds, e=st.floats(0.0, 1.0), hypothesis=st.sampled_from(["stronge", "poisson"]))
+def test_theorem4_frictionless(seed, e, hypothesis):
     """Theorem 4, case mu = 0: I' = n, I_nc = -v_n/(n^T W n) (23), I_nr = (1+e) I_nc (24),
-    I_r = I_nr n (25), under either hypothesis."""
-    W, n, v, _, _ = random_impacts(np.random.default_rng(seed), 1)
-    W, n, v = W[0], n[0], v[0]
-    r = solve(W, n, v, 0.0, e, hypothesis)
-    I_nc = -(n @ v) / (n @ W @ n)  # eq. (23) with a = n
-    assert r.I_nc == pytest.approx(I_nc, rel=1e-12)
-    assert r.I_nr == pytest.approx((1 + e) * I_nc, rel=1e-12)  # eq. (24)
-    np.testing.assert_allclose(r.impulse, (1 + e) * I_nc * n, rtol=1e-12, atol=1e-15 * I_nc)
-    assert r.dissipated_friction == pytest.approx(0.0, abs=1e-15 * r.kinetic_before)
+    I_r = I_nr n (25), under either hypothesis; `solve` on one row equals the batch."""
+    W, n, v, _, _ = random_impacts(np.random.default_rng(seed), THEOREM4_ROWS)
+    r = solve_batch(W, n, v, 0.0, e, hypothesis)
+    assert r.valid.all()
+    I_nc = -np.einsum("ki,ki->k", n, v) / np.einsum("ki,kij,kj->k", n, W, n)  # eq. (23), a = n
+    np.testing.assert_allclose(r.I_nc, I_nc, rtol=1e-12)
+    np.testing.assert_allclose(r.I_nr, (1 + e) * I_nc, rtol=1e-12)  # eq. (24)
+    np.testing.assert_allclose(r.impulse, (1 + e) * I_nc[:, None] * n, rtol=1e-12,
+                               atol=1e-15 * I_nc.max())  # eq. (25)
+    assert np.all(np.abs(r.dissipated_friction) <= 1e-15 * r.kinetic_before)
+    one = solve(W[0], n[0], v[0], 0.0, e, hypothesis)
+    np.testing.assert_array_equal(one.impulse, r.impulse[0])
 
 
 @settings(max_examples=200, deadline=None)
@@ -138,25 +143,30 @@ def test_theorem4_frictionless(seed, mu, e, hypothesis):
        margin=st.floats(1.0 + 1e-9, 3.0))  # strictly inside: the boundary is rounding
 def test_theorem4_sticking_from_the_start(seed, e, hypothesis, margin):
     """Theorem 4 with v_t^- = 0 and |t^T W n| <= mu t^T W t: the contact sticks throughout,
-    a = n - (t^T W n / t^T W t) t and (23)-(25) hold."""
+    a = n - (t^T W n / t^T W t) t and (23)-(25) hold (50 rows per example)."""
     rng = np.random.default_rng(seed)
-    W, _, _, _, _ = random_impacts(rng, 1)
-    W = W[0]
-    n = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]])[rng.integers(4)]
+    W, _, _, _, _ = random_impacts(rng, THEOREM4_ROWS)
+    axes = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]])
+    n = axes[rng.integers(0, 4, THEOREM4_ROWS)]
     t = _tangent(n)
-    v = -rng.uniform(0.1, 10.0) * n  # v_t^- = 0 exactly
-    mu = margin * abs(t @ W @ n) / (t @ W @ t)  # inside the friction cone
-    r = solve(W, n, v, mu, e, hypothesis)
-    a = n - (t @ W @ n) / (t @ W @ t) * t
-    I_nc = -(n @ v) / (n @ W @ a)  # eq. (23)
-    assert (r.sequence, r.final_mode, r.I_ns) == ("s-c-r", "stick", 0.0)
-    assert r.I_nc == pytest.approx(I_nc, rel=1e-12)
-    assert r.I_nr == pytest.approx((1 + e) * I_nc, rel=1e-12)  # eq. (24)
-    np.testing.assert_allclose(r.impulse, (1 + e) * I_nc * a, rtol=1e-12, atol=1e-14 * I_nc)
-    assert r.dissipated_friction == 0.0  # no slip, no friction work
+    v = -rng.uniform(0.1, 10.0, THEOREM4_ROWS)[:, None] * n  # v_t^- = 0 exactly
+    tWn = np.einsum("ki,kij,kj->k", t, W, n)
+    tWt = np.einsum("ki,kij,kj->k", t, W, t)
+    mu = margin * np.abs(tWn) / tWt  # inside the friction cone
+    r = solve_batch(W, n, v, mu, e, hypothesis)
+    assert r.valid.all()
+    a = n - (tWn / tWt)[:, None] * t
+    I_nc = -np.einsum("ki,ki->k", n, v) / np.einsum("ki,kij,kj->k", n, W, a)  # eq. (23)
+    assert np.all(r.sequence == 1) and np.all(r.final_mode == 1) and np.all(r.I_ns == 0.0)
+    np.testing.assert_allclose(r.I_nc, I_nc, rtol=1e-12)
+    np.testing.assert_allclose(r.I_nr, (1 + e) * I_nc, rtol=1e-12)  # eq. (24)
+    np.testing.assert_allclose(r.impulse, (1 + e) * I_nc[:, None] * a, rtol=1e-12,
+                               atol=1e-14 * I_nc.max())  # eq. (25)
+    assert np.all(r.dissipated_friction == 0.0)  # no slip, no friction work
     if hypothesis == "stronge":
-        assert r.kinetic_before - r.kinetic_after == pytest.approx(
-            (1 - e**2) * r.energy_compression, rel=1e-9, abs=1e-15 * r.kinetic_before)
+        np.testing.assert_allclose(r.kinetic_before - r.kinetic_after,
+                                   (1 - e**2) * r.energy_compression, rtol=1e-9,
+                                   atol=1e-15 * r.kinetic_before.max())
 
 
 def test_theorem4_delta_equals_sigma():
