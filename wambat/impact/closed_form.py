@@ -98,7 +98,7 @@ class ImpactBatch:
     sequence: np.ndarray  # S int8: index into SEQUENCES
     final_mode: np.ndarray  # S int8: index into FINAL_MODES
     I_nc: np.ndarray  # S normal impulse at the end of compression
-    I_ns: np.ndarray  # S normal impulse when v_t first vanishes (inf: never)
+    I_ns: np.ndarray  # S eq. (14): where slip delta brings v_t to 0 (inf: never; > I_nr: c-r)
     I_nr: np.ndarray  # S normal impulse at the end of restitution (total I_n)
     I_t: np.ndarray  # S tangential component t . I_r of the final impulse
     rate_initial: np.ndarray  # S dI_t/dI_n before s: t . delta = -mu sign(v_t^-), eq. (12)
