@@ -332,3 +332,19 @@ def test_exactly_singular_W_is_rejected():
             solve(W[i], n[i], v[i], 0.5, 0.5)
     # the same rows made definite by a small diagonal are valid
     assert solve_batch(W + 1e-3 * np.eye(2), n, v, 0.5, 0.5).valid.all()
+
+
+def test_fig3_outcomes_hold_under_the_literal_unit_density_reading():
+    """The caption's masses are not those of equal-density laminae (see the geometry test);
+    with equal densities (m = A, sigma = J_c: W scales, the outcomes are scale-free) the
+    five instances give the same sequences and final modes as with the printed masses."""
+    from wambat.impact import inverse_inertia_free
+
+    area_o, _, j_o = polygon_properties(PENTAGON)
+    area_b, j_b = ellipse_properties()
+    for label in FIG3_LABELS:
+        f = fig3_instance(label)
+        W = inverse_inertia_free(area_o, area_o * j_o, f.r_o, area_b, area_b * j_b, f.r_b)
+        assert not np.allclose(W / W[0, 0], f.W / f.W[0, 0], rtol=1e-2)  # a different W shape
+        r = solve(W, f.n, f.v, f.mu, f.e)
+        assert (r.sequence, r.final_mode) == FIG3_EXPECTED[label]
