@@ -181,7 +181,7 @@ def test_finite_arm_inertia_effect_on_the_paper_objects():
     assert 0.2 < ball["arm_effective_mass_n"] < 2.0
     sweep = arm_effect_along_bat(arm)
     m_eff = [item["rows"][0]["arm_effective_mass_n"] for item in sweep]
-    assert all(x > y for x, y in zip(m_eff, m_eff[1:]))  # lighter towards the tip
+    assert np.all(np.diff(m_eff) < 0.0)  # lighter towards the tip
     with pytest.raises(ValueError, match="is not on the bat"):
         arm_effect_rows(arm, a=0.5 * arm.l_b, side=1)  # behind the mount, off the bat
 
