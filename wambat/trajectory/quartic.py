@@ -295,36 +295,35 @@ def _bounds_order(P: np.ndarray, order: _Order, limits_k: tuple[float, float]
     L = np.array(limits_k).reshape((2,) + (1,) * len(shape))   # (2, 1...) lower, upper limit
     D0 = np.tensordot(order.D_of_P, P, axes=1)                 # (degree + 1, S)
     D = [D0[j] + L * order.D_of_L[j] for j in range(D0.shape[0])]   # each (2, S)
-    candidates = root_candidates(D, polish=False)
+    U = np.stack(root_candidates(D, polish=False))            # (c, 2, S) stationary points
     # Beside a zero r of B, H = (L − P)/B is 0/0-like and rounding makes it garbage; there the
     # binding point is r itself only when the x-free value P(r) sits exactly on the limit.
     # Drop candidates within SIDE_STEP of r and bound from both sides at r ± SIDE_STEP instead
     # (valid constraints always, binding only in that degenerate case, to O(SIDE_STEP)).
-    for r in order.singular:
-        candidates = [np.where(np.abs(u - r) < SIDE_STEP, np.nan, u) for u in candidates]
-    # likewise beside u = 0 (B ~ u^m) where the start value sits on the limit; the bound
-    # there is the exact limit from `_start_on_limit`
+    # Likewise beside u = 0 (B ~ u^m) where the start value sits on the limit; the bound
+    # there is the exact limit from `_start_on_limit`.
     on = np.abs(P[0] - L) <= ROUNDING * max(1.0, abs(limits_k[0]), abs(limits_k[1]))
-    near0 = NEAR_START[order.zero_order]
-    candidates = [np.where(on & (u < near0), np.nan, u) for u in candidates]
+    usable = (U > 0.0) & (U <= 1.0) & ~(on & (U < NEAR_START[order.zero_order]))
     for r in order.singular:
-        candidates.append(np.full((2,) + shape, r - SIDE_STEP))
-        if r < 1.0:
-            candidates.append(np.full((2,) + shape, r + SIDE_STEP))
-    if order.endpoint:
-        candidates.append(np.ones((2,) + shape))
+        usable &= np.abs(U - r) >= SIDE_STEP
     side = np.array([-1.0, 1.0]).reshape((2,) + (1,) * len(shape))
-    upper = np.full((2,) + shape, np.inf)
-    lower = np.full((2,) + shape, -np.inf)
     with np.errstate(all="ignore"):
-        for u in candidates:
-            Bu = _horner(order.B, u)
-            H = (L - _horner(P, u)) / Bu                        # the bound on x at time u
-            # a candidate at a zero of B (u = 1 for the angle) carries no bound on x
-            H = np.where((u > 0.0) & (u <= 1.0) & np.isfinite(H), H, np.nan)
-            is_upper = side * Bu > 0.0    # lower limit & B < 0, or upper limit & B > 0
-            upper = np.fmin(upper, np.where(is_upper, H, np.inf))
-            lower = np.fmax(lower, np.where(is_upper, -np.inf, H))
+        Bu = _horner(order.B, U)
+        H = (L - _horner(P, U)) / Bu                            # the bound on x at time u
+        is_upper = side * Bu > 0.0    # lower limit & B < 0, or upper limit & B > 0
+        usable &= np.isfinite(H)
+        upper = np.min(np.where(usable & is_upper, H, np.inf), axis=0)
+        lower = np.max(np.where(usable & ~is_upper, H, -np.inf), axis=0)
+        # fixed times: beside the zeros of B, and t* where B(1) ≠ 0
+        fixed = [r + d for r in order.singular for d in (-SIDE_STEP, SIDE_STEP) if r + d < 1.0]
+        fixed += [1.0] if order.endpoint else []
+        Uc = np.array(fixed)                                    # (c,)
+        Pc = np.tensordot(Uc[:, None] ** np.arange(P.shape[0]), P, axes=1)  # (c, S)
+        Bc = np.polynomial.polynomial.polyval(Uc, order.B).reshape((1, -1) + (1,) * len(shape))
+        Hc = (L[:, None] - Pc[None]) / Bc                       # (2, c, S)
+        up_c = side[:, None] * Bc > 0.0
+        upper = np.minimum(upper, np.min(np.where(up_c, Hc, np.inf), axis=1))
+        lower = np.maximum(lower, np.max(np.where(up_c, -np.inf, Hc), axis=1))
     s_lo, s_hi, s_ok = _start_on_limit(P, order, L)
     lower = np.fmax(lower, s_lo)
     upper = np.fmin(upper, s_hi)
