@@ -1,0 +1,463 @@
+"""The sparse swing QP behind `wambat.trajectory.mpc`: states at every control period, OSQP.
+
+Per joint j and knot i = 0..M (at t* − (M − i) Δ, Δ = the control period, 2 ms) the state
+x_i = (θ_i, θ̇_i, θ̈_i) and per interval i < M the jerk u_i are variables. Rows (l ≤ Az ≤ u):
+
+* dynamics, exact for a constant jerk over Δ: x_{i+1} − A x_i − B u_i = 0 (4 nnz a row),
+      A = [[1, Δ, Δ²/2], [0, 1, Δ], [0, 0, 1]],  B = (Δ³/6, Δ²/2, Δ);
+* one identity row per state and per jerk: their bounds carry everything that changes from
+  cycle to cycle: knots up to the first knot s after t_a pinned (l = u) to the lead-in
+  cubic, the later ones inside Φ, Ω (tightened by the between-knot overshoot), Ψ, the jerk
+  range, the terminal (φ, ω) at knot M as an equality;
+* optionally two torque rows per knot: τ linearized about a reference plan (Pinocchio's RNEA
+  derivatives), 6 nnz a row (both joints' states at that knot).
+
+The variables are scaled (θ by the angle range's width, θ̇ by it over T, θ̈ over T², the
+jerk over T³, T a time unit), so the dynamics rows keep O(1) coefficients after OSQP's own
+equilibration. The cost ½ zᵀPz = Σ w_j (u / J_max)² Δ + w_a (θ̈ / Ψ_max)² Δ is diagonal. The
+sparsity and the values of A and P never change with τ or t_a: a cycle updates only l and u
+(and A's values when the torque rows are re-linearized).
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import osqp
+import scipy.sparse as sp
+
+from wambat.errors import InputError
+from wambat.validate import positive
+
+__all__ = [
+    "QPResult",
+    "QPStatus",
+    "SwingQP",
+    "SwingQPSettings",
+    "TorqueRows",
+    "knot_grid",
+    "lead_in",
+    "segment_margins",
+]
+
+# OSQP meets its constraints to about eps (no polishing, to keep re-solves cheap): the QP's
+# bounds are pulled in by this fraction of each range so that the solution still lies
+# inside the true ones after the exact rebuild.
+SOLVER_MARGIN = 2e-3
+# OSQP tests for convergence every this many iterations (default 25): a warm re-solve often
+# needs fewer, and a test costs about one iteration.
+CHECK_EVERY = 5
+# The dynamics rows are scaled by this over the component's range, like the box rows: OSQP's
+# tolerance eps then means a fraction of each range. (30 and 300, for a tighter residual,
+# needed 3-5 times the iterations cold; the swing is rebuilt exactly from the jerks anyway.)
+DYNAMICS_WEIGHT = 1.0
+
+
+class QPStatus(enum.Enum):
+    """Why a swing QP did or did not give a solution."""
+
+    SOLVED = "solved"
+    INFEASIBLE = "infeasible"            # OSQP proved the constraints cannot all be met
+    MAX_ITERATIONS = "max_iterations"    # OSQP stopped before converging
+    TIME_LIMIT = "time_limit"            # OSQP ran out of its time budget
+    SOLVER_ERROR = "solver_error"        # any other OSQP status
+    HORIZON_TOO_SHORT = "horizon_too_short"  # no full knot interval before t*
+
+
+@dataclass(frozen=True)
+class SwingQPSettings:
+    """Parameters of the swing QP."""
+
+    control_period: float = 0.002     # [s] libbarrett's 500 Hz loop
+    knot_periods: int = 1             # b: knots every b control periods (Δ = b · period)
+    max_horizon: float = 0.6          # [s] longest remaining swing; fixes the QP's size
+    jerk_weight: float = 1.0          # w_j of Σ (jerk / J_max)² Δ
+    acceleration_weight: float = 0.1  # w_a of Σ (θ̈ / Ψ_max)² Δ
+    eps: float = 1e-4                 # OSQP eps_abs = eps_rel
+    max_iter: int = 4000              # OSQP iterations per solve
+    time_limit: float = 0.0           # [s] OSQP time budget per solve (0: none)
+    rho: float = 0.01                 # OSQP's initial step size (adaptive afterwards)
+    time_unit: float = 0.01           # [s] T of the variable scaling
+
+    def __post_init__(self) -> None:
+        positive("control_period", self.control_period)
+        positive("max_horizon", self.max_horizon)
+        positive("jerk_weight", self.jerk_weight)
+        positive("eps", self.eps)
+        positive("rho", self.rho)
+        positive("time_unit", self.time_unit)
+        if not self.acceleration_weight >= 0.0:
+            raise InputError(f"acceleration_weight = {self.acceleration_weight!r} must be >= 0")
+        if self.max_iter < 1:
+            raise InputError(f"max_iter = {self.max_iter!r} must be >= 1")
+        if not self.time_limit >= 0.0:
+            raise InputError(f"time_limit = {self.time_limit!r} must be >= 0")
+        if int(self.knot_periods) != self.knot_periods or self.knot_periods < 1:
+            raise InputError(f"knot_periods = {self.knot_periods!r} must be an integer >= 1")
+
+    @property
+    def knot_spacing(self) -> float:
+        """Δ [s]: time between knots, a multiple of the control period."""
+        return self.knot_periods * self.control_period
+
+    @property
+    def intervals(self) -> int:
+        """M: the fixed number of intervals of the QP."""
+        return int(math.ceil(self.max_horizon / self.knot_spacing - 1e-9))
+
+
+@dataclass(frozen=True)
+class TorqueRows:
+    """Joint torques linearized about a reference plan at the knots 0..M.
+
+    tau: (M+1, 2) τ(x̄) [N m]; d_angle, d_velocity, d_acceleration: (M+1, 2, 2) ∂τ/∂(θ, θ̇, θ̈)
+    (row: torque, column: joint); reference: (2, M+1, 3) the states x̄ linearized about;
+    margin: (2,) [N m] by which the rows shrink the torque ranges (the excess between knots
+    and the linearization error found by the exact check).
+    """
+
+    tau: np.ndarray
+    d_angle: np.ndarray
+    d_velocity: np.ndarray
+    d_acceleration: np.ndarray
+    reference: np.ndarray
+    margin: np.ndarray
+
+
+@dataclass(frozen=True)
+class QPResult:
+    """Outcome of one QP solve.
+
+    knots: (K, n + 1, 3) (θ, θ̇, θ̈) at the knots s..M (t_a + h0, then every Δ up to t*),
+    straight from OSQP; lead_in: h0 [s]; both meaningful only if solved.
+    """
+
+    status: QPStatus
+    iterations: int     # OSQP iterations
+    solve_time: float   # [s] OSQP's update (incl. any refactorization) + solve time
+    knots: np.ndarray
+    lead_in: float
+    jerks: np.ndarray | None = None   # (K, n) OSQP's jerks on the intervals s..M−1 [rad/s³]
+
+
+def knot_grid(tau: float, spacing: float) -> tuple[int, float]:
+    """(n, h0): n full intervals of length Δ end at t*, after a lead-in of h0 ∈ [0, Δ) [s]."""
+    n = int(math.floor(tau / spacing + 1e-9))
+    h0 = tau - n * spacing
+    return n, (h0 if h0 > 1e-12 else 0.0)
+
+
+def segment_margins(h: float, acceleration: float, jerk: float) -> tuple[float, float]:
+    """How far θ and θ̇ can overshoot their knot values within one segment of length h [s].
+
+    θ̈ is linear on a segment, so θ̇ peaks inside only where θ̈ crosses 0, at most J h²/8
+    above the larger end value; θ peaks where θ̇ crosses 0, at most Ψ h²/8 + J h³/48 above
+    (|θ̇| ≤ Ψ d + J d²/2 within d ≤ h/2 of the nearer end). Returns (angle, velocity).
+    """
+    return acceleration * h**2 / 8.0 + jerk * h**3 / 48.0, jerk * h**2 / 8.0
+
+
+def lead_in(start: np.ndarray, jerk: np.ndarray, h0: np.ndarray | float) -> np.ndarray:
+    """(..., 3) state after h0 [s] of constant jerk (...) from start (..., 3) (θ, θ̇, θ̈)."""
+    th, om, al = start[..., 0], start[..., 1], start[..., 2]
+    return np.stack([th + om * h0 + al * h0**2 / 2 + jerk * h0**3 / 6,
+                     om + al * h0 + jerk * h0**2 / 2, al + jerk * h0], axis=-1)
+
+
+def _status(info: object) -> QPStatus:
+    val = info.status_val
+    if val == osqp.SolverStatus.OSQP_SOLVED:
+        return QPStatus.SOLVED
+    if val in (osqp.SolverStatus.OSQP_PRIMAL_INFEASIBLE,
+               osqp.SolverStatus.OSQP_PRIMAL_INFEASIBLE_INACCURATE):
+        return QPStatus.INFEASIBLE
+    if val in (osqp.SolverStatus.OSQP_MAX_ITER_REACHED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE):
+        return QPStatus.MAX_ITERATIONS
+    if val == osqp.SolverStatus.OSQP_TIME_LIMIT_REACHED:
+        return QPStatus.TIME_LIMIT
+    return QPStatus.SOLVER_ERROR
+
+
+def _abs_max(pair: Sequence[float]) -> float:
+    return max(abs(float(v)) for v in pair)
+
+
+class SwingQP:
+    """One OSQP problem of fixed sparsity for K joints (K = 2 with torque rows).
+
+    Variables (scaled, see the module docstring): the states x_i (K, M+1, 3), then the jerks
+    u_i (K, M). limits: K `JointLimits` (finite jerk ranges). with_torque: two torque rows per
+    knot, set by `solve(..., torque=TorqueRows)`. Reuse one instance across cycles: every
+    `solve` warm-starts from the previous solution (or from `guess`).
+    """
+
+    def __init__(self, limits: Sequence[object], settings: SwingQPSettings | None = None,
+                 with_torque: bool = False):
+        self.settings = settings or SwingQPSettings()
+        self.limits = tuple(limits)
+        self.k = len(self.limits)
+        if with_torque and self.k != 2:
+            raise InputError(f"torque rows need 2 joints, got {self.k}")
+        for j, lim in enumerate(self.limits):
+            if not all(math.isfinite(float(v)) for v in lim.jerk):
+                raise InputError(f"limits[{j}].jerk = {tuple(lim.jerk)} must be finite for the MPC")
+        self.with_torque = with_torque
+        self.m = self.settings.intervals
+        self.spacing = self.settings.knot_spacing
+        self.times = np.arange(self.m + 1) * self.spacing
+        k, n1 = self.k, self.m + 1
+        self.n_state = k * n1 * 3
+        self.n_var = self.n_state + k * self.m
+        t_unit = self.settings.time_unit
+        width = np.array([float(lim.angle[1] - lim.angle[0]) for lim in self.limits])
+        # physical = scale * variable: (K, 4) for θ, θ̇, θ̈, jerk
+        self.scale = width[:, None] / t_unit ** np.arange(4)[None, :]
+        self._var_scale = np.concatenate([
+            np.broadcast_to(self.scale[:, None, :3], (k, n1, 3)).reshape(-1),
+            np.broadcast_to(self.scale[:, 3:], (k, self.m)).reshape(-1)])
+        self._comp_lim = np.array([[float(lim.angle[1] - lim.angle[0]), _abs_max(lim.velocity),
+                                    _abs_max(lim.acceleration), _abs_max(lim.jerk)]
+                                   for lim in self.limits])               # (K, 4)
+        self._lim_scale = np.concatenate([
+            np.broadcast_to(self._comp_lim[:, None, :3], (k, n1, 3)).reshape(-1),
+            np.broadcast_to(self._comp_lim[:, 3:], (k, self.m)).reshape(-1)])
+        self.rows_dyn = slice(0, k * self.m * 3)
+        self.rows_box = slice(self.rows_dyn.stop, self.rows_dyn.stop + self.n_var)
+        self.rows_torque = slice(self.rows_box.stop,
+                                 self.rows_box.stop + (2 * n1 if with_torque else 0))
+        self.n_con = self.rows_torque.stop
+        self._box = self._box_limits()
+        self._torque_key: object = None
+        self._l = np.zeros(self.n_con)
+        self._u = np.zeros(self.n_con)
+        self._build()
+
+    # ------------------------------------------------------------------ indices
+    def state_index(self, joint: int | np.ndarray, knot: int | np.ndarray,
+                    comp: int | np.ndarray) -> np.ndarray:
+        """Variable index of component comp (0 θ, 1 θ̇, 2 θ̈) of joint's state at knot."""
+        return (np.asarray(joint) * (self.m + 1) + np.asarray(knot)) * 3 + np.asarray(comp)
+
+    def jerk_index(self, joint: int | np.ndarray, interval: int | np.ndarray) -> np.ndarray:
+        """Variable index of joint's jerk on interval (knot interval → interval + 1)."""
+        return self.n_state + np.asarray(joint) * self.m + np.asarray(interval)
+
+    # ------------------------------------------------------------------ structure
+    def _dynamics(self) -> sp.coo_matrix:
+        """x_{i+1} − A x_i − B u_i = 0 in physical units, (3 K M, n_var)."""
+        h, k, m = self.spacing, self.k, self.m
+        a = np.array([[1.0, h, h**2 / 2], [0.0, 1.0, h], [0.0, 0.0, 1.0]])
+        b = np.array([h**3 / 6, h**2 / 2, h])
+        rows, cols, vals = [], [], []
+        j, i, c = np.meshgrid(np.arange(k), np.arange(m), np.arange(3), indexing="ij")
+        row = ((j * m + i) * 3 + c).reshape(-1)
+        j, i, c = j.reshape(-1), i.reshape(-1), c.reshape(-1)
+        rows.append(row)
+        cols.append(self.state_index(j, i + 1, c))
+        vals.append(np.ones(row.size))
+        for cc in range(3):
+            coef = a[c, cc]
+            keep = coef != 0
+            rows.append(row[keep])
+            cols.append(self.state_index(j, i, cc)[keep])
+            vals.append(-coef[keep])
+        rows.append(row)
+        cols.append(self.jerk_index(j, i))
+        vals.append(-b[c])
+        return sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                             shape=(3 * k * m, self.n_var))
+
+    def _torque_block(self, torque: TorqueRows | None) -> sp.coo_matrix:
+        """Rows 2i + q: Σ_j,c ∂τ_q/∂x_{j,c} at knot i (physical units), (2(M+1), n_var)."""
+        n1 = self.m + 1
+        i, q, j, c = np.meshgrid(np.arange(n1), np.arange(2), np.arange(2), np.arange(3),
+                                 indexing="ij")
+        rows = (2 * i + q).reshape(-1)
+        cols = self.state_index(j, i, c).reshape(-1)
+        if torque is None:
+            vals = np.ones(rows.size)   # the pattern only
+        else:
+            d = np.stack([torque.d_angle, torque.d_velocity, torque.d_acceleration], axis=-1)
+            vals = d.reshape(-1)         # (M+1, 2 q, 2 j, 3 c) in meshgrid order
+        return sp.coo_matrix((vals, (rows, cols)), shape=(2 * n1, self.n_var))
+
+    def _matrix(self, torque: TorqueRows | None) -> sp.csc_matrix:
+        """The scaled constraint matrix (pattern fixed: explicit zeros are kept)."""
+        blocks = [self._dynamics(), sp.coo_matrix(sp.eye(self.n_var)), ]
+        if self.with_torque:
+            blocks.append(self._torque_block(torque))
+        rows, cols, vals, r0 = [], [], [], 0
+        for b in blocks:
+            rows.append(b.row + r0)
+            cols.append(b.col)
+            vals.append(b.data)
+            r0 += b.shape[0]
+        rows, cols, vals = np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
+        # scaled variables: A_phys diag(scale); rows in units of the limits (OSQP's
+        # tolerances then mean fractions of the ranges), the dynamics DYNAMICS_WEIGHT tighter
+        row_scale = np.ones(self.n_con)
+        row_scale[self.rows_box] = 1.0 / self._lim_scale
+        row_scale[self.rows_dyn] = DYNAMICS_WEIGHT / np.broadcast_to(
+            self._comp_lim[:, None, :3], (self.k, self.m, 3)).reshape(-1)
+        vals = vals * self._var_scale[cols] * row_scale[rows]
+        order = np.lexsort((rows, cols))
+        rows, cols, vals = rows[order], cols[order], vals[order]
+        indptr = np.concatenate([[0], np.cumsum(np.bincount(cols, minlength=self.n_var))])
+        return sp.csc_matrix((vals, rows, indptr), shape=(self.n_con, self.n_var))
+
+    def _cost(self) -> sp.csc_matrix:
+        """Diagonal P: ½ zᵀPz = Σ w_j (u/J)² Δ + w_a (θ̈/Ψ)² Δ in the scaled variables."""
+        s, dt, n1 = self.settings, self.spacing, self.m + 1
+        diag = np.zeros(self.n_var)
+        for j, lim in enumerate(self.limits):
+            diag[self.state_index(j, np.arange(n1), 2)] = (
+                2.0 * s.acceleration_weight * dt / _abs_max(lim.acceleration) ** 2)
+            diag[self.jerk_index(j, np.arange(self.m))] = (
+                2.0 * s.jerk_weight * dt / _abs_max(lim.jerk) ** 2)
+        diag *= self._var_scale**2
+        return sp.diags(diag).tocsc()
+
+    def _build(self) -> None:
+        s = self.settings
+        a = self._matrix(None)
+        self._nnz = a.nnz
+        self._l[:] = 0.0
+        self._u[:] = 0.0
+        self._l[self.rows_box] = -np.inf
+        self._u[self.rows_box] = np.inf
+        self._l[self.rows_torque] = -np.inf
+        self._u[self.rows_torque] = np.inf
+        self.solver = osqp.OSQP()
+        self.solver.setup(self._cost(), np.zeros(self.n_var), a, self._l, self._u,
+                          verbose=False, warm_starting=True, polishing=False, rho=s.rho,
+                          eps_abs=s.eps, eps_rel=s.eps, max_iter=s.max_iter,
+                          check_termination=CHECK_EVERY,
+                          **({"time_limit": s.time_limit} if s.time_limit > 0 else {}))
+        self._last = np.zeros(self.n_var)
+
+    def _box_limits(self) -> dict[str, np.ndarray]:
+        """(K, 4) lower and upper bounds of θ, θ̇, θ̈ (Φ, Ω tightened), jerk [physical]."""
+        lo, hi = np.zeros((self.k, 4)), np.zeros((self.k, 4))
+        for j, lim in enumerate(self.limits):
+            m_angle, m_vel = segment_margins(self.spacing, _abs_max(lim.acceleration),
+                                             _abs_max(lim.jerk))
+            for comp, (a, b), extra in ((0, lim.angle, m_angle), (1, lim.velocity, m_vel),
+                                        (2, lim.acceleration, 0.0), (3, lim.jerk, 0.0)):
+                pad = extra + SOLVER_MARGIN * (b - a)
+                lo[j, comp], hi[j, comp] = a + pad, b - pad
+        return {"lo": lo, "hi": hi}
+
+    # ------------------------------------------------------------------ solve
+    def solve(self, start: np.ndarray, angle_range: np.ndarray, velocity_range: np.ndarray,
+              tau: float, start_jerk: np.ndarray | None = None,
+              torque: TorqueRows | None = None, guess: np.ndarray | None = None) -> QPResult:
+        """Solve for one swing, warm-started from the previous call's solution.
+
+        start: (K, 3) (θ, θ̇, θ̈) at t_a; angle_range, velocity_range: (K, 2) allowed φ, ω at
+        t* (lo = hi for the equality); tau: t* − t_a [s]; start_jerk: (K,) jerk of the
+        lead-in to the first knot [rad/s³] (default 0); torque (with_torque only): the
+        linearized rows (None leaves them unbounded); guess: (K, M+1, 3) states at the knots
+        to start OSQP's primal iterate from (the jerks follow from θ̈), duals kept.
+        Raises InputError if τ > max_horizon.
+        """
+        k, m = self.k, self.m
+        n1 = m + 1
+        n, h0 = knot_grid(tau, self.spacing)
+        if n > m:
+            raise InputError(f"tau = {tau!r} s exceeds the MPC's max_horizon = "
+                             f"{m * self.spacing!r} s")
+        if n < 1:
+            return QPResult(QPStatus.HORIZON_TOO_SHORT, 0, 0.0, np.zeros((k, 0, 3)), h0)
+        s = m - n                                   # the first knot after t_a
+        start = np.asarray(start, dtype=float)
+        jerk0 = np.zeros(k) if start_jerk is None else np.asarray(start_jerk, dtype=float)
+        box = self._box
+        x_lo = np.broadcast_to(box["lo"][:, None, :3], (k, n1, 3)).copy()
+        x_hi = np.broadcast_to(box["hi"][:, None, :3], (k, n1, 3)).copy()
+        for comp, rng in ((0, angle_range), (1, velocity_range)):
+            rng = np.asarray(rng, dtype=float)
+            exact = rng[:, 0] == rng[:, 1]          # an equality is not tightened
+            x_lo[:, m, comp] = np.where(exact, rng[:, 0], np.maximum(x_lo[:, m, comp], rng[:, 0]))
+            x_hi[:, m, comp] = np.where(exact, rng[:, 1], np.minimum(x_hi[:, m, comp], rng[:, 1]))
+        # knots up to s pinned to the lead-in cubic (extended backwards before t_a), and the
+        # jerks before s to the lead-in jerk: consistent with the dynamics rows
+        rel = (np.arange(s + 1) - s) * self.spacing + h0            # knot times after t_a
+        pinned = lead_in(start[:, None, :], jerk0[:, None], rel)     # (K, s+1, 3)
+        x_lo[:, : s + 1] = x_hi[:, : s + 1] = pinned
+        u_lo = np.broadcast_to(box["lo"][:, 3:], (k, m)).copy()
+        u_hi = np.broadcast_to(box["hi"][:, 3:], (k, m)).copy()
+        u_lo[:, :s] = u_hi[:, :s] = jerk0[:, None]
+        l, u = self._l, self._u
+        inv = 1.0 / self._lim_scale
+        l[self.rows_box] = np.concatenate([x_lo.reshape(-1), u_lo.reshape(-1)]) * inv
+        u[self.rows_box] = np.concatenate([x_hi.reshape(-1), u_hi.reshape(-1)]) * inv
+        if self.with_torque:
+            tlo = np.full((n1, 2), -np.inf)
+            thi = np.full((n1, 2), np.inf)
+            if torque is not None:
+                # τ ≈ τ̄ + D (x − x̄) ∈ [τ_lo, τ_hi]  ⇔  D x ∈ [τ_lo − τ̄ + D x̄, τ_hi − τ̄ + D x̄]
+                d = np.stack([torque.d_angle, torque.d_velocity, torque.d_acceleration], axis=2)
+                const = torque.tau - np.einsum("nqcj,jnc->nq", d, torque.reference)
+                t_lo = np.array([lim.torque[0] for lim in self.limits]) + torque.margin
+                t_hi = np.array([lim.torque[1] for lim in self.limits]) - torque.margin
+                tlo[s + 1:] = (t_lo - const)[s + 1:]
+                thi[s + 1:] = (t_hi - const)[s + 1:]
+            l[self.rows_torque] = tlo.reshape(-1)
+            u[self.rows_torque] = thi.reshape(-1)
+        update = {"l": l, "u": u}
+        if self.with_torque and torque is not None and torque.d_angle is not self._torque_key:
+            self._torque_key = torque.d_angle       # the matrix values of these rows
+            update["Ax"] = self._matrix(torque).data
+        self.solver.update(**update)
+        if guess is not None:
+            self.solver.warm_start(x=self.pack(np.asarray(guess, dtype=float), s, pinned, jerk0))
+        res = self.solver.solve(raise_error=False)
+        status = _status(res.info)
+        elapsed = float(res.info.solve_time + res.info.update_time)
+        if status is not QPStatus.SOLVED:
+            return QPResult(status, int(res.info.iter), elapsed, np.zeros((k, 0, 3)), h0)
+        z = np.asarray(res.x) * self._var_scale
+        x = z[: self.n_state].reshape(k, n1, 3)
+        jerks = z[self.n_state:].reshape(k, m)
+        x[:, s] = pinned[:, s]          # exact (OSQP meets the pinning only to eps)
+        return QPResult(status, int(res.info.iter), elapsed, x[:, s:].copy(), h0,
+                        jerks[:, s:].copy())
+
+    def pack(self, states: np.ndarray, s: int, pinned: np.ndarray,
+             jerk0: np.ndarray) -> np.ndarray:
+        """Scaled variable vector from states (K, M+1, 3): knots ≤ s replaced by `pinned`,
+        jerks from the θ̈ differences (before s: the lead-in jerk)."""
+        states = states.copy()
+        states[:, : s + 1] = pinned
+        jerk = np.diff(states[:, :, 2], axis=1) / self.spacing
+        jerk[:, :s] = jerk0[:, None]
+        return np.concatenate([states.reshape(-1), jerk.reshape(-1)]) / self._var_scale
+
+    def unpack(self, z: np.ndarray) -> np.ndarray:
+        """(K, M+1, 3) physical states at the knots from a scaled variable vector."""
+        return (z * self._var_scale)[: self.n_state].reshape(self.k, self.m + 1, 3)
+
+    @property
+    def variable_scale(self) -> np.ndarray:
+        """(n_var,) physical value of one unit of each (scaled) variable."""
+        return self._var_scale.copy()
+
+    def rows(self, torque: TorqueRows | None = None
+             ) -> tuple[sp.csc_matrix, np.ndarray, np.ndarray]:
+        """(A, l, u) of the last `solve` in the scaled variables (for an independent LP)."""
+        return self._matrix(torque), self._l.copy(), self._u.copy()
+
+    def knot_offsets(self, tau: float) -> np.ndarray:
+        """(M+1,) time of each knot after t_a [s] (knots before t_a: negative)."""
+        n, h0 = knot_grid(tau, self.spacing)
+        return (np.arange(self.m + 1) - (self.m - n)) * self.spacing + h0
+
+    def reset(self) -> None:
+        """Forget the previous solution: the next `solve` starts cold (from zero, with the
+        initial rho, not the one OSQP adapted to on the previous problem)."""
+        self.solver.update_settings(rho=self.settings.rho)
+        self.solver.warm_start(x=np.zeros(self.n_var), y=np.zeros(self.n_con))
