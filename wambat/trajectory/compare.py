@@ -2,7 +2,8 @@
 
 For a start state at t_a and a duration τ, a generator's reachable set is
 {(φ_k, ω_k) : its trajectory to (φ_k, ω_k) passes every limit}. Its area in the φ–ω plane
-[rad²/s] is ∫ |reachable ω_k(φ_k)| dφ_k (trapezoid rule over a φ grid spanning Φ). The
+[rad²/s] is ∫ |reachable ω_k(φ_k)| dφ_k (trapezoid rule over a φ grid spanning the set's
+support, found by a coarse pass over Φ; a set narrower than one coarse step can be missed). The
 quartic's set is convex (an intersection of half-planes, see `quartic`), computed exactly per
 φ on a fine grid; ruckig's (free terminal acceleration in Ψ, the jerk limit) by its sampled
 search on a coarser grid. Used by `wambat compare-limits` and `wambat bench trajectory`.
@@ -47,11 +48,24 @@ class Region:
 
 def reachable_region(generator: str, start: StartState, tau: float, limits: JointLimits,
                      n_phi: int, **options) -> Region:
-    """The reachable set of `generator` ("quartic", "ruckig", "mpc") on n_phi angles over Φ."""
+    """The reachable set of `generator` ("quartic", "ruckig", "mpc") on n_phi angles.
+
+    Two passes: n_phi angles over Φ find where the set is non-empty; then n_phi angles over
+    that support widened by one coarse step on each side (so small regions get resolved).
+    """
     gen = make_generator(generator, **options)
-    phi = np.linspace(limits.angle[0], limits.angle[1], n_phi)
     t0 = time.perf_counter()
-    sets = gen.reachable_velocities(start, tau, limits, phi)
+    coarse = np.linspace(limits.angle[0], limits.angle[1], n_phi)
+    sets = gen.reachable_velocities(start, tau, limits, coarse)
+    support = np.nonzero(sets.measure() > 0)[0]
+    if len(support):
+        step = coarse[1] - coarse[0]
+        lo = max(limits.angle[0], coarse[support[0]] - step)
+        hi = min(limits.angle[1], coarse[support[-1]] + step)
+        phi = np.linspace(lo, hi, n_phi)
+        sets = gen.reachable_velocities(start, tau, limits, phi)
+    else:
+        phi = coarse
     seconds = time.perf_counter() - t0
     area = float(np.trapezoid(sets.measure(), phi))
     return Region(generator, phi, sets, area, seconds)
