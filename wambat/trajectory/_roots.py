@@ -135,7 +135,8 @@ def _quartic(b: np.ndarray, c: np.ndarray, d: np.ndarray, e: np.ndarray) -> list
         disc = np.sqrt(np.maximum(p * p - 4.0 * r, 0.0))
         z1 = np.sqrt(np.maximum(0.5 * (-p + disc), 0.0))
         z2 = np.sqrt(np.maximum(0.5 * (-p - disc), 0.0))
-        roots = [np.where(biq, z - shift, x) for z, x in zip((z1, -z1, z2, -z2), roots)]
+        roots = [np.where(biq, z - shift, x)
+                 for z, x in zip((z1, -z1, z2, -z2), roots, strict=True)]
     return roots
 
 
@@ -174,6 +175,6 @@ def _root_candidates(c: list[np.ndarray], n: int, polish: bool) -> list[np.ndarr
     if np.any(degenerate):
         idx = np.nonzero(degenerate)
         lower = _root_candidates([x[idx] for x in c[:n]], n - 1, polish)
-        for x, y in zip(roots, lower + [np.nan]):
+        for x, y in zip(roots, lower + [np.nan], strict=True):
             x[idx] = y
     return _polish(c, roots) if polish else roots

@@ -140,7 +140,7 @@ class IntervalUnion:
     def to_list(self) -> list:
         """Nested Python lists: per element a list of (lo, hi) pairs (a bare list if S = ())."""
         def one(lo_row: np.ndarray, hi_row: np.ndarray) -> list[tuple[float, float]]:
-            return [(float(a), float(b)) for a, b in zip(lo_row, hi_row) if a <= b]
+            return [(float(a), float(b)) for a, b in zip(lo_row, hi_row, strict=True) if a <= b]
 
         if self.lo.ndim == 1:
             return one(self.lo, self.hi)

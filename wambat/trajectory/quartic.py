@@ -205,7 +205,7 @@ def stationarity_polynomial(P: list[np.ndarray], B: np.ndarray, L: np.ndarray
     n = max(len(a), len(b))
     a += [0.0 * P[0]] * (n - len(a))
     b += [0.0 * P[0]] * (n - len(b))
-    return [x - y for x, y in zip(a, b)]
+    return [x - y for x, y in zip(a, b, strict=True)]
 
 
 @dataclass(frozen=True)

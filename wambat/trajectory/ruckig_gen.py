@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import ruckig
 
+from wambat.trajectory._roots import root_candidates
 from wambat.trajectory.base import (
     CheckResult,
     JointLimits,
@@ -34,7 +35,6 @@ from wambat.trajectory.base import (
     Violation,
     validate_problem,
 )
-from wambat.trajectory._roots import root_candidates
 from wambat.trajectory.intervals import IntervalUnion
 
 __all__ = ["RuckigGenerator", "RuckigTrajectory", "min_durations", "quartic_terminal_acceleration",
@@ -119,13 +119,14 @@ class Phases:
         rows = []
         brake = prof.brake
         if brake.duration > 0.0:
+            # phase durations and jerks (2 or 7) with the states at their starts (one more)
             rows += [(t, j, p, v, a) for t, j, p, v, a in
-                     zip(brake.t, brake.j, brake.p, brake.v, brake.a) if t > 0.0]
+                     zip(brake.t, brake.j, brake.p, brake.v, brake.a, strict=False) if t > 0.0]
         rows += [(t, j, p, v, a) for t, j, p, v, a in
-                 zip(prof.t, prof.j, prof.p, prof.v, prof.a) if t > 0.0]
+                 zip(prof.t, prof.j, prof.p, prof.v, prof.a, strict=False) if t > 0.0]
         if not rows:
             rows = [(0.0, 0.0, prof.p[-1], prof.v[-1], prof.a[-1])]
-        return cls(*(np.array(col, dtype=float) for col in zip(*rows)))
+        return cls(*(np.array(col, dtype=float) for col in zip(*rows, strict=True)))
 
     def at(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(angle, velocity, acceleration, jerk) at times s (any shape); past the end the
@@ -250,7 +251,7 @@ def min_durations(start: StartState, terminal: Terminal, target_acceleration: np
     flat = [a.ravel().tolist() for a in arrays]
     solver = _Solver()
     out = np.full(len(flat[0]), np.nan)
-    for i, (pa, wa, sa, p, w, acc, j) in enumerate(zip(*flat)):
+    for i, (pa, wa, sa, p, w, acc, j) in enumerate(zip(*flat, strict=True)):
         traj, _ = solver.run((pa, wa, sa), (p, w, acc), limits, j, None)
         if traj is not None:
             out[i] = traj.duration
@@ -335,7 +336,8 @@ class RuckigGenerator:
         solver = _Solver()
         jerk = self._jerk(limits)
         reason = np.zeros(arrays[0].size, dtype=np.int64)
-        for i, (pa, wa, sa, p, w) in enumerate(zip(*(a.ravel().tolist() for a in arrays))):
+        columns = (a.ravel().tolist() for a in arrays)
+        for i, (pa, wa, sa, p, w) in enumerate(zip(*columns, strict=True)):
             alphas = self._alphas((pa, wa, sa), p, w, tau, limits)
             reason[i] = _reaches(solver, (pa, wa, sa), p, w, alphas, tau, limits, jerk)
         reason = reason.reshape(arrays[0].shape)
@@ -365,7 +367,7 @@ class RuckigGenerator:
             return x_in
 
         rows = []
-        for pa, wa, sa, g in zip(*(a.ravel().tolist() for a in arrays)):
+        for pa, wa, sa, g in zip(*(a.ravel().tolist() for a in arrays), strict=True):
             start3 = (pa, wa, sa)
             ok = [passes(start3, g, float(x)) for x in grid]
             intervals = []
