@@ -21,7 +21,9 @@ from wambat.trajectory import make_generator
 from wambat.trajectory.base import JointLimits, StartState
 from wambat.trajectory.intervals import IntervalUnion
 
-__all__ = ["Region", "reachable_region", "compare", "plot_regions"]
+__all__ = ["Region", "compare", "plot_regions", "reachable_region"]
+
+MAX_WIDENING = 10   # extra passes widening the φ grid by one coarse step at a reachable end
 
 
 @dataclass(frozen=True)
@@ -51,7 +53,8 @@ def reachable_region(generator: str, start: StartState, tau: float, limits: Join
     """The reachable set of `generator` ("quartic", "ruckig", "mpc") on n_phi angles.
 
     Two passes: n_phi angles over Φ find where the set is non-empty; then n_phi angles over
-    that support widened by one coarse step on each side (so small regions get resolved).
+    that support widened by one coarse step on each side (so small regions get resolved),
+    widened again while an end of the grid is still reachable.
     """
     gen = make_generator(generator, **options)
     t0 = time.perf_counter()
@@ -62,8 +65,16 @@ def reachable_region(generator: str, start: StartState, tau: float, limits: Join
         step = coarse[1] - coarse[0]
         lo = max(limits.angle[0], coarse[support[0]] - step)
         hi = min(limits.angle[1], coarse[support[-1]] + step)
-        phi = np.linspace(lo, hi, n_phi)
-        sets = gen.reachable_velocities(start, tau, limits, phi)
+        for _ in range(MAX_WIDENING):   # widen while an end of the grid is still reachable
+            phi = np.linspace(lo, hi, n_phi)
+            sets = gen.reachable_velocities(start, tau, limits, phi)
+            width = sets.measure()
+            grow_lo = width[0] > 0 and lo > limits.angle[0]
+            grow_hi = width[-1] > 0 and hi < limits.angle[1]
+            if not (grow_lo or grow_hi):
+                break
+            lo = max(limits.angle[0], lo - step) if grow_lo else lo
+            hi = min(limits.angle[1], hi + step) if grow_hi else hi
     else:
         phi = coarse
     seconds = time.perf_counter() - t0
