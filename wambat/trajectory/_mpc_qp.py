@@ -44,17 +44,21 @@ __all__ = [
     "segment_margins",
 ]
 
-# OSQP meets its constraints to about eps (no polishing, to keep re-solves cheap): the QP's
-# bounds are pulled in by this fraction of each range so that the solution still lies
-# inside the true ones after the exact rebuild.
-SOLVER_MARGIN = 2e-3
+# OSQP meets its constraints to about eps (1e-3 of each range; no polishing, to keep
+# re-solves cheap): the QP's bounds are pulled in by this fraction of each range so that the
+# swing rebuilt exactly from OSQP's jerks still lies inside the true ones (2e-3 left 7 of
+# 30 noisy re-plans outside a range).
+SOLVER_MARGIN = 4e-3
 # OSQP tests for convergence every this many iterations (default 25): a warm re-solve often
 # needs fewer, and a test costs about one iteration.
 CHECK_EVERY = 5
-# The dynamics rows are scaled by this over the component's range, like the box rows: OSQP's
-# tolerance eps then means a fraction of each range. (30 and 300, for a tighter residual,
-# needed 3-5 times the iterations cold; the swing is rebuilt exactly from the jerks anyway.)
-DYNAMICS_WEIGHT = 1.0
+# `SwingQP.refine` divides eps by this.
+REFINE_FACTOR = 10.0
+# The box rows are scaled by 1 over each component's range, so OSQP's tolerance eps means a
+# fraction of the range; the dynamics rows by this over it: their residuals add up along the
+# swing when it is rebuilt exactly from the jerks. (1: more limit violations after the
+# rebuild at eps = 1e-3; 30: 4x the cold iterations.)
+DYNAMICS_WEIGHT = 3.0
 
 
 class QPStatus(enum.Enum):
@@ -77,7 +81,7 @@ class SwingQPSettings:
     max_horizon: float = 0.6          # [s] longest remaining swing; fixes the QP's size
     jerk_weight: float = 1.0          # w_j of Σ (jerk / J_max)² Δ
     acceleration_weight: float = 0.1  # w_a of Σ (θ̈ / Ψ_max)² Δ
-    eps: float = 1e-4                 # OSQP eps_abs = eps_rel
+    eps: float = 1e-3                 # OSQP eps_abs = eps_rel
     max_iter: int = 4000              # OSQP iterations per solve
     time_limit: float = 0.0           # [s] OSQP time budget per solve (0: none)
     rho: float = 0.01                 # OSQP's initial step size (adaptive afterwards)
@@ -416,6 +420,13 @@ class SwingQP:
         if guess is not None:
             self.solver.warm_start(x=self.pack(np.asarray(guess, dtype=float), s, pinned, jerk0))
         res = self.solver.solve(raise_error=False)
+        self._last_solve = (s, h0, pinned)
+        return self._result(res, s, h0, pinned)
+
+    def _result(self, res: object, s: int, h0: float, pinned: np.ndarray) -> QPResult:
+        k, m = self.k, self.m
+        n1 = m + 1
+        self.last_info = res.info
         status = _status(res.info)
         elapsed = float(res.info.solve_time + res.info.update_time)
         if status is not QPStatus.SOLVED:
@@ -440,6 +451,17 @@ class SwingQP:
     def unpack(self, z: np.ndarray) -> np.ndarray:
         """(K, M+1, 3) physical states at the knots from a scaled variable vector."""
         return (z * self._var_scale)[: self.n_state].reshape(self.k, self.m + 1, 3)
+
+    def refine(self, factor: float = REFINE_FACTOR) -> QPResult:
+        """Continue the last `solve` (same bounds, from OSQP's current iterate) with eps
+        divided by `factor`: for when the exact check of an eps-accurate solution fails."""
+        s = self.settings
+        self.solver.update_settings(eps_abs=s.eps / factor, eps_rel=s.eps / factor)
+        try:
+            res = self.solver.solve(raise_error=False)
+        finally:
+            self.solver.update_settings(eps_abs=s.eps, eps_rel=s.eps)
+        return self._result(res, *self._last_solve)
 
     @property
     def variable_scale(self) -> np.ndarray:

@@ -302,11 +302,18 @@ class MpcGenerator:
             res = qp.solve(start[None], np.array([angle]), np.array([velocity]), tau)
         if res.status is not QPStatus.SOLVED:
             return res.status, None, None
-        end = res.knots[0, -1]
-        phi = angle[0] if angle[0] == angle[1] else end[0]
-        omega = velocity[0] if velocity[0] == velocity[1] else end[1]
-        knots, lengths = swing_knots(start[None], res, qp.spacing,
-                                     (np.array([phi]), np.array([omega])))
+        for refined in (False, True):
+            end = res.knots[0, -1]
+            phi = angle[0] if angle[0] == angle[1] else end[0]
+            omega = velocity[0] if velocity[0] == velocity[1] else end[1]
+            knots, lengths = swing_knots(start[None], res, qp.spacing,
+                                         (np.array([phi]), np.array([omega])))
+            if refined or spline_violations(knots[0], lengths, qp.limits[0]) == 0:
+                break
+            more = qp.refine()     # eps-accurate was not enough for the exact check
+            if more.status is not QPStatus.SOLVED:
+                break
+            res = more
         return res.status, knots[0], lengths
 
     def plan(self, start: StartState, terminal: Terminal, tau: float,
@@ -601,6 +608,15 @@ class ArmMpc:
             knots, lengths = swing_knots(start, res, self.qp.spacing,
                                          (terminal[:, 0], terminal[:, 1]))
             reason = spline_violations(knots, lengths, self.limits)
+            if np.any(reason != 0):   # eps-accurate was not enough for the exact check
+                more = self.qp.refine()
+                iterations += more.iterations
+                osqp_time += more.solve_time
+                if more.status is QPStatus.SOLVED:
+                    res = more
+                    knots, lengths = swing_knots(start, res, self.qp.spacing,
+                                                 (terminal[:, 0], terminal[:, 1]))
+                    reason = spline_violations(knots, lengths, self.limits)
             traj = JerkSpline(np.concatenate([[0.0], np.cumsum(lengths)]), knots,
                               reason == 0, reason)
             check = self._torque.check_torque(self.arm, traj, tau, self.check_step,
