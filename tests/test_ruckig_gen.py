@@ -195,3 +195,22 @@ def test_bad_inputs_raise_input_error():
         solve(StartState(1.0), Terminal(1.0, 0.0), 0.0, J2)
     with pytest.raises(InputError, match="start.velocity = 9.0 lies outside"):
         make_generator("ruckig").reachable_velocities(StartState(1.0, 9.0), 0.2, J2, 1.0)
+
+
+def test_compare_limits_areas_and_plot(tmp_path):
+    """compare-limits: the quartic's area equals a dense (φ, ω) count of passing states (1 %),
+    ruckig's exceeds it for J2 at τ = 0.3 s, and a PNG is written."""
+    import argparse
+
+    from wambat.cli.compare_limits import run
+
+    args = argparse.Namespace(joint=2, tau=0.3, start=[1.0, 0.0, 0.0], plot=str(tmp_path / "c.png"),
+                              n_phi=21, n_grid=21, n_acceleration=3, config=[])
+    result = run(args)
+    phi = np.linspace(*J2.angle, 1001)
+    omega = np.linspace(*J2.velocity, 401)
+    ok = Q.check(StartState(1.0, 0.0, 0.0), Terminal(phi[:, None], omega[None, :]), 0.3, J2).ok
+    dense = ok.sum() * (phi[1] - phi[0]) * (omega[1] - omega[0])
+    assert result["quartic"]["area"] == pytest.approx(dense, rel=0.01)
+    assert result["area_ratio"] > 1.5
+    assert (tmp_path / "c.png").stat().st_size > 10_000

@@ -96,7 +96,8 @@ def _range_at(ends: list[np.ndarray], candidates: list[np.ndarray], values) -> t
     lo = np.minimum(ends[0], ends[1])
     hi = np.maximum(ends[0], ends[1])
     for u in candidates:
-        v = values(u)
+        with np.errstate(invalid="ignore", over="ignore"):   # NaN/inf candidates, masked
+            v = values(u)
         inside = _inside(u)
         lo = np.minimum(lo, np.where(inside, v, np.inf))
         hi = np.maximum(hi, np.where(inside, v, -np.inf))
