@@ -246,3 +246,20 @@ def test_reachable_width_is_concave_in_phi_on_round_grids(start):
         inner = np.arange(support[0] + 1, support[-1])
         assert np.all(w[inner] > 0)
         assert np.all(w[inner] >= 0.5 * (w[inner - 1] + w[inner + 1]) - 1e-9)
+
+
+def test_check_one_agrees_with_the_vectorized_check():
+    """The plain-float single-state check returns the same Violation flags as `check`."""
+    rng = np.random.default_rng(42)
+    n, tau = 20_000, 0.2
+    start = _random_starts(rng, n, J2)
+    drift = start.angle + start.velocity * tau + 0.5 * start.acceleration * tau**2
+    phi = drift + rng.uniform(-1.2, 1.2, n)
+    lo, hi = Q.reachable_velocities(start, tau, J2, phi).bounds()
+    omega = np.where(np.isfinite(lo), lo + (hi - lo) * rng.uniform(-0.2, 1.2, n),
+                     rng.uniform(-5, 5, n))
+    ref = Q.check(start, Terminal(phi, omega), tau, J2).reason
+    one = np.array([Q.check_one(start.angle[i], start.velocity[i], start.acceleration[i],
+                                phi[i], omega[i], tau, J2) for i in range(n)])
+    assert np.array_equal(ref, one)
+    assert 0.1 < np.mean(ref == 0) < 0.9

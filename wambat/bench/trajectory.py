@@ -45,6 +45,8 @@ def _timings(limits) -> dict:
     tau = 0.3
     one = StartState(1.0, 0.5, 5.0)
     out = {"quartic_check_one_s": timeit_per_call(
+        lambda: Q.check_one(1.0, 0.5, 5.0, 1.4, 1.0, tau, limits))["median_s"],
+           "quartic_check_one_vectorized_path_s": timeit_per_call(
         lambda: Q.check(one, Terminal(1.4, 1.0), tau, limits))["median_s"]}
     n = 10_000
     starts = StartState(rng.uniform(0, 2, n), rng.uniform(-3, 3, n), rng.uniform(-40, 40, n))

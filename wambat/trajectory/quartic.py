@@ -25,6 +25,7 @@ Times are scaled to u = s/τ ∈ [0, 1] inside; C_i = c_i τ^i.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -47,6 +48,7 @@ __all__ = [
     "QuarticGenerator",
     "QuarticTrajectory",
     "check",
+    "check_one",
     "coefficients",
     "extrema",
     "plan",
@@ -433,3 +435,77 @@ class QuarticGenerator:
 
     def reachable_angles(self, start, tau, limits, omega) -> IntervalUnion:
         return reachable_angles(start, tau, limits, omega)
+
+
+# --- one state at a time: the same check in plain floats (no NumPy call overhead) ----------
+
+def _real_roots_quadratic(a: float, b: float, c: float) -> list[float]:
+    """Real roots (and the real part of a complex pair) of a x² + b x + c."""
+    if a == 0.0:
+        return [-c / b] if b != 0.0 else []
+    disc = b * b - 4.0 * a * c
+    if disc < 0.0:
+        return [-0.5 * b / a]
+    q = -0.5 * (b + math.copysign(math.sqrt(disc), b))
+    return [q / a, c / q] if q != 0.0 else [0.0]
+
+
+def _real_roots_cubic(a: float, b: float, c: float, d: float) -> list[float]:
+    """Real roots (and the real part of a complex pair) of a x³ + b x² + c x + d."""
+    scale = max(abs(b), abs(c), abs(d))
+    if abs(a) <= DEGENERATE_LEAD * scale:
+        return _real_roots_quadratic(b, c, d)
+    b, c, d = b / a, c / a, d / a
+    shift = b / 3.0
+    mp = (b * shift - c) / 3.0
+    half_q = 0.5 * ((2.0 * shift * shift - c) * shift + d)
+    delta = half_q * half_q - mp * mp * mp
+    if delta > 0.0:
+        A = -math.copysign(math.cbrt(abs(half_q) + math.sqrt(delta)), half_q)
+        y = A + mp / A if A != 0.0 else 0.0
+        return [y - shift, -0.5 * y - shift]
+    if mp <= 0.0:
+        return [-shift]
+    smp = math.sqrt(mp)
+    ang = math.acos(max(-1.0, min(1.0, -half_q / (mp * smp)))) / 3.0
+    return [2.0 * smp * math.cos(ang - k * 2.0 * math.pi / 3.0) - shift for k in range(3)]
+
+
+DEGENERATE_LEAD = 1e-8   # as `_roots.DEGENERATE`
+
+
+def check_one(phi_a: float, omega_a: float, psi_a: float, phi: float, omega: float,
+              tau: float, limits: JointLimits, tol: float = 0.0) -> int:
+    """`check` of a single state in plain floats: the `Violation` flags (0 = passes).
+
+    No input validation (the caller has validated the start state, τ and the limits once;
+    use `check` for user input). Same closed forms as `extrema`; tested to agree with it.
+    """
+    dphi = phi - phi_a
+    w_a, a_a = omega_a * tau, psi_a * tau * tau
+    C0, C1, C2 = phi_a, w_a, 0.5 * a_a
+    C3 = 4.0 * dphi - (omega + 3.0 * omega_a) * tau - a_a         # eq. (95) × τ³
+    C4 = -3.0 * dphi + (omega + 2.0 * omega_a) * tau + 0.5 * a_a  # eq. (96) × τ⁴
+    reason = 0
+    lo, hi = limits.angle
+    values = [phi_a, phi]
+    for u in _real_roots_cubic(4.0 * C4, 3.0 * C3, 2.0 * C2, C1):   # eq. (61)
+        if 0.0 < u < 1.0:
+            values.append((((C4 * u + C3) * u + C2) * u + C1) * u + C0)
+    if min(values) < lo - tol or max(values) > hi + tol:
+        reason |= int(Violation.ANGLE)
+    lo, hi = limits.velocity
+    values = [omega_a, omega]
+    for u in _real_roots_quadratic(12.0 * C4, 6.0 * C3, 2.0 * C2):   # eq. (62)
+        if 0.0 < u < 1.0:
+            values.append((((4.0 * C4 * u + 3.0 * C3) * u + 2.0 * C2) * u + C1) / tau)
+    if min(values) < lo - tol or max(values) > hi + tol:
+        reason |= int(Violation.VELOCITY)
+    lo, hi = limits.acceleration
+    values = [psi_a, (2.0 * C2 + 6.0 * C3 + 12.0 * C4) / (tau * tau)]   # eq. (63)
+    if C4 != 0.0 and 0.0 < -C3 / (4.0 * C4) < 1.0:                     # eq. (64)
+        u = -C3 / (4.0 * C4)
+        values.append(((12.0 * C4 * u + 6.0 * C3) * u + 2.0 * C2) / (tau * tau))
+    if min(values) < lo - tol or max(values) > hi + tol:
+        reason |= int(Violation.ACCELERATION)
+    return reason
