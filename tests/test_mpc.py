@@ -21,6 +21,7 @@ from wambat.trajectory.mpc import (
     MpcStatus,
     SwingQPSettings,
     integrate,
+    segment_margins,
     spline_violations,
 )
 from wambat.trajectory.validator import validate
@@ -370,3 +371,78 @@ def test_osqp_verdicts_agree_with_an_lp_and_solved_plans_pass(arm):
             end = np.stack(plan.trajectory.sample(tau), axis=-1)[:, :2]
             assert np.max(np.abs(end - term)) < 1e-6
     assert solved >= 4
+
+
+def test_knots_sit_every_control_period_counted_back_from_t_star(arm):
+    """The plan's knots are 2 ms apart (the arm's control period) except the lead-in from
+    t_a to the first knot, which is shorter than 2 ms; a re-plan one frame later keeps the
+    knots at the same absolute times (counted back from t*)."""
+    mpc = ArmMpc(arm, torque_limits=False)
+    assert mpc.qp.spacing == 0.002 and mpc.qp.m == 300
+    start = np.array([[0.5, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    terminal = np.array([[0.8, 0.5], [1.5, 2.0]])
+    tau = 0.4 - 0.0007
+    plan = mpc.plan(start, terminal, tau)
+    assert plan.status is MpcStatus.SOLVED
+    steps = np.diff(plan.trajectory.times)
+    assert np.allclose(steps[1:], 0.002, rtol=0, atol=1e-12)
+    assert steps[0] == pytest.approx(0.0013, abs=1e-12)
+    frame = 1.0 / 142.0
+    again = mpc.plan(np.stack(plan.trajectory.sample(frame), axis=-1), terminal, tau - frame)
+    assert again.status is MpcStatus.SOLVED
+    for p, t in ((plan, tau), (again, tau - frame)):
+        before_t_star = (t - p.trajectory.times[1:]) / 0.002   # t* − knot time, in periods
+        assert np.allclose(before_t_star, np.round(before_t_star), rtol=0, atol=1e-9)
+    assert again.trajectory.times[1] != plan.trajectory.times[1]   # another lead-in
+
+
+def test_between_knot_overshoot_is_bounded_by_the_segment_margins(limits):
+    """On random constant-jerk segments of 2 ms within Ψ and the jerk range, θ̇ and θ leave
+    the interval spanned by their knot values by at most `segment_margins` (sampled at 1 µs);
+    the bound is tight to 10 %."""
+    rng = np.random.default_rng(42)
+    h = 0.002
+    lim = limits[1]
+    psi, jmax = 60.0, 800.0
+    m_angle, m_vel = segment_margins(h, psi, jmax)
+    d = np.linspace(0.0, h, 2001)
+    worst = np.zeros(2)
+    for _ in range(2000):
+        jerk = rng.uniform(-jmax, jmax)
+        al = rng.uniform(-psi, psi)
+        if abs(al + jerk * h) > psi:
+            continue
+        om = rng.uniform(-2e-3, 2e-3) if rng.random() < 0.5 else rng.uniform(*lim.velocity)
+        th = om * d + al * d**2 / 2 + jerk * d**3 / 6
+        vel = om + al * d + jerk * d**2 / 2
+        for k, v in enumerate((th, vel)):
+            worst[k] = max(worst[k], v.max() - max(v[0], v[-1]), min(v[0], v[-1]) - v.min())
+    assert worst[0] <= m_angle and worst[1] <= m_vel
+    assert worst[1] >= 0.9 * m_vel
+    assert m_vel < 1e-3 and m_angle < 1e-4   # J2 at 2 ms: 0.4 mrad/s and 30 µrad
+
+
+def test_warm_torque_replan_keeps_the_linearization(arm):
+    """With the torque rows, a re-plan one frame later on the same t* reuses the previous
+    linearization (no new RNEA derivatives, no matrix update) and needs fewer iterations
+    than the cold plan; the torques stay within the WAM's limits."""
+    mpc = ArmMpc(arm)
+    start = np.array([[0.4, 0.0, 0.0], [0.8, 0.0, 0.0]])
+    terminal = np.array([[0.6, 1.0], [2.2, 4.0]])
+    first = mpc.plan(start, terminal, 0.45)
+    assert first.status is MpcStatus.SOLVED
+    second = mpc.plan(start, terminal, 0.45)          # a fresh start: not on the plan
+    assert second.status is MpcStatus.SOLVED
+    rows = mpc._rows
+    frame = 1.0 / 142.0
+    warm = mpc.plan(np.stack(mpc._previous.sample(frame), axis=-1), terminal, 0.45 - frame)
+    assert warm.status is MpcStatus.SOLVED
+    assert mpc._rows is not rows and mpc._rows.d_angle is rows.d_angle
+    assert warm.iterations < first.iterations
+    assert warm.torque.excess.max() < 0.0
+
+
+def test_torque_stride_must_be_a_positive_integer(arm):
+    """torque_stride names its value."""
+    with pytest.raises(InputError, match="torque_stride = 0 must be an integer >= 1"):
+        ArmMpc(arm, torque_stride=0)

@@ -2,12 +2,13 @@
 
 `measure(progress_enabled) -> dict`:
 
-- `mpc`: the two-joint swing QP (`ArmMpc`) cold (fresh problem) and warm (replanning every
-  camera frame, 7 ms, from the state on the previous plan, with and without noise on the
-  terminal state): OSQP iterations and times (median and max), wall time per cycle; the
-  same with the torque rows (WAM limits, and J2's limit at 80 % of the free swing's peak);
-  one cold solve with knots every 2 ms (the grid the QP is not built on by default), and
-  the re-planning figures for knots every 10, 20 and 40 ms;
+- `mpc`: the two-joint swing QP (`ArmMpc`, knots every 2 ms) cold (fresh problem) and warm
+  (replanning every camera frame, 7 ms, from the state on the previous plan, with and
+  without noise on the terminal state): OSQP iterations and times (median, 90th percentile,
+  max), wall time per cycle; the same with the torque rows (WAM limits, and J2's limit at
+  80 % of the free swing's peak); the noisy re-plans with OSQP's time limit at 2 ms (the
+  fallback); the torque linearization time (Jacobians at every knot and every 10th);
+  re-planning figures for knots every 2, 10 and 20 ms;
 - `torque_check`: one swing checked every 0.5 ms, closed form and Pinocchio RNEA;
 - `ready_motion`: toppra under velocity, acceleration and torque limits, and its dense check;
 - `reachable_area`: area of the reachable (φ_k, ω_k) set at t* for the MPC and the quartic
@@ -48,7 +49,10 @@ REACH_STARTS = {           # joint index -> three (φ_a, ω_a, ψ_a)
 
 def _stats(values: list[float]) -> dict:
     arr = np.asarray(values, dtype=float)
-    return {"median": float(np.median(arr)), "max": float(np.max(arr)), "n": int(arr.size)}
+    if arr.size == 0:
+        return {"median": None, "p90": None, "max": None, "n": 0}
+    return {"median": float(np.median(arr)), "p90": float(np.percentile(arr, 90)),
+            "max": float(np.max(arr)), "n": int(arr.size)}
 
 
 def _replan(arm, start, terminal, tau, cycles: int, noise: float, limits=None,
@@ -85,6 +89,7 @@ def _replan(arm, start, terminal, tau, cycles: int, noise: float, limits=None,
         "warm_iterations": _stats(iters), "warm_osqp_s": _stats(osqp_t),
         "warm_wall_s": _stats(wall), "warm_qp_solves": _stats(solves),
         "warm_solved": sum(s == "solved" for s in statuses), "cycles": len(statuses),
+        "warm_statuses": {k: statuses.count(k) for k in sorted(set(statuses))},
     }
 
 
@@ -141,8 +146,11 @@ def measure(progress_enabled: bool = True) -> dict:
     progress = Progress("trajectory dynamics", total=12, enabled=progress_enabled)
     result: dict = {"mpc": {}}
     settings = SwingQPSettings()
+    probe = ArmMpc(arm, settings, torque_limits=True).qp
     result["mpc"]["grid"] = {"knot_spacing_s": settings.knot_spacing,
-                             "max_horizon_s": settings.max_horizon, "eps": settings.eps}
+                             "max_horizon_s": settings.max_horizon, "eps": settings.eps,
+                             "knots": probe.m + 1, "variables": probe.n_var,
+                             "constraints_with_torque": probe.n_con}
     result["mpc"]["cold"] = _cold_times(arm, settings)
     progress.update()
     result["mpc"]["replan"] = _replan(arm, START, TERMINAL, TAU, 30, noise=0.0)
@@ -161,15 +169,20 @@ def measure(progress_enabled: bool = True) -> dict:
     bound["j2_peak_free"] = float(free.torque.peak[1])
     result["mpc"]["replan_torque_binding"] = bound
     progress.update()
+    capped = SwingQPSettings(time_limit=0.002)
+    result["mpc"]["replan_noisy_terminal_time_limit_2ms"] = _replan(
+        arm, START, TERMINAL, TAU, 30, noise=1.0, settings=capped)
+    result["mpc"]["replan_noisy_terminal_torque_rows"] = _replan(
+        arm, TORQUE_START, TORQUE_TERMINAL, 0.45, 30, noise=1.0, torque_limits=True)
+    result["mpc"]["torque_linearization"] = _linearization_times(arm, free.trajectory)
+    progress.update()
     sweep = {}
-    for periods in (5, 10, 20):
+    for periods in (1, 5, 10):
         grid = SwingQPSettings(knot_periods=periods)
         sweep[f"{periods * 2}ms"] = {
             "exact": _replan(arm, START, TERMINAL, TAU, 28, noise=0.0, settings=grid),
             "noisy": _replan(arm, START, TERMINAL, TAU, 28, noise=1.0, settings=grid)}
     result["mpc"]["knot_spacing_sweep"] = sweep
-    fine = SwingQPSettings(knot_periods=1)
-    result["mpc"]["cold_2ms_knots"] = _cold_once(arm, fine)
     progress.update()
 
     swing = free.trajectory
@@ -194,13 +207,21 @@ def measure(progress_enabled: bool = True) -> dict:
     return result
 
 
-def _cold_once(arm, settings: SwingQPSettings) -> dict:
-    """One cold solve (no repetitions: slow on a fine grid)."""
-    t0 = time.perf_counter()
-    mpc = ArmMpc(arm, settings, torque_limits=False)
-    setup = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    plan = mpc.plan(START, TERMINAL, TAU)
-    return {"status": plan.status.value, "iterations": plan.iterations,
-            "osqp_s": plan.solve_time, "wall_s": time.perf_counter() - t0, "setup_s": setup,
-            "knots": mpc.qp.m + 1, "max_iter": settings.max_iter}
+def _linearization_times(arm, swing) -> dict:
+    """Time of the torque rows about a 0.45 s plan: RNEA derivatives at every knot or every
+    10th (interpolated between), and the largest difference of the interpolated Jacobians."""
+    out = {}
+    rows = {}
+    margin = np.zeros(2)
+    for stride in (1, 10):
+        mpc = ArmMpc(arm, torque_limits=True, torque_stride=stride)
+        ref = np.stack(swing.sample(np.maximum(mpc.qp.knot_offsets(swing.duration), 0.0)),
+                       axis=-1)
+        rows[stride] = mpc._linearize(ref, margin)
+        t = timeit_per_call(lambda m=mpc, r=ref: m._linearize(r, margin), min_time=0.3, repeat=3)
+        out[f"stride_{stride}_s"] = t["median_s"]
+    out["knots"] = int(rows[1].tau.shape[0])
+    out["max_jacobian_difference"] = {
+        name: float(np.max(np.abs(getattr(rows[1], name) - getattr(rows[10], name))))
+        for name in ("d_angle", "d_velocity", "d_acceleration")}
+    return out
