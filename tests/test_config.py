@@ -19,10 +19,13 @@ from wambat.errors import ConfigError, InputError
 def test_arm_has_the_paper_ranges_of_fig_7b():
     arm = load_arm()
     j1, j2 = arm.joints
-    assert j1.angle == (-0.429, 3.571) and j1.velocity == (-1.6, 1.6) and j1.acceleration == (-8.0, 8.0)
-    assert j2.angle == (-0.9, 3.1) and j2.velocity == (-5.0, 5.0) and j2.acceleration == (-60.0, 60.0)
+    assert j1.angle == (-0.429, 3.571) and j1.velocity == (-1.6, 1.6)
+    assert j1.acceleration == (-8.0, 8.0)
+    assert j2.angle == (-0.9, 3.1) and j2.velocity == (-5.0, 5.0)
+    assert j2.acceleration == (-60.0, 60.0)
     assert arm.phi2_ranges == {"a": (-0.9, 3.1), "b": (-3.1, 0.9)}
-    assert (arm.paper.l1, arm.paper.l2, arm.paper.l_b, arm.paper.phi_b) == (0.5518, 0.4075, 0.21, 0.1107)
+    paper = (arm.paper.l1, arm.paper.l2, arm.paper.l_b, arm.paper.phi_b)
+    assert paper == (0.5518, 0.4075, 0.21, 0.1107)
     assert arm.urdf.name == "wam4_bat.urdf" and arm.urdf.is_absolute()
     assert dict(arm.locked) == {"wam_j1": 0.0, "wam_j3": 0.0}
 
@@ -56,7 +59,8 @@ def test_moments_of_inertia_follow_the_geometry():
     square = load_object("square")
     assert square.moment_of_inertia == pytest.approx(0.0282 * 0.07**2 / 6, rel=1e-12)
     dumbbell = load_object("dumbbell")
-    # Balls at ±(0.053 + sqrt(0.02² − 0.015358²)) = ±0.06581 dominate: 2 · 0.0027 · 0.06581² ≈ 2.34e-5.
+    # Balls at ±(0.053 + sqrt(0.02² − 0.015358²)) = ±0.06581 dominate:
+    # 2 · 0.0027 · 0.06581² ≈ 2.34e-5.
     balls_only = 2 * 0.0027 * (0.053 + math.sqrt(0.02**2 - 0.015358**2)) ** 2
     assert balls_only < dumbbell.moment_of_inertia < 2 * balls_only
     assert all(load_object(n).moment_of_inertia > 0 for n in OBJECT_NAMES)
@@ -109,7 +113,8 @@ def test_bad_object_values_name_file_key_and_value(tmp_path, text, key, words):
 def test_bad_arm_values_are_named(tmp_path):
     over = tmp_path / "bad.toml"
     over.write_text("[arm.joint1]\nvelocity = [1.6, -1.6]\n")
-    with pytest.raises(ConfigError, match=r"joint1\.velocity: = \[1\.6, -1\.6\] must have min < max"):
+    rule = r"joint1\.velocity: = \[1\.6, -1\.6\] must have min < max"
+    with pytest.raises(ConfigError, match=rule):
         load_arm(overrides=[over])
     over.write_text('[arm]\nconfiguration = "c"\n')
     with pytest.raises(ConfigError, match=r"configuration: = 'c' must be one of 'a', 'b'"):

@@ -14,11 +14,13 @@ def test_demo_plans_a_feasible_swing_that_hits_the_board(tmp_path):
     summary = run_demo(DemoSettings(), tmp_path, progress=False)
     assert summary["perception"]["detected"] == summary["perception"]["frames"]
     # the estimate at the planning frame is within a few σ of the truth
-    assert summary["perception"]["position_error_mm"] < 5 * max(summary["perception"]["position_sigma_mm"])
+    seen = summary["perception"]
+    assert seen["position_error_mm"] < 5 * max(seen["position_sigma_mm"])
     plan = summary["plan"]
     assert plan["found"] and abs(plan["dy_m"]) < 1e-3
     for joint in summary["swing"]["joints"]:
-        assert joint["dense_check_passes"] and joint["samples"] >= 10_000 * summary["swing"]["tau_s"]
+        assert joint["dense_check_passes"]
+        assert joint["samples"] >= 10_000 * summary["swing"]["tau_s"]
     assert summary["swing"]["torque_within_limits"]
     outcome = summary["outcome"]
     assert abs(outcome["contact_gap_mm"]) < 10.0  # the ball is where the bat meets it

@@ -18,12 +18,13 @@ from __future__ import annotations
 
 import math
 import os
-import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
+
+import tomllib
 
 from wambat.errors import ConfigError
 from wambat.paths import CONFIG_DIR, REPO_ROOT
@@ -85,7 +86,8 @@ def environment_overrides() -> tuple[Path, ...]:
     return tuple(Path(p) for p in value.split(os.pathsep) if p)
 
 
-def _load(default: Path, section: Sequence[str], overrides: Sequence[Path | str]) -> tuple[dict, str]:
+def _load(default: Path, section: Sequence[str],
+          overrides: Sequence[Path | str]) -> tuple[dict, str]:
     """The default file merged with the `section` tables of each override file.
 
     Override files are those of `WAMBAT_CONFIG`, then `overrides`. Returns the merged
@@ -158,9 +160,11 @@ class _Reader:
         out = []
         for v in value:
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise ConfigError(self.source, self._key(key), f"= {value!r} must hold finite numbers")
+                raise ConfigError(self.source, self._key(key),
+                                  f"= {value!r} must hold finite numbers")
             if not lo <= v <= hi:
-                raise ConfigError(self.source, self._key(key), f"= {value!r}: entries must lie in [{lo}, {hi}]")
+                raise ConfigError(self.source, self._key(key),
+                                  f"= {value!r}: entries must lie in [{lo}, {hi}]")
             out.append(float(v))
         return tuple(out)
 
@@ -260,7 +264,8 @@ def load_arm(path: Path | str | None = None, overrides: Sequence[Path | str] = (
                        l_b=p.number("l_b", **_LENGTH), phi_b=p.number("phi_b", -math.pi, math.pi)),
         locked=_freeze(locked),
         bat=BatConfig(length=b.number("length", **_LENGTH), mass=b.number("mass", **_MASS),
-                      width=b.number("width", **_LENGTH), thickness=b.number("thickness", **_LENGTH),
+                      width=b.number("width", **_LENGTH),
+                      thickness=b.number("thickness", **_LENGTH),
                       mount_along=b.number("mount_along", -2.0, 2.0),
                       mount_lateral=b.number("mount_lateral", -2.0, 2.0)),
         phi2_ranges=_freeze(phi2),
@@ -347,7 +352,8 @@ class CameraConfig:
         return 1.0 / self.fps
 
 
-def load_camera(path: Path | str | None = None, overrides: Sequence[Path | str] = ()) -> CameraConfig:
+def load_camera(path: Path | str | None = None,
+                overrides: Sequence[Path | str] = ()) -> CameraConfig:
     """Load `config/camera.toml` (or `path`), with `[camera]` overrides."""
     data, source = _load(Path(path) if path else CONFIG_DIR / "camera.toml", ["camera"], overrides)
     r = _Reader(source, data)

@@ -131,7 +131,8 @@ def _candidates(arm, obj, ball_p, ball_v, n_angles: int = 181, n_w1: int = 17, n
     side = ik.side[ik_idx]
     a = ik.a[ia, ik_idx]
     (w1lo, w1hi), (w2lo, w2hi) = arm.limits[0].velocity, arm.limits[1].velocity
-    w1, w2 = np.meshgrid(np.linspace(w1lo, w1hi, n_w1), np.linspace(w2lo, w2hi, n_w2), indexing="ij")
+    w1, w2 = np.meshgrid(np.linspace(w1lo, w1hi, n_w1), np.linspace(w2lo, w2hi, n_w2),
+                         indexing="ij")
     omega = np.stack([w1.ravel(), w2.ravel()], axis=-1)                 # (G, 2)
     return {"phi": phi, "side": side, "a": a, "n": n_hat[ia], "omega": omega,
             "w1": w1[:, 0], "w2": w2[0], "grid_shape": w1.shape}
@@ -172,7 +173,8 @@ def _plan(arm, obj, s: DemoSettings, ball_p, ball_v, target, tau) -> dict:
     hit = _strike(arm, obj, phi, omega, a, side, n, ball_v, finite_arm=False)
     ok = swing_ok & hit.valid
     if not np.any(ok):
-        return {"found": False, "why": "no candidate both strikes the ball and has a feasible swing",
+        return {"found": False,
+                "why": "no candidate both strikes the ball and has a feasible swing",
                 "candidates": int(len(phi)), "feasible_swings": int(swing_ok.sum())}
     # q_y − d_y over the whole grid, NaN where the swing or the strike is infeasible
     sel = np.nonzero(ok)[0]

@@ -26,7 +26,8 @@ def dumbbell_ball_offset(geometry: Mapping[str, float]) -> float:
     r = geometry["ball_diameter"] / 2
     rho = geometry["rod_diameter"] / 2
     if rho >= r:
-        raise ValueError(f"rod_diameter = {2 * rho!r} must be smaller than ball_diameter = {2 * r!r}")
+        raise ValueError(f"rod_diameter = {2 * rho!r} must be smaller than "
+                         f"ball_diameter = {2 * r!r}")
     return geometry["rod_length"] / 2 + math.sqrt(r * r - rho * rho)
 
 

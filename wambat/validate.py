@@ -42,7 +42,8 @@ def finite(name: str, value: float) -> float:
     return x
 
 
-def finite_array(name: str, value: object, shape: tuple[int | None, ...] | None = None) -> np.ndarray:
+def finite_array(name: str, value: object,
+                 shape: tuple[int | None, ...] | None = None) -> np.ndarray:
     """Return `value` as a float array; every entry finite, trailing shape `shape`.
 
     `None` in `shape` matches any length. The shape is checked on the trailing axes.
@@ -53,7 +54,7 @@ def finite_array(name: str, value: object, shape: tuple[int | None, ...] | None 
         raise InputError(f"{name} = {value!r} must be an array of numbers") from err
     if shape is not None:
         tail = arr.shape[arr.ndim - len(shape):] if arr.ndim >= len(shape) else None
-        if tail is None or any(s is not None and s != t for s, t in zip(shape, tail)):
+        if tail is None or any(s is not None and s != t for s, t in zip(shape, tail, strict=True)):
             want = "(" + ", ".join("n" if s is None else str(s) for s in shape) + ")"
             raise InputError(f"{name} has shape {arr.shape}, expected trailing shape {want}")
     if not np.all(np.isfinite(arr)):
