@@ -306,7 +306,9 @@ def _bounds_order(P: np.ndarray, order: _Order, limits_k: tuple[float, float]
     # Likewise beside u = 0 (B ~ u^m) where the start value sits on the limit; the bound
     # there is the exact limit from `_start_on_limit`.
     on = np.abs(P[0] - L) <= ROUNDING * max(1.0, abs(limits_k[0]), abs(limits_k[1]))
-    usable = (U > 0.0) & (U <= 1.0) & ~(on & (U < NEAR_START[order.zero_order]))
+    usable = (U > 0.0) & (U <= 1.0)
+    if np.any(on):
+        usable &= ~(on & (U < NEAR_START[order.zero_order]))
     for r in order.singular:
         usable &= np.abs(U - r) >= SIDE_STEP
     side = np.array([-1.0, 1.0]).reshape((2,) + (1,) * len(shape))
@@ -327,10 +329,12 @@ def _bounds_order(P: np.ndarray, order: _Order, limits_k: tuple[float, float]
         up_c = side[:, None] * Bc > 0.0
         upper = np.minimum(upper, np.min(np.where(up_c, Hc, np.inf), axis=1))
         lower = np.maximum(lower, np.max(np.where(up_c, -np.inf, Hc), axis=1))
-    s_lo, s_hi, s_ok = _start_on_limit(P, order, L)
-    lower = np.fmax(lower, s_lo)
-    upper = np.fmin(upper, s_hi)
-    ok = s_ok[0] & s_ok[1]
+    ok = np.ones(shape, dtype=bool)
+    if np.any(on):                  # a start state exactly on this limit (rare)
+        s_lo, s_hi, s_ok = _start_on_limit(P, order, L)
+        lower = np.fmax(lower, s_lo)
+        upper = np.fmin(upper, s_hi)
+        ok = s_ok[0] & s_ok[1]
     slack = ROUNDING * max(abs(limits_k[0]), abs(limits_k[1]))
     for r in order.singular:                                   # x-free constraint at u = r
         value = _horner(P, r)   # at u = 1 this is φ_k or ω_k τ, up to rounding
