@@ -80,15 +80,18 @@ def test_ball_silhouette_offset_matches_dense_rendering(cam):
 
 @pytest.mark.parametrize(("name", "supersample"), [("dumbbell", 3), ("square", 4)])
 def test_orientation_below_2_degrees(cam, name, supersample):
-    """Angle sweep at the centre and corners, at rest and moving: error < 2°, centre < 0.3 px."""
+    """Angle sweep at the centre and three corners of the field, every other pose moving at
+    8 m/s in a random direction (1 ms exposure, 4 px of blur, 15 rad/s): error < 2°
+    (measured ≤ 0.2° dumbbell, ≤ 0.9° square), centre < 0.3 px."""
     rng = np.random.default_rng(42)
     app = appearance(name)
     worst, worst_px = 0.0, 0.0
-    for k, pos in enumerate([(1.5, 0.0), (3.3, 0.7), (-0.4, -0.7)]):
-        for ang in np.linspace(-math.pi, math.pi, 6, endpoint=False) + 0.3 * k:
-            moving = rng.random() < 0.5
-            pose = Pose(pos, ang, velocity=(-6.0, 1.0) if moving else (0.0, 0.0),
-                        angular_velocity=15.0 if moving else 0.0)
+    for k, pos in enumerate([(1.5, 0.0), (3.3, 0.7), (-0.4, -0.7), (3.3, -0.7)]):
+        for j, ang in enumerate(np.linspace(-math.pi, math.pi, 6, endpoint=False) + 0.3 * k):
+            moving = j % 2 == 1
+            head = rng.uniform(0, 2 * math.pi)
+            vel = 8.0 * np.array([math.cos(head), math.sin(head)]) if moving else (0.0, 0.0)
+            pose = Pose(pos, ang, velocity=tuple(vel), angular_velocity=15.0 if moving else 0.0)
             d = _detect(cam, app, pose, rng, exposure=1e-3 if moving else 0.0,
                         supersample=supersample)
             assert d.found, d.reason
@@ -97,6 +100,42 @@ def test_orientation_below_2_degrees(cam, name, supersample):
             worst_px = max(worst_px, err_px)
     assert math.degrees(worst) < 2.0
     assert worst_px < 0.3
+
+
+def test_square_centre_unbiased_where_cork_and_tape_mix(cam):
+    """Regression: V = max(B, G, R) of a pixel that mixes cork and tape is below both
+    (max of a mean < mean of maxes), which made the square's silhouette coverage dip along
+    the tapes' edges and biased its centre by ≈ 0.06 px; the unmixed coverage (1 − backdrop
+    fraction) leaves < 0.01 px on a noise-free frame on the optical axis."""
+    app = appearance("square")
+    for ang in (0.5, 2.0):
+        d = _detect(cam, app, Pose((1.5, 0.0), ang), np.random.default_rng(42), noise_sigma=0.0)
+        assert np.linalg.norm(np.array(d.center) - cam.project(np.array([1.5, 0.0]))) < 0.01
+
+
+def test_square_angle_insensitive_to_motion_blur(cam):
+    """Regression: blur adds L²/12 along the motion to the tapes' covariance, which turns the
+    T's major axis by L²/12 · sin 2φ / (2 Δλ). With the earlier T (principal variances only
+    1.44× apart) 8 mm of blur turned it by up to 2.2° (1.9° at 30° to the stem); the current
+    T (5.3×) by ≤ 0.55°, 0.48° here (noise-free, 8 m/s for 1 ms, motion at 30° and 60° to
+    the stem, on the optical axis)."""
+    app = appearance("square")
+    for ang, heading in ((0.3, 0.3 + math.pi / 6), (1.2, 1.2 - math.pi / 3)):
+        vel = (8.0 * math.cos(heading), 8.0 * math.sin(heading))
+        d = _detect(cam, app, Pose((1.5, 0.0), ang, velocity=vel), np.random.default_rng(42),
+                    exposure=1e-3, noise_sigma=0.0)
+        assert math.degrees(_angle_error(d.angle, ang)) < 0.7
+
+
+def test_full_frame_search_keeps_the_square_whole(cam):
+    """Regression: the decimated full-frame search thresholded the red channel, on which the
+    square's blue tapes are dark, so the T could cut the square's coarse silhouette and the
+    window around the largest piece was too small ("touches the window border"); max(B, R)
+    is high on every object's every part. Noise-free square on the optical axis, 8 angles."""
+    app = appearance("square")
+    for ang in np.linspace(0.0, math.pi, 8, endpoint=False):
+        d = _detect(cam, app, Pose((1.5, 0.0), ang), np.random.default_rng(42), noise_sigma=0.0)
+        assert d.found, (ang, d.reason)
 
 
 def test_no_object_is_a_result_not_an_exception(cam):

@@ -24,7 +24,13 @@ full-frame search):
    orange weight max(R − B, 0) mapped to Π, minus the centre; square — each pixel's
    (B, R) unmixed into cork, tape and backdrop, the tape fraction's moments carried to the
    tapes' plane z = thickness/2 to third order (`plane_covariance`), its major principal
-   axis (the T's stem), signed by the side of the T's centroid (the bar end).
+   axis (the T's stem), signed by the side of the T's centroid (the bar end). Motion blur
+   convolves the image with a segment, which adds its covariance (L²/12 along the motion)
+   to the tapes' moments and turns that axis by about L²/12 · sin 2φ / (2 Δλ), Δλ the
+   difference of the T's principal variances: the T of `render.tape_rectangles` makes Δλ
+   large (the stem's variance is 5.3× the bar's) so that 8 mm of blur turns it ≤ 0.55°. The
+   square's silhouette coverage is its unmixed 1 − backdrop fraction (V dips where cork and
+   tape mix within a pixel, which biased the centroid).
 No detection is a result (`found=False` with a reason), never an exception.
 """
 
@@ -233,6 +239,9 @@ def detect_in_window(image: np.ndarray, camera, app: Appearance,
         backdrop = (_median(rim[:, 0].astype(float)), _median(rim[:, 2].astype(float)))
         marker = _tape_marker(patch, Vs, inside, level, backdrop, offset, settings)
         z_marker = app.thickness / 2                        # the tapes lie on the front face
+        if marker is not None:  # V = max(B, G, R) dips where cork and tape mix: unmixed coverage
+            mass, centroid, cov = _weighted_moments(marker[3] * region, offset)
+            marker = marker[:3]
     if marker is None:
         world = plane_centroid(camera, centroid, cov)
         return Detection(found=False, reason="orientation marker not found",
@@ -248,13 +257,18 @@ def detect_in_window(image: np.ndarray, camera, app: Appearance,
         direction = d.X[1] - world                          # centre → orange ball
     else:
         one = _PlaneDerivatives(X=d.X[1:], J=d.J[1:], H=d.H[1:], g=d.g[1:])
-        _, evecs = np.linalg.eigh(plane_covariance(camera, mu_m, cov_m, m3_m, deriv=one))
-        direction = evecs[:, 1]                             # major axis: the T's stem (body x)
-        if np.dot(direction, d.X[1] - world) < 0:           # the bar end is body +x
-            direction = -direction
+        to_bar = d.X[1] - world
+        direction = _stem_direction(plane_covariance(camera, mu_m, cov_m, m3_m, deriv=one), to_bar)
     angle = math.atan2(direction[1], direction[0])
     return Detection(found=True, reason="ok", centroid=tuple(centroid), center=tuple(center),
                      position=tuple(world), angle=angle, area=mass, window=win)
+
+
+def _stem_direction(tape_cov: np.ndarray, to_marker: np.ndarray) -> np.ndarray:
+    """Unit major axis (2,) of the tapes' covariance (the T's stem), pointing to the bar end."""
+    _, evecs = np.linalg.eigh(tape_cov)
+    direction = evecs[:, 1]
+    return -direction if np.dot(direction, to_marker) < 0 else direction
 
 
 def _silhouette(V, bg, peak, win, camera, settings):
@@ -306,7 +320,8 @@ def _orange_marker(patch, region, offset, settings):
 
 
 def _tape_marker(patch, V, inside, level, backdrop_br, offset, settings):
-    """Centroid, covariance and third moments [px, px², px³] of the tapes' coverage, or None.
+    """Centroid, covariance and third moments [px, px², px³] of the tapes' coverage, and the
+    square's coverage (1 − backdrop fraction, clipped to [0, 1]) per pixel; or None.
 
     Each pixel's colour (B, R) is unmixed linearly into cork, tape and backdrop (their
     fractions sum to one), so partial pixels count by their tape fraction at the tapes'
@@ -326,12 +341,14 @@ def _tape_marker(patch, V, inside, level, backdrop_br, offset, settings):
                   [1.0, 1.0, 1.0]])                           # columns: cork, tape, backdrop
     if abs(np.linalg.det(M)) < _MIN_UNMIX_DET:
         return None
-    row = np.linalg.inv(M)[1]                                 # tape fraction from (B, R, 1)
+    Mi = np.linalg.inv(M)
+    row = Mi[1]                                               # tape fraction from (B, R, 1)
     frac = row[0] * B + row[1] * R + row[2]
     near = cv2.dilate((inside & (frac > 0.5)).astype(np.uint8), _disc(2)) > 0
     wgt = np.where(near, frac, 0.0)
     s, mu, cov, m3 = _weighted_moments(wgt, offset, third=True)
-    return None if s <= 0.0 else (mu, cov, m3)
+    coverage = np.clip(1.0 - (Mi[2, 0] * B + Mi[2, 1] * R + Mi[2, 2]), 0.0, 1.0)
+    return None if s <= 0.0 else (mu, cov, m3, coverage)
 
 
 def _weighted_moments(wgt: np.ndarray, offset, third: bool = False):
@@ -363,7 +380,9 @@ def detect_full_frame(image: np.ndarray, camera, app: Appearance, origin: tuple[
     object, then `detect_in_window` measures it."""
     H, W = image.shape[:2]
     s = settings.coarse_step
-    coarse = np.ascontiguousarray(image[::s, ::s, 2])      # red: high on every object
+    sub = image[::s, ::s]
+    coarse = np.maximum(sub[..., 0], sub[..., 2])          # max(B, R): high on every object
+    # (red alone is dark on the square's blue tapes, which can cut its decimated silhouette)
     mean = float(cv2.mean(coarse)[0])
     _, peak, _, _ = cv2.minMaxLoc(coarse)
     if peak - mean < settings.min_contrast:

@@ -42,9 +42,12 @@ COLOURS = {                      # BGR, equal value (max channel) within an obje
     "tape": (190.0, 110.0, 50.0),
 }
 # The "T" of tapes on the square's face, in units of the edge (body frame, x, y centres
-# and half sizes): the bar across +x, the stem from it towards −x.
-_T_BAR = (0.286, 0.0, 0.0857, 0.4)      # centre x, centre y, half-width x, half-length y
-_T_STEM = (-0.086, 0.0, 0.286, 0.0857)
+# and half sizes): the bar across +x, the stem from it towards −x (for 0.07 m: bar
+# 0.010 × 0.040 m at x = 0.025, stem 0.050 × 0.010 m at x = −0.005, 5 mm from the edges).
+# A long stem and a short bar make the T's principal variances differ 5.3× (the detector's
+# angle is the major axis: motion blur and noise turn it less the larger the difference).
+_T_BAR = (0.357, 0.0, 0.0714, 0.286)    # centre x, centre y, half-width x, half-length y
+_T_STEM = (-0.0714, 0.0, 0.357, 0.0714)
 _MIN_DIR = 1e-12                         # guards slab tests against zero direction components
 
 
