@@ -13,6 +13,7 @@ from scipy.optimize import linprog
 from wambat.arm import load_arm
 from wambat.errors import InputError
 from wambat.trajectory import GENERATORS
+from wambat.trajectory._mpc_qp import QPStatus, SwingQP, knot_grid, lead_in
 from wambat.trajectory.base import StartState, Terminal, Violation
 from wambat.trajectory.mpc import (
     ArmMpc,
@@ -446,3 +447,47 @@ def test_torque_stride_must_be_a_positive_integer(arm):
     """torque_stride names its value."""
     with pytest.raises(InputError, match="torque_stride = 0 must be an integer >= 1"):
         ArmMpc(arm, torque_stride=0)
+
+
+def test_moved_terminal_warm_start_predicts_the_new_duals(limits):
+    """When (φ_k, ω_k) moves, the warm start of `_mpc_warm.terminal_step` lands exactly on
+    the new terminal state, is closer to the new optimum's duals than the old duals are
+    (OSQP run to 1e-8), and OSQP needs fewer than 60 % of the iterations it needs from the
+    old (x, y) on seeded terminal changes of (0.01 rad, 0.05 rad/s)."""
+    rng = np.random.default_rng(42)
+    qp = SwingQP(limits, SwingQPSettings())
+    start = np.array([[0.5, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    term0 = np.array([[0.8, 0.5], [1.5, 2.0]])
+    tau = 0.4
+
+    def ranges(t):
+        return np.repeat(t[:, :1], 2, 1), np.repeat(t[:, 1:], 2, 1)
+
+    def optimum(term):
+        qp.reset()
+        qp.solver.update_settings(eps_abs=1e-8, eps_rel=1e-8, max_iter=100000)
+        res = qp.solve(start, *ranges(term), tau)
+        qp.solver.update_settings(eps_abs=1e-3, eps_rel=1e-3, max_iter=4000)
+        assert res.status is QPStatus.SOLVED
+        return qp.solver.solve(raise_error=False)
+
+    old = optimum(term0)
+    n, h0 = knot_grid(tau, qp.spacing)
+    s = qp.m - n
+    pinned = lead_in(start[:, None, :], np.zeros((2, 1)), (np.arange(s + 1) - s) * qp.spacing)
+    predicted, plain = 0, 0
+    for _ in range(3):
+        term = term0 + rng.normal(size=(2, 2)) * np.array([0.01, 0.05])
+        new = optimum(term)
+        qp._y_solved = np.array(old.y)
+        z, y = qp._moved_start(qp.unpack(np.array(old.x)), s, pinned, np.zeros(2), term)
+        assert np.max(np.abs(qp.unpack(z)[:, -1, :2] - term)) < 1e-9
+        assert np.linalg.norm(y - new.y) < np.linalg.norm(old.y - new.y)
+        for pair, count in (((z, y), "p"), ((old.x, old.y), "o")):
+            qp.solve(start, *ranges(term), tau)                     # the new bounds
+            qp.solver.update_settings(rho=qp.settings.rho)
+            qp.solver.warm_start(x=pair[0], y=pair[1])
+            iters = qp.solver.solve(raise_error=False).info.iter
+            predicted += iters if count == "p" else 0
+            plain += iters if count == "o" else 0
+    assert predicted < 0.6 * plain, (predicted, plain)

@@ -57,13 +57,16 @@ def _stats(values: list[float]) -> dict:
 
 def _replan(arm, start, terminal, tau, cycles: int, noise: float, limits=None,
             torque_limits: bool = False, seed: int = 42,
-            settings: SwingQPSettings | None = None) -> dict:
-    """Plan once cold, then `cycles` warm re-plans one frame apart; per-cycle figures."""
+            settings: SwingQPSettings | None = None, warm_time_limit: float = 0.0) -> dict:
+    """Plan once cold, then `cycles` warm re-plans one frame apart (with OSQP's time budget
+    `warm_time_limit` [s] per solve if > 0); per-cycle figures."""
     rng = np.random.default_rng(seed)
     mpc = ArmMpc(arm, settings, limits=limits, torque_limits=torque_limits)
     t0 = time.perf_counter()
     first = mpc.plan(start, terminal, tau)
     cold_wall = time.perf_counter() - t0
+    if warm_time_limit > 0:
+        mpc.qp.set_time_limit(warm_time_limit)
     iters, osqp_t, wall, solves, statuses = [], [], [], [], []
     traj = first.trajectory
     age = 0.0    # time since the t_a of the plan the arm follows
@@ -169,9 +172,8 @@ def measure(progress_enabled: bool = True) -> dict:
     bound["j2_peak_free"] = float(free.torque.peak[1])
     result["mpc"]["replan_torque_binding"] = bound
     progress.update()
-    capped = SwingQPSettings(time_limit=0.002)
     result["mpc"]["replan_noisy_terminal_time_limit_2ms"] = _replan(
-        arm, START, TERMINAL, TAU, 30, noise=1.0, settings=capped)
+        arm, START, TERMINAL, TAU, 30, noise=1.0, warm_time_limit=0.002)
     result["mpc"]["replan_noisy_terminal_torque_rows"] = _replan(
         arm, TORQUE_START, TORQUE_TERMINAL, 0.45, 30, noise=1.0, torque_limits=True)
     result["mpc"]["torque_linearization"] = _linearization_times(arm, free.trajectory)

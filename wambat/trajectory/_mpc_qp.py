@@ -31,6 +31,7 @@ import osqp
 import scipy.sparse as sp
 
 from wambat.errors import InputError
+from wambat.trajectory._mpc_warm import terminal_step
 from wambat.validate import positive
 
 __all__ = [
@@ -307,6 +308,7 @@ class SwingQP:
         row_scale[self.rows_box] = 1.0 / self._lim_scale
         row_scale[self.rows_dyn] = DYNAMICS_WEIGHT / np.broadcast_to(
             self._comp_lim[:, None, :3], (self.k, self.m, 3)).reshape(-1)
+        self._row_scale = row_scale
         vals = vals * self._var_scale[cols] * row_scale[rows]
         order = np.lexsort((rows, cols))
         rows, cols, vals = rows[order], cols[order], vals[order]
@@ -322,6 +324,8 @@ class SwingQP:
                 2.0 * s.acceleration_weight * dt / _abs_max(lim.acceleration) ** 2)
             diag[self.jerk_index(j, np.arange(self.m))] = (
                 2.0 * s.jerk_weight * dt / _abs_max(lim.jerk) ** 2)
+        self._p_u = np.array([2.0 * s.jerk_weight * dt / _abs_max(lim.jerk) ** 2
+                              for lim in self.limits])
         diag *= self._var_scale**2
         return sp.diags(diag).tocsc()
 
@@ -341,7 +345,7 @@ class SwingQP:
                           eps_abs=s.eps, eps_rel=s.eps, max_iter=s.max_iter,
                           check_termination=CHECK_EVERY,
                           **({"time_limit": s.time_limit} if s.time_limit > 0 else {}))
-        self._last = np.zeros(self.n_var)
+        self._y_solved = np.zeros(self.n_con)
 
     def _box_limits(self) -> dict[str, np.ndarray]:
         """(K, 4) lower and upper bounds of θ, θ̇, θ̈ (Φ, Ω tightened), jerk [physical]."""
@@ -418,7 +422,10 @@ class SwingQP:
             update["Ax"] = self._matrix(torque).data
         self.solver.update(**update)
         if guess is not None:
-            self.solver.warm_start(x=self.pack(np.asarray(guess, dtype=float), s, pinned, jerk0))
+            target = np.stack([np.asarray(angle_range, float)[:, 0],
+                               np.asarray(velocity_range, float)[:, 0]], axis=-1)
+            z, y = self._moved_start(np.asarray(guess, dtype=float), s, pinned, jerk0, target)
+            self.solver.warm_start(x=z, y=y)
         res = self.solver.solve(raise_error=False)
         self._last_solve = (s, h0, pinned)
         return self._result(res, s, h0, pinned)
@@ -431,12 +438,46 @@ class SwingQP:
         elapsed = float(res.info.solve_time + res.info.update_time)
         if status is not QPStatus.SOLVED:
             return QPResult(status, int(res.info.iter), elapsed, np.zeros((k, 0, 3)), h0)
+        self._y_solved = np.array(res.y, dtype=float)
         z = np.asarray(res.x) * self._var_scale
         x = z[: self.n_state].reshape(k, n1, 3)
         jerks = z[self.n_state:].reshape(k, m)
         x[:, s] = pinned[:, s]          # exact (OSQP meets the pinning only to eps)
         return QPResult(status, int(res.info.iter), elapsed, x[:, s:].copy(), h0,
                         jerks[:, s:].copy())
+
+    def _moved_start(self, guess: np.ndarray, s: int, pinned: np.ndarray, jerk0: np.ndarray,
+                     target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(x, y) for OSQP: the guess (K, M+1, 3) with its pinned knots, moved onto the
+        terminal target (K, 2), and the last solution's duals changed to match
+        (`_mpc_warm.terminal_step`)."""
+        m, h = self.m, self.spacing
+        alpha = guess[:, s:, 2].copy()
+        alpha[:, 0] = pinned[:, s, 2]
+        jerks = np.diff(alpha, axis=1) / h
+        lo, hi = self._box["lo"][:, 3:], self._box["hi"][:, 3:]
+        band = 1e-3 * (hi - lo)
+        active = (jerks >= hi - band) | (jerks <= lo + band)
+        states, jerks, lam, nu, dpin = terminal_step(alpha, pinned[:, s], h, target,
+                                                     self._p_u, active)
+        full = guess.copy()
+        full[:, : s + 1] = pinned
+        full[:, s:] = states
+        jerk_full = np.empty((self.k, m))
+        jerk_full[:, :s] = jerk0[:, None]
+        jerk_full[:, s:] = jerks
+        z = np.concatenate([full.reshape(-1), jerk_full.reshape(-1)]) / self._var_scale
+        dy = np.zeros(self.n_con)                     # physical multipliers ȳ = R y
+        j = np.arange(self.k)[:, None]
+        dyn = (j[:, :, None] * m + np.arange(s, m)[None, :, None]) * 3 + np.arange(3)
+        dy[dyn.reshape(-1)] = lam.reshape(-1)
+        box = self.rows_box.start
+        dy[box + self.state_index(j, s, np.arange(3)[None, :])] = dpin
+        dy[box + self.state_index(j, m, np.arange(2)[None, :])] = nu
+        b = np.array([h**3 / 6, h**2 / 2, h])
+        held = np.where(active, lam @ b, 0.0)
+        dy[box + self.jerk_index(j, np.arange(s, m)[None, :])] = held
+        return z, self._y_solved + dy / self._row_scale
 
     def pack(self, states: np.ndarray, s: int, pinned: np.ndarray,
              jerk0: np.ndarray) -> np.ndarray:
@@ -451,6 +492,12 @@ class SwingQP:
     def unpack(self, z: np.ndarray) -> np.ndarray:
         """(K, M+1, 3) physical states at the knots from a scaled variable vector."""
         return (z * self._var_scale)[: self.n_state].reshape(self.k, self.m + 1, 3)
+
+    def set_time_limit(self, seconds: float) -> None:
+        """OSQP's time budget per solve from now on [s] (0: none), e.g. warm cycles only."""
+        if not seconds >= 0.0:
+            raise InputError(f"time_limit = {seconds!r} must be >= 0")
+        self.solver.update_settings(time_limit=float(seconds) if seconds > 0 else 1e10)
 
     def refine(self, factor: float = REFINE_FACTOR) -> QPResult:
         """Continue the last `solve` (same bounds, from OSQP's current iterate) with eps
@@ -483,3 +530,4 @@ class SwingQP:
         initial rho, not the one OSQP adapted to on the previous problem)."""
         self.solver.update_settings(rho=self.settings.rho)
         self.solver.warm_start(x=np.zeros(self.n_var), y=np.zeros(self.n_con))
+        self._y_solved = np.zeros(self.n_con)

@@ -544,9 +544,8 @@ class ArmMpc:
             lengths = np.concatenate([[h0], lengths])
             fixed = 2
         swing[:, fixed - 1] = lead_in(start, start_jerk, h0)[:, 2]
-        swing = correct_terminal(start, swing, lengths, terminal[:, 0], terminal[:, 1], fixed)
         states[:, s:] = integrate(start, swing, lengths)[:, fixed - 1:]
-        return states
+        return states   # SwingQP moves it onto the terminal state (with the duals)
 
     def _reference(self, traj: JerkSpline, tau: float, shift: float) -> np.ndarray:
         """(2, M+1, 3) states of `traj` at the QP's knots; `traj` starts `shift` s earlier."""

@@ -1,0 +1,83 @@
+"""A primal-dual warm start for the swing QP when the terminal state moves between cycles.
+
+ADMM's slow part after a change of (φ_k, ω_k) is the duals: measured on the 2 ms swing QP,
+a re-solve from the new optimum's primal and the old duals took 85–140 iterations, from the
+old primal and the new optimum's duals 15–35. So the change of both is predicted, per joint,
+by the equality-constrained step with the previous active jerk bounds held (the torque rows
+and the small θ̈ effort term are left out of the step):
+
+    min Σ_i ½ p_u δu_i²  s.t.  Σ_i g_i δu_i = r (terminal θ, θ̇),  δu_i = 0 where |u_i| is at
+    its bound,  g_i = A^{M−1−i} B  (the effect of interval i's jerk on the state at knot M),
+
+    δu_i = −g_iᵀ δν / p_u,  δν = −(Σ_free g_i g_iᵀ / p_u)⁻¹ r  (on θ, θ̇; δν_θ̈ = 0),
+
+whose multipliers are the costates: for the dynamics row of interval i (x_{i+1} − A x_i −
+B u_i = 0) δλ_i = −(Aᵀ)^{M−1−i} δν; the terminal rows take δν, the pinned state at knot s
+Aᵀ δλ_s, an active jerk row Bᵀ δλ_i (stationarity P x + Aᵀ y = 0 row by row).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["terminal_step"]
+
+
+def _powers(k: np.ndarray, h: float) -> np.ndarray:
+    """(n, 3, 3) A^k of the constant-jerk step of length h, for integer k (n,)."""
+    d = k * h
+    out = np.zeros(k.shape + (3, 3))
+    out[:, 0, 0] = out[:, 1, 1] = out[:, 2, 2] = 1.0
+    out[:, 0, 1] = out[:, 1, 2] = d
+    out[:, 0, 2] = d**2 / 2
+    return out
+
+
+def terminal_step(alpha: np.ndarray, x_s: np.ndarray, h: float, target: np.ndarray,
+                  p_u: np.ndarray, active: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The predicted change of the swing and of its multipliers for a terminal change.
+
+    alpha: (K, n + 1) θ̈ at the knots s..M of the guess; x_s: (K, 3) the pinned state at
+    knot s; h: Δ [s]; target: (K, 2) the terminal (φ_k, ω_k) at knot M; p_u: (K,) the
+    cost's curvature in the jerk (½ p_u u² per interval); active: (K, n) intervals whose
+    jerk sits at a bound (held). Returns (states (K, n + 1, 3) after the step, exact for
+    the constant-jerk dynamics from x_s; jerks (K, n); costates (K, n, 3) δλ of the
+    dynamics rows; terminal (K, 2) δν; pinned (K, 3) the change of the pinned row's dual).
+    """
+    k_joints, n1 = alpha.shape
+    n = n1 - 1
+    b = np.array([h**3 / 6, h**2 / 2, h])
+    steps = np.arange(n)[::-1]                               # M − 1 − i for i = s..M−1
+    powers = _powers(steps.astype(float), h)                 # (n, 3, 3)
+    g = powers @ b                                           # (n, 3)
+    jerks = np.diff(alpha, axis=1) / h                       # (K, n)
+    # the guess integrated exactly from the pinned state
+    states = _integrate(x_s, alpha, h)
+    resid = target - states[:, -1, :2]                       # (K, 2)
+    free = ~active
+    nu = np.zeros((k_joints, 3))
+    for j in range(k_joints):
+        g2 = g[free[j], :2]
+        gram = g2.T @ g2 / p_u[j]
+        if np.linalg.cond(gram) < 1e12:
+            nu[j, :2] = -np.linalg.solve(gram, resid[j])
+    du = -(g @ nu.T).T / p_u[:, None] * free                  # (K, n)
+    jerks = jerks + du
+    alpha = np.concatenate([alpha[:, :1], alpha[:, :1] + np.cumsum(jerks * h, axis=1)], axis=1)
+    states = _integrate(x_s, alpha, h)
+    lam = -np.einsum("nab,ka->knb", powers, nu)               # −(Aᵀ)^k δν, (K, n, 3)
+    a1 = _powers(np.array([1.0]), h)[0]
+    pinned = lam[:, 0] @ a1                                  # Aᵀ δλ_s
+    return states, jerks, lam, nu[:, :2], pinned
+
+
+def _integrate(x_s: np.ndarray, alpha: np.ndarray, h: float) -> np.ndarray:
+    """(K, n + 1, 3) states from x_s (K, 3) and θ̈ at the knots (K, n + 1), exactly."""
+    a0, a1 = alpha[:, :-1], alpha[:, 1:]
+    omega = x_s[:, 1:2] + np.concatenate([np.zeros_like(a0[:, :1]),
+                                          np.cumsum(h * (a0 + a1) / 2, axis=1)], axis=1)
+    d_theta = h * omega[:, :-1] + h**2 * (a0 / 3 + a1 / 6)
+    theta = x_s[:, :1] + np.concatenate([np.zeros_like(a0[:, :1]),
+                                         np.cumsum(d_theta, axis=1)], axis=1)
+    return np.stack([theta, omega, alpha], axis=-1)
