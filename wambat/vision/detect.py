@@ -227,8 +227,8 @@ def detect_in_window(image: np.ndarray, camera, app: Appearance,
     level = _median(Vs[inside])
     c = np.clip((Vs - bg) / max(level - bg, 1.0), 0.0, 1.0) * region
     offset = (u0 + x - m, v0 + y - m)                       # full-frame (u, v) of patch [0, 0]
-    mass, centroid, cov = _weighted_moments(c, offset)
     if app.shape == "ball":
+        mass, centroid, cov = _weighted_moments(c, offset)
         return _ball(camera, app, centroid, mass, win, settings)
     patch = roi[sl].astype(np.float64)
     if app.shape == "dumbbell":
@@ -240,8 +240,9 @@ def detect_in_window(image: np.ndarray, camera, app: Appearance,
         marker = _tape_marker(patch, Vs, inside, level, backdrop, offset, settings)
         z_marker = app.thickness / 2                        # the tapes lie on the front face
         if marker is not None:  # V = max(B, G, R) dips where cork and tape mix: unmixed coverage
-            mass, centroid, cov = _weighted_moments(marker[3] * region, offset)
+            c = marker[3] * region
             marker = marker[:3]
+    mass, centroid, cov = _weighted_moments(c, offset)
     if marker is None:
         world = plane_centroid(camera, centroid, cov)
         return Detection(found=False, reason="orientation marker not found",
