@@ -68,8 +68,9 @@ def test_tracker_equals_batch_fit_and_survives_a_gap():
 @pytest.mark.parametrize("fps", [142.0, 150.0])
 def test_fig5_prediction_a_tenth_of_a_second_ahead(fps):
     """Fig. 5 pattern, 200 seeds: the fit over the first 45 frames predicts ω 0.1 s after the
-    45th frame within 1 rad/s in 95 % of flights (measured p95 ≈ 0.55 rad/s at 1.5° noise);
-    over 86 frames within 0.5 rad/s. Its σ covers the error: ≥ 90 % of flights within 2σ."""
+    45th frame within 1 rad/s in every flight (measured max 0.81 / 0.87 rad/s at 142 / 150 fps,
+    p95 ≈ 0.55, at 1.5° noise); over 86 frames within 0.5 rad/s (max 0.33). Its σ covers the
+    error: ≥ 90 % of flights within 2σ."""
     rng = np.random.default_rng(42)
     err = {45: [], 86: []}
     within = []
@@ -83,8 +84,9 @@ def test_fig5_prediction_a_tenth_of_a_second_ahead(fps):
             err[n].append(abs(e))
             if n == 45:
                 within.append(abs(e) <= 2.0 * float(pred.omega_sigma))
-    assert np.percentile(err[45], 95) < 1.0
-    assert np.percentile(err[86], 95) < 0.5
+    assert max(err[45]) < 1.0
+    assert np.percentile(err[45], 95) < 0.7
+    assert max(err[86]) < 0.5
     assert np.mean(within) >= 0.90
 
 
