@@ -96,6 +96,17 @@ def test_held_out_residuals_and_the_better_one_under_1_mm(setup):
     assert np.max(cv) < np.max(grid)
 
 
+def test_opencv_under_1_mm_for_every_chessboard_draw(setup):
+    """Not one lucky set of views: for 8 independent draws of the 25 noisy chessboard views the
+    OpenCV calibration's held-out residual stays under 1 mm over the whole grid field (measured
+    max 0.12-0.45 mm; over 20 draws 0.11-0.89 mm, docs/perception.md)."""
+    cam, layout, measured, p, _ = setup
+    q = cam.project(p)
+    worst = [np.max(_residual_mm(calibrate(cam, layout, measured, rng=np.random.default_rng(s))
+                                 .camera.image_to_world(q), p)) for s in range(8)]
+    assert max(worst) < 1.0
+
+
 def test_grid_bad_input(setup):
     """NaN raises InputError; points outside the grid are flagged, wrong shapes rejected."""
     cam, layout, measured, _, _ = setup
