@@ -49,15 +49,19 @@ def test_ball_at_rest_below_0_3_px(cam):
 
 
 def test_ball_in_motion_below_1_px(cam):
-    """6 m/s, 1 ms exposure: the blurred centroid is the mid-exposure centre to < 1 px."""
+    """6 m/s, 1 ms exposure: the blurred centroid is the mid-exposure centre to < 1 px
+    (measured < 0.02 px; 8 m/s with 5 ms of blur over the whole image: 0.084 px max)."""
     rng = np.random.default_rng(42)
     app = appearance("pingpong")
+    errs = []
     for pos in POSITIONS:
         heading = rng.uniform(0, 2 * math.pi)
         vel = 6.0 * np.array([math.cos(heading), math.sin(heading)])
         d = _detect(cam, app, Pose(pos, velocity=tuple(vel)), rng, exposure=1e-3)
         assert d.found, d.reason
-        assert np.linalg.norm(np.array(d.center) - cam.project(np.array(pos))) < 1.0
+        errs.append(np.linalg.norm(np.array(d.center) - cam.project(np.array(pos))))
+    assert max(errs) < 1.0
+    assert max(errs) < 0.05  # what it actually reaches
 
 
 def test_ball_silhouette_offset_matches_dense_rendering(cam):
