@@ -75,9 +75,9 @@ def terminal_step(alpha: np.ndarray, x_s: np.ndarray, h: float, target: np.ndarr
 def _integrate(x_s: np.ndarray, alpha: np.ndarray, h: float) -> np.ndarray:
     """(K, n + 1, 3) states from x_s (K, 3) and θ̈ at the knots (K, n + 1), exactly."""
     a0, a1 = alpha[:, :-1], alpha[:, 1:]
-    omega = x_s[:, 1:2] + np.concatenate([np.zeros_like(a0[:, :1]),
+    omega = x_s[:, 1:2] + np.concatenate([np.zeros((len(a0), 1)),
                                           np.cumsum(h * (a0 + a1) / 2, axis=1)], axis=1)
     d_theta = h * omega[:, :-1] + h**2 * (a0 / 3 + a1 / 6)
-    theta = x_s[:, :1] + np.concatenate([np.zeros_like(a0[:, :1]),
+    theta = x_s[:, :1] + np.concatenate([np.zeros((len(a0), 1)),
                                          np.cumsum(d_theta, axis=1)], axis=1)
     return np.stack([theta, omega, alpha], axis=-1)

@@ -139,10 +139,10 @@ def integrate(start: np.ndarray, alpha: np.ndarray, lengths: np.ndarray) -> np.n
     """(..., n + 1, 3) knots from start (..., 3) and θ̈ at the knots (..., n + 1), exactly."""
     a0, a1 = alpha[..., :-1], alpha[..., 1:]
     d_omega = lengths * (a0 + a1) / 2
-    omega = start[..., 1:2] + np.concatenate([np.zeros_like(a0[..., :1]),
+    omega = start[..., 1:2] + np.concatenate([np.zeros(a0.shape[:-1] + (1,)),
                                               np.cumsum(d_omega, axis=-1)], axis=-1)
     d_theta = lengths * omega[..., :-1] + lengths**2 * (a0 / 3 + a1 / 6)
-    theta = start[..., :1] + np.concatenate([np.zeros_like(a0[..., :1]),
+    theta = start[..., :1] + np.concatenate([np.zeros(a0.shape[:-1] + (1,)),
                                              np.cumsum(d_theta, axis=-1)], axis=-1)
     return np.stack([theta, omega, alpha], axis=-1)
 
