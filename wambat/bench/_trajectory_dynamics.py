@@ -7,8 +7,8 @@
   without noise on the terminal state): OSQP iterations and times (median, 90th percentile,
   max), wall time per cycle; the same with the torque rows (WAM limits, and J2's limit at
   80 % of the free swing's peak); the noisy re-plans with OSQP's time limit at 2 ms (the
-  fallback); the torque linearization time (Jacobians at every knot and every 10th);
-  re-planning figures for knots every 2, 10 and 20 ms;
+  fallback), and over 5 seeds (solved and other cycles apart); the torque linearization
+  time (Jacobians at every knot and every 10th); re-planning figures for knots every 2, 10 and 20 ms;
 - `torque_check`: one swing checked every 0.5 ms, closed form and Pinocchio RNEA;
 - `ready_motion`: toppra under velocity, acceleration and torque limits, and its dense check;
 - `reachable_area`: area of the reachable (φ_k, ω_k) set at t* for the MPC and the quartic
@@ -96,6 +96,38 @@ def _replan(arm, start, terminal, tau, cycles: int, noise: float, limits=None,
     }
 
 
+def _noisy_seeds(arm, seeds: tuple[int, ...] = (42, 1, 2, 3, 4), cycles: int = 30) -> dict:
+    """The noisy-terminal re-planning of `_replan` over several seeds: statuses, and the
+    iterations and OSQP times of the solved and of the other cycles separately."""
+    rows = []
+    for seed in seeds:
+        rng = np.random.default_rng(seed)
+        mpc = ArmMpc(arm, torque_limits=False)
+        tau = TAU
+        traj, age = mpc.plan(START, TERMINAL, tau).trajectory, 0.0
+        for _ in range(cycles):
+            age += FRAME
+            if traj is None or tau - FRAME < 2 * mpc.qp.spacing or age > traj.duration:
+                break
+            start = np.stack(traj.sample(age), axis=-1)
+            tau -= FRAME
+            term = TERMINAL + rng.normal(size=TERMINAL.shape) * np.array([0.01, 0.05])
+            plan = mpc.plan(start, term, tau, elapsed=age)
+            rows.append((plan.status.value, plan.iterations, plan.solve_time, tau))
+            if plan.status.value == "solved":
+                traj, age = plan.trajectory, 0.0
+    statuses = [r[0] for r in rows]
+    out = {"seeds": list(seeds), "statuses": {k: statuses.count(k) for k in sorted(set(statuses))}}
+    for name, keep in (("solved", lambda r: r[0] == "solved"),
+                       ("not_solved", lambda r: r[0] != "solved")):
+        sel = [r for r in rows if keep(r)]
+        osqp = [r[2] for r in sel]
+        out[name] = {"iterations": _stats([r[1] for r in sel]), "osqp_s": _stats(osqp),
+                     "fraction_under_2ms": float(np.mean(np.asarray(osqp) < 2e-3)) if sel else None,
+                     "tau_s": _stats([r[3] for r in sel])}
+    return out
+
+
 def _cold_times(arm, settings: SwingQPSettings) -> dict:
     """A fresh problem each call (setup excluded: `reset` then `plan`)."""
     mpc = ArmMpc(arm, settings, torque_limits=False)
@@ -174,6 +206,7 @@ def measure(progress_enabled: bool = True) -> dict:
     progress.update()
     result["mpc"]["replan_noisy_terminal_time_limit_2ms"] = _replan(
         arm, START, TERMINAL, TAU, 30, noise=1.0, warm_time_limit=0.002)
+    result["mpc"]["replan_noisy_terminal_seeds"] = _noisy_seeds(arm)
     result["mpc"]["replan_noisy_terminal_torque_rows"] = _replan(
         arm, TORQUE_START, TORQUE_TERMINAL, 0.45, 30, noise=1.0, torque_limits=True)
     result["mpc"]["torque_linearization"] = _linearization_times(arm, free.trajectory)
