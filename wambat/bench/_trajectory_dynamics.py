@@ -8,7 +8,8 @@
   max), wall time per cycle; the same with the torque rows (WAM limits, and J2's limit at
   80 % of the free swing's peak); the noisy re-plans with OSQP's time limit at 2 ms (the
   fallback), and over 5 seeds (solved and other cycles apart); the torque linearization
-  time (Jacobians at every knot and every 10th); re-planning figures for knots every 2, 10 and 20 ms;
+  time (Jacobians at every knot and every 10th); re-planning figures for knots every 2, 10
+  and 20 ms;
 - `torque_check`: one swing checked every 0.5 ms, closed form and Pinocchio RNEA;
 - `ready_motion`: toppra under velocity, acceleration and torque limits, and its dense check;
 - `reachable_area`: area of the reachable (φ_k, ω_k) set at t* for the MPC and the quartic
