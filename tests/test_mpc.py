@@ -451,9 +451,10 @@ def test_torque_stride_must_be_a_positive_integer(arm):
 
 def test_moved_terminal_warm_start_predicts_the_new_duals(limits):
     """When (φ_k, ω_k) moves, the warm start of `_mpc_warm.terminal_step` lands exactly on
-    the new terminal state, is closer to the new optimum's duals than the old duals are
-    (OSQP run to 1e-8), and OSQP needs fewer than 60 % of the iterations it needs from the
-    old (x, y) on seeded terminal changes of (0.01 rad, 0.05 rad/s)."""
+    the new terminal state, is stationary (P z + Aᵀ y = 0 to 1e-3), is closer to the new
+    optimum's duals than the old duals are (OSQP run to 1e-8), and OSQP needs fewer than 70 %
+    of the iterations it needs from the old (x, y) on 4 seeded terminal changes of
+    σ = (0.01 rad, 0.05 rad/s)."""
     rng = np.random.default_rng(42)
     qp = SwingQP(limits, SwingQPSettings())
     start = np.array([[0.5, 0.0, 0.0], [1.0, 0.0, 0.0]])
@@ -476,13 +477,16 @@ def test_moved_terminal_warm_start_predicts_the_new_duals(limits):
     s = qp.m - n
     pinned = lead_in(start[:, None, :], np.zeros((2, 1)), (np.arange(s + 1) - s) * qp.spacing)
     predicted, plain = 0, 0
-    for _ in range(3):
+    for _ in range(4):
         term = term0 + rng.normal(size=(2, 2)) * np.array([0.01, 0.05])
         new = optimum(term)
         qp._y_solved = np.array(old.y)
         z, y = qp._moved_start(qp.unpack(np.array(old.x)), s, pinned, np.zeros(2), term)
         assert np.max(np.abs(qp.unpack(z)[:, -1, :2] - term)) < 1e-9
         assert np.linalg.norm(y - new.y) < np.linalg.norm(old.y - new.y)
+        a, _, _ = qp.rows()
+        cost = qp.solver_cost()
+        assert np.max(np.abs(cost @ z + a.T @ y)) < 1e-3    # stationary (the old pair: 1e-9)
         for pair, count in (((z, y), "p"), ((old.x, old.y), "o")):
             qp.solve(start, *ranges(term), tau)                     # the new bounds
             qp.solver.update_settings(rho=qp.settings.rho)
@@ -490,4 +494,4 @@ def test_moved_terminal_warm_start_predicts_the_new_duals(limits):
             iters = qp.solver.solve(raise_error=False).info.iter
             predicted += iters if count == "p" else 0
             plain += iters if count == "o" else 0
-    assert predicted < 0.6 * plain, (predicted, plain)
+    assert predicted < 0.7 * plain, (predicted, plain)

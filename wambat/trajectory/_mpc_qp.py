@@ -53,6 +53,9 @@ SOLVER_MARGIN = 4e-3
 # OSQP tests for convergence every this many iterations (default 25): a warm re-solve often
 # needs fewer, and a test costs about one iteration.
 CHECK_EVERY = 5
+# A jerk row whose dual (OSQP's units) exceeds this is held at its bound by the warm-start
+# step (`_mpc_warm.terminal_step`), as is one within 1e-3 of its range from the bound.
+ACTIVE_DUAL = 1e-6
 # `SwingQP.refine` divides eps by this.
 REFINE_FACTOR = 10.0
 # The box rows are scaled by 1 over each component's range, so OSQP's tolerance eps means a
@@ -326,6 +329,8 @@ class SwingQP:
                 2.0 * s.jerk_weight * dt / _abs_max(lim.jerk) ** 2)
         self._p_u = np.array([2.0 * s.jerk_weight * dt / _abs_max(lim.jerk) ** 2
                               for lim in self.limits])
+        self._p_a = np.array([2.0 * s.acceleration_weight * dt / _abs_max(lim.acceleration) ** 2
+                              for lim in self.limits])
         diag *= self._var_scale**2
         return sp.diags(diag).tocsc()
 
@@ -457,9 +462,12 @@ class SwingQP:
         jerks = np.diff(alpha, axis=1) / h
         lo, hi = self._box["lo"][:, 3:], self._box["hi"][:, 3:]
         band = 1e-3 * (hi - lo)
-        active = (jerks >= hi - band) | (jerks <= lo + band)
+        rows = self.rows_box.start + self.jerk_index(np.arange(self.k)[:, None],
+                                                     np.arange(s, m)[None, :])
+        active = ((jerks >= hi - band) | (jerks <= lo + band)
+                  | (np.abs(self._y_solved[rows]) > ACTIVE_DUAL))
         states, jerks, lam, nu, dpin = terminal_step(alpha, pinned[:, s], h, target,
-                                                     self._p_u, active)
+                                                     self._p_u, active, self._p_a)
         full = guess.copy()
         full[:, : s + 1] = pinned
         full[:, s:] = states
@@ -509,6 +517,10 @@ class SwingQP:
         finally:
             self.solver.update_settings(eps_abs=s.eps, eps_rel=s.eps)
         return self._result(res, *self._last_solve)
+
+    def solver_cost(self) -> sp.csc_matrix:
+        """P of the QP (diagonal, scaled variables)."""
+        return self._cost()
 
     @property
     def variable_scale(self) -> np.ndarray:

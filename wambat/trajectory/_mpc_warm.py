@@ -34,39 +34,51 @@ def _powers(k: np.ndarray, h: float) -> np.ndarray:
 
 
 def terminal_step(alpha: np.ndarray, x_s: np.ndarray, h: float, target: np.ndarray,
-                  p_u: np.ndarray, active: np.ndarray
+                  p_u: np.ndarray, active: np.ndarray, p_a: np.ndarray | None = None,
+                  sweeps: int = 3
                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The predicted change of the swing and of its multipliers for a terminal change.
 
     alpha: (K, n + 1) θ̈ at the knots s..M of the guess; x_s: (K, 3) the pinned state at
     knot s; h: Δ [s]; target: (K, 2) the terminal (φ_k, ω_k) at knot M; p_u: (K,) the
     cost's curvature in the jerk (½ p_u u² per interval); active: (K, n) intervals whose
-    jerk sits at a bound (held). Returns (states (K, n + 1, 3) after the step, exact for
-    the constant-jerk dynamics from x_s; jerks (K, n); costates (K, n, 3) δλ of the
-    dynamics rows; terminal (K, 2) δν; pinned (K, 3) the change of the pinned row's dual).
+    jerk sits at a bound (held); p_a: (K,) the curvature in θ̈ (½ p_a θ̈² per knot; None:
+    0), taken into account by `sweeps` fixed-point passes. Returns (states (K, n + 1, 3)
+    after the step, exact for the constant-jerk dynamics from x_s; jerks (K, n); costates
+    (K, n, 3) δλ of the dynamics rows; terminal (K, 2) δν; pinned (K, 3) the change of the
+    pinned row's dual).
     """
     k_joints, n1 = alpha.shape
     n = n1 - 1
+    p_a = np.zeros(k_joints) if p_a is None else np.asarray(p_a, dtype=float)
     b = np.array([h**3 / 6, h**2 / 2, h])
     steps = np.arange(n)[::-1]                               # M − 1 − i for i = s..M−1
     powers = _powers(steps.astype(float), h)                 # (n, 3, 3)
     g = powers @ b                                           # (n, 3)
-    jerks = np.diff(alpha, axis=1) / h                       # (K, n)
+    jerks0 = np.diff(alpha, axis=1) / h                      # (K, n)
     # the guess integrated exactly from the pinned state
-    states = _integrate(x_s, alpha, h)
-    resid = target - states[:, -1, :2]                       # (K, 2)
+    resid = target - _integrate(x_s, alpha, h)[:, -1, :2]    # (K, 2)
     free = ~active
-    nu = np.zeros((k_joints, 3))
+    grams = []
     for j in range(k_joints):
         g2 = g[free[j], :2]
         gram = g2.T @ g2 / p_u[j]
-        if np.linalg.cond(gram) < 1e12:
-            nu[j, :2] = -np.linalg.solve(gram, resid[j])
-    du = -(g @ nu.T).T / p_u[:, None] * free                  # (K, n)
-    jerks = jerks + du
+        grams.append(gram if np.linalg.cond(gram) < 1e12 else None)
+    nu = np.zeros((k_joints, 3))
+    suffix = np.zeros((k_joints, n))     # Σ_{j > i} δθ̈_j: the θ̈ effort's share of δλ_i[2]
+    for _ in range(max(1, sweeps) if np.any(p_a > 0) else 1):
+        extra = -h * p_a[:, None] * suffix / p_u[:, None] * free           # (K, n)
+        for j in range(k_joints):
+            if grams[j] is not None:
+                nu[j, :2] = -np.linalg.solve(grams[j], resid[j] - g[:, :2].T @ extra[j])
+        du = -(g @ nu.T).T / p_u[:, None] * free + extra
+        d_alpha = np.cumsum(du * h, axis=1)                                # δθ̈ at s+1..M
+        suffix = np.cumsum(d_alpha[:, ::-1], axis=1)[:, ::-1]
+    jerks = jerks0 + du
     alpha = np.concatenate([alpha[:, :1], alpha[:, :1] + np.cumsum(jerks * h, axis=1)], axis=1)
     states = _integrate(x_s, alpha, h)
     lam = -np.einsum("nab,ka->knb", powers, nu)               # −(Aᵀ)^k δν, (K, n, 3)
+    lam[..., 2] -= p_a[:, None] * suffix
     a1 = _powers(np.array([1.0]), h)[0]
     pinned = lam[:, 0] @ a1                                  # Aᵀ δλ_s
     return states, jerks, lam, nu[:, :2], pinned
