@@ -263,3 +263,79 @@ def test_check_one_agrees_with_the_vectorized_check():
                                 phi[i], omega[i], tau, J2) for i in range(n)])
     assert np.array_equal(ref, one)
     assert 0.1 < np.mean(ref == 0) < 0.9
+
+
+def _degenerate_and_random_cases(rng, lim, n_random):
+    """Starts, τ and given values: random ones plus the round-number and on-limit cases the
+    tests above cover (starts exactly on an angle, velocity or acceleration limit, tangential
+    starts, given values on a limit and on round grids)."""
+    starts, given, taus = [], [], []
+    for tau in (0.01, 0.05, 0.2, 0.6):
+        s = _random_starts(rng, n_random, lim)
+        drift = s.angle + s.velocity * tau + 0.5 * s.acceleration * tau**2
+        spread = 0.5 * (lim.acceleration[1] - lim.acceleration[0]) * tau**2
+        phi = np.where(rng.uniform(size=n_random) < 0.7,
+                       drift + spread * rng.uniform(-1.0, 1.0, n_random),
+                       rng.uniform(lim.angle[0] - 0.1, lim.angle[1] + 0.1, n_random))
+        starts.append(np.stack([s.angle, s.velocity, s.acceleration], -1))
+        given.append(phi)
+        taus.append(np.full(n_random, tau))
+        # round grids and limits: every combination of these starts and given values
+        ends = [lim.angle, lim.velocity, lim.acceleration]
+        grid = [np.unique(np.r_[e, 0.0, 0.5 * e[0], 0.5 * e[1], 1.0]) for e in ends]
+        grid = [g[(g >= e[0]) & (g <= e[1])] for g, e in zip(grid, ends, strict=True)]
+        combos = np.array(np.meshgrid(*grid, indexing="ij")).reshape(3, -1).T
+        values = np.r_[np.linspace(lim.angle[0], lim.angle[1], 9), 0.0, 0.6, 1.1]
+        starts.append(np.repeat(combos, len(values), axis=0))
+        given.append(np.tile(values, len(combos)))
+        taus.append(np.full(len(combos) * len(values), tau))
+    return np.concatenate(starts), np.concatenate(given), np.concatenate(taus)
+
+
+@pytest.mark.parametrize("free", ["velocity", "angle"])
+def test_compiled_backend_equals_the_numpy_reference(free):
+    """The numba kernel gives the NumPy reference's intervals to 1e-12 (relative, ≥ 1) and the
+    same empty/non-empty pattern, on ≥ 10⁴ random and degenerate cases per joint, also with
+    its root pruning off (then bit-for-bit the pruned result)."""
+    rng = np.random.default_rng(42)
+    total = nonempty = 0
+    for lim in (J1, J2):
+        st, given, taus = _degenerate_and_random_cases(rng, lim, 3000)
+        if free == "angle":   # the given value is ω
+            given = np.where(rng.uniform(size=len(given)) < 0.5, given * 2.0,
+                             rng.uniform(lim.velocity[0] * 1.05, lim.velocity[1] * 1.05,
+                                         len(given)))
+        fn = Q.reachable_velocities if free == "velocity" else Q.reachable_angles
+        for tau in np.unique(taus):
+            sel = taus == tau
+            start = StartState(st[sel, 0], st[sel, 1], st[sel, 2])
+            ref = fn(start, tau, lim, given[sel], backend="numpy")
+            jit = fn(start, tau, lim, given[sel], backend="numba")
+            assert np.array_equal(np.isnan(ref.lo), np.isnan(jit.lo))
+            assert np.array_equal(np.isnan(ref.hi), np.isnan(jit.hi))
+            for a, b in ((ref.lo, jit.lo), (ref.hi, jit.hi)):
+                both = ~np.isnan(a)
+                assert np.all(np.abs(a[both] - b[both]) <= 1e-12 * np.maximum(1.0, np.abs(a[both])))
+            old = Q.PRUNE_MARGIN
+            try:
+                Q.PRUNE_MARGIN = 0.0
+                full = fn(start, tau, lim, given[sel], backend="numba")
+            finally:
+                Q.PRUNE_MARGIN = old
+            np.testing.assert_array_equal(full.lo, jit.lo)
+            np.testing.assert_array_equal(full.hi, jit.hi)
+            total += int(sel.sum())
+            nonempty += int((~np.isnan(ref.lo)).sum())
+    assert total >= 10_000
+    assert 0.1 * total < nonempty < 0.9 * total   # many non-empty and many empty sets
+
+
+def test_backend_names():
+    """backend="auto" is the compiled path when numba imports; an unknown name raises
+    InputError listing the valid ones."""
+    from wambat.trajectory import _reachable_jit
+    assert Q._resolve_backend("auto") == ("numba" if _reachable_jit.available() else "numpy")
+    with pytest.raises(InputError, match="backend = 'fortran' is not one of: auto, numba, numpy"):
+        Q.reachable_velocities(StartState(1.0), 0.3, J2, 1.0, backend="fortran")
+    r = Q.reachable_angles(StartState(1.0), 0.3, J2, np.array([[0.0, 1.0]]), backend="numba")
+    assert r.shape == (1, 2) and np.all(r.measure() > 0)

@@ -31,6 +31,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.polynomial import polynomial as npoly
 
+from wambat.errors import InputError
+from wambat.trajectory import _reachable_jit
 from wambat.trajectory._roots import root_candidates
 from wambat.trajectory.base import (
     CheckResult,
@@ -44,6 +46,7 @@ from wambat.trajectory.intervals import IntervalUnion
 from wambat.validate import finite_array
 
 __all__ = [
+    "BACKENDS",
     "QuarticExtrema",
     "QuarticGenerator",
     "QuarticTrajectory",
@@ -177,6 +180,7 @@ _BASIS = {"velocity": (0.0, 0.0, 0.0, -1.0, 1.0),   # W (u⁴ − u³): eqs. (95
 _STATIONARY = {0: (2, 4), 1: (1, 3), 2: (0, 2)}
 ROUNDING = 1e-12   # relative slack of the x-free checks (a given φ_k, ω_k on its limit)
 NEAR_START = {1: 1e-6, 2: 1e-4, 3: 1e-3}   # where H is garbage next to u = 0 (B ~ u^m)
+PRUNE_MARGIN = 1e-9   # the compiled path skips an order's roots only when it holds this clearly
 SIDE_STEP = 1e-6   # offset of the extra candidates beside a zero of B (degenerate case)
 _INTERIOR_ZEROS = {  # zeros of B⁽ᵏ⁾ inside (0, 1): there the constraint does not involve x
     "velocity": {0: (), 1: (0.75,), 2: (0.5,)},
@@ -259,6 +263,15 @@ def _horner(c, u):
     return out + c[0]
 
 
+def _matmul_ordered(M: np.ndarray, P: np.ndarray) -> np.ndarray:
+    """M @ P over the first axis of P, summed in ascending order (not BLAS: the same rounding
+    on every machine, and the same as the compiled kernel's loop)."""
+    out = 0.0 + M[:, 0].reshape((-1,) + (1,) * (P.ndim - 1)) * P[0]
+    for i in range(1, P.shape[0]):
+        out = out + M[:, i].reshape((-1,) + (1,) * (P.ndim - 1)) * P[i]
+    return out
+
+
 def _start_on_limit(P: np.ndarray, order: _Order, L: np.ndarray):
     """The bound at u → 0⁺ where the start value P(0) sits exactly on the limit L.
 
@@ -296,7 +309,7 @@ def _bounds_order(P: np.ndarray, order: _Order, limits_k: tuple[float, float]
     """
     shape = P.shape[1:]
     L = np.array(limits_k).reshape((2,) + (1,) * len(shape))   # (2, 1...) lower, upper limit
-    D0 = np.tensordot(order.D_of_P, P, axes=1)                 # (degree + 1, S)
+    D0 = _matmul_ordered(order.D_of_P, P)                       # (degree + 1, S)
     D = [D0[j] + L * order.D_of_L[j] for j in range(D0.shape[0])]   # each (2, S)
     U = np.stack(root_candidates(D, polish=False))            # (c, 2, S) stationary points
     # Beside a zero r of B, H = (L − P)/B is 0/0-like and rounding makes it garbage; there the
@@ -323,7 +336,7 @@ def _bounds_order(P: np.ndarray, order: _Order, limits_k: tuple[float, float]
         fixed = [r + d for r in order.singular for d in (-SIDE_STEP, SIDE_STEP) if r + d < 1.0]
         fixed += [1.0] if order.endpoint else []
         Uc = np.array(fixed)                                    # (c,)
-        Pc = np.tensordot(Uc[:, None] ** np.arange(P.shape[0]), P, axes=1)  # (c, S)
+        Pc = _matmul_ordered(Uc[:, None] ** np.arange(P.shape[0]), P)     # (c, S)
         Bc = np.polynomial.polynomial.polyval(Uc, order.B).reshape((1, -1) + (1,) * len(shape))
         Hc = (L[:, None] - Pc[None]) / Bc                       # (2, c, S)
         up_c = side[:, None] * Bc > 0.0
@@ -342,10 +355,25 @@ def _bounds_order(P: np.ndarray, order: _Order, limits_k: tuple[float, float]
     return np.maximum(lower[0], lower[1]), np.minimum(upper[0], upper[1]), ok
 
 
-def _reachable(start: StartState, tau: float, limits: JointLimits, given: np.ndarray,
-               free: str) -> IntervalUnion:
-    phi_a, omega_a, psi_a, tau = validate_problem(start, tau, limits)
-    given = finite_array("phi" if free == "velocity" else "omega", given)
+BACKENDS = ("auto", "numba", "numpy")
+_TABLES = {free: _reachable_jit.order_tables(_ORDERS[free], NEAR_START, SIDE_STEP)
+           for free in _BASIS}
+
+
+def _resolve_backend(backend: str) -> str:
+    """"auto" → "numba" when numba imports, else "numpy"; an unknown name raises."""
+    if backend not in BACKENDS:
+        raise InputError(f"backend = {backend!r} is not one of: {', '.join(BACKENDS)}")
+    if backend == "auto":
+        return "numba" if _reachable_jit.available() else "numpy"
+    if backend == "numba" and not _reachable_jit.available():
+        raise InputError("backend = 'numba' needs numba, which does not import here")
+    return backend
+
+
+def _reachable_numpy(phi_a, omega_a, psi_a, tau: float, limits: JointLimits,
+                     given: np.ndarray, free: str) -> IntervalUnion:
+    """The reference implementation: whole-array NumPy (every branch, picked by masks)."""
     if free == "velocity":    # x = W = ω τ, given φ
         C = _unit_coefficients(phi_a, omega_a, psi_a, given, 0.0, tau)
     else:                     # x = φ, given ω
@@ -367,20 +395,49 @@ def _reachable(start: StartState, tau: float, limits: JointLimits, given: np.nda
     return IntervalUnion.from_bounds(np.where(ok, lower, np.nan), np.where(ok, upper, np.nan))
 
 
+def _reachable_numba(phi_a, omega_a, psi_a, tau: float, limits: JointLimits,
+                     given: np.ndarray, free: str) -> IntervalUnion:
+    """The same closed forms as one compiled loop over the states (`_reachable_jit`)."""
+    arrays = np.broadcast_arrays(phi_a, omega_a, psi_a, given)
+    shape = arrays[0].shape
+    flat = [np.ascontiguousarray(a, dtype=np.float64).reshape(-1) for a in arrays]
+    lims = np.array([[v * tau**k for v in getattr(limits, name)]
+                     for k, name in enumerate(("angle", "velocity", "acceleration"))])
+    lo = np.empty(flat[0].shape[0])
+    hi = np.empty(flat[0].shape[0])
+    _reachable_jit.reachable_bounds(*flat, float(tau), lims, free == "velocity", *_TABLES[free],
+                                    ROUNDING, SIDE_STEP, PRUNE_MARGIN, lo, hi)
+    return IntervalUnion(lo.reshape(shape + (1,)), hi.reshape(shape + (1,)))
+
+
+def _reachable(start: StartState, tau: float, limits: JointLimits, given: np.ndarray,
+               free: str, backend: str = "auto") -> IntervalUnion:
+    backend = _resolve_backend(backend)
+    phi_a, omega_a, psi_a, tau = validate_problem(start, tau, limits)
+    given = finite_array("phi" if free == "velocity" else "omega", given)
+    run = _reachable_numba if backend == "numba" else _reachable_numpy
+    return run(phi_a, omega_a, psi_a, tau, limits, given, free)
+
+
 def reachable_velocities(start: StartState, tau: float, limits: JointLimits,
-                         phi: np.ndarray | float) -> IntervalUnion:
+                         phi: np.ndarray | float, backend: str = "auto") -> IntervalUnion:
     """For each terminal angle φ_k, the terminal velocities ω_k whose quartic passes (60).
 
     start and phi broadcast to a batch shape S; returns one interval per element (empty where
     none passes), exact up to rounding: form (b), Section 6 steps 1 and 2(a).
+    backend: "numba" (compiled loop over states), "numpy" (the reference) or "auto" (numba
+    when it imports); both give the same intervals to rounding.
     """
-    return _reachable(start, tau, limits, phi, "velocity")
+    return _reachable(start, tau, limits, phi, "velocity", backend)
 
 
 def reachable_angles(start: StartState, tau: float, limits: JointLimits,
-                     omega: np.ndarray | float) -> IntervalUnion:
-    """For each terminal velocity ω_k, the terminal angles φ_k whose quartic passes (60)."""
-    return _reachable(start, tau, limits, omega, "angle")
+                     omega: np.ndarray | float, backend: str = "auto") -> IntervalUnion:
+    """For each terminal velocity ω_k, the terminal angles φ_k whose quartic passes (60).
+
+    backend as in `reachable_velocities`.
+    """
+    return _reachable(start, tau, limits, omega, "angle", backend)
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,475 @@
+"""The quartic's reachable sets, form (b), as one compiled loop over states (numba).
+
+The same closed forms, in the same order of operations, as the NumPy reference
+`quartic._reachable` with `_bounds_order`, `_start_on_limit` and `_roots.root_candidates`
+(polish off): for each state and each derivative order k of θ, the stationary points of the
+bound H(u) = (L − P⁽ᵏ⁾(u))/B⁽ᵏ⁾(u) are the real parts of the roots of a quartic (angle), a cubic
+(velocity) and a quadratic (acceleration) — Ferrari, Cardano / trigonometric, the stable
+quadratic formula — plus the fixed times next to the zeros of B and t*. The interval is
+[max of the lower bounds, min of the upper bounds]; see docs/trajectory.md for the derivation.
+
+The NumPy version evaluates every branch on whole arrays and picks with `np.where`; here a
+state takes only its branch, and candidates outside (0, 1] are skipped before H is evaluated
+(they are masked out in the reference). Results agree with the reference to rounding
+(tested on 10⁴+ random and degenerate cases). `error_model="numpy"`: a division by zero gives
+inf/NaN as in NumPy instead of raising. Compiled on first use and cached on disk
+(`cache=True`); `available()` tells whether numba imports.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+
+try:
+    import numba
+except ImportError:   # the NumPy reference is used instead
+    numba = None
+
+__all__ = ["available", "order_tables", "reachable_bounds"]
+
+_SQRT3 = math.sqrt(3.0)
+
+
+def available() -> bool:
+    """Whether numba imports (else `quartic` falls back to its NumPy path)."""
+    return numba is not None
+
+
+def _jit(fn, inline: str = "always"):
+    """numba.njit(cache=True, fastmath=False), NumPy's float error model; the helpers are
+    inlined into the kernel (calls of compiled functions taking arrays cost reference
+    counting: inlining them made the kernel ~2× faster)."""
+    if numba is None:
+        return fn
+    return numba.njit(cache=True, fastmath=False, error_model="numpy", nogil=True,
+                      inline=inline)(fn)
+
+
+_scalar_jit = functools.partial(_jit, inline="never")   # scalars only: LLVM inlines these
+
+
+def order_tables(orders, near_start: dict, side_step: float) -> tuple:
+    """Pack the constants of `quartic._ORDERS[free]` (three `_Order`s) into arrays.
+
+    Returns (B (3, 5), DP (3, 5, 5), DL (3, 5), Ucpow (3, 3, 5), Bc (3, 3), ints (4, 3) =
+    [len(B), degree of D, zero order m of B, number of fixed times], reals (2, 3) = [the zero
+    of B in (0, 1] or NaN, NEAR_START[m]], Bern (3, 5, 5) power → Bernstein maps, bB (3, 5)
+    the Bernstein coefficients of B, sB (3,) = Σ|B_i|) per order k;
+    the fixed times' powers and B values are computed exactly as the reference computes them.
+    """
+    B = np.zeros((3, 5))
+    n_B = np.zeros(3, np.int64)
+    DP = np.zeros((3, 5, 5))
+    DL = np.zeros((3, 5))
+    degree = np.zeros(3, np.int64)
+    singular = np.full(3, np.nan)
+    zero_order = np.zeros(3, np.int64)
+    near = np.zeros(3)
+    Ucpow = np.zeros((3, 3, 5))
+    Bc = np.zeros((3, 3))
+    n_fixed = np.zeros(3, np.int64)
+    for k, order in enumerate(orders):
+        n = 5 - k
+        B[k, :len(order.B)] = order.B
+        n_B[k] = len(order.B)
+        DP[k, :order.D_of_P.shape[0], :n] = order.D_of_P
+        DL[k, :order.D_of_L.shape[0]] = order.D_of_L
+        degree[k] = order.D_of_P.shape[0] - 1
+        if len(order.singular) > 1:
+            raise ValueError("the compiled kernel handles one zero of B per order")
+        if order.singular:
+            singular[k] = order.singular[0]
+        zero_order[k] = order.zero_order
+        near[k] = near_start[order.zero_order]
+        fixed = [r + d for r in order.singular for d in (-side_step, side_step) if r + d < 1.0]
+        fixed += [1.0] if order.endpoint else []
+        Uc = np.array(fixed)
+        n_fixed[k] = len(fixed)
+        Ucpow[k, :len(fixed), :n] = Uc[:, None] ** np.arange(n)
+        Bc[k, :len(fixed)] = np.polynomial.polynomial.polyval(Uc, order.B)
+    ints = np.array([n_B, degree, zero_order, n_fixed])
+    reals = np.array([singular, near])
+    Bern = _bernstein_tables()
+    bB = np.einsum("kji,ki->kj", Bern, B)
+    return B, DP, DL, Ucpow, Bc, ints, reals, Bern, bB, np.abs(B).sum(axis=1)
+
+
+def _bernstein_tables() -> np.ndarray:
+    """(3, 5, 5): row k maps the power coefficients a_i of a polynomial of degree 4 − k on
+    [0, 1] to its Bernstein coefficients b_j = Σ_{i ≤ j} C(j, i)/C(d, i) a_i (d = 4 − k)."""
+    out = np.zeros((3, 5, 5))
+    for k in range(3):
+        d = 4 - k
+        for j in range(d + 1):
+            for i in range(j + 1):
+                out[k, j, i] = math.comb(j, i) / math.comb(d, i)
+    return out
+
+
+# --- closed-form roots (as `_roots`, polish off), one polynomial at a time --------------------
+
+@_scalar_jit
+def _sign(x):
+    """np.sign of a float (NaN stays NaN)."""
+    if x > 0.0:
+        return 1.0
+    if x < 0.0:
+        return -1.0
+    return x
+
+
+@_scalar_jit
+def _maximum(a, b):
+    """np.maximum: NaN propagates."""
+    if a != a or b != b:
+        return a + b
+    return a if a >= b else b
+
+
+@_scalar_jit
+def _minimum(a, b):
+    """np.minimum: NaN propagates."""
+    if a != a or b != b:
+        return a + b
+    return a if a <= b else b
+
+
+@_jit
+def _quadratic(a, b, c, out, start):
+    disc = b * b - 4.0 * a * c
+    sq = math.sqrt(abs(disc))
+    q = -0.5 * (b + math.copysign(sq, b))
+    if disc >= 0.0:
+        r1 = q / a
+        r2 = c / q
+    else:
+        r1 = -0.5 * b / a
+        r2 = r1
+    if a == 0.0:
+        r2 = -c / b
+    out[start] = r1
+    out[start + 1] = r2
+
+
+@_scalar_jit
+def _depressed(b, c, d):
+    shift = b / 3.0
+    mp = (b * shift - c) / 3.0
+    half_q = 0.5 * ((2.0 * shift * shift - c) * shift + d)
+    return shift, half_q, mp, half_q * half_q - mp * mp * mp
+
+
+@_scalar_jit
+def _cardano(half_q, mp, delta):
+    A = -math.copysign(np.cbrt(abs(half_q) + math.sqrt(abs(delta))), half_q)
+    return A + mp / A if A != 0.0 else 0.0
+
+
+@_scalar_jit
+def _trig(half_q, mp):
+    smp = math.sqrt(abs(mp))
+    arg = -half_q / (mp * smp) if mp > 0.0 else 0.0
+    if arg != arg:
+        cos_a = arg
+    else:
+        cos_a = math.cos(math.acos(min(max(arg, -1.0), 1.0)) / 3.0)
+    return smp, cos_a, math.sqrt(_maximum(1.0 - cos_a * cos_a, 0.0))
+
+
+@_jit
+def _cubic(b, c, d, out, start):
+    shift, half_q, mp, delta = _depressed(b, c, d)
+    if delta > 0.0:
+        y1 = _cardano(half_q, mp, delta)
+        half = -0.5 * y1
+        out[start] = y1 - shift
+        out[start + 1] = half - shift
+        out[start + 2] = half - shift
+    else:
+        smp, cos_a, sin_a = _trig(half_q, mp)
+        out[start] = 2.0 * smp * cos_a - shift
+        out[start + 1] = smp * (_SQRT3 * sin_a - cos_a) - shift
+        out[start + 2] = -smp * (_SQRT3 * sin_a + cos_a) - shift
+
+
+@_scalar_jit
+def _cubic_largest(b, c, d):
+    shift, half_q, mp, delta = _depressed(b, c, d)
+    if delta > 0.0:
+        return _cardano(half_q, mp, delta) - shift
+    smp, cos_a, _ = _trig(half_q, mp)
+    return 2.0 * smp * cos_a - shift
+
+
+@_jit
+def _quartic(b, c, d, e, out, start):
+    shift = 0.25 * b
+    b2 = b * b
+    p = c - 0.375 * b2
+    q = (0.125 * b2 - 0.5 * c) * b + d
+    r = (-3.0 / 256.0 * b2 + c / 16.0) * b2 - 0.25 * b * d + e
+    m = _maximum(_cubic_largest(p, 0.25 * p * p - r, -0.125 * q * q), 0.0)
+    s = math.sqrt(2.0 * m)
+    if s <= 1e-12 * (abs(p) + math.sqrt(abs(r))):   # biquadratic y⁴ + p y² + r = 0
+        disc = math.sqrt(_maximum(p * p - 4.0 * r, 0.0))
+        z1 = math.sqrt(_maximum(0.5 * (-p + disc), 0.0))
+        z2 = math.sqrt(_maximum(0.5 * (-p - disc), 0.0))
+        out[start] = z1 - shift
+        out[start + 1] = -z1 - shift
+        out[start + 2] = z2 - shift
+        out[start + 3] = -z2 - shift
+        return
+    t = q / (2.0 * s)
+    h = 0.5 * p + m
+    e1 = 0.5 * math.sqrt(_maximum(s * s - 4.0 * (h - t), 0.0))
+    e2 = 0.5 * math.sqrt(_maximum(s * s - 4.0 * (h + t), 0.0))
+    hs = 0.5 * s
+    out[start] = -hs + e1 - shift
+    out[start + 1] = -hs - e1 - shift
+    out[start + 2] = hs + e2 - shift
+    out[start + 3] = hs - e2 - shift
+
+
+@_jit
+def _roots(c, n, out):
+    """Real parts of the roots of Σ c[i] x^i of degree n ∈ {2, 3, 4} into out[:n]; a
+    negligible leading coefficient (DEGENERATE = 1e-8) lowers the degree, NaN fills."""
+    while n > 2:
+        scale = abs(c[0])
+        for i in range(1, n):
+            scale = _maximum(scale, abs(c[i]))
+        if abs(c[n]) <= 1e-8 * scale:
+            out[n - 1] = np.nan
+            n -= 1
+            continue
+        inv = 1.0 / c[n]
+        if n == 3:
+            _cubic(c[2] * inv, c[1] * inv, c[0] * inv, out, 0)
+        else:
+            _quartic(c[3] * inv, c[2] * inv, c[1] * inv, c[0] * inv, out, 0)
+        return
+    _quadratic(c[2], c[1], c[0], out, 0)
+
+
+# --- the bounds of one order for one state ---------------------------------------------------
+# Tables (from `order_tables`): B (3, 5), DP (3, 5, 5), DL (3, 5), Ucpow (3, 3, 5), Bc (3, 3);
+# ints (4, 3) = n_B, degree, zero_order, n_fixed; reals (2, 3) = singular (NaN: none), near.
+# bounds = [lower, upper] on x, narrowed in place. max/min of the same candidate values in any
+# order are the same numbers, so the orders and candidate kinds can be taken cheapest first and
+# a state can stop as soon as its interval is empty: that changes no result.
+
+@_jit
+def _horner(c, k, n, u):
+    """Σ c[k, i] u^i, i < n, in the reference's order of operations (`quartic._horner`)."""
+    out = c[k, n - 1] * u
+    for i in range(n - 2, 0, -1):
+        out = (out + c[k, i]) * u
+    return out + c[k, 0]
+
+
+@_jit
+def _free_ok(P, k, lims, reals, rounding):
+    """The x-free constraint at the zero r of B⁽ᵏ⁾ in (0, 1] (if any): P⁽ᵏ⁾(r) in range."""
+    r = reals[0, k]
+    if r != r:
+        return True
+    lo_k, hi_k = lims[k, 0], lims[k, 1]
+    slack = rounding * max(abs(lo_k), abs(hi_k))
+    value = _horner(P, k, 5 - k, r)
+    return value >= lo_k - slack and value <= hi_k + slack
+
+
+@_jit
+def _fixed_bounds(P, k, lims, Ucpow, Bc, ints, bounds):
+    """Bounds from the fixed times: beside the zero of B, and t* where B(1) ≠ 0."""
+    n = 5 - k
+    for side in range(2):
+        L = lims[k, side]
+        sgn = -1.0 if side == 0 else 1.0
+        for c in range(ints[3, k]):
+            acc = 0.0
+            for i in range(n):
+                acc += Ucpow[k, c, i] * P[k, i]
+            b = Bc[k, c]
+            H = (L - acc) / b
+            if sgn * b > 0.0:
+                bounds[1] = _minimum(bounds[1], H)
+            else:
+                bounds[0] = _maximum(bounds[0], H)
+
+
+@_jit
+def _start_bounds(P, k, lims, B, ints, rounding, bounds):
+    """Where the start value sits exactly on a limit: the bound at u → 0⁺ (B ~ b_m u^m is
+    −P_m/b_m for a tangential start, else ±∞: non-binding, or infeasible). Returns ok."""
+    lo_k, hi_k = lims[k, 0], lims[k, 1]
+    slack = rounding * max(1.0, abs(lo_k), abs(hi_k))
+    m = ints[2, k]
+    b_m = B[k, m]
+    ok = True
+    for side in range(2):
+        L = lims[k, side]
+        if not abs(P[k, 0] - L) <= slack:
+            continue
+        is_upper = (-1.0 if side == 0 else 1.0) * b_m > 0.0
+        undecided = True
+        for j in range(1, m):
+            lead = P[k, j] if (undecided and abs(P[k, j]) > slack) else 0.0
+            h_sign = -_sign(lead) * _sign(b_m)
+            if lead != 0.0 and ((is_upper and h_sign < 0) or (not is_upper and h_sign > 0)):
+                ok = False
+            undecided = undecided and lead == 0.0
+        if undecided:
+            H = -P[k, m] / b_m
+            if H == H:
+                if is_upper:
+                    bounds[1] = min(bounds[1], H)
+                else:
+                    bounds[0] = max(bounds[0], H)
+    return ok
+
+
+@_jit
+def _hull(bP, bB, k, x):
+    """(min, max) of the Bernstein coefficients of P⁽ᵏ⁾ + x B⁽ᵏ⁾ on [0, 1] (the polynomial lies
+    in their convex hull); bP, bB: those of P⁽ᵏ⁾ and of B⁽ᵏ⁾ (the map is linear)."""
+    lo = bP[k, 0] + x * bB[k, 0]
+    hi = lo
+    for j in range(1, 5 - k):
+        b = bP[k, j] + x * bB[k, j]
+        lo = min(lo, b)
+        hi = max(hi, b)
+    return lo, hi
+
+
+@_jit
+def _stationary_bounds(P, k, lims, B, DP, DL, ints, reals, bP, bB, sB, rounding, side_step,
+                       prune_margin, D, U, bounds):
+    """Bounds at the stationary points of H: real parts of the roots of the stationarity
+    polynomial D = D_of_P·P⁽ᵏ⁾ + L·D_of_L in (0, 1], away from the zero of B (and from u = 0
+    where the start sits on the limit).
+
+    prune_margin > 0: a limit L whose constraint provably holds with a margin m at both ends
+    of the interval found so far (so, being linear in x, on all of it), shown by the Bernstein
+    coefficients, gives bounds H from all its candidates outside that interval by at least
+    m/|B(u)|, far more than their rounding (m = prune_margin × the size of the limits and of
+    the terms): its roots are not solved, and the result is the same. 0 solves every limit."""
+    n = 5 - k
+    nb = ints[0, k]
+    deg = ints[1, k]
+    r = reals[0, k]
+    has_r = r == r
+    near = reals[1, k]
+    on_slack = rounding * max(1.0, abs(lims[k, 0]), abs(lims[k, 1]))
+    x0, x1 = bounds[0], bounds[1]
+    lo0, hi0 = _hull(bP, bB, k, x0)
+    lo1, hi1 = _hull(bP, bB, k, x1)
+    size = max(abs(lims[k, 0]), abs(lims[k, 1])) + max(abs(x0), abs(x1)) * sB[k]
+    for i in range(n):
+        size += abs(P[k, i])
+    m = prune_margin * size
+    for side in range(2):
+        L = lims[k, side]
+        sgn = -1.0 if side == 0 else 1.0
+        if prune_margin > 0.0 and math.isfinite(m):   # not with an infinite bound
+            if side == 0 and min(lo0, lo1) >= L + m:
+                continue
+            if side == 1 and max(hi0, hi1) <= L - m:
+                continue
+        for j in range(deg + 1):
+            acc = 0.0
+            for i in range(n):
+                acc += DP[k, j, i] * P[k, i]
+            D[j] = acc + L * DL[k, j]
+        _roots(D, deg, U)
+        on = abs(P[k, 0] - L) <= on_slack
+        for c in range(deg):
+            u = U[c]
+            if not (u > 0.0 and u <= 1.0):
+                continue
+            if on and u < near:
+                continue
+            if has_r and not (abs(u - r) >= side_step):
+                continue
+            Bu = _horner(B, k, nb, u)
+            H = (L - _horner(P, k, n, u)) / Bu
+            if not math.isfinite(H):
+                continue
+            if sgn * Bu > 0.0:
+                bounds[1] = min(bounds[1], H)
+            else:
+                bounds[0] = max(bounds[0], H)
+
+
+@functools.partial(_jit, inline="never")
+def reachable_bounds(phi_a, omega_a, psi_a, given, tau, lims, velocity, B, DP, DL, Ucpow, Bc,
+                     ints, reals, Bern, bB, sB, rounding, side_step, prune_margin, out_lo,
+                     out_hi):
+    """The reachable interval [out_lo, out_hi] (NaN where empty) for each state (1-d arrays).
+
+    velocity: the free variable is W = ω τ for given φ (else φ for given ω); lims (3, 2):
+    the angle, velocity, acceleration ranges × τ^k; the tables from `order_tables`.
+    prune_margin: see `_stationary_bounds` (0 solves every root, as the reference does).
+    """
+    P = np.zeros((3, 5))   # row k: the x-free part of d^kθ/du^k, ascending in u
+    D = np.empty(5)
+    U = np.empty(4)
+    bounds = np.empty(2)
+    bP = np.zeros((3, 5))   # Bernstein coefficients of the rows of P
+    for s in range(phi_a.shape[0]):
+        out_lo[s] = np.nan
+        out_hi[s] = np.nan
+        pa, wa_, sa = phi_a[s], omega_a[s], psi_a[s]
+        w_a = wa_ * tau
+        a_a = sa * tau * tau
+        if velocity:
+            dphi = given[s] - pa
+            omega = 0.0
+        else:
+            dphi = 0.0 - pa
+            omega = given[s]
+        P[0, 0] = pa + 0.0 * dphi                                  # eqs. (92)-(96) × τ^i
+        P[0, 1] = w_a + 0.0 * dphi
+        P[0, 2] = 0.5 * a_a + 0.0 * dphi
+        P[0, 3] = 4.0 * dphi - (omega + 3.0 * wa_) * tau - a_a
+        P[0, 4] = -3.0 * dphi + (omega + 2.0 * wa_) * tau + 0.5 * a_a
+        for k in range(1, 3):   # d/du
+            for i in range(4 - k + 1):
+                P[k, i] = P[k - 1, i + 1] * (i + 1.0)
+        ok = True
+        for k in range(3):
+            ok = ok and _free_ok(P, k, lims, reals, rounding)
+        if not ok:
+            continue
+        bounds[0] = -np.inf
+        bounds[1] = np.inf
+        for k in range(3):
+            _fixed_bounds(P, k, lims, Ucpow, Bc, ints, bounds)
+        if not bounds[0] <= bounds[1]:
+            continue
+        for k in range(3):
+            ok = _start_bounds(P, k, lims, B, ints, rounding, bounds) and ok
+        if not ok:
+            continue
+        if prune_margin > 0.0:
+            for k in range(3):
+                for j in range(5 - k):
+                    acc = 0.0
+                    for i in range(j + 1):
+                        acc += Bern[k, j, i] * P[k, i]
+                    bP[k, j] = acc
+        for k in range(2, -1, -1):   # quadratic, cubic, then quartic stationarity
+            _stationary_bounds(P, k, lims, B, DP, DL, ints, reals, bP, bB, sB, rounding,
+                               side_step, prune_margin, D, U, bounds)
+            if not bounds[0] <= bounds[1]:
+                break
+        lower, upper = bounds[0], bounds[1]
+        if velocity:
+            lower = lower / tau
+            upper = upper / tau
+        if lower <= upper:
+            out_lo[s] = lower
+            out_hi[s] = upper
