@@ -179,7 +179,7 @@ def _reachable_area(progress: Progress) -> dict:
 def measure(progress_enabled: bool = True) -> dict:
     """Run every measurement; returns a JSON-able dict (times in seconds)."""
     arm = load_arm()
-    progress = Progress("trajectory dynamics", total=12, enabled=progress_enabled)
+    progress = Progress("trajectory dynamics", total=15, enabled=progress_enabled)
     result: dict = {"mpc": {}}
     settings = SwingQPSettings()
     probe = ArmMpc(arm, settings, torque_limits=True).qp
