@@ -144,6 +144,9 @@ def test_outlier_gate_drops_a_tracking_outlier_and_keeps_the_coefficients():
     assert gated.per_flight[1].own_k == pytest.approx(0.45, rel=0.03)
     assert gated.worst_error["rk4"] < 5e-3
     assert all(fp.regular_clock for fp in gated.per_flight)
+    for fp in gated.per_flight:  # the diagnostic predictions are at the noise level as well
+        assert max(fp.own_coefficients_error, fp.own_e_d_error, fp.own_k_error) < 5e-3
+    assert 0.0 <= gated.median_error_bootstrap_se <= gated.worst_error["rk4"]
     ungated = validate_class(_synthetic_class(0.05), outlier_gate=None)
     assert ungated.per_flight[1].dropped == 0
     assert (abs(ungated.per_flight[1].own_k - 0.45)

@@ -14,7 +14,9 @@ Per flight class (one file of `wambat.flightdata`):
    between the prediction and the measured last sample.
 
 For diagnosis each flight is also predicted by RK4 with its own coefficients (step 1), which
-no predictor can know: the floor that the class-coefficient scatter sits on.
+no predictor can know (the floor that the class-coefficient scatter sits on), and with its own
+e_d but the leave-one-out k, and the reverse, to split the error between drag and lift. The
+class report gives the bootstrap standard error of the RK4 median (2000 seeded resamples).
 """
 
 from __future__ import annotations
@@ -64,6 +66,8 @@ class FlightPrediction:
     dropped: int = 0  # samples dropped by the outlier gate
     own_coefficients_error: float = float("nan")  # RK4 with the flight's own e_d, k [m]
     regular_clock: bool = False  # times are the frame clock (`flightdata.regular_times`)
+    own_e_d_error: float = float("nan")  # RK4 with own e_d, leave-one-out k [m]
+    own_k_error: float = float("nan")  # RK4 with leave-one-out e_d, own k [m]
 
 
 @dataclass(frozen=True)
@@ -84,6 +88,9 @@ class ClassReport:
     own_e_d_std: float = float("nan")  # spread of the flights' own e_d
     own_k_std: float = float("nan")
     median_own_coefficients_error: float = float("nan")  # [m]
+    median_own_e_d_error: float = float("nan")  # [m]
+    median_own_k_error: float = float("nan")  # [m]
+    median_error_bootstrap_se: float = float("nan")  # of the RK4 median [m]
 
 
 def _throw(f: MeasuredFlight) -> Throw:
@@ -166,11 +173,13 @@ def validate_class(cls: FlightClass, t_start: float = DEFAULT_START,
         for name in predictors:
             p, _ = PREDICTORS[name].predict(p_s, v_s, 1.0, loo.e_d, loo.k, np.array([horizon]))
             errors[name] = float(np.linalg.norm(p[0] - f.positions[-1]))
-        p_own, _ = PREDICTORS["rk4"].predict(p_s, v_s, 1.0, o.e_d, o.k, np.array([horizon]))
+        p_own, _ = PREDICTORS["rk4"].predict(p_s, v_s, 1.0, np.array([o.e_d, o.e_d, loo.e_d]),
+                                             np.array([o.k, loo.k, o.k]), np.array([horizon]))
+        own_err = np.linalg.norm(p_own[:, 0] - f.positions[-1], axis=-1)
         per_flight.append(FlightPrediction(
             f.name, int(f.t.shape[0]), horizon, o.e_d, o.k, float(o.residual_rms[0]),
             float(np.sqrt(np.mean(f.out_of_plane**2))), loo.e_d, loo.k, errors, dropped[j],
-            float(np.linalg.norm(p_own[0] - f.positions[-1])), bool(f.regular)))
+            float(own_err[0]), bool(f.regular), float(own_err[1]), float(own_err[2])))
     errs = {n: np.array([fp.errors[n] for fp in per_flight]) for n in predictors}
     return ClassReport(
         cls.name, len(flights), whole.e_d, whole.k, whole.sigma_e_d, whole.sigma_k,
@@ -178,4 +187,14 @@ def validate_class(cls: FlightClass, t_start: float = DEFAULT_START,
         {n: float(np.median(e)) for n, e in errs.items()},
         {n: float(np.max(e)) for n, e in errs.items()}, tuple(per_flight),
         float(np.std([o.e_d for o in own])), float(np.std([o.k for o in own])),
-        float(np.median([fp.own_coefficients_error for fp in per_flight])))
+        float(np.median([fp.own_coefficients_error for fp in per_flight])),
+        float(np.median([fp.own_e_d_error for fp in per_flight])),
+        float(np.median([fp.own_k_error for fp in per_flight])),
+        _median_se(errs["rk4"]) if "rk4" in errs else float("nan"))
+
+
+def _median_se(errors: np.ndarray, resamples: int = 2000) -> float:
+    """Bootstrap standard error of the median of `errors` (seeded, reproducible)."""
+    rng = np.random.default_rng(42)
+    idx = rng.integers(0, errors.shape[0], (resamples, errors.shape[0]))
+    return float(np.std(np.median(errors[idx], axis=1)))

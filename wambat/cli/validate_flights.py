@@ -83,6 +83,9 @@ def _class_row(r) -> dict:
         "median_fit_rms_m": float(np.median([fp.fit_rms for fp in r.per_flight])),
         "own_e_d_std": r.own_e_d_std, "own_e_m_omega_std": r.own_k_std,
         "median_error_own_coefficients_m": r.median_own_coefficients_error,
+        "median_error_own_e_d_m": r.median_own_e_d_error,
+        "median_error_own_e_m_omega_m": r.median_own_k_error,
+        "median_error_rk4_bootstrap_se_m": r.median_error_bootstrap_se,
         "dropped_samples": int(sum(fp.dropped for fp in r.per_flight)),
         "frame_clock_flights": int(sum(fp.regular_clock for fp in r.per_flight)),
     }
