@@ -1,7 +1,9 @@
 """`wambat bench trajectory`: the trajectory layer's timings and reachable-area ratios.
 
 Measures the real code paths: one exact quartic check (60)-(64) (single state, and per state
-in a batch of 10⁴), the vectorized reachable set of ω_k for 10³ states (target < 0.5 ms),
+in a batch of 10⁴), the vectorized reachable set of ω_k for 10³ states (target < 0.5 ms;
+the compiled backend and the NumPy reference side by side, and the compiled kernel's
+first-call compile time in a fresh process),
 one ruckig `calculate` with `minimum_duration` (1 DOF), and the areas of the terminal states
 reachable at t* by ruckig and by the quartic for three start states per joint, with their
 ratio. The MPC, torque and ready-motion figures of `wambat.bench._trajectory_dynamics` are
@@ -11,6 +13,11 @@ merged under "dynamics" when that module imports.
 from __future__ import annotations
 
 import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
 
 import numpy as np
 
@@ -56,19 +63,92 @@ def _timings(limits) -> dict:
     phi = rng.uniform(*limits.angle, 1000)
     many = StartState(rng.uniform(0, 2, 1000), rng.uniform(-3, 3, 1000),
                       rng.uniform(-40, 40, 1000))
-    t_many = timeit_per_call(lambda: Q.reachable_velocities(many, tau, limits, phi))
-    t_one = timeit_per_call(lambda: Q.reachable_velocities(one, tau, limits, phi))
-    out["reachable_set_1000_states_s"] = {"best": t_many["best_s"], "median": t_many["median_s"]}
-    out["reachable_set_1000_phi_one_start_s"] = {"best": t_one["best_s"],
-                                                 "median": t_one["median_s"]}
-    out["reachable_set_target_s"] = TARGET_REACHABLE_1000_S
-    out["reachable_set_meets_target"] = bool(t_many["best_s"] < TARGET_REACHABLE_1000_S)
+    out.update(_reachable_timings(many, one, phi, tau, limits))
     solver = _Solver()
     jerk = max(-limits.jerk[0], limits.jerk[1])
     out["ruckig_calculate_s"] = timeit_per_call(
         lambda: solver.run((1.0, 0.5, 5.0), (1.4, 1.0, 0.0), limits, jerk, tau))["median_s"]
     out["ruckig_calculate_time_optimal_s"] = timeit_per_call(
         lambda: solver.run((1.0, 0.5, 5.0), (1.4, 1.0, 0.0), limits, jerk, None))["median_s"]
+    return out
+
+
+def _both_backends(fn) -> dict:
+    """Best/median seconds of fn(backend) for the compiled and the NumPy path, same run."""
+    backend = Q._resolve_backend("auto")
+    out = {}
+    for name in dict.fromkeys((backend, "numpy")):
+        t = timeit_per_call(lambda name=name: fn(name))
+        out[name] = {"best": t["best_s"], "median": t["median_s"]}
+    return out
+
+
+def _reachable_timings(many: StartState, one: StartState, phi: np.ndarray, tau: float,
+                       limits) -> dict:
+    """Reachable sets of ω_k for 10³ states (random starts and φ: ~44 % non-empty; and 10³ of
+    the non-empty ones), 10³ φ from one start; both backends; the compiled path's first call."""
+    backend = Q._resolve_backend("auto")
+    first = Q.reachable_velocities(many, tau, limits, phi, backend="numpy")
+    keep = np.resize(np.nonzero(~first.is_empty())[0], 1000)
+    busy = StartState(many.angle[keep], many.velocity[keep], many.acceleration[keep])
+    phi_busy = phi[keep]
+    sets = {
+        "reachable_set_1000_states_s": lambda b: Q.reachable_velocities(many, tau, limits, phi,
+                                                                        backend=b),
+        "reachable_set_1000_nonempty_states_s": lambda b: Q.reachable_velocities(
+            busy, tau, limits, phi_busy, backend=b),
+        "reachable_set_1000_phi_one_start_s": lambda b: Q.reachable_velocities(
+            one, tau, limits, phi, backend=b),
+        "reachable_angles_1000_states_s": lambda b: Q.reachable_angles(
+            many, tau, limits, rng_omega(limits), backend=b),
+    }
+    out = {"reachable_set_backend": backend,
+           "reachable_set_nonempty_fraction": float(np.mean(~first.is_empty()))}
+    for key, fn in sets.items():
+        out[key] = _both_backends(fn)
+    best = out["reachable_set_1000_states_s"][backend]["best"]
+    out["reachable_set_target_s"] = TARGET_REACHABLE_1000_S
+    out["reachable_set_meets_target"] = bool(best < TARGET_REACHABLE_1000_S)
+    out["reachable_set_nonempty_meets_target"] = bool(
+        out["reachable_set_1000_nonempty_states_s"][backend]["best"] < TARGET_REACHABLE_1000_S)
+    if backend == "numba":
+        out["reachable_set_first_call_s"] = first_call_seconds()
+    return out
+
+
+def rng_omega(limits) -> np.ndarray:
+    """10³ terminal velocities over Ω (seeded), for the reverse set."""
+    return np.random.default_rng(7).uniform(*limits.velocity, 1000)
+
+
+_FIRST_CALL = """
+import time
+t0 = time.perf_counter()
+import numpy as np
+from wambat.config import load_arm
+from wambat.trajectory import quartic as Q
+from wambat.trajectory.base import StartState
+t1 = time.perf_counter()
+Q.reachable_velocities(StartState(1.0), 0.3, load_arm().joints[1], np.array([1.0, 1.2]),
+                       backend="numba")
+t2 = time.perf_counter()
+print(t1 - t0, t2 - t1)
+"""
+
+
+def first_call_seconds() -> dict:
+    """The compiled kernel's first call in a fresh process: with an empty numba cache (the
+    compile, as in a fresh clone) and again with that cache filled (later processes)."""
+    out = {}
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        for key in ("empty_cache_compile", "disk_cache_load"):
+            run = subprocess.run([sys.executable, "-c", _FIRST_CALL], env=env, check=True,
+                                 capture_output=True, text=True)
+            imports, call = json.loads("[" + run.stdout.split()[0] + ", " +
+                                       run.stdout.split()[1] + "]")
+            out[key] = call
+            out["import_s"] = imports
     return out
 
 
