@@ -3,7 +3,7 @@
 Per joint j and knot i = 0..M (at t* − (M − i) Δ, Δ = the control period, 2 ms) the state
 x_i = (θ_i, θ̇_i, θ̈_i) and per interval i < M the jerk u_i are variables. Rows (l ≤ Az ≤ u):
 
-* dynamics, exact for a constant jerk over Δ: x_{i+1} − A x_i − B u_i = 0 (4 nnz a row),
+* dynamics, exact for a constant jerk over Δ: x_{i+1} − A x_i − B u_i = 0 (3-5 nnz a row),
       A = [[1, Δ, Δ²/2], [0, 1, Δ], [0, 0, 1]],  B = (Δ³/6, Δ²/2, Δ);
 * one identity row per state and per jerk: their bounds carry everything that changes from
   cycle to cycle: knots up to the first knot s after t_a pinned (l = u) to the lead-in
@@ -13,8 +13,9 @@ x_i = (θ_i, θ̇_i, θ̈_i) and per interval i < M the jerk u_i are variables. 
   derivatives), 6 nnz a row (both joints' states at that knot).
 
 The variables are scaled (θ by the angle range's width, θ̇ by it over T, θ̈ over T², the
-jerk over T³, T a time unit), so the dynamics rows keep O(1) coefficients after OSQP's own
-equilibration. The cost ½ zᵀPz = Σ w_j (u / J_max)² Δ + w_a (θ̈ / Ψ_max)² Δ is diagonal. The
+jerk over T³, T a time unit), so the dynamics rows keep O(1) coefficients; the rows are in
+units of each component's range (so eps is a fraction of it). A warm start after a change
+of the terminal state also predicts the duals (`_mpc_warm.terminal_step`). The cost ½ zᵀPz = Σ w_j (u / J_max)² Δ + w_a (θ̈ / Ψ_max)² Δ is diagonal. The
 sparsity and the values of A and P never change with τ or t_a: a cycle updates only l and u
 (and A's values when the torque rows are re-linearized).
 """
