@@ -15,8 +15,8 @@ x_i = (θ_i, θ̇_i, θ̈_i) and per interval i < M the jerk u_i are variables. 
 The variables are scaled (θ by the angle range's width, θ̇ by it over T, θ̈ over T², the
 jerk over T³, T a time unit), so the dynamics rows keep O(1) coefficients; the rows are in
 units of each component's range (so eps is a fraction of it). A warm start after a change
-of the terminal state also predicts the duals (`_mpc_warm.terminal_step`). The cost ½ zᵀPz = Σ w_j (u / J_max)² Δ + w_a (θ̈ / Ψ_max)² Δ is diagonal. The
-sparsity and the values of A and P never change with τ or t_a: a cycle updates only l and u
+of the terminal state also predicts the duals (`_mpc_warm.terminal_step`). The cost
+½ zᵀPz = Σ w_j (u / J_max)² Δ + w_a (θ̈ / Ψ_max)² Δ is diagonal. The sparsity and the values of A and P never change with τ or t_a: a cycle updates only l and u
 (and A's values when the torque rows are re-linearized).
 """
 
