@@ -16,8 +16,9 @@ The variables are scaled (θ by the angle range's width, θ̇ by it over T, θ̈
 jerk over T³, T a time unit), so the dynamics rows keep O(1) coefficients; the rows are in
 units of each component's range (so eps is a fraction of it). A warm start after a change
 of the terminal state also predicts the duals (`_mpc_warm.terminal_step`). The cost
-½ zᵀPz = Σ w_j (u / J_max)² Δ + w_a (θ̈ / Ψ_max)² Δ is diagonal. The sparsity and the values of A and P never change with τ or t_a: a cycle updates only l and u
-(and A's values when the torque rows are re-linearized).
+½ zᵀPz = Σ w_j (u / J_max)² Δ + w_a (θ̈ / Ψ_max)² Δ is diagonal. The sparsity and the
+values of A and P never change with τ or t_a: a cycle updates only l and u (and A's values
+when the torque rows are re-linearized).
 """
 
 from __future__ import annotations
