@@ -18,7 +18,6 @@ inf/NaN as in NumPy instead of raising. Compiled on first use and cached on disk
 
 from __future__ import annotations
 
-import functools
 import math
 
 import numpy as np
@@ -38,17 +37,17 @@ def available() -> bool:
     return numba is not None
 
 
-def _jit(fn, inline: str = "always"):
-    """numba.njit(cache=True, fastmath=False), NumPy's float error model; the helpers are
-    inlined into the kernel (calls of compiled functions taking arrays cost reference
-    counting: inlining them made the kernel ~2× faster)."""
+def _jit(fn):
+    """numba.njit(cache=True, fastmath=False) with NumPy's float error model. The helpers take
+    and return scalars only: a compiled call with array arguments costs an atomic reference
+    count per array, which made an earlier version with per-order helper functions 2–8×
+    slower."""
     if numba is None:
         return fn
-    return numba.njit(cache=True, fastmath=False, error_model="numpy", nogil=True,
-                      inline=inline)(fn)
+    return numba.njit(cache=True, fastmath=False, error_model="numpy", nogil=True)(fn)
 
 
-_scalar_jit = functools.partial(_jit, inline="never")   # scalars only: LLVM inlines these
+_scalar_jit = _jit
 
 
 def order_tables(orders, near_start: dict, side_step: float) -> tuple:
@@ -138,7 +137,7 @@ def _minimum(a, b):
 
 
 @_jit
-def _quadratic(a, b, c, out, start):
+def _quadratic(a, b, c):
     disc = b * b - 4.0 * a * c
     sq = math.sqrt(abs(disc))
     q = -0.5 * (b + math.copysign(sq, b))
@@ -150,8 +149,7 @@ def _quadratic(a, b, c, out, start):
         r2 = r1
     if a == 0.0:
         r2 = -c / b
-    out[start] = r1
-    out[start + 1] = r2
+    return r1, r2
 
 
 @_scalar_jit
@@ -180,19 +178,15 @@ def _trig(half_q, mp):
 
 
 @_jit
-def _cubic(b, c, d, out, start):
+def _cubic(b, c, d):
     shift, half_q, mp, delta = _depressed(b, c, d)
     if delta > 0.0:
         y1 = _cardano(half_q, mp, delta)
         half = -0.5 * y1
-        out[start] = y1 - shift
-        out[start + 1] = half - shift
-        out[start + 2] = half - shift
-    else:
-        smp, cos_a, sin_a = _trig(half_q, mp)
-        out[start] = 2.0 * smp * cos_a - shift
-        out[start + 1] = smp * (_SQRT3 * sin_a - cos_a) - shift
-        out[start + 2] = -smp * (_SQRT3 * sin_a + cos_a) - shift
+        return y1 - shift, half - shift, half - shift
+    smp, cos_a, sin_a = _trig(half_q, mp)
+    return (2.0 * smp * cos_a - shift, smp * (_SQRT3 * sin_a - cos_a) - shift,
+            -smp * (_SQRT3 * sin_a + cos_a) - shift)
 
 
 @_scalar_jit
@@ -205,7 +199,7 @@ def _cubic_largest(b, c, d):
 
 
 @_jit
-def _quartic(b, c, d, e, out, start):
+def _quartic(b, c, d, e):
     shift = 0.25 * b
     b2 = b * b
     p = c - 0.375 * b2
@@ -217,194 +211,56 @@ def _quartic(b, c, d, e, out, start):
         disc = math.sqrt(_maximum(p * p - 4.0 * r, 0.0))
         z1 = math.sqrt(_maximum(0.5 * (-p + disc), 0.0))
         z2 = math.sqrt(_maximum(0.5 * (-p - disc), 0.0))
-        out[start] = z1 - shift
-        out[start + 1] = -z1 - shift
-        out[start + 2] = z2 - shift
-        out[start + 3] = -z2 - shift
-        return
+        return z1 - shift, -z1 - shift, z2 - shift, -z2 - shift
     t = q / (2.0 * s)
     h = 0.5 * p + m
     e1 = 0.5 * math.sqrt(_maximum(s * s - 4.0 * (h - t), 0.0))
     e2 = 0.5 * math.sqrt(_maximum(s * s - 4.0 * (h + t), 0.0))
     hs = 0.5 * s
-    out[start] = -hs + e1 - shift
-    out[start + 1] = -hs - e1 - shift
-    out[start + 2] = hs + e2 - shift
-    out[start + 3] = hs - e2 - shift
+    return -hs + e1 - shift, -hs - e1 - shift, hs + e2 - shift, hs - e2 - shift
 
 
 @_jit
-def _roots(c, n, out):
-    """Real parts of the roots of Σ c[i] x^i of degree n ∈ {2, 3, 4} into out[:n]; a
-    negligible leading coefficient (DEGENERATE = 1e-8) lowers the degree, NaN fills."""
-    while n > 2:
-        scale = abs(c[0])
-        for i in range(1, n):
-            scale = _maximum(scale, abs(c[i]))
-        if abs(c[n]) <= 1e-8 * scale:
-            out[n - 1] = np.nan
-            n -= 1
-            continue
-        inv = 1.0 / c[n]
-        if n == 3:
-            _cubic(c[2] * inv, c[1] * inv, c[0] * inv, out, 0)
-        else:
-            _quartic(c[3] * inv, c[2] * inv, c[1] * inv, c[0] * inv, out, 0)
-        return
-    _quadratic(c[2], c[1], c[0], out, 0)
+def _roots(c0, c1, c2, c3, c4, n):
+    """Real parts of the roots of Σ c_i x^i of degree n ∈ {2, 3, 4}, NaN-padded to four; a
+    negligible leading coefficient (DEGENERATE = 1e-8) lowers the degree."""
+    nan = np.nan
+    if n == 4:
+        scale = _maximum(_maximum(_maximum(abs(c0), abs(c1)), abs(c2)), abs(c3))
+        if not abs(c4) <= 1e-8 * scale:
+            inv = 1.0 / c4
+            return _quartic(c3 * inv, c2 * inv, c1 * inv, c0 * inv)
+        n = 3
+    if n == 3:
+        scale = _maximum(_maximum(abs(c0), abs(c1)), abs(c2))
+        if not abs(c3) <= 1e-8 * scale:
+            inv = 1.0 / c3
+            r1, r2, r3 = _cubic(c2 * inv, c1 * inv, c0 * inv)
+            return r1, r2, r3, nan
+    r1, r2 = _quadratic(c2, c1, c0)
+    return r1, r2, nan, nan
 
 
-# --- the bounds of one order for one state ---------------------------------------------------
+@_jit
+def _horner(c0, c1, c2, c3, c4, n, u):
+    """Σ c_i u^i, i < n, in the reference's order of operations (`quartic._horner`)."""
+    if n == 5:
+        return (((c4 * u + c3) * u + c2) * u + c1) * u + c0
+    if n == 4:
+        return ((c3 * u + c2) * u + c1) * u + c0
+    if n == 3:
+        return (c2 * u + c1) * u + c0
+    return c1 * u + c0
+
+
+# --- the kernel: one state at a time ----------------------------------------------------------
 # Tables (from `order_tables`): B (3, 5), DP (3, 5, 5), DL (3, 5), Ucpow (3, 3, 5), Bc (3, 3);
-# ints (4, 3) = n_B, degree, zero_order, n_fixed; reals (2, 3) = singular (NaN: none), near.
-# bounds = [lower, upper] on x, narrowed in place. max/min of the same candidate values in any
-# order are the same numbers, so the orders and candidate kinds can be taken cheapest first and
-# a state can stop as soon as its interval is empty: that changes no result.
+# ints (4, 3) = len(B), degree of D, zero order m of B, number of fixed times; reals (2, 3) =
+# the zero r of B in (0, 1] (NaN: none), NEAR_START[m]. max/min of the same candidate values in
+# any order are the same numbers, so the kinds of candidates and the orders are taken cheapest
+# first and a state stops as soon as its interval is empty: that changes no result.
 
 @_jit
-def _horner(c, k, n, u):
-    """Σ c[k, i] u^i, i < n, in the reference's order of operations (`quartic._horner`)."""
-    out = c[k, n - 1] * u
-    for i in range(n - 2, 0, -1):
-        out = (out + c[k, i]) * u
-    return out + c[k, 0]
-
-
-@_jit
-def _free_ok(P, k, lims, reals, rounding):
-    """The x-free constraint at the zero r of B⁽ᵏ⁾ in (0, 1] (if any): P⁽ᵏ⁾(r) in range."""
-    r = reals[0, k]
-    if r != r:
-        return True
-    lo_k, hi_k = lims[k, 0], lims[k, 1]
-    slack = rounding * max(abs(lo_k), abs(hi_k))
-    value = _horner(P, k, 5 - k, r)
-    return value >= lo_k - slack and value <= hi_k + slack
-
-
-@_jit
-def _fixed_bounds(P, k, lims, Ucpow, Bc, ints, bounds):
-    """Bounds from the fixed times: beside the zero of B, and t* where B(1) ≠ 0."""
-    n = 5 - k
-    for side in range(2):
-        L = lims[k, side]
-        sgn = -1.0 if side == 0 else 1.0
-        for c in range(ints[3, k]):
-            acc = 0.0
-            for i in range(n):
-                acc += Ucpow[k, c, i] * P[k, i]
-            b = Bc[k, c]
-            H = (L - acc) / b
-            if sgn * b > 0.0:
-                bounds[1] = _minimum(bounds[1], H)
-            else:
-                bounds[0] = _maximum(bounds[0], H)
-
-
-@_jit
-def _start_bounds(P, k, lims, B, ints, rounding, bounds):
-    """Where the start value sits exactly on a limit: the bound at u → 0⁺ (B ~ b_m u^m is
-    −P_m/b_m for a tangential start, else ±∞: non-binding, or infeasible). Returns ok."""
-    lo_k, hi_k = lims[k, 0], lims[k, 1]
-    slack = rounding * max(1.0, abs(lo_k), abs(hi_k))
-    m = ints[2, k]
-    b_m = B[k, m]
-    ok = True
-    for side in range(2):
-        L = lims[k, side]
-        if not abs(P[k, 0] - L) <= slack:
-            continue
-        is_upper = (-1.0 if side == 0 else 1.0) * b_m > 0.0
-        undecided = True
-        for j in range(1, m):
-            lead = P[k, j] if (undecided and abs(P[k, j]) > slack) else 0.0
-            h_sign = -_sign(lead) * _sign(b_m)
-            if lead != 0.0 and ((is_upper and h_sign < 0) or (not is_upper and h_sign > 0)):
-                ok = False
-            undecided = undecided and lead == 0.0
-        if undecided:
-            H = -P[k, m] / b_m
-            if H == H:
-                if is_upper:
-                    bounds[1] = min(bounds[1], H)
-                else:
-                    bounds[0] = max(bounds[0], H)
-    return ok
-
-
-@_jit
-def _hull(bP, bB, k, x):
-    """(min, max) of the Bernstein coefficients of P⁽ᵏ⁾ + x B⁽ᵏ⁾ on [0, 1] (the polynomial lies
-    in their convex hull); bP, bB: those of P⁽ᵏ⁾ and of B⁽ᵏ⁾ (the map is linear)."""
-    lo = bP[k, 0] + x * bB[k, 0]
-    hi = lo
-    for j in range(1, 5 - k):
-        b = bP[k, j] + x * bB[k, j]
-        lo = min(lo, b)
-        hi = max(hi, b)
-    return lo, hi
-
-
-@_jit
-def _stationary_bounds(P, k, lims, B, DP, DL, ints, reals, bP, bB, sB, rounding, side_step,
-                       prune_margin, D, U, bounds):
-    """Bounds at the stationary points of H: real parts of the roots of the stationarity
-    polynomial D = D_of_P·P⁽ᵏ⁾ + L·D_of_L in (0, 1], away from the zero of B (and from u = 0
-    where the start sits on the limit).
-
-    prune_margin > 0: a limit L whose constraint provably holds with a margin m at both ends
-    of the interval found so far (so, being linear in x, on all of it), shown by the Bernstein
-    coefficients, gives bounds H from all its candidates outside that interval by at least
-    m/|B(u)|, far more than their rounding (m = prune_margin × the size of the limits and of
-    the terms): its roots are not solved, and the result is the same. 0 solves every limit."""
-    n = 5 - k
-    nb = ints[0, k]
-    deg = ints[1, k]
-    r = reals[0, k]
-    has_r = r == r
-    near = reals[1, k]
-    on_slack = rounding * max(1.0, abs(lims[k, 0]), abs(lims[k, 1]))
-    x0, x1 = bounds[0], bounds[1]
-    lo0, hi0 = _hull(bP, bB, k, x0)
-    lo1, hi1 = _hull(bP, bB, k, x1)
-    size = max(abs(lims[k, 0]), abs(lims[k, 1])) + max(abs(x0), abs(x1)) * sB[k]
-    for i in range(n):
-        size += abs(P[k, i])
-    m = prune_margin * size
-    for side in range(2):
-        L = lims[k, side]
-        sgn = -1.0 if side == 0 else 1.0
-        if prune_margin > 0.0 and math.isfinite(m):   # not with an infinite bound
-            if side == 0 and min(lo0, lo1) >= L + m:
-                continue
-            if side == 1 and max(hi0, hi1) <= L - m:
-                continue
-        for j in range(deg + 1):
-            acc = 0.0
-            for i in range(n):
-                acc += DP[k, j, i] * P[k, i]
-            D[j] = acc + L * DL[k, j]
-        _roots(D, deg, U)
-        on = abs(P[k, 0] - L) <= on_slack
-        for c in range(deg):
-            u = U[c]
-            if not (u > 0.0 and u <= 1.0):
-                continue
-            if on and u < near:
-                continue
-            if has_r and not (abs(u - r) >= side_step):
-                continue
-            Bu = _horner(B, k, nb, u)
-            H = (L - _horner(P, k, n, u)) / Bu
-            if not math.isfinite(H):
-                continue
-            if sgn * Bu > 0.0:
-                bounds[1] = min(bounds[1], H)
-            else:
-                bounds[0] = max(bounds[0], H)
-
-
-@functools.partial(_jit, inline="never")
 def reachable_bounds(phi_a, omega_a, psi_a, given, tau, lims, velocity, B, DP, DL, Ucpow, Bc,
                      ints, reals, Bern, bB, sB, rounding, side_step, prune_margin, out_lo,
                      out_hi):
@@ -412,13 +268,17 @@ def reachable_bounds(phi_a, omega_a, psi_a, given, tau, lims, velocity, B, DP, D
 
     velocity: the free variable is W = ω τ for given φ (else φ for given ω); lims (3, 2):
     the angle, velocity, acceleration ranges × τ^k; the tables from `order_tables`.
-    prune_margin: see `_stationary_bounds` (0 solves every root, as the reference does).
+
+    prune_margin > 0: a limit L whose constraint provably holds with a margin m at both ends
+    of the interval found so far (so, being linear in x, on all of it), shown by the Bernstein
+    coefficients of P⁽ᵏ⁾ + x B⁽ᵏ⁾, gives bounds H from all its candidates outside that interval
+    by at least m/|B(u)|, far more than their rounding (m = prune_margin × the size of the
+    limits and of the terms): its roots are not solved, and the result is the same. 0 solves
+    every limit, as the reference does.
     """
-    P = np.zeros((3, 5))   # row k: the x-free part of d^kθ/du^k, ascending in u
-    D = np.empty(5)
-    U = np.empty(4)
-    bounds = np.empty(2)
+    P = np.zeros((3, 5))    # row k: the x-free part of d^kθ/du^k, ascending in u
     bP = np.zeros((3, 5))   # Bernstein coefficients of the rows of P
+    d = np.zeros(5)         # the stationarity polynomial of one order and limit
     for s in range(phi_a.shape[0]):
         out_lo[s] = np.nan
         out_hi[s] = np.nan
@@ -440,18 +300,55 @@ def reachable_bounds(phi_a, omega_a, psi_a, given, tau, lims, velocity, B, DP, D
             for i in range(4 - k + 1):
                 P[k, i] = P[k - 1, i + 1] * (i + 1.0)
         ok = True
-        for k in range(3):
-            ok = ok and _free_ok(P, k, lims, reals, rounding)
+        for k in range(3):      # the x-free constraint at the zero r of B⁽ᵏ⁾: P⁽ᵏ⁾(r) in range
+            r = reals[0, k]
+            if r == r:
+                slack = rounding * max(abs(lims[k, 0]), abs(lims[k, 1]))
+                value = _horner(P[k, 0], P[k, 1], P[k, 2], P[k, 3], P[k, 4], 5 - k, r)
+                ok = ok and value >= lims[k, 0] - slack and value <= lims[k, 1] + slack
         if not ok:
             continue
-        bounds[0] = -np.inf
-        bounds[1] = np.inf
-        for k in range(3):
-            _fixed_bounds(P, k, lims, Ucpow, Bc, ints, bounds)
-        if not bounds[0] <= bounds[1]:
+        lower = -np.inf
+        upper = np.inf
+        for k in range(3):      # the fixed times: beside the zero of B, and t* where B(1) ≠ 0
+            for side in range(2):
+                L = lims[k, side]
+                sgn = -1.0 if side == 0 else 1.0
+                for c in range(ints[3, k]):
+                    acc = 0.0
+                    for i in range(5 - k):
+                        acc += Ucpow[k, c, i] * P[k, i]
+                    b = Bc[k, c]
+                    H = (L - acc) / b
+                    if sgn * b > 0.0:
+                        upper = _minimum(upper, H)
+                    else:
+                        lower = _maximum(lower, H)
+        if not lower <= upper:
             continue
-        for k in range(3):
-            ok = _start_bounds(P, k, lims, B, ints, rounding, bounds) and ok
+        for k in range(3):      # a start value exactly on a limit: the bound at u → 0⁺
+            slack = rounding * max(1.0, abs(lims[k, 0]), abs(lims[k, 1]))
+            m = ints[2, k]      # B ~ b_m u^m: −P_m/b_m if tangential, else ±∞ (or infeasible)
+            b_m = B[k, m]
+            for side in range(2):
+                if not abs(P[k, 0] - lims[k, side]) <= slack:
+                    continue
+                is_upper = (-1.0 if side == 0 else 1.0) * b_m > 0.0
+                undecided = True
+                for j in range(1, m):
+                    lead = P[k, j] if (undecided and abs(P[k, j]) > slack) else 0.0
+                    h_sign = -_sign(lead) * _sign(b_m)
+                    if lead != 0.0 and ((is_upper and h_sign < 0) or
+                                        (not is_upper and h_sign > 0)):
+                        ok = False
+                    undecided = undecided and lead == 0.0
+                if undecided:
+                    H = -P[k, m] / b_m
+                    if H == H:
+                        if is_upper:
+                            upper = min(upper, H)
+                        else:
+                            lower = max(lower, H)
         if not ok:
             continue
         if prune_margin > 0.0:
@@ -461,12 +358,56 @@ def reachable_bounds(phi_a, omega_a, psi_a, given, tau, lims, velocity, B, DP, D
                     for i in range(j + 1):
                         acc += Bern[k, j, i] * P[k, i]
                     bP[k, j] = acc
-        for k in range(2, -1, -1):   # quadratic, cubic, then quartic stationarity
-            _stationary_bounds(P, k, lims, B, DP, DL, ints, reals, bP, bB, sB, rounding,
-                               side_step, prune_margin, D, U, bounds)
-            if not bounds[0] <= bounds[1]:
+        for k in range(2, -1, -1):   # stationary points: quadratic, cubic, then quartic
+            n = 5 - k
+            deg = ints[1, k]
+            r = reals[0, k]
+            has_r = r == r
+            on_slack = rounding * max(1.0, abs(lims[k, 0]), abs(lims[k, 1]))
+            x0, x1 = lower, upper
+            lo_hull = np.inf     # hull of P⁽ᵏ⁾ + x B⁽ᵏ⁾ over both ends x0, x1
+            hi_hull = -np.inf
+            for j in range(n):
+                b0 = bP[k, j] + x0 * bB[k, j]
+                b1 = bP[k, j] + x1 * bB[k, j]
+                lo_hull = min(lo_hull, b0, b1)
+                hi_hull = max(hi_hull, b0, b1)
+            size = max(abs(lims[k, 0]), abs(lims[k, 1])) + max(abs(x0), abs(x1)) * sB[k]
+            for i in range(n):
+                size += abs(P[k, i])
+            margin = prune_margin * size
+            prune = prune_margin > 0.0 and math.isfinite(margin)   # not with infinite bounds
+            for side in range(2):
+                L = lims[k, side]
+                sgn = -1.0 if side == 0 else 1.0
+                if prune and ((side == 0 and lo_hull >= L + margin) or
+                              (side == 1 and hi_hull <= L - margin)):
+                    continue
+                for j in range(deg + 1):     # D = D_of_P · P⁽ᵏ⁾ + L · D_of_L
+                    acc = 0.0
+                    for i in range(n):
+                        acc += DP[k, j, i] * P[k, i]
+                    d[j] = acc + L * DL[k, j]
+                U = _roots(d[0], d[1], d[2], d[3], d[4], deg)
+                on = abs(P[k, 0] - L) <= on_slack
+                for c in range(deg):
+                    u = U[c]
+                    if not (u > 0.0 and u <= 1.0):
+                        continue
+                    if on and u < reals[1, k]:
+                        continue
+                    if has_r and not (abs(u - r) >= side_step):
+                        continue
+                    Bu = _horner(B[k, 0], B[k, 1], B[k, 2], B[k, 3], B[k, 4], ints[0, k], u)
+                    H = (L - _horner(P[k, 0], P[k, 1], P[k, 2], P[k, 3], P[k, 4], n, u)) / Bu
+                    if not math.isfinite(H):
+                        continue
+                    if sgn * Bu > 0.0:
+                        upper = min(upper, H)
+                    else:
+                        lower = max(lower, H)
+            if not lower <= upper:
                 break
-        lower, upper = bounds[0], bounds[1]
         if velocity:
             lower = lower / tau
             upper = upper / tau
