@@ -10,10 +10,13 @@ quadratic formula — plus the fixed times next to the zeros of B and t*. The in
 
 The NumPy version evaluates every branch on whole arrays and picks with `np.where`; here a
 state takes only its branch, and candidates outside (0, 1] are skipped before H is evaluated
-(they are masked out in the reference). Results agree with the reference to rounding
-(tested on 10⁴+ random and degenerate cases). `error_model="numpy"`: a division by zero gives
-inf/NaN as in NumPy instead of raising. Compiled on first use and cached on disk
-(`cache=True`); `available()` tells whether numba imports.
+(they are masked out in the reference); the cheap bounds come first and a state stops once
+its interval is empty; and a limit whose constraint provably holds with a margin on the
+interval found so far (Bernstein coefficients) is not solved, since none of its candidates
+could narrow the interval (`reachable_bounds`). Results agree with the reference to rounding
+(tested on 4.5·10⁴ random and degenerate cases per free variable). `error_model="numpy"`: a
+division by zero gives inf/NaN as in NumPy instead of raising. Compiled on first use and
+cached on disk (`cache=True`); `available()` tells whether numba imports.
 """
 
 from __future__ import annotations
