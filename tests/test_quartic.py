@@ -335,6 +335,7 @@ def test_backend_names():
     InputError listing the valid ones."""
     from wambat.trajectory import _reachable_jit
     assert Q._resolve_backend("auto") == ("numba" if _reachable_jit.available() else "numpy")
+    assert Q._numba_installed() == _reachable_jit.available()
     with pytest.raises(InputError, match="backend = 'fortran' is not one of: auto, numba, numpy"):
         Q.reachable_velocities(StartState(1.0), 0.3, J2, 1.0, backend="fortran")
     r = Q.reachable_angles(StartState(1.0), 0.3, J2, np.array([[0.0, 1.0]]), backend="numba")

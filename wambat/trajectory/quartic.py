@@ -25,6 +25,8 @@ Times are scaled to u = s/τ ∈ [0, 1] inside; C_i = c_i τ^i.
 
 from __future__ import annotations
 
+import functools
+import importlib.util
 import math
 from dataclasses import dataclass
 
@@ -32,7 +34,6 @@ import numpy as np
 from numpy.polynomial import polynomial as npoly
 
 from wambat.errors import InputError
-from wambat.trajectory import _reachable_jit
 from wambat.trajectory._roots import root_candidates
 from wambat.trajectory.base import (
     CheckResult,
@@ -356,18 +357,30 @@ def _bounds_order(P: np.ndarray, order: _Order, limits_k: tuple[float, float]
 
 
 BACKENDS = ("auto", "numba", "numpy")
-_TABLES = {free: _reachable_jit.order_tables(_ORDERS[free], NEAR_START, SIDE_STEP)
-           for free in _BASIS}
+
+
+@functools.cache
+def _numba_installed() -> bool:
+    """Whether numba is installed, without importing it (that costs ~0.2 s, so the compiled
+    kernel's module is imported on the first compiled call only)."""
+    return importlib.util.find_spec("numba") is not None
+
+
+@functools.cache
+def _kernel_tables(free: str) -> tuple:
+    """The compiled kernel's module and its constant tables for one free variable."""
+    from wambat.trajectory import _reachable_jit
+    return _reachable_jit, _reachable_jit.order_tables(_ORDERS[free], NEAR_START, SIDE_STEP)
 
 
 def _resolve_backend(backend: str) -> str:
-    """"auto" → "numba" when numba imports, else "numpy"; an unknown name raises."""
+    """"auto" → "numba" when numba is installed, else "numpy"; an unknown name raises."""
     if backend not in BACKENDS:
         raise InputError(f"backend = {backend!r} is not one of: {', '.join(BACKENDS)}")
     if backend == "auto":
-        return "numba" if _reachable_jit.available() else "numpy"
-    if backend == "numba" and not _reachable_jit.available():
-        raise InputError("backend = 'numba' needs numba, which does not import here")
+        return "numba" if _numba_installed() else "numpy"
+    if backend == "numba" and not _numba_installed():
+        raise InputError("backend = 'numba' needs numba, which is not installed here")
     return backend
 
 
@@ -405,8 +418,9 @@ def _reachable_numba(phi_a, omega_a, psi_a, tau: float, limits: JointLimits,
                      for k, name in enumerate(("angle", "velocity", "acceleration"))])
     lo = np.empty(flat[0].shape[0])
     hi = np.empty(flat[0].shape[0])
-    _reachable_jit.reachable_bounds(*flat, float(tau), lims, free == "velocity", *_TABLES[free],
-                                    ROUNDING, SIDE_STEP, PRUNE_MARGIN, lo, hi)
+    jit, tables = _kernel_tables(free)
+    jit.reachable_bounds(*flat, float(tau), lims, free == "velocity", *tables, ROUNDING,
+                         SIDE_STEP, PRUNE_MARGIN, lo, hi)
     return IntervalUnion(lo.reshape(shape + (1,)), hi.reshape(shape + (1,)))
 
 
