@@ -12,8 +12,9 @@ from scipy.optimize import linprog
 
 from wambat.arm import load_arm
 from wambat.errors import InputError
-from wambat.trajectory import GENERATORS
-from wambat.trajectory._mpc_qp import QPStatus, SwingQP, knot_grid, lead_in
+from wambat.trajectory import GENERATORS, _mpc_jit
+from wambat.trajectory._mpc_qp import QPResult, QPStatus, SwingQP, knot_grid, lead_in
+from wambat.trajectory._mpc_warm import terminal_step
 from wambat.trajectory.base import StartState, Terminal, Violation
 from wambat.trajectory.mpc import (
     ArmMpc,
@@ -22,8 +23,10 @@ from wambat.trajectory.mpc import (
     MpcStatus,
     SwingQPSettings,
     integrate,
+    limit_bounds,
     segment_margins,
     spline_violations,
+    swing_knots,
 )
 from wambat.trajectory.validator import validate
 
@@ -495,3 +498,61 @@ def test_moved_terminal_warm_start_predicts_the_new_duals(limits):
             predicted += iters if count == "p" else 0
             plain += iters if count == "o" else 0
     assert predicted < 0.7 * plain, (predicted, plain)
+
+
+@pytest.mark.skipif(not _mpc_jit.available(), reason="numba is not installed")
+def test_compiled_warm_cycle_kernels_equal_the_numpy_reference(limits):
+    """The compiled kernels of the warm cycle (`_mpc_jit`) give the NumPy reference's
+    results to rounding on random inputs: the warm-start step (`_mpc_warm.terminal_step`,
+    with and without held jerks and the θ̈ effort term), the exact rebuild onto the terminal
+    state (`swing_knots` + `correct_terminal`, with and without a lead-in), the exact
+    segment check (`spline_violations`, identical flags) and spline sampling."""
+    rng = np.random.default_rng(42)
+    h = 0.002
+    seen = set()
+    for trial in range(40):
+        n = int(rng.integers(3, 300))
+        alpha = rng.normal(size=(2, n + 1)) * 20
+        x_s = rng.normal(size=(2, 3))
+        target = rng.normal(size=(2, 2))
+        p_u, p_a = rng.uniform(1e-5, 1e-3, 2), rng.uniform(0, 1e-2, 2) * (trial % 2)
+        active = rng.random((2, n)) < 0.3 * (trial % 3)
+        ref = terminal_step(alpha, x_s, h, target, p_u, active, p_a)
+        got = _mpc_jit.terminal_step(alpha, x_s, h, target, p_u, active, p_a, 3)
+        for r, g in zip(ref, got, strict=True):
+            assert np.allclose(g, r, rtol=1e-9, atol=1e-9 * np.max(np.abs(r)) + 1e-300)
+        # rebuild from OSQP-like jerks
+        h0 = float(rng.uniform(0, h)) if trial % 2 else 0.0
+        start = rng.normal(size=(2, 3))
+        jerks = rng.normal(size=(2, n)) * 50
+        knots = np.zeros((2, n + 1, 3))
+        knots[:, 0, 2] = rng.normal(size=2)
+        res = QPResult(QPStatus.SOLVED, 0, 0.0, knots, h0, jerks)
+        ref_knots, lengths = swing_knots(start, res, h, (target[:, 0], target[:, 1]))
+        got_knots = _mpc_jit.rebuild(start, knots[:, 0, 2].copy(), jerks, h, h0, target)
+        assert np.allclose(got_knots, ref_knots, rtol=0, atol=1e-11 * np.max(np.abs(ref_knots)))
+        assert np.allclose(got_knots[:, -1, :2], target, rtol=0, atol=1e-9)
+        # exact segment check: splines around the limits, identical flags
+        lim = limits
+        t = np.arange(n + 1) * h
+        kn = []
+        for j in range(2):    # θ̈ a sine of random amplitude with a jerk near its limit
+            amp = rng.uniform(0.2, 1.02) * lim[j].acceleration[1]
+            freq = rng.uniform(0.9, 1.02) * lim[j].jerk[1] / (2 * np.pi * amp)
+            kn.append(integrate(np.array([rng.uniform(*lim[j].angle),
+                                          rng.uniform(*lim[j].velocity), 0.0]),
+                                amp * np.sin(2 * np.pi * freq * t), np.full(n, h)))
+        kn = np.stack(kn)
+        seg = np.full(n, h)
+        lo, hi = (b.reshape(4, -1).copy() for b in limit_bounds(lim, 3))
+        flags = spline_violations(kn, seg, lim)
+        assert _mpc_jit.violations(kn, seg, lo, hi, 1e-9).tolist() == flags.tolist()
+        seen.update(flags.tolist())
+        s = rng.uniform(-0.01, n * h + 0.01, 50)
+        spline = JerkSpline(np.arange(n + 1) * h, kn, None, None)
+        numpy_path = spline._gather(s)
+        vals = numpy_path[0]
+        d = numpy_path[1]
+        want = (vals[..., 0] + vals[..., 1] * d + vals[..., 2] * d**2 / 2 + vals[..., 3] * d**3 / 6)
+        assert np.array_equal(spline.sample(s)[0], want)
+    assert 0 in seen and len(seen) >= 3      # passing and failing splines were compared

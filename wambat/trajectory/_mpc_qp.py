@@ -33,6 +33,7 @@ import osqp
 import scipy.sparse as sp
 
 from wambat.errors import InputError
+from wambat.trajectory import _mpc_jit
 from wambat.trajectory._mpc_warm import terminal_step
 from wambat.validate import positive
 
@@ -241,7 +242,18 @@ class SwingQP:
                                  self.rows_box.stop + (2 * n1 if with_torque else 0))
         self.n_con = self.rows_torque.stop
         self._box = self._box_limits()
+        # prepared once (a cycle only overwrites the pinned and terminal entries): the box
+        # rows' scaled bounds without pinning, and the row indices per joint
+        self._inv_lim = 1.0 / self._lim_scale
+        self._box_l0, self._box_u0 = (np.concatenate([
+            np.broadcast_to(self._box[side][:, None, :3], (k, n1, 3)).reshape(-1),
+            np.broadcast_to(self._box[side][:, 3:], (k, self.m)).reshape(-1)]) * self._inv_lim
+            for side in ("lo", "hi"))
+        self._x_idx = np.arange(self.n_state).reshape(k, n1 * 3)        # states of each joint
+        self._u_idx = self.n_state + np.arange(k * self.m).reshape(k, self.m)   # jerks
+        self._dyn_idx = np.arange(k * self.m * 3).reshape(k, self.m * 3)
         self._torque_key: object = None
+        self._torque_const: tuple | None = None
         self._l = np.zeros(self.n_con)
         self._u = np.zeros(self.n_con)
         self._build()
@@ -391,32 +403,41 @@ class SwingQP:
         start = np.asarray(start, dtype=float)
         jerk0 = np.zeros(k) if start_jerk is None else np.asarray(start_jerk, dtype=float)
         box = self._box
-        x_lo = np.broadcast_to(box["lo"][:, None, :3], (k, n1, 3)).copy()
-        x_hi = np.broadcast_to(box["hi"][:, None, :3], (k, n1, 3)).copy()
+        l, u = self._l, self._u
+        l_box, u_box = l[self.rows_box], u[self.rows_box]              # views
+        l_box[:], u_box[:] = self._box_l0, self._box_u0
+        inv = self._inv_lim
         for comp, rng in ((0, angle_range), (1, velocity_range)):
             rng = np.asarray(rng, dtype=float)
             exact = rng[:, 0] == rng[:, 1]          # an equality is not tightened
-            x_lo[:, m, comp] = np.where(exact, rng[:, 0], np.maximum(x_lo[:, m, comp], rng[:, 0]))
-            x_hi[:, m, comp] = np.where(exact, rng[:, 1], np.minimum(x_hi[:, m, comp], rng[:, 1]))
+            idx = self._x_idx[:, m * 3 + comp]
+            l_box[idx] = np.where(exact, rng[:, 0], np.maximum(box["lo"][:, comp], rng[:, 0])
+                                  ) * inv[idx]
+            u_box[idx] = np.where(exact, rng[:, 1], np.minimum(box["hi"][:, comp], rng[:, 1])
+                                  ) * inv[idx]
         # knots up to s pinned to the lead-in cubic (extended backwards before t_a), and the
         # jerks before s to the lead-in jerk: consistent with the dynamics rows
         rel = (np.arange(s + 1) - s) * self.spacing + h0            # knot times after t_a
         pinned = lead_in(start[:, None, :], jerk0[:, None], rel)     # (K, s+1, 3)
-        x_lo[:, : s + 1] = x_hi[:, : s + 1] = pinned
-        u_lo = np.broadcast_to(box["lo"][:, 3:], (k, m)).copy()
-        u_hi = np.broadcast_to(box["hi"][:, 3:], (k, m)).copy()
-        u_lo[:, :s] = u_hi[:, :s] = jerk0[:, None]
-        l, u = self._l, self._u
-        inv = 1.0 / self._lim_scale
-        l[self.rows_box] = np.concatenate([x_lo.reshape(-1), u_lo.reshape(-1)]) * inv
-        u[self.rows_box] = np.concatenate([x_hi.reshape(-1), u_hi.reshape(-1)]) * inv
+        idx = self._x_idx[:, : (s + 1) * 3]
+        l_box[idx] = u_box[idx] = pinned.reshape(k, -1) * inv[idx]
+        idx = self._u_idx[:, :s]
+        l_box[idx] = u_box[idx] = jerk0[:, None] * inv[idx]
         if self.with_torque:
             tlo = np.full((n1, 2), -np.inf)
             thi = np.full((n1, 2), np.inf)
             if torque is not None:
                 # τ ≈ τ̄ + D (x − x̄) ∈ [τ_lo, τ_hi]  ⇔  D x ∈ [τ_lo − τ̄ + D x̄, τ_hi − τ̄ + D x̄]
-                d = np.stack([torque.d_angle, torque.d_velocity, torque.d_acceleration], axis=2)
-                const = torque.tau - np.einsum("nqcj,jnc->nq", d, torque.reference)
+                # (the constant is kept while the rows' arrays are: warm cycles keep them)
+                key = (torque.d_angle, torque.d_velocity, torque.d_acceleration, torque.tau,
+                       torque.reference)
+                cached = self._torque_const
+                if cached is None or any(x is not y for x, y in zip(cached[0], key, strict=True)):
+                    d = np.stack([torque.d_angle, torque.d_velocity, torque.d_acceleration],
+                                 axis=2)
+                    cached = (key, torque.tau - np.einsum("nqcj,jnc->nq", d, torque.reference))
+                    self._torque_const = cached
+                const = cached[1]
                 t_lo = np.array([lim.torque[0] for lim in self.limits]) + torque.margin
                 t_hi = np.array([lim.torque[1] for lim in self.limits]) - torque.margin
                 tlo[s + 1:] = (t_lo - const)[s + 1:]
@@ -464,12 +485,13 @@ class SwingQP:
         jerks = np.diff(alpha, axis=1) / h
         lo, hi = self._box["lo"][:, 3:], self._box["hi"][:, 3:]
         band = 1e-3 * (hi - lo)
-        rows = self.rows_box.start + self.jerk_index(np.arange(self.k)[:, None],
-                                                     np.arange(s, m)[None, :])
+        rows = self.rows_box.start + self._u_idx[:, s:]
         active = ((jerks >= hi - band) | (jerks <= lo + band)
                   | (np.abs(self._y_solved[rows]) > ACTIVE_DUAL))
-        states, jerks, lam, nu, dpin = terminal_step(alpha, pinned[:, s], h, target,
-                                                     self._p_u, active, self._p_a)
+        step = _mpc_jit.terminal_step if _mpc_jit.available() else terminal_step
+        states, jerks, lam, nu, dpin = step(alpha, np.ascontiguousarray(pinned[:, s]), h,
+                                            np.ascontiguousarray(target, dtype=float),
+                                            self._p_u, active, self._p_a, 3)
         full = guess.copy()
         full[:, : s + 1] = pinned
         full[:, s:] = states
@@ -478,15 +500,12 @@ class SwingQP:
         jerk_full[:, s:] = jerks
         z = np.concatenate([full.reshape(-1), jerk_full.reshape(-1)]) / self._var_scale
         dy = np.zeros(self.n_con)                     # physical multipliers ȳ = R y
-        j = np.arange(self.k)[:, None]
-        dyn = (j[:, :, None] * m + np.arange(s, m)[None, :, None]) * 3 + np.arange(3)
-        dy[dyn.reshape(-1)] = lam.reshape(-1)
+        dy[self._dyn_idx[:, s * 3:]] = lam.reshape(self.k, -1)
         box = self.rows_box.start
-        dy[box + self.state_index(j, s, np.arange(3)[None, :])] = dpin
-        dy[box + self.state_index(j, m, np.arange(2)[None, :])] = nu
+        dy[box + self._x_idx[:, s * 3: s * 3 + 3]] = dpin
+        dy[box + self._x_idx[:, m * 3: m * 3 + 2]] = nu
         b = np.array([h**3 / 6, h**2 / 2, h])
-        held = np.where(active, lam @ b, 0.0)
-        dy[box + self.jerk_index(j, np.arange(s, m)[None, :])] = held
+        dy[rows] = np.where(active, lam @ b, 0.0)
         return z, self._y_solved + dy / self._row_scale
 
     def pack(self, states: np.ndarray, s: int, pinned: np.ndarray,

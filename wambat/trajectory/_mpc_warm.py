@@ -23,16 +23,6 @@ import numpy as np
 __all__ = ["terminal_step"]
 
 
-def _powers(k: np.ndarray, h: float) -> np.ndarray:
-    """(n, 3, 3) A^k of the constant-jerk step of length h, for integer k (n,)."""
-    d = k * h
-    out = np.zeros(k.shape + (3, 3))
-    out[:, 0, 0] = out[:, 1, 1] = out[:, 2, 2] = 1.0
-    out[:, 0, 1] = out[:, 1, 2] = d
-    out[:, 0, 2] = d**2 / 2
-    return out
-
-
 def terminal_step(alpha: np.ndarray, x_s: np.ndarray, h: float, target: np.ndarray,
                   p_u: np.ndarray, active: np.ndarray, p_a: np.ndarray | None = None,
                   sweeps: int = 3
@@ -52,34 +42,42 @@ def terminal_step(alpha: np.ndarray, x_s: np.ndarray, h: float, target: np.ndarr
     n = n1 - 1
     p_a = np.zeros(k_joints) if p_a is None else np.asarray(p_a, dtype=float)
     b = np.array([h**3 / 6, h**2 / 2, h])
-    steps = np.arange(n)[::-1]                               # M − 1 − i for i = s..M−1
-    powers = _powers(steps.astype(float), h)                 # (n, 3, 3)
-    g = powers @ b                                           # (n, 3)
+    d = np.arange(n)[::-1] * h                     # (M − 1 − i) Δ for i = s..M−1
+    # g_i = A^{M−1−i} B in closed form (A^k: 1 on the diagonal, kΔ above it, (kΔ)²/2 corner)
+    g = np.stack([b[0] + d * b[1] + d**2 / 2 * b[2], b[1] + d * b[2],
+                  np.full(n, b[2])], axis=-1)                         # (n, 3)
     jerks0 = np.diff(alpha, axis=1) / h                      # (K, n)
     # the guess integrated exactly from the pinned state
     resid = target - _integrate(x_s, alpha, h)[:, -1, :2]    # (K, 2)
     free = ~active
-    grams = []
-    for j in range(k_joints):
-        g2 = g[free[j], :2]
-        gram = g2.T @ g2 / p_u[j]
-        grams.append(gram if np.linalg.cond(gram) < 1e12 else None)
+    # Σ_free g gᵀ / p_u on (θ, θ̇) for every joint at once, and its inverse (2 × 2, closed
+    # form); a joint whose terminal rows are (nearly) all held gets no step (cond ≥ 1e12)
+    outer = np.stack([g[:, 0] * g[:, 0], g[:, 0] * g[:, 1], g[:, 1] * g[:, 1]], axis=-1)
+    g00, g01, g11 = ((free @ outer) / p_u[:, None]).T                   # (K,) each
+    det = g00 * g11 - g01 * g01
+    half_tr, root = (g00 + g11) / 2, np.sqrt(((g00 - g11) / 2) ** 2 + g01**2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ok = (half_tr - root > 0) & ((half_tr + root) / (half_tr - root) < 1e12)
+        inv = np.stack([g11, -g01, -g01, g00], axis=-1).reshape(-1, 2, 2) / det[:, None, None]
+    inv[~ok] = 0.0
     nu = np.zeros((k_joints, 3))
     suffix = np.zeros((k_joints, n))     # Σ_{j > i} δθ̈_j: the θ̈ effort's share of δλ_i[2]
     for _ in range(max(1, sweeps) if np.any(p_a > 0) else 1):
         extra = -h * p_a[:, None] * suffix / p_u[:, None] * free           # (K, n)
-        for j in range(k_joints):
-            if grams[j] is not None:
-                nu[j, :2] = -np.linalg.solve(grams[j], resid[j] - g[:, :2].T @ extra[j])
+        rhs = resid - extra @ g[:, :2]                                     # (K, 2)
+        nu[:, :2] = -np.einsum("kab,kb->ka", inv, rhs)
         du = -(g @ nu.T).T / p_u[:, None] * free + extra
         d_alpha = np.cumsum(du * h, axis=1)                                # δθ̈ at s+1..M
         suffix = np.cumsum(d_alpha[:, ::-1], axis=1)[:, ::-1]
     jerks = jerks0 + du
     alpha = np.concatenate([alpha[:, :1], alpha[:, :1] + np.cumsum(jerks * h, axis=1)], axis=1)
     states = _integrate(x_s, alpha, h)
-    lam = -np.einsum("nab,ka->knb", powers, nu)               # −(Aᵀ)^k δν, (K, n, 3)
+    # −(Aᵀ)^k δν (δν_θ̈ = 0), (K, n, 3)
+    lam = -np.stack([np.broadcast_to(nu[:, :1], (k_joints, n)),
+                     d * nu[:, :1] + nu[:, 1:2],
+                     d**2 / 2 * nu[:, :1] + d * nu[:, 1:2]], axis=-1)
     lam[..., 2] -= p_a[:, None] * suffix
-    a1 = _powers(np.array([1.0]), h)[0]
+    a1 = np.array([[1.0, h, h**2 / 2], [0.0, 1.0, h], [0.0, 0.0, 1.0]])
     pinned = lam[:, 0] @ a1                                  # Aᵀ δλ_s
     return states, jerks, lam, nu[:, :2], pinned
 

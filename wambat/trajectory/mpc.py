@@ -25,12 +25,14 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from wambat.errors import InputError
+from wambat.trajectory import _mpc_jit
 from wambat.trajectory._mpc_qp import (
     QPResult,
     QPStatus,
@@ -38,7 +40,6 @@ from wambat.trajectory._mpc_qp import (
     SwingQPSettings,
     TorqueRows,
     knot_grid,
-    lead_in,
     segment_margins,
 )
 from wambat.trajectory.base import (
@@ -101,38 +102,44 @@ class JerkSpline:
     @property
     def jerks(self) -> np.ndarray:
         """batch + (n,) jerk of each segment [rad/s³]."""
-        return np.diff(self.knots[..., 2], axis=-1) / np.diff(self.times)
+        return self._segments[..., 3]
 
-    def _gather(self, values: np.ndarray, s: np.ndarray | float
-                ) -> tuple[np.ndarray, np.ndarray]:
-        """values (batch + (n,)) per segment at times s, and the time into the segment.
+    @functools.cached_property
+    def _segments(self) -> np.ndarray:
+        """batch + (n, 4): (θ, θ̇, θ̈) at each segment's start and its jerk (computed once)."""
+        jerks = np.diff(self.knots[..., 2], axis=-1) / np.diff(self.times)
+        return np.concatenate([self.knots[..., :-1, :], jerks[..., None]], axis=-1)
+
+    def _gather(self, s: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+        """batch + s.shape + (4,) segment values at times s and the time into the segment.
 
         s: shared times (m,) or scalar -> batch + s.shape; or per-element times of shape
         batch + (m,) (as the dense validator's refinement passes) -> batch + (m,).
         """
-        s = np.clip(np.asarray(s, dtype=float), 0.0, self.duration)
-        seg = np.clip(np.searchsorted(self.times, s, side="right") - 1, 0, len(self.times) - 2)
-        batch = values.shape[:-1]
+        s = np.minimum(np.maximum(np.asarray(s, dtype=float), 0.0), self.duration)
+        seg = np.minimum(np.maximum(np.searchsorted(self.times, s, side="right") - 1, 0),
+                         len(self.times) - 2)
+        values = self._segments
+        batch = values.shape[:-2]
+        d = s - self.times[seg]
         if batch and s.ndim == len(batch) + 1 and s.shape[:-1] == batch:
-            return np.take_along_axis(values, seg, axis=-1), s - self.times[seg]
-        return values[..., seg], s - self.times[seg]
+            return np.take_along_axis(values, seg[..., None], axis=-2), d
+        return values[..., seg, :], d
 
     def sample(self, s: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(angle, velocity, acceleration) at times s [s] from t_a (see `_gather` for shapes)."""
-        seg_values = np.concatenate([self.knots[..., :-1, :], self.jerks[..., None]], axis=-1)
-        flat = np.moveaxis(seg_values, -1, 0)                  # (4,) + batch + (n,)
-        if flat.ndim == 2:
-            gathered, d = self._gather(flat, s)                # shared times: one gather
-        else:
-            parts = [self._gather(v, s) for v in flat]
-            gathered, d = np.stack([p[0] for p in parts]), parts[0][1]
-        th, om, al, j = gathered
+        values = self._segments
+        if values.ndim == 3 and np.ndim(s) == 1 and _mpc_jit.available():
+            # joints × shared times (the MPC's knots, the torque check): one compiled pass
+            return tuple(_mpc_jit.sample(self.times, values, np.asarray(s, dtype=float)))
+        gathered, d = self._gather(s)              # one search, one gather of all four
+        th, om, al, j = (gathered[..., c] for c in range(4))
         return (th + om * d + al * d**2 / 2 + j * d**3 / 6, om + al * d + j * d**2 / 2,
                 al + j * d)
 
     def jerk(self, s: np.ndarray | float) -> np.ndarray:
         """The jerk at times s [rad/s³] (right-continuous; shapes as `sample`)."""
-        return self._gather(self.jerks, s)[0]
+        return self._gather(s)[0][..., 3]
 
 
 def integrate(start: np.ndarray, alpha: np.ndarray, lengths: np.ndarray) -> np.ndarray:
@@ -166,15 +173,17 @@ def correct_terminal(start: np.ndarray, alpha: np.ndarray, lengths: np.ndarray,
     g[0, :-1] += (tau - t[:-1]) * lengths / 2 - lengths**2 / 6
     g[0, 1:] += (tau - t[:-1]) * lengths / 2 - lengths**2 / 3
     g[2, -1] = 1.0
-    # θ̈_i += Σ_{k < i} δ_k for i ≥ fixed: δ_k is the change of θ̈ across segment k ≥ fixed − 1
-    cum = np.tril(np.ones((len(t), len(t) - 1)), -1)[:, fixed - 1:]
-    cum[:fixed] = 0.0
-    g = (g @ cum) * lengths[fixed - 1:]                   # per unit jerk change
+    # θ̈_i += Σ_{fixed−1 ≤ k < i} δ_k for i ≥ fixed (δ_k the change of θ̈ across segment k):
+    # the effect of δ_k on the end is the suffix sum of g from knot k + 1 on
+    suffix = np.cumsum(g[:, ::-1], axis=1)[:, ::-1]
+    g = suffix[:, fixed:] * lengths[fixed - 1:]           # per unit jerk change
     end = integrate(start, alpha, lengths)[..., -1, :2]
     target = np.stack(np.broadcast_arrays(angle, velocity), axis=-1)
     residual = np.concatenate([target - end, np.zeros(end.shape[:-1] + (1,))], axis=-1)
     step = np.linalg.solve(g @ g.T, residual[..., None])[..., 0] @ g          # jerk changes
-    return np.array(alpha, dtype=float) + (step * lengths[fixed - 1:]) @ cum.T
+    out = np.array(alpha, dtype=float)
+    out[..., fixed:] += np.cumsum(step * lengths[fixed - 1:], axis=-1)
+    return out
 
 
 def swing_knots(start: np.ndarray, res: QPResult, spacing: float,
@@ -201,53 +210,61 @@ def swing_knots(start: np.ndarray, res: QPResult, spacing: float,
     return integrate(start, alpha, lengths), lengths
 
 
+def limit_bounds(limits: object, ndim: int = 2) -> tuple[np.ndarray, np.ndarray]:
+    """(lo, hi) each (4,) + bshape of θ, θ̇, θ̈, jerk for `spline_violations` of knots with
+    `ndim` dimensions: one `JointLimits` (bshape ()), or one per joint along the first
+    batch axis (bshape (K,) + (1,) * (ndim − 2))."""
+    names = ("angle", "velocity", "acceleration", "jerk")
+    if not isinstance(limits, Sequence):
+        pairs = np.array([getattr(limits, f) for f in names], dtype=float)       # (4, 2)
+        return pairs[:, 0], pairs[:, 1]
+    pairs = np.array([[getattr(lim, f) for f in names] for lim in limits], dtype=float)
+    shape = (4, len(limits)) + (1,) * (ndim - 2)
+    return pairs[..., 0].T.reshape(shape), pairs[..., 1].T.reshape(shape)
+
+
 def spline_violations(spline_knots: np.ndarray, lengths: np.ndarray, limits: object,
-                      tol: float = 1e-9) -> np.ndarray:
+                      tol: float = 1e-9,
+                      bounds: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """batch: exact `Violation` flags of a jerk spline against one joint's limits.
 
     limits: one `JointLimits`, or a sequence of them along the first batch axis (one per
-    joint). Acceleration is linear on a segment (extremes at knots), velocity peaks where
-    θ̈ = 0, the angle where θ̇ = 0 (roots of a quadratic); all inside each segment, closed form.
+    joint); bounds: `limit_bounds(limits, spline_knots.ndim)` if already at hand (then
+    limits is not read). Acceleration is linear on a segment (extremes at knots), velocity
+    peaks where θ̈ = 0, the angle where θ̇ = 0 (roots of a quadratic); all inside each
+    segment, closed form, one vectorized pass over every segment.
     """
     x = spline_knots
+    lo, hi = limit_bounds(limits, x.ndim) if bounds is None else bounds
     th, om, al = x[..., :-1, 0], x[..., :-1, 1], x[..., :-1, 2]
     j = np.diff(x[..., 2], axis=-1) / lengths
     h = lengths
-    cand_v = [x[..., 1]]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        tv = np.where(j != 0, -al / j, -1.0)
-        inside = (tv > 0) & (tv < h)
-        cand_v.append(np.where(inside, om + al * tv + j * tv**2 / 2, om))
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        tv = -al / j                         # θ̈ = 0 (±inf or NaN where j = 0: not inside)
+        v_in = np.where((tv > 0) & (tv < h), om + al * tv + j * tv**2 / 2, om)
         # θ̇(d) = om + al d + j d²/2 = 0
         disc = al**2 - 2 * j * om
         sq = np.sqrt(np.maximum(disc, 0.0))
-        roots = []
+        linear = np.where(al != 0, -om / al, -1.0)
+        a_max = a_min = th
         for sign in (1.0, -1.0):
-            r = np.where(j != 0, (-al + sign * sq) / j, np.where(al != 0, -om / al, -1.0))
-            roots.append(np.where(disc >= 0, r, -1.0))
-    cand_a = [x[..., 0]]
-    for r in roots:
-        ins = (r > 0) & (r < h)
-        cand_a.append(np.where(ins, th + om * r + al * r**2 / 2 + j * r**3 / 6, th))
-    reason = np.zeros(x.shape[:-2], dtype=np.int64)
-    per_joint = isinstance(limits, Sequence)
-    extra = (1,) * (x.ndim - 3)                      # broadcast one joint's bounds
+            r = np.where(j != 0, (-al + sign * sq) / j, linear)
+            ins = (disc >= 0) & (r > 0) & (r < h)
+            v = np.where(ins, th + om * r + al * r**2 / 2 + j * r**3 / 6, th)
+            a_max, a_min = np.maximum(a_max, v), np.minimum(a_min, v)
 
-    def bounds(name: str) -> tuple[np.ndarray, np.ndarray]:
-        if not per_joint:
-            return getattr(limits, name)
-        pairs = np.array([getattr(lim, name) for lim in limits], dtype=float)
-        return (pairs[:, 0].reshape((-1,) + extra + (1,)),
-                pairs[:, 1].reshape((-1,) + extra + (1,)))
-
-    for flag, values, (lo, hi) in ((Violation.ANGLE, cand_a, bounds("angle")),
-                                   (Violation.VELOCITY, cand_v, bounds("velocity")),
-                                   (Violation.ACCELERATION, [x[..., 2]], bounds("acceleration")),
-                                   (Violation.JERK, [j], bounds("jerk"))):
-        bad = np.zeros(reason.shape, dtype=bool)
+    def out(c: int, *values: np.ndarray) -> np.ndarray:
+        bad = np.zeros(x.shape[:-2], dtype=bool)
         for v in values:
-            bad |= np.any((v < lo - tol) | (v > hi + tol), axis=-1)
-        reason |= np.where(bad, int(flag), 0)
+            bad |= np.any((v < lo[c] - tol) | (v > hi[c] + tol), axis=-1)
+        return bad
+
+    reason = np.zeros(x.shape[:-2], dtype=np.int64)
+    for c, flag, values in ((0, Violation.ANGLE, (x[..., 0], a_max, a_min)),
+                            (1, Violation.VELOCITY, (x[..., 1], v_in)),
+                            (2, Violation.ACCELERATION, (x[..., 2],)),
+                            (3, Violation.JERK, (j,))):
+        reason |= np.where(out(c, *values), int(flag), 0)
     return reason
 
 
@@ -497,6 +514,13 @@ class ArmMpc:
         self._previous: JerkSpline | None = None
         self._margin = np.zeros(2)
         self._rows: TorqueRows | None = None
+        # prepared once: the exact check's bounds, the start's ranges (θ, θ̇, θ̈) per joint
+        self._bounds = limit_bounds(self.limits, 3)
+        ranges = np.array([[lim.angle, lim.velocity, lim.acceleration] for lim in self.limits],
+                          dtype=float)                                   # (2, 3, 2)
+        self._start_lo, self._start_hi = ranges[..., 0], ranges[..., 1]
+        self._lo4 = np.ascontiguousarray(self._bounds[0].reshape(4, -1))
+        self._hi4 = np.ascontiguousarray(self._bounds[1].reshape(4, -1))
 
     def reset(self) -> None:
         """Forget the previous plan (the next one starts cold)."""
@@ -523,29 +547,33 @@ class ArmMpc:
         tau = self.arm.inverse_dynamics(phi, omega, alpha)
         return TorqueRows(tau, spread(dq), spread(dv), spread(da), ref, margin.copy())
 
-    def _guess(self, prev: JerkSpline, start: np.ndarray, start_jerk: np.ndarray,
-               terminal: np.ndarray, tau: float, shift: float) -> np.ndarray:
-        """(2, M+1, 3) states at the knots: the previous plan, moved onto the new terminal.
+    def _guess(self, prev: JerkSpline, tau: float, shift: float) -> np.ndarray:
+        """(2, M+1, 3) states at the knots: the previous plan sampled at the new knots.
 
-        The previous plan's θ̈ at the new knots, changed by the least-norm jerk change that
-        reaches the (new) (φ_k, ω_k) exactly and integrated from the start: a primal start
-        that meets the dynamics and the equalities exactly.
+        `SwingQP.solve` keeps only its θ̈ after the first knot s: it pins the knots up to s,
+        integrates θ and θ̇ exactly from there and moves the swing onto the new terminal
+        state by the least-norm jerk change (with the duals), `_mpc_warm.terminal_step`.
         """
-        qp = self.qp
-        rel = qp.knot_offsets(tau)
-        states = np.stack(prev.sample(np.maximum(rel + shift, 0.0)), axis=-1)   # (2, M+1, 3)
-        n, h0 = knot_grid(tau, qp.spacing)
-        s = qp.m - n
-        swing = states[:, s:, 2]
-        lengths = np.full(n, qp.spacing)
-        fixed = 1
-        if h0 > 0:
-            swing = np.concatenate([start[:, 2:3], swing], axis=1)
-            lengths = np.concatenate([[h0], lengths])
-            fixed = 2
-        swing[:, fixed - 1] = lead_in(start, start_jerk, h0)[:, 2]
-        states[:, s:] = integrate(start, swing, lengths)[:, fixed - 1:]
-        return states   # SwingQP moves it onto the terminal state (with the duals)
+        return np.stack(prev.sample(np.maximum(self.qp.knot_offsets(tau) + shift, 0.0)),
+                        axis=-1)
+
+    def _rebuild(self, start: np.ndarray, res: QPResult, terminal: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(knots (2, n' + 1, 3), lengths (n',), `Violation` flags (2,)): the swing rebuilt
+        exactly from OSQP's jerks onto the terminal state (`swing_knots`) and its exact
+        segment check (`spline_violations`); compiled (`_mpc_jit`) when numba imports."""
+        spacing = self.qp.spacing
+        if _mpc_jit.available():
+            knots = _mpc_jit.rebuild(start, res.knots[:, 0, 2].copy(), res.jerks, spacing,
+                                     float(res.lead_in), terminal)
+            lengths = np.full(knots.shape[1] - 1, spacing)
+            if res.lead_in > 0:
+                lengths[0] = res.lead_in
+            return knots, lengths, _mpc_jit.violations(knots, lengths, self._lo4, self._hi4,
+                                                       1e-9)
+        knots, lengths = swing_knots(start, res, spacing, (terminal[:, 0], terminal[:, 1]))
+        return knots, lengths, spline_violations(knots, lengths, self.limits,
+                                                 bounds=self._bounds)
 
     def _reference(self, traj: JerkSpline, tau: float, shift: float) -> np.ndarray:
         """(2, M+1, 3) states of `traj` at the QP's knots; `traj` starts `shift` s earlier."""
@@ -562,18 +590,22 @@ class ArmMpc:
         """
         start = finite_array("start", start, shape=(2, 3))
         terminal = finite_array("terminal", terminal, shape=(2, 2))
-        for j, lim in enumerate(self.limits):
-            validate_problem(StartState(*start[j]), tau, lim, Terminal(*terminal[j]))
-        tau = float(tau)
+        tau = positive("tau", tau)
+        if np.any((start < self._start_lo) | (start > self._start_hi)):
+            for j, lim in enumerate(self.limits):   # raises, naming the value and range
+                validate_problem(StartState(*start[j]), tau, lim, Terminal(*terminal[j]))
         prev = self._previous
         if elapsed is not None:
             shift = positive("elapsed", elapsed)
         else:
             shift = prev.duration - tau if prev is not None else 0.0
-        on_previous = (prev is not None and 0.0 <= shift <= prev.duration and np.allclose(
-            np.stack(prev.sample(shift), axis=-1), start, rtol=0.0, atol=1e-9))
+        on_previous = False
+        if prev is not None and 0.0 <= shift <= prev.duration:
+            at = prev._gather(shift)[0]                       # (2, 4) segment at t_a
+            on_previous = bool(np.max(np.abs(np.stack(prev.sample(shift), axis=-1) - start))
+                               <= 1e-9)
         if start_jerk is None:
-            start_jerk = prev.jerk(shift) if on_previous else np.zeros(2)
+            start_jerk = at[:, 3] if on_previous else np.zeros(2)
         start_jerk = finite_array("start_jerk", start_jerk, shape=(2,))
         angle = np.repeat(terminal[:, :1], 2, axis=1)
         velocity = np.repeat(terminal[:, 1:], 2, axis=1)
@@ -582,7 +614,7 @@ class ArmMpc:
         rows = None
         guess = None
         if on_previous:
-            guess = self._guess(prev, start, start_jerk, terminal, tau, shift)
+            guess = self._guess(prev, tau, shift)
         if self.torque_limits and on_previous:
             same_knots = abs(shift - (prev.duration - tau)) < 1e-9     # t* kept
             if same_knots and self._rows is not None:
@@ -604,18 +636,14 @@ class ArmMpc:
                 failure = (MpcStatus.INFEASIBLE if res.status is QPStatus.HORIZON_TOO_SHORT
                            else MpcStatus(res.status.value))
                 break
-            knots, lengths = swing_knots(start, res, self.qp.spacing,
-                                         (terminal[:, 0], terminal[:, 1]))
-            reason = spline_violations(knots, lengths, self.limits)
+            knots, lengths, reason = self._rebuild(start, res, terminal)
             if np.any(reason != 0):   # eps-accurate was not enough for the exact check
                 more = self.qp.refine()
                 iterations += more.iterations
                 osqp_time += more.solve_time
                 if more.status is QPStatus.SOLVED:
                     res = more
-                    knots, lengths = swing_knots(start, res, self.qp.spacing,
-                                                 (terminal[:, 0], terminal[:, 1]))
-                    reason = spline_violations(knots, lengths, self.limits)
+                    knots, lengths, reason = self._rebuild(start, res, terminal)
             traj = JerkSpline(np.concatenate([[0.0], np.cumsum(lengths)]), knots,
                               reason == 0, reason)
             check = self._torque.check_torque(self.arm, traj, tau, self.check_step,

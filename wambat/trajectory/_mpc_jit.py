@@ -1,0 +1,308 @@
+"""The warm MPC cycle's exact post-processing as compiled loops (numba).
+
+A warm re-plan at 2 ms knots spends ≈ 0.9 ms in OSQP; the NumPy reference of the work
+around it (the primal-dual warm start `_mpc_warm.terminal_step`, the exact rebuild of the
+swing from OSQP's jerks `mpc.swing_knots` with `mpc.correct_terminal`, the exact segment
+check `mpc.spline_violations`) is ≈ 100 small array operations each of 2 × 300 values, ≈ 2 µs
+apiece on the shared machine: ≈ 0.8 ms. Here each is one pass over the segments, with the
+same closed forms in the same order (results equal the NumPy reference to rounding; tested
+in `tests/test_mpc.py`). Compiled on first use and cached on disk (`cache=True`);
+`available()` tells whether numba imports (else the callers use the NumPy reference).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+try:
+    import numba
+except ImportError:   # the NumPy reference is used instead
+    numba = None
+
+__all__ = ["available", "rebuild", "sample", "terminal_step", "violations"]
+
+
+def available() -> bool:
+    """Whether numba imports (else the NumPy reference is used)."""
+    return numba is not None
+
+
+def _jit(fn):
+    if numba is None:
+        return fn
+    return numba.njit(cache=True, error_model="numpy")(fn)
+
+
+@_jit
+def _integrate_into(out, k, th0, om0, alpha, lengths):
+    """out[k] (N, 3) ← θ, θ̇ integrated exactly from (th0, om0) and θ̈ alpha (N,) at knots
+    with the segment lengths (N − 1,) (as `mpc.integrate`)."""
+    n_knots = alpha.shape[0]
+    s_om = 0.0
+    s_th = 0.0
+    out[k, 0, 0] = th0
+    out[k, 0, 1] = om0
+    out[k, 0, 2] = alpha[0]
+    omega_prev = om0
+    for i in range(n_knots - 1):
+        h = lengths[i]
+        a0 = alpha[i]
+        a1 = alpha[i + 1]
+        s_om += h * (a0 + a1) / 2
+        s_th += h * omega_prev + h**2 * (a0 / 3 + a1 / 6)
+        omega_prev = om0 + s_om
+        out[k, i + 1, 0] = th0 + s_th
+        out[k, i + 1, 1] = omega_prev
+        out[k, i + 1, 2] = a1
+
+
+@_jit
+def _solve3(a, r):
+    """x with a x = r for a symmetric positive definite 3 × 3 a (Cholesky)."""
+    l00 = np.sqrt(a[0, 0])
+    l10 = a[1, 0] / l00
+    l20 = a[2, 0] / l00
+    l11 = np.sqrt(a[1, 1] - l10 * l10)
+    l21 = (a[2, 1] - l20 * l10) / l11
+    l22 = np.sqrt(a[2, 2] - l20 * l20 - l21 * l21)
+    y0 = r[0] / l00
+    y1 = (r[1] - l10 * y0) / l11
+    y2 = (r[2] - l20 * y0 - l21 * y1) / l22
+    x2 = y2 / l22
+    x1 = (y1 - l21 * x2) / l11
+    x0 = (y0 - l10 * x1 - l20 * x2) / l00
+    return x0, x1, x2
+
+
+@_jit
+def rebuild(start, alpha_s, jerks, spacing, h0, target):
+    """(K, N, 3) knots of the swing from t_a, as `mpc.swing_knots` with a terminal state.
+
+    start: (K, 3) state at t_a; alpha_s: (K,) θ̈ at the first knot s; jerks: (K, n) OSQP's
+    jerks on the intervals s..M−1; spacing: Δ; h0: the lead-in [s] (0: none); target:
+    (K, 2) the terminal (φ, ω). θ̈ from the jerks, moved onto the target by the least-norm
+    jerk change that keeps the terminal θ̈ and the first θ̈ (and the lead-in's), then θ, θ̇
+    integrated exactly. N = n + 1 (+ 1 with a lead-in).
+    """
+    k_joints, n = jerks.shape
+    lead = 1 if h0 > 0 else 0
+    n_knots = n + 1 + lead
+    fixed = 1 + lead
+    lengths = np.full(n_knots - 1, spacing)
+    if lead:
+        lengths[0] = h0
+    t = np.zeros(n_knots)
+    for i in range(n_knots - 1):
+        t[i + 1] = t[i] + lengths[i]
+    tau = t[n_knots - 1]
+    # g: effect of θ̈ at each knot on the terminal (θ, θ̇, θ̈); then its suffix sums
+    g = np.zeros((3, n_knots))
+    for i in range(n_knots - 1):
+        h = lengths[i]
+        g[1, i] += h / 2
+        g[1, i + 1] += h / 2
+        g[0, i] += (tau - t[i]) * h / 2 - h**2 / 6
+        g[0, i + 1] += (tau - t[i]) * h / 2 - h**2 / 3
+    g[2, n_knots - 1] = 1.0
+    for c in range(3):
+        for i in range(n_knots - 2, -1, -1):
+            g[c, i] += g[c, i + 1]
+    n_free = n_knots - fixed
+    gg = np.zeros((3, n_free))
+    for c in range(3):
+        for q in range(n_free):
+            gg[c, q] = g[c, q + fixed] * lengths[q + fixed - 1]
+    gram = gg @ gg.T
+    out = np.empty((k_joints, n_knots, 3))
+    alpha = np.empty(n_knots)
+    resid = np.zeros(3)
+    for k in range(k_joints):
+        if lead:
+            alpha[0] = start[k, 2]
+        acc = 0.0
+        alpha[lead] = alpha_s[k]
+        for i in range(n):
+            acc += jerks[k, i] * spacing
+            alpha[lead + 1 + i] = alpha_s[k] + acc
+        _integrate_into(out, k, start[k, 0], start[k, 1], alpha, lengths)
+        resid[0] = target[k, 0] - out[k, n_knots - 1, 0]
+        resid[1] = target[k, 1] - out[k, n_knots - 1, 1]
+        resid[2] = 0.0
+        x0, x1, x2 = _solve3(gram, resid)
+        acc = 0.0
+        for q in range(n_free):
+            step = x0 * gg[0, q] + x1 * gg[1, q] + x2 * gg[2, q]
+            acc += step * lengths[q + fixed - 1]
+            alpha[q + fixed] += acc
+        _integrate_into(out, k, start[k, 0], start[k, 1], alpha, lengths)
+    return out
+
+
+@_jit
+def _outside(v, lo, hi, tol):
+    return v < lo - tol or v > hi + tol
+
+
+@_jit
+def violations(knots, lengths, lo, hi, tol):
+    """(K,) `Violation` flags (ANGLE 1, VELOCITY 2, ACCELERATION 4, JERK 8) of the jerk
+    splines knots (K, N, 3) with segment lengths (N − 1,) against lo, hi (4, K) (θ, θ̇, θ̈,
+    jerk), as `mpc.spline_violations`: every knot, θ̇'s extremum where θ̈ = 0 and θ's
+    extrema at the real roots of the quadratic θ̇ inside each segment."""
+    k_joints, n_knots, _ = knots.shape
+    flags = np.zeros(k_joints, dtype=np.int64)
+    for k in range(k_joints):
+        f = 0
+        for i in range(n_knots):
+            if _outside(knots[k, i, 0], lo[0, k], hi[0, k], tol):
+                f |= 1
+            if _outside(knots[k, i, 1], lo[1, k], hi[1, k], tol):
+                f |= 2
+            if _outside(knots[k, i, 2], lo[2, k], hi[2, k], tol):
+                f |= 4
+        for i in range(n_knots - 1):
+            h = lengths[i]
+            th = knots[k, i, 0]
+            om = knots[k, i, 1]
+            al = knots[k, i, 2]
+            j = (knots[k, i + 1, 2] - al) / h
+            if _outside(j, lo[3, k], hi[3, k], tol):
+                f |= 8
+            if j != 0:
+                tv = -al / j
+                if tv > 0 and tv < h and _outside(om + al * tv + j * tv**2 / 2,
+                                                  lo[1, k], hi[1, k], tol):
+                    f |= 2
+            disc = al**2 - 2 * j * om
+            if disc >= 0:
+                sq = np.sqrt(disc)
+                for sign in (1.0, -1.0):
+                    if j != 0:
+                        r = (-al + sign * sq) / j
+                    elif al != 0:
+                        r = -om / al
+                    else:
+                        r = -1.0
+                    if r > 0 and r < h and _outside(
+                            th + om * r + al * r**2 / 2 + j * r**3 / 6,
+                            lo[0, k], hi[0, k], tol):
+                        f |= 1
+        flags[k] = f
+    return flags
+
+
+@_jit
+def terminal_step(alpha, x_s, h, target, p_u, active, p_a, sweeps):
+    """The compiled `_mpc_warm.terminal_step` (same arguments, p_a an array; same results)."""
+    k_joints, n1 = alpha.shape
+    n = n1 - 1
+    b0, b1, b2 = h**3 / 6, h**2 / 2, h
+    d = np.empty(n)
+    g = np.empty((n, 3))
+    for i in range(n):
+        d[i] = (n - 1 - i) * h
+        g[i, 0] = b0 + d[i] * b1 + d[i] ** 2 / 2 * b2
+        g[i, 1] = b1 + d[i] * b2
+        g[i, 2] = b2
+    any_pa = False
+    for k in range(k_joints):
+        if p_a[k] > 0:
+            any_pa = True
+    loops = max(1, sweeps) if any_pa else 1
+    states = np.empty((k_joints, n1, 3))
+    jerks = np.empty((k_joints, n))
+    lam = np.empty((k_joints, n, 3))
+    nu_out = np.zeros((k_joints, 2))
+    pinned = np.empty((k_joints, 3))
+    ones = np.full(n, h)
+    du = np.empty(n)
+    suffix = np.empty(n)
+    new_alpha = np.empty(n1)
+    for k in range(k_joints):
+        _integrate_into(states, k, x_s[k, 0], x_s[k, 1], alpha[k], ones)
+        r0 = target[k, 0] - states[k, n, 0]
+        r1 = target[k, 1] - states[k, n, 1]
+        g00 = 0.0
+        g01 = 0.0
+        g11 = 0.0
+        for i in range(n):
+            if not active[k, i]:
+                g00 += g[i, 0] * g[i, 0]
+                g01 += g[i, 0] * g[i, 1]
+                g11 += g[i, 1] * g[i, 1]
+        g00 /= p_u[k]
+        g01 /= p_u[k]
+        g11 /= p_u[k]
+        det = g00 * g11 - g01 * g01
+        half_tr = (g00 + g11) / 2
+        root = np.sqrt(((g00 - g11) / 2) ** 2 + g01**2)
+        ok = half_tr - root > 0 and (half_tr + root) / (half_tr - root) < 1e12
+        i00, i01, i11 = (g11 / det, -g01 / det, g00 / det) if ok else (0.0, 0.0, 0.0)
+        nu0 = 0.0
+        nu1 = 0.0
+        for i in range(n):
+            suffix[i] = 0.0
+        for _ in range(loops):
+            e0 = 0.0
+            e1 = 0.0
+            for i in range(n):
+                ex = -h * p_a[k] * suffix[i] / p_u[k] * (0.0 if active[k, i] else 1.0)
+                du[i] = ex
+                e0 += ex * g[i, 0]
+                e1 += ex * g[i, 1]
+            q0 = r0 - e0
+            q1 = r1 - e1
+            nu0 = -(i00 * q0 + i01 * q1)
+            nu1 = -(i01 * q0 + i11 * q1)
+            acc = 0.0
+            for i in range(n):
+                if not active[k, i]:
+                    du[i] += -(g[i, 0] * nu0 + g[i, 1] * nu1) / p_u[k]
+                acc += du[i] * h
+                suffix[i] = acc                  # δθ̈ at knot i + 1 for now
+            acc = 0.0
+            for i in range(n - 1, -1, -1):
+                acc += suffix[i]
+                suffix[i] = acc                  # Σ_{j ≥ i} δθ̈_{j+1}
+        acc = 0.0
+        new_alpha[0] = alpha[k, 0]
+        for i in range(n):
+            jerks[k, i] = (alpha[k, i + 1] - alpha[k, i]) / h + du[i]
+            acc += jerks[k, i] * h
+            new_alpha[i + 1] = alpha[k, 0] + acc
+        _integrate_into(states, k, x_s[k, 0], x_s[k, 1], new_alpha, ones)
+        for i in range(n):
+            lam[k, i, 0] = -nu0
+            lam[k, i, 1] = -(d[i] * nu0 + nu1)
+            lam[k, i, 2] = -(d[i] ** 2 / 2 * nu0 + d[i] * nu1) - p_a[k] * suffix[i]
+        nu_out[k, 0] = nu0
+        nu_out[k, 1] = nu1
+        pinned[k, 0] = lam[k, 0, 0]
+        pinned[k, 1] = h * lam[k, 0, 0] + lam[k, 0, 1]
+        pinned[k, 2] = h**2 / 2 * lam[k, 0, 0] + h * lam[k, 0, 1] + lam[k, 0, 2]
+    return states, jerks, lam, nu_out, pinned
+
+
+@_jit
+def sample(times, segments, s):
+    """(3, K, m) (θ, θ̇, θ̈) of jerk splines at the shared times s (m,), as
+    `mpc.JerkSpline.sample`: times (n + 1,) knots; segments (K, n, 4) (θ, θ̇, θ̈, jerk) at
+    each segment's start; s clipped to [0, duration], right-continuous at the knots."""
+    n = times.shape[0] - 1
+    k_joints = segments.shape[0]
+    m = s.shape[0]
+    out = np.empty((3, k_joints, m))
+    duration = times[n]
+    for q in range(m):
+        x = min(max(s[q], 0.0), duration)
+        seg = min(max(np.searchsorted(times, x, side="right") - 1, 0), n - 1)
+        d = x - times[seg]
+        for k in range(k_joints):
+            th = segments[k, seg, 0]
+            om = segments[k, seg, 1]
+            al = segments[k, seg, 2]
+            j = segments[k, seg, 3]
+            out[0, k, q] = th + om * d + al * d**2 / 2 + j * d**3 / 6
+            out[1, k, q] = om + al * d + j * d**2 / 2
+            out[2, k, q] = al + j * d
+    return out
