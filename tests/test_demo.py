@@ -20,6 +20,8 @@ def test_demo_plans_a_feasible_swing_that_hits_the_board(tmp_path):
     assert plan["found"] and abs(plan["dy_m"]) < 1e-3
     for joint in summary["swing"]["joints"]:
         assert joint["dense_check_passes"]
+        # ruckig, allowed the quartic's own peak jerk, reaches the same state no later
+        assert joint["ruckig_min_duration_s"]["jerk_as_quartic"] <= summary["swing"]["tau_s"] + 1e-9
         assert joint["samples"] >= 10_000 * summary["swing"]["tau_s"]
     assert summary["swing"]["torque_within_limits"]
     outcome = summary["outcome"]

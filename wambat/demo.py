@@ -265,9 +265,11 @@ def _swing(arm, s: DemoSettings, plan: dict, tau: float) -> dict:
                  # the paper's quartic has no jerk limit; the config's is ruckig's
                  "peak_jerk": float(max(-np.min(jerk.min), np.max(jerk.max))),
                  "jerk_limit": float(arm.limits[k].jerk[1])}
-        ruckig_duration = _ruckig_duration(start, term, tau, arm.limits[k], traj)
-        if ruckig_duration is not None:
-            joint["ruckig_min_duration_s"] = ruckig_duration
+        joint["ruckig_min_duration_s"] = {
+            "jerk_as_quartic": _ruckig_duration(start, term, tau, arm.limits[k], traj,
+                                                max(joint["peak_jerk"], 1e-9)),
+            "jerk_limit": _ruckig_duration(start, term, tau, arm.limits[k], traj,
+                                           joint["jerk_limit"])}
         out["joints"].append(joint)
     torque = check_torque(arm, trajs, duration=tau)
     out["peak_torque_Nm"] = torque.peak.tolist()
@@ -277,14 +279,16 @@ def _swing(arm, s: DemoSettings, plan: dict, tau: float) -> dict:
     return out
 
 
-def _ruckig_duration(start, term, tau, limits, traj) -> float | None:
-    """ruckig's time-optimal duration to the same terminal state, jerk limit ≥ the quartic's."""
-    try:
-        from wambat.trajectory import ruckig_gen
-    except ImportError:
-        return None
-    fn = getattr(ruckig_gen, "minimum_duration", None)
-    return None if fn is None else float(fn(start, term, tau, limits, traj))
+def _ruckig_duration(start, term, tau, limits, traj, jerk: float) -> float:
+    """ruckig's time-optimal duration [s] to the quartic's terminal state and acceleration.
+
+    With `jerk` at least the quartic's peak jerk it must not exceed τ (the quartic is one
+    of the trajectories ruckig chooses among); NaN where ruckig fails.
+    """
+    from wambat.trajectory.ruckig_gen import min_durations
+
+    accel_end = float(np.asarray(traj.sample(np.array([tau]))[2]).ravel()[-1])
+    return float(min_durations(start, term, accel_end, limits, jerk))
 
 
 def run_demo(settings: DemoSettings | None = None, out_dir: Path | str = "out/demo",
