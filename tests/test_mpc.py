@@ -556,3 +556,27 @@ def test_compiled_warm_cycle_kernels_equal_the_numpy_reference(limits):
         want = (vals[..., 0] + vals[..., 1] * d + vals[..., 2] * d**2 / 2 + vals[..., 3] * d**3 / 6)
         assert np.array_equal(spline.sample(s)[0], want)
     assert 0 in seen and len(seen) >= 3      # passing and failing splines were compared
+
+
+def test_compiled_torque_check_equals_check_torque(arm):
+    """ArmMpc's torque check (samples and closed-form torques in one compiled pass) returns
+    exactly what `torque.check_torque` returns for the same swing: same sample times,
+    torques to 1e-9 N m, same verdict, worst excess and its time."""
+    from wambat.trajectory.torque import check_torque
+
+    mpc = ArmMpc(arm)
+    plan = mpc.plan(np.array([[0.4, 0.0, 0.0], [0.8, 0.0, 0.0]]),
+                    np.array([[0.6, 1.0], [2.2, 4.0]]), 0.45)
+    for tol, limits in ((1e-3, arm.limits), (0.0, (arm.limits[0], dataclasses.replace(
+            arm.limits[1], torque=(-3.0, 3.0))))):
+        mpc.limits, mpc.torque_tolerance = limits, tol
+        mpc._torque_lo = np.array([lim.torque[0] for lim in limits])
+        mpc._torque_hi = np.array([lim.torque[1] for lim in limits])
+        got = mpc._check_torque(plan.trajectory, 0.45)
+        want = check_torque(arm, plan.trajectory, 0.45, mpc.check_step, limits, tol=tol)
+        assert np.array_equal(got.times, want.times)
+        assert np.allclose(got.torques, want.torques, rtol=0, atol=1e-9)
+        assert got.ok == want.ok and np.array_equal(got.time, want.time)
+        assert np.allclose(got.excess, want.excess, rtol=0, atol=1e-9)
+    assert not got.ok      # the tightened J2 range is exceeded: both verdicts were seen
+

@@ -2,6 +2,11 @@
 
 `measure(progress_enabled) -> dict`:
 
+- `mpc.warm_replan_target`: the figure for issue 4's target "an MPC warm re-solve under
+  2 ms", both ways, each with its verdict: OSQP's own time (update + solve) and the whole
+  `ArmMpc.plan` call (OSQP plus the Python around it: bounds, warm start, exact rebuild,
+  exact segment and torque checks), median and p90 of the warm re-plans, with the terminal
+  state unchanged and with terminal noise (from the `replan` runs below);
 - `mpc`: the two-joint swing QP (`ArmMpc`, knots every 2 ms) cold (fresh problem) and warm
   (replanning every camera frame, 7 ms, from the state on the previous plan, with and
   without noise on the terminal state): OSQP iterations and times (median, 90th percentile,
@@ -31,9 +36,10 @@ from wambat.trajectory.mpc import ArmMpc, MpcGenerator, SwingQPSettings
 from wambat.trajectory.ready import ready_motion
 from wambat.trajectory.torque import check_torque
 
-__all__ = ["measure"]
+__all__ = ["measure", "warm_replan"]
 
 FRAME = 1.0 / 142.0        # [s] camera period (about 7 ms)
+TARGET_WARM_S = 2e-3       # issue 4: "an MPC warm re-solve under 2 ms"
 TAU = 0.4                  # [s] remaining swing at the first plan
 START = np.array([[0.5, 0.0, 0.0], [1.0, 0.0, 0.0]])
 TERMINAL = np.array([[0.8, 0.5], [1.5, 2.0]])
@@ -95,6 +101,25 @@ def _replan(arm, start, terminal, tau, cycles: int, noise: float, limits=None,
         "warm_solved": sum(s == "solved" for s in statuses), "cycles": len(statuses),
         "warm_statuses": {k: statuses.count(k) for k in sorted(set(statuses))},
     }
+
+
+def _target_verdicts(replans: dict[str, dict]) -> dict:
+    """OSQP-only and whole-call warm re-plan times (median, p90) per case, each against
+    `TARGET_WARM_S` (met: the median under it; p90_under_target also given)."""
+    out = {"target_s": TARGET_WARM_S,
+           "rule": "met = median of the warm re-plans under target_s; whole_call = the "
+                   "whole ArmMpc.plan call, osqp = OSQP's update + solve time only"}
+    for name, rep in replans.items():
+        row = {}
+        for key, field in (("osqp", "warm_osqp_s"), ("whole_call", "warm_wall_s")):
+            st = rep[field]
+            row[key] = {"median_s": st["median"], "p90_s": st["p90"],
+                        "met": st["median"] is not None and st["median"] < TARGET_WARM_S,
+                        "p90_under_target": st["p90"] is not None and st["p90"] < TARGET_WARM_S}
+        row["cycles"] = rep["cycles"]
+        row["solved"] = rep["warm_solved"]
+        out[name] = row
+    return out
 
 
 def _noisy_seeds(arm, seeds: tuple[int, ...] = (42, 1, 2, 3, 4), cycles: int = 30) -> dict:
@@ -176,6 +201,18 @@ def _reachable_area(progress: Progress) -> dict:
     return out
 
 
+def warm_replan(arm: object | None = None) -> dict:
+    """The warm re-planning runs alone (≈ 2 s): 30 re-plans one frame apart with the terminal
+    state unchanged (`replan`) and with noise on it (`replan_noisy_terminal`), and the 2 ms
+    verdicts on OSQP's time and on the whole call (`warm_replan_target`)."""
+    arm = load_arm() if arm is None else arm
+    exact = _replan(arm, START, TERMINAL, TAU, 30, noise=0.0)
+    noisy = _replan(arm, START, TERMINAL, TAU, 30, noise=1.0)
+    return {"warm_replan_target": _target_verdicts({"terminal_unchanged": exact,
+                                                    "terminal_noisy": noisy}),
+            "replan": exact, "replan_noisy_terminal": noisy}
+
+
 def measure(progress_enabled: bool = True) -> dict:
     """Run every measurement; returns a JSON-able dict (times in seconds)."""
     arm = load_arm()
@@ -189,10 +226,11 @@ def measure(progress_enabled: bool = True) -> dict:
                              "constraints_with_torque": probe.n_con}
     result["mpc"]["cold"] = _cold_times(arm, settings)
     progress.update()
-    result["mpc"]["replan"] = _replan(arm, START, TERMINAL, TAU, 30, noise=0.0)
-    progress.update()
-    result["mpc"]["replan_noisy_terminal"] = _replan(arm, START, TERMINAL, TAU, 30, noise=1.0)
-    progress.update()
+    warm = warm_replan(arm)
+    result["mpc"]["warm_replan_target"] = warm["warm_replan_target"]
+    result["mpc"]["replan"] = warm["replan"]
+    result["mpc"]["replan_noisy_terminal"] = warm["replan_noisy_terminal"]
+    progress.update(2)
     result["mpc"]["replan_torque_rows"] = _replan(arm, TORQUE_START, TORQUE_TERMINAL, 0.45, 30,
                                                   noise=0.0, torque_limits=True)
     progress.update()

@@ -19,7 +19,7 @@ try:
 except ImportError:   # the NumPy reference is used instead
     numba = None
 
-__all__ = ["available", "rebuild", "sample", "terminal_step", "violations"]
+__all__ = ["available", "rebuild", "sample", "swing_torques", "terminal_step", "violations"]
 
 
 def available() -> bool:
@@ -305,4 +305,33 @@ def sample(times, segments, s):
             out[0, k, q] = th + om * d + al * d**2 / 2 + j * d**3 / 6
             out[1, k, q] = om + al * d + j * d**2 / 2
             out[2, k, q] = al + j * d
+    return out
+
+
+@_jit
+def swing_torques(times, segments, s, p):
+    """(m, 2) joint torques τ = M(φ) φ̈ + C(φ, φ̇) φ̇ + g(φ) [N m] along two-joint jerk splines
+    (times, segments as `sample`) at the times s (m,): the closed form of
+    `wambat.kinematics.inverse_dynamics`, same operations, with p = (l1, m1, r1, beta1,
+    inertia1, m2, r2, beta2, inertia2, gravity) of the `PlanarModel`."""
+    l1, m1, r1, beta1, inertia1, m2, r2, beta2, inertia2, gravity = (
+        p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9])
+    x = sample(times, segments, s)
+    m = s.shape[0]
+    out = np.empty((m, 2))
+    m22 = inertia2 + m2 * r2**2
+    for q in range(m):
+        f1, f2 = x[0, 0, q], x[0, 1, q]
+        w1, w2 = x[1, 0, q], x[1, 1, q]
+        a1, a2 = x[2, 0, q], x[2, 1, q]
+        rel = f2 + beta2
+        abs2 = f1 + f2 + beta2
+        c = np.cos(rel)
+        m12 = m22 + m2 * l1 * r2 * c
+        m11 = inertia1 + m1 * r1**2 + m22 + m2 * l1**2 + 2.0 * m2 * l1 * r2 * c
+        h = m2 * l1 * r2 * np.sin(rel)
+        g2 = gravity * m2 * r2 * np.cos(abs2)
+        g1 = gravity * (m1 * r1 * np.cos(f1 + beta1) + m2 * l1 * np.cos(f1)) + g2
+        out[q, 0] = (m11 * a1 + m12 * a2) + -h * (2.0 * w1 * w2 + w2**2) + g1
+        out[q, 1] = (m12 * a1 + m22 * a2) + h * w1**2 + g2
     return out

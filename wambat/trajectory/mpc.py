@@ -440,6 +440,14 @@ class MpcGenerator:
 
 # ---------------------------------------------------------------------- both joints, torques
 
+def _arm_inverse_dynamics() -> object:
+    from wambat.arm import Arm
+
+    return Arm.inverse_dynamics
+
+
+_ARM_INVERSE_DYNAMICS = _arm_inverse_dynamics()
+
 
 class MpcStatus(enum.Enum):
     """Outcome of an `ArmMpc` plan."""
@@ -520,6 +528,15 @@ class ArmMpc:
                           dtype=float)                                   # (2, 3, 2)
         self._start_lo, self._start_hi = ranges[..., 0], ranges[..., 1]
         self._lo4 = np.ascontiguousarray(self._bounds[0].reshape(4, -1))
+        self._torque_lo = np.array([lim.torque[0] for lim in self.limits], dtype=float)
+        self._torque_hi = np.array([lim.torque[1] for lim in self.limits], dtype=float)
+        planar = getattr(arm, "planar", None)
+        self._planar = None     # the closed form's parameters for the compiled torque check
+        if (torque_method == "closed_form" and _mpc_jit.available() and planar is not None
+                and getattr(type(arm), "inverse_dynamics", None) is _ARM_INVERSE_DYNAMICS):
+            self._planar = np.array([float(getattr(planar, f)) for f in (
+                "l1", "m1", "r1", "beta1", "inertia1", "m2", "r2", "beta2", "inertia2",
+                "gravity")])
         self._hi4 = np.ascontiguousarray(self._bounds[1].reshape(4, -1))
 
     def reset(self) -> None:
@@ -574,6 +591,24 @@ class ArmMpc:
         knots, lengths = swing_knots(start, res, spacing, (terminal[:, 0], terminal[:, 1]))
         return knots, lengths, spline_violations(knots, lengths, self.limits,
                                                  bounds=self._bounds)
+
+    def _check_torque(self, traj: JerkSpline, tau: float) -> object:
+        """`check_torque(arm, traj, tau, check_step, limits, torque_method, tol)`: with the
+        closed form and numba, the samples and torques in one compiled pass
+        (`_mpc_jit.swing_torques`, the same formula), the same reduction."""
+        if self._planar is None:
+            return self._torque.check_torque(self.arm, traj, tau, self.check_step,
+                                             self.limits, self.torque_method,
+                                             tol=self.torque_tolerance)
+        times = np.append(np.arange(0.0, tau, self.check_step), tau)
+        tau_s = _mpc_jit.swing_torques(traj.times, traj._segments, times, self._planar)
+        excess = np.maximum(tau_s - self._torque_hi, self._torque_lo - tau_s)   # > 0 outside
+        worst = np.argmax(excess, axis=0)
+        ex = excess[worst, [0, 1]]
+        with np.errstate(invalid="ignore"):
+            ok = bool(np.all(ex <= self.torque_tolerance))
+        return self._torque.TorqueCheck(ok, ex, times[worst], np.max(np.abs(tau_s), axis=0),
+                                        times, tau_s)
 
     def _reference(self, traj: JerkSpline, tau: float, shift: float) -> np.ndarray:
         """(2, M+1, 3) states of `traj` at the QP's knots; `traj` starts `shift` s earlier."""
@@ -646,9 +681,7 @@ class ArmMpc:
                     knots, lengths, reason = self._rebuild(start, res, terminal)
             traj = JerkSpline(np.concatenate([[0.0], np.cumsum(lengths)]), knots,
                               reason == 0, reason)
-            check = self._torque.check_torque(self.arm, traj, tau, self.check_step,
-                                              self.limits, self.torque_method,
-                                              tol=self.torque_tolerance)
+            check = self._check_torque(traj, tau)
             best = (traj, check)
             if check.ok or not self.torque_limits:
                 break
