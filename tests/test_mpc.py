@@ -506,7 +506,8 @@ def test_compiled_warm_cycle_kernels_equal_the_numpy_reference(limits):
     results to rounding on random inputs: the warm-start step (`_mpc_warm.terminal_step`,
     with and without held jerks and the θ̈ effort term), the exact rebuild onto the terminal
     state (`swing_knots` + `correct_terminal`, with and without a lead-in), the exact
-    segment check (`spline_violations`, identical flags) and spline sampling."""
+    segment check (`spline_violations`, identical flags), the pinned lead-in states and
+    spline sampling."""
     rng = np.random.default_rng(42)
     h = 0.002
     seen = set()
@@ -548,6 +549,9 @@ def test_compiled_warm_cycle_kernels_equal_the_numpy_reference(limits):
         flags = spline_violations(kn, seg, lim)
         assert _mpc_jit.violations(kn, seg, lo, hi, 1e-9).tolist() == flags.tolist()
         seen.update(flags.tolist())
+        rel = (np.arange(n + 1) - n) * h + h0
+        assert np.allclose(_mpc_jit.lead_in(start, jerks[:, 0], rel),
+                           lead_in(start[:, None, :], jerks[:, :1], rel), rtol=1e-14, atol=1e-14)
         s = rng.uniform(-0.01, n * h + 0.01, 50)
         spline = JerkSpline(np.arange(n + 1) * h, kn, None, None)
         numpy_path = spline._gather(s)
@@ -578,5 +582,6 @@ def test_compiled_torque_check_equals_check_torque(arm):
         assert np.allclose(got.torques, want.torques, rtol=0, atol=1e-9)
         assert got.ok == want.ok and np.array_equal(got.time, want.time)
         assert np.allclose(got.excess, want.excess, rtol=0, atol=1e-9)
+        assert np.allclose(got.peak, want.peak, rtol=0, atol=1e-9)
     assert not got.ok      # the tightened J2 range is exceeded: both verdicts were seen
 

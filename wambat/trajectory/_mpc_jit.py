@@ -19,7 +19,8 @@ try:
 except ImportError:   # the NumPy reference is used instead
     numba = None
 
-__all__ = ["available", "rebuild", "sample", "swing_torques", "terminal_step", "violations"]
+__all__ = ["available", "lead_in", "rebuild", "sample", "swing_torques", "terminal_step",
+           "torque_check", "violations"]
 
 
 def available() -> bool:
@@ -334,4 +335,60 @@ def swing_torques(times, segments, s, p):
         g1 = gravity * (m1 * r1 * np.cos(f1 + beta1) + m2 * l1 * np.cos(f1)) + g2
         out[q, 0] = (m11 * a1 + m12 * a2) + -h * (2.0 * w1 * w2 + w2**2) + g1
         out[q, 1] = (m12 * a1 + m22 * a2) + h * w1**2 + g2
+    return out
+
+
+@_jit
+def torque_check(times, segments, s, p, lo, hi):
+    """`swing_torques` and the reduction of `torque.check_torque` in one pass: (torques (m,
+    2), worst (2,) index of the largest excess max(τ − hi, lo − τ) per joint (the first; a
+    NaN counts as largest, as np.argmax), its excess (2,), peak |τ| (2,) (NaN propagates))."""
+    tau = swing_torques(times, segments, s, p)
+    m = s.shape[0]
+    worst = np.zeros(2, dtype=np.int64)
+    excess = np.empty(2)
+    peak = np.empty(2)
+    for k in range(2):
+        best = -np.inf
+        idx = 0
+        found_nan = False
+        top = 0.0
+        top_nan = False
+        for q in range(m):
+            v = tau[q, k]
+            a = v - hi[k]
+            b = lo[k] - v
+            if np.isnan(a) or np.isnan(b):
+                e = np.nan
+            else:
+                e = a if a >= b else b
+            if not found_nan:
+                if np.isnan(e):
+                    best, idx, found_nan = e, q, True
+                elif e > best:
+                    best, idx = e, q
+            if np.isnan(v):
+                top_nan = True
+            elif abs(v) > top:
+                top = abs(v)
+        worst[k] = idx
+        excess[k] = best
+        peak[k] = np.nan if top_nan else top
+    return tau, worst, excess, peak
+
+
+@_jit
+def lead_in(start, jerk, rel):
+    """(K, m, 3) states rel (m,) [s] after t_a of constant jerk (K,) from start (K, 3), as
+    `_mpc_qp.lead_in(start[:, None], jerk[:, None], rel)` (the pinned knots)."""
+    k_joints = start.shape[0]
+    m = rel.shape[0]
+    out = np.empty((k_joints, m, 3))
+    for k in range(k_joints):
+        th, om, al, j = start[k, 0], start[k, 1], start[k, 2], jerk[k]
+        for q in range(m):
+            h0 = rel[q]
+            out[k, q, 0] = th + om * h0 + al * h0**2 / 2 + j * h0**3 / 6
+            out[k, q, 1] = om + al * h0 + j * h0**2 / 2
+            out[k, q, 2] = al + j * h0
     return out

@@ -418,11 +418,17 @@ class SwingQP:
         # knots up to s pinned to the lead-in cubic (extended backwards before t_a), and the
         # jerks before s to the lead-in jerk: consistent with the dynamics rows
         rel = (np.arange(s + 1) - s) * self.spacing + h0            # knot times after t_a
-        pinned = lead_in(start[:, None, :], jerk0[:, None], rel)     # (K, s+1, 3)
-        idx = self._x_idx[:, : (s + 1) * 3]
-        l_box[idx] = u_box[idx] = pinned.reshape(k, -1) * inv[idx]
-        idx = self._u_idx[:, :s]
-        l_box[idx] = u_box[idx] = jerk0[:, None] * inv[idx]
+        if _mpc_jit.available():
+            pinned = _mpc_jit.lead_in(start, jerk0, rel)              # (K, s+1, 3)
+        else:
+            pinned = lead_in(start[:, None, :], jerk0[:, None], rel)
+        flat = pinned.reshape(k, -1)
+        for j in range(k):                     # contiguous row ranges: slices, not indices
+            x0, u0 = j * n1 * 3, self.n_state + j * m
+            rows = slice(x0, x0 + (s + 1) * 3)
+            l_box[rows] = u_box[rows] = flat[j] * inv[rows]
+            rows = slice(u0, u0 + s)
+            l_box[rows] = u_box[rows] = jerk0[j] * inv[rows]
         if self.with_torque:
             tlo = np.full((n1, 2), -np.inf)
             thi = np.full((n1, 2), np.inf)

@@ -594,21 +594,19 @@ class ArmMpc:
 
     def _check_torque(self, traj: JerkSpline, tau: float) -> object:
         """`check_torque(arm, traj, tau, check_step, limits, torque_method, tol)`: with the
-        closed form and numba, the samples and torques in one compiled pass
-        (`_mpc_jit.swing_torques`, the same formula), the same reduction."""
+        closed form and numba, the samples, torques and the worst excess in one compiled
+        pass (`_mpc_jit.torque_check`: the same formula and reduction)."""
         if self._planar is None:
             return self._torque.check_torque(self.arm, traj, tau, self.check_step,
                                              self.limits, self.torque_method,
                                              tol=self.torque_tolerance)
         times = np.append(np.arange(0.0, tau, self.check_step), tau)
-        tau_s = _mpc_jit.swing_torques(traj.times, traj._segments, times, self._planar)
-        excess = np.maximum(tau_s - self._torque_hi, self._torque_lo - tau_s)   # > 0 outside
-        worst = np.argmax(excess, axis=0)
-        ex = excess[worst, [0, 1]]
+        tau_s, worst, ex, peak = _mpc_jit.torque_check(traj.times, traj._segments, times,
+                                                       self._planar, self._torque_lo,
+                                                       self._torque_hi)
         with np.errstate(invalid="ignore"):
             ok = bool(np.all(ex <= self.torque_tolerance))
-        return self._torque.TorqueCheck(ok, ex, times[worst], np.max(np.abs(tau_s), axis=0),
-                                        times, tau_s)
+        return self._torque.TorqueCheck(ok, ex, times[worst], peak, times, tau_s)
 
     def _reference(self, traj: JerkSpline, tau: float, shift: float) -> np.ndarray:
         """(2, M+1, 3) states of `traj` at the QP's knots; `traj` starts `shift` s earlier."""
