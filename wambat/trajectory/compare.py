@@ -112,8 +112,10 @@ def plot_regions(regions: list[Region], path: Path, title: str,
                             where=has, color=c, alpha=0.35, linewidth=0,
                             label=f"{region.generator}: area {region.area:.3f} rad²/s"
                             if k == 0 else None)
-            ax.plot(region.phi[has], lo[has, k], color=c, lw=1.2)
-            ax.plot(region.phi[has], hi[has, k], color=c, lw=1.2)
+            # NaN where an interval is absent breaks the outline there, so that a second
+            # interval present at a few separate angles is not joined across the plot
+            ax.plot(region.phi, np.where(has, lo[:, k], np.nan), color=c, lw=1.2)
+            ax.plot(region.phi, np.where(has, hi[:, k], np.nan), color=c, lw=1.2)
     ax.axhline(limits.velocity[0], color="k", ls=":", lw=0.8)
     ax.axhline(limits.velocity[1], color="k", ls=":", lw=0.8, label="Ω limits")
     ax.plot([float(start.angle)], [float(start.velocity)], "k*", ms=10, label="start state")
