@@ -388,7 +388,9 @@ class SwingQP:
         t* (lo = hi for the equality); tau: t* − t_a [s]; start_jerk: (K,) jerk of the
         lead-in to the first knot [rad/s³] (default 0); torque (with_torque only): the
         linearized rows (None leaves them unbounded); guess: (K, M+1, 3) states at the knots
-        to start OSQP's primal iterate from (the jerks follow from θ̈), duals kept.
+        to start OSQP's primal iterate from: only its θ̈ after the first knot s is read (the
+        knots up to s are pinned, θ and θ̇ integrated exactly from there, the swing moved onto
+        the terminal state with the duals: `_moved_start`).
         Raises InputError if τ > max_horizon.
         """
         k, m = self.k, self.m
