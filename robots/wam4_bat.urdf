@@ -1,7 +1,7 @@
 <?xml version="1.0"?>
 <!--
   The 4-DOF Barrett WAM with the wooden bat of Jia, Gardner and Mu (IJRR 2019), written by hand
-  from published figures (see /work/shared/wam-facts.md and docs/arm.md). Primitive shapes only.
+  from published figures (Barrett WAM User's Manual, libbarrett wam4.conf; see docs/arm.md). Primitive shapes only.
 
   Kinematics: Barrett's standard DH table (WAM User's Manual; libbarrett config/wam4.conf), each
   joint Rz(theta_i) Tz(d_i) Tx(a_i) Rx(alpha_i):

@@ -14,7 +14,7 @@ from wambat.arm import load_arm
 from wambat.config import load_arm as load_arm_config
 from wambat.errors import ConfigError
 
-# Barrett's standard DH table (wam-facts.md): (a, alpha, d) per joint, then the tool plate.
+# Barrett's standard DH table (WAM User's Manual): (a, alpha, d) per joint, then the tool plate.
 DH = [(0.0, -math.pi / 2, 0.0), (0.0, math.pi / 2, 0.0), (0.045, -math.pi / 2, 0.55),
       (-0.045, math.pi / 2, 0.0)]
 BASE_HEIGHT = 0.346  # [m]
@@ -85,7 +85,7 @@ def test_inertials_are_the_published_figures_in_dh_frames(arm):
     assert np.allclose(link3.act(np.array([-38.26e-3, 207.51e-3, 0.03e-3])), com3_world, atol=1e-12)
 
 
-# libbarrett wam4.conf (wam-facts.md), typed here independently of the URDF: mass [kg],
+# libbarrett wam4.conf (inertial specifications, Sept 2008), typed here independently of the URDF: mass [kg],
 # COM in DH frame i [m], inertia about the COM in DH-frame axes (Ixx, Ixy, Ixz, Iyy, Iyz, Izz)
 # [1e-6 kg m²].
 PUBLISHED = [

@@ -8,7 +8,7 @@ velocity, acceleration and torque limits (toppra's `JointTorqueConstraint` with 
 inverse dynamics), starting and ending at rest.
 
 toppra enforces its limits only at its grid points; between them acceleration and torque
-can exceed them by a few percent (../shared/ECOSYSTEM-NOTES.md). So the limits handed to
+can exceed them by a few percent (measured here with toppra 0.6). So the limits handed to
 toppra are shrunk by `margin`, the constant-acceleration parametrizer is used (piecewise
 constant s̈, exact between grid points for the path parameter), and the result is checked
 on a dense grid by the shared validator (`wambat.trajectory.validator.validate`, per joint,

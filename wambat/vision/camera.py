@@ -29,7 +29,7 @@ from wambat.validate import finite_array, positive
 __all__ = ["Camera", "PlanePoints", "UNDISTORT_CRITERIA", "default_camera"]
 
 # cv2.undistortPoints iterates 5 times by default (1e-4 px at the corners); this reaches
-# about 1e-10 px (ECOSYSTEM-NOTES.md).
+# about 1e-10 px (OpenCV's default of 5 iterations leaves ~1e-4 px at the corners).
 UNDISTORT_CRITERIA = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 20, 1e-9)
 
 
