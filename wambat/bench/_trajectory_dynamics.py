@@ -75,24 +75,12 @@ def _replan(arm, start, terminal, tau, cycles: int, noise: float, limits=None,
     if warm_time_limit > 0:
         mpc.qp.set_time_limit(warm_time_limit)
     iters, osqp_t, wall, solves, statuses = [], [], [], [], []
-    traj = first.trajectory
-    age = 0.0    # time since the t_a of the plan the arm follows
-    for _ in range(cycles):
-        age += FRAME
-        if traj is None or tau - FRAME < 2 * mpc.qp.spacing or age > traj.duration:
-            break
-        start = np.stack(traj.sample(age), axis=-1)
-        tau -= FRAME
-        term = terminal + noise * rng.normal(size=terminal.shape) * np.array([0.01, 0.05])
-        t0 = time.perf_counter()
-        plan = mpc.plan(start, term, tau, elapsed=age)
-        wall.append(time.perf_counter() - t0)
+    for plan, wall_s, _ in _warm_cycles(mpc, first.trajectory, terminal, tau, cycles, noise, rng):
+        wall.append(wall_s)
         iters.append(plan.iterations)
         osqp_t.append(plan.solve_time)
         solves.append(plan.qp_solves)
         statuses.append(plan.status.value)
-        if plan.trajectory is not None and plan.status.value == "solved":
-            traj, age = plan.trajectory, 0.0   # else the arm keeps following the old plan
     return {
         "cold": {"status": first.status.value, "iterations": first.iterations,
                  "qp_solves": first.qp_solves, "osqp_s": first.solve_time, "wall_s": cold_wall},
@@ -101,6 +89,29 @@ def _replan(arm, start, terminal, tau, cycles: int, noise: float, limits=None,
         "warm_solved": sum(s == "solved" for s in statuses), "cycles": len(statuses),
         "warm_statuses": {k: statuses.count(k) for k in sorted(set(statuses))},
     }
+
+
+def _warm_cycles(mpc, traj, terminal, tau, cycles: int, noise: float, rng):
+    """Warm re-plans one camera frame apart, the arm following the last solved plan.
+
+    Each cycle starts from `traj` sampled at the time since its t_a, with the terminal state
+    perturbed by `noise` × N(0, (0.01 rad, 0.05 rad/s)); yields (plan, wall time of the
+    `plan` call [s], remaining τ [s]).
+    """
+    age = 0.0    # time since the t_a of the plan the arm follows
+    for _ in range(cycles):
+        age += FRAME
+        if traj is None or tau - FRAME < 2 * mpc.qp.spacing or age > traj.duration:
+            return
+        start = np.stack(traj.sample(age), axis=-1)
+        tau -= FRAME
+        term = terminal + noise * rng.normal(size=terminal.shape) * np.array([0.01, 0.05])
+        t0 = time.perf_counter()
+        plan = mpc.plan(start, term, tau, elapsed=age)
+        wall = time.perf_counter() - t0
+        yield plan, wall, tau
+        if plan.trajectory is not None and plan.status.value == "solved":
+            traj, age = plan.trajectory, 0.0   # else the arm keeps following the old plan
 
 
 def _target_verdicts(replans: dict[str, dict]) -> dict:
@@ -129,19 +140,9 @@ def _noisy_seeds(arm, seeds: tuple[int, ...] = (42, 1, 2, 3, 4), cycles: int = 3
     for seed in seeds:
         rng = np.random.default_rng(seed)
         mpc = ArmMpc(arm, torque_limits=False)
-        tau = TAU
-        traj, age = mpc.plan(START, TERMINAL, tau).trajectory, 0.0
-        for _ in range(cycles):
-            age += FRAME
-            if traj is None or tau - FRAME < 2 * mpc.qp.spacing or age > traj.duration:
-                break
-            start = np.stack(traj.sample(age), axis=-1)
-            tau -= FRAME
-            term = TERMINAL + rng.normal(size=TERMINAL.shape) * np.array([0.01, 0.05])
-            plan = mpc.plan(start, term, tau, elapsed=age)
+        first = mpc.plan(START, TERMINAL, TAU).trajectory
+        for plan, _, tau in _warm_cycles(mpc, first, TERMINAL, TAU, cycles, 1.0, rng):
             rows.append((plan.status.value, plan.iterations, plan.solve_time, tau))
-            if plan.status.value == "solved":
-                traj, age = plan.trajectory, 0.0
     statuses = [r[0] for r in rows]
     out = {"seeds": list(seeds), "statuses": {k: statuses.count(k) for k in sorted(set(statuses))}}
     for name, keep in (("solved", lambda r: r[0] == "solved"),
