@@ -118,7 +118,7 @@ def _perceive(obj, s: DemoSettings, p0, v0, rng, progress_enabled: bool = True) 
     }
 
 
-def _candidates(arm, obj, ball_p, ball_v, n_angles: int = 181, n_w1: int = 17, n_w2: int = 41):
+def _candidates(arm, obj, ball_p, n_angles: int = 181, n_w1: int = 17, n_w2: int = 41):
     """Grid of batting states: (φ, ω) for bat normal angles, sides and joint velocities."""
     radius = obj.geometry["diameter"] / 2
     normal_angle = np.linspace(-math.pi / 2, math.pi / 2, n_angles)  # n̂ faces the ball
@@ -159,7 +159,7 @@ def _plan(arm, obj, s: DemoSettings, ball_p, ball_v, target, tau) -> dict:
     from wambat.trajectory import StartState, Terminal
     from wambat.trajectory.quartic import check
 
-    c = _candidates(arm, obj, ball_p, ball_v)
+    c = _candidates(arm, obj, ball_p)
     P, G = len(c["phi"]), len(c["omega"])
     if P == 0:
         return {"found": False, "why": "no feasible bat pose at the predicted ball position"}

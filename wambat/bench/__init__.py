@@ -13,7 +13,7 @@ import time
 from collections.abc import Callable
 from types import ModuleType
 
-__all__ = ["BENCHMARKS", "load_benchmarks", "timeit_per_call"]
+__all__ = ["load_benchmarks", "timeit_per_call"]
 
 
 def load_benchmarks() -> dict[str, ModuleType]:
@@ -26,8 +26,6 @@ def load_benchmarks() -> dict[str, ModuleType]:
         found[module.NAME] = module
     return dict(sorted(found.items()))
 
-
-BENCHMARKS = load_benchmarks
 
 
 def timeit_per_call(fn: Callable[[], object], min_time: float = 0.2, repeat: int = 5) -> dict:
