@@ -85,9 +85,9 @@ def test_inertials_are_the_published_figures_in_dh_frames(arm):
     assert np.allclose(link3.act(np.array([-38.26e-3, 207.51e-3, 0.03e-3])), com3_world, atol=1e-12)
 
 
-# libbarrett wam4.conf (inertial specifications, Sept 2008), typed here independently of the URDF: mass [kg],
-# COM in DH frame i [m], inertia about the COM in DH-frame axes (Ixx, Ixy, Ixz, Iyy, Iyz, Izz)
-# [1e-6 kg m²].
+# libbarrett wam4.conf (inertial specifications, Sept 2008), typed here independently of the
+# URDF: mass [kg], COM in DH frame i [m], inertia about the COM in DH-frame axes
+# (Ixx, Ixy, Ixz, Iyy, Iyz, Izz) [1e-6 kg m²].
 PUBLISHED = [
     (10.7677, (-4.43e-3, 121.89e-3, -0.66e-3),
      (134880.33, -2130.41, -124.85, 113283.69, 685.55, 90463.30)),

@@ -13,7 +13,7 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.stats import chi2
 
-from wambat.errors import InputError
+from wambat.errors import InputError, StateError, WambatError
 from wambat.estimation import (
     ConvergenceCriterion,
     EKFSettings,
@@ -434,10 +434,11 @@ def test_predict_before_initialisation_raises(flight):
     e = est.update(flight.t[0], flight.z[0], flight.angle[0])
     assert not e.initialized and e.status is FrameStatus.INITIALIZING
     assert np.all(np.isnan(e.position))
-    with pytest.raises(RuntimeError, match="not initialized"):
+    with pytest.raises(StateError, match="not initialized"):
         est.predict(0.1)
-    with pytest.raises(RuntimeError, match="not initialized"):
+    with pytest.raises(StateError, match="not initialized"):
         FlightEKF().predict(0.1)
+    assert issubclass(StateError, RuntimeError) and issubclass(StateError, WambatError)
 
 
 def test_plot_estimate_command(tmp_path, capsys):

@@ -31,7 +31,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
 
-from wambat.errors import InputError
+from wambat.errors import InputError, StateError
 from wambat.estimation.propagation import DEFAULT_MAX_STEP, propagate
 from wambat.flight import GRAVITY
 from wambat.validate import finite, non_negative, positive
@@ -332,7 +332,7 @@ class FlightEKF:
     def predict(self, t: float, omega: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
         """(x, P) propagated from the current estimate to time t ≥ self.t, without changing it."""
         if self._t is None:
-            raise RuntimeError("the filter is not initialized yet")
+            raise StateError("the filter is not initialized yet")
         s = self.settings
         e_d, e_m = self.coefficients()
         return propagate(self._ekf.x, self._ekf.P, max(t - self._t, 0.0), omega, e_d, e_m,

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from wambat.errors import StateError
 from wambat.estimation.convergence import ConvergenceCriterion, ConvergenceReport
 from wambat.estimation.ekf import EKFSettings, FilterCounters, FlightEKF, FrameStatus
 from wambat.estimation.propagation import propagate
@@ -210,13 +211,13 @@ class HybridEstimator:
         predictor: None integrates (88)-(89) with the fit's ω_o(t) along the way; a name of
         `wambat.flight.PREDICTORS` ("closed_form" = the paper's (37)-(38) of Algorithm 1
         line 9, "rk4", "gravity") takes p, v from that predictor with ω_o held at its current
-        value (P is still integrated). Raises RuntimeError before the EKF is initialized
-        (check `Estimate.initialized`) and InputError for an unknown predictor.
+        value (P is still integrated). Raises StateError (a RuntimeError) before the EKF is
+        initialized (check `Estimate.initialized`) and InputError for an unknown predictor.
         """
         chosen = None if predictor is None else get_predictor(predictor)
         t0 = self.ekf.t
         if t0 is None:
-            raise RuntimeError("the estimator is not initialized yet (first frames pending)")
+            raise StateError("the estimator is not initialized yet (first frames pending)")
         t_star = float(t_star)
         s = self.settings.ekf
         e_d, e_m = self.ekf.coefficients()

@@ -15,7 +15,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from wambat.config import GRAVITY  # g = 9.81 m/s², defined once for the project
-from wambat.errors import InputError
+from wambat.errors import InputError, NumericalError
 from wambat.flight._inputs import check_times, flight_inputs
 
 __all__ = [
@@ -97,7 +97,7 @@ def simulate_reference(p0, v0, omega, e_d, e_m, t, g: float = GRAVITY,
         sol = solve_ivp(rhs, (0.0, t_end), y0, method="DOP853", rtol=rtol, atol=atol,
                         dense_output=True)
         if not sol.success:  # pragma: no cover - (35) is smooth; kept as an internal guard
-            raise RuntimeError(f"reference integration failed: {sol.message}")
+            raise NumericalError(f"reference integration failed: {sol.message}")
         y = sol.sol(t).T.reshape(n_t, n, 4)  # (T, n, 4)
         y = np.where((t == 0.0)[:, None, None], y0.reshape(1, n, 4), y)  # exact at t = 0
     else:

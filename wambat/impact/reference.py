@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from wambat.errors import NumericalError
 from wambat.impact.closed_form import _hypothesis
 
 __all__ = ["ReferenceBatch", "integrate_batch"]
@@ -113,7 +114,7 @@ def integrate_batch(W, n, v, mu, e, hypothesis: str = "stronge", *, first_step: 
     steps = 0
     while np.any(phase != DONE):
         if steps >= max_steps:
-            raise RuntimeError(f"reference integration did not finish in {max_steps} steps")
+            raise NumericalError(f"reference integration did not finish in {max_steps} steps")
         steps += 1
         k = np.nonzero(phase != DONE)[0]
         Wk, nk, tk, rk = W[k], n[k], t[k], r[k]
