@@ -348,7 +348,7 @@ def test_osqp_verdicts_agree_with_an_lp_and_solved_plans_pass(arm):
     solved or infeasible, equals HiGHS's feasibility of the same rows, and every plan that
     ArmMpc returns SOLVED passes the validator with no violation at all."""
     rng = np.random.default_rng(42)
-    qp = ArmMpc(arm, torque_limits=False).qp
+    qp = ArmMpc(arm, torque_limits=False).qp.full
     mpc = ArmMpc(arm)
     solved = 0
     for _ in range(20):

@@ -41,6 +41,7 @@ __all__ = ["measure", "warm_replan"]
 FRAME = 1.0 / 142.0        # [s] camera period (about 7 ms)
 TARGET_WARM_S = 2e-3       # issue 4: "an MPC warm re-solve under 2 ms"
 TAU = 0.4                  # [s] remaining swing at the first plan
+LONG_TAU = 0.6             # [s] the same from the MPC's longest horizon (max_horizon)
 START = np.array([[0.5, 0.0, 0.0], [1.0, 0.0, 0.0]])
 TERMINAL = np.array([[0.8, 0.5], [1.5, 2.0]])
 TORQUE_START = np.array([[0.4, 0.0, 0.0], [0.8, 0.0, 0.0]])
@@ -203,15 +204,28 @@ def _reachable_area(progress: Progress) -> dict:
 
 
 def warm_replan(arm: object | None = None) -> dict:
-    """The warm re-planning runs alone (≈ 2 s): 30 re-plans one frame apart with the terminal
-    state unchanged (`replan`) and with noise on it (`replan_noisy_terminal`), and the 2 ms
-    verdicts on OSQP's time and on the whole call (`warm_replan_target`)."""
+    """The warm re-planning runs alone (≈ 5 s): 30 re-plans one frame apart with the terminal
+    state unchanged (`replan`) and with noise on it (`replan_noisy_terminal`), the same with
+    the torque rows (`replan_torque_rows`, `replan_noisy_terminal_torque_rows`), the noisy
+    re-plans from τ = 0.6 s, the longest horizon (`replan_noisy_terminal_tau_0.6`), and the
+    2 ms verdicts on OSQP's time and on the whole call (`warm_replan_target`)."""
     arm = load_arm() if arm is None else arm
-    exact = _replan(arm, START, TERMINAL, TAU, 30, noise=0.0)
-    noisy = _replan(arm, START, TERMINAL, TAU, 30, noise=1.0)
-    return {"warm_replan_target": _target_verdicts({"terminal_unchanged": exact,
-                                                    "terminal_noisy": noisy}),
-            "replan": exact, "replan_noisy_terminal": noisy}
+    runs = {
+        "terminal_unchanged": _replan(arm, START, TERMINAL, TAU, 30, noise=0.0),
+        "terminal_noisy": _replan(arm, START, TERMINAL, TAU, 30, noise=1.0),
+        "terminal_unchanged_torque_rows": _replan(arm, TORQUE_START, TORQUE_TERMINAL, 0.45,
+                                                  30, noise=0.0, torque_limits=True),
+        "terminal_noisy_torque_rows": _replan(arm, TORQUE_START, TORQUE_TERMINAL, 0.45, 30,
+                                              noise=1.0, torque_limits=True),
+        f"terminal_noisy_tau_{LONG_TAU}": _replan(arm, START, TERMINAL, LONG_TAU, 30,
+                                                  noise=1.0),
+    }
+    return {"warm_replan_target": _target_verdicts(runs),
+            "replan": runs["terminal_unchanged"],
+            "replan_noisy_terminal": runs["terminal_noisy"],
+            "replan_torque_rows": runs["terminal_unchanged_torque_rows"],
+            "replan_noisy_terminal_torque_rows": runs["terminal_noisy_torque_rows"],
+            f"replan_noisy_terminal_tau_{LONG_TAU}": runs[f"terminal_noisy_tau_{LONG_TAU}"]}
 
 
 def measure(progress_enabled: bool = True) -> dict:
@@ -231,10 +245,10 @@ def measure(progress_enabled: bool = True) -> dict:
     result["mpc"]["warm_replan_target"] = warm["warm_replan_target"]
     result["mpc"]["replan"] = warm["replan"]
     result["mpc"]["replan_noisy_terminal"] = warm["replan_noisy_terminal"]
-    progress.update(2)
-    result["mpc"]["replan_torque_rows"] = _replan(arm, TORQUE_START, TORQUE_TERMINAL, 0.45, 30,
-                                                  noise=0.0, torque_limits=True)
-    progress.update()
+    for key in ("replan_torque_rows", "replan_noisy_terminal_torque_rows",
+                f"replan_noisy_terminal_tau_{LONG_TAU}"):
+        result["mpc"][key] = warm[key]
+    progress.update(3)
     free = ArmMpc(arm, torque_limits=False).plan(TORQUE_START, TORQUE_TERMINAL, 0.45)
     tight = 0.8 * free.torque.peak[1]
     limits = (arm.limits[0], dataclasses.replace(arm.limits[1], torque=(-tight, tight)))
@@ -247,8 +261,6 @@ def measure(progress_enabled: bool = True) -> dict:
     result["mpc"]["replan_noisy_terminal_time_limit_2ms"] = _replan(
         arm, START, TERMINAL, TAU, 30, noise=1.0, warm_time_limit=0.002)
     result["mpc"]["replan_noisy_terminal_seeds"] = _noisy_seeds(arm)
-    result["mpc"]["replan_noisy_terminal_torque_rows"] = _replan(
-        arm, TORQUE_START, TORQUE_TERMINAL, 0.45, 30, noise=1.0, torque_limits=True)
     result["mpc"]["torque_linearization"] = _linearization_times(arm, free.trajectory)
     progress.update()
     sweep = {}

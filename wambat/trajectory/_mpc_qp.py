@@ -365,6 +365,7 @@ class SwingQP:
                           check_termination=CHECK_EVERY,
                           **({"time_limit": s.time_limit} if s.time_limit > 0 else {}))
         self._y_solved = np.zeros(self.n_con)
+        self._last_iterate = (np.zeros(self.n_var), np.zeros(self.n_con))
 
     def _box_limits(self) -> dict[str, np.ndarray]:
         """(K, 4) lower and upper bounds of θ, θ̇, θ̈ (Φ, Ω tightened), jerk [physical]."""
@@ -470,6 +471,7 @@ class SwingQP:
         k, m = self.k, self.m
         n1 = m + 1
         self.last_info = res.info
+        self._last_iterate = (res.x, res.y)
         status = _status(res.info)
         elapsed = float(res.info.solve_time + res.info.update_time)
         if status is not QPStatus.SOLVED:
@@ -530,6 +532,27 @@ class SwingQP:
         """(K, M+1, 3) physical states at the knots from a scaled variable vector."""
         return (z * self._var_scale)[: self.n_state].reshape(self.k, self.m + 1, 3)
 
+    def take_over(self, other: SwingQP, variables: np.ndarray, rows: np.ndarray) -> None:
+        """Continue from `other`'s last OSQP iterate and solved duals: variable i and row r
+        of this QP take `other`'s variables[i] and rows[r] (−1: 0), e.g. the same knot of
+        another horizon (`_mpc_buckets.tail_map`)."""
+        def moved(values: np.ndarray, index: np.ndarray) -> np.ndarray:
+            return np.where(index >= 0, values[np.maximum(index, 0)], 0.0)
+
+        x, y = other._last_iterate
+        rho = other.rho()
+        if rho != self.rho():   # ADMM's step size as OSQP adapted it (one refactorization)
+            self.solver.update_settings(rho=rho)
+        self.solver.warm_start(x=moved(x, variables), y=moved(y, rows))
+        self._y_solved = moved(other._y_solved, rows)
+
+    def rho(self) -> float:
+        """OSQP's step size ρ now: the initial one, as adapted by the solves since."""
+        inner = getattr(self.solver, "_solver", None)     # OSQP 1.x's extension object
+        if inner is None or not hasattr(inner, "get_settings"):
+            return float(self.solver.settings.rho)
+        return float(inner.get_settings().rho)
+
     def set_time_limit(self, seconds: float) -> None:
         """OSQP's time budget per solve from now on [s] (0: none), e.g. warm cycles only."""
         if not seconds >= 0.0:
@@ -572,3 +595,4 @@ class SwingQP:
         self.solver.update_settings(rho=self.settings.rho)
         self.solver.warm_start(x=np.zeros(self.n_var), y=np.zeros(self.n_con))
         self._y_solved = np.zeros(self.n_con)
+        self._last_iterate = (np.zeros(self.n_var), np.zeros(self.n_con))

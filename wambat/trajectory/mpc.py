@@ -33,6 +33,7 @@ import numpy as np
 
 from wambat.errors import InputError
 from wambat.trajectory import _mpc_jit
+from wambat.trajectory._mpc_buckets import DEFAULT_BUCKET_KNOTS, SwingQPBuckets
 from wambat.trajectory._mpc_qp import (
     QPResult,
     QPStatus,
@@ -490,13 +491,16 @@ class ArmMpc:
     Pinocchio's RNEA to 1e-9 N m, or "rnea" itself), shrink the rows' ranges by the excess
     found between knots, re-linearize about the new solution. "The previous plan" is the last
     one returned SOLVED (the one the arm follows; others are dropped by the planner).
+    bucket_knots: the QP is sized to the remaining swing, one `SwingQP` per horizon of a
+    multiple of this many intervals (`_mpc_buckets.SwingQPBuckets`, all set up here; ≥ M:
+    one QP over max_horizon).
     """
 
     def __init__(self, arm: object, settings: SwingQPSettings | None = None,
                  limits: Sequence[object] | None = None, torque_limits: bool = True,
                  sqp_iterations: int = 5, torque_tolerance: float = 1e-3,
                  check_step: float = 5e-4, torque_method: str = "closed_form",
-                 torque_stride: int = 10):
+                 torque_stride: int = 10, bucket_knots: int = DEFAULT_BUCKET_KNOTS):
         from wambat.trajectory import torque as torque_mod
 
         self._torque = torque_mod
@@ -518,7 +522,10 @@ class ArmMpc:
         if int(torque_stride) != torque_stride or torque_stride < 1:
             raise InputError(f"torque_stride = {torque_stride!r} must be an integer >= 1")
         self.torque_stride = int(torque_stride)
-        self.qp = SwingQP(self.limits, self.settings, with_torque=torque_limits)
+        # one QP per horizon bucket of `bucket_knots` intervals, all set up here; a cycle
+        # uses the smallest holding the remaining swing (`_mpc_buckets`)
+        self.qp = SwingQPBuckets(self.limits, self.settings, with_torque=torque_limits,
+                                 bucket_knots=bucket_knots)
         self._previous: JerkSpline | None = None
         self._margin = np.zeros(2)
         self._rows: TorqueRows | None = None
@@ -547,10 +554,11 @@ class ArmMpc:
         self.qp.reset()
 
     def _linearize(self, ref: np.ndarray, margin: np.ndarray) -> TorqueRows:
-        """Torque rows about the states ref (2, M+1, 3): τ̄ at every knot (closed form, equal
-        to RNEA to 1e-9 N m), the Jacobians from Pinocchio's RNEA derivatives at every
-        `torque_stride`-th knot (and the last), linear in between."""
-        m = self.qp.m
+        """Torque rows about the states ref (2, M+1, 3) at the knots of a bucket of M
+        intervals: τ̄ at every knot (closed form, equal to RNEA to 1e-9 N m), the Jacobians
+        from Pinocchio's RNEA derivatives at every `torque_stride`-th knot (and the last),
+        linear in between."""
+        m = ref.shape[1] - 1
         phi, omega, alpha = ref[:, :, 0].T, ref[:, :, 1].T, ref[:, :, 2].T
         at = np.unique(np.append(np.arange(0, m + 1, self.torque_stride), m))
         _, dq, dv, da = self._torque.rnea_linearization(self.arm, phi[at], omega[at], alpha[at])
@@ -564,15 +572,14 @@ class ArmMpc:
         tau = self.arm.inverse_dynamics(phi, omega, alpha)
         return TorqueRows(tau, spread(dq), spread(dv), spread(da), ref, margin.copy())
 
-    def _guess(self, prev: JerkSpline, tau: float, shift: float) -> np.ndarray:
-        """(2, M+1, 3) states at the knots: the previous plan sampled at the new knots.
+    def _guess(self, qp: SwingQP, prev: JerkSpline, tau: float, shift: float) -> np.ndarray:
+        """(2, M+1, 3) states at qp's knots: the previous plan sampled at the new knots.
 
         `SwingQP.solve` keeps only its θ̈ after the first knot s: it pins the knots up to s,
         integrates θ and θ̇ exactly from there and moves the swing onto the new terminal
         state by the least-norm jerk change (with the duals), `_mpc_warm.terminal_step`.
         """
-        return np.stack(prev.sample(np.maximum(self.qp.knot_offsets(tau) + shift, 0.0)),
-                        axis=-1)
+        return np.stack(prev.sample(np.maximum(qp.knot_offsets(tau) + shift, 0.0)), axis=-1)
 
     def _rebuild(self, start: np.ndarray, res: QPResult, terminal: np.ndarray
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -608,9 +615,25 @@ class ArmMpc:
             ok = bool(np.all(ex <= self.torque_tolerance))
         return self._torque.TorqueCheck(ok, ex, times[worst], peak, times, tau_s)
 
-    def _reference(self, traj: JerkSpline, tau: float, shift: float) -> np.ndarray:
-        """(2, M+1, 3) states of `traj` at the QP's knots; `traj` starts `shift` s earlier."""
-        return np.stack(traj.sample(self.qp.knot_offsets(tau) + shift), axis=-1)
+    def _reference(self, qp: SwingQP, traj: JerkSpline, tau: float, shift: float
+                   ) -> np.ndarray:
+        """(2, M+1, 3) states of `traj` at qp's knots; `traj` starts `shift` s earlier."""
+        return np.stack(traj.sample(qp.knot_offsets(tau) + shift), axis=-1)
+
+    def _kept_rows(self, qp: SwingQP, margin: np.ndarray) -> TorqueRows | None:
+        """The previous cycle's torque rows for qp's knots (t* kept: the same knot times),
+        with `margin`: the same arrays in the same bucket (no matrix update), their last
+        M + 1 knots in a smaller one; None if qp is longer than they are."""
+        rows = self._rows
+        size = rows.tau.shape[0]
+        n1 = qp.m + 1
+        if size < n1:
+            return None
+        if size == n1:
+            return dataclasses.replace(rows, margin=margin.copy())
+        tail = slice(size - n1, size)
+        return TorqueRows(rows.tau[tail], rows.d_angle[tail], rows.d_velocity[tail],
+                          rows.d_acceleration[tail], rows.reference[:, tail], margin.copy())
 
     def plan(self, start: np.ndarray, terminal: np.ndarray, tau: float,
              start_jerk: np.ndarray | None = None, elapsed: float | None = None) -> ArmPlan:
@@ -646,21 +669,23 @@ class ArmMpc:
         margin = self._margin.copy() if on_previous else np.zeros(2)
         rows = None
         guess = None
+        qp = self.qp.select(tau)        # the bucket of this swing's length
         if on_previous:
-            guess = self._guess(prev, tau, shift)
+            guess = self._guess(qp, prev, tau, shift)
         if self.torque_limits and on_previous:
             same_knots = abs(shift - (prev.duration - tau)) < 1e-9     # t* kept
             if same_knots and self._rows is not None:
-                # the knots sit at the same times: keep the linearization (A unchanged, no
-                # refactorization); the exact check below decides whether it still holds
-                rows = dataclasses.replace(self._rows, margin=margin.copy())
-            else:
-                rows = self._linearize(self._reference(prev, tau, shift), margin)
+                # the knots sit at the same times: keep the linearization (in the same
+                # bucket A is unchanged, no refactorization); the exact check below decides
+                # whether it still holds
+                rows = self._kept_rows(qp, margin)
+            if rows is None:
+                rows = self._linearize(self._reference(qp, prev, tau, shift), margin)
         iterations, solves, osqp_time = 0, 0, 0.0
         best: tuple | None = None
         failure = MpcStatus.SOLVER_ERROR
         for _ in range(self.sqp_iterations + 1):
-            res = self.qp.solve(start, angle, velocity, tau, start_jerk, torque=rows, guess=guess)
+            res = qp.solve(start, angle, velocity, tau, start_jerk, torque=rows, guess=guess)
             guess = None
             iterations += res.iterations
             solves += 1
@@ -671,7 +696,7 @@ class ArmMpc:
                 break
             knots, lengths, reason = self._rebuild(start, res, terminal)
             if np.any(reason != 0):   # eps-accurate was not enough for the exact check
-                more = self.qp.refine()
+                more = qp.refine()
                 iterations += more.iterations
                 osqp_time += more.solve_time
                 if more.status is QPStatus.SOLVED:
@@ -685,7 +710,7 @@ class ArmMpc:
                 break
             if rows is not None:  # the rows held at the knots; the rest is between them
                 margin = margin + np.maximum(check.excess, 0.0)
-            rows = self._linearize(self._reference(traj, tau, 0.0), margin)
+            rows = self._linearize(self._reference(qp, traj, tau, 0.0), margin)
         if best is None:
             return ArmPlan(failure, None, iterations, solves, osqp_time, None)
         traj, check = best

@@ -1,0 +1,137 @@
+"""Swing QPs sized to the remaining swing: one `SwingQP` per horizon bucket.
+
+A `SwingQP` has M = ⌈max_horizon / Δ⌉ intervals (300 for 0.6 s at 2 ms); a swing of n < M
+intervals pins the first M − n knots to the lead-in, and OSQP still iterates over them: in
+a re-plan with 0.4 → 0.2 s left, 1/3 to 2/3 of each iteration was spent on pinned knots.
+`SwingQPBuckets` keeps one `SwingQP` per bucket of `bucket_knots` intervals (25, 50, ...,
+M), all set up once in the constructor, and a cycle uses the smallest bucket whose M_b ≥ n.
+The knots are counted back from t* in every bucket (knot i of a bucket of M_b intervals sits
+at t* − (M_b − i) Δ), so the same knot times, and the same primal/dual values, sit at the
+tail of every layout: when a cycle changes bucket the new one is warm-started with the
+previous bucket's last iterate and duals moved by M_old − M_new knots (rows or variables
+without a counterpart, in front of the old layout, start at 0).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+
+import numpy as np
+
+from wambat.errors import InputError
+from wambat.trajectory._mpc_qp import SwingQP, SwingQPSettings, knot_grid
+
+__all__ = ["DEFAULT_BUCKET_KNOTS", "SwingQPBuckets", "bucket_sizes", "tail_map"]
+
+# Intervals per bucket (50 ms at 2 ms knots): a re-plan every camera frame (≈ 3.5 knots)
+# changes bucket every ≈ 7 frames; the QP carries at most 24 pinned knots.
+DEFAULT_BUCKET_KNOTS = 25
+
+
+def bucket_sizes(intervals: int, bucket_knots: int) -> tuple[int, ...]:
+    """(M_b, ...) ascending: multiples of bucket_knots below `intervals`, then `intervals`."""
+    if int(bucket_knots) != bucket_knots or bucket_knots < 1:
+        raise InputError(f"bucket_knots = {bucket_knots!r} must be an integer >= 1")
+    return tuple(range(int(bucket_knots), intervals, int(bucket_knots))) + (intervals,)
+
+
+def tail_map(src: SwingQP, dst: SwingQP) -> tuple[np.ndarray, np.ndarray]:
+    """(variables (dst.n_var,), rows (dst.n_con,)): for each variable and row of `dst` the
+    index of the one of `src` at the same knot time (knots counted back from t*), −1 where
+    `src` has none (dst longer)."""
+    assert src.k == dst.k and src.with_torque == dst.with_torque
+    k, d = dst.k, src.m - dst.m
+    j, i, c = np.meshgrid(np.arange(k), np.arange(dst.m + 1), np.arange(3), indexing="ij")
+    states = np.where(i + d >= 0, src.state_index(j, i + d, c), -1).reshape(-1)
+    j, i = np.meshgrid(np.arange(k), np.arange(dst.m), indexing="ij")
+    jerks = np.where(i + d >= 0, src.jerk_index(j, i + d), -1).reshape(-1)
+    variables = np.concatenate([states, jerks])      # dst's variable order
+    j, i, c = np.meshgrid(np.arange(k), np.arange(dst.m), np.arange(3), indexing="ij")
+    dyn = np.where(i + d >= 0, ((j * src.m + i + d) * 3 + c), -1).reshape(-1)
+    box = np.where(variables >= 0, src.rows_box.start + variables, -1)
+    parts = [dyn, box]
+    if dst.with_torque:
+        i, q = np.meshgrid(np.arange(dst.m + 1), np.arange(2), indexing="ij")
+        parts.append(np.where(i + d >= 0, src.rows_torque.start + 2 * (i + d) + q,
+                              -1).reshape(-1))
+    return variables, np.concatenate(parts)
+
+
+class SwingQPBuckets:
+    """`SwingQP`s for K joints over the horizons `bucket_sizes(M, bucket_knots)` Δ.
+
+    `select(tau)` returns the bucket for a swing of τ (the smallest holding its n intervals;
+    τ beyond max_horizon: the largest, whose `solve` raises), warm-started from the bucket
+    used before when it changes. `m`, `spacing`, `n_var`, `n_con` and `knot_offsets` are
+    the largest bucket's (the full horizon).
+    """
+
+    def __init__(self, limits: Sequence[object], settings: SwingQPSettings | None = None,
+                 with_torque: bool = False, bucket_knots: int = DEFAULT_BUCKET_KNOTS):
+        self.settings = settings or SwingQPSettings()
+        sizes = bucket_sizes(self.settings.intervals, bucket_knots)
+        spacing = self.settings.knot_spacing
+        self.buckets = tuple(
+            SwingQP(limits, dataclasses.replace(self.settings, max_horizon=size * spacing),
+                    with_torque=with_torque) for size in sizes)
+        assert tuple(qp.m for qp in self.buckets) == sizes
+        self.sizes = np.array(sizes)
+        self.with_torque = with_torque
+        self._maps: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
+        self.current = self.buckets[-1]
+
+    @property
+    def full(self) -> SwingQP:
+        """The bucket of the whole horizon (M intervals)."""
+        return self.buckets[-1]
+
+    @property
+    def m(self) -> int:
+        return self.full.m
+
+    @property
+    def spacing(self) -> float:
+        return self.full.spacing
+
+    @property
+    def n_var(self) -> int:
+        return self.full.n_var
+
+    @property
+    def n_con(self) -> int:
+        return self.full.n_con
+
+    def knot_offsets(self, tau: float) -> np.ndarray:
+        """(M+1,) the full horizon's knot times after t_a [s] (`SwingQP.knot_offsets`)."""
+        return self.full.knot_offsets(tau)
+
+    def bucket_for(self, tau: float) -> SwingQP:
+        """The smallest bucket holding the n intervals of a swing of τ [s]."""
+        n, _ = knot_grid(tau, self.spacing)
+        b = min(int(np.searchsorted(self.sizes, n)), len(self.buckets) - 1)
+        return self.buckets[b]
+
+    def select(self, tau: float) -> SwingQP:
+        """The bucket for τ, made current; on a change of bucket it takes over the previous
+        one's OSQP iterate and duals (moved to its layout), so its solve is warm."""
+        qp = self.bucket_for(tau)
+        old = self.current
+        if qp is not old:
+            key = (old.m, qp.m)
+            if key not in self._maps:
+                self._maps[key] = tail_map(old, qp)
+            variables, rows = self._maps[key]
+            qp.take_over(old, variables, rows)
+            self.current = qp
+        return qp
+
+    def set_time_limit(self, seconds: float) -> None:
+        """OSQP's time budget per solve in every bucket (`SwingQP.set_time_limit`)."""
+        for qp in self.buckets:
+            qp.set_time_limit(seconds)
+
+    def reset(self) -> None:
+        """Every bucket starts cold (`SwingQP.reset`)."""
+        for qp in self.buckets:
+            qp.reset()
