@@ -7,6 +7,7 @@ import pytest
 
 from wambat.errors import InputError
 from wambat.trajectory import GENERATORS, make_generator
+from wambat.trajectory import _quartic_reachable as QR
 from wambat.trajectory import quartic as Q
 from wambat.trajectory._roots import root_candidates
 from wambat.trajectory.base import JointLimits, StartState, Terminal
@@ -78,11 +79,11 @@ def test_stationarity_polynomial_truncation_is_exact():
     """The dropped coefficients of D = P′B − (P − L)B′ vanish for random P (built-in check)."""
     rng = np.random.default_rng(42)
     for free in ("velocity", "angle"):
-        B = np.array(Q._BASIS[free])
+        B = np.array(QR._BASIS[free])
         for k in range(3):
-            lowest, degree = Q._STATIONARY[k]
+            lowest, degree = QR._STATIONARY[k]
             P = [x for x in rng.normal(size=5 - k)]
-            D = np.array([float(x) for x in Q.stationarity_polynomial(P, B, 0.7)])
+            D = np.array([float(x) for x in QR.stationarity_polynomial(P, B, 0.7)])
             kept = np.zeros(len(D), bool)
             kept[lowest:lowest + degree + 1] = True
             assert np.max(np.abs(D[~kept])) <= 1e-12 * np.max(np.abs(D))
@@ -316,12 +317,12 @@ def test_compiled_backend_equals_the_numpy_reference(free):
             for a, b in ((ref.lo, jit.lo), (ref.hi, jit.hi)):
                 both = ~np.isnan(a)
                 assert np.all(np.abs(a[both] - b[both]) <= 1e-12 * np.maximum(1.0, np.abs(a[both])))
-            old = Q.PRUNE_MARGIN
+            old = QR.PRUNE_MARGIN
             try:
-                Q.PRUNE_MARGIN = 0.0
+                QR.PRUNE_MARGIN = 0.0
                 full = fn(start, tau, lim, given[sel], backend="numba")
             finally:
-                Q.PRUNE_MARGIN = old
+                QR.PRUNE_MARGIN = old
             np.testing.assert_array_equal(full.lo, jit.lo)
             np.testing.assert_array_equal(full.hi, jit.hi)
             total += int(sel.sum())
@@ -334,8 +335,8 @@ def test_backend_names():
     """backend="auto" is the compiled path when numba imports; an unknown name raises
     InputError listing the valid ones."""
     from wambat.trajectory import _reachable_jit
-    assert Q._resolve_backend("auto") == ("numba" if _reachable_jit.available() else "numpy")
-    assert Q._numba_installed() == _reachable_jit.available()
+    assert Q.resolve_backend("auto") == ("numba" if _reachable_jit.available() else "numpy")
+    assert QR._numba_installed() == _reachable_jit.available()
     with pytest.raises(InputError, match="backend = 'fortran' is not one of: auto, numba, numpy"):
         Q.reachable_velocities(StartState(1.0), 0.3, J2, 1.0, backend="fortran")
     r = Q.reachable_angles(StartState(1.0), 0.3, J2, np.array([[0.0, 1.0]]), backend="numba")

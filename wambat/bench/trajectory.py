@@ -75,7 +75,7 @@ def _timings(limits) -> dict:
 
 def _both_backends(fn) -> dict:
     """Best/median seconds of fn(backend) for the compiled and the NumPy path, same run."""
-    backend = Q._resolve_backend("auto")
+    backend = Q.resolve_backend("auto")
     out = {}
     for name in dict.fromkeys((backend, "numpy")):
         t = timeit_per_call(lambda name=name: fn(name))
@@ -87,7 +87,7 @@ def _reachable_timings(many: StartState, one: StartState, phi: np.ndarray, tau: 
                        limits) -> dict:
     """Reachable sets of ω_k for 10³ states (random starts and φ: ~44 % non-empty; and 10³ of
     the non-empty ones), 10³ φ from one start; both backends; the compiled path's first call."""
-    backend = Q._resolve_backend("auto")
+    backend = Q.resolve_backend("auto")
     first = Q.reachable_velocities(many, tau, limits, phi, backend="numpy")
     keep = np.resize(np.nonzero(~first.is_empty())[0], 1000)
     busy = StartState(many.angle[keep], many.velocity[keep], many.acceleration[keep])

@@ -1,7 +1,8 @@
 """The quartic's reachable sets, form (b), as one compiled loop over states (numba).
 
 The same closed forms, in the same order of operations, as the NumPy reference
-`quartic._reachable` with `_bounds_order`, `_start_on_limit` and `_roots.root_candidates`
+`_quartic_reachable._reachable` with `_bounds_order`, `_start_on_limit` and
+`_roots.root_candidates`
 (polish off): for each state and each derivative order k of θ, the stationary points of the
 bound H(u) = (L − P⁽ᵏ⁾(u))/B⁽ᵏ⁾(u) are the real parts of the roots of a quartic (angle), a cubic
 (velocity) and a quadratic (acceleration) — Ferrari, Cardano / trigonometric, the stable
@@ -54,7 +55,7 @@ _scalar_jit = _jit
 
 
 def order_tables(orders, near_start: dict, side_step: float) -> tuple:
-    """Pack the constants of `quartic._ORDERS[free]` (three `_Order`s) into arrays.
+    """Pack the constants of `_quartic_reachable._ORDERS[free]` (three `_Order`s).
 
     Returns (B (3, 5), DP (3, 5, 5), DL (3, 5), Ucpow (3, 3, 5), Bc (3, 3), ints (4, 3) =
     [len(B), degree of D, zero order m of B, number of fixed times], reals (2, 3) = [the zero
@@ -246,7 +247,7 @@ def _roots(c0, c1, c2, c3, c4, n):
 
 @_jit
 def _horner(c0, c1, c2, c3, c4, n, u):
-    """Σ c_i u^i, i < n, in the reference's order of operations (`quartic._horner`)."""
+    """Σ c_i u^i, i < n, in the order of operations of `_quartic_reachable._horner`."""
     if n == 5:
         return (((c4 * u + c3) * u + c2) * u + c1) * u + c0
     if n == 4:
