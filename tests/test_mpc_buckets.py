@@ -64,7 +64,7 @@ def test_tail_map_pairs_variables_and_rows_at_the_same_knot_times(arm):
                           bucket_knots=20)
     small, big = bank.buckets[0], bank.buckets[-1]
     d = big.m - small.m
-    variables, rows = tail_map(big, small)
+    variables, rows, fold = tail_map(big, small)
     assert variables.shape == (small.n_var,) and rows.shape == (small.n_con,)
     j, i, c = 1, 7, 2
     assert variables[small.state_index(j, i, c)] == big.state_index(j, i + d, c)
@@ -74,7 +74,8 @@ def test_tail_map_pairs_variables_and_rows_at_the_same_knot_times(arm):
     assert rows[(j * small.m + i) * 3 + c] == (j * big.m + i + d) * 3 + c
     assert rows[small.rows_torque.start + 2 * i + 1] == big.rows_torque.start + 2 * (i + d) + 1
     assert np.all(variables >= 0) and np.all(rows >= 0)
-    back_vars, back_rows = tail_map(small, big)
+    back_vars, back_rows, back_fold = tail_map(small, big)
+    assert back_fold[0].size == 0
     assert np.all(back_vars[big.state_index(0, np.arange(d), 0)] == -1)
     assert back_vars[big.state_index(0, d + 3, 1)] == small.state_index(0, 3, 1)
     assert np.sum(back_rows >= 0) == small.n_con
@@ -99,8 +100,10 @@ def test_noisy_replans_across_buckets_pass_the_validator(arm):
         qp = mpc.qp.select(tau)       # what plan does first; then it is a no-op
         if qp is not before:          # warm: OSQP's adapted ρ and the duals carried over
             assert qp.rho() == before.rho() != mpc.settings.rho
-            _, rows = tail_map(before, qp)
-            assert np.array_equal(qp._y_solved, before._y_solved[rows])
+            _, rows, (first, into) = tail_map(before, qp)
+            keep = np.ones(qp.n_con, dtype=bool)
+            keep[first] = False
+            assert np.array_equal(qp._y_solved[keep], before._y_solved[rows[keep]])
         plan = mpc.plan(np.stack(traj.sample(age), axis=-1), term, tau, elapsed=age)
         assert mpc.qp.current is qp
         n, _ = knot_grid(tau, 0.002)

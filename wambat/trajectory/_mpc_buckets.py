@@ -36,10 +36,14 @@ def bucket_sizes(intervals: int, bucket_knots: int) -> tuple[int, ...]:
     return tuple(range(int(bucket_knots), intervals, int(bucket_knots))) + (intervals,)
 
 
-def tail_map(src: SwingQP, dst: SwingQP) -> tuple[np.ndarray, np.ndarray]:
-    """(variables (dst.n_var,), rows (dst.n_con,)): for each variable and row of `dst` the
-    index of the one of `src` at the same knot time (knots counted back from t*), −1 where
-    `src` has none (dst longer)."""
+def tail_map(src: SwingQP, dst: SwingQP
+             ) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray]]:
+    """(variables (dst.n_var,), rows (dst.n_con,), fold): for each variable and row of `dst`
+    the index of the one of `src` at the same knot time (knots counted back from t*), −1
+    where `src` has none (dst longer). fold = (dst rows, src rows): when dst is shorter, its
+    first knot's box rows and the src dynamics rows into that knot, which dst does not have:
+    their duals go to those box rows (`SwingQP.take_over`), so the moved duals keep
+    stationarity at that knot."""
     assert src.k == dst.k and src.with_torque == dst.with_torque
     k, d = dst.k, src.m - dst.m
     j, i, c = np.meshgrid(np.arange(k), np.arange(dst.m + 1), np.arange(3), indexing="ij")
@@ -55,7 +59,12 @@ def tail_map(src: SwingQP, dst: SwingQP) -> tuple[np.ndarray, np.ndarray]:
         i, q = np.meshgrid(np.arange(dst.m + 1), np.arange(2), indexing="ij")
         parts.append(np.where(i + d >= 0, src.rows_torque.start + 2 * (i + d) + q,
                               -1).reshape(-1))
-    return variables, np.concatenate(parts)
+    fold = (np.zeros(0, dtype=int), np.zeros(0, dtype=int))
+    if d > 0:
+        j, c = np.meshgrid(np.arange(k), np.arange(3), indexing="ij")
+        fold = ((dst.rows_box.start + dst.state_index(j, 0, c)).reshape(-1),
+                ((j * src.m + d - 1) * 3 + c).reshape(-1))
+    return variables, np.concatenate(parts), fold
 
 
 class SwingQPBuckets:
@@ -78,7 +87,7 @@ class SwingQPBuckets:
         assert tuple(qp.m for qp in self.buckets) == sizes
         self.sizes = np.array(sizes)
         self.with_torque = with_torque
-        self._maps: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
+        self._maps: dict[tuple[int, int], tuple] = {}
         self.current = self.buckets[-1]
 
     @property
@@ -121,8 +130,7 @@ class SwingQPBuckets:
             key = (old.m, qp.m)
             if key not in self._maps:
                 self._maps[key] = tail_map(old, qp)
-            variables, rows = self._maps[key]
-            qp.take_over(old, variables, rows)
+            qp.take_over(old, *self._maps[key])
             self.current = qp
         return qp
 

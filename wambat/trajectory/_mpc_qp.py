@@ -352,6 +352,12 @@ class SwingQP:
         s = self.settings
         a = self._matrix(None)
         self._nnz = a.nnz
+        self._a = a                     # the current matrix (torque rows: last update)
+        self._a_t = a.T.tocsr()
+        cost = self._cost()
+        self._p_diag = cost.diagonal()
+        # a box row's coefficient on its variable (scaled): variable and row scaling
+        self._box_coef = self._var_scale * self._inv_lim
         self._l[:] = 0.0
         self._u[:] = 0.0
         self._l[self.rows_box] = -np.inf
@@ -359,7 +365,7 @@ class SwingQP:
         self._l[self.rows_torque] = -np.inf
         self._u[self.rows_torque] = np.inf
         self.solver = osqp.OSQP()
-        self.solver.setup(self._cost(), np.zeros(self.n_var), a, self._l, self._u,
+        self.solver.setup(cost, np.zeros(self.n_var), a, self._l, self._u,
                           verbose=False, warm_starting=True, polishing=False, rho=s.rho,
                           eps_abs=s.eps, eps_rel=s.eps, max_iter=s.max_iter,
                           check_termination=CHECK_EVERY,
@@ -456,7 +462,9 @@ class SwingQP:
         update = {"l": l, "u": u}
         if self.with_torque and torque is not None and torque.d_angle is not self._torque_key:
             self._torque_key = torque.d_angle       # the matrix values of these rows
-            update["Ax"] = self._matrix(torque).data
+            self._a = self._matrix(torque)
+            self._a_t = self._a.T.tocsr()
+            update["Ax"] = self._a.data
         self.solver.update(**update)
         if guess is not None:
             target = np.stack([np.asarray(angle_range, float)[:, 0],
@@ -516,7 +524,14 @@ class SwingQP:
         dy[box + self._x_idx[:, m * 3: m * 3 + 2]] = nu
         b = np.array([h**3 / 6, h**2 / 2, h])
         dy[rows] = np.where(active, lam @ b, 0.0)
-        return z, self._y_solved + dy / self._row_scale
+        y = self._y_solved + dy / self._row_scale
+        # the pinned variables' rows are equalities, their duals free: set them so that
+        # stationarity P z + Aᵀ y = 0 holds exactly on every pinned variable
+        pinned_vars = np.concatenate([self._x_idx[:, : (s + 1) * 3].reshape(-1),
+                                      self._u_idx[:, :s].reshape(-1)])
+        r = (self._p_diag * z + self._a_t @ y)[pinned_vars]
+        y[box + pinned_vars] -= r / self._box_coef[pinned_vars]
+        return z, y
 
     def pack(self, states: np.ndarray, s: int, pinned: np.ndarray,
              jerk0: np.ndarray) -> np.ndarray:
@@ -532,19 +547,29 @@ class SwingQP:
         """(K, M+1, 3) physical states at the knots from a scaled variable vector."""
         return (z * self._var_scale)[: self.n_state].reshape(self.k, self.m + 1, 3)
 
-    def take_over(self, other: SwingQP, variables: np.ndarray, rows: np.ndarray) -> None:
-        """Continue from `other`'s last OSQP iterate and solved duals: variable i and row r
-        of this QP take `other`'s variables[i] and rows[r] (−1: 0), e.g. the same knot of
-        another horizon (`_mpc_buckets.tail_map`)."""
+    def take_over(self, other: SwingQP, variables: np.ndarray, rows: np.ndarray,
+                  fold: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+        """Continue from `other`'s last OSQP iterate, solved duals and ρ: variable i and row
+        r of this QP take `other`'s variables[i] and rows[r] (−1: 0), e.g. the same knot of
+        another horizon (`_mpc_buckets.tail_map`); fold = (rows here, rows there): the
+        duals of those rows of `other` are added to these rows (same variable, another
+        row: stationarity P z + Aᵀ y = 0 is kept)."""
         def moved(values: np.ndarray, index: np.ndarray) -> np.ndarray:
             return np.where(index >= 0, values[np.maximum(index, 0)], 0.0)
+
+        def moved_duals(y: np.ndarray) -> np.ndarray:
+            out = moved(y, rows)
+            if fold is not None and fold[0].size:
+                mine, theirs = fold
+                out[mine] += y[theirs] * other._row_scale[theirs] / self._row_scale[mine]
+            return out
 
         x, y = other._last_iterate
         rho = other.rho()
         if rho != self.rho():   # ADMM's step size as OSQP adapted it (one refactorization)
             self.solver.update_settings(rho=rho)
-        self.solver.warm_start(x=moved(x, variables), y=moved(y, rows))
-        self._y_solved = moved(other._y_solved, rows)
+        self.solver.warm_start(x=moved(x, variables), y=moved_duals(y))
+        self._y_solved = moved_duals(other._y_solved)
 
     def rho(self) -> float:
         """OSQP's step size ρ now: the initial one, as adapted by the solves since."""
