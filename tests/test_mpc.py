@@ -562,6 +562,34 @@ def test_compiled_warm_cycle_kernels_equal_the_numpy_reference(limits):
     assert 0 in seen and len(seen) >= 3      # passing and failing splines were compared
 
 
+def test_compiled_warm_start_vectors_equal_the_numpy_reference(limits):
+    """`_mpc_jit.warm_vectors` gives `SwingQP._warm_vectors`'s (z, y) to rounding on random
+    steps (with held jerks), and the pinned variables are then stationary: P z + Aᵀ y = 0
+    on every knot up to s and every jerk before it."""
+    rng = np.random.default_rng(42)
+    qp = SwingQP(limits, SwingQPSettings(max_horizon=0.1))
+    m, h = qp.m, qp.spacing
+    a = qp.rows()[0]
+    p = qp.solver_cost().diagonal()
+    for s in (0, 1, 17, m - 1):
+        n = m - s
+        args = (s, rng.normal(size=(2, s + 1, 3)), rng.normal(size=2),
+                rng.normal(size=(2, n + 1, 3)), rng.normal(size=(2, n)),
+                rng.normal(size=(2, n, 3)), rng.normal(size=(2, 2)), rng.normal(size=(2, 3)),
+                rng.random((2, n)) < 0.3)
+        qp._y_solved = rng.normal(size=qp.n_con)
+        z, y = qp._warm_vectors(*args)
+        a_t = qp._a_t
+        zj, yj = _mpc_jit.warm_vectors(*args, h, qp._y_solved, qp._row_scale,
+                                       qp._var_scale, qp._p_diag, a_t.indptr, a_t.indices,
+                                       a_t.data, qp._box_coef, qp.rows_box.start)
+        assert np.allclose(zj, z, rtol=1e-12, atol=0) and np.allclose(yj, y, rtol=1e-9, atol=1e-12)
+        pinned = np.concatenate([qp.state_index(j, np.arange(s + 1)[:, None], np.arange(3))
+                                 .reshape(-1) for j in range(2)]
+                                + [qp.jerk_index(j, np.arange(s)) for j in range(2)])
+        assert np.max(np.abs((p * z + a.T @ y)[pinned])) < 1e-9 * np.max(np.abs(y))
+
+
 def test_compiled_torque_check_equals_check_torque(arm):
     """ArmMpc's torque check (samples and closed-form torques in one compiled pass) returns
     exactly what `torque.check_torque` returns for the same swing: same sample times,

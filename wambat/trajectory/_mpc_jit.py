@@ -20,7 +20,7 @@ except ImportError:   # the NumPy reference is used instead
     numba = None
 
 __all__ = ["available", "lead_in", "rebuild", "sample", "swing_torques", "terminal_step",
-           "torque_check", "violations"]
+           "torque_check", "violations", "warm_vectors"]
 
 
 def available() -> bool:
@@ -392,3 +392,72 @@ def lead_in(start, jerk, rel):
             out[k, q, 1] = om + al * h0 + j * h0**2 / 2
             out[k, q, 2] = al + j * h0
     return out
+
+
+@_jit
+def warm_vectors(s, pinned, jerk0, states, jerks, lam, nu, dpin, active, h, y_solved,
+                 row_scale, var_scale, p_diag, at_indptr, at_indices, at_data, box_coef,
+                 box0):
+    """(z (n_var,), y (n_con,)) for OSQP, as `_mpc_qp.SwingQP._warm_vectors`: knots ≤ s
+    pinned (K, s+1, 3) and the jerks before s jerk0 (K,), then the step's states (K, n+1, 3)
+    and jerks (K, n); the duals y_solved plus the step's costates lam (K, n, 3) on the
+    dynamics rows, dpin (K, 3) on knot s, nu (K, 2) on the terminal rows, lam · B on the
+    held (active) jerk rows; then each pinned variable's box-row dual set so that
+    (P z + Aᵀ y)_v = 0 (Aᵀ as CSR: at_indptr, at_indices, at_data; P diagonal p_diag; the
+    box row of variable v is box0 + v with coefficient box_coef[v])."""
+    k_joints = pinned.shape[0]
+    n = jerks.shape[1]
+    m = s + n
+    n1 = m + 1
+    n_state = k_joints * n1 * 3
+    n_var = var_scale.shape[0]
+    z = np.empty(n_var)
+    for j in range(k_joints):
+        for i in range(n1):
+            for c in range(3):
+                v = (j * n1 + i) * 3 + c
+                val = pinned[j, i, c] if i < s else states[j, i - s, c]
+                z[v] = val / var_scale[v]
+        for i in range(m):
+            v = n_state + j * m + i
+            z[v] = (jerk0[j] if i < s else jerks[j, i - s]) / var_scale[v]
+    y = y_solved.copy()
+    b0, b1, b2 = h**3 / 6, h**2 / 2, h
+    for j in range(k_joints):
+        for i in range(s, m):
+            for c in range(3):
+                r = (j * m + i) * 3 + c
+                y[r] += lam[j, i - s, c] / row_scale[r]
+            r = box0 + n_state + j * m + i
+            if active[j, i - s]:
+                y[r] += (lam[j, i - s, 0] * b0 + lam[j, i - s, 1] * b1
+                         + lam[j, i - s, 2] * b2) / row_scale[r]
+        for c in range(3):
+            r = box0 + (j * n1 + s) * 3 + c
+            y[r] += dpin[j, c] / row_scale[r]
+        for c in range(2):
+            r = box0 + (j * n1 + m) * 3 + c
+            y[r] += nu[j, c] / row_scale[r]
+    # residuals of the pinned variables first (each box row touches its variable only)
+    n_pin = k_joints * ((s + 1) * 3 + s)
+    vars_ = np.empty(n_pin, dtype=np.int64)
+    q = 0
+    for j in range(k_joints):
+        for v in range(j * n1 * 3, j * n1 * 3 + (s + 1) * 3):
+            vars_[q] = v
+            q += 1
+    for j in range(k_joints):
+        for v in range(n_state + j * m, n_state + j * m + s):
+            vars_[q] = v
+            q += 1
+    res = np.empty(n_pin)
+    for q in range(n_pin):
+        v = vars_[q]
+        acc = p_diag[v] * z[v]
+        for p in range(at_indptr[v], at_indptr[v + 1]):
+            acc += at_data[p] * y[at_indices[p]]
+        res[q] = acc
+    for q in range(n_pin):
+        v = vars_[q]
+        y[box0 + v] -= res[q] / box_coef[v]
+    return z, y

@@ -497,7 +497,7 @@ class SwingQP:
         """(x, y) for OSQP: the guess (K, M+1, 3) with its pinned knots, moved onto the
         terminal target (K, 2), and the last solution's duals changed to match
         (`_mpc_warm.terminal_step`)."""
-        m, h = self.m, self.spacing
+        h = self.spacing
         alpha = guess[:, s:, 2].copy()
         alpha[:, 0] = pinned[:, s, 2]
         jerks = np.diff(alpha, axis=1) / h
@@ -510,7 +510,23 @@ class SwingQP:
         states, jerks, lam, nu, dpin = step(alpha, np.ascontiguousarray(pinned[:, s]), h,
                                             np.ascontiguousarray(target, dtype=float),
                                             self._p_u, active, self._p_a, 3)
-        full = guess.copy()
+        if _mpc_jit.available():
+            a_t = self._a_t
+            return _mpc_jit.warm_vectors(
+                s, pinned, jerk0, states, jerks, lam, nu, dpin, active, h, self._y_solved,
+                self._row_scale, self._var_scale, self._p_diag, a_t.indptr, a_t.indices,
+                a_t.data, self._box_coef, self.rows_box.start)
+        return self._warm_vectors(s, pinned, jerk0, states, jerks, lam, nu, dpin, active)
+
+    def _warm_vectors(self, s: int, pinned: np.ndarray, jerk0: np.ndarray, states: np.ndarray,
+                      jerks: np.ndarray, lam: np.ndarray, nu: np.ndarray, dpin: np.ndarray,
+                      active: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(z, y) for OSQP from the step of `_mpc_warm.terminal_step` (the NumPy reference
+        of `_mpc_jit.warm_vectors`): the pinned knots and jerks, the stepped swing after
+        knot s, the last duals plus the step's multipliers, and the pinned rows' duals set
+        so that stationarity P z + Aᵀ y = 0 holds exactly on the pinned variables."""
+        m, h = self.m, self.spacing
+        full = np.empty((self.k, m + 1, 3))
         full[:, : s + 1] = pinned
         full[:, s:] = states
         jerk_full = np.empty((self.k, m))
@@ -523,10 +539,9 @@ class SwingQP:
         dy[box + self._x_idx[:, s * 3: s * 3 + 3]] = dpin
         dy[box + self._x_idx[:, m * 3: m * 3 + 2]] = nu
         b = np.array([h**3 / 6, h**2 / 2, h])
-        dy[rows] = np.where(active, lam @ b, 0.0)
+        dy[box + self._u_idx[:, s:]] = np.where(active, lam @ b, 0.0)
         y = self._y_solved + dy / self._row_scale
-        # the pinned variables' rows are equalities, their duals free: set them so that
-        # stationarity P z + Aᵀ y = 0 holds exactly on every pinned variable
+        # the pinned variables' rows are equalities, their duals free
         pinned_vars = np.concatenate([self._x_idx[:, : (s + 1) * 3].reshape(-1),
                                       self._u_idx[:, :s].reshape(-1)])
         r = (self._p_diag * z + self._a_t @ y)[pinned_vars]
