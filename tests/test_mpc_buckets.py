@@ -139,3 +139,22 @@ def test_torque_rows_are_kept_across_a_bucket_change(arm):
     assert kept.tau.shape[0] == 226 and np.shares_memory(kept.d_angle, rows.d_angle)
     assert np.array_equal(kept.d_angle, rows.d_angle[-226:])
     assert plan.torque.excess.max() < 0.0
+
+
+def test_torque_row_update_writes_the_matrix_values_in_place(arm):
+    """Re-linearized torque rows change only their own entries of A's CSC values, and the
+    in-place update equals the matrix built from scratch (which `rows()` returns); the
+    transposed view used by the warm start follows it."""
+    start = np.array([[0.4, 0.0, 0.0], [0.8, 0.0, 0.0]])
+    terminal = np.array([[0.6, 1.0], [2.2, 4.0]])
+    mpc = ArmMpc(arm, bucket_knots=300)
+    mpc.plan(start, terminal, 0.45)
+    plan = mpc.plan(start, terminal, 0.45)
+    assert plan.status is MpcStatus.SOLVED and mpc._rows is not None
+    qp = mpc.qp.current
+    built = qp.rows(mpc._rows)[0]
+    assert np.array_equal(qp._a_data, built.data)
+    assert np.array_equal(qp._a_t.toarray(), built.T.toarray())
+    untouched = np.ones(built.nnz, dtype=bool)
+    untouched[qp._torque_pos] = False
+    assert np.array_equal(qp._a_data[untouched], qp.rows(None)[0].data[untouched])

@@ -318,6 +318,7 @@ class SwingQP:
             cols.append(b.col)
             vals.append(b.data)
             r0 += b.shape[0]
+        n_fixed = vals[0].size + vals[1].size         # entries before the torque rows
         rows, cols, vals = np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
         # scaled variables: A_phys diag(scale); rows in units of the limits (OSQP's
         # tolerances then mean fractions of the ranges), the dynamics DYNAMICS_WEIGHT tighter
@@ -326,11 +327,24 @@ class SwingQP:
         row_scale[self.rows_dyn] = DYNAMICS_WEIGHT / np.broadcast_to(
             self._comp_lim[:, None, :3], (self.k, self.m, 3)).reshape(-1)
         self._row_scale = row_scale
-        vals = vals * self._var_scale[cols] * row_scale[rows]
+        entry_scale = self._var_scale[cols] * row_scale[rows]
+        vals = vals * entry_scale
         order = np.lexsort((rows, cols))
+        if self.with_torque:   # where the torque rows' entries sit in the CSC data, scaled
+            place = np.empty(order.size, dtype=np.int64)
+            place[order] = np.arange(order.size)
+            self._torque_pos = place[n_fixed:]
+            self._torque_scale = entry_scale[n_fixed:]
         rows, cols, vals = rows[order], cols[order], vals[order]
         indptr = np.concatenate([[0], np.cumsum(np.bincount(cols, minlength=self.n_var))])
         return sp.csc_matrix((vals, rows, indptr), shape=(self.n_con, self.n_var))
+
+    def _torque_data(self, torque: TorqueRows) -> np.ndarray:
+        """The CSC values of `_matrix(torque)` (made current): only the torque rows' entries
+        change, written where they sit (the pattern is fixed)."""
+        d = np.stack([torque.d_angle, torque.d_velocity, torque.d_acceleration], axis=-1)
+        self._a_data[self._torque_pos] = d.reshape(-1) * self._torque_scale
+        return self._a_data
 
     def _cost(self) -> sp.csc_matrix:
         """Diagonal P: ½ zᵀPz = Σ w_j (u/J)² Δ + w_a (θ̈/Ψ)² Δ in the scaled variables."""
@@ -352,8 +366,11 @@ class SwingQP:
         s = self.settings
         a = self._matrix(None)
         self._nnz = a.nnz
-        self._a = a                     # the current matrix (torque rows: last update)
-        self._a_t = a.T.tocsr()
+        # the current matrix's values (torque rows: their last update); its CSC arrays are
+        # those of Aᵀ in CSR (`_mpc_jit.warm_vectors`)
+        self._a_data = a.data.copy()
+        self._a_t = sp.csr_matrix((self._a_data, a.indices, a.indptr),
+                                  shape=(self.n_var, self.n_con))
         cost = self._cost()
         self._p_diag = cost.diagonal()
         # a box row's coefficient on its variable (scaled): variable and row scaling
@@ -462,9 +479,7 @@ class SwingQP:
         update = {"l": l, "u": u}
         if self.with_torque and torque is not None and torque.d_angle is not self._torque_key:
             self._torque_key = torque.d_angle       # the matrix values of these rows
-            self._a = self._matrix(torque)
-            self._a_t = self._a.T.tocsr()
-            update["Ax"] = self._a.data
+            update["Ax"] = self._torque_data(torque)
         self.solver.update(**update)
         if guess is not None:
             target = np.stack([np.asarray(angle_range, float)[:, 0],
