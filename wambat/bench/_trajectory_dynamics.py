@@ -6,7 +6,10 @@
   2 ms", both ways, each with its verdict: OSQP's own time (update + solve) and the whole
   `ArmMpc.plan` call (OSQP plus the Python around it: bounds, warm start, exact rebuild,
   exact segment and torque checks), median and p90 of the warm re-plans, with the terminal
-  state unchanged and with terminal noise (from the `replan` runs below);
+  state unchanged and with terminal noise, each without and with the torque rows, and the
+  noisy re-plans from τ = 0.6 s, the longest horizon (from the `replan` runs below; each
+  also gives the `ArmMpc` setup time of all horizon buckets and the whole-call time of the
+  cycles that changed bucket);
 - `mpc`: the two-joint swing QP (`ArmMpc`, knots every 2 ms) cold (fresh problem) and warm
   (replanning every camera frame, 7 ms, from the state on the previous plan, with and
   without noise on the terminal state): OSQP iterations and times (median, 90th percentile,
@@ -69,14 +72,20 @@ def _replan(arm, start, terminal, tau, cycles: int, noise: float, limits=None,
     """Plan once cold, then `cycles` warm re-plans one frame apart (with OSQP's time budget
     `warm_time_limit` [s] per solve if > 0); per-cycle figures."""
     rng = np.random.default_rng(seed)
+    t0 = time.perf_counter()
     mpc = ArmMpc(arm, settings, limits=limits, torque_limits=torque_limits)
+    setup_s = time.perf_counter() - t0      # every horizon bucket's OSQP setup
     t0 = time.perf_counter()
     first = mpc.plan(start, terminal, tau)
     cold_wall = time.perf_counter() - t0
     if warm_time_limit > 0:
         mpc.qp.set_time_limit(warm_time_limit)
-    iters, osqp_t, wall, solves, statuses = [], [], [], [], []
+    iters, osqp_t, wall, solves, statuses, changed = [], [], [], [], [], []
+    bucket = mpc.qp.current
     for plan, wall_s, _ in _warm_cycles(mpc, first.trajectory, terminal, tau, cycles, noise, rng):
+        if mpc.qp.current is not bucket:      # this cycle moved to another horizon bucket
+            changed.append(wall_s)
+            bucket = mpc.qp.current
         wall.append(wall_s)
         iters.append(plan.iterations)
         osqp_t.append(plan.solve_time)
@@ -88,6 +97,8 @@ def _replan(arm, start, terminal, tau, cycles: int, noise: float, limits=None,
         "warm_iterations": _stats(iters), "warm_osqp_s": _stats(osqp_t),
         "warm_wall_s": _stats(wall), "warm_qp_solves": _stats(solves),
         "warm_solved": sum(s == "solved" for s in statuses), "cycles": len(statuses),
+        "setup_s": setup_s, "buckets": [qp.m for qp in mpc.qp.buckets],
+        "bucket_change_wall_s": _stats(changed),
         "warm_statuses": {k: statuses.count(k) for k in sorted(set(statuses))},
     }
 
@@ -136,14 +147,15 @@ def _target_verdicts(replans: dict[str, dict]) -> dict:
 
 def _noisy_seeds(arm, seeds: tuple[int, ...] = (42, 1, 2, 3, 4), cycles: int = 30) -> dict:
     """The noisy-terminal re-planning of `_replan` over several seeds: statuses, and the
-    iterations and OSQP times of the solved and of the other cycles separately."""
+    iterations, OSQP times and whole-call times of the solved and of the other cycles
+    separately."""
     rows = []
     for seed in seeds:
         rng = np.random.default_rng(seed)
         mpc = ArmMpc(arm, torque_limits=False)
         first = mpc.plan(START, TERMINAL, TAU).trajectory
-        for plan, _, tau in _warm_cycles(mpc, first, TERMINAL, TAU, cycles, 1.0, rng):
-            rows.append((plan.status.value, plan.iterations, plan.solve_time, tau))
+        for plan, wall, tau in _warm_cycles(mpc, first, TERMINAL, TAU, cycles, 1.0, rng):
+            rows.append((plan.status.value, plan.iterations, plan.solve_time, tau, wall))
     statuses = [r[0] for r in rows]
     out = {"seeds": list(seeds), "statuses": {k: statuses.count(k) for k in sorted(set(statuses))}}
     for name, keep in (("solved", lambda r: r[0] == "solved"),
@@ -151,6 +163,7 @@ def _noisy_seeds(arm, seeds: tuple[int, ...] = (42, 1, 2, 3, 4), cycles: int = 3
         sel = [r for r in rows if keep(r)]
         osqp = [r[2] for r in sel]
         out[name] = {"iterations": _stats([r[1] for r in sel]), "osqp_s": _stats(osqp),
+                     "whole_call_s": _stats([r[4] for r in sel]),
                      "fraction_under_2ms": float(np.mean(np.asarray(osqp) < 2e-3)) if sel else None,
                      "tau_s": _stats([r[3] for r in sel])}
     return out
@@ -204,11 +217,12 @@ def _reachable_area(progress: Progress) -> dict:
 
 
 def warm_replan(arm: object | None = None) -> dict:
-    """The warm re-planning runs alone (≈ 5 s): 30 re-plans one frame apart with the terminal
+    """The warm re-planning runs alone (≈ 6 s): 30 re-plans one frame apart with the terminal
     state unchanged (`replan`) and with noise on it (`replan_noisy_terminal`), the same with
     the torque rows (`replan_torque_rows`, `replan_noisy_terminal_torque_rows`), the noisy
-    re-plans from τ = 0.6 s, the longest horizon (`replan_noisy_terminal_tau_0.6`), and the
-    2 ms verdicts on OSQP's time and on the whole call (`warm_replan_target`)."""
+    re-plans from τ = 0.6 s, the longest horizon (`replan_noisy_terminal_tau_0.6`), the 2 ms
+    verdicts on OSQP's time and on the whole call (`warm_replan_target`), and the noisy
+    re-plans over 5 seeds (`replan_noisy_terminal_seeds`)."""
     arm = load_arm() if arm is None else arm
     runs = {
         "terminal_unchanged": _replan(arm, START, TERMINAL, TAU, 30, noise=0.0),
@@ -225,7 +239,8 @@ def warm_replan(arm: object | None = None) -> dict:
             "replan_noisy_terminal": runs["terminal_noisy"],
             "replan_torque_rows": runs["terminal_unchanged_torque_rows"],
             "replan_noisy_terminal_torque_rows": runs["terminal_noisy_torque_rows"],
-            f"replan_noisy_terminal_tau_{LONG_TAU}": runs[f"terminal_noisy_tau_{LONG_TAU}"]}
+            f"replan_noisy_terminal_tau_{LONG_TAU}": runs[f"terminal_noisy_tau_{LONG_TAU}"],
+            "replan_noisy_terminal_seeds": _noisy_seeds(arm)}
 
 
 def measure(progress_enabled: bool = True) -> dict:
@@ -246,7 +261,7 @@ def measure(progress_enabled: bool = True) -> dict:
     result["mpc"]["replan"] = warm["replan"]
     result["mpc"]["replan_noisy_terminal"] = warm["replan_noisy_terminal"]
     for key in ("replan_torque_rows", "replan_noisy_terminal_torque_rows",
-                f"replan_noisy_terminal_tau_{LONG_TAU}"):
+                f"replan_noisy_terminal_tau_{LONG_TAU}", "replan_noisy_terminal_seeds"):
         result["mpc"][key] = warm[key]
     progress.update(3)
     free = ArmMpc(arm, torque_limits=False).plan(TORQUE_START, TORQUE_TERMINAL, 0.45)
@@ -260,7 +275,6 @@ def measure(progress_enabled: bool = True) -> dict:
     progress.update()
     result["mpc"]["replan_noisy_terminal_time_limit_2ms"] = _replan(
         arm, START, TERMINAL, TAU, 30, noise=1.0, warm_time_limit=0.002)
-    result["mpc"]["replan_noisy_terminal_seeds"] = _noisy_seeds(arm)
     result["mpc"]["torque_linearization"] = _linearization_times(arm, free.trajectory)
     progress.update()
     sweep = {}
