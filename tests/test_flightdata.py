@@ -75,6 +75,9 @@ def test_validate_flights_on_a_subset(capsys):
         assert med["rk4"] < med["closed_form"] < med["gravity"]
         assert med["rk4"] < 0.02 and 0.07 < row["e_d"] < 0.17
         assert row["median_fit_rms_m"] < 3e-3
+        # the accurate predictor is the integrated (35): its predictions agree to 20 µm
+        assert row["max_rk4_to_reference_integration_m"] < 2e-5
+        assert row["median_error_reference_integration_m"] == pytest.approx(med["rk4"], abs=2e-5)
 
 
 def test_validate_flights_rejects_a_limit_below_two(capsys):

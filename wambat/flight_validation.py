@@ -13,7 +13,9 @@ Per flight class (one file of `wambat.flightdata`):
    predictor, using the leave-one-out coefficients; the error is the distance in the plane
    between the prediction and the measured last sample.
 
-For diagnosis each flight is also predicted by RK4 with its own coefficients (step 1), which
+For diagnosis each flight is also predicted by the reference integration of (35)
+(`flight.simulate_reference`, DOP853) with the same leave-one-out coefficients, which separates
+the predictor's own error from the model's, and by RK4 with its own coefficients (step 1), which
 no predictor can know (the floor that the class-coefficient scatter sits on), and with its own
 e_d but the leave-one-out k, and the reverse, to split the error between drag and lift. The
 class report gives the bootstrap standard error of the RK4 median (2000 seeded resamples).
@@ -28,7 +30,7 @@ import numpy as np
 
 from wambat.errors import InputError
 from wambat.fitting import FlightFit, Throw, fit_coefficients, fit_flights
-from wambat.flight import PREDICTORS, rk4_trajectory
+from wambat.flight import PREDICTORS, rk4_trajectory, simulate_reference
 from wambat.flightdata import FlightClass, MeasuredFlight, regular_times
 from wambat.validate import positive
 
@@ -68,6 +70,8 @@ class FlightPrediction:
     regular_clock: bool = False  # times are the frame clock (`flightdata.regular_times`)
     own_e_d_error: float = float("nan")  # RK4 with own e_d, leave-one-out k [m]
     own_k_error: float = float("nan")  # RK4 with leave-one-out e_d, own k [m]
+    reference_error: float = float("nan")  # the reference integration of (35), LOO coefficients
+    rk4_to_reference: float = float("nan")  # distance between the RK4 and reference predictions
 
 
 @dataclass(frozen=True)
@@ -91,6 +95,8 @@ class ClassReport:
     median_own_e_d_error: float = float("nan")  # [m]
     median_own_k_error: float = float("nan")  # [m]
     median_error_bootstrap_se: float = float("nan")  # of the RK4 median [m]
+    median_reference_error: float = float("nan")  # the reference integration of (35) [m]
+    max_rk4_to_reference: float = float("nan")  # largest RK4 − reference distance [m]
 
 
 def _throw(f: MeasuredFlight) -> Throw:
@@ -169,17 +175,24 @@ def validate_class(cls: FlightClass, t_start: float = DEFAULT_START,
             raise InputError(f"flight {f.name} ends at {f.t[-1]:.3f} s, before t_start = {t_start}")
         state = rk4_trajectory(o.p0[0], o.v0[0], 1.0, o.e_d, o.k, t_start, max_step=0.01)
         p_s, v_s = (x[0] for x in state(np.array([t_start])))
-        errors = {}
+        errors, ends = {}, {}
         for name in predictors:
             p, _ = PREDICTORS[name].predict(p_s, v_s, 1.0, loo.e_d, loo.k, np.array([horizon]))
+            ends[name] = p[0]
             errors[name] = float(np.linalg.norm(p[0] - f.positions[-1]))
+        p_ref = simulate_reference(p_s, v_s, 1.0, loo.e_d, loo.k, np.array([horizon]))[0][0]
+        if "rk4" not in ends:
+            ends["rk4"] = PREDICTORS["rk4"].predict(p_s, v_s, 1.0, loo.e_d, loo.k,
+                                                    np.array([horizon]))[0][0]
         p_own, _ = PREDICTORS["rk4"].predict(p_s, v_s, 1.0, np.array([o.e_d, o.e_d, loo.e_d]),
                                              np.array([o.k, loo.k, o.k]), np.array([horizon]))
         own_err = np.linalg.norm(p_own[:, 0] - f.positions[-1], axis=-1)
         per_flight.append(FlightPrediction(
             f.name, int(f.t.shape[0]), horizon, o.e_d, o.k, float(o.residual_rms[0]),
             float(np.sqrt(np.mean(f.out_of_plane**2))), loo.e_d, loo.k, errors, dropped[j],
-            float(own_err[0]), bool(f.regular), float(own_err[1]), float(own_err[2])))
+            float(own_err[0]), bool(f.regular), float(own_err[1]), float(own_err[2]),
+            float(np.linalg.norm(p_ref - f.positions[-1])),
+            float(np.linalg.norm(ends["rk4"] - p_ref))))
     errs = {n: np.array([fp.errors[n] for fp in per_flight]) for n in predictors}
     return ClassReport(
         cls.name, len(flights), whole.e_d, whole.k, whole.sigma_e_d, whole.sigma_k,
@@ -190,7 +203,9 @@ def validate_class(cls: FlightClass, t_start: float = DEFAULT_START,
         float(np.median([fp.own_coefficients_error for fp in per_flight])),
         float(np.median([fp.own_e_d_error for fp in per_flight])),
         float(np.median([fp.own_k_error for fp in per_flight])),
-        _median_se(errs["rk4"]) if "rk4" in errs else float("nan"))
+        _median_se(errs["rk4"]) if "rk4" in errs else float("nan"),
+        float(np.median([fp.reference_error for fp in per_flight])),
+        float(np.max([fp.rk4_to_reference for fp in per_flight])))
 
 
 def _median_se(errors: np.ndarray, resamples: int = 2000) -> float:

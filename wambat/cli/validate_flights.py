@@ -86,6 +86,8 @@ def _class_row(r) -> dict:
         "median_error_own_e_d_m": r.median_own_e_d_error,
         "median_error_own_e_m_omega_m": r.median_own_k_error,
         "median_error_rk4_bootstrap_se_m": r.median_error_bootstrap_se,
+        "median_error_reference_integration_m": r.median_reference_error,
+        "max_rk4_to_reference_integration_m": r.max_rk4_to_reference,
         "dropped_samples": int(sum(fp.dropped for fp in r.per_flight)),
         "frame_clock_flights": int(sum(fp.regular_clock for fp in r.per_flight)),
     }
