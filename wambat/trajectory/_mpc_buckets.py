@@ -87,7 +87,11 @@ class SwingQPBuckets:
         assert tuple(qp.m for qp in self.buckets) == sizes
         self.sizes = np.array(sizes)
         self.with_torque = with_torque
-        self._maps: dict[tuple[int, int], tuple] = {}
+        # the knot-time maps between layouts, for the usual change (one bucket down, as
+        # the swing shortens) prepared here, others on first use
+        self._maps: dict[tuple[int, int], tuple] = {
+            (big.m, small.m): tail_map(big, small)
+            for small, big in zip(self.buckets[:-1], self.buckets[1:], strict=True)}
         self.current = self.buckets[-1]
 
     @property

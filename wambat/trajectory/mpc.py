@@ -10,6 +10,9 @@ docs/trajectory-dynamics.md):
 * knots every control period (Δ = 2 ms) at t* − (M − i) Δ, so successive cycles share
   their knots; state (θ, θ̇, θ̈) per knot and jerk per interval as variables, the exact
   constant-jerk dynamics as equality rows, box rows on every state and jerk;
+* the QP sized to the remaining swing: one QP per horizon bucket (M = 25, 50, ... knots,
+  `wambat.trajectory._mpc_buckets`), the smallest holding the swing, warm-started from the
+  previous bucket's solution when a cycle changes bucket;
 * from t_a to the first knot s after it (a lead-in shorter than Δ) the jerk is given: the
   previous plan's, or 0 (the arm keeps following its current trajectory, as in Fig. 9);
 * cost Σ w_j (jerk / J_max)² Δ + w_a (θ̈ / Ψ_max)² Δ (smoothness and effort);
