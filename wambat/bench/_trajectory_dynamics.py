@@ -81,11 +81,13 @@ def _replan(arm, start, terminal, tau, cycles: int, noise: float, limits=None,
     if warm_time_limit > 0:
         mpc.qp.set_time_limit(warm_time_limit)
     iters, osqp_t, wall, solves, statuses, changed = [], [], [], [], [], []
+    by_bucket: dict[int, list[float]] = {}
     bucket = mpc.qp.current
     for plan, wall_s, _ in _warm_cycles(mpc, first.trajectory, terminal, tau, cycles, noise, rng):
         if mpc.qp.current is not bucket:      # this cycle moved to another horizon bucket
             changed.append(wall_s)
             bucket = mpc.qp.current
+        by_bucket.setdefault(bucket.m, []).append(wall_s)
         wall.append(wall_s)
         iters.append(plan.iterations)
         osqp_t.append(plan.solve_time)
@@ -99,6 +101,7 @@ def _replan(arm, start, terminal, tau, cycles: int, noise: float, limits=None,
         "warm_solved": sum(s == "solved" for s in statuses), "cycles": len(statuses),
         "setup_s": setup_s, "buckets": [qp.m for qp in mpc.qp.buckets],
         "bucket_change_wall_s": _stats(changed),
+        "warm_wall_s_by_bucket": {str(m): _stats(v) for m, v in sorted(by_bucket.items())},
         "warm_statuses": {k: statuses.count(k) for k in sorted(set(statuses))},
     }
 
@@ -217,7 +220,7 @@ def _reachable_area(progress: Progress) -> dict:
 
 
 def warm_replan(arm: object | None = None) -> dict:
-    """The warm re-planning runs alone (≈ 6 s): 30 re-plans one frame apart with the terminal
+    """The warm re-planning runs alone (≈ 10 s): 30 re-plans one frame apart with the terminal
     state unchanged (`replan`) and with noise on it (`replan_noisy_terminal`), the same with
     the torque rows (`replan_torque_rows`, `replan_noisy_terminal_torque_rows`), the noisy
     re-plans from τ = 0.6 s, the longest horizon (`replan_noisy_terminal_tau_0.6`), the 2 ms
