@@ -590,6 +590,32 @@ def test_compiled_warm_start_vectors_equal_the_numpy_reference(limits):
         assert np.max(np.abs((p * z + a.T @ y)[pinned])) < 1e-9 * np.max(np.abs(y))
 
 
+def test_compiled_box_bounds_equal_the_numpy_reference(limits):
+    """`_mpc_jit.box_bounds` writes the same scaled box bounds as `SwingQP._box_bounds`
+    (templates, terminal ranges and equalities, pinned lead-in knots and jerks) and returns
+    the same pinned states, for random starts, lead-in jerks and first knots s."""
+    rng = np.random.default_rng(42)
+    qp = SwingQP(limits, SwingQPSettings(max_horizon=0.1))
+    box = qp._box
+    for s in (0, 1, 17, qp.m - 1):
+        start, jerk0 = rng.normal(size=(2, 3)), rng.normal(size=2) * 100
+        h0 = float(rng.uniform(0, qp.spacing))
+        phi = rng.normal(size=2)
+        angle = np.stack([phi, phi + (s % 2) * rng.uniform(0, 1, 2)], axis=1)
+        velocity = np.stack([-np.ones(2), np.ones(2)], axis=1) * rng.uniform(0, 5)
+        ref_l, ref_u = np.zeros(qp.n_var), np.zeros(qp.n_var)
+        got_l, got_u = np.ones(qp.n_var), np.ones(qp.n_var)
+        ref = qp._box_bounds(ref_l, ref_u, angle, velocity, start, jerk0, s, h0)
+        got = _mpc_jit.box_bounds(got_l, got_u, qp._box_l0, qp._box_u0, qp._inv_lim,
+                                  box["lo"], box["hi"], angle, velocity, start, jerk0, s, h0,
+                                  qp.spacing)
+        assert np.allclose(got, ref, rtol=1e-14, atol=1e-14)
+        for g, r in ((got_l, ref_l), (got_u, ref_u)):
+            assert np.allclose(g, r, rtol=1e-14, atol=1e-14)
+        pinned = qp.state_index(1, np.arange(s + 1), 0)
+        assert np.array_equal(got_l[pinned], got_u[pinned])
+
+
 def test_compiled_torque_check_equals_check_torque(arm):
     """ArmMpc's torque check (samples and closed-form torques in one compiled pass) returns
     exactly what `torque.check_torque` returns for the same swing: same sample times,

@@ -19,8 +19,8 @@ try:
 except ImportError:   # the NumPy reference is used instead
     numba = None
 
-__all__ = ["available", "lead_in", "rebuild", "sample", "swing_torques", "terminal_step",
-           "torque_check", "violations", "warm_vectors"]
+__all__ = ["available", "box_bounds", "lead_in", "rebuild", "sample", "swing_torques",
+           "terminal_step", "torque_check", "violations", "warm_vectors"]
 
 
 def available() -> bool:
@@ -461,3 +461,48 @@ def warm_vectors(s, pinned, jerk0, states, jerks, lam, nu, dpin, active, h, y_so
         v = vars_[q]
         y[box0 + v] -= res[q] / box_coef[v]
     return z, y
+
+
+@_jit
+def box_bounds(l_box, u_box, l0, u0, inv, lo, hi, angle_range, velocity_range, start, jerk,
+               s, h0, spacing):
+    """The box rows' scaled bounds of one cycle written into l_box, u_box (n_var,), as
+    `_mpc_qp.SwingQP._box_bounds`: the templates l0, u0; the terminal (φ, ω) ranges (K, 2)
+    at knot M clipped to lo, hi (K, 4) unless an equality; knots 0..s pinned to the lead-in
+    cubic from start (K, 3) with jerk (K,) (knot i at (i − s) Δ + h0 after t_a), the jerks
+    before s to jerk. Returns the pinned states (K, s+1, 3)."""
+    k_joints = start.shape[0]
+    n_var = l0.shape[0]
+    m = (n_var // k_joints - 3) // 4           # n_var = K (3 (M+1) + M)
+    n1 = m + 1
+    n_state = k_joints * n1 * 3
+    l_box[:] = l0
+    u_box[:] = u0
+    for j in range(k_joints):
+        for comp in range(2):
+            a = angle_range[j, 0] if comp == 0 else velocity_range[j, 0]
+            b = angle_range[j, 1] if comp == 0 else velocity_range[j, 1]
+            v = (j * n1 + m) * 3 + comp
+            if a == b:
+                l_box[v] = a * inv[v]
+                u_box[v] = b * inv[v]
+            else:
+                l_box[v] = max(lo[j, comp], a) * inv[v]
+                u_box[v] = min(hi[j, comp], b) * inv[v]
+    pinned = np.empty((k_joints, s + 1, 3))
+    for j in range(k_joints):
+        th, om, al, jk = start[j, 0], start[j, 1], start[j, 2], jerk[j]
+        for i in range(s + 1):
+            t = (i - s) * spacing + h0
+            pinned[j, i, 0] = th + om * t + al * t**2 / 2 + jk * t**3 / 6
+            pinned[j, i, 1] = om + al * t + jk * t**2 / 2
+            pinned[j, i, 2] = al + jk * t
+            for c in range(3):
+                v = (j * n1 + i) * 3 + c
+                l_box[v] = pinned[j, i, c] * inv[v]
+                u_box[v] = l_box[v]
+        for i in range(s):
+            v = n_state + j * m + i
+            l_box[v] = jerk[j] * inv[v]
+            u_box[v] = l_box[v]
+    return pinned

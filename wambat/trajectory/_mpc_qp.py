@@ -431,30 +431,14 @@ class SwingQP:
         box = self._box
         l, u = self._l, self._u
         l_box, u_box = l[self.rows_box], u[self.rows_box]              # views
-        l_box[:], u_box[:] = self._box_l0, self._box_u0
-        inv = self._inv_lim
-        for comp, rng in ((0, angle_range), (1, velocity_range)):
-            rng = np.asarray(rng, dtype=float)
-            exact = rng[:, 0] == rng[:, 1]          # an equality is not tightened
-            idx = self._x_idx[:, m * 3 + comp]
-            l_box[idx] = np.where(exact, rng[:, 0], np.maximum(box["lo"][:, comp], rng[:, 0])
-                                  ) * inv[idx]
-            u_box[idx] = np.where(exact, rng[:, 1], np.minimum(box["hi"][:, comp], rng[:, 1])
-                                  ) * inv[idx]
-        # knots up to s pinned to the lead-in cubic (extended backwards before t_a), and the
-        # jerks before s to the lead-in jerk: consistent with the dynamics rows
-        rel = (np.arange(s + 1) - s) * self.spacing + h0            # knot times after t_a
-        if _mpc_jit.available():
-            pinned = _mpc_jit.lead_in(start, jerk0, rel)              # (K, s+1, 3)
+        if _mpc_jit.available():      # the same bounds in one compiled pass
+            pinned = _mpc_jit.box_bounds(
+                l_box, u_box, self._box_l0, self._box_u0, self._inv_lim, box["lo"],
+                box["hi"], np.asarray(angle_range, dtype=float),
+                np.asarray(velocity_range, dtype=float), start, jerk0, s, h0, self.spacing)
         else:
-            pinned = lead_in(start[:, None, :], jerk0[:, None], rel)
-        flat = pinned.reshape(k, -1)
-        for j in range(k):                     # contiguous row ranges: slices, not indices
-            x0, u0 = j * n1 * 3, self.n_state + j * m
-            rows = slice(x0, x0 + (s + 1) * 3)
-            l_box[rows] = u_box[rows] = flat[j] * inv[rows]
-            rows = slice(u0, u0 + s)
-            l_box[rows] = u_box[rows] = jerk0[j] * inv[rows]
+            pinned = self._box_bounds(l_box, u_box, angle_range, velocity_range, start, jerk0,
+                                      s, h0)
         if self.with_torque:
             tlo = np.full((n1, 2), -np.inf)
             thi = np.full((n1, 2), np.inf)
@@ -489,6 +473,38 @@ class SwingQP:
         res = self.solver.solve(raise_error=False)
         self._last_solve = (s, h0, pinned)
         return self._result(res, s, h0, pinned)
+
+    def _box_bounds(self, l_box: np.ndarray, u_box: np.ndarray, angle_range: np.ndarray,
+                    velocity_range: np.ndarray, start: np.ndarray, jerk0: np.ndarray, s: int,
+                    h0: float) -> np.ndarray:
+        """Write the box rows' scaled bounds for one cycle into l_box, u_box (the NumPy
+        reference of `_mpc_jit.box_bounds`); returns the pinned states (K, s+1, 3).
+
+        From the templates (Φ, Ω tightened, Ψ, the jerk range), the terminal (φ, ω) range
+        at knot M (an equality is not tightened), the knots up to s pinned to the lead-in
+        cubic (extended backwards before t_a) and the jerks before s to the lead-in jerk:
+        consistent with the dynamics rows."""
+        k, m, box, inv = self.k, self.m, self._box, self._inv_lim
+        n1 = m + 1
+        l_box[:], u_box[:] = self._box_l0, self._box_u0
+        for comp, rng in ((0, angle_range), (1, velocity_range)):
+            rng = np.asarray(rng, dtype=float)
+            exact = rng[:, 0] == rng[:, 1]
+            idx = self._x_idx[:, m * 3 + comp]
+            l_box[idx] = np.where(exact, rng[:, 0], np.maximum(box["lo"][:, comp], rng[:, 0])
+                                  ) * inv[idx]
+            u_box[idx] = np.where(exact, rng[:, 1], np.minimum(box["hi"][:, comp], rng[:, 1])
+                                  ) * inv[idx]
+        rel = (np.arange(s + 1) - s) * self.spacing + h0            # knot times after t_a
+        pinned = lead_in(start[:, None, :], jerk0[:, None], rel)
+        flat = pinned.reshape(k, -1)
+        for j in range(k):                     # contiguous row ranges: slices, not indices
+            x0, u0 = j * n1 * 3, self.n_state + j * m
+            rows = slice(x0, x0 + (s + 1) * 3)
+            l_box[rows] = u_box[rows] = flat[j] * inv[rows]
+            rows = slice(u0, u0 + s)
+            l_box[rows] = u_box[rows] = jerk0[j] * inv[rows]
+        return pinned
 
     def _result(self, res: object, s: int, h0: float, pinned: np.ndarray) -> QPResult:
         k, m = self.k, self.m
