@@ -14,7 +14,7 @@ from wambat.arm import load_arm
 from wambat.errors import InputError
 from wambat.trajectory import GENERATORS, _mpc_jit
 from wambat.trajectory._mpc_qp import QPResult, QPStatus, SwingQP, knot_grid, lead_in
-from wambat.trajectory._mpc_warm import terminal_step
+from wambat.trajectory._mpc_warm import moved_start, terminal_step, warm_vectors
 from wambat.trajectory.base import StartState, Terminal, Violation
 from wambat.trajectory.mpc import (
     ArmMpc,
@@ -484,7 +484,7 @@ def test_moved_terminal_warm_start_predicts_the_new_duals(limits):
         term = term0 + rng.normal(size=(2, 2)) * np.array([0.01, 0.05])
         new = optimum(term)
         qp._y_solved = np.array(old.y)
-        z, y = qp._moved_start(qp.unpack(np.array(old.x)), s, pinned, np.zeros(2), term)
+        z, y = moved_start(qp, qp.unpack(np.array(old.x)), s, pinned, np.zeros(2), term)
         assert np.max(np.abs(qp.unpack(z)[:, -1, :2] - term)) < 1e-9
         assert np.linalg.norm(y - new.y) < np.linalg.norm(old.y - new.y)
         a, _, _ = qp.rows()
@@ -563,7 +563,7 @@ def test_compiled_warm_cycle_kernels_equal_the_numpy_reference(limits):
 
 
 def test_compiled_warm_start_vectors_equal_the_numpy_reference(limits):
-    """`_mpc_jit.warm_vectors` gives `SwingQP._warm_vectors`'s (z, y) to rounding on random
+    """`_mpc_jit.warm_vectors` gives `_mpc_warm.warm_vectors`'s (z, y) to rounding on random
     steps (with held jerks), and the pinned variables are then stationary: P z + Aᵀ y = 0
     on every knot up to s and every jerk before it."""
     rng = np.random.default_rng(42)
@@ -578,7 +578,7 @@ def test_compiled_warm_start_vectors_equal_the_numpy_reference(limits):
                 rng.normal(size=(2, n, 3)), rng.normal(size=(2, 2)), rng.normal(size=(2, 3)),
                 rng.random((2, n)) < 0.3)
         qp._y_solved = rng.normal(size=qp.n_con)
-        z, y = qp._warm_vectors(*args)
+        z, y = warm_vectors(qp, *args)
         a_t = qp._a_t
         zj, yj = _mpc_jit.warm_vectors(*args, h, qp._y_solved, qp._row_scale,
                                        qp._var_scale, qp._p_diag, a_t.indptr, a_t.indices,

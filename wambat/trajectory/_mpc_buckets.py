@@ -8,8 +8,8 @@ M), all set up once in the constructor, and a cycle uses the smallest bucket who
 The knots are counted back from t* in every bucket (knot i of a bucket of M_b intervals sits
 at t* − (M_b − i) Δ), so the same knot times, and the same primal/dual values, sit at the
 tail of every layout: when a cycle changes bucket the new one is warm-started with the
-previous bucket's last iterate and duals moved by M_old − M_new knots (rows or variables
-without a counterpart, in front of the old layout, start at 0).
+previous bucket's last iterate, duals and ρ, moved by M_old − M_new knots (`take_over`;
+rows or variables without a counterpart, in front of the old layout, start at 0).
 """
 
 from __future__ import annotations
@@ -22,7 +22,8 @@ import numpy as np
 from wambat.errors import InputError
 from wambat.trajectory._mpc_qp import SwingQP, SwingQPSettings, knot_grid
 
-__all__ = ["DEFAULT_BUCKET_KNOTS", "SwingQPBuckets", "bucket_sizes", "tail_map"]
+__all__ = ["DEFAULT_BUCKET_KNOTS", "SwingQPBuckets", "bucket_sizes", "tail_map",
+           "take_over"]
 
 # Intervals per bucket (50 ms at 2 ms knots): a re-plan every camera frame (≈ 3.5 knots)
 # changes bucket every ≈ 7 frames; the QP carries at most 24 pinned knots.
@@ -42,7 +43,7 @@ def tail_map(src: SwingQP, dst: SwingQP
     the index of the one of `src` at the same knot time (knots counted back from t*), −1
     where `src` has none (dst longer). fold = (dst rows, src rows): when dst is shorter, its
     first knot's box rows and the src dynamics rows into that knot, which dst does not have:
-    their duals go to those box rows (`SwingQP.take_over`), so the moved duals keep
+    their duals go to those box rows (`take_over`), so the moved duals keep
     stationarity at that knot."""
     assert src.k == dst.k and src.with_torque == dst.with_torque
     k, d = dst.k, src.m - dst.m
@@ -65,6 +66,31 @@ def tail_map(src: SwingQP, dst: SwingQP
         fold = ((dst.rows_box.start + dst.state_index(j, 0, c)).reshape(-1),
                 ((j * src.m + d - 1) * 3 + c).reshape(-1))
     return variables, np.concatenate(parts), fold
+
+
+def take_over(qp: SwingQP, other: SwingQP, variables: np.ndarray, rows: np.ndarray,
+              fold: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+    """qp continues from `other`'s last OSQP iterate, solved duals and ρ: variable i and row
+    r of qp take `other`'s variables[i] and rows[r] (−1: 0), the same knot of another
+    horizon (`tail_map`); fold = (rows of qp, rows of other): the duals of those rows of
+    `other` are added to these rows (same variable, another row: stationarity
+    P z + Aᵀ y = 0 is kept)."""
+    def moved(values: np.ndarray, index: np.ndarray) -> np.ndarray:
+        return np.where(index >= 0, values[np.maximum(index, 0)], 0.0)
+
+    def moved_duals(y: np.ndarray) -> np.ndarray:
+        out = moved(y, rows)
+        if fold is not None and fold[0].size:
+            mine, theirs = fold
+            out[mine] += y[theirs] * other._row_scale[theirs] / qp._row_scale[mine]
+        return out
+
+    x, y = other._last_iterate
+    rho = other.rho()
+    if rho != qp.rho():   # ADMM's step size as OSQP adapted it (one refactorization)
+        qp.solver.update_settings(rho=rho)
+    qp.solver.warm_start(x=moved(x, variables), y=moved_duals(y))
+    qp._y_solved = moved_duals(other._y_solved)
 
 
 class SwingQPBuckets:
@@ -134,7 +160,7 @@ class SwingQPBuckets:
             key = (old.m, qp.m)
             if key not in self._maps:
                 self._maps[key] = tail_map(old, qp)
-            qp.take_over(old, *self._maps[key])
+            take_over(qp, old, *self._maps[key])
             self.current = qp
         return qp
 

@@ -398,7 +398,7 @@ def lead_in(start, jerk, rel):
 def warm_vectors(s, pinned, jerk0, states, jerks, lam, nu, dpin, active, h, y_solved,
                  row_scale, var_scale, p_diag, at_indptr, at_indices, at_data, box_coef,
                  box0):
-    """(z (n_var,), y (n_con,)) for OSQP, as `_mpc_qp.SwingQP._warm_vectors`: knots ≤ s
+    """(z (n_var,), y (n_con,)) for OSQP, as `_mpc_warm.warm_vectors`: knots ≤ s
     pinned (K, s+1, 3) and the jerks before s jerk0 (K,), then the step's states (K, n+1, 3)
     and jerks (K, n); the duals y_solved plus the step's costates lam (K, n, 3) on the
     dynamics rows, dpin (K, 3) on knot s, nu (K, 2) on the terminal rows, lam · B on the

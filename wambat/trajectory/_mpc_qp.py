@@ -34,10 +34,11 @@ import scipy.sparse as sp
 
 from wambat.errors import InputError
 from wambat.trajectory import _mpc_jit
-from wambat.trajectory._mpc_warm import terminal_step
+from wambat.trajectory._mpc_warm import ACTIVE_DUAL, moved_start
 from wambat.validate import positive
 
 __all__ = [
+    "ACTIVE_DUAL",
     "QPResult",
     "QPStatus",
     "SwingQP",
@@ -56,9 +57,6 @@ SOLVER_MARGIN = 4e-3
 # OSQP tests for convergence every this many iterations (default 25): a warm re-solve often
 # needs fewer, and a test costs about one iteration.
 CHECK_EVERY = 5
-# A jerk row whose dual (OSQP's units) exceeds this is held at its bound by the warm-start
-# step (`_mpc_warm.terminal_step`), as is one within 1e-3 of its range from the bound.
-ACTIVE_DUAL = 1e-6
 # `SwingQP.refine` divides eps by this.
 REFINE_FACTOR = 10.0
 # The box rows are scaled by 1 over each component's range, so OSQP's tolerance eps means a
@@ -414,7 +412,7 @@ class SwingQP:
         linearized rows (None leaves them unbounded); guess: (K, M+1, 3) states at the knots
         to start OSQP's primal iterate from: only its θ̈ after the first knot s is read (the
         knots up to s are pinned, θ and θ̇ integrated exactly from there, the swing moved onto
-        the terminal state with the duals: `_moved_start`).
+        the terminal state with the duals: `_mpc_warm.moved_start`).
         Raises InputError if τ > max_horizon.
         """
         k, m = self.k, self.m
@@ -468,7 +466,7 @@ class SwingQP:
         if guess is not None:
             target = np.stack([np.asarray(angle_range, float)[:, 0],
                                np.asarray(velocity_range, float)[:, 0]], axis=-1)
-            z, y = self._moved_start(np.asarray(guess, dtype=float), s, pinned, jerk0, target)
+            z, y = moved_start(self, np.asarray(guess, dtype=float), s, pinned, jerk0, target)
             self.solver.warm_start(x=z, y=y)
         res = self.solver.solve(raise_error=False)
         self._last_solve = (s, h0, pinned)
@@ -523,62 +521,6 @@ class SwingQP:
         return QPResult(status, int(res.info.iter), elapsed, x[:, s:].copy(), h0,
                         jerks[:, s:].copy())
 
-    def _moved_start(self, guess: np.ndarray, s: int, pinned: np.ndarray, jerk0: np.ndarray,
-                     target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(x, y) for OSQP: the guess (K, M+1, 3) with its pinned knots, moved onto the
-        terminal target (K, 2), and the last solution's duals changed to match
-        (`_mpc_warm.terminal_step`)."""
-        h = self.spacing
-        alpha = guess[:, s:, 2].copy()
-        alpha[:, 0] = pinned[:, s, 2]
-        jerks = np.diff(alpha, axis=1) / h
-        lo, hi = self._box["lo"][:, 3:], self._box["hi"][:, 3:]
-        band = 1e-3 * (hi - lo)
-        rows = self.rows_box.start + self._u_idx[:, s:]
-        active = ((jerks >= hi - band) | (jerks <= lo + band)
-                  | (np.abs(self._y_solved[rows]) > ACTIVE_DUAL))
-        step = _mpc_jit.terminal_step if _mpc_jit.available() else terminal_step
-        states, jerks, lam, nu, dpin = step(alpha, np.ascontiguousarray(pinned[:, s]), h,
-                                            np.ascontiguousarray(target, dtype=float),
-                                            self._p_u, active, self._p_a, 3)
-        if _mpc_jit.available():
-            a_t = self._a_t
-            return _mpc_jit.warm_vectors(
-                s, pinned, jerk0, states, jerks, lam, nu, dpin, active, h, self._y_solved,
-                self._row_scale, self._var_scale, self._p_diag, a_t.indptr, a_t.indices,
-                a_t.data, self._box_coef, self.rows_box.start)
-        return self._warm_vectors(s, pinned, jerk0, states, jerks, lam, nu, dpin, active)
-
-    def _warm_vectors(self, s: int, pinned: np.ndarray, jerk0: np.ndarray, states: np.ndarray,
-                      jerks: np.ndarray, lam: np.ndarray, nu: np.ndarray, dpin: np.ndarray,
-                      active: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(z, y) for OSQP from the step of `_mpc_warm.terminal_step` (the NumPy reference
-        of `_mpc_jit.warm_vectors`): the pinned knots and jerks, the stepped swing after
-        knot s, the last duals plus the step's multipliers, and the pinned rows' duals set
-        so that stationarity P z + Aᵀ y = 0 holds exactly on the pinned variables."""
-        m, h = self.m, self.spacing
-        full = np.empty((self.k, m + 1, 3))
-        full[:, : s + 1] = pinned
-        full[:, s:] = states
-        jerk_full = np.empty((self.k, m))
-        jerk_full[:, :s] = jerk0[:, None]
-        jerk_full[:, s:] = jerks
-        z = np.concatenate([full.reshape(-1), jerk_full.reshape(-1)]) / self._var_scale
-        dy = np.zeros(self.n_con)                     # physical multipliers ȳ = R y
-        dy[self._dyn_idx[:, s * 3:]] = lam.reshape(self.k, -1)
-        box = self.rows_box.start
-        dy[box + self._x_idx[:, s * 3: s * 3 + 3]] = dpin
-        dy[box + self._x_idx[:, m * 3: m * 3 + 2]] = nu
-        b = np.array([h**3 / 6, h**2 / 2, h])
-        dy[box + self._u_idx[:, s:]] = np.where(active, lam @ b, 0.0)
-        y = self._y_solved + dy / self._row_scale
-        # the pinned variables' rows are equalities, their duals free
-        pinned_vars = np.concatenate([self._x_idx[:, : (s + 1) * 3].reshape(-1),
-                                      self._u_idx[:, :s].reshape(-1)])
-        r = (self._p_diag * z + self._a_t @ y)[pinned_vars]
-        y[box + pinned_vars] -= r / self._box_coef[pinned_vars]
-        return z, y
-
     def pack(self, states: np.ndarray, s: int, pinned: np.ndarray,
              jerk0: np.ndarray) -> np.ndarray:
         """Scaled variable vector from states (K, M+1, 3): knots ≤ s replaced by `pinned`,
@@ -592,30 +534,6 @@ class SwingQP:
     def unpack(self, z: np.ndarray) -> np.ndarray:
         """(K, M+1, 3) physical states at the knots from a scaled variable vector."""
         return (z * self._var_scale)[: self.n_state].reshape(self.k, self.m + 1, 3)
-
-    def take_over(self, other: SwingQP, variables: np.ndarray, rows: np.ndarray,
-                  fold: tuple[np.ndarray, np.ndarray] | None = None) -> None:
-        """Continue from `other`'s last OSQP iterate, solved duals and ρ: variable i and row
-        r of this QP take `other`'s variables[i] and rows[r] (−1: 0), e.g. the same knot of
-        another horizon (`_mpc_buckets.tail_map`); fold = (rows here, rows there): the
-        duals of those rows of `other` are added to these rows (same variable, another
-        row: stationarity P z + Aᵀ y = 0 is kept)."""
-        def moved(values: np.ndarray, index: np.ndarray) -> np.ndarray:
-            return np.where(index >= 0, values[np.maximum(index, 0)], 0.0)
-
-        def moved_duals(y: np.ndarray) -> np.ndarray:
-            out = moved(y, rows)
-            if fold is not None and fold[0].size:
-                mine, theirs = fold
-                out[mine] += y[theirs] * other._row_scale[theirs] / self._row_scale[mine]
-            return out
-
-        x, y = other._last_iterate
-        rho = other.rho()
-        if rho != self.rho():   # ADMM's step size as OSQP adapted it (one refactorization)
-            self.solver.update_settings(rho=rho)
-        self.solver.warm_start(x=moved(x, variables), y=moved_duals(y))
-        self._y_solved = moved_duals(other._y_solved)
 
     def rho(self) -> float:
         """OSQP's step size ρ now: the initial one, as adapted by the solves since."""

@@ -14,13 +14,29 @@ and the small θ̈ effort term are left out of the step):
 whose multipliers are the costates: for the dynamics row of interval i (x_{i+1} − A x_i −
 B u_i = 0) δλ_i = −(Aᵀ)^{M−1−i} δν; the terminal rows take δν, the pinned state at knot s
 Aᵀ δλ_s, an active jerk row Bᵀ δλ_i (stationarity P x + Aᵀ y = 0 row by row).
+
+`moved_start` applies the step to a `SwingQP` (primal from the previous plan's θ̈, duals
+from its last solution) and `warm_vectors` assembles OSQP's (z, y); there the pinned
+variables' equality duals are set so that stationarity holds exactly on them (compiled:
+`_mpc_jit.warm_vectors`).
 """
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
-__all__ = ["terminal_step"]
+from wambat.trajectory import _mpc_jit
+
+if TYPE_CHECKING:
+    from wambat.trajectory._mpc_qp import SwingQP
+
+__all__ = ["ACTIVE_DUAL", "moved_start", "terminal_step", "warm_vectors"]
+
+# A jerk row whose dual (OSQP's units) exceeds this is held at its bound by the warm-start
+# step (`terminal_step`), as is one within 1e-3 of its range from the bound.
+ACTIVE_DUAL = 1e-6
 
 
 def terminal_step(alpha: np.ndarray, x_s: np.ndarray, h: float, target: np.ndarray,
@@ -91,3 +107,60 @@ def _integrate(x_s: np.ndarray, alpha: np.ndarray, h: float) -> np.ndarray:
     theta = x_s[:, :1] + np.concatenate([np.zeros((len(a0), 1)),
                                          np.cumsum(d_theta, axis=1)], axis=1)
     return np.stack([theta, omega, alpha], axis=-1)
+
+
+def moved_start(qp: SwingQP, guess: np.ndarray, s: int, pinned: np.ndarray, jerk0: np.ndarray,
+                target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(x, y) for OSQP of the `_mpc_qp.SwingQP` qp: the guess (K, M+1, 3) with its
+    pinned knots, moved onto the terminal target (K, 2), and the last solution's duals
+    changed to match (`terminal_step`, then `warm_vectors`)."""
+    h = qp.spacing
+    alpha = guess[:, s:, 2].copy()
+    alpha[:, 0] = pinned[:, s, 2]
+    jerks = np.diff(alpha, axis=1) / h
+    lo, hi = qp._box["lo"][:, 3:], qp._box["hi"][:, 3:]
+    band = 1e-3 * (hi - lo)
+    rows = qp.rows_box.start + qp._u_idx[:, s:]
+    active = ((jerks >= hi - band) | (jerks <= lo + band)
+              | (np.abs(qp._y_solved[rows]) > ACTIVE_DUAL))
+    step = _mpc_jit.terminal_step if _mpc_jit.available() else terminal_step
+    states, jerks, lam, nu, dpin = step(alpha, np.ascontiguousarray(pinned[:, s]), h,
+                                        np.ascontiguousarray(target, dtype=float),
+                                        qp._p_u, active, qp._p_a, 3)
+    if _mpc_jit.available():
+        a_t = qp._a_t
+        return _mpc_jit.warm_vectors(
+            s, pinned, jerk0, states, jerks, lam, nu, dpin, active, h, qp._y_solved,
+            qp._row_scale, qp._var_scale, qp._p_diag, a_t.indptr, a_t.indices,
+            a_t.data, qp._box_coef, qp.rows_box.start)
+    return warm_vectors(qp, s, pinned, jerk0, states, jerks, lam, nu, dpin, active)
+
+def warm_vectors(qp: SwingQP, s: int, pinned: np.ndarray, jerk0: np.ndarray, states: np.ndarray,
+                 jerks: np.ndarray, lam: np.ndarray, nu: np.ndarray, dpin: np.ndarray,
+                 active: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(z, y) for OSQP of qp from the step of `terminal_step` (the NumPy reference
+    of `_mpc_jit.warm_vectors`): the pinned knots and jerks, the stepped swing after
+    knot s, the last duals plus the step's multipliers, and the pinned rows' duals set
+    so that stationarity P z + Aᵀ y = 0 holds exactly on the pinned variables."""
+    m, h = qp.m, qp.spacing
+    full = np.empty((qp.k, m + 1, 3))
+    full[:, : s + 1] = pinned
+    full[:, s:] = states
+    jerk_full = np.empty((qp.k, m))
+    jerk_full[:, :s] = jerk0[:, None]
+    jerk_full[:, s:] = jerks
+    z = np.concatenate([full.reshape(-1), jerk_full.reshape(-1)]) / qp._var_scale
+    dy = np.zeros(qp.n_con)                     # physical multipliers ȳ = R y
+    dy[qp._dyn_idx[:, s * 3:]] = lam.reshape(qp.k, -1)
+    box = qp.rows_box.start
+    dy[box + qp._x_idx[:, s * 3: s * 3 + 3]] = dpin
+    dy[box + qp._x_idx[:, m * 3: m * 3 + 2]] = nu
+    b = np.array([h**3 / 6, h**2 / 2, h])
+    dy[box + qp._u_idx[:, s:]] = np.where(active, lam @ b, 0.0)
+    y = qp._y_solved + dy / qp._row_scale
+    # the pinned variables' rows are equalities, their duals free
+    pinned_vars = np.concatenate([qp._x_idx[:, : (s + 1) * 3].reshape(-1),
+                                  qp._u_idx[:, :s].reshape(-1)])
+    r = (qp._p_diag * z + qp._a_t @ y)[pinned_vars]
+    y[box + pinned_vars] -= r / qp._box_coef[pinned_vars]
+    return z, y
