@@ -181,11 +181,14 @@ def _cold_times(arm, settings: SwingQPSettings) -> dict:
         mpc.reset()
         mpc.plan(START, TERMINAL, TAU)
 
+    used = mpc.qp.current      # the horizon bucket the plan ran in (not the full QP)
     timing = timeit_per_call(run, min_time=0.5)
     return {"status": plan.status.value, "iterations": plan.iterations,
             "osqp_s": plan.solve_time, "wall_best_s": timing["best_s"],
-            "wall_median_s": timing["median_s"], "knots": mpc.qp.m + 1,
-            "variables": mpc.qp.n_var, "constraints": mpc.qp.n_con}
+            "wall_median_s": timing["median_s"], "knots": used.m + 1,
+            "variables": used.n_var, "constraints": used.n_con,
+            "full_horizon": {"knots": mpc.qp.full.m + 1, "variables": mpc.qp.full.n_var,
+                             "constraints": mpc.qp.full.n_con}}
 
 
 def _reachable_area(progress: Progress) -> dict:
@@ -319,8 +322,8 @@ def _linearization_times(arm, swing) -> dict:
     margin = np.zeros(2)
     for stride in (1, 10):
         mpc = ArmMpc(arm, torque_limits=True, torque_stride=stride)
-        ref = np.stack(swing.sample(np.maximum(mpc.qp.knot_offsets(swing.duration), 0.0)),
-                       axis=-1)
+        offsets = mpc.qp.bucket_for(swing.duration).knot_offsets(swing.duration)
+        ref = np.stack(swing.sample(np.maximum(offsets, 0.0)), axis=-1)  # the plan's bucket
         rows[stride] = mpc._linearize(ref, margin)
         t = timeit_per_call(lambda m=mpc, r=ref: m._linearize(r, margin), min_time=0.3, repeat=3)
         out[f"stride_{stride}_s"] = t["median_s"]
