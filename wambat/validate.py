@@ -19,6 +19,7 @@ __all__ = [
     "interval",
     "non_negative",
     "positive",
+    "positive_int",
     "spd",
     "unit_vector",
 ]
@@ -68,6 +69,15 @@ def positive(name: str, value: float) -> float:
     if x <= 0.0:
         raise InputError(f"{name} = {x!r} must be > 0")
     return x
+
+
+def positive_int(name: str, value: object) -> int:
+    """Return `value` as an int; it must be a whole number >= 1 (1, 25, 3.0; not 2.5, NaN,
+    inf, None, "25" or True)."""
+    ok = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+    if not ok or not math.isfinite(value) or value != int(value) or value < 1:
+        raise InputError(f"{name} = {value!r} must be an integer >= 1")
+    return int(value)
 
 
 def non_negative(name: str, value: float) -> float:

@@ -1,0 +1,29 @@
+"""Tests of the shared input validators (wambat.validate)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from wambat.errors import InputError
+from wambat.validate import positive, positive_int
+
+
+@pytest.mark.parametrize("value, expected", [(1, 1), (25, 25), (3.0, 3), (np.int64(7), 7)])
+def test_positive_int_accepts_whole_numbers(value, expected):
+    out = positive_int("bucket_knots", value)
+    assert out == expected and type(out) is int
+
+
+@pytest.mark.parametrize("value", [0, -25, 2.5, math.nan, math.inf, None, "25", True])
+def test_positive_int_names_a_bad_value(value):
+    with pytest.raises(InputError, match=r"^bucket_knots = .* must be an integer >= 1$") as err:
+        positive_int("bucket_knots", value)
+    assert repr(value) in str(err.value)
+
+
+def test_positive_names_the_value():
+    with pytest.raises(InputError, match=r"tau = -0\.5 must be > 0"):
+        positive("tau", -0.5)
+    with pytest.raises(InputError, match="tau = nan must be finite"):
+        positive("tau", math.nan)
