@@ -639,3 +639,107 @@ def test_compiled_torque_check_equals_check_torque(arm):
         assert np.allclose(got.peak, want.peak, rtol=0, atol=1e-9)
     assert not got.ok      # the tightened J2 range is exceeded: both verdicts were seen
 
+
+
+@pytest.mark.skipif(not _mpc_jit.available(), reason="numba is not installed")
+def test_compiled_fused_warm_cycle_kernels_equal_the_numpy_reference(limits, monkeypatch):
+    """The fused kernels of the warm cycle give the NumPy reference's results: the state at
+    one time with its segment's jerk (`_mpc_jit.state_at` = `JerkSpline.sample` and
+    `jerk`, to rounding), the whole warm start (`_mpc_jit.moved_start` = the NumPy
+    `_mpc_warm.moved_start`, held jerks found from the guess and the last duals) and the
+    rebuild with its check and spline arrays (`_mpc_jit.rebuild_checked` = `swing_knots`,
+    `spline_violations` and `JerkSpline`'s times and segments)."""
+    rng = np.random.default_rng(7)
+    h = 0.002
+    qp = SwingQP(limits, SwingQPSettings(max_horizon=0.1))
+    lo, hi = (b.reshape(4, -1).copy() for b in limit_bounds(limits, 3))
+    for trial in range(20):
+        n = int(rng.integers(3, 200))
+        h0 = float(rng.uniform(0, h)) if trial % 2 else 0.0
+        start = rng.normal(size=(2, 3))
+        jerks = rng.normal(size=(2, n)) * 50 * (1 + 30 * (trial % 3 == 0))
+        knots = np.zeros((2, n + 1, 3))
+        knots[:, 0, 2] = rng.normal(size=2)
+        target = rng.normal(size=(2, 2))
+        res = QPResult(QPStatus.SOLVED, 0, 0.0, knots, h0, jerks)
+        ref_knots, lengths = swing_knots(start, res, h, (target[:, 0], target[:, 1]))
+        ref_flags = spline_violations(ref_knots, lengths, limits)
+        ref = JerkSpline(np.concatenate([[0.0], np.cumsum(lengths)]), ref_knots, None, None)
+        got_knots, times, segments, flags = _mpc_jit.rebuild_checked(
+            start, knots[:, 0, 2].copy(), jerks, h, h0, target, lo, hi, 1e-9)
+        assert np.array_equal(got_knots, _mpc_jit.rebuild(start, knots[:, 0, 2].copy(),
+                                                           jerks, h, h0, target))
+        assert np.allclose(got_knots, ref_knots, rtol=0, atol=1e-11 * np.max(np.abs(ref_knots)))
+        assert np.array_equal(times, ref.times)
+        spline = JerkSpline(times, got_knots, None, None)
+        assert np.array_equal(segments, spline._segments)    # same arrays, same arithmetic
+        assert flags.tolist() == spline_violations(got_knots, lengths, limits).tolist()
+        if trial == 0:
+            assert ref_flags.tolist() != [0, 0]     # a violating spline among them
+        for x in (-0.01, 0.0, times[1], 0.5 * times[-1], times[-1], times[-1] + 0.01):
+            at = _mpc_jit.state_at(times, segments, x)
+            want = np.stack(spline.sample(x), axis=-1)
+            assert np.allclose(at[:, :3], want, rtol=1e-14, atol=1e-14)
+            assert np.array_equal(at[:, 3], spline.jerk(x))
+    for s in (0, 1, 17, qp.m - 1):
+        guess = rng.normal(size=(2, qp.m + 1, 3)) * 5
+        guess[..., 2] = np.cumsum(rng.normal(size=(2, qp.m + 1)), axis=1) * 40 * h
+        pinned = rng.normal(size=(2, s + 1, 3))
+        jerk0, target = rng.normal(size=2), rng.normal(size=(2, 2))
+        qp._y_solved = rng.normal(size=qp.n_con) * (rng.random(qp.n_con) < 0.2) * 1e-5
+        got = moved_start(qp, guess, s, pinned, jerk0, target)
+        monkeypatch.setattr(_mpc_jit, "available", lambda: False)
+        want = moved_start(qp, guess, s, pinned, jerk0, target)
+        monkeypatch.undo()
+        for g, w in zip(got, want, strict=True):   # terminal_step's tolerance (see above)
+            assert np.allclose(g, w, rtol=1e-9, atol=1e-9 * np.max(np.abs(w)))
+
+
+def test_arm_plan_torque_check_on_first_read_equals_the_eager_one(arm):
+    """Without torque limits `ArmMpc.plan` leaves the exact torque check to the first read
+    of `ArmPlan.torque`: it equals `check_torque` of the returned trajectory (and the same
+    check with torque limits on), is computed once, and a failed plan has none."""
+    from wambat.trajectory.torque import check_torque
+
+    start, terminal = np.array([[0.4, 0.0, 0.0], [0.8, 0.0, 0.0]]), np.array([[0.6, 1.0],
+                                                                              [2.2, 4.0]])
+    plan = ArmMpc(arm, torque_limits=False).plan(start, terminal, 0.45)
+    assert callable(plan._torque)
+    got = plan.torque
+    assert plan.torque is got                  # computed once
+    want = check_torque(arm, plan.trajectory, 0.45, 5e-4, arm.limits, tol=1e-3)
+    assert got.ok == want.ok and np.array_equal(got.times, want.times)
+    assert np.allclose(got.torques, want.torques, rtol=0, atol=1e-9)
+    assert np.allclose(got.excess, want.excess, rtol=0, atol=1e-9)
+    eager = ArmMpc(arm, torque_limits=True).plan(start, terminal, 0.45)
+    assert not callable(eager._torque) and eager.torque.ok == got.ok
+    failed = ArmMpc(arm, torque_limits=False).plan(start, terminal, 0.001)
+    assert failed.trajectory is None and failed.torque is None
+
+
+def test_arm_mpc_bad_inputs_name_the_value_in_warm_cycles_too(arm):
+    """A non-finite start, terminal or start_jerk raises InputError naming it, whether the
+    array is of exactly the expected shape and dtype (the warm cycle's one-reduction check)
+    or not (lists, integers), cold or warm."""
+    mpc = ArmMpc(arm, torque_limits=False)
+    start, terminal = np.array([[0.5, 0.0, 0.0], [1.0, 0.0, 0.0]]), np.array([[0.8, 0.5],
+                                                                              [1.5, 2.0]])
+    for warm in (False, True):
+        if warm:
+            assert mpc.plan(start, terminal, 0.4).status is MpcStatus.SOLVED
+        for bad in (np.nan, np.inf, -np.inf):
+            s = start.copy()
+            s[1, 1] = bad
+            with pytest.raises(InputError, match=rf"(?s)start = .*{bad}.* must be finite"):
+                mpc.plan(s, terminal, 0.39)
+            with pytest.raises(InputError, match=rf"(?s)start = .*{bad}.* must be finite"):
+                mpc.plan(s.tolist(), terminal, 0.39)
+            t = terminal.copy()
+            t[0, 0] = bad
+            with pytest.raises(InputError, match=rf"(?s)terminal = .*{bad}.* must be finite"):
+                mpc.plan(start, t, 0.39)
+            with pytest.raises(InputError, match=rf"(?s)start_jerk = .*{bad}.* must be finite"):
+                mpc.plan(start, terminal, 0.39, start_jerk=np.array([0.0, bad]))
+        with pytest.raises(InputError, match="lies outside"):
+            mpc.plan(np.full((2, 3), 1e308), terminal, 0.39)
+    assert mpc.plan(start.tolist(), terminal.tolist(), 0.39).status is MpcStatus.SOLVED

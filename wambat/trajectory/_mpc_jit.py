@@ -19,8 +19,9 @@ try:
 except ImportError:   # the NumPy reference is used instead
     numba = None
 
-__all__ = ["available", "box_bounds", "lead_in", "rebuild", "sample", "swing_torques",
-           "terminal_step", "torque_check", "violations", "warm_vectors"]
+__all__ = ["available", "box_bounds", "lead_in", "moved_start", "rebuild", "rebuild_checked",
+           "sample", "state_at", "swing_torques", "terminal_step", "torque_check",
+           "violations", "warm_vectors"]
 
 
 def available() -> bool:
@@ -506,3 +507,83 @@ def box_bounds(l_box, u_box, l0, u0, inv, lo, hi, angle_range, velocity_range, s
             l_box[v] = jerk[j] * inv[v]
             u_box[v] = l_box[v]
     return pinned
+
+
+@_jit
+def state_at(times, segments, x):
+    """(K, 4) (θ, θ̇, θ̈) of jerk splines at one time x and the jerk of its segment, as
+    `mpc.JerkSpline.sample` and `jerk` (times, segments as `sample`; x clipped to [0,
+    duration], right-continuous at the knots)."""
+    n = times.shape[0] - 1
+    k_joints = segments.shape[0]
+    out = np.empty((k_joints, 4))
+    x = min(max(x, 0.0), times[n])
+    seg = min(max(np.searchsorted(times, x, side="right") - 1, 0), n - 1)
+    d = x - times[seg]
+    for k in range(k_joints):
+        th = segments[k, seg, 0]
+        om = segments[k, seg, 1]
+        al = segments[k, seg, 2]
+        j = segments[k, seg, 3]
+        out[k, 0] = th + om * d + al * d**2 / 2 + j * d**3 / 6
+        out[k, 1] = om + al * d + j * d**2 / 2
+        out[k, 2] = al + j * d
+        out[k, 3] = j
+    return out
+
+
+@_jit
+def moved_start(guess, s, pinned, jerk0, target, jerk_lo, jerk_hi, active_dual, p_u, p_a,
+                h, y_solved, row_scale, var_scale, p_diag, at_indptr, at_indices, at_data,
+                box_coef, box0):
+    """(z, y) for OSQP as `_mpc_warm.moved_start` in one pass: θ̈ of the guess (K, M+1, 3)
+    after knot s (the pinned θ̈ at s), the held jerks (within 1e-3 of the range jerk_lo,
+    jerk_hi (K,) from a bound, or whose box row's dual in y_solved exceeds active_dual),
+    `terminal_step` onto target (K, 2) (3 sweeps), then `warm_vectors` (the other arguments
+    as there)."""
+    k_joints = guess.shape[0]
+    m = guess.shape[1] - 1
+    n = m - s
+    n_state = k_joints * (m + 1) * 3
+    alpha = np.empty((k_joints, n + 1))
+    x_s = np.empty((k_joints, 3))
+    active = np.empty((k_joints, n), dtype=np.bool_)
+    for j in range(k_joints):
+        alpha[j, 0] = pinned[j, s, 2]
+        for i in range(1, n + 1):
+            alpha[j, i] = guess[j, s + i, 2]
+        for c in range(3):
+            x_s[j, c] = pinned[j, s, c]
+        band = 1e-3 * (jerk_hi[j] - jerk_lo[j])
+        for i in range(n):
+            jerk = (alpha[j, i + 1] - alpha[j, i]) / h
+            active[j, i] = (jerk >= jerk_hi[j] - band or jerk <= jerk_lo[j] + band
+                            or abs(y_solved[box0 + n_state + j * m + s + i]) > active_dual)
+    states, jerks, lam, nu, dpin = terminal_step(alpha, x_s, h, target, p_u, active, p_a, 3)
+    return warm_vectors(s, pinned, jerk0, states, jerks, lam, nu, dpin, active, h, y_solved,
+                        row_scale, var_scale, p_diag, at_indptr, at_indices, at_data,
+                        box_coef, box0)
+
+
+@_jit
+def rebuild_checked(start, alpha_s, jerks, spacing, h0, target, lo, hi, tol):
+    """`rebuild` and `violations` in one call, with the spline's arrays: (knots (K, N, 3),
+    times (N,) from t_a (the cumulative segment lengths, as np.cumsum), segments (K, N − 1,
+    4) (θ, θ̇, θ̈ at each segment's start and its jerk Δθ̈ / Δt, as `JerkSpline._segments`),
+    `Violation` flags (K,))."""
+    knots = rebuild(start, alpha_s, jerks, spacing, h0, target)
+    k_joints, n_knots, _ = knots.shape
+    lengths = np.full(n_knots - 1, spacing)
+    if h0 > 0:
+        lengths[0] = h0
+    times = np.empty(n_knots)
+    times[0] = 0.0
+    for i in range(n_knots - 1):
+        times[i + 1] = times[i] + lengths[i]
+    segments = np.empty((k_joints, n_knots - 1, 4))
+    for k in range(k_joints):
+        for i in range(n_knots - 1):
+            for c in range(3):
+                segments[k, i, c] = knots[k, i, c]
+            segments[k, i, 3] = (knots[k, i + 1, 2] - knots[k, i, 2]) / (times[i + 1] - times[i])
+    return knots, times, segments, violations(knots, lengths, lo, hi, tol)

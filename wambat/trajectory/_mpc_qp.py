@@ -27,6 +27,7 @@ import enum
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import numpy as np
 import osqp
@@ -385,6 +386,10 @@ class SwingQP:
                           eps_abs=s.eps, eps_rel=s.eps, max_iter=s.max_iter,
                           check_termination=CHECK_EVERY,
                           **({"time_limit": s.time_limit} if s.time_limit > 0 else {}))
+        self._infinity = float(self.solver.constant("OSQP_INFTY"))
+        self._info_fields = tuple(k for k in type(self.solver._solver.info).__dict__
+                                  if not k.startswith("_"))
+        self._l_osqp, self._u_osqp = np.empty(self.n_con), np.empty(self.n_con)
         self._y_solved = np.zeros(self.n_con)
         self._last_iterate = (np.zeros(self.n_var), np.zeros(self.n_con))
 
@@ -458,19 +463,39 @@ class SwingQP:
                 thi[s + 1:] = (t_hi - const)[s + 1:]
             l[self.rows_torque] = tlo.reshape(-1)
             u[self.rows_torque] = thi.reshape(-1)
-        update = {"l": l, "u": u}
+        self._update_bounds()
         if self.with_torque and torque is not None and torque.d_angle is not self._torque_key:
             self._torque_key = torque.d_angle       # the matrix values of these rows
-            update["Ax"] = self._torque_data(torque)
-        self.solver.update(**update)
+            self.solver.update(Ax=self._torque_data(torque))
         if guess is not None:
             target = np.stack([np.asarray(angle_range, float)[:, 0],
                                np.asarray(velocity_range, float)[:, 0]], axis=-1)
             z, y = moved_start(self, np.asarray(guess, dtype=float), s, pinned, jerk0, target)
             self.solver.warm_start(x=z, y=y)
-        res = self.solver.solve(raise_error=False)
+        res = self._solve_osqp()
         self._last_solve = (s, h0, pinned)
         return self._result(res, s, h0, pinned)
+
+    def _update_bounds(self) -> None:
+        """Hand l, u to OSQP (`osqp.OSQP.update(l=..., u=...)` without the wrapper's
+        copies and bookkeeping for its derivatives, which are not used here): the same
+        clipping to ±OSQP_INFTY, into buffers kept for it, then the extension's update."""
+        np.maximum(self._l, -self._infinity, out=self._l_osqp)
+        np.minimum(self._u, self._infinity, out=self._u_osqp)
+        self.solver._solver.update_data_vec(q=None, l=self._l_osqp, u=self._u_osqp)
+
+    def _solve_osqp(self) -> SimpleNamespace:
+        """`osqp.OSQP.solve(raise_error=False)` through the extension directly: (x, y, info)
+        with x, y copies of the solution and info a snapshot of OSQP's info fields, as the
+        wrapper returns them (it also records them for its derivatives, not used here)."""
+        inner = self.solver._solver
+        inner.solve()
+        info = inner.info
+        snapshot = SimpleNamespace(**{k: getattr(info, k) for k in self._info_fields})
+        if snapshot.status_val == osqp.SolverStatus.OSQP_NON_CVX:
+            snapshot.obj_val = np.nan
+        solution = inner.solution
+        return SimpleNamespace(x=solution.x, y=solution.y, info=snapshot)
 
     def _box_bounds(self, l_box: np.ndarray, u_box: np.ndarray, angle_range: np.ndarray,
                     velocity_range: np.ndarray, start: np.ndarray, jerk0: np.ndarray, s: int,
@@ -554,7 +579,7 @@ class SwingQP:
         s = self.settings
         self.solver.update_settings(eps_abs=s.eps / factor, eps_rel=s.eps / factor)
         try:
-            res = self.solver.solve(raise_error=False)
+            res = self._solve_osqp()
         finally:
             self.solver.update_settings(eps_abs=s.eps, eps_rel=s.eps)
         return self._result(res, *self._last_solve)

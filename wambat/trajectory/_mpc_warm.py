@@ -113,8 +113,15 @@ def moved_start(qp: SwingQP, guess: np.ndarray, s: int, pinned: np.ndarray, jerk
                 target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(x, y) for OSQP of the `_mpc_qp.SwingQP` qp: the guess (K, M+1, 3) with its
     pinned knots, moved onto the terminal target (K, 2), and the last solution's duals
-    changed to match (`terminal_step`, then `warm_vectors`)."""
+    changed to match (`terminal_step`, then `warm_vectors`; compiled: one pass,
+    `_mpc_jit.moved_start`)."""
     h = qp.spacing
+    if _mpc_jit.available():
+        a_t = qp._a_t
+        return _mpc_jit.moved_start(
+            guess, s, pinned, jerk0, target, qp._box["lo"][:, 3], qp._box["hi"][:, 3],
+            ACTIVE_DUAL, qp._p_u, qp._p_a, h, qp._y_solved, qp._row_scale, qp._var_scale,
+            qp._p_diag, a_t.indptr, a_t.indices, a_t.data, qp._box_coef, qp.rows_box.start)
     alpha = guess[:, s:, 2].copy()
     alpha[:, 0] = pinned[:, s, 2]
     jerks = np.diff(alpha, axis=1) / h
@@ -123,16 +130,8 @@ def moved_start(qp: SwingQP, guess: np.ndarray, s: int, pinned: np.ndarray, jerk
     rows = qp.rows_box.start + qp._u_idx[:, s:]
     active = ((jerks >= hi - band) | (jerks <= lo + band)
               | (np.abs(qp._y_solved[rows]) > ACTIVE_DUAL))
-    step = _mpc_jit.terminal_step if _mpc_jit.available() else terminal_step
-    states, jerks, lam, nu, dpin = step(alpha, np.ascontiguousarray(pinned[:, s]), h,
-                                        np.ascontiguousarray(target, dtype=float),
-                                        qp._p_u, active, qp._p_a, 3)
-    if _mpc_jit.available():
-        a_t = qp._a_t
-        return _mpc_jit.warm_vectors(
-            s, pinned, jerk0, states, jerks, lam, nu, dpin, active, h, qp._y_solved,
-            qp._row_scale, qp._var_scale, qp._p_diag, a_t.indptr, a_t.indices,
-            a_t.data, qp._box_coef, qp.rows_box.start)
+    states, jerks, lam, nu, dpin = terminal_step(alpha, pinned[:, s], h, target, qp._p_u,
+                                                 active, qp._p_a, 3)
     return warm_vectors(qp, s, pinned, jerk0, states, jerks, lam, nu, dpin, active)
 
 def warm_vectors(qp: SwingQP, s: int, pinned: np.ndarray, jerk0: np.ndarray, states: np.ndarray,

@@ -74,6 +74,16 @@ __all__ = [
     "spline_violations",
 ]
 
+def _finite_array(name: str, value: object, shape: tuple[int, ...]) -> np.ndarray:
+    """`finite_array(name, value, shape=shape)`, without its conversions for a float array
+    of exactly that shape (every warm cycle's); anything else, or a non-finite entry, goes
+    through `finite_array` (which raises naming the value)."""
+    if (type(value) is np.ndarray and value.dtype == np.float64 and value.shape == shape
+            and np.isfinite(value).all()):
+        return value
+    return finite_array(name, value, shape=shape)
+
+
 def swing_lengths(tau: float, spacing: float) -> np.ndarray:
     """(n',) segment lengths of the swing from t_a: the lead-in h0 (if > 0), then n × Δ."""
     n, h0 = knot_grid(tau, spacing)
@@ -113,6 +123,15 @@ class JerkSpline:
         """batch + (n, 4): (θ, θ̇, θ̈) at each segment's start and its jerk (computed once)."""
         jerks = np.diff(self.knots[..., 2], axis=-1) / np.diff(self.times)
         return np.concatenate([self.knots[..., :-1, :], jerks[..., None]], axis=-1)
+
+    @classmethod
+    def _with_segments(cls, times: np.ndarray, knots: np.ndarray, ok: np.ndarray,
+                       reason: np.ndarray, segments: np.ndarray) -> JerkSpline:
+        """A spline whose `_segments` were computed with its knots (the same values, e.g.
+        by `_mpc_jit.rebuild_checked`)."""
+        spline = cls(times, knots, ok, reason)
+        spline.__dict__["_segments"] = segments       # the cached property's slot
+        return spline
 
     def _gather(self, s: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
         """batch + s.shape + (4,) segment values at times s and the time into the segment.
@@ -472,7 +491,9 @@ class ArmPlan:
     trajectory: `JerkSpline` with batch (2,) (joints J1, J2), or None if no QP solved;
     iterations: OSQP iterations over all SQP steps; qp_solves: SQP steps; solve_time: OSQP's
     time [s]; torque: the exact check (`wambat.trajectory.torque.TorqueCheck`) of the
-    final trajectory, or None.
+    final trajectory, or None. Without torque limits the plan does not need the check: it
+    is then computed on first read of `torque` (`_torque` holds the check or, until then,
+    the call computing it).
     """
 
     status: MpcStatus
@@ -480,7 +501,13 @@ class ArmPlan:
     iterations: int
     qp_solves: int
     solve_time: float
-    torque: object | None
+    _torque: object | None = dataclasses.field(default=None, repr=False, compare=False)
+
+    @functools.cached_property
+    def torque(self) -> object | None:
+        """The exact torque check of the final trajectory (`TorqueCheck`), or None."""
+        check = self._torque
+        return check() if callable(check) else check
 
 
 class ArmMpc:
@@ -582,25 +609,27 @@ class ArmMpc:
         integrates θ and θ̇ exactly from there and moves the swing onto the new terminal
         state by the least-norm jerk change (with the duals), `_mpc_warm.terminal_step`.
         """
-        return np.stack(prev.sample(np.maximum(qp.knot_offsets(tau) + shift, 0.0)), axis=-1)
+        at = np.maximum(qp.knot_offsets(tau) + shift, 0.0)
+        if _mpc_jit.available():    # (3, 2, M+1) -> (2, M+1, 3), the values of `sample`
+            return _mpc_jit.sample(prev.times, prev._segments, at).transpose(1, 2, 0)
+        return np.stack(prev.sample(at), axis=-1)
 
     def _rebuild(self, start: np.ndarray, res: QPResult, terminal: np.ndarray
-                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(knots (2, n' + 1, 3), lengths (n',), `Violation` flags (2,)): the swing rebuilt
-        exactly from OSQP's jerks onto the terminal state (`swing_knots`) and its exact
-        segment check (`spline_violations`); compiled (`_mpc_jit`) when numba imports."""
+                 ) -> tuple[JerkSpline, np.ndarray]:
+        """(the swing as a `JerkSpline`, its `Violation` flags (2,)): rebuilt exactly from
+        OSQP's jerks onto the terminal state (`swing_knots`) and checked exactly per segment
+        (`spline_violations`); compiled (`_mpc_jit.rebuild_checked`) when numba imports."""
         spacing = self.qp.spacing
         if _mpc_jit.available():
-            knots = _mpc_jit.rebuild(start, res.knots[:, 0, 2].copy(), res.jerks, spacing,
-                                     float(res.lead_in), terminal)
-            lengths = np.full(knots.shape[1] - 1, spacing)
-            if res.lead_in > 0:
-                lengths[0] = res.lead_in
-            return knots, lengths, _mpc_jit.violations(knots, lengths, self._lo4, self._hi4,
-                                                       1e-9)
+            knots, times, segments, reason = _mpc_jit.rebuild_checked(
+                start, res.knots[:, 0, 2].copy(), res.jerks, spacing, float(res.lead_in),
+                terminal, self._lo4, self._hi4, 1e-9)
+            return JerkSpline._with_segments(times, knots, reason == 0, reason,
+                                             segments), reason
         knots, lengths = swing_knots(start, res, spacing, (terminal[:, 0], terminal[:, 1]))
-        return knots, lengths, spline_violations(knots, lengths, self.limits,
-                                                 bounds=self._bounds)
+        reason = spline_violations(knots, lengths, self.limits, bounds=self._bounds)
+        times = np.concatenate([[0.0], np.cumsum(lengths)])
+        return JerkSpline(times, knots, reason == 0, reason), reason
 
     def _check_torque(self, traj: JerkSpline, tau: float) -> object:
         """`check_torque(arm, traj, tau, check_step, limits, torque_method, tol)`: with the
@@ -647,8 +676,8 @@ class ArmMpc:
         i.e. t* kept); start_jerk (2,): jerk of the lead-in to the first knot (default: the
         previous plan's jerk at t_a when the start lies on it, else 0).
         """
-        start = finite_array("start", start, shape=(2, 3))
-        terminal = finite_array("terminal", terminal, shape=(2, 2))
+        start = _finite_array("start", start, (2, 3))
+        terminal = _finite_array("terminal", terminal, (2, 2))
         tau = positive("tau", tau)
         if np.any((start < self._start_lo) | (start > self._start_hi)):
             for j, lim in enumerate(self.limits):   # raises, naming the value and range
@@ -660,12 +689,16 @@ class ArmMpc:
             shift = prev.duration - tau if prev is not None else 0.0
         on_previous = False
         if prev is not None and 0.0 <= shift <= prev.duration:
-            at = prev._gather(shift)[0]                       # (2, 4) segment at t_a
-            on_previous = bool(np.max(np.abs(np.stack(prev.sample(shift), axis=-1) - start))
-                               <= 1e-9)
+            if _mpc_jit.available():    # (2, 4) state at t_a and the segment's jerk
+                at = _mpc_jit.state_at(prev.times, prev._segments, shift)
+                on_previous = bool(np.abs(at[:, :3] - start).max() <= 1e-9)
+            else:
+                at = prev._gather(shift)[0]                   # (2, 4) segment at t_a
+                on_previous = bool(np.max(np.abs(np.stack(prev.sample(shift), axis=-1)
+                                                 - start)) <= 1e-9)
         if start_jerk is None:
             start_jerk = at[:, 3] if on_previous else np.zeros(2)
-        start_jerk = finite_array("start_jerk", start_jerk, shape=(2,))
+        start_jerk = _finite_array("start_jerk", start_jerk, (2,))
         angle = np.repeat(terminal[:, :1], 2, axis=1)
         velocity = np.repeat(terminal[:, 1:], 2, axis=1)
         # the excess found between knots in the previous cycle is kept as the rows' margin
@@ -697,19 +730,20 @@ class ArmMpc:
                 failure = (MpcStatus.INFEASIBLE if res.status is QPStatus.HORIZON_TOO_SHORT
                            else MpcStatus(res.status.value))
                 break
-            knots, lengths, reason = self._rebuild(start, res, terminal)
-            if np.any(reason != 0):   # eps-accurate was not enough for the exact check
+            traj, reason = self._rebuild(start, res, terminal)
+            if reason.any():   # eps-accurate was not enough for the exact check
                 more = qp.refine()
                 iterations += more.iterations
                 osqp_time += more.solve_time
                 if more.status is QPStatus.SOLVED:
                     res = more
-                    knots, lengths, reason = self._rebuild(start, res, terminal)
-            traj = JerkSpline(np.concatenate([[0.0], np.cumsum(lengths)]), knots,
-                              reason == 0, reason)
+                    traj, reason = self._rebuild(start, res, terminal)
+            if not self.torque_limits:   # the check decides nothing: on first read
+                best = (traj, functools.partial(self._check_torque, traj, tau))
+                break
             check = self._check_torque(traj, tau)
             best = (traj, check)
-            if check.ok or not self.torque_limits:
+            if check.ok:
                 break
             if rows is not None:  # the rows held at the knots; the rest is between them
                 margin = margin + np.maximum(check.excess, 0.0)
@@ -717,7 +751,7 @@ class ArmMpc:
         if best is None:
             return ArmPlan(failure, None, iterations, solves, osqp_time, None)
         traj, check = best
-        if not np.all(traj.ok):
+        if not traj.ok.all():
             status = MpcStatus.LIMIT_VIOLATION
         elif self.torque_limits and not check.ok:
             status = MpcStatus.TORQUE_LIMIT
