@@ -14,6 +14,7 @@ rows or variables without a counterpart, in front of the old layout, start at 0)
 
 from __future__ import annotations
 
+import bisect
 import dataclasses
 from collections.abc import Sequence
 
@@ -88,7 +89,7 @@ def take_over(qp: SwingQP, other: SwingQP, variables: np.ndarray, rows: np.ndarr
     x, y = other._last_iterate
     rho = other.rho()
     if rho != qp.rho():   # ADMM's step size as OSQP adapted it (one refactorization)
-        qp.solver.update_settings(rho=rho)
+        qp.set_rho(rho)
     qp.solver.warm_start(x=moved(x, variables), y=moved_duals(y))
     qp._y_solved = moved_duals(other._y_solved)
 
@@ -112,6 +113,7 @@ class SwingQPBuckets:
                     with_torque=with_torque) for size in sizes)
         assert tuple(qp.m for qp in self.buckets) == sizes
         self.sizes = np.array(sizes)
+        self._size_list = tuple(int(m) for m in sizes)
         self.with_torque = with_torque
         # the knot-time maps between layouts, for the usual change (one bucket down, as
         # the swing shortens) prepared here, others on first use
@@ -148,7 +150,7 @@ class SwingQPBuckets:
     def bucket_for(self, tau: float) -> SwingQP:
         """The smallest bucket holding the n intervals of a swing of τ [s]."""
         n, _ = knot_grid(tau, self.spacing)
-        b = min(int(np.searchsorted(self.sizes, n)), len(self.buckets) - 1)
+        b = min(bisect.bisect_left(self._size_list, n), len(self.buckets) - 1)  # searchsorted
         return self.buckets[b]
 
     def select(self, tau: float) -> SwingQP:

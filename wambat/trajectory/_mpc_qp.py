@@ -431,14 +431,15 @@ class SwingQP:
         s = m - n                                   # the first knot after t_a
         start = np.asarray(start, dtype=float)
         jerk0 = np.zeros(k) if start_jerk is None else np.asarray(start_jerk, dtype=float)
+        angle_range = np.asarray(angle_range, dtype=float)
+        velocity_range = np.asarray(velocity_range, dtype=float)
         box = self._box
         l, u = self._l, self._u
         l_box, u_box = l[self.rows_box], u[self.rows_box]              # views
         if _mpc_jit.available():      # the same bounds in one compiled pass
             pinned = _mpc_jit.box_bounds(
                 l_box, u_box, self._box_l0, self._box_u0, self._inv_lim, box["lo"],
-                box["hi"], np.asarray(angle_range, dtype=float),
-                np.asarray(velocity_range, dtype=float), start, jerk0, s, h0, self.spacing)
+                box["hi"], angle_range, velocity_range, start, jerk0, s, h0, self.spacing)
         else:
             pinned = self._box_bounds(l_box, u_box, angle_range, velocity_range, start, jerk0,
                                       s, h0)
@@ -468,8 +469,9 @@ class SwingQP:
             self._torque_key = torque.d_angle       # the matrix values of these rows
             self.solver.update(Ax=self._torque_data(torque))
         if guess is not None:
-            target = np.stack([np.asarray(angle_range, float)[:, 0],
-                               np.asarray(velocity_range, float)[:, 0]], axis=-1)
+            target = np.empty((k, 2))                   # the terminal (φ, ω) (range lo)
+            target[:, 0] = angle_range[:, 0]
+            target[:, 1] = velocity_range[:, 0]
             z, y = moved_start(self, np.asarray(guess, dtype=float), s, pinned, jerk0, target)
             self.solver.warm_start(x=z, y=y)
         res = self._solve_osqp()
@@ -567,6 +569,19 @@ class SwingQP:
             return float(self.solver.settings.rho)
         return float(inner.get_settings().rho)
 
+    def set_rho(self, rho: float) -> None:
+        """Set OSQP's step size ρ (as `osqp.OSQP.update_settings(rho=rho)` does: the
+        extension's update_rho, one refactorization)."""
+        self.solver._solver.update_rho(float(rho))
+
+    def _set_eps(self, eps: float) -> None:
+        """OSQP's eps_abs = eps_rel = eps (as `osqp.OSQP.update_settings(eps_abs=eps,
+        eps_rel=eps)`: the wrapper's settings object, then the extension's update)."""
+        settings = self.solver.settings
+        settings.eps_abs = eps
+        settings.eps_rel = eps
+        self.solver._solver.update_settings(settings)
+
     def set_time_limit(self, seconds: float) -> None:
         """OSQP's time budget per solve from now on [s] (0: none), e.g. warm cycles only."""
         if not seconds >= 0.0:
@@ -577,11 +592,11 @@ class SwingQP:
         """Continue the last `solve` (same bounds, from OSQP's current iterate) with eps
         divided by `factor`: for when the exact check of an eps-accurate solution fails."""
         s = self.settings
-        self.solver.update_settings(eps_abs=s.eps / factor, eps_rel=s.eps / factor)
+        self._set_eps(s.eps / factor)
         try:
             res = self._solve_osqp()
         finally:
-            self.solver.update_settings(eps_abs=s.eps, eps_rel=s.eps)
+            self._set_eps(s.eps)
         return self._result(res, *self._last_solve)
 
     def solver_cost(self) -> sp.csc_matrix:

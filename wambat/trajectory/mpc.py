@@ -643,8 +643,7 @@ class ArmMpc:
         tau_s, worst, ex, peak = _mpc_jit.torque_check(traj.times, traj._segments, times,
                                                        self._planar, self._torque_lo,
                                                        self._torque_hi)
-        with np.errstate(invalid="ignore"):
-            ok = bool(np.all(ex <= self.torque_tolerance))
+        ok = all(e <= self.torque_tolerance for e in ex.tolist())     # NaN: not ok
         return self._torque.TorqueCheck(ok, ex, times[worst], peak, times, tau_s)
 
     def _reference(self, qp: SwingQP, traj: JerkSpline, tau: float, shift: float
@@ -662,7 +661,8 @@ class ArmMpc:
         if size < n1:
             return None
         if size == n1:
-            return dataclasses.replace(rows, margin=margin.copy())
+            return TorqueRows(rows.tau, rows.d_angle, rows.d_velocity, rows.d_acceleration,
+                              rows.reference, margin.copy())
         tail = slice(size - n1, size)
         return TorqueRows(rows.tau[tail], rows.d_angle[tail], rows.d_velocity[tail],
                           rows.d_acceleration[tail], rows.reference[:, tail], margin.copy())
@@ -679,7 +679,7 @@ class ArmMpc:
         start = _finite_array("start", start, (2, 3))
         terminal = _finite_array("terminal", terminal, (2, 2))
         tau = positive("tau", tau)
-        if np.any((start < self._start_lo) | (start > self._start_hi)):
+        if ((start < self._start_lo) | (start > self._start_hi)).any():
             for j, lim in enumerate(self.limits):   # raises, naming the value and range
                 validate_problem(StartState(*start[j]), tau, lim, Terminal(*terminal[j]))
         prev = self._previous
@@ -699,8 +699,7 @@ class ArmMpc:
         if start_jerk is None:
             start_jerk = at[:, 3] if on_previous else np.zeros(2)
         start_jerk = _finite_array("start_jerk", start_jerk, (2,))
-        angle = np.repeat(terminal[:, :1], 2, axis=1)
-        velocity = np.repeat(terminal[:, 1:], 2, axis=1)
+        angle, velocity = np.repeat(terminal.T[:, :, None], 2, axis=2)   # (2, 2) lo = hi
         # the excess found between knots in the previous cycle is kept as the rows' margin
         margin = self._margin.copy() if on_previous else np.zeros(2)
         rows = None
