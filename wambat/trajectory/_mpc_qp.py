@@ -253,6 +253,8 @@ class SwingQP:
         self._dyn_idx = np.arange(k * self.m * 3).reshape(k, self.m * 3)
         self._torque_key: object = None
         self._torque_const: tuple | None = None
+        self._torque_lo = np.array([float(lim.torque[0]) for lim in self.limits])   # [N m]
+        self._torque_hi = np.array([float(lim.torque[1]) for lim in self.limits])
         self._l = np.zeros(self.n_con)
         self._u = np.zeros(self.n_con)
         self._build()
@@ -444,9 +446,11 @@ class SwingQP:
             pinned = self._box_bounds(l_box, u_box, angle_range, velocity_range, start, jerk0,
                                       s, h0)
         if self.with_torque:
-            tlo = np.full((n1, 2), -np.inf)
-            thi = np.full((n1, 2), np.inf)
-            if torque is not None:
+            tlo = l[self.rows_torque].reshape(n1, 2)         # views: (knot, torque)
+            thi = u[self.rows_torque].reshape(n1, 2)
+            if torque is None:
+                tlo[:], thi[:] = -np.inf, np.inf
+            else:
                 # τ ≈ τ̄ + D (x − x̄) ∈ [τ_lo, τ_hi]  ⇔  D x ∈ [τ_lo − τ̄ + D x̄, τ_hi − τ̄ + D x̄]
                 # (the constant is kept while the rows' arrays are: warm cycles keep them)
                 key = (torque.d_angle, torque.d_velocity, torque.d_acceleration, torque.tau,
@@ -458,16 +462,15 @@ class SwingQP:
                     cached = (key, torque.tau - np.einsum("nqcj,jnc->nq", d, torque.reference))
                     self._torque_const = cached
                 const = cached[1]
-                t_lo = np.array([lim.torque[0] for lim in self.limits]) + torque.margin
-                t_hi = np.array([lim.torque[1] for lim in self.limits]) - torque.margin
-                tlo[s + 1:] = (t_lo - const)[s + 1:]
-                thi[s + 1:] = (t_hi - const)[s + 1:]
-            l[self.rows_torque] = tlo.reshape(-1)
-            u[self.rows_torque] = thi.reshape(-1)
+                tlo[: s + 1], thi[: s + 1] = -np.inf, np.inf   # knots up to s: pinned
+                np.subtract(self._torque_lo + torque.margin, const[s + 1:], out=tlo[s + 1:])
+                np.subtract(self._torque_hi - torque.margin, const[s + 1:], out=thi[s + 1:])
         self._update_bounds()
         if self.with_torque and torque is not None and torque.d_angle is not self._torque_key:
             self._torque_key = torque.d_angle       # the matrix values of these rows
-            self.solver.update(Ax=self._torque_data(torque))
+            # `osqp.OSQP.update(Ax=...)` without the wrapper's bookkeeping for derivatives
+            self.solver._solver.update_data_mat(P_x=None, P_i=None,
+                                                A_x=self._torque_data(torque), A_i=None)
         if guess is not None:
             target = np.empty((k, 2))                   # the terminal (φ, ω) (range lo)
             target[:, 0] = angle_range[:, 0]
