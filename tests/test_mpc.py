@@ -643,7 +643,8 @@ def test_compiled_torque_check_equals_check_torque(arm):
 
 @pytest.mark.skipif(not _mpc_jit.available(), reason="numba is not installed")
 def test_compiled_fused_warm_cycle_kernels_equal_the_numpy_reference(limits, monkeypatch):
-    """The fused kernels of the warm cycle give the NumPy reference's results: the state at
+    """The fused kernels of the warm cycle give the NumPy reference's results: spline
+    sampling along ascending and jumping times (`_mpc_jit.sample`, exactly), the state at
     one time with its segment's jerk (`_mpc_jit.state_at` = `JerkSpline.sample` and
     `jerk`, to rounding), the whole warm start (`_mpc_jit.moved_start` = the NumPy
     `_mpc_warm.moved_start`, held jerks found from the guess and the last duals) and the
@@ -676,6 +677,16 @@ def test_compiled_fused_warm_cycle_kernels_equal_the_numpy_reference(limits, mon
         assert flags.tolist() == spline_violations(got_knots, lengths, limits).tolist()
         if trial == 0:
             assert ref_flags.tolist() != [0, 0]     # a violating spline among them
+        # spline sampling (walking the segments along ascending times, searching when a
+        # time lies before the last one's segment): the NumPy path's values exactly
+        xs = np.sort(np.concatenate([times, rng.uniform(-0.01, times[-1] + 0.01, 40)]))
+        xs = np.concatenate([xs, xs[::-7], [np.nan, 0.0]])
+        gathered, d = spline._gather(xs)
+        th, om, al, jk = (gathered[..., c] for c in range(4))
+        want = (th + om * d + al * d**2 / 2 + jk * d**3 / 6, om + al * d + jk * d**2 / 2,
+                al + jk * d)
+        for g, w in zip(_mpc_jit.sample(times, segments, xs), want, strict=True):
+            assert np.array_equal(g, w, equal_nan=True)
         for x in (-0.01, 0.0, times[1], 0.5 * times[-1], times[-1], times[-1] + 0.01):
             at = _mpc_jit.state_at(times, segments, x)
             want = np.stack(spline.sample(x), axis=-1)

@@ -295,9 +295,15 @@ def sample(times, segments, s):
     m = s.shape[0]
     out = np.empty((3, k_joints, m))
     duration = times[n]
+    seg = 0
     for q in range(m):
         x = min(max(s[q], 0.0), duration)
-        seg = min(max(np.searchsorted(times, x, side="right") - 1, 0), n - 1)
+        # the segment of np.searchsorted(times, x, "right") − 1 clipped to [0, n − 1]:
+        # walked on from the previous sample's (ascending s), searched if x lies before it
+        while seg < n - 1 and x >= times[seg + 1]:
+            seg += 1
+        if seg > 0 and x < times[seg]:
+            seg = min(max(np.searchsorted(times, x, side="right") - 1, 0), n - 1)
         d = x - times[seg]
         for k in range(k_joints):
             th = segments[k, seg, 0]
