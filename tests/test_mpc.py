@@ -644,7 +644,8 @@ def test_compiled_torque_check_equals_check_torque(arm):
 @pytest.mark.skipif(not _mpc_jit.available(), reason="numba is not installed")
 def test_compiled_fused_warm_cycle_kernels_equal_the_numpy_reference(limits, monkeypatch):
     """The fused kernels of the warm cycle give the NumPy reference's results: spline
-    sampling along ascending and jumping times (`_mpc_jit.sample`, exactly), the state at
+    sampling along ascending and jumping times (`_mpc_jit.sample`, exactly; at a QP's
+    knots, `sample_knots`, the same values), the state at
     one time with its segment's jerk (`_mpc_jit.state_at` = `JerkSpline.sample` and
     `jerk`, to rounding), the whole warm start (`_mpc_jit.moved_start` = the NumPy
     `_mpc_warm.moved_start`, held jerks found from the guess and the last duals) and the
@@ -687,6 +688,12 @@ def test_compiled_fused_warm_cycle_kernels_equal_the_numpy_reference(limits, mon
                 al + jk * d)
         for g, w in zip(_mpc_jit.sample(times, segments, xs), want, strict=True):
             assert np.array_equal(g, w, equal_nan=True)
+        for tau, shift in ((0.05, 0.0), (0.0371, 0.0123), (0.013, 0.2)):   # ArmMpc._guess
+            n_knots, lead = knot_grid(tau, qp.spacing)
+            at = np.maximum(qp.knot_offsets(tau) + shift, 0.0)
+            assert np.array_equal(_mpc_jit.sample_knots(times, segments, qp.m, n_knots, lead,
+                                                         qp.spacing, shift),
+                                  _mpc_jit.sample(times, segments, at))
         for x in (-0.01, 0.0, times[1], 0.5 * times[-1], times[-1], times[-1] + 0.01):
             at = _mpc_jit.state_at(times, segments, x)
             want = np.stack(spline.sample(x), axis=-1)

@@ -20,7 +20,7 @@ except ImportError:   # the NumPy reference is used instead
     numba = None
 
 __all__ = ["available", "box_bounds", "lead_in", "moved_start", "rebuild", "rebuild_checked",
-           "sample", "state_at", "swing_torques", "terminal_step", "torque_check",
+           "sample", "sample_knots", "state_at", "swing_torques", "terminal_step", "torque_check",
            "violations", "warm_vectors"]
 
 
@@ -593,3 +593,14 @@ def rebuild_checked(start, alpha_s, jerks, spacing, h0, target, lo, hi, tol):
                 segments[k, i, c] = knots[k, i, c]
             segments[k, i, 3] = (knots[k, i + 1, 2] - knots[k, i, 2]) / (times[i + 1] - times[i])
     return knots, times, segments, violations(knots, lengths, lo, hi, tol)
+
+
+@_jit
+def sample_knots(times, segments, m, n, h0, spacing, shift):
+    """(3, K, m + 1) `sample` at the knots of a QP of m intervals whose last n follow the
+    lead-in h0 (`SwingQP.knot_offsets`: knot i at (i − (m − n)) Δ + h0 after t_a), moved
+    by shift and clipped at 0 (`ArmMpc._guess`: the previous plan at the new knots)."""
+    at = np.empty(m + 1)
+    for i in range(m + 1):
+        at[i] = max((i - (m - n)) * spacing + h0 + shift, 0.0)
+    return sample(times, segments, at)

@@ -412,10 +412,11 @@ class ArmMpc:
         integrates θ and θ̇ exactly from there and moves the swing onto the new terminal
         state by the least-norm jerk change (with the duals), `_mpc_warm.terminal_step`.
         """
-        at = np.maximum(qp.knot_offsets(tau) + shift, 0.0)
         if _mpc_jit.available():    # (3, 2, M+1) -> (2, M+1, 3), the values of `sample`
-            return _mpc_jit.sample(prev.times, prev._segments, at).transpose(1, 2, 0)
-        return np.stack(prev.sample(at), axis=-1)
+            n, h0 = knot_grid(tau, qp.spacing)
+            return _mpc_jit.sample_knots(prev.times, prev._segments, qp.m, n, h0, qp.spacing,
+                                         shift).transpose(1, 2, 0)
+        return np.stack(prev.sample(np.maximum(qp.knot_offsets(tau) + shift, 0.0)), axis=-1)
 
     def _rebuild(self, start: np.ndarray, res: QPResult, terminal: np.ndarray
                  ) -> tuple[JerkSpline, np.ndarray]:
