@@ -4,6 +4,7 @@ warm start, torque rows, reachable sets and input errors."""
 from __future__ import annotations
 
 import dataclasses
+import pickle
 
 import numpy as np
 import pytest
@@ -731,6 +732,10 @@ def test_arm_plan_torque_check_on_first_read_equals_the_eager_one(arm):
     assert np.allclose(got.excess, want.excess, rtol=0, atol=1e-9)
     eager = ArmMpc(arm, torque_limits=True).plan(start, terminal, 0.45)
     assert not callable(eager._torque) and eager.torque.ok == got.ok
+    lazy = ArmMpc(arm, torque_limits=False).plan(start, terminal, 0.45)
+    again = pickle.loads(pickle.dumps(lazy))      # pickled with the check, not the planner
+    assert np.array_equal(again.torque.torques, got.torques)
+    assert np.array_equal(again.trajectory.knots, plan.trajectory.knots)
     failed = ArmMpc(arm, torque_limits=False).plan(start, terminal, 0.001)
     assert failed.trajectory is None and failed.torque is None
 

@@ -312,6 +312,12 @@ class ArmPlan:
         check = self._torque
         return check() if callable(check) else check
 
+    def __getstate__(self) -> dict:
+        """Pickled with the check computed (not with the planner that computes it)."""
+        state = dict(self.__dict__)
+        state["_torque"] = state.pop("torque", None) or self.torque
+        return state
+
 
 class ArmMpc:
     """The swing QP for both joints, optionally with the torque limits (SQP-like).
