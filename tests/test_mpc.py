@@ -646,12 +646,13 @@ def test_compiled_torque_check_equals_check_torque(arm):
 def test_compiled_fused_warm_cycle_kernels_equal_the_numpy_reference(limits, monkeypatch):
     """The fused kernels of the warm cycle give the NumPy reference's results: spline
     sampling along ascending and jumping times (`_mpc_jit.sample`, exactly; at a QP's
-    knots, `sample_knots`, the same values), the state at
-    one time with its segment's jerk (`_mpc_jit.state_at` = `JerkSpline.sample` and
-    `jerk`, to rounding), the whole warm start (`_mpc_jit.moved_start` = the NumPy
-    `_mpc_warm.moved_start`, held jerks found from the guess and the last duals) and the
-    rebuild with its check and spline arrays (`_mpc_jit.rebuild_checked` = `swing_knots`,
-    `spline_violations` and `JerkSpline`'s times and segments)."""
+    knots, `sample_knots`, the same values), the state at one time with its segment's
+    jerk (`_mpc_jit.state_at` = `JerkSpline.sample` and `jerk`, to rounding; with the
+    largest deviation from a start, `state_and_deviation`), the whole warm start
+    (`_mpc_jit.moved_start` = the NumPy `_mpc_warm.moved_start`, held jerks found from the
+    guess and the last duals) and the rebuild with its check and spline arrays
+    (`_mpc_jit.rebuild_checked` = `swing_knots`, `spline_violations` and `JerkSpline`'s
+    times and segments)."""
     rng = np.random.default_rng(7)
     h = 0.002
     qp = SwingQP(limits, SwingQPSettings(max_horizon=0.1))
@@ -700,6 +701,11 @@ def test_compiled_fused_warm_cycle_kernels_equal_the_numpy_reference(limits, mon
             want = np.stack(spline.sample(x), axis=-1)
             assert np.allclose(at[:, :3], want, rtol=1e-14, atol=1e-14)
             assert np.array_equal(at[:, 3], spline.jerk(x))
+            near = want + rng.normal(size=want.shape) * 1e-9
+            got_at, dev = _mpc_jit.state_and_deviation(times, segments, x, near)
+            assert np.array_equal(got_at, at) and dev == np.max(np.abs(at[:, :3] - near))
+            near[1, 2] = np.nan
+            assert np.isnan(_mpc_jit.state_and_deviation(times, segments, x, near)[1])
     for s in (0, 1, 17, qp.m - 1):
         guess = rng.normal(size=(2, qp.m + 1, 3)) * 5
         guess[..., 2] = np.cumsum(rng.normal(size=(2, qp.m + 1)), axis=1) * 40 * h
@@ -765,4 +771,8 @@ def test_arm_mpc_bad_inputs_name_the_value_in_warm_cycles_too(arm):
                 mpc.plan(start, terminal, 0.39, start_jerk=np.array([0.0, bad]))
         with pytest.raises(InputError, match="lies outside"):
             mpc.plan(np.full((2, 3), 1e308), terminal, 0.39)
+        fast = start.copy()
+        fast[1, 1] = arm.limits[1].velocity[1] + 0.1
+        with pytest.raises(InputError, match=r"start.velocity = .* lies outside"):
+            mpc.plan(fast, terminal, 0.39)
     assert mpc.plan(start.tolist(), terminal.tolist(), 0.39).status is MpcStatus.SOLVED

@@ -20,8 +20,8 @@ except ImportError:   # the NumPy reference is used instead
     numba = None
 
 __all__ = ["available", "box_bounds", "lead_in", "moved_start", "rebuild", "rebuild_checked",
-           "sample", "sample_knots", "state_at", "swing_torques", "terminal_step", "torque_check",
-           "violations", "warm_vectors"]
+           "sample", "sample_knots", "state_and_deviation", "state_at", "swing_torques",
+           "terminal_step", "torque_check", "violations", "warm_vectors"]
 
 
 def available() -> bool:
@@ -604,3 +604,19 @@ def sample_knots(times, segments, m, n, h0, spacing, shift):
     for i in range(m + 1):
         at[i] = max((i - (m - n)) * spacing + h0 + shift, 0.0)
     return sample(times, segments, at)
+
+
+@_jit
+def state_and_deviation(times, segments, x, start):
+    """(`state_at(times, segments, x)` (K, 4), the largest |θ, θ̇, θ̈ there − start (K, 3)|,
+    NaN if any is NaN, as np.max(np.abs(...))): whether a start lies on the splines."""
+    out = state_at(times, segments, x)
+    dev = 0.0
+    for k in range(out.shape[0]):
+        for c in range(3):
+            d = abs(out[k, c] - start[k, c])
+            if np.isnan(d):
+                return out, np.nan
+            if d > dev:
+                dev = d
+    return out, dev

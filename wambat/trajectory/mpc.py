@@ -30,6 +30,7 @@ from __future__ import annotations
 import dataclasses
 import enum
 import functools
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -84,12 +85,15 @@ __all__ = [
     "spline_violations",
 ]
 
+_FLOAT64 = np.dtype(np.float64)
+
+
 def _finite_array(name: str, value: object, shape: tuple[int, ...]) -> np.ndarray:
     """`finite_array(name, value, shape=shape)`, without its conversions for a float array
-    of exactly that shape (every warm cycle's); anything else, or a non-finite entry, goes
-    through `finite_array` (which raises naming the value)."""
-    if (type(value) is np.ndarray and value.dtype == np.float64 and value.shape == shape
-            and np.isfinite(value).all()):
+    of exactly that shape (every warm cycle's; its few values checked as floats); anything
+    else, or a non-finite entry, goes through `finite_array` (which raises naming it)."""
+    if (type(value) is np.ndarray and value.dtype is _FLOAT64 and value.shape == shape
+            and all(map(math.isfinite, value.ravel().tolist()))):
         return value
     return finite_array(name, value, shape=shape)
 
@@ -373,6 +377,8 @@ class ArmMpc:
         ranges = np.array([[lim.angle, lim.velocity, lim.acceleration] for lim in self.limits],
                           dtype=float)                                   # (2, 3, 2)
         self._start_lo, self._start_hi = ranges[..., 0], ranges[..., 1]
+        self._start_ranges = (tuple(self._start_lo.ravel().tolist()),
+                              tuple(self._start_hi.ravel().tolist()))
         self._lo4 = np.ascontiguousarray(self._bounds[0].reshape(4, -1))
         self._torque_lo = np.array([lim.torque[0] for lim in self.limits], dtype=float)
         self._torque_hi = np.array([lim.torque[1] for lim in self.limits], dtype=float)
@@ -384,6 +390,15 @@ class ArmMpc:
                 "l1", "m1", "r1", "beta1", "inertia1", "m2", "r2", "beta2", "inertia2",
                 "gravity")])
         self._hi4 = np.ascontiguousarray(self._bounds[1].reshape(4, -1))
+
+    def _start_outside(self, start: np.ndarray) -> bool:
+        """Whether a (finite) start (2, 3) leaves its joint's θ, θ̇, θ̈ ranges (on floats:
+        six values, cheaper than NumPy's calls)."""
+        for x, lo, hi in zip(start.ravel().tolist(), self._start_ranges[0],
+                             self._start_ranges[1], strict=True):
+            if not lo <= x <= hi:
+                return True
+        return False
 
     def reset(self) -> None:
         """Forget the previous plan (the next one starts cold)."""
@@ -489,7 +504,7 @@ class ArmMpc:
         start = _finite_array("start", start, (2, 3))
         terminal = _finite_array("terminal", terminal, (2, 2))
         tau = positive("tau", tau)
-        if ((start < self._start_lo) | (start > self._start_hi)).any():
+        if self._start_outside(start):
             for j, lim in enumerate(self.limits):   # raises, naming the value and range
                 validate_problem(StartState(*start[j]), tau, lim, Terminal(*terminal[j]))
         prev = self._previous
@@ -500,8 +515,9 @@ class ArmMpc:
         on_previous = False
         if prev is not None and 0.0 <= shift <= prev.duration:
             if _mpc_jit.available():    # (2, 4) state at t_a and the segment's jerk
-                at = _mpc_jit.state_at(prev.times, prev._segments, shift)
-                on_previous = bool(np.abs(at[:, :3] - start).max() <= 1e-9)
+                at, deviation = _mpc_jit.state_and_deviation(prev.times, prev._segments,
+                                                             shift, start)
+                on_previous = deviation <= 1e-9
             else:
                 at = prev._gather(shift)[0]                   # (2, 4) segment at t_a
                 on_previous = bool(np.max(np.abs(np.stack(prev.sample(shift), axis=-1)
