@@ -650,7 +650,8 @@ def test_compiled_fused_warm_cycle_kernels_equal_the_numpy_reference(limits, mon
     jerk (`_mpc_jit.state_at` = `JerkSpline.sample` and `jerk`, to rounding; with the
     largest deviation from a start, `state_and_deviation`), the whole warm start
     (`_mpc_jit.moved_start` = the NumPy `_mpc_warm.moved_start`, held jerks found from the
-    guess and the last duals) and the rebuild with its check and spline arrays
+    guess and the last duals), OSQP's solution in physical units (`unpack_solution`,
+    exactly) and the rebuild with its check and spline arrays
     (`_mpc_jit.rebuild_checked` = `swing_knots`, `spline_violations` and `JerkSpline`'s
     times and segments)."""
     rng = np.random.default_rng(7)
@@ -711,6 +712,13 @@ def test_compiled_fused_warm_cycle_kernels_equal_the_numpy_reference(limits, mon
         guess[..., 2] = np.cumsum(rng.normal(size=(2, qp.m + 1)), axis=1) * 40 * h
         pinned = rng.normal(size=(2, s + 1, 3))
         jerk0, target = rng.normal(size=2), rng.normal(size=(2, 2))
+        x = rng.normal(size=qp.n_var)          # OSQP's solution -> physical knots s..M
+        z = x * qp._var_scale
+        want_knots = z[: qp.n_state].reshape(2, qp.m + 1, 3)
+        want_knots[:, s] = pinned[:, s]
+        got_knots, got_jerks = _mpc_jit.unpack_solution(x, qp._var_scale, pinned, s, 2, qp.m)
+        assert np.array_equal(got_knots, want_knots[:, s:])
+        assert np.array_equal(got_jerks, z[qp.n_state:].reshape(2, qp.m)[:, s:])
         qp._y_solved = rng.normal(size=qp.n_con) * (rng.random(qp.n_con) < 0.2) * 1e-5
         got = moved_start(qp, guess, s, pinned, jerk0, target)
         monkeypatch.setattr(_mpc_jit, "available", lambda: False)

@@ -21,7 +21,7 @@ except ImportError:   # the NumPy reference is used instead
 
 __all__ = ["available", "box_bounds", "lead_in", "moved_start", "rebuild", "rebuild_checked",
            "sample", "sample_knots", "state_and_deviation", "state_at", "swing_torques",
-           "terminal_step", "torque_check", "violations", "warm_vectors"]
+           "terminal_step", "torque_check", "unpack_solution", "violations", "warm_vectors"]
 
 
 def available() -> bool:
@@ -620,3 +620,25 @@ def state_and_deviation(times, segments, x, start):
             if d > dev:
                 dev = d
     return out, dev
+
+
+@_jit
+def unpack_solution(x, var_scale, pinned, s, k_joints, m):
+    """(knots (K, M − s + 1, 3), jerks (K, M − s)) of knots s..M in physical units from
+    OSQP's scaled solution x (n_var,), as `_mpc_qp.SwingQP._result`: x · var_scale, knot s
+    set to the pinned state (K, s + 1, 3)[:, s]."""
+    n1 = m + 1
+    n_state = k_joints * n1 * 3
+    knots = np.empty((k_joints, m - s + 1, 3))
+    jerks = np.empty((k_joints, m - s))
+    for j in range(k_joints):
+        for c in range(3):
+            knots[j, 0, c] = pinned[j, s, c]
+        for i in range(s + 1, n1):
+            for c in range(3):
+                v = (j * n1 + i) * 3 + c
+                knots[j, i - s, c] = x[v] * var_scale[v]
+        for i in range(s, m):
+            v = n_state + j * m + i
+            jerks[j, i - s] = x[v] * var_scale[v]
+    return knots, jerks

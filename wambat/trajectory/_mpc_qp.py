@@ -544,6 +544,9 @@ class SwingQP:
         if status is not QPStatus.SOLVED:
             return QPResult(status, int(res.info.iter), elapsed, np.zeros((k, 0, 3)), h0)
         self._y_solved = np.array(res.y, dtype=float)
+        if _mpc_jit.available():       # the same values in one compiled pass
+            knots, jerks = _mpc_jit.unpack_solution(res.x, self._var_scale, pinned, s, k, m)
+            return QPResult(status, int(res.info.iter), elapsed, knots, h0, jerks)
         z = np.asarray(res.x) * self._var_scale
         x = z[: self.n_state].reshape(k, n1, 3)
         jerks = z[self.n_state:].reshape(k, m)
