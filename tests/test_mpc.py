@@ -9,6 +9,7 @@ import pickle
 import numpy as np
 import pytest
 import scipy.sparse as sp
+from mpc_helpers import referee
 from scipy.optimize import linprog
 
 from wambat.arm import load_arm
@@ -29,7 +30,6 @@ from wambat.trajectory.mpc import (
     spline_violations,
     swing_knots,
 )
-from wambat.trajectory.validator import validate
 
 DENSE = 1e-4  # [s] 10 kHz
 
@@ -42,25 +42,6 @@ def arm():
 @pytest.fixture(scope="module")
 def limits(arm):
     return arm.limits
-
-
-class _Joint:
-    """One joint of a two-joint plan, for the one-joint validator."""
-
-    def __init__(self, traj, joint):
-        self.traj, self.joint, self.duration = traj, joint, traj.duration
-
-    def sample(self, s):
-        return tuple(v[self.joint] for v in self.traj.sample(s))
-
-    def jerk(self, s):
-        return self.traj.jerk(s)[self.joint]
-
-
-def referee(traj, limits_k, joint=None):
-    """The dense validator (20 kHz, refined extremes): worst violation per limit."""
-    report = validate(traj if joint is None else _Joint(traj, joint), limits_k)
-    return {name: float(np.max(rep.violation)) for name, rep in report.limits.items()}
 
 
 def dense_worst(traj, limits_k, duration):
@@ -383,7 +364,7 @@ def test_knots_sit_every_control_period_counted_back_from_t_star(arm):
     t_a to the first knot, which is shorter than 2 ms; a re-plan one frame later keeps the
     knots at the same absolute times (counted back from t*)."""
     mpc = ArmMpc(arm, torque_limits=False)
-    assert mpc.qp.spacing == 0.002 and mpc.qp.m == 300
+    assert mpc.qp.spacing == 0.002 and mpc.qp.full.m == 300
     start = np.array([[0.5, 0.0, 0.0], [1.0, 0.0, 0.0]])
     terminal = np.array([[0.8, 0.5], [1.5, 2.0]])
     tau = 0.4 - 0.0007
@@ -550,9 +531,6 @@ def test_compiled_warm_cycle_kernels_equal_the_numpy_reference(limits):
         flags = spline_violations(kn, seg, lim)
         assert _mpc_jit.violations(kn, seg, lo, hi, 1e-9).tolist() == flags.tolist()
         seen.update(flags.tolist())
-        rel = (np.arange(n + 1) - n) * h + h0
-        assert np.allclose(_mpc_jit.lead_in(start, jerks[:, 0], rel),
-                           lead_in(start[:, None, :], jerks[:, :1], rel), rtol=1e-14, atol=1e-14)
         s = rng.uniform(-0.01, n * h + 0.01, 50)
         spline = JerkSpline(np.arange(n + 1) * h, kn, None, None)
         numpy_path = spline._gather(s)

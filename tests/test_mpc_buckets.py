@@ -5,13 +5,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from mpc_helpers import referee
 
 from wambat.arm import load_arm
 from wambat.errors import InputError
 from wambat.trajectory._mpc_buckets import SwingQPBuckets, bucket_sizes, tail_map
 from wambat.trajectory._mpc_qp import SwingQPSettings, knot_grid
 from wambat.trajectory.mpc import ArmMpc, MpcStatus
-from wambat.trajectory.validator import validate
 
 FRAME = 1.0 / 142.0
 START = np.array([[0.5, 0.0, 0.0], [1.0, 0.0, 0.0]])
@@ -21,22 +21,6 @@ TERMINAL = np.array([[0.8, 0.5], [1.5, 2.0]])
 @pytest.fixture(scope="module")
 def arm():
     return load_arm()
-
-
-class _Joint:
-    def __init__(self, traj, joint):
-        self.traj, self.joint, self.duration = traj, joint, traj.duration
-
-    def sample(self, s):
-        return tuple(v[self.joint] for v in self.traj.sample(s))
-
-    def jerk(self, s):
-        return self.traj.jerk(s)[self.joint]
-
-
-def _worst(traj, limits, joint):
-    report = validate(_Joint(traj, joint), limits)
-    return max(float(np.max(rep.violation)) for rep in report.limits.values())
 
 
 def test_bucket_sizes_and_the_bucket_of_a_swing(arm):
@@ -97,22 +81,24 @@ def test_noisy_replans_across_buckets_pass_the_validator(arm):
         tau -= FRAME
         term = TERMINAL + rng.normal(size=(2, 2)) * np.array([0.01, 0.05])
         before = mpc.qp.current
-        qp = mpc.qp.select(tau)       # what plan does first; then it is a no-op
-        if qp is not before:          # warm: OSQP's adapted ρ and the duals carried over
-            assert qp.rho() == before.rho() != mpc.settings.rho
-            _, rows, (first, into) = tail_map(before, qp)
-            keep = np.ones(qp.n_con, dtype=bool)
-            keep[first] = False
-            assert np.array_equal(qp._y_solved[keep], before._y_solved[rows[keep]])
+        if len(used) % 2:             # every other bucket: check the take-over itself
+            qp = mpc.qp.select(tau)   # what plan does first; then it is a no-op
+            if qp is not before:      # warm: OSQP's adapted ρ and the duals carried over
+                assert qp.rho() == before._solved_rho != mpc.settings.rho
+                _, rows, (first, into) = tail_map(before, qp)
+                keep = np.ones(qp.n_con, dtype=bool)
+                keep[first] = False
+                assert np.array_equal(qp._y_solved[keep], before._y_solved[rows[keep]])
         plan = mpc.plan(np.stack(traj.sample(age), axis=-1), term, tau, elapsed=age)
-        assert mpc.qp.current is qp
+        qp = mpc.qp.current           # plan selected it (also when select was not called)
+        assert qp is mpc.qp.bucket_for(tau)
         n, _ = knot_grid(tau, 0.002)
         assert qp.m >= n > qp.m - 25
         used.add(qp.m)
         if plan.status is MpcStatus.SOLVED:
             solved += 1
             for j in range(2):
-                assert _worst(plan.trajectory, arm.limits[j], j) == 0.0
+                assert max(referee(plan.trajectory, arm.limits[j], j).values()) == 0.0
             end = np.stack(plan.trajectory.sample(tau), axis=-1)[:, :2]
             assert np.max(np.abs(end - term)) < 1e-6
             traj, age = plan.trajectory, 0.0
@@ -158,3 +144,42 @@ def test_torque_row_update_writes_the_matrix_values_in_place(arm):
     untouched = np.ones(built.nnz, dtype=bool)
     untouched[qp._torque_pos] = False
     assert np.array_equal(qp._a_data[untouched], qp.rows(None)[0].data[untouched])
+
+
+def test_an_off_plan_bucket_change_starts_from_the_folded_duals(arm):
+    """A start 1e-6 rad off the previous plan (so no guess replaces OSQP's iterate): the first
+    two bucket changes of a 30-frame sequence take 5 OSQP iterations because the dropped
+    dynamics rows' duals are folded into the first knot's box rows (25 without the fold)."""
+    mpc = ArmMpc(arm, torque_limits=False)
+    plan = mpc.plan(START, TERMINAL, 0.4)
+    traj, age, tau, changes = plan.trajectory, 0.0, 0.4, []
+    for _ in range(30):
+        age += FRAME
+        tau -= FRAME
+        before = mpc.qp.current
+        start = np.stack(traj.sample(age), axis=-1) + 1e-6
+        plan = mpc.plan(start, TERMINAL, tau, elapsed=age, start_jerk=traj.jerk(age))
+        if mpc.qp.current is not before:
+            changes.append(plan.iterations)
+        if plan.status is MpcStatus.SOLVED:
+            traj, age = plan.trajectory, 0.0
+    assert len(changes) >= 3 and changes[:2] == [5, 5], changes
+
+
+def test_a_bucket_change_after_a_failed_cycle_starts_from_the_last_solved_iterate(arm):
+    """After a solved plan, two infeasible cycles (the second with J2's terminal velocity at
+    40 rad/s) leave OSQP's iterate diverged; the next cycle, off the previous plan and in a
+    smaller bucket, must start from the last solved iterate (moved along the buckets) and its
+    ρ: it finds the same status as a fresh planner, in a few hundred iterations (from the
+    diverged iterate it ran to the 4000-iteration limit)."""
+    bad = np.array([[0.8, 0.5], [1.5, 40.0]])
+    mpc = ArmMpc(arm, torque_limits=False)
+    assert mpc.plan(START, TERMINAL, 0.4).status is MpcStatus.SOLVED
+    for tau, terminal in ((0.2, TERMINAL), (0.196, bad)):
+        failed = mpc.plan(START, terminal, tau)
+        assert failed.status is MpcStatus.INFEASIBLE and mpc.qp.current.m == 100
+    after = mpc.plan(START + 1e-3, TERMINAL, 0.15)
+    assert mpc.qp.current.m == 75
+    fresh = ArmMpc(arm, torque_limits=False).plan(START + 1e-3, TERMINAL, 0.15)
+    assert after.status is fresh.status is MpcStatus.INFEASIBLE
+    assert after.iterations <= 400, after.iterations

@@ -20,8 +20,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from wambat.errors import InputError
 from wambat.trajectory._mpc_qp import SwingQP, SwingQPSettings, knot_grid
+from wambat.validate import positive_int
 
 __all__ = ["DEFAULT_BUCKET_KNOTS", "SwingQPBuckets", "bucket_sizes", "tail_map",
            "take_over"]
@@ -33,9 +33,8 @@ DEFAULT_BUCKET_KNOTS = 25
 
 def bucket_sizes(intervals: int, bucket_knots: int) -> tuple[int, ...]:
     """(M_b, ...) ascending: multiples of bucket_knots below `intervals`, then `intervals`."""
-    if int(bucket_knots) != bucket_knots or bucket_knots < 1:
-        raise InputError(f"bucket_knots = {bucket_knots!r} must be an integer >= 1")
-    return tuple(range(int(bucket_knots), intervals, int(bucket_knots))) + (intervals,)
+    bucket_knots = positive_int("bucket_knots", bucket_knots)
+    return tuple(range(bucket_knots, intervals, bucket_knots)) + (intervals,)
 
 
 def tail_map(src: SwingQP, dst: SwingQP
@@ -86,12 +85,14 @@ def take_over(qp: SwingQP, other: SwingQP, variables: np.ndarray, rows: np.ndarr
             out[mine] += y[theirs] * other._row_scale[theirs] / qp._row_scale[mine]
         return out
 
-    x, y = other._last_iterate
-    rho = other.rho()
+    x, y = other._last_iterate      # of its last solved cycle (a failed one diverges)
+    rho = other._solved_rho
     if rho != qp.rho():   # ADMM's step size as OSQP adapted it (one refactorization)
         qp.set_rho(rho)
-    qp.solver.warm_start(x=moved(x, variables), y=moved_duals(y))
+    x, y = moved(x, variables), moved_duals(y)
+    qp.solver.warm_start(x=x, y=y)
     qp._y_solved = moved_duals(other._y_solved)
+    qp._last_iterate, qp._solved_rho = (x, y), rho   # what a failed cycle here falls back to
 
 
 class SwingQPBuckets:
@@ -99,8 +100,8 @@ class SwingQPBuckets:
 
     `select(tau)` returns the bucket for a swing of τ (the smallest holding its n intervals;
     τ beyond max_horizon: the largest, whose `solve` raises), warm-started from the bucket
-    used before when it changes. `m`, `spacing`, `n_var`, `n_con` and `knot_offsets` are
-    the largest bucket's (the full horizon).
+    used before when it changes. Sizes and knot times are per bucket: `current` (the last
+    cycle's), `full` (the whole horizon) or `bucket_for(tau)`; `spacing` is shared.
     """
 
     def __init__(self, limits: Sequence[object], settings: SwingQPSettings | None = None,
@@ -128,24 +129,9 @@ class SwingQPBuckets:
         return self.buckets[-1]
 
     @property
-    def m(self) -> int:
-        return self.full.m
-
-    @property
     def spacing(self) -> float:
+        """The knot spacing Δ [s], the same in every bucket."""
         return self.full.spacing
-
-    @property
-    def n_var(self) -> int:
-        return self.full.n_var
-
-    @property
-    def n_con(self) -> int:
-        return self.full.n_con
-
-    def knot_offsets(self, tau: float) -> np.ndarray:
-        """(M+1,) the full horizon's knot times after t_a [s] (`SwingQP.knot_offsets`)."""
-        return self.full.knot_offsets(tau)
 
     def bucket_for(self, tau: float) -> SwingQP:
         """The smallest bucket holding the n intervals of a swing of τ [s]."""

@@ -19,7 +19,7 @@ try:
 except ImportError:   # the NumPy reference is used instead
     numba = None
 
-__all__ = ["available", "box_bounds", "lead_in", "moved_start", "rebuild", "rebuild_checked",
+__all__ = ["available", "box_bounds", "moved_start", "rebuild", "rebuild_checked",
            "sample", "sample_knots", "state_and_deviation", "state_at", "swing_torques",
            "terminal_step", "torque_check", "unpack_solution", "violations", "warm_vectors"]
 
@@ -382,23 +382,6 @@ def torque_check(times, segments, s, p, lo, hi):
         excess[k] = best
         peak[k] = np.nan if top_nan else top
     return tau, worst, excess, peak
-
-
-@_jit
-def lead_in(start, jerk, rel):
-    """(K, m, 3) states rel (m,) [s] after t_a of constant jerk (K,) from start (K, 3), as
-    `_mpc_qp.lead_in(start[:, None], jerk[:, None], rel)` (the pinned knots)."""
-    k_joints = start.shape[0]
-    m = rel.shape[0]
-    out = np.empty((k_joints, m, 3))
-    for k in range(k_joints):
-        th, om, al, j = start[k, 0], start[k, 1], start[k, 2], jerk[k]
-        for q in range(m):
-            h0 = rel[q]
-            out[k, q, 0] = th + om * h0 + al * h0**2 / 2 + j * h0**3 / 6
-            out[k, q, 1] = om + al * h0 + j * h0**2 / 2
-            out[k, q, 2] = al + j * h0
-    return out
 
 
 @_jit

@@ -36,7 +36,7 @@ import scipy.sparse as sp
 from wambat.errors import InputError
 from wambat.trajectory import _mpc_jit
 from wambat.trajectory._mpc_warm import ACTIVE_DUAL, moved_start
-from wambat.validate import positive
+from wambat.validate import positive, positive_int
 
 __all__ = [
     "ACTIVE_DUAL",
@@ -106,8 +106,7 @@ class SwingQPSettings:
             raise InputError(f"max_iter = {self.max_iter!r} must be >= 1")
         if not self.time_limit >= 0.0:
             raise InputError(f"time_limit = {self.time_limit!r} must be >= 0")
-        if int(self.knot_periods) != self.knot_periods or self.knot_periods < 1:
-            raise InputError(f"knot_periods = {self.knot_periods!r} must be an integer >= 1")
+        positive_int("knot_periods", self.knot_periods)
 
     @property
     def knot_spacing(self) -> float:
@@ -394,6 +393,7 @@ class SwingQP:
         self._l_osqp, self._u_osqp = np.empty(self.n_con), np.empty(self.n_con)
         self._y_solved = np.zeros(self.n_con)
         self._last_iterate = (np.zeros(self.n_var), np.zeros(self.n_con))
+        self._solved_rho = self.settings.rho
 
     def _box_limits(self) -> dict[str, np.ndarray]:
         """(K, 4) lower and upper bounds of θ, θ̇, θ̈ (Φ, Ω tightened), jerk [physical]."""
@@ -420,7 +420,8 @@ class SwingQP:
         to start OSQP's primal iterate from: only its θ̈ after the first knot s is read (the
         knots up to s are pinned, θ and θ̇ integrated exactly from there, the swing moved onto
         the terminal state with the duals: `_mpc_warm.moved_start`).
-        Raises InputError if τ > max_horizon.
+        Raises InputError if the swing has more than M full intervals of Δ (τ ≥ (M + 1) Δ;
+        τ up to a lead-in of less than Δ beyond max_horizon is still solved).
         """
         k, m = self.k, self.m
         n1 = m + 1
@@ -538,12 +539,15 @@ class SwingQP:
         k, m = self.k, self.m
         n1 = m + 1
         self.last_info = res.info
-        self._last_iterate = (res.x, res.y)
         status = _status(res.info)
         elapsed = float(res.info.solve_time + res.info.update_time)
         if status is not QPStatus.SOLVED:
             return QPResult(status, int(res.info.iter), elapsed, np.zeros((k, 0, 3)), h0)
         self._y_solved = np.array(res.y, dtype=float)
+        # a bucket change moves only a solved iterate (copied: OSQP reuses its buffers),
+        # with the step size OSQP had adapted for it
+        self._last_iterate = (np.array(res.x, dtype=float), self._y_solved.copy())
+        self._solved_rho = self.rho()
         if _mpc_jit.available():       # the same values in one compiled pass
             knots, jerks = _mpc_jit.unpack_solution(res.x, self._var_scale, pinned, s, k, m)
             return QPResult(status, int(res.info.iter), elapsed, knots, h0, jerks)
@@ -631,3 +635,4 @@ class SwingQP:
         self.solver.warm_start(x=np.zeros(self.n_var), y=np.zeros(self.n_con))
         self._y_solved = np.zeros(self.n_con)
         self._last_iterate = (np.zeros(self.n_var), np.zeros(self.n_con))
+        self._solved_rho = self.settings.rho

@@ -504,6 +504,9 @@ class ArmMpc:
         start = _finite_array("start", start, (2, 3))
         terminal = _finite_array("terminal", terminal, (2, 2))
         tau = positive("tau", tau)
+        if knot_grid(tau, self.qp.spacing)[0] > self.qp.full.m:  # before a bucket is selected
+            raise InputError(f"tau = {tau!r} s exceeds the MPC's max_horizon = "
+                             f"{self.qp.full.m * self.qp.spacing!r} s")
         if self._start_outside(start):
             for j, lim in enumerate(self.limits):   # raises, naming the value and range
                 validate_problem(StartState(*start[j]), tau, lim, Terminal(*terminal[j]))
