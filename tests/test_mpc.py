@@ -762,3 +762,35 @@ def test_arm_mpc_bad_inputs_name_the_value_in_warm_cycles_too(arm):
         with pytest.raises(InputError, match=r"start.velocity = .* lies outside"):
             mpc.plan(fast, terminal, 0.39)
     assert mpc.plan(start.tolist(), terminal.tolist(), 0.39).status is MpcStatus.SOLVED
+
+
+def test_osqp_public_calls_give_the_same_plans_as_the_extension_calls(arm):
+    """The warm cycle calls OSQP 1.x's extension object directly; with the public wrapper
+    calls instead (what an OSQP without that object gets) a cold plan and eight noisy warm
+    re-plans with torque rows (a bucket change included) give the same statuses,
+    iterations and knots."""
+    start = np.array([[0.4, 0.0, 0.0], [0.8, 0.0, 0.0]])
+    terminal = np.array([[0.6, 1.0], [2.2, 4.0]])
+
+    def run(direct: bool):
+        mpc = ArmMpc(arm, torque_limits=True)
+        assert all(qp._direct for qp in mpc.qp.buckets)   # OSQP 1.x here
+        for qp in mpc.qp.buckets:
+            qp._direct = direct
+        rng = np.random.default_rng(3)
+        plans = [mpc.plan(start, terminal, 0.45)]
+        tau, age = 0.45, 0.0
+        for _ in range(8):
+            age += 1 / 142
+            tau -= 1 / 142
+            term = terminal + rng.normal(size=(2, 2)) * np.array([0.01, 0.05])
+            traj = plans[-1].trajectory
+            plans.append(mpc.plan(np.stack(traj.sample(age), axis=-1), term, tau, elapsed=age))
+            age = 0.0
+        assert mpc.qp.current.m == 200       # moved down from the 225-interval bucket
+        return plans
+
+    fast, public = run(True), run(False)
+    for a, b in zip(fast, public, strict=True):
+        assert a.status is b.status and a.iterations == b.iterations
+        np.testing.assert_allclose(a.trajectory.knots, b.trajectory.knots, rtol=0, atol=1e-12)

@@ -153,6 +153,11 @@ class QPResult:
     jerks: np.ndarray | None = None   # (K, n) OSQP's jerks on the intervals s..M−1 [rad/s³]
 
 
+# what the warm cycle calls on OSQP 1.x's extension object (`osqp.OSQP._solver`)
+_EXTENSION_CALLS = ("update_data_vec", "update_data_mat", "solve", "update_rho",
+                    "update_settings", "get_settings", "info", "solution")
+
+
 def knot_grid(tau: float, spacing: float) -> tuple[int, float]:
     """(n, h0): n full intervals of length Δ end at t*, after a lead-in of h0 ∈ [0, Δ) [s]."""
     n = int(math.floor(tau / spacing + 1e-9))
@@ -388,8 +393,14 @@ class SwingQP:
                           check_termination=CHECK_EVERY,
                           **({"time_limit": s.time_limit} if s.time_limit > 0 else {}))
         self._infinity = float(self.solver.constant("OSQP_INFTY"))
-        self._info_fields = tuple(k for k in type(self.solver._solver.info).__dict__
-                                  if not k.startswith("_"))
+        # OSQP 1.x's extension object, called directly in the warm cycle (the wrapper's
+        # copies and bookkeeping for derivatives cost ≈ 0.1 ms a cycle); with another OSQP
+        # whose wrapper has no such object the public calls are used, with the same results
+        inner = getattr(self.solver, "_solver", None)
+        self._direct = inner is not None and all(
+            hasattr(inner, name) for name in _EXTENSION_CALLS)
+        self._info_fields = (tuple(k for k in type(inner.info).__dict__ if not k.startswith("_"))
+                             if self._direct else ())
         self._l_osqp, self._u_osqp = np.empty(self.n_con), np.empty(self.n_con)
         self._y_solved = np.zeros(self.n_con)
         self._last_iterate = (np.zeros(self.n_var), np.zeros(self.n_con))
@@ -469,9 +480,11 @@ class SwingQP:
         self._update_bounds()
         if self.with_torque and torque is not None and torque.d_angle is not self._torque_key:
             self._torque_key = torque.d_angle       # the matrix values of these rows
-            # `osqp.OSQP.update(Ax=...)` without the wrapper's bookkeeping for derivatives
-            self.solver._solver.update_data_mat(P_x=None, P_i=None,
-                                                A_x=self._torque_data(torque), A_i=None)
+            if self._direct:   # `osqp.OSQP.update(Ax=...)` without the wrapper's bookkeeping
+                self.solver._solver.update_data_mat(P_x=None, P_i=None,
+                                                    A_x=self._torque_data(torque), A_i=None)
+            else:
+                self.solver.update(Ax=self._torque_data(torque))
         if guess is not None:
             target = np.empty((k, 2))                   # the terminal (φ, ω) (range lo)
             target[:, 0] = angle_range[:, 0]
@@ -488,12 +501,17 @@ class SwingQP:
         clipping to ±OSQP_INFTY, into buffers kept for it, then the extension's update."""
         np.maximum(self._l, -self._infinity, out=self._l_osqp)
         np.minimum(self._u, self._infinity, out=self._u_osqp)
-        self.solver._solver.update_data_vec(q=None, l=self._l_osqp, u=self._u_osqp)
+        if self._direct:
+            self.solver._solver.update_data_vec(q=None, l=self._l_osqp, u=self._u_osqp)
+        else:
+            self.solver.update(l=self._l_osqp, u=self._u_osqp)
 
     def _solve_osqp(self) -> SimpleNamespace:
         """`osqp.OSQP.solve(raise_error=False)` through the extension directly: (x, y, info)
         with x, y copies of the solution and info a snapshot of OSQP's info fields, as the
         wrapper returns them (it also records them for its derivatives, not used here)."""
+        if not self._direct:
+            return self.solver.solve(raise_error=False)
         inner = self.solver._solver
         inner.solve()
         info = inner.info
@@ -582,11 +600,17 @@ class SwingQP:
     def set_rho(self, rho: float) -> None:
         """Set OSQP's step size ρ (as `osqp.OSQP.update_settings(rho=rho)` does: the
         extension's update_rho, one refactorization)."""
-        self.solver._solver.update_rho(float(rho))
+        if self._direct:
+            self.solver._solver.update_rho(float(rho))
+        else:
+            self.solver.update_settings(rho=float(rho))
 
     def _set_eps(self, eps: float) -> None:
         """OSQP's eps_abs = eps_rel = eps (as `osqp.OSQP.update_settings(eps_abs=eps,
         eps_rel=eps)`: the wrapper's settings object, then the extension's update)."""
+        if not self._direct:
+            self.solver.update_settings(eps_abs=eps, eps_rel=eps)
+            return
         settings = self.solver.settings
         settings.eps_abs = eps
         settings.eps_rel = eps
