@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import pickle
+import re
 
 import numpy as np
 import pytest
@@ -32,6 +33,8 @@ from wambat.trajectory.mpc import (
 )
 
 DENSE = 1e-4  # [s] 10 kHz
+START2 = np.array([[0.5, 0.0, 0.0], [1.0, 0.0, 0.0]])   # the benchmark's two-joint swing
+TERMINAL2 = np.array([[0.8, 0.5], [1.5, 2.0]])
 
 
 @pytest.fixture(scope="module")
@@ -794,3 +797,60 @@ def test_osqp_public_calls_give_the_same_plans_as_the_extension_calls(arm):
     for a, b in zip(fast, public, strict=True):
         assert a.status is b.status and a.iterations == b.iterations
         np.testing.assert_allclose(a.trajectory.knots, b.trajectory.knots, rtol=0, atol=1e-12)
+
+
+def test_the_last_frames_before_t_star_are_too_short_not_nan(arm):
+    """Re-plans every frame along the plan down to τ < 6 ms: a swing of fewer than 3 full
+    intervals cannot be moved onto (φ, ω, θ̈ at t*) and is reported as too short
+    (`infeasible` for ArmMpc, the arm keeps its plan), never as a solved plan with NaN knots
+    (the compiled rebuild's 3 × 3 system is singular there); with torque limits the loop
+    does not raise either. Every solved plan is finite."""
+    for torque_limits in (False, True):
+        mpc = ArmMpc(arm, torque_limits=torque_limits)
+        plan = mpc.plan(START2, TERMINAL2, 0.4)
+        traj, age, tau, last = plan.trajectory, 0.0, 0.4, None
+        while tau - 1 / 142 > 0:
+            age += 1 / 142
+            tau -= 1 / 142
+            plan = mpc.plan(np.stack(traj.sample(age), axis=-1), TERMINAL2, tau, elapsed=age)
+            if plan.status is MpcStatus.SOLVED:
+                assert np.all(np.isfinite(plan.trajectory.knots))
+                traj, age = plan.trajectory, 0.0
+            last = (tau, plan.status)
+        assert last[0] < 0.006 and last[1] is MpcStatus.INFEASIBLE, last
+    qp = SwingQP([arm.limits[1]])
+    res = qp.solve(np.array([[1.5, 2.0, 0.0]]), np.array([[1.5, 1.5]]), np.array([[2.0, 2.0]]),
+                   0.0055)
+    assert res.status is QPStatus.HORIZON_TOO_SHORT
+
+
+def test_nan_knots_fail_the_exact_segment_check(limits):
+    """The exact check flags a NaN spline as outside every range (both paths)."""
+    knots = np.full((2, 4, 3), np.nan)
+    lengths = np.full(3, 0.002)
+    flags = spline_violations(knots, lengths, limits)
+    assert np.all(flags & Violation.ANGLE)
+    lo, hi = (b.reshape(4, -1).copy() for b in limit_bounds(limits, 3))
+    assert np.all(_mpc_jit.violations(knots, lengths, lo, hi, 1e-9) & int(Violation.ANGLE))
+
+
+def test_contradictory_bounds_are_infeasible_not_the_previous_solution(arm):
+    """A terminal range outside the joint's tightened range makes l > u on its rows: OSQP
+    would reject that update and solve the previous problem again; SwingQP reports it as
+    infeasible instead."""
+    qp = SwingQP([arm.limits[0]])
+    start = np.array([[0.5, 0.0, 0.0]])
+    ok = qp.solve(start, np.array([[0.8, 0.8]]), np.array([[0.5, 0.5]]), 0.4)
+    assert ok.status is QPStatus.SOLVED
+    bad = qp.solve(start, np.array([[10.0, 11.0]]), np.array([[0.5, 0.5]]), 0.4)
+    assert bad.status is QPStatus.INFEASIBLE and bad.iterations == 0
+
+
+@pytest.mark.parametrize("name, shape", [("start", (1, 2, 3)), ("start", (3, 2, 3)),
+                                         ("terminal", (4, 2, 2))])
+def test_arm_mpc_rejects_extra_leading_axes(arm, name, shape):
+    mpc = ArmMpc(arm, torque_limits=False)
+    args = {"start": START2, "terminal": TERMINAL2}
+    args[name] = np.broadcast_to(args[name], shape)
+    with pytest.raises(InputError, match=re.escape(f"{name} has shape {shape}, expected")):
+        mpc.plan(args["start"], args["terminal"], 0.4)

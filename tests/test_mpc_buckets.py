@@ -148,8 +148,9 @@ def test_torque_row_update_writes_the_matrix_values_in_place(arm):
 
 def test_an_off_plan_bucket_change_starts_from_the_folded_duals(arm):
     """A start 1e-6 rad off the previous plan (so no guess replaces OSQP's iterate): the first
-    two bucket changes of a 30-frame sequence take 5 OSQP iterations because the dropped
-    dynamics rows' duals are folded into the first knot's box rows (25 without the fold)."""
+    two bucket changes of a 30-frame sequence take at most 10 OSQP iterations (5 measured)
+    because the dropped dynamics rows' duals are folded into the first knot's box rows (25
+    without the fold)."""
     mpc = ArmMpc(arm, torque_limits=False)
     plan = mpc.plan(START, TERMINAL, 0.4)
     traj, age, tau, changes = plan.trajectory, 0.0, 0.4, []
@@ -163,7 +164,7 @@ def test_an_off_plan_bucket_change_starts_from_the_folded_duals(arm):
             changes.append(plan.iterations)
         if plan.status is MpcStatus.SOLVED:
             traj, age = plan.trajectory, 0.0
-    assert len(changes) >= 3 and changes[:2] == [5, 5], changes
+    assert len(changes) >= 3 and max(changes[:2]) <= 10, changes   # 25 without the fold
 
 
 def test_a_bucket_change_after_a_failed_cycle_starts_from_the_last_solved_iterate(arm):

@@ -142,7 +142,7 @@ def rebuild(start, alpha_s, jerks, spacing, h0, target):
 
 @_jit
 def _outside(v, lo, hi, tol):
-    return v < lo - tol or v > hi + tol
+    return not (lo - tol <= v <= hi + tol)    # NaN is outside
 
 
 @_jit

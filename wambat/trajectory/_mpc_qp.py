@@ -75,7 +75,7 @@ class QPStatus(enum.Enum):
     MAX_ITERATIONS = "max_iterations"    # OSQP stopped before converging
     TIME_LIMIT = "time_limit"            # OSQP ran out of its time budget
     SOLVER_ERROR = "solver_error"        # any other OSQP status
-    HORIZON_TOO_SHORT = "horizon_too_short"  # no full knot interval before t*
+    HORIZON_TOO_SHORT = "horizon_too_short"  # fewer than MIN_INTERVALS intervals before t*
 
 
 @dataclass(frozen=True)
@@ -152,6 +152,12 @@ class QPResult:
     lead_in: float
     jerks: np.ndarray | None = None   # (K, n) OSQP's jerks on the intervals s..M−1 [rad/s³]
 
+
+# The exact rebuild meets φ, ω and keeps θ̈ at t* by moving the free jerks: it needs at least
+# three full intervals (6 ms at 2 ms knots); a shorter swing is HORIZON_TOO_SHORT (the arm
+# keeps following its plan, as in Algorithm 1 close to t*). With fewer, the 3 × 3 system of
+# the least-norm correction is singular (found in review: NaN knots reported solved).
+MIN_INTERVALS = 3
 
 # what the warm cycle calls on OSQP 1.x's extension object (`osqp.OSQP._solver`)
 _EXTENSION_CALLS = ("update_data_vec", "update_data_mat", "solve", "update_rho",
@@ -440,7 +446,7 @@ class SwingQP:
         if n > m:
             raise InputError(f"tau = {tau!r} s exceeds the MPC's max_horizon = "
                              f"{m * self.spacing!r} s")
-        if n < 1:
+        if n < MIN_INTERVALS:
             return QPResult(QPStatus.HORIZON_TOO_SHORT, 0, 0.0, np.zeros((k, 0, 3)), h0)
         s = m - n                                   # the first knot after t_a
         start = np.asarray(start, dtype=float)
@@ -477,7 +483,8 @@ class SwingQP:
                 tlo[: s + 1], thi[: s + 1] = -np.inf, np.inf   # knots up to s: pinned
                 np.subtract(self._torque_lo + torque.margin, const[s + 1:], out=tlo[s + 1:])
                 np.subtract(self._torque_hi - torque.margin, const[s + 1:], out=thi[s + 1:])
-        self._update_bounds()
+        if not self._update_bounds():    # a row with l > u: no point satisfies the rows
+            return QPResult(QPStatus.INFEASIBLE, 0, 0.0, np.zeros((k, 0, 3)), h0)
         if self.with_torque and torque is not None and torque.d_angle is not self._torque_key:
             self._torque_key = torque.d_angle       # the matrix values of these rows
             if self._direct:   # `osqp.OSQP.update(Ax=...)` without the wrapper's bookkeeping
@@ -495,16 +502,21 @@ class SwingQP:
         self._last_solve = (s, h0, pinned)
         return self._result(res, s, h0, pinned)
 
-    def _update_bounds(self) -> None:
+    def _update_bounds(self) -> bool:
         """Hand l, u to OSQP (`osqp.OSQP.update(l=..., u=...)` without the wrapper's
         copies and bookkeeping for its derivatives, which are not used here): the same
-        clipping to ±OSQP_INFTY, into buffers kept for it, then the extension's update."""
+        clipping to ±OSQP_INFTY, into buffers kept for it, then the extension's update.
+        False (and OSQP untouched) when a row has l > u: OSQP would reject the update with a
+        return code and go on solving the previous problem (found in review)."""
         np.maximum(self._l, -self._infinity, out=self._l_osqp)
         np.minimum(self._u, self._infinity, out=self._u_osqp)
+        if np.any(self._l_osqp > self._u_osqp):   # OSQP would keep the old bounds, silently
+            return False
         if self._direct:
             self.solver._solver.update_data_vec(q=None, l=self._l_osqp, u=self._u_osqp)
         else:
             self.solver.update(l=self._l_osqp, u=self._u_osqp)
+        return True
 
     def _solve_osqp(self) -> SimpleNamespace:
         """`osqp.OSQP.solve(raise_error=False)` through the extension directly: (x, y, info)
@@ -562,8 +574,8 @@ class SwingQP:
         if status is not QPStatus.SOLVED:
             return QPResult(status, int(res.info.iter), elapsed, np.zeros((k, 0, 3)), h0)
         self._y_solved = np.array(res.y, dtype=float)
-        # a bucket change moves only a solved iterate (copied: OSQP reuses its buffers),
-        # with the step size OSQP had adapted for it
+        # a bucket change moves only a solved iterate, with the step size OSQP had adapted
+        # for it (x copied so that nothing here aliases OSQP's result)
         self._last_iterate = (np.array(res.x, dtype=float), self._y_solved.copy())
         self._solved_rho = self.rho()
         if _mpc_jit.available():       # the same values in one compiled pass
@@ -594,7 +606,7 @@ class SwingQP:
         """OSQP's step size ρ now: the initial one, as adapted by the solves since."""
         inner = getattr(self.solver, "_solver", None)     # OSQP 1.x's extension object
         if inner is None or not hasattr(inner, "get_settings"):
-            return float(self.solver.settings.rho)
+            return float(self.solver.settings.rho)    # the wrapper does not see ρ adapt
         return float(inner.get_settings().rho)
 
     def set_rho(self, rho: float) -> None:

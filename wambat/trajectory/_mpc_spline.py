@@ -220,7 +220,7 @@ def spline_violations(spline_knots: np.ndarray, lengths: np.ndarray, limits: obj
     def out(c: int, *values: np.ndarray) -> np.ndarray:
         bad = np.zeros(x.shape[:-2], dtype=bool)
         for v in values:
-            bad |= np.any((v < lo[c] - tol) | (v > hi[c] + tol), axis=-1)
+            bad |= ~np.all((v >= lo[c] - tol) & (v <= hi[c] + tol), axis=-1)  # NaN: outside
         return bad
 
     reason = np.zeros(x.shape[:-2], dtype=np.int64)

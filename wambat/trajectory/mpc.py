@@ -95,7 +95,10 @@ def _finite_array(name: str, value: object, shape: tuple[int, ...]) -> np.ndarra
     if (type(value) is np.ndarray and value.dtype is _FLOAT64 and value.shape == shape
             and all(map(math.isfinite, value.ravel().tolist()))):
         return value
-    return finite_array(name, value, shape=shape)
+    arr = finite_array(name, value, shape=shape)
+    if arr.shape != shape:      # finite_array checks the trailing axes only
+        raise InputError(f"{name} has shape {arr.shape}, expected {shape}")
+    return arr
 
 
 # ---------------------------------------------------------------------- the generator
