@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from wambat.errors import InputError
-from wambat.validate import positive, positive_int
+from wambat.validate import finite_array, positive, positive_int
 
 
 @pytest.mark.parametrize("value, expected", [(1, 1), (25, 25), (3.0, 3), (np.int64(7), 7)])
@@ -27,3 +27,13 @@ def test_positive_names_the_value():
         positive("tau", -0.5)
     with pytest.raises(InputError, match="tau = nan must be finite"):
         positive("tau", math.nan)
+
+
+def test_finite_array_checks_trailing_or_exact_shape():
+    """Trailing axes by default (batches pass); with exact=True no leading axes."""
+    assert finite_array("start", np.zeros((4, 2, 3)), shape=(2, 3)).shape == (4, 2, 3)
+    assert finite_array("start", [[0.0] * 3] * 2, shape=(2, 3), exact=True).shape == (2, 3)
+    with pytest.raises(InputError, match=r"start has shape \(1, 2, 3\), expected shape \(2, 3\)"):
+        finite_array("start", np.zeros((1, 2, 3)), shape=(2, 3), exact=True)
+    with pytest.raises(InputError, match=r"expected trailing shape \(n, 2\)"):
+        finite_array("p", np.zeros((3, 3)), shape=(None, 2))

@@ -44,20 +44,23 @@ def finite(name: str, value: float) -> float:
 
 
 def finite_array(name: str, value: object,
-                 shape: tuple[int | None, ...] | None = None) -> np.ndarray:
+                 shape: tuple[int | None, ...] | None = None, exact: bool = False) -> np.ndarray:
     """Return `value` as a float array; every entry finite, trailing shape `shape`.
 
-    `None` in `shape` matches any length. The shape is checked on the trailing axes.
+    `None` in `shape` matches any length. The shape is checked on the trailing axes, or on
+    all axes with `exact` (no leading batch axes allowed).
     """
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as err:
         raise InputError(f"{name} = {value!r} must be an array of numbers") from err
     if shape is not None:
-        tail = arr.shape[arr.ndim - len(shape):] if arr.ndim >= len(shape) else None
+        fits = arr.ndim == len(shape) if exact else arr.ndim >= len(shape)
+        tail = arr.shape[arr.ndim - len(shape):] if fits else None
         if tail is None or any(s is not None and s != t for s, t in zip(shape, tail, strict=True)):
             want = "(" + ", ".join("n" if s is None else str(s) for s in shape) + ")"
-            raise InputError(f"{name} has shape {arr.shape}, expected trailing shape {want}")
+            kind = "shape" if exact else "trailing shape"
+            raise InputError(f"{name} has shape {arr.shape}, expected {kind} {want}")
     if not np.all(np.isfinite(arr)):
         raise InputError(f"{name} = {_fmt(arr)} must be finite")
     return arr

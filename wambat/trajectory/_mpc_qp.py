@@ -442,10 +442,7 @@ class SwingQP:
         """
         k, m = self.k, self.m
         n1 = m + 1
-        n, h0 = knot_grid(tau, self.spacing)
-        if n > m:
-            raise InputError(f"tau = {tau!r} s exceeds the MPC's max_horizon = "
-                             f"{m * self.spacing!r} s")
+        n, h0 = self.grid(tau)
         if n < MIN_INTERVALS:
             return QPResult(QPStatus.HORIZON_TOO_SHORT, 0, 0.0, np.zeros((k, 0, 3)), h0)
         s = m - n                                   # the first knot after t_a
@@ -658,6 +655,14 @@ class SwingQP:
              ) -> tuple[sp.csc_matrix, np.ndarray, np.ndarray]:
         """(A, l, u) of the last `solve` in the scaled variables (for an independent LP)."""
         return self._matrix(torque), self._l.copy(), self._u.copy()
+
+    def grid(self, tau: float) -> tuple[int, float]:
+        """`knot_grid(tau, Δ)`; raises InputError if the swing has more than M intervals."""
+        n, h0 = knot_grid(tau, self.spacing)
+        if n > self.m:
+            raise InputError(f"tau = {tau!r} s exceeds the MPC's max_horizon = "
+                             f"{self.m * self.spacing!r} s")
+        return n, h0
 
     def knot_offsets(self, tau: float) -> np.ndarray:
         """(M+1,) time of each knot after t_a [s] (knots before t_a: negative)."""

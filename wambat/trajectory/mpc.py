@@ -95,10 +95,7 @@ def _finite_array(name: str, value: object, shape: tuple[int, ...]) -> np.ndarra
     if (type(value) is np.ndarray and value.dtype is _FLOAT64 and value.shape == shape
             and all(map(math.isfinite, value.ravel().tolist()))):
         return value
-    arr = finite_array(name, value, shape=shape)
-    if arr.shape != shape:      # finite_array checks the trailing axes only
-        raise InputError(f"{name} has shape {arr.shape}, expected {shape}")
-    return arr
+    return finite_array(name, value, shape=shape, exact=True)
 
 
 # ---------------------------------------------------------------------- the generator
@@ -379,10 +376,10 @@ class ArmMpc:
         self._bounds = limit_bounds(self.limits, 3)
         ranges = np.array([[lim.angle, lim.velocity, lim.acceleration] for lim in self.limits],
                           dtype=float)                                   # (2, 3, 2)
-        self._start_lo, self._start_hi = ranges[..., 0], ranges[..., 1]
-        self._start_ranges = (tuple(self._start_lo.ravel().tolist()),
-                              tuple(self._start_hi.ravel().tolist()))
+        self._start_ranges = (tuple(ranges[..., 0].ravel().tolist()),
+                              tuple(ranges[..., 1].ravel().tolist()))
         self._lo4 = np.ascontiguousarray(self._bounds[0].reshape(4, -1))
+        self._hi4 = np.ascontiguousarray(self._bounds[1].reshape(4, -1))
         self._torque_lo = np.array([lim.torque[0] for lim in self.limits], dtype=float)
         self._torque_hi = np.array([lim.torque[1] for lim in self.limits], dtype=float)
         planar = getattr(arm, "planar", None)
@@ -392,7 +389,6 @@ class ArmMpc:
             self._planar = np.array([float(getattr(planar, f)) for f in (
                 "l1", "m1", "r1", "beta1", "inertia1", "m2", "r2", "beta2", "inertia2",
                 "gravity")])
-        self._hi4 = np.ascontiguousarray(self._bounds[1].reshape(4, -1))
 
     def _start_outside(self, start: np.ndarray) -> bool:
         """Whether a (finite) start (2, 3) leaves its joint's θ, θ̇, θ̈ ranges (on floats:
@@ -507,9 +503,7 @@ class ArmMpc:
         start = _finite_array("start", start, (2, 3))
         terminal = _finite_array("terminal", terminal, (2, 2))
         tau = positive("tau", tau)
-        if knot_grid(tau, self.qp.spacing)[0] > self.qp.full.m:  # before a bucket is selected
-            raise InputError(f"tau = {tau!r} s exceeds the MPC's max_horizon = "
-                             f"{self.qp.full.m * self.qp.spacing!r} s")
+        self.qp.full.grid(tau)      # raises for a swing beyond the horizon, before select
         if self._start_outside(start):
             for j, lim in enumerate(self.limits):   # raises, naming the value and range
                 validate_problem(StartState(*start[j]), tau, lim, Terminal(*terminal[j]))
