@@ -286,6 +286,16 @@ def terminal_step(alpha, x_s, h, target, p_u, active, p_a, sweeps):
 
 
 @_jit
+def _on_segment(segments, k, seg, d):
+    """(θ, θ̇, θ̈) of spline k at d into segment seg (segments as `sample`)."""
+    th = segments[k, seg, 0]
+    om = segments[k, seg, 1]
+    al = segments[k, seg, 2]
+    j = segments[k, seg, 3]
+    return th + om * d + al * d**2 / 2 + j * d**3 / 6, om + al * d + j * d**2 / 2, al + j * d
+
+
+@_jit
 def sample(times, segments, s):
     """(3, K, m) (θ, θ̇, θ̈) of jerk splines at the shared times s (m,), as
     `mpc.JerkSpline.sample`: times (n + 1,) knots; segments (K, n, 4) (θ, θ̇, θ̈, jerk) at
@@ -306,13 +316,7 @@ def sample(times, segments, s):
             seg = min(max(np.searchsorted(times, x, side="right") - 1, 0), n - 1)
         d = x - times[seg]
         for k in range(k_joints):
-            th = segments[k, seg, 0]
-            om = segments[k, seg, 1]
-            al = segments[k, seg, 2]
-            j = segments[k, seg, 3]
-            out[0, k, q] = th + om * d + al * d**2 / 2 + j * d**3 / 6
-            out[1, k, q] = om + al * d + j * d**2 / 2
-            out[2, k, q] = al + j * d
+            out[0, k, q], out[1, k, q], out[2, k, q] = _on_segment(segments, k, seg, d)
     return out
 
 
@@ -510,14 +514,8 @@ def state_at(times, segments, x):
     seg = min(max(np.searchsorted(times, x, side="right") - 1, 0), n - 1)
     d = x - times[seg]
     for k in range(k_joints):
-        th = segments[k, seg, 0]
-        om = segments[k, seg, 1]
-        al = segments[k, seg, 2]
-        j = segments[k, seg, 3]
-        out[k, 0] = th + om * d + al * d**2 / 2 + j * d**3 / 6
-        out[k, 1] = om + al * d + j * d**2 / 2
-        out[k, 2] = al + j * d
-        out[k, 3] = j
+        out[k, 0], out[k, 1], out[k, 2] = _on_segment(segments, k, seg, d)
+        out[k, 3] = segments[k, seg, 3]
     return out
 
 
