@@ -19,7 +19,7 @@ try:
 except ImportError:   # the NumPy reference is used instead
     numba = None
 
-__all__ = ["available", "box_bounds", "moved_start", "rebuild", "rebuild_checked",
+__all__ = ["available", "box_bounds", "moved_start", "open_pins", "rebuild", "rebuild_checked",
            "sample", "sample_knots", "state_and_deviation", "state_at", "swing_torques",
            "terminal_step", "torque_check", "unpack_solution", "violations", "warm_vectors"]
 
@@ -500,6 +500,28 @@ def box_bounds(l_box, u_box, l0, u0, inv, lo, hi, angle_range, velocity_range, s
             l_box[v] = jerk[j] * inv[v]
             u_box[v] = l_box[v]
     return pinned
+
+
+@_jit
+def open_pins(l_box, u_box, y_box, s, k_joints, m, band):
+    """Widen each pinned box row (knots 0..s, jerks before s; l = u = v) to a band of width
+    2 band on the side away from which its dual y_box pushes: [v − 2 band, v] for y > 0
+    (the upper bound active), [v, v + 2 band] otherwise. A point that is optimal with the
+    rows pinned, with these duals, stays optimal, and OSQP keeps the rows' class
+    (inequality) from cycle to cycle (`_mpc_qp.PIN_BAND`)."""
+    n1 = m + 1
+    n_state = k_joints * n1 * 3
+    for j in range(k_joints):
+        for v in range(j * n1 * 3, j * n1 * 3 + (s + 1) * 3):
+            if y_box[v] > 0:
+                l_box[v] -= 2 * band
+            else:
+                u_box[v] += 2 * band
+        for v in range(n_state + j * m, n_state + j * m + s):
+            if y_box[v] > 0:
+                l_box[v] -= 2 * band
+            else:
+                u_box[v] += 2 * band
 
 
 @_jit

@@ -34,7 +34,7 @@ import osqp
 import scipy.sparse as sp
 
 from wambat.errors import InputError
-from wambat.trajectory import _mpc_jit
+from wambat.trajectory import _mpc_active, _mpc_jit
 from wambat.trajectory._mpc_warm import ACTIVE_DUAL, moved_start
 from wambat.validate import positive, positive_int
 
@@ -58,6 +58,18 @@ SOLVER_MARGIN = 4e-3
 # OSQP tests for convergence every this many iterations (default 25): a warm re-solve often
 # needs fewer, and a test costs about one iteration.
 CHECK_EVERY = 5
+# A torque row without a limit (no rows yet, or a pinned knot) gets ±this [N m] rather than
+# ±∞: OSQP refactorizes its KKT matrix whenever a row changes type (equality, inequality,
+# free), and the pinned knots move every cycle.
+TORQUE_OPEN = 1e6
+# When a warm cycle starts OSQP at the QP's optimum (`_mpc_active`), the pinned box rows
+# (knots up to s, jerks before s; l = u) are opened by this (in units of each range) on
+# the side their dual does not press on (`_mpc_jit.open_pins`): the optimum stays optimal,
+# and the rows stay inequalities from cycle to cycle. OSQP classes a row as an equality
+# when u − l < 1e-4 after its own scaling (which shrinks the θ̈ and jerk rows by up to
+# ≈ 100 here) and refactorizes its KKT matrix whenever a row changes class, as the pinned
+# knots did every cycle (≈ 0.3 ms at 200 knots, 0.6 ms with torque rows).
+PIN_BAND = 1.0
 # `SwingQP.refine` divides eps by this.
 REFINE_FACTOR = 10.0
 # The box rows are scaled by 1 over each component's range, so OSQP's tolerance eps means a
@@ -390,8 +402,8 @@ class SwingQP:
         self._u[:] = 0.0
         self._l[self.rows_box] = -np.inf
         self._u[self.rows_box] = np.inf
-        self._l[self.rows_torque] = -np.inf
-        self._u[self.rows_torque] = np.inf
+        self._l[self.rows_torque] = -TORQUE_OPEN
+        self._u[self.rows_torque] = TORQUE_OPEN
         self.solver = osqp.OSQP()
         self.solver.setup(cost, np.zeros(self.n_var), a, self._l, self._u,
                           verbose=False, warm_starting=True, polishing=False, rho=s.rho,
@@ -399,6 +411,9 @@ class SwingQP:
                           check_termination=CHECK_EVERY,
                           **({"time_limit": s.time_limit} if s.time_limit > 0 else {}))
         self._infinity = float(self.solver.constant("OSQP_INFTY"))
+        self._check_every = CHECK_EVERY
+        self.pin_band = PIN_BAND
+        self.last_exact: int | None = None   # `_mpc_active` code of the last warm start
         # OSQP 1.x's extension object, called directly in the warm cycle (the wrapper's
         # copies and bookkeeping for derivatives cost ≈ 0.1 ms a cycle); with another OSQP
         # whose wrapper has no such object the public calls are used, with the same results
@@ -464,7 +479,7 @@ class SwingQP:
             tlo = l[self.rows_torque].reshape(n1, 2)         # views: (knot, torque)
             thi = u[self.rows_torque].reshape(n1, 2)
             if torque is None:
-                tlo[:], thi[:] = -np.inf, np.inf
+                tlo[:], thi[:] = -TORQUE_OPEN, TORQUE_OPEN
             else:
                 # τ ≈ τ̄ + D (x − x̄) ∈ [τ_lo, τ_hi]  ⇔  D x ∈ [τ_lo − τ̄ + D x̄, τ_hi − τ̄ + D x̄]
                 # (the constant is kept while the rows' arrays are: warm cycles keep them)
@@ -477,27 +492,93 @@ class SwingQP:
                     cached = (key, torque.tau - np.einsum("nqcj,jnc->nq", d, torque.reference))
                     self._torque_const = cached
                 const = cached[1]
-                tlo[: s + 1], thi[: s + 1] = -np.inf, np.inf   # knots up to s: pinned
+                tlo[: s + 1], thi[: s + 1] = -TORQUE_OPEN, TORQUE_OPEN   # up to s: pinned
                 np.subtract(self._torque_lo + torque.margin, const[s + 1:], out=tlo[s + 1:])
                 np.subtract(self._torque_hi - torque.margin, const[s + 1:], out=thi[s + 1:])
-        if not self._update_bounds():    # a row with l > u: no point satisfies the rows
-            return QPResult(QPStatus.INFEASIBLE, 0, 0.0, np.zeros((k, 0, 3)), h0)
-        if self.with_torque and torque is not None and torque.d_angle is not self._torque_key:
-            self._torque_key = torque.d_angle       # the matrix values of these rows
-            if self._direct:   # `osqp.OSQP.update(Ax=...)` without the wrapper's bookkeeping
-                self.solver._solver.update_data_mat(P_x=None, P_i=None,
-                                                    A_x=self._torque_data(torque), A_i=None)
-            else:
-                self.solver.update(Ax=self._torque_data(torque))
+            if torque is not None and torque.d_angle is not self._torque_key:
+                self._torque_key = torque.d_angle       # the matrix values of these rows
+                if self._direct:   # `osqp.OSQP.update(Ax=...)` without the wrapper's copies
+                    self.solver._solver.update_data_mat(P_x=None, P_i=None,
+                                                        A_x=self._torque_data(torque), A_i=None)
+                else:
+                    self.solver.update(Ax=self._torque_data(torque))
+        z = y = None
         if guess is not None:
             target = np.empty((k, 2))                   # the terminal (φ, ω) (range lo)
             target[:, 0] = angle_range[:, 0]
             target[:, 1] = velocity_range[:, 0]
-            z, y = moved_start(self, np.asarray(guess, dtype=float), s, pinned, jerk0, target)
+            z, y = self._exact_start(s, pinned, jerk0, target, angle_range, velocity_range,
+                                     torque)
+            if z is None:     # not the QP's optimum: the step of `_mpc_warm` instead
+                z, y = moved_start(self, np.asarray(guess, dtype=float), s, pinned, jerk0,
+                                   target)
+                self._set_check_every(CHECK_EVERY)
+            else:   # OSQP starts at the optimum: a test after every iteration, and the
+                # pinned rows one-sided (PIN_BAND): their class no longer changes with s
+                self._set_check_every(1)
+                y_box = y[self.rows_box]
+                if _mpc_jit.available():
+                    _mpc_jit.open_pins(l_box, u_box, y_box, s, k, m, self.pin_band)
+                else:
+                    self._open_pins(l_box, u_box, y_box, s)
+        else:
+            self._set_check_every(CHECK_EVERY)
+        if not self._update_bounds():    # a row with l > u: no point satisfies the rows
+            return QPResult(QPStatus.INFEASIBLE, 0, 0.0, np.zeros((k, 0, 3)), h0)
+        if z is not None:
             self.solver.warm_start(x=z, y=y)
         res = self._solve_osqp()
         self._last_solve = (s, h0, pinned)
         return self._result(res, s, h0, pinned)
+
+    def _open_pins(self, l_box: np.ndarray, u_box: np.ndarray, y_box: np.ndarray,
+                   s: int) -> None:
+        """The NumPy reference of `_mpc_jit.open_pins`: each pinned box row widened by
+        2 PIN_BAND on the side its dual does not press on."""
+        pins = np.concatenate([self._x_idx[:, : (s + 1) * 3].reshape(-1),
+                               self._u_idx[:, :s].reshape(-1)])
+        up = y_box[pins] > 0
+        l_box[pins[up]] -= 2 * self.pin_band
+        u_box[pins[~up]] += 2 * self.pin_band
+
+    def _exact_start(self, s: int, pinned: np.ndarray, jerk0: np.ndarray, target: np.ndarray,
+                     angle_range: np.ndarray, velocity_range: np.ndarray,
+                     torque: TorqueRows | None) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """(z, y): the QP's optimum by the structured active-set solve of `_mpc_active`
+        (working set from the last solution's duals), or (None, None) when it is not the
+        optimum: the terminal rows are ranges, the solve fails, or the solution leaves a θ,
+        θ̇ box or a torque row (neither is in the solve)."""
+        if not (np.array_equal(angle_range[:, 0], angle_range[:, 1])
+                and np.array_equal(velocity_range[:, 0], velocity_range[:, 1])):
+            self.last_exact = _mpc_active.NOT_EQUALITY
+            return None, None
+        a_t = self._a_t
+        code, z, y = _mpc_active.exact_start(
+            s, pinned, jerk0, target, self._box["lo"], self._box["hi"], self._p_u, self._p_a,
+            self.spacing, self._y_solved, self._row_scale, self._var_scale, self._p_diag,
+            a_t.indptr, a_t.indices, a_t.data, self._box_coef, self.rows_box.start,
+            ACTIVE_DUAL)
+        if code == _mpc_active.EXACT and self.with_torque and torque is not None:
+            n1 = self.m + 1
+            if not _mpc_active.torque_rows_hold(
+                    z, self._var_scale, s, self.m, torque.d_angle, torque.d_velocity,
+                    torque.d_acceleration, self._l[self.rows_torque].reshape(n1, 2),
+                    self._u[self.rows_torque].reshape(n1, 2)):
+                code = _mpc_active.TORQUE_ROWS
+        self.last_exact = code
+        return (z, y) if code == _mpc_active.EXACT else (None, None)
+
+    def _set_check_every(self, every: int) -> None:
+        """OSQP's check_termination (iterations between convergence tests), if changed."""
+        if every == self._check_every:
+            return
+        self._check_every = every
+        settings = self.solver.settings
+        settings.check_termination = every
+        if self._direct:
+            self.solver._solver.update_settings(settings)
+        else:
+            self.solver.update_settings(check_termination=every)
 
     def _update_bounds(self) -> bool:
         """Hand l, u to OSQP (`osqp.OSQP.update(l=..., u=...)` without the wrapper's
@@ -532,7 +613,7 @@ class SwingQP:
 
     def _box_bounds(self, l_box: np.ndarray, u_box: np.ndarray, angle_range: np.ndarray,
                     velocity_range: np.ndarray, start: np.ndarray, jerk0: np.ndarray, s: int,
-                    h0: float) -> np.ndarray:
+                    h0: float, band: float = 0.0) -> np.ndarray:
         """Write the box rows' scaled bounds for one cycle into l_box, u_box (the NumPy
         reference of `_mpc_jit.box_bounds`); returns the pinned states (K, s+1, 3).
 
@@ -557,9 +638,11 @@ class SwingQP:
         for j in range(k):                     # contiguous row ranges: slices, not indices
             x0, u0 = j * n1 * 3, self.n_state + j * m
             rows = slice(x0, x0 + (s + 1) * 3)
-            l_box[rows] = u_box[rows] = flat[j] * inv[rows]
+            l_box[rows] = flat[j] * inv[rows] - band
+            u_box[rows] = flat[j] * inv[rows] + band
             rows = slice(u0, u0 + s)
-            l_box[rows] = u_box[rows] = jerk0[j] * inv[rows]
+            l_box[rows] = jerk0[j] * inv[rows] - band
+            u_box[rows] = jerk0[j] * inv[rows] + band
         return pinned
 
     def _result(self, res: object, s: int, h0: float, pinned: np.ndarray) -> QPResult:
