@@ -15,9 +15,10 @@
   without noise on the terminal state): OSQP iterations and times (median, 90th percentile,
   max), wall time per cycle; the same with the torque rows (WAM limits, and J2's limit at
   80 % of the free swing's peak); the noisy re-plans with OSQP's time limit at 2 ms (the
-  fallback), and over 5 seeds (solved and other cycles apart); the torque linearization
-  time (Jacobians at every knot and every 10th); re-planning figures for knots every 2, 10
-  and 20 ms;
+  fallback), and over 5 seeds (solved and other cycles apart); per run how each warm
+  cycle's OSQP was started (`warm_starts`: at the exact optimum or why not); the torque
+  linearization time (Jacobians at every knot and every 10th); re-planning figures for
+  knots every 2, 10 and 20 ms;
 - `torque_check`: one swing checked every 0.5 ms, closed form and Pinocchio RNEA;
 - `ready_motion`: toppra under velocity, acceleration and torque limits, and its dense check;
 - `reachable_area`: area of the reachable (φ_k, ω_k) set at t* for the MPC and the quartic
@@ -34,6 +35,7 @@ import numpy as np
 from wambat.arm import load_arm
 from wambat.bench import timeit_per_call
 from wambat.output import Progress
+from wambat.trajectory._mpc_active import OUTCOMES
 from wambat.trajectory.base import StartState
 from wambat.trajectory.mpc import ArmMpc, MpcGenerator, SwingQPSettings
 from wambat.trajectory.ready import ready_motion
@@ -80,7 +82,7 @@ def _replan(arm, start, terminal, tau, cycles: int, noise: float, limits=None,
     cold_wall = time.perf_counter() - t0
     if warm_time_limit > 0:
         mpc.qp.set_time_limit(warm_time_limit)
-    iters, osqp_t, wall, solves, statuses, changed = [], [], [], [], [], []
+    iters, osqp_t, wall, solves, statuses, changed, starts = [], [], [], [], [], [], []
     by_bucket: dict[int, list[float]] = {}
     bucket = mpc.qp.current
     for plan, wall_s, _ in _warm_cycles(mpc, first.trajectory, terminal, tau, cycles, noise, rng):
@@ -93,6 +95,7 @@ def _replan(arm, start, terminal, tau, cycles: int, noise: float, limits=None,
         osqp_t.append(plan.solve_time)
         solves.append(plan.qp_solves)
         statuses.append(plan.status.value)
+        starts.append(OUTCOMES.get(mpc.qp.current.last_exact, "none"))
     return {
         "cold": {"status": first.status.value, "iterations": first.iterations,
                  "qp_solves": first.qp_solves, "osqp_s": first.solve_time, "wall_s": cold_wall},
@@ -103,6 +106,9 @@ def _replan(arm, start, terminal, tau, cycles: int, noise: float, limits=None,
         "bucket_change_wall_s": _stats(changed),
         "warm_wall_s_by_bucket": {str(m): _stats(v) for m, v in sorted(by_bucket.items())},
         "warm_statuses": {k: statuses.count(k) for k in sorted(set(statuses))},
+        # how each cycle's OSQP was started: "exact" at the QP's optimum (`_mpc_active`),
+        # else why not (then from the step of `_mpc_warm`)
+        "warm_starts": {k: starts.count(k) for k in sorted(set(starts))},
     }
 
 

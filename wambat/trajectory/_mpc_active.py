@@ -34,7 +34,8 @@ import numpy as np
 
 from wambat.trajectory._mpc_jit import _jit
 
-__all__ = ["EXACT", "MAX_PASSES", "exact_start", "joint_optimum", "torque_rows_hold"]
+__all__ = ["EXACT", "MAX_PASSES", "NOT_CONVERGED", "NOT_EQUALITY", "OUTCOMES", "SINGULAR",
+           "STATE_BOX", "TORQUE_ROWS", "exact_start", "joint_optimum", "torque_rows_hold"]
 
 # active-set passes per joint before giving up (a warm cycle needs 1–4)
 MAX_PASSES = 30
@@ -46,6 +47,8 @@ SINGULAR = 2           # the free groups cannot move the terminal state (fewer t
 STATE_BOX = 3          # the optimum leaves a θ or θ̇ box (not in the solve)
 NOT_EQUALITY = 4       # the terminal rows are ranges, not an equality
 TORQUE_ROWS = 5        # the optimum leaves a torque row (not in the solve)
+OUTCOMES = {EXACT: "exact", NOT_CONVERGED: "not_converged", SINGULAR: "singular",
+            STATE_BOX: "state_box", NOT_EQUALITY: "not_equality", TORQUE_ROWS: "torque_rows"}
 
 
 @_jit
