@@ -261,3 +261,24 @@ def test_compiled_open_pins_equals_the_numpy_reference(arm):
         changed = (ref_l != lo) | (ref_u != hi)
         assert changed.sum() == qp.k * ((s + 1) * 3 + s)
         assert np.all(ref_l[y > 0] <= lo[y > 0]) and np.all(ref_u[y <= 0] >= hi[y <= 0])
+
+
+def test_rows_give_the_pins_as_posed_after_an_exact_start(arm):
+    """After a warm solve that started at the exact optimum, OSQP holds the pinned rows
+    opened one-sided (by `PIN_BAND`, each on its dual's free side), while `SwingQP.rows`
+    (the problem for an independent LP) still gives them as equalities, and OSQP's solution
+    keeps the pinned state at knot s to within eps of each range."""
+    qp = SwingQP(arm.limits, SwingQPSettings(max_horizon=0.2))
+    start = np.array([[0.5, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    term = np.array([[0.53, 0.3], [1.1, 1.0]])
+    assert qp.solve(start, *_ranges(term), 0.19).status is QPStatus.SOLVED
+    res = qp.solve(start, *_ranges(term), 0.19, guess=qp.unpack(qp._last_iterate[0]))
+    assert qp.last_exact == _mpc_active.EXACT and res.iterations == 1
+    s = qp._last_solve[0]
+    pins = qp.rows_box.start + np.concatenate([qp._x_idx[:, : (s + 1) * 3].ravel(),
+                                               qp._u_idx[:, :s].ravel()])
+    _, lo, hi = qp.rows()
+    assert np.array_equal(lo[pins], hi[pins])
+    assert np.all(qp._u[pins] - qp._l[pins] == 2 * qp.pin_band)
+    osqp_knot_s = qp.unpack(np.array(qp.solver._solver.solution.x))[:, s]
+    assert np.max(np.abs(osqp_knot_s - qp._last_solve[2][:, s]) / qp._comp_lim[:, :3]) < 1e-3

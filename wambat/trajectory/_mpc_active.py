@@ -138,9 +138,11 @@ def joint_optimum(a0, th0, om0, phi, omega, n, h, a_lo, a_hi, j_lo, j_hi, th_lo,
             if acc[k] != 0:
                 v = (a_hi if acc[k] > 0 else a_lo) - off[k]
                 gg = gid[k]
-                if fixed[gg] and abs(value[gg] - v) > tol_a:
-                    conflict = k
-                    break
+                if fixed[gg]:
+                    if abs(value[gg] - v) > tol_a:
+                        conflict = k
+                        break
+                    continue      # the same value (the pinned knot's kept exactly)
                 fixed[gg] = True
                 value[gg] = v
         if conflict >= 0:     # two holds fix one group differently: free the interval before

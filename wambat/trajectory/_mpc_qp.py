@@ -413,6 +413,7 @@ class SwingQP:
         self._infinity = float(self.solver.constant("OSQP_INFTY"))
         self._check_every = CHECK_EVERY
         self.pin_band = PIN_BAND
+        self._posed: tuple[np.ndarray, np.ndarray] | None = None   # box l, u before opening
         self.last_exact: int | None = None   # `_mpc_active` code of the last warm start
         # OSQP 1.x's extension object, called directly in the warm cycle (the wrapper's
         # copies and bookkeeping for derivatives cost ≈ 0.1 ms a cycle); with another OSQP
@@ -503,6 +504,7 @@ class SwingQP:
                 else:
                     self.solver.update(Ax=self._torque_data(torque))
         z = y = None
+        self._posed = None
         if guess is not None:
             target = np.empty((k, 2))                   # the terminal (φ, ω) (range lo)
             target[:, 0] = angle_range[:, 0]
@@ -516,6 +518,7 @@ class SwingQP:
             else:   # OSQP starts at the optimum: a test after every iteration, and the
                 # pinned rows one-sided (PIN_BAND): their class no longer changes with s
                 self._set_check_every(1)
+                self._posed = (l_box.copy(), u_box.copy())   # for `rows`: pins as posed
                 y_box = y[self.rows_box]
                 if _mpc_jit.available():
                     _mpc_jit.open_pins(l_box, u_box, y_box, s, k, m, self.pin_band)
@@ -613,7 +616,7 @@ class SwingQP:
 
     def _box_bounds(self, l_box: np.ndarray, u_box: np.ndarray, angle_range: np.ndarray,
                     velocity_range: np.ndarray, start: np.ndarray, jerk0: np.ndarray, s: int,
-                    h0: float, band: float = 0.0) -> np.ndarray:
+                    h0: float) -> np.ndarray:
         """Write the box rows' scaled bounds for one cycle into l_box, u_box (the NumPy
         reference of `_mpc_jit.box_bounds`); returns the pinned states (K, s+1, 3).
 
@@ -638,11 +641,9 @@ class SwingQP:
         for j in range(k):                     # contiguous row ranges: slices, not indices
             x0, u0 = j * n1 * 3, self.n_state + j * m
             rows = slice(x0, x0 + (s + 1) * 3)
-            l_box[rows] = flat[j] * inv[rows] - band
-            u_box[rows] = flat[j] * inv[rows] + band
+            l_box[rows] = u_box[rows] = flat[j] * inv[rows]
             rows = slice(u0, u0 + s)
-            l_box[rows] = jerk0[j] * inv[rows] - band
-            u_box[rows] = jerk0[j] * inv[rows] + band
+            l_box[rows] = u_box[rows] = jerk0[j] * inv[rows]
         return pinned
 
     def _result(self, res: object, s: int, h0: float, pinned: np.ndarray) -> QPResult:
@@ -736,8 +737,12 @@ class SwingQP:
 
     def rows(self, torque: TorqueRows | None = None
              ) -> tuple[sp.csc_matrix, np.ndarray, np.ndarray]:
-        """(A, l, u) of the last `solve` in the scaled variables (for an independent LP)."""
-        return self._matrix(torque), self._l.copy(), self._u.copy()
+        """(A, l, u) of the last `solve` in the scaled variables (for an independent LP),
+        the pinned rows as posed (l = u; OSQP had them opened one-sided, `PIN_BAND`)."""
+        lo, hi = self._l.copy(), self._u.copy()
+        if self._posed is not None:
+            lo[self.rows_box], hi[self.rows_box] = self._posed
+        return self._matrix(torque), lo, hi
 
     def grid(self, tau: float) -> tuple[int, float]:
         """`knot_grid(tau, Δ)`; raises InputError if the swing has more than M intervals."""
