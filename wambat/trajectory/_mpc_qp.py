@@ -14,8 +14,10 @@ x_i = (θ_i, θ̇_i, θ̈_i) and per interval i < M the jerk u_i are variables. 
 
 The variables are scaled (θ by the angle range's width, θ̇ by it over T, θ̈ over T², the
 jerk over T³, T a time unit), so the dynamics rows keep O(1) coefficients; the rows are in
-units of each component's range (so eps is a fraction of it). A warm start after a change
-of the terminal state also predicts the duals (`_mpc_warm.terminal_step`). The cost
+units of each component's range (so eps is a fraction of it). A warm cycle starts OSQP at
+the QP's exact optimum when the structured active-set solve of `_mpc_active` applies (then
+OSQP stops after one iteration, and the pinned rows are opened one-sided so that OSQP keeps
+its factorization), else from the primal-dual step of `_mpc_warm.terminal_step`. The cost
 ½ zᵀPz = Σ w_j (u / J_max)² Δ + w_a (θ̈ / Ψ_max)² Δ is diagonal. The sparsity and the
 values of A and P never change with τ or t_a: a cycle updates only l and u (and A's values
 when the torque rows are re-linearized).

@@ -1,5 +1,8 @@
 """A primal-dual warm start for the swing QP when the terminal state moves between cycles.
 
+Since the exact warm start of `_mpc_active` this is the fallback: for the cycles whose
+optimum needs a θ or θ̇ box or a torque row, or whose terminal rows are ranges.
+
 ADMM's slow part after a change of (φ_k, ω_k) is the duals: measured on the 2 ms swing QP,
 a re-solve from the new optimum's primal and the old duals took 85–140 iterations, from the
 old primal and the new optimum's duals 15–35. So the change of both is predicted, per joint,
