@@ -767,6 +767,26 @@ def test_arm_mpc_bad_inputs_name_the_value_in_warm_cycles_too(arm):
     assert mpc.plan(start.tolist(), terminal.tolist(), 0.39).status is MpcStatus.SOLVED
 
 
+def test_arm_mpc_reads_tau_and_elapsed_as_numbers_only(arm):
+    """τ given as a string or a bool raises InputError naming it (it used to be read as 0.4
+    s and 1 s); elapsed = 0 (a re-plan at the same t_a, e.g. a new terminal estimate) is
+    planned warm on the previous plan, while elapsed < 0 raises."""
+    mpc = ArmMpc(arm, torque_limits=False)
+    start, terminal = np.array([[0.5, 0.0, 0.0], [1.0, 0.0, 0.0]]), np.array([[0.8, 0.5],
+                                                                              [1.5, 2.0]])
+    for bad in ("0.4", True):
+        with pytest.raises(InputError, match=r"^tau = .* must be a number$"):
+            mpc.plan(start, terminal, bad)
+    assert mpc.plan(start, terminal, 0.4).status is MpcStatus.SOLVED
+    moved = terminal + np.array([[0.01, 0.0], [0.0, 0.05]])
+    again = mpc.plan(start, moved, 0.4, elapsed=0.0)
+    assert again.status is MpcStatus.SOLVED and again.iterations <= 5     # warm
+    end = np.stack(again.trajectory.sample(0.4), axis=-1)[:, :2]
+    assert np.max(np.abs(end - moved)) < 1e-6
+    with pytest.raises(InputError, match=r"^elapsed = -0\.01 must be >= 0$"):
+        mpc.plan(start, moved, 0.4, elapsed=-0.01)
+
+
 def test_osqp_public_calls_give_the_same_plans_as_the_extension_calls(arm):
     """The warm cycle calls OSQP 1.x's extension object directly; with the public wrapper
     calls instead (what an OSQP without that object gets) a cold plan and eight noisy warm

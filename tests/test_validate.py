@@ -29,6 +29,18 @@ def test_positive_names_the_value():
         positive("tau", math.nan)
 
 
+@pytest.mark.parametrize("value", ["0.4", b"0.4", True, np.bool_(True)])
+def test_scalars_reject_strings_and_bools(value):
+    """A string or a bool is not read as a number ("0.4" as 0.4 s, True as 1 s)."""
+    with pytest.raises(InputError, match=r"^tau = .* must be a number$"):
+        positive("tau", value)
+
+
+def test_scalars_accept_numpy_numbers():
+    assert positive("tau", np.float32(0.5)) == 0.5
+    assert positive("tau", np.int64(2)) == 2.0
+
+
 def test_finite_array_checks_trailing_or_exact_shape():
     """Trailing axes by default (batches pass); with exact=True no leading axes."""
     assert finite_array("start", np.zeros((4, 2, 3)), shape=(2, 3)).shape == (4, 2, 3)

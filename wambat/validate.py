@@ -33,7 +33,10 @@ def _fmt(value: object) -> str:
 
 
 def finite(name: str, value: float) -> float:
-    """Return `value` as a float; it must be a finite number."""
+    """Return `value` as a float; it must be a finite number (not a string or a bool, which
+    `float` would read as one: "0.4", True)."""
+    if isinstance(value, (str, bytes, bool, np.bool_)):
+        raise InputError(f"{name} = {value!r} must be a number")
     try:
         x = float(value)
     except (TypeError, ValueError) as err:

@@ -25,23 +25,30 @@ when the torque rows are re-linearized).
 
 from __future__ import annotations
 
-import enum
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
-from types import SimpleNamespace
 
 import numpy as np
-import osqp
 import scipy.sparse as sp
 
 from wambat.errors import InputError
 from wambat.trajectory import _mpc_active, _mpc_jit
+from wambat.trajectory._mpc_osqp import OsqpProblem, status
+from wambat.trajectory._mpc_types import (
+    MIN_INTERVALS,
+    QPResult,
+    QPStatus,
+    SwingQPSettings,
+    TorqueRows,
+    knot_grid,
+    lead_in,
+    segment_margins,
+)
 from wambat.trajectory._mpc_warm import ACTIVE_DUAL, moved_start
-from wambat.validate import positive, positive_int
 
-__all__ = [
+__all__ = [  # the settings, inputs and results re-exported from `_mpc_types`
     "ACTIVE_DUAL",
+    "MIN_INTERVALS",
     "QPResult",
     "QPStatus",
     "SwingQP",
@@ -79,141 +86,6 @@ REFINE_FACTOR = 10.0
 # swing when it is rebuilt exactly from the jerks. (1: more limit violations after the
 # rebuild at eps = 1e-3; 30: 4x the cold iterations.)
 DYNAMICS_WEIGHT = 3.0
-
-
-class QPStatus(enum.Enum):
-    """Why a swing QP did or did not give a solution."""
-
-    SOLVED = "solved"
-    INFEASIBLE = "infeasible"            # OSQP proved the constraints cannot all be met
-    MAX_ITERATIONS = "max_iterations"    # OSQP stopped before converging
-    TIME_LIMIT = "time_limit"            # OSQP ran out of its time budget
-    SOLVER_ERROR = "solver_error"        # any other OSQP status
-    HORIZON_TOO_SHORT = "horizon_too_short"  # fewer than MIN_INTERVALS intervals before t*
-
-
-@dataclass(frozen=True)
-class SwingQPSettings:
-    """Parameters of the swing QP."""
-
-    control_period: float = 0.002     # [s] libbarrett's 500 Hz loop
-    knot_periods: int = 1             # b: knots every b control periods (Δ = b · period)
-    max_horizon: float = 0.6          # [s] longest remaining swing; fixes the QP's size
-    jerk_weight: float = 1.0          # w_j of Σ (jerk / J_max)² Δ
-    acceleration_weight: float = 0.1  # w_a of Σ (θ̈ / Ψ_max)² Δ
-    eps: float = 1e-3                 # OSQP eps_abs = eps_rel
-    max_iter: int = 4000              # OSQP iterations per solve
-    time_limit: float = 0.0           # [s] OSQP time budget per solve (0: none)
-    rho: float = 0.01                 # OSQP's initial step size (adaptive afterwards)
-    time_unit: float = 0.01           # [s] T of the variable scaling
-
-    def __post_init__(self) -> None:
-        positive("control_period", self.control_period)
-        positive("max_horizon", self.max_horizon)
-        positive("jerk_weight", self.jerk_weight)
-        positive("eps", self.eps)
-        positive("rho", self.rho)
-        positive("time_unit", self.time_unit)
-        if not self.acceleration_weight >= 0.0:
-            raise InputError(f"acceleration_weight = {self.acceleration_weight!r} must be >= 0")
-        if self.max_iter < 1:
-            raise InputError(f"max_iter = {self.max_iter!r} must be >= 1")
-        if not self.time_limit >= 0.0:
-            raise InputError(f"time_limit = {self.time_limit!r} must be >= 0")
-        positive_int("knot_periods", self.knot_periods)
-
-    @property
-    def knot_spacing(self) -> float:
-        """Δ [s]: time between knots, a multiple of the control period."""
-        return self.knot_periods * self.control_period
-
-    @property
-    def intervals(self) -> int:
-        """M: the fixed number of intervals of the QP."""
-        return int(math.ceil(self.max_horizon / self.knot_spacing - 1e-9))
-
-
-@dataclass(frozen=True)
-class TorqueRows:
-    """Joint torques linearized about a reference plan at the knots 0..M.
-
-    tau: (M+1, 2) τ(x̄) [N m]; d_angle, d_velocity, d_acceleration: (M+1, 2, 2) ∂τ/∂(θ, θ̇, θ̈)
-    (row: torque, column: joint); reference: (2, M+1, 3) the states x̄ linearized about;
-    margin: (2,) [N m] by which the rows shrink the torque ranges (the excess between knots
-    and the linearization error found by the exact check).
-    """
-
-    tau: np.ndarray
-    d_angle: np.ndarray
-    d_velocity: np.ndarray
-    d_acceleration: np.ndarray
-    reference: np.ndarray
-    margin: np.ndarray
-
-
-@dataclass(frozen=True)
-class QPResult:
-    """Outcome of one QP solve.
-
-    knots: (K, n + 1, 3) (θ, θ̇, θ̈) at the knots s..M (t_a + h0, then every Δ up to t*),
-    straight from OSQP; lead_in: h0 [s]; both meaningful only if solved.
-    """
-
-    status: QPStatus
-    iterations: int     # OSQP iterations
-    solve_time: float   # [s] OSQP's update (incl. any refactorization) + solve time
-    knots: np.ndarray
-    lead_in: float
-    jerks: np.ndarray | None = None   # (K, n) OSQP's jerks on the intervals s..M−1 [rad/s³]
-
-
-# The exact rebuild meets φ, ω and keeps θ̈ at t* by moving the free jerks: it needs at least
-# three full intervals (6 ms at 2 ms knots); a shorter swing is HORIZON_TOO_SHORT (the arm
-# keeps following its plan, as in Algorithm 1 close to t*). With fewer, the 3 × 3 system of
-# the least-norm correction is singular (found in review: NaN knots reported solved).
-MIN_INTERVALS = 3
-
-# what the warm cycle calls on OSQP 1.x's extension object (`osqp.OSQP._solver`)
-_EXTENSION_CALLS = ("update_data_vec", "update_data_mat", "solve", "update_rho",
-                    "update_settings", "get_settings", "info", "solution")
-
-
-def knot_grid(tau: float, spacing: float) -> tuple[int, float]:
-    """(n, h0): n full intervals of length Δ end at t*, after a lead-in of h0 ∈ [0, Δ) [s]."""
-    n = int(math.floor(tau / spacing + 1e-9))
-    h0 = tau - n * spacing
-    return n, (h0 if h0 > 1e-12 else 0.0)
-
-
-def segment_margins(h: float, acceleration: float, jerk: float) -> tuple[float, float]:
-    """How far θ and θ̇ can overshoot their knot values within one segment of length h [s].
-
-    θ̈ is linear on a segment, so θ̇ peaks inside only where θ̈ crosses 0, at most J h²/8
-    above the larger end value; θ peaks where θ̇ crosses 0, at most Ψ h²/8 + J h³/48 above
-    (|θ̇| ≤ Ψ d + J d²/2 within d ≤ h/2 of the nearer end). Returns (angle, velocity).
-    """
-    return acceleration * h**2 / 8.0 + jerk * h**3 / 48.0, jerk * h**2 / 8.0
-
-
-def lead_in(start: np.ndarray, jerk: np.ndarray, h0: np.ndarray | float) -> np.ndarray:
-    """(..., 3) state after h0 [s] of constant jerk (...) from start (..., 3) (θ, θ̇, θ̈)."""
-    th, om, al = start[..., 0], start[..., 1], start[..., 2]
-    return np.stack([th + om * h0 + al * h0**2 / 2 + jerk * h0**3 / 6,
-                     om + al * h0 + jerk * h0**2 / 2, al + jerk * h0], axis=-1)
-
-
-def _status(info: object) -> QPStatus:
-    val = info.status_val
-    if val == osqp.SolverStatus.OSQP_SOLVED:
-        return QPStatus.SOLVED
-    if val in (osqp.SolverStatus.OSQP_PRIMAL_INFEASIBLE,
-               osqp.SolverStatus.OSQP_PRIMAL_INFEASIBLE_INACCURATE):
-        return QPStatus.INFEASIBLE
-    if val in (osqp.SolverStatus.OSQP_MAX_ITER_REACHED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE):
-        return QPStatus.MAX_ITERATIONS
-    if val == osqp.SolverStatus.OSQP_TIME_LIMIT_REACHED:
-        return QPStatus.TIME_LIMIT
-    return QPStatus.SOLVER_ERROR
 
 
 def _abs_max(pair: Sequence[float]) -> float:
@@ -406,29 +278,27 @@ class SwingQP:
         self._u[self.rows_box] = np.inf
         self._l[self.rows_torque] = -TORQUE_OPEN
         self._u[self.rows_torque] = TORQUE_OPEN
-        self.solver = osqp.OSQP()
-        self.solver.setup(cost, np.zeros(self.n_var), a, self._l, self._u,
-                          verbose=False, warm_starting=True, polishing=False, rho=s.rho,
-                          eps_abs=s.eps, eps_rel=s.eps, max_iter=s.max_iter,
-                          check_termination=CHECK_EVERY,
-                          **({"time_limit": s.time_limit} if s.time_limit > 0 else {}))
-        self._infinity = float(self.solver.constant("OSQP_INFTY"))
-        self._check_every = CHECK_EVERY
+        self._osqp = OsqpProblem(
+            cost, a, self._l, self._u, verbose=False, warm_starting=True, polishing=False,
+            rho=s.rho, eps_abs=s.eps, eps_rel=s.eps, max_iter=s.max_iter,
+            check_termination=CHECK_EVERY,
+            **({"time_limit": s.time_limit} if s.time_limit > 0 else {}))
+        self.solver = self._osqp.solver     # the `osqp.OSQP` object itself
         self.pin_band = PIN_BAND
         self._posed: tuple[np.ndarray, np.ndarray] | None = None   # box l, u before opening
         self.last_exact: int | None = None   # `_mpc_active` code of the last warm start
-        # OSQP 1.x's extension object, called directly in the warm cycle (the wrapper's
-        # copies and bookkeeping for derivatives cost ≈ 0.1 ms a cycle); with another OSQP
-        # whose wrapper has no such object the public calls are used, with the same results
-        inner = getattr(self.solver, "_solver", None)
-        self._direct = inner is not None and all(
-            hasattr(inner, name) for name in _EXTENSION_CALLS)
-        self._info_fields = (tuple(k for k in type(inner.info).__dict__ if not k.startswith("_"))
-                             if self._direct else ())
-        self._l_osqp, self._u_osqp = np.empty(self.n_con), np.empty(self.n_con)
         self._y_solved = np.zeros(self.n_con)
         self._last_iterate = (np.zeros(self.n_var), np.zeros(self.n_con))
         self._solved_rho = self.settings.rho
+
+    @property
+    def _direct(self) -> bool:
+        """Whether OSQP's extension object is called directly (`OsqpProblem.direct`)."""
+        return self._osqp.direct
+
+    @_direct.setter
+    def _direct(self, value: bool) -> None:
+        self._osqp.direct = value
 
     def _box_limits(self) -> dict[str, np.ndarray]:
         """(K, 4) lower and upper bounds of θ, θ̇, θ̈ (Φ, Ω tightened), jerk [physical]."""
@@ -500,11 +370,7 @@ class SwingQP:
                 np.subtract(self._torque_hi - torque.margin, const[s + 1:], out=thi[s + 1:])
             if torque is not None and torque.d_angle is not self._torque_key:
                 self._torque_key = torque.d_angle       # the matrix values of these rows
-                if self._direct:   # `osqp.OSQP.update(Ax=...)` without the wrapper's copies
-                    self.solver._solver.update_data_mat(P_x=None, P_i=None,
-                                                        A_x=self._torque_data(torque), A_i=None)
-                else:
-                    self.solver.update(Ax=self._torque_data(torque))
+                self._osqp.update_matrix(self._torque_data(torque))
         z = y = None
         self._posed = None
         if guess is not None:
@@ -516,10 +382,10 @@ class SwingQP:
             if z is None:     # not the QP's optimum: the step of `_mpc_warm` instead
                 z, y = moved_start(self, np.asarray(guess, dtype=float), s, pinned, jerk0,
                                    target)
-                self._set_check_every(CHECK_EVERY)
+                self._osqp.set_check_every(CHECK_EVERY)
             else:   # OSQP starts at the optimum: a test after every iteration, and the
                 # pinned rows one-sided (PIN_BAND): their class no longer changes with s
-                self._set_check_every(1)
+                self._osqp.set_check_every(1)
                 self._posed = (l_box.copy(), u_box.copy())   # for `rows`: pins as posed
                 y_box = y[self.rows_box]
                 if _mpc_jit.available():
@@ -527,12 +393,12 @@ class SwingQP:
                 else:
                     self._open_pins(l_box, u_box, y_box, s)
         else:
-            self._set_check_every(CHECK_EVERY)
-        if not self._update_bounds():    # a row with l > u: no point satisfies the rows
+            self._osqp.set_check_every(CHECK_EVERY)
+        if not self._osqp.update_bounds(self._l, self._u):   # a row with l > u: no solution
             return QPResult(QPStatus.INFEASIBLE, 0, 0.0, np.zeros((k, 0, 3)), h0)
         if z is not None:
-            self.solver.warm_start(x=z, y=y)
-        res = self._solve_osqp()
+            self._osqp.warm_start(z, y)
+        res = self._osqp.solve()
         self._last_solve = (s, h0, pinned)
         return self._result(res, s, h0, pinned)
 
@@ -573,49 +439,6 @@ class SwingQP:
         self.last_exact = code
         return (z, y) if code == _mpc_active.EXACT else (None, None)
 
-    def _set_check_every(self, every: int) -> None:
-        """OSQP's check_termination (iterations between convergence tests), if changed."""
-        if every == self._check_every:
-            return
-        self._check_every = every
-        settings = self.solver.settings
-        settings.check_termination = every
-        if self._direct:
-            self.solver._solver.update_settings(settings)
-        else:
-            self.solver.update_settings(check_termination=every)
-
-    def _update_bounds(self) -> bool:
-        """Hand l, u to OSQP (`osqp.OSQP.update(l=..., u=...)` without the wrapper's
-        copies and bookkeeping for its derivatives, which are not used here): the same
-        clipping to ±OSQP_INFTY, into buffers kept for it, then the extension's update.
-        False (and OSQP untouched) when a row has l > u: OSQP would reject the update with a
-        return code and go on solving the previous problem (found in review)."""
-        np.maximum(self._l, -self._infinity, out=self._l_osqp)
-        np.minimum(self._u, self._infinity, out=self._u_osqp)
-        if np.any(self._l_osqp > self._u_osqp):   # OSQP would keep the old bounds, silently
-            return False
-        if self._direct:
-            self.solver._solver.update_data_vec(q=None, l=self._l_osqp, u=self._u_osqp)
-        else:
-            self.solver.update(l=self._l_osqp, u=self._u_osqp)
-        return True
-
-    def _solve_osqp(self) -> SimpleNamespace:
-        """`osqp.OSQP.solve(raise_error=False)` through the extension directly: (x, y, info)
-        with x, y copies of the solution and info a snapshot of OSQP's info fields, as the
-        wrapper returns them (it also records them for its derivatives, not used here)."""
-        if not self._direct:
-            return self.solver.solve(raise_error=False)
-        inner = self.solver._solver
-        inner.solve()
-        info = inner.info
-        snapshot = SimpleNamespace(**{k: getattr(info, k) for k in self._info_fields})
-        if snapshot.status_val == osqp.SolverStatus.OSQP_NON_CVX:
-            snapshot.obj_val = np.nan
-        solution = inner.solution
-        return SimpleNamespace(x=solution.x, y=solution.y, info=snapshot)
-
     def _box_bounds(self, l_box: np.ndarray, u_box: np.ndarray, angle_range: np.ndarray,
                     velocity_range: np.ndarray, start: np.ndarray, jerk0: np.ndarray, s: int,
                     h0: float) -> np.ndarray:
@@ -652,10 +475,10 @@ class SwingQP:
         k, m = self.k, self.m
         n1 = m + 1
         self.last_info = res.info
-        status = _status(res.info)
+        state = status(res.info)
         elapsed = float(res.info.solve_time + res.info.update_time)
-        if status is not QPStatus.SOLVED:
-            return QPResult(status, int(res.info.iter), elapsed, np.zeros((k, 0, 3)), h0)
+        if state is not QPStatus.SOLVED:
+            return QPResult(state, int(res.info.iter), elapsed, np.zeros((k, 0, 3)), h0)
         self._y_solved = np.array(res.y, dtype=float)
         # a bucket change moves only a solved iterate, with the step size OSQP had adapted
         # for it (x copied so that nothing here aliases OSQP's result)
@@ -663,12 +486,12 @@ class SwingQP:
         self._solved_rho = self.rho()
         if _mpc_jit.available():       # the same values in one compiled pass
             knots, jerks = _mpc_jit.unpack_solution(res.x, self._var_scale, pinned, s, k, m)
-            return QPResult(status, int(res.info.iter), elapsed, knots, h0, jerks)
+            return QPResult(state, int(res.info.iter), elapsed, knots, h0, jerks)
         z = np.asarray(res.x) * self._var_scale
         x = z[: self.n_state].reshape(k, n1, 3)
         jerks = z[self.n_state:].reshape(k, m)
         x[:, s] = pinned[:, s]          # exact (OSQP meets the pinning only to eps)
-        return QPResult(status, int(res.info.iter), elapsed, x[:, s:].copy(), h0,
+        return QPResult(state, int(res.info.iter), elapsed, x[:, s:].copy(), h0,
                         jerks[:, s:].copy())
 
     def pack(self, states: np.ndarray, s: int, pinned: np.ndarray,
@@ -687,45 +510,25 @@ class SwingQP:
 
     def rho(self) -> float:
         """OSQP's step size ρ now: the initial one, as adapted by the solves since."""
-        inner = getattr(self.solver, "_solver", None)     # OSQP 1.x's extension object
-        if inner is None or not hasattr(inner, "get_settings"):
-            return float(self.solver.settings.rho)    # the wrapper does not see ρ adapt
-        return float(inner.get_settings().rho)
+        return self._osqp.rho()
 
     def set_rho(self, rho: float) -> None:
-        """Set OSQP's step size ρ (as `osqp.OSQP.update_settings(rho=rho)` does: the
-        extension's update_rho, one refactorization)."""
-        if self._direct:
-            self.solver._solver.update_rho(float(rho))
-        else:
-            self.solver.update_settings(rho=float(rho))
-
-    def _set_eps(self, eps: float) -> None:
-        """OSQP's eps_abs = eps_rel = eps (as `osqp.OSQP.update_settings(eps_abs=eps,
-        eps_rel=eps)`: the wrapper's settings object, then the extension's update)."""
-        if not self._direct:
-            self.solver.update_settings(eps_abs=eps, eps_rel=eps)
-            return
-        settings = self.solver.settings
-        settings.eps_abs = eps
-        settings.eps_rel = eps
-        self.solver._solver.update_settings(settings)
+        """Set OSQP's step size ρ (one refactorization)."""
+        self._osqp.set_rho(rho)
 
     def set_time_limit(self, seconds: float) -> None:
         """OSQP's time budget per solve from now on [s] (0: none), e.g. warm cycles only."""
-        if not seconds >= 0.0:
-            raise InputError(f"time_limit = {seconds!r} must be >= 0")
-        self.solver.update_settings(time_limit=float(seconds) if seconds > 0 else 1e10)
+        self._osqp.set_time_limit(seconds)
 
     def refine(self, factor: float = REFINE_FACTOR) -> QPResult:
         """Continue the last `solve` (same bounds, from OSQP's current iterate) with eps
         divided by `factor`: for when the exact check of an eps-accurate solution fails."""
         s = self.settings
-        self._set_eps(s.eps / factor)
+        self._osqp.set_eps(s.eps / factor)
         try:
-            res = self._solve_osqp()
+            res = self._osqp.solve()
         finally:
-            self._set_eps(s.eps)
+            self._osqp.set_eps(s.eps)
         return self._result(res, *self._last_solve)
 
     def solver_cost(self) -> sp.csc_matrix:

@@ -67,7 +67,7 @@ from wambat.trajectory.base import (
     validate_problem,
 )
 from wambat.trajectory.intervals import IntervalUnion
-from wambat.validate import finite_array, positive
+from wambat.validate import finite_array, non_negative, positive
 
 __all__ = [
     "ArmMpc",
@@ -509,7 +509,7 @@ class ArmMpc:
                 validate_problem(StartState(*start[j]), tau, lim, Terminal(*terminal[j]))
         prev = self._previous
         if elapsed is not None:
-            shift = positive("elapsed", elapsed)
+            shift = non_negative("elapsed", elapsed)     # 0: a re-plan at the same t_a
         else:
             shift = prev.duration - tau if prev is not None else 0.0
         on_previous = False
