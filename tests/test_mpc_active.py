@@ -282,3 +282,44 @@ def test_rows_give_the_pins_as_posed_after_an_exact_start(arm):
     assert np.all(qp._u[pins] - qp._l[pins] == 2 * qp.pin_band)
     osqp_knot_s = qp.unpack(np.array(qp.solver._solver.solution.x))[:, s]
     assert np.max(np.abs(osqp_knot_s - qp._last_solve[2][:, s]) / qp._comp_lim[:, :3]) < 1e-3
+
+
+def test_swings_at_the_edge_of_the_reachable_set_settle_from_an_empty_working_set(arm):
+    """Swings of 80 and 120 intervals from θ̈ = 0 whose φ lies within 10⁻⁷..10⁻³ Ψ τ² of the
+    most that J1 can reach (found by an independent LP, scipy's HiGHS): held max-jerk runs
+    between the pinned knot and an acceleration plateau, where J1's tightened bounds make
+    the run exactly 40 intervals long (a degenerate set of multipliers that made the
+    active-set method cycle). From an empty working set none ends NOT_CONVERGED, at least
+    20 of the 40 are EXACT, and every EXACT one meets the QP's KKT conditions to 1e-8."""
+    from scipy.optimize import linprog
+
+    rng = np.random.default_rng(1)
+    lim = arm.limits[0]
+    h = 0.002
+    outcomes = []
+    for n in (80, 120):
+        qp = SwingQP([lim], SwingQPSettings(max_horizon=n * h, max_iter=1))
+        lo, hi = qp._box["lo"][0], qp._box["hi"][0]
+        w0, w1 = _mpc_active._terminal_weights(n, h)
+        diff = np.eye(n) - np.eye(n, k=-1)
+        for _ in range(20):
+            om0, omega, sign = rng.uniform(-0.8, 0.8), rng.uniform(-1.2, 1.2), rng.choice([-1, 1])
+            lp = linprog(-sign * w0[1:], A_ub=np.vstack([diff, -diff]),
+                         b_ub=np.concatenate([np.full(n, hi[3] * h), np.full(n, -lo[3] * h)]),
+                         A_eq=w1[1:][None], b_eq=[omega - om0], bounds=[(lo[2], hi[2])] * n,
+                         method="highs")
+            if lp.status != 0:
+                continue
+            inside = 10 ** rng.uniform(-7, -3) * (hi[2] - lo[2]) * (n * h) ** 2 / 16
+            phi = 1.5 + n * h * om0 - sign * lp.fun - sign * inside     # just reachable
+            start, term = np.array([[1.5, om0, 0.0]]), np.array([[phi, omega]])
+            qp.reset()
+            qp.solve(start, *_ranges(term), n * h)    # sets the bounds (one iteration)
+            s, _, pinned = qp._last_solve
+            qp._y_solved = np.zeros(qp.n_con)
+            z, y = qp._exact_start(s, pinned, np.zeros(1), term, *_ranges(term), None)
+            outcomes.append(qp.last_exact)
+            if z is not None:
+                assert max(_kkt_errors(qp, z, y)) < 1e-8
+    assert _mpc_active.NOT_CONVERGED not in outcomes
+    assert outcomes.count(_mpc_active.EXACT) >= 20, outcomes

@@ -41,7 +41,7 @@ from wambat.trajectory.mpc import ArmMpc, MpcGenerator, SwingQPSettings
 from wambat.trajectory.ready import ready_motion
 from wambat.trajectory.torque import check_torque
 
-__all__ = ["measure", "warm_replan"]
+__all__ = ["grid_figures", "measure", "warm_replan"]
 
 FRAME = 1.0 / 142.0        # [s] camera period (about 7 ms)
 TARGET_WARM_S = 2e-3       # issue 4: "an MPC warm re-solve under 2 ms"
@@ -178,6 +178,15 @@ def _noisy_seeds(arm, seeds: tuple[int, ...] = (42, 1, 2, 3, 4), cycles: int = 3
     return out
 
 
+def grid_figures(arm, settings: SwingQPSettings) -> dict:
+    """The MPC's grid: knot spacing, horizon, eps, and the size of its full-horizon QP (the
+    largest bucket) with the torque rows."""
+    full = ArmMpc(arm, settings, torque_limits=True).qp.full
+    return {"knot_spacing_s": settings.knot_spacing, "max_horizon_s": settings.max_horizon,
+            "eps": settings.eps, "knots": full.m + 1, "variables": full.n_var,
+            "constraints_with_torque": full.n_con}
+
+
 def _cold_times(arm, settings: SwingQPSettings) -> dict:
     """A fresh problem each call (setup excluded: `reset` then `plan`)."""
     mpc = ArmMpc(arm, settings, torque_limits=False)
@@ -261,11 +270,7 @@ def measure(progress_enabled: bool = True) -> dict:
     progress = Progress("trajectory dynamics", total=15, enabled=progress_enabled)
     result: dict = {"mpc": {}}
     settings = SwingQPSettings()
-    probe = ArmMpc(arm, settings, torque_limits=True).qp
-    result["mpc"]["grid"] = {"knot_spacing_s": settings.knot_spacing,
-                             "max_horizon_s": settings.max_horizon, "eps": settings.eps,
-                             "knots": probe.m + 1, "variables": probe.n_var,
-                             "constraints_with_torque": probe.n_con}
+    result["mpc"]["grid"] = grid_figures(arm, settings)
     result["mpc"]["cold"] = _cold_times(arm, settings)
     progress.update()
     warm = warm_replan(arm)

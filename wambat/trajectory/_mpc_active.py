@@ -133,20 +133,19 @@ def joint_optimum(a0, th0, om0, phi, omega, n, h, a_lo, a_hi, j_lo, j_hi, th_lo,
         value = np.zeros(n_groups)
         fixed[0] = True
         value[0] = a0
-        conflict = -1
+        conflict = False
         for k in range(1, n + 1):
             if acc[k] != 0:
                 v = (a_hi if acc[k] > 0 else a_lo) - off[k]
                 gg = gid[k]
                 if fixed[gg]:
-                    if abs(value[gg] - v) > tol_a:
-                        conflict = k
-                        break
+                    if abs(value[gg] - v) > tol_a:   # fixed differently: free the interval
+                        jerk[k - 1] = 0               # before (all such at once)
+                        conflict = True
                     continue      # the same value (the pinned knot's kept exactly)
                 fixed[gg] = True
                 value[gg] = v
-        if conflict >= 0:     # two holds fix one group differently: free the interval before
-            jerk[conflict - 1] = 0
+        if conflict:
             continue
         fidx = np.full(n_groups, -1, dtype=np.int64)
         n_free = 0
@@ -258,8 +257,10 @@ def _multipliers(a, n, h, p_u, p_a, w0, w1, nu, gid, acc, jerk, ma, mj):
     """ma, mj from stationarity at every knot k ≥ 1, r_k + ma_k + mj_{k−1} − mj_k = 0
     (r_k: the gradient of cost + νᵀ(terminal rows) in a_k), group by group: a free group's
     held intervals by a forward sweep; a fixed group's up to its first fixing knot forward,
-    after its last backwards, the held intervals between two fixing knots from 0 at the
-    earlier one, each fixing knot's ma (the pinned knot's: none) the remainder."""
+    after its last backwards; between two fixing knots the held intervals' multipliers are
+    mj = c + Σ r, one free constant c, chosen nearest 0 among the values that give every
+    held interval and the fixing knots the signs of their bounds (`_segment_constant`);
+    each fixing knot's ma (the pinned knot's: none) is the remainder."""
     r = np.zeros(n + 1)
     for k in range(1, n + 1):
         grad = p_a * a[k] + p_u / h * (a[k] - a[k - 1]) / h
@@ -285,19 +286,61 @@ def _multipliers(a, n, h, p_u, p_a, w0, w1, nu, gid, acc, jerk, ma, mj):
         else:
             for k in range(first, fix_lo):              # up to the first fixing knot
                 mj[k] = r[k] + (mj[k - 1] if k > first else 0.0)
-            for k in range(fix_lo, fix_hi):             # from 0 after each fixing knot
-                if k == 0 or acc[k] != 0:
-                    mj[k] = 0.0
-                else:
-                    mj[k] = r[k] + mj[k - 1]
             for k in range(last, fix_hi, -1):           # after the last one, backwards
                 mj[k - 1] = (mj[k] if k < last else 0.0) - r[k]
+            f = fix_lo
+            while f < fix_hi:                           # segments between fixing knots
+                g = f + 1
+                while acc[g] == 0:
+                    g += 1
+                inflow = mj[f - 1] if f > first else 0.0
+                outflow = (mj[g] if g < last else 0.0) if g == fix_hi else np.nan
+                c = _segment_constant(r, jerk, acc, f, g, inflow, outflow)
+                total = 0.0
+                for k in range(f, g):
+                    if k > f:
+                        total += r[k]
+                    mj[k] = c + total
+                f = g
             for k in range(max(fix_lo, 1), fix_hi + 1):  # each fixing knot: the remainder
                 if acc[k] != 0:
                     inflow = mj[k - 1] if k > first else 0.0
                     outflow = mj[k] if k < last else 0.0
                     ma[k] = -(r[k] + inflow - outflow)
         first = last + 1
+
+
+@_jit
+def _segment_constant(r, jerk, acc, f, g, inflow, outflow):
+    """c of the held intervals f..g − 1 between the fixing knots f < g (mj_k = c + Σ_{f<i≤k}
+    r_i): the value nearest 0 in [lo, hi], the range where each held interval's multiplier
+    has its bound's sign (≥ 0 at an upper jerk bound) and so do ma_f = c − (r_f + inflow)
+    (unless f is the pinned knot 0) and, when its outflow is known (not NaN), ma_g =
+    outflow − (r_g + c + Σ_{f<i<g} r_i); 0 if that range is empty (the active-set update
+    then drops a bound)."""
+    lo, hi = -np.inf, np.inf
+    total = 0.0
+    for k in range(f, g):
+        if k > f:
+            total += r[k]
+        if jerk[k] > 0:
+            lo = max(lo, -total)
+        elif jerk[k] < 0:
+            hi = min(hi, -total)
+    if f > 0:
+        if acc[f] > 0:
+            lo = max(lo, r[f] + inflow)
+        else:
+            hi = min(hi, r[f] + inflow)
+    if not np.isnan(outflow):
+        bound = outflow - r[g] - total
+        if acc[g] > 0:
+            hi = min(hi, bound)
+        else:
+            lo = max(lo, bound)
+    if lo > hi:
+        return 0.0
+    return min(max(0.0, lo), hi)
 
 
 @_jit
