@@ -609,10 +609,11 @@ def test_compiled_torque_check_equals_check_torque(arm):
                     np.array([[0.6, 1.0], [2.2, 4.0]]), 0.45)
     for tol, limits in ((1e-3, arm.limits), (0.0, (arm.limits[0], dataclasses.replace(
             arm.limits[1], torque=(-3.0, 3.0))))):
-        mpc.limits, mpc.torque_tolerance = limits, tol
-        mpc._torque_lo = np.array([lim.torque[0] for lim in limits])
-        mpc._torque_hi = np.array([lim.torque[1] for lim in limits])
-        got = mpc._check_torque(plan.trajectory, 0.45)
+        checker = ArmMpc(arm, limits=limits, torque_tolerance=tol) if tol > 0 else None
+        if checker is None:     # torque_tolerance must be > 0: the setup with tol 0 itself
+            checker = ArmMpc(arm, limits=limits)
+            checker._torque_setup = dataclasses.replace(checker._torque_setup, tolerance=0.0)
+        got = checker._check_torque(plan.trajectory, 0.45)
         want = check_torque(arm, plan.trajectory, 0.45, mpc.check_step, limits, tol=tol)
         assert np.array_equal(got.times, want.times)
         assert np.allclose(got.torques, want.torques, rtol=0, atol=1e-9)
@@ -874,3 +875,26 @@ def test_arm_mpc_rejects_extra_leading_axes(arm, name, shape):
     args[name] = np.broadcast_to(args[name], shape)
     with pytest.raises(InputError, match=re.escape(f"{name} has shape {shape}, expected")):
         mpc.plan(args["start"], args["terminal"], 0.4)
+
+
+def test_a_plan_checked_later_does_not_keep_its_planner_alive(arm):
+    """Without torque limits the torque check runs on first read of `ArmPlan.torque`; until
+    then the plan holds what the check needs, not the `ArmMpc` (12 OSQP problems): the
+    planner is freed once dropped, and the check read afterwards equals the one of a planner
+    that checks at once (torque limits on, the same swing)."""
+    import gc
+    import weakref
+
+    start, terminal = np.array([[0.5, 0.0, 0.0], [1.0, 0.0, 0.0]]), np.array([[0.8, 0.5],
+                                                                              [1.5, 2.0]])
+    mpc = ArmMpc(arm, torque_limits=False)
+    plan = mpc.plan(start, terminal, 0.4)
+    alive = weakref.ref(mpc)
+    del mpc
+    gc.collect()
+    assert alive() is None
+    checker = ArmMpc(arm, torque_limits=True)
+    want = checker._check_torque(plan.trajectory, 0.4)
+    got = plan.torque
+    assert got.ok == want.ok
+    assert np.array_equal(got.peak, want.peak) and np.array_equal(got.excess, want.excess)

@@ -270,6 +270,36 @@ class MpcGenerator:
 
 # ---------------------------------------------------------------------- both joints, torques
 
+@dataclass(frozen=True)
+class _TorqueSetup:
+    """What the exact torque check of a plan needs (not the planner: a plan that checks
+    later keeps only this alive)."""
+
+    arm: object
+    limits: tuple
+    method: str
+    step: float            # [s]
+    tolerance: float       # [N m]
+    planar: np.ndarray | None   # the closed form's parameters for the compiled check
+    lo: np.ndarray         # (2,) [N m]
+    hi: np.ndarray
+
+
+def _torque_check(setup: _TorqueSetup, traj: JerkSpline, tau: float) -> object:
+    """`check_torque(arm, traj, tau, step, limits, method, tol)`, compiled (one pass) for
+    the closed form with numba."""
+    from wambat.trajectory import torque as torque_mod
+
+    if setup.planar is None:
+        return torque_mod.check_torque(setup.arm, traj, tau, setup.step, setup.limits,
+                                       setup.method, tol=setup.tolerance)
+    times = np.append(np.arange(0.0, tau, setup.step), tau)
+    tau_s, worst, ex, peak = _mpc_jit.torque_check(traj.times, traj._segments, times,
+                                                   setup.planar, setup.lo, setup.hi)
+    ok = all(e <= setup.tolerance for e in ex.tolist())     # NaN: not ok
+    return torque_mod.TorqueCheck(ok, ex, times[worst], peak, times, tau_s)
+
+
 def _arm_inverse_dynamics() -> object:
     from wambat.arm import Arm
 
@@ -389,6 +419,9 @@ class ArmMpc:
             self._planar = np.array([float(getattr(planar, f)) for f in (
                 "l1", "m1", "r1", "beta1", "inertia1", "m2", "r2", "beta2", "inertia2",
                 "gravity")])
+        self._torque_setup = _TorqueSetup(arm, self.limits, torque_method, self.check_step,
+                                          self.torque_tolerance, self._planar,
+                                          self._torque_lo, self._torque_hi)
 
     def _start_outside(self, start: np.ndarray) -> bool:
         """Whether a (finite) start (2, 3) leaves its joint's θ, θ̇, θ̈ ranges (on floats:
@@ -459,16 +492,7 @@ class ArmMpc:
         """`check_torque(arm, traj, tau, check_step, limits, torque_method, tol)`: with the
         closed form and numba, the samples, torques and the worst excess in one compiled
         pass (`_mpc_jit.torque_check`: the same formula and reduction)."""
-        if self._planar is None:
-            return self._torque.check_torque(self.arm, traj, tau, self.check_step,
-                                             self.limits, self.torque_method,
-                                             tol=self.torque_tolerance)
-        times = np.append(np.arange(0.0, tau, self.check_step), tau)
-        tau_s, worst, ex, peak = _mpc_jit.torque_check(traj.times, traj._segments, times,
-                                                       self._planar, self._torque_lo,
-                                                       self._torque_hi)
-        ok = all(e <= self.torque_tolerance for e in ex.tolist())     # NaN: not ok
-        return self._torque.TorqueCheck(ok, ex, times[worst], peak, times, tau_s)
+        return _torque_check(self._torque_setup, traj, tau)
 
     def _reference(self, qp: SwingQP, traj: JerkSpline, tau: float, shift: float
                    ) -> np.ndarray:
@@ -564,7 +588,7 @@ class ArmMpc:
                     res = more
                     traj, reason = self._rebuild(start, res, terminal)
             if not self.torque_limits:   # the check decides nothing: on first read
-                best = (traj, functools.partial(self._check_torque, traj, tau))
+                best = (traj, functools.partial(_torque_check, self._torque_setup, traj, tau))
                 break
             check = self._check_torque(traj, tau)
             best = (traj, check)
