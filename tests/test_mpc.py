@@ -894,6 +894,9 @@ def test_a_plan_checked_later_does_not_keep_its_planner_alive(arm):
     gc.collect()
     assert alive() is None
     checker = ArmMpc(arm, torque_limits=True)
+    for name in ("check_step", "torque_tolerance", "torque_method", "limits"):
+        with pytest.raises(AttributeError):       # fixed at construction: read-only
+            setattr(checker, name, getattr(checker, name))
     want = checker._check_torque(plan.trajectory, 0.4)
     got = plan.torque
     assert got.ok == want.ok

@@ -29,11 +29,18 @@ def test_positive_names_the_value():
         positive("tau", math.nan)
 
 
-@pytest.mark.parametrize("value", ["0.4", b"0.4", True, np.bool_(True)])
+@pytest.mark.parametrize("value", ["0.4", b"0.4", True, np.bool_(True), np.array("0.4"),
+                                   np.array(True)])
 def test_scalars_reject_strings_and_bools(value):
     """A string or a bool is not read as a number ("0.4" as 0.4 s, True as 1 s)."""
     with pytest.raises(InputError, match=r"^tau = .* must be a number$"):
         positive("tau", value)
+
+
+@pytest.mark.parametrize("value", [["0.8", "0.5"], [True, False], np.array(["1", "2"])])
+def test_arrays_reject_strings_and_bools(value):
+    with pytest.raises(InputError, match=r"^terminal = .* must be an array of numbers$"):
+        finite_array("terminal", value)
 
 
 def test_scalars_accept_numpy_numbers():

@@ -25,6 +25,10 @@ __all__ = [
 ]
 
 
+# NumPy dtype kinds that are not numbers though float() reads them: str, bytes, bool
+_NOT_NUMBERS = "USb"
+
+
 def _fmt(value: object) -> str:
     arr = np.asarray(value)
     if arr.ndim == 0:
@@ -35,7 +39,8 @@ def _fmt(value: object) -> str:
 def finite(name: str, value: float) -> float:
     """Return `value` as a float; it must be a finite number (not a string or a bool, which
     `float` would read as one: "0.4", True)."""
-    if isinstance(value, (str, bytes, bool, np.bool_)):
+    if isinstance(value, (str, bytes, bool, np.bool_)) or (
+            isinstance(value, np.ndarray) and value.dtype.kind in _NOT_NUMBERS):
         raise InputError(f"{name} = {value!r} must be a number")
     try:
         x = float(value)
@@ -53,8 +58,11 @@ def finite_array(name: str, value: object,
     `None` in `shape` matches any length. The shape is checked on the trailing axes, or on
     all axes with `exact` (no leading batch axes allowed).
     """
+    raw = value if isinstance(value, np.ndarray) else np.asarray(value)
+    if raw.dtype.kind in _NOT_NUMBERS:      # strings or bools, which float() would read
+        raise InputError(f"{name} = {value!r} must be an array of numbers")
     try:
-        arr = np.asarray(value, dtype=float)
+        arr = np.asarray(raw, dtype=float)
     except (TypeError, ValueError) as err:
         raise InputError(f"{name} = {value!r} must be an array of numbers") from err
     if shape is not None:
@@ -64,7 +72,9 @@ def finite_array(name: str, value: object,
             want = "(" + ", ".join("n" if s is None else str(s) for s in shape) + ")"
             kind = "shape" if exact else "trailing shape"
             raise InputError(f"{name} has shape {arr.shape}, expected {kind} {want}")
-    if not np.all(np.isfinite(arr)):
+    # a sum is finite exactly when every entry is, unless finite entries overflow it (then
+    # the entries are tested one by one): one reduction instead of a mask and a reduction
+    if arr.size and not math.isfinite(float(np.sum(arr))) and not np.all(np.isfinite(arr)):
         raise InputError(f"{name} = {_fmt(arr)} must be finite")
     return arr
 

@@ -330,6 +330,7 @@ class SwingQP:
         """
         k, m = self.k, self.m
         n1 = m + 1
+        self.last_exact = None       # set when a warm start is tried (`_exact_start`)
         n, h0 = self.grid(tau)
         if n < MIN_INTERVALS:
             return QPResult(QPStatus.HORIZON_TOO_SHORT, 0, 0.0, np.zeros((k, 0, 3)), h0)

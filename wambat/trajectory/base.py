@@ -20,6 +20,7 @@ Names (all arrays broadcast over a leading batch shape):
 from __future__ import annotations
 
 import enum
+import functools
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
@@ -174,6 +175,38 @@ def validate_limits(limits: JointLimits, name: str = "limits") -> JointLimits:
     return limits
 
 
+def _validated_limits(limits: JointLimits) -> None:
+    """`validate_limits(limits)`, remembered for limits that passed (frozen, hashable: the
+    same ranges pass again); unhashable ones are checked every time."""
+    try:
+        _limits_passed(limits)
+    except TypeError:             # unhashable ranges (lists): no memory
+        validate_limits(limits)
+
+
+@functools.lru_cache(maxsize=64)
+def _limits_passed(limits: JointLimits) -> bool:
+    validate_limits(limits)       # raises (and is then not remembered) for bad ranges
+    return True
+
+
+def _start_within(name: str, value: object, rng: tuple[float, float]) -> np.ndarray:
+    """`value` as a float array, finite and inside rng (finite: `validate_limits`), else
+    InputError naming the value: the extremes first (two reductions), the entry-wise checks
+    with their messages only when those fail."""
+    lo, hi = rng
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        arr = None
+    if arr is not None and (arr.size == 0 or (lo <= arr.min() and arr.max() <= hi)):
+        return arr
+    arr = finite_array(name, value)
+    bad = (arr < lo) | (arr > hi)
+    worst = float(arr[bad].flat[0])
+    raise InputError(f"{name} = {worst!r} lies outside the joint range [{lo}, {hi}]")
+
+
 def validate_problem(start: StartState, tau: float, limits: JointLimits,
                      terminal: Terminal | None = None) -> tuple[np.ndarray, ...]:
     """Shared input checks of every generator; returns (φ_a, ω_a, ψ_a, tau) as arrays.
@@ -184,17 +217,12 @@ def validate_problem(start: StartState, tau: float, limits: JointLimits,
     limits are not errors: they simply fail the check.
     """
     tau = positive("tau", tau)
-    validate_limits(limits)
-    phi_a = finite_array("start.angle", start.angle)
-    omega_a = finite_array("start.velocity", start.velocity)
-    psi_a = finite_array("start.acceleration", start.acceleration)
-    for name, value, (lo, hi) in (("start.angle", phi_a, limits.angle),
-                                  ("start.velocity", omega_a, limits.velocity),
-                                  ("start.acceleration", psi_a, limits.acceleration)):
-        bad = (value < lo) | (value > hi)
-        if np.any(bad):
-            worst = float(np.asarray(value)[bad].flat[0])
-            raise InputError(f"{name} = {worst!r} lies outside the joint range [{lo}, {hi}]")
+    _validated_limits(limits)
+    phi_a, omega_a, psi_a = (
+        _start_within(name, value, rng) for name, value, rng in (
+            ("start.angle", start.angle, limits.angle),
+            ("start.velocity", start.velocity, limits.velocity),
+            ("start.acceleration", start.acceleration, limits.acceleration)))
     if terminal is not None:
         finite_array("terminal.angle", terminal.angle)
         finite_array("terminal.velocity", terminal.velocity)

@@ -378,20 +378,19 @@ class ArmMpc:
 
         self._torque = torque_mod
         self.arm = arm
-        self.limits = tuple(arm.limits if limits is None else limits)
-        for j, lim in enumerate(self.limits):
+        self._limits = tuple(arm.limits if limits is None else limits)
+        for j, lim in enumerate(self._limits):
             validate_limits(lim, f"limits[{j}]")
         if int(sqp_iterations) != sqp_iterations or sqp_iterations < 1:
             raise InputError(f"sqp_iterations = {sqp_iterations!r} must be an integer >= 1")
         self.settings = settings or SwingQPSettings()
         self.torque_limits = torque_limits
         self.sqp_iterations = int(sqp_iterations)
-        self.torque_tolerance = positive("torque_tolerance", torque_tolerance)
-        self.check_step = positive("check_step", check_step)
+        torque_tolerance = positive("torque_tolerance", torque_tolerance)
+        check_step = positive("check_step", check_step)
         if torque_method not in torque_mod.METHODS:
             raise InputError(f"torque_method = {torque_method!r} is unknown; valid: "
                              f"{', '.join(torque_mod.METHODS)}")
-        self.torque_method = torque_method
         if int(torque_stride) != torque_stride or torque_stride < 1:
             raise InputError(f"torque_stride = {torque_stride!r} must be an integer >= 1")
         self.torque_stride = int(torque_stride)
@@ -419,9 +418,30 @@ class ArmMpc:
             self._planar = np.array([float(getattr(planar, f)) for f in (
                 "l1", "m1", "r1", "beta1", "inertia1", "m2", "r2", "beta2", "inertia2",
                 "gravity")])
-        self._torque_setup = _TorqueSetup(arm, self.limits, torque_method, self.check_step,
-                                          self.torque_tolerance, self._planar,
+        self._torque_setup = _TorqueSetup(arm, self.limits, torque_method, check_step,
+                                          torque_tolerance, self._planar,
                                           self._torque_lo, self._torque_hi)
+
+    # fixed at construction (a plan checked later keeps them: `_TorqueSetup`), so read-only
+    @property
+    def limits(self) -> tuple:
+        """The two joints' `JointLimits`."""
+        return self._limits
+
+    @property
+    def check_step(self) -> float:
+        """[s] time step of the exact torque check."""
+        return self._torque_setup.step
+
+    @property
+    def torque_tolerance(self) -> float:
+        """[N m] by how much the exact torques may exceed their ranges."""
+        return self._torque_setup.tolerance
+
+    @property
+    def torque_method(self) -> str:
+        """How the exact check computes the torques ("closed_form" or "rnea")."""
+        return self._torque_setup.method
 
     def _start_outside(self, start: np.ndarray) -> bool:
         """Whether a (finite) start (2, 3) leaves its joint's θ, θ̇, θ̈ ranges (on floats:
