@@ -331,6 +331,40 @@ def test_compiled_backend_equals_the_numpy_reference(free):
     assert 0.1 * total < nonempty < 0.9 * total   # many non-empty and many empty sets
 
 
+@pytest.mark.skipif(not QR._numba_installed(), reason="numba is not installed")
+def test_compiled_reachable_sets_on_threads_equal_one_serial_pass():
+    """`_reachable_jit.reachable_bounds` (the states in parts on numba's threads) gives
+    bit for bit the intervals of one serial `reachable_range` over all states, with 1 and with
+    all threads, for batches below and above SERIAL_BELOW (3, 1000 and 1001 states)."""
+    import numba
+
+    from wambat.trajectory import _reachable_jit as RJ
+
+    rng = np.random.default_rng(3)
+    jit, tables = QR._kernel_tables("velocity")
+    tau = 0.3
+    lims = np.array([[v * tau**k for v in getattr(J2, name)]
+                     for k, name in enumerate(("angle", "velocity", "acceleration"))])
+    threads = numba.get_num_threads()
+    for n in (3, 1000, 1001):
+        flat = [rng.uniform(0, 2, n), rng.uniform(-3, 3, n), rng.uniform(-40, 40, n),
+                rng.uniform(*J2.angle, n)]
+        ref_lo, ref_hi = np.empty(n), np.empty(n)
+        RJ.reachable_range(0, n, *flat, tau, lims, True, *tables, QR.ROUNDING, QR.SIDE_STEP,
+                           QR.PRUNE_MARGIN, ref_lo, ref_hi)
+        assert 0 < np.sum(~np.isnan(ref_lo)) < n or n == 3
+        for count in (1, threads):
+            numba.set_num_threads(count)
+            try:
+                lo, hi = np.empty(n), np.empty(n)
+                RJ.reachable_bounds(*flat, tau, lims, True, *tables, QR.ROUNDING,
+                                    QR.SIDE_STEP, QR.PRUNE_MARGIN, lo, hi)
+            finally:
+                numba.set_num_threads(threads)
+            np.testing.assert_array_equal(lo, ref_lo)
+            np.testing.assert_array_equal(hi, ref_hi)
+
+
 def test_backend_names():
     """backend="auto" is the compiled path when numba imports; an unknown name raises
     InputError listing the valid ones."""

@@ -106,6 +106,18 @@ def _reachable_timings(many: StartState, one: StartState, phi: np.ndarray, tau: 
            "reachable_set_nonempty_fraction": float(np.mean(~first.is_empty()))}
     for key, fn in sets.items():
         out[key] = _both_backends(fn)
+    if backend == "numba":      # the kernel's parts run on numba's threads; one thread too
+        import numba
+
+        threads = numba.get_num_threads()
+        numba.set_num_threads(1)
+        try:
+            t = timeit_per_call(lambda: sets["reachable_set_1000_states_s"]("numba"))
+        finally:
+            numba.set_num_threads(threads)
+        out["reachable_set_threads"] = threads
+        out["reachable_set_1000_states_one_thread_s"] = {"best": t["best_s"],
+                                                         "median": t["median_s"]}
     best = out["reachable_set_1000_states_s"][backend]["best"]
     out["reachable_set_target_s"] = TARGET_REACHABLE_1000_S
     out["reachable_set_meets_target"] = bool(best < TARGET_REACHABLE_1000_S)

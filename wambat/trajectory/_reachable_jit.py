@@ -15,7 +15,9 @@ state takes only its branch, and candidates outside (0, 1] are skipped before H 
 its interval is empty; and a limit whose constraint provably holds with a margin on the
 interval found so far (Bernstein coefficients) is not solved, since none of its candidates
 could narrow the interval (`reachable_bounds`). Results agree with the reference to rounding
-(tested on 4.5·10⁴ random and degenerate cases per free variable). `error_model="numpy"`: a
+(tested on 4.5·10⁴ random and degenerate cases per free variable). The states are split into
+`CHUNKS` contiguous parts run on numba's threads (`reachable_bounds`; each part the serial
+loop `reachable_range`, bit for bit the same intervals). `error_model="numpy"`: a
 division by zero gives inf/NaN as in NumPy instead of raising. Compiled on first use and
 cached on disk (`cache=True`); `available()` tells whether numba imports.
 """
@@ -31,7 +33,8 @@ try:
 except ImportError:   # the NumPy reference is used instead
     numba = None
 
-__all__ = ["available", "order_tables", "reachable_bounds"]
+__all__ = ["CHUNKS", "SERIAL_BELOW", "available", "order_tables", "reachable_bounds",
+           "reachable_range"]
 
 _SQRT3 = math.sqrt(3.0)
 
@@ -52,6 +55,23 @@ def _jit(fn):
 
 
 _scalar_jit = _jit
+
+# `reachable_bounds` splits the states into this many parts, run on numba's threads (the
+# cores of the machine unless NUMBA_NUM_THREADS says otherwise); with fewer states than
+# SERIAL_BELOW one part (a thread's start costs more than such a loop).
+CHUNKS = 8
+SERIAL_BELOW = 64
+
+
+def _parallel_jit(fn):
+    """As `_jit`, with numba's parallel loops (`_prange`)."""
+    if numba is None:
+        return fn
+    return numba.njit(cache=True, fastmath=False, error_model="numpy", nogil=True,
+                      parallel=True)(fn)
+
+
+_prange = range if numba is None else numba.prange
 
 
 def order_tables(orders, near_start: dict, side_step: float) -> tuple:
@@ -264,11 +284,26 @@ def _horner(c0, c1, c2, c3, c4, n, u):
 # any order are the same numbers, so the kinds of candidates and the orders are taken cheapest
 # first and a state stops as soon as its interval is empty: that changes no result.
 
-@_jit
+@_parallel_jit
 def reachable_bounds(phi_a, omega_a, psi_a, given, tau, lims, velocity, B, DP, DL, Ucpow, Bc,
                      ints, reals, Bern, bB, sB, rounding, side_step, prune_margin, out_lo,
                      out_hi):
-    """The reachable interval [out_lo, out_hi] (NaN where empty) for each state (1-d arrays).
+    """`reachable_range` over all states, in `CHUNKS` contiguous parts run on numba's
+    threads (one part below `SERIAL_BELOW` states)."""
+    n = phi_a.shape[0]
+    parts = 1 if n < SERIAL_BELOW else min(CHUNKS, n)
+    for c in _prange(parts):
+        reachable_range(c * n // parts, (c + 1) * n // parts, phi_a, omega_a, psi_a, given,
+                        tau, lims, velocity, B, DP, DL, Ucpow, Bc, ints, reals, Bern, bB, sB,
+                        rounding, side_step, prune_margin, out_lo, out_hi)
+
+
+@_jit
+def reachable_range(first, stop, phi_a, omega_a, psi_a, given, tau, lims, velocity, B, DP, DL,
+                    Ucpow, Bc, ints, reals, Bern, bB, sB, rounding, side_step, prune_margin,
+                    out_lo, out_hi):
+    """The reachable interval [out_lo, out_hi] (NaN where empty) for the states first..stop − 1
+    (1-d arrays).
 
     velocity: the free variable is W = ω τ for given φ (else φ for given ω); lims (3, 2):
     the angle, velocity, acceleration ranges × τ^k; the tables from `order_tables`.
@@ -283,7 +318,7 @@ def reachable_bounds(phi_a, omega_a, psi_a, given, tau, lims, velocity, B, DP, D
     P = np.zeros((3, 5))    # row k: the x-free part of d^kθ/du^k, ascending in u
     bP = np.zeros((3, 5))   # Bernstein coefficients of the rows of P
     d = np.zeros(5)         # the stationarity polynomial of one order and limit
-    for s in range(phi_a.shape[0]):
+    for s in range(first, stop):
         out_lo[s] = np.nan
         out_hi[s] = np.nan
         pa, wa_, sa = phi_a[s], omega_a[s], psi_a[s]
