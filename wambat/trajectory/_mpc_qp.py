@@ -26,7 +26,7 @@ when the torque rows are re-linearized).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import scipy.sparse as sp
@@ -315,14 +315,16 @@ class SwingQP:
     # ------------------------------------------------------------------ solve
     def solve(self, start: np.ndarray, angle_range: np.ndarray, velocity_range: np.ndarray,
               tau: float, start_jerk: np.ndarray | None = None,
-              torque: TorqueRows | None = None, guess: np.ndarray | None = None) -> QPResult:
+              torque: TorqueRows | None = None,
+              guess: np.ndarray | Callable[[], np.ndarray] | None = None) -> QPResult:
         """Solve for one swing, warm-started from the previous call's solution.
 
         start: (K, 3) (θ, θ̇, θ̈) at t_a; angle_range, velocity_range: (K, 2) allowed φ, ω at
         t* (lo = hi for the equality); tau: t* − t_a [s]; start_jerk: (K,) jerk of the
         lead-in to the first knot [rad/s³] (default 0); torque (with_torque only): the
         linearized rows (None leaves them unbounded); guess: (K, M+1, 3) states at the knots
-        to start OSQP's primal iterate from: only its θ̈ after the first knot s is read (the
+        (or a call returning them, made only when read) for a warm start: when the exact
+        optimum of `_mpc_active` does not apply, only its θ̈ after the first knot s is read (the
         knots up to s are pinned, θ and θ̇ integrated exactly from there, the swing moved onto
         the terminal state with the duals: `_mpc_warm.moved_start`).
         Raises InputError if the swing has more than M full intervals of Δ (τ ≥ (M + 1) Δ;
@@ -381,7 +383,8 @@ class SwingQP:
             z, y = self._exact_start(s, pinned, jerk0, target, angle_range, velocity_range,
                                      torque)
             if z is None:     # not the QP's optimum: the step of `_mpc_warm` instead
-                z, y = moved_start(self, np.asarray(guess, dtype=float), s, pinned, jerk0,
+                states = guess() if callable(guess) else guess
+                z, y = moved_start(self, np.asarray(states, dtype=float), s, pinned, jerk0,
                                    target)
                 self._osqp.set_check_every(CHECK_EVERY)
             else:   # OSQP starts at the optimum: a test after every iteration, and the

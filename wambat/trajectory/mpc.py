@@ -576,7 +576,8 @@ class ArmMpc:
         guess = None
         qp = self.qp.select(tau)        # the bucket of this swing's length
         if on_previous:
-            guess = self._guess(qp, prev, tau, shift)
+            # read by the fallback warm start only (`SwingQP.solve`): sampled when needed
+            guess = functools.partial(self._guess, qp, prev, tau, shift)
         if self.torque_limits and on_previous:
             same_knots = abs(shift - (prev.duration - tau)) < 1e-9     # t* kept
             if same_knots and self._rows is not None:
