@@ -409,18 +409,17 @@ class ArmMpc:
                               tuple(ranges[..., 1].ravel().tolist()))
         self._lo4 = np.ascontiguousarray(self._bounds[0].reshape(4, -1))
         self._hi4 = np.ascontiguousarray(self._bounds[1].reshape(4, -1))
-        self._torque_lo = np.array([lim.torque[0] for lim in self.limits], dtype=float)
-        self._torque_hi = np.array([lim.torque[1] for lim in self.limits], dtype=float)
         planar = getattr(arm, "planar", None)
-        self._planar = None     # the closed form's parameters for the compiled torque check
+        params = None           # the closed form's parameters for the compiled torque check
         if (torque_method == "closed_form" and _mpc_jit.available() and planar is not None
                 and getattr(type(arm), "inverse_dynamics", None) is _ARM_INVERSE_DYNAMICS):
-            self._planar = np.array([float(getattr(planar, f)) for f in (
+            params = np.array([float(getattr(planar, f)) for f in (
                 "l1", "m1", "r1", "beta1", "inertia1", "m2", "r2", "beta2", "inertia2",
                 "gravity")])
-        self._torque_setup = _TorqueSetup(arm, self.limits, torque_method, check_step,
-                                          torque_tolerance, self._planar,
-                                          self._torque_lo, self._torque_hi)
+        self._torque_setup = _TorqueSetup(
+            arm, self.limits, torque_method, check_step, torque_tolerance, params,
+            np.array([lim.torque[0] for lim in self.limits], dtype=float),
+            np.array([lim.torque[1] for lim in self.limits], dtype=float))
 
     # fixed at construction (a plan checked later keeps them: `_TorqueSetup`), so read-only
     @property
