@@ -16,7 +16,8 @@
   max), wall time per cycle; the same with the torque rows (WAM limits, and J2's limit at
   80 % of the free swing's peak); the noisy re-plans with OSQP's time limit at 2 ms (the
   fallback), and over 5 seeds (solved and other cycles apart); per run how each warm
-  cycle's OSQP was started (`warm_starts`: at the exact optimum or why not); the torque
+  cycle's OSQP was started (`warm_starts`: at the exact optimum or why not) and how many
+  ran the problem without torque rows (`warm_solves_without_torque_rows`); the torque
   linearization time (Jacobians at every knot and every 10th); re-planning figures for
   knots every 2, 10 and 20 ms;
 - `torque_check`: one swing checked every 0.5 ms, closed form and Pinocchio RNEA;
@@ -84,6 +85,7 @@ def _replan(arm, start, terminal, tau, cycles: int, noise: float, limits=None,
         mpc.qp.set_time_limit(warm_time_limit)
     iters, osqp_t, wall, solves, statuses, changed, starts = [], [], [], [], [], [], []
     by_bucket: dict[int, list[float]] = {}
+    free = 0
     bucket = mpc.qp.current
     for plan, wall_s, _ in _warm_cycles(mpc, first.trajectory, terminal, tau, cycles, noise, rng):
         if mpc.qp.current is not bucket:      # this cycle moved to another horizon bucket
@@ -96,6 +98,7 @@ def _replan(arm, start, terminal, tau, cycles: int, noise: float, limits=None,
         solves.append(plan.qp_solves)
         statuses.append(plan.status.value)
         starts.append(OUTCOMES.get(mpc.qp.current.last_exact, "none"))
+        free += mpc.qp.current.last_free
     return {
         "cold": {"status": first.status.value, "iterations": first.iterations,
                  "qp_solves": first.qp_solves, "osqp_s": first.solve_time, "wall_s": cold_wall},
@@ -109,6 +112,9 @@ def _replan(arm, start, terminal, tau, cycles: int, noise: float, limits=None,
         # how each cycle's OSQP was started: "exact" at the QP's optimum (`_mpc_active`),
         # else why not (then from the step of `_mpc_warm`)
         "warm_starts": {k: starts.count(k) for k in sorted(set(starts))},
+        # cycles whose last OSQP solve was the problem without torque rows (at an exact
+        # start that meets them; torque runs only)
+        "warm_solves_without_torque_rows": free,
     }
 
 

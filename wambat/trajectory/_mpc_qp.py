@@ -278,12 +278,21 @@ class SwingQP:
         self._u[self.rows_box] = np.inf
         self._l[self.rows_torque] = -TORQUE_OPEN
         self._u[self.rows_torque] = TORQUE_OPEN
-        self._osqp = OsqpProblem(
-            cost, a, self._l, self._u, verbose=False, warm_starting=True, polishing=False,
-            rho=s.rho, eps_abs=s.eps, eps_rel=s.eps, max_iter=s.max_iter,
-            check_termination=CHECK_EVERY,
-            **({"time_limit": s.time_limit} if s.time_limit > 0 else {}))
+        options = dict(verbose=False, warm_starting=True, polishing=False, rho=s.rho,
+                       eps_abs=s.eps, eps_rel=s.eps, max_iter=s.max_iter,
+                       **({"time_limit": s.time_limit} if s.time_limit > 0 else {}))
+        self._osqp = OsqpProblem(cost, a, self._l, self._u, check_termination=CHECK_EVERY,
+                                 **options)
         self.solver = self._osqp.solver     # the `osqp.OSQP` object itself
+        # with torque rows: the same QP without them (`solve`: used when the exact start's
+        # optimum meets them); only ever started at an optimum, so a test every iteration
+        nf = self.rows_torque.start
+        self._free = (OsqpProblem(cost, a[:nf], self._l[:nf], self._u[:nf],
+                                  check_termination=1, **options)
+                      if self.with_torque else None)
+        self._last_osqp = self._osqp        # the problem the last `solve` ran (`refine`)
+        self.last_free = False              # whether it was the one without torque rows
+        self._matrix_stale = False          # the torque rows' values not yet given to OSQP
         self.pin_band = PIN_BAND
         self._posed: tuple[np.ndarray, np.ndarray] | None = None   # box l, u before opening
         self.last_exact: int | None = None   # `_mpc_active` code of the last warm start
@@ -298,7 +307,11 @@ class SwingQP:
 
     @_direct.setter
     def _direct(self, value: bool) -> None:
-        self._osqp.direct = value
+        for problem in self._problems():
+            problem.direct = value
+
+    def _problems(self) -> tuple[OsqpProblem, ...]:
+        return (self._osqp,) if self._free is None else (self._osqp, self._free)
 
     def _box_limits(self) -> dict[str, np.ndarray]:
         """(K, 4) lower and upper bounds of θ, θ̇, θ̈ (Φ, Ω tightened), jerk [physical]."""
@@ -372,8 +385,11 @@ class SwingQP:
                 np.subtract(self._torque_lo + torque.margin, const[s + 1:], out=tlo[s + 1:])
                 np.subtract(self._torque_hi - torque.margin, const[s + 1:], out=thi[s + 1:])
             if torque is not None and torque.d_angle is not self._torque_key:
-                self._torque_key = torque.d_angle       # the matrix values of these rows
-                self._osqp.update_matrix(self._torque_data(torque))
+                # the matrix values of these rows: in A's data (and Aᵀ) now, given to OSQP
+                # (a refactorization) only when the problem with torque rows is solved
+                self._torque_key = torque.d_angle
+                self._torque_data(torque)
+                self._matrix_stale = True
         z = y = None
         self._posed = None
         if guess is not None:
@@ -389,22 +405,42 @@ class SwingQP:
                 self._osqp.set_check_every(CHECK_EVERY)
             else:   # OSQP starts at the optimum: a test after every iteration, and the
                 # pinned rows one-sided (PIN_BAND): their class no longer changes with s
-                self._osqp.set_check_every(1)
                 self._posed = (l_box.copy(), u_box.copy())   # for `rows`: pins as posed
                 y_box = y[self.rows_box]
                 if _mpc_jit.available():
                     _mpc_jit.open_pins(l_box, u_box, y_box, s, k, m, self.pin_band)
                 else:
                     self._open_pins(l_box, u_box, y_box, s)
-        else:
-            self._osqp.set_check_every(CHECK_EVERY)
-        if not self._osqp.update_bounds(self._l, self._u):   # a row with l > u: no solution
-            return QPResult(QPStatus.INFEASIBLE, 0, 0.0, np.zeros((k, 0, 3)), h0)
-        if z is not None:
-            self._osqp.warm_start(z, y)
-        res = self._osqp.solve()
+        # At the exact optimum the torque rows hold (`_exact_start` checked them) with zero
+        # duals: it is also the optimum of the QP without them, which OSQP confirms in one
+        # iteration of a smaller KKT system (≈ half the time), without their refactorization.
         self._last_solve = (s, h0, pinned)
+        if self._free is not None and self._posed is not None:
+            res = self._run(self._free, z, y)
+            if res is not None and status(res.info) is QPStatus.SOLVED:
+                return self._result(res, s, h0, pinned)
+        self._osqp.set_check_every(1 if self._posed is not None else CHECK_EVERY)
+        if self._matrix_stale:
+            self._osqp.update_matrix(self._a_data)
+            self._matrix_stale = False
+        if z is None and self._last_osqp is not self._osqp:
+            z, y = self._last_iterate    # the last solution, found by the other problem
+        res = self._run(self._osqp, z, y)
+        if res is None:     # a row with l > u: no solution
+            return QPResult(QPStatus.INFEASIBLE, 0, 0.0, np.zeros((k, 0, 3)), h0)
         return self._result(res, s, h0, pinned)
+
+    def _run(self, problem: OsqpProblem, z: np.ndarray | None, y: np.ndarray | None
+             ) -> object | None:
+        """OSQP's result for `problem` (this QP's, or `_free`: its rows without the torque
+        rows) with the current bounds, from (z, y) if given; None if a row has l > u."""
+        nc = self.n_con if problem is self._osqp else self.rows_torque.start
+        if not problem.update_bounds(self._l[:nc], self._u[:nc]):
+            return None
+        if z is not None:
+            problem.warm_start(z, y[:nc])
+        self._last_osqp, self.last_free = problem, problem is not self._osqp
+        return problem.solve()
 
     def _open_pins(self, l_box: np.ndarray, u_box: np.ndarray, y_box: np.ndarray,
                    s: int) -> None:
@@ -483,7 +519,8 @@ class SwingQP:
         elapsed = float(res.info.solve_time + res.info.update_time)
         if state is not QPStatus.SOLVED:
             return QPResult(state, int(res.info.iter), elapsed, np.zeros((k, 0, 3)), h0)
-        self._y_solved = np.array(res.y, dtype=float)
+        self._y_solved = np.zeros(self.n_con)      # without torque rows: their duals 0
+        self._y_solved[: len(res.y)] = res.y
         # a bucket change moves only a solved iterate, with the step size OSQP had adapted
         # for it (x copied so that nothing here aliases OSQP's result)
         self._last_iterate = (np.array(res.x, dtype=float), self._y_solved.copy())
@@ -522,17 +559,19 @@ class SwingQP:
 
     def set_time_limit(self, seconds: float) -> None:
         """OSQP's time budget per solve from now on [s] (0: none), e.g. warm cycles only."""
-        self._osqp.set_time_limit(seconds)
+        for problem in self._problems():
+            problem.set_time_limit(seconds)
 
     def refine(self, factor: float = REFINE_FACTOR) -> QPResult:
         """Continue the last `solve` (same bounds, from OSQP's current iterate) with eps
         divided by `factor`: for when the exact check of an eps-accurate solution fails."""
         s = self.settings
-        self._osqp.set_eps(s.eps / factor)
+        problem = self._last_osqp
+        problem.set_eps(s.eps / factor)
         try:
-            res = self._osqp.solve()
+            res = problem.solve()
         finally:
-            self._osqp.set_eps(s.eps)
+            problem.set_eps(s.eps)
         return self._result(res, *self._last_solve)
 
     def solver_cost(self) -> sp.csc_matrix:
@@ -569,8 +608,10 @@ class SwingQP:
     def reset(self) -> None:
         """Forget the previous solution: the next `solve` starts cold (from zero, with the
         initial rho, not the one OSQP adapted to on the previous problem)."""
-        self.solver.update_settings(rho=self.settings.rho)
-        self.solver.warm_start(x=np.zeros(self.n_var), y=np.zeros(self.n_con))
+        for problem, rows in zip(self._problems(), (self.n_con, self.rows_torque.start)):
+            problem.solver.update_settings(rho=self.settings.rho)
+            problem.solver.warm_start(x=np.zeros(self.n_var), y=np.zeros(rows))
+        self._last_osqp = self._osqp
         self._y_solved = np.zeros(self.n_con)
         self._last_iterate = (np.zeros(self.n_var), np.zeros(self.n_con))
         self._solved_rho = self.settings.rho
