@@ -608,7 +608,8 @@ class SwingQP:
     def reset(self) -> None:
         """Forget the previous solution: the next `solve` starts cold (from zero, with the
         initial rho, not the one OSQP adapted to on the previous problem)."""
-        for problem, rows in zip(self._problems(), (self.n_con, self.rows_torque.start)):
+        for problem in self._problems():
+            rows = self.n_con if problem is self._osqp else self.rows_torque.start
             problem.solver.update_settings(rho=self.settings.rho)
             problem.solver.warm_start(x=np.zeros(self.n_var), y=np.zeros(rows))
         self._last_osqp = self._osqp
