@@ -901,3 +901,32 @@ def test_a_plan_checked_later_does_not_keep_its_planner_alive(arm):
     got = plan.torque
     assert got.ok == want.ok
     assert np.array_equal(got.peak, want.peak) and np.array_equal(got.excess, want.excess)
+
+
+@pytest.mark.skipif(not _mpc_jit.available(), reason="numba is not installed")
+def test_compiled_check_times_and_bound_clipping_equal_numpy():
+    """The torque check's sample times (`_mpc_jit.check_times`) are exactly
+    np.append(np.arange(0, τ, step), τ), over 2000 random τ and τ at whole multiples of
+    the step; `clip_bounds` clips exactly as np.maximum / np.minimum to ±OSQP's infinity
+    and reports l > u as the NumPy test does (a NaN passes in both)."""
+    rng = np.random.default_rng(11)
+    durations = np.concatenate([rng.uniform(0.006, 0.6, 2000), np.arange(1, 40) * 0.015])
+    for step in (5e-4, 1e-3, 3e-4):
+        for tau in durations:
+            want = np.append(np.arange(0.0, tau, step), tau)
+            assert np.array_equal(_mpc_jit.check_times(float(tau), step), want)
+    inf = 1e30
+    for case in range(200):
+        lo, hi = rng.normal(size=50), rng.normal(size=50) + 3.0
+        lo[rng.integers(0, 50, 5)] = -np.inf
+        hi[rng.integers(0, 50, 5)] = np.inf
+        if case % 3 == 1:
+            hi[rng.integers(0, 50)] = -10.0              # a row with l > u
+        if case % 5 == 2:
+            lo[rng.integers(0, 50)] = np.nan
+        got_l, got_u = np.empty(50), np.empty(50)
+        ok = _mpc_jit.clip_bounds(lo, hi, inf, got_l, got_u)
+        want_l, want_u = np.maximum(lo, -inf), np.minimum(hi, inf)
+        assert np.array_equal(got_l, want_l, equal_nan=True)
+        assert np.array_equal(got_u, want_u, equal_nan=True)
+        assert ok == (not np.any(want_l > want_u))

@@ -70,7 +70,8 @@ def tail_map(src: SwingQP, dst: SwingQP
 
 def take_over(qp: SwingQP, other: SwingQP, variables: np.ndarray, rows: np.ndarray,
               fold: tuple[np.ndarray, np.ndarray] | None = None) -> None:
-    """qp continues from `other`'s last OSQP iterate, solved duals and ρ: variable i and row
+    """qp continues from `other`'s last OSQP iterate, solved duals and ρ (OSQP gets the
+    iterate and ρ when it iterates from them: `SwingQP.solve`): variable i and row
     r of qp take `other`'s variables[i] and rows[r] (−1: 0), the same knot of another
     horizon (`tail_map`); fold = (rows of qp, rows of other): the duals of those rows of
     `other` are added to these rows (same variable, another row: stationarity
@@ -86,13 +87,13 @@ def take_over(qp: SwingQP, other: SwingQP, variables: np.ndarray, rows: np.ndarr
         return out
 
     x, y = other._last_iterate      # of its last solved cycle (a failed one diverges)
-    rho = other._solved_rho
-    if rho != qp.rho():   # ADMM's step size as OSQP adapted it (one refactorization)
-        qp.set_rho(rho)
     x, y = moved(x, variables), moved_duals(y)
-    qp.solver.warm_start(x=x, y=y)
     qp._y_solved = moved_duals(other._y_solved)
-    qp._last_iterate, qp._solved_rho = (x, y), rho   # what a failed cycle here falls back to
+    # ADMM's step size as OSQP adapted it and the moved iterate: given to OSQP when it
+    # iterates from them (`SwingQP.solve`), not for a start at the exact optimum, where
+    # neither matters (setting ρ refactorizes: ≈ 1-2 ms at 200 knots)
+    qp._last_iterate, qp._solved_rho = (x, y), other._solved_rho
+    qp._rho_pending, qp._iterate_pending = other._solved_rho, True
 
 
 class SwingQPBuckets:

@@ -19,9 +19,10 @@ try:
 except ImportError:   # the NumPy reference is used instead
     numba = None
 
-__all__ = ["available", "box_bounds", "moved_start", "open_pins", "rebuild", "rebuild_checked",
-           "sample", "sample_knots", "state_and_deviation", "state_at", "swing_torques",
-           "terminal_step", "torque_check", "unpack_solution", "violations", "warm_vectors"]
+__all__ = ["available", "box_bounds", "check_times", "clip_bounds", "moved_start", "open_pins",
+           "rebuild", "rebuild_checked", "sample", "sample_knots", "state_and_deviation",
+           "state_at", "swing_torques", "terminal_step", "torque_check", "unpack_solution",
+           "violations", "warm_vectors"]
 
 
 def available() -> bool:
@@ -350,10 +351,24 @@ def swing_torques(times, segments, s, p):
 
 
 @_jit
-def torque_check(times, segments, s, p, lo, hi):
-    """`swing_torques` and the reduction of `torque.check_torque` in one pass: (torques (m,
-    2), worst (2,) index of the largest excess max(τ − hi, lo − τ) per joint (the first; a
-    NaN counts as largest, as np.argmax), its excess (2,), peak |τ| (2,) (NaN propagates))."""
+def check_times(duration, step):
+    """(m,) sample times of the exact torque check: np.arange(0, duration, step) (the same
+    count, ⌈duration / step⌉, and values i · step) and then duration itself."""
+    n = int(np.ceil(duration / step))
+    out = np.empty(n + 1)
+    for i in range(n):
+        out[i] = i * step
+    out[n] = duration
+    return out
+
+
+@_jit
+def torque_check(times, segments, duration, step, p, lo, hi):
+    """`swing_torques` at `check_times(duration, step)` and the reduction of
+    `torque.check_torque` in one pass: (the sample times s (m,), torques (m, 2), worst (2,)
+    index of the largest excess max(τ − hi, lo − τ) per joint (the first; a NaN counts as
+    largest, as np.argmax), its excess (2,), peak |τ| (2,) (NaN propagates))."""
+    s = check_times(duration, step)
     tau = swing_torques(times, segments, s, p)
     m = s.shape[0]
     worst = np.zeros(2, dtype=np.int64)
@@ -385,7 +400,7 @@ def torque_check(times, segments, s, p, lo, hi):
         worst[k] = idx
         excess[k] = best
         peak[k] = np.nan if top_nan else top
-    return tau, worst, excess, peak
+    return s, tau, worst, excess, peak
 
 
 @_jit
@@ -500,6 +515,25 @@ def box_bounds(l_box, u_box, l0, u0, inv, lo, hi, angle_range, velocity_range, s
             l_box[v] = jerk[j] * inv[v]
             u_box[v] = l_box[v]
     return pinned
+
+
+@_jit
+def clip_bounds(lower, upper, infinity, out_l, out_u):
+    """out_l, out_u ← lower, upper clipped to [−infinity, infinity] (as np.maximum,
+    np.minimum); whether no row has l > u (as not np.any(out_l > out_u): NaN passes)."""
+    ok = True
+    for r in range(lower.shape[0]):
+        a = lower[r]
+        b = upper[r]
+        if a < -infinity:
+            a = -infinity
+        if b > infinity:
+            b = infinity
+        out_l[r] = a
+        out_u[r] = b
+        if a > b:
+            ok = False
+    return ok
 
 
 @_jit

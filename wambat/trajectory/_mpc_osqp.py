@@ -17,6 +17,7 @@ import osqp
 import scipy.sparse as sp
 
 from wambat.errors import InputError
+from wambat.trajectory import _mpc_jit
 from wambat.trajectory._mpc_types import QPStatus
 
 __all__ = ["OsqpProblem", "status"]
@@ -65,10 +66,14 @@ class OsqpProblem:
         kept for it, then the extension's update. False (and OSQP untouched) when a row has
         l > u: OSQP would reject the update with a return code and go on solving the
         previous problem (found in review)."""
-        np.maximum(lower, -self.infinity, out=self._l)
-        np.minimum(upper, self.infinity, out=self._u)
-        if np.any(self._l > self._u):   # OSQP would keep the old bounds, silently
-            return False
+        if _mpc_jit.available():        # the same in one compiled pass
+            if not _mpc_jit.clip_bounds(lower, upper, self.infinity, self._l, self._u):
+                return False
+        else:
+            np.maximum(lower, -self.infinity, out=self._l)
+            np.minimum(upper, self.infinity, out=self._u)
+            if np.any(self._l > self._u):   # OSQP would keep the old bounds, silently
+                return False
         if self.direct:
             self.solver._solver.update_data_vec(q=None, l=self._l, u=self._u)
         else:

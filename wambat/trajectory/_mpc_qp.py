@@ -299,6 +299,10 @@ class SwingQP:
         self._y_solved = np.zeros(self.n_con)
         self._last_iterate = (np.zeros(self.n_var), np.zeros(self.n_con))
         self._solved_rho = self.settings.rho
+        # set by a change of bucket (`_mpc_buckets.take_over`): ρ and the iterate OSQP is to
+        # continue from, given to it only when it iterates from them
+        self._rho_pending: float | None = None
+        self._iterate_pending = False
 
     @property
     def _direct(self) -> bool:
@@ -419,12 +423,18 @@ class SwingQP:
             res = self._run(self._free, z, y)
             if res is not None and status(res.info) is QPStatus.SOLVED:
                 return self._result(res, s, h0, pinned)
-        self._osqp.set_check_every(1 if self._posed is not None else CHECK_EVERY)
+        exact = self._posed is not None
+        self._osqp.set_check_every(1 if exact else CHECK_EVERY)
         if self._matrix_stale:
             self._osqp.update_matrix(self._a_data)
             self._matrix_stale = False
-        if z is None and self._last_osqp is not self._osqp:
-            z, y = self._last_iterate    # the last solution, found by the other problem
+        if not exact and self._rho_pending is not None:    # OSQP iterates: the ρ taken over
+            if self._rho_pending != self._osqp.rho():
+                self._osqp.set_rho(self._rho_pending)
+            self._rho_pending = None
+        if z is None and (self._iterate_pending or self._last_osqp is not self._osqp):
+            z, y = self._last_iterate    # taken over, or the other problem's solution
+        self._iterate_pending = False
         res = self._run(self._osqp, z, y)
         if res is None:     # a row with l > u: no solution
             return QPResult(QPStatus.INFEASIBLE, 0, 0.0, np.zeros((k, 0, 3)), h0)
@@ -459,8 +469,8 @@ class SwingQP:
         (working set from the last solution's duals), or (None, None) when it is not the
         optimum: the terminal rows are ranges, the solve fails, or the solution leaves a θ,
         θ̇ box or a torque row (neither is in the solve)."""
-        if not (np.array_equal(angle_range[:, 0], angle_range[:, 1])
-                and np.array_equal(velocity_range[:, 0], velocity_range[:, 1])):
+        if not (angle_range[:, 0].tolist() == angle_range[:, 1].tolist()
+                and velocity_range[:, 0].tolist() == velocity_range[:, 1].tolist()):
             self.last_exact = _mpc_active.NOT_EQUALITY
             return None, None
         a_t = self._a_t
@@ -519,12 +529,15 @@ class SwingQP:
         elapsed = float(res.info.solve_time + res.info.update_time)
         if state is not QPStatus.SOLVED:
             return QPResult(state, int(res.info.iter), elapsed, np.zeros((k, 0, 3)), h0)
-        self._y_solved = np.zeros(self.n_con)      # without torque rows: their duals 0
-        self._y_solved[: len(res.y)] = res.y
+        y = np.zeros(self.n_con)      # without torque rows: their duals 0
+        y[: len(res.y)] = res.y
+        self._y_solved = y
         # a bucket change moves only a solved iterate, with the step size OSQP had adapted
-        # for it (x copied so that nothing here aliases OSQP's result)
-        self._last_iterate = (np.array(res.x, dtype=float), self._y_solved.copy())
-        self._solved_rho = self.rho()
+        # for it (x copied so that nothing here aliases OSQP's result; y is not changed in
+        # place); OSQP adapts ρ only every adaptive_rho_interval (≥ 2) iterations
+        self._last_iterate = (np.array(res.x, dtype=float), y)
+        if res.info.iter > 1:
+            self._solved_rho = self.rho()
         if _mpc_jit.available():       # the same values in one compiled pass
             knots, jerks = _mpc_jit.unpack_solution(res.x, self._var_scale, pinned, s, k, m)
             return QPResult(state, int(res.info.iter), elapsed, knots, h0, jerks)
@@ -550,7 +563,10 @@ class SwingQP:
         return (z * self._var_scale)[: self.n_state].reshape(self.k, self.m + 1, 3)
 
     def rho(self) -> float:
-        """OSQP's step size ρ now: the initial one, as adapted by the solves since."""
+        """OSQP's step size ρ for its next iterations: the initial one, as adapted by the
+        solves since (or taken over from another bucket, `_mpc_buckets.take_over`)."""
+        if self._rho_pending is not None:
+            return self._rho_pending
         return self._osqp.rho()
 
     def set_rho(self, rho: float) -> None:
@@ -616,3 +632,4 @@ class SwingQP:
         self._y_solved = np.zeros(self.n_con)
         self._last_iterate = (np.zeros(self.n_var), np.zeros(self.n_con))
         self._solved_rho = self.settings.rho
+        self._rho_pending, self._iterate_pending = None, False

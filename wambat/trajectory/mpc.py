@@ -92,7 +92,7 @@ def _finite_array(name: str, value: object, shape: tuple[int, ...]) -> np.ndarra
     """`finite_array(name, value, shape=shape)`, without its conversions for a float array
     of exactly that shape (every warm cycle's; its few values checked as floats); anything
     else, or a non-finite entry, goes through `finite_array` (which raises naming it)."""
-    if (type(value) is np.ndarray and value.dtype is _FLOAT64 and value.shape == shape
+    if (type(value) is np.ndarray and value.dtype == _FLOAT64 and value.shape == shape
             and all(map(math.isfinite, value.ravel().tolist()))):
         return value
     return finite_array(name, value, shape=shape, exact=True)
@@ -285,18 +285,25 @@ class _TorqueSetup:
     hi: np.ndarray
 
 
-def _torque_check(setup: _TorqueSetup, traj: JerkSpline, tau: float) -> object:
-    """`check_torque(arm, traj, tau, step, limits, method, tol)`, compiled (one pass) for
-    the closed form with numba."""
+@functools.cache
+def _torque_module() -> object:
+    """`wambat.trajectory.torque` (imported on first use: it imports Pinocchio)."""
     from wambat.trajectory import torque as torque_mod
 
+    return torque_mod
+
+
+def _torque_check(setup: _TorqueSetup, traj: JerkSpline, tau: float) -> object:
+    """`check_torque(arm, traj, tau, step, limits, method, tol)`, compiled (one pass, the
+    same sample times) for the closed form with numba."""
+    torque_mod = _torque_module()
     if setup.planar is None:
         return torque_mod.check_torque(setup.arm, traj, tau, setup.step, setup.limits,
                                        setup.method, tol=setup.tolerance)
-    times = np.append(np.arange(0.0, tau, setup.step), tau)
-    tau_s, worst, ex, peak = _mpc_jit.torque_check(traj.times, traj._segments, times,
-                                                   setup.planar, setup.lo, setup.hi)
-    ok = all(e <= setup.tolerance for e in ex.tolist())     # NaN: not ok
+    times, tau_s, worst, ex, peak = _mpc_jit.torque_check(
+        traj.times, traj._segments, float(tau), setup.step, setup.planar, setup.lo, setup.hi)
+    e1, e2 = ex.tolist()
+    ok = e1 <= setup.tolerance and e2 <= setup.tolerance     # NaN: not ok
     return torque_mod.TorqueCheck(ok, ex, times[worst], peak, times, tau_s)
 
 
