@@ -272,10 +272,16 @@ class SwingQP:
         self._p_diag = cost.diagonal()
         # a box row's coefficient on its variable (scaled): variable and row scaling
         self._box_coef = self._var_scale * self._inv_lim
+        # OSQP is set up with every row in the class it has in a warm cycle (dynamics and
+        # the terminal (φ, ω) equalities, the other box rows inequalities: the templates),
+        # since it refactorizes when a row changes class; set up with the box rows free,
+        # each bucket's first cycle refactorized (≈ 0.4 ms more at a change of bucket)
         self._l[:] = 0.0
         self._u[:] = 0.0
-        self._l[self.rows_box] = -np.inf
-        self._u[self.rows_box] = np.inf
+        self._l[self.rows_box] = self._box_l0
+        self._u[self.rows_box] = self._box_u0
+        terminal = self.rows_box.start + self._x_idx[:, self.m * 3: self.m * 3 + 2].reshape(-1)
+        self._u[terminal] = self._l[terminal]
         self._l[self.rows_torque] = -TORQUE_OPEN
         self._u[self.rows_torque] = TORQUE_OPEN
         options = dict(verbose=False, warm_starting=True, polishing=False, rho=s.rho,
