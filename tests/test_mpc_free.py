@@ -141,3 +141,50 @@ def test_refine_continues_the_problem_that_solved_last(arm):
     assert more.status is QPStatus.SOLVED and qp.last_free
     assert qp._free.solver.settings.eps_abs == qp.settings.eps
     assert qp._osqp.solver.settings.eps_abs == qp.settings.eps
+
+
+def test_step_size_taken_over_reaches_osqp_when_it_iterates_and_follows_failed_solves(arm):
+    """ρ across buckets (`take_over` leaves it pending): 50 noisy re-plans without torque
+    rows (seed 0: some cycles fail after many iterations, and OSQP adapts ρ in them). After
+    every solved cycle the ρ a bucket change would hand over is OSQP's own (or the one
+    pending), also after a failed solve followed by one-iteration cycles; a cycle that
+    iterates from a pending ρ gives it to OSQP first, and an exact start (one iteration)
+    does not refactorize for it."""
+    mpc = ArmMpc(arm, torque_limits=False)
+    start, terminal = np.array([[0.5, 0.0, 0.0], [1.0, 0.0, 0.0]]), np.array([[0.8, 0.5],
+                                                                              [1.5, 2.0]])
+    plan = mpc.plan(start, terminal, 0.4)
+    set_to = []
+    for qp in mpc.qp.buckets:
+        def record(rho, _qp=qp, _set=qp._osqp.set_rho):
+            set_to.append((_qp, rho))
+            _set(rho)
+        qp._osqp.set_rho = record
+    rng = np.random.default_rng(0)
+    traj, age, tau = plan.trajectory, 0.0, 0.4
+    failed_then_solved = handed = 0
+    failed = False
+    for _ in range(50):
+        age += FRAME
+        tau -= FRAME
+        term = terminal + rng.normal(size=(2, 2)) * np.array([0.01, 0.05])
+        before = mpc.qp.current
+        pending = mpc.qp.bucket_for(tau)
+        set_to.clear()
+        plan = mpc.plan(np.stack(traj.sample(age), axis=-1), term, tau, elapsed=age)
+        qp = mpc.qp.current
+        if qp is not before and set_to:        # a change of bucket handed ρ to OSQP
+            assert qp is pending and set_to[0][0] is qp
+            assert qp.last_exact != _mpc_active.EXACT
+            handed += 1
+        if qp.last_exact == _mpc_active.EXACT and plan.iterations == 1:
+            assert not set_to
+        if plan.status is not MpcStatus.SOLVED:
+            failed = True
+            continue
+        expected = qp._rho_pending if qp._rho_pending is not None else qp._osqp.rho()
+        assert qp._solved_rho == expected
+        failed_then_solved += failed
+        failed = False
+        traj, age = plan.trajectory, 0.0
+    assert failed_then_solved >= 1

@@ -79,6 +79,10 @@ TORQUE_OPEN = 1e6
 # ≈ 100 here) and refactorizes its KKT matrix whenever a row changes class, as the pinned
 # knots did every cycle (≈ 0.3 ms at 200 knots, 0.6 ms with torque rows).
 PIN_BAND = 1.0
+# The problem without torque rows (`SwingQP._free`) is only started at the exact optimum,
+# which it confirms in one iteration; if it has not after this many, the problem with the
+# torque rows is solved from the same start instead.
+FREE_MAX_ITER = 25
 # `SwingQP.refine` divides eps by this.
 REFINE_FACTOR = 10.0
 # The box rows are scaled by 1 over each component's range, so OSQP's tolerance eps means a
@@ -289,12 +293,14 @@ class SwingQP:
                        **({"time_limit": s.time_limit} if s.time_limit > 0 else {}))
         self._osqp = OsqpProblem(cost, a, self._l, self._u, check_termination=CHECK_EVERY,
                                  **options)
-        self.solver = self._osqp.solver     # the `osqp.OSQP` object itself
+        # the `osqp.OSQP` object of the problem with all rows (with torque rows, a cycle may
+        # have solved `_free` instead: `last_free`)
+        self.solver = self._osqp.solver
         # with torque rows: the same QP without them (`solve`: used when the exact start's
         # optimum meets them); only ever started at an optimum, so a test every iteration
         nf = self.rows_torque.start
         self._free = (OsqpProblem(cost, a[:nf], self._l[:nf], self._u[:nf],
-                                  check_termination=1, **options)
+                                  check_termination=1, **(options | {"max_iter": FREE_MAX_ITER}))
                       if self.with_torque else None)
         self._last_osqp = self._osqp        # the problem the last `solve` ran (`refine`)
         self.last_free = False              # whether it was the one without torque rows
@@ -309,6 +315,7 @@ class SwingQP:
         # continue from, given to it only when it iterates from them
         self._rho_pending: float | None = None
         self._iterate_pending = False
+        self._rho_moved = False      # OSQP iterated more than once since ρ was last read
 
     @property
     def _direct(self) -> bool:
@@ -356,6 +363,7 @@ class SwingQP:
         k, m = self.k, self.m
         n1 = m + 1
         self.last_exact = None       # set when a warm start is tried (`_exact_start`)
+        self.last_free = False
         n, h0 = self.grid(tau)
         if n < MIN_INTERVALS:
             return QPResult(QPStatus.HORIZON_TOO_SHORT, 0, 0.0, np.zeros((k, 0, 3)), h0)
@@ -425,16 +433,20 @@ class SwingQP:
         # duals: it is also the optimum of the QP without them, which OSQP confirms in one
         # iteration of a smaller KKT system (≈ half the time), without their refactorization.
         self._last_solve = (s, h0, pinned)
+        spent = (0, 0.0)       # a failed solve of `_free` (not seen): its iterations, time
         if self._free is not None and self._posed is not None:
             res = self._run(self._free, z, y)
             if res is not None and status(res.info) is QPStatus.SOLVED:
                 return self._result(res, s, h0, pinned)
+            if res is not None:
+                spent = (int(res.info.iter), float(res.info.solve_time + res.info.update_time))
         exact = self._posed is not None
         self._osqp.set_check_every(1 if exact else CHECK_EVERY)
         if self._matrix_stale:
             self._osqp.update_matrix(self._a_data)
             self._matrix_stale = False
-        if not exact and self._rho_pending is not None:    # OSQP iterates: the ρ taken over
+        # OSQP iterates (no exact start, or `_free` did not confirm it): the ρ taken over
+        if (not exact or spent[0] > 0) and self._rho_pending is not None:
             if self._rho_pending != self._osqp.rho():
                 self._osqp.set_rho(self._rho_pending)
             self._rho_pending = None
@@ -443,8 +455,8 @@ class SwingQP:
         self._iterate_pending = False
         res = self._run(self._osqp, z, y)
         if res is None:     # a row with l > u: no solution
-            return QPResult(QPStatus.INFEASIBLE, 0, 0.0, np.zeros((k, 0, 3)), h0)
-        return self._result(res, s, h0, pinned)
+            return QPResult(QPStatus.INFEASIBLE, *spent, np.zeros((k, 0, 3)), h0)
+        return self._result(res, s, h0, pinned, spent)
 
     def _run(self, problem: OsqpProblem, z: np.ndarray | None, y: np.ndarray | None
              ) -> object | None:
@@ -527,32 +539,41 @@ class SwingQP:
             l_box[rows] = u_box[rows] = jerk0[j] * inv[rows]
         return pinned
 
-    def _result(self, res: object, s: int, h0: float, pinned: np.ndarray) -> QPResult:
+    def _result(self, res: object, s: int, h0: float, pinned: np.ndarray,
+                spent: tuple[int, float] = (0, 0.0)) -> QPResult:
+        """The `QPResult` of OSQP's result `res` (of the problem `_last_osqp`), with the
+        iterations and time `spent` before it on a failed solve of `_free` added."""
         k, m = self.k, self.m
         n1 = m + 1
         self.last_info = res.info
         state = status(res.info)
-        elapsed = float(res.info.solve_time + res.info.update_time)
+        iterations = int(res.info.iter) + spent[0]
+        elapsed = float(res.info.solve_time + res.info.update_time) + spent[1]
+        if res.info.iter > 1 and self._last_osqp is self._osqp:
+            # OSQP may have adapted ρ (every adaptive_rho_interval ≥ 2 iterations; also in a
+            # failed solve): read on the next solved one; it is OSQP's own from now on
+            self._rho_moved = True
+            self._rho_pending = None
         if state is not QPStatus.SOLVED:
-            return QPResult(state, int(res.info.iter), elapsed, np.zeros((k, 0, 3)), h0)
+            return QPResult(state, iterations, elapsed, np.zeros((k, 0, 3)), h0)
         y = np.zeros(self.n_con)      # without torque rows: their duals 0
         y[: len(res.y)] = res.y
         self._y_solved = y
         # a bucket change moves only a solved iterate, with the step size OSQP had adapted
         # for it (x copied so that nothing here aliases OSQP's result; y is not changed in
-        # place); OSQP adapts ρ only every adaptive_rho_interval (≥ 2) iterations
+        # place)
         self._last_iterate = (np.array(res.x, dtype=float), y)
-        if res.info.iter > 1:
+        if self._rho_moved:
             self._solved_rho = self.rho()
+            self._rho_moved = False
         if _mpc_jit.available():       # the same values in one compiled pass
             knots, jerks = _mpc_jit.unpack_solution(res.x, self._var_scale, pinned, s, k, m)
-            return QPResult(state, int(res.info.iter), elapsed, knots, h0, jerks)
+            return QPResult(state, iterations, elapsed, knots, h0, jerks)
         z = np.asarray(res.x) * self._var_scale
         x = z[: self.n_state].reshape(k, n1, 3)
         jerks = z[self.n_state:].reshape(k, m)
         x[:, s] = pinned[:, s]          # exact (OSQP meets the pinning only to eps)
-        return QPResult(state, int(res.info.iter), elapsed, x[:, s:].copy(), h0,
-                        jerks[:, s:].copy())
+        return QPResult(state, iterations, elapsed, x[:, s:].copy(), h0, jerks[:, s:].copy())
 
     def pack(self, states: np.ndarray, s: int, pinned: np.ndarray,
              jerk0: np.ndarray) -> np.ndarray:
@@ -576,8 +597,9 @@ class SwingQP:
         return self._osqp.rho()
 
     def set_rho(self, rho: float) -> None:
-        """Set OSQP's step size ρ (one refactorization)."""
+        """Set OSQP's step size ρ (one refactorization; replaces one taken over)."""
         self._osqp.set_rho(rho)
+        self._rho_pending = None
 
     def set_time_limit(self, seconds: float) -> None:
         """OSQP's time budget per solve from now on [s] (0: none), e.g. warm cycles only."""
@@ -589,6 +611,8 @@ class SwingQP:
         divided by `factor`: for when the exact check of an eps-accurate solution fails."""
         s = self.settings
         problem = self._last_osqp
+        if problem is self._osqp and self._rho_pending is not None:   # OSQP iterates now
+            self.set_rho(self._rho_pending)
         problem.set_eps(s.eps / factor)
         try:
             res = problem.solve()
@@ -638,4 +662,4 @@ class SwingQP:
         self._y_solved = np.zeros(self.n_con)
         self._last_iterate = (np.zeros(self.n_var), np.zeros(self.n_con))
         self._solved_rho = self.settings.rho
-        self._rho_pending, self._iterate_pending = None, False
+        self._rho_pending, self._iterate_pending, self._rho_moved = None, False, False
