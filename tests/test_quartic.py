@@ -375,3 +375,45 @@ def test_backend_names():
         Q.reachable_velocities(StartState(1.0), 0.3, J2, 1.0, backend="fortran")
     r = Q.reachable_angles(StartState(1.0), 0.3, J2, np.array([[0.0, 1.0]]), backend="numba")
     assert r.shape == (1, 2) and np.all(r.measure() > 0)
+
+
+@pytest.mark.skipif(not QR._numba_installed(), reason="numba is not installed")
+@pytest.mark.parametrize("free", ["velocity", "angle"])
+def test_compiled_batch_call_checks_its_inputs_in_one_pass(free, monkeypatch):
+    """The planner's batch call (1-d float arrays of one length) checks its inputs in one
+    compiled pass (`_reachable_jit.inputs_within`) instead of `validate_problem`: the
+    intervals are bit for bit those of the general path (the same arrays as lists); a start
+    outside its range, a NaN or inf anywhere, or a bad τ still raises the general path's
+    error naming the value."""
+    fn = Q.reachable_velocities if free == "velocity" else Q.reachable_angles
+    rng = np.random.default_rng(8)
+    start = _random_starts(rng, 500, J2)
+    given = rng.uniform(*(J2.angle if free == "velocity" else J2.velocity), 500)
+    as_lists = StartState(start.angle.tolist(), start.velocity.tolist(),
+                          start.acceleration.tolist())
+    general = fn(as_lists, 0.3, J2, given.tolist(), backend="numba")
+    calls = []
+    real = QR.validate_problem
+    monkeypatch.setattr(QR, "validate_problem", lambda *a: calls.append(a) or real(*a))
+    fast = fn(start, 0.3, J2, given, backend="numba")
+    assert not calls                      # the compiled checks passed
+    np.testing.assert_array_equal(fast.lo, general.lo)
+    np.testing.assert_array_equal(fast.hi, general.hi)
+    name = "phi" if free == "velocity" else "omega"
+    for field, index, value, message in (
+            ("angle", 7, 3.5, "start.angle = 3.5 lies outside the joint range"),
+            ("velocity", 0, np.nan, r"start.velocity = \[\s*nan .* must be finite"),
+            ("acceleration", 499, -61.0, "start.acceleration = -61.0 lies outside"),
+            ("given", 3, np.inf, f"{name} = .*must be finite"),
+            ("given", 9, np.nan, f"{name} = .*must be finite")):
+        bad = StartState(start.angle.copy(), start.velocity.copy(), start.acceleration.copy())
+        values = given.copy()
+        (values if field == "given" else getattr(bad, field))[index] = value
+        with pytest.raises(InputError, match=message):
+            fn(bad, 0.3, J2, values, backend="numba")
+    with pytest.raises(InputError, match="tau = 0.0 must be > 0"):
+        fn(start, 0.0, J2, given, backend="numba")
+    with pytest.raises(InputError, match="tau = 'x' must be a number"):
+        fn(start, "x", J2, given, backend="numba")
+    assert len(calls) == 5   # the five the compiled check rejected went through the general
+    # checks (a bad τ raises before, with the same message)

@@ -22,9 +22,9 @@ from numpy.polynomial import polynomial as npoly
 
 from wambat.errors import InputError
 from wambat.trajectory._roots import root_candidates
-from wambat.trajectory.base import JointLimits, StartState, validate_problem
+from wambat.trajectory.base import JointLimits, StartState, _validated_limits, validate_problem
 from wambat.trajectory.intervals import IntervalUnion
-from wambat.validate import finite_array
+from wambat.validate import finite_array, positive
 
 __all__ = ["BACKENDS", "reachable_angles", "reachable_velocities", "resolve_backend",
            "unit_coefficients"]
@@ -285,10 +285,16 @@ def _reachable_numba(phi_a, omega_a, psi_a, tau: float, limits: JointLimits,
                      given: np.ndarray, free: str) -> IntervalUnion:
     """The same closed forms as one compiled loop over the states (`_reachable_jit`)."""
     arrays = np.broadcast_arrays(phi_a, omega_a, psi_a, given)
-    shape = arrays[0].shape
     flat = [np.ascontiguousarray(a, dtype=np.float64).reshape(-1) for a in arrays]
-    lims = np.array([[v * tau**k for v in getattr(limits, name)]
-                     for k, name in enumerate(("angle", "velocity", "acceleration"))])
+    return _run_kernel(flat, tau, limits, free, arrays[0].shape)
+
+
+def _run_kernel(flat: list[np.ndarray], tau: float, limits: JointLimits, free: str,
+                shape: tuple[int, ...]) -> IntervalUnion:
+    """`_reachable_jit.reachable_bounds` on the checked 1-d float arrays (φ_a, ω_a, ψ_a,
+    given), the intervals in the batch shape."""
+    (a0, a1), (v0, v1), (s0, s1) = limits.angle, limits.velocity, limits.acceleration
+    lims = np.array([[a0, a1], [v0 * tau, v1 * tau], [s0 * tau**2, s1 * tau**2]], dtype=float)
     lo = np.empty(flat[0].shape[0])
     hi = np.empty(flat[0].shape[0])
     jit, tables = _kernel_tables(free)
@@ -297,9 +303,36 @@ def _reachable_numba(phi_a, omega_a, psi_a, tau: float, limits: JointLimits,
     return IntervalUnion(lo.reshape(shape + (1,)), hi.reshape(shape + (1,)))
 
 
+_FLOAT64 = np.dtype(np.float64)
+
+
+def _plain_inputs(start: StartState, given: object) -> list[np.ndarray] | None:
+    """[φ_a, ω_a, ψ_a, given] when all four are 1-d C-contiguous float64 arrays of one
+    length (the planner's batch call), else None."""
+    arrays = [start.angle, start.velocity, start.acceleration, given]
+    n = arrays[3].shape[0] if type(arrays[3]) is np.ndarray and arrays[3].ndim == 1 else -1
+    for a in arrays:
+        if not (type(a) is np.ndarray and a.dtype == _FLOAT64 and a.ndim == 1
+                and a.shape[0] == n and a.flags.c_contiguous):
+            return None
+    return arrays
+
+
 def _reachable(start: StartState, tau: float, limits: JointLimits, given: np.ndarray,
                free: str, backend: str = "auto") -> IntervalUnion:
     backend = resolve_backend(backend)
+    if backend == "numba":
+        # the planner's batch call: its input checks in one compiled pass; anything else,
+        # or inputs that fail, go through `validate_problem` and `finite_array` (which
+        # raise naming the value)
+        flat = _plain_inputs(start, given)
+        if flat is not None:
+            tau_s = positive("tau", tau)
+            _validated_limits(limits)
+            jit, _ = _kernel_tables(free)
+            if jit.inputs_within(*flat, *limits.angle, *limits.velocity,
+                                 *limits.acceleration):
+                return _run_kernel(flat, tau_s, limits, free, flat[0].shape)
     phi_a, omega_a, psi_a, tau = validate_problem(start, tau, limits)
     given = finite_array("phi" if free == "velocity" else "omega", given)
     run = _reachable_numba if backend == "numba" else _reachable_numpy

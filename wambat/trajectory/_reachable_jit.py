@@ -33,8 +33,36 @@ try:
 except ImportError:   # the NumPy reference is used instead
     numba = None
 
-__all__ = ["CHUNKS", "SERIAL_BELOW", "available", "order_tables", "reachable_bounds",
-           "reachable_range"]
+
+def _load_tbb() -> str | None:
+    """Load the TBB library of the `tbb` package globally, so that numba's TBB threading layer
+    finds it: that layer links libtbb.so.12 by name only, and pip puts the library in
+    <prefix>/lib, which the loader does not search in a virtual environment (numba then
+    silently takes OpenMP, whose threads make a call wait for a thread the host has put
+    aside: docs/trajectory.md). Returns the path loaded, or None (no `tbb` package, or it
+    did not load: numba picks its next layer, as it would anyway)."""
+    import ctypes
+    import importlib.metadata
+
+    try:
+        files = importlib.metadata.files("tbb") or []
+    except importlib.metadata.PackageNotFoundError:
+        return None
+    for file in files:
+        if file.name == "libtbb.so.12":
+            path = str(file.locate())
+            try:
+                ctypes.CDLL(path, mode=ctypes.RTLD_GLOBAL)
+            except OSError:
+                return None
+            return path
+    return None
+
+
+TBB_LIBRARY = _load_tbb() if numba is not None else None
+
+__all__ = ["CHUNKS", "SERIAL_BELOW", "TBB_LIBRARY", "available", "inputs_within",
+           "order_tables", "reachable_bounds", "reachable_range"]
 
 _SQRT3 = math.sqrt(3.0)
 
@@ -275,6 +303,22 @@ def _horner(c0, c1, c2, c3, c4, n, u):
     if n == 3:
         return (c2 * u + c1) * u + c0
     return c1 * u + c0
+
+
+# --- the input checks of the common call ----------------------------------------------------
+
+@_jit
+def inputs_within(phi_a, omega_a, psi_a, given, a0, a1, v0, v1, s0, s1):
+    """Whether every start lies within its ranges [a0, a1], [v0, v1], [s0, s1] and every
+    given value is finite (1-d arrays of one length; NaN fails): the checks of
+    `validate_problem` and `finite_array` in one pass, for the call that passes them."""
+    for i in range(phi_a.shape[0]):
+        if not (a0 <= phi_a[i] <= a1 and v0 <= omega_a[i] <= v1 and s0 <= psi_a[i] <= s1):
+            return False
+        g = given[i]
+        if not g - g == 0.0:      # inf − inf and NaN are NaN
+            return False
+    return True
 
 
 # --- the kernel: one state at a time ----------------------------------------------------------
