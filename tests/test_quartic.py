@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from fractions import Fraction
+
 import numpy as np
 import pytest
 
@@ -384,7 +386,8 @@ def test_compiled_batch_call_checks_its_inputs_in_one_pass(free, monkeypatch):
     compiled pass (`_reachable_jit.inputs_within`) instead of `validate_problem`: the
     intervals are bit for bit those of the general path (the same arrays as lists); a start
     outside its range, a NaN or inf anywhere, or a bad τ still raises the general path's
-    error naming the value."""
+    error naming the value; limits given as ints or Fractions give the general path's
+    intervals too."""
     fn = Q.reachable_velocities if free == "velocity" else Q.reachable_angles
     rng = np.random.default_rng(8)
     start = _random_starts(rng, 500, J2)
@@ -417,3 +420,13 @@ def test_compiled_batch_call_checks_its_inputs_in_one_pass(free, monkeypatch):
         fn(start, "x", J2, given, backend="numba")
     assert len(calls) == 5   # the five the compiled check rejected went through the general
     # checks (a bad τ raises before, with the same message)
+    # ranges of other number types, which validate_limits takes: the same intervals
+    for lim in (JointLimits((-1, 4), (-5, 5), (-60, 60), (-np.inf, np.inf), (-27, 27)),
+                JointLimits((Fraction(-9, 10), Fraction(31, 10)), (-5.0, 5.0),
+                            (-60.0, 60.0), (-np.inf, np.inf), (-27.0, 27.0))):
+        calls.clear()
+        fast = fn(start, 0.3, lim, given, backend="numba")
+        assert not calls
+        general = fn(as_lists, 0.3, lim, given.tolist(), backend="numba")
+        np.testing.assert_array_equal(fast.lo, general.lo)
+        np.testing.assert_array_equal(fast.hi, general.hi)

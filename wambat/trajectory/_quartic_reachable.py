@@ -330,8 +330,9 @@ def _reachable(start: StartState, tau: float, limits: JointLimits, given: np.nda
             tau_s = positive("tau", tau)
             _validated_limits(limits)
             jit, _ = _kernel_tables(free)
-            if jit.inputs_within(*flat, *limits.angle, *limits.velocity,
-                                 *limits.acceleration):
+            ranges = [float(v) for v in (*limits.angle, *limits.velocity,
+                                         *limits.acceleration)]    # one compiled signature
+            if jit.inputs_within(*flat, *ranges):
                 return _run_kernel(flat, tau_s, limits, free, flat[0].shape)
     phi_a, omega_a, psi_a, tau = validate_problem(start, tau, limits)
     given = finite_array("phi" if free == "velocity" else "omega", given)

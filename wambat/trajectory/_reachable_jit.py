@@ -40,10 +40,21 @@ def _load_tbb() -> str | None:
     <prefix>/lib, which the loader does not search in a virtual environment (numba then
     silently takes OpenMP, whose threads make a call wait for a thread the host has put
     aside: docs/trajectory.md). Returns the path loaded, or None (no `tbb` package, or it
-    did not load: numba picks its next layer, as it would anyway)."""
+    did not load: numba picks its next layer, as it would anyway). Not loaded when
+    NUMBA_THREADING_LAYER names another layer, or when the process has a libtbb.so.12
+    already (the host's own: numba then uses that one)."""
     import ctypes
     import importlib.metadata
+    import os
 
+    layer = os.environ.get("NUMBA_THREADING_LAYER", "default").lower()
+    if layer not in ("default", "tbb", "safe", "threadsafe", "forksafe"):
+        return None
+    try:
+        ctypes.CDLL("libtbb.so.12", mode=os.RTLD_NOLOAD | ctypes.RTLD_GLOBAL)
+        return None                        # loaded already
+    except OSError:
+        pass
     try:
         files = importlib.metadata.files("tbb") or []
     except importlib.metadata.PackageNotFoundError:
