@@ -1,4 +1,4 @@
-"""The WAM model (robots/wam4_bat.urdf) and the planar arm derived from it (wambat.arm)."""
+"""The WAM model (robots/wam4_bat.urdf) and the planar arm derived from it (wambat.model.arm)."""
 
 from __future__ import annotations
 
@@ -10,9 +10,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from wambat.arm import load_arm
 from wambat.config import load_arm as load_arm_config
 from wambat.errors import ConfigError
+from wambat.model.arm import load_arm
 
 # Barrett's standard DH table (WAM User's Manual): (a, alpha, d) per joint, then the tool plate.
 DH = [(0.0, -math.pi / 2, 0.0), (0.0, math.pi / 2, 0.0), (0.045, -math.pi / 2, 0.55),

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from wambat.arm import load_arm
 from wambat.bench import _trajectory_dynamics as dyn
-from wambat.trajectory.mpc import SwingQPSettings
+from wambat.model.arm import load_arm
+from wambat.trajectory.mpc.generator import SwingQPSettings
 
 
 @pytest.fixture(scope="module")

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from wambat.errors import InputError
-from wambat.vision.camera import Camera
-from wambat.vision.cv_calibration import calibrate
-from wambat.vision.grid_calibration import GridLayout, fit_grid, synthetic_vertices
+from wambat.perception.camera import Camera
+from wambat.perception.cv_calibration import calibrate
+from wambat.perception.grid_calibration import GridLayout, fit_grid, synthetic_vertices
 
 
 @pytest.fixture(scope="module")
@@ -124,8 +124,9 @@ def test_grid_bad_input(setup):
 def test_detection_through_the_opencv_calibration(setup):
     """The detector run with the OpenCV-estimated camera puts a rendered ball within 0.3 mm
     of its true position in Π, over the field."""
-    from wambat.vision.detect import detect
-    from wambat.vision.render import Pose, appearance, object_window, render_frame
+    from wambat.perception.appearance import appearance
+    from wambat.perception.detect import detect
+    from wambat.sim.render import Pose, object_window, render_frame
 
     cam, layout, measured, _, _ = setup
     est = calibrate(cam, layout, measured, rng=np.random.default_rng(7)).camera

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from wambat.errors import InputError
-from wambat.vision.camera import Camera
+from wambat.perception.camera import Camera
 
 
 @pytest.fixture(scope="module")

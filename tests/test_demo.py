@@ -6,8 +6,8 @@ import json
 
 import pytest
 
-from wambat.demo import DemoSettings, run_demo
 from wambat.errors import InputError
+from wambat.sim.demo import DemoSettings, run_demo
 
 
 def test_demo_plans_a_feasible_swing_that_hits_the_board(tmp_path):

@@ -1,7 +1,7 @@
 """Tests of wambat.estimation: the flight EKF (Appendix D), the hybrid estimator (Section 3.2),
 its convergence test (Algorithm 1 line 6) and the online e_d, e_m (Section 9.1).
 
-Synthetic flights (wambat.estimation.synthetic): accurate integration of eq. (35) with the
+Synthetic flights (wambat.sim.synthetic): accurate integration of eq. (35) with the
 Table 2 coefficients, throws of 5-8 m/s across ~4 m, N(0, R) noise with R = 1.11e-5 m² at
 142 fps.
 """
@@ -24,10 +24,10 @@ from wambat.estimation import (
     flight_derivatives,
     initial_state,
     propagate,
-    synthetic_flight,
 )
-from wambat.estimation.coefficients import track_coefficients
-from wambat.flight import acceleration, acceleration_jacobian, simulate_reference
+from wambat.model.flight import acceleration, acceleration_jacobian, simulate_reference
+from wambat.sim.synthetic import synthetic_flight
+from wambat.studies.online_coefficients import track_coefficients
 
 TABLE2 = {"pingpong": (0.1064, 0.0149), "dumbbell": (0.0738, 0.0016), "square": (0.0353, 0.0002)}
 OBJECTS = list(TABLE2)
@@ -50,7 +50,7 @@ def run(est, flight, frames):
 
 
 def test_derivatives_match_flight_dynamics_and_finite_differences():
-    """χ of eq. (89) equals wambat.flight.acceleration; N of eq. (91) equals
+    """χ of eq. (89) equals wambat.model.flight.acceleration; N of eq. (91) equals
     acceleration_jacobian and, for the augmented state, central differences of χ."""
     rng = np.random.default_rng(42)
     for _ in range(20):
@@ -348,7 +348,7 @@ def test_prediction_ahead_is_consistent():
 
 
 def test_predict_with_the_flight_predictors():
-    """predict(t*) by default equals wambat.flight's "rk4" predictor for the ball (ω = 0) to
+    """predict(t*) by default equals wambat.model.flight's "rk4" predictor for the ball (ω = 0) to
     1e-7 m; the paper's closed form (37)-(38) differs from it by < 2 mm over 0.1 s; an unknown
     name raises InputError listing the valid ones."""
     fl = synthetic_flight(np.random.default_rng(3), *TABLE2["pingpong"], object_name="pingpong",
@@ -466,8 +466,8 @@ def test_measured_topspin_flights_need_the_online_coefficients(tmp_path):
     restarts (measured: 94 gated, 15 resets), while the filter estimating e_d and e_m·ω online
     never restarts, has mean NIS < 2 and predicts 0.1 s ahead of frame 60 within 5 mm (median;
     measured 2.7 mm)."""
-    from wambat.estimation.studies import real_flight_study
     from wambat.paths import TEST_DATA_DIR
+    from wambat.studies.estimation_studies import real_flight_study
 
     (tmp_path / "mn5008_topspin.hdf5").symlink_to(
         TEST_DATA_DIR / "real-ball-flights" / "mn5008_topspin.hdf5")  # only this flight class

@@ -1,4 +1,5 @@
-"""Tests of wambat.fitting: the Appendix G least squares (105) and the nonlinear fit of start
+"""Tests of wambat.prediction.fitting: the Appendix G least squares (105) and the nonlinear fit
+of start
 states and coefficients, including the reported uncertainty under R = 1.11e-5 m²."""
 
 from __future__ import annotations
@@ -8,14 +9,14 @@ import pytest
 
 from wambat.config import OBJECT_NAMES, load_object
 from wambat.errors import InputError
-from wambat.fitting import (
+from wambat.model.flight import closed_form, gravity_only, simulate_reference
+from wambat.prediction.fitting import (
     PAPER_NOISE_VARIANCE,
     Throw,
     closed_form_basis,
     fit_coefficients,
     fit_flights,
 )
-from wambat.flight import closed_form, gravity_only, simulate_reference
 
 FPS = 142.0  # camera frame rate (config/camera.toml)
 LAUNCHES = [((4.0, 3.0), 20.0), ((5.0, 1.0), -30.0), ((3.0, 4.0), 40.0)]

@@ -1,4 +1,5 @@
-"""Tests of wambat.flight: eq. (35), the reference integration, the Appendix C closed form, the
+"""Tests of wambat.model.flight: eq. (35), the reference integration, the Appendix C closed
+form, the
 RK4 predictor, the predictor registry and the task test of Section 6 step 2(b)ii."""
 
 from __future__ import annotations
@@ -9,19 +10,17 @@ from scipy.integrate import solve_ivp
 
 from wambat.config import OBJECT_NAMES, load_object
 from wambat.errors import InputError
-from wambat.flight import (
+from wambat.model.flight import (
     GRAVITY,
-    PREDICTORS,
     acceleration,
     acceleration_jacobian,
     closed_form,
-    get_predictor,
     gravity_only,
     rk4,
     rk4_trajectory,
     simulate_reference,
-    task_test,
 )
+from wambat.prediction import PREDICTORS, get_predictor, task_test
 
 G = GRAVITY
 OBJECTS = {name: (load_object(name).e_d, load_object(name).e_m) for name in OBJECT_NAMES}

@@ -1,4 +1,4 @@
-"""Tests of wambat.flightdata (the measured flights) and `wambat validate-flights`."""
+"""Tests of wambat.prediction.flight_data (the measured flights) and `wambat validate-flights`."""
 
 from __future__ import annotations
 
@@ -9,9 +9,8 @@ import pytest
 
 from wambat.cli import main
 from wambat.errors import InputError
-from wambat.flight import simulate_reference
-from wambat.flight_validation import validate_class
-from wambat.flightdata import (
+from wambat.model.flight import simulate_reference
+from wambat.prediction.flight_data import (
     DEFAULT_FLIGHT_DIR,
     FlightClass,
     MeasuredFlight,
@@ -21,6 +20,7 @@ from wambat.flightdata import (
     pre_bounce_end,
     regular_times,
 )
+from wambat.prediction.real_flights import validate_class
 
 
 def test_projection_recovers_a_rotated_vertical_plane():

@@ -1,4 +1,4 @@
-"""Closed-form inverse kinematics (45)-(48) with the flags (44), (49): wambat.ik."""
+"""Closed-form inverse kinematics (45)-(48) with the flags (44), (49): wambat.model.arm.ik."""
 
 from __future__ import annotations
 
@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from wambat import kinematics as K
-from wambat.arm import load_arm
 from wambat.errors import InputError
-from wambat.ik import solve
+from wambat.model.arm import load_arm
+from wambat.model.arm import planar as K
+from wambat.model.arm.ik import solve
 
 
 @pytest.fixture(scope="module")

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from wambat.errors import InputError
-from wambat.impact import (
+from wambat.model.impact import (
     FINAL_MODES,
     SEQUENCES,
     bat_after,
@@ -17,7 +17,7 @@ from wambat.impact import (
     solve,
     solve_batch,
 )
-from wambat.impact.examples import (
+from wambat.model.impact.examples import (
     FIG3_LABELS,
     M_B,
     M_O,
@@ -30,7 +30,7 @@ from wambat.impact.examples import (
     polygon_properties,
     random_impacts,
 )
-from wambat.impact.reference import integrate_batch
+from wambat.model.impact.reference import integrate_batch
 
 # Section 2.5 and the caption of Fig. 3: (sequence, final contact mode) of (b)..(f)
 FIG3_EXPECTED = {
@@ -252,9 +252,9 @@ def test_point_velocity_is_rigid_motion():
 
 
 def test_docs_fig3_table_is_current():
-    """docs/impact.md holds the Fig. 3 table exactly as wambat.impact.report computes it."""
-    from wambat.impact.report import fig3_markdown
+    """docs/impact.md holds the Fig. 3 table exactly as wambat.studies.impact_energy computes it."""
     from wambat.paths import REPO_ROOT
+    from wambat.studies.impact_energy import fig3_markdown
 
     doc = (REPO_ROOT / "docs" / "impact.md").read_text(encoding="utf-8")
     assert fig3_markdown() in doc
@@ -291,7 +291,7 @@ def test_solve_raises_exactly_for_the_rows_solve_batch_rejects():
 def test_blocked_large_batches_equal_small_batches():
     """Batches beyond one block (CHUNK rows) give bitwise the results of small batches, for
     a 2-D batch shape with a broadcast scalar e and invalid rows scattered through it."""
-    from wambat.impact.closed_form import CHUNK
+    from wambat.model.impact.closed_form import CHUNK
 
     rng = np.random.default_rng(42)
     N = 2 * CHUNK + 123
@@ -338,7 +338,7 @@ def test_fig3_outcomes_hold_under_the_literal_unit_density_reading():
     """The caption's masses are not those of equal-density laminae (see the geometry test);
     with equal densities (m = A, sigma = J_c: W scales, the outcomes are scale-free) the
     five instances give the same sequences and final modes as with the printed masses."""
-    from wambat.impact import inverse_inertia_free
+    from wambat.model.impact import inverse_inertia_free
 
     area_o, _, j_o = polygon_properties(PENTAGON)
     area_b, j_b = ellipse_properties()

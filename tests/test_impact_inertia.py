@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from wambat.errors import InputError
-from wambat.impact import (
+from wambat.model.impact import (
     contact_velocity,
     inverse_inertia,
     inverse_inertia_arm,
@@ -166,8 +166,8 @@ def test_finite_arm_inertia_effect_on_the_paper_objects():
     square), about m_o / m_eff for the centred ball hit; the arm's effective mass along n
     falls from the mount to the tip of the bat (the change grows towards the tip)."""
     pytest.importorskip("pinocchio")
-    arm_module = pytest.importorskip("wambat.arm")
-    from wambat.impact.report import arm_effect_along_bat, arm_effect_rows
+    arm_module = pytest.importorskip("wambat.model.arm")
+    from wambat.studies.impact_energy import arm_effect_along_bat, arm_effect_rows
 
     arm = arm_module.load_arm()
     rows = {r["object"]: r for r in arm_effect_rows(arm)}

@@ -8,9 +8,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from wambat.impact import solve, solve_batch
-from wambat.impact.examples import random_impacts
-from wambat.impact.reference import integrate_batch
+from wambat.model.impact import solve, solve_batch
+from wambat.model.impact.examples import random_impacts
+from wambat.model.impact.reference import integrate_batch
 
 ROWS = 1000  # configurations per hypothesis example
 EXAMPLES = 10  # examples per run: 1e4 configurations per property

@@ -1,13 +1,13 @@
-"""Closed forms of wambat.kinematics against Pinocchio and finite differences."""
+"""Closed forms of wambat.model.arm.planar against Pinocchio and finite differences."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from wambat import kinematics as K
-from wambat.arm import load_arm
 from wambat.errors import InputError
+from wambat.model.arm import load_arm
+from wambat.model.arm import planar as K
 
 N = 10_000  # random configurations for the placement check
 

@@ -13,13 +13,12 @@ import scipy.sparse as sp
 from mpc_helpers import referee
 from scipy.optimize import linprog
 
-from wambat.arm import load_arm
 from wambat.errors import InputError
-from wambat.trajectory import GENERATORS, _mpc_jit
-from wambat.trajectory._mpc_qp import QPResult, QPStatus, SwingQP, knot_grid, lead_in
-from wambat.trajectory._mpc_warm import moved_start, terminal_step, warm_vectors
+from wambat.model.arm import load_arm
+from wambat.trajectory import GENERATORS
 from wambat.trajectory.base import StartState, Terminal, Violation
-from wambat.trajectory.mpc import (
+from wambat.trajectory.mpc import kernels as _mpc_jit
+from wambat.trajectory.mpc.generator import (
     ArmMpc,
     JerkSpline,
     MpcGenerator,
@@ -31,6 +30,8 @@ from wambat.trajectory.mpc import (
     spline_violations,
     swing_knots,
 )
+from wambat.trajectory.mpc.qp import QPResult, QPStatus, SwingQP, knot_grid, lead_in
+from wambat.trajectory.mpc.warm_start import moved_start, terminal_step, warm_vectors
 
 DENSE = 1e-4  # [s] 10 kHz
 START2 = np.array([[0.5, 0.0, 0.0], [1.0, 0.0, 0.0]])   # the benchmark's two-joint swing

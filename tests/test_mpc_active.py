@@ -1,4 +1,4 @@
-"""The structured active-set solve of the swing QP (`wambat.trajectory._mpc_active`), the
+"""The structured active-set solve of the swing QP (`wambat.trajectory.mpc.active_set`), the
 exact warm start built from it, and the one-sided pinned rows (`_mpc_jit.open_pins`)."""
 
 from __future__ import annotations
@@ -9,10 +9,11 @@ import numpy as np
 import pytest
 
 from tests.mpc_helpers import referee
-from wambat.arm import load_arm
-from wambat.trajectory import _mpc_active, _mpc_jit
-from wambat.trajectory._mpc_qp import QPStatus, SwingQP, SwingQPSettings
-from wambat.trajectory.mpc import ArmMpc, MpcStatus
+from wambat.model.arm import load_arm
+from wambat.trajectory.mpc import active_set as _mpc_active
+from wambat.trajectory.mpc import kernels as _mpc_jit
+from wambat.trajectory.mpc.generator import ArmMpc, MpcStatus
+from wambat.trajectory.mpc.qp import QPStatus, SwingQP, SwingQPSettings
 
 FRAME = 1.0 / 142.0       # [s] the camera period of the benchmark
 

@@ -1,4 +1,4 @@
-"""Horizon buckets of the swing QP (wambat.trajectory._mpc_buckets): the bucket a swing uses,
+"""Horizon buckets of the swing QP (wambat.trajectory.mpc.buckets): the bucket a swing uses,
 the knot-time map between layouts, and warm re-plans across bucket changes."""
 
 from __future__ import annotations
@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 from mpc_helpers import referee
 
-from wambat.arm import load_arm
 from wambat.errors import InputError
-from wambat.trajectory._mpc_buckets import SwingQPBuckets, bucket_sizes, tail_map
-from wambat.trajectory._mpc_qp import SwingQPSettings, knot_grid
-from wambat.trajectory.mpc import ArmMpc, MpcStatus
+from wambat.model.arm import load_arm
+from wambat.trajectory.mpc.buckets import SwingQPBuckets, bucket_sizes, tail_map
+from wambat.trajectory.mpc.generator import ArmMpc, MpcStatus
+from wambat.trajectory.mpc.qp import SwingQPSettings, knot_grid
 
 FRAME = 1.0 / 142.0
 START = np.array([[0.5, 0.0, 0.0], [1.0, 0.0, 0.0]])

@@ -10,10 +10,10 @@ import numpy as np
 import osqp
 import pytest
 
-from wambat.arm import load_arm
-from wambat.trajectory import _mpc_active
-from wambat.trajectory._mpc_qp import QPStatus, TorqueRows
-from wambat.trajectory.mpc import ArmMpc, MpcStatus
+from wambat.model.arm import load_arm
+from wambat.trajectory.mpc import active_set as _mpc_active
+from wambat.trajectory.mpc.generator import ArmMpc, MpcStatus
+from wambat.trajectory.mpc.qp import QPStatus, TorqueRows
 
 FRAME = 1.0 / 142.0       # [s] the camera period of the benchmark
 START = np.array([[0.4, 0.0, 0.0], [0.8, 0.0, 0.0]])

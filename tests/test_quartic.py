@@ -9,10 +9,10 @@ import pytest
 
 from wambat.errors import InputError
 from wambat.trajectory import GENERATORS, make_generator
-from wambat.trajectory import _quartic_reachable as QR
-from wambat.trajectory import quartic as Q
-from wambat.trajectory._roots import root_candidates
 from wambat.trajectory.base import JointLimits, StartState, Terminal
+from wambat.trajectory.quartic import generator as Q
+from wambat.trajectory.quartic import reachable as QR
+from wambat.trajectory.roots import root_candidates
 from wambat.trajectory.validator import validate
 
 # the paper's J2 ranges (Fig. 7(b)); no jerk limit: the quartic checks only (60)
@@ -340,7 +340,7 @@ def test_compiled_reachable_sets_on_threads_equal_one_serial_pass():
     all threads, for batches below and above SERIAL_BELOW (3, 1000 and 1001 states)."""
     import numba
 
-    from wambat.trajectory import _reachable_jit as RJ
+    from wambat.trajectory.quartic import reachable_numba as RJ
 
     rng = np.random.default_rng(3)
     jit, tables = QR._kernel_tables("velocity")
@@ -370,7 +370,7 @@ def test_compiled_reachable_sets_on_threads_equal_one_serial_pass():
 def test_backend_names():
     """backend="auto" is the compiled path when numba imports; an unknown name raises
     InputError listing the valid ones."""
-    from wambat.trajectory import _reachable_jit
+    from wambat.trajectory.quartic import reachable_numba as _reachable_jit
     assert Q.resolve_backend("auto") == ("numba" if _reachable_jit.available() else "numpy")
     assert QR._numba_installed() == _reachable_jit.available()
     with pytest.raises(InputError, match="backend = 'fortran' is not one of: auto, numba, numpy"):

@@ -7,8 +7,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from wambat.arm import load_arm
 from wambat.errors import InputError
+from wambat.model.arm import load_arm
 from wambat.trajectory.ready import ReadySettings, ready_motion
 
 REST = np.array([1.5, 0.0])      # upper arm vertical-ish, forearm straight

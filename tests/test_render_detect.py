@@ -10,10 +10,11 @@ import math
 import numpy as np
 import pytest
 
-from wambat.vision.camera import Camera
-from wambat.vision.detect import ball_silhouette_offset, detect
-from wambat.vision.render import Pose, appearance, object_window, render_frame
-from wambat.vision.tracker import TrackMode, TrackState, track
+from wambat.perception.appearance import appearance
+from wambat.perception.camera import Camera
+from wambat.perception.detect import ball_silhouette_offset, detect
+from wambat.perception.tracker import TrackMode, TrackState, track
+from wambat.sim.render import Pose, object_window, render_frame
 
 POSITIONS = [(1.5, 0.0), (3.3, 0.7), (-0.4, -0.7), (0.4, 0.5)]  # centre, corners of the field
 
@@ -191,7 +192,7 @@ def test_tracking_window_then_loss_then_full_frame_recovery(cam):
 def test_plane_moments_match_exact_mapping_of_dense_points(cam):
     """plane_centroid / plane_covariance (moments carried by J, H, ∇a) equal the moments of
     densely sampled image points each mapped exactly to Π, weighted by the area element."""
-    from wambat.vision.detect import plane_centroid, plane_covariance
+    from wambat.perception.detect import plane_centroid, plane_covariance
 
     rng = np.random.default_rng(42)
     # a "T" in Π near a corner of the field, sampled uniformly in the world, then imaged

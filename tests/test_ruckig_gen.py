@@ -8,9 +8,9 @@ import pytest
 from wambat.config import JointLimits, load_arm
 from wambat.errors import InputError
 from wambat.trajectory import make_generator
-from wambat.trajectory import quartic as Q
 from wambat.trajectory.base import StartState, Terminal, Violation
-from wambat.trajectory.ruckig_gen import (
+from wambat.trajectory.quartic import generator as Q
+from wambat.trajectory.ruckig_generator import (
     min_durations,
     quartic_terminal_acceleration,
     ruckig_preconditions,
@@ -153,7 +153,7 @@ def test_position_limit_ignored_by_ruckig_is_caught():
 def test_angle_range_is_exact_where_ruckig_position_extrema_is_not():
     """Our phase-based angle range equals ruckig's own sampler densely evaluated (1e-9), with
     and without a braking pre-phase; ruckig's position_extrema is shown to be off here."""
-    from wambat.trajectory.ruckig_gen import Phases, _Solver
+    from wambat.trajectory.ruckig_generator import Phases, _Solver
 
     solver = _Solver()
     traj, _ = solver.run((1.0, 4.5, 50.0), (1.5, 0.0, 0.0), J2, 800.0, None)   # brakes first

@@ -1,4 +1,5 @@
-"""Tests of wambat.spin: the quadratic least-squares fit of the rotation angle (Section 3.2)."""
+"""Tests of wambat.estimation.spin: the quadratic least-squares fit of the rotation angle
+(Section 3.2)."""
 
 import math
 
@@ -6,7 +7,13 @@ import numpy as np
 import pytest
 
 from wambat.errors import InputError
-from wambat.spin import SpinTracker, constant_rate_filter, fit_spin, unwrap_angles, unwrap_to
+from wambat.estimation.spin import (
+    SpinTracker,
+    constant_rate_filter,
+    fit_spin,
+    unwrap_angles,
+    unwrap_to,
+)
 
 DEG = math.pi / 180.0
 

@@ -8,11 +8,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from wambat.arm import load_arm
 from wambat.errors import InputError
+from wambat.model.arm import load_arm
 from wambat.trajectory.base import StartState, Terminal
-from wambat.trajectory.mpc import ArmMpc, MpcGenerator
-from wambat.trajectory.quartic import QuarticGenerator
+from wambat.trajectory.mpc.generator import ArmMpc, MpcGenerator
+from wambat.trajectory.quartic.generator import QuarticGenerator
 from wambat.trajectory.torque import check_torque, joint_torques, rnea_linearization
 
 

@@ -303,7 +303,7 @@ _GEOMETRY_KEYS = {
 def load_object(name: str, path: Path | str | None = None,
                 overrides: Sequence[Path | str] = ()) -> ObjectConfig:
     """Load `config/objects/<name>.toml` (or `path`), with `[objects.<name>]` overrides."""
-    from wambat.objects import moment_of_inertia  # geometry lives with the shapes
+    from wambat.model.objects import moment_of_inertia  # geometry lives with the shapes
 
     if path is None:
         if name not in OBJECT_NAMES:

@@ -13,9 +13,9 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from wambat.vision import Camera, Pose, appearance, render_frame
-from wambat.vision.detect import detect
-from wambat.vision.render import BACKGROUND, object_window
+from wambat.perception import Camera, Pose, appearance, render_frame
+from wambat.perception.detect import detect
+from wambat.sim.render import BACKGROUND, object_window
 
 cam = Camera.from_config()
 rng = np.random.default_rng(42)

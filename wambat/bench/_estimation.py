@@ -23,9 +23,9 @@ from wambat.estimation import (
     HybridEstimator,
     HybridSettings,
     propagate,
-    synthetic_flight,
 )
 from wambat.output import Progress
+from wambat.sim.synthetic import synthetic_flight
 
 __all__ = ["measure"]
 

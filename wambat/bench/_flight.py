@@ -13,8 +13,9 @@ import numpy as np
 
 from wambat.bench import timeit_per_call
 from wambat.config import OBJECT_NAMES, load_object
-from wambat.flight import PREDICTORS, simulate_reference
+from wambat.model.flight import simulate_reference
 from wambat.output import Progress
+from wambat.prediction import PREDICTORS
 
 __all__ = ["measure"]
 

@@ -1,7 +1,7 @@
 """Impact timings for `wambat bench physics` (merged there under the key "impact").
 
 Measures the real code path: `solve_batch` on a batch of 1e5 random valid impacts
-(`wambat.impact.examples.random_impacts`, seed 42) under both hypotheses, and the
+(`wambat.model.impact.examples.random_impacts`, seed 42) under both hypotheses, and the
 scalar `solve` on the Fig. 3(c) instance, with `timeit_per_call`.
 """
 
@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 
 from wambat.bench import timeit_per_call
-from wambat.impact import object_after_impact, solve, solve_batch
-from wambat.impact.examples import fig3_instance, random_impacts
+from wambat.model.impact import object_after_impact, solve, solve_batch
+from wambat.model.impact.examples import fig3_instance, random_impacts
 from wambat.output import Progress
 
 __all__ = ["BATCH", "measure"]

@@ -33,12 +33,12 @@ import time
 
 import numpy as np
 
-from wambat.arm import load_arm
 from wambat.bench import timeit_per_call
+from wambat.model.arm import load_arm
 from wambat.output import Progress
-from wambat.trajectory._mpc_active import OUTCOMES
 from wambat.trajectory.base import StartState
-from wambat.trajectory.mpc import ArmMpc, MpcGenerator, SwingQPSettings
+from wambat.trajectory.mpc.active_set import OUTCOMES
+from wambat.trajectory.mpc.generator import ArmMpc, MpcGenerator, SwingQPSettings
 from wambat.trajectory.ready import ready_motion
 from wambat.trajectory.torque import check_torque
 

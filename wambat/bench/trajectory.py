@@ -24,10 +24,10 @@ import numpy as np
 from wambat.bench import timeit_per_call
 from wambat.config import load_arm
 from wambat.output import Progress
-from wambat.trajectory import quartic as Q
 from wambat.trajectory.base import StartState, Terminal
 from wambat.trajectory.compare import compare
-from wambat.trajectory.ruckig_gen import _Solver
+from wambat.trajectory.quartic import generator as Q
+from wambat.trajectory.ruckig_generator import _Solver
 
 NAME = "trajectory"
 HELP = "quartic checks and reachable sets, ruckig calculate, ruckig/quartic reachable areas"
@@ -138,7 +138,7 @@ import time
 t0 = time.perf_counter()
 import numpy as np
 from wambat.config import load_arm
-from wambat.trajectory import quartic as Q
+from wambat.trajectory.quartic import generator as Q
 from wambat.trajectory.base import StartState
 t1 = time.perf_counter()
 Q.reachable_velocities(StartState(1.0), 0.3, load_arm().joints[1], np.array([1.0, 1.2]),

@@ -26,12 +26,13 @@ import numpy as np
 from wambat.bench import timeit_per_call
 from wambat.config import load_camera
 from wambat.output import Progress
-from wambat.vision.camera import Camera
-from wambat.vision.cv_calibration import calibrate
-from wambat.vision.detect import detect
-from wambat.vision.grid_calibration import GridLayout, fit_grid, synthetic_vertices
-from wambat.vision.render import Pose, appearance, object_window, render_frame
-from wambat.vision.tracker import tracking_window
+from wambat.perception.appearance import appearance
+from wambat.perception.camera import Camera
+from wambat.perception.cv_calibration import calibrate
+from wambat.perception.detect import detect
+from wambat.perception.grid_calibration import GridLayout, fit_grid, synthetic_vertices
+from wambat.perception.tracker import tracking_window
+from wambat.sim.render import Pose, object_window, render_frame
 
 NAME = "vision"
 HELP = "detection (full frame, tracking window), image→Π mapping, calibration residuals"

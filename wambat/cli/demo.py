@@ -1,8 +1,8 @@
-"""`wambat demo`: the main job of `make demo` (see `wambat.demo`)."""
+"""`wambat demo`: the main job of `make demo` (see `wambat.sim.demo`)."""
 
 from __future__ import annotations
 
-from wambat.demo import DemoSettings, run_demo
+from wambat.sim.demo import DemoSettings, run_demo
 
 
 def register(subparsers, common) -> None:

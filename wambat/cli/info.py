@@ -10,8 +10,8 @@ import numpy as np
 import pinocchio as pin
 
 from wambat import __version__
-from wambat.arm import load_arm
 from wambat.config import load_arm as load_arm_config
+from wambat.model.arm import load_arm
 from wambat.validate import finite_array
 
 REFERENCE_POSE = (-0.1563, 1.9659)  # eq. (66): the arm's pose at the dumbbell strike [rad]

@@ -18,7 +18,7 @@ from wambat.errors import InputError
 
 def _estimate(args: argparse.Namespace) -> dict:
     from wambat.estimation.hybrid import HybridSettings
-    from wambat.estimation.report import estimate_run, plot_estimate
+    from wambat.studies.estimation_report import estimate_run, plot_estimate
 
     if args.frames < 10:
         raise InputError(f"--frames = {args.frames} must be >= 10")
@@ -32,8 +32,8 @@ def _estimate(args: argparse.Namespace) -> dict:
 
 
 def _coefficients(args: argparse.Namespace) -> dict:
-    from wambat.estimation.coefficients import coefficient_study
-    from wambat.estimation.report import plot_coefficients
+    from wambat.studies.estimation_report import plot_coefficients
+    from wambat.studies.online_coefficients import coefficient_study
 
     if args.flights < 1:
         raise InputError(f"--flights = {args.flights} must be >= 1")
@@ -44,7 +44,7 @@ def _coefficients(args: argparse.Namespace) -> dict:
 
 
 def _process_noise(args: argparse.Namespace) -> dict:
-    from wambat.estimation.studies import process_noise_study
+    from wambat.studies.estimation_studies import process_noise_study
 
     if args.flights < 3:
         raise InputError(f"--flights = {args.flights} must be >= 3")
@@ -52,7 +52,7 @@ def _process_noise(args: argparse.Namespace) -> dict:
 
 
 def _real_flights(args: argparse.Namespace) -> dict:
-    from wambat.estimation.studies import real_flight_study
+    from wambat.studies.estimation_studies import real_flight_study
 
     return real_flight_study()
 

@@ -1,6 +1,6 @@
 """`wambat validate-flights [DIR]`: fit and check the flight predictors on measured flights.
 
-The logic is in `wambat.flight_validation`; this module reads the files, prints the table and
+The logic is in `wambat.prediction.real_flights`; this module reads the files, prints the table and
 optionally plots the per-flight errors.
 """
 
@@ -12,15 +12,15 @@ from pathlib import Path
 import numpy as np
 
 from wambat.errors import InputError
-from wambat.flight import PREDICTORS
-from wambat.flight_validation import (
+from wambat.output import Progress
+from wambat.prediction import PREDICTORS
+from wambat.prediction.flight_data import DEFAULT_FLIGHT_DIR, load_flight_classes
+from wambat.prediction.real_flights import (
     CLOCKS,
     DEFAULT_OUTLIER_GATE,
     DEFAULT_START,
     validate_class,
 )
-from wambat.flightdata import DEFAULT_FLIGHT_DIR, load_flight_classes
-from wambat.output import Progress
 
 
 def register(subparsers, common) -> None:

@@ -3,10 +3,11 @@
 - `ekf`: the flight EKF of Appendix D on filterpy (state p, v; optionally e_d, e_m too);
 - `propagation`: its continuous-discrete propagation, eqs. (88)-(91), by fixed-step RK4;
 - `convergence`: the test of Algorithm 1 line 6;
-- `hybrid`: `HybridEstimator`, EKF plus the angle fit of `wambat.spin`, called per frame;
-- `coefficients`: e_d, e_m online (augmented EKF) vs the offline fits of `wambat.fitting`;
-- `report`, `studies`: the Fig. 5-style figure and the measured studies behind docs/estimation.md;
-- `synthetic`: synthetic flights with noisy measurements for tests, plots and benchmarks.
+- `spin`: the object's rotation and angular velocity by quadratic least squares (Section 3.2);
+- `hybrid`: `HybridEstimator`, EKF plus the angle fit of `spin`, called per frame.
+
+The studies of the estimator (online coefficients, process noise, the Fig. 5-style report) are
+in `wambat.studies`; synthetic flights in `wambat.sim.synthetic`.
 """
 
 from wambat.estimation.convergence import ConvergenceCriterion, ConvergenceReport
@@ -27,7 +28,6 @@ from wambat.estimation.hybrid import (
     SpinCounters,
 )
 from wambat.estimation.propagation import DEFAULT_MAX_STEP, flight_derivatives, propagate
-from wambat.estimation.synthetic import SyntheticFlight, random_launch, synthetic_flight
 
 __all__ = [
     "DEFAULT_GATE_CHI2",
@@ -44,10 +44,7 @@ __all__ = [
     "HybridSettings",
     "Prediction",
     "SpinCounters",
-    "SyntheticFlight",
     "flight_derivatives",
     "initial_state",
     "propagate",
-    "random_launch",
-    "synthetic_flight",
 ]

@@ -33,7 +33,7 @@ from filterpy.kalman import ExtendedKalmanFilter
 
 from wambat.errors import InputError, StateError
 from wambat.estimation.propagation import DEFAULT_MAX_STEP, propagate
-from wambat.flight import GRAVITY
+from wambat.model.flight import GRAVITY
 from wambat.validate import finite, non_negative, positive
 
 __all__ = [
@@ -166,7 +166,7 @@ class FlightEKF:
     """Online EKF of Appendix D: `step(t, z, omega)` once per camera frame.
 
     in_view: optional predicate on a world position (2,) [m], False when the camera cannot see
-    it (e.g. `lambda p: bool(cam.in_image(cam.project(p)))` with `wambat.vision.Camera`); such
+    it (e.g. `lambda p: bool(cam.in_image(cam.project(p)))` with `wambat.perception.Camera`); such
     positions are refused like those outside `settings.field`.
     """
 

@@ -3,7 +3,7 @@
 `HybridEstimator.update(t, position_or_None, angle_or_None)` is called once per camera frame
 (Algorithm 1, lines 2-5) and returns an `Estimate`: position, velocity and their covariance
 from the flight EKF (Appendix D), θ_o and ω_o with their σ from the quadratic fit of the
-angles (`wambat.spin`), the counters of refused input, and the convergence test of
+angles (`wambat.estimation.spin`), the counters of refused input, and the convergence test of
 Algorithm 1 line 6. The fit's ω_o (at the middle of each inter-frame interval) is the EKF's
 input in the Magnus term of eq. (89).
 
@@ -25,8 +25,8 @@ from wambat.errors import StateError
 from wambat.estimation.convergence import ConvergenceCriterion, ConvergenceReport
 from wambat.estimation.ekf import EKFSettings, FilterCounters, FlightEKF, FrameStatus
 from wambat.estimation.propagation import propagate
-from wambat.flight import get_predictor
-from wambat.spin import FULL_TURN, SpinTracker
+from wambat.estimation.spin import FULL_TURN, SpinTracker
+from wambat.prediction import get_predictor
 from wambat.validate import finite, positive
 
 __all__ = ["Estimate", "HybridEstimator", "HybridSettings", "Prediction", "SpinCounters"]
@@ -209,7 +209,7 @@ class HybridEstimator:
         """(p, v, P, θ_o, ω_o) at t* ≥ the last frame's time (see the module docstring).
 
         predictor: None integrates (88)-(89) with the fit's ω_o(t) along the way; a name of
-        `wambat.flight.PREDICTORS` ("closed_form" = the paper's (37)-(38) of Algorithm 1
+        `wambat.model.flight.PREDICTORS` ("closed_form" = the paper's (37)-(38) of Algorithm 1
         line 9, "rk4", "gravity") takes p, v from that predictor with ω_o held at its current
         value (P is still integrated). Raises StateError (a RuntimeError) before the EKF is
         initialized (check `Estimate.initialized`) and InputError for an unknown predictor.

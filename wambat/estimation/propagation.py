@@ -12,7 +12,7 @@ lift constants (Section 9.1), (p, v, e_d, e_m) (6) with ė_d = ė_m = 0; then N 
 extra columns ∂v̇/∂e_d = -‖v‖v and ∂v̇/∂e_m = ω v⊥.
 
 The right-hand side is written with Python scalars for speed (a few µs per evaluation); it
-equals `wambat.flight.acceleration` / `acceleration_jacobian` (checked in the tests).
+equals `wambat.model.flight.acceleration` / `acceleration_jacobian` (checked in the tests).
 Units: m, m/s, s; ω in rad/s.
 """
 
@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-from wambat.flight import GRAVITY
+from wambat.model.flight import GRAVITY
 
 __all__ = ["DEFAULT_MAX_STEP", "flight_derivatives", "propagate"]
 

@@ -44,7 +44,7 @@ __all__ = [
 # name -> (module, class); imported lazily so that one missing backend does not break the rest
 _REGISTRY: dict[str, tuple[str, str]] = {
     "quartic": ("wambat.trajectory.quartic", "QuarticGenerator"),
-    "ruckig": ("wambat.trajectory.ruckig_gen", "RuckigGenerator"),
+    "ruckig": ("wambat.trajectory.ruckig_generator", "RuckigGenerator"),
     "mpc": ("wambat.trajectory.mpc", "MpcGenerator"),
 }
 

@@ -134,7 +134,7 @@ def ready_motion(arm: object, start: np.ndarray, target: np.ndarray,
                  settings: ReadySettings | None = None) -> ReadyMotion:
     """Time-optimal motion from rest at `start` (2,) to rest at `target` (2,) [rad].
 
-    arm: `wambat.arm.Arm` (inverse dynamics, `.limits`); waypoints: (k, 2) joint poses the
+    arm: `wambat.model.arm.Arm` (inverse dynamics, `.limits`); waypoints: (k, 2) joint poses the
     path passes through (default: the straight joint-space line); limits: two `JointLimits`
     (default `arm.limits`; angle, velocity, acceleration, torque ranges are used).
     Raises InputError for poses outside the angle ranges or non-finite input; a problem

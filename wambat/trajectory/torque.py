@@ -7,7 +7,7 @@ along any planned swing, densely sampled, and checks them against the torque ran
 `wambat.config` (WAM continuous torques J2 ±84, J4 ±27 N m), so the planner can drop states
 whose swing the arm cannot follow. Two evaluations give the same numbers:
 
-- "closed_form": `wambat.arm.Arm.inverse_dynamics`, vectorized over all samples (default);
+- "closed_form": `wambat.model.arm.Arm.inverse_dynamics`, vectorized over all samples (default);
 - "rnea": Pinocchio's RNEA on the reduced 2-DOF URDF model, one call per sample (reference).
 
 `rnea_linearization` gives τ and its derivatives (`pin.computeRNEADerivatives`) at many
@@ -88,7 +88,7 @@ def check_torque(arm: object, trajectory: object, duration: float | None = None,
                  method: str = "closed_form", tol: float = 0.0) -> TorqueCheck:
     """Sample the swing every `step` s (plus its end) and check the torques.
 
-    arm: `wambat.arm.Arm`; trajectory: see `sample_swing`; duration [s]: default the
+    arm: `wambat.model.arm.Arm`; trajectory: see `sample_swing`; duration [s]: default the
     trajectory's `.duration` (the first joint's); limits: two `JointLimits` (default
     `arm.limits`), whose `.torque` ranges are used.
     """

@@ -1,0 +1,140 @@
+"""The planar arm's quantities computed with Pinocchio: the reference for the closed forms.
+
+Same signatures as `wambat.model.arm.Arm` (paper angles, `side` = +1 front / -1 back), but every
+value comes from Pinocchio's algorithms on the reduced model (frame placements and
+Jacobians, crba, rnea, aba, generalized gravity), mapped into Π with the derived embedding
+and angle map (φ = sign · q + offset, so q̇ = sign · ω and τ_φ = sign · τ_q). Batches are
+looped over in Python: use it for tests and benchmarks, not in planning loops.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from wambat.model.arm.planar import check_side
+
+__all__ = ["PinocchioArm"]
+
+
+def _batch(*arrays: np.ndarray, tails: tuple[int, ...]) -> tuple[tuple[int, ...], list[np.ndarray]]:
+    """Broadcast arrays over their batch axes (trailing dims `tails`) and flatten the batch."""
+    shapes = [np.shape(a)[: np.ndim(a) - t] for a, t in zip(arrays, tails, strict=True)]
+    batch = np.broadcast_shapes(*shapes)
+    flat = []
+    for a, t in zip(arrays, tails, strict=True):
+        a = np.asarray(a, dtype=float)
+        tail = a.shape[a.ndim - t:] if t else ()
+        flat.append(np.broadcast_to(a, batch + tail).reshape((-1,) + tail))
+    return batch, flat
+
+
+class PinocchioArm:
+    """Pinocchio evaluation of the planar arm `arm` (a `wambat.model.arm.Arm`)."""
+
+    def __init__(self, arm) -> None:
+        self.arm = arm
+        self.model = arm.model
+        self.data = arm.model.createData()
+        d = arm.derived
+        self._d = d
+        self._S = np.diag(d.signs)
+        self._P = np.stack([d.x_axis, d.y_axis])  # (2, 3) world -> Π
+        ids = arm.frame_ids
+        self._mount = ids["mount"]
+        # the front normal and the face offset, in the mount frame (from the URDF frames)
+        pin.framesForwardKinematics(self.model, self.data, pin.neutral(self.model))
+        mount = self.data.oMf[ids["mount"]]
+        front = self.data.oMf[ids["front"]]
+        self._n_front_local = mount.rotation.T @ front.rotation[:, 2]
+
+    def _q(self, phi: np.ndarray) -> np.ndarray:
+        return self._d.signs * (np.asarray(phi, dtype=float) - self._d.offsets)
+
+    def _point_local(self, a: float, side: int, offset: float) -> np.ndarray:
+        # c = end + a t̂ with t̂ = -side · (bat axis) -> a distance -side·a along the axis (z).
+        return np.array([0.0, 0.0, -side * a]) + offset * side * self._n_front_local
+
+    def frame_position(self, phi: np.ndarray, frame: str) -> np.ndarray:
+        """Planar position (..., 2) [m] of a named frame of the reduced model."""
+        fid = self.model.getFrameId(frame)
+        batch, (phi_f,) = _batch(phi, tails=(1,))
+        out = np.empty((len(phi_f), 2))
+        for i, p in enumerate(phi_f):
+            pin.framesForwardKinematics(self.model, self.data, self._q(p))
+            out[i] = self._d.to_planar(self.data.oMf[fid].translation)
+        return out.reshape(batch + (2,))
+
+    def contact_point(self, phi, a, side, offset: float = 0.0) -> np.ndarray:
+        """Planar point (..., 2) [m]: the bat point at offset a, placed by Pinocchio."""
+        batch, (phi_f, a_f, s_f) = _batch(phi, a, check_side(side), tails=(1, 0, 0))
+        out = np.empty((len(phi_f), 2))
+        for i in range(len(phi_f)):
+            pin.framesForwardKinematics(self.model, self.data, self._q(phi_f[i]))
+            p = self.data.oMf[self._mount].act(self._point_local(a_f[i], int(s_f[i]), offset))
+            out[i] = self._d.to_planar(p)
+        return out.reshape(batch + (2,))
+
+    def contact_jacobian(self, phi, a, side, offset: float = 0.0) -> np.ndarray:
+        """∂c/∂φ (..., 2, 2) from Pinocchio's frame Jacobian at the mount."""
+        batch, (phi_f, a_f, s_f) = _batch(phi, a, check_side(side), tails=(1, 0, 0))
+        out = np.empty((len(phi_f), 2, 2))
+        for i in range(len(phi_f)):
+            q = self._q(phi_f[i])
+            J = pin.computeFrameJacobian(self.model, self.data, q, self._mount,
+                                         pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+            M = self.data.oMf[self._mount]
+            r = M.rotation @ self._point_local(a_f[i], int(s_f[i]), offset)  # mount -> point
+            Jp = J[:3] - pin.skew(r) @ J[3:]  # v_p = v + ω × r
+            out[i] = self._P @ Jp @ self._S
+        return out.reshape(batch + (2, 2))
+
+    def contact_velocity(self, phi, omega, a, side, offset: float = 0.0) -> np.ndarray:
+        """Velocity (..., 2) [m/s] of the bat point from Pinocchio's frame velocity."""
+        batch, (phi_f, w_f, a_f, s_f) = _batch(phi, omega, a, check_side(side), tails=(1, 1, 0, 0))
+        out = np.empty((len(phi_f), 2))
+        for i in range(len(phi_f)):
+            q, v = self._q(phi_f[i]), self._d.signs * w_f[i]
+            pin.forwardKinematics(self.model, self.data, q, v)
+            pin.updateFramePlacements(self.model, self.data)
+            vel = pin.getFrameVelocity(self.model, self.data, self._mount,
+                                       pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+            r = self.data.oMf[self._mount].rotation @ self._point_local(a_f[i], int(s_f[i]), offset)
+            out[i] = self._P @ (vel.linear + np.cross(vel.angular, r))
+        return out.reshape(batch + (2,))
+
+    def mass_matrix(self, phi) -> np.ndarray:
+        """M(φ) (..., 2, 2) from crba."""
+        batch, (phi_f,) = _batch(phi, tails=(1,))
+        out = np.empty((len(phi_f), 2, 2))
+        for i, p in enumerate(phi_f):
+            M = pin.crba(self.model, self.data, self._q(p))
+            M = np.triu(M) + np.triu(M, 1).T
+            out[i] = self._S @ M @ self._S
+        return out.reshape(batch + (2, 2))
+
+    def inverse_dynamics(self, phi, omega, alpha) -> np.ndarray:
+        """Joint torques (..., 2) [N m] conjugate to φ, from rnea."""
+        batch, (p_f, w_f, a_f) = _batch(phi, omega, alpha, tails=(1, 1, 1))
+        s = self._d.signs
+        out = np.empty((len(p_f), 2))
+        for i in range(len(p_f)):
+            out[i] = s * pin.rnea(self.model, self.data, self._q(p_f[i]), s * w_f[i], s * a_f[i])
+        return out.reshape(batch + (2,))
+
+    def gravity_torque(self, phi) -> np.ndarray:
+        """Gravity torques (..., 2) [N m] from computeGeneralizedGravity."""
+        batch, (p_f,) = _batch(phi, tails=(1,))
+        s = self._d.signs
+        out = np.array([s * pin.computeGeneralizedGravity(self.model, self.data, self._q(p))
+                        for p in p_f]).reshape(-1, 2)
+        return out.reshape(batch + (2,))
+
+    def forward_dynamics(self, phi, omega, tau) -> np.ndarray:
+        """Joint accelerations (..., 2) [rad/s²] from aba."""
+        batch, (p_f, w_f, t_f) = _batch(phi, omega, tau, tails=(1, 1, 1))
+        s = self._d.signs
+        out = np.empty((len(p_f), 2))
+        for i in range(len(p_f)):
+            out[i] = s * pin.aba(self.model, self.data, self._q(p_f[i]), s * w_f[i], s * t_f[i])
+        return out.reshape(batch + (2,))
