@@ -9,16 +9,10 @@ import pinocchio as pin
 import pytest
 
 from wambat.errors import InputError
-from wambat.model.arm import load_arm
 from wambat.trajectory.base import StartState, Terminal
 from wambat.trajectory.mpc.generator import ArmMpc, MpcGenerator
 from wambat.trajectory.quartic.generator import QuarticGenerator
 from wambat.trajectory.torque import check_torque, joint_torques, rnea_linearization
-
-
-@pytest.fixture(scope="module")
-def arm():
-    return load_arm()
 
 
 @pytest.fixture(scope="module")

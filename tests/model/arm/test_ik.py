@@ -9,14 +9,8 @@ import pytest
 from scipy.optimize import brentq
 
 from wambat.errors import InputError
-from wambat.model.arm import load_arm
 from wambat.model.arm import planar as K
 from wambat.model.arm.ik import solve
-
-
-@pytest.fixture(scope="module")
-def arm():
-    return load_arm()
 
 
 def _normal_angle(arm, phi, side):

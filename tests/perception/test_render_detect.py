@@ -11,17 +11,12 @@ import numpy as np
 import pytest
 
 from wambat.perception.appearance import appearance
-from wambat.perception.camera import Camera
 from wambat.perception.detect import ball_silhouette_offset, detect
 from wambat.perception.tracker import TrackMode, TrackState, track
 from wambat.sim.render import Pose, object_window, render_frame
 
 POSITIONS = [(1.5, 0.0), (3.3, 0.7), (-0.4, -0.7), (0.4, 0.5)]  # centre, corners of the field
 
-
-@pytest.fixture(scope="module")
-def cam():
-    return Camera.from_config()
 
 
 def _detect(cam, app, pose, rng, exposure=0.0, **kw):

@@ -8,9 +8,7 @@ import dataclasses
 
 import numpy as np
 import osqp
-import pytest
 
-from wambat.model.arm import load_arm
 from wambat.trajectory.mpc import active_set as _mpc_active
 from wambat.trajectory.mpc.generator import ArmMpc, MpcStatus
 from wambat.trajectory.mpc.qp import QPStatus, TorqueRows
@@ -19,10 +17,6 @@ FRAME = 1.0 / 142.0       # [s] the camera period of the benchmark
 START = np.array([[0.4, 0.0, 0.0], [0.8, 0.0, 0.0]])
 TERMINAL = np.array([[0.6, 1.0], [2.2, 4.0]])
 
-
-@pytest.fixture(scope="module")
-def arm():
-    return load_arm()
 
 
 def _tight_solve(qp, torque):

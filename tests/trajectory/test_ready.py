@@ -8,16 +8,11 @@ import numpy as np
 import pytest
 
 from wambat.errors import InputError
-from wambat.model.arm import load_arm
 from wambat.trajectory.ready import ReadySettings, ready_motion
 
 REST = np.array([1.5, 0.0])      # upper arm vertical-ish, forearm straight
 TARGET = np.array([0.3, 2.0])    # a swing's start pose
 
-
-@pytest.fixture(scope="module")
-def arm():
-    return load_arm()
 
 
 def test_straight_line_respects_limits_and_ends_at_target(arm):

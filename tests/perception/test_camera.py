@@ -5,12 +5,6 @@ import numpy as np
 import pytest
 
 from wambat.errors import InputError
-from wambat.perception.camera import Camera
-
-
-@pytest.fixture(scope="module")
-def cam():
-    return Camera.from_config()
 
 
 def test_design_values_match_the_paper_camera(cam):

@@ -5,10 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from mpc_helpers import referee
 
+from tests.trajectory.mpc.helpers import referee
 from wambat.errors import InputError
-from wambat.model.arm import load_arm
 from wambat.trajectory.mpc.buckets import SwingQPBuckets, bucket_sizes, tail_map
 from wambat.trajectory.mpc.generator import ArmMpc, MpcStatus
 from wambat.trajectory.mpc.qp import SwingQPSettings, knot_grid
@@ -17,10 +16,6 @@ FRAME = 1.0 / 142.0
 START = np.array([[0.5, 0.0, 0.0], [1.0, 0.0, 0.0]])
 TERMINAL = np.array([[0.8, 0.5], [1.5, 2.0]])
 
-
-@pytest.fixture(scope="module")
-def arm():
-    return load_arm()
 
 
 def test_bucket_sizes_and_the_bucket_of_a_swing(arm):

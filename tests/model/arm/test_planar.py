@@ -6,15 +6,10 @@ import numpy as np
 import pytest
 
 from wambat.errors import InputError
-from wambat.model.arm import load_arm
 from wambat.model.arm import planar as K
 
 N = 10_000  # random configurations for the placement check
 
-
-@pytest.fixture(scope="module")
-def arm():
-    return load_arm()
 
 
 @pytest.fixture(scope="module")

@@ -10,11 +10,10 @@ import re
 import numpy as np
 import pytest
 import scipy.sparse as sp
-from mpc_helpers import referee
 from scipy.optimize import linprog
 
+from tests.trajectory.mpc.helpers import referee
 from wambat.errors import InputError
-from wambat.model.arm import load_arm
 from wambat.trajectory import GENERATORS
 from wambat.trajectory.base import StartState, Terminal, Violation
 from wambat.trajectory.mpc import kernels as _mpc_jit
@@ -37,10 +36,6 @@ DENSE = 1e-4  # [s] 10 kHz
 START2 = np.array([[0.5, 0.0, 0.0], [1.0, 0.0, 0.0]])   # the benchmark's two-joint swing
 TERMINAL2 = np.array([[0.8, 0.5], [1.5, 2.0]])
 
-
-@pytest.fixture(scope="module")
-def arm():
-    return load_arm()
 
 
 @pytest.fixture(scope="module")

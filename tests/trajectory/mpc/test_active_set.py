@@ -8,8 +8,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from tests.mpc_helpers import referee
-from wambat.model.arm import load_arm
+from tests.trajectory.mpc.helpers import referee
 from wambat.trajectory.mpc import active_set as _mpc_active
 from wambat.trajectory.mpc import kernels as _mpc_jit
 from wambat.trajectory.mpc.generator import ArmMpc, MpcStatus
@@ -17,10 +16,6 @@ from wambat.trajectory.mpc.qp import QPStatus, SwingQP, SwingQPSettings
 
 FRAME = 1.0 / 142.0       # [s] the camera period of the benchmark
 
-
-@pytest.fixture(scope="module")
-def arm():
-    return load_arm()
 
 
 def _ranges(term):

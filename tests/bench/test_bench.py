@@ -3,16 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from wambat.bench import _trajectory_dynamics as dyn
-from wambat.model.arm import load_arm
 from wambat.trajectory.mpc.generator import SwingQPSettings
-
-
-@pytest.fixture(scope="module")
-def arm():
-    return load_arm()
 
 
 def test_mpc_grid_figures_describe_the_full_horizon_qp(arm):
