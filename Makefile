@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 WAMBAT := $(VENV)/bin/wambat
 STAMP := $(VENV)/.installed
 
-.PHONY: venv demo test lint bench clean
+.PHONY: venv demo test lint bench browser clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -18,11 +18,19 @@ venv: $(STAMP)
 demo: $(STAMP)
 	$(WAMBAT) demo
 
-test: $(STAMP)
+# The viewer's browser tests need Debian's Chromium (a system package: as root, apt installs it).
+browser:
+	@command -v chromium >/dev/null 2>&1 || { \
+		echo "installing Debian's chromium for the viewer's browser tests"; \
+		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; }
+
+test: $(STAMP) browser
+	$(VENV)/bin/ruff check wambat tests
 	$(PY) -m pytest -q
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check wambat tests
+	$(VENV)/bin/mypy
 
 bench: $(STAMP)
 	$(WAMBAT) bench all --json

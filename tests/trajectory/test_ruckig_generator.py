@@ -9,6 +9,7 @@ from wambat.config import JointLimits, load_arm
 from wambat.errors import InputError
 from wambat.trajectory import make_generator
 from wambat.trajectory.base import StartState, Terminal, Violation
+from wambat.trajectory.dense_check import dense_check
 from wambat.trajectory.quartic import generator as Q
 from wambat.trajectory.ruckig_generator import (
     min_durations,
@@ -16,7 +17,6 @@ from wambat.trajectory.ruckig_generator import (
     ruckig_preconditions,
     solve,
 )
-from wambat.trajectory.validator import validate
 
 J1, J2 = load_arm().joints
 EPS = 1e-9   # relative slack for "within the limits" / "within τ"
@@ -120,7 +120,7 @@ def test_minimum_duration_trajectory_reaches_the_state_at_tau():
                                    atol=1e-12)
         np.testing.assert_allclose([a[1], v[1], acc[1]], [t.angle, t.velocity,
                                                           traj.target_acceleration], atol=1e-8)
-        report = validate(traj, JointLimits(J2.angle, J2.velocity, J2.acceleration,
+        report = dense_check(traj, JointLimits(J2.angle, J2.velocity, J2.acceleration,
                                             (-jerk[i], jerk[i]), J2.torque))
         for name in ("velocity", "acceleration", "jerk"):
             # ruckig meets its limits to its own tolerance (measured ≤ ~1e-6 relative)
@@ -145,7 +145,7 @@ def test_position_limit_ignored_by_ruckig_is_caught():
     assert traj.reason & int(Violation.ANGLE)
     assert not traj.ok
     assert traj.angle_range[1] > J2.angle[1]
-    report = validate(traj, J2)
+    report = dense_check(traj, J2)
     assert report.limits["angle"].violation > 0.0
     assert report.limits["angle"].max == pytest.approx(traj.angle_range[1], abs=1e-9)
 

@@ -24,7 +24,7 @@ from wambat.estimation.hybrid import (
     Estimate,
     HybridEstimator,
     HybridSettings,
-    Prediction,
+    PredictedState,
     SpinCounters,
 )
 from wambat.estimation.propagation import DEFAULT_MAX_STEP, flight_derivatives, propagate
@@ -42,7 +42,7 @@ __all__ = [
     "FrameStatus",
     "HybridEstimator",
     "HybridSettings",
-    "Prediction",
+    "PredictedState",
     "SpinCounters",
     "flight_derivatives",
     "initial_state",

@@ -29,7 +29,7 @@ from wambat.estimation.spin import FULL_TURN, SpinTracker
 from wambat.prediction import get_predictor
 from wambat.validate import finite, positive
 
-__all__ = ["Estimate", "HybridEstimator", "HybridSettings", "Prediction", "SpinCounters"]
+__all__ = ["Estimate", "HybridEstimator", "HybridSettings", "PredictedState", "SpinCounters"]
 
 DEFAULT_ANGLE_SIGMA = math.radians(1.5)  # detector's orientation noise (issue: below 2°) [rad]
 _NAN2 = np.full(2, math.nan)
@@ -108,7 +108,7 @@ class Estimate:
 
 
 @dataclass(frozen=True)
-class Prediction:
+class PredictedState:
     """State predicted at a future time t* (Algorithm 1, lines 9-10)."""
 
     t: float
@@ -205,7 +205,7 @@ class HybridEstimator:
             spin_counters=replace(self.spin_counters), e_d=e_d, e_m=e_m,
             coefficient_sigma=coef_sig)
 
-    def predict(self, t_star: float, predictor: str | None = None) -> Prediction:
+    def predict(self, t_star: float, predictor: str | None = None) -> PredictedState:
         """(p, v, P, θ_o, ω_o) at t* ≥ the last frame's time (see the module docstring).
 
         predictor: None integrates (88)-(89) with the fit's ω_o(t) along the way; a name of
@@ -234,5 +234,5 @@ class HybridEstimator:
                                   np.array([max(t_star - t0, 0.0)]), g=s.g)
             position, velocity = p[0], v[0]
         theta, omega, theta_sig, omega_sig = self._spin_at(t_star)
-        return Prediction(t=t_star, position=position, velocity=velocity, covariance=P[:4, :4],
+        return PredictedState(t=t_star, position=position, velocity=velocity, covariance=P[:4, :4],
                           theta=theta, omega=omega, theta_sigma=theta_sig, omega_sigma=omega_sig)

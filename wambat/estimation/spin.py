@@ -29,7 +29,7 @@ from wambat.validate import finite_array, positive
 __all__ = [
     "FULL_TURN",
     "SpinFit",
-    "SpinPrediction",
+    "SpinExtrapolation",
     "SpinTracker",
     "constant_rate_filter",
     "fit_spin",
@@ -59,7 +59,7 @@ def unwrap_to(angle, reference, period: float = FULL_TURN):
 
 
 @dataclass(frozen=True)
-class SpinPrediction:
+class SpinExtrapolation:
     """Rotation angle and angular velocity predicted by a fit at times t (any shape)."""
 
     t: np.ndarray             # [s]
@@ -95,7 +95,7 @@ class SpinFit:
         return (float(theta), float(omega), math.sqrt(max(var_theta, 0.0)),
                 math.sqrt(max(var_omega, 0.0)))
 
-    def predict(self, t) -> SpinPrediction:
+    def predict(self, t) -> SpinExtrapolation:
         """θ_o, ω_o and their σ at times t (any shape) by evaluating / differentiating the fit."""
         t = np.asarray(t, dtype=float)
         tau = t - self.t_ref
@@ -103,7 +103,7 @@ class SpinFit:
         g_theta = np.stack([one, tau, tau * tau], axis=-1)      # ∂θ/∂c
         g_omega = np.stack([zero, one, 2.0 * tau], axis=-1)     # ∂ω/∂c
         c, cov = self.coefficients, self.covariance
-        return SpinPrediction(
+        return SpinExtrapolation(
             t=t,
             theta=g_theta @ c,
             omega=g_omega @ c,
@@ -235,7 +235,7 @@ class SpinTracker:
                 self._fit = fit
         return True
 
-    def predict(self, t) -> SpinPrediction | None:
+    def predict(self, t) -> SpinExtrapolation | None:
         """θ_o, ω_o and their σ at times t from the current fit; None before it exists."""
         return None if self._fit is None else self._fit.predict(t)
 

@@ -1,4 +1,4 @@
-"""Prediction: where the object will be, from an estimate, and whether it reaches the target.
+"""PredictedState: where the object will be, from an estimate, and whether it reaches the target.
 
 - `predictors`: the registry `PREDICTORS` ("closed_form", "rk4", "gravity") with one interface
   over the flight models of `wambat.model.flight`;
@@ -14,14 +14,14 @@ from wambat.prediction.crossing import (
 )
 from wambat.prediction.predictors import (
     PREDICTORS,
-    Predictor,
+    FlightPredictor,
     get_predictor,
 )
 
 __all__ = [
     "Crossing",
     "PREDICTORS",
-    "Predictor",
+    "FlightPredictor",
     "get_predictor",
     "task_test",
 ]

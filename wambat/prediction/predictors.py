@@ -30,11 +30,11 @@ from wambat.model.flight.dynamics import GRAVITY
 from wambat.model.flight.rk4 import DEFAULT_MAX_STEP, integrate, rk4
 from wambat.validate import finite_array
 
-__all__ = ["PREDICTORS", "Predictor", "get_predictor"]
+__all__ = ["PREDICTORS", "FlightPredictor", "get_predictor"]
 
 
 @dataclass(frozen=True)
-class Predictor:
+class FlightPredictor:
     """A named flight predictor.
 
     predict: (p0, v0, omega, e_d, e_m, t, g) -> (p, v), validated, t ≥ 0.
@@ -67,17 +67,17 @@ def _rk4_evaluator(fi: FlightInputs, t_end: np.ndarray, g: float) -> Callable:
     return integrate(fi, t_end, DEFAULT_MAX_STEP, g)
 
 
-PREDICTORS: dict[str, Predictor] = {
-    "closed_form": Predictor("closed_form", "Appendix C closed form, eqs. (80), (85)",
+PREDICTORS: dict[str, FlightPredictor] = {
+    "closed_form": FlightPredictor("closed_form", "Appendix C closed form, eqs. (80), (85)",
                              closed_form, _closed_form_evaluator),
-    "rk4": Predictor("rk4", "fixed-step RK4 of eq. (35), quintic Hermite dense output",
+    "rk4": FlightPredictor("rk4", "fixed-step RK4 of eq. (35), quintic Hermite dense output",
                      rk4, _rk4_evaluator),
-    "gravity": Predictor("gravity", "gravity only, eq. (32)", gravity_only,
+    "gravity": FlightPredictor("gravity", "gravity only, eq. (32)", gravity_only,
                          _gravity_evaluator),
 }
 
 
-def get_predictor(name: str) -> Predictor:
+def get_predictor(name: str) -> FlightPredictor:
     """The predictor called `name`; InputError listing the valid names otherwise."""
     try:
         return PREDICTORS[name]

@@ -245,9 +245,9 @@ def _refine_w1(arm, obj, s, ball_p, ball_v, target, tau, start, phi, w2, a, side
 def _swing(arm, s: DemoSettings, plan: dict, tau: float) -> dict:
     """Quartic swing of both joints, checked densely, against ruckig, and for torque."""
     from wambat.trajectory import StartState, Terminal
+    from wambat.trajectory.dense_check import dense_check
     from wambat.trajectory.quartic.generator import plan as quartic_plan
     from wambat.trajectory.torque import check_torque
-    from wambat.trajectory.validator import validate
 
     out = {"tau_s": tau, "joints": []}
     trajs = []
@@ -256,7 +256,7 @@ def _swing(arm, s: DemoSettings, plan: dict, tau: float) -> dict:
         term = Terminal(plan["phi"][k], plan["omega"][k])
         traj = quartic_plan(start, term, tau, arm.limits[k])
         trajs.append(traj)
-        report = validate(traj, arm.limits[k])
+        report = dense_check(traj, arm.limits[k])
         worst = {name: float(np.max(r.violation)) for name, r in report.limits.items()}
         jerk = report.limits["jerk"]
         joint = {"dense_check_passes": all(worst[k] <= 0.0 for k in ("angle", "velocity",

@@ -11,7 +11,7 @@ toppra enforces its limits only at its grid points; between them acceleration an
 can exceed them by a few percent (measured here with toppra 0.6). So the limits handed to
 toppra are shrunk by `margin`, the constant-acceleration parametrizer is used (piecewise
 constant s̈, exact between grid points for the path parameter), and the result is checked
-on a dense grid by the shared validator (`wambat.trajectory.validator.validate`, per joint,
+on a dense grid by the shared validator (`wambat.trajectory.dense_check.validate`, per joint,
 with the torques as its torque callback): `ReadyMotion.worst` holds the worst use of each
 limit there. toppra does not limit jerk (s̈ jumps at grid points), so jerk is not reported.
 """
@@ -27,7 +27,7 @@ import toppra.constraint as constraint
 
 from wambat.errors import InputError
 from wambat.trajectory.base import Violation
-from wambat.trajectory.validator import validate
+from wambat.trajectory.dense_check import dense_check
 from wambat.validate import finite_array, in_closed, positive
 
 __all__ = ["ReadyMotion", "ReadySettings", "ReadyTrajectory", "ready_motion"]
@@ -188,7 +188,7 @@ def ready_motion(arm: object, start: np.ndarray, target: np.ndarray,
     flags = {"angle": Violation.ANGLE, "velocity": Violation.VELOCITY,
              "acceleration": Violation.ACCELERATION, "torque": Violation.TORQUE}
     for j, lim in enumerate(limits):
-        report = validate(_Joint(ready, j), lim, rate_hz=1.0 / settings.check_step,
+        report = dense_check(_Joint(ready, j), lim, rate_hz=1.0 / settings.check_step,
                           torque=lambda times, *_, j=j: torques(times, j))
         for name, flag in flags.items():
             rep = report.limits[name]

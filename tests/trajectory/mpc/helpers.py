@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from wambat.trajectory.validator import validate
+from wambat.trajectory.dense_check import dense_check
 
 
 class JointView:
@@ -22,5 +22,5 @@ class JointView:
 
 def referee(traj, limits_k, joint=None):
     """The dense validator (20 kHz, refined extremes): worst violation per limit."""
-    report = validate(traj if joint is None else JointView(traj, joint), limits_k)
+    report = dense_check(traj if joint is None else JointView(traj, joint), limits_k)
     return {name: float(np.max(rep.violation)) for name, rep in report.limits.items()}

@@ -10,10 +10,10 @@ import pytest
 from wambat.errors import InputError
 from wambat.trajectory import GENERATORS, make_generator
 from wambat.trajectory.base import JointLimits, StartState, Terminal
+from wambat.trajectory.dense_check import dense_check
 from wambat.trajectory.quartic import generator as Q
 from wambat.trajectory.quartic import reachable as QR
 from wambat.trajectory.roots import root_candidates
-from wambat.trajectory.validator import validate
 
 # the paper's J2 ranges (Fig. 7(b)); no jerk limit: the quartic checks only (60)
 J2 = JointLimits((-0.9, 3.1), (-5.0, 5.0), (-60.0, 60.0), (-np.inf, np.inf), (-27.0, 27.0))
@@ -113,7 +113,7 @@ def test_exact_check_agrees_with_dense_validator_on_1e5_cases():
         term = Terminal(phi, omega)
         exact = Q.check(start, term, tau, lim)
         ext = Q.extrema(start, term, tau, lim)
-        report = validate(Q.plan(start, term, tau, lim), lim, rate_hz=10_000)
+        report = dense_check(Q.plan(start, term, tau, lim), lim, rate_hz=10_000)
         differ = exact.ok != report.ok
         margin = np.full(n, np.inf)
         for name in ("angle", "velocity", "acceleration"):

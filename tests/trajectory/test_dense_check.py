@@ -9,7 +9,7 @@ import pytest
 
 from wambat.config import JointLimits
 from wambat.errors import InputError
-from wambat.trajectory.validator import validate
+from wambat.trajectory.dense_check import dense_check
 
 LIMITS = JointLimits((-1.0, 1.0), (-5.0, 5.0), (-60.0, 60.0), (-800.0, 800.0), (-10.0, 10.0))
 
@@ -45,7 +45,7 @@ def test_extremes_between_samples_are_found_to_1e_10():
     s_star = rng.uniform(0.0, 0.9 * duration, n)
     s_star[:10] = [1e-6, 2e-5, 5e-5, 0.2 - 1e-6, 0.2 - 3e-5, 0.0, 0.2, 1e-9, 0.1, 0.05]
     p = np.pi / 2 - w * s_star
-    report = validate(Sine(A, w, p, duration), LIMITS, rate_hz=10_000)
+    report = dense_check(Sine(A, w, p, duration), LIMITS, rate_hz=10_000)
     angle = report.limits["angle"]
     inside = (s_star >= 0) & (s_star <= duration)
     assert np.max(np.abs(angle.max[inside] - A[inside])) < 1e-10
@@ -63,7 +63,7 @@ def test_extremes_between_samples_are_found_to_1e_10():
 def test_violation_size_and_time():
     """A sine beyond the angle limit reports violation A − 1 at its peak."""
     traj = Sine(np.array([1.25]), 10.0, np.array([0.3]), 0.4)
-    report = validate(traj, LIMITS, rate_hz=20_000)
+    report = dense_check(traj, LIMITS, rate_hz=20_000)
     angle = report.limits["angle"]
     assert angle.violation[0] == pytest.approx(0.25, abs=1e-12)
     assert angle.t_violation[0] == pytest.approx((np.pi / 2 - 0.3) / 10.0, abs=1e-6)
@@ -77,7 +77,7 @@ def test_violation_size_and_time():
 def test_jerk_by_finite_differences_and_torque_callback():
     """Without .jerk the jerk comes from finite differences (≈ A w³); torque via a callback."""
     traj = Sine(np.array([0.5]), 20.0, np.array([0.0]), 0.5)
-    report = validate(traj, LIMITS, rate_hz=50_000,
+    report = dense_check(traj, LIMITS, rate_hz=50_000,
                       torque=lambda s, a, v, acc: 3.0 * acc / 60.0 + 9.0)
     jerk = report.limits["jerk"]
     assert jerk.max[0] == pytest.approx(0.5 * 20.0**3, rel=1e-5)
@@ -88,4 +88,4 @@ def test_jerk_by_finite_differences_and_torque_callback():
 
 def test_rate_below_10_khz_is_refused():
     with pytest.raises(InputError, match="rate_hz = 5000.0 must be >= 10000"):
-        validate(Sine(np.array([0.5]), 1.0, np.array([0.0]), 0.1), LIMITS, rate_hz=5000.0)
+        dense_check(Sine(np.array([0.5]), 1.0, np.array([0.0]), 0.1), LIMITS, rate_hz=5000.0)

@@ -1,6 +1,6 @@
 """The referee: dense sampling of any joint trajectory against its limits.
 
-`validate(trajectory, limits)` samples anything with `.sample(s)` (and `.duration`) at a rate
+`dense_check(trajectory, limits)` samples anything with `.sample(s)` (and `.duration`) at a rate
 of at least 10 kHz plus both endpoints, takes the jerk from `.jerk(s)` or, when that returns
 None, by finite differences of the acceleration, and reports for each limit (angle, velocity,
 acceleration, jerk, and torque through an optional callback) the extreme values, when they
@@ -23,7 +23,7 @@ import numpy as np
 from wambat.trajectory.base import JointLimits, Trajectory
 from wambat.validate import positive
 
-__all__ = ["MIN_RATE_HZ", "LimitReport", "ValidationReport", "validate"]
+__all__ = ["MIN_RATE_HZ", "LimitReport", "DenseCheckReport", "dense_check"]
 
 MIN_RATE_HZ = 10_000.0   # the slowest sampling allowed [Hz]
 REFINE_POINTS = 33       # samples of each fine pass around a coarse extreme
@@ -53,7 +53,7 @@ class LimitReport:
 
 
 @dataclass(frozen=True)
-class ValidationReport:
+class DenseCheckReport:
     """Per-limit reports; `ok` where every violation ≤ tol; `samples` per trajectory."""
 
     limits: dict[str, LimitReport]
@@ -138,9 +138,9 @@ def _extreme(values: np.ndarray, s: np.ndarray, sign: float, fine: Callable | No
     return sign * best, t_best
 
 
-def validate(trajectory: Trajectory, limits: JointLimits, rate_hz: float = 20_000.0,
+def dense_check(trajectory: Trajectory, limits: JointLimits, rate_hz: float = 20_000.0,
              torque: TorqueFn | None = None, tol: float = 0.0,
-             refine: bool = True) -> ValidationReport:
+             refine: bool = True) -> DenseCheckReport:
     """Sample `trajectory` densely and report the worst violation of each limit.
 
     trajectory: anything with `.duration` [s] and `.sample(s) -> (angle, velocity,
@@ -196,4 +196,4 @@ def validate(trajectory: Trajectory, limits: JointLimits, rate_hz: float = 20_00
         reports[name] = LimitReport(name, lo, hi, vmin, vmax, tmin, tmax, violation,
                                     t_violation)
         ok &= violation <= tol
-    return ValidationReport(reports, ok, float(tol), n, rate_hz)
+    return DenseCheckReport(reports, ok, float(tol), n, rate_hz)
