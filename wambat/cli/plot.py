@@ -5,11 +5,16 @@
 - `coefficients`: online (augmented EKF) vs offline (Appendix G) e_d, e_m errors vs frames.
 - `process-noise`: the table (no figure) of what the process-noise option changes.
 - `real-flights`: the table (no figure) of the estimator on the measured ping-pong flights.
+
+More kinds come from the modules `wambat/cli/_plot_*.py`: each defines
+`register_plot(sub, common)`, which adds its kind to the `plot` subparsers `sub`.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
+import pkgutil
 from pathlib import Path
 
 from wambat.config import OBJECT_NAMES
@@ -89,3 +94,9 @@ def register(subparsers, common) -> None:
     p = sub.add_parser("real-flights", parents=[common],
                        help="table (no figure): the estimator on the measured ping-pong flights")
     p.set_defaults(func=_real_flights)
+
+    import wambat.cli as cli_package
+
+    for info in sorted(pkgutil.iter_modules(cli_package.__path__), key=lambda m: m.name):
+        if info.name.startswith("_plot_"):
+            importlib.import_module(f"wambat.cli.{info.name}").register_plot(sub, common)
