@@ -13,7 +13,7 @@ well enough" (Section 3.1.1), without a formula. Here the estimate has converged
    `max_omega_sigma` and at least `min_spin_frames` angles are in the fit.
 
 The defaults make the flag flip about 19-22 frames (0.13-0.16 s at 142 fps) after the first
-detection at the paper's noise, matching its 0.14-0.17 s (tests/test_estimation.py).
+detection at the paper's noise, matching its 0.14-0.17 s (tests/estimation/test_estimation.py).
 """
 
 from __future__ import annotations

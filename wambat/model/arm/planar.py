@@ -9,7 +9,7 @@ and -1 for its back face: the paper's "∓" and "±" take their upper sign on th
 
 The parameters (`PlanarModel`) are derived from the Pinocchio model by `wambat.model.arm`;
 every function here is pure NumPy over leading batch axes and is tested against
-Pinocchio in tests/test_kinematics.py.
+Pinocchio in tests/model/arm/test_planar.py.
 """
 
 from __future__ import annotations

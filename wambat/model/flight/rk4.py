@@ -7,7 +7,7 @@ evaluations of (35) each. Positions between nodes come from the quintic Hermite 
 (p, v, a) at the two ends of the step (a = v̇ from (35)), velocities from its derivative; both are
 exact at the nodes and at t = 0. Global error O(h⁴); with the default step 0.05 s (16 steps over
 0.8 s) it stays within about 4 µm of the reference over 0.8 s for the objects of Table 2 at
-2-8 m/s and |ω| ≤ 60 rad/s (see docs/flight.md and tests/test_flight.py).
+2-8 m/s and |ω| ≤ 60 rad/s (see docs/flight.md and tests/model/flight/test_flight.py).
 """
 
 from __future__ import annotations

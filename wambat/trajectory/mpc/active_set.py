@@ -25,7 +25,7 @@ when the solution meets them too it is the optimum of the whole QP (the optimum 
 relaxation that is feasible); when it does not, or the solve fails, the caller falls back
 to the step of `_mpc_warm`. Compiled with numba when it imports (`_mpc_jit._jit`); the
 same loops run as plain Python otherwise. Checked against OSQP solved tightly and against
-the QP's KKT conditions in `tests/test_mpc_active.py`.
+the QP's KKT conditions in `tests/trajectory/mpc/test_active_set.py`.
 """
 
 from __future__ import annotations

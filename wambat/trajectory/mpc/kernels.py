@@ -6,7 +6,7 @@ swing from OSQP's jerks `mpc.swing_knots` with `mpc.correct_terminal`, the exact
 check `mpc.spline_violations`) is ≈ 100 small array operations each of 2 × 300 values, ≈ 2 µs
 apiece on the shared machine: ≈ 0.8 ms. Here each is one pass over the segments, with the
 same closed forms in the same order (results equal the NumPy reference to rounding; tested
-in `tests/test_mpc.py`). Compiled on first use and cached on disk (`cache=True`);
+in `tests/trajectory/mpc/test_mpc.py`). Compiled on first use and cached on disk (`cache=True`);
 `available()` tells whether numba imports (else the callers use the NumPy reference).
 """
 

@@ -5,7 +5,7 @@ every call (≈ 0.1 ms a warm cycle at 200 knots). `OsqpProblem` calls the wrapp
 extension object (`osqp.OSQP._solver`) directly for what a warm cycle does: new bounds, new
 torque-row values, a warm start, a solve, ρ, eps and the convergence-test interval. With an
 OSQP whose wrapper has no such object it uses the public calls, with the same results
-(tested: `tests/test_mpc.py`, the switch `direct`).
+(tested: `tests/trajectory/mpc/test_mpc.py`, the switch `direct`).
 """
 
 from __future__ import annotations
