@@ -18,7 +18,9 @@ limit there. toppra does not limit jerk (s̈ jumps at grid points), so jerk is n
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import toppra as ta
@@ -29,6 +31,10 @@ from wambat.errors import InputError
 from wambat.trajectory.base import Violation
 from wambat.trajectory.dense_check import dense_check
 from wambat.validate import finite_array, in_closed, positive
+
+if TYPE_CHECKING:
+    from wambat.config import JointLimits
+    from wambat.model.arm.protocol import ArmDynamics
 
 __all__ = ["ReadyMotion", "ReadySettings", "ReadyTrajectory", "ready_motion"]
 
@@ -129,12 +135,13 @@ def _path(start: np.ndarray, target: np.ndarray, waypoints: np.ndarray | None
     return ta.SplineInterpolator(ss, points, bc_type="clamped")
 
 
-def ready_motion(arm: object, start: np.ndarray, target: np.ndarray,
-                 waypoints: np.ndarray | None = None, limits: object = None,
+def ready_motion(arm: ArmDynamics, start: np.ndarray, target: np.ndarray,
+                 waypoints: np.ndarray | None = None,
+                 limits: Sequence[JointLimits] | None = None,
                  settings: ReadySettings | None = None) -> ReadyMotion:
     """Time-optimal motion from rest at `start` (2,) to rest at `target` (2,) [rad].
 
-    arm: `wambat.model.arm.Arm` (inverse dynamics, `.limits`); waypoints: (k, 2) joint poses the
+    arm: an `ArmDynamics` (inverse dynamics, `.limits`); waypoints: (k, 2) joint poses the
     path passes through (default: the straight joint-space line); limits: two `JointLimits`
     (default `arm.limits`; angle, velocity, acceleration, torque ranges are used).
     Raises InputError for poses outside the angle ranges or non-finite input; a problem

@@ -19,11 +19,17 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import pinocchio as pin
 
 from wambat.errors import InputError
-from wambat.validate import finite_array, positive
+from wambat.validate import positive
+
+if TYPE_CHECKING:
+    from wambat.config import JointLimits
+    from wambat.model.arm.protocol import ArmDynamics
+    from wambat.trajectory.base import Trajectory
 
 __all__ = [
     "METHODS",
@@ -55,7 +61,8 @@ class TorqueCheck:
     torques: np.ndarray
 
 
-def sample_swing(trajectory: object, times: np.ndarray) -> tuple[np.ndarray, ...]:
+def sample_swing(trajectory: Trajectory | Sequence[Trajectory], times: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(φ, ω, α) each (m, 2) of a two-joint swing at times (m,) [s from t_a].
 
     trajectory: a sequence of two one-joint trajectories (each with `.sample(s)`), or one
@@ -70,10 +77,11 @@ def sample_swing(trajectory: object, times: np.ndarray) -> tuple[np.ndarray, ...
         parts = [np.moveaxis(np.asarray(v), 0, -1) for v in trajectory.sample(times)]
         if parts[0].shape[-1] != 2:
             raise InputError(f"trajectory samples have {parts[0].shape[-1]} joints, expected 2")
-    return tuple(parts)
+    phi, omega, alpha = parts
+    return phi, omega, alpha
 
 
-def joint_torques(arm: object, phi: np.ndarray, omega: np.ndarray, alpha: np.ndarray,
+def joint_torques(arm: ArmDynamics, phi: np.ndarray, omega: np.ndarray, alpha: np.ndarray,
                   method: str = "closed_form") -> np.ndarray:
     """Torques (..., 2) [N m] of the paper's joints at states (..., 2) [rad, rad/s, rad/s²]."""
     if method not in METHODS:
@@ -83,12 +91,13 @@ def joint_torques(arm: object, phi: np.ndarray, omega: np.ndarray, alpha: np.nda
     return arm.reference.inverse_dynamics(phi, omega, alpha)
 
 
-def check_torque(arm: object, trajectory: object, duration: float | None = None,
-                 step: float = DEFAULT_STEP, limits: Sequence[object] | None = None,
+def check_torque(arm: ArmDynamics, trajectory: Trajectory | Sequence[Trajectory],
+                 duration: float | None = None, step: float = DEFAULT_STEP,
+                 limits: Sequence[JointLimits] | None = None,
                  method: str = "closed_form", tol: float = 0.0) -> TorqueCheck:
     """Sample the swing every `step` s (plus its end) and check the torques.
 
-    arm: `wambat.model.arm.Arm`; trajectory: see `sample_swing`; duration [s]: default the
+    arm: an `ArmDynamics` (`wambat.model.arm.Arm`); trajectory: see `sample_swing`; duration [s]: default the
     trajectory's `.duration` (the first joint's); limits: two `JointLimits` (default
     `arm.limits`), whose `.torque` ranges are used.
     """
@@ -111,27 +120,10 @@ def check_torque(arm: object, trajectory: object, duration: float | None = None,
     return TorqueCheck(ok, ex, times[worst], np.max(np.abs(tau), axis=0), times, tau)
 
 
-def rnea_linearization(arm: object, phi: np.ndarray, omega: np.ndarray, alpha: np.ndarray
+def rnea_linearization(arm: ArmDynamics, phi: np.ndarray, omega: np.ndarray,
+                       alpha: np.ndarray
                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """τ (N, 2) and ∂τ/∂φ, ∂τ/∂ω, ∂τ/∂α (N, 2, 2) at N states (N, 2), from Pinocchio.
-
-    Uses `pin.computeRNEADerivatives` on the arm's reduced model, one call per state; the
-    paper's angles map as q = S (φ − offset), so τ_φ = S τ_q and ∂τ_φ/∂φ = S ∂τ_q/∂q S.
-    """
-    phi = finite_array("phi", phi, shape=(None, 2))
-    omega = finite_array("omega", omega, shape=(None, 2))
-    alpha = finite_array("alpha", alpha, shape=(None, 2))
-    signs, offsets = arm.derived.signs, arm.derived.offsets
-    model = arm.model
-    data = model.createData()
-    n = len(phi)
-    tau = np.empty((n, 2))
-    d_q, d_v, d_a = (np.empty((n, 2, 2)) for _ in range(3))
-    outer = np.outer(signs, signs)
-    for i in range(n):
-        q = signs * (phi[i] - offsets)
-        dq, dv, da = pin.computeRNEADerivatives(model, data, q, signs * omega[i], signs * alpha[i])
-        da = np.triu(da) + np.triu(da, 1).T          # Pinocchio fills the upper triangle of M
-        tau[i] = signs * data.tau
-        d_q[i], d_v[i], d_a[i] = outer * dq, outer * dv, outer * da
-    return tau, d_q, d_v, d_a
+    """τ (N, 2) [N m] and ∂τ/∂φ, ∂τ/∂ω, ∂τ/∂α (N, 2, 2) at N states (N, 2), from the arm's
+    reference dynamics (`pin.computeRNEADerivatives` on the reduced model, one call per
+    state: `wambat.model.arm.reference.PinocchioArm.rnea_derivatives`)."""
+    return arm.reference.rnea_derivatives(phi, omega, alpha)

@@ -5,10 +5,13 @@
 - `ik`: closed-form inverse kinematics, eqs. (43)-(49);
 - `arm`: `Arm`, the planar arm with its measured parameters, and `load_arm`;
 - `reference`: the same quantities from Pinocchio's algorithms, the closed forms' reference;
-- `protocol`: `ArmModel`, what the trajectory layer and the planner call on an arm.
+- `protocol`: `ArmDynamics` (what the trajectory layer calls on an arm) and `ArmModel`
+  (with the bat's kinematics the planner calls).
 """
 
 from wambat.model.arm.arm import BAT_FRAMES, PLANAR_JOINTS, Arm, load_arm
 from wambat.model.arm.planar import PlanarModel
+from wambat.model.arm.protocol import ArmDynamics, ArmModel, ReferenceDynamics
 
-__all__ = ["BAT_FRAMES", "PLANAR_JOINTS", "Arm", "PlanarModel", "load_arm"]
+__all__ = ["BAT_FRAMES", "PLANAR_JOINTS", "Arm", "ArmDynamics", "ArmModel", "PlanarModel",
+           "ReferenceDynamics", "load_arm"]

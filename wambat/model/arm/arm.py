@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
@@ -35,6 +36,10 @@ from wambat.model.arm.urdf import (
     load_models,
 )
 from wambat.validate import finite_array
+
+if TYPE_CHECKING:
+    from wambat.model.arm.ik import IKSolutions
+    from wambat.model.arm.reference import PinocchioArm
 
 __all__ = ["BAT_FRAMES", "PLANAR_JOINTS", "Arm", "load_arm"]
 
@@ -120,11 +125,17 @@ class Arm:
         return {"mount": BAT_FRAMES["mount"], "tip": BAT_FRAMES["tip"], **self.derived.face_frames}
 
     @cached_property
-    def reference(self):
+    def reference(self) -> PinocchioArm:
         """The same quantities computed with Pinocchio (`reference.PinocchioArm`)."""
         from wambat.model.arm.reference import PinocchioArm
 
         return PinocchioArm(self)
+
+    @property
+    def closed_form_dynamics(self) -> bool:
+        """Whether `inverse_dynamics` is the closed form of `planar` (eq. (55)-(56) with
+        gravity): True for `Arm`, False for a subclass that overrides it (`ArmDynamics`)."""
+        return type(self).inverse_dynamics is Arm.inverse_dynamics
 
     def geometry_models(self) -> tuple[pin.GeometryModel, pin.GeometryModel]:
         """(visual, collision) geometry of the URDF's primitives, attached to `model`'s joints."""
@@ -195,7 +206,7 @@ class Arm:
         return K.on_bat(self.planar, a, side)
 
     def inverse_kinematics(self, c: np.ndarray, phi: np.ndarray, side: object = None,
-                           offset: float = 0.0):
+                           offset: float = 0.0) -> IKSolutions:
         """Closed-form IK (45)-(48) with (44), (49) flags; see `wambat.model.arm.ik.solve`."""
         from wambat.model.arm.ik import solve
 

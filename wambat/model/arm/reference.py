@@ -13,6 +13,7 @@ import numpy as np
 import pinocchio as pin
 
 from wambat.model.arm.planar import check_side
+from wambat.validate import finite_array
 
 __all__ = ["PinocchioArm"]
 
@@ -121,6 +122,31 @@ class PinocchioArm:
         for i in range(len(p_f)):
             out[i] = s * pin.rnea(self.model, self.data, self._q(p_f[i]), s * w_f[i], s * a_f[i])
         return out.reshape(batch + (2,))
+
+    def rnea_derivatives(self, phi: np.ndarray, omega: np.ndarray, alpha: np.ndarray
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """τ (N, 2) [N m] and ∂τ/∂φ, ∂τ/∂ω, ∂τ/∂α (N, 2, 2) at N states (N, 2).
+
+        `pin.computeRNEADerivatives` once per state; the paper's angles map as
+        q = S (φ − offset), so τ_φ = S τ_q and ∂τ_φ/∂φ = S ∂τ_q/∂q S.
+        """
+        phi = finite_array("phi", phi, shape=(None, 2), exact=True)
+        omega = finite_array("omega", omega, shape=(None, 2), exact=True)
+        alpha = finite_array("alpha", alpha, shape=(None, 2), exact=True)
+        signs, offsets = self._d.signs, self._d.offsets
+        data = self.model.createData()
+        n = len(phi)
+        tau = np.empty((n, 2))
+        d_q, d_v, d_a = (np.empty((n, 2, 2)) for _ in range(3))
+        outer = np.outer(signs, signs)
+        for i in range(n):
+            q = signs * (phi[i] - offsets)
+            dq, dv, da = pin.computeRNEADerivatives(self.model, data, q, signs * omega[i],
+                                                    signs * alpha[i])
+            da = np.triu(da) + np.triu(da, 1).T      # Pinocchio fills the upper triangle of M
+            tau[i] = signs * data.tau
+            d_q[i], d_v[i], d_a[i] = outer * dq, outer * dv, outer * da
+        return tau, d_q, d_v, d_a
 
     def gravity_torque(self, phi) -> np.ndarray:
         """Gravity torques (..., 2) [N m] from computeGeneralizedGravity."""

@@ -33,6 +33,7 @@ import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -68,6 +69,9 @@ from wambat.trajectory.mpc.spline import (  # re-exported: the swing and its exa
     swing_lengths,
 )
 from wambat.validate import finite_array, non_negative, positive
+
+if TYPE_CHECKING:
+    from wambat.model.arm.protocol import ArmDynamics
 
 __all__ = [
     "ArmMpc",
@@ -275,8 +279,8 @@ class _TorqueSetup:
     """What the exact torque check of a plan needs (not the planner: a plan that checks
     later keeps only this alive)."""
 
-    arm: object
-    limits: tuple
+    arm: ArmDynamics
+    limits: tuple[JointLimits, JointLimits]
     method: str
     step: float            # [s]
     tolerance: float       # [N m]
@@ -305,15 +309,6 @@ def _torque_check(setup: _TorqueSetup, traj: JerkSpline, tau: float) -> object:
     e1, e2 = ex.tolist()
     ok = e1 <= setup.tolerance and e2 <= setup.tolerance     # NaN: not ok
     return torque_mod.TorqueCheck(ok, ex, times[worst], peak, times, tau_s)
-
-
-def _arm_inverse_dynamics() -> object:
-    from wambat.model.arm import Arm
-
-    return Arm.inverse_dynamics
-
-
-_ARM_INVERSE_DYNAMICS = _arm_inverse_dynamics()
 
 
 class MpcStatus(enum.Enum):
@@ -363,7 +358,9 @@ class ArmPlan:
 class ArmMpc:
     """The swing QP for both joints, optionally with the torque limits (SQP-like).
 
-    arm: `wambat.model.arm.Arm` (dynamics and `.limits`); limits: override the two JointLimits.
+    arm: an `ArmDynamics` (`wambat.model.arm.Arm`: dynamics and `.limits`; its compiled
+    closed-form torque check is used when `arm.closed_form_dynamics`); limits: override the
+    two JointLimits.
     Each `plan` warm-starts OSQP from the previous plan, and linearizes the torques about the
     previous plan (sampled `elapsed` later) when the start lies on it, else about the
     kinematic solution; then up to `sqp_iterations` times: solve, measure the exact torques
@@ -376,8 +373,8 @@ class ArmMpc:
     one QP over max_horizon).
     """
 
-    def __init__(self, arm: object, settings: SwingQPSettings | None = None,
-                 limits: Sequence[object] | None = None, torque_limits: bool = True,
+    def __init__(self, arm: ArmDynamics, settings: SwingQPSettings | None = None,
+                 limits: Sequence[JointLimits] | None = None, torque_limits: bool = True,
                  sqp_iterations: int = 5, torque_tolerance: float = 1e-3,
                  check_step: float = 5e-4, torque_method: str = "closed_form",
                  torque_stride: int = 10, bucket_knots: int = DEFAULT_BUCKET_KNOTS):
@@ -416,10 +413,10 @@ class ArmMpc:
                               tuple(ranges[..., 1].ravel().tolist()))
         self._lo4 = np.ascontiguousarray(self._bounds[0].reshape(4, -1))
         self._hi4 = np.ascontiguousarray(self._bounds[1].reshape(4, -1))
-        planar = getattr(arm, "planar", None)
         params = None           # the closed form's parameters for the compiled torque check
-        if (torque_method == "closed_form" and _mpc_jit.available() and planar is not None
-                and getattr(type(arm), "inverse_dynamics", None) is _ARM_INVERSE_DYNAMICS):
+        if (torque_method == "closed_form" and _mpc_jit.available()
+                and arm.closed_form_dynamics):
+            planar = arm.planar
             params = np.array([float(getattr(planar, f)) for f in (
                 "l1", "m1", "r1", "beta1", "inertia1", "m2", "r2", "beta2", "inertia2",
                 "gravity")])
