@@ -18,7 +18,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -97,9 +96,9 @@ def check_torque(arm: ArmDynamics, trajectory: Trajectory | Sequence[Trajectory]
                  method: str = "closed_form", tol: float = 0.0) -> TorqueCheck:
     """Sample the swing every `step` s (plus its end) and check the torques.
 
-    arm: an `ArmDynamics` (`wambat.model.arm.Arm`); trajectory: see `sample_swing`; duration [s]: default the
-    trajectory's `.duration` (the first joint's); limits: two `JointLimits` (default
-    `arm.limits`), whose `.torque` ranges are used.
+    arm: an `ArmDynamics` (`wambat.model.arm.Arm`); trajectory: see `sample_swing`;
+    duration [s]: default the trajectory's `.duration` (the first joint's); limits: two
+    `JointLimits` (default `arm.limits`), whose `.torque` ranges are used.
     """
     step = positive("step", step)
     if duration is None:
