@@ -9,25 +9,30 @@ Any value can be overridden by user files (`--config my.toml` on the command lin
 which sets `WAMBAT_CONFIG` for every loader; `overrides=[...]` in Python):
 an override file holds tables named after the file they change — `[arm]`,
 `[arm.joint1]`, `[camera.lens]`, `[objects.pingpong]`, `[experiments.targets.board]` —
-and is merged key by key over the defaults. Every loader validates on construction:
-a missing key, a value outside its physical range or a non-finite value raises
-`ConfigError` naming the file, the key and the value.
+and is merged key by key over the defaults; an edited copy of one file of `config/` is an
+override file too (its keys say which file it changes). Every loader validates against the
+schema of `wambat.config_schema` (pydantic, strict, unknown keys forbidden): the default file
+on its own, then again after each override file, so that a missing or unknown key (with the
+nearest known one suggested), a value of the wrong type, outside its physical range or not
+finite raises `ConfigError` naming the file that brought it, the key and the value.
 """
 
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import tomllib
 
 from wambat.errors import ConfigError
 from wambat.paths import CONFIG_DIR, REPO_ROOT
+
+if TYPE_CHECKING:  # the schema (pydantic) is imported by the first load, not by `wambat --help`
+    from wambat.config_schema import Joint2, Schema
 
 __all__ = [
     "CONFIG_ENV",
@@ -40,7 +45,10 @@ __all__ = [
     "JointLimits",
     "ObjectConfig",
     "PaperArm",
+    "SHAPES",
+    "TARGET_KINDS",
     "Target",
+    "check_overrides",
     "environment_overrides",
     "load_arm",
     "load_camera",
@@ -53,6 +61,13 @@ CONFIG_ENV = "WAMBAT_CONFIG"  # override files for every loader, set by `wambat 
 OBJECT_NAMES = ("pingpong", "dumbbell", "square")
 SHAPES = ("ball", "dumbbell", "square")
 TARGET_KINDS = ("board", "pins", "net", "rings")
+GEOMETRY_KEYS = {  # [m] (and [kg] for ball_mass) of each shape
+    "ball": ("diameter",),
+    "dumbbell": ("ball_diameter", "ball_mass", "rod_length", "rod_diameter"),
+    "square": ("edge", "thickness"),
+}
+SIZE_KEYS = {"board": ("height", "width"), "pins": ("height", "width", "spacing"),
+             "net": ("opening",), "rings": ("radii",)}  # [m] of each kind of target
 
 
 # ----------------------------------------------------------------------------- reading
@@ -67,6 +82,10 @@ def _read_toml(path: Path) -> dict:
             return tomllib.load(fh)
     except tomllib.TOMLDecodeError as err:
         raise ConfigError(path, "(file)", f"not valid TOML: {err}") from err
+    except UnicodeDecodeError as err:
+        raise ConfigError(path, "(file)", f"not valid TOML (not UTF-8 text: {err})") from err
+    except OSError as err:
+        raise ConfigError(path, "(file)", f"cannot be read: {err.strerror or err}") from err
 
 
 def _merge(base: dict, over: Mapping) -> dict:
@@ -86,99 +105,102 @@ def environment_overrides() -> tuple[Path, ...]:
     return tuple(Path(p) for p in value.split(os.pathsep) if p)
 
 
-def _load(default: Path, section: Sequence[str],
-          overrides: Sequence[Path | str]) -> tuple[dict, str]:
-    """The default file merged with the `section` tables of each override file.
+_SECTIONS = ("arm", "camera", "objects", "experiments")
 
-    Override files are those of `WAMBAT_CONFIG`, then `overrides`. Returns the merged
-    table and a description of the sources for error messages.
+
+def _file_models() -> dict[str, type[Schema]]:
+    from wambat import config_schema as cs
+
+    return {"arm": cs.ArmFile, "camera": cs.CameraFile, "objects": cs.ObjectFile,
+            "experiments": cs.ExperimentsFile}
+
+
+def _override_tables(path: Path, data: dict, names: Sequence[str]) -> dict:
+    """The override file `data` as {section: table} ({"objects": {name: table}} for objects).
+
+    A file either holds tables named after the files it changes (`[arm]`, `[camera]`,
+    `[objects.<name>]`, `[experiments]`), or is an edited copy of one file of `config/`
+    (its top-level keys are that file's; an object file's copy is the object its `name`
+    says). Anything else raises ConfigError naming the key, with the nearest known one.
+    `names`: object names an `[objects]` table may hold.
     """
+    from wambat.config_schema import suggest
+
+    if all(k in _SECTIONS for k in data):
+        tables = dict(data)
+    else:
+        copies = [s for s, m in _file_models().items() if all(k in m.model_fields for k in data)]
+        if not copies:
+            key = next(k for k in data if k not in _SECTIONS)
+            raise ConfigError(path, key, "unknown section" + suggest(key, _SECTIONS)
+                              + " (an override file holds [arm], [camera], [objects.NAME] or "
+                              "[experiments] tables, or is a copy of one file of config/)")
+        section = copies[0]
+        if section == "objects":
+            name = data.get("name")
+            if not isinstance(name, str) or name not in names:
+                raise ConfigError(path, "name", f"= {name!r}: a copy of an object file must "
+                                  f"name its object, one of {', '.join(map(repr, names))}")
+            tables = {"objects": {name: data}}
+        else:
+            tables = {section: data}
+    for section, table in tables.items():
+        if not isinstance(table, Mapping):
+            raise ConfigError(path, section, f"= {table!r} must be a table")
+    for name, table in tables.get("objects", {}).items():
+        if name not in names:
+            raise ConfigError(path, f"objects.{name}", "unknown object" + suggest(name, names))
+        if not isinstance(table, Mapping):
+            raise ConfigError(path, f"objects.{name}", f"= {table!r} must be a table")
+    return tables
+
+
+def _load(default: Path, section: Sequence[str], overrides: Sequence[Path | str],
+          kind: str) -> tuple[Any, str]:
+    """The default file merged with the `section` tables of each override file, validated.
+
+    Override files are those of `WAMBAT_CONFIG`, then `overrides`. The default file is checked
+    against `model` on its own, then again after each override file is merged in, so that an
+    error names the file that brought it. Returns the validated model and a description of
+    the sources. `kind`: "arm", "camera", "objects" or "experiments" (the model).
+    """
+    from wambat.config_schema import check
+
+    model = _file_models()[kind]
     data = _read_toml(default)
+    table = check(model, data, default)
     sources = [str(default)]
+    names = tuple(dict.fromkeys((*OBJECT_NAMES, *section[1:])))
     for path in (*environment_overrides(), *overrides):
-        table: Any = _read_toml(Path(path))
+        over: Any = _override_tables(Path(path), _read_toml(Path(path)), names)
         for name in section:
-            table = table.get(name, {}) if isinstance(table, Mapping) else {}
-        if table:
-            data = _merge(data, table)
+            over = over.get(name, {})
+        if over:
+            data = _merge(data, over)
+            table = check(model, data, path)
             sources.append(str(path))
-    return data, " + ".join(sources)
+    return table, " + ".join(sources)
 
 
-class _Reader:
-    """Typed access to one table, raising ConfigError with the file and dotted key."""
+def check_overrides(overrides: Sequence[Path | str]) -> None:
+    """Load every configuration with `overrides` (and `WAMBAT_CONFIG`): ConfigError if bad.
 
-    def __init__(self, source: str, table: Mapping, prefix: str = ""):
-        self.source, self.table, self.prefix = source, table, prefix
-
-    def _key(self, key: str) -> str:
-        return f"{self.prefix}{key}"
-
-    def _get(self, key: str) -> Any:
-        if key not in self.table:
-            raise ConfigError(self.source, self._key(key), "missing")
-        return self.table[key]
-
-    def sub(self, key: str) -> _Reader:
-        value = self._get(key)
-        if not isinstance(value, Mapping):
-            raise ConfigError(self.source, self._key(key), f"= {value!r} must be a table")
-        return _Reader(self.source, value, f"{self._key(key)}.")
-
-    def has(self, key: str) -> bool:
-        return key in self.table
-
-    def number(self, key: str, lo: float = -math.inf, hi: float = math.inf,
-               lo_open: bool = False, unit: str = "") -> float:
-        value = self._get(key)
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(self.source, self._key(key), f"= {value!r} must be a number")
-        x = float(value)
-        if not math.isfinite(x):
-            raise ConfigError(self.source, self._key(key), f"= {x!r} must be finite")
-        if x < lo or x > hi or (lo_open and x == lo):
-            left = "(" if lo_open else "["
-            raise ConfigError(self.source, self._key(key),
-                              f"= {x!r} must lie in {left}{lo}, {hi}] {unit}".rstrip())
-        return x
-
-    def string(self, key: str, choices: Sequence[str] | None = None) -> str:
-        value = self._get(key)
-        if not isinstance(value, str):
-            raise ConfigError(self.source, self._key(key), f"= {value!r} must be a string")
-        if choices is not None and value not in choices:
-            raise ConfigError(self.source, self._key(key),
-                              f"= {value!r} must be one of {', '.join(map(repr, choices))}")
-        return value
-
-    def numbers(self, key: str, n: int | None = None, lo: float = -math.inf,
-                hi: float = math.inf) -> tuple[float, ...]:
-        value = self._get(key)
-        if not isinstance(value, (list, tuple)) or (n is not None and len(value) != n):
-            want = f"a list of {n} numbers" if n else "a list of numbers"
-            raise ConfigError(self.source, self._key(key), f"= {value!r} must be {want}")
-        out = []
-        for v in value:
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise ConfigError(self.source, self._key(key),
-                                  f"= {value!r} must hold finite numbers")
-            if not lo <= v <= hi:
-                raise ConfigError(self.source, self._key(key),
-                                  f"= {value!r}: entries must lie in [{lo}, {hi}]")
-            out.append(float(v))
-        return tuple(out)
-
-    def interval(self, key: str, lo: float = -math.inf, hi: float = math.inf,
-                 strict: bool = True) -> tuple[float, float]:
-        a, b = self.numbers(key, 2, lo, hi)
-        if (strict and not a < b) or (not strict and not a <= b):
-            rel = "<" if strict else "<="
-            raise ConfigError(self.source, self._key(key), f"= [{a}, {b}] must have min {rel} max")
-        return a, b
+    The `wambat` command calls it on its `--config` files before any work, so that a key a
+    command does not read is still checked.
+    """
+    load_arm(overrides=overrides)
+    load_camera(overrides=overrides)
+    load_experiments(overrides=overrides)
+    for name in OBJECT_NAMES:
+        load_object(name, overrides=overrides)
 
 
 def _freeze(d: Mapping) -> Mapping:
     return MappingProxyType(dict(d))
+
+
+def _pair(values: Sequence[float]) -> tuple[float, float]:
+    return float(values[0]), float(values[1])
 
 
 # ----------------------------------------------------------------------------- arm
@@ -228,48 +250,30 @@ class ArmConfig:
     source: str = ""
 
 
-_LENGTH = dict(lo=0.0, hi=10.0, lo_open=True, unit="[m]")
-_MASS = dict(lo=0.0, hi=100.0, lo_open=True, unit="[kg]")
-
-
-def _joint(r: _Reader, angle: tuple[float, float]) -> JointLimits:
-    return JointLimits(
-        angle=angle,
-        velocity=r.interval("velocity", -100.0, 100.0),
-        acceleration=r.interval("acceleration", -1e4, 1e4),
-        jerk=r.interval("jerk", -1e7, 1e7),
-        torque=r.interval("torque", -1e4, 1e4),
-    )
+def _joint(j: Joint2, angle: tuple[float, float]) -> JointLimits:
+    return JointLimits(angle=angle, velocity=_pair(j.velocity),
+                       acceleration=_pair(j.acceleration), jerk=_pair(j.jerk),
+                       torque=_pair(j.torque))
 
 
 def load_arm(path: Path | str | None = None, overrides: Sequence[Path | str] = ()) -> ArmConfig:
     """Load `config/arm.toml` (or `path`), with override files' `[arm]` tables merged in."""
-    data, source = _load(Path(path) if path else CONFIG_DIR / "arm.toml", ["arm"], overrides)
-    r = _Reader(source, data)
-    urdf = Path(r.string("urdf"))
+    f, source = _load(Path(path) if path else CONFIG_DIR / "arm.toml", ["arm"], overrides,
+                      "arm")
+    urdf = Path(f.urdf)
     urdf = urdf if urdf.is_absolute() else REPO_ROOT / urdf
-    p, b, lk = r.sub("paper"), r.sub("bat"), r.sub("locked")
-    ranges_r = r.sub("phi2_ranges")
-    phi2 = {k: ranges_r.interval(k, -2 * math.pi, 2 * math.pi) for k in ranges_r.table}
-    configuration = r.string("configuration", sorted(phi2))
-    locked = {k: lk.number(k, -2 * math.pi, 2 * math.pi) for k in lk.table}
-    j1 = r.sub("joint1")
-    joints = (_joint(j1, j1.interval("angle", -2 * math.pi, 2 * math.pi)),
-              _joint(r.sub("joint2"), phi2[configuration]))
+    phi2 = {k: _pair(v) for k, v in f.phi2_ranges.items()}
+    p, b = f.paper, f.bat
     return ArmConfig(
         urdf=urdf,
-        configuration=configuration,
-        control_period=r.number("control_period", 0.0, 0.1, lo_open=True, unit="[s]"),
-        paper=PaperArm(l1=p.number("l1", **_LENGTH), l2=p.number("l2", **_LENGTH),
-                       l_b=p.number("l_b", **_LENGTH), phi_b=p.number("phi_b", -math.pi, math.pi)),
-        locked=_freeze(locked),
-        bat=BatConfig(length=b.number("length", **_LENGTH), mass=b.number("mass", **_MASS),
-                      width=b.number("width", **_LENGTH),
-                      thickness=b.number("thickness", **_LENGTH),
-                      mount_along=b.number("mount_along", -2.0, 2.0),
-                      mount_lateral=b.number("mount_lateral", -2.0, 2.0)),
+        configuration=f.configuration,
+        control_period=f.control_period,
+        paper=PaperArm(l1=p.l1, l2=p.l2, l_b=p.l_b, phi_b=p.phi_b),
+        locked=_freeze(f.locked),
+        bat=BatConfig(length=b.length, mass=b.mass, width=b.width, thickness=b.thickness,
+                      mount_along=b.mount_along, mount_lateral=b.mount_lateral),
         phi2_ranges=_freeze(phi2),
-        joints=joints,
+        joints=(_joint(f.joint1, _pair(f.joint1.angle)), _joint(f.joint2, phi2[f.configuration])),
         source=source,
     )
 
@@ -293,13 +297,6 @@ class ObjectConfig:
     source: str = ""
 
 
-_GEOMETRY_KEYS = {
-    "ball": ("diameter",),
-    "dumbbell": ("ball_diameter", "ball_mass", "rod_length", "rod_diameter"),
-    "square": ("edge", "thickness"),
-}
-
-
 def load_object(name: str, path: Path | str | None = None,
                 overrides: Sequence[Path | str] = ()) -> ObjectConfig:
     """Load `config/objects/<name>.toml` (or `path`), with `[objects.<name>]` overrides."""
@@ -310,22 +307,16 @@ def load_object(name: str, path: Path | str | None = None,
             raise ConfigError(CONFIG_DIR / "objects", "name",
                               f"= {name!r} must be one of {', '.join(map(repr, OBJECT_NAMES))}")
         path = CONFIG_DIR / "objects" / f"{name}.toml"
-    data, source = _load(Path(path), ["objects", name], overrides)
-    r = _Reader(source, data)
-    shape = r.string("shape", SHAPES)
-    g = r.sub("geometry")
-    geometry = {k: g.number(k, 0.0, 10.0, lo_open=True) for k in _GEOMETRY_KEYS[shape]}
-    mass = r.number("mass", **_MASS)
+    f, source = _load(Path(path), ["objects", name], overrides, "objects")
+    geometry = {k: getattr(f.geometry, k) for k in GEOMETRY_KEYS[f.shape]}
     try:
-        sigma = moment_of_inertia(shape, geometry, mass)
+        sigma = moment_of_inertia(f.shape, geometry, f.mass)
     except ValueError as err:
         raise ConfigError(source, "geometry", str(err)) from err
     return ObjectConfig(
-        name=r.string("name"), shape=shape, mass=mass, geometry=_freeze(geometry),
-        moment_of_inertia=sigma,
-        e_d=r.number("e_d", 0.0, 10.0, unit="[1/m]"), e_m=r.number("e_m", -10.0, 10.0),
-        restitution=r.number("restitution", 0.0, 1.0), friction=r.number("friction", 0.0, 10.0),
-        source=source,
+        name=f.name, shape=f.shape, mass=f.mass, geometry=_freeze(geometry),
+        moment_of_inertia=sigma, e_d=f.e_d, e_m=f.e_m, restitution=f.restitution,
+        friction=f.friction, source=source,
     )
 
 
@@ -355,23 +346,13 @@ class CameraConfig:
 def load_camera(path: Path | str | None = None,
                 overrides: Sequence[Path | str] = ()) -> CameraConfig:
     """Load `config/camera.toml` (or `path`), with `[camera]` overrides."""
-    data, source = _load(Path(path) if path else CONFIG_DIR / "camera.toml", ["camera"], overrides)
-    r = _Reader(source, data)
-    fps = r.number("fps", 0.0, 1e5, lo_open=True, unit="[1/s]")
-    tau_p = r.number("tau_p", 0.0, 1.0 / fps, lo_open=True, unit="[s] (below one frame period)")
-    noise = r.number("measurement_noise", 0.0, 1.0, lo_open=True, unit="[m²]")
-    s, lens, pl = r.sub("sensor"), r.sub("lens"), r.sub("placement")
+    f, source = _load(Path(path) if path else CONFIG_DIR / "camera.toml", ["camera"], overrides,
+                      "camera")
     return CameraConfig(
-        fps=fps,
-        tau_p=tau_p,
-        measurement_noise=noise,
-        width=int(s.number("width", 1, 1e5)), height=int(s.number("height", 1, 1e5)),
-        pixel_size=s.number("pixel_size", 0.0, 1e-3, lo_open=True, unit="[m]"),
-        focal_length=lens.number("focal_length", 0.0, 1.0, lo_open=True, unit="[m]"),
-        distortion=lens.numbers("distortion", 5, -10.0, 10.0),
-        distance=pl.number("distance", **_LENGTH),
-        center=pl.numbers("center", 2, -100.0, 100.0),  # type: ignore[arg-type]
-        source=source,
+        fps=f.fps, tau_p=f.tau_p, measurement_noise=f.measurement_noise,
+        width=f.sensor.width, height=f.sensor.height, pixel_size=f.sensor.pixel_size,
+        focal_length=f.lens.focal_length, distortion=tuple(f.lens.distortion),
+        distance=f.placement.distance, center=_pair(f.placement.center), source=source,
     )
 
 
@@ -391,10 +372,6 @@ class Target:
     paper_success: tuple[int, int]   # (hits, throws) in the paper
 
 
-_SIZE_KEYS = {"board": ("height", "width"), "pins": ("height", "width", "spacing"),
-              "net": ("opening",), "rings": ("radii",)}
-
-
 @dataclass(frozen=True)
 class ExperimentsConfig:
     targets: Mapping[str, Target]
@@ -404,21 +381,14 @@ class ExperimentsConfig:
 def load_experiments(path: Path | str | None = None,
                      overrides: Sequence[Path | str] = ()) -> ExperimentsConfig:
     """Load `config/experiments.toml` (or `path`), with `[experiments]` overrides."""
-    data, source = _load(Path(path) if path else CONFIG_DIR / "experiments.toml",
-                         ["experiments"], overrides)
-    r = _Reader(source, data).sub("targets")
+    f, source = _load(Path(path) if path else CONFIG_DIR / "experiments.toml",
+                      ["experiments"], overrides, "experiments")
     targets = {}
-    for name in r.table:
-        t = r.sub(name)
-        kind = t.string("kind", TARGET_KINDS)
-        x_range = t.interval("x_range", -100, 100) if t.has("x_range") else (t.number("x"),) * 2
-        size = {k: (t.numbers(k, lo=0.0, hi=10.0) if k == "radii" else t.number(k, **_LENGTH))
-                for k in _SIZE_KEYS[kind]}
-        hits, throws = t.numbers("paper_success", 2, 0, 1e6)
-        if hits > throws:
-            raise ConfigError(source, f"targets.{name}.paper_success",
-                              f"= [{hits}, {throws}]: hits must not exceed throws")
-        targets[name] = Target(name=name, kind=kind, object=t.string("object", OBJECT_NAMES),
-                               y=t.number("y", -100, 100), x_range=x_range, size=_freeze(size),
-                               paper_success=(int(hits), int(throws)))
+    for name, t in f.targets.items():
+        x_range = _pair(t.x_range) if t.x_range is not None else (float(t.x),) * 2
+        size = {k: (tuple(getattr(t, k)) if k == "radii" else getattr(t, k))
+                for k in SIZE_KEYS[t.kind]}
+        targets[name] = Target(name=name, kind=t.kind, object=t.object, y=t.y, x_range=x_range,
+                               size=_freeze(size),
+                               paper_success=(t.paper_success[0], t.paper_success[1]))
     return ExperimentsConfig(targets=_freeze(targets), source=source)

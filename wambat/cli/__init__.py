@@ -17,7 +17,7 @@ import sys
 from collections.abc import Sequence
 
 from wambat import __version__
-from wambat.config import CONFIG_ENV
+from wambat.config import CONFIG_ENV, check_overrides
 from wambat.errors import WambatError
 from wambat.output import print_human, print_json
 
@@ -62,6 +62,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 2
         os.environ[CONFIG_ENV] = os.pathsep.join([p for p in [prior] if p] + args.config)
     try:
+        if args.config or prior:  # every override file checked before any work
+            check_overrides(())
         result = args.func(args)
     except WambatError as err:
         print(f"wambat {args.command}: error: {err}", file=sys.stderr)
