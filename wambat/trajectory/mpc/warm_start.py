@@ -26,16 +26,38 @@ variables' equality duals are set so that stationarity holds exactly on them (co
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
+import scipy.sparse as sp
 
 from wambat.trajectory.mpc import kernels as _mpc_jit
 
-if TYPE_CHECKING:
-    from wambat.trajectory.mpc.qp import SwingQP
+__all__ = ["ACTIVE_DUAL", "QPLayout", "moved_start", "terminal_step", "warm_vectors"]
 
-__all__ = ["ACTIVE_DUAL", "moved_start", "terminal_step", "warm_vectors"]
+
+class QPLayout(Protocol):
+    """What the warm start reads of a `wambat.trajectory.mpc.qp.SwingQP`: its layout
+    (indices of the variables and rows), scaling, cost and last duals (so that this module
+    need not import qp, which imports it)."""
+
+    k: int                    # joints
+    m: int                    # intervals
+    spacing: float            # Δ [s]
+    n_con: int                # rows
+    rows_box: slice           # the box rows
+    _box: dict[str, np.ndarray]   # "lo", "hi": (K, 4) physical bounds of θ, θ̇, θ̈, jerk
+    _x_idx: np.ndarray        # (K, (M+1)·3) state variables of each joint
+    _u_idx: np.ndarray        # (K, M) jerk variables
+    _dyn_idx: np.ndarray      # (K, 3M) dynamics rows
+    _var_scale: np.ndarray    # (n_var,) variable scaling
+    _row_scale: np.ndarray    # (n_con,) row scaling
+    _p_u: np.ndarray          # (K,) the cost's curvature in the jerk
+    _p_a: np.ndarray          # (K,) the cost's curvature in θ̈
+    _p_diag: np.ndarray       # (n_var,) the cost's (diagonal) P
+    _a_t: sp.csr_matrix       # Aᵀ (n_var, n_con)
+    _box_coef: np.ndarray     # (n_var,) the box rows' coefficients
+    _y_solved: np.ndarray     # (n_con,) the last solution's duals
 
 # A jerk row whose dual (OSQP's units) exceeds this is held at its bound by the warm-start
 # step (`terminal_step`), as is one within 1e-3 of its range from the bound.
@@ -112,7 +134,7 @@ def _integrate(x_s: np.ndarray, alpha: np.ndarray, h: float) -> np.ndarray:
     return np.stack([theta, omega, alpha], axis=-1)
 
 
-def moved_start(qp: SwingQP, guess: np.ndarray, s: int, pinned: np.ndarray, jerk0: np.ndarray,
+def moved_start(qp: QPLayout, guess: np.ndarray, s: int, pinned: np.ndarray, jerk0: np.ndarray,
                 target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(x, y) for OSQP of the `_mpc_qp.SwingQP` qp: the guess (K, M+1, 3) with its
     pinned knots, moved onto the terminal target (K, 2), and the last solution's duals
@@ -137,7 +159,7 @@ def moved_start(qp: SwingQP, guess: np.ndarray, s: int, pinned: np.ndarray, jerk
                                                  active, qp._p_a, 3)
     return warm_vectors(qp, s, pinned, jerk0, states, jerks, lam, nu, dpin, active)
 
-def warm_vectors(qp: SwingQP, s: int, pinned: np.ndarray, jerk0: np.ndarray, states: np.ndarray,
+def warm_vectors(qp: QPLayout, s: int, pinned: np.ndarray, jerk0: np.ndarray, states: np.ndarray,
                  jerks: np.ndarray, lam: np.ndarray, nu: np.ndarray, dpin: np.ndarray,
                  active: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(z, y) for OSQP of qp from the step of `terminal_step` (the NumPy reference
