@@ -64,12 +64,17 @@ def IntRange(lo: int, hi: int, unit: str = "") -> AfterValidator:
 
 def ListOf(n: int | None = None, lo: float = -math.inf, hi: float = math.inf,
            order: str = "", integer: bool = False) -> AfterValidator:
-    """A list of `n` finite numbers in [lo, hi]; order "<" or "<=" for an interval (min, max)."""
+    """A list of `n` (None: one or more) finite numbers in [lo, hi].
+
+    order "<": increasing (for two, an interval (min, max)); "<=": min <= max.
+    """
 
     def check_list(values: list) -> list:
+        kind = "integers" if integer else "numbers"
         if n is not None and len(values) != n:
-            kind = "integers" if integer else "numbers"
             raise _fail(f"= {values!r} must be a list of {n} {kind}")
+        if not values:
+            raise _fail(f"= {values!r} must be a list of one or more {kind}")
         if not all(math.isfinite(v) for v in values):
             raise _fail(f"= {values!r} must hold finite numbers")
         if not all(lo <= v <= hi for v in values):
@@ -78,6 +83,8 @@ def ListOf(n: int | None = None, lo: float = -math.inf, hi: float = math.inf,
             a, b = values
             if (order == "<" and not a < b) or (order == "<=" and not a <= b):
                 raise _fail(f"= [{a}, {b}] must have min {order} max")
+        elif order == "<" and not all(values[i] < values[i + 1] for i in range(len(values) - 1)):
+            raise _fail(f"= {values!r} must be increasing")
         return values
 
     return AfterValidator(check_list)
@@ -234,7 +241,7 @@ class TargetTable(Schema):
     width: Length | None = None
     spacing: Length | None = None
     opening: Length | None = None
-    radii: Annotated[list[float], ListOf(None, 0.0, 10.0)] | None = None
+    radii: Annotated[list[float], ListOf(None, 0.0, 10.0, order="<")] | None = None
     paper_success: Annotated[list[int], ListOf(2, 0, 1_000_000, integer=True)]
 
     def cross_checks(self) -> Iterator[tuple[str, str]]:
