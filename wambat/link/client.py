@@ -1,0 +1,126 @@
+"""The planner's side of the link: sends each cycle's swing to the arm server.
+
+`ArmClient` connects over TCP, learns the arm's clock and last accepted sequence from a
+heartbeat's signed `Status`, and sends `SwingSegment`s (eq. (59)'s quartic of both joints
+from t_a, with t* and the follow-through) with strictly increasing sequence numbers. It can
+send without waiting (the server answers every message; `receive` reads the answers) or
+`request` and wait for the verdict. All waits are bounded by `timeout`.
+"""
+
+from __future__ import annotations
+
+import socket
+import time
+
+from wambat.errors import StateError
+from wambat.link.protocol import (
+    SIZES,
+    Decoded,
+    Heartbeat,
+    Kind,
+    Status,
+    Verdict,
+    check_key,
+    decode,
+    encode,
+)
+from wambat.link.segment import SwingSegment
+
+__all__ = ["ArmClient", "parse_address"]
+
+DEFAULT_TIMEOUT = 1.0   # [s] longest wait for a reply
+
+
+def parse_address(url: str) -> tuple[str, int]:
+    """("host", port) from "tcp://HOST:PORT" (InputError otherwise)."""
+    from wambat.errors import InputError
+
+    prefix = "tcp://"
+    host, _, port = url[len(prefix):].rpartition(":") if url.startswith(prefix) else ("", "", "")
+    if not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise InputError(f"arm address {url!r} must look like tcp://127.0.0.1:PORT")
+    return host, int(port)
+
+
+class ArmClient:
+    """A connection to an `ArmServer`. Use as a context manager.
+
+    address: (host, port); key: the shared key; timeout: longest wait for a reply [s].
+    """
+
+    def __init__(self, address: tuple[str, int], key: bytes, timeout: float = DEFAULT_TIMEOUT):
+        self.key = check_key(key)
+        self.timeout = float(timeout)
+        self.sock = socket.create_connection(address, timeout=self.timeout)
+        self.sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        self.sequence = 0
+        self._buffer = bytearray()
+        self.offset = 0.0            # arm time − local monotonic time [s]
+        self.last_status: Status | None = None
+        self.sync()
+
+    def __enter__(self) -> ArmClient:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        self.sock.close()
+
+    def arm_time(self) -> float:
+        """The arm's clock now, from the last `sync` [s]."""
+        return time.monotonic() + self.offset
+
+    def sync(self) -> Status:
+        """Heartbeat round trip: the arm's clock offset and, after a REPLAY, the sequence."""
+        for _ in range(2):
+            sent = time.monotonic()
+            status = self.request(Heartbeat(sent))
+            if status.verdict is Verdict.ACCEPTED:
+                self.offset = status.arm_time - 0.5 * (sent + time.monotonic())
+                return status
+            if status.verdict is not Verdict.REPLAY:
+                break
+        raise StateError(f"the arm refused the heartbeat: {status.verdict.name}")
+
+    def send(self, content: SwingSegment | Heartbeat) -> int:
+        """Send without waiting; returns the message's sequence number."""
+        if isinstance(content, SwingSegment):
+            content.validated()
+        self.sequence += 1
+        self.sock.sendall(encode(self.key, self.sequence, content))
+        return self.sequence
+
+    def receive(self) -> Status:
+        """The next status from the arm (StateError if none within `timeout`)."""
+        size = SIZES[Kind.STATUS]
+        deadline = time.monotonic() + self.timeout
+        while len(self._buffer) < size:
+            remaining = deadline - time.monotonic()
+            if remaining <= 0.0:
+                raise StateError(f"no status from the arm within {self.timeout:g} s")
+            self.sock.settimeout(remaining)
+            try:
+                data = self.sock.recv(4096)
+            except TimeoutError:
+                continue
+            if not data:
+                raise StateError("the arm closed the connection")
+            self._buffer += data
+        message = bytes(self._buffer[:size])
+        del self._buffer[:size]
+        decoded = decode(self.key, message)
+        if not isinstance(decoded, Decoded) or decoded.kind is not Kind.STATUS:
+            raise StateError(f"the arm's reply was refused: {decoded!r}"[:200])
+        assert isinstance(decoded.content, Status)
+        if decoded.content.verdict is Verdict.REPLAY:
+            self.sequence = max(self.sequence, decoded.sequence)
+        self.last_status = decoded.content
+        return decoded.content
+
+    def request(self, content: SwingSegment | Heartbeat) -> Status:
+        """Send and wait for the arm's verdict on it."""
+        self.send(content)
+        return self.receive()
+

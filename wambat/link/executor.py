@@ -1,0 +1,111 @@
+"""The arm side's motion plan: checked segments replacing each other, and the watchdog's stop.
+
+`Executor` is the logic of the arm server without sockets or clocks (so tests can run it
+faster than real time): it holds the running `Motion`, answers `reference(t)` at each 500 Hz
+tick, installs a received segment from its t_a after `check_segment` (as ros2_control's
+joint trajectory controller replaces a running trajectory from the new one's start time),
+and on `stop(t)` replaces the rest of the plan with the fastest rest motion from the
+reference state at t that passes the same checks (a bounded deceleration: every limit of
+`SafetyLimits` holds along it). If none of `STOP_DURATIONS` passes, the running motion is
+kept: it was checked before it ran and ends at rest within the limits.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from wambat.link.protocol import Verdict
+from wambat.link.safety import SafetyCheck, SafetyLimits, check_motion, check_segment
+from wambat.link.segment import Motion, SwingSegment, hold, rest_motion
+
+__all__ = ["STOP_DURATIONS", "Executor", "StopOutcome"]
+
+STOP_DURATIONS = tuple(np.round(0.05 * 1.25 ** np.arange(20), 4))   # [s] 0.05 ... 3.5 tried
+MOVING = 1e-9   # |velocity|, |acceleration| above which the reference counts as moving
+
+
+@dataclass(frozen=True)
+class StopOutcome:
+    """What `stop` did: `duration` of the rest motion [s] (0: already at rest, NaN: none
+    passed and the running motion was kept) and when it ends [arm time, s]."""
+
+    duration: float
+    end: float
+
+
+class Executor:
+    """The running reference of both joints (not thread-safe: the server holds a lock).
+
+    arm: `wambat.model.arm.Arm`; limits: `SafetyLimits`; angle: (2,) the arm's pose at
+    t0 [rad], held until the first segment; method: the check (`safety.METHODS`).
+    """
+
+    def __init__(self, arm, limits: SafetyLimits, angle: np.ndarray, t0: float = 0.0,
+                 method: str = "exact"):
+        self.arm = arm
+        self.limits = limits
+        self.method = method
+        self._pieces: list[Motion] = [hold(t0, angle)]
+        self.accepted = 0
+        self.stops = 0
+
+    # ------------------------------------------------------------------ reading
+    def _motion_at(self, t: float) -> Motion:
+        for motion in reversed(self._pieces):
+            if motion.t0 <= t:
+                return motion
+        return self._pieces[0]
+
+    def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(angle, velocity, acceleration) (2,) each of the plan at arm time t [s]."""
+        angle, velocity, acceleration, _ = self._motion_at(t).state(t)
+        return angle, velocity, acceleration
+
+    def moving(self, t: float) -> bool:
+        """Whether the plan moves at or after t (not yet in its final hold)."""
+        last = self._pieces[-1]
+        return bool(len(last.coefficients)) and last.end > t
+
+    @property
+    def end(self) -> float:
+        """Arm time from which the plan holds still [s]."""
+        return self._pieces[-1].end
+
+    # ------------------------------------------------------------------ changing
+    def _install(self, motion: Motion) -> None:
+        self._pieces = [m for m in self._pieces if m.t0 < motion.t0] + [motion]
+
+    def prune(self, t: float) -> None:
+        """Forget motions that ended before arm time t (keep the one running at t)."""
+        while len(self._pieces) > 1 and self._pieces[1].t0 <= t:
+            self._pieces.pop(0)
+
+    def submit(self, segment: SwingSegment, now: float) -> SafetyCheck:
+        """Check `segment` against the plan's reference at its t_a; install it if it passes.
+
+        now: arm time of the next control tick [s]; t_a must not precede it.
+        """
+        reference = (self.reference(segment.t_a) if np.isfinite(segment.t_a)
+                     else (np.zeros(2),) * 3)
+        result = check_segment(self.arm, segment, reference, now, self.limits, self.method)
+        if result.ok:
+            self._install(segment.motion())
+            self.accepted += 1
+        return result
+
+    def stop(self, t: float) -> StopOutcome:
+        """Bring the arm to rest from arm time t: the shortest passing rest motion."""
+        angle, velocity, acceleration = self.reference(t)
+        if max(np.max(np.abs(velocity)), np.max(np.abs(acceleration))) <= MOVING:
+            self._install(hold(t, angle))
+            return StopOutcome(0.0, t)
+        for duration in STOP_DURATIONS:
+            motion = rest_motion(t, angle, velocity, acceleration, float(duration))
+            if check_motion(self.arm, motion, self.limits, self.method).verdict is \
+                    Verdict.ACCEPTED:
+                self._install(motion)
+                self.stops += 1
+                return StopOutcome(float(duration), motion.end)
+        return StopOutcome(float("nan"), self.end)

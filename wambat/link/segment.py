@@ -1,0 +1,161 @@
+"""What the link carries and the arm executes: piecewise-quartic motions of both joints.
+
+A streamed `SwingSegment` is the planner's quartic (59) of each joint,
+
+    θ_k(t) = c0 + c1 s + c2 s² + c3 s³ + c4 s⁴,  s = t − t_a ∈ [0, t* − t_a],   eq. (59)
+
+followed by a *follow-through*: after the strike at t* the arm decelerates to rest in a given
+time T_f along the unique quartic that continues θ, θ̇, θ̈ at t* and ends with θ̇ = θ̈ = 0
+(`rest_coefficients`; the paper stops its account at t*, so the follow-through is this
+project's), and then holds. The arm's side turns every segment, the watchdog's stop and the
+initial hold into one `Motion` (absolute start time, piece break times, (k, 2, 5)
+coefficients), which it samples at its 500 Hz ticks and checks before running.
+
+Shapes: coefficients (2, 5) per segment [rad/s^i], rows J1, J2; times in seconds of the arm's
+clock; samples (2,) + s.shape [rad, rad/s, rad/s², rad/s³].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from wambat.errors import InputError
+
+__all__ = ["Motion", "SwingSegment", "hold", "rest_coefficients", "rest_motion"]
+
+
+def rest_coefficients(angle: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray,
+                      duration: float) -> np.ndarray:
+    """(..., 5) quartic from (θ, θ̇, θ̈) at s = 0 to θ̇ = θ̈ = 0 at s = T = duration.
+
+    Five conditions, five coefficients: c0 = θ, c1 = ω, c2 = ψ/2 and, from θ̇(T) = θ̈(T) = 0,
+    c3 = −ω/T² − 2ψ/(3T), c4 = (ω + ψT/2)/(2T³) (derived here; tested against a linear solve).
+    """
+    T = float(duration)
+    theta, omega, psi = np.broadcast_arrays(*(np.asarray(v, dtype=float)
+                                              for v in (angle, velocity, acceleration)))
+    c3 = -omega / T**2 - 2.0 * psi / (3.0 * T)
+    c4 = (omega + 0.5 * psi * T) / (2.0 * T**3)
+    return np.stack([theta, omega, 0.5 * psi, c3, c4], axis=-1)
+
+
+def _evaluate(c: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, ...]:
+    """θ, θ̇, θ̈, jerk of quartics with coefficients c (..., 5) at local times s (...)."""
+    c0, c1, c2, c3, c4 = (c[..., i] for i in range(5))
+    angle = (((c4 * s + c3) * s + c2) * s + c1) * s + c0
+    velocity = ((4.0 * c4 * s + 3.0 * c3) * s + 2.0 * c2) * s + c1
+    acceleration = (12.0 * c4 * s + 6.0 * c3) * s + 2.0 * c2
+    jerk = 24.0 * c4 * s + 6.0 * c3
+    return angle, velocity, acceleration, jerk
+
+
+@dataclass(frozen=True)
+class Motion:
+    """Both joints' reference from `t0`: quartic pieces, then a hold at the last angle.
+
+    t0: arm time of the start [s]; breaks: (k + 1,) piece boundaries from t0 [s], breaks[0] = 0;
+    coefficients: (k, 2, 5) of each piece in its own local time. With k = 0 (a `hold`) the
+    final angle is `hold_angle` (2,). After the last break the joints hold still (the last
+    piece must end at rest; `wambat.link.safety` checks that it does).
+    """
+
+    t0: float
+    breaks: np.ndarray
+    coefficients: np.ndarray
+    hold_angle: np.ndarray
+
+    @property
+    def duration(self) -> float:
+        """Time from t0 to the start of the final hold [s]."""
+        return float(self.breaks[-1])
+
+    @property
+    def end(self) -> float:
+        """Arm time at which the final hold begins [s]."""
+        return self.t0 + self.duration
+
+    def state(self, t: np.ndarray | float) -> tuple[np.ndarray, ...]:
+        """(angle, velocity, acceleration, jerk) at arm times t: each (2,) + t.shape."""
+        s = np.asarray(t, dtype=float) - self.t0
+        shape = s.shape
+        s = s.reshape(-1)
+        k = len(self.coefficients)
+        out = [np.zeros((2, s.size)) for _ in range(4)]
+        out[0][:] = self.hold_angle[:, None]
+        if k:
+            i = np.clip(np.searchsorted(self.breaks, s, side="right") - 1, 0, k - 1)
+            local = np.clip(s, 0.0, None) - self.breaks[i]               # (m,)
+            moving = s < self.breaks[-1]
+            c = self.coefficients[i]                                     # (m, 2, 5)
+            values = _evaluate(np.moveaxis(c, 1, 0), local[None, :])     # each (2, m)
+            for o, v in zip(out, values, strict=True):
+                o[:, moving] = v[:, moving]
+        return tuple(o.reshape((2,) + shape) for o in out)
+
+
+def hold(t0: float, angle: np.ndarray) -> Motion:
+    """Standing still at `angle` (2,) [rad] from arm time t0 [s]."""
+    a = np.array(angle, dtype=float).reshape(2)
+    return Motion(float(t0), np.zeros(1), np.zeros((0, 2, 5)), a)
+
+
+def rest_motion(t0: float, angle: np.ndarray, velocity: np.ndarray,
+                acceleration: np.ndarray, duration: float) -> Motion:
+    """From the state (2,) each at t0 to rest in `duration` [s] (`rest_coefficients`)."""
+    c = rest_coefficients(angle, velocity, acceleration, duration)       # (2, 5)
+    end = _evaluate(c, np.full(2, float(duration)))[0]
+    return Motion(float(t0), np.array([0.0, float(duration)]), c[None], end)
+
+
+@dataclass(frozen=True)
+class SwingSegment:
+    """One planned swing as the link carries it (see the module docstring).
+
+    t_a: arm time from which it replaces the running motion [s]; t_star: batting time t* [s];
+    follow_through: T_f, the time to come to rest after t* [s]; coefficients: (2, 5) c0..c4 of
+    eq. (59) per joint in s = t − t_a. The values are not judged here: the arm's side checks
+    every segment (`wambat.link.safety.check_motion`) and refuses it with a reason;
+    `validated` raises `InputError` for the sender's own use.
+    """
+
+    t_a: float
+    t_star: float
+    follow_through: float
+    coefficients: np.ndarray
+
+    def __post_init__(self) -> None:
+        c = np.array(self.coefficients, dtype=float)
+        if c.shape != (2, 5):
+            raise InputError(f"coefficients shape {c.shape} must be (2, 5)")
+        c.setflags(write=False)
+        object.__setattr__(self, "coefficients", c)
+        for name in ("t_a", "t_star", "follow_through"):
+            object.__setattr__(self, name, float(getattr(self, name)))
+
+    def validated(self) -> SwingSegment:
+        """Self, after checking finite numbers and t_a < t*, T_f > 0 (else InputError)."""
+        values = (self.t_a, self.t_star, self.follow_through)
+        if not (np.all(np.isfinite(values)) and np.all(np.isfinite(self.coefficients))):
+            raise InputError(f"segment (t_a, t*, T_f) = {values}, coefficients "
+                             f"{self.coefficients.tolist()} must all be finite")
+        if not self.t_star > self.t_a:
+            raise InputError(f"t_star = {self.t_star!r} must be > t_a = {self.t_a!r}")
+        if not self.follow_through > 0.0:
+            raise InputError(f"follow_through = {self.follow_through!r} must be > 0 [s]")
+        return self
+
+    @property
+    def tau(self) -> float:
+        """τ = t* − t_a [s]."""
+        return self.t_star - self.t_a
+
+    def motion(self) -> Motion:
+        """The swing and its follow-through as a two-piece `Motion` from t_a."""
+        tau, T = self.tau, self.follow_through
+        at_strike = _evaluate(self.coefficients, np.full(2, tau))          # each (2,)
+        follow = rest_coefficients(at_strike[0], at_strike[1], at_strike[2], T)
+        end = _evaluate(follow, np.full(2, T))[0]
+        return Motion(self.t_a, np.array([0.0, tau, tau + T]),
+                      np.stack([self.coefficients, follow]), end)

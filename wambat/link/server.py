@@ -1,0 +1,297 @@
+"""The arm server: receives segments over TCP, checks them, runs them at 500 Hz, guards the arm.
+
+Two threads share an `Executor` under a lock:
+
+- the control thread ticks every `backend.period` (2 ms) on the arm's clock (seconds since the
+  server started), feeds the watchdog and commands `backend` with the reference;
+- the network thread serves one client at a time on `host:port` (127.0.0.1 unless told
+  otherwise): it frames, authenticates (`wambat.link.protocol`) and sequences each message,
+  hands segments to the executor's checks (`wambat.link.safety`) and answers each message
+  with a signed `Status`.
+
+The watchdog: when the plan is moving and no authentic message came for `watchdog` seconds
+(default 0.3 s, as Barrett's `wam_node`), or the client disconnected, the executor's `stop`
+replaces the rest of the plan with a bounded deceleration to rest. Every refusal — framing,
+truncation, size, tag, replay, any failed check — is counted per `Verdict` and logged on the
+"wambat.link" logger (the first ten of each kind, then every power of ten); the server stays
+up. Loops are bounded by the stop event and socket timeouts; replies never block (a client
+that does not read loses them, counted in `dropped_replies`).
+"""
+
+from __future__ import annotations
+
+import collections
+import logging
+import selectors
+import socket
+import threading
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from wambat.errors import InputError
+from wambat.link.backend import ArmBackend
+from wambat.link.executor import Executor
+from wambat.link.protocol import (
+    HEADER,
+    Decoded,
+    Heartbeat,
+    Kind,
+    Status,
+    Verdict,
+    check_key,
+    decode,
+    encode,
+    frame_length,
+)
+from wambat.link.safety import SafetyLimits
+from wambat.link.segment import SwingSegment
+
+__all__ = ["DEFAULT_WATCHDOG", "ArmServer", "LinkStats"]
+
+DEFAULT_WATCHDOG = 0.3     # [s] stall before the arm is brought to rest (wam_node's 0.3 s)
+PARTIAL_TIMEOUT = 0.1      # [s] a message begun but not completed in this time is truncated
+POLL = 0.02                # [s] the network thread's longest wait
+INSTALL_LOG = 100_000      # accepted segments whose timings are kept
+LOGGER = logging.getLogger("wambat.link")
+
+
+@dataclass
+class LinkStats:
+    """Counters of a running server (read them under `ArmServer.lock`)."""
+
+    refused: collections.Counter = field(default_factory=collections.Counter)  # Verdict → n
+    accepted_segments: int = 0
+    heartbeats: int = 0
+    connections: int = 0
+    disconnects: int = 0
+    watchdog_stops: int = 0
+    ticks: int = 0
+    late_ticks: int = 0            # ticks that began more than one period late
+    dropped_replies: int = 0
+    accepted_sequences: list = field(default_factory=list)        # in order of acceptance
+    installs: collections.deque = field(                          # (seq, received, installed)
+        default_factory=lambda: collections.deque(maxlen=INSTALL_LOG))  # perf_counter_ns
+
+    @property
+    def refused_total(self) -> int:
+        return sum(self.refused.values())
+
+
+class ArmServer:
+    """The arm side of the link. Use as a context manager, or `start()` / `close()`.
+
+    arm: `wambat.model.arm.Arm`; backend: an `ArmBackend`; key: shared key (≥ 16 bytes);
+    port 0 picks a free one (see `address`); limits: default `SafetyLimits.from_arm(arm)`.
+    """
+
+    def __init__(self, arm, backend: ArmBackend, key: bytes, host: str = "127.0.0.1",
+                 port: int = 0, watchdog: float = DEFAULT_WATCHDOG,
+                 limits: SafetyLimits | None = None, method: str = "exact"):
+        self.key = check_key(key)
+        if not watchdog > 0.0:
+            raise InputError(f"watchdog = {watchdog!r} must be > 0 [s]")
+        self.backend = backend
+        self.watchdog = float(watchdog)
+        self.period = float(backend.period)
+        limits = limits if limits is not None else SafetyLimits.from_arm(arm)
+        self.executor = Executor(arm, limits, backend.read().angle, 0.0, method)
+        self.stats = LinkStats()
+        self.lock = threading.Lock()
+        self._stop = threading.Event()
+        self._sock = socket.create_server((host, int(port)))
+        self._sock.settimeout(POLL)
+        self.address = self._sock.getsockname()[:2]
+        self._epoch = time.monotonic()
+        self._tick_time = 0.0          # arm time of the last tick commanded
+        self._last_message: float | None = None   # arm time of the last authentic message
+        self._disconnected = False
+        self._last_sequence = -1
+        self._reference = (np.zeros(2), np.zeros(2))
+        self._threads = [threading.Thread(target=self._control, name="arm-control", daemon=True),
+                         threading.Thread(target=self._network, name="arm-link", daemon=True)]
+
+    # ------------------------------------------------------------------ life
+    def start(self) -> ArmServer:
+        self._epoch = time.monotonic()
+        for t in self._threads:
+            t.start()
+        LOGGER.info("arm server listening on %s:%d", *self.address)
+        return self
+
+    def close(self) -> None:
+        self._stop.set()
+        for t in self._threads:
+            if t.is_alive():
+                t.join(timeout=2.0)
+        self._sock.close()
+        self.backend.close()
+
+    def __enter__(self) -> ArmServer:
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def arm_time(self) -> float:
+        """Seconds since the server started (the clock of t_a and t*)."""
+        return time.monotonic() - self._epoch
+
+    def wait(self, seconds: float) -> None:
+        """Run for `seconds` (or until closed)."""
+        self._stop.wait(seconds)
+
+    # ------------------------------------------------------------------ control thread
+    def _control(self) -> None:
+        k = 0
+        while not self._stop.is_set():
+            t = k * self.period
+            delay = self._epoch + t - time.monotonic()
+            if delay > 0.0:
+                time.sleep(delay)
+            elif -delay > self.period:
+                self.stats.late_ticks += 1
+            with self.lock:
+                ex = self.executor
+                stalled = (self._last_message is not None
+                           and t - self._last_message > self.watchdog)
+                if (stalled or self._disconnected) and ex.moving(t):
+                    outcome = ex.stop(t)
+                    self.stats.watchdog_stops += 1
+                    LOGGER.warning("watchdog at t = %.3f s (%s): rest in %.3f s", t,
+                                   "disconnected" if self._disconnected else "stream stalled",
+                                   outcome.duration)
+                    self._last_message = None
+                self._disconnected = False
+                angle, velocity, acceleration = ex.reference(t)
+                ex.prune(t)
+                self._tick_time = t
+                self._reference = (angle, velocity)
+                self.stats.ticks += 1
+            self.backend.command(t, angle, velocity, acceleration)
+            k += 1
+
+    # ------------------------------------------------------------------ network thread
+    def _network(self) -> None:
+        while not self._stop.is_set():
+            try:
+                conn, peer = self._sock.accept()
+            except (TimeoutError, OSError):
+                continue
+            with self.lock:
+                self.stats.connections += 1
+            LOGGER.info("client %s:%d connected", *peer[:2])
+            try:
+                self._serve(conn)
+            finally:
+                conn.close()
+                with self.lock:
+                    self._disconnected = True
+                    self.stats.disconnects += 1
+                LOGGER.info("client %s:%d disconnected", *peer[:2])
+
+    def _serve(self, conn: socket.socket) -> None:
+        """Serve one connection until it closes, breaks its framing or the server stops."""
+        conn.setblocking(False)
+        conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        buffer = bytearray()
+        begun = None
+        with selectors.DefaultSelector() as sel:
+            sel.register(conn, selectors.EVENT_READ)
+            while not self._stop.is_set():
+                if begun is not None and time.monotonic() - begun > PARTIAL_TIMEOUT:
+                    self._refuse(conn, Verdict.TRUNCATED, "message incomplete after "
+                                 f"{PARTIAL_TIMEOUT:g} s", -1)
+                    return
+                if not sel.select(POLL):
+                    continue
+                try:
+                    data = conn.recv(65536)
+                except (BlockingIOError, InterruptedError):
+                    continue
+                except OSError:
+                    data = b""
+                if not data:
+                    if buffer:
+                        self._refuse(None, Verdict.TRUNCATED, f"{len(buffer)} bytes left "
+                                     "when the connection closed", -1)
+                    return
+                received = time.perf_counter_ns()
+                buffer += data
+                while len(buffer) >= HEADER.size:
+                    length = frame_length(bytes(buffer[:HEADER.size]))
+                    if isinstance(length, Verdict):
+                        self._refuse(conn, length, f"header {bytes(buffer[:HEADER.size]).hex()}",
+                                     -1)
+                        return                      # framing lost: drop the connection
+                    if len(buffer) < length:
+                        break
+                    message = bytes(buffer[:length])
+                    del buffer[:length]
+                    self._handle(conn, message, received)
+                begun = (begun or time.monotonic()) if buffer else None
+
+    def _handle(self, conn: socket.socket, message: bytes, received: int) -> None:
+        decoded = decode(self.key, message)
+        if isinstance(decoded, Verdict):
+            self._refuse(conn, decoded, "", -1)
+            return
+        if decoded.kind is Kind.STATUS:
+            self._refuse(conn, Verdict.BAD_FRAME, "a status sent to the arm", decoded.sequence)
+            return
+        with self.lock:
+            if decoded.sequence <= self._last_sequence:
+                replay = True
+            else:
+                replay = False
+                self._last_sequence = decoded.sequence
+                self._last_message = self._tick_time
+        if replay:
+            self._refuse(conn, Verdict.REPLAY, f"sequence {decoded.sequence} <= "
+                         f"{self._last_sequence}", decoded.sequence)
+            return
+        self._execute(conn, decoded, received)
+
+    def _execute(self, conn: socket.socket, decoded: Decoded, received: int) -> None:
+        content = decoded.content
+        clock = float("nan")
+        if isinstance(content, Heartbeat):
+            with self.lock:
+                self.stats.heartbeats += 1
+            clock = content.clock
+        else:
+            assert isinstance(content, SwingSegment)
+            with self.lock:
+                result = self.executor.submit(content, self._tick_time + self.period)
+                if result.ok:
+                    self.stats.accepted_segments += 1
+                    self.stats.accepted_sequences.append(decoded.sequence)
+                    self.stats.installs.append((decoded.sequence, received,
+                                                time.perf_counter_ns()))
+            if not result.ok:
+                self._refuse(conn, result.verdict, result.detail, decoded.sequence)
+                return
+        self._reply(conn, Verdict.ACCEPTED, clock)
+
+    def _refuse(self, conn: socket.socket | None, verdict: Verdict, detail: str,
+                sequence: int) -> None:
+        with self.lock:
+            self.stats.refused[verdict] += 1
+            n = self.stats.refused[verdict]
+        if n <= 10 or np.log10(n).is_integer():
+            LOGGER.warning("refused (%s, #%d) sequence %d: %s", verdict.name, n, sequence, detail)
+        if conn is not None:
+            self._reply(conn, verdict, float("nan"))
+
+    def _reply(self, conn: socket.socket, verdict: Verdict, clock: float) -> None:
+        with self.lock:
+            angle, velocity = self._reference
+            status = Status(verdict, self.stats.refused_total, self.arm_time(), clock,
+                            angle, velocity)
+            last = max(self._last_sequence, 0)
+        try:
+            conn.send(encode(self.key, last, status))
+        except (BlockingIOError, InterruptedError, OSError):
+            with self.lock:
+                self.stats.dropped_replies += 1
