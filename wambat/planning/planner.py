@@ -1,0 +1,261 @@
+"""One replanning cycle of Algorithm 1 (Section 7): `Planner(config).plan(estimate, arm, t0)`.
+
+Per camera frame: the estimate at t0 is checked (finite, converged: line 6); the batting time
+t* is initialised (the running plan's t*, else when the object is predicted to reach
+`batting_x`: line 7) and tried as t*, t* + δt, t* − δt, t* + 2δt, … (lines 8-15): at each, the
+object's centre, velocity, rotation and spin are predicted (lines 9-10; rotation at constant
+spin), the feasible poses found (Section 4) and Ξ searched (Section 6, paper or region mode).
+The search ends at the first t* with a state, or when the object is beyond the arm's reach at
+two consecutive t*. The new joint trajectories (59) start at t_a = t0 + τ_p from the running
+ones' state there (continuous in angle, velocity, acceleration: line 18). Without a state the
+cycle returns `NoPlan` and the caller keeps the running trajectories (line 20). A bad input
+(NaN, not converged, a t* in the past, the object out of reach) is a `NoPlan` with its reason.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from wambat.config import JointLimits, ObjectConfig
+from wambat.errors import InputError
+from wambat.model.arm import Arm
+from wambat.planning.boundary import Boundary, boundary_of, contact_samples
+from wambat.planning.poses import feasible_poses, joint_ranges
+from wambat.planning.search import Region, paper_search, region_search
+from wambat.planning.settings import PlannerSettings
+from wambat.planning.states import StateSpace
+from wambat.planning.types import (
+    ArmState,
+    ArmTrajectory,
+    NoPlan,
+    ObjectState,
+    Plan,
+    PredictedObject,
+    Reason,
+)
+from wambat.prediction import get_predictor
+from wambat.trajectory import StartState, Terminal, make_generator
+
+__all__ = ["Planner", "PlannerConfig", "SEARCHES"]
+
+SEARCHES = {"paper": paper_search, "region": region_search}
+# how far a cycle got, to report the constraint that emptied Ξ (later = more informative)
+_PROGRESS = [Reason.T_STAR_PAST, Reason.OUT_OF_REACH, Reason.NO_POSE, Reason.NO_OMEGA2,
+             Reason.NO_OMEGA1, Reason.NO_TASK, Reason.NO_TRAJECTORY]
+
+
+@dataclass(frozen=True, eq=False)
+class PlannerConfig:
+    """What a planner is built from: the arm, the object, the target d, τ_p and the settings."""
+
+    arm: Arm
+    obj: ObjectConfig
+    target: np.ndarray            # d (2,) [m]
+    tau_p: float                  # [s] image to trajectory switch (Appendix G)
+    settings: PlannerSettings = PlannerSettings()
+
+    @classmethod
+    def load(cls, object_name: str = "pingpong", target: str | None = None,
+             target_x: float | None = None, settings: PlannerSettings | None = None,
+             arm: Arm | None = None) -> PlannerConfig:
+        """From the configuration files: `target` names an experiment's target (default: the
+        first one batted with this object), `target_x` its x (default: the middle of its range)."""
+        from wambat.config import load_camera, load_experiments, load_object
+        from wambat.model.arm import load_arm
+
+        obj = load_object(object_name)
+        targets = load_experiments().targets
+        if target is None:
+            target = next(n for n, t in targets.items() if t.object == object_name)
+        if target not in targets:
+            raise InputError(f"target = {target!r} must be one of {sorted(targets)}")
+        tgt = targets[target]
+        x = 0.5 * sum(tgt.x_range) if target_x is None else float(target_x)
+        if not math.isfinite(x):
+            raise InputError(f"target_x = {target_x!r} must be finite")
+        return cls(arm=arm or load_arm(), obj=obj, target=np.array([x, tgt.y]),
+                   tau_p=load_camera().tau_p, settings=settings or PlannerSettings())
+
+
+class Planner:
+    """Algorithm 1's planning step; one instance per flight (it holds no flight state)."""
+
+    def __init__(self, config: PlannerConfig):
+        self.config = config
+        s = config.settings
+        self.generator = make_generator(s.generator)
+        self.predictor = get_predictor(s.incoming_predictor)
+        self.boundary: Boundary = boundary_of(config.obj.shape, config.obj.geometry)
+        self.ranges = joint_ranges(config.arm, s.limits)
+        self.limits: tuple[JointLimits, JointLimits] = tuple(  # type: ignore[assignment]
+            replace(config.arm.limits[k], angle=self.ranges[k]) for k in range(2))
+        g = config.obj.geometry
+        self.size = 0.5 * max(g.get("diameter", 0.0), g.get("edge", 0.0) * math.sqrt(2),
+                              2 * g.get("rod_length", 0.0) + 2 * g.get("ball_diameter", 0.0))
+        a = config.arm
+        self.reach = a.l1 + a.l2 + a.l_b + self.size
+
+    # ------------------------------------------------------------------ prediction
+    def predict(self, state: ObjectState, t_star: float) -> PredictedObject:
+        """The object at t* (Algorithm 1 lines 9-10), from its state at state.t ≤ t*."""
+        o = self.config.obj
+        p, v = self.predictor.predict(state.position, state.velocity, state.omega, o.e_d, o.e_m,
+                                      np.array([t_star - state.t]))
+        return PredictedObject(t=float(t_star), position=p[0], velocity=v[0],
+                               theta=state.theta + state.omega * (t_star - state.t),
+                               omega=state.omega)
+
+    def initial_t_star(self, state: ObjectState, arm: ArmState, t_a: float) -> float | None:
+        """Line 7: the running plan's t*, else when the object reaches x = batting_x."""
+        if arm.running is not None and arm.running.t_end > t_a:
+            return float(arm.running.t_end)
+        o, s = self.config.obj, self.config.settings
+        t = np.linspace(0.0, s.task_horizon, 401)
+        p, _ = self.predictor.predict(state.position, state.velocity, state.omega, o.e_d,
+                                      o.e_m, t)
+        dx = p[:, 0] - s.batting_x
+        cross = np.nonzero(np.sign(dx[:-1]) != np.sign(dx[1:]))[0]
+        if cross.size == 0:
+            return None
+        i = int(cross[0])
+        return float(state.t + t[i] + (t[i + 1] - t[i]) * dx[i] / (dx[i] - dx[i + 1]))
+
+    # ------------------------------------------------------------------ one cycle
+    def plan(self, estimate: Any, arm_state: ArmState, t0: float) -> Plan | NoPlan:
+        """Plan the batting state and trajectories from the estimate at t0 (never raises on a
+        bad estimate: see `Reason`)."""
+        try:
+            state = estimate if isinstance(estimate, ObjectState) else \
+                ObjectState.from_estimate(estimate)
+        except (AttributeError, TypeError, ValueError) as err:
+            return NoPlan(t0, Reason.NON_FINITE_ESTIMATE, f"unusable estimate: {err}")
+        if self.config.obj.shape == "ball":
+            state = state.without_rotation()
+        if not (state.is_finite() and math.isfinite(t0)):
+            return NoPlan(t0, Reason.NON_FINITE_ESTIMATE, f"estimate at t = {state.t}")
+        if not state.converged:
+            return NoPlan(t0, Reason.NOT_CONVERGED)
+        t_a = t0 + self.config.tau_p
+        start = self._start(arm_state, t_a)
+        if start is None:
+            return NoPlan(t0, Reason.BAD_ARM_STATE, f"arm state {arm_state.angle!r} at t_a")
+        t_init = self.initial_t_star(state, arm_state, t_a)
+        if t_init is None:
+            return NoPlan(t0, Reason.OUT_OF_REACH,
+                          f"the object never reaches x = {self.config.settings.batting_x} m")
+        return self._search(state, start, t0, t_a, t_init)
+
+    def _start(self, arm: ArmState, t_a: float) -> tuple[StartState, StartState] | None:
+        if not (arm.is_finite() and math.isfinite(arm.t)) or t_a < arm.t:
+            return None
+        q, qd, qdd = arm.at(t_a)
+        for k, lim in enumerate(self.limits):
+            for x, rng in ((q[k], lim.angle), (qd[k], lim.velocity), (qdd[k], lim.acceleration)):
+                if not (rng[0] <= x <= rng[1]):
+                    return None
+        return tuple(StartState(angle=float(q[k]), velocity=float(qd[k]),
+                                acceleration=float(qdd[k])) for k in range(2))  # type: ignore
+
+    def _search(self, state: ObjectState, start, t0: float, t_a: float,
+                t_init: float) -> Plan | NoPlan:
+        s = self.config.settings
+        worst, detail, out_of_reach, tries = Reason.T_STAR_PAST, "", 0, 0
+        for i in range(s.max_tries):
+            k = (i + 1) // 2
+            t_star = t_init + (k if i % 2 else -k) * s.delta_t   # t*, t*+δt, t*−δt, …
+            tries += 1
+            if t_star - t_a < s.min_swing:
+                continue
+            pred = self.predict(state, t_star)
+            if not (np.all(np.isfinite(pred.position)) and np.all(np.isfinite(pred.velocity))):
+                return NoPlan(t0, Reason.NON_FINITE_ESTIMATE, "prediction is not finite", tries)
+            if float(np.hypot(*pred.position)) > self.reach:
+                out_of_reach += 1
+                worst = max(worst, Reason.OUT_OF_REACH, key=_PROGRESS.index)
+                if out_of_reach >= 2:
+                    break
+                continue
+            out_of_reach = 0
+            result = self.plan_at(pred, start, t0, t_a)
+            if isinstance(result, Plan):
+                return replace(result, tries=tries)
+            if _PROGRESS.index(result.reason) >= _PROGRESS.index(worst):
+                worst, detail = result.reason, result.detail
+        return NoPlan(t0, worst, detail, tries)
+
+    def space_at(self, pred: PredictedObject, start, t_a: float) -> StateSpace | NoPlan:
+        """The state space at t* = pred.t (poses, reachable sets), or why it is empty."""
+        c = self.config
+        poses = feasible_poses(c.arm, contact_samples(
+            self.boundary, c.settings.scan_samples, pred.position, pred.theta), self.ranges)
+        if poses.count:   # resample the feasible stretch of s at the requested resolution
+            ds = self.boundary.length / c.settings.scan_samples
+            window = _feasible_window(poses.s, self.boundary.length, ds)
+            poses = feasible_poses(c.arm, contact_samples(
+                self.boundary, c.settings.contact_samples, pred.position, pred.theta,
+                window=window), self.ranges)
+        if poses.count == 0:
+            return NoPlan(t_a, Reason.NO_POSE, f"t* = {pred.t:.4f} s")
+        return StateSpace.build(c.arm, c.obj, c.settings, self.generator, c.target, pred,
+                                poses, start, pred.t - t_a, self.limits)
+
+    def plan_at(self, pred: PredictedObject, start, t0: float, t_a: float) -> Plan | NoPlan:
+        """Search Ξ at one t* and build the plan (Section 6 and line 17)."""
+        space = self.space_at(pred, start, t_a)
+        if isinstance(space, NoPlan):
+            return replace(space, t0=t0)
+        region = SEARCHES[self.config.settings.mode](space)
+        if region.choice is None:
+            return NoPlan(t0, _empty_reason(region), f"t* = {pred.t:.4f} s", 0)
+        return self._plan_from(space, region, t0, t_a)
+
+    def _plan_from(self, space: StateSpace, region: Region, t0: float,
+                   t_a: float) -> Plan | NoPlan:
+        ch = region.choice
+        assert ch is not None
+        P = space.poses
+        p = ch.pose
+        phi, omega = P.phi[p], np.array([ch.omega1, ch.omega2])
+        joints = []
+        for k in range(2):
+            traj = self.generator.plan(space.start[k], Terminal(float(phi[k]), float(omega[k])),
+                                       space.tau, self.limits[k])
+            if not bool(np.all(traj.ok)):
+                return NoPlan(t0, Reason.NO_TRAJECTORY, f"joint {k + 1}: {traj.reason!r}")
+            joints.append(traj)
+        hit = space.strike(np.array([p]), omega[None, :])
+        return Plan(
+            t0=t0, t_star=space.predicted.t, phi=phi.copy(), omega=omega, side=int(P.side[p]),
+            contact_offset=float(P.a[p]), contact_point=P.c[p].copy(), normal=P.n[p].copy(),
+            contact_s=float(P.s[p]), object_at_t_star=space.predicted,
+            velocity_after=hit.v_after[0], spin_after=float(hit.spin_after[0]),
+            target=space.target.copy(), predicted_crossing=hit.crossing[0],
+            crossing_time=float(hit.t_cross[0]),
+            trajectory=ArmTrajectory(t_a, space.predicted.t, (joints[0], joints[1]),
+                                     self.config.settings.generator),
+            mode=region.mode, region_area=region.area, tries=1)
+
+
+def _feasible_window(s: np.ndarray, length: float, ds: float) -> tuple[float, float]:
+    """The shortest arc [start, start + width] of the circular s axis holding every s, widened
+    by one scan step on each side (the feasible stretch lies within)."""
+    u = np.sort(np.mod(s, length))
+    gaps = np.diff(np.concatenate([u, u[:1] + length]))
+    k = int(np.argmax(gaps))                      # the largest gap is outside the window
+    start = float(u[(k + 1) % u.size])
+    width = float(length - gaps[k])
+    return start - ds, min(width + 2 * ds, length)
+
+
+def _empty_reason(region: Region) -> Reason:
+    """The constraint that emptied Ξ: the furthest step any cell reached."""
+    codes = {k for k, v in region.reason_counts.items() if v}
+    if not codes or codes == {1}:
+        return Reason.NO_OMEGA2
+    if codes <= {1, 2}:
+        return Reason.NO_OMEGA1
+    return Reason.NO_TASK

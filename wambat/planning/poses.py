@@ -1,0 +1,98 @@
+"""Feasible arm poses for batting at t* (Section 4): contact samples → (φ1, φ2) by (47)-(48).
+
+For each discretized s the contact c and normal n̂ (`wambat.planning.boundary`) give up to four
+poses through the closed-form IK `wambat.model.arm.ik.solve` (eqs. (45)-(48)), one per bat
+side and arccos branch; a pose is kept when it exists, (44) holds (c on the bat's face, not
+its extension) and (49) holds (both angles in the planner's Φ1, Φ2). Footnote 7 (cos φ > 0
+for an object flying in from the right towards a target on the right) prunes the rest.
+
+Poses of one (side, branch) at consecutive s form the curve segments of Fig. 8(b); Section 6
+tracks the region along one segment at a time.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from wambat.model.arm import Arm
+from wambat.model.arm.ik import solve
+from wambat.planning.boundary import ContactSamples
+
+__all__ = ["FeasiblePoses", "feasible_poses", "joint_ranges"]
+
+
+def joint_ranges(arm: Arm, limits: str = "wam") -> tuple[tuple[float, float], tuple[float, float]]:
+    """Φ1, Φ2 [rad] a plan may use: the paper's ranges of the arm's configuration (Fig. 7(b)),
+    intersected with the WAM's own joint stops unless `limits` is "paper"."""
+    paper = (tuple(arm.limits[0].angle), tuple(arm.limits[1].angle))
+    if limits == "paper":
+        return paper  # type: ignore[return-value]
+    wam = arm.wam_ranges()
+    return tuple((max(p[0], w[0]), min(p[1], w[1])) for p, w in zip(paper, wam, strict=True)
+                 )  # type: ignore[return-value]
+
+
+@dataclass(frozen=True)
+class FeasiblePoses:
+    """m feasible poses and the segments they form.
+
+    s (m,) [m]; phi (m, 2) [rad]; side (m,) ±1; branch (m,) ±1 (the sign before cos⁻¹ in (47));
+    a (m,) [m] offset along t̂ (42); c, n, r_o (m, 2) contact, normal into the object, c − o_o;
+    segments: index arrays into the m poses, each one (side, branch) at consecutive s.
+    """
+
+    s: np.ndarray
+    phi: np.ndarray
+    side: np.ndarray
+    branch: np.ndarray
+    a: np.ndarray
+    c: np.ndarray
+    n: np.ndarray
+    r_o: np.ndarray
+    segments: tuple[np.ndarray, ...]
+
+    @property
+    def count(self) -> int:
+        return int(self.s.shape[0])
+
+
+def _runs(mask: np.ndarray) -> list[np.ndarray]:
+    """Maximal runs of True in a circular mask, as index arrays in traversal order."""
+    n = mask.shape[0]
+    if mask.all():
+        return [np.arange(n)]
+    if not mask.any():
+        return []
+    start = int(np.argmin(mask))           # begin the scan at a False entry
+    order = (np.arange(n) + start) % n
+    runs, current = [], []
+    for i in order:
+        if mask[i]:
+            current.append(i)
+        elif current:
+            runs.append(np.array(current))
+            current = []
+    if current:
+        runs.append(np.array(current))
+    return runs
+
+
+def feasible_poses(arm: Arm, contacts: ContactSamples,
+                   ranges: tuple[tuple[float, float], tuple[float, float]]) -> FeasiblePoses:
+    """The feasible poses for the contact samples (Section 4.3) and their segments."""
+    normal_angle = np.arctan2(contacts.n[:, 1], contacts.n[:, 0])        # polar angle φ of n̂
+    ik = solve(arm.planar, contacts.c, normal_angle, side=None, ranges=ranges,
+               offset=arm.face_offset)                                  # eqs. (45)-(49)
+    keep = ik.valid & (contacts.n[:, 0] > 0.0)[:, None]                # (n, 4); footnote 7
+    index = np.full(keep.shape, -1)
+    rows, cols = np.nonzero(keep)
+    order = np.lexsort((rows, cols))                                    # column-major
+    rows, cols = rows[order], cols[order]
+    index[rows, cols] = np.arange(rows.shape[0])
+    segments = tuple(index[run, k] for k in range(keep.shape[1]) for run in _runs(keep[:, k]))
+    return FeasiblePoses(
+        s=contacts.s[rows], phi=ik.phi[rows, cols], side=ik.side[cols], branch=ik.branch[cols],
+        a=ik.a[rows, cols], c=contacts.c[rows], n=contacts.n[rows], r_o=contacts.r_o[rows],
+        segments=segments)

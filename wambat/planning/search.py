@@ -1,0 +1,227 @@
+"""The two searches of the feasible region Ξ in the (φ1, ω2) plane at one t* (Section 6).
+
+- `paper_search`: Section 6 as written. Along each segment of feasible poses, the first s_j
+  whose discretized ω2 values (step 2, over step 1's reduced range) admit a feasible state
+  gives [η_a, η_b]; each following s_{j+1} re-finds both bounds by stepping ω2 from the
+  previous bound (outwards while feasible, inwards until feasible) and refining the last step
+  (the paper's bisection; here `boundary_bisections` halvings done as 3-bit sections, seven
+  points per call), until s_{j+1} is not extendable. The state is the choice (65): the median
+  sample i of the run and the middle of [η_{i,a}, η_{i,b}].
+- `region_search`: the whole region at `contact_samples` × `omega2_samples` cells (ω1 by
+  bisection on (53) in each), batched in one call; its choice rule is in `choose_innermost`.
+
+Both return a `Region` (the cells or tracked intervals found, the area, the choice).
+Deviation from the paper: it speaks of one segment; here every segment is searched and the
+run with the most samples is used (`docs/planner.md`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from wambat.planning.states import StateSpace
+
+__all__ = ["Choice", "Region", "TrackedRun", "paper_search", "region_search"]
+
+WINDOW = 4          # ω2 steps evaluated per call on each side of a tracked bound
+SECTION_BITS = 3    # each refinement call splits a bracket into 2**3 parts
+
+
+@dataclass(frozen=True)
+class Choice:
+    """The chosen cell: pose index, ω1, ω2 [rad/s]."""
+
+    pose: int
+    omega1: float
+    omega2: float
+
+
+@dataclass(frozen=True)
+class TrackedRun:
+    """A run of consecutive poses of one segment with their [η_a, η_b] (paper mode)."""
+
+    poses: np.ndarray   # (r,) pose indices
+    eta_a: np.ndarray   # (r,) [rad/s]
+    eta_b: np.ndarray   # (r,)
+
+
+@dataclass(frozen=True)
+class Region:
+    """Ξ as found by one search."""
+
+    mode: str
+    cells_pose: np.ndarray      # (K,) pose index of each evaluated cell
+    cells_omega2: np.ndarray    # (K,)
+    cells_found: np.ndarray     # (K,) bool
+    cells_omega1: np.ndarray    # (K,)
+    runs: tuple[TrackedRun, ...]
+    area: float                 # [rad²/s] in the (φ1, ω2) plane
+    choice: Choice | None
+    reason_counts: dict[int, int]   # `Extension.reason` code -> cells
+
+
+def _phi1_spacing(space: StateSpace, poses: np.ndarray) -> np.ndarray:
+    """Width of φ1 each pose of a run stands for (half the gaps to its neighbours) [rad]."""
+    phi1 = space.poses.phi[poses, 0]
+    if phi1.size < 2:
+        return np.zeros(phi1.size)
+    gaps = np.abs(np.diff(phi1))
+    return 0.5 * (np.concatenate([gaps[:1], gaps]) + np.concatenate([gaps, gaps[-1:]]))
+
+
+def _refine(space: StateSpace, p: int, inside: np.ndarray, outside: np.ndarray,
+            rounds: int) -> np.ndarray:
+    """Move each feasible end `inside` (B,) towards `outside` (B,) as far as still feasible."""
+    frac = np.arange(1, 2 ** SECTION_BITS) / 2 ** SECTION_BITS
+    for _ in range(rounds):
+        pts = inside[:, None] + (outside - inside)[:, None] * frac             # (B, 7)
+        ok = space.extend(np.full(pts.size, p), pts.ravel()).found.reshape(pts.shape)
+        # the first infeasible point from `inside` ends the feasible stretch
+        bad = ~ok
+        first_bad = np.where(bad.any(axis=1), np.argmax(bad, axis=1), pts.shape[1])
+        k = first_bad - 1
+        new_in = np.where(k >= 0, pts[np.arange(len(k)), np.maximum(k, 0)], inside)
+        new_out = np.where(first_bad < pts.shape[1],
+                           pts[np.arange(len(k)), np.minimum(first_bad, pts.shape[1] - 1)],
+                           outside)
+        inside, outside = new_in, new_out
+    return inside
+
+
+def _track_bound(space: StateSpace, p: int, start: float, direction: float, step: float,
+                 lo: float, hi: float) -> float | None:
+    """The bound of the feasible ω2 at pose p nearest `start`, on the side `direction` (−1 for
+    η_a, +1 for η_b): step outwards while feasible, or inwards until feasible, then refine."""
+    span = hi - lo
+    max_steps = int(np.ceil(span / step)) + 1
+    f0 = bool(space.extend(np.array([p]), np.array([start])).found[0])
+    sign = direction if f0 else -direction        # outwards if feasible, else inwards
+    last, k = start, 0
+    while k < max_steps:
+        pts = np.clip(start + sign * step * np.arange(k + 1, k + WINDOW + 1), lo, hi)
+        ok = space.extend(np.full(WINDOW, p), pts).found
+        change = ok != f0
+        if change.any():
+            i = int(np.argmax(change))
+            before = last if i == 0 else float(pts[i - 1])
+            feasible, infeasible = (before, float(pts[i])) if f0 else (float(pts[i]), before)
+            rounds = int(np.ceil(space.settings.boundary_bisections / SECTION_BITS))
+            return float(_refine(space, p, np.array([feasible]), np.array([infeasible]),
+                                 rounds)[0])
+        last, k = float(pts[-1]), k + WINDOW
+        if (sign > 0 and last >= hi) or (sign < 0 and last <= lo):
+            break
+    return last if f0 else None
+
+
+def _first_interval(space: StateSpace, p: int, lo: float, hi: float):
+    grid = np.linspace(lo, hi, space.settings.omega2_samples)
+    ext = space.extend(np.full(grid.size, p), grid)
+    return ext, grid[ext.found]
+
+
+def paper_search(space: StateSpace) -> Region:
+    """Section 6, steps 1-3 with the incremental tracking and the choice (65)."""
+    s = space.settings
+    w2lo, w2hi = space.omega2_range()                                         # step 1
+    lo_all, hi_all = space.limits[1].velocity
+    step = s.tracking_step_fraction * (hi_all - lo_all)
+    runs: list[TrackedRun] = []
+    cells: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
+    reasons: dict[int, int] = {}
+    for seg in space.poses.segments:
+        run_p: list[int] = []
+        eta_a: list[float] = []
+        eta_b: list[float] = []
+        for p in seg:
+            p = int(p)
+            if not (w2lo[p] <= w2hi[p]):
+                if run_p:
+                    break
+                continue
+            if not run_p:                                                     # steps 2-3
+                ext, ok = _first_interval(space, p, w2lo[p], w2hi[p])
+                cells.append((ext.pose, ext.omega2, ext.found, ext.omega1))
+                for r in ext.reason:
+                    reasons[int(r)] = reasons.get(int(r), 0) + 1
+                if ok.size:
+                    run_p, eta_a, eta_b = [p], [float(ok.min())], [float(ok.max())]
+                continue
+            a = _track_bound(space, p, eta_a[-1], -1.0, step, w2lo[p], w2hi[p])
+            b = None if a is None else _track_bound(space, p, eta_b[-1], +1.0, step,
+                                                    w2lo[p], w2hi[p])
+            if a is None or b is None or a > b:
+                break                                    # s_{j+1} is not extendable
+            run_p.append(p)
+            eta_a.append(a)
+            eta_b.append(b)
+        if run_p:
+            runs.append(TrackedRun(np.array(run_p), np.array(eta_a), np.array(eta_b)))
+    area = sum(float(np.sum(_phi1_spacing(space, r.poses) * (r.eta_b - r.eta_a))) for r in runs)
+    choice = None
+    if runs:
+        best = max(runs, key=lambda r: r.poses.size)
+        i = best.poses.size // 2                          # i = j + ⌊l/2⌋
+        p = int(best.poses[i])
+        # eq. (65); footnote 11 assumes the middle is feasible: if not, the nearer bound is
+        for w2 in (0.5 * (best.eta_a[i] + best.eta_b[i]), best.eta_a[i], best.eta_b[i]):
+            ext = space.extend(np.array([p]), np.array([w2]))
+            if ext.found[0]:
+                choice = Choice(p, float(ext.omega1[0]), float(w2))
+                break
+    cat = [np.concatenate(x) if cells else np.empty(0) for x in zip(*cells, strict=True)] \
+        if cells else [np.empty(0, int), np.empty(0), np.empty(0, bool), np.empty(0)]
+    return Region("paper", cat[0].astype(int), cat[1], cat[2].astype(bool), cat[3], tuple(runs),
+                  area, choice, reasons)
+
+
+def region_search(space: StateSpace) -> Region:
+    """The whole region: every pose × `omega2_samples` values of ω2 over Ω2, one batch."""
+    s = space.settings
+    m = space.poses.count
+    lo, hi = space.limits[1].velocity
+    grid = np.linspace(lo, hi, s.omega2_samples)
+    pose = np.repeat(np.arange(m), grid.size)
+    ext = space.extend(pose, np.tile(grid, m))
+    found = ext.found.reshape(m, grid.size)
+    dw2 = grid[1] - grid[0]
+    area = 0.0
+    best_seg, best_area = None, 0.0
+    for seg in space.poses.segments:
+        a = float(np.sum(_phi1_spacing(space, seg) * found[seg].sum(axis=1) * dw2))
+        area += a
+        if a > best_area:
+            best_seg, best_area = seg, a
+    choice = None
+    if best_seg is not None:
+        j, k = choose_innermost(space.poses.phi[best_seg, 0], grid, found[best_seg])
+        p = int(best_seg[j])
+        choice = Choice(p, float(ext.omega1.reshape(m, -1)[p, k]), float(grid[k]))
+    reasons = {int(r): int(c) for r, c in zip(*np.unique(ext.reason, return_counts=True),
+                                              strict=True)}
+    return Region("region", ext.pose, ext.omega2, ext.found, ext.omega1, (), area, choice,
+                  reasons)
+
+
+def choose_innermost(phi1: np.ndarray, omega2: np.ndarray, found: np.ndarray
+                     ) -> tuple[int, int]:
+    """The feasible cell farthest from Ξ's boundary (a non-feasible cell or the grid's edge),
+    with φ1 and ω2 each scaled by the region's own extent, so that neither axis dominates.
+
+    phi1 (r,), omega2 (q,), found (r, q) → (row, column). Ties go to the cell nearest the
+    feasible cells' centroid."""
+    from scipy.ndimage import distance_transform_edt
+
+    rows, cols = np.nonzero(found)
+    ext1 = max(float(np.ptp(phi1[rows])), 1e-12)
+    ext2 = max(float(np.ptp(omega2[cols])), 1e-12)
+    d1 = max(float(np.mean(np.abs(np.diff(phi1)))) if phi1.size > 1 else ext1, 1e-12)
+    d2 = float(omega2[1] - omega2[0]) if omega2.size > 1 else ext2
+    padded = np.pad(found, 1, constant_values=False)
+    dist = distance_transform_edt(padded, sampling=(d1 / ext1, d2 / ext2))[1:-1, 1:-1]
+    centre = np.array([rows.mean(), cols.mean()])
+    score = dist[rows, cols] - 1e-9 * np.hypot(rows - centre[0], cols - centre[1])
+    best = int(np.argmax(score))
+    return int(rows[best]), int(cols[best])

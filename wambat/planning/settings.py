@@ -1,0 +1,79 @@
+"""The planner's settings: what is pluggable (predictor, generator, inverse inertia), the
+discretization of Section 6, and the batting-time search of Algorithm 1 (Section 7).
+
+`PlannerSettings` validates itself; `PlannerSettings.from_config()` reads `config/planner.toml`
+through `wambat.config.load_planner`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+from wambat.errors import InputError
+
+__all__ = ["INERTIA", "LIMITS", "MODES", "PlannerSettings"]
+
+MODES = ("paper", "region")
+INERTIA = ("infinite", "arm")       # W of eq. (57), or W_o + J M⁻¹ Jᵀ (eq. 56)
+LIMITS = ("wam", "paper")           # Φ1, Φ2 ∩ the WAM's stops, or the paper's Φ1, Φ2
+PREDICTOR_NAMES = ("closed_form", "rk4", "gravity")
+GENERATOR_NAMES = ("quartic", "ruckig", "mpc")
+
+
+@dataclass(frozen=True)
+class PlannerSettings:
+    """Everything a planning cycle can be configured with."""
+
+    mode: str = "paper"
+    predictor: str = "rk4"            # post-impact task test (53); the paper's: "closed_form"
+    incoming_predictor: str = "rk4"   # the object's flight to t* (Algorithm 1 line 9)
+    generator: str = "quartic"        # joint trajectories (59) and their reachable sets
+    inertia: str = "infinite"
+    limits: str = "wam"
+    torque_check: bool = False        # check the chosen plan's torques by inverse dynamics
+    contact_samples: int = 50         # discretized s over the feasible stretch of γ(s)
+    scan_samples: int = 720           # s over the whole boundary to find that stretch
+    omega2_samples: int = 50          # discretized ω2 over its reduced range (step 2)
+    omega1_intervals: int = 8         # l: subintervals of [ζ_a, ζ_b] (step 2(b))
+    tracking_step_fraction: float = 0.04   # ω2 step of the tracking, × |Ω2|
+    boundary_bisections: int = 6      # bisections on each tracked bound η_a, η_b
+    task_tolerance: float = 1e-4      # [m] |q_y − d_y| at which ω1's bisection stops
+    task_horizon: float = 2.0         # [s] search horizon of the task test
+    task_grid: int = 24               # bracketing intervals of the task test
+    batting_x: float = 0.30           # [m] t* initialised where the object reaches this x
+    delta_t: float = 0.01             # [s] δt of Algorithm 1 line 13
+    max_tries: int = 7                # batting times tried per cycle (t*, t*+δt, t*−δt, …)
+    min_swing: float = 0.02           # [s] smallest t* − t_a planned for
+    armature: tuple[float, float] = (0.128, 0.0346)  # [kg m²] drives' reflected inertia
+
+    def __post_init__(self) -> None:
+        for name, choices in (("mode", MODES), ("inertia", INERTIA), ("limits", LIMITS),
+                              ("predictor", PREDICTOR_NAMES),
+                              ("incoming_predictor", PREDICTOR_NAMES),
+                              ("generator", GENERATOR_NAMES)):
+            if getattr(self, name) not in choices:
+                raise InputError(f"{name} = {getattr(self, name)!r} must be one of "
+                                 f"{', '.join(map(repr, choices))}")
+        for name, lo in (("contact_samples", 2), ("scan_samples", 8), ("omega2_samples", 2),
+                         ("omega1_intervals", 1), ("boundary_bisections", 0),
+                         ("task_grid", 1), ("max_tries", 1)):
+            value = getattr(self, name)
+            if not isinstance(value, int) or value < lo:
+                raise InputError(f"{name} = {value!r} must be an integer >= {lo}")
+        for name in ("tracking_step_fraction", "task_tolerance", "task_horizon", "delta_t",
+                     "min_swing"):
+            value = float(getattr(self, name))
+            if not value > 0.0:
+                raise InputError(f"{name} = {value!r} must be > 0")
+        if len(self.armature) != 2 or any(not float(x) >= 0.0 for x in self.armature):
+            raise InputError(f"armature = {self.armature!r} must be two values >= 0 [kg m²]")
+
+    def replace(self, **changes: object) -> PlannerSettings:
+        """A copy with `changes` (validated); unknown names raise InputError."""
+        known = {f.name for f in fields(self)}
+        unknown = sorted(set(changes) - known)
+        if unknown:
+            raise InputError(f"planner setting(s) {unknown} unknown; valid: {sorted(known)}")
+        values = {f.name: getattr(self, f.name) for f in fields(self)}
+        values.update(changes)
+        return PlannerSettings(**values)  # type: ignore[arg-type]

@@ -1,0 +1,209 @@
+"""Feasible arm states at one batting time t* (Sections 5 and 6): the sixteen constraints.
+
+`StateSpace` holds what one t* fixes — the object's predicted state, the feasible poses, the
+joints' states at the switch time t_a and the swing time τ = t* − t_a — and answers, batched
+over any number of (pose, ω2) cells, the question of Section 6 step 2: is there an ω1 that makes
+ξ = (φ1, φ2, ω1, ω2) feasible, and which?
+
+The constraints of Fig. 10 and where they are exerted:
+- (44), (48), (49) ×2: in the poses (`wambat.planning.poses`);
+- (58) ×2, (61)-(64) ×2 each: the generator's reachable sets of ω_k for the given φ_k (the
+  quartic's are exact, Appendix E) — step 1 for joint 2, step 2(a) for joint 1;
+- (55): the impact condition, n̂ᵀ(u_o⁻ − u_b⁻) < 0 with u_bn⁻ linear in ω1 by (54), a
+  half-line of ω1 (step 2(a));
+- (53): the task constraint, by sampling ω1 on l subintervals of [ζ_a, ζ_b] (step 2(b)i-ii:
+  the impact solved with `object_after_impact`, the crossing with `task_test`) and bisecting
+  a sign change of q_y − d_y (step 2(b)iii; Illinois false position, to `task_tolerance`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from wambat.config import JointLimits, ObjectConfig
+from wambat.model.arm import Arm
+from wambat.model.impact import object_after_impact
+from wambat.planning.poses import FeasiblePoses
+from wambat.planning.settings import PlannerSettings
+from wambat.planning.types import PredictedObject
+from wambat.prediction import task_test
+from wambat.trajectory import Generator, IntervalUnion, StartState
+
+__all__ = ["Extension", "StateSpace", "Strike"]
+
+APPROACH_MARGIN = 1e-6   # [m/s] v_n⁻ must be below −this for the impact condition (55)
+MAX_BISECTIONS = 40      # Illinois iterations at most (each halves the bracket or better)
+
+
+@dataclass(frozen=True)
+class Strike:
+    """Impact and task test for a batch (K,) of states (Section 6 step 2(b)i-ii)."""
+
+    valid: np.ndarray       # (K,) the impact happens and the flight reaches x = d_x
+    dy: np.ndarray          # (K,) q_y − d_y at the crossing [m], NaN where not valid
+    v_after: np.ndarray     # (K, 2) v_o⁺ [m/s]
+    spin_after: np.ndarray  # (K,) ω_o⁺ [rad/s]
+    crossing: np.ndarray    # (K, 2) q at the crossing [m]
+    t_cross: np.ndarray     # (K,) time of flight to the crossing [s]
+
+
+@dataclass(frozen=True)
+class Extension:
+    """Step 2's answer for K cells (pose index, ω2): found and ω1 where found."""
+
+    pose: np.ndarray        # (K,) index into the poses
+    omega2: np.ndarray      # (K,) [rad/s]
+    found: np.ndarray       # (K,) bool
+    omega1: np.ndarray      # (K,) [rad/s], NaN where not found
+    reason: np.ndarray      # (K,) 0 found, 1 ω2 unreachable, 2 ω1 range empty, 3 no bracket
+
+
+@dataclass(frozen=True, eq=False)
+class StateSpace:
+    """Everything fixed by one t*; build with `StateSpace.build`."""
+
+    arm: Arm
+    obj: ObjectConfig
+    settings: PlannerSettings
+    generator: Generator
+    target: np.ndarray                     # d (2,) [m]
+    predicted: PredictedObject
+    poses: FeasiblePoses
+    start: tuple[StartState, StartState]   # the joints at t_a
+    tau: float                             # t* − t_a [s]
+    limits: tuple[JointLimits, JointLimits]
+    reach1: IntervalUnion                  # (m,) ω1 passing (58), (61)-(64) for each φ1
+    reach2: IntervalUnion                  # (m,) ω2 passing (58), (61)-(64) for each φ2
+    k1: np.ndarray                         # (m,) ∂u_bn/∂ω1 [m/rad], eq. (54)
+    k2: np.ndarray                         # (m,) ∂u_bn/∂ω2
+    u_on: np.ndarray                       # (m,) n̂ᵀ u_o⁻ [m/s]
+    W_arm: tuple[np.ndarray, np.ndarray] | None   # (J, M) for the arm-inclusive W
+
+    @classmethod
+    def build(cls, arm: Arm, obj: ObjectConfig, settings: PlannerSettings,
+              generator: Generator, target: np.ndarray, predicted: PredictedObject,
+              poses: FeasiblePoses, start: tuple[StartState, StartState], tau: float,
+              limits: tuple[JointLimits, JointLimits]) -> StateSpace:
+        m = poses.count
+        reach = []
+        for k in range(2):
+            s = start[k]
+            batch = StartState(angle=np.full(m, float(s.angle)),
+                               velocity=np.full(m, float(s.velocity)),
+                               acceleration=np.full(m, float(s.acceleration)))
+            reach.append(generator.reachable_velocities(batch, tau, limits[k],
+                                                        np.ascontiguousarray(poses.phi[:, k])))
+        J = arm.contact_jacobian(poses.phi, poses.a, poses.side, offset=arm.face_offset)
+        kn = np.einsum("mi,mij->mj", poses.n, J)                     # n̂ᵀ J, eq. (54)
+        u_o = predicted.velocity + predicted.omega * np.stack(
+            [-poses.r_o[:, 1], poses.r_o[:, 0]], axis=-1)           # v_o + ω_o r_o⊥, eq. (2)
+        W_arm = None
+        if settings.inertia == "arm":
+            M = arm.mass_matrix(poses.phi) + np.diag(np.asarray(settings.armature, float))
+            W_arm = (J, M)
+        return cls(arm, obj, settings, generator, np.asarray(target, float), predicted, poses,
+                   start, float(tau), limits, reach[0], reach[1], kn[:, 0], kn[:, 1],
+                   np.sum(poses.n * u_o, axis=-1), W_arm)
+
+    # ------------------------------------------------------------------ steps 1 and 2(a)
+    def omega2_range(self) -> tuple[np.ndarray, np.ndarray]:
+        """Step 1: hull (m,) of joint 2's reachable ω2 per pose; NaN where empty."""
+        return self.reach2.bounds()
+
+    def omega1_range(self, pose: np.ndarray, omega2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Step 2(a): [ζ_a, ζ_b] (K,) = hull of joint 1's reachable ω1 ∩ the impact condition."""
+        lo, hi = self.reach1[pose].bounds() if pose.size else (np.empty(0), np.empty(0))
+        k1, k2 = self.k1[pose], self.k2[pose]
+        # (55): u_on − (k1 ω1 + k2 ω2) < −margin  ⇔  k1 ω1 > u_on − k2 ω2 + margin
+        with np.errstate(divide="ignore", invalid="ignore"):
+            bound = (self.u_on[pose] - k2 * omega2 + APPROACH_MARGIN) / k1
+        lo = np.where(k1 > 0.0, np.fmax(lo, bound), lo)
+        hi = np.where(k1 < 0.0, np.fmin(hi, bound), hi)
+        never = (k1 == 0.0) & ~(k2 * omega2 > self.u_on[pose] + APPROACH_MARGIN)
+        return np.where(never, np.nan, lo), np.where(never, np.nan, hi)
+
+    # ------------------------------------------------------------------ step 2(b)
+    def strike(self, pose: np.ndarray, omega: np.ndarray) -> Strike:
+        """Impact (Section 2, W of (57) or the arm's) and task test for states (K,), ω (K, 2)."""
+        P, o, s = self.poses, self.obj, self.settings
+        u_b = self.arm.contact_velocity(P.phi[pose], omega, P.a[pose], P.side[pose],
+                                        offset=self.arm.face_offset)     # eq. (52)
+        kw = {}
+        if self.W_arm is not None:
+            kw = {"J": self.W_arm[0][pose], "M": self.W_arm[1][pose]}
+        hit = object_after_impact(self.predicted.velocity, self.predicted.omega, o.mass,
+                                  o.moment_of_inertia, P.r_o[pose], P.n[pose], u_b,
+                                  o.friction, o.restitution, **kw)
+        v = np.where(hit.valid[:, None], hit.v, 0.0)
+        w = np.where(hit.valid, hit.omega, 0.0)
+        cross = task_test(self.predicted.position, v, w, o.e_d, o.e_m, self.target,
+                          s.task_horizon, predictor=s.predictor, n_grid=s.task_grid)
+        valid = hit.valid & cross.found
+        return Strike(valid=valid, dy=np.where(valid, cross.dy, np.nan), v_after=hit.v,
+                      spin_after=hit.omega, crossing=cross.p, t_cross=cross.t)
+
+    def extend(self, pose: np.ndarray, omega2: np.ndarray) -> Extension:
+        """Steps 2(a)-(b) for the cells (pose[i], omega2[i]), all at once."""
+        pose = np.asarray(pose, dtype=int).ravel()
+        omega2 = np.asarray(omega2, dtype=float).ravel()
+        K, n = pose.shape[0], self.settings.omega1_intervals
+        reason = np.zeros(K, dtype=int)
+        ok2 = self.reach2[pose].contains(omega2) if K else np.zeros(0, bool)
+        reason[~ok2] = 1
+        lo, hi = self.omega1_range(pose, omega2)
+        ok1 = ok2 & (lo <= hi)
+        reason[ok2 & ~ok1] = 2
+        cells = np.nonzero(ok1)[0]
+        omega1 = np.full(K, np.nan)
+        if cells.size:
+            frac = np.linspace(0.0, 1.0, n + 1)
+            w1 = lo[cells, None] + (hi[cells] - lo[cells])[:, None] * frac       # (C, n+1)
+            pc = np.repeat(pose[cells], n + 1)
+            w2 = np.repeat(omega2[cells], n + 1)
+            dy = self.strike(pc, np.stack([w1.ravel(), w2], axis=-1)).dy.reshape(w1.shape)
+            dy = np.where(self.reach1[pose[cells]].contains(w1.T).T, dy, np.nan)
+            flip = np.isfinite(dy[:, :-1]) & np.isfinite(dy[:, 1:]) & (
+                (np.sign(dy[:, :-1]) != np.sign(dy[:, 1:])) | (dy[:, :-1] == 0.0))
+            has = flip.any(axis=1)
+            reason[cells[~has]] = 3
+            rows = np.nonzero(has)[0]
+            first = np.argmax(flip[rows], axis=1)
+            root = self._bisect(pose[cells[rows]], omega2[cells[rows]],
+                                w1[rows, first], w1[rows, first + 1],
+                                dy[rows, first], dy[rows, first + 1])
+            omega1[cells[rows]] = root
+            reason[cells[rows][~np.isfinite(root)]] = 3
+        found = np.isfinite(omega1)
+        return Extension(pose=pose, omega2=omega2, found=found, omega1=omega1, reason=reason)
+
+    def _bisect(self, pose, omega2, a, b, fa, fb) -> np.ndarray:
+        """Illinois false position on q_y − d_y over [a, b] per row (step 2(b)iii)."""
+        tol = self.settings.task_tolerance
+        x = np.where(np.abs(fa) <= np.abs(fb), a, b)
+        fx = np.where(np.abs(fa) <= np.abs(fb), fa, fb)
+        active = np.abs(fx) > tol
+        side = np.zeros(a.shape, dtype=int)
+        for _ in range(MAX_BISECTIONS):
+            if not active.any():
+                break
+            i = np.nonzero(active)[0]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                c = b[i] - fb[i] * (b[i] - a[i]) / (fb[i] - fa[i])
+            c = np.where(np.isfinite(c) & (c > np.minimum(a[i], b[i]))
+                         & (c < np.maximum(a[i], b[i])), c, 0.5 * (a[i] + b[i]))
+            fc = self.strike(pose[i], np.stack([c, omega2[i]], axis=-1)).dy
+            bad = ~np.isfinite(fc)
+            left = np.sign(fc) == np.sign(fa[i])          # root in [c, b]
+            a_new, fa_new = np.where(left, c, a[i]), np.where(left, fc, fa[i])
+            b_new, fb_new = np.where(left, b[i], c), np.where(left, fb[i], fc)
+            # Illinois: halve the stale end's value when the same end is kept twice
+            fb_new = np.where(left & (side[i] == 1), 0.5 * fb_new, fb_new)
+            fa_new = np.where(~left & (side[i] == -1), 0.5 * fa_new, fa_new)
+            side[i] = np.where(left, 1, -1)
+            a[i], fa[i], b[i], fb[i] = a_new, fa_new, b_new, fb_new
+            x[i], fx[i] = c, fc
+            active[i] = ~bad & (np.abs(fc) > tol)
+            x[i[bad]] = np.nan
+        return np.where(np.abs(fx) <= tol, x, np.nan)
