@@ -159,3 +159,27 @@ def test_planted_violations_are_found(tmp_path):
     assert find_cycle(edges) == ["wambat.model.a", "wambat.model.b", "wambat.model.a"]
     assert violations(edges, every) == ["wambat.model.b imports wambat.cli",
                                         "wambat.model.b imports meshcat"]
+
+
+def test_package_entry_points_are_lazy_and_resolve():
+    """`import wambat` loads none of Pinocchio, SciPy, numba (a fresh interpreter); every
+    name of `wambat.__all__` then resolves to the object of its home module."""
+    import subprocess
+    import sys
+
+    code = ("import sys, wambat; print(sorted(m for m in ('pinocchio', 'scipy', 'numba') "
+            "if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.strip()
+    assert out == "[]"
+    import wambat
+    from wambat.estimation.hybrid import HybridEstimator
+    from wambat.model.arm import load_arm
+    from wambat.prediction.predictors import get_predictor
+    from wambat.trajectory import make_generator
+
+    assert (wambat.load_arm, wambat.HybridEstimator, wambat.get_predictor,
+            wambat.make_generator) == (load_arm, HybridEstimator, get_predictor, make_generator)
+    assert all(hasattr(wambat, name) for name in wambat.__all__)
+    with pytest.raises(AttributeError, match="no attribute 'nope'"):
+        wambat.nope  # noqa: B018
