@@ -1,0 +1,267 @@
+"""The closed loop over one throw (Section 7's cycle in the simulated world of issue 14).
+
+Launch (`throws`) → camera frames (`camera`: measurement or rendered) → the hybrid estimator
+(`wambat.estimation.HybridEstimator`, Section 3.2) → one planning cycle per frame
+(`planner.plan(estimate, arm_state, t0)`, Algorithm 1; t0 is the frame's exposure time and
+the planner switches at t_a = t0 + τ_p) → the plan's `trajectory` switched in at the frame's
+true arrival time → the true arm tracking it at 500 Hz (`arm.SimulatedArm`) → contact found
+by continuous collision checking each tick (`contact.first_contact`) and resolved by the
+arm-inclusive Stronge impact with the true e, μ → the true post-impact flight judged at the
+target (`targets.judge`); a second touch within `POST_STRIKE_WATCH` is reported. Returns an
+`Episode`. The planner is anything with that `plan` method returning an object with
+`found`, and, when found, `trajectory` (`sample(t)`, `t_start`, `t_end`) and
+`predicted_crossing`; `default_planner` builds `wambat.planning.Planner`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from wambat.config import ObjectConfig, Target, load_camera, load_experiments, load_object
+from wambat.errors import InputError
+from wambat.model.arm import Arm
+from wambat.sim.arm import JointReference, SimulatedArm
+from wambat.sim.camera import CAMERA_MODES, SimCamera, frame_times
+from wambat.sim.contact import ArmMotion, first_contact, resolve_strike
+from wambat.sim.episode import Episode, EpisodeSeries, Failure
+from wambat.sim.flight import fly
+from wambat.sim.noise import NoiseModel
+from wambat.sim.shapes import Circle, Polygon, Shape, distance, object_shape, place
+from wambat.sim.targets import judge
+from wambat.sim.throws import LaunchRanges, draw_throw
+
+__all__ = ["EpisodeSettings", "arm_snapshot", "default_planner", "run_episode"]
+
+POST_STRIKE_WATCH = 0.3     # [s] a second touch is looked for this long after the strike
+POST_FLIGHT = 2.5           # [s] post-impact flight integrated for the judgement
+SEPARATION = 2e-3           # [m] gap after the strike that counts as separated
+FLOOR = -1.1                # [m] below this, an unbatted object is gone
+TRACKING_LIMIT = 0.01       # [rad] tracking error at the strike that is blamed for a miss
+REPLAN_MARGIN = 0.01        # [s] no new cycle this close to the running plan's t*
+
+
+@dataclass(frozen=True)
+class EpisodeSettings:
+    """What one throw runs with (the campaign's choices)."""
+
+    object_name: str = "pingpong"
+    target_name: str = "board"
+    camera_mode: str = "measurement"
+    noise: NoiseModel = field(default_factory=NoiseModel)
+    ready_pose: tuple[float, float] = (0.0, 1.6)   # [rad] the arm at rest before the swing
+    flight_time: float = 1.4                      # [s] longest incoming flight followed
+    record_series: bool = True
+
+    def __post_init__(self) -> None:
+        if self.camera_mode not in CAMERA_MODES:
+            raise InputError(f"camera_mode = {self.camera_mode!r} must be one of "
+                             f"{', '.join(CAMERA_MODES)}")
+
+
+def _radius(shape: Shape) -> float:
+    r = 0.0
+    for p in shape:
+        if isinstance(p, Circle):
+            r = max(r, float(np.hypot(*p.center)) + p.radius)
+        else:
+            assert isinstance(p, Polygon)
+            r = max(r, float(np.max(np.hypot(p.vertices[:, 0], p.vertices[:, 1]))))
+    return r
+
+
+def default_planner(arm: Arm, obj: ObjectConfig, target_point: np.ndarray, **settings: Any):
+    """`wambat.planning.Planner` for the object and the target point d (2,) [m]."""
+    from wambat.planning import Planner, PlannerConfig, PlannerSettings
+
+    config = PlannerConfig(arm=arm, obj=obj, target=np.asarray(target_point, dtype=float),
+                           tau_p=load_camera().tau_p, settings=PlannerSettings(**settings))
+    return Planner(config)
+
+
+def arm_snapshot(t: float, ref: JointReference, running):
+    """The commanded arm state at t for the planner (its `ArmState`, or a stand-in)."""
+    try:
+        from wambat.planning.types import ArmState
+    except ImportError:  # pragma: no cover - the planner not installed: a duck-typed value
+        from types import SimpleNamespace as ArmState  # type: ignore[assignment]
+    return ArmState(t=t, angle=ref.angle.copy(), velocity=ref.velocity.copy(),
+                    acceleration=ref.acceleration.copy(), running=running)
+
+
+def _reference(t: float, running, hold: np.ndarray) -> JointReference:
+    if running is None:
+        return JointReference(hold)
+    if t <= running.t_end:
+        q, qd, qdd = running.sample(np.array(t))
+        return JointReference(np.asarray(q), np.asarray(qd), np.asarray(qdd))
+    q, _, _ = running.sample(np.array(running.t_end))
+    return JointReference(np.asarray(q))  # after t*: hold the batting pose
+
+
+def _crossing_x(segment, x: float) -> list | None:
+    t = np.arange(segment.start.t, segment.t_end, 1e-3)
+    y = segment.states(t)
+    d = y[:, 0] - x
+    k = np.flatnonzero((d[:-1] < 0) & (d[1:] >= 0))
+    if not k.size:
+        return None
+    i = int(k[0])
+    f = -d[i] / (d[i + 1] - d[i])
+    return (y[i, :2] + f * (y[i + 1, :2] - y[i, :2])).tolist()
+
+
+def run_episode(settings: EpisodeSettings, seed: int, index: int, rng: np.random.Generator,
+                arm: Arm, planner_factory: Callable[[Arm, ObjectConfig, np.ndarray], Any]
+                = default_planner) -> Episode:
+    """Simulate throw `index` of the campaign `seed` with its generator `rng`."""
+    obj = load_object(settings.object_name)
+    targets = load_experiments().targets
+    if settings.target_name not in targets:
+        raise InputError(f"target = {settings.target_name!r} must be one of {sorted(targets)}")
+    target: Target = targets[settings.target_name]
+    cam_cfg = load_camera()
+    world_rng, throw_rng, camera_rng = (np.random.default_rng(s) for s in
+                                        np.random.SeedSequence(rng.integers(2**63)).spawn(3))
+    world = settings.noise.draw(world_rng, obj.e_d, obj.e_m, obj.restitution, obj.friction)
+    target_x = float(throw_rng.uniform(*target.x_range))
+    d = np.array([target_x, target.y])
+    throw = draw_throw(throw_rng, index, world.e_d, world.e_m, world.spin_decay_time,
+                       LaunchRanges.for_object(obj.name))
+    shape, mass, sigma = object_shape(obj), obj.mass, obj.moment_of_inertia
+    radius = _radius(shape)
+    camera = SimCamera(settings.camera_mode, obj, camera_rng,
+                       position_variance=world.position_variance, angle_sigma=world.angle_sigma,
+                       latency=world.latency, camera_scale=world.camera_scale)
+    from wambat.estimation import HybridEstimator, HybridSettings
+
+    estimator = HybridEstimator(HybridSettings.from_config(obj.name))
+    planner = planner_factory(arm, obj, d)
+    sim = SimulatedArm(arm, world.arm, angle=settings.ready_pose)
+    dt = sim.control_period
+    frames = list(frame_times(camera_rng, cam_cfg.fps, world.jitter, settings.flight_time))
+    segment = throw.flight
+    hold = np.asarray(settings.ready_pose, dtype=float)
+    running, pending, last_plan = None, [], None
+    plans, no_plans = 0, Counter[str]()
+    strike, second, post, separated = None, None, None, False
+    saturated, max_err = 0, 0.0
+    ticks, f_rows = [], []
+    t = 0.0
+    while t < settings.flight_time + POST_STRIKE_WATCH:
+        while frames and frames[0] <= t + dt and strike is None:
+            tk = frames.pop(0)
+            obs = camera.observe(segment.state(tk))
+            est = estimator.update(tk, obs.position, obs.angle)
+            f_rows.append((tk, segment.state(tk).position, est.position, est.velocity))
+            if running is not None and tk + camera.latency > running.t_end - REPLAN_MARGIN:
+                continue
+            ref_k = _reference(tk, running, hold)
+            result = planner.plan(est, arm_snapshot(tk, ref_k, running), tk)
+            if getattr(result, "found", False):
+                plans += 1
+                pending.append((obs.arrival, result))
+            else:
+                reason = getattr(result, "reason", "no plan")
+                no_plans[getattr(reason, "name", str(reason))] += 1
+        while pending and pending[0][0] <= t:
+            _, last_plan = pending.pop(0)
+            running = last_plan.trajectory
+        ref = _reference(t, running, hold)
+        phi0, w0 = sim.angle.copy(), sim.velocity.copy()
+        st = sim.step(ref)
+        if strike is None:
+            saturated += int(np.any(st.saturated)) if running is not None else 0
+            max_err = max(max_err, float(np.max(np.abs(st.tracking_error))))
+        ticks.append((t, phi0, w0, ref.angle, ref.velocity, st.torque))
+        motion = ArmMotion(t, t + dt, phi0, w0, st.angle, st.velocity)
+        flight_now = segment if post is None else post
+        if strike is not None and not separated:
+            o = flight_now.state(min(t + dt, flight_now.t_end))
+            from wambat.sim.contact import bat_shape
+
+            gap = distance(bat_shape(arm, st.angle), place(shape, o.position, o.angle)).gap
+            separated = gap > SEPARATION
+        elif t + dt <= flight_now.t_end:
+            hit = first_contact(arm, motion, flight_now, shape, radius)
+            if hit is not None and strike is None:
+                t_c, contact, o = hit
+                phi_c, w_c = motion.at(t_c)
+                strike = resolve_strike(arm, sim.mass_matrix(phi_c), phi_c, w_c, contact, o,
+                                        mass, sigma, world.restitution, world.friction)
+                sim.velocity = sim.velocity + strike.arm_velocity_jump
+                post = fly(strike.object_after, POST_FLIGHT, world.e_d, world.e_m,
+                           world.spin_decay_time)
+            elif hit is not None:
+                second = hit[0]
+                break
+        t += dt
+        if strike is not None and t > strike.time + POST_STRIKE_WATCH:
+            break
+        if strike is None and flight_now.state(min(t, flight_now.t_end)).position[1] < FLOOR:
+            break
+    judgement = None if post is None else judge(target, target_x, post, shape, radius)
+    failure = _failure(plans, no_plans, strike, second, judgement, saturated, strike_error(
+        ticks, strike))
+    series = None
+    if settings.record_series:
+        series = _series(ticks, f_rows)
+    return Episode(
+        seed=seed, index=index,
+        object={"name": obj.name, "mass": mass, "moment_of_inertia": sigma},
+        target={"kind": target.kind, "name": target.name, "position": d.tolist()},
+        true_coefficients=world.record(), judgement=judgement, failure=failure, strike=strike,
+        second_contact=second,
+        planned_crossing=None if last_plan is None else np.asarray(
+            last_plan.predicted_crossing).tolist(),
+        simulated_crossing=None if post is None else _crossing_x(post, target_x),
+        plans=plans, no_plans=dict(no_plans), saturated_ticks=saturated,
+        max_tracking_error=max_err, redraws=throw.redraws, camera_mode=settings.camera_mode,
+        series=series)
+
+
+def strike_error(ticks: list, strike) -> float:
+    """Largest |φ_r − φ| [rad] at the tick of the strike (0 without a strike)."""
+    if strike is None:
+        return 0.0
+    for t, phi, _, ref, _, _ in ticks:
+        if t >= strike.time - 2e-3:
+            return float(np.max(np.abs(np.asarray(ref) - phi)))
+    return 0.0
+
+
+def _failure(plans, no_plans, strike, second, judgement, saturated, err) -> Failure | None:
+    if second is not None:
+        return Failure.SECOND_CONTACT
+    if strike is None:
+        if plans == 0:
+            late = no_plans and set(no_plans) <= {"T_STAR_PAST"}
+            return Failure.PLAN_TOO_LATE if late else Failure.NO_FEASIBLE_STATE
+        if saturated:
+            return Failure.TORQUE_SATURATION
+        return Failure.MISSED_CONTACT
+    if judgement is not None and judgement.success:
+        return None
+    if err > TRACKING_LIMIT:
+        return Failure.TRACKING_ERROR
+    if saturated:
+        return Failure.TORQUE_SATURATION
+    return Failure.PREDICTION_ERROR
+
+
+def _series(ticks: list, f_rows: list) -> EpisodeSeries:
+    nan2 = np.full((0, 2), math.nan)
+    arr = (lambda i: np.array([r[i] for r in ticks], dtype=float)) if ticks else None
+    farr = (lambda i: np.array([r[i] for r in f_rows], dtype=float)) if f_rows else None
+    return EpisodeSeries(
+        tick_t=arr(0) if arr else np.zeros(0), arm_angle=arr(1) if arr else nan2,
+        arm_velocity=arr(2) if arr else nan2, ref_angle=arr(3) if arr else nan2,
+        ref_velocity=arr(4) if arr else nan2, torque=arr(5) if arr else nan2,
+        frame_t=farr(0) if farr else np.zeros(0),
+        object_position=farr(1) if farr else nan2,
+        estimate_position=farr(2) if farr else nan2, estimate_velocity=farr(3) if farr else nan2)
