@@ -1,0 +1,98 @@
+"""`wambat arm-server`: the arm side of the link (issue 16; docs/arm-link.md).
+
+Runs an `ArmServer` on a backend (registry `BACKENDS`; "sim" is the simulated WAM) bound to
+127.0.0.1 unless `--host` says otherwise. The shared key comes from `--key-file` or the
+environment variable named by `--key-env` (default WAMBAT_LINK_KEY); there is no default key
+and the server refuses to start without one. Runs for `--duration` seconds (0: until
+interrupted) and prints the link's counters.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+from pathlib import Path
+
+from wambat.errors import InputError
+from wambat.link.protocol import check_key
+from wambat.link.safety import METHODS
+from wambat.link.server import DEFAULT_WATCHDOG, ArmServer
+from wambat.model.arm import load_arm
+
+KEY_ENV = "WAMBAT_LINK_KEY"
+DEFAULT_PORT = 5016
+START_POSE = (0.0, 1.6)   # [rad] the simulated arm's pose at start (J1, J2)
+RUN_FOREVER_STEP = 3600.0  # [s] wait granularity when --duration is 0
+
+
+def _sim_backend(arm, args):
+    from wambat.sim.link_backend import SimulatedWam
+
+    return SimulatedWam(arm, angle=tuple(args.start_pose))
+
+
+BACKENDS = {"sim": _sim_backend}
+
+
+def register(subparsers, common) -> None:
+    p = subparsers.add_parser("arm-server", parents=[common],
+                              help="the arm side of the link: checked segments at 500 Hz")
+    p.add_argument("--backend", default="sim", help=f"arm backend: {', '.join(BACKENDS)}")
+    p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
+    p.add_argument("--port", type=int, default=DEFAULT_PORT, help="TCP port (0: any free one)")
+    p.add_argument("--key-file", type=Path, help="file holding the shared key (>= 16 bytes)")
+    p.add_argument("--key-env", default=KEY_ENV,
+                   help=f"environment variable holding the key (default {KEY_ENV})")
+    p.add_argument("--watchdog", type=float, default=DEFAULT_WATCHDOG,
+                   help="stall [s] after which the arm is brought to rest")
+    p.add_argument("--check", default="exact", help=f"segment check: {', '.join(METHODS)}")
+    p.add_argument("--duration", type=float, default=0.0, help="run time [s] (0: until Ctrl-C)")
+    p.add_argument("--start-pose", type=float, nargs=2, default=list(START_POSE),
+                   metavar=("PHI1", "PHI2"), help="simulated arm's start pose [rad]")
+    p.set_defaults(func=run)
+
+
+def read_key(key_file: Path | None, key_env: str) -> bytes:
+    """The shared key from the file (trailing newline stripped) or the environment."""
+    if key_file is not None:
+        try:
+            key = Path(key_file).read_bytes().rstrip(b"\r\n")
+        except OSError as err:
+            raise InputError(f"--key-file {str(key_file)!r} cannot be read: {err}") from err
+    elif os.environ.get(key_env):
+        key = os.environ[key_env].encode()
+    else:
+        raise InputError(f"no link key: give --key-file or set {key_env} (there is no default)")
+    return check_key(key)
+
+
+def run(args: argparse.Namespace) -> dict:
+    if args.backend not in BACKENDS:
+        raise InputError(f"--backend {args.backend!r} is unknown; valid: {', '.join(BACKENDS)}")
+    if args.check not in METHODS:
+        raise InputError(f"--check {args.check!r} is unknown; valid: {', '.join(METHODS)}")
+    if args.duration < 0.0:
+        raise InputError(f"--duration {args.duration!r} must be >= 0 [s]")
+    key = read_key(args.key_file, args.key_env)
+    if not args.quiet:
+        logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
+    arm = load_arm()
+    server = ArmServer(arm, BACKENDS[args.backend](arm, args), key, host=args.host,
+                       port=args.port, watchdog=args.watchdog, method=args.check)
+    with server:
+        try:
+            if args.duration > 0.0:
+                server.wait(args.duration)
+            else:
+                while True:
+                    server.wait(RUN_FOREVER_STEP)
+        except KeyboardInterrupt:
+            pass
+    s = server.stats
+    return {"address": f"{server.address[0]}:{server.address[1]}", "backend": args.backend,
+            "ticks": s.ticks, "late_ticks": s.late_ticks,
+            "accepted_segments": s.accepted_segments, "heartbeats": s.heartbeats,
+            "refused": {v.name: n for v, n in s.refused.items()},
+            "watchdog_stops": s.watchdog_stops, "connections": s.connections,
+            "dropped_replies": s.dropped_replies}
