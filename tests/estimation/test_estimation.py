@@ -75,7 +75,8 @@ def test_derivatives_match_flight_dynamics_and_finite_differences():
 def test_rk4_propagation_against_a_fine_reference():
     """One 142-fps frame by the default RK4 (one step) matches solve_ivp (rtol 1e-13) to
     1e-10 m in the state and 1e-9 relative in P; a 0.3 s prediction matches
-    simulate_reference to 1e-8 m."""
+    simulate_reference to 1e-6 m with the shared 0.05 s step (measured 4.0e-7 m) and to
+    1e-8 m with 0.01 s steps (6e-10 m)."""
     x = np.array([3.0, -0.3, -6.5, 3.5])
     w, e_d, e_m = 12.0, 0.1064, 0.0149
     for P in (np.eye(4) * 100.0, np.diag([1e-5, 1e-5, 1e-3, 1e-3])):
@@ -91,7 +92,20 @@ def test_rk4_propagation_against_a_fine_reference():
         assert np.max(np.abs(PP - ref[4:].reshape(4, 4))) < 1e-9 * np.max(np.abs(PP))
     p_ref, v_ref = simulate_reference(x[:2], x[2:], w, e_d, e_m, np.array([0.3]))
     xx, _ = propagate(x, np.eye(4), 0.3, w, e_d, e_m)
+    assert np.max(np.abs(xx[:2] - p_ref[0])) < 1e-6 and np.max(np.abs(xx[2:] - v_ref[0])) < 1e-6
+    xx, _ = propagate(x, np.eye(4), 0.3, w, e_d, e_m, max_step=0.01)
     assert np.max(np.abs(xx[:2] - p_ref[0])) < 1e-8 and np.max(np.abs(xx[2:] - v_ref[0])) < 1e-8
+
+
+def test_propagation_is_the_predictors_rk4():
+    """The EKF's state propagation is the RK4 predictor's step (issue 11): the same positions
+    and velocities bit for bit over 0.27 s (6 steps of 0.045 s), spin and drag on."""
+    from wambat.model.flight import rk4
+
+    x = np.array([3.0, -0.3, -6.5, 3.5])
+    xx, _ = propagate(x, np.eye(4), 0.27, 12.0, 0.1064, 0.0149)
+    p, v = rk4(x[:2], x[2:], 12.0, 0.1064, 0.0149, np.array([0.27]))
+    assert np.array_equal(xx[:2], p[0]) and np.array_equal(xx[2:], v[0])
 
 
 def test_initial_state_recovers_a_gravity_parabola():
@@ -457,7 +471,11 @@ def test_plot_estimate_command(tmp_path, capsys):
     assert summary["position_error_mm"]["final"] < 3.0
     assert summary["velocity_error_cm_s"]["final"] < 2.0
     assert summary["counters"]["gated"] == 0 and summary["spin_counters"]["accepted"] == 99
-    assert main(["plot", "estimate", "--frames", "3", "--out", str(out)]) == 2
+    try:  # too few frames: exit status 2 (argparse's own exit or main's return)
+        code = main(["plot", "estimate", "--frames", "3", "--out", str(out)])
+    except SystemExit as err:
+        code = err.code
+    assert code == 2
 
 
 def test_measured_topspin_flights_need_the_online_coefficients(tmp_path):

@@ -25,9 +25,15 @@ from wambat.estimation.hybrid import (
     HybridEstimator,
     HybridSettings,
     PredictedState,
+    PredictionStatus,
     SpinCounters,
 )
-from wambat.estimation.propagation import DEFAULT_MAX_STEP, flight_derivatives, propagate
+from wambat.estimation.propagation import (
+    DEFAULT_MAX_STEP,
+    MAX_HORIZON,
+    flight_derivatives,
+    propagate,
+)
 
 __all__ = [
     "DEFAULT_GATE_CHI2",
@@ -40,9 +46,11 @@ __all__ = [
     "FilterStep",
     "FlightEKF",
     "FrameStatus",
+    "MAX_HORIZON",
     "HybridEstimator",
     "HybridSettings",
     "PredictedState",
+    "PredictionStatus",
     "SpinCounters",
     "flight_derivatives",
     "initial_state",

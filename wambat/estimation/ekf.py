@@ -17,6 +17,14 @@ counted; a position whose normalized innovation squared exceeds the χ² gate is
 counted; no position means a prediction-only step. After `max_consecutive_gated` refused
 positions in a row the filter restarts from scratch (counted in `resets`).
 
+Frame times: a frame not after the last accepted one (out of order), non-finite, or more than
+`max_frame_gap` after it (implausibly far ahead, e.g. a stamp in ms among stamps in s) is
+rejected (`REJECTED_TIME`, the step's `reason` says which) without touching the state, so the
+next good frame goes on from the last accepted one and no propagation is ever longer than
+`max_frame_gap`. Should `resync_frames` rejected frames in a row be in order among themselves,
+each within `max_frame_gap` of the one before (a clock that really jumped, or a new track after
+a long gap), the filter restarts on them (`RESET`): it can never stay stuck rejecting.
+
 With `estimate_coefficients=True` the state is augmented with (e_d, e_m) (constant, prior
 `coefficient_prior` = (mean, σ) each) to estimate them online (Section 9.1).
 """
@@ -51,6 +59,9 @@ PAPER_R = 1.11e-5          # measurement noise variance per coordinate [m²], Ap
 PAPER_P0 = 100.0           # initial variance of every state variable, Appendix D step 1
 INIT_FRAMES = 5            # frames averaged for the initial state, Appendix D step 1
 INIT_OUTLIER_SIGMA = 6.0   # an initial-fit residual beyond this many σ drops that frame
+MAX_FRAME_GAP = 0.5        # [s] a frame later than this after the last one is refused: the
+#                            whole flights last < 1 s and a 0.5 s gap is 70-90 lost frames
+RESYNC_FRAMES = 3          # this many time-refused frames in a row, in order, restart the filter
 
 
 class FrameStatus(enum.Enum):
@@ -62,7 +73,7 @@ class FrameStatus(enum.Enum):
     GATED = "gated"                      # measurement refused by the χ² gate; prediction only
     REJECTED_NONFINITE = "rejected_nonfinite"  # NaN / inf measurement; prediction only
     REJECTED_OUTSIDE = "rejected_outside"      # outside the camera's field; prediction only
-    REJECTED_TIME = "rejected_time"      # frame time not after the previous one: ignored
+    REJECTED_TIME = "rejected_time"      # frame time out of order, not finite or too far ahead
     RESET = "reset"                      # too many gated in a row: restarted from this frame
 
 
@@ -96,6 +107,8 @@ class EKFSettings:
     max_consecutive_gated: int = 6        # this many refused in a row restarts the filter
     init_frames: int = INIT_FRAMES
     max_step: float = DEFAULT_MAX_STEP    # RK4 step bound [s]
+    max_frame_gap: float = MAX_FRAME_GAP  # a frame further ahead than this is refused [s]
+    resync_frames: int = RESYNC_FRAMES    # time-refused frames in a row that restart the filter
     field: tuple[float, float, float, float] | None = None  # (x_min, x_max, y_min, y_max) [m]
     estimate_coefficients: bool = False   # augment the state with (e_d, e_m), Section 9.1
     coefficient_prior: tuple[float, float, float, float] = (0.05, 0.05, 0.0, 0.005)
@@ -113,6 +126,9 @@ class EKFSettings:
         if int(self.init_frames) < 2:
             raise InputError(f"init_frames = {self.init_frames!r} must be >= 2")
         positive("max_step", self.max_step)
+        positive("max_frame_gap", self.max_frame_gap)
+        if int(self.resync_frames) < 1:
+            raise InputError(f"resync_frames = {self.resync_frames!r} must be >= 1")
         if self.field is not None:
             x0, x1, y0, y1 = (finite("field", f) for f in self.field)
             if not (x0 < x1 and y0 < y1):
@@ -129,7 +145,10 @@ class EKFSettings:
 
 @dataclass(frozen=True)
 class FilterStep:
-    """The filter after one frame: state at time t (None while initializing)."""
+    """The filter after one frame: state at time t (None while initializing).
+
+    t is the frame's time, except for a REJECTED_TIME frame: then the unchanged state's time.
+    """
 
     t: float
     status: FrameStatus
@@ -137,6 +156,7 @@ class FilterStep:
     P: np.ndarray | None          # (n, n)
     nis: float                    # normalized innovation squared of this frame (nan if none)
     counters: FilterCounters
+    reason: str = ""              # why the frame was refused or the filter restarted ("" if not)
 
 
 def initial_state(t: np.ndarray, z: np.ndarray,
@@ -185,6 +205,7 @@ class FlightEKF:
         self._buffer: list[tuple[float, np.ndarray, float]] = []   # (t, z, ω) before init
         self._last_t: float | None = None      # time of the last accepted frame
         self._n_gated_row = 0
+        self._time_refused: list[tuple[float, np.ndarray | None, float]] = []  # in a row
         self.n_updates_since_init = 0
 
     # ----------------------------------------------------------------- state access
@@ -214,6 +235,7 @@ class FlightEKF:
     def _propagate_to(self, t: float, omega: float) -> None:
         s = self.settings
         e_d, e_m = self.coefficients()
+        assert self._t is not None  # called on an initialized filter only
         x, P = propagate(self._ekf.x, self._ekf.P, t - self._t, omega, e_d, e_m,
                          s.process_noise, s.g, s.max_step)
         self._ekf.x, self._ekf.P = x, P
@@ -275,21 +297,30 @@ class FlightEKF:
         view, outliers, stale times): the returned status says what happened. A z of the
         wrong shape is a caller's bug and raises InputError.
         """
+        if z is not None:
+            z = np.asarray(z, dtype=float)
+            if z.shape != (2,):
+                raise InputError(f"measurement has shape {z.shape}, expected (2,) world (x, y) [m]")
         c = self.counters
         c.frames += 1
         t = float(t)
-        if not math.isfinite(t) or (self._last_t is not None and t <= self._last_t):
+        why = self.time_problem(t)
+        if why:
             c.rejected_time += 1
-            return self._result(t, FrameStatus.REJECTED_TIME, math.nan)
+            if self._resync(t, z, float(omega)):
+                c.resets += 1
+                return self._result(t, FrameStatus.RESET, math.nan,
+                                    f"{why}; {self.settings.resync_frames} such frames in a row "
+                                    "form a consistent clock: the filter restarts on them")
+            t_state = t if self._t is None else self._t   # the state stays where it was
+            return self._result(t_state, FrameStatus.REJECTED_TIME, math.nan, why)
+        self._time_refused = []
         self._last_t = t
         status = None
         if z is None:
             c.predictions_only += 1
             status = FrameStatus.PREDICTED
         else:
-            z = np.asarray(z, dtype=float)
-            if z.shape != (2,):
-                raise InputError(f"measurement has shape {z.shape}, expected (2,) world (x, y) [m]")
             if not np.all(np.isfinite(z)):
                 c.rejected_nonfinite += 1
                 status = FrameStatus.REJECTED_NONFINITE
@@ -298,6 +329,7 @@ class FlightEKF:
                 status = FrameStatus.REJECTED_OUTSIDE
         if not self.initialized:
             if status is None:
+                assert z is not None  # status is set for every frame without a position
                 self._buffer.append((t, z, float(omega)))
                 if len(self._buffer) >= self.settings.init_frames:
                     self._initialize()
@@ -309,6 +341,7 @@ class FlightEKF:
         self._propagate_to(t, float(omega))
         if status is not None:
             return self._result(t, status, math.nan)
+        assert z is not None
         accepted, nis = self._correct(z, gate=True)
         if accepted:
             self._n_gated_row = 0
@@ -322,19 +355,61 @@ class FlightEKF:
             self._restart()
             self._last_t = t
             self._buffer.append((t, z, float(omega)))
-            return self._result(t, FrameStatus.RESET, nis)
+            return self._result(t, FrameStatus.RESET, nis,
+                                f"{self.settings.max_consecutive_gated} measurements in a row "
+                                "refused by the gate: the filter restarts on this one")
         return self._result(t, FrameStatus.GATED, nis)
 
-    def _result(self, t: float, status: FrameStatus, nis: float) -> FilterStep:
+    def time_problem(self, t: float) -> str:
+        """Why frame time t [s] cannot follow the last accepted frame ("" when it can)."""
+        last = self._last_t
+        if not math.isfinite(t):
+            return f"frame time t = {t!r} is not finite"
+        if last is None:
+            return ""
+        if t <= last:
+            return f"frame time t = {t!r} s is not after the last accepted frame's {last!r} s"
+        if t - last > self.settings.max_frame_gap:
+            return (f"frame time t = {t!r} s is {t - last:.6g} s after the last accepted frame "
+                    f"({last!r} s), more than max_frame_gap = {self.settings.max_frame_gap} s")
+        return ""
+
+    def _resync(self, t: float, z, omega: float) -> bool:
+        """Record a time-refused frame; True when the filter restarted on the recent ones."""
+        if not math.isfinite(t):
+            return False
+        run = self._time_refused
+        if run and not (0.0 < t - run[-1][0] <= self.settings.max_frame_gap):
+            run.clear()
+        run.append((t, z, omega))
+        if len(run) < self.settings.resync_frames:
+            return False
+        frames = list(run)
+        self._restart()
+        for t_i, z_i, w_i in frames:             # the consistent frames start the new track
+            self._last_t = t_i
+            if z_i is None:
+                continue
+            if np.all(np.isfinite(z_i)) and self._inside(z_i):
+                self._buffer.append((t_i, z_i, w_i))
+        return True
+
+    def _result(self, t: float, status: FrameStatus, nis: float, reason: str = "") -> FilterStep:
         return FilterStep(t=t, status=status, x=self.x, P=self.P, nis=nis,
-                          counters=self.counters.copy())
+                          counters=self.counters.copy(), reason=reason)
 
     def predict(self, t: float, omega: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-        """(x, P) propagated from the current estimate to time t ≥ self.t, without changing it."""
+        """(x, P) propagated from the current estimate to time t [s], without changing it.
+
+        self.t ≤ t ≤ self.t + MAX_HORIZON, else InputError naming t (`propagate`'s bound).
+        """
         if self._t is None:
             raise StateError("the filter is not initialized yet")
+        t = finite("t", t)
+        if t < self._t:
+            raise InputError(f"t = {t!r} s is before the estimate's time {self._t!r} s")
         s = self.settings
         e_d, e_m = self.coefficients()
-        return propagate(self._ekf.x, self._ekf.P, max(t - self._t, 0.0), omega, e_d, e_m,
+        return propagate(self._ekf.x, self._ekf.P, t - self._t, omega, e_d, e_m,
                          s.process_noise, s.g, s.max_step)
 

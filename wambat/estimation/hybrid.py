@@ -8,12 +8,16 @@ Algorithm 1 line 6. The fit's ω_o (at the middle of each inter-frame interval) 
 input in the Magnus term of eq. (89).
 
 `predict(t_star)` gives (p, v, P, θ_o, ω_o) at a future batting time t* (lines 9-10): p, v
-and P by integrating eqs. (88)-(91) from the current estimate in steps of at most 10 ms,
-with ω_o from the spin fit's extrapolation along the way; θ_o, ω_o by extrapolating the fit.
+and P by integrating eqs. (88)-(91) from the current estimate in steps of at most
+`EKFSettings.max_step` (the predictor's RK4 step, 0.05 s), with ω_o from the spin fit's
+extrapolation along the way; θ_o, ω_o by extrapolating the fit. A t* before the estimate's
+time or more than `max_horizon` after it is refused: the result's `status` says why and its
+numbers are NaN (the real-time loop never raises and never integrates for long).
 """
 
 from __future__ import annotations
 
+import enum
 import math
 from collections import deque
 from collections.abc import Callable
@@ -24,14 +28,16 @@ import numpy as np
 from wambat.errors import StateError
 from wambat.estimation.convergence import ConvergenceCriterion, ConvergenceReport
 from wambat.estimation.ekf import EKFSettings, FilterCounters, FlightEKF, FrameStatus
-from wambat.estimation.propagation import propagate
+from wambat.estimation.propagation import MAX_HORIZON, propagate
 from wambat.estimation.spin import FULL_TURN, SpinTracker
 from wambat.prediction import get_predictor
-from wambat.validate import finite, positive
+from wambat.validate import finite, in_closed, positive
 
-__all__ = ["Estimate", "HybridEstimator", "HybridSettings", "PredictedState", "SpinCounters"]
+__all__ = ["Estimate", "HybridEstimator", "HybridSettings", "PredictedState", "PredictionStatus",
+           "SpinCounters"]
 
 DEFAULT_ANGLE_SIGMA = math.radians(1.5)  # detector's orientation noise (issue: below 2°) [rad]
+DEFAULT_MAX_HORIZON = 1.0  # [s] longest prediction: the measured flights last < 1 s in all
 _NAN2 = np.full(2, math.nan)
 
 
@@ -46,8 +52,10 @@ class HybridSettings:
     angle_gate_sigma: float = 5.0             # angle outlier gate [σ]
     omega_default: float = 0.0                # ω_o used before / without a spin fit [rad/s]
     criterion: ConvergenceCriterion = field(default_factory=ConvergenceCriterion)
+    max_horizon: float = DEFAULT_MAX_HORIZON  # predict(t*) refuses t* beyond t + this [s]
 
     def __post_init__(self):
+        in_closed("max_horizon", self.max_horizon, 1e-3, MAX_HORIZON)
         positive("angle_sigma", self.angle_sigma)
         positive("angle_period", self.angle_period)
         positive("angle_gate_sigma", self.angle_gate_sigma)
@@ -105,11 +113,20 @@ class Estimate:
     e_d: float                      # coefficients in use (online estimates if enabled)
     e_m: float
     coefficient_sigma: tuple[float, float]  # σ of (e_d, e_m); nan when not estimated
+    reason: str = ""                # why the frame was refused or the filter restarted
+
+
+class PredictionStatus(enum.Enum):
+    """Whether `HybridEstimator.predict` could predict to the requested time."""
+
+    OK = "ok"
+    REFUSED_PAST = "refused_past"          # t* before the estimate's time
+    REFUSED_HORIZON = "refused_horizon"    # t* further ahead than `max_horizon` (or not finite)
 
 
 @dataclass(frozen=True)
 class PredictedState:
-    """State predicted at a future time t* (Algorithm 1, lines 9-10)."""
+    """State predicted at a future time t* (Algorithm 1, lines 9-10); NaN unless `ok`."""
 
     t: float
     position: np.ndarray     # (2,) [m]
@@ -119,6 +136,12 @@ class PredictedState:
     omega: float             # [rad/s]
     theta_sigma: float
     omega_sigma: float
+    status: PredictionStatus = PredictionStatus.OK
+    reason: str = ""         # why it was refused ("" when ok)
+
+    @property
+    def ok(self) -> bool:
+        return self.status is PredictionStatus.OK
 
 
 class HybridEstimator:
@@ -161,17 +184,19 @@ class HybridEstimator:
         measurement: position (2,) [m] or None; angle: rotation angle [rad] or None.
         """
         t = float(t)
-        if self._t_prev is None or t > self._t_prev:
+        if self.ekf.time_problem(t):          # a refused frame time brings no angle either
+            omega = self.settings.omega_default
+        else:
             self._add_angle(t, angle)
-        t_mid = t if self._t_prev is None else 0.5 * (self._t_prev + t)
-        step = self.ekf.step(t, measurement, self._omega_at(t_mid))
+            omega = self._omega_at(t if self._t_prev is None else 0.5 * (self._t_prev + t))
+        step = self.ekf.step(t, measurement, omega)
         if step.status is not FrameStatus.REJECTED_TIME:
             self._t_prev = t
         if step.status is FrameStatus.RESET:
             self._nis.clear()
         if step.status is FrameStatus.UPDATED and math.isfinite(step.nis):
             self._nis.append(step.nis)
-        return self._estimate(t, step.status, step.nis)
+        return self._estimate(step.t, step.status, step.nis, step.reason)
 
     def _spin_at(self, t: float) -> tuple[float, float, float, float]:
         fit = None if self.spin is None else self.spin.fit
@@ -180,7 +205,7 @@ class HybridEstimator:
             return math.nan, w, math.nan, math.nan
         return fit.at(t)
 
-    def _estimate(self, t: float, status: FrameStatus, nis: float) -> Estimate:
+    def _estimate(self, t: float, status: FrameStatus, nis: float, reason: str) -> Estimate:
         x, P = self.ekf.x, self.ekf.P
         theta, omega, theta_sig, omega_sig = self._spin_at(t)
         spin_sigma = None if self.spin is None else omega_sig
@@ -188,7 +213,7 @@ class HybridEstimator:
             P, self.ekf.n_updates_since_init, self._nis, spin_sigma,
             0 if self.spin is None else self.spin.n)
         e_d, e_m = self.ekf.coefficients()
-        if x is None:
+        if x is None or P is None:
             pos = vel = _NAN2.copy()
             cov = np.full((4, 4), math.nan)
             coef_sig = (math.nan, math.nan)
@@ -203,7 +228,7 @@ class HybridEstimator:
             theta_sigma=theta_sig, omega_sigma=omega_sig, converged=report.converged,
             convergence=report, status=status, nis=nis, counters=self.ekf.counters.copy(),
             spin_counters=replace(self.spin_counters), e_d=e_d, e_m=e_m,
-            coefficient_sigma=coef_sig)
+            coefficient_sigma=coef_sig, reason=reason)
 
     def predict(self, t_star: float, predictor: str | None = None) -> PredictedState:
         """(p, v, P, θ_o, ω_o) at t* ≥ the last frame's time (see the module docstring).
@@ -219,9 +244,17 @@ class HybridEstimator:
         if t0 is None:
             raise StateError("the estimator is not initialized yet (first frames pending)")
         t_star = float(t_star)
+        refusal = self._refusal(t0, t_star)
+        if refusal is not None:
+            nan2 = _NAN2.copy()
+            return PredictedState(t=t_star, position=nan2, velocity=nan2.copy(),
+                                  covariance=np.full((4, 4), math.nan), theta=math.nan,
+                                  omega=math.nan, theta_sigma=math.nan, omega_sigma=math.nan,
+                                  status=refusal[0], reason=refusal[1])
         s = self.settings.ekf
         e_d, e_m = self.ekf.coefficients()
         x, P = self.ekf.x, self.ekf.P
+        assert x is not None and P is not None  # initialized (t0 is set)
         n = max(1, math.ceil((t_star - t0) / s.max_step - 1e-9))
         edges = np.linspace(t0, max(t_star, t0), n + 1)
         for a, b in zip(edges[:-1], edges[1:], strict=False):
@@ -230,9 +263,23 @@ class HybridEstimator:
         position, velocity = x[:2], x[2:4]
         if chosen is not None:
             x0 = self.ekf.x
+            assert x0 is not None
             p, v = chosen.predict(x0[:2], x0[2:4], self._omega_at(t0), e_d, e_m,
                                   np.array([max(t_star - t0, 0.0)]), g=s.g)
             position, velocity = p[0], v[0]
         theta, omega, theta_sig, omega_sig = self._spin_at(t_star)
         return PredictedState(t=t_star, position=position, velocity=velocity, covariance=P[:4, :4],
-                          theta=theta, omega=omega, theta_sigma=theta_sig, omega_sigma=omega_sig)
+                              theta=theta, omega=omega, theta_sigma=theta_sig,
+                              omega_sigma=omega_sig)
+
+    def _refusal(self, t0: float, t_star: float) -> tuple[PredictionStatus, str] | None:
+        """Why t* [s] cannot be predicted from the estimate at t0 [s] (None when it can)."""
+        limit = self.settings.max_horizon
+        if t_star < t0:
+            return (PredictionStatus.REFUSED_PAST,
+                    f"t* = {t_star!r} s is before the estimate's time {t0!r} s")
+        if not t_star - t0 <= limit:
+            return (PredictionStatus.REFUSED_HORIZON,
+                    f"t* = {t_star!r} s is {t_star - t0:.6g} s after the estimate's time "
+                    f"{t0!r} s, beyond max_horizon = {limit} s")
+        return None

@@ -221,7 +221,9 @@ class SpinTracker:
         else:
             theta = float(angle)
             self._t_ref = float(t)
-        tau = t - self._t_ref
+        t_ref = self._t_ref
+        assert t_ref is not None  # set by the first angle
+        tau = t - t_ref
         row = np.array([1.0, tau, tau * tau])
         self._ata += np.outer(row, row)
         self._atb += row * theta
@@ -230,7 +232,7 @@ class SpinTracker:
         self._last = (float(t), theta)
         if self._n >= MIN_FRAMES:
             fit = _solve_normal(self._ata, self._atb, self._btb, self._n, self.angle_sigma,
-                                self._t_ref)
+                                t_ref)
             if fit is not None:
                 self._fit = fit
         return True

@@ -41,10 +41,14 @@ def acceleration(v: np.ndarray, omega, e_d, e_m, g: float = GRAVITY) -> np.ndarr
     v = np.asarray(v, dtype=float)
     vx, vy = v[..., 0], v[..., 1]
     speed = np.hypot(vx, vy)
-    drag = np.asarray(e_d) * speed
-    lift = np.asarray(e_m) * np.asarray(omega)
+    drag = np.multiply(e_d, speed)
+    lift = np.multiply(e_m, omega)
     ax = -drag * vx - lift * vy  # eq. (35), v⊥ = (-v_y, v_x)
     ay = -g - drag * vy + lift * vx
+    if np.shape(ax) == np.shape(ay):  # the common case, without broadcast_arrays' cost
+        out = np.empty(np.shape(ax) + (2,))
+        out[..., 0], out[..., 1] = ax, ay
+        return out
     return np.stack(np.broadcast_arrays(ax, ay), axis=-1)
 
 

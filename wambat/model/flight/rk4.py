@@ -22,7 +22,7 @@ from wambat.model.flight._inputs import FlightInputs, broadcast_inputs, check_ti
 from wambat.model.flight.dynamics import GRAVITY, acceleration
 from wambat.validate import finite_array, positive
 
-__all__ = ["DEFAULT_MAX_STEP", "DenseTrajectory", "integrate", "rk4", "rk4_trajectory"]
+__all__ = ["DEFAULT_MAX_STEP", "DenseTrajectory", "integrate", "rk4", "rk4_step", "rk4_trajectory"]
 
 DEFAULT_MAX_STEP = 0.05  # longest RK4 step [s]: ≈ 4 µm worst error over 0.8 s, Table 2 objects
 
@@ -95,6 +95,25 @@ def _hermite(p0, v0, a0, p1, v1, a1, s, h):
     return p, v
 
 
+def rk4_step(p, v, a, h, omega, e_d, e_m, g: float = GRAVITY):
+    """One classical RK4 step of ṗ = v, v̇ = (35) over h; shared by the predictor and the EKF.
+
+    p, v, a: (..., 2) position, velocity and its acceleration (35) at the step's start; h:
+    step [s] broadcastable to (..., 1); omega, e_d, e_m broadcastable to (...), constant over
+    the step. Returns p, v after the step and the velocities at the four stages (v, v₂, v₃, v₄)
+    (the EKF integrates its covariance along them). No validation (inner loops).
+    """
+    v2 = v + 0.5 * h * a
+    k2v = acceleration(v2, omega, e_d, e_m, g)
+    v3 = v + 0.5 * h * k2v
+    k3v = acceleration(v3, omega, e_d, e_m, g)
+    v4 = v + h * k3v
+    k4v = acceleration(v4, omega, e_d, e_m, g)
+    p = p + h / 6.0 * (v + 2.0 * v2 + 2.0 * v3 + v4)  # ṗ = v at the four stages
+    v_new = v + h / 6.0 * (a + 2.0 * k2v + 2.0 * k3v + k4v)
+    return p, v_new, (v, v2, v3, v4)
+
+
 def integrate(fi: FlightInputs, t_end: np.ndarray, max_step: float, g: float) -> DenseTrajectory:
     """RK4 nodes of every start state of `fi` over [0, t_end] (batch, ≥ 0); no validation."""
     n = max(1, math.ceil(float(np.max(t_end, initial=0.0)) / max_step))
@@ -107,15 +126,7 @@ def integrate(fi: FlightInputs, t_end: np.ndarray, max_step: float, g: float) ->
     a = acceleration(v, omega, e_d, e_m, g)
     P[..., 0, :], V[..., 0, :], A[..., 0, :] = p, v, a
     for j in range(1, n + 1):
-        k1v = a
-        v2 = v + 0.5 * hv * k1v
-        k2v = acceleration(v2, omega, e_d, e_m, g)
-        v3 = v + 0.5 * hv * k2v
-        k3v = acceleration(v3, omega, e_d, e_m, g)
-        v4 = v + hv * k3v
-        k4v = acceleration(v4, omega, e_d, e_m, g)
-        p = p + hv / 6.0 * (v + 2.0 * v2 + 2.0 * v3 + v4)  # ṗ = v at the four stages
-        v = v + hv / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+        p, v, _ = rk4_step(p, v, a, hv, omega, e_d, e_m, g)
         a = acceleration(v, omega, e_d, e_m, g)
         P[..., j, :], V[..., j, :], A[..., j, :] = p, v, a
     return DenseTrajectory(h=h, p=P, v=V, a=A)
