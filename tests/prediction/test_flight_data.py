@@ -82,7 +82,7 @@ def test_validate_flights_on_a_subset(capsys):
 
 def test_validate_flights_rejects_a_limit_below_two(capsys):
     assert main(["validate-flights", "--limit", "1", "--quiet"]) == 2
-    assert "--limit = 1 must be >= 2" in capsys.readouterr().err
+    assert "argument --limit: '1' must be an integer in [2, " in capsys.readouterr().err
 
 
 def test_regular_times_recovers_the_frame_clock_through_jitter_and_missing_frames():

@@ -47,9 +47,36 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _say(text: str) -> None:
+    """Write one line to stderr if it can still be written (it may be closed or full)."""
+    try:
+        sys.stderr.write(text + "\n")
+        sys.stderr.flush()
+    except (AttributeError, OSError, ValueError):
+        pass
+
+
+def _silence_stdout() -> None:
+    """Point file descriptor 1 at /dev/null, so that the flush at exit cannot fail again."""
+    try:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    except (AttributeError, OSError, ValueError):
+        pass
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run one command; returns the exit status (0 done, 1 result not delivered, 2 bad input).
+
+    Bad input (a `WambatError`, an argument refused by its type) is reported on stderr as
+    `wambat CMD: error: ...` before any work where it can be. A closed or full stdout or
+    stderr never gives a traceback: a result that cannot be printed is said on stderr (if it
+    is writable) with status 1; a reader that left (`| head`) is not an error.
+    """
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as done:  # a refused argument (2, said by argparse), --help, --version
+        return done.code if isinstance(done.code, int) else 2
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
@@ -57,8 +84,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.config:
         missing = [p for p in args.config if not os.path.isfile(p)]
         if missing:
-            print(f"wambat {args.command}: error: --config {missing[0]}: no such file",
-                  file=sys.stderr)
+            _say(f"wambat {args.command}: error: --config {missing[0]}: no such file")
             return 2
         os.environ[CONFIG_ENV] = os.pathsep.join([p for p in [prior] if p] + args.config)
     try:
@@ -66,8 +92,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             check_overrides(())
         result = args.func(args)
     except WambatError as err:
-        print(f"wambat {args.command}: error: {err}", file=sys.stderr)
+        _say(f"wambat {args.command}: error: {err}")
         return 2
+    except KeyboardInterrupt:
+        _say(f"wambat {args.command}: interrupted")
+        return 130
     finally:  # a command run from Python (tests, notebooks) leaves the environment as it was
         if prior is None:
             os.environ.pop(CONFIG_ENV, None)
@@ -75,6 +104,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             os.environ[CONFIG_ENV] = prior
     if result is None:
         return 0
+    if sys.stdout is None:  # started with stdout closed (`>&-`)
+        _say(f"wambat {args.command}: error: stdout is closed: the result was not printed")
+        return 1
     try:
         if args.json:
             print_json(result)
@@ -82,7 +114,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             getattr(args, "formatter", print_human)(result)
         sys.stdout.flush()
     except BrokenPipeError:  # e.g. `wambat info --json | head`: the reader left, not an error
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        _silence_stdout()
+    except (OSError, ValueError) as err:  # full (`>/dev/full`), closed from inside, ...
+        _silence_stdout()
+        why = getattr(err, "strerror", None) or err
+        _say(f"wambat {args.command}: error: cannot write the result to stdout: {why}")
+        return 1
     return int(getattr(args, "exit_code", 0))
 
 

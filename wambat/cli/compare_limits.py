@@ -7,11 +7,16 @@ from __future__ import annotations
 
 import argparse
 
+from wambat.cli._args import count, plot_file, real
 from wambat.config import load_arm
 from wambat.errors import InputError
 from wambat.trajectory.base import StartState, validate_problem
 from wambat.trajectory.compare import compare, plot_regions
 from wambat.validate import positive
+
+MAX_TAU = 10.0  # [s] longer than any swing of the paper's flights (t* − t_a below 1 s)
+MAX_SAMPLES = 1001  # --n-phi, --n-grid: 1001² ruckig problems already take minutes
+MAX_ACCELERATIONS = 101
 
 
 def register(subparsers, common) -> None:
@@ -20,14 +25,17 @@ def register(subparsers, common) -> None:
         help="area of terminal states reachable at t* by the quartic vs ruckig (PNG + JSON)")
     p.add_argument("--joint", type=int, choices=(1, 2), required=True,
                    help="the paper's joint J1 (WAM j2) or J2 (WAM j4)")
-    p.add_argument("--tau", type=float, required=True, help="duration t* − t_a [s]")
-    p.add_argument("--start", type=float, nargs=3, metavar=("ANGLE", "VEL", "ACC"),
+    p.add_argument("--tau", type=real(0.0, MAX_TAU, lo_open=True, unit="s"), required=True,
+                   help=f"duration t* − t_a [s], at most {MAX_TAU:g}")
+    p.add_argument("--start", type=real(), nargs=3, metavar=("ANGLE", "VEL", "ACC"),
                    help="state at t_a [rad, rad/s, rad/s²] (default: mid-range at rest)")
-    p.add_argument("--plot", metavar="PNG", help="write the plot to this PNG file")
-    p.add_argument("--n-phi", type=int, default=81, help="φ samples for ruckig (default 81)")
-    p.add_argument("--n-grid", type=int, default=41,
+    p.add_argument("--plot", metavar="PNG", type=plot_file,
+                   help="write the plot to this file (PNG, or another format matplotlib writes)")
+    p.add_argument("--n-phi", type=count(3, MAX_SAMPLES), default=81,
+                   help="φ samples for ruckig (default 81)")
+    p.add_argument("--n-grid", type=count(3, MAX_SAMPLES), default=41,
                    help="ω samples per φ for ruckig before bisection (default 41)")
-    p.add_argument("--n-acceleration", type=int, default=5,
+    p.add_argument("--n-acceleration", type=count(1, MAX_ACCELERATIONS), default=5,
                    help="terminal accelerations tried over Ψ for ruckig (default 5)")
     p.set_defaults(func=run)
 

@@ -10,8 +10,10 @@ import numpy as np
 import pinocchio as pin
 
 from wambat import __version__
+from wambat.cli._args import plot_file, real
 from wambat.config import load_arm as load_arm_config
 from wambat.model.arm import load_arm
+from wambat.output import save_figure
 from wambat.validate import finite_array
 
 REFERENCE_POSE = (-0.1563, 1.9659)  # eq. (66): the arm's pose at the dumbbell strike [rad]
@@ -23,16 +25,17 @@ LIBRARIES = ("pin", "ruckig", "toppra", "osqp", "numpy", "scipy", "opencv-python
 def register(subparsers, common) -> None:
     p = subparsers.add_parser("info", parents=[common],
                               help="the derived planar arm model and the installed libraries")
-    p.add_argument("--pose", nargs=2, type=float, default=list(REFERENCE_POSE),
+    p.add_argument("--pose", nargs=2, type=real(unit="rad"), default=list(REFERENCE_POSE),
                    metavar=("PHI1", "PHI2"), help="reference pose [rad] (default: eq. (66))")
-    p.add_argument("--plot", metavar="PNG", help="also draw the arm at the WAM's zero and at "
-                   "the reference pose into this PNG file")
+    p.add_argument("--plot", metavar="PNG", type=plot_file,
+                   help="also draw the arm at the WAM's zero and at the reference pose into "
+                        "this PNG file")
     p.set_defaults(func=run)
 
 
 def library_versions() -> dict[str, str | None]:
     """Installed version of each key library (None if it is not installed)."""
-    out = {}
+    out: dict[str, str | None] = {}
     for name in LIBRARIES:
         try:
             out[name] = metadata.version(name)
@@ -121,6 +124,6 @@ def draw(arm, pose: np.ndarray, path: Path) -> str:
                  "offsets φ − q = ({:.4f}, {:.4f}) rad".format(*arm.derived.offsets))
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
     return str(path)

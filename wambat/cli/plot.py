@@ -15,10 +15,13 @@ from __future__ import annotations
 import argparse
 import importlib
 import pkgutil
-from pathlib import Path
 
+from wambat.cli._args import SEED, count, plot_file, real
 from wambat.config import OBJECT_NAMES
 from wambat.errors import InputError
+
+MAX_FRAMES = 1000  # 7 s at 142 frames/s, longer than any flight
+MAX_FLIGHTS = 1000  # synthetic flights per object of a study
 
 
 def _estimate(args: argparse.Namespace) -> dict:
@@ -69,26 +72,28 @@ def register(subparsers, common) -> None:
     p = sub.add_parser("estimate", parents=[common],
                        help="hybrid estimator vs truth on a synthetic flight (Fig. 5-style)")
     p.add_argument("--object", choices=OBJECT_NAMES, default="dumbbell")
-    p.add_argument("--seed", type=int, default=42)
-    p.add_argument("--frames", type=int, default=99, help="frames of the flight (Fig. 5: 99)")
-    p.add_argument("--process-noise", type=float, default=0.0, metavar="Q",
+    p.add_argument("--seed", type=SEED, default=42)
+    p.add_argument("--frames", type=count(10, MAX_FRAMES), default=99,
+                   help="frames of the flight (Fig. 5: 99)")
+    p.add_argument("--process-noise", type=real(0.0, 100.0), default=0.0, metavar="Q",
                    help="white acceleration noise density q [m²/s³] (default 0, the paper)")
     p.add_argument("--online-coefficients", action="store_true",
                    help="estimate e_d, e_m in the filter state (Section 9.1)")
-    p.add_argument("--out", type=Path, default=Path("estimate.png"))
+    p.add_argument("--out", type=plot_file, default="estimate.png")
     p.set_defaults(func=_estimate)
 
     p = sub.add_parser("coefficients", parents=[common],
                        help="online vs offline e_d, e_m estimates vs number of frames")
-    p.add_argument("--flights", type=int, default=20, help="synthetic flights per object")
-    p.add_argument("--seed", type=int, default=42)
-    p.add_argument("--out", type=Path, default=Path("coefficients.png"))
+    p.add_argument("--flights", type=count(1, MAX_FLIGHTS), default=20,
+                   help="synthetic flights per object")
+    p.add_argument("--seed", type=SEED, default=42)
+    p.add_argument("--out", type=plot_file, default="coefficients.png")
     p.set_defaults(func=_coefficients)
 
     p = sub.add_parser("process-noise", parents=[common],
                        help="table (no figure): NEES and errors vs process noise q and e_d error")
-    p.add_argument("--flights", type=int, default=60)
-    p.add_argument("--seed", type=int, default=42)
+    p.add_argument("--flights", type=count(3, MAX_FLIGHTS), default=60)
+    p.add_argument("--seed", type=SEED, default=42)
     p.set_defaults(func=_process_noise)
 
     p = sub.add_parser("real-flights", parents=[common],

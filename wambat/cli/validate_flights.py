@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from wambat.cli._args import count, plot_file, real
 from wambat.errors import InputError
 from wambat.output import Progress
 from wambat.prediction import PREDICTORS
@@ -30,18 +31,20 @@ def register(subparsers, common) -> None:
              "leave-one-out prediction errors of each predictor")
     p.add_argument("directory", nargs="?", default=str(DEFAULT_FLIGHT_DIR), metavar="DIR",
                    help="folder of *.hdf5 flight files (default: tests/data/real-ball-flights)")
-    p.add_argument("--start", type=float, default=DEFAULT_START,
+    p.add_argument("--start", type=real(0.0, 10.0, unit="s"), default=DEFAULT_START,
                    help="time after the first sample where predictions start [s] (0.1)")
-    p.add_argument("--limit", type=int, default=None,
+    p.add_argument("--limit", type=count(2, 1_000_000), default=None,
                    help="use only the first N flights of each file (fast checks)")
     p.add_argument("--clock", choices=CLOCKS, default="frame",
                    help="time base: the camera frame clock inferred from the stamps (default) "
                         "or the recorded stamps (they jitter by about 0.3 ms)")
-    p.add_argument("--outlier-gate", type=float, default=DEFAULT_OUTLIER_GATE, metavar="M",
+    p.add_argument("--outlier-gate", type=real(0.0, 1.0, unit="m"), default=DEFAULT_OUTLIER_GATE,
+                   metavar="M",
                    help="drop samples further than M from their flight's own fit (0.01 m); "
                         "0 keeps every sample")
     p.add_argument("--per-flight", action="store_true", help="also list every flight")
-    p.add_argument("--plot", metavar="PNG", default=None, help="plot the errors to this file")
+    p.add_argument("--plot", metavar="PNG", type=plot_file, default=None,
+                   help="plot the errors to this file")
     p.set_defaults(func=run, formatter=_print_table)
 
 

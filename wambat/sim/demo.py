@@ -31,7 +31,7 @@ import numpy as np
 
 from wambat.config import load_camera, load_experiments, load_object
 from wambat.errors import InputError
-from wambat.output import Progress
+from wambat.output import Progress, save_figure
 
 __all__ = ["DemoSettings", "run_demo"]
 
@@ -360,9 +360,9 @@ def run_demo(settings: DemoSettings | None = None, out_dir: Path | str = "out/de
         summary["scene_png"] = str(out / "scene.png")
     import json
 
-    from wambat.output import to_jsonable
+    from wambat.output import to_jsonable, write_text
 
-    (out / "summary.json").write_text(json.dumps(to_jsonable(summary), indent=2) + "\n")
+    write_text(out / "summary.json", json.dumps(to_jsonable(summary), indent=2) + "\n")
     summary["summary_json"] = str(out / "summary.json")
     return summary
 
@@ -399,7 +399,7 @@ def _scene_png(path, arm, obj, seen, plan, swing, true_p, hit, target, tgt) -> N
     ax.legend(loc="lower right", fontsize=8)
     ax.set_title("wambat demo: ping pong ball batted to the board (open loop, one plan)")
     fig.tight_layout()
-    fig.savefig(path)
+    save_figure(fig, path)  # through a temporary name: no half-written scene.png
     plt.close(fig)
 
 
