@@ -120,29 +120,79 @@ def planar_projection(positions: np.ndarray):
     return plane, centred @ normal, u
 
 
+def _read_flight(path: Path, key: str, group) -> tuple[np.ndarray, np.ndarray]:
+    """positions (N, 3) [m] and time stamps (N,) [s] of `originals/<key>`, checked.
+
+    InputError naming the file and the flight if a dataset is missing, not numeric, of the
+    wrong shape, not finite, or if the stamps do not increase.
+    """
+    import h5py
+
+    where = f"flight file {str(path)!r}, flight {key!r}"
+    if not isinstance(group, h5py.Group):
+        raise InputError(f"{where}: 'originals/{key}' is not a group of datasets")
+    data = {}
+    for name in ("positions", "time_stamps"):
+        if name not in group or not isinstance(group[name], h5py.Dataset):
+            raise InputError(f"{where}: no dataset {name!r} (it has {sorted(group.keys())})")
+        try:
+            data[name] = np.asarray(group[name][()], dtype=float)
+        except (TypeError, ValueError, OSError) as err:
+            raise InputError(f"{where}: dataset {name!r} cannot be read as numbers ({err})") \
+                from None
+    pos, stamps = data["positions"], data["time_stamps"]
+    if pos.ndim != 2 or pos.shape[1] != 3:
+        raise InputError(f"{where}: positions have shape {pos.shape}, not (N, 3) (x, y, z)")
+    if stamps.shape != (pos.shape[0],):
+        raise InputError(f"{where}: time_stamps have shape {stamps.shape}, not "
+                         f"({pos.shape[0]},) like the positions")
+    for name, values in (("positions", pos), ("time_stamps", stamps)):
+        bad = ~np.isfinite(values.reshape(values.shape[0], -1)).all(axis=1)
+        if bad.any():
+            raise InputError(f"{where}: {int(bad.sum())} sample(s) of {name} are not finite "
+                             f"(the first at sample {int(np.argmax(bad))})")
+    steps = np.diff(stamps)
+    if (steps <= 0.0).any():
+        i = int(np.argmax(steps <= 0.0))
+        raise InputError(f"{where}: time_stamps must increase; sample {i + 1} "
+                         f"({stamps[i + 1]!r} s) does not follow sample {i} ({stamps[i]!r} s)")
+    return pos, stamps
+
+
 def load_flight_class(path: str | Path, limit: int | None = None,
                       regularize_times: bool = False) -> FlightClass:
     """Read one HDF5 file of flights; `limit` keeps only the first flights (by index).
 
     regularize_times: t is the frame clock of `regular_times` (else the recorded stamps).
+    InputError naming the file (and the flight) for a missing, empty, truncated or non-HDF5
+    file, a missing group or dataset, a shape other than (N, 3) positions and (N,) stamps,
+    non-finite samples and stamps that do not increase. A flight with fewer than MIN_SAMPLES
+    samples before its bounce is skipped (named in `skipped`).
     """
     import h5py  # a dependency only of this reader
 
     path = Path(path)
     if not path.is_file():
         raise InputError(f"flight file {str(path)!r} does not exist")
+    if limit is not None and (isinstance(limit, bool) or not isinstance(limit, int) or limit < 1):
+        raise InputError(f"limit = {limit!r} must be None or an integer >= 1")
     flights, skipped = [], []
-    with h5py.File(path, "r") as h5:
-        if "originals" not in h5:
+    try:
+        h5 = h5py.File(path, "r")
+    except OSError as err:
+        raise InputError(f"flight file {str(path)!r} is not a readable HDF5 file ({err})") \
+            from None
+    with h5:
+        if "originals" not in h5 or not isinstance(h5["originals"], h5py.Group):
             raise InputError(f"flight file {str(path)!r} has no group 'originals'")
         keys = sorted(h5["originals"].keys(), key=lambda k: (len(k), k))
+        if not keys:
+            raise InputError(f"flight file {str(path)!r}: group 'originals' holds no flights")
         for key in keys[:limit]:
-            group = h5["originals"][key]
-            pos = np.asarray(group["positions"], dtype=float)
-            stamps = np.asarray(group["time_stamps"], dtype=float)
+            pos, stamps = _read_flight(path, key, h5["originals"][key])
             name = f"{path.stem}/{key}"
             n = pre_bounce_end(pos[:, 2])
-            if n < MIN_SAMPLES or not np.all(np.isfinite(pos[:n])):
+            if n < MIN_SAMPLES:
                 skipped.append(name)
                 continue
             pos, stamps = pos[:n], stamps[:n]
@@ -160,6 +210,8 @@ def load_flight_classes(directory: str | Path = DEFAULT_FLIGHT_DIR,
                         regularize_times: bool = False) -> list[FlightClass]:
     """Every `*.hdf5` file of `directory` as a flight class, sorted by name."""
     directory = Path(directory)
+    if not directory.is_dir():
+        raise InputError(f"directory {str(directory)!r} does not exist or is not a folder")
     files = sorted(directory.glob("*.hdf5"))
     if not files:
         raise InputError(f"directory {str(directory)!r} holds no *.hdf5 flight files")
