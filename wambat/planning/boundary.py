@@ -13,6 +13,11 @@ The body x axis is the object's measured orientation θ_o (the dumbbell's axis t
 orange ball). At the batting time the object's centre o_o is at p(t*) and its rotation R(θ_o):
 the contact c = o_o + R γ(s), r_o = c − o_o = R γ(s), and the normal into the object
 n̂(s) = R (−γ'_y, γ'_x) / ‖γ'‖ (Section 4.3).
+
+The planner samples contacts by the normal's direction (`contact_samples`, `support`): for a
+flat bat a normal direction fixes the contact point, which for the smooth arcs is the γ(s) of
+that normal (so s and the normal angle are the same parameter there) and for the square's
+corners covers the whole normal cone (a corner strikes with the bat's normal).
 """
 
 from __future__ import annotations
@@ -26,7 +31,7 @@ import numpy as np
 from wambat.errors import InputError
 from wambat.model.objects import dumbbell_ball_offset
 
-__all__ = ["Boundary", "ContactSamples", "boundary_of", "contact_samples"]
+__all__ = ["Boundary", "ContactSamples", "boundary_of", "contact_samples", "support"]
 
 
 @dataclass(frozen=True)
@@ -108,25 +113,45 @@ def boundary_of(shape: str, geometry: Any) -> Boundary:
 
 @dataclass(frozen=True)
 class ContactSamples:
-    """Contact candidates at t* for n samples of s (world frame)."""
+    """Contact candidates at t* for n sampled normal directions (world frame)."""
 
-    s: np.ndarray       # (n,) [m]
+    angle: np.ndarray   # (n,) polar angle of n̂ in the body frame [rad]
     c: np.ndarray       # (n, 2) contact point [m]
     n: np.ndarray       # (n, 2) unit normal into the object
     r_o: np.ndarray     # (n, 2) c − o_o [m]
 
 
-def contact_samples(boundary: Boundary, count: int, centre: np.ndarray, theta: float,
-                    window: tuple[float, float] | None = None) -> ContactSamples:
-    """`count` uniformly spaced s, posed at centre (2,) [m] and rotation θ_o [rad].
+def support(boundary: Boundary, geometry: Any, angle: np.ndarray) -> np.ndarray:
+    """Body-frame contact point (n, 2) [m] of a flat bat whose normal into the object has the
+    body-frame polar angle `angle` (n,): the point of γ on the supporting line, where the
+    outward direction u = −n̂ is extreme. On the smooth arcs it is γ(s) with n̂(s) = n̂; at the
+    square's corners every n̂ of the corner's normal cone touches the corner (the bat's face
+    is then the smooth body and gives the normal); flat pieces (one n̂ each) are measure zero."""
+    u = -np.stack([np.cos(angle), np.sin(angle)], axis=-1)
+    if boundary.shape == "ball":
+        return float(geometry["diameter"]) / 2 * u
+    if boundary.shape == "dumbbell":
+        r = float(geometry["ball_diameter"]) / 2
+        d = dumbbell_ball_offset(geometry)
+        centre = np.stack([d * np.sign(u[:, 0]), np.zeros(u.shape[0])], axis=-1)
+        return centre + r * u
+    h = float(geometry["edge"]) / 2
+    return h * np.sign(u)
 
-    window: (start, width) [m] of arc to sample (default the whole boundary); samples are
-    cell midpoints, which avoids the square's corners when the window is the whole boundary.
+
+def contact_samples(boundary: Boundary, geometry: Any, count: int, centre: np.ndarray,
+                    theta: float, window: tuple[float, float] | None = None) -> ContactSamples:
+    """`count` contacts at uniformly spaced body-frame normal angles, posed at centre (2,) [m]
+    and rotation θ_o [rad].
+
+    window: (start, width) [rad] of normal angle to sample (default all 2π); samples are
+    cell midpoints.
     """
-    start, width = (0.0, boundary.length) if window is None else window
-    s = np.mod(start + (np.arange(count) + 0.5) * width / count, boundary.length)
-    gamma, n_in = boundary.evaluate(s)
+    start, width = (0.0, 2 * math.pi) if window is None else window
+    angle = np.mod(start + (np.arange(count) + 0.5) * width / count, 2 * math.pi)
+    gamma = support(boundary, geometry, angle)
     c, s_ = math.cos(theta), math.sin(theta)
     R = np.array([[c, -s_], [s_, c]])
     r_o = gamma @ R.T
-    return ContactSamples(s=s, c=np.asarray(centre, float) + r_o, n=n_in @ R.T, r_o=r_o)
+    n_world = np.stack([np.cos(angle + theta), np.sin(angle + theta)], axis=-1)
+    return ContactSamples(angle=angle, c=np.asarray(centre, float) + r_o, n=n_world, r_o=r_o)

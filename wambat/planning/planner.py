@@ -110,7 +110,8 @@ class Planner:
                                omega=state.omega)
 
     def initial_t_star(self, state: ObjectState, arm: ArmState, t_a: float) -> float | None:
-        """Line 7: the running plan's t*, else when the object reaches x = batting_x."""
+        """Line 7: the running plan's t*, else when the object reaches x = batting_x (−inf
+        when it has passed that line already, None when it never reaches it)."""
         if arm.running is not None and arm.running.t_end > t_a:
             return float(arm.running.t_end)
         o, s = self.config.obj, self.config.settings
@@ -118,6 +119,8 @@ class Planner:
         p, _ = self.predictor.predict(state.position, state.velocity, state.omega, o.e_d,
                                       o.e_m, t)
         dx = p[:, 0] - s.batting_x
+        if dx[0] <= 0.0 and dx[1] < dx[0]:
+            return -math.inf     # already past the batting line, moving away from it: t* < t0
         cross = np.nonzero(np.sign(dx[:-1]) != np.sign(dx[1:]))[0]
         if cross.size == 0:
             return None
@@ -147,6 +150,8 @@ class Planner:
         if t_init is None:
             return NoPlan(t0, Reason.OUT_OF_REACH,
                           f"the object never reaches x = {self.config.settings.batting_x} m")
+        if t_init < t_a:
+            return NoPlan(t0, Reason.T_STAR_PAST, "the object has passed x = batting_x")
         return self._search(state, start, t0, t_a, t_init)
 
     def _start(self, arm: ArmState, t_a: float) -> tuple[StartState, StartState] | None:
@@ -190,14 +195,14 @@ class Planner:
     def space_at(self, pred: PredictedObject, start, t_a: float) -> StateSpace | NoPlan:
         """The state space at t* = pred.t (poses, reachable sets), or why it is empty."""
         c = self.config
+        geometry, scan = c.obj.geometry, c.settings.scan_samples
         poses = feasible_poses(c.arm, contact_samples(
-            self.boundary, c.settings.scan_samples, pred.position, pred.theta), self.ranges)
-        if poses.count:   # resample the feasible stretch of s at the requested resolution
-            ds = self.boundary.length / c.settings.scan_samples
-            window = _feasible_window(poses.s, self.boundary.length, ds)
+            self.boundary, geometry, scan, pred.position, pred.theta), self.ranges)
+        if poses.count:   # resample the feasible stretch of normals at the requested resolution
+            window = _feasible_window(poses.s, 2 * math.pi, 2 * math.pi / scan)
             poses = feasible_poses(c.arm, contact_samples(
-                self.boundary, c.settings.contact_samples, pred.position, pred.theta,
-                window=window), self.ranges)
+                self.boundary, geometry, c.settings.contact_samples, pred.position,
+                pred.theta, window=window), self.ranges)
         if poses.count == 0:
             return NoPlan(t_a, Reason.NO_POSE, f"t* = {pred.t:.4f} s")
         return StateSpace.build(c.arm, c.obj, c.settings, self.generator, c.target, pred,
@@ -231,7 +236,7 @@ class Planner:
         return Plan(
             t0=t0, t_star=space.predicted.t, phi=phi.copy(), omega=omega, side=int(P.side[p]),
             contact_offset=float(P.a[p]), contact_point=P.c[p].copy(), normal=P.n[p].copy(),
-            contact_s=float(P.s[p]), object_at_t_star=space.predicted,
+            contact_angle=float(P.s[p]), object_at_t_star=space.predicted,
             velocity_after=hit.v_after[0], spin_after=float(hit.spin_after[0]),
             target=space.target.copy(), predicted_crossing=hit.crossing[0],
             crossing_time=float(hit.t_cross[0]),

@@ -38,7 +38,7 @@ def joint_ranges(arm: Arm, limits: str = "wam") -> tuple[tuple[float, float], tu
 class FeasiblePoses:
     """m feasible poses and the segments they form.
 
-    s (m,) [m]; phi (m, 2) [rad]; side (m,) ±1; branch (m,) ±1 (the sign before cos⁻¹ in (47));
+    s (m,) [rad] body-frame normal angle of the contact sample; phi (m, 2) [rad]; side (m,) ±1; branch (m,) ±1 (the sign before cos⁻¹ in (47));
     a (m,) [m] offset along t̂ (42); c, n, r_o (m, 2) contact, normal into the object, c − o_o;
     segments: index arrays into the m poses, each one (side, branch) at consecutive s.
     """
@@ -93,6 +93,6 @@ def feasible_poses(arm: Arm, contacts: ContactSamples,
     index[rows, cols] = np.arange(rows.shape[0])
     segments = tuple(index[run, k] for k in range(keep.shape[1]) for run in _runs(keep[:, k]))
     return FeasiblePoses(
-        s=contacts.s[rows], phi=ik.phi[rows, cols], side=ik.side[cols], branch=ik.branch[cols],
+        s=contacts.angle[rows], phi=ik.phi[rows, cols], side=ik.side[cols], branch=ik.branch[cols],
         a=ik.a[rows, cols], c=contacts.c[rows], n=contacts.n[rows], r_o=contacts.r_o[rows],
         segments=segments)

@@ -155,7 +155,7 @@ class Plan:
     contact_offset: float            # a [m], eq. (42)
     contact_point: np.ndarray        # (2,) c [m]
     normal: np.ndarray               # (2,) n̂ into the object
-    contact_s: float                 # boundary parameter s of c [m of arc length]
+    contact_angle: float             # polar angle of n̂ in the object's body frame [rad]
     object_at_t_star: PredictedObject
     velocity_after: np.ndarray       # (2,) v_o⁺ [m/s]
     spin_after: float                # ω_o⁺ [rad/s]

@@ -1,0 +1,150 @@
+"""Every returned state re-checked independently against the sixteen constraints of Fig. 10.
+
+The impact is solved again by the scalar `impact.solve` with W of (57) and eqs. (6), (7)
+written out here; the post-impact flight is predicted again (the planner's predictor on a fine
+grid, and the reference integrator DOP853 of eq. (35)); the trajectories are sampled by the
+dense validator; the pose by forward kinematics.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from tests.planning.helpers import at_rest, planner, true_state
+from wambat.model.flight import simulate_reference
+from wambat.model.impact import inverse_inertia_object, solve
+from wambat.planning import ArmState, Plan
+from wambat.prediction import task_test
+from wambat.trajectory.dense_check import dense_check
+
+T0 = 0.20   # [s] the planning frame of the demo's throw
+
+
+def _reference_crossing(p, v, w, obj, d_x):
+    """y at x = d_x of the flight from (p, v, ω) integrated by the reference (DOP853)."""
+    def x_minus(t):
+        return simulate_reference(p, v, w, obj.e_d, obj.e_m, np.array([t]))[0][0, 0] - d_x
+
+    t = brentq(x_minus, 1e-6, 2.0, xtol=1e-12)
+    return simulate_reference(p, v, w, obj.e_d, obj.e_m, np.array([t]))[0][0]
+
+
+def recheck(plan: Plan, pl, arm_state: ArmState) -> None:
+    """Assert every constraint of Fig. 10 and the plan's own figures, recomputed."""
+    arm, obj, s = pl.config.arm, pl.config.obj, pl.config.settings
+    phi, omega, side = plan.phi, plan.omega, plan.side
+    # (44), (48), (49): the bat's face on c with normal n̂, c on the bat, angles in range
+    c = arm.contact_point(phi, plan.contact_offset, side, offset=arm.face_offset)
+    assert np.allclose(c, plan.contact_point, atol=1e-9)
+    assert np.allclose(arm.normal(phi, side), plan.normal, atol=1e-9)
+    assert 0 < -side * plan.contact_offset <= arm.l_b + 1e-12
+    for k in range(2):
+        lo, hi = pl.ranges[k]
+        assert lo <= phi[k] <= hi
+        assert arm.limits[k].velocity[0] <= omega[k] <= arm.limits[k].velocity[1]   # (58)
+    # c lies on the object's boundary at its predicted pose: ‖c − o_o‖ for the ball
+    o = plan.object_at_t_star
+    r_o = plan.contact_point - o.position
+    if obj.shape == "ball":
+        assert np.linalg.norm(r_o) == pytest.approx(obj.geometry["diameter"] / 2, abs=1e-9)
+    # (55) and the impact solved again, eqs. (2), (6), (7), (52), (57)
+    u_b = arm.contact_velocity(phi, omega, plan.contact_offset, side, offset=arm.face_offset)
+    u_o = o.velocity + o.omega * np.array([-r_o[1], r_o[0]])
+    v_minus = u_o - u_b
+    assert v_minus @ plan.normal < 0                                                # (55)
+    W = inverse_inertia_object(obj.mass, obj.moment_of_inertia, r_o)
+    hit = solve(W, plan.normal, v_minus, obj.friction, obj.restitution)
+    v_plus = o.velocity + hit.impulse / obj.mass                                    # eq. (6)
+    w_plus = o.omega + (r_o[0] * hit.impulse[1] - r_o[1] * hit.impulse[0]) / obj.moment_of_inertia
+    assert np.allclose(v_plus, plan.velocity_after, atol=1e-9)
+    assert w_plus == pytest.approx(plan.spin_after, abs=1e-6)
+    # (53): the flight predicted again crosses d within 1 mm under the planner's predictor
+    cross = task_test(o.position, v_plus, w_plus, obj.e_d, obj.e_m, plan.target, 2.0,
+                      predictor=s.predictor, n_grid=400)
+    assert bool(cross.found) and abs(float(cross.dy)) < 1e-3
+    assert np.allclose(cross.p, plan.predicted_crossing, atol=1e-6)
+    # (59)-(64): both trajectories, sampled densely, stay within every range and reach ξ
+    traj = plan.trajectory
+    assert traj.t_start == pytest.approx(plan.t0 + pl.config.tau_p)
+    q_a, qd_a, qdd_a = arm_state.at(traj.t_start)
+    q0, qd0, qdd0 = traj.sample(np.array(traj.t_start))
+    assert np.allclose(q0, q_a) and np.allclose(qd0, qd_a) and np.allclose(qdd0, qdd_a)
+    q1, qd1, _ = traj.sample(np.array(plan.t_star))
+    assert np.allclose(q1, phi, atol=1e-9) and np.allclose(qd1, omega, atol=1e-9)
+    for k in range(2):
+        report = dense_check(traj.joints[k], pl.limits[k])
+        for name in ("angle", "velocity", "acceleration"):
+            assert float(np.max(report.limits[name].violation)) <= 1e-9, (k, name)
+
+
+@pytest.fixture(scope="module")
+def ball_plans(arm):
+    state = true_state("pingpong", T0)
+    out = {}
+    for mode in ("paper", "region"):
+        pl = planner(arm, mode=mode)
+        out[mode] = (pl, pl.plan(state, at_rest(T0), T0))
+    return out
+
+
+@pytest.mark.parametrize("mode", ["paper", "region"])
+def test_ball_plan_satisfies_all_sixteen_constraints(ball_plans, mode):
+    pl, plan = ball_plans[mode]
+    assert isinstance(plan, Plan), plan
+    assert plan.mode == mode and plan.region_area > 0
+    recheck(plan, pl, at_rest(T0))
+
+
+@pytest.mark.parametrize("mode", ["paper", "region"])
+def test_perfect_estimate_and_ideal_arm_reach_the_target(ball_plans, mode):
+    """The reference flight (DOP853) from the planned strike passes d within the RK4
+    predictor's own error on that flight (measured here) plus the planner's 1 mm."""
+    pl, plan = ball_plans[mode]
+    obj, o = pl.config.obj, plan.object_at_t_star
+    ref = _reference_crossing(o.position, plan.velocity_after, plan.spin_after, obj,
+                              plan.target[0])
+    predicted = task_test(o.position, plan.velocity_after, plan.spin_after, obj.e_d, obj.e_m,
+                          plan.target, 2.0, predictor="rk4", n_grid=400)
+    predictor_error = abs(float(predicted.p[1]) - ref[1])
+    assert predictor_error < 1e-3
+    assert abs(ref[1] - plan.target[1]) <= 1e-3 + predictor_error
+
+
+def test_replanning_continues_the_running_trajectories(arm, ball_plans):
+    """The next frame's plan switches in at its t_a with the running plan's state there."""
+    pl, first = ball_plans["paper"]
+    t1 = T0 + 1.0 / 142.0
+    running = ArmState(t=t1, angle=first.trajectory.sample(np.array(t1))[0],
+                       velocity=first.trajectory.sample(np.array(t1))[1],
+                       acceleration=first.trajectory.sample(np.array(t1))[2],
+                       running=first.trajectory)
+    second = pl.plan(true_state("pingpong", t1), running, t1)
+    assert isinstance(second, Plan), second
+    assert second.t_star == pytest.approx(first.t_star)        # t* initialised from the plan
+    recheck(second, pl, running)
+
+
+@pytest.mark.parametrize("inertia", ["arm"])
+def test_arm_inclusive_inertia_plans_and_crosses_the_target(arm, inertia):
+    pl = planner(arm, mode="region", inertia=inertia)
+    plan = pl.plan(true_state("pingpong", T0), at_rest(T0), T0)
+    assert isinstance(plan, Plan), plan
+    assert abs(plan.miss) < 1e-3
+
+
+@pytest.mark.parametrize("name, target, x, omega", [
+    ("dumbbell", "pins", 2.6, 0.0),
+    ("square", "net", 2.7, -2.0),
+])
+def test_dumbbell_and_square_plans_satisfy_all_constraints(arm, name, target, x, omega):
+    pl = planner(arm, name, target, x, mode="region")
+    state = true_state(name, T0, omega=omega, batting_point=(0.4, 0.6))
+    plan = pl.plan(state, at_rest(T0), T0)
+    assert isinstance(plan, Plan), plan
+    recheck(plan, pl, at_rest(T0))
+    # the contact lies on the object's convex hull at its predicted pose
+    o = plan.object_at_t_star
+    r_o = plan.contact_point - o.position
+    assert np.linalg.norm(r_o) <= pl.size + 1e-12
