@@ -38,7 +38,8 @@ def joint_ranges(arm: Arm, limits: str = "wam") -> tuple[tuple[float, float], tu
 class FeasiblePoses:
     """m feasible poses and the segments they form.
 
-    s (m,) [rad] body-frame normal angle of the contact sample; phi (m, 2) [rad]; side (m,) ±1; branch (m,) ±1 (the sign before cos⁻¹ in (47));
+    s (m,) [rad] body-frame normal angle of the contact sample; phi (m, 2) [rad];
+    side (m,) ±1; branch (m,) ±1 (the sign before cos⁻¹ in (47));
     a (m,) [m] offset along t̂ (42); c, n, r_o (m, 2) contact, normal into the object, c − o_o;
     segments: index arrays into the m poses, each one (side, branch) at consecutive s.
     """
