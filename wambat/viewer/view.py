@@ -13,7 +13,9 @@ t_a). `static_html()` asks the server for a self-contained page that opens offli
 from __future__ import annotations
 
 import atexit
+import contextlib
 import subprocess
+import sys
 from pathlib import Path
 
 import meshcat
@@ -80,7 +82,8 @@ class SwingView:
         self._proc, zmq_url, self._web_url = start_zmq_server_as_subprocess()
         atexit.register(self.close)
         try:
-            self.vis = meshcat.Visualizer(zmq_url=zmq_url)
+            with contextlib.redirect_stdout(sys.stderr):   # meshcat prints its URL on stdout
+                self.vis = meshcat.Visualizer(zmq_url=zmq_url)
             self._build(play)
         except BaseException:
             self.close()
@@ -108,6 +111,7 @@ class SwingView:
         proc, self._proc = self._proc, None
         if proc is None:
             return
+        atexit.unregister(self.close)
         if proc.poll() is None:
             proc.terminate()
             try:
