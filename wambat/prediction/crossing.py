@@ -23,7 +23,7 @@ import numpy as np
 from wambat.errors import InputError
 from wambat.model.flight._inputs import flight_inputs
 from wambat.model.flight.dynamics import GRAVITY
-from wambat.prediction.predictors import get_predictor
+from wambat.prediction.predictors import check_horizon, get_predictor
 from wambat.validate import finite_array
 
 __all__ = ["Crossing", "task_test"]
@@ -57,7 +57,7 @@ def task_test(p0, v0, omega, e_d, e_m, d, t_max, predictor: str = "closed_form",
     """First crossing of x = d_x by each predicted trajectory and q_y - d_y there.
 
     p0, v0: (..., 2) post-impact state; omega, e_d, e_m: broadcastable to (...);
-    d: (..., 2) target [m]; t_max: scalar or (...) > 0, search horizon [s];
+    d: (..., 2) target [m]; t_max: scalar or (...) in (0, MAX_HORIZON], search horizon [s];
     predictor: a key of `PREDICTORS`. Returns a `Crossing`.
     """
     fi = flight_inputs(p0, v0, omega, e_d, e_m)
@@ -65,6 +65,7 @@ def task_test(p0, v0, omega, e_d, e_m, d, t_max, predictor: str = "closed_form",
     t_max = finite_array("t_max", t_max)
     if np.any(t_max <= 0.0):
         raise InputError(f"t_max = {t_max} must be > 0")
+    check_horizon("t_max", t_max)
     if int(n_grid) < 1:
         raise InputError(f"n_grid = {n_grid!r} must be >= 1")
     batch = np.broadcast_shapes(fi.batch, d.shape[:-1], t_max.shape)

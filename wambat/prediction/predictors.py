@@ -8,6 +8,11 @@ test (`wambat.prediction.crossing`) evaluates repeatedly without re-validating o
 - "closed_form": the paper's Appendix C approximation, eqs. (80), (85).
 - "rk4": fixed-step RK4 of (35) with quintic Hermite dense output (`wambat.model.flight.rk4`).
 - "gravity": gravity only, eq. (32).
+
+Horizons: every time asked of a predictor (`predict`'s t, `trajectory`'s t_end) is at most
+`MAX_HORIZON` after the start state; a longer one is refused (InputError naming the value and
+the constant) rather than integrated for hours (RK4 takes ⌈t / 2 ms⌉ steps) or extrapolated
+far beyond the O(t³) closed form's reach.
 """
 
 from __future__ import annotations
@@ -30,7 +35,33 @@ from wambat.model.flight.dynamics import GRAVITY
 from wambat.model.flight.rk4 import DEFAULT_MAX_STEP, integrate, rk4
 from wambat.validate import finite_array
 
-__all__ = ["PREDICTORS", "FlightPredictor", "get_predictor"]
+__all__ = ["MAX_HORIZON", "PREDICTORS", "FlightPredictor", "check_horizon", "get_predictor"]
+
+MAX_HORIZON = 10.0  # [s] longest prediction: a thrown or batted flight in a lab lasts < 3 s
+
+
+def check_horizon(name: str, t) -> None:
+    """InputError if a time in `t` [s] exceeds MAX_HORIZON (the shared validators check the rest:
+    numbers, finite, >= 0)."""
+    t = np.asarray(t)
+    if t.dtype.kind not in "iuf":
+        return
+    finite = t[np.isfinite(t)]
+    if finite.size and float(finite.max()) > MAX_HORIZON:
+        raise InputError(f"{name} = {float(finite.max()):g} s is beyond the prediction horizon "
+                         f"MAX_HORIZON = {MAX_HORIZON:g} s (no flight lasts that long)")
+
+
+def _within_horizon(predict: Callable) -> Callable:
+    """`predict` with its times t checked against MAX_HORIZON first."""
+
+    def bounded(p0, v0, omega, e_d, e_m, t, *args, **kwargs):
+        check_horizon("t", t)
+        return predict(p0, v0, omega, e_d, e_m, t, *args, **kwargs)
+
+    bounded.__name__ = getattr(predict, "__name__", "predict")
+    bounded.__doc__ = predict.__doc__
+    return bounded
 
 
 @dataclass(frozen=True)
@@ -52,6 +83,7 @@ class FlightPredictor:
         t_end = finite_array("t_end", t_end)
         if np.any(t_end < 0.0):
             raise InputError(f"t_end = {t_end} must be >= 0")
+        check_horizon("t_end", t_end)
         return self.evaluator(fi, np.broadcast_to(t_end, fi.batch).astype(float), g)
 
 
@@ -69,10 +101,10 @@ def _rk4_evaluator(fi: FlightInputs, t_end: np.ndarray, g: float) -> Callable:
 
 PREDICTORS: dict[str, FlightPredictor] = {
     "closed_form": FlightPredictor("closed_form", "Appendix C closed form, eqs. (80), (85)",
-                             closed_form, _closed_form_evaluator),
+                             _within_horizon(closed_form), _closed_form_evaluator),
     "rk4": FlightPredictor("rk4", "fixed-step RK4 of eq. (35), quintic Hermite dense output",
-                     rk4, _rk4_evaluator),
-    "gravity": FlightPredictor("gravity", "gravity only, eq. (32)", gravity_only,
+                     _within_horizon(rk4), _rk4_evaluator),
+    "gravity": FlightPredictor("gravity", "gravity only, eq. (32)", _within_horizon(gravity_only),
                          _gravity_evaluator),
 }
 
