@@ -6,8 +6,9 @@ tick, installs a received segment from its t_a after `check_segment` (as ros2_co
 joint trajectory controller replaces a running trajectory from the new one's start time),
 and on `stop(t)` replaces the rest of the plan with the fastest rest motion from the
 reference state at t that passes the same checks (a bounded deceleration: every limit of
-`SafetyLimits` holds along it). If none of `STOP_DURATIONS` passes, the running motion is
-kept: it was checked before it ran and ends at rest within the limits.
+`SafetyLimits` holds along it). If no duration of `STOP_DURATIONS` shorter than what remains
+of the running motion passes, the running motion is kept: it was checked before it ran and
+ends at rest within the limits.
 """
 
 from __future__ import annotations
@@ -28,11 +29,12 @@ MOVING = 1e-9   # |velocity|, |acceleration| above which the reference counts as
 
 @dataclass(frozen=True)
 class StopOutcome:
-    """What `stop` did: `duration` of the rest motion [s] (0: already at rest, NaN: none
-    passed and the running motion was kept) and when it ends [arm time, s]."""
+    """What `stop` did: time to rest [s] (0: already at rest), when the arm is at rest
+    [arm time, s], and whether the running motion was kept (it came to rest sooner)."""
 
     duration: float
     end: float
+    kept: bool = False
 
 
 class Executor:
@@ -102,10 +104,12 @@ class Executor:
             self._install(hold(t, angle))
             return StopOutcome(0.0, t)
         for duration in STOP_DURATIONS:
+            if t + duration >= self.end:
+                break
             motion = rest_motion(t, angle, velocity, acceleration, float(duration))
             if check_motion(self.arm, motion, self.limits, self.method).verdict is \
                     Verdict.ACCEPTED:
                 self._install(motion)
                 self.stops += 1
                 return StopOutcome(float(duration), motion.end)
-        return StopOutcome(float("nan"), self.end)
+        return StopOutcome(self.end - t, self.end, kept=True)

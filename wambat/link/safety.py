@@ -105,51 +105,63 @@ class SafetyCheck:
         return self.verdict is Verdict.ACCEPTED
 
 
-def _real_parts_of_roots(p: np.ndarray) -> np.ndarray:
-    """(n, d) real parts of the roots of polynomials p (n, d + 1), low to high; NaN-padded."""
-    n, m = p.shape
-    d = m - 1
-    out = np.full((n, max(d, 0)), np.nan)
-    if d <= 0:
-        return out
-    scale = np.max(np.abs(p), axis=1)
-    full = np.abs(p[:, -1]) > DEGENERATE * scale
+def _cubic_root_real_parts(p: np.ndarray) -> np.ndarray:
+    """(n, 3) real parts of the roots of cubics p (n, 4), low to high, by the eigenvalues of
+    their companion matrices; a degenerate cubic (|lead| ≤ DEGENERATE · max |p|) falls back
+    to its quadratic. Complex pairs give their real part (evaluating there is harmless)."""
+    out = np.full((len(p), 3), np.nan)
+    full = np.abs(p[:, 3]) > DEGENERATE * np.max(np.abs(p), axis=1)
     if full.any():
-        q = p[full] / p[full, -1:]                                   # monic
-        C = np.zeros((len(q), d, d))
-        C[:, np.arange(1, d), np.arange(d - 1)] = 1.0                # companion matrix
-        C[:, :, -1] = -q[:, :-1]
+        q = p[full, :3] / p[full, 3:]                                # monic
+        C = np.zeros((len(q), 3, 3))
+        C[:, 1, 0] = C[:, 2, 1] = 1.0                                # companion matrix
+        C[:, :, 2] = -q
         out[full] = np.linalg.eigvals(C).real
-    if (~full).any() and d > 1:
-        out[~full, :d - 1] = _real_parts_of_roots(p[~full, :-1])
+    if not full.all():
+        out[~full, :2] = _quadratic_root_real_parts(p[~full, :3])
     return out
 
 
+def _quadratic_root_real_parts(p: np.ndarray) -> np.ndarray:
+    """(n, 2) real parts of the roots of quadratics p (n, 3), low to high (NaN if none)."""
+    c, b, a = p[:, 0], p[:, 1], p[:, 2]
+    with np.errstate(all="ignore"):
+        quadratic = np.abs(a) > DEGENERATE * np.max(np.abs(p), axis=1)
+        root = np.sqrt(np.maximum(b * b - 4.0 * a * c, 0.0))
+        r1 = np.where(quadratic, (-b - root) / (2.0 * a), -c / b)
+        r2 = np.where(quadratic, (-b + root) / (2.0 * a), np.nan)
+    return np.stack([r1, r2], axis=-1)
+
+
+DERIVATIVE = np.array([[1, 1, 1, 1, 1], [0, 1, 2, 3, 4], [0, 0, 2, 6, 12],
+                       [0, 0, 0, 6, 24]], dtype=float)   # d^r/ds^r of s^i is D[r, i] s^(i−r)
+
+
 def _exact_ranges(motion: Motion) -> tuple[np.ndarray, np.ndarray]:
-    """(4, 2) min and max of angle, velocity, acceleration, jerk per joint over the motion."""
-    c = motion.coefficients                                         # (k, 2, 5)
+    """(4, 2) min and max of angle, velocity, acceleration, jerk per joint over the motion.
+
+    Candidates of quantity r (the r-th derivative) on each piece [0, L]: both ends and the
+    roots in (0, L) of the (r + 1)-th derivative (cubic, quadratic, linear, none).
+    """
+    c = motion.coefficients                                          # (k, 2, 5)
     k = len(c)
-    length = np.diff(motion.breaks)                                 # (k,)
-    n = np.arange(5.0)
-    # derivative coefficients of orders 1..3, low to high: (k, 2, 4), (k, 2, 3), (k, 2, 2)
-    derivs = [c]
-    for _ in range(3):
-        prev = derivs[-1]
-        derivs.append(prev[..., 1:] * n[1:prev.shape[-1]])
-    L = np.broadcast_to(length[:, None], (k, 2))
+    P = c.reshape(2 * k, 5)                                          # rows: piece, joint
+    L = np.repeat(np.diff(motion.breaks), 2)                         # (n,)
+    with np.errstate(all="ignore"):
+        stationary = [_cubic_root_real_parts(P[:, 1:] * DERIVATIVE[1, 1:]),
+                      _quadratic_root_real_parts(P[:, 2:] * DERIVATIVE[2, 2:]),
+                      (-P[:, 3] / (4.0 * P[:, 4]))[:, None],
+                      np.empty((2 * k, 0))]
     lo, hi = np.empty((4, 2)), np.empty((4, 2))
-    for order in range(4):
-        f = derivs[order]                                           # the quantity's polynomial
-        ends = [f[..., 0], sum(f[..., i] * L**i for i in range(f.shape[-1]))]
-        values = np.stack(ends, axis=-1)                            # (k, 2, 2)
-        if order < 3:
-            roots = _real_parts_of_roots(derivs[order + 1].reshape(2 * k, -1)).reshape(k, 2, -1)
-            inside = (roots > 0.0) & (roots < L[..., None])
-            u = np.where(inside, roots, 0.0)
-            at = sum(f[..., i, None] * u**i for i in range(f.shape[-1]))
-            values = np.concatenate([values, np.where(inside, at, values[..., :1])], axis=-1)
-        lo[order] = values.min(axis=(0, 2))
-        hi[order] = values.max(axis=(0, 2))
+    for r in range(4):
+        u = np.concatenate([np.zeros((2 * k, 1)), L[:, None], stationary[r]], axis=1)
+        inside = (u >= 0.0) & (u <= L[:, None])
+        u = np.where(inside, u, 0.0)                                 # (n, m) local times
+        coef = P * DERIVATIVE[r]                                     # (n, 5): s^(i−r) terms
+        powers = u[..., None] ** np.maximum(np.arange(5) - r, 0)     # (n, m, 5)
+        values = np.einsum("nmi,ni->nm", powers, coef)
+        values = np.where(inside, values, values[:, :1]).reshape(k, 2, -1)
+        lo[r], hi[r] = values.min(axis=(0, 2)), values.max(axis=(0, 2))
     return lo, hi
 
 

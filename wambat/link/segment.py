@@ -81,17 +81,19 @@ class Motion:
         s = np.asarray(t, dtype=float) - self.t0
         shape = s.shape
         s = s.reshape(-1)
-        k = len(self.coefficients)
         out = [np.zeros((2, s.size)) for _ in range(4)]
         out[0][:] = self.hold_angle[:, None]
-        if k:
-            i = np.clip(np.searchsorted(self.breaks, s, side="right") - 1, 0, k - 1)
-            local = np.clip(s, 0.0, None) - self.breaks[i]               # (m,)
-            moving = s < self.breaks[-1]
-            c = self.coefficients[i]                                     # (m, 2, 5)
-            values = _evaluate(np.moveaxis(c, 1, 0), local[None, :])     # each (2, m)
-            for o, v in zip(out, values, strict=True):
-                o[:, moving] = v[:, moving]
+        for i, c in enumerate(self.coefficients):             # few pieces: mask each
+            lo, hi = self.breaks[i], self.breaks[i + 1]
+            on = (s < hi) & ((s >= lo) | (i == 0))             # before t0: the first piece
+            if on.all():
+                values = _evaluate(c[:, None, :], np.maximum(s, 0.0) - lo)
+                out = [np.array(v) for v in values]
+                break
+            if on.any():
+                values = _evaluate(c[:, None, :], np.maximum(s[on], 0.0) - lo)
+                for o, v in zip(out, values, strict=True):
+                    o[:, on] = v
         return tuple(o.reshape((2,) + shape) for o in out)
 
 

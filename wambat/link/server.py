@@ -159,9 +159,10 @@ class ArmServer:
                 if (stalled or self._disconnected) and ex.moving(t):
                     outcome = ex.stop(t)
                     self.stats.watchdog_stops += 1
-                    LOGGER.warning("watchdog at t = %.3f s (%s): rest in %.3f s", t,
+                    LOGGER.warning("watchdog at t = %.3f s (%s): rest in %.3f s%s", t,
                                    "disconnected" if self._disconnected else "stream stalled",
-                                   outcome.duration)
+                                   outcome.duration,
+                                   " (the running motion ends sooner)" if outcome.kept else "")
                     self._last_message = None
                 self._disconnected = False
                 angle, velocity, acceleration = ex.reference(t)
