@@ -29,7 +29,5 @@ def test_plan_json_has_the_issues_keys_and_crosses_the_target(capsys):
 
 
 def test_plan_rejects_a_short_state(capsys):
-    with pytest.raises(SystemExit) as err:
-        main(["plan", "--state", "1,2,3"])
-    assert err.value.code == 2
+    assert main(["plan", "--state", "1,2,3"]) == 2
     assert "must have 4 or 6 comma-separated numbers" in capsys.readouterr().err
