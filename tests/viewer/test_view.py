@@ -1,0 +1,105 @@
+"""The meshcat server's life, the episode replay and the commands (no browser needed)."""
+
+from __future__ import annotations
+
+import json
+import os
+
+import numpy as np
+import pytest
+
+from tests.viewer.helpers import T_STAR, synthetic_plan, synthetic_scene
+from wambat.cli import main
+from wambat.errors import InputError, StateError
+from wambat.sim.episode import EpisodeSeries
+from wambat.viewer.episode_scene import load_episode, scene_from_episode
+from wambat.viewer.view import FRAME_RATE, SwingView
+
+
+def _gone(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    return False
+
+
+def test_two_views_at_once_take_their_own_ports_and_leave_no_server(arm):
+    scene = synthetic_scene(arm)
+    with SwingView(arm, scene) as first, SwingView(arm, scene) as second:
+        assert first.url != second.url and first.url.startswith("http://127.0.0.1:")
+        pids = (first.server_pid, second.server_pid)
+        assert None not in pids and not any(_gone(p) for p in pids)
+        page = first.static_html()
+        assert len(page) > 500_000 and "MeshCat.Viewer" in page
+    assert all(_gone(p) for p in pids)
+    with pytest.raises(StateError, match="server is stopped"):
+        first.static_html()
+    assert FRAME_RATE == 500
+
+
+def _campaign(tmp_path, arm, index: int = 3):
+    """A campaign folder with one episode written as the simulator's record and series."""
+    plan, incoming = synthetic_plan(arm)
+    ticks = np.arange(0.0, 1.0, 0.002)
+    ref = np.array(plan.trajectory.sample(ticks)[0])
+    ref[ticks < plan.trajectory.t_start] = (0.0, 1.6)
+    frames = np.arange(0.0, 0.9, 1 / 142)
+    centre = plan.object_at_t_star.position
+    pos = np.stack([np.interp(frames, incoming.t, incoming.position[:, k]) for k in range(2)],
+                   axis=-1)
+    series = EpisodeSeries(tick_t=ticks, arm_angle=ref, arm_velocity=0 * ref, ref_angle=ref,
+                           ref_velocity=0 * ref, torque=0 * ref, frame_t=frames,
+                           object_position=pos, estimate_position=pos + 1e-3,
+                           estimate_velocity=0 * pos)
+    state = {"position": centre.tolist(), "velocity": [-5.5, -1.5], "angle": 0.0, "spin": 0.0}
+    after = dict(state, velocity=[4.7, 3.9])
+    record = {"seed": 11, "index": index, "object": {"name": "pingpong"},
+              "target": {"kind": "board", "name": "board", "position": [2.5, 1.0287]},
+              "true_coefficients": {"e_d": 0.0, "e_m": 0.0},
+              "outcome": {"success": True, "failure_cause": None},
+              "impact": {"time": T_STAR, "contact_point": plan.contact_point.tolist(),
+                         "normal": plan.normal.tolist(), "object_before": state,
+                         "object_after": after},
+              "series_file": "series/ep3.json"}
+    (tmp_path / "series").mkdir()
+    (tmp_path / "series" / "ep3.json").write_text(json.dumps(series.to_dict()))
+    (tmp_path / "episodes.jsonl").write_text(json.dumps(record) + "\n")
+    return record, series, plan
+
+
+def test_episode_replay_follows_the_recorded_arm_and_object(tmp_path, arm):
+    record, series, plan = _campaign(tmp_path, arm)
+    loaded, loaded_series = load_episode(tmp_path, 3)
+    assert loaded == record
+    scene = scene_from_episode(loaded, loaded_series, arm)
+    assert scene.t_star == T_STAR and scene.side == plan.side
+    assert scene.t_a == pytest.approx(plan.trajectory.t_start - 0.01, abs=0.002)  # lead 10 ms
+    for k in range(2):
+        np.testing.assert_allclose(scene.phi[:, k], np.interp(scene.t, series.tick_t,
+                                                              series.arm_angle[:, k]), atol=1e-12)
+    k = scene.index_at(T_STAR) + 10
+    s = scene.t[k] - T_STAR          # drag-free (e_d = e_m = 0): a parabola from the strike
+    expect = plan.object_at_t_star.position + s * np.array([4.7, 3.9]) + [0, -4.905 * s * s]
+    np.testing.assert_allclose(scene.object_position[k], expect, atol=1e-6)
+    with pytest.raises(InputError, match="episode index = 9 is not in"):
+        load_episode(tmp_path, 9)
+
+
+def test_view_command_writes_the_static_page_and_stops(tmp_path, arm, capsys):
+    _campaign(tmp_path, arm)
+    page = tmp_path / "ep.html"
+    assert main(["view", "--episode", f"{tmp_path}:3", "--html", str(page), "--json",
+                 "--quiet"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["shown"] and out["note"] is None and out["held_s"] == 0.0
+    assert out["source"] == "episode 3 (seed 11)" and out["frame_rate"] == 500.0
+    assert page.stat().st_size > 500_000
+
+
+def test_view_command_refuses_a_bad_episode_spec(tmp_path, capsys):
+    (tmp_path / "f").write_text("")
+    assert main(["view", "--episode", str(tmp_path / "f")]) == 2
+    assert "is a file, not a campaign folder" in capsys.readouterr().err
+    assert main(["preview", "--html", str(tmp_path / "page.png")]) == 2
+    assert "must end in .html" in capsys.readouterr().err
