@@ -11,10 +11,11 @@ import numpy as np
 
 from wambat.config import load_object
 from wambat.perception.appearance import appearance
+from wambat.planning.types import ArmTrajectory, PredictedObject
 from wambat.trajectory import StartState, Terminal
 from wambat.trajectory.quartic.generator import plan as quartic_plan
 from wambat.viewer.adapters import place_target, scene_from_plan
-from wambat.viewer.demo_scene import DemoBatting, _Joints, _Object
+from wambat.viewer.demo_scene import DemoBatting
 from wambat.viewer.scene import FlightPath, SwingScene
 
 T_A, T_STAR = 0.20325, 0.75
@@ -38,9 +39,10 @@ def synthetic_plan(arm):
     path = centre + s[:, None] * v_star + 0.5 * GRAVITY * np.outer(s**2, [0.0, -1.0])
     incoming = FlightPath(t, path, np.full_like(path, 2e-3), label="parabola")
     plan = DemoBatting(t_star=T_STAR, phi=PHI, omega=OMEGA, side=SIDE, contact_point=contact,
-                       normal=normal, object_at_t_star=_Object(centre, v_star, 0.0, 0.0),
+                       normal=normal,
+                       object_at_t_star=PredictedObject(T_STAR, centre, v_star, 0.0, 0.0),
                        velocity_after=np.array([4.7, 3.9]), spin_after=0.0,
-                       trajectory=_Joints(T_A, T_STAR, joints))
+                       trajectory=ArmTrajectory(T_A, T_STAR, joints, generator="quartic"))
     return plan, incoming
 
 

@@ -13,8 +13,7 @@ import numpy as np
 import pytest
 
 from tests.viewer.browser import browser, open_page, shot
-from wambat.viewer.adapters import NoSwing
-from wambat.viewer.demo_scene import scene_from_demo
+from tests.viewer.helpers import synthetic_scene
 from wambat.viewer.view import SwingView
 
 SHOTS_ENV = "WAMBAT_VIEWER_SHOTS"   # a folder to keep the screenshots in (for docs/viewer.md)
@@ -51,10 +50,10 @@ def _points(arm, scene, k: int) -> dict[str, np.ndarray]:
 
 @pytest.fixture(scope="module")
 def swing(arm, tmp_path_factory):
-    """The demo's scene, two instants (mid-swing, just after t*), and four screenshots:
-    the live view and the static page (opened offline after the server stopped) at each."""
-    scene = scene_from_demo()
-    assert not isinstance(scene, NoSwing), scene
+    """A swing scene (the demo's batting state, `helpers`), two instants (mid-swing, just
+    after t*), and four screenshots: the live view and the static page (opened offline after
+    the server stopped) at each."""
+    scene = synthetic_scene(arm)
     instants = (scene.index_at(0.5 * (scene.t_a + scene.t_star)),
                 scene.index_at(scene.t_star + _FOLLOW))
     html = tmp_path_factory.mktemp("viewer") / "swing.html"

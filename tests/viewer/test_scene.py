@@ -9,7 +9,7 @@ import pytest
 
 from tests.viewer.helpers import PHI, T_A, T_STAR, synthetic_plan, synthetic_scene
 from wambat.errors import InputError
-from wambat.viewer.adapters import place_target
+from wambat.viewer.adapters import NoSwing, place_target
 from wambat.viewer.follow_through import stop_motion
 from wambat.viewer.frames import OrthoView, plane_frame, pose_matrix
 from wambat.viewer.scene import KNOT, FlightPath
@@ -122,3 +122,22 @@ def test_pose_matrix_and_camera_pixels():
     cam = OrthoView(centre=(1.0, 0.5), height=2.0, width_px=1000, height_px=500)
     np.testing.assert_allclose(cam.pixel(np.array([1.0, 0.5])), [500, 250])
     np.testing.assert_allclose(cam.pixel(np.array([2.0, 1.5])), [750, 0])
+
+
+def test_planner_cycle_on_the_demo_throw_gives_a_scene_that_meets_its_contact(arm):
+    """`wambat preview`'s scene: one planning cycle of wambat.planning on the demo's throw.
+    At the knot nearest t* the bat's face passes the planned contact point (within the bat's
+    travel in 1 ms) and the object's centre is one radius from it along the normal."""
+    from wambat.viewer.planned_scene import scene_from_planner
+
+    scene = scene_from_planner()
+    assert not isinstance(scene, NoSwing), scene
+    k = scene.index_at(scene.t_star)
+    a = arm.contact_offset(scene.phi[k], scene.contact_point, scene.side)
+    face = arm.contact_point(scene.phi[k], a, scene.side, offset=arm.face_offset)
+    assert np.linalg.norm(face - scene.contact_point) < 3.5e-3 * 1.0     # |u_b| < 3.5 m/s
+    centre = np.array([np.interp(scene.t_star, scene.incoming.t, scene.incoming.position[:, j])
+                       for j in range(2)])
+    gap = float((centre - scene.contact_point) @ scene.contact_normal)
+    assert gap == pytest.approx(0.02, abs=1e-3)                          # the ball's radius
+    assert 0.0 < scene.t_a - 0.19 < 0.02 and scene.incoming.sigma is not None

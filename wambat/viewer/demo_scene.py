@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from wambat.planning.types import ArmTrajectory, PredictedObject
 from wambat.viewer.adapters import (
     NoSwing,
     incoming_from_estimator,
@@ -27,32 +28,8 @@ __all__ = ["DemoBatting", "scene_from_demo"]
 
 
 @dataclass(frozen=True)
-class _Joints:
-    """Both joints' trajectories on [t_start, t_end], sampled at absolute times."""
-
-    t_start: float
-    t_end: float
-    joints: tuple
-
-    def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        t = np.asarray(t, dtype=float)
-        s = np.clip(t, self.t_start, self.t_end) - self.t_start
-        parts = [j.sample(np.atleast_1d(s)) for j in self.joints]
-        return tuple(np.stack([np.reshape(p[i], s.shape) for p in parts], axis=-1)
-                     for i in range(3))  # type: ignore[return-value]
-
-
-@dataclass(frozen=True)
-class _Object:
-    position: np.ndarray
-    velocity: np.ndarray
-    theta: float
-    omega: float
-
-
-@dataclass(frozen=True)
 class DemoBatting:
-    """The demo's plan in the fields the viewer reads of a planner's `Plan`."""
+    """The demo's plan in the fields the viewer reads of a planner's `Plan` (its types)."""
 
     t_star: float
     phi: np.ndarray
@@ -60,10 +37,10 @@ class DemoBatting:
     side: int
     contact_point: np.ndarray
     normal: np.ndarray
-    object_at_t_star: _Object
+    object_at_t_star: PredictedObject
     velocity_after: np.ndarray
     spin_after: float
-    trajectory: _Joints
+    trajectory: ArmTrajectory
 
 
 def scene_from_demo(settings=None) -> SwingScene | NoSwing:
@@ -98,10 +75,10 @@ def scene_from_demo(settings=None) -> SwingScene | NoSwing:
         contact_point=arm.contact_point(plan["phi"], plan["a"], plan["side"],
                                         offset=arm.face_offset),
         normal=plan["n"],
-        object_at_t_star=_Object(pred.position, pred.velocity, _finite(pred.theta),
-                                 _finite(pred.omega)),
+        object_at_t_star=PredictedObject(s.batting_time, pred.position, pred.velocity,
+                                         _finite(pred.theta), _finite(pred.omega)),
         velocity_after=np.asarray(hit.v, float), spin_after=float(np.asarray(hit.omega)),
-        trajectory=_Joints(t_a, s.batting_time, joints))
+        trajectory=ArmTrajectory(t_a, s.batting_time, joints, generator="quartic"))
     incoming = incoming_from_estimator(est, float(seen["t"][-1]), s.batting_time)
     return scene_from_plan(batting, arm, obj, appearance(obj), placed, incoming,
                            source=f"demo throw (seed {s.seed})")
