@@ -17,7 +17,8 @@ def test_demo_plans_a_feasible_swing_that_hits_the_board(tmp_path):
     seen = summary["perception"]
     assert seen["position_error_mm"] < 5 * max(seen["position_sigma_mm"])
     plan = summary["plan"]
-    assert plan["found"] and abs(plan["dy_m"]) < 1e-3
+    assert plan["found"] and abs(plan["predicted_miss_m"]) < 1e-3
+    assert plan["mode"] == "region" and plan["t_star"] > summary["scenario"]["plan_time_s"]
     for joint in summary["swing"]["joints"]:
         assert joint["dense_check_passes"]
         # ruckig, allowed the quartic's own peak jerk, reaches the same state no later

@@ -1,24 +1,22 @@
-"""The demonstration behind `make demo`: one open-loop batting of the ping pong ball.
+"""The demonstration behind `make demo`: one batting of the ping pong ball, planned by Algorithm 1.
 
-Until the planner and closed-loop simulator exist, this chains every layer that does,
-for real, on one throw of Section 8's first experiment (the ball to the hanging board):
+This chains every layer, for real, on one throw of Section 8's first experiment (the ball to
+the hanging board):
 
 1. a throw from the launcher side, integrated with the full flight model (35);
 2. camera frames rendered through the lens model, the ball detected in a tracking
    window, mapped to the work plane, and fed to the hybrid estimator (EKF);
-3. from the estimate at `plan_time`, the ball is predicted to the batting time t*;
-   a batting state ξ = (φ1, φ2, ω1, ω2) is searched on a grid: bat normal angles and
-   sides through the closed-form IK (45)-(48), joint velocities through the batch
-   impact (Section 2, W of (57)) and the post-impact task test; the best candidate
-   is refined in ω1 by bisection on the sign of q_y − d_y (Section 6, step 2(b)iii),
-   keeping only states whose quartic swing from the ready pose passes (60)-(64);
+3. from the estimate at `plan_time`, one planning cycle of Algorithm 1 (`wambat.planning`):
+   t* initialised where the ball reaches the batting point's x, feasible poses (Section 4),
+   the region of feasible states (Section 6; region mode by default, `planner_mode`), and the
+   quartic swing (59) from the ready pose at rest, switching in at t_a = plan_time + τ_p;
 4. the swing is checked by the dense validator and against ruckig, and its torques
    by inverse dynamics;
 5. the strike is replayed with the true ball state and the arm's finite inertia
    (W = W_o + J M⁻¹ Jᵀ), and the ball's true flight decides the miss at the target.
 
-The search is a plain grid search (not the paper's Algorithm 1, which a later part
-of the project builds). Results: a JSON summary and a PNG of the scene.
+Results: a JSON summary (its "plan" is `wambat.planning.report.result_summary`; see
+docs/demo.md) and a PNG of the scene.
 """
 
 from __future__ import annotations
@@ -46,7 +44,8 @@ class DemoSettings:
     batting_time: float = 0.75               # [s] time of flight to the batting point
     plan_time: float = 0.20                  # [s] time of the frame whose estimate is used
     ready_pose: tuple[float, float] = (0.0, 1.6)  # [rad] arm at rest before the swing
-    predictor: str = "rk4"                   # post-impact predictor for the refinement
+    predictor: str = "rk4"                   # the planner's post-impact task test (53)
+    planner_mode: str = "region"             # the planner's search: "paper" | "region"
     seed: int = 7
     exposure: float = 1.0e-3                 # [s] shutter time (motion blur)
 
@@ -119,26 +118,6 @@ def _perceive(obj, s: DemoSettings, p0, v0, rng, progress_enabled: bool = True) 
     }
 
 
-def _candidates(arm, obj, ball_p, n_angles: int = 181, n_w1: int = 17, n_w2: int = 41):
-    """Grid of batting states: (φ, ω) for bat normal angles, sides and joint velocities."""
-    radius = obj.geometry["diameter"] / 2
-    normal_angle = np.linspace(-math.pi / 2, math.pi / 2, n_angles)  # n̂ faces the ball
-    n_hat = np.stack([np.cos(normal_angle), np.sin(normal_angle)], axis=-1)
-    contact = ball_p - radius * n_hat                                   # c = o_o − r n̂
-    ik = arm.inverse_kinematics(contact, normal_angle, offset=arm.face_offset)
-    valid = ik.valid                                                     # (A, K)
-    ia, ik_idx = np.nonzero(valid)
-    phi = ik.phi[ia, ik_idx]                                             # (P, 2)
-    side = ik.side[ik_idx]
-    a = ik.a[ia, ik_idx]
-    (w1lo, w1hi), (w2lo, w2hi) = arm.limits[0].velocity, arm.limits[1].velocity
-    w1, w2 = np.meshgrid(np.linspace(w1lo, w1hi, n_w1), np.linspace(w2lo, w2hi, n_w2),
-                         indexing="ij")
-    omega = np.stack([w1.ravel(), w2.ravel()], axis=-1)                 # (G, 2)
-    return {"phi": phi, "side": side, "a": a, "n": n_hat[ia], "omega": omega,
-            "w1": w1[:, 0], "w2": w2[0], "grid_shape": w1.shape}
-
-
 def _strike(arm, obj, phi, omega, a, side, n, ball_v, finite_arm: bool):
     """Object velocity after the strike for batches of arm states."""
     from wambat.model.impact import object_after_impact
@@ -154,107 +133,29 @@ def _strike(arm, obj, phi, omega, a, side, n, ball_v, finite_arm: bool):
                                obj.friction, obj.restitution, **kw)
 
 
-def _plan(arm, obj, s: DemoSettings, ball_p, ball_v, target, tau) -> dict:
-    """Grid search for a batting state, then bisection in ω1 (Section 6, step 2(b)iii)."""
-    from wambat.prediction import task_test
-    from wambat.trajectory import StartState, Terminal
-    from wambat.trajectory.quartic.generator import check
+def _plan(arm, s: DemoSettings, estimate, target_x: float):
+    """One cycle of Algorithm 1 (`wambat.planning`) from the estimate at plan_time."""
+    from wambat.planning import ArmState, Planner, PlannerConfig, PlannerSettings
 
-    c = _candidates(arm, obj, ball_p)
-    P, G = len(c["phi"]), len(c["omega"])
-    if P == 0:
-        return {"found": False, "why": "no feasible bat pose at the predicted ball position"}
-    idx_p, idx_g = np.repeat(np.arange(P), G), np.tile(np.arange(G), P)
-    phi, omega = c["phi"][idx_p], c["omega"][idx_g]
-    side, a, n = c["side"][idx_p], c["a"][idx_p], c["n"][idx_p]
-    start = [StartState(angle=s.ready_pose[k]) for k in range(2)]
-    swing_ok = np.ones(len(phi), bool)
-    for k in range(2):
-        swing_ok &= check(start[k], Terminal(phi[:, k], omega[:, k]), tau, arm.limits[k]).ok
-    hit = _strike(arm, obj, phi, omega, a, side, n, ball_v, finite_arm=False)
-    ok = swing_ok & hit.valid
-    if not np.any(ok):
-        return {"found": False,
-                "why": "no candidate both strikes the ball and has a feasible swing",
-                "candidates": int(len(phi)), "feasible_swings": int(swing_ok.sum())}
-    # q_y − d_y over the whole grid, NaN where the swing or the strike is infeasible
-    sel = np.nonzero(ok)[0]
-    cross = task_test(ball_p, hit.v[sel], hit.omega[sel], obj.e_d, obj.e_m, target, 2.0,
-                      predictor=s.predictor)
-    dy = np.full(len(phi), np.nan)
-    dy[sel] = np.where(cross.found, cross.dy, np.nan)
-    dy = dy.reshape(P, *c["grid_shape"])                     # (pose, ω1, ω2)
-    flip = (np.isfinite(dy[:, :-1]) & np.isfinite(dy[:, 1:])
-            & (np.sign(dy[:, :-1]) != np.sign(dy[:, 1:])))  # target between ω1 neighbours
-    groups = np.argwhere(flip)                               # (pose, i1, i2)
-    if len(groups) == 0:
-        return {"found": False, "why": "no feasible (pose, ω2) brackets the target in ω1",
-                "candidates": int(len(phi)), "feasible_swings": int(swing_ok.sum())}
-    w1_grid, w2_grid = c["w1"], c["w2"]
-    # the innermost bracket: prefer small |ω2| swings (less torque), then the middle pose
-    order = np.lexsort((np.abs(groups[:, 0] - P / 2), np.abs(w2_grid[groups[:, 2]])))
-    for ip, i1, i2 in groups[order][:MAX_REFINED]:
-        refined = _refine_w1(arm, obj, s, ball_p, ball_v, target, tau, start[0], c["phi"][ip],
-                             w2_grid[i2], c["a"][ip], c["side"][ip], c["n"][ip],
-                             w1_grid[i1], w1_grid[i1 + 1])
-        if refined is not None:
-            w1, dy_final = refined
-            return {"found": True, "phi": c["phi"][ip], "omega": np.array([w1, w2_grid[i2]]),
-                    "side": int(c["side"][ip]), "a": float(c["a"][ip]), "n": c["n"][ip],
-                    "dy_m": dy_final, "candidates": int(len(phi)),
-                    "feasible_swings": int(swing_ok.sum()), "brackets": int(len(groups))}
-    return {"found": False, "why": "no bracket refined to a feasible swing",
-            "candidates": int(len(phi)), "feasible_swings": int(swing_ok.sum())}
+    settings = PlannerSettings(mode=s.planner_mode, predictor=s.predictor,
+                               batting_x=s.batting_point[0])
+    config = PlannerConfig.load(s.object_name, s.target, target_x, settings=settings, arm=arm)
+    arm_state = ArmState(t=s.plan_time, angle=np.array(s.ready_pose))
+    return config, Planner(config).plan(estimate, arm_state, s.plan_time)
 
 
-MAX_REFINED = 20  # brackets tried before giving up
-
-
-def _refine_w1(arm, obj, s, ball_p, ball_v, target, tau, start, phi, w2, a, side, n, lo, hi):
-    """Bisection on ω1 in [lo, hi] for q(t) through d (Section 6, step 2(b)iii).
-
-    Uses the accurate predictor; returns (ω1, q_y − d_y) or None when the bracket does not
-    hold under it or the swing to the found ω1 fails (60)-(64).
-    """
-    from wambat.prediction import task_test
-    from wambat.trajectory import Terminal
-    from wambat.trajectory.quartic.generator import check
-
-    def dy_of(w1):
-        om = np.array([w1, w2])
-        h = _strike(arm, obj, phi, om, a, side, n, ball_v, finite_arm=False)
-        cr = task_test(ball_p, h.v, h.omega, obj.e_d, obj.e_m, target, 2.0, predictor=s.predictor)
-        return float(cr.dy) if bool(cr.found & h.valid) else math.nan
-
-    f_lo, f_hi = dy_of(lo), dy_of(hi)
-    if not (np.isfinite(f_lo) and np.isfinite(f_hi)) or np.sign(f_lo) == np.sign(f_hi):
-        return None
-    for _ in range(48):
-        mid = 0.5 * (lo + hi)
-        f_mid = dy_of(mid)
-        if np.sign(f_mid) == np.sign(f_lo):
-            lo, f_lo = mid, f_mid
-        else:
-            hi = mid
-    w1 = 0.5 * (lo + hi)
-    if not bool(check(start, Terminal(phi[0], w1), tau, arm.limits[0]).ok):
-        return None
-    return w1, dy_of(w1)
-
-
-def _swing(arm, s: DemoSettings, plan: dict, tau: float) -> dict:
-    """Quartic swing of both joints, checked densely, against ruckig, and for torque."""
+def _swing(arm, s: DemoSettings, plan, tau: float) -> dict:
+    """The plan's swing of both joints, checked densely, against ruckig, and for torque."""
     from wambat.trajectory import StartState, Terminal
     from wambat.trajectory.dense_check import dense_check
-    from wambat.trajectory.quartic.generator import plan as quartic_plan
     from wambat.trajectory.torque import check_torque
 
     out = {"tau_s": tau, "joints": []}
     trajs = []
     for k in range(2):
         start = StartState(angle=s.ready_pose[k])
-        term = Terminal(plan["phi"][k], plan["omega"][k])
-        traj = quartic_plan(start, term, tau, arm.limits[k])
+        term = Terminal(plan.phi[k], plan.omega[k])
+        traj = plan.trajectory.joints[k]
         trajs.append(traj)
         report = dense_check(traj, arm.limits[k])
         worst = {name: float(np.max(r.violation)) for name, r in report.limits.items()}
@@ -297,6 +198,7 @@ def run_demo(settings: DemoSettings | None = None, out_dir: Path | str = "out/de
     """Run the demonstration; returns the summary and writes summary.json and scene.png."""
     from wambat.model.arm import load_arm
     from wambat.model.flight import simulate_reference
+    from wambat.planning.report import result_summary
     from wambat.prediction import task_test
 
     s = settings or DemoSettings()
@@ -310,41 +212,40 @@ def run_demo(settings: DemoSettings | None = None, out_dir: Path | str = "out/de
     tgt = targets[s.target]
     target = np.array([s.target_x, tgt.y])
     arm = load_arm()
-    cam = load_camera()
 
     p0, v0 = _aim(obj, s)
     seen = _perceive(obj, s, p0, v0, rng, progress)
-    t_a = s.plan_time + cam.tau_p
-    tau = s.batting_time - t_a
-    pred = seen["estimator"].predict(s.batting_time)
-    true_p, true_v = simulate_reference(p0, v0, 0.0, obj.e_d, obj.e_m, np.array([s.batting_time]))
-    true_p, true_v = true_p[-1], true_v[-1]
-    plan = _plan(arm, obj, s, pred.position, pred.velocity, target, tau)
+    config, plan = _plan(arm, s, seen["estimate"], s.target_x)
     summary = {
         "scenario": {"object": s.object_name, "target": s.target, "target_point_m": target.tolist(),
                      "launch_m": list(s.launch), "launch_velocity_m_s": v0.tolist(),
                      "batting_time_s": s.batting_time, "plan_time_s": s.plan_time},
         "arm": {"l1": arm.l1, "l2": arm.l2, "phi_b": arm.phi_b, "l_b": arm.l_b},
         "perception": seen["summary"],
-        "prediction_at_batting": {
-            "position_error_mm": 1e3 * float(np.linalg.norm(pred.position - true_p)),
-            "velocity_error_mm_s": 1e3 * float(np.linalg.norm(pred.velocity - true_v))},
-        "plan": {k: v for k, v in plan.items() if k not in ("n",)},
+        "plan": result_summary(plan, config),
     }
-    outcome = None
-    if plan["found"]:
+    if plan.found:
+        t_star = plan.t_star
+        tau = t_star - plan.trajectory.t_start
+        pred = plan.object_at_t_star
+        true_p, true_v = simulate_reference(p0, v0, 0.0, obj.e_d, obj.e_m, np.array([t_star]))
+        true_p, true_v = true_p[-1], true_v[-1]
+        summary["prediction_at_batting"] = {
+            "position_error_mm": 1e3 * float(np.linalg.norm(pred.position - true_p)),
+            "velocity_error_mm_s": 1e3 * float(np.linalg.norm(pred.velocity - true_v))}
         swing = _swing(arm, s, plan, tau)
         summary["swing"] = {k: v for k, v in swing.items() if not k.startswith("_")}
         # Replay the strike with the true ball and the arm's finite inertia.
         radius = obj.geometry["diameter"] / 2
-        normal = plan["n"]
-        contact = arm.contact_point(plan["phi"], plan["a"], plan["side"], offset=arm.face_offset)
+        normal = plan.normal
+        a = plan.contact_offset
+        contact = arm.contact_point(plan.phi, a, plan.side, offset=arm.face_offset)
         gap = float(np.dot(true_p - radius * normal - contact, normal))
-        hit = _strike(arm, obj, plan["phi"], plan["omega"], plan["a"], plan["side"], normal,
-                      true_v, finite_arm=True)
+        hit = _strike(arm, obj, plan.phi, plan.omega, a, plan.side, normal, true_v,
+                      finite_arm=True)
         cross = task_test(true_p, hit.v, hit.omega, obj.e_d, obj.e_m, target, 2.0, predictor="rk4")
-        rigid = _strike(arm, obj, plan["phi"], plan["omega"], plan["a"], plan["side"], normal,
-                        true_v, finite_arm=False)
+        rigid = _strike(arm, obj, plan.phi, plan.omega, a, plan.side, normal, true_v,
+                        finite_arm=False)
         cross_rigid = task_test(true_p, rigid.v, rigid.omega, obj.e_d, obj.e_m, target, 2.0,
                                 predictor="rk4")
         outcome = {"contact_gap_mm": 1e3 * gap,
@@ -387,7 +288,7 @@ def _scene_png(path, arm, obj, seen, plan, swing, true_p, hit, target, tgt) -> N
     ax.plot(*p_after[keep].T, "-", color="tab:green", lw=1.5, label="outgoing flight (true)")
     q = swing["_samples"]
     for i in np.linspace(0, len(q) - 1, 6).astype(int):
-        _draw_arm(ax, arm, q[i], alpha=0.15 + 0.85 * i / (len(q) - 1), side=plan["side"])
+        _draw_arm(ax, arm, q[i], alpha=0.15 + 0.85 * i / (len(q) - 1), side=plan.side)
     ax.add_patch(plt.Circle(true_p, obj.geometry["diameter"] / 2, color="orange", zorder=5))
     h = tgt.size["height"]
     ax.plot([target[0], target[0]], [target[1] - h / 2, target[1] + h / 2], color="tab:red", lw=4,
