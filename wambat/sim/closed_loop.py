@@ -247,6 +247,8 @@ def _failure(plans, no_plans, strike, second, judgement, saturated, err) -> Fail
         return Failure.MISSED_CONTACT
     if judgement is not None and judgement.success:
         return None
+    if plans == 0:  # struck by the arm at rest, never planned for
+        return Failure.NO_FEASIBLE_STATE
     if err > TRACKING_LIMIT:
         return Failure.TRACKING_ERROR
     if saturated:

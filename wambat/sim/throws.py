@@ -32,8 +32,8 @@ class LaunchRanges:
 
     x: tuple[float, float] = (3.8, 4.2)
     y: tuple[float, float] = (-0.2, 0.4)
-    speed: tuple[float, float] = (5.5, 7.5)
-    elevation_deg: tuple[float, float] = (10.0, 35.0)
+    speed: tuple[float, float] = (6.0, 8.0)
+    elevation_deg: tuple[float, float] = (15.0, 40.0)
     spin: tuple[float, float] = (0.0, 0.0)
 
     @classmethod
@@ -47,18 +47,22 @@ class LaunchRanges:
 
 @dataclass(frozen=True)
 class BattingZone:
-    """Where a throw must pass: J1-distance in [r_min, r_max], x ≥ x_min, y ≥ y_min [m]."""
+    """Where a throw must pass: J1-distance in [r_min, r_max], x in [x_min, x_max],
+    y in [y_min, y_max] [m] (in front of the arm, where its bat reaches)."""
 
     r_min: float = 0.45
-    r_max: float = 1.0
-    x_min: float = 0.05
-    y_min: float = -0.3
+    r_max: float = 0.95
+    x_min: float = 0.2
+    x_max: float = 0.4
+    y_min: float = 0.0
+    y_max: float = 0.7
 
     def inside(self, p: np.ndarray) -> np.ndarray:
         """Mask (...) of positions p (..., 2) inside the zone."""
         r = np.linalg.norm(p, axis=-1)
         return ((r >= self.r_min) & (r <= self.r_max) & (p[..., 0] >= self.x_min)
-                & (p[..., 1] >= self.y_min))
+                & (p[..., 0] <= self.x_max) & (p[..., 1] >= self.y_min)
+                & (p[..., 1] <= self.y_max))
 
 
 @dataclass(frozen=True)
