@@ -7,6 +7,8 @@ a drag-free parabola through the contact, the outgoing one integrated by the ada
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from wambat.config import load_object
@@ -15,7 +17,6 @@ from wambat.planning.types import ArmTrajectory, PredictedObject
 from wambat.trajectory import StartState, Terminal
 from wambat.trajectory.quartic.generator import plan as quartic_plan
 from wambat.viewer.adapters import place_target, scene_from_plan
-from wambat.viewer.demo_scene import DemoBatting
 from wambat.viewer.scene import FlightPath, SwingScene
 
 T_A, T_STAR = 0.20325, 0.75
@@ -25,8 +26,24 @@ SIDE, OFFSET_A = 1, -0.06768400408965447
 GRAVITY = 9.81
 
 
+@dataclass(frozen=True)
+class PlanDouble:
+    """Test double of `wambat.planning.Plan`: the fields `scene_from_plan` reads."""
+
+    t_star: float
+    phi: np.ndarray
+    omega: np.ndarray
+    side: int
+    contact_point: np.ndarray
+    normal: np.ndarray
+    object_at_t_star: PredictedObject
+    velocity_after: np.ndarray
+    spin_after: float
+    trajectory: ArmTrajectory
+
+
 def synthetic_plan(arm):
-    """A plan-like value (the fields `scene_from_plan` reads) and the incoming flight."""
+    """A `PlanDouble` to the demo's batting state and the incoming flight."""
     joints = tuple(quartic_plan(StartState(angle=READY[k]), Terminal(PHI[k], OMEGA[k]),
                                 T_STAR - T_A, arm.limits[k]) for k in range(2))
     contact = arm.contact_point(PHI, OFFSET_A, SIDE, offset=arm.face_offset)
@@ -38,7 +55,7 @@ def synthetic_plan(arm):
     s = t - T_STAR
     path = centre + s[:, None] * v_star + 0.5 * GRAVITY * np.outer(s**2, [0.0, -1.0])
     incoming = FlightPath(t, path, np.full_like(path, 2e-3), label="parabola")
-    plan = DemoBatting(t_star=T_STAR, phi=PHI, omega=OMEGA, side=SIDE, contact_point=contact,
+    plan = PlanDouble(t_star=T_STAR, phi=PHI, omega=OMEGA, side=SIDE, contact_point=contact,
                        normal=normal,
                        object_at_t_star=PredictedObject(T_STAR, centre, v_star, 0.0, 0.0),
                        velocity_after=np.array([4.7, 3.9]), spin_after=0.0,

@@ -103,3 +103,26 @@ def test_view_command_refuses_a_bad_episode_spec(tmp_path, capsys):
     assert "is a file, not a campaign folder" in capsys.readouterr().err
     assert main(["preview", "--html", str(tmp_path / "page.png")]) == 2
     assert "must end in .html" in capsys.readouterr().err
+
+
+def test_view_without_episodes_shows_the_planned_demo_throw_and_says_so(tmp_path, arm,
+                                                                         monkeypatch, capsys):
+    import wambat.viewer.planned_scene as planned
+
+    monkeypatch.setattr(planned, "scene_from_planner", lambda *a, **k: synthetic_scene(arm))
+    page = tmp_path / "demo.html"
+    assert main(["view", "--episode", str(tmp_path), "--html", str(page), "--json",
+                 "--quiet"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert "has no episodes.jsonl" in out["note"] and "demo's throw" in out["note"]
+    assert out["source"] == "synthetic test swing" and page.is_file()
+
+
+def test_preview_plans_with_the_planner_and_writes_the_page(tmp_path, capsys):
+    page = tmp_path / "swing.html"
+    assert main(["preview", "--html", str(page), "--json", "--quiet"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["shown"] and out["source"].startswith("planner (paper mode)")
+    assert out["t_a"] < out["t_star"] < out["t_end"] and out["held_s"] == 0.0
+    assert out["frames"] == round((out["t_end"] - out["t_a"]) / 0.002) + 1
+    assert page.stat().st_size > 500_000

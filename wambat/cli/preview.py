@@ -1,7 +1,8 @@
 """`wambat preview`: plan one swing and show it in the browser before anything moves.
 
-The swing is planned on the demo's throw (its seed and board position; `wambat.viewer`
-`planned_scene` with the planner, or `demo_scene` with the demo's own grid search), drawn
+The swing is planned by `wambat.planning.Planner` on the demo's throw (its seed and board
+position, `wambat.viewer.planned_scene`; the scenario arguments of `wambat plan` once that
+command exists), drawn
 in a meshcat view served on 127.0.0.1 (its URL is printed on stderr at once), and, with
 `--html FILE`, written as a self-contained page that opens offline. The server is stopped
 before the command returns.
@@ -18,9 +19,8 @@ from wambat.errors import InputError
 from wambat.output import check_folder
 from wambat.sim.demo import DemoSettings
 
-__all__ = ["SOURCES", "html_file", "register", "run"]
+__all__ = ["add_show_arguments", "hold_of", "html_file", "register", "run"]
 
-SOURCES = ("planner", "demo")     # who plans the swing: wambat.planning, or the demo's search
 DEFAULT_HOLD = 300.0              # [s] the live view is served this long without --html
 
 
@@ -60,8 +60,6 @@ def hold_of(args) -> float:
 def register(subparsers, common) -> None:
     p = subparsers.add_parser("preview", parents=[common],
                               help="plan one swing and show it in a meshcat browser view")
-    p.add_argument("--source", choices=SOURCES, default="planner",
-                   help="planner: wambat.planning (default); demo: the demo's grid search")
     p.add_argument("--seed", type=SEED, default=DemoSettings.seed, help="noise seed of the throw")
     p.add_argument("--target-x", type=real(unit="m"), default=DemoSettings.target_x,
                    help="x of the hanging board [m] (Section 8: 1.9377 to 3.1577)")
@@ -79,14 +77,9 @@ def run(args) -> dict:
         raise InputError(f"--target-x = {args.target_x!r} must lie in [{lo}, {hi}] [m], where "
                          f"the {DemoSettings.target} can hang (config/experiments.toml)")
     settings = DemoSettings(seed=args.seed, target_x=args.target_x)
-    if args.source == "planner":
-        from wambat.viewer.planned_scene import scene_from_planner
+    from wambat.viewer.planned_scene import scene_from_planner
 
-        scene = scene_from_planner(settings)
-    else:
-        from wambat.viewer.demo_scene import scene_from_demo
-
-        scene = scene_from_demo(settings)
+    scene = scene_from_planner(settings)
     if isinstance(scene, NoSwing):
         args.exit_code = 1
         return {"shown": False, "reason": scene.reason}

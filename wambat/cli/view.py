@@ -2,9 +2,9 @@
 
 DIR is a campaign's `--out` folder (its `episodes.jsonl` and the series files the records
 name; `wambat.viewer.episode_scene`); INDEX picks the episode by its index (default: the
-first). When DIR has no `episodes.jsonl` (no campaign has written one there), the demo's
-throw is shown instead and the output says so. The live view is served on 127.0.0.1 and
-stopped before the command returns; `--html FILE` writes the static page.
+first). When DIR has no `episodes.jsonl` (no campaign has written one there), the planner's
+swing on the demo's throw is shown instead and the output says so. The live view is served
+on 127.0.0.1 and stopped before the command returns; `--html FILE` writes the static page.
 """
 
 from __future__ import annotations
@@ -53,11 +53,11 @@ def run(args) -> dict:
         record, series = load_episode(folder, index)
         scene = scene_from_episode(record, series, arm)
     else:
-        from wambat.viewer.demo_scene import scene_from_demo
+        from wambat.viewer.planned_scene import scene_from_planner
 
         note = (f"{str(folder)!r} has no episodes.jsonl (no campaign wrote one there): "
-                f"showing the demo's throw instead")
-        scene = scene_from_demo()
+                f"showing the planner's swing on the demo's throw instead")
+        scene = scene_from_planner()
     if isinstance(scene, NoSwing):
         args.exit_code = 1
         return {"shown": False, "reason": scene.reason, "note": note}

@@ -2,7 +2,8 @@
 
 - `scene`: the viewer's input, `SwingScene` (the swing on the 2 ms knots, the object's poses,
   the estimated and predicted flights, the target, the contact point and normal).
-- `adapters`, `demo_scene`: builders of a scene from a planner's `Plan`, from the demo's throw.
+- `adapters`: a scene from a planner's `Plan`; `planned_scene`: one planning cycle on the
+  demo's throw; `episode_scene`: a simulated episode's record and series.
 - `follow_through`: the smooth stop drawn after t*.
 - `frames`: Π in the URDF's world and the orthographic camera that faces it.
 - `draw`, `view`: the meshcat objects; `SwingView`, the live view with its own server, the

@@ -7,7 +7,6 @@
 - `incoming_from_estimator`: the estimated incoming flight from the estimate's time to t*, with
   the 1-σ position uncertainty of the propagated covariance (Section 3.2, (88)-(89)).
 - `outgoing_flight`: the predicted post-impact flight, eq. (35) integrated from t*.
-- `scene_from_demo`: the demo's throw (`wambat.sim.demo`) until the planner's CLI replaces it.
 
 Samples lie on the 2 ms knots t_a + k·2 ms; the object's pose at a knot is read from the
 incoming path before t* and from the outgoing one after it.
