@@ -75,7 +75,7 @@ def test_sixty_seconds_of_simulated_streaming_lose_and_reorder_nothing(arm):
     limits = SafetyLimits.from_arm(arm)
     backend = SimulatedWam(arm, angle=HOME)
     ex = Executor(arm, limits, HOME)
-    planner = SwingStream(HOME, AWAY, arm.limits, motion=hold(0.0, HOME))
+    planner = SwingStream(arm, HOME, AWAY, motion=hold(0.0, HOME))
     ticks, every, tracked = 30_000, 20, 2_500
     accepted, last = [], 0
     reference = np.empty((ticks, 2, 2))

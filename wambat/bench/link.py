@@ -28,11 +28,12 @@ import numpy as np
 from wambat.errors import StateError
 from wambat.link.client import ArmClient
 from wambat.link.protocol import SIZES, Kind, Verdict
+from wambat.link.safety import SafetyLimits, check_motion
 from wambat.link.segment import Motion, SwingSegment, hold
 from wambat.link.server import ArmServer
-from wambat.model.arm import load_arm
+from wambat.model.arm import Arm, load_arm
 from wambat.trajectory.base import StartState, Terminal
-from wambat.trajectory.quartic.generator import check, coefficients
+from wambat.trajectory.quartic.generator import coefficients
 
 NAME = "link"
 HELP = "arm link: send-to-execution latency on loopback, message size, real-time streaming"
@@ -43,6 +44,7 @@ TARGET_P99_S = 1e-3
 BENCH_KEY = b"wambat-bench-key-not-secret"   # loopback benchmark only
 HOME = (0.5, 1.2)        # [rad] the stream's two poses (J1, J2)
 AWAY = (0.7, 1.6)
+LEAD = 0.01              # [s] t_a − send time (the paper's τ_p is 3.25 ms; margin for load)
 PHASES_TRIED = 4         # phases a stream looks ahead for a feasible swing
 
 
@@ -52,23 +54,25 @@ class SwingStream:
 
     `next(now)` plans the segment from t_a = now + lead: the quartic (59) from the mirrored
     reference at t_a to (pose, 0) at the phase's end t* (the next phase's when fewer than
-    `min_tau` s remain, or when the quartic's exact check (60) with the jerk range fails under
-    `limits`), with a follow-through; `accepted(segment)` updates the mirror.
+    `min_tau` s remain, or when swing and follow-through fail the arm's own checks
+    `check_motion` under `SafetyLimits.from_arm(arm)`), with a follow-through;
+    `accepted(segment)` updates the mirror.
     """
 
+    arm: Arm
     home: np.ndarray | tuple[float, float]    # [rad] (2,)
     away: np.ndarray | tuple[float, float]
-    limits: tuple
     phase: float = 0.6           # [s]
     follow: float = 0.3          # [s]
     min_tau: float = 0.1         # [s]
-    lead: float = 0.01           # [s] t_a − now (the paper's τ_p is 3.25 ms; margin for load)
+    lead: float = LEAD           # [s] t_a − now
     motion: Motion = field(default=None)  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
         self.home, self.away = np.asarray(self.home, float), np.asarray(self.away, float)
         if self.motion is None:
             self.motion = hold(0.0, self.home)
+        self.limits = SafetyLimits.from_arm(self.arm)
 
     def next(self, now: float) -> SwingSegment:
         t_a = now + self.lead
@@ -80,13 +84,13 @@ class SwingStream:
         starts = [StartState(angle[j], velocity[j], acceleration[j]) for j in range(2)]
         for _ in range(PHASES_TRIED):
             target = self.away if n % 2 == 0 else self.home
-            ends = [Terminal(target[j], 0.0) for j in range(2)]
-            if all(check(starts[j], ends[j], t_star - t_a, self.limits[j], with_jerk=True).ok
-                   for j in range(2)):
+            c = np.stack([coefficients(starts[j], Terminal(target[j], 0.0), t_star - t_a)
+                          for j in range(2)])
+            segment = SwingSegment(t_a, t_star, self.follow, c)
+            if check_motion(self.arm, segment.motion(), self.limits).ok:
                 break
             n, t_star = n + 1, t_star + self.phase
-        c = np.stack([coefficients(starts[j], ends[j], t_star - t_a) for j in range(2)])
-        return SwingSegment(t_a, t_star, self.follow, c)
+        return segment
 
     def accepted(self, segment: SwingSegment) -> None:
         self.motion = segment.motion()
@@ -118,7 +122,7 @@ def at_rest(client: ArmClient, timeout: float = 5.0) -> Motion:
 
 
 def _latency(server: ArmServer, client: ArmClient, n: int, progress: bool) -> dict:
-    planner = SwingStream(HOME, AWAY, server.executor.arm.limits, motion=at_rest(client))
+    planner = SwingStream(server.executor.arm, HOME, AWAY, motion=at_rest(client))
     sent, answered, refused = {}, {}, 0
     for i in range(n):
         segment = planner.next(client.arm_time())
@@ -147,10 +151,12 @@ def _latency(server: ArmServer, client: ArmClient, n: int, progress: bool) -> di
     return out
 
 
-def stream(server: ArmServer, client: ArmClient, seconds: float, rate: float) -> dict:
-    """Stream segments at `rate` Hz for `seconds` in real time without waiting for answers
-    (answers are read as they come); returns sent/accepted/refused/lost/reordered counts."""
-    planner = SwingStream(HOME, AWAY, server.executor.arm.limits, motion=at_rest(client))
+def stream(server: ArmServer, client: ArmClient, seconds: float, rate: float,
+           lead: float = LEAD) -> dict:
+    """Stream segments at `rate` Hz for `seconds` in real time without waiting for answers,
+    each from t_a = now + lead [s]; returns sent/accepted/refused/lost/reordered counts."""
+    planner = SwingStream(server.executor.arm, HOME, AWAY, motion=at_rest(client),
+                          lead=lead)
     period = 1.0 / rate
     start = time.monotonic()
     sent: list[int] = []
@@ -166,7 +172,7 @@ def stream(server: ArmServer, client: ArmClient, seconds: float, rate: float) ->
         delay = start + k * period - time.monotonic()
         if delay > 0.0:
             time.sleep(delay)
-    answers = [client.receive() for _ in sent]
+    answers = [client.receive() for _ in sent]   # each message's verdict, in order
     with server.lock:
         accepted = list(server.stats.accepted_sequences[before:])
         late = server.stats.late_ticks - late_before

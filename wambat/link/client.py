@@ -29,6 +29,7 @@ from wambat.link.segment import SwingSegment
 __all__ = ["ArmClient", "parse_address"]
 
 DEFAULT_TIMEOUT = 1.0   # [s] longest wait for a reply
+SYNC_ROUNDS = 5         # heartbeat round trips of a clock synchronization
 
 
 def parse_address(url: str) -> tuple[str, int]:
@@ -72,17 +73,25 @@ class ArmClient:
         """The arm's clock now, from the last `sync` [s]."""
         return time.monotonic() + self.offset
 
-    def sync(self) -> Status:
-        """Heartbeat round trip: the arm's clock offset and, after a REPLAY, the sequence."""
-        for _ in range(2):
+    def sync(self, rounds: int = SYNC_ROUNDS) -> Status:
+        """Heartbeat round trips: the arm's clock offset from the quickest of `rounds` (its
+        error is at most half that round trip) and, after a REPLAY, the sequence."""
+        best, status = float("inf"), None
+        for _ in range(rounds + 1):
             sent = time.monotonic()
             status = self.request(Heartbeat(sent))
-            if status.verdict is Verdict.ACCEPTED:
-                self.offset = status.arm_time - 0.5 * (sent + time.monotonic())
-                return status
-            if status.verdict is not Verdict.REPLAY:
+            back = time.monotonic()
+            if status.verdict is Verdict.REPLAY:
+                continue                         # `receive` moved the sequence on
+            if status.verdict is not Verdict.ACCEPTED:
                 break
-        raise StateError(f"the arm refused the heartbeat: {status.verdict.name}")
+            if back - sent < best:
+                best = back - sent
+                self.offset = status.arm_time - 0.5 * (sent + back)
+        if best == float("inf") or status is None:
+            raise StateError("the arm refused the heartbeat: "
+                             f"{status.verdict.name if status else 'no answer'}")
+        return status
 
     def send(self, content: SwingSegment | Heartbeat) -> int:
         """Send without waiting; returns the message's sequence number."""
