@@ -184,7 +184,7 @@ def region_search(space: StateSpace) -> Region:
     lo, hi = space.limits[1].velocity
     grid = np.linspace(lo, hi, s.omega2_samples)
     pose = np.repeat(np.arange(m), grid.size)
-    ext = space.extend(pose, np.tile(grid, m))
+    ext = space.extend(pose, np.tile(grid, m), tabulate=s.task_table)
     found = ext.found.reshape(m, grid.size)
     dw2 = grid[1] - grid[0]
     area = 0.0
@@ -198,7 +198,11 @@ def region_search(space: StateSpace) -> Region:
     if best_seg is not None:
         j, k = choose_innermost(space.poses.phi[best_seg, 0], grid, found[best_seg])
         p = int(best_seg[j])
-        choice = Choice(p, float(ext.omega1.reshape(m, -1)[p, k]), float(grid[k]))
+        w1 = float(ext.omega1.reshape(m, -1)[p, k])
+        if s.task_table:       # the table's root, solved again with the predictor itself
+            w1 = space.refine(p, float(grid[k]), w1)
+        if np.isfinite(w1):
+            choice = Choice(p, w1, float(grid[k]))
     reasons = {int(r): int(c) for r, c in zip(*np.unique(ext.reason, return_counts=True),
                                               strict=True)}
     return Region("region", ext.pose, ext.omega2, ext.found, ext.omega1, (), area, choice,

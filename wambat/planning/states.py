@@ -27,6 +27,7 @@ from wambat.model.arm import Arm
 from wambat.model.impact import object_after_impact
 from wambat.planning.poses import FeasiblePoses
 from wambat.planning.settings import PlannerSettings
+from wambat.planning.task_table import TaskTable, build_task_table
 from wambat.planning.types import PredictedObject
 from wambat.prediction import task_test
 from wambat.trajectory import Generator, IntervalUnion, StartState
@@ -35,6 +36,7 @@ __all__ = ["Extension", "StateSpace", "Strike"]
 
 APPROACH_MARGIN = 1e-6   # [m/s] v_n⁻ must be below −this for the impact condition (55)
 MAX_BISECTIONS = 40      # Illinois iterations at most (each halves the bracket or better)
+TABLE_TOLERANCE = 1e-3   # [m/s] |‖v⁺‖ − v*| at which a tabulated root is accepted
 
 
 @dataclass(frozen=True)
@@ -125,17 +127,22 @@ class StateSpace:
         return np.where(never, np.nan, lo), np.where(never, np.nan, hi)
 
     # ------------------------------------------------------------------ step 2(b)
-    def strike(self, pose: np.ndarray, omega: np.ndarray) -> Strike:
-        """Impact (Section 2, W of (57) or the arm's) and task test for states (K,), ω (K, 2)."""
-        P, o, s = self.poses, self.obj, self.settings
+    def impact(self, pose: np.ndarray, omega: np.ndarray):
+        """Impact (Section 2, W of (57) or the arm's) for states (K,), ω (K, 2): BattedObject."""
+        P, o = self.poses, self.obj
         u_b = self.arm.contact_velocity(P.phi[pose], omega, P.a[pose], P.side[pose],
                                         offset=self.arm.face_offset)     # eq. (52)
         kw = {}
         if self.W_arm is not None:
             kw = {"J": self.W_arm[0][pose], "M": self.W_arm[1][pose]}
-        hit = object_after_impact(self.predicted.velocity, self.predicted.omega, o.mass,
-                                  o.moment_of_inertia, P.r_o[pose], P.n[pose], u_b,
-                                  o.friction, o.restitution, **kw)
+        return object_after_impact(self.predicted.velocity, self.predicted.omega, o.mass,
+                                   o.moment_of_inertia, P.r_o[pose], P.n[pose], u_b,
+                                   o.friction, o.restitution, **kw)
+
+    def strike(self, pose: np.ndarray, omega: np.ndarray) -> Strike:
+        """Impact and task test (step 2(b)i-ii) for states (K,), ω (K, 2)."""
+        o, s = self.obj, self.settings
+        hit = self.impact(pose, omega)
         v = np.where(hit.valid[:, None], hit.v, 0.0)
         w = np.where(hit.valid, hit.omega, 0.0)
         cross = task_test(self.predicted.position, v, w, o.e_d, o.e_m, self.target,
@@ -144,8 +151,46 @@ class StateSpace:
         return Strike(valid=valid, dy=np.where(valid, cross.dy, np.nan), v_after=hit.v,
                       spin_after=hit.omega, crossing=cross.p, t_cross=cross.t)
 
-    def extend(self, pose: np.ndarray, omega2: np.ndarray) -> Extension:
-        """Steps 2(a)-(b) for the cells (pose[i], omega2[i]), all at once."""
+    def objective(self, pose: np.ndarray, omega: np.ndarray,
+                  table: TaskTable | None = None) -> np.ndarray:
+        """The sign test of (53) per state (K,): q_y − d_y [m] by the predictor, or with a
+        `table` its tabulated stand-in ‖v⁺‖ − v*(α, ω⁺) [m/s] (same sign)."""
+        if table is None:
+            return self.strike(pose, omega).dy
+        hit = self.impact(pose, omega)
+        return np.where(hit.valid, table.residual(hit.v, hit.omega), np.nan)
+
+    def task_table(self, pose: np.ndarray, omega: np.ndarray) -> TaskTable:
+        """The table of (53) over the spins and launch angles that the states (K,) produce."""
+        o, s = self.obj, self.settings
+        hit = self.impact(pose, omega)
+        w = hit.omega[hit.valid]
+        v = hit.v[hit.valid]
+        spin = (float(w.min()), float(w.max())) if w.size else (0.0, 0.0)
+        alpha = float(np.max(np.arctan2(v[:, 1], v[:, 0]))) if v.size else 0.0
+        return build_task_table(self.predicted.position, o.e_d, o.e_m, self.target,
+                                s.predictor, s.task_horizon, s.task_grid, spin, alpha)
+
+    def refine(self, pose: int, omega2: float, omega1: float) -> float:
+        """ω1 solving (53) with the predictor itself near a tabulated root (NaN if none
+        within the joint's reduced range): brackets widen from ±0.01 rad/s."""
+        lo, hi = self.omega1_range(np.array([pose]), np.array([omega2]))
+        if not lo[0] <= hi[0]:
+            return float("nan")
+        for half in (0.01, 0.03, 0.1, 0.3):
+            a, b = max(lo[0], omega1 - half), min(hi[0], omega1 + half)
+            f = self.strike(np.array([pose, pose]), np.array([[a, omega2], [b, omega2]])).dy
+            if np.all(np.isfinite(f)) and np.sign(f[0]) != np.sign(f[1]):
+                root = self._bisect(np.array([pose]), np.array([omega2]), np.array([a]),
+                                    np.array([b]), f[:1].copy(), f[1:].copy())
+                return float(root[0])
+        return float("nan")
+
+    def extend(self, pose: np.ndarray, omega2: np.ndarray, tabulate: bool = False) -> Extension:
+        """Steps 2(a)-(b) for the cells (pose[i], omega2[i]), all at once.
+
+        tabulate: answer the sign tests of (53) from a `TaskTable` built for these cells
+        (the returned ω1 then solves the table's stand-in; `refine` solves the predictor's)."""
         pose = np.asarray(pose, dtype=int).ravel()
         omega2 = np.asarray(omega2, dtype=float).ravel()
         K, n = pose.shape[0], self.settings.omega1_intervals
@@ -162,7 +207,9 @@ class StateSpace:
             w1 = lo[cells, None] + (hi[cells] - lo[cells])[:, None] * frac       # (C, n+1)
             pc = np.repeat(pose[cells], n + 1)
             w2 = np.repeat(omega2[cells], n + 1)
-            dy = self.strike(pc, np.stack([w1.ravel(), w2], axis=-1)).dy.reshape(w1.shape)
+            om = np.stack([w1.ravel(), w2], axis=-1)
+            table = self.task_table(pc, om) if tabulate else None
+            dy = self.objective(pc, om, table).reshape(w1.shape)
             dy = np.where(self.reach1[pose[cells]].contains(w1.T).T, dy, np.nan)
             flip = np.isfinite(dy[:, :-1]) & np.isfinite(dy[:, 1:]) & (
                 (np.sign(dy[:, :-1]) != np.sign(dy[:, 1:])) | (dy[:, :-1] == 0.0))
@@ -172,15 +219,16 @@ class StateSpace:
             first = np.argmax(flip[rows], axis=1)
             root = self._bisect(pose[cells[rows]], omega2[cells[rows]],
                                 w1[rows, first], w1[rows, first + 1],
-                                dy[rows, first], dy[rows, first + 1])
+                                dy[rows, first], dy[rows, first + 1], table)
             omega1[cells[rows]] = root
             reason[cells[rows][~np.isfinite(root)]] = 3
         found = np.isfinite(omega1)
         return Extension(pose=pose, omega2=omega2, found=found, omega1=omega1, reason=reason)
 
-    def _bisect(self, pose, omega2, a, b, fa, fb) -> np.ndarray:
-        """Illinois false position on q_y − d_y over [a, b] per row (step 2(b)iii)."""
-        tol = self.settings.task_tolerance
+    def _bisect(self, pose, omega2, a, b, fa, fb, table: TaskTable | None = None
+                ) -> np.ndarray:
+        """Illinois false position on the sign test over [a, b] per row (step 2(b)iii)."""
+        tol = self.settings.task_tolerance if table is None else TABLE_TOLERANCE
         x = np.where(np.abs(fa) <= np.abs(fb), a, b)
         fx = np.where(np.abs(fa) <= np.abs(fb), fa, fb)
         active = np.abs(fx) > tol
@@ -193,7 +241,7 @@ class StateSpace:
                 c = b[i] - fb[i] * (b[i] - a[i]) / (fb[i] - fa[i])
             c = np.where(np.isfinite(c) & (c > np.minimum(a[i], b[i]))
                          & (c < np.maximum(a[i], b[i])), c, 0.5 * (a[i] + b[i]))
-            fc = self.strike(pose[i], np.stack([c, omega2[i]], axis=-1)).dy
+            fc = self.objective(pose[i], np.stack([c, omega2[i]], axis=-1), table)
             bad = ~np.isfinite(fc)
             left = np.sign(fc) == np.sign(fa[i])          # root in [c, b]
             a_new, fa_new = np.where(left, c, a[i]), np.where(left, fc, fa[i])
