@@ -13,6 +13,7 @@ import numpy as np
 
 from wambat.cli._args import count, plot_file, real
 from wambat.errors import InputError
+from wambat.estimation.real_chain import ChainSettings
 from wambat.output import Progress
 from wambat.prediction import PREDICTORS
 from wambat.prediction.flight_data import DEFAULT_FLIGHT_DIR, load_flight_classes
@@ -56,7 +57,7 @@ def run(args: argparse.Namespace) -> dict:
     bar = Progress("validate-flights (fits)", total, enabled=not args.quiet)
     gate = args.outlier_gate if args.outlier_gate > 0 else None
     reports = [validate_class(c, t_start=args.start, progress=bar.update, outlier_gate=gate,
-                              clock=args.clock) for c in classes]
+                              clock=args.clock, chain=ChainSettings()) for c in classes]
     bar.close()
     out = {
         "directory": str(args.directory),
@@ -67,6 +68,13 @@ def run(args: argparse.Namespace) -> dict:
         "error": "distance in the flight's vertical plane between the prediction from the "
                  "state at t_start (own whole-flight fit) and the last pre-bounce sample, "
                  "with leave-one-out class coefficients [m]",
+        "chain": "per class and plan time t_plan [s after the first sample]: the flight's samples "
+                 "up to t_plan fed to the HybridEstimator (leave-one-out coefficients, the other "
+                 "flights' early residual template subtracted, R calibrated on the other "
+                 "flights' NIS), its estimate predicted by RK4 to the same last sample; "
+                 "median_error_ideal_m from the whole-flight fit's state at the same time; "
+                 "velocity bias along the track against the whole-flight fit [m/s]; "
+                 "chain_baseline: the same without template and with R = 1.11e-5 m^2",
         "classes": [_class_row(r) for r in reports],
     }
     if args.per_flight:
@@ -93,7 +101,21 @@ def _class_row(r) -> dict:
         "max_rk4_to_reference_integration_m": r.max_rk4_to_reference,
         "dropped_samples": int(sum(fp.dropped for fp in r.per_flight)),
         "frame_clock_flights": int(sum(fp.regular_clock for fp in r.per_flight)),
+        "chain": [_chain_row(c) for c in r.chain],
+        "chain_baseline": [_chain_row(c) for c in r.chain_baseline],
     }
+
+
+def _chain_row(c) -> dict:
+    return {"t_plan": c.t_plan, "median_error_m": c.median_error_m,
+            "worst_error_m": c.worst_error_m, "median_error_ideal_m": c.median_error_ideal_m,
+            "worst_error_ideal_m": c.worst_error_ideal_m, "mean_nis": c.mean_nis,
+            "nis_band_95": list(c.nis_band), "mean_nees": c.mean_nees,
+            "nees_band_95": list(c.nees_band), "velocity_bias_m_s": c.velocity_bias_m_s,
+            "velocity_sigma_m_s": c.velocity_sigma_m_s,
+            "median_prediction_rms_m": c.median_prediction_rms_m, "converged": c.converged,
+            "gated_frames": c.gated_frames, "lost_tracks": c.lost_tracks,
+            "flights": c.flights, "measurement_noise_m2": c.measurement_noise_m2}
 
 
 def _print_table(result: dict) -> None:
@@ -106,6 +128,13 @@ def _print_table(result: dict) -> None:
         cells = "  ".join(f"{1e3 * med[n]:11.1f} / {1e3 * worst[n]:8.1f}" for n in names)
         print(f"{row['class']:24s} {row['flights']:3d} {row['e_d']:7.4f} {row['e_m_omega']:7.3f}  "
               f"{cells}")
+    print("chain (estimator at t_plan -> last sample), median / worst [mm], ideal in brackets:")
+    for row in result["classes"]:
+        cells = "  ".join(
+            f"{c['t_plan']:.2f}s {1e3 * c['median_error_m']:5.1f} / {1e3 * c['worst_error_m']:5.1f}"
+            f" ({1e3 * c['median_error_ideal_m']:4.1f}) NIS {c['mean_nis']:4.2f}"
+            f" lost {c['lost_tracks']}" for c in row["chain"])
+        print(f"{row['class']:24s} {cells}")
     if "plot" in result:
         print(f"plot: {result['plot']}")
 

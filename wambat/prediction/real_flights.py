@@ -19,6 +19,12 @@ the predictor's own error from the model's, and by RK4 with its own coefficients
 no predictor can know (the floor that the class-coefficient scatter sits on), and with its own
 e_d but the leave-one-out k, and the reverse, to split the error between drag and lift. The
 class report gives the bootstrap standard error of the RK4 median (2000 seeded resamples).
+
+With `chain` settings, the class is also run through the estimator the planner has
+(`wambat.estimation.real_chain`): each flight's samples up to each plan time, the leave-one-out
+coefficients, predicted to the same last sample, beside the ideal-state figure (issue 17); and,
+for comparison, the same chain as the issue first measured it (no residual template, R = the
+paper's 1.11e-5 m²) in `chain_baseline`.
 """
 
 from __future__ import annotations
@@ -29,6 +35,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from wambat.errors import InputError
+from wambat.estimation.real_chain import ChainFlight, ChainSettings, ChainSummary, run_chain
 from wambat.model.flight import rk4_trajectory, simulate_reference
 from wambat.prediction import PREDICTORS
 from wambat.prediction.fitting import FlightFit, Throw, fit_coefficients, fit_flights
@@ -98,6 +105,8 @@ class ClassReport:
     median_error_bootstrap_se: float = float("nan")  # of the RK4 median [m]
     median_reference_error: float = float("nan")  # the reference integration of (35) [m]
     max_rk4_to_reference: float = float("nan")  # largest RK4 − reference distance [m]
+    chain: tuple[ChainSummary, ...] = ()  # the estimator's chain per plan time (issue 17)
+    chain_baseline: tuple[ChainSummary, ...] = ()  # the same without the corrections
 
 
 def _throw(f: MeasuredFlight) -> Throw:
@@ -131,13 +140,14 @@ def validate_class(cls: FlightClass, t_start: float = DEFAULT_START,
                    progress: Callable[[], None] | None = None,
                    loss: str = "linear",
                    outlier_gate: float | None = DEFAULT_OUTLIER_GATE,
-                   clock: str = "frame") -> ClassReport:
+                   clock: str = "frame", chain: ChainSettings | None = None) -> ClassReport:
     """Fit and leave-one-out prediction errors of one flight class (see the module docstring).
 
     progress: called once per flight fit (for a progress bar). outlier_gate [m]: None keeps
     every sample. clock: "frame" times the samples by the camera's frame clock inferred from
     the stamps (`flightdata.regular_times`; the stamps jitter by ≈ 0.3 ms), "stamps" by the
-    recorded stamps.
+    recorded stamps. chain: also run the estimator's chain with these settings (and its
+    uncorrected baseline).
     """
     if clock not in CLOCKS:
         raise InputError(f"clock = {clock!r} is not one of {list(CLOCKS)}")
@@ -165,7 +175,7 @@ def validate_class(cls: FlightClass, t_start: float = DEFAULT_START,
     tick()
     linear = fit_coefficients([Throw(th.t, th.positions, v0=o.v0[0], omega=1.0, p0=o.p0[0])
                                for th, o in zip(throws, own, strict=True)])
-    per_flight = []
+    per_flight, chain_flights = [], []
     for j, (f, o) in enumerate(zip(flights, own, strict=True)):  # steps 3, 4
         keep = np.arange(len(flights)) != j
         loo = fit_flights([throws[i] for i in np.flatnonzero(keep)], initial=_subset(whole, keep),
@@ -175,6 +185,10 @@ def validate_class(cls: FlightClass, t_start: float = DEFAULT_START,
         if horizon <= 0.0:
             raise InputError(f"flight {f.name} ends at {f.t[-1]:.3f} s, before t_start = {t_start}")
         state = rk4_trajectory(o.p0[0], o.v0[0], 1.0, o.e_d, o.k, t_start, max_step=0.01)
+        chain_flights.append(ChainFlight(f.name, f.t, f.positions, loo.e_d, loo.k,
+                                         _shifted(rk4_trajectory(o.p0[0], o.v0[0], 1.0, o.e_d,
+                                                                 o.k, f.t[-1], max_step=0.01),
+                                                  float(throws[j].t[0]))))
         p_s, v_s = (x[0] for x in state(np.array([t_start])))
         errors, ends = {}, {}
         for name in predictors:
@@ -195,6 +209,12 @@ def validate_class(cls: FlightClass, t_start: float = DEFAULT_START,
             float(np.linalg.norm(p_ref - f.positions[-1])),
             float(np.linalg.norm(ends["rk4"] - p_ref))))
     errs = {n: np.array([fp.errors[n] for fp in per_flight]) for n in predictors}
+    summaries: tuple[ChainSummary, ...] = ()
+    baseline: tuple[ChainSummary, ...] = ()
+    if chain is not None:
+        summaries = run_chain(chain_flights, chain)[0]
+        baseline = run_chain(chain_flights, replace(chain, calibrate_noise=False,
+                                                    residual_template=False))[0]
     return ClassReport(
         cls.name, len(flights), whole.e_d, whole.k, whole.sigma_e_d, whole.sigma_k,
         linear.e_d, linear.e_m,
@@ -206,7 +226,12 @@ def validate_class(cls: FlightClass, t_start: float = DEFAULT_START,
         float(np.median([fp.own_k_error for fp in per_flight])),
         _median_se(errs["rk4"]) if "rk4" in errs else float("nan"),
         float(np.median([fp.reference_error for fp in per_flight])),
-        float(np.max([fp.rk4_to_reference for fp in per_flight])))
+        float(np.max([fp.rk4_to_reference for fp in per_flight])), summaries, baseline)
+
+
+def _shifted(traj, t0: float):
+    """The own fit (from its first kept sample at t0) as a function of the flight's time."""
+    return lambda t: traj(np.asarray(t, dtype=float) - t0)
 
 
 def _median_se(errors: np.ndarray, resamples: int = 2000) -> float:

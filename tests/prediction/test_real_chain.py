@@ -1,0 +1,97 @@
+"""The estimator's chain on measured flights (issue 17), on a few flights of one class.
+
+`validate_class(..., chain=ChainSettings())` feeds each flight's samples up to each plan time
+to the HybridEstimator and predicts to the last pre-bounce sample; these tests check the keys
+and their consistency, that a flight's chain uses nothing of its own after the plan time, and
+the two commands that report it.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from wambat.estimation.real_chain import ChainFlight, ChainSettings, run_chain
+from wambat.model.flight import rk4_trajectory
+from wambat.paths import TEST_DATA_DIR
+from wambat.prediction.flight_data import load_flight_class
+from wambat.prediction.real_flights import validate_class
+
+TOPSPIN = TEST_DATA_DIR / "real-ball-flights" / "mn5008_topspin.hdf5"
+
+
+@pytest.fixture(scope="module")
+def report():
+    return validate_class(load_flight_class(TOPSPIN, limit=5), predictors=("rk4",),
+                          chain=ChainSettings())
+
+
+def test_chain_reports_every_plan_time_with_consistent_numbers(report):
+    """Three plan times; median ≤ worst; no lost track; the calibrated R makes the mean NIS
+    over the frames up to 0.20 s lie in its 95 % band (within the pilot's leave-one-out
+    spread: 1.5-2.6), and R is below the paper's 1.11e-5 m² (measured ≈ 4-6e-6)."""
+    assert [c.t_plan for c in report.chain] == [0.10, 0.15, 0.20]
+    for c in report.chain + report.chain_baseline:
+        assert c.flights == 5 and c.lost_tracks == 0
+        assert 0.0 < c.median_error_m <= c.worst_error_m < 0.1
+        assert 0.0 < c.median_error_ideal_m <= c.worst_error_ideal_m
+        assert c.nis_band[0] < 2.0 < c.nis_band[1] and c.nees_band[0] < 4.0 < c.nees_band[1]
+        assert math.isfinite(c.mean_nees) and c.velocity_sigma_m_s > 0
+    last = report.chain[-1]
+    assert 1.5 < last.mean_nis < 2.6
+    assert 1e-6 < last.measurement_noise_m2 < 1.11e-5
+    assert report.chain_baseline[-1].measurement_noise_m2 == 1.11e-5
+
+
+def test_the_residual_template_removes_the_early_velocity_bias(report):
+    """At 0.10 s the uncorrected chain's velocity is below the whole-flight fit (issue 17:
+    2-5 cm/s); with the other flights' residual template subtracted the bias is smaller by
+    more than half (these 5 topspin flights: measured ≈ -4.5 -> +0.3 cm/s)."""
+    before, after = report.chain_baseline[0].velocity_bias_m_s, report.chain[0].velocity_bias_m_s
+    assert before < -0.02
+    assert abs(after) < 0.5 * abs(before)
+
+
+def test_a_flight_s_chain_uses_none_of_its_samples_after_the_plan_time():
+    """Changing a flight's samples after 0.15 s (all but the target) leaves its chain points at
+    0.10 and 0.15 s bit for bit (the template and R come from the other flights)."""
+    cls = load_flight_class(TOPSPIN, limit=3)
+    flights = []
+    for f in cls.flights:
+        traj = rk4_trajectory([0.0, f.positions[0, 1]], [5.0, 1.0], 1.0, 0.14, -0.3, f.t[-1])
+        flights.append(ChainFlight(f.name, f.t, f.positions, 0.14, -0.35, traj))
+    s = ChainSettings(plan_times=(0.10, 0.15))
+    _, before = run_chain(flights, s)
+    z = flights[0].z.copy()
+    late = (flights[0].t > 0.15 + 1e-6) & (np.arange(z.shape[0]) < z.shape[0] - 1)
+    z[late] += 0.05
+    flights[0] = ChainFlight(flights[0].name, flights[0].t, z, 0.14, -0.35, flights[0].own)
+    _, after = run_chain(flights, s)
+    assert late.sum() > 10 and after[0] == before[0]
+
+
+def test_validate_flights_json_has_the_chain_keys(tmp_path, capsys):
+    from wambat.cli import main
+
+    (tmp_path / TOPSPIN.name).symlink_to(TOPSPIN)
+    assert main(["validate-flights", str(tmp_path), "--limit", "3", "--json", "--quiet"]) == 0
+    row = json.loads(capsys.readouterr().out)["classes"][0]
+    keys = {"t_plan", "median_error_m", "worst_error_m", "median_error_ideal_m", "mean_nis",
+            "converged", "gated_frames"}
+    assert [c["t_plan"] for c in row["chain"]] == [0.10, 0.15, 0.20]
+    assert all(keys <= set(c) for c in row["chain"] + row["chain_baseline"])
+
+
+def test_plot_real_chain_writes_a_png(tmp_path, capsys):
+    from wambat.cli import main
+
+    (tmp_path / TOPSPIN.name).symlink_to(TOPSPIN)
+    out = tmp_path / "chain.png"
+    assert main(["plot", "real-chain", "--directory", str(tmp_path), "--limit", "3",
+                 "--plan-times", "0.1", "0.2", "--out", str(out), "--json", "--quiet"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert len(res["classes"]["mn5008_topspin"]["chain_median_mm"]) == 2

@@ -1,0 +1,232 @@
+"""The estimator on measured flights: what the planner knows at a plan time (issue 17).
+
+For each flight of a class and each plan time t_p (0.10, 0.15, 0.20 s after the first sample)
+the flight's samples up to t_p go, in order, to a `HybridEstimator` (no angles: ω_o input 1, so
+that e_m stands for the product e_m·ω; the class coefficients e_d, e_m·ω fitted on the other
+flights), and its estimate at the last of those samples is predicted by the RK4 predictor of
+(35) to the flight's last pre-bounce sample; the error is the distance there. Beside it:
+the "ideal" error from the flight's own whole-flight fit at the same time (the hindsight state
+of `wambat.prediction.real_flights`), the velocity bias along the track against that fit, the
+filter's σ, its NIS and NEES (4-D, against the whole-flight fit), convergence and gating.
+
+Two corrections measured on these flights (docs/estimation.md, "Measured flights: the chain"):
+
+- `residual_template`: every class shows the same systematic residual against its own fits
+  in the first 0.2 s (along the track +1.5 mm, then -1.5 mm, then +1 mm: a class-wide wiggle
+  of the tracker or the launch, not white noise). Its median over the *other* flights of the
+  class, at the same time since the first sample, is subtracted from the flight's samples
+  before the filter sees them (leave-one-out, like the coefficients).
+- `calibrate_noise`: R from the data. With q = 0 and the diffuse P₀ the filter's estimate does
+  not depend on R and its NIS is proportional to 1/R, so R = R₀ · mean NIS(R₀) / 2 over the
+  other flights' frames makes the mean NIS 2 (leave-one-out).
+
+Only samples up to t_p of the flight itself and the other flights' fits are used.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+from scipy.stats import chi2
+
+from wambat.estimation.ekf import PAPER_R, EKFSettings
+from wambat.estimation.hybrid import HybridEstimator, HybridSettings
+from wambat.model.flight import rk4
+from wambat.validate import positive
+
+__all__ = ["DEFAULT_PLAN_TIMES", "ChainFlight", "ChainPoint", "ChainSettings", "ChainSummary",
+           "run_chain"]
+
+DEFAULT_PLAN_TIMES = (0.10, 0.15, 0.20)  # [s] after the first sample (issue 17)
+RESIDUAL_CLIP = 0.01  # [m] own-fit residuals beyond this are tracking outliers, not template
+BAND = 0.95           # the consistency bands of NIS and NEES
+
+
+@dataclass(frozen=True)
+class ChainSettings:
+    """How the chain is run; the defaults are the corrections measured on the flights."""
+
+    plan_times: tuple[float, ...] = DEFAULT_PLAN_TIMES
+    measurement_noise: float = PAPER_R    # R₀ [m²] (the calibration's starting value)
+    calibrate_noise: bool = True          # R from the other flights' NIS
+    residual_template: bool = True        # subtract the other flights' early residual
+    process_noise: float = 0.0            # q [m²/s³]
+
+    def __post_init__(self):
+        for t in self.plan_times:
+            positive("plan time", t)
+        positive("measurement_noise", self.measurement_noise)
+
+
+@dataclass(frozen=True)
+class ChainFlight:
+    """One measured flight for the chain.
+
+    t: (n,) times from the first sample [s]; z: (n, 2) positions in the flight's plane [m];
+    e_d, k: class coefficients fitted on the other flights (k = e_m·ω); own: the flight's own
+    whole-flight fit, t (m,) -> (p (m, 2), v (m, 2)).
+    """
+
+    name: str
+    t: np.ndarray
+    z: np.ndarray
+    e_d: float
+    k: float
+    own: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+
+@dataclass(frozen=True)
+class ChainPoint:
+    """One flight at one plan time; errors in m, velocities in m/s."""
+
+    t_plan: float
+    t_estimate: float          # time of the last sample fed [s]
+    lost: bool                 # no estimate at t_p (not initialized, or restarted)
+    error_m: float
+    ideal_error_m: float
+    velocity_bias: float       # (v̂ - v_own)·u along the track
+    velocity_sigma: float      # the filter's σ along the track
+    nees: float                # 4-D, (p, v) against the whole-flight fit
+    prediction_rms_m: float    # the filter's own √trace of the predicted position covariance
+    nis_sum: float             # over the frames up to t_p
+    nis_frames: int
+    converged: bool
+    gated: int
+    resets: int
+    measurement_noise: float   # R used [m²]
+
+
+@dataclass(frozen=True)
+class ChainSummary:
+    """A class at one plan time: the keys of `validate-flights`' JSON `chain`."""
+
+    t_plan: float
+    flights: int
+    median_error_m: float
+    worst_error_m: float
+    median_error_ideal_m: float
+    worst_error_ideal_m: float
+    mean_nis: float
+    nis_band: tuple[float, float]   # 95 % band of the mean NIS over these frames
+    mean_nees: float
+    nees_band: tuple[float, float]  # 95 % band of the mean 4-D NEES over these flights
+    velocity_bias_m_s: float        # mean along-track bias
+    velocity_sigma_m_s: float       # mean filter σ along the track
+    median_prediction_rms_m: float  # the filter's own expected error at the target (median)
+    converged: int
+    gated_frames: int
+    lost_tracks: int
+    measurement_noise_m2: float     # median R used
+
+
+def _residuals(f: ChainFlight) -> np.ndarray:
+    p, _ = f.own(f.t)
+    return np.clip(f.z - p, -RESIDUAL_CLIP, RESIDUAL_CLIP)
+
+
+def _template(flights: Sequence[ChainFlight], j: int, res: list[np.ndarray]) -> np.ndarray:
+    """(n, 2) median residual of the flights other than j at flight j's times (0 outside)."""
+    t = flights[j].t
+    others = [i for i in range(len(flights)) if i != j]
+    out = np.zeros((t.size, 2))
+    for c in range(2):
+        vals = np.array([np.interp(t, flights[i].t, res[i][:, c], left=np.nan, right=np.nan)
+                         for i in others]).reshape(len(others), t.size)
+        seen = np.isfinite(vals).any(axis=0)   # times some other flight covers
+        if seen.any():
+            out[seen, c] = np.nanmedian(vals[:, seen], axis=0)
+    return out
+
+
+def _estimator(f: ChainFlight, R: float, q: float) -> HybridEstimator:
+    ekf = EKFSettings(e_d=f.e_d, e_m=f.k, measurement_noise=R, process_noise=q)
+    return HybridEstimator(HybridSettings(ekf=ekf, track_spin=False, omega_default=1.0))
+
+
+def _chain_one(f: ChainFlight, z: np.ndarray, R: float, s: ChainSettings) -> list[ChainPoint]:
+    est = _estimator(f, R, s.process_noise)
+    t_target, target = float(f.t[-1]), f.z[-1]
+    points, i, e = [], 0, None
+    nis_sum, nis_n = 0.0, 0
+    for t_p in sorted(s.plan_times):
+        while i < f.t.size - 1 and f.t[i] <= t_p + 1e-9:   # never the target sample itself
+            e = est.update(f.t[i], z[i])
+            if math.isfinite(e.nis):
+                nis_sum += e.nis
+                nis_n += 1
+            i += 1
+        lost = e is None or not e.initialized or e.counters.resets > 0
+        if e is None or not e.initialized:
+            nan = math.nan
+            points.append(ChainPoint(t_p, nan, True, nan, nan, nan, nan, nan, nan, nis_sum, nis_n,
+                                     False, 0 if e is None else e.counters.gated,
+                                     0 if e is None else e.counters.resets, R))
+            continue
+        horizon = np.array([t_target - e.t])
+        p_hat, _ = rk4(e.position, e.velocity, 1.0, f.e_d, f.k, horizon)
+        p_own, v_own = (x[0] for x in f.own(np.array([e.t])))
+        p_ideal, _ = rk4(p_own, v_own, 1.0, f.e_d, f.k, horizon)
+        u = v_own / np.linalg.norm(v_own)
+        d = np.concatenate([e.position - p_own, e.velocity - v_own])
+        ahead = est.predict(t_target)  # the same RK4 of (35), with the covariance
+        points.append(ChainPoint(
+            t_p, e.t, lost, float(np.linalg.norm(p_hat[0] - target)),
+            float(np.linalg.norm(p_ideal[0] - target)), float((e.velocity - v_own) @ u),
+            float(math.sqrt(u @ e.covariance[2:, 2:] @ u)),
+            float(d @ np.linalg.solve(e.covariance, d)),
+            float(math.sqrt(np.trace(ahead.covariance[:2, :2]))), nis_sum, nis_n,
+            bool(e.converged),
+            e.counters.gated, e.counters.resets, R))
+    return points
+
+
+def run_chain(flights: Sequence[ChainFlight],
+              settings: ChainSettings | None = None) -> tuple[tuple[ChainSummary, ...],
+                                                              tuple[tuple[ChainPoint, ...], ...]]:
+    """The chain over one class's flights (≥ 2, leave-one-out): per plan time a summary, and
+    per flight its points (flight order, plan times sorted)."""
+    s = settings or ChainSettings()
+    res = [_residuals(f) for f in flights]
+    zs = [f.z - _template(flights, j, res) if s.residual_template else f.z
+          for j, f in enumerate(flights)]
+    R = [s.measurement_noise] * len(flights)
+    if s.calibrate_noise:  # NIS ∝ 1/R (q = 0, diffuse P₀): R₀ · mean NIS / 2, leave-one-out
+        last = replace(s, plan_times=(max(s.plan_times),))
+        pilot = [_chain_one(f, z, s.measurement_noise, last)[-1] for f, z in zip(flights, zs,
+                                                                             strict=True)]
+        sums = np.array([p.nis_sum for p in pilot])
+        counts = np.array([p.nis_frames for p in pilot])
+        R = [s.measurement_noise * float((sums.sum() - sums[j]) / (counts.sum() - counts[j])) / 2
+             for j in range(len(flights))]
+    per_flight = tuple(tuple(_chain_one(f, z, r, s)) for f, z, r in zip(flights, zs, R,
+                                                                          strict=True))
+    summaries = tuple(_summary([pts[k] for pts in per_flight])
+                      for k in range(len(s.plan_times)))
+    return summaries, per_flight
+
+
+def _summary(points: list[ChainPoint]) -> ChainSummary:
+    ok = [p for p in points if not math.isnan(p.error_m)]
+    err = np.array([p.error_m for p in ok])
+    ideal = np.array([p.ideal_error_m for p in ok])
+    frames = sum(p.nis_frames for p in points)
+    n = len(ok)
+    return ChainSummary(
+        t_plan=points[0].t_plan, flights=len(points),
+        median_error_m=float(np.median(err)), worst_error_m=float(np.max(err)),
+        median_error_ideal_m=float(np.median(ideal)), worst_error_ideal_m=float(np.max(ideal)),
+        mean_nis=sum(p.nis_sum for p in points) / frames,
+        nis_band=(float(chi2.ppf((1 - BAND) / 2, 2 * frames) / frames),
+                  float(chi2.ppf((1 + BAND) / 2, 2 * frames) / frames)),
+        mean_nees=float(np.mean([p.nees for p in ok])),
+        nees_band=(float(chi2.ppf((1 - BAND) / 2, 4 * n) / n),
+                   float(chi2.ppf((1 + BAND) / 2, 4 * n) / n)),
+        velocity_bias_m_s=float(np.mean([p.velocity_bias for p in ok])),
+        velocity_sigma_m_s=float(np.mean([p.velocity_sigma for p in ok])),
+        median_prediction_rms_m=float(np.median([p.prediction_rms_m for p in ok])),
+        converged=sum(p.converged for p in points), gated_frames=sum(p.gated for p in points),
+        lost_tracks=sum(p.lost for p in points),
+        measurement_noise_m2=float(np.median([p.measurement_noise for p in points])))
