@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING, Any
 
 import tomllib
 
+from wambat.config_names import GEOMETRY_KEYS, OBJECT_NAMES, SHAPES, SIZE_KEYS, TARGET_KINDS
 from wambat.errors import ConfigError
 from wambat.paths import CONFIG_DIR, REPO_ROOT
 
@@ -58,16 +59,6 @@ __all__ = [
 
 GRAVITY = 9.81  # [m/s²]
 CONFIG_ENV = "WAMBAT_CONFIG"  # override files for every loader, set by `wambat --config`
-OBJECT_NAMES = ("pingpong", "dumbbell", "square")
-SHAPES = ("ball", "dumbbell", "square")
-TARGET_KINDS = ("board", "pins", "net", "rings")
-GEOMETRY_KEYS = {  # [m] (and [kg] for ball_mass) of each shape
-    "ball": ("diameter",),
-    "dumbbell": ("ball_diameter", "ball_mass", "rod_length", "rod_diameter"),
-    "square": ("edge", "thickness"),
-}
-SIZE_KEYS = {"board": ("height", "width"), "pins": ("height", "width", "spacing"),
-             "net": ("opening",), "rings": ("radii",)}  # [m] of each kind of target
 
 
 # ----------------------------------------------------------------------------- reading

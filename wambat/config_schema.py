@@ -23,7 +23,7 @@ from typing import Annotated, Any, Union, get_args, get_origin
 from pydantic import AfterValidator, BaseModel, ConfigDict, ValidationError
 from pydantic_core import PydanticCustomError
 
-from wambat.config import GEOMETRY_KEYS, OBJECT_NAMES, SHAPES, SIZE_KEYS, TARGET_KINDS
+from wambat.config_names import GEOMETRY_KEYS, OBJECT_NAMES, SHAPES, SIZE_KEYS, TARGET_KINDS
 from wambat.errors import ConfigError
 
 __all__ = ["ArmFile", "CameraFile", "ExperimentsFile", "ObjectFile", "Schema", "check",
