@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import enum
 import functools
+import math
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
@@ -28,7 +29,14 @@ import numpy as np
 
 from wambat.errors import InputError
 from wambat.trajectory.intervals import IntervalUnion
-from wambat.validate import finite_array, interval, positive
+from wambat.validate import (
+    array_within,
+    batch_size,
+    finite_array,
+    interval,
+    limit_range,
+    positive,
+)
 
 __all__ = [
     "CheckResult",
@@ -73,8 +81,10 @@ class StartState:
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(angle, velocity, acceleration) as float arrays broadcast to one shape."""
-        return tuple(np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in
-                                           (self.angle, self.velocity, self.acceleration))))
+        angle, velocity, acceleration = np.broadcast_arrays(
+            *(np.asarray(v, dtype=float) for v in (self.angle, self.velocity,
+                                                   self.acceleration)))
+        return angle, velocity, acceleration
 
 
 @dataclass(frozen=True)
@@ -164,14 +174,12 @@ def validate_limits(limits: JointLimits, name: str = "limits") -> JointLimits:
     """Check that each range of `limits` has min < max; raises `InputError` naming it.
 
     Jerk and torque may be infinite (no limit); angle, velocity and acceleration must be
-    finite.
+    finite; no end may be NaN.
     """
     for field in ("angle", "velocity", "acceleration"):
         interval(f"{name}.{field}", getattr(limits, field))
     for field in ("jerk", "torque"):
-        lo, hi = (float(v) for v in getattr(limits, field))
-        if np.isnan(lo) or np.isnan(hi) or not lo < hi:
-            raise InputError(f"{name}.{field} = [{lo}, {hi}] must have min < max")
+        limit_range(f"{name}.{field}", getattr(limits, field))
     return limits
 
 
@@ -190,41 +198,32 @@ def _limits_passed(limits: JointLimits) -> bool:
     return True
 
 
-def _start_within(name: str, value: object, rng: tuple[float, float]) -> np.ndarray:
-    """`value` as a float array, finite and inside rng (finite: `validate_limits`), else
-    InputError naming the value: the extremes first (two reductions), the entry-wise checks
-    with their messages only when those fail."""
-    lo, hi = rng
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        arr = None
-    if arr is not None and (arr.size == 0 or (lo <= arr.min() and arr.max() <= hi)):
-        return arr
-    arr = finite_array(name, value)
-    bad = (arr < lo) | (arr > hi)
-    worst = float(arr[bad].flat[0])
-    raise InputError(f"{name} = {worst!r} lies outside the joint range [{lo}, {hi}]")
-
-
 def validate_problem(start: StartState, tau: float, limits: JointLimits,
-                     terminal: Terminal | None = None) -> tuple[np.ndarray, ...]:
+                     terminal: Terminal | None = None
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     """Shared input checks of every generator; returns (φ_a, ω_a, ψ_a, tau) as arrays.
 
     Raises `InputError` naming the value when tau ≤ 0 or non-finite, a start or terminal
-    value is not finite, a range has min ≥ max, or the start state lies outside the limits
-    (the paper assumes it was checked in the previous cycle). Terminal states outside the
-    limits are not errors: they simply fail the check.
+    value is not a finite real number (strings, bools, complex raise), the shapes do not
+    broadcast or give more than `wambat.validate.MAX_BATCH` elements, a range has min ≥ max,
+    or the start state lies outside the limits (the paper assumes it was checked in the
+    previous cycle). Terminal states outside the limits are not errors: they fail the check.
     """
     tau = positive("tau", tau)
     _validated_limits(limits)
     phi_a, omega_a, psi_a = (
-        _start_within(name, value, rng) for name, value, rng in (
+        array_within(name, value, *rng) for name, value, rng in (
             ("start.angle", start.angle, limits.angle),
             ("start.velocity", start.velocity, limits.velocity),
             ("start.acceleration", start.acceleration, limits.acceleration)))
+    shapes = [phi_a.shape, omega_a.shape, psi_a.shape]
     if terminal is not None:
-        finite_array("terminal.angle", terminal.angle)
-        finite_array("terminal.velocity", terminal.velocity)
+        shapes += [finite_array("terminal.angle", terminal.angle).shape,
+                   finite_array("terminal.velocity", terminal.velocity).shape]
+    try:
+        shape = np.broadcast_shapes(*shapes)
+    except ValueError as err:
+        raise InputError(f"the start's and terminal's shapes {shapes} do not broadcast") from err
+    batch_size("the start and terminal batch", math.prod(shape))
     phi_a, omega_a, psi_a = np.broadcast_arrays(phi_a, omega_a, psi_a)
     return phi_a, omega_a, psi_a, tau

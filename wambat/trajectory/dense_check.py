@@ -20,8 +20,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from wambat.errors import InputError
 from wambat.trajectory.base import JointLimits, Trajectory
-from wambat.validate import positive
+from wambat.validate import non_negative, positive
 
 __all__ = ["MIN_RATE_HZ", "LimitReport", "DenseCheckReport", "dense_check"]
 
@@ -150,9 +151,8 @@ def dense_check(trajectory: Trajectory, limits: JointLimits, rate_hz: float = 20
     """
     rate_hz = positive("rate_hz", rate_hz)
     if rate_hz < MIN_RATE_HZ:
-        from wambat.errors import InputError
-
         raise InputError(f"rate_hz = {rate_hz!r} must be >= {MIN_RATE_HZ:g}")
+    tol = non_negative("tol", tol)
     duration = positive("trajectory.duration", float(trajectory.duration))
     n = int(np.ceil(duration * rate_hz)) + 1
     s = np.linspace(0.0, duration, n)              # includes both endpoints exactly

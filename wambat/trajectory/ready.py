@@ -30,7 +30,7 @@ import toppra.constraint as constraint
 from wambat.errors import InputError
 from wambat.trajectory.base import Violation
 from wambat.trajectory.dense_check import dense_check
-from wambat.validate import finite_array, in_closed, positive
+from wambat.validate import finite_array, in_closed, integer, positive
 
 if TYPE_CHECKING:
     from wambat.config import JointLimits
@@ -49,8 +49,7 @@ class ReadySettings:
 
     def __post_init__(self) -> None:
         in_closed("margin", self.margin, 0.0, 0.5)
-        if int(self.gridpoints) != self.gridpoints or self.gridpoints < 3:
-            raise InputError(f"gridpoints = {self.gridpoints!r} must be an integer >= 3")
+        integer("gridpoints", self.gridpoints, minimum=3)
         positive("check_step", self.check_step)
 
 

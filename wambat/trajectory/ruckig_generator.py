@@ -36,6 +36,7 @@ from wambat.trajectory.base import (
 )
 from wambat.trajectory.intervals import IntervalUnion
 from wambat.trajectory.roots import root_candidates
+from wambat.validate import integer, positive
 
 __all__ = ["RuckigGenerator", "RuckigTrajectory", "min_durations", "quartic_terminal_acceleration",
            "Phases", "ruckig_preconditions", "solve"]
@@ -295,10 +296,10 @@ class RuckigGenerator:
 
     def __init__(self, n_acceleration: int = 5, n_grid: int = 41, n_bisect: int = 20,
                  jerk: float | None = None):
-        self.n_acceleration = int(n_acceleration)
-        self.n_grid = int(n_grid)
-        self.n_bisect = int(n_bisect)
-        self.jerk = jerk
+        self.n_acceleration = integer("n_acceleration", n_acceleration, minimum=0)
+        self.n_grid = integer("n_grid", n_grid, minimum=2)
+        self.n_bisect = integer("n_bisect", n_bisect, minimum=0)
+        self.jerk = None if jerk is None else positive("jerk", jerk)
 
     def _jerk(self, limits: JointLimits) -> float:
         return float(self.jerk if self.jerk is not None else max(-limits.jerk[0], limits.jerk[1]))

@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from wambat.errors import InputError
-from wambat.validate import positive
+from wambat.validate import choice, non_negative, positive
 
 if TYPE_CHECKING:
     from wambat.config import JointLimits
@@ -83,9 +83,7 @@ def sample_swing(trajectory: Trajectory | Sequence[Trajectory], times: np.ndarra
 def joint_torques(arm: ArmDynamics, phi: np.ndarray, omega: np.ndarray, alpha: np.ndarray,
                   method: str = "closed_form") -> np.ndarray:
     """Torques (..., 2) [N m] of the paper's joints at states (..., 2) [rad, rad/s, rad/s²]."""
-    if method not in METHODS:
-        raise InputError(f"method = {method!r} is unknown; valid: {', '.join(METHODS)}")
-    if method == "closed_form":
+    if choice("method", method, METHODS) == "closed_form":
         return arm.inverse_dynamics(phi, omega, alpha)
     return arm.reference.inverse_dynamics(phi, omega, alpha)
 
@@ -101,6 +99,7 @@ def check_torque(arm: ArmDynamics, trajectory: Trajectory | Sequence[Trajectory]
     `JointLimits` (default `arm.limits`), whose `.torque` ranges are used.
     """
     step = positive("step", step)
+    tol = non_negative("tol", tol)
     if duration is None:
         first = trajectory[0] if isinstance(trajectory, Sequence) else trajectory
         duration = first.duration

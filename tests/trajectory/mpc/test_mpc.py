@@ -901,7 +901,7 @@ def test_a_plan_checked_later_does_not_keep_its_planner_alive(arm):
 
 @pytest.mark.skipif(not _mpc_jit.available(), reason="numba is not installed")
 def test_compiled_check_times_and_bound_clipping_equal_numpy():
-    """The torque check's sample times (`_mpc_jit.check_times`) are exactly
+    """The torque check's sample times (`_mpc_jit.torque_sample_times`) are exactly
     np.append(np.arange(0, τ, step), τ), over 2000 random τ and τ at whole multiples of
     the step; `clip_bounds` clips exactly as np.maximum / np.minimum to ±OSQP's infinity
     and reports l > u as the NumPy test does (a NaN passes in both)."""
@@ -910,7 +910,7 @@ def test_compiled_check_times_and_bound_clipping_equal_numpy():
     for step in (5e-4, 1e-3, 3e-4):
         for tau in durations:
             want = np.append(np.arange(0.0, tau, step), tau)
-            assert np.array_equal(_mpc_jit.check_times(float(tau), step), want)
+            assert np.array_equal(_mpc_jit.torque_sample_times(float(tau), step), want)
     inf = 1e30
     for case in range(200):
         lo, hi = rng.normal(size=50), rng.normal(size=50) + 3.0

@@ -373,7 +373,8 @@ def test_backend_names():
     from wambat.trajectory.quartic import reachable_numba as _reachable_jit
     assert Q.resolve_backend("auto") == ("numba" if _reachable_jit.available() else "numpy")
     assert QR._numba_installed() == _reachable_jit.available()
-    with pytest.raises(InputError, match="backend = 'fortran' is not one of: auto, numba, numpy"):
+    with pytest.raises(InputError,
+                       match="backend = 'fortran' is unknown; valid: auto, numba, numpy"):
         Q.reachable_velocities(StartState(1.0), 0.3, J2, 1.0, backend="fortran")
     r = Q.reachable_angles(StartState(1.0), 0.3, J2, np.array([[0.0, 1.0]]), backend="numba")
     assert r.shape == (1, 2) and np.all(r.measure() > 0)

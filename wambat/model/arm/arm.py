@@ -35,13 +35,18 @@ from wambat.model.arm.urdf import (
     derive,
     load_models,
 )
-from wambat.validate import finite_array
+from wambat.validate import finite, finite_array
 
 if TYPE_CHECKING:
     from wambat.model.arm.ik import IKSolutions
     from wambat.model.arm.reference import PinocchioArm
 
 __all__ = ["BAT_FRAMES", "PLANAR_JOINTS", "Arm", "load_arm"]
+
+
+def _joint(name: str, value: object) -> np.ndarray:
+    """`value` as a float array of real, finite numbers with a last axis of 2 (J1, J2)."""
+    return finite_array(name, value, shape=(2,))
 
 
 def load_arm(config: ArmConfig | None = None) -> Arm:
@@ -170,40 +175,45 @@ class Arm:
         return self.derived.wam_ranges
 
     # ------------------------------------------------------------------ kinematics
+    # The methods check their input (real, finite, trailing shape (2,) for φ, ω, α, τ, c)
+    # and evaluate `wambat.model.arm.planar`, whose functions do not.
     def normal(self, phi: np.ndarray, side: object) -> np.ndarray:
         """Contact normal n̂ (..., 2), pointing into the object. eq. (41)"""
-        return K.normal(self.planar, phi, side)
+        return K.normal(self.planar, _joint("phi", phi), side)
 
     def tangent(self, phi: np.ndarray, side: object) -> np.ndarray:
         """Contact tangent t̂ (..., 2). eq. (41)-(42)"""
-        return K.tangent(self.planar, phi, side)
+        return K.tangent(self.planar, _joint("phi", phi), side)
 
     def link2_end(self, phi: np.ndarray) -> np.ndarray:
         """End of link 2 = the bat's mount (..., 2) [m]."""
-        return K.link2_end(self.planar, phi)
+        return K.link2_end(self.planar, _joint("phi", phi))
 
     def contact_point(self, phi: np.ndarray, a: np.ndarray, side: object,
                       offset: float = 0.0) -> np.ndarray:
         """Point c (..., 2) [m] at offset a (...) [m] along t̂ from the end of link 2. eq. (42)"""
-        return K.contact_point(self.planar, phi, a, side, offset)
+        return K.contact_point(self.planar, _joint("phi", phi), finite_array("a", a), side,
+                               finite("offset", offset))
 
     def contact_velocity(self, phi: np.ndarray, omega: np.ndarray, a: np.ndarray, side: object,
                          offset: float = 0.0) -> np.ndarray:
         """Velocity u_b (..., 2) [m/s] of the bat point at offset a. eq. (52)"""
-        return K.contact_velocity(self.planar, phi, omega, a, side, offset)
+        return K.contact_velocity(self.planar, _joint("phi", phi), _joint("omega", omega),
+                                  finite_array("a", a), side, finite("offset", offset))
 
     def contact_jacobian(self, phi: np.ndarray, a: np.ndarray, side: object,
                          offset: float = 0.0) -> np.ndarray:
         """∂c/∂φ (..., 2, 2) with a fixed: u_b = J ω."""
-        return K.contact_jacobian(self.planar, phi, a, side, offset)
+        return K.contact_jacobian(self.planar, _joint("phi", phi), finite_array("a", a), side,
+                                  finite("offset", offset))
 
     def contact_offset(self, phi: np.ndarray, c: np.ndarray, side: object) -> np.ndarray:
         """Signed offset a (...) [m] of the point c (..., 2) along t̂."""
-        return K.contact_offset(self.planar, phi, c, side)
+        return K.contact_offset(self.planar, _joint("phi", phi), _joint("c", c), side)
 
     def on_bat(self, a: np.ndarray, side: object) -> np.ndarray:
         """Mask (...): offset a lies on the bat. eq. (44)"""
-        return K.on_bat(self.planar, a, side)
+        return K.on_bat(self.planar, finite_array("a", a), side)
 
     def inverse_kinematics(self, c: np.ndarray, phi: np.ndarray, side: object = None,
                            offset: float = 0.0) -> IKSolutions:
@@ -216,23 +226,25 @@ class Arm:
     # ------------------------------------------------------------------ dynamics
     def mass_matrix(self, phi: np.ndarray) -> np.ndarray:
         """M(φ) (..., 2, 2) [kg m²], arm with bat."""
-        return K.mass_matrix(self.planar, phi)
+        return K.mass_matrix(self.planar, _joint("phi", phi))
 
     def coriolis(self, phi: np.ndarray, omega: np.ndarray) -> np.ndarray:
         """C(φ, ω) ω (..., 2) [N m]."""
-        return K.coriolis(self.planar, phi, omega)
+        return K.coriolis(self.planar, _joint("phi", phi), _joint("omega", omega))
 
     def gravity_torque(self, phi: np.ndarray) -> np.ndarray:
         """Gravity torques (..., 2) [N m]."""
-        return K.gravity_torque(self.planar, phi)
+        return K.gravity_torque(self.planar, _joint("phi", phi))
 
     def inverse_dynamics(self, phi: np.ndarray, omega: np.ndarray, alpha: np.ndarray) -> np.ndarray:
         """Joint torques (..., 2) [N m] conjugate to φ (WAM torques: `signs` * τ)."""
-        return K.inverse_dynamics(self.planar, phi, omega, alpha)
+        return K.inverse_dynamics(self.planar, _joint("phi", phi), _joint("omega", omega),
+                                  _joint("alpha", alpha))
 
     def forward_dynamics(self, phi: np.ndarray, omega: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """Joint accelerations (..., 2) [rad/s²] under torques tau (..., 2) [N m]."""
-        return K.forward_dynamics(self.planar, phi, omega, tau)
+        return K.forward_dynamics(self.planar, _joint("phi", phi), _joint("omega", omega),
+                                  _joint("tau", tau))
 
     # ------------------------------------------------------------------ report
     def summary(self) -> dict:

@@ -16,7 +16,7 @@ import numpy as np
 
 from wambat.errors import InputError
 from wambat.model.arm.planar import PlanarModel, check_side, contact_offset, on_bat
-from wambat.validate import finite, finite_array, interval
+from wambat.validate import batch_size, finite, finite_array, interval
 
 __all__ = ["IKSolutions", "solve"]
 
@@ -68,13 +68,20 @@ def solve(model: PlanarModel, c: np.ndarray, phi: np.ndarray, side: object = Non
         raise InputError(f"side = {side!r} must be +1, -1 or None")
     if ranges is not None:
         ranges = (interval("ranges[0]", ranges[0]), interval("ranges[1]", ranges[1]))
-    batch = np.broadcast_shapes(c.shape[:-1], phi.shape)
+    try:
+        batch = np.broadcast_shapes(c.shape[:-1], phi.shape)
+    except ValueError as err:
+        raise InputError(f"the batch shapes of c {c.shape} and phi {phi.shape} do not "
+                         "broadcast") from err
+    batch_size("the contact batch", math.prod(batch) * len(sides) * len(BRANCHES))
     c, phi = np.broadcast_to(c, batch + (2,)), np.broadcast_to(phi, batch)
 
     n_hat = np.stack([np.cos(phi), np.sin(phi)], axis=-1)
     c_line = c - offset * n_hat  # the point on the centre line
-    out = {k: [] for k in ("phi", "a", "exists", "on_bat", "in_range")}
-    side_col, branch_col = [], []
+    out: dict[str, list[np.ndarray]] = {k: [] for k in ("phi", "a", "exists", "on_bat",
+                                                         "in_range")}
+    side_col: list[int] = []
+    branch_col: list[float] = []
     for s in sides:
         # eq. (46): l̂2 = (∓ sin(φ - φ_b), ± cos(φ - φ_b))
         l2_hat = s * np.stack([-np.sin(phi - model.phi_b), np.cos(phi - model.phi_b)], axis=-1)

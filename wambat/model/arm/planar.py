@@ -78,7 +78,8 @@ class PlanarModel:
 def check_side(side: object) -> np.ndarray:
     """Return `side` as an int array; every entry must be +1 (front) or -1 (back)."""
     s = np.asarray(side)
-    if s.size == 0 or not np.all((s == 1) | (s == -1)):
+    if (s.dtype.kind not in "iuf" or isinstance(side, (bool, np.bool_)) or s.size == 0
+            or not np.all((s == 1) | (s == -1))):   # not True, "1", 1+0j
         raise InputError(f"side = {side!r} must be +1 (front) or -1 (back)")
     return s.astype(int)
 

@@ -21,6 +21,7 @@ E drops to e^2 E_c at the end of compression and the impact ends at E = 0) and
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -30,7 +31,16 @@ from numpy.typing import ArrayLike
 from wambat.errors import InputError
 from wambat.model.impact._ops import ArrayOps as _ArrayOps
 from wambat.model.impact._ops import ScalarOps as _ScalarOps
-from wambat.validate import finite_array, in_closed, non_negative, spd, unit_vector
+from wambat.validate import (
+    batch_size,
+    finite,
+    finite_array,
+    in_closed,
+    non_negative,
+    real_array,
+    spd,
+    unit_vector,
+)
 
 __all__ = [
     "FINAL_MODES",
@@ -257,15 +267,23 @@ def solve_batch(W: ArrayLike, n: ArrayLike, v: ArrayLike, mu: ArrayLike, e: Arra
     W: (..., 2, 2) inverse inertia [1/kg]; n: (..., 2) unit normal into the object;
     v: (..., 2) pre-impact contact velocity u_o - u_b [m/s], eq. (2); mu: (...)
     friction coefficient; e: (...) restitution coefficient; leading axes broadcast.
-    Returns an `ImpactBatch` of arrays over the broadcast batch shape.
+    Returns an `ImpactBatch` of arrays over the broadcast batch shape. Values that are not
+    real numbers (strings, bools, complex), arrays of other trailing shapes, shapes that do
+    not broadcast and batches over `wambat.validate.MAX_BATCH` raise `InputError`.
     """
     restitution = _hypothesis(hypothesis)
-    W = np.asarray(W, dtype=float)
-    n = np.asarray(n, dtype=float)
-    v = np.asarray(v, dtype=float)
-    mu = np.asarray(mu, dtype=float)
-    e = np.asarray(e, dtype=float)
-    shape = np.broadcast_shapes(W.shape[:-2], n.shape[:-1], v.shape[:-1], mu.shape, e.shape)
+    W = real_array("W", W, shape=(2, 2))
+    n = real_array("n", n, shape=(2,))
+    v = real_array("v", v, shape=(2,))
+    mu = real_array("mu", mu)
+    e = real_array("e", e)
+    try:
+        shape = np.broadcast_shapes(W.shape[:-2], n.shape[:-1], v.shape[:-1], mu.shape,
+                                    e.shape)
+    except ValueError as err:
+        raise InputError(f"the batch shapes of W {W.shape}, n {n.shape}, v {v.shape}, mu "
+                         f"{mu.shape}, e {e.shape} do not broadcast") from err
+    batch_size("the impact batch", math.prod(shape))
     cols = (W[..., 0, 0], W[..., 0, 1], W[..., 1, 0], W[..., 1, 1], n[..., 0], n[..., 1],
             v[..., 0], v[..., 1], mu, e)
     size = int(np.prod(shape))
@@ -315,12 +333,10 @@ def solve(W: ArrayLike, n: ArrayLike, v: ArrayLike, mu: float, e: float,
     Runs the kernel of `solve_batch` on scalars (bitwise the same numbers).
     """
     restitution = _hypothesis(hypothesis)
-    try:
-        Wa, na, va = (np.asarray(x, dtype=float) for x in (W, n, v))
-        ok_shape = Wa.shape == (2, 2) and na.shape == (2,) and va.shape == (2,)
-        args = (*Wa.ravel(), *na, *va, np.float64(mu), np.float64(e)) if ok_shape else None
-    except (TypeError, ValueError):
-        args = None
+    mu, e = finite("mu", mu), finite("e", e)       # real numbers: not "0.5", True, 1j
+    Wa, na, va = real_array("W", W), real_array("n", n), real_array("v", v)
+    ok_shape = Wa.shape == (2, 2) and na.shape == (2,) and va.shape == (2,)
+    args = (*Wa.ravel(), *na, *va, np.float64(mu), np.float64(e)) if ok_shape else None
     if args is None:
         _check_one(W, n, v, mu, e)
         raise InputError(f"W, n, v = {W!r}, {n!r}, {v!r} must be a (2, 2) matrix and 2-vectors")

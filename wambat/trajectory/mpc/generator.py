@@ -30,7 +30,6 @@ from __future__ import annotations
 import dataclasses
 import enum
 import functools
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -68,7 +67,7 @@ from wambat.trajectory.mpc.spline import (  # re-exported: the swing and its exa
     swing_knots,
     swing_lengths,
 )
-from wambat.validate import finite_array, non_negative, positive
+from wambat.validate import choice, finite_array, non_negative, positive, positive_int
 
 if TYPE_CHECKING:
     from wambat.model.arm.protocol import ArmDynamics
@@ -88,19 +87,6 @@ __all__ = [
     "segment_margins",
     "spline_violations",
 ]
-
-_FLOAT64 = np.dtype(np.float64)
-
-
-def _finite_array(name: str, value: object, shape: tuple[int, ...]) -> np.ndarray:
-    """`finite_array(name, value, shape=shape)`, without its conversions for a float array
-    of exactly that shape (every warm cycle's; its few values checked as floats); anything
-    else, or a non-finite entry, goes through `finite_array` (which raises naming it)."""
-    if (type(value) is np.ndarray and value.dtype == _FLOAT64 and value.shape == shape
-            and all(map(math.isfinite, value.ravel().tolist()))):
-        return value
-    return finite_array(name, value, shape=shape, exact=True)
-
 
 # ---------------------------------------------------------------------- the generator
 
@@ -385,19 +371,15 @@ class ArmMpc:
         self._limits = tuple(arm.limits if limits is None else limits)
         for j, lim in enumerate(self._limits):
             validate_limits(lim, f"limits[{j}]")
-        if int(sqp_iterations) != sqp_iterations or sqp_iterations < 1:
-            raise InputError(f"sqp_iterations = {sqp_iterations!r} must be an integer >= 1")
+        self.sqp_iterations = positive_int("sqp_iterations", sqp_iterations)
         self.settings = settings or SwingQPSettings()
+        if not isinstance(torque_limits, bool):
+            raise InputError(f"torque_limits = {torque_limits!r} must be True or False")
         self.torque_limits = torque_limits
-        self.sqp_iterations = int(sqp_iterations)
         torque_tolerance = positive("torque_tolerance", torque_tolerance)
         check_step = positive("check_step", check_step)
-        if torque_method not in torque_mod.METHODS:
-            raise InputError(f"torque_method = {torque_method!r} is unknown; valid: "
-                             f"{', '.join(torque_mod.METHODS)}")
-        if int(torque_stride) != torque_stride or torque_stride < 1:
-            raise InputError(f"torque_stride = {torque_stride!r} must be an integer >= 1")
-        self.torque_stride = int(torque_stride)
+        torque_method = choice("torque_method", torque_method, torque_mod.METHODS)
+        self.torque_stride = positive_int("torque_stride", torque_stride)
         # one QP per horizon bucket of `bucket_knots` intervals, all set up here; a cycle
         # uses the smallest holding the remaining swing (`_mpc_buckets`)
         self.qp = SwingQPBuckets(self.limits, self.settings, with_torque=torque_limits,
@@ -547,8 +529,8 @@ class ArmMpc:
         i.e. t* kept); start_jerk (2,): jerk of the lead-in to the first knot (default: the
         previous plan's jerk at t_a when the start lies on it, else 0).
         """
-        start = _finite_array("start", start, (2, 3))
-        terminal = _finite_array("terminal", terminal, (2, 2))
+        start = finite_array("start", start, shape=(2, 3), exact=True)
+        terminal = finite_array("terminal", terminal, shape=(2, 2), exact=True)
         tau = positive("tau", tau)
         self.qp.full.grid(tau)      # raises for a swing beyond the horizon, before select
         if self._start_outside(start):
@@ -571,7 +553,7 @@ class ArmMpc:
                                                  - start)) <= 1e-9)
         if start_jerk is None:
             start_jerk = at[:, 3] if on_previous else np.zeros(2)
-        start_jerk = _finite_array("start_jerk", start_jerk, (2,))
+        start_jerk = finite_array("start_jerk", start_jerk, shape=(2,), exact=True)
         angle, velocity = np.repeat(terminal.T[:, :, None], 2, axis=2)   # (2, 2) lo = hi
         # the excess found between knots in the previous cycle is kept as the rows' margin
         margin = self._margin.copy() if on_previous else np.zeros(2)

@@ -19,10 +19,10 @@ try:
 except ImportError:   # the NumPy reference is used instead
     numba = None
 
-__all__ = ["available", "box_bounds", "check_times", "clip_bounds", "moved_start", "open_pins",
+__all__ = ["available", "box_bounds", "clip_bounds", "moved_start", "open_pins",
            "rebuild", "rebuild_checked", "sample", "sample_knots", "state_and_deviation",
-           "state_at", "swing_torques", "terminal_step", "torque_check", "unpack_solution",
-           "violations", "warm_vectors"]
+           "state_at", "swing_torques", "terminal_step", "torque_check", "torque_sample_times",
+           "unpack_solution", "violations", "warm_vectors"]
 
 
 def available() -> bool:
@@ -351,7 +351,7 @@ def swing_torques(times, segments, s, p):
 
 
 @_jit
-def check_times(duration, step):
+def torque_sample_times(duration, step):
     """(m,) sample times of the exact torque check: np.arange(0, duration, step) (the same
     count, ⌈duration / step⌉, and values i · step) and then duration itself."""
     n = int(np.ceil(duration / step))
@@ -364,11 +364,11 @@ def check_times(duration, step):
 
 @_jit
 def torque_check(times, segments, duration, step, p, lo, hi):
-    """`swing_torques` at `check_times(duration, step)` and the reduction of
+    """`swing_torques` at `torque_sample_times(duration, step)` and the reduction of
     `torque.check_torque` in one pass: (the sample times s (m,), torques (m, 2), worst (2,)
     index of the largest excess max(τ − hi, lo − τ) per joint (the first; a NaN counts as
     largest, as np.argmax), its excess (2,), peak |τ| (2,) (NaN propagates))."""
-    s = check_times(duration, step)
+    s = torque_sample_times(duration, step)
     tau = swing_torques(times, segments, s, p)
     m = s.shape[0]
     worst = np.zeros(2, dtype=np.int64)

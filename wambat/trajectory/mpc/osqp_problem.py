@@ -16,9 +16,9 @@ import numpy as np
 import osqp
 import scipy.sparse as sp
 
-from wambat.errors import InputError
 from wambat.trajectory.mpc import kernels as _mpc_jit
 from wambat.trajectory.mpc.qp_types import QPStatus
+from wambat.validate import non_negative
 
 __all__ = ["OsqpProblem", "status"]
 
@@ -141,6 +141,5 @@ class OsqpProblem:
 
     def set_time_limit(self, seconds: float) -> None:
         """OSQP's time budget per solve from now on [s] (0: none)."""
-        if not seconds >= 0.0:
-            raise InputError(f"time_limit = {seconds!r} must be >= 0")
+        seconds = non_negative("time_limit", seconds)
         self.solver.update_settings(time_limit=float(seconds) if seconds > 0 else 1e10)

@@ -9,8 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wambat.errors import InputError
-from wambat.validate import positive, positive_int
+from wambat.validate import non_negative, positive, positive_int
 
 __all__ = ["MIN_INTERVALS", "QPResult", "QPStatus", "SwingQPSettings", "TorqueRows",
            "knot_grid", "lead_in", "segment_margins"]
@@ -49,12 +48,9 @@ class SwingQPSettings:
         positive("eps", self.eps)
         positive("rho", self.rho)
         positive("time_unit", self.time_unit)
-        if not self.acceleration_weight >= 0.0:
-            raise InputError(f"acceleration_weight = {self.acceleration_weight!r} must be >= 0")
-        if self.max_iter < 1:
-            raise InputError(f"max_iter = {self.max_iter!r} must be >= 1")
-        if not self.time_limit >= 0.0:
-            raise InputError(f"time_limit = {self.time_limit!r} must be >= 0")
+        non_negative("acceleration_weight", self.acceleration_weight)
+        positive_int("max_iter", self.max_iter)
+        non_negative("time_limit", self.time_limit)
         positive_int("knot_periods", self.knot_periods)
 
     @property

@@ -48,6 +48,7 @@ from wambat.trajectory.quartic.reachable import (
     unit_coefficients,
 )
 from wambat.trajectory.roots import root_candidates
+from wambat.validate import non_negative
 
 __all__ = [
     "BACKENDS",
@@ -204,7 +205,7 @@ class QuarticGenerator:
     name = "quartic"
 
     def __init__(self, tol: float = 0.0):
-        self.tol = float(tol)
+        self.tol = non_negative("tol", tol)
 
     def plan(self, start, terminal, tau, limits) -> QuarticTrajectory:
         return plan(start, terminal, tau, limits, self.tol)

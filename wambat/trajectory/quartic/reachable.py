@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import functools
 import importlib.util
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,7 +25,7 @@ from wambat.errors import InputError
 from wambat.trajectory.base import JointLimits, StartState, _validated_limits, validate_problem
 from wambat.trajectory.intervals import IntervalUnion
 from wambat.trajectory.roots import root_candidates
-from wambat.validate import finite_array, positive
+from wambat.validate import batch_size, choice, finite_array, positive
 
 __all__ = ["BACKENDS", "reachable_angles", "reachable_velocities", "resolve_backend",
            "unit_coefficients"]
@@ -248,9 +249,7 @@ def _kernel_tables(free: str) -> tuple:
 
 def resolve_backend(backend: str) -> str:
     """"auto" → "numba" when numba is installed, else "numpy"; an unknown name raises."""
-    if backend not in BACKENDS:
-        raise InputError(f"backend = {backend!r} is not one of: {', '.join(BACKENDS)}")
-    if backend == "auto":
+    if choice("backend", backend, BACKENDS) == "auto":
         return "numba" if _numba_installed() else "numpy"
     if backend == "numba" and not _numba_installed():
         raise InputError("backend = 'numba' needs numba, which is not installed here")
@@ -335,7 +334,14 @@ def _reachable(start: StartState, tau: float, limits: JointLimits, given: np.nda
             if jit.inputs_within(*flat, *ranges):
                 return _run_kernel(flat, tau_s, limits, free, flat[0].shape)
     phi_a, omega_a, psi_a, tau = validate_problem(start, tau, limits)
-    given = finite_array("phi" if free == "velocity" else "omega", given)
+    name = "phi" if free == "velocity" else "omega"
+    given = finite_array(name, given)
+    try:
+        shape = np.broadcast_shapes(phi_a.shape, given.shape)
+    except ValueError as err:
+        raise InputError(f"the start's shape {phi_a.shape} and {name}'s {given.shape} do not "
+                         "broadcast") from err
+    batch_size(f"the start and {name} batch", math.prod(shape))
     run = _reachable_numba if backend == "numba" else _reachable_numpy
     return run(phi_a, omega_a, psi_a, tau, limits, given, free)
 
