@@ -1,6 +1,8 @@
 """The two searches of the feasible region Ξ in the (φ1, ω2) plane at one t* (Section 6).
 
-- `paper_search`: Section 6 as written. Along each segment of feasible poses, the first s_j
+- `paper_search`: Section 6 as written (its sign tests of (53) from one coarse `TaskTable`
+  per t* when `task_table` is set, the chosen state solved with the predictor). Along each
+  segment of feasible poses, the first s_j
   whose discretized ω2 values (step 2, over step 1's reduced range) admit a feasible state
   gives [η_a, η_b]; each following s_{j+1} re-finds both bounds by stepping ω2 from the
   previous bound (outwards while feasible, inwards until feasible) and refining the last step
@@ -22,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from wambat.planning.states import StateSpace
+from wambat.planning.task_table import TaskTable
 
 __all__ = ["Choice", "Region", "TrackedRun", "paper_search", "region_search"]
 
@@ -72,12 +75,13 @@ def _phi1_spacing(space: StateSpace, poses: np.ndarray) -> np.ndarray:
 
 
 def _refine(space: StateSpace, p: int, inside: np.ndarray, outside: np.ndarray,
-            rounds: int) -> np.ndarray:
+            rounds: int, table: TaskTable | None) -> np.ndarray:
     """Move each feasible end `inside` (B,) towards `outside` (B,) as far as still feasible."""
     frac = np.arange(1, 2 ** SECTION_BITS) / 2 ** SECTION_BITS
     for _ in range(rounds):
         pts = inside[:, None] + (outside - inside)[:, None] * frac             # (B, 7)
-        ok = space.extend(np.full(pts.size, p), pts.ravel()).found.reshape(pts.shape)
+        ok = space.extend(np.full(pts.size, p), pts.ravel(), table=table).found.reshape(
+            pts.shape)
         # the first infeasible point from `inside` ends the feasible stretch
         bad = ~ok
         first_bad = np.where(bad.any(axis=1), np.argmax(bad, axis=1), pts.shape[1])
@@ -91,17 +95,17 @@ def _refine(space: StateSpace, p: int, inside: np.ndarray, outside: np.ndarray,
 
 
 def _track_bound(space: StateSpace, p: int, start: float, direction: float, step: float,
-                 lo: float, hi: float) -> float | None:
+                 lo: float, hi: float, table: TaskTable | None) -> float | None:
     """The bound of the feasible ω2 at pose p nearest `start`, on the side `direction` (−1 for
     η_a, +1 for η_b): step outwards while feasible, or inwards until feasible, then refine."""
     span = hi - lo
     max_steps = int(np.ceil(span / step)) + 1
-    f0 = bool(space.extend(np.array([p]), np.array([start])).found[0])
+    f0 = bool(space.extend(np.array([p]), np.array([start]), table=table).found[0])
     sign = direction if f0 else -direction        # outwards if feasible, else inwards
     last, k = start, 0
     while k < max_steps:
         pts = np.clip(start + sign * step * np.arange(k + 1, k + WINDOW + 1), lo, hi)
-        ok = space.extend(np.full(WINDOW, p), pts).found
+        ok = space.extend(np.full(WINDOW, p), pts, table=table).found
         change = ok != f0
         if change.any():
             i = int(np.argmax(change))
@@ -109,16 +113,17 @@ def _track_bound(space: StateSpace, p: int, start: float, direction: float, step
             feasible, infeasible = (before, float(pts[i])) if f0 else (float(pts[i]), before)
             rounds = int(np.ceil(space.settings.boundary_bisections / SECTION_BITS))
             return float(_refine(space, p, np.array([feasible]), np.array([infeasible]),
-                                 rounds)[0])
+                                 rounds, table)[0])
         last, k = float(pts[-1]), k + WINDOW
         if (sign > 0 and last >= hi) or (sign < 0 and last <= lo):
             break
     return last if f0 else None
 
 
-def _first_interval(space: StateSpace, p: int, lo: float, hi: float):
+def _first_interval(space: StateSpace, p: int, lo: float, hi: float,
+                    table: TaskTable | None):
     grid = np.linspace(lo, hi, space.settings.omega2_samples)
-    ext = space.extend(np.full(grid.size, p), grid)
+    ext = space.extend(np.full(grid.size, p), grid, table=table)
     return ext, grid[ext.found]
 
 
@@ -128,6 +133,7 @@ def paper_search(space: StateSpace) -> Region:
     w2lo, w2hi = space.omega2_range()                                         # step 1
     lo_all, hi_all = space.limits[1].velocity
     step = s.tracking_step_fraction * (hi_all - lo_all)
+    table = space.coarse_table() if s.task_table else None
     runs: list[TrackedRun] = []
     cells: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
     reasons: dict[int, int] = {}
@@ -142,16 +148,16 @@ def paper_search(space: StateSpace) -> Region:
                     break
                 continue
             if not run_p:                                                     # steps 2-3
-                ext, ok = _first_interval(space, p, w2lo[p], w2hi[p])
+                ext, ok = _first_interval(space, p, w2lo[p], w2hi[p], table)
                 cells.append((ext.pose, ext.omega2, ext.found, ext.omega1))
                 for r in ext.reason:
                     reasons[int(r)] = reasons.get(int(r), 0) + 1
                 if ok.size:
                     run_p, eta_a, eta_b = [p], [float(ok.min())], [float(ok.max())]
                 continue
-            a = _track_bound(space, p, eta_a[-1], -1.0, step, w2lo[p], w2hi[p])
+            a = _track_bound(space, p, eta_a[-1], -1.0, step, w2lo[p], w2hi[p], table)
             b = None if a is None else _track_bound(space, p, eta_b[-1], +1.0, step,
-                                                    w2lo[p], w2hi[p])
+                                                    w2lo[p], w2hi[p], table)
             if a is None or b is None or a > b:
                 break                                    # s_{j+1} is not extendable
             run_p.append(p)
@@ -167,9 +173,12 @@ def paper_search(space: StateSpace) -> Region:
         p = int(best.poses[i])
         # eq. (65); footnote 11 assumes the middle is feasible: if not, the nearer bound is
         for w2 in (0.5 * (best.eta_a[i] + best.eta_b[i]), best.eta_a[i], best.eta_b[i]):
-            ext = space.extend(np.array([p]), np.array([w2]))
-            if ext.found[0]:
-                choice = Choice(p, float(ext.omega1[0]), float(w2))
+            ext = space.extend(np.array([p]), np.array([w2]), table=table)
+            w1 = float(ext.omega1[0])
+            if ext.found[0] and table is not None:   # solved again with the predictor
+                w1 = space.refine(p, float(w2), w1)
+            if np.isfinite(w1):
+                choice = Choice(p, w1, float(w2))
                 break
     cat = [np.concatenate(x) if cells else np.empty(0) for x in zip(*cells, strict=True)] \
         if cells else [np.empty(0, int), np.empty(0), np.empty(0, bool), np.empty(0)]

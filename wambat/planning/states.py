@@ -160,16 +160,30 @@ class StateSpace:
         hit = self.impact(pose, omega)
         return np.where(hit.valid, table.residual(hit.v, hit.omega), np.nan)
 
-    def task_table(self, pose: np.ndarray, omega: np.ndarray) -> TaskTable:
-        """The table of (53) over the spins and launch angles that the states (K,) produce."""
+    def task_table(self, pose: np.ndarray, omega: np.ndarray, margin: float = 0.0
+                   ) -> TaskTable:
+        """The table of (53) over the spins and launch angles that the states (K,) produce,
+        widened by `margin` × their spread (for states between these samples)."""
         o, s = self.obj, self.settings
         hit = self.impact(pose, omega)
         w = hit.omega[hit.valid]
         v = hit.v[hit.valid]
         spin = (float(w.min()), float(w.max())) if w.size else (0.0, 0.0)
+        spread = spin[1] - spin[0]
+        spin = (spin[0] - margin * spread, spin[1] + margin * spread)
         alpha = float(np.max(np.arctan2(v[:, 1], v[:, 0]))) if v.size else 0.0
+        alpha += margin * 0.5
         return build_task_table(self.predicted.position, o.e_d, o.e_m, self.target,
                                 s.predictor, s.task_horizon, s.task_grid, spin, alpha)
+
+    def coarse_table(self, samples: int = 5) -> TaskTable:
+        """A table for every pose × `samples`² (ω1, ω2) over Ω1 × Ω2, widened by 20 %."""
+        m = self.poses.count
+        g1 = np.linspace(*self.limits[0].velocity, samples)
+        g2 = np.linspace(*self.limits[1].velocity, samples)
+        W1, W2 = np.meshgrid(g1, g2, indexing="ij")
+        om = np.tile(np.stack([W1.ravel(), W2.ravel()], -1), (m, 1))
+        return self.task_table(np.repeat(np.arange(m), W1.size), om, margin=0.2)
 
     def refine(self, pose: int, omega2: float, omega1: float) -> float:
         """ω1 solving (53) with the predictor itself near a tabulated root (NaN if none
@@ -186,11 +200,13 @@ class StateSpace:
                 return float(root[0])
         return float("nan")
 
-    def extend(self, pose: np.ndarray, omega2: np.ndarray, tabulate: bool = False) -> Extension:
+    def extend(self, pose: np.ndarray, omega2: np.ndarray, tabulate: bool = False,
+               table: TaskTable | None = None) -> Extension:
         """Steps 2(a)-(b) for the cells (pose[i], omega2[i]), all at once.
 
-        tabulate: answer the sign tests of (53) from a `TaskTable` built for these cells
-        (the returned ω1 then solves the table's stand-in; `refine` solves the predictor's)."""
+        tabulate: answer the sign tests of (53) from a `TaskTable` built for these cells, or
+        from `table` when given (the returned ω1 then solves the table's stand-in; `refine`
+        solves the predictor's)."""
         pose = np.asarray(pose, dtype=int).ravel()
         omega2 = np.asarray(omega2, dtype=float).ravel()
         K, n = pose.shape[0], self.settings.omega1_intervals
@@ -208,7 +224,8 @@ class StateSpace:
             pc = np.repeat(pose[cells], n + 1)
             w2 = np.repeat(omega2[cells], n + 1)
             om = np.stack([w1.ravel(), w2], axis=-1)
-            table = self.task_table(pc, om) if tabulate else None
+            if table is None and tabulate:
+                table = self.task_table(pc, om)
             dy = self.objective(pc, om, table).reshape(w1.shape)
             dy = np.where(self.reach1[pose[cells]].contains(w1.T).T, dy, np.nan)
             flip = np.isfinite(dy[:, :-1]) & np.isfinite(dy[:, 1:]) & (

@@ -1,0 +1,143 @@
+"""`wambat bench planner`: per-cycle planning time of Algorithm 1 in paper and region mode.
+
+Over simulated flights of each object (thrown from the launcher side to a batting point near
+the arm, integrated with the reference flight model (35)), one planning cycle per camera frame
+from `--start` for `--cycles` frames, from the true state (a perfect estimate), the arm at
+rest at the ready pose in the first cycle and then following its last plan (Algorithm 1
+lines 16-21). Reports per mode the cycle time percentiles (p50, p95, p99, max) [ms], the
+fraction of cycles with a plan, and the mean area of the region Ξ each mode finds in the
+(φ1, ω2) plane [rad²/s], per object and overall, against the issue's targets (paper mode
+p95 ≤ 2 ms, region mode p95 ≤ 7 ms on this machine).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from wambat.config import load_camera, load_object
+from wambat.model.arm import load_arm
+from wambat.model.flight import simulate_reference
+from wambat.output import Progress
+from wambat.planning import (
+    ArmState,
+    ObjectState,
+    Plan,
+    Planner,
+    PlannerConfig,
+    PlannerSettings,
+)
+
+NAME = "planner"
+HELP = "planning cycle time (p50/p95/p99/max) in paper and region mode, region area, plans found"
+
+TARGETS_MS = {"paper": 2.0, "region": 7.0}   # p95 targets of the issue
+READY = (0.0, 1.6)                           # [rad] ready pose
+LAUNCH = (3.9, 0.35)                         # [m] release point
+# object -> (target, target x [m], batting point [m], spin [rad/s])
+SCENARIOS = {"pingpong": ("board", 2.5, (0.30, 0.40), 0.0),
+             "dumbbell": ("pins", 2.6, (0.40, 0.60), 0.0),
+             "square": ("net", 2.7, (0.40, 0.60), -2.0)}
+FLIGHT_TIME = 0.75                           # [s] launch to batting point
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--flights", type=int, default=1, help="flights per object")
+    parser.add_argument("--cycles", type=int, default=5, help="cycles (frames) per flight")
+    parser.add_argument("--start", type=float, default=0.20, help="first cycle's t0 [s]")
+    parser.add_argument("--modes", nargs="+", default=["paper", "region"],
+                        choices=["paper", "region"])
+    parser.add_argument("--contact-samples", type=int, default=50)
+    parser.add_argument("--omega2-samples", type=int, default=50)
+    parser.add_argument("--seed", type=int, default=42)
+
+
+def _throw(obj, batting_point, omega: float) -> tuple[np.ndarray, np.ndarray]:
+    p0, target = np.array(LAUNCH), np.array(batting_point)
+
+    def miss(v0):
+        p, _ = simulate_reference(p0, v0, omega, obj.e_d, obj.e_m, np.array([FLIGHT_TIME]))
+        return p[-1] - target
+
+    guess = (target - p0) / FLIGHT_TIME + np.array([0.0, 0.5 * 9.81 * FLIGHT_TIME])
+    return p0, least_squares(miss, guess, xtol=1e-12).x
+
+
+def _percentiles(times: list[float]) -> dict:
+    if not times:
+        return {}
+    ms = 1e3 * np.asarray(times)
+    return {"p50_ms": float(np.percentile(ms, 50)), "p95_ms": float(np.percentile(ms, 95)),
+            "p99_ms": float(np.percentile(ms, 99)), "max_ms": float(ms.max()),
+            "cycles": int(ms.size)}
+
+
+def _flight_cycles(planner: Planner, obj, p0, v0, omega, t0s) -> list[tuple[float, object]]:
+    arm_state = ArmState(t=float(t0s[0]), angle=np.array(READY))
+    out = []
+    p, v = simulate_reference(p0, v0, omega, obj.e_d, obj.e_m, np.asarray(t0s))
+    for k, t0 in enumerate(t0s):
+        state = ObjectState(t=float(t0), position=p[k], velocity=v[k], theta=omega * t0,
+                            omega=omega)
+        if arm_state.running is not None:
+            q, qd, qdd = arm_state.running.sample(np.array(t0))
+            arm_state = ArmState(t=float(t0), angle=q, velocity=qd, acceleration=qdd,
+                                 running=arm_state.running)
+        else:
+            arm_state = ArmState(t=float(t0), angle=np.array(READY))
+        tic = time.perf_counter()
+        result = planner.plan(state, arm_state, float(t0))
+        out.append((time.perf_counter() - tic, result))
+        if isinstance(result, Plan):
+            arm_state = ArmState(t=float(t0), angle=arm_state.angle, velocity=arm_state.velocity,
+                                 acceleration=arm_state.acceleration, running=result.trajectory)
+    return out
+
+
+def run(args: argparse.Namespace, progress_enabled: bool = True) -> dict:
+    rng = np.random.default_rng(args.seed)
+    arm = load_arm()
+    period = load_camera().frame_period
+    t0s = args.start + period * np.arange(args.cycles)
+    report: dict = {"settings": {"flights_per_object": args.flights, "cycles": args.cycles,
+                                 "start_s": args.start, "frame_period_s": period,
+                                 "contact_samples": args.contact_samples,
+                                 "omega2_samples": args.omega2_samples},
+                    "targets_p95_ms": TARGETS_MS, "modes": {}}
+    jitter = rng.normal(0.0, 0.02, (len(SCENARIOS), args.flights, 2))   # batting points [m]
+    bar = Progress("bench planner", total=len(args.modes) * len(SCENARIOS) * args.flights,
+                   enabled=progress_enabled)
+    for mode in args.modes:
+        settings = PlannerSettings(mode=mode, contact_samples=args.contact_samples,
+                                   omega2_samples=args.omega2_samples)
+        mode_times, mode_found, mode_area, per_object = [], 0, [], {}
+        for i, (name, (target, x, point, omega)) in enumerate(SCENARIOS.items()):
+            obj = load_object(name)
+            planner = Planner(PlannerConfig.load(name, target, x, settings=settings, arm=arm))
+            if not mode_times:       # first call compiles and imports: not a planning cycle
+                _flight_cycles(planner, obj, *_throw(obj, point, omega), omega, t0s[:1])
+            times, found, areas = [], 0, []
+            for f in range(args.flights):
+                p0, v0 = _throw(obj, np.array(point) + jitter[i, f], omega)
+                for dt, result in _flight_cycles(planner, obj, p0, v0, omega, t0s):
+                    times.append(dt)
+                    if isinstance(result, Plan):
+                        found += 1
+                        areas.append(result.region_area)
+                bar.update()
+            per_object[name] = {**_percentiles(times), "fraction_with_plan": found / len(times),
+                                "mean_region_area": float(np.mean(areas)) if areas else None}
+            mode_times += times
+            mode_found += found
+            mode_area += areas
+        summary = _percentiles(mode_times)
+        report["modes"][mode] = {
+            **summary, "fraction_with_plan": mode_found / max(len(mode_times), 1),
+            "mean_region_area": float(np.mean(mode_area)) if mode_area else None,
+            "meets_target": bool(summary and summary["p95_ms"] <= TARGETS_MS[mode]),
+            "objects": per_object}
+    bar.close()
+    return report
