@@ -7,8 +7,16 @@ import pytest
 
 from tests.link.helpers import START, swing
 from wambat.link.protocol import Verdict
-from wambat.link.safety import SafetyLimits, _exact_ranges, check_motion, check_segment
-from wambat.link.segment import SwingSegment, rest_coefficients
+from wambat.link.safety import (
+    SafetyLimits,
+    _exact_ranges,
+    _tick_times,
+    _torques,
+    check_motion,
+    check_segment,
+)
+from wambat.link.safety_kernel import planar_parameters, ranges_and_torques
+from wambat.link.segment import Motion, SwingSegment, rest_coefficients
 
 REST = (START, np.zeros(2), np.zeros(2))
 
@@ -65,17 +73,30 @@ def test_exact_extremes_bound_dense_samples_tightly():
             assert np.allclose(values.min(axis=1), lo[q], atol=scale)
 
 
-def test_exact_and_dense_methods_agree(arm, limits):
-    """The server's default check and the shared dense referee give the same verdicts."""
+def test_all_three_methods_agree(arm, limits):
+    """The compiled default, the NumPy eigenvalue method and the dense referee give the same
+    verdicts; compiled and NumPy extremes and torques agree to rounding."""
     rng = np.random.default_rng(3)
     verdicts = []
     for _ in range(8):
         seg = swing(REST, 0.0, target=START + rng.uniform(-0.6, 0.6, 2),
                     speed=rng.uniform(-2.5, 2.5, 2) * [1.0, 3.0], tau=rng.uniform(0.15, 0.5))
-        exact = check_motion(arm, seg.motion(), limits, "exact").verdict
-        dense = check_motion(arm, seg.motion(), limits, "dense").verdict
-        assert exact is dense
-        verdicts.append(exact)
+        m = seg.motion()
+        verdict = check_motion(arm, m, limits, "compiled").verdict
+        assert check_motion(arm, m, limits, "numpy").verdict is verdict
+        assert check_motion(arm, m, limits, "dense").verdict is verdict
+        verdicts.append(verdict)
+        times = _tick_times(m, limits.period)
+        lo, hi = ranges_and_torques(m.coefficients, m.breaks, times - m.t0,
+                                    planar_parameters(arm), np.array(limits.armature),
+                                    np.array(limits.viscous))
+        lo_np, hi_np = _exact_ranges(m)
+        tau = _torques(arm, m, limits, times)
+        scale = 1e-12 * (1.0 + np.abs(hi))
+        assert np.all(np.abs(lo[:4] - lo_np) <= scale[:4]) and np.all(np.abs(hi[:4] - hi_np)
+                                                                      <= scale[:4])
+        assert np.allclose(lo[4], tau.min(axis=0), rtol=1e-12, atol=1e-9)
+        assert np.allclose(hi[4], tau.max(axis=0), rtol=1e-12, atol=1e-9)
     assert Verdict.ACCEPTED in verdicts and len(set(verdicts)) > 1
 
 
@@ -123,3 +144,24 @@ def test_bad_numbers_timing_and_discontinuity_are_refused(arm, limits):
     moved = (START + [1e-3, 0.0], np.zeros(2), np.zeros(2))
     result = check_segment(arm, good, moved, 0.0, limits)
     assert result.verdict is Verdict.DISCONTINUOUS and "angle" in result.detail
+
+
+def test_a_motion_that_does_not_end_at_rest_is_refused(arm, limits):
+    seg = swing(REST, 0.0)
+    c = seg.coefficients[None]                                    # the swing alone, no stop
+    motion = Motion(0.0, np.array([0.0, seg.tau]), c, seg.motion().state(seg.tau)[0])
+    result = check_motion(arm, motion, limits)
+    assert result.verdict is Verdict.NOT_AT_REST and "at the end" in result.detail
+
+
+def test_drive_torques_match_pinocchio(arm, limits):
+    """The torque the check uses, against Pinocchio's RNEA on the URDF (independent code)."""
+    seg = swing(REST, 0.0)
+    m = seg.motion()
+    times = np.linspace(0.0, m.end, 7)
+    angle, velocity, acceleration, _ = (v.T for v in m.state(times))
+    tau = _torques(arm, m, limits, times)
+    ref = np.array([arm.reference.inverse_dynamics(angle[i], velocity[i], acceleration[i])
+                    for i in range(len(times))])
+    ref += np.asarray(limits.armature) * acceleration + np.asarray(limits.viscous) * velocity
+    assert np.allclose(tau, ref, atol=1e-9)

@@ -16,7 +16,7 @@ from pathlib import Path
 
 from wambat.errors import InputError
 from wambat.link.protocol import check_key
-from wambat.link.safety import METHODS
+from wambat.link.safety import DEFAULT_METHOD, METHODS
 from wambat.link.server import DEFAULT_WATCHDOG, ArmServer
 from wambat.model.arm import load_arm
 
@@ -46,7 +46,7 @@ def register(subparsers, common) -> None:
                    help=f"environment variable holding the key (default {KEY_ENV})")
     p.add_argument("--watchdog", type=float, default=DEFAULT_WATCHDOG,
                    help="stall [s] after which the arm is brought to rest")
-    p.add_argument("--check", default="exact", help=f"segment check: {', '.join(METHODS)}")
+    p.add_argument("--check", default=DEFAULT_METHOD, help=f"segment check: {', '.join(METHODS)}")
     p.add_argument("--duration", type=float, default=0.0, help="run time [s] (0: until Ctrl-C)")
     p.add_argument("--start-pose", type=float, nargs=2, default=list(START_POSE),
                    metavar=("PHI1", "PHI2"), help="simulated arm's start pose [rad]")

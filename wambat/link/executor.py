@@ -18,7 +18,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from wambat.link.protocol import Verdict
-from wambat.link.safety import SafetyCheck, SafetyLimits, check_motion, check_segment
+from wambat.link.safety import (
+    DEFAULT_METHOD,
+    SafetyCheck,
+    SafetyLimits,
+    check_motion,
+    check_segment,
+)
 from wambat.link.segment import Motion, SwingSegment, hold, rest_motion
 
 __all__ = ["STOP_DURATIONS", "Executor", "StopOutcome"]
@@ -45,7 +51,7 @@ class Executor:
     """
 
     def __init__(self, arm, limits: SafetyLimits, angle: np.ndarray, t0: float = 0.0,
-                 method: str = "exact"):
+                 method: str = DEFAULT_METHOD):
         self.arm = arm
         self.limits = limits
         self.method = method
@@ -62,7 +68,7 @@ class Executor:
 
     def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(angle, velocity, acceleration) (2,) each of the plan at arm time t [s]."""
-        angle, velocity, acceleration, _ = self._motion_at(t).state(t)
+        angle, velocity, acceleration, _ = self._motion_at(t).at(t)
         return angle, velocity, acceleration
 
     def moving(self, t: float) -> bool:

@@ -15,12 +15,15 @@ A segment is refused whole (a `Verdict` with a detail, never an exception) unles
    stays in the torque limits at every control tick the arm will command (`TORQUE`); and the
    motion ends at rest (`NOT_AT_REST`).
 
-Two methods for step 4 (registry `METHODS`): "exact" finds the extremes of each quartic piece
-from the real parts of the eigenvalues of its derivatives' companion matrices (a different
-formula from the planner's closed-form roots in `wambat.trajectory.roots`; extra candidates
-only add true values of the function, so complex pairs are evaluated too); "dense" runs the
-shared referee `wambat.trajectory.dense_check.dense_check` at 10 kHz with its refinement
-(milliseconds per segment, so not the server's default; tests check that both agree).
+Three methods for step 4 (registry `METHODS`), none using the planner's closed-form roots
+(`wambat.trajectory.roots`): "compiled" (the default; `wambat.link.safety_kernel`: roots by
+monotone bracketing and bisection, the torques in the same compiled pass; tens of
+microseconds); "numpy" finds the extremes of each quartic piece from the real parts of the
+eigenvalues of its derivative's companion matrix (extra candidates only add true values of
+the function, so complex pairs are evaluated too) and the torques with
+`Arm.inverse_dynamics`; "dense" runs the shared referee
+`wambat.trajectory.dense_check.dense_check` at 10 kHz with its refinement (tens of
+milliseconds per segment). Tests check that all three agree.
 """
 
 from __future__ import annotations
@@ -33,10 +36,12 @@ import numpy as np
 from wambat.config import JointLimits
 from wambat.errors import InputError
 from wambat.link.protocol import Verdict
+from wambat.link.safety_kernel import planar_parameters, ranges_and_torques
 from wambat.link.segment import Motion, SwingSegment
 from wambat.trajectory.dense_check import dense_check
 
-__all__ = ["METHODS", "SafetyCheck", "SafetyLimits", "check_motion", "check_segment"]
+__all__ = ["DEFAULT_METHOD", "METHODS", "SafetyCheck", "SafetyLimits", "check_motion",
+           "check_segment"]
 
 WAM_ARMATURE = (0.128, 0.0346)      # [kg m²] drives' reflected inertia, J1, J2 (wam-facts.md)
 WAM_VISCOUS = (0.78, 0.23)          # [N m s/rad] drives' reflected viscous friction, J1, J2
@@ -197,7 +202,7 @@ def _first_violation(lo: np.ndarray, hi: np.ndarray, limits: SafetyLimits) -> Sa
     return SafetyCheck(Verdict.ACCEPTED)
 
 
-def _check_exact(arm, motion: Motion, limits: SafetyLimits) -> SafetyCheck:
+def _check_numpy(arm, motion: Motion, limits: SafetyLimits) -> SafetyCheck:
     lo, hi = _exact_ranges(motion)
     tau = _torques(arm, motion, limits, _tick_times(motion, limits.period))
     return _first_violation(np.vstack([lo, tau.min(axis=0)]), np.vstack([hi, tau.max(axis=0)]),
@@ -237,17 +242,33 @@ def _check_dense(arm, motion: Motion, limits: SafetyLimits) -> SafetyCheck:
     return _first_violation(lo, hi, limits)
 
 
+def _check_compiled(arm, motion: Motion, limits: SafetyLimits) -> SafetyCheck:
+    times = _tick_times(motion, limits.period) - motion.t0
+    lo, hi = ranges_and_torques(np.ascontiguousarray(motion.coefficients), motion.breaks,
+                                times, planar_parameters(arm), np.asarray(limits.armature, float),
+                                np.asarray(limits.viscous, float))
+    if len(motion.coefficients) == 0:           # a hold: angle only, torque at the ticks
+        lo[:4], hi[:4] = 0.0, 0.0
+        lo[0] = hi[0] = motion.hold_angle
+    return _first_violation(lo, hi, limits)
+
+
 METHODS: dict[str, Callable[[object, Motion, SafetyLimits], SafetyCheck]] = {
-    "exact": _check_exact, "dense": _check_dense}
+    "compiled": _check_compiled, "numpy": _check_numpy, "dense": _check_dense}
+DEFAULT_METHOD = "compiled"
 
 
-def check_motion(arm, motion: Motion, limits: SafetyLimits, method: str = "exact"
+def check_motion(arm, motion: Motion, limits: SafetyLimits, method: str = DEFAULT_METHOD
                  ) -> SafetyCheck:
     """Step 4 of the module docstring for a whole `Motion` (the arm: `wambat.model.arm.Arm`)."""
     if method not in METHODS:
         raise InputError(f"method = {method!r} is unknown; valid: {', '.join(METHODS)}")
     if len(motion.coefficients):
-        _, velocity, acceleration, _ = motion.state(np.array([motion.end]))
+        last = motion.coefficients[-1]                  # (2, 5), evaluated at its own end
+        L = motion.breaks[-1] - motion.breaks[-2]
+        velocity = ((4.0 * last[:, 4] * L + 3.0 * last[:, 3]) * L + 2.0 * last[:, 2]) * L \
+            + last[:, 1]
+        acceleration = (12.0 * last[:, 4] * L + 6.0 * last[:, 3]) * L + 2.0 * last[:, 2]
         worst = float(max(np.max(np.abs(velocity)), np.max(np.abs(acceleration))))
         if worst > limits.rest:
             return SafetyCheck(Verdict.NOT_AT_REST, f"|velocity|, |acceleration| at the end "
@@ -256,7 +277,7 @@ def check_motion(arm, motion: Motion, limits: SafetyLimits, method: str = "exact
 
 
 def check_segment(arm, segment: SwingSegment, reference: tuple[np.ndarray, ...], now: float,
-                  limits: SafetyLimits, method: str = "exact") -> SafetyCheck:
+                  limits: SafetyLimits, method: str = DEFAULT_METHOD) -> SafetyCheck:
     """Steps 1-4 for a received segment; `reference`: (angle, velocity, acceleration) (2,)
     each, the running reference at segment.t_a; now: the arm time of the next tick [s]."""
     c = segment.coefficients

@@ -76,6 +76,22 @@ class Motion:
         """Arm time at which the final hold begins [s]."""
         return self.t0 + self.duration
 
+    def at(self, t: float) -> tuple[np.ndarray, ...]:
+        """`state` at one arm time t [s] (each (2,)), without the array machinery."""
+        s = float(t) - self.t0
+        k = len(self.coefficients)
+        if k == 0 or s >= self.breaks[-1]:
+            return self.hold_angle.copy(), np.zeros(2), np.zeros(2), np.zeros(2)
+        i = 0
+        while i < k - 1 and s >= self.breaks[i + 1]:
+            i += 1
+        u = max(s, 0.0) - self.breaks[i]
+        c0, c1, c2, c3, c4 = self.coefficients[i].T                       # each (2,)
+        return ((((c4 * u + c3) * u + c2) * u + c1) * u + c0,
+                ((4.0 * c4 * u + 3.0 * c3) * u + 2.0 * c2) * u + c1,
+                (12.0 * c4 * u + 6.0 * c3) * u + 2.0 * c2,
+                24.0 * c4 * u + 6.0 * c3)
+
     def state(self, t: np.ndarray | float) -> tuple[np.ndarray, ...]:
         """(angle, velocity, acceleration, jerk) at arm times t: each (2,) + t.shape."""
         s = np.asarray(t, dtype=float) - self.t0

@@ -45,8 +45,8 @@ from wambat.link.protocol import (
     encode,
     frame_length,
 )
-from wambat.link.safety import SafetyLimits
-from wambat.link.segment import SwingSegment
+from wambat.link.safety import DEFAULT_METHOD, SafetyLimits, check_motion
+from wambat.link.segment import SwingSegment, rest_motion
 
 __all__ = ["DEFAULT_WATCHDOG", "ArmServer", "LinkStats"]
 
@@ -88,7 +88,7 @@ class ArmServer:
 
     def __init__(self, arm, backend: ArmBackend, key: bytes, host: str = "127.0.0.1",
                  port: int = 0, watchdog: float = DEFAULT_WATCHDOG,
-                 limits: SafetyLimits | None = None, method: str = "exact"):
+                 limits: SafetyLimits | None = None, method: str = DEFAULT_METHOD):
         self.key = check_key(key)
         if not watchdog > 0.0:
             raise InputError(f"watchdog = {watchdog!r} must be > 0 [s]")
@@ -96,7 +96,10 @@ class ArmServer:
         self.watchdog = float(watchdog)
         self.period = float(backend.period)
         limits = limits if limits is not None else SafetyLimits.from_arm(arm)
-        self.executor = Executor(arm, limits, backend.read().angle, 0.0, method)
+        angle = backend.read().angle
+        self.executor = Executor(arm, limits, angle, 0.0, method)
+        check_motion(arm, rest_motion(0.0, angle, np.full(2, 0.1), np.zeros(2), 1.0), limits,
+                     method)            # a first check (compiles the kernel) before listening
         self.stats = LinkStats()
         self.lock = threading.Lock()
         self._stop = threading.Event()
