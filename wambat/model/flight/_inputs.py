@@ -9,7 +9,7 @@ import numpy as np
 from wambat.errors import InputError
 from wambat.validate import finite_array
 
-__all__ = ["FlightInputs", "broadcast_inputs", "check_times", "flight_inputs"]
+__all__ = ["FlightInputs", "broadcast_inputs", "flight_inputs"]
 
 
 @dataclass(frozen=True)
@@ -58,18 +58,3 @@ def broadcast_inputs(p0, v0, omega, e_d, e_m) -> FlightInputs:
     batch = np.broadcast_shapes(p0.shape[:-1], v0.shape[:-1], *(x.shape for x in rest))
     return FlightInputs(np.broadcast_to(p0, batch + (2,)), np.broadcast_to(v0, batch + (2,)),
                         *(np.broadcast_to(x, batch) for x in rest))
-
-
-def check_times(t, batch: tuple[int, ...]) -> np.ndarray:
-    """Validate times t ≥ 0 [s], shape (T,) or broadcastable to batch + (T,)."""
-    t = finite_array("t", t)
-    if t.ndim == 0:
-        raise InputError(f"t = {t} must be an array of times with a last (time) axis")
-    if np.any(t < 0.0):
-        raise InputError(f"t = {t} must be >= 0 (times from the start state)")
-    try:
-        np.broadcast_shapes(batch + (1,), t.shape)
-    except ValueError as err:
-        raise InputError(f"t has shape {t.shape}, which does not broadcast with the batch "
-                         f"shape {batch} + (T,)") from err
-    return t

@@ -22,8 +22,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from wambat.model.flight._inputs import FlightInputs, check_times, flight_inputs
+from wambat.model.flight._inputs import FlightInputs, flight_inputs
 from wambat.model.flight.dynamics import GRAVITY
+from wambat.validate import time_axis
 
 __all__ = ["closed_form", "closed_form_eval", "gravity_only", "gravity_only_eval"]
 
@@ -51,7 +52,7 @@ def gravity_only(p0, v0, omega, e_d, e_m, t, g: float = GRAVITY):
     Returns p, v of shape (..., T, 2).
     """
     fi = flight_inputs(p0, v0, omega, e_d, e_m)
-    return gravity_only_eval(fi, check_times(t, fi.batch), g)
+    return gravity_only_eval(fi, time_axis("t", t, fi.batch), g)
 
 
 def _a2_log(aa: np.ndarray, abs_a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -102,4 +103,4 @@ def closed_form(p0, v0, omega, e_d, e_m, t, g: float = GRAVITY):
     Returns p, v of shape (..., T, 2). Exact at t = 0; error O(t³) in p, O(t²) in v.
     """
     fi = flight_inputs(p0, v0, omega, e_d, e_m)
-    return closed_form_eval(fi, check_times(t, fi.batch), g)
+    return closed_form_eval(fi, time_axis("t", t, fi.batch), g)

@@ -16,7 +16,8 @@ from scipy.integrate import solve_ivp
 
 from wambat.config import GRAVITY  # g = 9.81 m/s², defined once for the project
 from wambat.errors import InputError, NumericalError
-from wambat.model.flight._inputs import check_times, flight_inputs
+from wambat.model.flight._inputs import flight_inputs
+from wambat.validate import time_axis
 
 __all__ = [
     "GRAVITY",
@@ -77,7 +78,7 @@ def simulate_reference(p0, v0, omega, e_d, e_m, t, g: float = GRAVITY,
     Returns p (..., T, 2) [m] and v (..., T, 2) [m/s]; t = 0 gives the initial state exactly.
     """
     fi = flight_inputs(p0, v0, omega, e_d, e_m)
-    t = check_times(t, ())
+    t = time_axis("t", t)
     if t.ndim != 1:
         raise InputError(f"t has shape {t.shape}, expected a 1-D array of times")
     batch = fi.batch

@@ -18,9 +18,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from wambat.errors import InputError
-from wambat.model.flight._inputs import FlightInputs, broadcast_inputs, check_times, flight_inputs
+from wambat.model.flight._inputs import FlightInputs, broadcast_inputs, flight_inputs
 from wambat.model.flight.dynamics import GRAVITY, acceleration
-from wambat.validate import finite_array, positive
+from wambat.validate import finite_array, positive, time_axis
 
 __all__ = ["DEFAULT_MAX_STEP", "DenseTrajectory", "integrate", "rk4", "rk4_step", "rk4_trajectory"]
 
@@ -153,7 +153,7 @@ def rk4(p0, v0, omega, e_d, e_m, t, g: float = GRAVITY, max_step: float = DEFAUL
     t: (T,) or broadcastable to (..., T), t ≥ 0 [s]. Returns p, v of shape (..., T, 2).
     """
     fi = flight_inputs(p0, v0, omega, e_d, e_m)
-    t = check_times(t, fi.batch)
+    t = time_axis("t", t, fi.batch)
     batch = np.broadcast_shapes(fi.batch, t.shape[:-1])  # t may carry batch axes of its own
     if batch != fi.batch:
         fi = broadcast_inputs(*(np.broadcast_to(x, batch + x.shape[len(fi.batch):])
