@@ -14,8 +14,8 @@ from __future__ import annotations
 
 import atexit
 import contextlib
+import io
 import subprocess
-import sys
 from pathlib import Path
 
 import meshcat
@@ -82,7 +82,7 @@ class SwingView:
         self._proc, zmq_url, self._web_url = start_zmq_server_as_subprocess()
         atexit.register(self.close)
         try:
-            with contextlib.redirect_stdout(sys.stderr):   # meshcat prints its URL on stdout
+            with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL on stdout
                 self.vis = meshcat.Visualizer(zmq_url=zmq_url)
             self._build(play)
         except BaseException:
