@@ -14,7 +14,7 @@ import numpy as np
 from wambat.cli._args import count, plot_file, real
 from wambat.errors import InputError
 from wambat.estimation.real_chain import ChainSettings
-from wambat.output import Progress
+from wambat.output import Progress, save_figure
 from wambat.prediction import PREDICTORS
 from wambat.prediction.flight_data import DEFAULT_FLIGHT_DIR, load_flight_classes
 from wambat.prediction.real_flights import (
@@ -156,5 +156,5 @@ def _plot(reports, path: Path) -> None:
         ax.grid(True, which="both", alpha=0.3)
     axes[0][0].set_ylabel("error at last pre-bounce sample [mm]")
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path, dpi=120)  # through a temporary name: nothing half-written
     plt.close(fig)

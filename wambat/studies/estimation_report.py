@@ -18,6 +18,7 @@ import numpy as np
 
 from wambat.estimation.hybrid import Estimate, HybridEstimator, HybridSettings
 from wambat.estimation.spin import constant_rate_filter, fit_spin, unwrap_angles, unwrap_to
+from wambat.output import save_figure
 from wambat.sim.synthetic import SyntheticFlight, synthetic_flight
 
 __all__ = ["EstimateRun", "estimate_run", "plot_coefficients", "plot_estimate"]
@@ -199,8 +200,7 @@ def plot_estimate(run: EstimateRun, path: str | Path) -> Path:
     for a in axes.flat:
         a.grid(alpha=0.3)
     fig.tight_layout(rect=(0, 0, 1, 0.97))
-    path = Path(path)
-    fig.savefig(path, dpi=110)
+    path = save_figure(fig, path, dpi=110)  # through a temporary name: nothing half-written
     plt.close(fig)
     return path
 
@@ -239,8 +239,7 @@ def plot_coefficients(study: dict, path: str | Path) -> Path:
             a.grid(alpha=0.3)
     axes[0, 0].legend(fontsize=8)
     fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
+    path = save_figure(fig, path, dpi=110)  # through a temporary name: nothing half-written
     plt.close(fig)
     return path
 

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from wambat.output import save_figure
 from wambat.trajectory import make_generator
 from wambat.trajectory.base import JointLimits, StartState
 from wambat.trajectory.intervals import IntervalUnion
@@ -125,7 +126,6 @@ def plot_regions(regions: list[Region], path: Path, title: str,
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize=9)
     fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path)
+    path = save_figure(fig, path)  # through a temporary name: nothing half-written
     plt.close(fig)
     return path
