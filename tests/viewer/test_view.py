@@ -12,6 +12,7 @@ from tests.viewer.helpers import T_STAR, synthetic_plan, synthetic_scene
 from wambat.cli import main
 from wambat.errors import InputError, StateError
 from wambat.sim.episode import EpisodeSeries
+from wambat.viewer.adapters import NoSwing
 from wambat.viewer.episode_scene import load_episode, scene_from_episode
 from wambat.viewer.view import FRAME_RATE, SwingView
 
@@ -118,11 +119,44 @@ def test_view_without_episodes_shows_the_planned_demo_throw_and_says_so(tmp_path
     assert out["source"] == "synthetic test swing" and page.is_file()
 
 
-def test_preview_plans_with_the_planner_and_writes_the_page(tmp_path, capsys):
+def test_preview_writes_the_page_of_the_planned_swing(tmp_path, arm, monkeypatch, capsys):
+    """The command around the planner's scene (the scene itself: test_scene's planner test)."""
+    import wambat.viewer.planned_scene as planned
+
+    seen = {}
+
+    def fake(settings):
+        seen["settings"] = settings
+        return synthetic_scene(arm)
+
+    monkeypatch.setattr(planned, "scene_from_planner", fake)
     page = tmp_path / "swing.html"
-    assert main(["preview", "--html", str(page), "--json", "--quiet"]) == 0
+    assert main(["preview", "--seed", "3", "--target-x", "2.2", "--html", str(page), "--json",
+                 "--quiet"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["shown"] and out["source"].startswith("planner (paper mode)")
-    assert out["t_a"] < out["t_star"] < out["t_end"] and out["held_s"] == 0.0
+    assert (seen["settings"].seed, seen["settings"].target_x) == (3, 2.2)
+    assert out["shown"] and out["t_a"] < out["t_star"] < out["t_end"] and out["held_s"] == 0.0
     assert out["frames"] == round((out["t_end"] - out["t_a"]) / 0.002) + 1
     assert page.stat().st_size > 500_000
+    assert main(["preview", "--target-x", "9"]) == 2
+    assert "--target-x = 9.0 must lie in [1.9377, 3.1577]" in capsys.readouterr().err
+
+
+def test_no_swing_is_a_status_not_a_crash(arm, monkeypatch, capsys):
+    import wambat.viewer.planned_scene as planned
+
+    monkeypatch.setattr(planned, "scene_from_planner",
+                        lambda *a, **k: NoSwing("the planner found no swing: test"))
+    assert main(["preview", "--json", "--quiet"]) == 1
+    assert json.loads(capsys.readouterr().out) == {"shown": False,
+                                                   "reason": "the planner found no swing: test"}
+
+
+@pytest.mark.parametrize("ci, outcome", [("true", pytest.fail.Exception),
+                                         ("", pytest.skip.Exception)])
+def test_browser_unavailable_fails_under_ci_and_skips_elsewhere(monkeypatch, ci, outcome):
+    from tests.viewer.browser import _unavailable
+
+    monkeypatch.setenv("CI", ci)
+    with pytest.raises(outcome, match="no browser here"):
+        _unavailable("no browser here")
