@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import least_squares
 
-from wambat.config import load_camera, load_object
+from wambat.config import load_camera
 from wambat.model.flight import simulate_reference
 from wambat.output import Progress, save_figure
 from wambat.planning import ArmState, ObjectState, Plan, Planner, PlannerConfig, PlannerSettings
