@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 import time
 from dataclasses import dataclass, field
 
@@ -45,6 +46,7 @@ BENCH_KEY = b"wambat-bench-key-not-secret"   # loopback benchmark only
 HOME = (0.5, 1.2)        # [rad] the stream's two poses (J1, J2)
 AWAY = (0.7, 1.6)
 LEAD = 0.01              # [s] t_a − send time (the paper's τ_p is 3.25 ms; margin for load)
+SWITCH_INTERVAL = 0.005  # [s] Python's default; smaller values cost more switching under load
 PHASES_TRIED = 4         # phases a stream looks ahead for a feasible swing
 
 
@@ -102,6 +104,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="also stream this long in real time (0: skip)")
     parser.add_argument("--rate", type=float, default=150.0,
                         help="segments per second while streaming (the camera's 150 fps)")
+    parser.add_argument("--lead", type=float, default=LEAD,
+                        help="t_a ahead of each send [s] while streaming")
+    parser.add_argument("--switch-interval", type=float, default=SWITCH_INTERVAL,
+                        help="Python's thread switch interval during the run [s] (server, "
+                             "client and simulated arm share this process and its GIL)")
 
 
 def _quantiles(ns: list[int]) -> dict:
@@ -136,7 +143,7 @@ def _latency(server: ArmServer, client: ArmClient, n: int, progress: bool) -> di
         else:
             refused += 1
         if progress and i % 100 == 0:
-            print(f"\rlink latency {i}/{n}", end="", file=__import__("sys").stderr)
+            print(f"\rlink latency {i}/{n}", end="", file=sys.stderr)
     with server.lock:
         installs = [row for row in server.stats.installs if row[0] in sent]
     transport = [received - sent[seq] for seq, received, _ in installs]
@@ -186,10 +193,20 @@ def stream(server: ArmServer, client: ArmClient, seconds: float, rate: float,
 
 
 def run(args: argparse.Namespace, progress_enabled: bool) -> dict:
+    arm = load_arm()
+    prior_switch = sys.getswitchinterval()
+    sys.setswitchinterval(float(args.switch_interval))
+    try:
+        return _run(arm, args, progress_enabled)
+    finally:
+        sys.setswitchinterval(prior_switch)
+
+
+def _run(arm: Arm, args: argparse.Namespace, progress_enabled: bool) -> dict:
     from wambat.sim.link_backend import SimulatedWam
 
-    arm = load_arm()
-    out: dict = {"message_bytes": {k.name.lower(): v for k, v in SIZES.items()},
+    out: dict = {"switch_interval_s": float(args.switch_interval),
+                 "message_bytes": {k.name.lower(): v for k, v in SIZES.items()},
                  "segment_fits_paper_packet": SIZES[Kind.SEGMENT] <= PAPER_PACKET_BYTES,
                  "targets": {"p50_ms": TARGET_P50_S * 1e3, "p99_ms": TARGET_P99_S * 1e3,
                              "bytes": PAPER_PACKET_BYTES}}
@@ -199,7 +216,7 @@ def run(args: argparse.Namespace, progress_enabled: bool) -> dict:
         if args.stream_seconds > 0.0:
             with ArmClient(server.address, BENCH_KEY) as client:
                 out["stream"] = stream(server, client, float(args.stream_seconds),
-                                       float(args.rate))
+                                       float(args.rate), float(args.lead))
         out["server"] = {"ticks": server.stats.ticks, "late_ticks": server.stats.late_ticks,
                          "refused": {v.name: n for v, n in server.stats.refused.items()}}
     return out
