@@ -20,7 +20,15 @@ from scipy.optimize import least_squares
 from wambat.config import load_camera
 from wambat.model.flight import simulate_reference
 from wambat.output import Progress, save_figure
-from wambat.planning import ArmState, ObjectState, Plan, Planner, PlannerConfig, PlannerSettings
+from wambat.planning import (
+    ArmState,
+    NoPlan,
+    ObjectState,
+    Plan,
+    Planner,
+    PlannerConfig,
+    PlannerSettings,
+)
 from wambat.planning.search import paper_search, region_search
 
 __all__ = ["history_figure", "region_figure"]
@@ -71,6 +79,8 @@ def region_figure(object_name: str, t0: float, path: str | Path, contact_samples
         raise RuntimeError(f"no plan for the {object_name} at t0 = {t0}: {plan.reason.name}")
     t_a = t0 + pl.config.tau_p
     space = pl.space_at(plan.object_at_t_star, pl._start(arm, t_a), t_a)
+    if isinstance(space, NoPlan):
+        raise RuntimeError(f"no state space at t* = {plan.t_star}: {space.reason.name}")
     region, paper = region_search(space), paper_search(space)
     phi1 = space.poses.phi[region.cells_pose, 0]
     found = region.cells_found
@@ -81,7 +91,7 @@ def region_figure(object_name: str, t0: float, path: str | Path, contact_samples
     for k, run in enumerate(paper.runs):
         x = space.poses.phi[run.poses, 0]
         ax.vlines(x, run.eta_a, run.eta_b, color="tab:red", lw=1.2,
-                  label="paper mode: [η_a, η_b] at φ1(s_j)" if k == 0 else None)
+                  label="paper mode: [η_a, η_b] at φ1(s_j)" if k == 0 else "_nolegend_")
     marks = [(paper.choice, "paper choice (65)", "X", "tab:red"),
              (region.choice, "region choice (innermost)", "*", "tab:orange")]
     chosen = {}
@@ -126,7 +136,8 @@ def history_figure(object_name: str, path: str | Path, mode: str = "region", see
     est = HybridEstimator(HybridSettings.from_config(object_name))
     noise = math.sqrt(cam.measurement_noise)
     arm = ArmState(t=0.0, angle=np.array(READY))
-    rows, fails = [], {}
+    rows: list[tuple[int, float, float, float]] = []
+    fails: dict[str, int] = {}
     bar = Progress("plan-history", total=len(frames), enabled=progress)
     for k, t0 in enumerate(frames):
         angle = omega * t0 + rng.normal(0.0, math.radians(1.5)) if obj.shape != "ball" else None
