@@ -10,6 +10,7 @@ override files (`[arm.joint1] velocty = ...`), and edited copies of whole files 
 from __future__ import annotations
 
 import copy
+import json
 import math
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -17,6 +18,8 @@ from typing import Any
 
 import pytest
 import tomllib
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from wambat.config import (
     OBJECT_NAMES,
@@ -74,7 +77,7 @@ def _toml_value(v: Any) -> str:
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, str):
-        return repr(v).replace("'", '"')
+        return json.dumps(v, ensure_ascii=False)  # a TOML basic string
     if isinstance(v, float):
         return "nan" if math.isnan(v) else ("inf" if v == math.inf else
                                             "-inf" if v == -math.inf else repr(v))
@@ -240,3 +243,17 @@ def test_cli_refuses_a_misspelt_config_before_any_work(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "joint1.velocty: unknown key; did you mean 'velocity'?" in err
     assert "Traceback" not in err
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.one_of(st.floats(), st.integers(-10**6, 10**6), st.booleans(), st.text(max_size=5)))
+def test_any_restitution_is_applied_or_refused_by_name(tmp_path_factory, value):
+    """Property: a value in [0, 1] is applied as given; anything else is refused, named."""
+    path = tmp_path_factory.mktemp("prop") / "e.toml"
+    path.write_text(f"[objects.pingpong]\nrestitution = {_toml_value(value)}\n")
+    number = isinstance(value, (int, float)) and not isinstance(value, bool)
+    if number and math.isfinite(value) and 0.0 <= value <= 1.0:
+        assert load_object("pingpong", overrides=[path]).restitution == float(value)
+    else:
+        with pytest.raises(ConfigError, match=r"e\.toml: restitution: = "):
+            load_object("pingpong", overrides=[path])
