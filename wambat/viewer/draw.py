@@ -164,21 +164,23 @@ def _target(vis: meshcat.Visualizer, frame: PlaneFrame, placed: TargetPlacement)
             p = d + np.array([k * pitch, 0.0])
             vis[f"pin{k + 1}"].set_transform(pose_matrix(frame, p, 0.0))
     elif tgt.kind == "net":    # the opening: a horizontal hoop, its diameter along Π's x
-        vis["opening"].set_object(_circle(size["opening"] / 2), g.LineBasicMaterial(
-            color=rgb_hex(red)))
-        vis["opening"].set_transform(pose_matrix(frame, d, 0.0) @ _CYLINDER_TO_Z)
+        vis["opening"].set_object(g.LineLoop(_circle(size["opening"] / 2),
+                                             g.LineBasicMaterial(color=rgb_hex(red))))
+        vis["opening"].set_transform(pose_matrix(frame, d, 0.0))
         vis["rim"].set_object(g.Box([size["opening"], 0.02, _THIN]), _flat(red))
         vis["rim"].set_transform(pose_matrix(frame, d, 0.0))
     else:                      # rings on the floor: circles about d, and their section in Π
         for k, r in enumerate(size["radii"]):
-            vis[f"ring{k}"].set_object(_circle(r), g.LineBasicMaterial(color=rgb_hex(red)))
-            vis[f"ring{k}"].set_transform(pose_matrix(frame, d, 0.0) @ _CYLINDER_TO_Z)
+            vis[f"ring{k}"].set_object(g.LineLoop(_circle(r),
+                                                  g.LineBasicMaterial(color=rgb_hex(red))))
+            vis[f"ring{k}"].set_transform(pose_matrix(frame, d, 0.0))
         r_max = max(size["radii"])
         vis["floor"].set_object(g.Box([2 * r_max, 0.02, _THIN]), _flat(red))
         vis["floor"].set_transform(pose_matrix(frame, d, 0.0))
 
 
-def _circle(r: float, n: int = 96) -> g.Line:
+def _circle(r: float, n: int = 96) -> g.PointsGeometry:
+    """A horizontal circle of radius r [m] about the origin: in Π's x and normal, y = 0."""
     a = np.linspace(0.0, 2 * math.pi, n + 1)
     pts = np.stack([r * np.cos(a), np.zeros_like(a), r * np.sin(a)]).astype(np.float32)
     return g.PointsGeometry(pts)
