@@ -47,13 +47,16 @@ class Observation:
 
 
 def frame_times(rng: np.random.Generator, fps: float, jitter: float, t_end: float) -> np.ndarray:
-    """Exposure times (K,) [s] on [0, t_end): k / fps plus uniform jitter of half-width `jitter`."""
+    """Exposure times (K,) [s] on [0, t_end): k / fps plus uniform jitter of half-width `jitter`
+    (a first frame jittered before 0 is dropped)."""
     if not (fps > 0 and math.isfinite(fps)):
         raise InputError(f"fps = {fps!r} must be > 0")
     if not 0.0 <= jitter < 0.5 / fps:
         raise InputError(f"jitter = {jitter!r} must lie in [0, half a frame period)")
     t = np.arange(0.0, t_end, 1.0 / fps)
-    return t + rng.uniform(-jitter, jitter, t.shape) if jitter > 0 else t
+    if jitter > 0:
+        t = t + rng.uniform(-jitter, jitter, t.shape)
+    return t[t >= 0.0]  # a frame exposed before the launch is not taken
 
 
 class SimCamera:

@@ -112,7 +112,8 @@ class NoiseModel:
     factors: Mapping[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "factors", MappingProxyType(parse_noise(dict(self.factors))))
+        # a plain dict (a mappingproxy does not pickle to worker processes); never mutated
+        object.__setattr__(self, "factors", parse_noise(dict(self.factors)))
 
     @classmethod
     def off(cls) -> NoiseModel:

@@ -1,0 +1,66 @@
+"""Campaigns: reproducible by seed across worker counts, Wilson interval, outputs, bad input.
+
+The planner is the still-bat TEST DOUBLE of test_closed_loop (the real planner's cycles take
+about a second each here, too slow for the suite).
+"""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from tests.sim.test_closed_loop import StillBatPlanner
+from wambat.errors import InputError
+from wambat.sim.campaign import CampaignSettings, run_campaign, wilson_interval
+from wambat.sim.closed_loop import EpisodeSettings
+
+
+def test_wilson_interval_matches_scipy():
+    """Against scipy's binomtest(...).proportion_ci(method="wilson") (an independent code)."""
+    from scipy.stats import binomtest
+
+    for k, n in ((23, 46), (27, 182), (0, 10), (10, 10), (12, 59)):
+        ref = binomtest(k, n).proportion_ci(0.95, method="wilson")
+        lo, hi = wilson_interval(k, n)
+        assert lo == pytest.approx(ref.low, abs=1e-12) and hi == pytest.approx(ref.high, abs=1e-12)
+
+
+def test_same_seed_same_numbers_whatever_the_workers(tmp_path):
+    """Throw k's record is identical with 1 and 2 worker processes (per-throw seeds)."""
+    s1 = CampaignSettings(EpisodeSettings("pingpong", "board"), throws=2, seed=4, workers=1)
+    s2 = CampaignSettings(EpisodeSettings("pingpong", "board"), throws=2, seed=4, workers=2)
+    a = run_campaign(s1, progress=False, planner_factory=StillBatPlanner)
+    b = run_campaign(s2, out=tmp_path, progress=False, planner_factory=StillBatPlanner)
+    assert [e.record() for e in a.episodes] == [
+        {**json.loads(line), "series_file": None}
+        for line in (tmp_path / "episodes.jsonl").read_text().splitlines()]
+    sa, sb = a.summary(), b.summary()
+    for key in ("successes", "failures", "redraws", "wilson_95"):
+        assert sa[key] == sb[key]
+    assert (tmp_path / "outcome.png").stat().st_size > 0
+    assert json.loads((tmp_path / "summary.json").read_text())["throws"] == 2
+
+
+def test_bad_campaign_settings_are_named():
+    with pytest.raises(InputError, match="'pins' is batted with 'dumbbell'"):
+        CampaignSettings(EpisodeSettings("pingpong", "pins"))
+    with pytest.raises(InputError, match="throws"):
+        CampaignSettings(throws=0)
+    with pytest.raises(InputError, match="camera_mode"):
+        EpisodeSettings(camera_mode="infrared")
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--throws", "0"], "--throws"),
+    (["--object", "frisbee"], "--object"),
+    (["--noise", "wind=1"], "wind"),
+    (["--noise", "camera"], "NAME=FACTOR"),
+    (["--target", "pins"], "batted with"),
+    (["--planner", "inertia=moon"], "inertia"),
+])
+def test_bad_cli_arguments_give_clear_errors(argv, message, capsys):
+    from wambat.cli import main
+
+    assert main(["campaign", "--quiet", *argv]) == 2
+    assert message in capsys.readouterr().err

@@ -1,0 +1,193 @@
+"""Campaigns: N simulated throws of one object at one target, in parallel local processes.
+
+Throw k gets the k-th generator of `numpy.random.SeedSequence(seed).spawn(N)`, so a campaign's
+numbers depend on its seed alone, not on the number of workers or their order. Each worker
+process loads the arm itself (a Pinocchio geometry does not pickle) and runs
+`closed_loop.run_episode`; results come back as `Episode`s, sorted by throw. The summary holds
+the success rate with its 95 % Wilson interval, the failures by cause, the noise model and the
+wall time; with an output folder, `episodes.jsonl` (one record per line), each throw's time
+series under `series/`, and a plot like Fig. 15 (outcome against the target's position).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from collections import Counter
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from wambat.config import load_experiments
+from wambat.errors import InputError
+from wambat.sim.closed_loop import EpisodeSettings, default_planner, run_episode
+from wambat.sim.episode import Episode, Failure
+from wambat.sim.throws import throw_generators
+from wambat.validate import positive_int
+
+__all__ = ["CampaignResult", "CampaignSettings", "run_campaign", "wilson_interval"]
+
+Z_95 = 1.959963984540054   # two-sided 95 % normal quantile
+_ARM: dict[str, Any] = {}  # per worker process: the arm, loaded once (not shared state)
+
+
+def wilson_interval(successes: int, n: int, z: float = Z_95) -> tuple[float, float]:
+    """Wilson score interval of a binomial proportion (successes of n); (0, 1) for n = 0."""
+    if n <= 0:
+        return 0.0, 1.0
+    p = successes / n
+    den = 1.0 + z * z / n
+    centre = (p + z * z / (2 * n)) / den
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+@dataclass(frozen=True)
+class CampaignSettings:
+    """One campaign: the episodes' settings, how many throws, the seed, the workers."""
+
+    episode: EpisodeSettings = field(default_factory=EpisodeSettings)
+    throws: int = 20
+    seed: int = 0
+    workers: int = 0           # 0: one per core
+    planner: dict = field(default_factory=dict)   # PlannerSettings fields
+
+    def __post_init__(self) -> None:
+        positive_int("throws", self.throws)
+        if not isinstance(self.seed, int) or self.seed < 0:
+            raise InputError(f"seed = {self.seed!r} must be an integer >= 0")
+        if not isinstance(self.workers, int) or self.workers < 0:
+            raise InputError(f"workers = {self.workers!r} must be an integer >= 0 (0: all cores)")
+        targets = load_experiments().targets
+        e = self.episode
+        if e.target_name not in targets:
+            raise InputError(f"target = {e.target_name!r} must be one of {sorted(targets)}")
+        if targets[e.target_name].object != e.object_name:
+            raise InputError(f"target {e.target_name!r} is batted with "
+                             f"{targets[e.target_name].object!r}, not {e.object_name!r}")
+
+
+@dataclass(frozen=True)
+class CampaignResult:
+    settings: CampaignSettings
+    episodes: tuple[Episode, ...]
+    wall_time: float            # [s]
+    workers: int
+
+    def summary(self) -> dict:
+        n = len(self.episodes)
+        hits = sum(e.success for e in self.episodes)
+        lo, hi = wilson_interval(hits, n)
+        causes = Counter(e.failure.value for e in self.episodes if e.failure is not None)
+        e = self.settings.episode
+        return {"object": e.object_name, "target": e.target_name, "camera": e.camera_mode,
+                "throws": n, "seed": self.settings.seed, "successes": hits,
+                "success_rate": hits / n, "wilson_95": [lo, hi],
+                "failures": {c.value: causes.get(c.value, 0) for c in Failure},
+                "redraws": sum(x.redraws for x in self.episodes),
+                "noise": e.noise.record(), "planner": dict(self.settings.planner),
+                "workers": self.workers, "wall_time_s": self.wall_time,
+                "throws_per_second_per_core": n / self.wall_time / max(1, self.workers)}
+
+
+def _worker_arm():
+    if "arm" not in _ARM:
+        from wambat.model.arm import load_arm
+
+        _ARM["arm"] = load_arm()
+    return _ARM["arm"]
+
+
+def _one(job: tuple) -> Episode:
+    episode, seed, index, rng, factory, planner = job
+    if factory is None:
+        import functools
+
+        factory = functools.partial(default_planner, **planner)
+    return run_episode(episode, seed, index, rng, _worker_arm(), factory)
+
+
+def run_campaign(settings: CampaignSettings, out: Path | None = None, progress: bool = True,
+                 planner_factory: Callable | None = None) -> CampaignResult:
+    """Run the campaign (see the module docstring); `planner_factory` must pickle by name."""
+    from wambat.output import Progress
+
+    n = settings.throws
+    gens = throw_generators(settings.seed, n)
+    episode = settings.episode if out is not None else replace(settings.episode,
+                                                               record_series=False)
+    jobs = [(episode, settings.seed, k, gens[k], planner_factory, settings.planner)
+            for k in range(n)]
+    workers = settings.workers or (os.cpu_count() or 1)
+    workers = min(workers, n)
+    bar = Progress(f"campaign {episode.object_name} -> {episode.target_name}", total=n,
+                   enabled=progress)
+    t0 = time.perf_counter()
+    episodes: list[Episode] = []
+    if workers == 1:
+        for job in jobs:
+            episodes.append(_one(job))
+            bar.update()
+    else:
+        import multiprocessing
+
+        ctx = multiprocessing.get_context("fork")
+        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+            for ep in pool.map(_one, jobs):
+                episodes.append(ep)
+                bar.update()
+    bar.close()
+    result = CampaignResult(settings, tuple(sorted(episodes, key=lambda e: e.index)),
+                            time.perf_counter() - t0, workers)
+    if out is not None:
+        write_outputs(result, Path(out))
+    return result
+
+
+def write_outputs(result: CampaignResult, out: Path) -> dict:
+    """episodes.jsonl, series/NNNN.json, summary.json and outcome.png under `out`."""
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "series").mkdir(exist_ok=True)
+    paths = {"episodes": str(out / "episodes.jsonl"), "summary": str(out / "summary.json"),
+             "plot": str(out / "outcome.png")}
+    with open(out / "episodes.jsonl", "w") as fh:
+        for ep in result.episodes:
+            name = None
+            if ep.series is not None:
+                name = f"series/{ep.index:04d}.json"
+                (out / name).write_text(json.dumps(ep.series.to_dict()))
+            fh.write(json.dumps(ep.record(series_file=name)) + "\n")
+    (out / "summary.json").write_text(json.dumps(result.summary(), indent=1))
+    _plot(result, out / "outcome.png")
+    return paths
+
+
+def _plot(result: CampaignResult, path: Path) -> None:
+    """Fig. 15-like: miss at the target against the target's x, hits and misses marked."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    for ep in result.episodes:
+        x = ep.target["position"][0]
+        miss = ep.judgement.miss if ep.judgement is not None else np.nan
+        y = miss if math.isfinite(miss) else np.nan
+        ax.plot(x, y if np.isfinite(y) else 0.0, "o" if ep.success else "x",
+                color="tab:green" if ep.success else "tab:red", alpha=1.0 if np.isfinite(y)
+                else 0.3)
+    ax.axhline(0.0, color="k", lw=0.5)
+    ax.set_xlabel("target x [m]")
+    ax.set_ylabel("miss at the target [m]")
+    s = result.summary()
+    ax.set_title(f"{s['object']} -> {s['target']}: {s['successes']}/{s['throws']} hits")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
