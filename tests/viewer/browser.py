@@ -24,7 +24,7 @@ CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader",
                  "--disable-component-update", "--disable-sync", "--hide-scrollbars"]
 VIEWPORT = {"width": 1280, "height": 720}
 _SCENE_WAIT_MS = 15_000     # longest wait for the scene's arm to arrive over the websocket
-_SETTLE_MS = 400            # frames drawn after a seek before the screenshot
+_SETTLE_MS = 100            # [ms] a margin after the drawn frames, before the screenshot
 
 
 def _unavailable(why: str) -> None:
@@ -70,6 +70,9 @@ def open_page(b, url: str, offline: bool = False):
 def shot(page, seconds_from_start: float) -> np.ndarray:
     """Scrub the animation to `seconds_from_start` (from t_a) and screenshot (H, W, 3) RGB."""
     page.evaluate(f"() => viewer.animator.seek({seconds_from_start:.6f})")
+    # the seek marks the scene dirty; wait until the viewer has drawn it, then two more frames
+    page.wait_for_function("() => !viewer.needs_render", timeout=_SCENE_WAIT_MS)
+    page.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
     page.wait_for_timeout(_SETTLE_MS)
     png = page.screenshot()
     return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))
