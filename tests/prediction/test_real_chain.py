@@ -26,7 +26,7 @@ TOPSPIN = TEST_DATA_DIR / "real-ball-flights" / "mn5008_topspin.hdf5"
 @pytest.fixture(scope="module")
 def report():
     return validate_class(load_flight_class(TOPSPIN, limit=5), predictors=("rk4",),
-                          chain=ChainSettings())
+                          chain=ChainSettings(calibrate_noise=True))
 
 
 def test_chain_reports_every_plan_time_with_consistent_numbers(report):

@@ -16,9 +16,12 @@ Two corrections measured on these flights (docs/estimation.md, "Measured flights
   of the tracker or the launch, not white noise). Its median over the *other* flights of the
   class, at the same time since the first sample, is subtracted from the flight's samples
   before the filter sees them (leave-one-out, like the coefficients).
-- `calibrate_noise`: R from the data. With q = 0 and the diffuse P₀ the filter's estimate does
-  not depend on R and its NIS is proportional to 1/R, so R = R₀ · mean NIS(R₀) / 2 over the
-  other flights' frames makes the mean NIS 2 (leave-one-out).
+- `calibrate_noise` (off by default): R from the data. With q = 0 and the diffuse P₀ the
+  filter's estimate does not depend on R and its NIS is proportional to 1/R, so R = R₀ · mean
+  NIS(R₀) / 2 over the other flights' frames makes the mean NIS 2 (leave-one-out). It also
+  makes the covariance over-confident (4-D NEES up to 7-14 against the whole-flight fit instead
+  of 4): the measurement errors are correlated in time, and no white-noise R satisfies both
+  bands; the paper's R keeps the NEES at or below 4 (pessimistic, never over-confident).
 
 Only samples up to t_p of the flight itself and the other flights' fits are used.
 """
@@ -51,7 +54,7 @@ class ChainSettings:
 
     plan_times: tuple[float, ...] = DEFAULT_PLAN_TIMES
     measurement_noise: float = PAPER_R    # R₀ [m²] (the calibration's starting value)
-    calibrate_noise: bool = True          # R from the other flights' NIS
+    calibrate_noise: bool = False         # R from the other flights' NIS (see above)
     residual_template: bool = True        # subtract the other flights' early residual
     process_noise: float = 0.0            # q [m²/s³]
 
