@@ -115,3 +115,14 @@ def test_settings_reject_bad_values_naming_them():
         PlannerSettings(omega2_samples=1)
     with pytest.raises(InputError, match=r"planner setting\(s\) \['speed'\] unknown"):
         PlannerSettings().replace(speed=2)
+
+
+def test_settings_file_is_the_default_and_names_unknown_keys(tmp_path):
+    assert PlannerSettings.from_file() == PlannerSettings()   # config/planner.toml
+    bad = tmp_path / "planner.toml"
+    bad.write_text('mode = "region"\nspeed = 3\n')
+    with pytest.raises(InputError, match="speed: is not a planner setting"):
+        PlannerSettings.from_file(bad)
+    bad.write_text('mode = "fast"\n')
+    with pytest.raises(InputError, match="mode = 'fast' must be one of"):
+        PlannerSettings.from_file(bad)

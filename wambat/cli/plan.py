@@ -53,7 +53,7 @@ def register(subparsers, common) -> None:
     p.add_argument("--t0", type=real(0.0, 100.0, unit="s"), default=0.0)
     p.add_argument("--arm-state", type=_numbers((2, 4, 6)), default=None,
                    metavar="phi1,phi2[,w1,w2[,psi1,psi2]]")
-    d = PlannerSettings()
+    d = PlannerSettings.from_file()
     p.add_argument("--mode", choices=MODES, default=d.mode)
     p.add_argument("--predictor", choices=PREDICTOR_NAMES, default=d.predictor,
                    help="post-impact task test (53)")

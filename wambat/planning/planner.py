@@ -78,7 +78,8 @@ class PlannerConfig:
         if not math.isfinite(x):
             raise InputError(f"target_x = {target_x!r} must be finite")
         return cls(arm=arm or load_arm(), obj=obj, target=np.array([x, tgt.y]),
-                   tau_p=load_camera().tau_p, settings=settings or PlannerSettings())
+                   tau_p=load_camera().tau_p,
+                   settings=settings or PlannerSettings.from_file())
 
 
 class Planner:

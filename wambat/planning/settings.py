@@ -1,15 +1,17 @@
 """The planner's settings: what is pluggable (predictor, generator, inverse inertia), the
 discretization of Section 6, and the batting-time search of Algorithm 1 (Section 7).
 
-`PlannerSettings` validates itself; `PlannerSettings.from_config()` reads `config/planner.toml`
-through `wambat.config.load_planner`.
+`PlannerSettings` validates itself; `PlannerSettings.from_file()` reads `config/planner.toml`
+(or another file with the same keys; a key that is not a setting is an error naming it).
 """
 
 from __future__ import annotations
 
+import tomllib
 from dataclasses import dataclass, fields
+from pathlib import Path
 
-from wambat.errors import InputError
+from wambat.errors import ConfigError, InputError
 
 __all__ = ["INERTIA", "LIMITS", "MODES", "PlannerSettings"]
 
@@ -68,6 +70,27 @@ class PlannerSettings:
                 raise InputError(f"{name} = {value!r} must be > 0")
         if len(self.armature) != 2 or any(not float(x) >= 0.0 for x in self.armature):
             raise InputError(f"armature = {self.armature!r} must be two values >= 0 [kg m²]")
+
+    @classmethod
+    def from_file(cls, path: Path | str | None = None) -> PlannerSettings:
+        """Settings from a TOML file of top-level keys (default `config/planner.toml`)."""
+        from wambat.config import CONFIG_DIR
+
+        path = Path(path) if path is not None else CONFIG_DIR / "planner.toml"
+        try:
+            data = tomllib.loads(path.read_text())
+        except (OSError, tomllib.TOMLDecodeError) as err:
+            raise ConfigError(path, "(file)", f"cannot be read: {err}") from err
+        if "armature" in data:
+            data["armature"] = tuple(data["armature"])
+        known = {f.name for f in fields(cls)}
+        for key in data:
+            if key not in known:
+                raise ConfigError(path, key, f"is not a planner setting; valid: {sorted(known)}")
+        try:
+            return cls(**data)
+        except InputError as err:
+            raise ConfigError(path, "(value)", str(err)) from err
 
     def replace(self, **changes: object) -> PlannerSettings:
         """A copy with `changes` (validated); unknown names raise InputError."""
