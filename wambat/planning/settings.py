@@ -7,9 +7,10 @@ discretization of Section 6, and the batting-time search of Algorithm 1 (Section
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, fields
 from pathlib import Path
+
+import tomllib
 
 from wambat.errors import ConfigError, InputError
 
