@@ -89,6 +89,12 @@ def _cases(tmp: str) -> list:
         (["info", "--config", f"{tmp}/missing.toml"], "missing.toml"),
         (["info", "--config", file], f"{file}: joint1.velocty: unknown key"),
         (["no-such-command"], "no-such-command"),
+        (["bench", "link", "--rate", "nan"], "--rate"),
+        (["bench", "link", "--segments", "0"], "--segments"),
+        (["bench", "kinematics", "--min-time", "1e300"], "--min-time"),
+        (["bench", "kinematics", "--batch", "-5"], "--batch"),
+        (["bench", "trajectory", "--taus", "0.3", "inf"], "--taus"),
+        (["bench", "vision", "--batch", "1e9"], "--batch"),
     ]
 
 
