@@ -229,7 +229,7 @@ def test_two_seconds_of_real_time_streaming_lose_and_reorder_nothing(arm):
     reordered (the 60 s run is `wambat bench link --stream-seconds 60`)."""
     with ArmServer(arm, SimulatedWam(arm, angle=HOME), KEY, watchdog=1.0) as srv:
         with ArmClient(srv.address, KEY) as client:
-            result = stream(srv, client, 2.0, 50.0, lead=STREAM_LEAD)
+            result = stream(arm, client, 2.0, 50.0, lead=STREAM_LEAD)
     assert result["sent"] >= 90
     assert result["refused"] == result["lost"] == result["reordered"] == 0
     assert result["accepted"] == result["sent"]

@@ -1,11 +1,13 @@
 """`wambat bench link`: the arm link's latency, message size and real-time streaming.
 
-Starts an `ArmServer` with the simulated WAM on 127.0.0.1 in this process and a client that
+Starts `wambat arm-server` with the simulated WAM on 127.0.0.1 in its own process (or, with
+`--server thread`, an `ArmServer` in this one) and a client that
 replans a swing each cycle (`SwingStream`: alternating swings between two poses, each segment
 the quartic (59) from the arm's reference at t_a to the phase's terminal state, as a planner
 does). Reports, over `--segments` request/answer round trips:
 
-- transport: client's send → the server has the whole message (perf_counter_ns, one clock);
+- transport: client's send → the server has the whole message (the host's monotonic clock,
+  the server's times from its signed status);
 - send-to-execution: client's send → the segment is checked and installed as the motion the
   next 500 Hz tick runs from its t_a;
 - round trip: send → the client has the signed verdict;
@@ -19,14 +21,19 @@ segments sent, accepted, refused, lost or reordered, and the control loop's late
 from __future__ import annotations
 
 import argparse
+import json
 import math
+import os
+import signal
+import socket
+import subprocess
 import sys
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from wambat.errors import StateError
+from wambat.errors import InputError, StateError
 from wambat.link.client import ArmClient
 from wambat.link.protocol import SIZES, Kind, Verdict
 from wambat.link.safety import SafetyLimits, check_motion
@@ -47,6 +54,7 @@ HOME = (0.5, 1.2)        # [rad] the stream's two poses (J1, J2)
 AWAY = (0.7, 1.6)
 LEAD = 0.01              # [s] t_a − send time (the paper's τ_p is 3.25 ms; margin for load)
 SWITCH_INTERVAL = 0.005  # [s] Python's default; smaller values cost more switching under load
+SERVER_START_TIMEOUT = 60.0   # [s] for the child server (imports, kernel compile)
 PHASES_TRIED = 4         # phases a stream looks ahead for a feasible swing
 
 
@@ -106,13 +114,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="segments per second while streaming (the camera's 150 fps)")
     parser.add_argument("--lead", type=float, default=LEAD,
                         help="t_a ahead of each send [s] while streaming")
+    parser.add_argument("--server", default="process",
+                        help="where the arm server runs: process (its own, as deployed) or "
+                             "thread (in this process, sharing its GIL)")
     parser.add_argument("--switch-interval", type=float, default=SWITCH_INTERVAL,
                         help="Python's thread switch interval during the run [s] (server, "
                              "client and simulated arm share this process and its GIL)")
 
 
-def _quantiles(ns: list[int]) -> dict:
-    ms = np.asarray(ns, dtype=float) * 1e-6
+def _quantiles(seconds: list[float]) -> dict:
+    ms = np.asarray(seconds, dtype=float) * 1e3
     return {"p50_ms": float(np.percentile(ms, 50)), "p99_ms": float(np.percentile(ms, 99)),
             "max_ms": float(ms.max()), "n": int(ms.size)}
 
@@ -128,68 +139,65 @@ def at_rest(client: ArmClient, timeout: float = 5.0) -> Motion:
     raise StateError(f"the arm did not come to rest within {timeout:g} s")
 
 
-def _latency(server: ArmServer, client: ArmClient, n: int, progress: bool) -> dict:
-    planner = SwingStream(server.executor.arm, HOME, AWAY, motion=at_rest(client))
-    sent, answered, refused = {}, {}, 0
+def _latency(arm: Arm, client: ArmClient, n: int, progress: bool) -> dict:
+    """n request/answer round trips; the arm's own receive and decision times (host
+    monotonic clock, in its status) against the client's send time."""
+    planner = SwingStream(arm, HOME, AWAY, motion=at_rest(client))
+    transport, execution, round_trip, refused = [], [], [], 0
     for i in range(n):
         segment = planner.next(client.arm_time())
-        t0 = time.perf_counter_ns()
-        seq = client.send(segment)
+        t0 = time.monotonic()
+        client.send(segment)
         status = client.receive()
-        answered[seq] = time.perf_counter_ns() - t0
-        sent[seq] = t0
+        round_trip.append(time.monotonic() - t0)
         if status.verdict is Verdict.ACCEPTED:
             planner.accepted(segment)
+            transport.append(status.received - t0)
+            execution.append(status.decided - t0)
         else:
             refused += 1
         if progress and i % 100 == 0:
             print(f"\rlink latency {i}/{n}", end="", file=sys.stderr)
-    with server.lock:
-        installs = [row for row in server.stats.installs if row[0] in sent]
-    transport = [received - sent[seq] for seq, received, _ in installs]
-    execution = [installed - sent[seq] for seq, _, installed in installs]
-    check = [installed - received for _, received, installed in installs]
     out: dict = {"transport": _quantiles(transport), "send_to_execution": _quantiles(execution),
-           "check": _quantiles(check), "round_trip": _quantiles(list(answered.values())),
-           "refused": refused}
+                 "check": _quantiles(list(np.subtract(execution, transport, dtype=float))),
+                 "round_trip": _quantiles(round_trip), "refused": refused}
     e = out["send_to_execution"]
     out["meets_p50"] = e["p50_ms"] * 1e-3 <= TARGET_P50_S
     out["meets_p99"] = e["p99_ms"] * 1e-3 < TARGET_P99_S
     return out
 
 
-def stream(server: ArmServer, client: ArmClient, seconds: float, rate: float,
+def stream(arm: Arm, client: ArmClient, seconds: float, rate: float,
            lead: float = LEAD) -> dict:
-    """Stream segments at `rate` Hz for `seconds` in real time without waiting for answers,
-    each from t_a = now + lead [s]; returns sent/accepted/refused/lost/reordered counts."""
-    planner = SwingStream(server.executor.arm, HOME, AWAY, motion=at_rest(client),
-                          lead=lead)
+    """Stream segments at `rate` Hz for `seconds` in real time without waiting for answers
+    (read as they arrive), each from t_a = now + lead [s]; sent/accepted/refused/lost/
+    reordered counts from the arm's signed answers (an accepted answer carries the sequence
+    it accepted)."""
+    planner = SwingStream(arm, HOME, AWAY, motion=at_rest(client), lead=lead)
     period = 1.0 / rate
     start = time.monotonic()
     sent: list[int] = []
-    with server.lock:
-        before = len(server.stats.accepted_sequences)
-        late_before = server.stats.late_ticks
+    answers: list[tuple[Verdict, int]] = []
     k = 0
     while (now := time.monotonic()) - start < seconds:
         segment = planner.next(client.arm_time())
         sent.append(client.send(segment))
         planner.accepted(segment)          # a refusal shows as a gap in the accepted sequences
+        answers += [(a.verdict, seq) for seq, a in client.poll()]
         k += 1
         delay = start + k * period - time.monotonic()
         if delay > 0.0:
             time.sleep(delay)
-    answers = [client.receive() for _ in sent]   # each message's verdict, in order
-    with server.lock:
-        accepted = list(server.stats.accepted_sequences[before:])
-        late = server.stats.late_ticks - late_before
-        ticks = server.stats.ticks
-    verdicts = [a.verdict for a in answers]
-    return {"seconds": seconds, "rate_hz": rate, "sent": len(sent), "accepted": len(accepted),
-            "refused": sum(v is not Verdict.ACCEPTED for v in verdicts),
+    while len(answers) < len(sent):
+        verdict = client.receive().verdict
+        answers.append((verdict, client.acknowledged))
+    accepted = [seq for verdict, seq in answers if verdict is Verdict.ACCEPTED]
+    return {"seconds": seconds, "rate_hz": rate, "lead_s": lead, "sent": len(sent),
+            "accepted": len(accepted),
+            "refused": sum(v is not Verdict.ACCEPTED for v, _ in answers),
             "lost": len(set(sent) - set(accepted)),
             "reordered": int(np.sum(np.diff(accepted) <= 0)) if len(accepted) > 1 else 0,
-            "late_ticks": late, "ticks": ticks, "elapsed_s": now - start}
+            "elapsed_s": now - start}
 
 
 def run(args: argparse.Namespace, progress_enabled: bool) -> dict:
@@ -202,21 +210,77 @@ def run(args: argparse.Namespace, progress_enabled: bool) -> dict:
         sys.setswitchinterval(prior_switch)
 
 
-def _run(arm: Arm, args: argparse.Namespace, progress_enabled: bool) -> dict:
+def _measure(arm: Arm, address, args: argparse.Namespace, progress: bool) -> dict:
+    out: dict = {}
+    with ArmClient(address, BENCH_KEY) as client:
+        out["latency"] = _latency(arm, client, int(args.segments), progress)
+    if args.stream_seconds > 0.0:
+        with ArmClient(address, BENCH_KEY) as client:
+            out["stream"] = stream(arm, client, float(args.stream_seconds), float(args.rate),
+                                   float(args.lead))
+    return out
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _in_process(arm: Arm, args: argparse.Namespace, progress: bool) -> dict:
     from wambat.sim.link_backend import SimulatedWam
 
-    out: dict = {"switch_interval_s": float(args.switch_interval),
+    with ArmServer(arm, SimulatedWam(arm, angle=HOME), BENCH_KEY, watchdog=1.0) as server:
+        out = _measure(arm, server.address, args, progress)
+    s = server.stats
+    out["server"] = {"ticks": s.ticks, "late_ticks": s.late_ticks,
+                     "refused": {v.name: n for v, n in s.refused.items()}}
+    return out
+
+
+def _own_process(arm: Arm, args: argparse.Namespace, progress: bool) -> dict:
+    """`wambat arm-server` in a child process (as deployed); its counters from its --json."""
+    port = _free_port()
+    env = dict(os.environ, WAMBAT_LINK_KEY=BENCH_KEY.decode())
+    cmd = [sys.executable, "-m", "wambat.cli", "arm-server", "--port", str(port), "--json",
+           "--quiet", "--watchdog", "1.0", "--start-pose", *map(str, HOME)]
+    child = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+                             text=True)
+    try:
+        deadline = time.monotonic() + SERVER_START_TIMEOUT
+        while True:
+            try:
+                socket.create_connection(("127.0.0.1", port), timeout=1.0).close()
+                break
+            except OSError:
+                if time.monotonic() > deadline or child.poll() is not None:
+                    raise StateError(f"wambat arm-server did not listen on port {port} "
+                                     f"within {SERVER_START_TIMEOUT:g} s") from None
+                time.sleep(0.1)
+        out = _measure(arm, ("127.0.0.1", port), args, progress)
+    finally:
+        child.send_signal(signal.SIGINT)
+        try:
+            stdout, _ = child.communicate(timeout=10.0)
+        except subprocess.TimeoutExpired:
+            child.kill()
+            stdout, _ = child.communicate()
+    counters = json.loads(stdout) if stdout.strip() else {}
+    out["server"] = {k: counters.get(k) for k in ("ticks", "late_ticks", "refused",
+                                                  "watchdog_stops", "dropped_replies")}
+    return out
+
+
+MODES = {"process": _own_process, "thread": _in_process}
+
+
+def _run(arm: Arm, args: argparse.Namespace, progress_enabled: bool) -> dict:
+    if args.server not in MODES:
+        raise InputError(f"--server {args.server!r} is unknown; valid: {', '.join(MODES)}")
+    out: dict = {"server_mode": args.server, "switch_interval_s": float(args.switch_interval),
                  "message_bytes": {k.name.lower(): v for k, v in SIZES.items()},
                  "segment_fits_paper_packet": SIZES[Kind.SEGMENT] <= PAPER_PACKET_BYTES,
                  "targets": {"p50_ms": TARGET_P50_S * 1e3, "p99_ms": TARGET_P99_S * 1e3,
                              "bytes": PAPER_PACKET_BYTES}}
-    with ArmServer(arm, SimulatedWam(arm, angle=HOME), BENCH_KEY, watchdog=1.0) as server:
-        with ArmClient(server.address, BENCH_KEY) as client:
-            out["latency"] = _latency(server, client, int(args.segments), progress_enabled)
-        if args.stream_seconds > 0.0:
-            with ArmClient(server.address, BENCH_KEY) as client:
-                out["stream"] = stream(server, client, float(args.stream_seconds),
-                                       float(args.rate), float(args.lead))
-        out["server"] = {"ticks": server.stats.ticks, "late_ticks": server.stats.late_ticks,
-                         "refused": {v.name: n for v, n in server.stats.refused.items()}}
+    out.update(MODES[args.server](arm, args, progress_enabled))
     return out

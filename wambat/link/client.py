@@ -58,6 +58,7 @@ class ArmClient:
         self._buffer = bytearray()
         self.offset = 0.0            # arm time − local monotonic time [s]
         self.last_status: Status | None = None
+        self.acknowledged = -1       # the sequence field of the last status: last accepted
         self.sync()
 
     def __enter__(self) -> ArmClient:
@@ -125,8 +126,29 @@ class ArmClient:
         assert isinstance(decoded.content, Status)
         if decoded.content.verdict is Verdict.REPLAY:
             self.sequence = max(self.sequence, decoded.sequence)
+        self.acknowledged = decoded.sequence
         self.last_status = decoded.content
         return decoded.content
+
+    def poll(self) -> list[tuple[int, Status]]:
+        """The statuses that have arrived, without waiting, each with its sequence field
+        (the last sequence the arm had accepted when it answered)."""
+        self.sock.setblocking(False)
+        try:
+            while True:
+                data = self.sock.recv(65536)
+                if not data:
+                    break
+                self._buffer += data
+        except (BlockingIOError, InterruptedError):
+            pass
+        finally:
+            self.sock.settimeout(self.timeout)
+        out = []
+        while len(self._buffer) >= SIZES[Kind.STATUS]:
+            status = self.receive()
+            out.append((self.acknowledged, status))
+        return out
 
     def request(self, content: SwingSegment | Heartbeat) -> Status:
         """Send and wait for the arm's verdict on it."""

@@ -16,9 +16,11 @@ tag included. Every message, little-endian (`struct` "<"):
     segment (n = 104): t_a, t*, T_f (3 × f64, arm time [s]); c0..c4 of J1, then of J2
         (10 × f64, eq. (59)) — 146 bytes
     heartbeat (n = 8): client's clock (f64 [s], echoed in the status) — 50 bytes
-    status (n = 56): verdict (u8), 3 reserved zero bytes, refused count (u32), arm time
+    status (n = 72): verdict (u8), 3 reserved zero bytes, refused count (u32), arm time
         (f64), echoed client clock (f64), reference angle J1, J2 and velocity J1, J2
-        (4 × f64) — 98 bytes; its sequence field is the last sequence the arm accepted
+        (4 × f64), when the arm had the whole message and when it decided (2 × f64, the
+        host's monotonic clock [s], NaN if unknown) — 114 bytes; its sequence field is the
+        last sequence the arm accepted
 
 `decode` never raises on bytes from the wire: it returns a `Decoded` message or a `Verdict`
 saying why the bytes were refused; tags are compared with `hmac.compare_digest`.
@@ -92,7 +94,7 @@ class Verdict(enum.IntEnum):
 
 
 _BODIES = {Kind.SEGMENT: struct.Struct("<13d"), Kind.HEARTBEAT: struct.Struct("<d"),
-           Kind.STATUS: struct.Struct("<B3xIdd4d")}
+           Kind.STATUS: struct.Struct("<B3xIdd4d2d")}
 SIZES = {kind: HEADER.size + body.size + TAG_BYTES for kind, body in _BODIES.items()}
 MAX_MESSAGE = max(SIZES.values())
 
@@ -114,6 +116,8 @@ class Status:
     clock: float              # [s] the heartbeat's clock echoed (NaN for other messages)
     angle: np.ndarray         # (2,) reference angle now [rad]
     velocity: np.ndarray      # (2,) reference velocity now [rad/s]
+    received: float = float("nan")   # [s] time.monotonic() when the arm had the message
+    decided: float = float("nan")    # [s] time.monotonic() of the verdict (installation)
 
 
 @dataclass(frozen=True)
@@ -152,7 +156,8 @@ def encode(key: bytes, sequence: int, content: SwingSegment | Heartbeat | Status
         kind = Kind.STATUS
         body = _BODIES[kind].pack(int(content.verdict), int(content.refused), content.arm_time,
                                   content.clock, *np.asarray(content.angle, float),
-                                  *np.asarray(content.velocity, float))
+                                  *np.asarray(content.velocity, float), content.received,
+                                  content.decided)
     else:
         raise InputError(f"content of type {type(content).__name__} cannot be encoded")
     head = HEADER.pack(MAGIC, VERSION, int(kind), SIZES[kind], int(sequence))
@@ -201,5 +206,5 @@ def decode(key: bytes, data: bytes) -> Decoded | Verdict:
         except ValueError:
             return Verdict.BAD_FRAME
         content = Status(verdict, values[1], values[2], values[3], np.array(values[4:6]),
-                         np.array(values[6:8]))
+                         np.array(values[6:8]), values[8], values[9])
     return Decoded(kind, sequence, content)

@@ -72,7 +72,7 @@ class LinkStats:
     dropped_replies: int = 0
     accepted_sequences: list = field(default_factory=list)        # in order of acceptance
     installs: collections.deque = field(                          # (seq, received, installed)
-        default_factory=lambda: collections.deque(maxlen=INSTALL_LOG))  # perf_counter_ns
+        default_factory=lambda: collections.deque(maxlen=INSTALL_LOG))  # monotonic_ns
 
     @property
     def refused_total(self) -> int:
@@ -221,7 +221,7 @@ class ArmServer:
                         self._refuse(None, Verdict.TRUNCATED, f"{len(buffer)} bytes left "
                                      "when the connection closed", -1)
                     return
-                received = time.perf_counter_ns()
+                received = time.monotonic_ns()
                 buffer += data
                 while len(buffer) >= HEADER.size:
                     length = frame_length(bytes(buffer[:HEADER.size]))
@@ -239,10 +239,11 @@ class ArmServer:
     def _handle(self, conn: socket.socket, message: bytes, received: int) -> None:
         decoded = decode(self.key, message)
         if isinstance(decoded, Verdict):
-            self._refuse(conn, decoded, "", -1)
+            self._refuse(conn, decoded, "", -1, received)
             return
         if decoded.kind is Kind.STATUS:
-            self._refuse(conn, Verdict.BAD_FRAME, "a status sent to the arm", decoded.sequence)
+            self._refuse(conn, Verdict.BAD_FRAME, "a status sent to the arm", decoded.sequence,
+                         received)
             return
         with self.lock:
             if decoded.sequence <= self._last_sequence:
@@ -253,7 +254,7 @@ class ArmServer:
                 self._last_message = self._tick_time
         if replay:
             self._refuse(conn, Verdict.REPLAY, f"sequence {decoded.sequence} <= "
-                         f"{self._last_sequence}", decoded.sequence)
+                         f"{self._last_sequence}", decoded.sequence, received)
             return
         self._execute(conn, decoded, received)
 
@@ -272,27 +273,30 @@ class ArmServer:
                     self.stats.accepted_segments += 1
                     self.stats.accepted_sequences.append(decoded.sequence)
                     self.stats.installs.append((decoded.sequence, received,
-                                                time.perf_counter_ns()))
+                                                time.monotonic_ns()))
             if not result.ok:
-                self._refuse(conn, result.verdict, result.detail, decoded.sequence)
+                self._refuse(conn, result.verdict, result.detail, decoded.sequence, received)
                 return
-        self._reply(conn, Verdict.ACCEPTED, clock)
+        self._reply(conn, Verdict.ACCEPTED, clock, received)
 
     def _refuse(self, conn: socket.socket | None, verdict: Verdict, detail: str,
-                sequence: int) -> None:
+                sequence: int, received: int | None = None) -> None:
         with self.lock:
             self.stats.refused[verdict] += 1
             n = self.stats.refused[verdict]
         if n <= 10 or np.log10(n).is_integer():
             LOGGER.warning("refused (%s, #%d) sequence %d: %s", verdict.name, n, sequence, detail)
         if conn is not None:
-            self._reply(conn, verdict, float("nan"))
+            self._reply(conn, verdict, float("nan"), received)
 
-    def _reply(self, conn: socket.socket, verdict: Verdict, clock: float) -> None:
+    def _reply(self, conn: socket.socket, verdict: Verdict, clock: float,
+               received: int | None = None) -> None:
+        decided = time.monotonic()
         with self.lock:
             angle, velocity = self._reference
             status = Status(verdict, self.stats.refused_total, self.arm_time(), clock,
-                            angle, velocity)
+                            angle, velocity,
+                            received * 1e-9 if received is not None else float("nan"), decided)
             last = max(self._last_sequence, 0)
         try:
             conn.send(encode(self.key, last, status))
