@@ -90,6 +90,9 @@ def _cases(tmp: str) -> list:
         (["info", "--config", file], f"{file}: joint1.velocty: unknown key"),
         (["no-such-command"], "no-such-command"),
         (["bench", "link", "--rate", "nan"], "--rate"),
+        (["arm-server", "--watchdog", "nan"], "--watchdog"),  # the floor: no float option
+        (["arm-server", "--duration", "inf"], "--duration"),  # takes nan or inf
+        (["arm-server", "--start-pose", "0", "-inf"], "--start-pose"),
         (["bench", "link", "--segments", "0"], "--segments"),
         (["bench", "kinematics", "--min-time", "1e300"], "--min-time"),
         (["bench", "kinematics", "--batch", "-5"], "--batch"),

@@ -17,6 +17,7 @@ import sys
 from collections.abc import Sequence
 
 from wambat import __version__
+from wambat.cli._args import real
 from wambat.config import CONFIG_ENV, check_overrides
 from wambat.errors import WambatError
 from wambat.output import print_human, print_json
@@ -44,7 +45,22 @@ def build_parser() -> argparse.ArgumentParser:
             continue
         module = importlib.import_module(f"{__name__}.{info.name}")
         module.register(subparsers, common)
+    _finite_floats(parser)
     return parser
+
+
+def _finite_floats(parser: argparse.ArgumentParser) -> None:
+    """Every option still typed plain `float`, in every subcommand, refuses nan and ±inf.
+
+    Commands check their own ranges with the types of `wambat.cli._args`; this is the floor
+    for an option that does not (no command means NaN or infinity by a number).
+    """
+    for action in parser._actions:  # argparse keeps them here; the public API has no accessor
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in dict.fromkeys(action.choices.values()):
+                _finite_floats(sub)
+        elif action.type is float:
+            action.type = real()
 
 
 def _say(text: str) -> None:
