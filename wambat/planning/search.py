@@ -80,8 +80,8 @@ def _refine(space: StateSpace, p: int, inside: np.ndarray, outside: np.ndarray,
     frac = np.arange(1, 2 ** SECTION_BITS) / 2 ** SECTION_BITS
     for _ in range(rounds):
         pts = inside[:, None] + (outside - inside)[:, None] * frac             # (B, 7)
-        ok = space.extend(np.full(pts.size, p), pts.ravel(), table=table).found.reshape(
-            pts.shape)
+        ok = space.extend(np.full(pts.size, p), pts.ravel(), table=table,
+                          solve=False).found.reshape(pts.shape)
         # the first infeasible point from `inside` ends the feasible stretch
         bad = ~ok
         first_bad = np.where(bad.any(axis=1), np.argmax(bad, axis=1), pts.shape[1])
@@ -100,12 +100,13 @@ def _track_bound(space: StateSpace, p: int, start: float, direction: float, step
     η_a, +1 for η_b): step outwards while feasible, or inwards until feasible, then refine."""
     span = hi - lo
     max_steps = int(np.ceil(span / step)) + 1
-    f0 = bool(space.extend(np.array([p]), np.array([start]), table=table).found[0])
+    f0 = bool(space.extend(np.array([p]), np.array([start]), table=table,
+                           solve=False).found[0])
     sign = direction if f0 else -direction        # outwards if feasible, else inwards
     last, k = start, 0
     while k < max_steps:
         pts = np.clip(start + sign * step * np.arange(k + 1, k + WINDOW + 1), lo, hi)
-        ok = space.extend(np.full(WINDOW, p), pts, table=table).found
+        ok = space.extend(np.full(WINDOW, p), pts, table=table, solve=False).found
         change = ok != f0
         if change.any():
             i = int(np.argmax(change))
@@ -123,7 +124,7 @@ def _track_bound(space: StateSpace, p: int, start: float, direction: float, step
 def _first_interval(space: StateSpace, p: int, lo: float, hi: float,
                     table: TaskTable | None):
     grid = np.linspace(lo, hi, space.settings.omega2_samples)
-    ext = space.extend(np.full(grid.size, p), grid, table=table)
+    ext = space.extend(np.full(grid.size, p), grid, table=table, solve=False)
     return ext, grid[ext.found]
 
 
@@ -193,7 +194,8 @@ def region_search(space: StateSpace) -> Region:
     lo, hi = space.limits[1].velocity
     grid = np.linspace(lo, hi, s.omega2_samples)
     pose = np.repeat(np.arange(m), grid.size)
-    ext = space.extend(pose, np.tile(grid, m), tabulate=s.task_table)
+    ext, table = space.extend(pose, np.tile(grid, m), tabulate=s.task_table, solve=False,
+                              return_table=True)
     found = ext.found.reshape(m, grid.size)
     dw2 = grid[1] - grid[0]
     area = 0.0
@@ -207,8 +209,9 @@ def region_search(space: StateSpace) -> Region:
     if best_seg is not None:
         j, k = choose_innermost(space.poses.phi[best_seg, 0], grid, found[best_seg])
         p = int(best_seg[j])
-        w1 = float(ext.omega1.reshape(m, -1)[p, k])
-        if s.task_table:       # the table's root, solved again with the predictor itself
+        one = space.extend(np.array([p]), grid[k:k + 1], table=table)   # step 2(b)iii
+        w1 = float(one.omega1[0])
+        if table is not None and np.isfinite(w1):   # solved again with the predictor itself
             w1 = space.refine(p, float(grid[k]), w1)
         if np.isfinite(w1):
             choice = Choice(p, w1, float(grid[k]))

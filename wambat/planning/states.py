@@ -24,7 +24,7 @@ import numpy as np
 
 from wambat.config import JointLimits, ObjectConfig
 from wambat.model.arm import Arm
-from wambat.model.impact import object_after_impact
+from wambat.model.impact import BattedObject, object_after_impact
 from wambat.planning.poses import FeasiblePoses
 from wambat.planning.settings import PlannerSettings
 from wambat.planning.task_table import TaskTable, build_task_table
@@ -160,12 +160,12 @@ class StateSpace:
         hit = self.impact(pose, omega)
         return np.where(hit.valid, table.residual(hit.v, hit.omega), np.nan)
 
-    def task_table(self, pose: np.ndarray, omega: np.ndarray, margin: float = 0.0
-                   ) -> TaskTable:
-        """The table of (53) over the spins and launch angles that the states (K,) produce,
-        widened by `margin` × their spread (for states between these samples)."""
+    def task_table(self, pose: np.ndarray, omega: np.ndarray, margin: float = 0.0,
+                   hit: BattedObject | None = None) -> TaskTable:
+        """The table of (53) over the spins and launch angles that the states (K,) produce
+        (their impacts `hit` if already solved), widened by `margin` × their spread."""
         o, s = self.obj, self.settings
-        hit = self.impact(pose, omega)
+        hit = self.impact(pose, omega) if hit is None else hit
         w = hit.omega[hit.valid]
         v = hit.v[hit.valid]
         spin = (float(w.min()), float(w.max())) if w.size else (0.0, 0.0)
@@ -201,12 +201,16 @@ class StateSpace:
         return float("nan")
 
     def extend(self, pose: np.ndarray, omega2: np.ndarray, tabulate: bool = False,
-               table: TaskTable | None = None) -> Extension:
+               table: TaskTable | None = None, solve: bool = True,
+               return_table: bool = False):
         """Steps 2(a)-(b) for the cells (pose[i], omega2[i]), all at once.
 
         tabulate: answer the sign tests of (53) from a `TaskTable` built for these cells, or
         from `table` when given (the returned ω1 then solves the table's stand-in; `refine`
-        solves the predictor's)."""
+        solves the predictor's). solve=False decides feasibility by the bracket alone (the
+        bisection of step 2(b)iii converges in every bracket of the continuous residual) and
+        returns the bracket's linear-interpolation estimate of ω1. Returns an `Extension`, or
+        (Extension, the table used) with return_table."""
         pose = np.asarray(pose, dtype=int).ravel()
         omega2 = np.asarray(omega2, dtype=float).ravel()
         K, n = pose.shape[0], self.settings.omega1_intervals
@@ -224,23 +228,34 @@ class StateSpace:
             pc = np.repeat(pose[cells], n + 1)
             w2 = np.repeat(omega2[cells], n + 1)
             om = np.stack([w1.ravel(), w2], axis=-1)
-            if table is None and tabulate:
-                table = self.task_table(pc, om)
-            dy = self.objective(pc, om, table).reshape(w1.shape)
+            if table is None and tabulate:      # one impact solve serves table and tests
+                hit = self.impact(pc, om)
+                table = self.task_table(pc, om, hit=hit)
+                dy = np.where(hit.valid, table.residual(hit.v, hit.omega), np.nan)
+            else:
+                dy = self.objective(pc, om, table)
+            dy = dy.reshape(w1.shape)
             dy = np.where(self.reach1[pose[cells]].contains(w1.T).T, dy, np.nan)
-            flip = np.isfinite(dy[:, :-1]) & np.isfinite(dy[:, 1:]) & (
+            flip = ~np.isnan(dy[:, :-1]) & ~np.isnan(dy[:, 1:]) & (
                 (np.sign(dy[:, :-1]) != np.sign(dy[:, 1:])) | (dy[:, :-1] == 0.0))
             has = flip.any(axis=1)
             reason[cells[~has]] = 3
             rows = np.nonzero(has)[0]
             first = np.argmax(flip[rows], axis=1)
-            root = self._bisect(pose[cells[rows]], omega2[cells[rows]],
-                                w1[rows, first], w1[rows, first + 1],
-                                dy[rows, first], dy[rows, first + 1], table)
+            a, b = w1[rows, first], w1[rows, first + 1]
+            fa, fb = dy[rows, first], dy[rows, first + 1]
+            if solve:
+                root = self._bisect(pose[cells[rows]], omega2[cells[rows]], a, b, fa, fb,
+                                    table)
+            else:
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    root = a + (b - a) * fa / (fa - fb)
+                root = np.where(np.isfinite(root), root, 0.5 * (a + b))
             omega1[cells[rows]] = root
             reason[cells[rows][~np.isfinite(root)]] = 3
         found = np.isfinite(omega1)
-        return Extension(pose=pose, omega2=omega2, found=found, omega1=omega1, reason=reason)
+        ext = Extension(pose=pose, omega2=omega2, found=found, omega1=omega1, reason=reason)
+        return (ext, table) if return_table else ext
 
     def _bisect(self, pose, omega2, a, b, fa, fb, table: TaskTable | None = None
                 ) -> np.ndarray:
@@ -259,7 +274,7 @@ class StateSpace:
             c = np.where(np.isfinite(c) & (c > np.minimum(a[i], b[i]))
                          & (c < np.maximum(a[i], b[i])), c, 0.5 * (a[i] + b[i]))
             fc = self.objective(pose[i], np.stack([c, omega2[i]], axis=-1), table)
-            bad = ~np.isfinite(fc)
+            bad = np.isnan(fc)          # −inf (below the line of sight) is a valid sign
             left = np.sign(fc) == np.sign(fa[i])          # root in [c, b]
             a_new, fa_new = np.where(left, c, a[i]), np.where(left, fc, fa[i])
             b_new, fb_new = np.where(left, b[i], c), np.where(left, fb[i], fc)

@@ -25,8 +25,8 @@ from wambat.prediction import task_test
 
 __all__ = ["TaskTable", "build_task_table"]
 
-SPEEDS = np.geomspace(1.0, 25.0, 14)   # [m/s] speeds scanned per (α, ω)
-ANGLES = 24                            # α samples above the line of sight
+SPEEDS = np.geomspace(1.5, 20.0, 10)   # [m/s] speeds scanned per (α, ω)
+ANGLES = 16                            # α samples above the line of sight
 SPINS = 5                              # ω samples over the cells' range
 
 
