@@ -28,6 +28,7 @@ milliseconds per segment). Tests check that all three agree.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -264,13 +265,13 @@ def check_motion(arm, motion: Motion, limits: SafetyLimits, method: str = DEFAUL
     if method not in METHODS:
         raise InputError(f"method = {method!r} is unknown; valid: {', '.join(METHODS)}")
     if len(motion.coefficients):
-        last = motion.coefficients[-1]                  # (2, 5), evaluated at its own end
-        L = motion.breaks[-1] - motion.breaks[-2]
-        velocity = ((4.0 * last[:, 4] * L + 3.0 * last[:, 3]) * L + 2.0 * last[:, 2]) * L \
-            + last[:, 1]
-        acceleration = (12.0 * last[:, 4] * L + 6.0 * last[:, 3]) * L + 2.0 * last[:, 2]
-        worst = float(max(np.max(np.abs(velocity)), np.max(np.abs(acceleration))))
-        if worst > limits.rest:
+        L = float(motion.breaks[-1] - motion.breaks[-2])
+        worst = 0.0
+        for _, c1, c2, c3, c4 in motion.coefficients[-1].tolist():   # last piece, at its end
+            velocity = ((4.0 * c4 * L + 3.0 * c3) * L + 2.0 * c2) * L + c1
+            acceleration = (12.0 * c4 * L + 6.0 * c3) * L + 2.0 * c2
+            worst = max(worst, abs(velocity), abs(acceleration))
+        if not worst <= limits.rest:
             return SafetyCheck(Verdict.NOT_AT_REST, f"|velocity|, |acceleration| at the end "
                                                     f"reach {worst:.3g} > {limits.rest:g}")
     return METHODS[method](arm, motion, limits)
@@ -280,9 +281,9 @@ def check_segment(arm, segment: SwingSegment, reference: tuple[np.ndarray, ...],
                   limits: SafetyLimits, method: str = DEFAULT_METHOD) -> SafetyCheck:
     """Steps 1-4 for a received segment; `reference`: (angle, velocity, acceleration) (2,)
     each, the running reference at segment.t_a; now: the arm time of the next tick [s]."""
-    c = segment.coefficients
+    c = segment.coefficients.tolist()                                  # (2, 5) floats
     times = (segment.t_a, segment.t_star, segment.follow_through)
-    if not (np.all(np.isfinite(c)) and np.all(np.isfinite(times))):
+    if not all(math.isfinite(v) for v in (*times, *c[0], *c[1])):
         return SafetyCheck(Verdict.NOT_FINITE, f"segment times {times} or coefficients "
                                                "hold a NaN or infinity")
     total = segment.tau + segment.follow_through
@@ -293,10 +294,10 @@ def check_segment(arm, segment: SwingSegment, reference: tuple[np.ndarray, ...],
     if not now <= segment.t_a <= now + limits.max_lead:
         return SafetyCheck(Verdict.BAD_TIMING, f"t_a = {segment.t_a:.6f} s must lie in "
                            f"[{now:.6f}, {now + limits.max_lead:.6f}] (the next tick, +max_lead)")
-    start = (c[:, 0], c[:, 1], 2.0 * c[:, 2])
-    for name, given, ref, tol in zip(("angle", "velocity", "acceleration"), start, reference,
+    given = ((c[0][0], c[1][0]), (c[0][1], c[1][1]), (2.0 * c[0][2], 2.0 * c[1][2]))
+    for name, start, ref, tol in zip(("angle", "velocity", "acceleration"), given, reference,
                                      limits.continuity, strict=True):
-        gap = float(np.max(np.abs(given - ref)))
+        gap = max(abs(a - b) for a, b in zip(start, np.asarray(ref).tolist(), strict=True))
         if not gap <= tol:
             return SafetyCheck(Verdict.DISCONTINUOUS, f"{name} at t_a differs from the "
                                f"reference by {gap:.3g} > {tol:g}")

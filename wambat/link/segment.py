@@ -34,11 +34,12 @@ def rest_coefficients(angle: np.ndarray, velocity: np.ndarray, acceleration: np.
     c3 = −ω/T² − 2ψ/(3T), c4 = (ω + ψT/2)/(2T³) (derived here; tested against a linear solve).
     """
     T = float(duration)
-    theta, omega, psi = np.broadcast_arrays(*(np.asarray(v, dtype=float)
-                                              for v in (angle, velocity, acceleration)))
-    c3 = -omega / T**2 - 2.0 * psi / (3.0 * T)
-    c4 = (omega + 0.5 * psi * T) / (2.0 * T**3)
-    return np.stack([theta, omega, 0.5 * psi, c3, c4], axis=-1)
+    theta, omega, psi = (np.asarray(v, dtype=float) for v in (angle, velocity, acceleration))
+    out = np.empty(np.broadcast_shapes(theta.shape, omega.shape, psi.shape) + (5,))
+    out[..., 0], out[..., 1], out[..., 2] = theta, omega, 0.5 * psi
+    out[..., 3] = -omega / T**2 - 2.0 * psi / (3.0 * T)
+    out[..., 4] = (omega + 0.5 * psi * T) / (2.0 * T**3)
+    return out
 
 
 def _evaluate(c: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -170,10 +171,21 @@ class SwingSegment:
         return self.t_star - self.t_a
 
     def motion(self) -> Motion:
-        """The swing and its follow-through as a two-piece `Motion` from t_a."""
+        """The swing and its follow-through as a two-piece `Motion` from t_a (computed once)."""
+        cached = self.__dict__.get("_motion")
+        if cached is not None:
+            return cached
         tau, T = self.tau, self.follow_through
-        at_strike = _evaluate(self.coefficients, np.full(2, tau))          # each (2,)
-        follow = rest_coefficients(at_strike[0], at_strike[1], at_strike[2], T)
-        end = _evaluate(follow, np.full(2, T))[0]
-        return Motion(self.t_a, np.array([0.0, tau, tau + T]),
-                      np.stack([self.coefficients, follow]), end)
+        c = self.coefficients
+        c0, c1, c2, c3, c4 = c[:, 0], c[:, 1], c[:, 2], c[:, 3], c[:, 4]     # each (2,)
+        angle = (((c4 * tau + c3) * tau + c2) * tau + c1) * tau + c0          # at t*
+        velocity = ((4.0 * c4 * tau + 3.0 * c3) * tau + 2.0 * c2) * tau + c1
+        acceleration = (12.0 * c4 * tau + 6.0 * c3) * tau + 2.0 * c2
+        pieces = np.empty((2, 2, 5))
+        pieces[0] = c
+        pieces[1] = rest_coefficients(angle, velocity, acceleration, T)
+        f = pieces[1]
+        end = (((f[:, 4] * T + f[:, 3]) * T + f[:, 2]) * T + f[:, 1]) * T + f[:, 0]
+        motion = Motion(self.t_a, np.array([0.0, tau, tau + T]), pieces, end)
+        object.__setattr__(self, "_motion", motion)
+        return motion
