@@ -148,3 +148,21 @@ def test_dumbbell_and_square_plans_satisfy_all_constraints(arm, name, target, x,
     o = plan.object_at_t_star
     r_o = plan.contact_point - o.position
     assert np.linalg.norm(r_o) <= pl.size + 1e-12
+
+
+def test_torque_check_on_passes_the_demo_swing_and_fails_under_tiny_limits(arm):
+    from dataclasses import replace
+
+    from wambat.planning import NoPlan, Reason
+
+    pl = planner(arm, mode="region", torque_check=True)
+    plan = pl.plan(true_state("pingpong", T0), at_rest(T0), T0)
+    assert isinstance(plan, Plan), plan
+    weak = replace(arm.config, joints=tuple(replace(j, torque=(-1.0, 1.0))
+                                            for j in arm.config.joints))
+    from wambat.model.arm import load_arm
+
+    pl_weak = planner(load_arm(weak), mode="region", torque_check=True, max_tries=1)
+    result = pl_weak.plan(true_state("pingpong", T0), at_rest(T0), T0)
+    assert isinstance(result, NoPlan) and result.reason is Reason.NO_TRAJECTORY
+    assert "exceed" in result.detail

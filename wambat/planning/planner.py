@@ -233,6 +233,14 @@ class Planner:
             if not bool(np.all(traj.ok)):
                 return NoPlan(t0, Reason.NO_TRAJECTORY, f"joint {k + 1}: {traj.reason!r}")
             joints.append(traj)
+        if self.config.settings.torque_check:
+            from wambat.trajectory.torque import check_torque
+
+            torque = check_torque(self.config.arm, joints, duration=space.tau)
+            if not bool(torque.ok):
+                return NoPlan(t0, Reason.NO_TRAJECTORY,
+                              f"peak torques {np.round(torque.peak, 2).tolist()} N·m exceed "
+                              "the limits")
         hit = space.strike(np.array([p]), omega[None, :])
         return Plan(
             t0=t0, t_star=space.predicted.t, phi=phi.copy(), omega=omega, side=int(P.side[p]),
