@@ -1,6 +1,7 @@
 """Contact in the simulated world: the first touch of bat and object, and the strike.
 
-`first_contact` searches one control tick [t0, t1] by conservative advancement: at each
+`first_contact` searches one control tick [t0, t1] (skipped when the bounding circles are
+farther apart than the tick's largest approach) by conservative advancement: at each
 instant the gap g between the bat (a board of thickness 2h, `bat_shape`) and the object's
 true shape (`wambat.sim.shapes`) is computed and time advances by g / V, V a bound on the
 speed of approach of any two points (object: ‖v‖ + |ω_o| ρ_o; bat: |ω1| ρ1 + |ω2| ρ2, with
@@ -97,6 +98,13 @@ def first_contact(arm: Arm, motion: ArmMotion, flight, shape: Shape, radius: flo
 
     s0 = flight.state(motion.t0)
     V = _speed_bound(arm, motion, 1.05 * float(np.hypot(*s0.velocity)) + 0.05, s0.spin, radius)
+    # bounding circles first: bodies this far apart cannot touch within the tick
+    psi = motion.phi0[0] + motion.phi0[1] + arm.phi_b
+    centre = arm.link2_end(motion.phi0) + 0.5 * arm.l_b * np.array([np.cos(psi), np.sin(psi)])
+    bat_radius = float(np.hypot(0.5 * arm.l_b, arm.face_offset))
+    if (float(np.hypot(*(s0.position - centre))) - radius - bat_radius
+            > V * (motion.t1 - motion.t0)):
+        return None
     t, t_prev = motion.t0, motion.t0
     for _ in range(MAX_ITERATIONS):
         c, o = gap_at(t)
