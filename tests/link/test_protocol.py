@@ -84,3 +84,29 @@ def test_ten_thousand_mutated_messages_none_decodes():
         reasons.add(result)
     assert reasons <= {Verdict.BAD_FRAME, Verdict.TRUNCATED, Verdict.OVERSIZED, Verdict.BAD_TAG}
     assert Verdict.BAD_TAG in reasons and Verdict.TRUNCATED in reasons
+
+
+def test_a_planned_quartic_swing_becomes_a_segment(arm):
+    """The planner's ArmTrajectory of quartics maps onto the segment bit for bit; a
+    trajectory without coefficients is refused with the generator's name."""
+    import pytest
+
+    from wambat.errors import InputError
+    from wambat.link.client import segment_from_plan
+    from wambat.planning.types import ArmTrajectory
+    from wambat.trajectory.base import StartState, Terminal
+    from wambat.trajectory.quartic.generator import plan
+
+    limits = arm.limits
+    joints = tuple(plan(StartState(START[k]), Terminal(START[k] + 0.1, 0.5), 0.3, limits[k])
+                   for k in range(2))
+    trajectory = ArmTrajectory(2.0, 2.3, joints, "quartic")
+    seg = segment_from_plan(trajectory, 0.4)
+    assert (seg.t_a, seg.t_star, seg.follow_through) == (2.0, 2.3, 0.4)
+    for k in range(2):
+        assert np.array_equal(seg.coefficients[k], joints[k].coefficients)
+        s = np.linspace(0.0, 0.3, 7)
+        assert np.allclose(seg.motion().state(2.0 + s)[0][k], joints[k].sample(s)[0],
+                           atol=1e-12)
+    with pytest.raises(InputError, match="'ruckig'"):
+        segment_from_plan(ArmTrajectory(2.0, 2.3, (object(), object()), "ruckig"), 0.4)

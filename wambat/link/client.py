@@ -12,6 +12,8 @@ from __future__ import annotations
 import socket
 import time
 
+import numpy as np
+
 from wambat.errors import StateError
 from wambat.link.protocol import (
     SIZES,
@@ -26,7 +28,7 @@ from wambat.link.protocol import (
 )
 from wambat.link.segment import SwingSegment
 
-__all__ = ["ArmClient", "parse_address"]
+__all__ = ["ArmClient", "parse_address", "segment_from_plan"]
 
 DEFAULT_TIMEOUT = 1.0   # [s] longest wait for a reply
 SYNC_ROUNDS = 5         # heartbeat round trips of a clock synchronization
@@ -41,6 +43,23 @@ def parse_address(url: str) -> tuple[str, int]:
     if not host or not port.isdigit() or not 0 < int(port) < 65536:
         raise InputError(f"arm address {url!r} must look like tcp://127.0.0.1:PORT")
     return host, int(port)
+
+
+def segment_from_plan(trajectory, follow_through: float) -> SwingSegment:
+    """The `SwingSegment` of a planned swing: `trajectory` has `t_start` (t_a), `t_end` (t*)
+    and two quartic joints with `.coefficients` (5,) (the planner's `ArmTrajectory` of the
+    quartic generator, eq. (59)); follow_through: T_f [s]. Generators without coefficients
+    (ruckig, the MPC) cannot be carried by this message: InputError naming the generator."""
+    from wambat.errors import InputError
+
+    joints = getattr(trajectory, "joints", ())
+    coefficients = [getattr(j, "coefficients", None) for j in joints]
+    if len(joints) != 2 or any(c is None or np.shape(c) != (5,) for c in coefficients):
+        name = getattr(trajectory, "generator", type(trajectory).__name__)
+        raise InputError(f"trajectory of generator {name!r} has no quartic coefficients "
+                         "(5,) per joint: only the quartic (59) can be streamed")
+    return SwingSegment(trajectory.t_start, trajectory.t_end, follow_through,
+                        np.stack(coefficients)).validated()
 
 
 class ArmClient:
