@@ -59,7 +59,7 @@ def segment_from_plan(trajectory, follow_through: float) -> SwingSegment:
         raise InputError(f"trajectory of generator {name!r} has no quartic coefficients "
                          "(5,) per joint: only the quartic (59) can be streamed")
     return SwingSegment(trajectory.t_start, trajectory.t_end, follow_through,
-                        np.stack(coefficients)).validated()
+                        np.stack([np.asarray(c, dtype=float) for c in coefficients])).validated()
 
 
 class ArmClient:
