@@ -26,7 +26,7 @@ TOPSPIN = TEST_DATA_DIR / "real-ball-flights" / "mn5008_topspin.hdf5"
 @pytest.fixture(scope="module")
 def report():
     return validate_class(load_flight_class(TOPSPIN, limit=5), predictors=("rk4",),
-                          chain=ChainSettings(calibrate_noise=True))
+                          chain=ChainSettings())
 
 
 def test_chain_reports_every_plan_time_with_consistent_numbers(report):
@@ -62,13 +62,14 @@ def test_a_flight_s_chain_uses_none_of_its_samples_after_the_plan_time():
     flights = []
     for f in cls.flights:
         traj = rk4_trajectory([0.0, f.positions[0, 1]], [5.0, 1.0], 1.0, 0.14, -0.3, f.t[-1])
-        flights.append(ChainFlight(f.name, f.t, f.positions, 0.14, -0.35, traj))
+        flights.append(ChainFlight(f.name, f.t, f.positions, 0.14, -0.35, traj, 0.004, 0.01))
     s = ChainSettings(plan_times=(0.10, 0.15))
     _, before = run_chain(flights, s)
     z = flights[0].z.copy()
     late = (flights[0].t > 0.15 + 1e-6) & (np.arange(z.shape[0]) < z.shape[0] - 1)
     z[late] += 0.05
-    flights[0] = ChainFlight(flights[0].name, flights[0].t, z, 0.14, -0.35, flights[0].own)
+    flights[0] = ChainFlight(flights[0].name, flights[0].t, z, 0.14, -0.35, flights[0].own,
+                             0.004, 0.01)
     _, after = run_chain(flights, s)
     assert late.sum() > 10 and after[0] == before[0]
 

@@ -2,7 +2,8 @@
 
 Per flight class: the error at the last pre-bounce sample against the plan time, for the ideal
 state (the whole-flight fit, hindsight), the chain as built (the estimator on the samples up
-to the plan time, with the other flights' residual template) and the uncorrected chain the
+to the plan time, with the other flights' residual template, calibrated R and online
+coefficients) and the uncorrected chain the
 issue first measured; medians (lines) and worst flights (dashed), and below, the mean velocity
 bias along the track against the whole-flight fit with the filter's mean σ. The numbers are
 `wambat validate-flights`' `chain` (same run, `wambat.prediction.real_flights`).

@@ -70,11 +70,14 @@ def run(args: argparse.Namespace) -> dict:
                  "with leave-one-out class coefficients [m]",
         "chain": "per class and plan time t_plan [s after the first sample]: the flight's samples "
                  "up to t_plan fed to the HybridEstimator (leave-one-out coefficients, the other "
-                 "flights' early residual template subtracted, R = 1.11e-5 m^2), its estimate "
+                 "flights' early residual template subtracted, R calibrated on the other "
+                 "flights' NIS, "
+                 "e_d and e_m*omega estimated online from the class prior), its estimate "
                  "predicted by RK4 to the same last sample; "
                  "median_error_ideal_m from the whole-flight fit's state at the same time; "
                  "velocity bias along the track against the whole-flight fit [m/s]; "
-                 "chain_baseline: the same without the template (the issue's first measurement)",
+                 "chain_baseline: fixed coefficients, no template, R = 1.11e-5 m^2 (the issue's "
+                 "first measurement)",
         "classes": [_class_row(r) for r in reports],
     }
     if args.per_flight:

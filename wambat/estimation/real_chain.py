@@ -16,12 +16,14 @@ Two corrections measured on these flights (docs/estimation.md, "Measured flights
   of the tracker or the launch, not white noise). Its median over the *other* flights of the
   class, at the same time since the first sample, is subtracted from the flight's samples
   before the filter sees them (leave-one-out, like the coefficients).
-- `calibrate_noise` (off by default): R from the data. With q = 0 and the diffuse P₀ the
-  filter's estimate does not depend on R and its NIS is proportional to 1/R, so R = R₀ · mean
-  NIS(R₀) / 2 over the other flights' frames makes the mean NIS 2 (leave-one-out). It also
-  makes the covariance over-confident (4-D NEES up to 7-14 against the whole-flight fit instead
-  of 4): the measurement errors are correlated in time, and no white-noise R satisfies both
-  bands; the paper's R keeps the NEES at or below 4 (pessimistic, never over-confident).
+- `calibrate_noise`: R from the data. With q = 0 and the diffuse P₀ the filter's estimate
+  hardly depends on R and its NIS is proportional to 1/R, so R = R₀ · mean NIS(R₀) / 2 over the
+  other flights' frames makes the mean NIS 2 (leave-one-out).
+- `online_coefficients`: e_d and k = e_m·ω in the filter's state (Section 9.1) with the
+  leave-one-out class values as prior mean and the spread of the other flights' own fits as
+  prior σ, so that the covariance carries the flight-to-flight coefficient scatter (with
+  fixed coefficients and the calibrated R the 4-D NEES against the whole-flight fit was 4-14,
+  over-confident); the prediction uses the coefficients in the state.
 
 Only samples up to t_p of the flight itself and the other flights' fits are used.
 """
@@ -54,9 +56,10 @@ class ChainSettings:
 
     plan_times: tuple[float, ...] = DEFAULT_PLAN_TIMES
     measurement_noise: float = PAPER_R    # R₀ [m²] (the calibration's starting value)
-    calibrate_noise: bool = False         # R from the other flights' NIS (see above)
+    calibrate_noise: bool = True          # R from the other flights' NIS (see above)
     residual_template: bool = True        # subtract the other flights' early residual
     process_noise: float = 0.0            # q [m²/s³]
+    online_coefficients: bool = True      # e_d, k in the state, prior (e_d, k) ± class spread
 
     def __post_init__(self):
         for t in self.plan_times:
@@ -79,6 +82,8 @@ class ChainFlight:
     e_d: float
     k: float
     own: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+    e_d_sigma: float = math.nan   # spread of the other flights' own e_d (online prior σ)
+    k_sigma: float = math.nan     # spread of the other flights' own k
 
 
 @dataclass(frozen=True)
@@ -144,13 +149,19 @@ def _template(flights: Sequence[ChainFlight], j: int, res: list[np.ndarray]) -> 
     return out
 
 
-def _estimator(f: ChainFlight, R: float, q: float) -> HybridEstimator:
-    ekf = EKFSettings(e_d=f.e_d, e_m=f.k, measurement_noise=R, process_noise=q)
+def _estimator(f: ChainFlight, R: float, s: ChainSettings) -> HybridEstimator:
+    online = {}
+    if s.online_coefficients:
+        online = {"estimate_coefficients": True,
+                  "coefficient_prior": (f.e_d, positive("e_d_sigma", f.e_d_sigma), f.k,
+                                        positive("k_sigma", f.k_sigma))}
+    ekf = EKFSettings(e_d=f.e_d, e_m=f.k, measurement_noise=R, process_noise=s.process_noise,
+                      **online)
     return HybridEstimator(HybridSettings(ekf=ekf, track_spin=False, omega_default=1.0))
 
 
 def _chain_one(f: ChainFlight, z: np.ndarray, R: float, s: ChainSettings) -> list[ChainPoint]:
-    est = _estimator(f, R, s.process_noise)
+    est = _estimator(f, R, s)
     t_target, target = float(f.t[-1]), f.z[-1]
     points, i, e = [], 0, None
     nis_sum, nis_n = 0.0, 0
@@ -169,7 +180,7 @@ def _chain_one(f: ChainFlight, z: np.ndarray, R: float, s: ChainSettings) -> lis
                                      0 if e is None else e.counters.resets, R))
             continue
         horizon = np.array([t_target - e.t])
-        p_hat, _ = rk4(e.position, e.velocity, 1.0, f.e_d, f.k, horizon)
+        p_hat, _ = rk4(e.position, e.velocity, 1.0, e.e_d, e.e_m, horizon)  # coefficients in use
         p_own, v_own = (x[0] for x in f.own(np.array([e.t])))
         p_ideal, _ = rk4(p_own, v_own, 1.0, f.e_d, f.k, horizon)
         u = v_own / np.linalg.norm(v_own)

@@ -185,10 +185,12 @@ def validate_class(cls: FlightClass, t_start: float = DEFAULT_START,
         if horizon <= 0.0:
             raise InputError(f"flight {f.name} ends at {f.t[-1]:.3f} s, before t_start = {t_start}")
         state = rk4_trajectory(o.p0[0], o.v0[0], 1.0, o.e_d, o.k, t_start, max_step=0.01)
-        chain_flights.append(ChainFlight(f.name, f.t, f.positions, loo.e_d, loo.k,
-                                         _shifted(rk4_trajectory(o.p0[0], o.v0[0], 1.0, o.e_d,
-                                                                 o.k, f.t[-1], max_step=0.01),
-                                                  float(throws[j].t[0]))))
+        chain_flights.append(ChainFlight(
+            f.name, f.t, f.positions, loo.e_d, loo.k,
+            _shifted(rk4_trajectory(o.p0[0], o.v0[0], 1.0, o.e_d, o.k, f.t[-1], max_step=0.01),
+                     float(throws[j].t[0])),
+            float(np.std([own[i].e_d for i in np.flatnonzero(keep)])),
+            float(np.std([own[i].k for i in np.flatnonzero(keep)]))))
         p_s, v_s = (x[0] for x in state(np.array([t_start])))
         errors, ends = {}, {}
         for name in predictors:
@@ -214,7 +216,8 @@ def validate_class(cls: FlightClass, t_start: float = DEFAULT_START,
     if chain is not None:
         summaries = run_chain(chain_flights, chain)[0]
         baseline = run_chain(chain_flights, replace(chain, calibrate_noise=False,
-                                                    residual_template=False))[0]
+                                                    residual_template=False,
+                                                    online_coefficients=False))[0]
     return ClassReport(
         cls.name, len(flights), whole.e_d, whole.k, whole.sigma_e_d, whole.sigma_k,
         linear.e_d, linear.e_m,
