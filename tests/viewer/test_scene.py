@@ -124,13 +124,9 @@ def test_pose_matrix_and_camera_pixels():
     np.testing.assert_allclose(cam.pixel(np.array([2.0, 1.5])), [750, 0])
 
 
-def test_planner_cycle_on_the_demo_throw_gives_a_scene_that_meets_its_contact(arm):
-    """`wambat preview`'s scene: one planning cycle of wambat.planning on the demo's throw.
-    At the knot nearest t* the bat's face passes the planned contact point (within the bat's
+def _meets_its_contact(arm, scene) -> None:
+    """At the knot nearest t* the bat's face passes the planned contact point (within the bat's
     travel in 1 ms) and the object's centre is one radius from it along the normal."""
-    from wambat.viewer.planned_scene import scene_from_planner
-
-    scene = scene_from_planner()
     assert not isinstance(scene, NoSwing), scene
     k = scene.index_at(scene.t_star)
     a = arm.contact_offset(scene.phi[k], scene.contact_point, scene.side)
@@ -140,4 +136,26 @@ def test_planner_cycle_on_the_demo_throw_gives_a_scene_that_meets_its_contact(ar
                        for j in range(2)])
     gap = float((centre - scene.contact_point) @ scene.contact_normal)
     assert gap == pytest.approx(0.02, abs=1e-3)                          # the ball's radius
+
+
+def test_planner_cycle_on_the_demo_throw_gives_a_scene_that_meets_its_contact(arm):
+    """`wambat preview`'s scene without --state: one planning cycle on the demo's throw."""
+    from wambat.viewer.planned_scene import scene_from_planner
+
+    scene = scene_from_planner()
+    _meets_its_contact(arm, scene)
     assert 0.0 < scene.t_a - 0.19 < 0.02 and scene.incoming.sigma is not None
+
+
+def test_planner_cycle_from_a_given_state_gives_a_scene_that_meets_its_contact(arm):
+    """`wambat preview --state`: the demo's throw's true state at 0.2 s, given."""
+    from wambat.planning import ObjectState, PlannerConfig
+    from wambat.viewer.planned_scene import scene_from_state
+
+    placed = place_target("board", 2.5)
+    config = PlannerConfig.load("pingpong", "board", placed.x, arm=arm)
+    state = ObjectState(t=0.2, position=np.array([2.7893, 0.9253]),
+                        velocity=np.array([-5.2069, 1.7351]))
+    scene = scene_from_state(config, state, placed)
+    _meets_its_contact(arm, scene)
+    assert scene.t_a == pytest.approx(0.2 + config.tau_p) and scene.incoming.sigma is None

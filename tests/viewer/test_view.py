@@ -120,26 +120,41 @@ def test_view_without_episodes_shows_the_planned_demo_throw_and_says_so(tmp_path
 
 
 def test_preview_writes_the_page_of_the_planned_swing(tmp_path, arm, monkeypatch, capsys):
-    """The command around the planner's scene (the scene itself: test_scene's planner test)."""
+    """The command around the planner's scene (the scene itself: test_scene's planner test):
+    the demo's throw without --state, the given state with it."""
     import wambat.viewer.planned_scene as planned
 
     seen = {}
 
-    def fake(settings):
-        seen["settings"] = settings
+    def on_demo(demo, settings):
+        seen["demo"], seen["settings"] = demo, settings
         return synthetic_scene(arm)
 
-    monkeypatch.setattr(planned, "scene_from_planner", fake)
+    def on_state(config, state, placed, arm_state):
+        seen.update(config=config, state=state, placed=placed, arm_state=arm_state)
+        return synthetic_scene(arm)
+
+    monkeypatch.setattr(planned, "scene_from_planner", on_demo)
+    monkeypatch.setattr(planned, "scene_from_state", on_state)
     page = tmp_path / "swing.html"
-    assert main(["preview", "--seed", "3", "--target-x", "2.2", "--html", str(page), "--json",
-                 "--quiet"]) == 0
+    assert main(["preview", "--seed", "3", "--target-x", "2.2", "--mode", "region",
+                 "--html", str(page), "--json", "--quiet"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert (seen["settings"].seed, seen["settings"].target_x) == (3, 2.2)
+    assert (seen["demo"].seed, seen["demo"].target_x, seen["settings"].mode) == (3, 2.2, "region")
     assert out["shown"] and out["t_a"] < out["t_star"] < out["t_end"] and out["held_s"] == 0.0
     assert out["frames"] == round((out["t_end"] - out["t_a"]) / 0.002) + 1
     assert page.stat().st_size > 500_000
+    assert main(["preview", "--object", "square", "--state", "2.0,0.1,-5,1,0.3,2", "--t0", "0.2",
+                 "--arm-state", "0.1,1.5", "--json", "--quiet", "--hold", "0"]) == 0
+    capsys.readouterr()
+    assert seen["placed"].target.name == "net" and seen["config"].obj.name == "square"
+    np.testing.assert_allclose(seen["config"].target, seen["placed"].point)
+    assert (seen["state"].t, seen["state"].theta, seen["state"].omega) == (0.2, 0.3, 2.0)
+    np.testing.assert_allclose(seen["arm_state"].angle, [0.1, 1.5])
     assert main(["preview", "--target-x", "9"]) == 2
     assert "--target-x = 9.0 must lie in [1.9377, 3.1577]" in capsys.readouterr().err
+    assert main(["preview", "--object", "dumbbell"]) == 2
+    assert "give --state for another object" in capsys.readouterr().err
 
 
 def test_no_swing_is_a_status_not_a_crash(arm, monkeypatch, capsys):

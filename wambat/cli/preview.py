@@ -1,9 +1,9 @@
 """`wambat preview`: plan one swing and show it in the browser before anything moves.
 
-The swing is planned by `wambat.planning.Planner` on the demo's throw (its seed and board
-position, `wambat.viewer.planned_scene`; the scenario arguments of `wambat plan` once that
-command exists), drawn
-in a meshcat view served on 127.0.0.1 (its URL is printed on stderr at once), and, with
+The swing is one cycle of `wambat.planning.Planner` (`wambat.viewer.planned_scene`) on the
+scenario of `wambat plan` (the object, the target, the object's `--state` at `--t0`, the arm
+state, the planner's settings) or, without `--state`, on the demo's throw (its `--seed`),
+drawn in a meshcat view served on 127.0.0.1 (its URL is printed on stderr at once), and, with
 `--html FILE`, written as a self-contained page that opens offline. The server is stopped
 before the command returns.
 """
@@ -11,6 +11,7 @@ before the command returns.
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 
 from wambat.cli._args import SEED, real
@@ -19,7 +20,7 @@ from wambat.errors import InputError
 from wambat.output import check_folder
 from wambat.sim.demo import DemoSettings
 
-__all__ = ["add_show_arguments", "hold_of", "html_file", "register", "run"]
+__all__ = ["add_show_arguments", "build_scene", "hold_of", "html_file", "register", "run"]
 
 DEFAULT_HOLD = 300.0              # [s] the live view is served this long without --html
 
@@ -57,14 +58,108 @@ def hold_of(args) -> float:
     return 0.0 if args.html is not None else DEFAULT_HOLD
 
 
+def _numbers(counts: tuple[int, ...]):
+    """Comma-separated finite numbers, as many as one of `counts`."""
+
+    def parse(text: str) -> tuple[float, ...]:
+        try:
+            values = tuple(float(v) for v in text.split(","))
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a list of numbers") from None
+        if len(values) not in counts:
+            raise argparse.ArgumentTypeError(
+                f"{text!r} must have {' or '.join(map(str, counts))} comma-separated numbers")
+        if not all(math.isfinite(v) for v in values):
+            raise argparse.ArgumentTypeError(f"{text!r} must be finite numbers")
+        return values
+
+    parse.__name__ = "numbers"
+    return parse
+
+
 def register(subparsers, common) -> None:
+    from wambat.config import OBJECT_NAMES, TARGET_KINDS
+    from wambat.planning.settings import (
+        GENERATOR_NAMES,
+        INERTIA,
+        LIMITS,
+        MODES,
+        PREDICTOR_NAMES,
+        PlannerSettings,
+    )
+
     p = subparsers.add_parser("preview", parents=[common],
                               help="plan one swing and show it in a meshcat browser view")
-    p.add_argument("--seed", type=SEED, default=DemoSettings.seed, help="noise seed of the throw")
-    p.add_argument("--target-x", type=real(unit="m"), default=DemoSettings.target_x,
-                   help="x of the hanging board [m] (Section 8: 1.9377 to 3.1577)")
+    g = p.add_argument_group("scenario (as wambat plan; without --state: the demo's throw)")
+    g.add_argument("--object", choices=OBJECT_NAMES, default="pingpong")
+    g.add_argument("--target", choices=TARGET_KINDS, default=None,
+                   help="experiment target (default: the object's own)")
+    g.add_argument("--target-x", type=real(unit="m"), default=None,
+                   help="x of the target [m] (default: the demo's 2.5 m for the board, else "
+                        "the middle of its range)")
+    g.add_argument("--state", type=_numbers((4, 6)), default=None,
+                   metavar="x,y,vx,vy[,theta,omega]",
+                   help="the object's state at --t0 (default: the demo's throw, estimated)")
+    g.add_argument("--t0", type=real(0.0, 100.0, unit="s"), default=0.0)
+    g.add_argument("--arm-state", type=_numbers((2, 4, 6)), default=None,
+                   metavar="phi1,phi2[,w1,w2[,psi1,psi2]]",
+                   help="the arm at t0 (default: at rest in the ready pose)")
+    g.add_argument("--seed", type=SEED, default=DemoSettings.seed,
+                   help="noise seed of the demo's throw (without --state)")
+    d = PlannerSettings()
+    g.add_argument("--mode", choices=MODES, default=d.mode)
+    g.add_argument("--predictor", choices=PREDICTOR_NAMES, default=d.predictor,
+                   help="post-impact task test (53)")
+    g.add_argument("--incoming-predictor", choices=PREDICTOR_NAMES, default=d.incoming_predictor)
+    g.add_argument("--generator", choices=GENERATOR_NAMES, default=d.generator)
+    g.add_argument("--inertia", choices=INERTIA, default=d.inertia)
+    g.add_argument("--limits", choices=LIMITS, default=d.limits)
     add_show_arguments(p)
     p.set_defaults(func=run)
+
+
+def _target(args) -> tuple[str, float | None]:
+    targets = load_experiments().targets
+    name = args.target or next(n for n, t in targets.items() if t.object == args.object)
+    x = args.target_x
+    if x is None and name == DemoSettings.target:
+        x = DemoSettings.target_x
+    lo, hi = targets[name].x_range
+    if x is not None and not lo <= x <= hi:  # checked before any work
+        raise InputError(f"--target-x = {x!r} must lie in [{lo}, {hi}] [m], where the "
+                         f"{name} can stand (config/experiments.toml)")
+    return name, x
+
+
+def build_scene(args):
+    """The scene of the scenario in `args` (a `SwingScene` or a `NoSwing`)."""
+    import numpy as np
+
+    from wambat.planning import ArmState, ObjectState, PlannerConfig, PlannerSettings
+    from wambat.viewer import planned_scene
+    from wambat.viewer.adapters import place_target
+
+    name, x = _target(args)
+    settings = PlannerSettings(mode=args.mode, predictor=args.predictor,
+                               incoming_predictor=args.incoming_predictor,
+                               generator=args.generator, inertia=args.inertia,
+                               limits=args.limits)
+    if args.state is None:
+        if args.object != DemoSettings.object_name:
+            raise InputError(f"--object = {args.object!r}: the demo's throw is the "
+                             f"{DemoSettings.object_name}'s; give --state for another object")
+        demo = DemoSettings(seed=args.seed, target=name,
+                            target_x=x if x is not None else place_target(name).x)
+        return planned_scene.scene_from_planner(demo, settings)
+    placed = place_target(name, x)
+    config = PlannerConfig.load(args.object, name, placed.x, settings=settings)
+    s = args.state
+    state = ObjectState(t=args.t0, position=np.array(s[:2]), velocity=np.array(s[2:4]),
+                        theta=s[4] if len(s) == 6 else 0.0, omega=s[5] if len(s) == 6 else 0.0)
+    a = list(args.arm_state or planned_scene.READY_POSE) + [0.0] * 6
+    arm_state = ArmState(t=args.t0, angle=np.array(a[0:2]), velocity=np.array(a[2:4]),
+                         acceleration=np.array(a[4:6]))
+    return planned_scene.scene_from_state(config, state, placed, arm_state)
 
 
 def run(args) -> dict:
@@ -72,14 +167,7 @@ def run(args) -> dict:
     from wambat.viewer.adapters import NoSwing
     from wambat.viewer.session import show
 
-    lo, hi = load_experiments().targets[DemoSettings.target].x_range
-    if not lo <= args.target_x <= hi:
-        raise InputError(f"--target-x = {args.target_x!r} must lie in [{lo}, {hi}] [m], where "
-                         f"the {DemoSettings.target} can hang (config/experiments.toml)")
-    settings = DemoSettings(seed=args.seed, target_x=args.target_x)
-    from wambat.viewer.planned_scene import scene_from_planner
-
-    scene = scene_from_planner(settings)
+    scene = build_scene(args)
     if isinstance(scene, NoSwing):
         args.exit_code = 1
         return {"shown": False, "reason": scene.reason}
