@@ -4,7 +4,8 @@ Over simulated flights of each object (thrown from the launcher side to a battin
 the arm, integrated with the reference flight model (35)), one planning cycle per camera frame
 from `--start` for `--cycles` frames, from the true state (a perfect estimate), the arm at
 rest at the ready pose in the first cycle and then following its last plan (Algorithm 1
-lines 16-21). Reports per mode the cycle time percentiles (p50, p95, p99, max) [ms], the
+lines 16-21). Reports per mode the cycle time percentiles (p50, p95, p99, max) [ms] of wall
+time and, under "cpu", of this process's CPU time (the machine is shared), the
 fraction of cycles with a plan, and the mean area of the region Ξ each mode finds in the
 (φ1, ω2) plane [rad²/s], per object and overall, against the issue's targets (paper mode
 p95 ≤ 2 ms, region mode p95 ≤ 7 ms on this machine).
@@ -13,6 +14,7 @@ p95 ≤ 2 ms, region mode p95 ≤ 7 ms on this machine).
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 import numpy as np
@@ -66,6 +68,14 @@ def _throw(obj, batting_point, omega: float) -> tuple[np.ndarray, np.ndarray]:
     return p0, least_squares(miss, guess, xtol=1e-12).x
 
 
+def _load() -> float | None:
+    """The 1-minute load average (the machine is shared: wall times depend on it)."""
+    try:
+        return float(os.getloadavg()[0])
+    except OSError:
+        return None
+
+
 def _percentiles(times: list[float]) -> dict:
     if not times:
         return {}
@@ -75,7 +85,8 @@ def _percentiles(times: list[float]) -> dict:
             "cycles": int(ms.size)}
 
 
-def _flight_cycles(planner: Planner, obj, p0, v0, omega, t0s) -> list[tuple[float, object]]:
+def _flight_cycles(planner: Planner, obj, p0, v0, omega, t0s
+                   ) -> list[tuple[float, float, object]]:
     arm_state = ArmState(t=float(t0s[0]), angle=np.array(READY))
     out = []
     p, v = simulate_reference(p0, v0, omega, obj.e_d, obj.e_m, np.asarray(t0s))
@@ -88,9 +99,9 @@ def _flight_cycles(planner: Planner, obj, p0, v0, omega, t0s) -> list[tuple[floa
                                  running=arm_state.running)
         else:
             arm_state = ArmState(t=float(t0), angle=np.array(READY))
-        tic = time.perf_counter()
+        tic, cpu = time.perf_counter(), time.process_time()
         result = planner.plan(state, arm_state, float(t0))
-        out.append((time.perf_counter() - tic, result))
+        out.append((time.perf_counter() - tic, time.process_time() - cpu, result))
         if isinstance(result, Plan):
             arm_state = ArmState(t=float(t0), angle=arm_state.angle, velocity=arm_state.velocity,
                                  acceleration=arm_state.acceleration, running=result.trajectory)
@@ -113,29 +124,38 @@ def run(args: argparse.Namespace, progress_enabled: bool = True) -> dict:
     for mode in args.modes:
         settings = PlannerSettings(mode=mode, contact_samples=args.contact_samples,
                                    omega2_samples=args.omega2_samples)
-        mode_times, mode_found, mode_area, per_object = [], 0, [], {}
+        mode_times: list[float] = []
+        mode_cpus: list[float] = []
+        mode_area: list[float] = []
+        mode_found, per_object = 0, {}
         for i, (name, (target, x, point, omega)) in enumerate(SCENARIOS.items()):
             obj = load_object(name)
             planner = Planner(PlannerConfig.load(name, target, x, settings=settings, arm=arm))
             if not mode_times:       # first call compiles and imports: not a planning cycle
                 _flight_cycles(planner, obj, *_throw(obj, point, omega), omega, t0s[:1])
-            times, found, areas = [], 0, []
+            times, cpus, found, areas = [], [], 0, []
             for f in range(args.flights):
                 p0, v0 = _throw(obj, np.array(point) + jitter[i, f], omega)
-                for dt, result in _flight_cycles(planner, obj, p0, v0, omega, t0s):
+                for dt, dcpu, result in _flight_cycles(planner, obj, p0, v0, omega, t0s):
                     times.append(dt)
+                    cpus.append(dcpu)
                     if isinstance(result, Plan):
                         found += 1
                         areas.append(result.region_area)
                 bar.update()
-            per_object[name] = {**_percentiles(times), "fraction_with_plan": found / len(times),
+            per_object[name] = {**_percentiles(times),
+                                "cpu": _percentiles(cpus),
+                                "fraction_with_plan": found / len(times),
                                 "mean_region_area": float(np.mean(areas)) if areas else None}
             mode_times += times
+            mode_cpus += cpus
             mode_found += found
             mode_area += areas
         summary = _percentiles(mode_times)
         report["modes"][mode] = {
-            **summary, "fraction_with_plan": mode_found / max(len(mode_times), 1),
+            **summary, "cpu": _percentiles(mode_cpus),
+            "load_average_1min": _load(),
+            "fraction_with_plan": mode_found / max(len(mode_times), 1),
             "mean_region_area": float(np.mean(mode_area)) if mode_area else None,
             "meets_target": bool(summary and summary["p95_ms"] <= TARGETS_MS[mode]),
             "objects": per_object}
