@@ -26,6 +26,7 @@ from wambat.model.flight import simulate_reference
 from wambat.output import Progress
 from wambat.planning import (
     ArmState,
+    NoPlan,
     ObjectState,
     Plan,
     Planner,
@@ -86,7 +87,7 @@ def _percentiles(times: list[float]) -> dict:
 
 
 def _flight_cycles(planner: Planner, obj, p0, v0, omega, t0s
-                   ) -> list[tuple[float, float, object]]:
+                   ) -> list[tuple[float, float, Plan | NoPlan]]:
     arm_state = ArmState(t=float(t0s[0]), angle=np.array(READY))
     out = []
     p, v = simulate_reference(p0, v0, omega, obj.e_d, obj.e_m, np.asarray(t0s))
