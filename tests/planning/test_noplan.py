@@ -41,6 +41,21 @@ def test_non_finite_or_misshapen_estimate(pl, good, change):
     assert isinstance(result, NoPlan) and result.reason is Reason.NON_FINITE_ESTIMATE
 
 
+@pytest.mark.parametrize("change", [
+    {"velocity": np.array([-1e6, 1e6])},
+    {"omega": 1e9},
+])
+def test_implausible_estimate(pl, good, change):
+    result = pl.plan(_replace(good, **change), at_rest(T0), T0)
+    assert isinstance(result, NoPlan) and result.reason is Reason.IMPLAUSIBLE_ESTIMATE
+    assert "limits" in result.detail
+
+
+def test_an_object_far_away_is_out_of_reach(pl, good):
+    result = pl.plan(_replace(good, position=np.array([1e12, 0.4])), at_rest(T0), T0)
+    assert isinstance(result, NoPlan) and result.reason is Reason.OUT_OF_REACH
+
+
 def test_an_object_without_the_estimate_fields_is_unusable(pl):
     result = pl.plan(SimpleNamespace(t=T0, position=[0.0, 0.0]), at_rest(T0), T0)
     assert isinstance(result, NoPlan) and result.reason is Reason.NON_FINITE_ESTIMATE

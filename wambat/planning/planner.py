@@ -43,6 +43,8 @@ from wambat.trajectory import StartState, Terminal, make_generator
 __all__ = ["Planner", "PlannerConfig", "SEARCHES"]
 
 SEARCHES = {"paper": paper_search, "region": region_search}
+MAX_SPEED = 50.0      # [m/s] above any thrown object's speed: an estimate this fast is junk
+MAX_SPIN = 2000.0     # [rad/s] likewise for the spin
 # how far a cycle got, to report the constraint that emptied Ξ (later = more informative)
 _PROGRESS = [Reason.T_STAR_PAST, Reason.OUT_OF_REACH, Reason.NO_POSE, Reason.NO_OMEGA2,
              Reason.NO_OMEGA1, Reason.NO_TASK, Reason.NO_TRAJECTORY]
@@ -119,6 +121,8 @@ class Planner:
         t = np.linspace(0.0, s.task_horizon, 401)
         p, _ = self.predictor.predict(state.position, state.velocity, state.omega, o.e_d,
                                       o.e_m, t)
+        if not np.all(np.isfinite(p)):
+            return math.nan
         dx = p[:, 0] - s.batting_x
         if dx[0] <= 0.0 and dx[1] < dx[0]:
             return -math.inf     # already past the batting line, moving away from it: t* < t0
@@ -141,13 +145,20 @@ class Planner:
             state = state.without_rotation()
         if not (state.is_finite() and math.isfinite(t0)):
             return NoPlan(t0, Reason.NON_FINITE_ESTIMATE, f"estimate at t = {state.t}")
+        if float(np.hypot(*state.velocity)) > MAX_SPEED or abs(state.omega) > MAX_SPIN:
+            return NoPlan(t0, Reason.IMPLAUSIBLE_ESTIMATE,
+                          f"speed {float(np.hypot(*state.velocity)):.3g} m/s, spin "
+                          f"{state.omega:.3g} rad/s (limits {MAX_SPEED}, {MAX_SPIN})")
         if not state.converged:
             return NoPlan(t0, Reason.NOT_CONVERGED)
         t_a = t0 + self.config.tau_p
         start = self._start(arm_state, t_a)
         if start is None:
             return NoPlan(t0, Reason.BAD_ARM_STATE, f"arm state {arm_state.angle!r} at t_a")
-        t_init = self.initial_t_star(state, arm_state, t_a)
+        with np.errstate(all="ignore"):
+            t_init = self.initial_t_star(state, arm_state, t_a)
+        if t_init is not None and math.isnan(t_init):
+            return NoPlan(t0, Reason.NON_FINITE_ESTIMATE, "the predicted flight is not finite")
         if t_init is None:
             return NoPlan(t0, Reason.OUT_OF_REACH,
                           f"the object never reaches x = {self.config.settings.batting_x} m")
