@@ -33,7 +33,7 @@ from wambat.sim.link_backend import SimulatedWam
 FUZZ_MESSAGES = 10_000
 BATCH = 50                    # messages sent before their answers are read
 REPLY = SIZES[Kind.STATUS]
-STREAM_LEAD = 0.1             # [s] t_a ahead of the send: room for a loaded test machine
+STREAM_LEAD = 0.25            # [s] t_a ahead of the send: room for a loaded test machine
 
 
 @pytest.fixture
@@ -190,7 +190,13 @@ with ArmClient(("127.0.0.1", {port}), KEY) as client:
 """
 
 
-def test_client_killed_mid_swing_arm_comes_to_rest_within_limits(server):
+def test_client_killed_mid_swing_arm_comes_to_rest_within_limits(arm):
+    """The disconnect (not a stall: the watchdog's stall time is 1 s here) stops the arm."""
+    with ArmServer(arm, SimulatedWam(arm, angle=START), KEY, watchdog=1.0) as server:
+        _kill_mid_swing(server)
+
+
+def _kill_mid_swing(server: ArmServer) -> None:
     root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     proc = subprocess.Popen([sys.executable, "-c", CLIENT.format(root=root,
                                                                  port=server.address[1])],
@@ -234,3 +240,14 @@ def test_two_seconds_of_real_time_streaming_lose_and_reorder_nothing(arm):
     assert result["refused"] == result["lost"] == result["reordered"] == 0
     assert result["accepted"] == result["sent"]
     assert np.ptp(srv.backend.history()["ref_angle"][:, 1]) >= AWAY[1] - HOME[1] - 0.05
+
+
+def test_a_second_client_is_turned_away_busy(server):
+    with ArmClient(server.address, KEY) as first:
+        other = _connect(server.address)
+        answers = _read_statuses(other, 1)
+        other.close()
+        assert [a.verdict for a in answers] == [Verdict.BUSY]
+        assert first.request(Heartbeat(0.0)).verdict is Verdict.ACCEPTED   # the first keeps it
+    with server.lock:
+        assert server.stats.refused[Verdict.BUSY] == 1

@@ -203,12 +203,16 @@ class ArmServer:
         begun = None
         with selectors.DefaultSelector() as sel:
             sel.register(conn, selectors.EVENT_READ)
+            sel.register(self._sock, selectors.EVENT_READ)
             while not self._stop.is_set():
                 if begun is not None and time.monotonic() - begun > PARTIAL_TIMEOUT:
                     self._refuse(conn, Verdict.TRUNCATED, "message incomplete after "
                                  f"{PARTIAL_TIMEOUT:g} s", -1)
                     return
-                if not sel.select(POLL):
+                events = sel.select(POLL)
+                if any(key.fileobj is self._sock for key, _ in events):
+                    self._turn_away()
+                if not any(key.fileobj is conn for key, _ in events):
                     continue
                 try:
                     data = conn.recv(65536)
@@ -235,6 +239,16 @@ class ArmServer:
                     del buffer[:length]
                     self._handle(conn, message, received)
                 begun = (begun or time.monotonic()) if buffer else None
+
+    def _turn_away(self) -> None:
+        """A second client while one holds the link: a BUSY status, then closed."""
+        try:
+            other, peer = self._sock.accept()
+        except OSError:
+            return
+        with other:
+            self._refuse(other, Verdict.BUSY, f"{peer[0]}:{peer[1]} while a client holds the "
+                         "link", -1)
 
     def _handle(self, conn: socket.socket, message: bytes, received: int) -> None:
         decoded = decode(self.key, message)
