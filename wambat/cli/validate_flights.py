@@ -116,7 +116,9 @@ def _chain_row(c) -> dict:
             "nis_band_95": list(c.nis_band), "mean_nees": c.mean_nees,
             "nees_band_95": list(c.nees_band), "velocity_bias_m_s": c.velocity_bias_m_s,
             "velocity_sigma_m_s": c.velocity_sigma_m_s,
-            "median_prediction_rms_m": c.median_prediction_rms_m, "converged": c.converged,
+            "median_prediction_rms_m": c.median_prediction_rms_m,
+            "mean_prediction_nees": c.mean_prediction_nees,
+            "prediction_nees_band_95": list(c.prediction_nees_band), "converged": c.converged,
             "gated_frames": c.gated_frames, "lost_tracks": c.lost_tracks,
             "flights": c.flights, "measurement_noise_m2": c.measurement_noise_m2}
 

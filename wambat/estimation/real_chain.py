@@ -99,6 +99,7 @@ class ChainPoint:
     velocity_sigma: float      # the filter's σ along the track
     nees: float                # 4-D, (p, v) against the whole-flight fit
     prediction_rms_m: float    # the filter's own √trace of the predicted position covariance
+    prediction_nees: float     # 2-D, at the target: its predicted covariance + R
     nis_sum: float             # over the frames up to t_p
     nis_frames: int
     converged: bool
@@ -124,6 +125,8 @@ class ChainSummary:
     velocity_bias_m_s: float        # mean along-track bias
     velocity_sigma_m_s: float       # mean filter σ along the track
     median_prediction_rms_m: float  # the filter's own expected error at the target (median)
+    mean_prediction_nees: float     # 2-D at the target (2 when the prediction is consistent)
+    prediction_nees_band: tuple[float, float]
     converged: int
     gated_frames: int
     lost_tracks: int
@@ -150,13 +153,11 @@ def _template(flights: Sequence[ChainFlight], j: int, res: list[np.ndarray]) -> 
 
 
 def _estimator(f: ChainFlight, R: float, s: ChainSettings) -> HybridEstimator:
-    online = {}
+    ekf = EKFSettings(e_d=f.e_d, e_m=f.k, measurement_noise=R, process_noise=s.process_noise)
     if s.online_coefficients:
-        online = {"estimate_coefficients": True,
-                  "coefficient_prior": (f.e_d, positive("e_d_sigma", f.e_d_sigma), f.k,
-                                        positive("k_sigma", f.k_sigma))}
-    ekf = EKFSettings(e_d=f.e_d, e_m=f.k, measurement_noise=R, process_noise=s.process_noise,
-                      **online)
+        ekf = replace(ekf, estimate_coefficients=True,
+                      coefficient_prior=(f.e_d, positive("e_d_sigma", f.e_d_sigma), f.k,
+                                         positive("k_sigma", f.k_sigma)))
     return HybridEstimator(HybridSettings(ekf=ekf, track_spin=False, omega_default=1.0))
 
 
@@ -175,7 +176,8 @@ def _chain_one(f: ChainFlight, z: np.ndarray, R: float, s: ChainSettings) -> lis
         lost = e is None or not e.initialized or e.counters.resets > 0
         if e is None or not e.initialized:
             nan = math.nan
-            points.append(ChainPoint(t_p, nan, True, nan, nan, nan, nan, nan, nan, nis_sum, nis_n,
+            points.append(ChainPoint(t_p, nan, True, nan, nan, nan, nan, nan, nan, nan, nis_sum,
+                                     nis_n,
                                      False, 0 if e is None else e.counters.gated,
                                      0 if e is None else e.counters.resets, R))
             continue
@@ -186,12 +188,15 @@ def _chain_one(f: ChainFlight, z: np.ndarray, R: float, s: ChainSettings) -> lis
         u = v_own / np.linalg.norm(v_own)
         d = np.concatenate([e.position - p_own, e.velocity - v_own])
         ahead = est.predict(t_target)  # the same RK4 of (35), with the covariance
+        miss = p_hat[0] - target
         points.append(ChainPoint(
             t_p, e.t, lost, float(np.linalg.norm(p_hat[0] - target)),
             float(np.linalg.norm(p_ideal[0] - target)), float((e.velocity - v_own) @ u),
             float(math.sqrt(u @ e.covariance[2:, 2:] @ u)),
             float(d @ np.linalg.solve(e.covariance, d)),
-            float(math.sqrt(np.trace(ahead.covariance[:2, :2]))), nis_sum, nis_n,
+            float(math.sqrt(np.trace(ahead.covariance[:2, :2]))),
+            float(miss @ np.linalg.solve(ahead.covariance[:2, :2] + R * np.eye(2), miss)),
+            nis_sum, nis_n,
             bool(e.converged),
             e.counters.gated, e.counters.resets, R))
     return points
@@ -241,6 +246,9 @@ def _summary(points: list[ChainPoint]) -> ChainSummary:
         velocity_bias_m_s=float(np.mean([p.velocity_bias for p in ok])),
         velocity_sigma_m_s=float(np.mean([p.velocity_sigma for p in ok])),
         median_prediction_rms_m=float(np.median([p.prediction_rms_m for p in ok])),
+        mean_prediction_nees=float(np.mean([p.prediction_nees for p in ok])),
+        prediction_nees_band=(float(chi2.ppf((1 - BAND) / 2, 2 * n) / n),
+                              float(chi2.ppf((1 + BAND) / 2, 2 * n) / n)),
         converged=sum(p.converged for p in points), gated_frames=sum(p.gated for p in points),
         lost_tracks=sum(p.lost for p in points),
         measurement_noise_m2=float(np.median([p.measurement_noise for p in points])))
