@@ -1,9 +1,9 @@
 """Show a scene for the commands: the live view for a while, the static page, nothing left.
 
 `show(arm, scene, ...)` opens a `SwingView` (its own meshcat server on 127.0.0.1, free ports),
-tells the URL on stderr at once, writes the static page when asked, keeps the live view up
-for `hold` seconds at most (Ctrl-C ends it earlier; 0 = not at all) and stops the server on
-every way out. Returns a `ShowResult` for the command's output.
+tells the URL on stderr at once (with `quiet` only when it serves), writes the static page when
+asked, keeps the live view up for `hold` seconds at most (Ctrl-C ends it earlier; 0 = not at
+all) and stops the server on every way out. Returns a `ShowResult` for the command's output.
 """
 
 from __future__ import annotations
@@ -46,7 +46,7 @@ def show(arm, scene: SwingScene, html: Path | None = None, hold: float = 0.0,
 
     non_negative("hold", hold)
     with SwingView(arm, scene, play=play) as view:
-        if not quiet:
+        if not quiet or hold > 0:   # the URL is the point of serving: said even when quiet
             print(f"wambat: the swing is at {view.url} (scene: {scene.source})",
                   file=sys.stderr, flush=True)
         written = str(view.write_html(html)) if html is not None else None
