@@ -23,7 +23,6 @@ from wambat.output import (
     save_figure,
     write_text,
 )
-from wambat.paths import TEST_DATA_DIR
 
 WAMBAT = [sys.executable, "-m", "wambat.cli"]
 
@@ -170,9 +169,8 @@ def test_closed_or_full_stdout_is_a_clean_exit(redirect, code, message):
 
 @pytest.mark.parametrize("redirect", ["2>&-", "2>/dev/full"])
 def test_a_closed_or_full_stderr_costs_no_result(tmp_path, redirect):
-    """validate-flights draws a progress bar on stderr: the result still reaches stdout."""
-    (tmp_path / "one.hdf5").symlink_to(TEST_DATA_DIR / "real-ball-flights" /
-                                       "mn5008_topspin.hdf5")
-    run = _run(redirect, "validate-flights", str(tmp_path), "--limit", "2", "--json")
+    """The demo draws a progress bar on stderr: its result still reaches stdout, exit 0."""
+    run = _run(redirect, "demo", "--json", "--out", str(tmp_path / "demo"))
     assert run.returncode == 0, run
-    assert json.loads(run.stdout)["classes"][0]["flights"] == 2
+    assert json.loads(run.stdout)["perception"]["frames"] > 0
+    assert (tmp_path / "demo" / "summary.json").is_file()
