@@ -31,8 +31,10 @@ def _reference_crossing(p, v, w, obj, d_x):
     return simulate_reference(p, v, w, obj.e_d, obj.e_m, np.array([t]))[0][0]
 
 
-def recheck(plan: Plan, pl, arm_state: ArmState) -> None:
-    """Assert every constraint of Fig. 10 and the plan's own figures, recomputed."""
+def recheck(plan: Plan, pl, arm_state: ArmState, limit_tol: float = 1e-9) -> None:
+    """Assert every constraint of Fig. 10 and the plan's own figures, recomputed.
+
+    limit_tol: relative slack of the dense check (of each range's width)."""
     arm, obj, s = pl.config.arm, pl.config.obj, pl.config.settings
     phi, omega, side = plan.phi, plan.omega, plan.side
     # (44), (48), (49): the bat's face on c with normal n̂, c on the bat, angles in range
@@ -76,7 +78,8 @@ def recheck(plan: Plan, pl, arm_state: ArmState) -> None:
     for k in range(2):
         report = dense_check(traj.joints[k], pl.limits[k])
         for name in ("angle", "velocity", "acceleration"):
-            assert float(np.max(report.limits[name].violation)) <= 1e-9, (k, name)
+            width = np.ptp(getattr(pl.limits[k], name))
+            assert float(np.max(report.limits[name].violation)) <= limit_tol * width, (k, name)
 
 
 @pytest.fixture(scope="module")
@@ -166,3 +169,15 @@ def test_torque_check_on_passes_the_demo_swing_and_fails_under_tiny_limits(arm):
     result = pl_weak.plan(true_state("pingpong", T0), at_rest(T0), T0)
     assert isinstance(result, NoPlan) and result.reason is Reason.NO_TRAJECTORY
     assert "exceed" in result.detail
+
+
+def test_ruckig_generator_plans_a_state_that_passes_every_check(arm):
+    """The generator is pluggable: ruckig's reachable sets and trajectories (the MPC works
+    too but takes tens of seconds per cycle: see docs/planner.md)."""
+    pl = planner(arm, mode="region", generator="ruckig")
+    plan = pl.plan(true_state("pingpong", T0), at_rest(T0), T0)
+    assert isinstance(plan, Plan), plan
+    assert plan.trajectory.generator == "ruckig"
+    # ruckig meets its limits to its own numerical precision: 1.1e-6 rad/s² of Ψ2's 120
+    # measured here, i.e. 1e-8 of the range
+    recheck(plan, pl, at_rest(T0), limit_tol=1e-7)
