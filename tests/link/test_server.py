@@ -251,3 +251,11 @@ def test_a_second_client_is_turned_away_busy(server):
         assert first.request(Heartbeat(0.0)).verdict is Verdict.ACCEPTED   # the first keeps it
     with server.lock:
         assert server.stats.refused[Verdict.BUSY] == 1
+
+
+def test_a_client_may_connect_as_soon_as_the_previous_one_closed(server):
+    for _ in range(5):
+        with ArmClient(server.address, KEY) as client:
+            assert client.request(Heartbeat(0.0)).verdict is Verdict.ACCEPTED
+    with server.lock:
+        assert server.stats.refused[Verdict.BUSY] == 0

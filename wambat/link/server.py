@@ -209,10 +209,10 @@ class ArmServer:
                     self._refuse(conn, Verdict.TRUNCATED, "message incomplete after "
                                  f"{PARTIAL_TIMEOUT:g} s", -1)
                     return
-                events = sel.select(POLL)
-                if any(key.fileobj is self._sock for key, _ in events):
-                    self._turn_away()
-                if not any(key.fileobj is conn for key, _ in events):
+                ready = {key.fileobj for key, _ in sel.select(POLL)}
+                if conn not in ready:
+                    if self._sock in ready:    # the holder first: its EOF frees the link
+                        self._turn_away()
                     continue
                 try:
                     data = conn.recv(65536)
