@@ -181,3 +181,26 @@ def test_ruckig_generator_plans_a_state_that_passes_every_check(arm):
     # ruckig meets its limits to its own numerical precision: 1.1e-6 rad/s² of Ψ2's 120
     # measured here, i.e. 1e-8 of the range
     recheck(plan, pl, at_rest(T0), limit_tol=1e-7)
+
+
+def test_replanner_keeps_the_running_trajectories_between_frames(arm):
+    """Algorithm 1's loop: a plan switches in; a frame without a plan keeps it; the arm's
+    state at the next switch time comes from the running plan; the loop ends at t*."""
+    from wambat.planning import NoPlan, Replanner
+
+    pl = planner(arm, mode="region")
+    loop = Replanner(pl, (0.0, 1.6))
+    first = loop.cycle(true_state("pingpong", T0), T0)
+    assert isinstance(first, Plan) and loop.running is first.trajectory
+    t1 = T0 + 1 / 142
+    bad = true_state("pingpong", t1)
+    bad = type(bad)(t=t1, position=bad.position, velocity=bad.velocity, converged=False)
+    assert isinstance(loop.cycle(bad, t1), NoPlan)
+    assert loop.running is first.trajectory                  # kept (line 20)
+    t2 = T0 + 2 / 142
+    arm_t2 = loop.arm_at(t2)
+    second = loop.cycle(true_state("pingpong", t2), t2)
+    assert isinstance(second, Plan)
+    recheck(second, pl, arm_t2)
+    assert len(loop.history) == 3 and not loop.finished(t2)
+    assert loop.finished(second.t_star)

@@ -25,13 +25,13 @@ from wambat.model.arm import load_arm
 from wambat.model.flight import simulate_reference
 from wambat.output import Progress
 from wambat.planning import (
-    ArmState,
     NoPlan,
     ObjectState,
     Plan,
     Planner,
     PlannerConfig,
     PlannerSettings,
+    Replanner,
 )
 
 NAME = "planner"
@@ -88,24 +88,15 @@ def _percentiles(times: list[float]) -> dict:
 
 def _flight_cycles(planner: Planner, obj, p0, v0, omega, t0s
                    ) -> list[tuple[float, float, Plan | NoPlan]]:
-    arm_state = ArmState(t=float(t0s[0]), angle=np.array(READY))
+    loop = Replanner(planner, READY)
     out = []
     p, v = simulate_reference(p0, v0, omega, obj.e_d, obj.e_m, np.asarray(t0s))
     for k, t0 in enumerate(t0s):
         state = ObjectState(t=float(t0), position=p[k], velocity=v[k], theta=omega * t0,
                             omega=omega)
-        if arm_state.running is not None:
-            q, qd, qdd = arm_state.running.sample(np.array(t0))
-            arm_state = ArmState(t=float(t0), angle=q, velocity=qd, acceleration=qdd,
-                                 running=arm_state.running)
-        else:
-            arm_state = ArmState(t=float(t0), angle=np.array(READY))
         tic, cpu = time.perf_counter(), time.process_time()
-        result = planner.plan(state, arm_state, float(t0))
+        result = loop.cycle(state, float(t0))
         out.append((time.perf_counter() - tic, time.process_time() - cpu, result))
-        if isinstance(result, Plan):
-            arm_state = ArmState(t=float(t0), angle=arm_state.angle, velocity=arm_state.velocity,
-                                 acceleration=arm_state.acceleration, running=result.trajectory)
     return out
 
 

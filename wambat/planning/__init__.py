@@ -8,9 +8,11 @@
   region Ξ at a fine resolution with its own choice rule;
 - `planner`: one replanning cycle of Algorithm 1, `Planner(config).plan(estimate, arm, t0)`
   returning a `Plan` or a `NoPlan` with its `Reason`;
+- `loop`: Algorithm 1's outer loop, `Replanner` (the running trajectories between frames);
 - `types`, `settings`: the typed values and the settings.
 """
 
+from wambat.planning.loop import Replanner
 from wambat.planning.planner import Planner, PlannerConfig
 from wambat.planning.settings import PlannerSettings
 from wambat.planning.types import (
@@ -34,4 +36,5 @@ __all__ = [
     "PlannerSettings",
     "PredictedObject",
     "Reason",
+    "Replanner",
 ]

@@ -28,6 +28,7 @@ from wambat.planning import (
     Planner,
     PlannerConfig,
     PlannerSettings,
+    Replanner,
 )
 from wambat.planning.search import paper_search, region_search
 
@@ -135,7 +136,7 @@ def history_figure(object_name: str, path: str | Path, mode: str = "region", see
     p, _ = simulate_reference(p0, v0, omega, obj.e_d, obj.e_m, frames)
     est = HybridEstimator(HybridSettings.from_config(object_name))
     noise = math.sqrt(cam.measurement_noise)
-    arm = ArmState(t=0.0, angle=np.array(READY))
+    loop = Replanner(pl, READY)
     rows: list[tuple[int, float, float, float]] = []
     fails: dict[str, int] = {}
     bar = Progress("plan-history", total=len(frames), enabled=progress)
@@ -143,19 +144,11 @@ def history_figure(object_name: str, path: str | Path, mode: str = "region", see
         angle = omega * t0 + rng.normal(0.0, math.radians(1.5)) if obj.shape != "ball" else None
         e = est.update(float(t0), p[k] + rng.normal(0.0, noise, 2), angle)
         bar.update()
-        if t0 < t_first or not e.converged:
+        if t0 < t_first or not e.converged or loop.finished(float(t0)):
             continue
-        if arm.running is not None:
-            q, qd, qdd = arm.running.sample(np.array(t0))
-            arm = ArmState(t=float(t0), angle=q, velocity=qd, acceleration=qdd,
-                           running=arm.running)
-        else:
-            arm = ArmState(t=float(t0), angle=arm.at(float(t0))[0])
-        result = pl.plan(e, arm, float(t0))
+        result = loop.cycle(e, float(t0))
         if isinstance(result, Plan):
             rows.append((k, t0, result.phi[0], result.omega[1]))
-            arm = ArmState(t=float(t0), angle=arm.angle, velocity=arm.velocity,
-                           acceleration=arm.acceleration, running=result.trajectory)
         else:
             fails[result.reason.name] = fails.get(result.reason.name, 0) + 1
     bar.close()
