@@ -42,6 +42,20 @@ def test_same_seed_same_numbers_whatever_the_workers(tmp_path):
     assert json.loads((tmp_path / "summary.json").read_text())["throws"] == 2
 
 
+def test_dask_cluster_gives_the_in_process_numbers():
+    """A local dask.distributed cluster with two worker processes = the in-process run."""
+    distributed = pytest.importorskip("distributed")
+    s = CampaignSettings(EpisodeSettings("pingpong", "board"), throws=2, seed=9, workers=1)
+    here = run_campaign(s, progress=False, planner_factory=StillBatPlanner)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None, host="127.0.0.1") as cluster, \
+            distributed.Client(cluster) as client:
+        there = run_campaign(s, progress=False, planner_factory=StillBatPlanner,
+                             scheduler=client)
+    assert there.workers == 2
+    assert [e.record() for e in here.episodes] == [e.record() for e in there.episodes]
+
+
 def test_bad_campaign_settings_are_named():
     with pytest.raises(InputError, match="'pins' is batted with 'dumbbell'"):
         CampaignSettings(EpisodeSettings("pingpong", "pins"))

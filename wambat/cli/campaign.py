@@ -28,6 +28,8 @@ def register(subparsers, common) -> None:
                    help="scale or switch off a noise source (repeatable; 0 = off)")
     p.add_argument("--workers", type=count(0, 256), default=0,
                    help="local processes (0: one per core)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run on a Dask cluster (tcp://host:port) instead of local processes")
     p.add_argument("--planner", action="append", default=[], metavar="FIELD=VALUE",
                    help="planner setting, e.g. inertia=arm, mode=region (repeatable)")
     p.add_argument("--out", type=out_folder, default=None,
@@ -68,7 +70,8 @@ def run(args) -> dict:
                                 camera_mode=args.camera, noise=noise),
         throws=args.throws, seed=args.seed, workers=args.workers,
         planner=_planner_fields(args.planner))
-    result = run_campaign(settings, out=args.out, progress=not args.quiet)
+    result = run_campaign(settings, out=args.out, progress=not args.quiet,
+                          scheduler=args.scheduler)
     summary = result.summary()
     if args.out is not None:
         summary["outputs"] = {"episodes": str(args.out / "episodes.jsonl"),

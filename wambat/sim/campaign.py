@@ -1,4 +1,5 @@
-"""Campaigns: N simulated throws of one object at one target, in parallel local processes.
+"""Campaigns: N simulated throws of one object at one target, in parallel local processes
+or on a Dask cluster (`dask.distributed`).
 
 Throw k gets the k-th generator of `numpy.random.SeedSequence(seed).spawn(N)`, so a campaign's
 numbers depend on its seed alone, not on the number of workers or their order. Each worker
@@ -113,9 +114,31 @@ def _one(job: tuple) -> Episode:
     return run_episode(episode, seed, index, rng, _worker_arm(), factory)
 
 
+def _on_dask(jobs: list, scheduler, bar) -> tuple[list[Episode], int]:
+    """Run the jobs on a Dask cluster: `scheduler` is an address or a `distributed.Client`."""
+    from distributed import Client, as_completed
+
+    client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
+    try:
+        workers = max(1, len(client.scheduler_info().get("workers", {})))
+        futures = client.map(_one, jobs, pure=False)  # each throw once, never cached
+        episodes = []
+        for future in as_completed(futures):
+            episodes.append(future.result())
+            bar.update()
+        return episodes, workers
+    finally:
+        if client is not scheduler:
+            client.close()
+
+
 def run_campaign(settings: CampaignSettings, out: Path | None = None, progress: bool = True,
-                 planner_factory: Callable | None = None) -> CampaignResult:
-    """Run the campaign (see the module docstring); `planner_factory` must pickle by name."""
+                 planner_factory: Callable | None = None, scheduler=None) -> CampaignResult:
+    """Run the campaign (see the module docstring); `planner_factory` must pickle by name.
+
+    scheduler: None for local processes, else a Dask scheduler address ("tcp://...") or a
+    `distributed.Client`; the episodes are the same either way (per-throw seeds).
+    """
     from wambat.output import Progress
 
     n = settings.throws
@@ -130,7 +153,9 @@ def run_campaign(settings: CampaignSettings, out: Path | None = None, progress: 
                    enabled=progress)
     t0 = time.perf_counter()
     episodes: list[Episode] = []
-    if workers == 1:
+    if scheduler is not None:
+        episodes, workers = _on_dask(jobs, scheduler, bar)
+    elif workers == 1:
         for job in jobs:
             episodes.append(_one(job))
             bar.update()
