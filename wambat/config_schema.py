@@ -354,7 +354,8 @@ def check(model: type[Schema], data: Any, path: object) -> Schema:
     except ValidationError as err:
         errors = err.errors(include_url=False)
         first = errors[0]
-        more = f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""
+        others = [dotted(e["loc"]) for e in errors[1:4]]
+        more = f" (also: {', '.join(others)}{', ...' if len(errors) > 4 else ''})" if others else ""
         raise ConfigError(path, dotted(first["loc"]), _message(model, first) + more) from None
     for key, message in table.cross_checks():
         raise ConfigError(path, key, message)
