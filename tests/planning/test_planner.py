@@ -102,17 +102,37 @@ def test_ball_plan_satisfies_all_sixteen_constraints(ball_plans, mode):
 
 @pytest.mark.parametrize("mode", ["paper", "region"])
 def test_perfect_estimate_and_ideal_arm_reach_the_target(ball_plans, mode):
-    """The reference flight (DOP853) from the planned strike passes d within the RK4
-    predictor's own error on that flight (measured here) plus the planner's 1 mm."""
+    """The true ball at t* (the throw integrated by the reference, DOP853), struck by the
+    planned ξ with the ideal arm (W of (57)), then flown by the reference: it passes d
+    within the planner's 1 mm plus the RK4 predictors' own errors on these flights
+    (incoming, measured as the predicted vs true state at t*, and outgoing)."""
+    from tests.planning.helpers import throw
+
     pl, plan = ball_plans[mode]
-    obj, o = pl.config.obj, plan.object_at_t_star
-    ref = _reference_crossing(o.position, plan.velocity_after, plan.spin_after, obj,
-                              plan.target[0])
+    arm, obj = pl.config.arm, pl.config.obj
+    p0, v0 = throw("pingpong")
+    p_true, v_true = (x[0] for x in simulate_reference(p0, v0, 0.0, obj.e_d, obj.e_m,
+                                                        np.array([plan.t_star])))
+    o = plan.object_at_t_star
+    incoming_error = float(np.linalg.norm(o.position - p_true))
+    assert incoming_error < 1e-4
+    r_o = plan.contact_point - p_true
+    u_b = arm.contact_velocity(plan.phi, plan.omega, plan.contact_offset, plan.side,
+                               offset=arm.face_offset)
+    W = inverse_inertia_object(obj.mass, obj.moment_of_inertia, r_o)
+    hit = solve(W, plan.normal, v_true - u_b, obj.friction, obj.restitution)
+    v_plus = v_true + hit.impulse / obj.mass
+    w_plus = (r_o[0] * hit.impulse[1] - r_o[1] * hit.impulse[0]) / obj.moment_of_inertia
+    ref = _reference_crossing(p_true, v_plus, w_plus, obj, plan.target[0])
     predicted = task_test(o.position, plan.velocity_after, plan.spin_after, obj.e_d, obj.e_m,
                           plan.target, 2.0, predictor="rk4", n_grid=400)
-    predictor_error = abs(float(predicted.p[1]) - ref[1])
-    assert predictor_error < 1e-3
-    assert abs(ref[1] - plan.target[1]) <= 1e-3 + predictor_error
+    ref_planned = _reference_crossing(o.position, plan.velocity_after, plan.spin_after, obj,
+                                      plan.target[0])
+    outgoing_error = abs(float(predicted.p[1]) - ref_planned[1])
+    assert outgoing_error < 1e-3
+    # the incoming error (2e-7 m measured) moves the contact and the launch point; its effect
+    # at d is allowed 20× itself (the outgoing flight's lever); the miss measured is 3.4e-5 m
+    assert abs(ref[1] - plan.target[1]) <= 1e-3 + outgoing_error + 20 * incoming_error
 
 
 def test_replanning_continues_the_running_trajectories(arm, ball_plans):
