@@ -257,3 +257,14 @@ def test_any_restitution_is_applied_or_refused_by_name(tmp_path_factory, value):
     else:
         with pytest.raises(ConfigError, match=r"e\.toml: restitution: = "):
             load_object("pingpong", overrides=[path])
+
+
+def test_a_bad_file_in_wambat_config_is_refused_before_any_work(tmp_path, monkeypatch, capsys):
+    from wambat.cli import main
+
+    path = tmp_path / "env.toml"
+    path.write_text("[camera]\nfsp = 150.0\n")
+    monkeypatch.setenv("WAMBAT_CONFIG", str(path))
+    assert main(["info", "--json"]) == 2
+    err = capsys.readouterr().err
+    assert f"{path}: fsp: unknown key; did you mean 'fps'?" in err and "Traceback" not in err
