@@ -237,7 +237,7 @@ def test_two_seconds_of_real_time_streaming_lose_and_reorder_nothing(arm):
         with ArmClient(srv.address, KEY) as client:
             result = stream(arm, client, 2.0, 50.0, lead=STREAM_LEAD)
     assert result["sent"] >= 90
-    assert result["refused"] == result["lost"] == result["reordered"] == 0
+    assert result["refused"] == {} and result["lost"] == result["reordered"] == 0
     assert result["accepted"] == result["sent"]
     assert np.ptp(srv.backend.history()["ref_angle"][:, 1]) >= AWAY[1] - HOME[1] - 0.05
 

@@ -29,6 +29,7 @@ import socket
 import subprocess
 import sys
 import time
+from collections import Counter
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -170,31 +171,40 @@ def _latency(arm: Arm, client: ArmClient, n: int, progress: bool) -> dict:
 def stream(arm: Arm, client: ArmClient, seconds: float, rate: float,
            lead: float = LEAD) -> dict:
     """Stream segments at `rate` Hz for `seconds` in real time without waiting for answers
-    (read as they arrive), each from t_a = now + lead [s]; sent/accepted/refused/lost/
-    reordered counts from the arm's signed answers (an accepted answer carries the sequence
-    it accepted)."""
+    (read as they arrive), each from t_a = now + lead [s]. As a planner must, the stand-in
+    plans from what the arm runs: after a refusal it re-plans from the last accepted segment.
+    Counts from the arm's signed answers (an accepted answer carries the sequence it
+    accepted): sent, accepted, refused (by verdict), lost (sent, never accepted), reordered."""
     planner = SwingStream(arm, HOME, AWAY, motion=at_rest(client), lead=lead)
+    rest = planner.motion
     period = 1.0 / rate
     start = time.monotonic()
-    sent: list[int] = []
+    sent: dict[int, SwingSegment] = {}
     answers: list[tuple[Verdict, int]] = []
+
+    def record(verdict: Verdict, acknowledged: int) -> None:
+        answers.append((verdict, acknowledged))
+        if verdict is not Verdict.ACCEPTED:     # the arm runs the last accepted segment
+            planner.motion = sent[acknowledged].motion() if acknowledged in sent else rest
+
     k = 0
     while (now := time.monotonic()) - start < seconds:
         segment = planner.next(client.arm_time())
-        sent.append(client.send(segment))
-        planner.accepted(segment)          # a refusal shows as a gap in the accepted sequences
-        answers += [(a.verdict, seq) for seq, a in client.poll()]
+        sent[client.send(segment)] = segment
+        planner.accepted(segment)                 # assumed until an answer says otherwise
+        for seq, status in client.poll():
+            record(status.verdict, seq)
         k += 1
         delay = start + k * period - time.monotonic()
         if delay > 0.0:
             time.sleep(delay)
     while len(answers) < len(sent):
         verdict = client.receive().verdict
-        answers.append((verdict, client.acknowledged))
+        record(verdict, client.acknowledged)
     accepted = [seq for verdict, seq in answers if verdict is Verdict.ACCEPTED]
+    refused = Counter(v.name for v, _ in answers if v is not Verdict.ACCEPTED)
     return {"seconds": seconds, "rate_hz": rate, "lead_s": lead, "sent": len(sent),
-            "accepted": len(accepted),
-            "refused": sum(v is not Verdict.ACCEPTED for v, _ in answers),
+            "accepted": len(accepted), "refused": dict(refused),
             "lost": len(set(sent) - set(accepted)),
             "reordered": int(np.sum(np.diff(accepted) <= 0)) if len(accepted) > 1 else 0,
             "elapsed_s": now - start}
