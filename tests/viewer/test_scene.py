@@ -84,6 +84,8 @@ def test_scene_rejects_off_knot_times_and_bad_normals(scene):
         dataclasses.replace(scene, t_star=2.0)
     with pytest.raises(InputError, match="side = 0"):
         dataclasses.replace(scene, side=0)
+    with pytest.raises(InputError, match="all be None .*got None for contact_point, outgoing"):
+        dataclasses.replace(scene, contact_point=None, outgoing=None)
     with pytest.raises(InputError, match="position of shape"):
         FlightPath(np.arange(3.0), np.zeros((4, 2)))
 

@@ -39,7 +39,7 @@ def test_two_views_at_once_take_their_own_ports_and_leave_no_server(arm):
     assert FRAME_RATE == 500
 
 
-def _campaign(tmp_path, arm, index: int = 3):
+def _campaign(tmp_path, arm, index: int = 3, struck: bool = True):
     """A campaign folder with one episode written as the simulator's record and series."""
     plan, incoming = synthetic_plan(arm)
     ticks = np.arange(0.0, 1.0, 0.002)
@@ -63,6 +63,9 @@ def _campaign(tmp_path, arm, index: int = 3):
                          "normal": plan.normal.tolist(), "object_before": state,
                          "object_after": after},
               "series_file": "series/ep3.json"}
+    if not struck:
+        record.update(impact=None, outcome={"success": False,
+                                            "failure_cause": "no_feasible_state"})
     (tmp_path / "series").mkdir()
     (tmp_path / "series" / "ep3.json").write_text(json.dumps(series.to_dict()))
     (tmp_path / "episodes.jsonl").write_text(json.dumps(record) + "\n")
@@ -85,6 +88,21 @@ def test_episode_replay_follows_the_recorded_arm_and_object(tmp_path, arm):
     np.testing.assert_allclose(scene.object_position[k], expect, atol=1e-6)
     with pytest.raises(InputError, match="episode index = 9 is not in"):
         load_episode(tmp_path, 9)
+
+
+def test_episode_without_a_strike_is_replayed_without_one(tmp_path, arm, capsys):
+    _, series, _ = _campaign(tmp_path, arm, struck=False)
+    scene = scene_from_episode(*load_episode(tmp_path), arm)
+    assert not scene.struck and scene.outgoing is None and scene.contact_point is None
+    k = len(scene.t) // 2
+    np.testing.assert_allclose(scene.object_position[k], [np.interp(
+        scene.t[k], series.frame_t, series.object_position[:, j]) for j in range(2)])
+    assert scene.t_end <= series.frame_t[-1] + 0.002
+    page = tmp_path / "miss.html"
+    assert main(["view", "--episode", str(tmp_path), "--html", str(page), "--json",
+                 "--quiet"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["shown"] and out["t_star"] is None and page.is_file()
 
 
 def test_view_command_writes_the_static_page_and_stops(tmp_path, arm, capsys):

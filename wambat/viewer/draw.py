@@ -194,12 +194,15 @@ def _plane(vis: meshcat.Visualizer, frame: PlaneFrame, lo: np.ndarray, hi: np.nd
 
 def draw_static(vis: meshcat.Visualizer, frame: PlaneFrame, scene: SwingScene,
                 extent: tuple[np.ndarray, np.ndarray]) -> None:
-    """Π (over `extent` = (lo, hi) corners in Π [m]), flights, uncertainty, target, contact."""
+    """Π (over `extent` = (lo, hi) corners in Π [m]), flights, uncertainty, target, contact
+    (the outgoing flight and the contact only for a scene with a strike)."""
     _plane(vis["plane"], frame, *extent)
     _path(vis["incoming"], frame, scene.incoming, COLOURS["incoming"])
     _uncertainty(vis["incoming/sigma"], frame, scene.incoming, COLOURS["incoming"])
-    _path(vis["outgoing"], frame, scene.outgoing, COLOURS["outgoing"])
     _target(vis["target"], frame, scene.target)
+    if scene.outgoing is None or scene.contact_point is None or scene.contact_normal is None:
+        return                                              # a throw that was never struck
+    _path(vis["outgoing"], frame, scene.outgoing, COLOURS["outgoing"])
     c, n = scene.contact_point, scene.contact_normal
     vis["contact/point"].set_object(g.Sphere(0.008), _flat(COLOURS["contact"]))
     vis["contact/point"].set_transform(pose_matrix(frame, c, 0.0, depth=0.08))

@@ -85,21 +85,23 @@ class SwingScene:
     object_angle: (K,) θ_o [rad], the object's pose in Π at the same times; t_star: batting
     time [s]; contact_point (2,) [m] and contact_normal (2,) (unit, into the object) at t*;
     side: +1 front face, -1 back face; incoming: the estimated flight up to t* (with σ);
-    outgoing: the predicted flight after t*; source: what produced the scene.
+    outgoing: the predicted flight after t*; source: what produced the scene. A scene without
+    a strike (a simulated throw that was never hit) has t_star, contact_point, contact_normal
+    and outgoing all None.
     """
 
     t: np.ndarray
     phi: np.ndarray
     object_position: np.ndarray
     object_angle: np.ndarray
-    t_star: float
-    contact_point: np.ndarray
-    contact_normal: np.ndarray
+    t_star: float | None
+    contact_point: np.ndarray | None
+    contact_normal: np.ndarray | None
     side: int
     appearance: Appearance
     target: TargetPlacement
     incoming: FlightPath
-    outgoing: FlightPath
+    outgoing: FlightPath | None
     source: str = ""
 
     def __post_init__(self) -> None:
@@ -116,6 +118,17 @@ class SwingScene:
                            _frozen_array("object_position", self.object_position, (k, 2)))
         object.__setattr__(self, "object_angle",
                            _frozen_array("object_angle", self.object_angle, (k,)))
+        if self.side not in (1, -1):
+            raise InputError(f"side = {self.side!r} must be +1 (front) or -1 (back)")
+        strike = (self.t_star, self.contact_point, self.contact_normal, self.outgoing)
+        if all(x is None for x in strike):
+            return
+        if any(x is None for x in strike):
+            raise InputError("t_star, contact_point, contact_normal and outgoing must be given "
+                             "together (a strike) or all be None (no strike); got None for "
+                             + ", ".join(n for n, x in zip(("t_star", "contact_point",
+                                                            "contact_normal", "outgoing"),
+                                                           strike, strict=True) if x is None))
         finite("t_star", self.t_star)
         if not t[0] <= self.t_star <= t[-1]:
             raise InputError(f"t_star = {self.t_star!r} must lie in [t_a, t_end] = "
@@ -125,8 +138,6 @@ class SwingScene:
         normal = np.array(unit_vector("contact_normal", self.contact_normal), dtype=float)
         normal.setflags(write=False)
         object.__setattr__(self, "contact_normal", normal)
-        if self.side not in (1, -1):
-            raise InputError(f"side = {self.side!r} must be +1 (front) or -1 (back)")
 
     @property
     def t_a(self) -> float:
@@ -137,6 +148,11 @@ class SwingScene:
     def t_end(self) -> float:
         """The end of the follow-through [s]: the last sample."""
         return float(self.t[-1])
+
+    @property
+    def struck(self) -> bool:
+        """Whether the scene has a strike (t*, contact, outgoing flight)."""
+        return self.t_star is not None
 
     def index_at(self, time: float) -> int:
         """Index of the sample nearest `time` [s] (clipped to [t_a, t_end])."""

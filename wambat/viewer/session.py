@@ -30,7 +30,7 @@ class ShowResult:
     held_s: float
     source: str
     t_a: float
-    t_star: float
+    t_star: float | None     # None: a throw that was never struck
     t_end: float
     frames: int
     frame_rate: float

@@ -52,8 +52,10 @@ def scene_extent(arm, scene: SwingScene) -> tuple[np.ndarray, np.ndarray]:
     mount = arm.link2_end(phi)
     tip = mount - scene.side * arm.l_b * arm.tangent(phi, scene.side)
     foot = -arm.derived.origin[2] * np.asarray(arm.derived.y_axis)[2]   # URDF z = 0 in Π's y
-    pts = np.concatenate([elbow, mount, tip, scene.incoming.position, scene.outgoing.position,
-                          scene.target.point[None], [[0.0, 0.0], [0.0, foot]]])
+    flights = [scene.incoming.position] + ([] if scene.outgoing is None
+                                           else [scene.outgoing.position])
+    pts = np.concatenate([elbow, mount, tip, *flights, scene.target.point[None],
+                          [[0.0, 0.0], [0.0, foot]]])
     return pts.min(axis=0) - _MARGIN, pts.max(axis=0) + _MARGIN
 
 
