@@ -30,6 +30,7 @@ __all__ = ["Choice", "Region", "TrackedRun", "paper_search", "region_search"]
 
 WINDOW = 4          # ω2 steps evaluated per call on each side of a tracked bound
 SECTION_BITS = 3    # each refinement call splits a bracket into 2**3 parts
+MAX_CHOICE_TRIES = 5   # region mode: innermost cells tried when one's ω1 does not solve
 
 
 @dataclass(frozen=True)
@@ -207,14 +208,16 @@ def region_search(space: StateSpace) -> Region:
             best_seg, best_area = seg, a
     choice = None
     if best_seg is not None:
-        j, k = choose_innermost(space.poses.phi[best_seg, 0], grid, found[best_seg])
-        p = int(best_seg[j])
-        one = space.extend(np.array([p]), grid[k:k + 1], table=table)   # step 2(b)iii
-        w1 = float(one.omega1[0])
-        if table is not None and np.isfinite(w1):   # solved again with the predictor itself
-            w1 = space.refine(p, float(grid[k]), w1)
-        if np.isfinite(w1):
-            choice = Choice(p, w1, float(grid[k]))
+        ranked = choose_innermost(space.poses.phi[best_seg, 0], grid, found[best_seg])
+        for j, k in ranked[:MAX_CHOICE_TRIES]:      # the next best when ω1 does not solve
+            p = int(best_seg[j])
+            one = space.extend(np.array([p]), grid[k:k + 1], table=table)   # step 2(b)iii
+            w1 = float(one.omega1[0])
+            if table is not None and np.isfinite(w1):   # solved again with the predictor
+                w1 = space.refine(p, float(grid[k]), w1)
+            if np.isfinite(w1):
+                choice = Choice(p, w1, float(grid[k]))
+                break
     reasons = {int(r): int(c) for r, c in zip(*np.unique(ext.reason, return_counts=True),
                                               strict=True)}
     return Region("region", ext.pose, ext.omega2, ext.found, ext.omega1, (), area, choice,
@@ -222,11 +225,12 @@ def region_search(space: StateSpace) -> Region:
 
 
 def choose_innermost(phi1: np.ndarray, omega2: np.ndarray, found: np.ndarray
-                     ) -> tuple[int, int]:
-    """The feasible cell farthest from Ξ's boundary (a non-feasible cell or the grid's edge),
-    with φ1 and ω2 each scaled by the region's own extent, so that neither axis dominates.
+                     ) -> list[tuple[int, int]]:
+    """The feasible cells ranked by their distance from Ξ's boundary (a non-feasible cell or
+    the grid's edge), farthest first, with φ1 and ω2 each scaled by the region's own extent,
+    so that neither axis dominates.
 
-    phi1 (r,), omega2 (q,), found (r, q) → (row, column). Ties go to the cell nearest the
+    phi1 (r,), omega2 (q,), found (r, q) → [(row, column), …]. Ties go to the cell nearest the
     feasible cells' centroid."""
     from scipy.ndimage import distance_transform_edt
 
@@ -239,5 +243,5 @@ def choose_innermost(phi1: np.ndarray, omega2: np.ndarray, found: np.ndarray
     dist = distance_transform_edt(padded, sampling=(d1 / ext1, d2 / ext2))[1:-1, 1:-1]
     centre = np.array([rows.mean(), cols.mean()])
     score = dist[rows, cols] - 1e-9 * np.hypot(rows - centre[0], cols - centre[1])
-    best = int(np.argmax(score))
-    return int(rows[best]), int(cols[best])
+    order = np.argsort(-score, kind="stable")
+    return [(int(rows[i]), int(cols[i])) for i in order]
