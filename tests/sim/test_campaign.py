@@ -72,6 +72,10 @@ def test_bad_campaign_settings_are_named():
     (["--noise", "camera"], "NAME=FACTOR"),
     (["--target", "pins"], "batted with"),
     (["--planner", "inertia=moon"], "inertia"),
+    (["--planner", "torque_check=maybe"], "true or false"),
+    (["--compare", "paper,worst"], "--compare"),
+    (["--sweep", "camera"], "NAME=F1,F2"),
+    (["--sweep", "camera=0,x"], "not a number"),
 ])
 def test_bad_cli_arguments_give_clear_errors(argv, message, capsys):
     from wambat.cli import main

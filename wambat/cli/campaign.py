@@ -12,6 +12,12 @@ from wambat.errors import InputError
 from wambat.sim.camera import CAMERA_MODES
 
 OBJECTS = ("pingpong", "dumbbell", "square")
+# --compare: the paper's choices against the project's best (PlannerSettings fields)
+CONFIGURATIONS = {
+    "paper": {"predictor": "closed_form", "generator": "quartic", "inertia": "infinite",
+              "mode": "paper"},
+    "best": {"predictor": "rk4", "generator": "quartic", "inertia": "arm", "mode": "region"},
+}
 
 
 def register(subparsers, common) -> None:
@@ -32,6 +38,10 @@ def register(subparsers, common) -> None:
                    help="run on a Dask cluster (tcp://host:port) instead of local processes")
     p.add_argument("--planner", action="append", default=[], metavar="FIELD=VALUE",
                    help="planner setting, e.g. inertia=arm, mode=region (repeatable)")
+    p.add_argument("--compare", default=None, metavar="A,B",
+                   help=f"configurations side by side: {', '.join(CONFIGURATIONS)}")
+    p.add_argument("--sweep", default=None, metavar="NAME=F1,F2,...",
+                   help="one campaign per factor of a noise source (e.g. camera=0,0.5,1,2)")
     p.add_argument("--out", type=out_folder, default=None,
                    help="folder for episodes.jsonl, series/, summary.json, outcome.png")
     p.set_defaults(func=run)
@@ -48,8 +58,15 @@ def _planner_fields(items) -> dict:
         default = getattr(PlannerSettings(), name, None)
         if default is None:
             raise InputError(f"--planner {name!r} is not a planner setting")
+        if isinstance(default, bool):
+            if value.lower() not in ("true", "false"):
+                raise InputError(f"--planner {item!r}: {value!r} must be true or false")
+            out[name] = value.lower() == "true"
+            continue
+        if isinstance(default, tuple):
+            raise InputError(f"--planner {name!r} takes a pair; set it in config/planner.toml")
         try:
-            out[name] = type(default)(value) if not isinstance(default, tuple) else default
+            out[name] = type(default)(value)
         except ValueError as err:
             raise InputError(f"--planner {item!r}: {value!r} is not a {type(default).__name__}") \
                 from err
@@ -57,24 +74,53 @@ def _planner_fields(items) -> dict:
     return out
 
 
+def _variants(args) -> list[tuple[str, dict, dict]]:
+    """(label, planner fields, noise factors) of each campaign the arguments ask for."""
+    from wambat.sim.noise import parse_noise
+
+    base_planner, base_noise = _planner_fields(args.planner), parse_noise(args.noise)
+    planners = [("", base_planner)]
+    if args.compare:
+        names = [n.strip() for n in args.compare.split(",") if n.strip()]
+        bad = [n for n in names if n not in CONFIGURATIONS]
+        if bad or not names:
+            raise InputError(f"--compare {args.compare!r}: configurations must be among "
+                             f"{', '.join(CONFIGURATIONS)}")
+        planners = [(n, {**CONFIGURATIONS[n], **base_planner}) for n in names]
+    noises = [("", base_noise)]
+    if args.sweep:
+        name, sep, values = args.sweep.partition("=")
+        if not sep or not values:
+            raise InputError(f"--sweep {args.sweep!r} must read NAME=F1,F2,... "
+                             f"(e.g. camera=0,0.5,1,2)")
+        noises = [(f"{name}={v}", {**base_noise, **parse_noise([f"{name}={v}"])})
+                  for v in values.split(",")]
+    return [("/".join(x for x in (pl, nl) if x) or "run", pf, nf)
+            for pl, pf in planners for nl, nf in noises]
+
+
 def run(args) -> dict:
     from wambat.sim.campaign import CampaignSettings, run_campaign
     from wambat.sim.closed_loop import EpisodeSettings
-    from wambat.sim.noise import NoiseModel, parse_noise
+    from wambat.sim.noise import NoiseModel
 
     targets = load_experiments().targets
     target = args.target or next(n for n, t in targets.items() if t.object == args.object)
-    noise = NoiseModel(parse_noise(args.noise))
-    settings = CampaignSettings(
+    variants = _variants(args)
+    settings = [CampaignSettings(
         episode=EpisodeSettings(object_name=args.object, target_name=target,
-                                camera_mode=args.camera, noise=noise),
-        throws=args.throws, seed=args.seed, workers=args.workers,
-        planner=_planner_fields(args.planner))
-    result = run_campaign(settings, out=args.out, progress=not args.quiet,
-                          scheduler=args.scheduler)
-    summary = result.summary()
-    if args.out is not None:
-        summary["outputs"] = {"episodes": str(args.out / "episodes.jsonl"),
-                              "summary": str(args.out / "summary.json"),
-                              "plot": str(args.out / "outcome.png")}
-    return summary
+                                camera_mode=args.camera, noise=NoiseModel(noise)),
+        throws=args.throws, seed=args.seed, workers=args.workers, planner=planner)
+        for _, planner, noise in variants]  # all checked before the first throw
+    summaries = {}
+    for (label, _, _), s in zip(variants, settings, strict=True):
+        out = None if args.out is None else (args.out if len(variants) == 1
+                                             else args.out / label.replace("/", "_"))
+        result = run_campaign(s, out=out, progress=not args.quiet, scheduler=args.scheduler)
+        summary = result.summary()
+        if out is not None:
+            summary["outputs"] = {"episodes": str(out / "episodes.jsonl"),
+                                  "summary": str(out / "summary.json"),
+                                  "plot": str(out / "outcome.png")}
+        summaries[label] = summary
+    return summaries["run"] if list(summaries) == ["run"] else {"campaigns": summaries}
