@@ -1,0 +1,22 @@
+"""`wambat bench planner`: its figures are counted from real cycles (small settings here)."""
+
+from __future__ import annotations
+
+import argparse
+
+from wambat.bench import planner as bench
+
+
+def test_bench_reports_percentiles_plans_and_areas_per_object():
+    parser = argparse.ArgumentParser()
+    bench.add_arguments(parser)
+    args = parser.parse_args(["--cycles", "2", "--modes", "region", "--contact-samples", "12",
+                              "--omega2-samples", "12"])
+    out = bench.run(args, progress_enabled=False)
+    region = out["modes"]["region"]
+    assert region["cycles"] == 2 * len(bench.SCENARIOS)
+    assert region["p50_ms"] <= region["p95_ms"] <= region["p99_ms"] <= region["max_ms"]
+    assert region["cpu"]["cycles"] == region["cycles"]
+    assert set(region["objects"]) == {"pingpong", "dumbbell", "square"}
+    assert region["fraction_with_plan"] == 1.0 and region["mean_region_area"] > 0
+    assert region["meets_target"] == (region["p95_ms"] <= bench.TARGETS_MS["region"])
