@@ -193,3 +193,28 @@ def test_browser_unavailable_fails_under_ci_and_skips_elsewhere(monkeypatch, ci,
     monkeypatch.setenv("CI", ci)
     with pytest.raises(outcome, match="no browser here"):
         _unavailable("no browser here")
+
+
+def test_a_server_that_stops_answering_raises_instead_of_hanging(arm):
+    """The view's own server paused (SIGSTOP): the export gives up after the answer timeout;
+    a server that exited is named at once."""
+    import signal
+    import time
+
+    scene = synthetic_scene(arm)
+    with SwingView(arm, scene, answer_timeout=1.0) as view:
+        pid = view.server_pid
+        os.kill(pid, signal.SIGSTOP)
+        try:
+            start = time.monotonic()
+            with pytest.raises(StateError, match="did not answer within 1 s"):
+                view.static_html()
+            assert time.monotonic() - start < 10.0
+        finally:
+            os.kill(pid, signal.SIGCONT)
+    assert _gone(pid)
+    with SwingView(arm, scene) as view:
+        os.kill(view.server_pid, signal.SIGTERM)
+        view._proc.wait(timeout=10)
+        with pytest.raises(StateError, match="exited with status"):
+            view.static_html()

@@ -21,10 +21,12 @@ from pathlib import Path
 import meshcat
 import meshcat.geometry as g
 import numpy as np
+import zmq
 from meshcat.animation import Animation
 from meshcat.servers.zmqserver import start_zmq_server_as_subprocess
 
 from wambat.errors import StateError
+from wambat.validate import positive
 from wambat.viewer.draw import (
     COLOURS,
     arm_placements,
@@ -36,12 +38,13 @@ from wambat.viewer.frames import OrthoView, pose_matrix
 from wambat.viewer.frames import plane_frame as measure_plane
 from wambat.viewer.scene import KNOT, SwingScene
 
-__all__ = ["FRAME_RATE", "ROOT", "SwingView", "default_view", "scene_extent"]
+__all__ = ["ANSWER_TIMEOUT", "FRAME_RATE", "ROOT", "SwingView", "default_view", "scene_extent"]
 
 FRAME_RATE = round(1.0 / KNOT)   # 500 frames/s: one animation frame per 2 ms knot
 ROOT = "wambat"                  # meshcat path of everything the viewer draws
 _MARGIN = 0.15                   # [m] around what is drawn, in the view
 _STOP_TIMEOUT = 5.0              # [s] wait for the server to end before killing it
+ANSWER_TIMEOUT = 60.0            # [s] default longest wait for one answer of the server
 
 
 def scene_extent(arm, scene: SwingScene) -> tuple[np.ndarray, np.ndarray]:
@@ -71,22 +74,33 @@ class SwingView:
     """A live meshcat view of `scene` for `arm` (`wambat.model.arm.Arm`).
 
     camera: the orthographic view (default: `default_view`); play: start the animation when
-    a page opens. The server is this object's child process: use `with SwingView(...) as v`
-    or call `close()`.
+    a page opens; answer_timeout [s]: longest wait for one answer of the server (then
+    StateError, not a hang). The server is this object's child process: use
+    `with SwingView(...) as v` or call `close()`.
     """
 
     def __init__(self, arm, scene: SwingScene, camera: OrthoView | None = None,
-                 play: bool = False):
+                 play: bool = False, answer_timeout: float = ANSWER_TIMEOUT):
         self.arm, self.scene = arm, scene
         self.camera = camera or default_view(arm, scene)
         self.frame = measure_plane(arm)
+        self._timeout_ms = int(1000 * positive("answer_timeout", answer_timeout))
         self._proc: subprocess.Popen | None = None
-        self._proc, zmq_url, self._web_url = start_zmq_server_as_subprocess()
+        self.vis: meshcat.Visualizer | None = None
+        try:
+            self._proc, zmq_url, self._web_url = start_zmq_server_as_subprocess()
+        except Exception as err:  # meshcat raises a bare Exception when no port is free
+            raise StateError(f"the meshcat server did not start: {err}") from err
         atexit.register(self.close)
         try:
             with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL on stdout
                 self.vis = meshcat.Visualizer(zmq_url=zmq_url)
-            self._build(play)
+            # a server that stops answering raises zmq.Again instead of hanging the command
+            self.vis.window.zmq_socket.setsockopt(zmq.RCVTIMEO, self._timeout_ms)
+            self._build(self.vis, play)
+        except zmq.Again as err:
+            self.close()
+            raise self._silent() from err
         except BaseException:
             self.close()
             raise
@@ -114,6 +128,8 @@ class SwingView:
         if proc is None:
             return
         atexit.unregister(self.close)
+        if self.vis is not None:
+            self.vis.window.zmq_socket.close(linger=0)
         if proc.poll() is None:
             proc.terminate()
             try:
@@ -128,9 +144,19 @@ class SwingView:
     # ------------------------------------------------------------------ export
     def static_html(self) -> str:
         """A self-contained page of the scene and its animation (the server must run)."""
-        if self._proc is None:
+        if self._proc is None or self.vis is None:
             raise StateError("the meshcat server is stopped: static_html needs it running")
-        return self.vis.static_html()
+        if self._proc.poll() is not None:
+            raise StateError(f"the meshcat server (pid {self._proc.pid}) exited with status "
+                             f"{self._proc.returncode}: static_html needs it running")
+        try:
+            return self.vis.static_html()
+        except zmq.Again as err:
+            raise self._silent() from err
+
+    def _silent(self) -> StateError:
+        return StateError(f"the meshcat server did not answer within "
+                          f"{self._timeout_ms / 1000:g} s")
 
     def write_html(self, path: Path | str) -> Path:
         """Write `static_html()` to `path`; returns the path."""
@@ -140,14 +166,14 @@ class SwingView:
         return out
 
     # ------------------------------------------------------------------ drawing
-    def _build(self, play: bool) -> None:
-        vis, scene = self.vis, self.scene
+    def _build(self, vis: meshcat.Visualizer, play: bool) -> None:
+        scene = self.scene
         vis["/Grid"].set_property("visible", False)
         vis["/Axes"].set_property("visible", False)
         bg = [c / 255 for c in COLOURS["background"]]
         vis["/Background"].set_property("top_color", bg)
         vis["/Background"].set_property("bottom_color", bg)
-        self._set_camera()
+        self._set_camera(vis)
         root = vis[ROOT]
         draw_static(root["static"], self.frame, scene, scene_extent(self.arm, scene))
         self._visual = self.arm.geometry_models()[0]
@@ -168,7 +194,7 @@ class SwingView:
         root["object"].set_transform(pose_matrix(self.frame, self.scene.object_position[k],
                                                  float(self.scene.object_angle[k])))
 
-    def _set_camera(self) -> None:
+    def _set_camera(self, vis: meshcat.Visualizer) -> None:
         """Put the orthographic camera on Π's normal, looking at the view's centre.
 
         The camera orbits the world origin, so the viewer's root is shifted to put the view's
@@ -179,11 +205,11 @@ class SwingView:
         centre_world = frame.to_world(np.asarray(cam.centre, dtype=float))
         shift = np.eye(4)
         shift[:3, 3] = -centre_world
-        self.vis[ROOT].set_transform(shift)
+        vis[ROOT].set_transform(shift)
         half_h, half_w = cam.height / 2, cam.width / 2
-        self.vis["/Cameras/default/rotated"].set_object(g.OrthographicCamera(
+        vis["/Cameras/default/rotated"].set_object(g.OrthographicCamera(
             left=-half_w, right=half_w, top=half_h, bottom=-half_h, near=0.01,
             far=4 * cam.distance))
         eye = cam.distance * frame.normal
-        self.vis["/Cameras/default/rotated/<object>"].set_property(
+        vis["/Cameras/default/rotated/<object>"].set_property(
             "position", [float(eye[0]), float(eye[2]), float(-eye[1])])
