@@ -37,9 +37,11 @@ def test_round_trip_keeps_every_value_bit_for_bit():
     got = decoded.content
     assert (got.t_a, got.t_star, got.follow_through) == (seg.t_a, seg.t_star, seg.follow_through)
     assert np.array_equal(got.coefficients, seg.coefficients)
-    status = Status(Verdict.TORQUE, 3, 1.5, 0.25, np.array([1.0, 2.0]), np.array([3.0, 4.0]))
+    status = Status(Verdict.TORQUE, 3, 41, 1.5, 0.25, np.array([1.0, 2.0]),
+                    np.array([3.0, 4.0]), 10.5, 10.75)
     back = decode(KEY, encode(KEY, 7, status)).content
     assert back.verdict is Verdict.TORQUE and back.refused == 3 and back.clock == 0.25
+    assert back.segment == 41 and (back.received, back.decided) == (10.5, 10.75)
     assert np.array_equal(back.velocity, [3.0, 4.0])
     assert decode(KEY, encode(KEY, 8, Heartbeat(9.5))).content == Heartbeat(9.5)
 

@@ -165,3 +165,13 @@ def test_drive_torques_match_pinocchio(arm, limits):
                     for i in range(len(times))])
     ref += np.asarray(limits.armature) * acceleration + np.asarray(limits.viscous) * velocity
     assert np.allclose(tau, ref, atol=1e-9)
+
+
+@pytest.mark.parametrize("method", ["compiled", "numpy", "dense"])
+def test_huge_finite_coefficients_overflowing_to_nan_are_refused(arm, limits, method):
+    """Finite but enormous coefficients overflow (inf − inf = NaN) inside the check: a NaN
+    extreme must fail the limits, never pass them."""
+    c = np.array([[START[0], 0.0, 0.0, 1e300, -1e300], [START[1], 0.0, 0.0, 1e300, 1e300]])
+    motion = SwingSegment(0.0, 0.3, 0.4, c).motion()
+    with np.errstate(all="ignore"):
+        assert check_motion(arm, motion, limits, method).verdict is not Verdict.ACCEPTED

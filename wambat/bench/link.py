@@ -36,7 +36,7 @@ import numpy as np
 
 from wambat.errors import InputError, StateError
 from wambat.link.client import ArmClient
-from wambat.link.protocol import SIZES, Kind, Verdict
+from wambat.link.protocol import SIZES, Kind, Status, Verdict
 from wambat.link.safety import SafetyLimits, check_motion
 from wambat.link.segment import Motion, SwingSegment, hold
 from wambat.link.server import ArmServer
@@ -173,8 +173,8 @@ def stream(arm: Arm, client: ArmClient, seconds: float, rate: float,
     """Stream segments at `rate` Hz for `seconds` in real time without waiting for answers
     (read as they arrive), each from t_a = now + lead [s]. As a planner must, the stand-in
     plans from what the arm runs: after a refusal it re-plans from the last accepted segment.
-    Counts from the arm's signed answers (an accepted answer carries the sequence it
-    accepted): sent, accepted, refused (by verdict), lost (sent, never accepted), reordered."""
+    Counts from the arm's signed answers (each carries the sequence of the segment the arm
+    runs): sent, accepted, refused (by verdict), lost (sent, never accepted), reordered."""
     planner = SwingStream(arm, HOME, AWAY, motion=at_rest(client), lead=lead)
     rest = planner.motion
     period = 1.0 / rate
@@ -182,25 +182,24 @@ def stream(arm: Arm, client: ArmClient, seconds: float, rate: float,
     sent: dict[int, SwingSegment] = {}
     answers: list[tuple[Verdict, int]] = []
 
-    def record(verdict: Verdict, acknowledged: int) -> None:
-        answers.append((verdict, acknowledged))
-        if verdict is not Verdict.ACCEPTED:     # the arm runs the last accepted segment
-            planner.motion = sent[acknowledged].motion() if acknowledged in sent else rest
+    def record(status: Status) -> None:
+        answers.append((status.verdict, status.segment))
+        if status.verdict is not Verdict.ACCEPTED:     # the arm runs its last accepted segment
+            planner.motion = sent[status.segment].motion() if status.segment in sent else rest
 
     k = 0
     while (now := time.monotonic()) - start < seconds:
         segment = planner.next(client.arm_time())
         sent[client.send(segment)] = segment
         planner.accepted(segment)                 # assumed until an answer says otherwise
-        for seq, status in client.poll():
-            record(status.verdict, seq)
+        for _, status in client.poll():
+            record(status)
         k += 1
         delay = start + k * period - time.monotonic()
         if delay > 0.0:
             time.sleep(delay)
     while len(answers) < len(sent):
-        verdict = client.receive().verdict
-        record(verdict, client.acknowledged)
+        record(client.receive())
     accepted = [seq for verdict, seq in answers if verdict is Verdict.ACCEPTED]
     refused = Counter(v.name for v, _ in answers if v is not Verdict.ACCEPTED)
     return {"seconds": seconds, "rate_hz": rate, "lead_s": lead, "sent": len(sent),

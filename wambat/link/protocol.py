@@ -16,11 +16,12 @@ tag included. Every message, little-endian (`struct` "<"):
     segment (n = 104): t_a, t*, T_f (3 × f64, arm time [s]); c0..c4 of J1, then of J2
         (10 × f64, eq. (59)) — 146 bytes
     heartbeat (n = 8): client's clock (f64 [s], echoed in the status) — 50 bytes
-    status (n = 72): verdict (u8), 3 reserved zero bytes, refused count (u32), arm time
-        (f64), echoed client clock (f64), reference angle J1, J2 and velocity J1, J2
-        (4 × f64), when the arm had the whole message and when it decided (2 × f64, the
-        host's monotonic clock [s], NaN if unknown) — 114 bytes; its sequence field is the
-        last sequence the arm accepted
+    status (n = 76): verdict (u8), 3 reserved zero bytes, refused count (u32), sequence of
+        the segment the arm runs (u32; 0 before any), arm time (f64), echoed client clock
+        (f64), reference angle J1, J2 and velocity J1, J2 (4 × f64), when the arm had the
+        whole message and when it decided (2 × f64, the host's monotonic clock [s], NaN if
+        unknown) — 118 bytes; its sequence field is the last authentic sequence the arm saw
+        (a client continues numbering from it)
 
 `decode` never raises on bytes from the wire: it returns a `Decoded` message or a `Verdict`
 saying why the bytes were refused; tags are compared with `hmac.compare_digest`.
@@ -94,7 +95,7 @@ class Verdict(enum.IntEnum):
 
 
 _BODIES = {Kind.SEGMENT: struct.Struct("<13d"), Kind.HEARTBEAT: struct.Struct("<d"),
-           Kind.STATUS: struct.Struct("<B3xIdd4d2d")}
+           Kind.STATUS: struct.Struct("<B3xIIdd4d2d")}
 SIZES = {kind: HEADER.size + body.size + TAG_BYTES for kind, body in _BODIES.items()}
 MAX_MESSAGE = max(SIZES.values())
 
@@ -112,6 +113,7 @@ class Status:
 
     verdict: Verdict
     refused: int              # messages refused since the server started
+    segment: int              # sequence of the last segment accepted (0: none yet)
     arm_time: float           # [s] the arm's clock when it answered
     clock: float              # [s] the heartbeat's clock echoed (NaN for other messages)
     angle: np.ndarray         # (2,) reference angle now [rad]
@@ -154,7 +156,8 @@ def encode(key: bytes, sequence: int, content: SwingSegment | Heartbeat | Status
         body = _BODIES[kind].pack(content.clock)
     elif isinstance(content, Status):
         kind = Kind.STATUS
-        body = _BODIES[kind].pack(int(content.verdict), int(content.refused), content.arm_time,
+        body = _BODIES[kind].pack(int(content.verdict), int(content.refused),
+                                  int(content.segment), content.arm_time,
                                   content.clock, *np.asarray(content.angle, float),
                                   *np.asarray(content.velocity, float), content.received,
                                   content.decided)
@@ -205,6 +208,6 @@ def decode(key: bytes, data: bytes) -> Decoded | Verdict:
             verdict = Verdict(values[0])
         except ValueError:
             return Verdict.BAD_FRAME
-        content = Status(verdict, values[1], values[2], values[3], np.array(values[4:6]),
-                         np.array(values[6:8]), values[8], values[9])
+        content = Status(verdict, values[1], values[2], values[3], values[4],
+                         np.array(values[5:7]), np.array(values[7:9]), values[9], values[10])
     return Decoded(kind, sequence, content)

@@ -196,9 +196,9 @@ def _first_violation(lo: np.ndarray, hi: np.ndarray, limits: SafetyLimits) -> Sa
     """The first quantity (angle .. torque) of `lo`, `hi` (q, 2) outside its limits."""
     for q in range(len(lo)):
         for j in range(2):
-            if hi[q, j] > limits.hi[q, j] + limits.tol:
+            if not hi[q, j] <= limits.hi[q, j] + limits.tol:        # NaN fails too
                 return _verdict_for(q, j, hi[q, j], limits)
-            if lo[q, j] < limits.lo[q, j] - limits.tol:
+            if not lo[q, j] >= limits.lo[q, j] - limits.tol:
                 return _verdict_for(q, j, lo[q, j], limits)
     return SafetyCheck(Verdict.ACCEPTED)
 
@@ -266,12 +266,12 @@ def check_motion(arm, motion: Motion, limits: SafetyLimits, method: str = DEFAUL
         raise InputError(f"method = {method!r} is unknown; valid: {', '.join(METHODS)}")
     if len(motion.coefficients):
         L = float(motion.breaks[-1] - motion.breaks[-2])
-        worst = 0.0
+        ends = []
         for _, c1, c2, c3, c4 in motion.coefficients[-1].tolist():   # last piece, at its end
-            velocity = ((4.0 * c4 * L + 3.0 * c3) * L + 2.0 * c2) * L + c1
-            acceleration = (12.0 * c4 * L + 6.0 * c3) * L + 2.0 * c2
-            worst = max(worst, abs(velocity), abs(acceleration))
-        if not worst <= limits.rest:
+            ends.append(abs(((4.0 * c4 * L + 3.0 * c3) * L + 2.0 * c2) * L + c1))
+            ends.append(abs((12.0 * c4 * L + 6.0 * c3) * L + 2.0 * c2))
+        if not all(e <= limits.rest for e in ends):                   # NaN fails too
+            worst = max(ends, key=lambda e: math.inf if math.isnan(e) else e)
             return SafetyCheck(Verdict.NOT_AT_REST, f"|velocity|, |acceleration| at the end "
                                                     f"reach {worst:.3g} > {limits.rest:g}")
     return METHODS[method](arm, motion, limits)

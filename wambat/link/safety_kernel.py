@@ -72,6 +72,15 @@ def _roots_between(c, n, cuts, m, L, out):
 
 
 @numba.njit(cache=True)
+def _extend(lo, hi, q, j, v):
+    """Widen [lo, hi][q, j] to hold v; a NaN v makes both NaN (then no limit check passes)."""
+    if not v >= lo[q, j]:
+        lo[q, j] = v
+    if not v <= hi[q, j]:
+        hi[q, j] = v
+
+
+@numba.njit(cache=True)
 def _piece_ranges(c, L, lo, hi, joint):
     """Update lo, hi (4, 2) with one joint's quartic c (5,) on [0, L]."""
     d = np.zeros((5, 5))                   # d[r]: coefficients of the r-th derivative
@@ -92,15 +101,11 @@ def _piece_ranges(c, L, lo, hi, joint):
     for q in range(4):
         n = 5 - q
         for s in (0.0, L):
-            v = _horner(d[q], n, s)
-            lo[q, joint] = min(lo[q, joint], v)
-            hi[q, joint] = max(hi[q, joint], v)
+            _extend(lo, hi, q, joint, _horner(d[q], n, s))
         if q < 3:
             roots = stationary[q]
             for i in range(counts[q]):
-                v = _horner(d[q], n, roots[i])
-                lo[q, joint] = min(lo[q, joint], v)
-                hi[q, joint] = max(hi[q, joint], v)
+                _extend(lo, hi, q, joint, _horner(d[q], n, roots[i]))
 
 
 @numba.njit(cache=True)
@@ -144,6 +149,6 @@ def ranges_and_torques(coefficients, breaks, times, params, armature, viscous):
         tau2 = m12 * q[2, 0] + m22 * q[2, 1] + h * w1 * w1 + g2
         tau1 += armature[0] * q[2, 0] + viscous[0] * w1
         tau2 += armature[1] * q[2, 1] + viscous[1] * w2
-        lo[4, 0], hi[4, 0] = min(lo[4, 0], tau1), max(hi[4, 0], tau1)
-        lo[4, 1], hi[4, 1] = min(lo[4, 1], tau2), max(hi[4, 1], tau2)
+        _extend(lo, hi, 4, 0, tau1)
+        _extend(lo, hi, 4, 1, tau2)
     return lo, hi

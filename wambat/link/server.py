@@ -308,7 +308,8 @@ class ArmServer:
         decided = time.monotonic()
         with self.lock:
             angle, velocity = self._reference
-            status = Status(verdict, self.stats.refused_total, self.arm_time(), clock,
+            segment = self.stats.accepted_sequences[-1] if self.stats.accepted_sequences else 0
+            status = Status(verdict, self.stats.refused_total, segment, self.arm_time(), clock,
                             angle, velocity,
                             received * 1e-9 if received is not None else float("nan"), decided)
             last = max(self._last_sequence, 0)
