@@ -82,3 +82,13 @@ def test_bad_cli_arguments_give_clear_errors(argv, message, capsys):
 
     assert main(["campaign", "--quiet", *argv]) == 2
     assert message in capsys.readouterr().err
+
+
+def test_rings_campaign_plot(tmp_path):
+    """The rings target: the landing point is judged and the Fig. 16-like plot is written."""
+    s = CampaignSettings(EpisodeSettings("pingpong", "rings"), throws=1, seed=2, workers=1)
+    r = run_campaign(s, out=tmp_path, progress=False, planner_factory=StillBatPlanner)
+    rec = json.loads((tmp_path / "episodes.jsonl").read_text())
+    assert rec["target"]["kind"] == "rings" and rec["target"]["position"][0] == 2.8321
+    assert (tmp_path / "outcome.png").stat().st_size > 0
+    assert r.summary()["throws"] == 1

@@ -211,8 +211,25 @@ def _plot(result: CampaignResult, path: Path) -> None:
     ax.axhline(0.0, color="k", lw=0.5)
     ax.set_xlabel("target x [m]")
     ax.set_ylabel("miss at the target [m]")
+    if result.episodes and result.episodes[0].target["kind"] == "rings":
+        _rings(ax, result)
     s = result.summary()
     ax.set_title(f"{s['object']} -> {s['target']}: {s['successes']}/{s['throws']} hits")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def _rings(ax, result: CampaignResult) -> None:
+    """Fig. 16-like: landing points along the floor line, relative to the rings' centre."""
+    ax.cla()
+    from wambat.config import load_experiments
+
+    radii = load_experiments().targets[result.settings.episode.target_name].size["radii"]
+    for r in radii:
+        ax.axvspan(-r, r, color="tab:blue", alpha=0.08)
+    misses = [e.judgement.miss for e in result.episodes
+              if e.judgement is not None and math.isfinite(e.judgement.miss)]
+    ax.plot(misses, np.zeros(len(misses)), "o", color="tab:green")
+    ax.set_xlabel("landing point - ring centre [m] (rings shaded)")
+    ax.set_yticks([])
