@@ -12,7 +12,7 @@ The constraints of Fig. 10 and where they are exerted:
 - (55): the impact condition, n̂ᵀ(u_o⁻ − u_b⁻) < 0 with u_bn⁻ linear in ω1 by (54), a
   half-line of ω1 (step 2(a));
 - (53): the task constraint, by sampling ω1 on l subintervals of [ζ_a, ζ_b] (step 2(b)i-ii:
-  the impact solved with `object_after_impact`, the crossing with `task_test`) and bisecting
+  the impact by `solve_batch` with W and J per pose, the crossing with `task_test`) and bisecting
   a sign change of q_y − d_y (step 2(b)iii; Illinois false position, to `task_tolerance`).
 """
 
@@ -24,7 +24,13 @@ import numpy as np
 
 from wambat.config import JointLimits, ObjectConfig
 from wambat.model.arm import Arm
-from wambat.model.impact import BattedObject, object_after_impact
+from wambat.model.impact import (
+    BattedObject,
+    inverse_inertia_arm,
+    inverse_inertia_object,
+    object_after,
+    solve_batch,
+)
 from wambat.planning.poses import FeasiblePoses
 from wambat.planning.settings import PlannerSettings
 from wambat.planning.task_table import TaskTable, build_task_table
@@ -81,7 +87,9 @@ class StateSpace:
     k1: np.ndarray                         # (m,) ∂u_bn/∂ω1 [m/rad], eq. (54)
     k2: np.ndarray                         # (m,) ∂u_bn/∂ω2
     u_on: np.ndarray                       # (m,) n̂ᵀ u_o⁻ [m/s]
-    W_arm: tuple[np.ndarray, np.ndarray] | None   # (J, M) for the arm-inclusive W
+    J: np.ndarray                          # (m, 2, 2) contact Jacobian, u_b = J ω, eq. (52)
+    W: np.ndarray                          # (m, 2, 2) inverse inertia, (57) or arm-inclusive
+    u_o: np.ndarray                        # (m, 2) the object's contact-point velocity [m/s]
 
     @classmethod
     def build(cls, arm: Arm, obj: ObjectConfig, settings: PlannerSettings,
@@ -101,13 +109,14 @@ class StateSpace:
         kn = np.einsum("mi,mij->mj", poses.n, J)                     # n̂ᵀ J, eq. (54)
         u_o = predicted.velocity + predicted.omega * np.stack(
             [-poses.r_o[:, 1], poses.r_o[:, 0]], axis=-1)           # v_o + ω_o r_o⊥, eq. (2)
-        W_arm = None
-        if settings.inertia == "arm":
+        if settings.inertia == "arm":     # W_o + J M⁻¹ Jᵀ, eq. (56), drives' armature in M
             M = arm.mass_matrix(poses.phi) + np.diag(np.asarray(settings.armature, float))
-            W_arm = (J, M)
+            W = inverse_inertia_arm(obj.mass, obj.moment_of_inertia, poses.r_o, J, M)
+        else:
+            W = inverse_inertia_object(obj.mass, obj.moment_of_inertia, poses.r_o)  # eq. (57)
         return cls(arm, obj, settings, generator, np.asarray(target, float), predicted, poses,
                    start, float(tau), limits, reach[0], reach[1], kn[:, 0], kn[:, 1],
-                   np.sum(poses.n * u_o, axis=-1), W_arm)
+                   np.sum(poses.n * u_o, axis=-1), J, W, u_o)
 
     # ------------------------------------------------------------------ steps 1 and 2(a)
     def omega2_range(self) -> tuple[np.ndarray, np.ndarray]:
@@ -127,17 +136,16 @@ class StateSpace:
         return np.where(never, np.nan, lo), np.where(never, np.nan, hi)
 
     # ------------------------------------------------------------------ step 2(b)
-    def impact(self, pose: np.ndarray, omega: np.ndarray):
-        """Impact (Section 2, W of (57) or the arm's) for states (K,), ω (K, 2): BattedObject."""
+    def impact(self, pose: np.ndarray, omega: np.ndarray) -> BattedObject:
+        """Impact (Section 2) for states (K,), ω (K, 2): eqs. (2), (52), (6), (7) with the
+        per-pose W and J of `build` (the same steps as `object_after_impact`)."""
         P, o = self.poses, self.obj
-        u_b = self.arm.contact_velocity(P.phi[pose], omega, P.a[pose], P.side[pose],
-                                        offset=self.arm.face_offset)     # eq. (52)
-        kw = {}
-        if self.W_arm is not None:
-            kw = {"J": self.W_arm[0][pose], "M": self.W_arm[1][pose]}
-        return object_after_impact(self.predicted.velocity, self.predicted.omega, o.mass,
-                                   o.moment_of_inertia, P.r_o[pose], P.n[pose], u_b,
-                                   o.friction, o.restitution, **kw)
+        u_b = np.einsum("kij,kj->ki", self.J[pose], omega)              # eq. (52)
+        impact = solve_batch(self.W[pose], P.n[pose], self.u_o[pose] - u_b, o.friction,
+                             o.restitution)                              # eq. (2), Section 2
+        v_plus, w_plus = object_after(self.predicted.velocity, self.predicted.omega, o.mass,
+                                      o.moment_of_inertia, P.r_o[pose], impact.impulse)
+        return BattedObject(v=v_plus, omega=w_plus, valid=impact.valid, impact=impact)
 
     def strike(self, pose: np.ndarray, omega: np.ndarray) -> Strike:
         """Impact and task test (step 2(b)i-ii) for states (K,), ω (K, 2)."""
