@@ -42,8 +42,9 @@ _FLOAT64 = np.dtype(np.float64)
 # entries up to which a float64 array is checked as Python floats (cheaper than NumPy's
 # reductions for the few values of a real-time cycle's start, terminal, jerk)
 _SMALL = 16
-# largest batch (elements) a batched call accepts: 10^7 states take about 1 GB in the
-# planners' temporaries; larger batches are to be split by the caller
+# largest batch (elements) a batched call accepts, so that a mistaken broadcast fails at once
+# instead of exhausting memory in the batched closed forms; larger batches are split by the
+# caller
 MAX_BATCH = 10_000_000
 
 

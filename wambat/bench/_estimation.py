@@ -75,6 +75,7 @@ def measure(progress_enabled: bool = True) -> dict:
     for k in range(30):
         ekf.step(fl.t[k], fl.z[k], fl.omega[k])
     x, P, frame = ekf.x, ekf.P, 1.0 / 142.0
+    assert x is not None and P is not None      # after 30 frames the filter has a state
     prop = timeit_per_call(lambda: propagate(x, P, frame, 10.0, E_D, E_M))
     kf = ExtendedKalmanFilter(dim_x=4, dim_z=2)   # the same filterpy call as in FlightEKF
     kf.x, kf.P, kf.R = x, P, np.eye(2) * settings.ekf.measurement_noise

@@ -9,6 +9,8 @@
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from wambat.bench import timeit_per_call
@@ -45,7 +47,7 @@ def measure(progress_enabled: bool = True, batch: int = BATCH, n_ivp: int = N_IV
     out: dict = {"object": obj.name, "batch_states": batch, "times_per_state": N_TIMES,
                  "horizon_s": HORIZON, "predictors": {}}
     for name, pred in PREDICTORS.items():
-        timing = timeit_per_call(lambda pred=pred: pred.predict(p0, v0, w, obj.e_d, obj.e_m, t),
+        timing = timeit_per_call(functools.partial(pred.predict, p0, v0, w, obj.e_d, obj.e_m, t),
                                  min_time=1.0)
         out["predictors"][name] = {
             "call_s": timing["best_s"], "call_s_median": timing["median_s"],

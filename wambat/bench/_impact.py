@@ -7,6 +7,8 @@ scalar `solve` on the Fig. 3(c) instance, with `timeit_per_call`.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from wambat.bench import timeit_per_call
@@ -26,7 +28,8 @@ def measure(progress_enabled: bool = True, batch: int = BATCH) -> dict:
     out: dict = {"batch_size": batch}
     progress = Progress("impact", total=4, enabled=progress_enabled)
     for hypothesis in ("stronge", "poisson"):
-        t = timeit_per_call(lambda h=hypothesis: solve_batch(W, n, v, mu, e, h), min_time=1.0)
+        t = timeit_per_call(functools.partial(solve_batch, W, n, v, mu, e, hypothesis),
+                            min_time=1.0)
         out[f"batch_solves_per_s_{hypothesis}"] = batch / t["best_s"]
         out[f"batch_solves_per_s_{hypothesis}_median"] = batch / t["median_s"]
         progress.update()

@@ -29,7 +29,9 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
+from typing import Any
 
 import numpy as np
 
@@ -97,7 +99,8 @@ def _replan(arm, start, terminal, tau, cycles: int, noise: float, limits=None,
         osqp_t.append(plan.solve_time)
         solves.append(plan.qp_solves)
         statuses.append(plan.status.value)
-        starts.append(OUTCOMES.get(mpc.qp.current.last_exact, "none"))
+        code = mpc.qp.current.last_exact
+        starts.append("none" if code is None else OUTCOMES.get(code, "none"))
         free += mpc.qp.current.last_free
     return {
         "cold": {"status": first.status.value, "iterations": first.iterations,
@@ -217,7 +220,7 @@ def _reachable_area(progress: Progress) -> dict:
 
     arm_limits = load_arm().limits
     gen = MpcGenerator(bisection_tol=2e-3)
-    out = {}
+    out: dict[str, Any] = {}
     for joint, starts in REACH_STARTS.items():
         lim = arm_limits[joint]
         phi = np.linspace(*lim.angle, REACH_POINTS)
@@ -288,6 +291,7 @@ def measure(progress_enabled: bool = True) -> dict:
         result["mpc"][key] = warm[key]
     progress.update(3)
     free = ArmMpc(arm, torque_limits=False).plan(TORQUE_START, TORQUE_TERMINAL, 0.45)
+    assert free.torque is not None and free.trajectory is not None   # the free plan solves
     tight = 0.8 * free.torque.peak[1]
     limits = (arm.limits[0], dataclasses.replace(arm.limits[1], torque=(-tight, tight)))
     bound = _replan(arm, TORQUE_START, TORQUE_TERMINAL, 0.45, 30, noise=0.0, limits=limits,
@@ -342,7 +346,8 @@ def _linearization_times(arm, swing) -> dict:
         offsets = mpc.qp.bucket_for(swing.duration).knot_offsets(swing.duration)
         ref = np.stack(swing.sample(np.maximum(offsets, 0.0)), axis=-1)  # the plan's bucket
         rows[stride] = mpc._linearize(ref, margin)
-        t = timeit_per_call(lambda m=mpc, r=ref: m._linearize(r, margin), min_time=0.3, repeat=3)
+        t = timeit_per_call(functools.partial(mpc._linearize, ref, margin), min_time=0.3,
+                            repeat=3)
         out[f"stride_{stride}_s"] = t["median_s"]
     out["knots"] = int(rows[1].tau.shape[0])
     out["max_jacobian_difference"] = {

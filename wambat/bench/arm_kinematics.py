@@ -11,6 +11,7 @@ loops over its per-state calls on the reduced 2-DOF model.
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -108,12 +109,12 @@ def run(args: argparse.Namespace, progress_enabled: bool) -> dict:
                         enabled=progress_enabled)
     out = {}
     for name, (cf1, cfn, pin1, pinm) in cases.items():
-        entry = {"closed_form": {}}
+        entry: dict[str, Any] = {"closed_form": {}}
         entry["closed_form"]["scalar"] = _entry(timeit_per_call(cf1, args.min_time), 1)
         progress.update()
         entry["closed_form"]["batch"] = _entry(timeit_per_call(cfn, args.min_time), n)
         progress.update()
-        if pin1 is not None:
+        if pin1 is not None and pinm is not None:
             entry["pinocchio"] = {"scalar": _entry(timeit_per_call(pin1, args.min_time), 1)}
             progress.update()
             entry["pinocchio"]["batch_loop"] = _entry(timeit_per_call(pinm, args.min_time), m)

@@ -13,11 +13,13 @@ merged under "dynamics" when that module imports.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import subprocess
 import sys
 import tempfile
+from typing import Any
 
 import numpy as np
 
@@ -60,7 +62,7 @@ def _timings(limits) -> dict:
     terms = Terminal(rng.uniform(0, 2, n), rng.uniform(-3, 3, n))
     batch = timeit_per_call(lambda: Q.check(starts, terms, tau, limits))["median_s"]
     out["quartic_check_per_state_in_batch_of_1e4_s"] = batch / n
-    phi = rng.uniform(*limits.angle, 1000)
+    phi = rng.uniform(limits.angle[0], limits.angle[1], 1000)
     many = StartState(rng.uniform(0, 2, 1000), rng.uniform(-3, 3, 1000),
                       rng.uniform(-40, 40, 1000))
     out.update(_reachable_timings(many, one, phi, tau, limits))
@@ -76,9 +78,9 @@ def _timings(limits) -> dict:
 def _both_backends(fn) -> dict:
     """Best/median seconds of fn(backend) for the compiled and the NumPy path, same run."""
     backend = Q.resolve_backend("auto")
-    out = {}
+    out: dict[str, Any] = {}
     for name in dict.fromkeys((backend, "numpy")):
-        t = timeit_per_call(lambda name=name: fn(name))
+        t = timeit_per_call(functools.partial(fn, name))
         out[name] = {"best": t["best_s"], "median": t["median_s"]}
     return out
 
@@ -90,7 +92,8 @@ def _reachable_timings(many: StartState, one: StartState, phi: np.ndarray, tau: 
     backend = Q.resolve_backend("auto")
     first = Q.reachable_velocities(many, tau, limits, phi, backend="numpy")
     keep = np.resize(np.nonzero(~first.is_empty())[0], 1000)
-    busy = StartState(many.angle[keep], many.velocity[keep], many.acceleration[keep])
+    busy = StartState(*(np.asarray(a)[keep] for a in (many.angle, many.velocity,
+                                                      many.acceleration)))
     phi_busy = phi[keep]
     sets = {
         "reachable_set_1000_states_s": lambda b: Q.reachable_velocities(many, tau, limits, phi,
@@ -102,7 +105,7 @@ def _reachable_timings(many: StartState, one: StartState, phi: np.ndarray, tau: 
         "reachable_angles_1000_states_s": lambda b: Q.reachable_angles(
             many, tau, limits, rng_omega(limits), backend=b),
     }
-    out = {"reachable_set_backend": backend,
+    out: dict[str, Any] = {"reachable_set_backend": backend,
            "reachable_set_nonempty_fraction": float(np.mean(~first.is_empty()))}
     for key, fn in sets.items():
         out[key] = _both_backends(fn)
@@ -130,7 +133,7 @@ def _reachable_timings(many: StartState, one: StartState, phi: np.ndarray, tau: 
 
 def rng_omega(limits) -> np.ndarray:
     """10³ terminal velocities over Ω (seeded), for the reverse set."""
-    return np.random.default_rng(7).uniform(*limits.velocity, 1000)
+    return np.random.default_rng(7).uniform(limits.velocity[0], limits.velocity[1], 1000)
 
 
 _FIRST_CALL = """
@@ -151,7 +154,7 @@ print(t1 - t0, t2 - t1)
 def first_call_seconds() -> dict:
     """The compiled kernel's first call in a fresh process: with an empty numba cache (the
     compile, as in a fresh clone) and again with that cache filled (later processes)."""
-    out = {}
+    out: dict[str, Any] = {}
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
         for key in ("empty_cache_compile", "disk_cache_load"):
@@ -166,7 +169,7 @@ def first_call_seconds() -> dict:
 
 def run(args: argparse.Namespace, progress_enabled: bool) -> dict:
     arm = load_arm()
-    result = {"timings_joint2": _timings(arm.joints[1])}
+    result: dict[str, Any] = {"timings_joint2": _timings(arm.joints[1])}
     cases = [(j, s, tau) for tau in args.taus for j in (1, 2) for s in STARTS[j]]
     progress = Progress("reachable areas", total=len(cases), enabled=progress_enabled)
     areas = []

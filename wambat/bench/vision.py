@@ -19,7 +19,9 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import time
+from collections.abc import Callable
 
 import numpy as np
 
@@ -173,13 +175,14 @@ def run(args: argparse.Namespace, progress_enabled: bool) -> dict:
     cv = calibrate(cam, layout, measured, rng=rng)
     q1 = cam.project(np.array([[2.0, 0.3]]))
     qb = rng.uniform([250.0, 200.0], [1800.0, 900.0], (args.batch, 2))
-    mappers = {"camera_model": cam.image_to_world, "opencv_calibration": cv.camera.image_to_world,
+    mappers: dict[str, Callable[[np.ndarray], object]] = {
+               "camera_model": cam.image_to_world, "opencv_calibration": cv.camera.image_to_world,
                "grid_appendix_f": grid.image_to_world,
                "grid_appendix_f_newton": lambda q: grid.image_to_world(q, method="newton")}
     mapping = {}
     for name, fn in mappers.items():
         one = _t(lambda f=fn: f(q1), args.min_time)
-        batch = timeit_per_call(lambda f=fn: f(qb), min_time=args.min_time)
+        batch = timeit_per_call(functools.partial(fn, qb), min_time=args.min_time)
         mapping[name] = {"one_point_us": one["median_ms"] * 1e3,
                          "batched_per_point_us": batch["median_s"] / args.batch * 1e6,
                          "batch": args.batch}

@@ -59,7 +59,8 @@ def chessboard_views(camera: Camera, n_views: int = 25, noise_px: float = 0.1,
     nx, ny = BOARD_CORNERS
     gx, gy = np.meshgrid(np.arange(nx) - (nx - 1) / 2, np.arange(ny) - (ny - 1) / 2)
     board = np.stack([gx.ravel(), gy.ravel(), np.zeros(gx.size)], axis=-1) * BOARD_SQUARE
-    obj, img = [], []
+    obj: list[np.ndarray] = []
+    img: list[np.ndarray] = []
     while len(obj) < n_views:
         depth = rng.uniform(1.0, 2.4)
         target = rng.uniform([0.0, 0.0], [camera.width - 1, camera.height - 1])

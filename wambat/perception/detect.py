@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import cv2
@@ -87,12 +88,13 @@ class Detection:
     window: tuple[int, int, int, int] = (0, 0, 0, 0)  # (u0, v0, w, h) searched [px]
 
 
-def _missed(reason: str, window) -> Detection:
-    return Detection(found=False, reason=reason, window=tuple(int(x) for x in window))
+def _missed(reason: str, window: Sequence[int]) -> Detection:
+    u0, v0, w, h = (int(x) for x in window)
+    return Detection(found=False, reason=reason, window=(u0, v0, w, h))
 
 
 def _median(a: np.ndarray) -> float:
-    """Median (upper one for even sizes) of a 1-D array: np.median's overhead is ~30 µs."""
+    """Median (upper one for even sizes) of a 1-D array, without np.median's overhead."""
     k = a.size // 2
     return float(np.partition(a, k)[k])
 

@@ -166,11 +166,11 @@ def plot_estimate(run: EstimateRun, path: str | Path) -> Path:
         meas = unwrap_angles(fl.angle)
         ax.plot(0.5 * (t[1:] + t[:-1]), np.diff(meas) / np.diff(t), color="0.7", lw=0.8,
                 label="difference quotients of measured θ")
-        for n, c in zip(FIG5_FRAMES, ("tab:green", "tab:purple"), strict=False):
-            fit = fit_spin(t[:n], fl.angle[:n])
+        for m, c in zip(FIG5_FRAMES, ("tab:green", "tab:purple"), strict=False):
+            fit = fit_spin(t[:m], fl.angle[:m])
             w = fit.predict(t).omega
-            ax.plot(t[:n], w[:n], color=c, lw=1.5, label=f"d/dt of quadratic fit, frames 1-{n}")
-            ax.plot(t[n - 1:], w[n - 1:], color=c, lw=1.5, ls="--")
+            ax.plot(t[:m], w[:m], color=c, lw=1.5, label=f"d/dt of quadratic fit, frames 1-{m}")
+            ax.plot(t[m - 1:], w[m - 1:], color=c, lw=1.5, ls="--")
         _, w_kf, _ = constant_rate_filter(t, meas, settings_sigma(run))
         ax.plot(t, w_kf, color="tab:brown", lw=1, ls="-.",
                 label="Kalman filter with dω/dt = 0 (Sec. 3.2's second EKF)")

@@ -10,6 +10,7 @@ Results are plain dicts of measured numbers (docs/estimation.md quotes them).
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -95,14 +96,15 @@ def real_flight_study(prediction_frames=(30, 60), horizon: float = 0.1,
                                  track_spin=False, omega_default=1.0),
     }
     R2 = measurement_noise * np.eye(2)
-    out = {"measurement_noise_m2": measurement_noise, "horizon_s": horizon, "classes": {}}
+    out: dict[str, Any] = {"measurement_noise_m2": measurement_noise, "horizon_s": horizon,
+                           "classes": {}}
     for fc in load_flight_classes(directory or DEFAULT_FLIGHT_DIR):
-        entry = {"flights": len(fc.flights),
+        entry: dict[str, Any] = {"flights": len(fc.flights),
                  "frames_per_flight": float(np.mean([f.t.size for f in fc.flights]))}
         for vname, settings in variants.items():
             nis, gated, resets, eds, ks = [], 0, 0, [], []
-            perr = {k: [] for k in prediction_frames}
-            pnees = {k: [] for k in prediction_frames}
+            perr: dict[int, list[float]] = {k: [] for k in prediction_frames}
+            pnees: dict[int, list[float]] = {k: [] for k in prediction_frames}
             for f in fc.flights:
                 est = HybridEstimator(settings)
                 for k in range(f.t.size):
@@ -119,7 +121,8 @@ def real_flight_study(prediction_frames=(30, 60), horizon: float = 0.1,
                 resets += e.counters.resets
                 eds.append(e.e_d)
                 ks.append(e.e_m)
-            res = {"nis_mean": float(np.mean(nis)), "gated": gated, "resets": resets,
+            res: dict[str, Any] = {
+                   "nis_mean": float(np.mean(nis)), "gated": gated, "resets": resets,
                    "prediction": {str(k): {"n": len(perr[k]),
                                            "error_mm_median": float(np.median(perr[k]) * 1e3)
                                            if perr[k] else None,

@@ -57,7 +57,7 @@ def track_coefficients(flight: SyntheticFlight, settings: HybridSettings) -> Coe
     return CoefficientTrack(*out)
 
 
-def _stats(err: np.ndarray) -> dict | None:
+def _stats(err: Sequence[float] | np.ndarray) -> dict | None:
     a = np.abs(np.asarray(err, dtype=float))
     if not np.all(np.isfinite(a)):
         return None  # e_m is not observable without spin (the ping-pong ball's ω is 0)
@@ -84,7 +84,8 @@ def coefficient_study(n_flights: int = 20, frames: Sequence[int] = (20, 40, 60, 
         e_d, e_m = TABLE2[name]
         settings = HybridSettings(ekf=EKFSettings(e_d=e_d, e_m=e_m, estimate_coefficients=True),
                                   track_spin=name != "pingpong")
-        errs = {m: {"e_d": [[] for _ in frames], "e_m": [[] for _ in frames]}
+        errs: dict[str, dict[str, list[list[float]]]] = {
+            m: {"e_d": [[] for _ in frames], "e_m": [[] for _ in frames]}
                 for m in (("online", "offline_105", "offline_nls") if offline else ("online",))}
         for _ in range(n_flights):
             fl = synthetic_flight(rng, e_d, e_m, object_name=name, n_frames=n_total,

@@ -158,10 +158,8 @@ def dense_check(trajectory: Trajectory, limits: JointLimits, rate_hz: float = 20
     s = np.linspace(0.0, duration, n)              # includes both endpoints exactly
     angle, velocity, acceleration = trajectory.sample(s)
     jerk_fn = getattr(trajectory, "jerk", None)
-    jerk = jerk_fn(s) if jerk_fn is not None else None
-    analytic_jerk = jerk is not None
-    if not analytic_jerk:
-        jerk = np.gradient(acceleration, s, axis=-1)
+    given_jerk = jerk_fn(s) if jerk_fn is not None else None
+    jerk = given_jerk if given_jerk is not None else np.gradient(acceleration, s, axis=-1)
 
     def fine_of(index: int) -> Callable | None:
         if not refine:

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import toppra as ta
@@ -65,7 +65,7 @@ class ReadyTrajectory:
     each of shape (2, m).
     """
 
-    path: object           # toppra SplineInterpolator: path(u, order) -> (..., 2)
+    path: Any              # toppra SplineInterpolator (untyped): path(u, order) -> (..., 2)
     grid: np.ndarray       # (g,) path positions u_i of toppra's grid
     speed: np.ndarray      # (g,) path velocities u̇ at them
     ok: bool
@@ -96,8 +96,9 @@ class ReadyTrajectory:
         out = [np.moveaxis(v.reshape(s.shape + (2,)), -1, 0)
                for v in (p0, p1 * ud, p2 * ud**2 + p1 * udd)]   # each (2,) + s.shape
         if s.ndim == 2 and s.shape[0] == 2:                    # per-joint times
-            return tuple(v[[0, 1], [0, 1]] for v in out)
-        return tuple(out)
+            out = [v[[0, 1], [0, 1]] for v in out]
+        angle, velocity, acceleration = out
+        return angle, velocity, acceleration
 
     def jerk(self, s: np.ndarray | float) -> None:
         """No closed-form jerk (ü is piecewise constant): validators differentiate."""
@@ -123,8 +124,7 @@ class ReadyMotion:
 def _path(start: np.ndarray, target: np.ndarray, waypoints: np.ndarray | None
           ) -> ta.SplineInterpolator:
     """A joint path through start, the waypoints and target, with s ∈ [0, 1]."""
-    points = [start] + ([] if waypoints is None else list(waypoints)) + [target]
-    points = np.asarray(points)
+    points = np.asarray([start] + ([] if waypoints is None else list(waypoints)) + [target])
     seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
     if np.any(seg <= 1e-9):
         raise InputError("ready motion path has coincident points (start, waypoints, target)")
@@ -216,9 +216,12 @@ class _Joint:
         self.trajectory = trajectory
         self.joint = joint
         self.duration = trajectory.duration
+        self.ok = trajectory.ok
+        self.reason = trajectory.reason
 
     def sample(self, s: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        return tuple(v[self.joint] for v in self.trajectory.sample(s))
+        angle, velocity, acceleration = (v[self.joint] for v in self.trajectory.sample(s))
+        return angle, velocity, acceleration
 
     def jerk(self, s: np.ndarray | float) -> None:
         return None

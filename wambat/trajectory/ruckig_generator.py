@@ -197,9 +197,10 @@ def solve(start: StartState, terminal: Terminal, tau: float, limits: JointLimits
     the community ruckig ignores position limits), ACCELERATION/VELOCITY when the target lies
     outside the limits, SOLVER on another ruckig error.
     """
-    phi_a, omega_a, psi_a, tau = validate_problem(start, tau, limits, terminal)
+    start_arrays = validate_problem(start, tau, limits, terminal)
+    tau = start_arrays[3]
     phi, omega = float(terminal.angle), float(terminal.velocity)
-    phi_a, omega_a, psi_a = float(phi_a), float(omega_a), float(psi_a)
+    phi_a, omega_a, psi_a = (float(a) for a in start_arrays[:3])
     if target_acceleration is None:
         target_acceleration = float(quartic_terminal_acceleration(
             phi_a, omega_a, psi_a, phi, omega, tau))
@@ -243,7 +244,8 @@ def min_durations(start: StartState, terminal: Terminal, target_acceleration: np
     """Time-optimal ruckig durations [s] of many cases (NaN where ruckig fails).
 
     All arguments broadcast to one batch shape (jerk per case [rad/s³]); a Python loop over
-    ruckig's `calculate` (~5-10 µs per case). Position limits are not involved.
+    ruckig's `calculate` (its cost: `wambat bench trajectory`, docs/trajectory.md). Position
+    limits are not involved.
     """
     arrays = np.broadcast_arrays(*start.arrays(), np.asarray(terminal.angle, float),
                                  np.asarray(terminal.velocity, float),
@@ -307,7 +309,8 @@ class RuckigGenerator:
     def _alphas(self, start3, phi, omega, tau, limits) -> list[float]:
         lo, hi = limits.acceleration
         grid = list(np.linspace(lo, hi, self.n_acceleration)) if self.n_acceleration > 1 else []
-        a_q = float(quartic_terminal_acceleration(*start3, phi, omega, tau))
+        a_q = float(quartic_terminal_acceleration(start3[0], start3[1], start3[2], phi, omega,
+                                                  tau))
         return ([a_q] if lo <= a_q <= hi else []) + [float(a) for a in grid]
 
     def plan(self, start: StartState, terminal: Terminal, tau: float,
@@ -341,8 +344,8 @@ class RuckigGenerator:
         for i, (pa, wa, sa, p, w) in enumerate(zip(*columns, strict=True)):
             alphas = self._alphas((pa, wa, sa), p, w, tau, limits)
             reason[i] = _reaches(solver, (pa, wa, sa), p, w, alphas, tau, limits, jerk)
-        reason = reason.reshape(arrays[0].shape)
-        return CheckResult(reason == 0, reason)
+        flags = reason.reshape(arrays[0].shape)
+        return CheckResult(flags == 0, flags)
 
     def _reachable(self, start, tau, limits, given, free: str) -> IntervalUnion:
         phi_a, omega_a, psi_a, tau = validate_problem(start, tau, limits)

@@ -185,11 +185,11 @@ def mass_matrix(model: PlanarModel, phi: np.ndarray) -> np.ndarray:
     phi = np.asarray(phi, dtype=float)
     rel, _ = _com_angle2(model, phi)
     m2, r2, l1 = model.m2, model.r2, model.l1
-    m22 = model.inertia2 + m2 * r2**2
-    m12 = m22 + m2 * l1 * r2 * np.cos(rel)
-    m11 = (model.inertia1 + model.m1 * model.r1**2 + m22 + m2 * l1**2
+    i22 = model.inertia2 + m2 * r2**2
+    m12 = i22 + m2 * l1 * r2 * np.cos(rel)
+    m11 = (model.inertia1 + model.m1 * model.r1**2 + i22 + m2 * l1**2
            + 2.0 * m2 * l1 * r2 * np.cos(rel))
-    m22 = np.broadcast_to(m22, m11.shape)
+    m22 = np.broadcast_to(i22, m11.shape)
     return np.stack([np.stack([m11, m12], -1), np.stack([m12, m22], -1)], -2)
 
 

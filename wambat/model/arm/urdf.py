@@ -114,11 +114,11 @@ def _urdf_bat_box(config: ArmConfig) -> tuple[float, np.ndarray]:
     link = root.find(f"link[@name='{BAT_BOARD_LINK}']")
     mass = None if link is None else link.find("inertial/mass")
     box = None if link is None else link.find("collision/geometry/box")
-    if mass is None or box is None:
+    if mass is None or box is None or mass.get("value") is None or box.get("size") is None:
         raise ConfigError(config.source, "urdf",
                           f"{config.urdf}: link {BAT_BOARD_LINK!r} needs an inertial mass "
                           "and a collision box")
-    return float(mass.get("value")), np.array([float(x) for x in box.get("size").split()])
+    return float(mass.get("value", "")), np.array([float(x) for x in box.get("size", "").split()])
 
 
 def _check(config: ArmConfig, key: str, configured: float, measured: float, what: str) -> None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from wambat.errors import InputError
 from wambat.validate import finite_array
@@ -30,7 +31,8 @@ class FlightInputs:
         return self.omega.shape
 
 
-def flight_inputs(p0, v0, omega, e_d, e_m) -> FlightInputs:
+def flight_inputs(p0: ArrayLike, v0: ArrayLike, omega: ArrayLike, e_d: ArrayLike,
+                  e_m: ArrayLike) -> FlightInputs:
     """Validate (finite; e_d ≥ 0) and broadcast the start state and coefficients."""
     p0 = finite_array("p0", p0, shape=(2,))
     v0 = finite_array("v0", v0, shape=(2,))
@@ -52,7 +54,8 @@ def flight_inputs(p0, v0, omega, e_d, e_m) -> FlightInputs:
         e_m=np.broadcast_to(e_m, batch))
 
 
-def broadcast_inputs(p0, v0, omega, e_d, e_m) -> FlightInputs:
+def broadcast_inputs(p0: ArrayLike, v0: ArrayLike, omega: ArrayLike, e_d: ArrayLike,
+                     e_m: ArrayLike) -> FlightInputs:
     """Broadcast without validation (internal callers whose values are already checked)."""
     p0, v0, *rest = (np.asarray(x, dtype=float) for x in (p0, v0, omega, e_d, e_m))
     batch = np.broadcast_shapes(p0.shape[:-1], v0.shape[:-1], *(x.shape for x in rest))

@@ -21,6 +21,7 @@ occurrence of L is multiplied by a² or a⁴, so at a = 0 those terms vanish (a�
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from wambat.model.flight._inputs import FlightInputs, flight_inputs
 from wambat.model.flight.dynamics import GRAVITY
@@ -36,7 +37,8 @@ def _expand(x: np.ndarray) -> np.ndarray:
     return np.asarray(x)[..., None]
 
 
-def gravity_only_eval(fi: FlightInputs, t: np.ndarray, g: float = GRAVITY):
+def gravity_only_eval(fi: FlightInputs, t: np.ndarray, g: float = GRAVITY
+                      ) -> tuple[np.ndarray, np.ndarray]:
     """Eq. (31), (32) without validation; see `gravity_only`."""
     px, py = _expand(fi.p0[..., 0]), _expand(fi.p0[..., 1])
     vx, vy = _expand(fi.v0[..., 0]), _expand(fi.v0[..., 1])
@@ -45,7 +47,8 @@ def gravity_only_eval(fi: FlightInputs, t: np.ndarray, g: float = GRAVITY):
     return p, v
 
 
-def gravity_only(p0, v0, omega, e_d, e_m, t, g: float = GRAVITY):
+def gravity_only(p0: ArrayLike, v0: ArrayLike, omega: ArrayLike, e_d: ArrayLike,
+                 e_m: ArrayLike, t: ArrayLike, g: float = GRAVITY) -> tuple[np.ndarray, np.ndarray]:
     """Gravity-only trajectory, eqs. (31), (32); omega, e_d, e_m are accepted and ignored.
 
     p0, v0: (..., 2); t: (T,) or broadcastable to (..., T), t ≥ 0 [s].
@@ -60,7 +63,8 @@ def _a2_log(aa: np.ndarray, abs_a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return aa * np.arcsinh(b / np.maximum(abs_a, _TINY_VX))
 
 
-def closed_form_eval(fi: FlightInputs, t: np.ndarray, g: float = GRAVITY):
+def closed_form_eval(fi: FlightInputs, t: np.ndarray, g: float = GRAVITY
+                     ) -> tuple[np.ndarray, np.ndarray]:
     """Appendix C without validation; see `closed_form`."""
     a = _expand(fi.v0[..., 0])  # v_ox⁽⁰⁾, (..., 1)
     b0 = _expand(fi.v0[..., 1])  # v_oy⁽⁰⁾
@@ -95,7 +99,8 @@ def closed_form_eval(fi: FlightInputs, t: np.ndarray, g: float = GRAVITY):
     return p, v
 
 
-def closed_form(p0, v0, omega, e_d, e_m, t, g: float = GRAVITY):
+def closed_form(p0: ArrayLike, v0: ArrayLike, omega: ArrayLike, e_d: ArrayLike,
+                e_m: ArrayLike, t: ArrayLike, g: float = GRAVITY) -> tuple[np.ndarray, np.ndarray]:
     """The paper's closed-form flight approximation, eqs. (80) and (85) of Appendix C.
 
     p0, v0: (..., 2) start state [m, m/s]; omega [rad/s], e_d, e_m: broadcastable to (...);

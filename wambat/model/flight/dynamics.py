@@ -12,6 +12,7 @@ in the units of eq. (36) (1/m and 1/rad·... so that e_d ‖v‖ v and e_m ω v�
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.integrate import solve_ivp
 
 from wambat.config import GRAVITY  # g = 9.81 m/s², defined once for the project
@@ -33,7 +34,8 @@ REFERENCE_ATOL = 1e-12  # absolute tolerance of the reference integration [m, m/
 _PERP = np.array([[0.0, -1.0], [1.0, 0.0]])  # v⊥ = _PERP @ v = (-v_y, v_x), eq. (34)
 
 
-def acceleration(v: np.ndarray, omega, e_d, e_m, g: float = GRAVITY) -> np.ndarray:
+def acceleration(v: ArrayLike, omega: ArrayLike, e_d: ArrayLike, e_m: ArrayLike,
+                 g: float = GRAVITY) -> np.ndarray:
     """Acceleration v̇ of eq. (35): (0, -g) - e_d ‖v‖ v + e_m ω v⊥.
 
     v: (..., 2) velocity [m/s]; omega, e_d, e_m: scalars or arrays broadcastable to (...).
@@ -53,7 +55,8 @@ def acceleration(v: np.ndarray, omega, e_d, e_m, g: float = GRAVITY) -> np.ndarr
     return np.stack(np.broadcast_arrays(ax, ay), axis=-1)
 
 
-def acceleration_jacobian(v: np.ndarray, omega, e_d, e_m) -> np.ndarray:
+def acceleration_jacobian(v: ArrayLike, omega: ArrayLike, e_d: ArrayLike,
+                          e_m: ArrayLike) -> np.ndarray:
     """∂v̇/∂v of eq. (35), the lower-right block of N in eq. (91), Appendix D.
 
     -e_d (‖v‖ U₂ + v vᵀ/‖v‖) + e_m ω [[0, -1], [1, 0]]. At v = 0 the term v vᵀ/‖v‖ is taken
@@ -68,8 +71,10 @@ def acceleration_jacobian(v: np.ndarray, omega, e_d, e_m) -> np.ndarray:
     return -e_d * (speed * np.eye(2) + outer_over_speed) + lift * _PERP
 
 
-def simulate_reference(p0, v0, omega, e_d, e_m, t, g: float = GRAVITY,
-                       rtol: float = REFERENCE_RTOL, atol: float = REFERENCE_ATOL):
+def simulate_reference(p0: ArrayLike, v0: ArrayLike, omega: ArrayLike, e_d: ArrayLike,
+                       e_m: ArrayLike, t: ArrayLike, g: float = GRAVITY,
+                       rtol: float = REFERENCE_RTOL, atol: float = REFERENCE_ATOL
+                       ) -> tuple[np.ndarray, np.ndarray]:
     """Integrate eq. (35) accurately from (p0, v0) at time 0; the reference for all predictors.
 
     p0, v0: (..., 2) [m, m/s]; omega, e_d, e_m: broadcastable to (...); t: (T,) times ≥ 0 [s]
@@ -91,7 +96,7 @@ def simulate_reference(p0, v0, omega, e_d, e_m, t, g: float = GRAVITY,
     if n == 0 or n_t == 0:
         return p_out.reshape(batch + (n_t, 2)), v_out.reshape(batch + (n_t, 2))
 
-    def rhs(_, y):
+    def rhs(_: float, y: np.ndarray) -> np.ndarray:
         state = y.reshape(n, 4)
         a = acceleration(state[:, 2:], omega_f, e_d_f, e_m_f, g)
         return np.concatenate([state[:, 2:], a], axis=1).reshape(-1)

@@ -16,6 +16,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from wambat.errors import InputError
 from wambat.model.flight._inputs import FlightInputs, broadcast_inputs, flight_inputs
@@ -44,7 +45,7 @@ class DenseTrajectory:
     def n_steps(self) -> int:
         return self.p.shape[-2] - 1
 
-    def __call__(self, t: np.ndarray):
+    def __call__(self, t: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """Positions and velocities at t; returns p, v of shape batch + (K, 2)."""
         t = np.asarray(t, dtype=float)
         h = self.h
@@ -52,12 +53,13 @@ class DenseTrajectory:
             k, s = self._local_time(t, np.asarray(h.flat[0]))  # (K,)
             ends = [arr[..., k, :] for arr in (self.p, self.v, self.a)]
             ends += [arr[..., k + 1, :] for arr in (self.p, self.v, self.a)]
-            return _hermite(*ends, s[:, None], h.flat[0])
+            # mypy reads a *-argument followed by positional ones as too many (a mypy limitation)
+            return _hermite(*ends, s[:, None], h.flat[0])  # type: ignore[call-arg]
         t = np.broadcast_to(t, np.broadcast_shapes(h.shape + (1,), t.shape))
         k, s = self._local_time(t, h[..., None])  # batch + (K,)
         ends = [np.take_along_axis(arr, (k + off)[..., None], axis=-2)
                 for off in (0, 1) for arr in (self.p, self.v, self.a)]
-        return _hermite(*ends, s[..., None], h[..., None, None])
+        return _hermite(*ends, s[..., None], h[..., None, None])  # type: ignore[call-arg]
 
     def _local_time(self, t: np.ndarray, h: np.ndarray):
         """Step index k and local time s = t/h - k in [0, 1] (s = 0 where h = 0)."""
@@ -95,7 +97,9 @@ def _hermite(p0, v0, a0, p1, v1, a1, s, h):
     return p, v
 
 
-def rk4_step(p, v, a, h, omega, e_d, e_m, g: float = GRAVITY):
+def rk4_step(p: np.ndarray, v: np.ndarray, a: np.ndarray, h: np.ndarray | float, omega: ArrayLike,
+             e_d: ArrayLike, e_m: ArrayLike, g: float = GRAVITY
+             ) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, ...]]:
     """One classical RK4 step of ṗ = v, v̇ = (35) over h; shared by the predictor and the EKF.
 
     p, v, a: (..., 2) position, velocity and its acceleration (35) at the step's start; h:
@@ -132,7 +136,8 @@ def integrate(fi: FlightInputs, t_end: np.ndarray, max_step: float, g: float) ->
     return DenseTrajectory(h=h, p=P, v=V, a=A)
 
 
-def rk4_trajectory(p0, v0, omega, e_d, e_m, t_end, g: float = GRAVITY,
+def rk4_trajectory(p0: ArrayLike, v0: ArrayLike, omega: ArrayLike, e_d: ArrayLike,
+                   e_m: ArrayLike, t_end: ArrayLike, g: float = GRAVITY,
                    max_step: float = DEFAULT_MAX_STEP) -> DenseTrajectory:
     """Integrate (35) by RK4 over [0, t_end] for a batch of start states; a callable result.
 
@@ -147,7 +152,9 @@ def rk4_trajectory(p0, v0, omega, e_d, e_m, t_end, g: float = GRAVITY,
                       positive("max_step", max_step), g)
 
 
-def rk4(p0, v0, omega, e_d, e_m, t, g: float = GRAVITY, max_step: float = DEFAULT_MAX_STEP):
+def rk4(p0: ArrayLike, v0: ArrayLike, omega: ArrayLike, e_d: ArrayLike, e_m: ArrayLike,
+        t: ArrayLike, g: float = GRAVITY, max_step: float = DEFAULT_MAX_STEP
+        ) -> tuple[np.ndarray, np.ndarray]:
     """Predict the flight by RK4 of (35): same interface as `closed_form`.
 
     t: (T,) or broadcastable to (..., T), t ≥ 0 [s]. Returns p, v of shape (..., T, 2).

@@ -1,8 +1,8 @@
 """Elementwise operations of the impact kernel, for arrays and for scalars.
 
 `wambat.model.impact.closed_form._kernel` is written once against these names, so the batch path
-(NumPy arrays) and the scalar `solve` (float64 scalars, about 20x cheaper than 0-d
-arrays) run the same formulas and give bitwise the same numbers.
+(NumPy arrays) and the scalar `solve` (float64 scalars, cheaper than 0-d arrays: figures in
+docs/impact.md) run the same formulas and give bitwise the same numbers.
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ class ArrayOps:
 
 
 class ScalarOps:
-    """The same operations on NumPy float64 scalars, ~20x cheaper than on 0-d arrays.
+    """The same operations on NumPy float64 scalars (cheaper than on 0-d arrays).
 
     Both branches of `where` are evaluated, as with np.where; float64 division by
     zero gives inf/nan (under errstate) instead of raising. Results are bitwise

@@ -47,7 +47,7 @@ def object_after_impact(v_o: ArrayLike, omega_o: ArrayLike, m_o: ArrayLike,
         from wambat.errors import InputError
 
         raise InputError("J and M must be given together (arm-inclusive W) or not at all")
-    W = (inverse_inertia_object(m_o, sigma_o, r_o) if J is None
+    W = (inverse_inertia_object(m_o, sigma_o, r_o) if J is None or M is None
          else inverse_inertia_arm(m_o, sigma_o, r_o, J, M))
     v = point_velocity(v_o, omega_o, r_o) - np.asarray(u_b, dtype=float)  # eq. (2)
     impact = solve_batch(W, n, v, mu, e, hypothesis)

@@ -238,8 +238,9 @@ def _valid(W11, W12, W21, W22, nx, ny, vx, vy, mu, e, out, ops):
 def _solve_rows(args, restitution) -> tuple[dict, np.ndarray]:
     """Kernel + validity + masking on one block of rows (1-D or broadcastable arrays)."""
     with np.errstate(all="ignore"):
-        out = _kernel(*args, restitution, _ArrayOps)
-        valid = _valid(*args, out, _ArrayOps)
+        # mypy reads a *-argument followed by positional ones as too many (a mypy limitation)
+        out = _kernel(*args, restitution, _ArrayOps)  # type: ignore[call-arg]
+        valid = _valid(*args, out, _ArrayOps)  # type: ignore[call-arg]
     shape, all_valid = valid.shape, bool(valid.all())  # the planner's usual case: no masking
     fields = {}
     for name in _FIELDS:
@@ -293,13 +294,13 @@ def solve_batch(W: ArrayLike, n: ArrayLike, v: ArrayLike, mu: ArrayLike, e: Arra
                   fields.items()}  # own, writeable arrays
         return ImpactBatch(valid=valid, **fields)
     # flatten to rows (a column constant over the batch stays a scalar) and solve by blocks
-    cols = [c if c.ndim == 0 else np.broadcast_to(c, shape).reshape(size) for c in cols]
+    rows = [c if c.ndim == 0 else np.broadcast_to(c, shape).reshape(size) for c in cols]
     valid = np.empty(size, dtype=bool)
     fields = {k: np.empty((size, 2) if k in ("impulse", "v_after") else size,
                           dtype=np.int8 if k in _CODES else float) for k in _FIELDS}
     for lo in range(0, size, CHUNK):
         block = slice(lo, lo + CHUNK)
-        part, valid[block] = _solve_rows([c if c.ndim == 0 else c[block] for c in cols],
+        part, valid[block] = _solve_rows([c if c.ndim == 0 else c[block] for c in rows],
                                          restitution)
         for k, x in part.items():
             fields[k][block] = x
@@ -341,8 +342,8 @@ def solve(W: ArrayLike, n: ArrayLike, v: ArrayLike, mu: float, e: float,
         _check_one(W, n, v, mu, e)
         raise InputError(f"W, n, v = {W!r}, {n!r}, {v!r} must be a (2, 2) matrix and 2-vectors")
     with np.errstate(all="ignore"):
-        out = _kernel(*args, restitution, _ScalarOps)
-        ok = _valid(*args, out, _ScalarOps)
+        out = _kernel(*args, restitution, _ScalarOps)  # type: ignore[call-arg]   # as above
+        ok = _valid(*args, out, _ScalarOps)  # type: ignore[call-arg]
     if not ok:
         _check_one(Wa, na, va, mu, e)  # raises for every rule the input breaks
         det = Wa[0, 0] * Wa[1, 1] - Wa[0, 1] * Wa[1, 0]

@@ -35,18 +35,18 @@ __all__ = [
 ]
 
 
-def perp(r: np.ndarray) -> np.ndarray:
+def perp(r: ArrayLike) -> np.ndarray:
     """r_perp = (-r_y, r_x): r rotated by +pi/2 (Section 2.1). r: (..., 2) -> (..., 2)."""
     r = np.asarray(r, dtype=float)
     return np.stack((-r[..., 1], r[..., 0]), axis=-1)
 
 
-def _body_term(m: np.ndarray, sigma: np.ndarray, r: np.ndarray) -> np.ndarray:
+def _body_term(m: ArrayLike, sigma: ArrayLike, r: ArrayLike) -> np.ndarray:
     """I/m + r_perp r_perp^T / sigma for one rigid body: (..., 2, 2)."""
-    m = np.asarray(m, dtype=float)[..., None, None]
-    sigma = np.asarray(sigma, dtype=float)[..., None, None]
+    m_ = np.asarray(m, dtype=float)[..., None, None]
+    sigma_ = np.asarray(sigma, dtype=float)[..., None, None]
     rp = perp(r)
-    return np.eye(2) / m + rp[..., :, None] * rp[..., None, :] / sigma
+    return np.eye(2) / m_ + rp[..., :, None] * rp[..., None, :] / sigma_
 
 
 def inverse_inertia_object(m_o: ArrayLike, sigma_o: ArrayLike, r_o: ArrayLike) -> np.ndarray:

@@ -17,11 +17,15 @@ from __future__ import annotations
 import bisect
 import dataclasses
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from wambat.trajectory.mpc.qp import SwingQP, SwingQPSettings, knot_grid
 from wambat.validate import positive_int
+
+if TYPE_CHECKING:
+    from wambat.config import JointLimits
 
 __all__ = ["DEFAULT_BUCKET_KNOTS", "SwingQPBuckets", "bucket_sizes", "tail_map",
            "take_over"]
@@ -47,6 +51,9 @@ def tail_map(src: SwingQP, dst: SwingQP
     stationarity at that knot."""
     assert src.k == dst.k and src.with_torque == dst.with_torque
     k, d = dst.k, src.m - dst.m
+    j: np.ndarray       # index grids of changing dimension
+    i: np.ndarray
+    c: np.ndarray
     j, i, c = np.meshgrid(np.arange(k), np.arange(dst.m + 1), np.arange(3), indexing="ij")
     states = np.where(i + d >= 0, src.state_index(j, i + d, c), -1).reshape(-1)
     j, i = np.meshgrid(np.arange(k), np.arange(dst.m), indexing="ij")
@@ -105,7 +112,7 @@ class SwingQPBuckets:
     cycle's), `full` (the whole horizon) or `bucket_for(tau)`; `spacing` is shared.
     """
 
-    def __init__(self, limits: Sequence[object], settings: SwingQPSettings | None = None,
+    def __init__(self, limits: Sequence[JointLimits], settings: SwingQPSettings | None = None,
                  with_torque: bool = False, bucket_knots: int = DEFAULT_BUCKET_KNOTS):
         self.settings = settings or SwingQPSettings()
         sizes = bucket_sizes(self.settings.intervals, bucket_knots)

@@ -30,9 +30,10 @@ from __future__ import annotations
 import dataclasses
 import enum
 import functools
+import types
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
@@ -67,10 +68,18 @@ from wambat.trajectory.mpc.spline import (  # re-exported: the swing and its exa
     swing_knots,
     swing_lengths,
 )
-from wambat.validate import choice, finite_array, non_negative, positive, positive_int
+from wambat.validate import (
+    choice,
+    finite_array,
+    non_negative,
+    positive,
+    positive_int,
+    real_array,
+)
 
 if TYPE_CHECKING:
     from wambat.model.arm.protocol import ArmDynamics
+    from wambat.trajectory.torque import TorqueCheck
 
 __all__ = [
     "ArmMpc",
@@ -199,7 +208,7 @@ class MpcGenerator:
                   ) -> np.ndarray | None:
         """Terminal (θ, θ̇) of a verified trajectory meeting the ranges, or None."""
         _, kn, lengths = self._solve_one(qp, x0, angle, velocity, tau)
-        if kn is None or spline_violations(kn, lengths, limits) != 0:
+        if kn is None or lengths is None or spline_violations(kn, lengths, limits) != 0:
             return None
         return kn[-1, :2]
 
@@ -207,13 +216,14 @@ class MpcGenerator:
                    fixed: np.ndarray | float, fixed_is_angle: bool) -> IntervalUnion:
         phi_a, omega_a, psi_a, tau = validate_problem(start, tau, limits)
         qp = self.qp(limits)
-        fixed = np.asarray(fixed, dtype=float)
+        fixed = real_array("phi" if fixed_is_angle else "omega", fixed)   # NaN: skipped
         arrays = np.broadcast_arrays(phi_a, omega_a, psi_a, fixed)
         shape = arrays[0].shape
         flat = [a.reshape(-1) for a in arrays]
         lo = np.full(len(flat[0]), np.nan)
         hi = np.full(len(flat[0]), np.nan)
-        free_range = tuple(limits.velocity if fixed_is_angle else limits.angle)
+        free_lo, free_hi = limits.velocity if fixed_is_angle else limits.angle
+        free_range = (free_lo, free_hi)
         free = 1 if fixed_is_angle else 0
 
         def probe(x0: np.ndarray, value: float, rng: tuple[float, float]) -> np.ndarray | None:
@@ -276,14 +286,14 @@ class _TorqueSetup:
 
 
 @functools.cache
-def _torque_module() -> object:
+def _torque_module() -> types.ModuleType:
     """`wambat.trajectory.torque` (imported on first use: it imports Pinocchio)."""
     from wambat.trajectory import torque as torque_mod
 
     return torque_mod
 
 
-def _torque_check(setup: _TorqueSetup, traj: JerkSpline, tau: float) -> object:
+def _torque_check(setup: _TorqueSetup, traj: JerkSpline, tau: float) -> TorqueCheck:
     """`check_torque(arm, traj, tau, step, limits, method, tol)`, compiled (one pass, the
     same sample times) for the closed form with numba."""
     torque_mod = _torque_module()
@@ -329,10 +339,10 @@ class ArmPlan:
     _torque: object | None = dataclasses.field(default=None, repr=False, compare=False)
 
     @functools.cached_property
-    def torque(self) -> object | None:
+    def torque(self) -> TorqueCheck | None:
         """The exact torque check of the final trajectory (`TorqueCheck`), or None."""
         check = self._torque
-        return check() if callable(check) else check
+        return cast("TorqueCheck | None", check() if callable(check) else check)
 
     def __getstate__(self) -> dict:
         """Pickled with the check computed (not with the planner that computes it)."""
@@ -493,7 +503,7 @@ class ArmMpc:
         times = np.concatenate([[0.0], np.cumsum(lengths)])
         return JerkSpline(times, knots, reason == 0, reason), reason
 
-    def _check_torque(self, traj: JerkSpline, tau: float) -> object:
+    def _check_torque(self, traj: JerkSpline, tau: float) -> TorqueCheck:
         """`check_torque(arm, traj, tau, check_step, limits, torque_method, tol)`: with the
         closed form and numba, the samples, torques and the worst excess in one compiled
         pass (`_mpc_jit.torque_check`: the same formula and reduction)."""
@@ -509,6 +519,8 @@ class ArmMpc:
         with `margin`: the same arrays in the same bucket (no matrix update), their last
         M + 1 knots in a smaller one; None if qp is longer than they are."""
         rows = self._rows
+        if rows is None:
+            return None
         size = rows.tau.shape[0]
         n1 = qp.m + 1
         if size < n1:
@@ -561,9 +573,10 @@ class ArmMpc:
         guess = None
         qp = self.qp.select(tau)        # the bucket of this swing's length
         if on_previous:
+            assert prev is not None        # on_previous: the start lies on prev
             # read by the fallback warm start only (`SwingQP.solve`): sampled when needed
             guess = functools.partial(self._guess, qp, prev, tau, shift)
-        if self.torque_limits and on_previous:
+        if self.torque_limits and prev is not None and on_previous:
             same_knots = abs(shift - (prev.duration - tau)) < 1e-9     # t* kept
             if same_knots and self._rows is not None:
                 # the knots sit at the same times: keep the linearization (in the same

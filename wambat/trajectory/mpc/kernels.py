@@ -1,10 +1,10 @@
 """The warm MPC cycle's exact post-processing as compiled loops (numba).
 
-A warm re-plan at 2 ms knots spends ≈ 0.9 ms in OSQP; the NumPy reference of the work
-around it (the primal-dual warm start `_mpc_warm.terminal_step`, the exact rebuild of the
-swing from OSQP's jerks `mpc.swing_knots` with `mpc.correct_terminal`, the exact segment
-check `mpc.spline_violations`) is ≈ 100 small array operations each of 2 × 300 values, ≈ 2 µs
-apiece on the shared machine: ≈ 0.8 ms. Here each is one pass over the segments, with the
+The NumPy reference of the work around OSQP in a warm re-plan (the primal-dual warm start
+`warm_start.terminal_step`, the exact rebuild of the swing from OSQP's jerks
+`spline.swing_knots` with `spline.correct_terminal`, the exact segment check
+`spline.spline_violations`) is about 100 small array operations over 2 × 300 values (its cost
+against OSQP's: docs/trajectory-dynamics.md). Here each is one pass over the segments, with the
 same closed forms in the same order (results equal the NumPy reference to rounding; tested
 in `tests/trajectory/mpc/test_mpc.py`). Compiled on first use and cached on disk (`cache=True`);
 `available()` tells whether numba imports (else the callers use the NumPy reference).
@@ -17,7 +17,7 @@ import numpy as np
 try:
     import numba
 except ImportError:   # the NumPy reference is used instead
-    numba = None
+    numba = None  # type: ignore[assignment]   # `available()` is then False
 
 __all__ = ["available", "box_bounds", "clip_bounds", "moved_start", "open_pins",
            "rebuild", "rebuild_checked", "sample", "sample_knots", "state_and_deviation",

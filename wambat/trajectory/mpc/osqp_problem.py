@@ -1,7 +1,7 @@
 """One OSQP problem of the swing QP, called the cheap way (`wambat.trajectory.mpc.qp`).
 
 OSQP 1.x's Python wrapper copies its vectors and keeps bookkeeping for its derivatives on
-every call (≈ 0.1 ms a warm cycle at 200 knots). `OsqpProblem` calls the wrapper's
+every call (its cost per warm cycle: docs/trajectory-dynamics.md). `OsqpProblem` calls the wrapper's
 extension object (`osqp.OSQP._solver`) directly for what a warm cycle does: new bounds, new
 torque-row values, a warm start, a solve, ρ, eps and the convergence-test interval. With an
 OSQP whose wrapper has no such object it uses the public calls, with the same results
@@ -11,6 +11,7 @@ OSQP whose wrapper has no such object it uses the public calls, with the same re
 from __future__ import annotations
 
 from types import SimpleNamespace
+from typing import Any
 
 import numpy as np
 import osqp
@@ -27,7 +28,7 @@ _EXTENSION_CALLS = ("update_data_vec", "update_data_mat", "solve", "update_rho",
                     "update_settings", "get_settings", "info", "solution")
 
 
-def status(info: object) -> QPStatus:
+def status(info: Any) -> QPStatus:   # OSQP's info object (no type stubs)
     """The `QPStatus` of OSQP's info after a solve."""
     val = info.status_val
     if val == osqp.SolverStatus.OSQP_SOLVED:
@@ -50,11 +51,11 @@ class OsqpProblem:
     """
 
     def __init__(self, cost: sp.csc_matrix, a: sp.csc_matrix, lower: np.ndarray,
-                 upper: np.ndarray, **settings: object):
+                 upper: np.ndarray, **settings: Any):
         self.solver = osqp.OSQP()
         self.solver.setup(cost, np.zeros(cost.shape[0]), a, lower, upper, **settings)
         self.infinity = float(self.solver.constant("OSQP_INFTY"))
-        inner = getattr(self.solver, "_solver", None)
+        inner: Any = getattr(self.solver, "_solver", None)
         self.direct = inner is not None and all(hasattr(inner, n) for n in _EXTENSION_CALLS)
         self._info_fields = (tuple(k for k in type(inner.info).__dict__ if not k.startswith("_"))
                              if self.direct else ())

@@ -27,6 +27,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from types import SimpleNamespace
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.sparse as sp
@@ -46,6 +48,9 @@ from wambat.trajectory.mpc.qp_types import (
     segment_margins,
 )
 from wambat.trajectory.mpc.warm_start import ACTIVE_DUAL, moved_start
+
+if TYPE_CHECKING:
+    from wambat.config import JointLimits
 
 __all__ = [  # the settings, inputs and results re-exported from `_mpc_types`
     "ACTIVE_DUAL",
@@ -106,7 +111,7 @@ class SwingQP:
     `solve` warm-starts from the previous solution (or from `guess`).
     """
 
-    def __init__(self, limits: Sequence[object], settings: SwingQPSettings | None = None,
+    def __init__(self, limits: Sequence[JointLimits], settings: SwingQPSettings | None = None,
                  with_torque: bool = False):
         self.settings = settings or SwingQPSettings()
         self.limits = tuple(limits)
@@ -177,6 +182,9 @@ class SwingQP:
         a = np.array([[1.0, h, h**2 / 2], [0.0, 1.0, h], [0.0, 0.0, 1.0]])
         b = np.array([h**3 / 6, h**2 / 2, h])
         rows, cols, vals = [], [], []
+        j: np.ndarray       # index grids, then flattened
+        i: np.ndarray
+        c: np.ndarray
         j, i, c = np.meshgrid(np.arange(k), np.arange(m), np.arange(3), indexing="ij")
         row = ((j * m + i) * 3 + c).reshape(-1)
         j, i, c = j.reshape(-1), i.reshape(-1), c.reshape(-1)
@@ -214,14 +222,15 @@ class SwingQP:
         blocks = [self._dynamics(), sp.coo_matrix(sp.eye(self.n_var)), ]
         if self.with_torque:
             blocks.append(self._torque_block(torque))
-        rows, cols, vals, r0 = [], [], [], 0
+        row_parts, col_parts, val_parts, r0 = [], [], [], 0
         for b in blocks:
-            rows.append(b.row + r0)
-            cols.append(b.col)
-            vals.append(b.data)
+            row_parts.append(b.row + r0)
+            col_parts.append(b.col)
+            val_parts.append(b.data)
             r0 += b.shape[0]
-        n_fixed = vals[0].size + vals[1].size         # entries before the torque rows
-        rows, cols, vals = np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
+        n_fixed = val_parts[0].size + val_parts[1].size   # entries before the torque rows
+        rows, cols = np.concatenate(row_parts), np.concatenate(col_parts)
+        vals = np.concatenate(val_parts)
         # scaled variables: A_phys diag(scale); rows in units of the limits (OSQP's
         # tolerances then mean fractions of the ranges), the dynamics DYNAMICS_WEIGHT tighter
         row_scale = np.ones(self.n_con)
@@ -425,6 +434,7 @@ class SwingQP:
             else:   # OSQP starts at the optimum: a test after every iteration, and the
                 # pinned rows one-sided (PIN_BAND): their class no longer changes with s
                 self._posed = (l_box.copy(), u_box.copy())   # for `rows`: pins as posed
+                assert y is not None       # `_exact_start` gives both or neither
                 y_box = y[self.rows_box]
                 if _mpc_jit.available():
                     _mpc_jit.open_pins(l_box, u_box, y_box, s, k, m, self.pin_band)
@@ -460,13 +470,14 @@ class SwingQP:
         return self._result(res, s, h0, pinned, spent)
 
     def _run(self, problem: OsqpProblem, z: np.ndarray | None, y: np.ndarray | None
-             ) -> object | None:
+             ) -> SimpleNamespace | None:
         """OSQP's result for `problem` (this QP's, or `_free`: its rows without the torque
         rows) with the current bounds, from (z, y) if given; None if a row has l > u."""
         nc = self.n_con if problem is self._osqp else self.rows_torque.start
         if not problem.update_bounds(self._l[:nc], self._u[:nc]):
             return None
         if z is not None:
+            assert y is not None           # a start is a primal-dual pair
             problem.warm_start(z, y[:nc])
         self._last_osqp, self.last_free = problem, problem is not self._osqp
         return problem.solve()
@@ -540,7 +551,7 @@ class SwingQP:
             l_box[rows] = u_box[rows] = jerk0[j] * inv[rows]
         return pinned
 
-    def _result(self, res: object, s: int, h0: float, pinned: np.ndarray,
+    def _result(self, res: SimpleNamespace, s: int, h0: float, pinned: np.ndarray,
                 spent: tuple[int, float] = (0, 0.0)) -> QPResult:
         """The `QPResult` of OSQP's result `res` (of the problem `_last_osqp`), with the
         iterations and time `spent` before it on a failed solve of `_free` added."""
@@ -563,7 +574,7 @@ class SwingQP:
         # a bucket change moves only a solved iterate, with the step size OSQP had adapted
         # for it (x copied so that nothing here aliases OSQP's result; y is not changed in
         # place)
-        self._last_iterate = (np.array(res.x, dtype=float), y)
+        self._last_iterate = (np.array(res.x, dtype=np.float64), y)
         if self._rho_moved:
             self._solved_rho = self.rho()
             self._rho_moved = False

@@ -3,9 +3,8 @@
 Since the exact warm start of `_mpc_active` this is the fallback: for the cycles whose
 optimum needs a θ or θ̇ box or a torque row, or whose terminal rows are ranges.
 
-ADMM's slow part after a change of (φ_k, ω_k) is the duals: measured on the 2 ms swing QP,
-a re-solve from the new optimum's primal and the old duals took 85–140 iterations, from the
-old primal and the new optimum's duals 15–35. So the change of both is predicted, per joint,
+ADMM's slow part after a change of (φ_k, ω_k) is the duals (iteration counts from either half
+of the new optimum: docs/trajectory-dynamics.md). So the change of both is predicted, per joint,
 by the equality-constrained step with the previous active jerk bounds held (the torque rows
 and the small θ̈ effort term are left out of the step):
 

@@ -204,19 +204,23 @@ class QuarticGenerator:
 
     name = "quartic"
 
-    def __init__(self, tol: float = 0.0):
+    def __init__(self, tol: float = 0.0) -> None:
         self.tol = non_negative("tol", tol)
 
-    def plan(self, start, terminal, tau, limits) -> QuarticTrajectory:
+    def plan(self, start: StartState, terminal: Terminal, tau: float,
+             limits: JointLimits) -> QuarticTrajectory:
         return plan(start, terminal, tau, limits, self.tol)
 
-    def check(self, start, terminal, tau, limits) -> CheckResult:
+    def check(self, start: StartState, terminal: Terminal, tau: float,
+              limits: JointLimits) -> CheckResult:
         return check(start, terminal, tau, limits, self.tol)
 
-    def reachable_velocities(self, start, tau, limits, phi) -> IntervalUnion:
+    def reachable_velocities(self, start: StartState, tau: float, limits: JointLimits,
+                             phi: np.ndarray | float) -> IntervalUnion:
         return reachable_velocities(start, tau, limits, phi)
 
-    def reachable_angles(self, start, tau, limits, omega) -> IntervalUnion:
+    def reachable_angles(self, start: StartState, tau: float, limits: JointLimits,
+                         omega: np.ndarray | float) -> IntervalUnion:
         return reachable_angles(start, tau, limits, omega)
 
 

@@ -17,6 +17,7 @@ import functools
 import importlib.util
 import math
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 from numpy.polynomial import polynomial as npoly
@@ -314,10 +315,10 @@ def _plain_inputs(start: StartState, given: object) -> list[np.ndarray] | None:
         if not (type(a) is np.ndarray and a.dtype == _FLOAT64 and a.ndim == 1
                 and a.shape[0] == n and a.flags.c_contiguous):
             return None
-    return arrays
+    return cast("list[np.ndarray]", arrays)     # each one checked above
 
 
-def _reachable(start: StartState, tau: float, limits: JointLimits, given: np.ndarray,
+def _reachable(start: StartState, tau: float, limits: JointLimits, given: np.ndarray | float,
                free: str, backend: str = "auto") -> IntervalUnion:
     backend = resolve_backend(backend)
     if backend == "numba":

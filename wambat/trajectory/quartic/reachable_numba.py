@@ -31,7 +31,7 @@ import numpy as np
 try:
     import numba
 except ImportError:   # the NumPy reference is used instead
-    numba = None
+    numba = None  # type: ignore[assignment]   # `available()` is then False
 
 
 def _load_tbb() -> str | None:
