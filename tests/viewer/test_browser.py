@@ -49,7 +49,14 @@ def _points(arm, scene, k: int) -> dict[str, np.ndarray]:
 
 
 @pytest.fixture(scope="module")
-def swing(arm, tmp_path_factory):
+def chromium():
+    """One headless Chromium for the module (skips, or fails under CI, when it cannot run)."""
+    with browser() as b:
+        yield b
+
+
+@pytest.fixture(scope="module")
+def swing(arm, chromium, tmp_path_factory):
     """A swing scene (the demo's batting state, `helpers`), two instants (mid-swing, just
     after t*), and four screenshots: the live view and the static page (opened offline after
     the server stopped) at each."""
@@ -58,18 +65,17 @@ def swing(arm, tmp_path_factory):
                 scene.index_at(scene.t_star + _FOLLOW))
     html = tmp_path_factory.mktemp("viewer") / "swing.html"
     shots = {}
-    with browser() as b:
-        with SwingView(arm, scene) as view:
-            page = open_page(b, view.url)
-            for k in instants:
-                shots["live", k] = shot(page, scene.t[k] - scene.t_a)
-            page.context.close()
-            view.write_html(html)
-            camera, pid = view.camera, view.server_pid
-        page = open_page(b, html.as_uri(), offline=True)
+    with SwingView(arm, scene) as view:
+        page = open_page(chromium, view.url)
         for k in instants:
-            shots["static", k] = shot(page, scene.t[k] - scene.t_a)
+            shots["live", k] = shot(page, scene.t[k] - scene.t_a)
         page.context.close()
+        view.write_html(html)
+        camera, pid = view.camera, view.server_pid
+    page = open_page(chromium, html.as_uri(), offline=True)
+    for k in instants:
+        shots["static", k] = shot(page, scene.t[k] - scene.t_a)
+    page.context.close()
     keep = os.environ.get(SHOTS_ENV)
     if keep:
         from PIL import Image
@@ -125,3 +131,50 @@ def test_server_stopped_when_the_view_closed(swing):
     with pytest.raises(ProcessLookupError):
         os.kill(swing["pid"], 0)
     assert swing["html"].stat().st_size > 500_000      # meshcat's script is in the page
+
+
+def _body_point(scene, k: int, body_xy) -> np.ndarray:
+    """A point given in the object's body frame (x, y) [m], in Π at sample k."""
+    c, s = np.cos(scene.object_angle[k]), np.sin(scene.object_angle[k])
+    x, y = body_xy
+    return scene.object_position[k] + np.array([c * x - s * y, s * x + c * y])
+
+
+@pytest.mark.parametrize("obj, target", [("dumbbell", "pins"), ("square", "net")])
+def test_other_objects_with_their_markers_and_targets(arm, chromium, tmp_path, obj, target):
+    """The dumbbell's orange marker ball on its body +x, the square's blue T on its cork, the
+    three pins and the net's opening at their positions (the static page, offline)."""
+    import dataclasses
+
+    from wambat.perception.appearance import appearance
+    from wambat.viewer.adapters import place_target
+
+    base = synthetic_scene(arm)
+    scene = dataclasses.replace(base, appearance=appearance(obj), target=place_target(target),
+                                object_angle=np.linspace(0.0, 3.0, len(base.t)))
+    k = scene.index_at(0.5 * (scene.t_a + scene.t_star))
+    page_file = tmp_path / f"{obj}.html"
+    with SwingView(arm, scene) as view:
+        view.write_html(page_file)
+        camera = view.camera
+    page = open_page(chromium, page_file.as_uri(), offline=True)
+    img = shot(page, scene.t[k] - scene.t_a).astype(int)
+    page.context.close()
+    r, g, bl = img[..., 0], img[..., 1], img[..., 2]
+    red = _classes(img.astype(np.uint8))["red"]
+    app = scene.appearance
+    if obj == "dumbbell":
+        orange = (r > 170) & (g > 70) & (g < 170) & (bl < 90)
+        white = _classes(img.astype(np.uint8))["neutral"]
+        assert _has(orange, camera.pixel(_body_point(scene, k, (app.ball_offset, 0.0))))
+        assert not _has(orange, camera.pixel(_body_point(scene, k, (-app.ball_offset, 0.0))))
+        assert _has(white, camera.pixel(_body_point(scene, k, (-app.ball_offset, 0.0))))
+        pitch = scene.target.target.size["width"] + scene.target.target.size["spacing"]
+        for dx in (-pitch, 0.0, pitch):
+            assert _has(red, camera.pixel(scene.target.point + [dx, 0.0])), dx
+    else:
+        blue = (bl > r + 50) & (bl > 100)
+        cork = (r > 110) & (r > g + 15) & (g > bl + 15)
+        assert _has(blue, camera.pixel(_body_point(scene, k, (0.0, 0.0))))     # the T's stem
+        assert _has(cork, camera.pixel(_body_point(scene, k, (-0.35 * app.edge, 0.3 * app.edge))))
+        assert _has(red, camera.pixel(scene.target.point))                      # the opening
