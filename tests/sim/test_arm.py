@@ -81,3 +81,24 @@ def test_impulse_jump_conserves_momentum(arm):
 def test_bad_truth_is_rejected():
     with pytest.raises(InputError, match="mass_scale"):
         ArmTruth(mass_scale=(1.0, -0.1))
+
+
+def test_within_tick_states_and_jumps(arm):
+    """Re-integration inside a tick: at its end it equals the step; a jump at t_c changes ω by
+    Δω there and the rest of the tick follows the same dynamics."""
+    sim = SimulatedArm(arm, angle=(0.3, 1.2), velocity=(0.5, 2.0))
+    ref = JointReference(np.array([0.31, 1.21]), np.array([0.5, 2.0]))
+    end = sim.step(ref)
+    phi_end, w_end = sim.state_within_tick(sim.t)
+    np.testing.assert_allclose(phi_end, end.angle, atol=1e-12)
+    np.testing.assert_allclose(w_end, end.velocity, atol=1e-12)
+    t_c = sim.t - 0.0007
+    phi_c, w_c = sim.state_within_tick(t_c)
+    d = np.array([-0.4, 1.5])
+    sim.jump_within_tick(t_c, d)
+    other = SimulatedArm(arm, angle=phi_c, velocity=w_c + d)
+    phi_ref, w_ref = other._integrate(phi_c, w_c + d, end.torque, 0.0007)
+    np.testing.assert_allclose(sim.angle, phi_ref, atol=1e-12)
+    np.testing.assert_allclose(sim.velocity, w_ref, atol=1e-12)
+    with pytest.raises(InputError, match="outside the last tick"):
+        sim.state_within_tick(sim.t + 0.01)

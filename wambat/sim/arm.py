@@ -18,12 +18,15 @@ with the feed-forward τ_ff the inverse dynamics of the *controller's* model (th
 plus the nominal armature, no friction) at the reference, saturated at the torque limits
 and held over the period; the state is integrated by RK4 in `substeps` steps.
 
-`SimulatedArm.step(reference) -> ArmState` is the whole API a backend needs; `mass_matrix`
-and `apply_impulse` serve the contact (eq. (56): Δω = −M⁻¹ Jᵀ I).
+`SimulatedArm.step(reference) -> ArmState` is the whole API a backend needs; `mass_matrix`,
+`state_within_tick` and `jump_within_tick` (or `apply_impulse`) serve the contact: the tick
+that holds a strike is re-integrated to the contact time, ω jumps by Δω = −M⁻¹ Jᵀ I (56),
+and the rest of the tick is integrated from there.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -163,6 +166,7 @@ class SimulatedArm:
         self.velocity = np.array(finite_array("velocity", velocity, shape=(2,)), dtype=float)
         self.state = ArmState(self.t, self.angle.copy(), self.velocity.copy(), np.zeros(2),
                               np.zeros(2, bool), np.zeros(2))
+        self._tick = (self.t, self.angle.copy(), self.velocity.copy(), np.zeros(2))
         return self.state
 
     def _q(self, phi: np.ndarray) -> np.ndarray:
@@ -195,9 +199,18 @@ class SimulatedArm:
                + self._kd * (reference.velocity - self.velocity))
         saturated = (tau < self._tau_lo) | (tau > self._tau_hi)
         tau = np.clip(tau, self._tau_lo, self._tau_hi)
-        h = self.control_period / self.substeps
-        phi, omega = self.angle, self.velocity
-        for _ in range(self.substeps):
+        self._tick = (self.t, self.angle.copy(), self.velocity.copy(), tau)
+        phi, omega = self._integrate(self.angle, self.velocity, tau, self.control_period)
+        self.t += self.control_period
+        self.angle, self.velocity = phi, omega
+        self.state = ArmState(self.t, phi.copy(), omega.copy(), tau, saturated, err)
+        return self.state
+
+    def _integrate(self, phi, omega, tau, duration: float):
+        """RK4 over `duration` [s] with the torque held, in steps of at most a substep."""
+        n = max(1, math.ceil(duration / (self.control_period / self.substeps) - 1e-9))
+        h = duration / n
+        for _ in range(n):
             k1p, k1w = omega, self.acceleration(phi, omega, tau)
             k2p = omega + 0.5 * h * k1w
             k2w = self.acceleration(phi + 0.5 * h * k1p, k2p, tau)
@@ -207,10 +220,27 @@ class SimulatedArm:
             k4w = self.acceleration(phi + h * k3p, k4p, tau)
             phi = phi + h / 6.0 * (k1p + 2.0 * k2p + 2.0 * k3p + k4p)
             omega = omega + h / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w)
-        self.t += self.control_period
+        return phi, omega
+
+    def state_within_tick(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """(φ, ω) at t inside the last tick, re-integrated from its start with its torque."""
+        t0, phi0, omega0, tau = self._tick
+        if not t0 <= t <= self.t + 1e-12:
+            raise InputError(f"t = {t!r} lies outside the last tick [{t0}, {self.t}]")
+        if t == t0:
+            return phi0.copy(), omega0.copy()
+        return self._integrate(phi0, omega0, tau, t - t0)
+
+    def jump_within_tick(self, t: float, d_omega: np.ndarray) -> None:
+        """Redo the last tick with ω jumping by d_omega (2,) at t (a strike, eq. (56))."""
+        t0, _, _, tau = self._tick
+        phi, omega = self.state_within_tick(t)
+        omega = omega + np.asarray(d_omega, dtype=float)
+        if self.t - t > 0.0:
+            phi, omega = self._integrate(phi, omega, tau, self.t - t)
         self.angle, self.velocity = phi, omega
-        self.state = ArmState(self.t, phi.copy(), omega.copy(), tau, saturated, err)
-        return self.state
+        self.state = ArmState(self.t, phi.copy(), omega.copy(), self.state.torque,
+                              self.state.saturated, self.state.tracking_error)
 
     def apply_impulse(self, jacobian: np.ndarray, impulse: np.ndarray) -> np.ndarray:
         """Jump of ω at a strike, eq. (56): Δω = −M⁻¹ Jᵀ I; returns Δω (2,) [rad/s].

@@ -191,10 +191,10 @@ def run_episode(settings: EpisodeSettings, seed: int, index: int, rng: np.random
             hit = first_contact(arm, motion, flight_now, shape, radius)
             if hit is not None and strike is None:
                 t_c, contact, o = hit
-                phi_c, w_c = motion.at(t_c)
+                phi_c, w_c = sim.state_within_tick(t_c)
                 strike = resolve_strike(arm, sim.mass_matrix(phi_c), phi_c, w_c, contact, o,
                                         mass, sigma, world.restitution, world.friction)
-                sim.velocity = sim.velocity + strike.arm_velocity_jump
+                sim.jump_within_tick(t_c, strike.arm_velocity_jump)
                 post = fly(strike.object_after, POST_FLIGHT, world.e_d, world.e_m,
                            world.spin_decay_time)
             elif hit is not None:
