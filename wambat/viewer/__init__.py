@@ -2,8 +2,10 @@
 
 - `scene`: the viewer's input, `SwingScene` (the swing on the 2 ms knots, the object's poses,
   the estimated and predicted flights, the target, the contact point and normal).
-- `adapters`: a scene from a planner's `Plan`; `planned_scene`: one planning cycle on the
-  demo's throw; `episode_scene`: a simulated episode's record and series.
+- `adapters`: a scene from a planner's `Plan`; `planned_scene`: one planning cycle from a
+  given object state or on the demo's throw; `episode_scene`: a simulated episode's record
+  and series (with or without a strike).
+- `session`: show a scene for the commands (serve for a while, write the page, stop).
 - `follow_through`: the smooth stop drawn after t*.
 - `frames`: Π in the URDF's world and the orthographic camera that faces it.
 - `draw`, `view`: the meshcat objects; `SwingView`, the live view with its own server, the
