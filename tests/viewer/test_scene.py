@@ -52,9 +52,11 @@ def test_object_follows_the_incoming_then_the_outgoing_flight(scene):
     assert scene.outgoing.position[-1, 0] > scene.target.x      # drawn past the board
 
 
-@pytest.mark.parametrize("v, a", [(-3.0, 0.0), (1.6, -7.5), (-0.56, 4.0), (0.0, 0.0)])
+@pytest.mark.parametrize("v, a", [(-3.0, 0.0), (1.6, -7.5), (-0.56, 4.0), (0.0, 0.0),
+                                  (2.0, "bound")])    # ψ* on Ψ's upper bound, by round-off
 def test_stop_is_continuous_within_the_acceleration_range_and_ends_at_rest(arm, v, a):
     limits = arm.limits[1]
+    a = limits.acceleration[1] * (1 + 1e-15) + 1e-12 if a == "bound" else a
     stop = stop_motion(2.0, v, a, limits)
     s = np.linspace(0.0, stop.duration, 20001)                    # dense sampling
     q, w, acc = stop.sample(s)
@@ -62,6 +64,7 @@ def test_stop_is_continuous_within_the_acceleration_range_and_ends_at_rest(arm, 
     assert w[-1] == pytest.approx(0.0, abs=1e-12)
     lo, hi = limits.acceleration
     assert lo - 1e-9 <= acc.min() and acc.max() <= hi + 1e-9
+    assert stop.duration <= 2.0
     # the closed-form angle is the integral of the velocity (trapezoid as the referee)
     integral = 2.0 + np.concatenate([[0.0], np.cumsum(0.5 * (w[1:] + w[:-1]) * np.diff(s))])
     np.testing.assert_allclose(q, integral, atol=1e-8)

@@ -20,6 +20,7 @@ __all__ = ["StopMotion", "stop_motion"]
 
 _DURATIONS = np.linspace(0.02, 2.0, 199)  # [s] candidate stop durations, 10 ms apart
 _CHECK = np.linspace(0.0, 1.0, 201)       # normalized times where the deceleration is checked
+_TOL = 1e-9                               # [rad/s²] a planned ψ* on Ψ's bound by round-off
 
 
 def _h(u: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -61,7 +62,7 @@ def stop_motion(angle: float, velocity: float, acceleration: float,
     _, _, _, _, d00, d10 = _h(_CHECK)
     for T in _DURATIONS:
         accel = (velocity * d00 + T * acceleration * d10) / T
-        if accel.min() >= lo and accel.max() <= hi:
+        if accel.min() >= lo - _TOL and accel.max() <= hi + _TOL:
             return StopMotion(angle, velocity, acceleration, float(T))
     raise InputError(f"no stop within {_DURATIONS[-1]} s keeps the acceleration in {lo, hi} "
                      f"from velocity = {velocity!r}, acceleration = {acceleration!r}")
