@@ -150,6 +150,7 @@ def run_episode(settings: EpisodeSettings, seed: int, index: int, rng: np.random
     running, pending, last_plan = None, [], None
     plans, no_plans = 0, Counter[str]()
     strike, second, post, separated = None, None, None, False
+    strike_tracking = None
     saturated, max_err = 0, 0.0
     ticks, f_rows = [], []
     t = 0.0
@@ -195,6 +196,11 @@ def run_episode(settings: EpisodeSettings, seed: int, index: int, rng: np.random
                 strike = resolve_strike(arm, sim.mass_matrix(phi_c), phi_c, w_c, contact, o,
                                         mass, sigma, world.restitution, world.friction)
                 sim.jump_within_tick(t_c, strike.arm_velocity_jump)
+                planned = _reference(t_c, running, hold)
+                strike_tracking = {"planned_angle": planned.angle.tolist(),
+                                   "planned_velocity": planned.velocity.tolist(),
+                                   "actual_angle": phi_c.tolist(),
+                                   "actual_velocity": w_c.tolist()}
                 post = fly(strike.object_after, POST_FLIGHT, world.e_d, world.e_m,
                            world.spin_decay_time)
             elif hit is not None:
@@ -222,7 +228,7 @@ def run_episode(settings: EpisodeSettings, seed: int, index: int, rng: np.random
         simulated_crossing=None if post is None else _crossing_x(post, target_x),
         plans=plans, no_plans=dict(no_plans), saturated_ticks=saturated,
         max_tracking_error=max_err, redraws=throw.redraws, camera_mode=settings.camera_mode,
-        series=series)
+        strike_tracking=strike_tracking, series=series)
 
 
 def strike_error(ticks: list, strike) -> float:

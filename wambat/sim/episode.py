@@ -74,6 +74,8 @@ class Episode:
     max_tracking_error: float             # [rad] over the swing, before the strike
     redraws: int
     camera_mode: str
+    # at the strike: the reference (planned) and the actual joint angles [rad] and velocities
+    strike_tracking: dict | None = None
     series: EpisodeSeries | None = field(default=None, repr=False)
 
     @property
@@ -97,4 +99,5 @@ class Episode:
                 "plans": self.plans, "no_plans": self.no_plans,
                 "saturated_ticks": self.saturated_ticks,
                 "max_tracking_error": self.max_tracking_error, "redraws": self.redraws,
-                "camera_mode": self.camera_mode, "series_file": series_file}
+                "camera_mode": self.camera_mode, "strike_tracking": self.strike_tracking,
+                "series_file": series_file}
