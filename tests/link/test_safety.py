@@ -88,7 +88,7 @@ def test_all_three_methods_agree(arm, limits):
         verdicts.append(verdict)
         times = _tick_times(m, limits.period)
         lo, hi = ranges_and_torques(m.coefficients, m.breaks, times - m.t0,
-                                    planar_parameters(arm), np.array(limits.armature),
+                                    planar_parameters(arm.planar), np.array(limits.armature),
                                     np.array(limits.viscous))
         lo_np, hi_np = _exact_ranges(m)
         tau = _torques(arm, m, limits, times)

@@ -28,6 +28,7 @@ milliseconds per segment). Tests check that all three agree.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -75,6 +76,7 @@ class SafetyLimits:
     tol: float = 1e-9
     lo: np.ndarray = field(init=False, repr=False)
     hi: np.ndarray = field(init=False, repr=False)
+    drive: np.ndarray = field(init=False, repr=False)    # (2, 2): armature, viscous
 
     def __post_init__(self) -> None:
         if len(self.joints) != 2:
@@ -87,6 +89,7 @@ class SafetyLimits:
                                                  for q in names]))           # (5, 2)
         object.__setattr__(self, "hi", np.array([[getattr(j, q)[1] for j in self.joints]
                                                  for q in names]))
+        object.__setattr__(self, "drive", np.array([self.armature, self.viscous], dtype=float))
 
     @classmethod
     def from_arm(cls, arm, **kwargs) -> SafetyLimits:
@@ -243,11 +246,19 @@ def _check_dense(arm, motion: Motion, limits: SafetyLimits) -> SafetyCheck:
     return _first_violation(lo, hi, limits)
 
 
+@functools.lru_cache(maxsize=8)
+def _kernel_parameters(planar) -> np.ndarray:
+    """`planar_parameters` of a planar model (frozen, hashed by value), built once."""
+    out = planar_parameters(planar)
+    out.setflags(write=False)
+    return out
+
+
 def _check_compiled(arm, motion: Motion, limits: SafetyLimits) -> SafetyCheck:
     times = _tick_times(motion, limits.period) - motion.t0
     lo, hi = ranges_and_torques(np.ascontiguousarray(motion.coefficients), motion.breaks,
-                                times, planar_parameters(arm), np.asarray(limits.armature, float),
-                                np.asarray(limits.viscous, float))
+                                times, _kernel_parameters(arm.planar), limits.drive[0],
+                                limits.drive[1])
     if len(motion.coefficients) == 0:           # a hold: angle only, torque at the ticks
         lo[:4], hi[:4] = 0.0, 0.0
         lo[0] = hi[0] = motion.hold_angle

@@ -24,9 +24,9 @@ __all__ = ["planar_parameters", "ranges_and_torques"]
 BISECTIONS = 80          # halvings of a bracket (far below double precision of any [0, L])
 
 
-def planar_parameters(arm) -> np.ndarray:
-    """(10,) the planar model's inertial figures the kernel needs, from `arm.planar`."""
-    p = arm.planar
+def planar_parameters(planar) -> np.ndarray:
+    """(10,) the inertial figures the kernel needs, from a `PlanarModel` (`arm.planar`)."""
+    p = planar
     return np.array([p.l1, p.m1, p.r1, p.beta1, p.inertia1, p.m2, p.r2, p.beta2,
                      p.inertia2, p.gravity], dtype=float)
 
