@@ -8,7 +8,8 @@ flights from the chosen predictor, and each cell's sign of q_y − d_y is then t
 g = ‖v⁺‖ − v*(α, ω), read by bilinear interpolation. Below the line of sight to d no speed
 reaches it (g = −∞ there).
 
-v* is found per (α, ω) by scanning `SPEEDS` speeds in one batched task test, interpolating
+v* is found per (α, ω) by scanning `SPEEDS` speeds in one batched task test (for the "rk4"
+predictor the compiled RK4 of `wambat.planning.flight_kernel`, the same model (35)), interpolating
 the first sign change linearly in 1/‖v‖² (the drop is nearly linear in it), and one secant
 step with a second batched test. The table answers the region's sign tests; the chosen state
 is then solved with the predictor itself (`wambat.planning.states.StateSpace.refine`).
@@ -21,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from wambat.planning import flight_kernel
 from wambat.prediction import task_test
 
 __all__ = ["TaskTable", "build_task_table"]
@@ -62,6 +64,14 @@ class TaskTable:
         return np.where(inside & (alpha <= self.alpha[-1]), g, np.nan)
 
 
+def _dy(p, v, w, e_d, e_m, d, predictor, horizon, n_grid) -> np.ndarray:
+    """q_y − d_y of the flights: the compiled RK4 of (35) for the "rk4" predictor, else the
+    predictor's own task test."""
+    if predictor == "rk4" and flight_kernel.available():
+        return flight_kernel.crossing_dy(p, v, w, e_d, e_m, d, horizon)
+    return task_test(p, v, w, e_d, e_m, d, horizon, predictor=predictor, n_grid=n_grid).dy
+
+
 def build_task_table(p: np.ndarray, e_d: float, e_m: float, d: np.ndarray, predictor: str,
                      horizon: float, n_grid: int, spin_range: tuple[float, float],
                      alpha_max: float) -> TaskTable:
@@ -74,9 +84,7 @@ def build_task_table(p: np.ndarray, e_d: float, e_m: float, d: np.ndarray, predi
     spin = np.linspace(lo, hi, SPINS) if hi > lo else np.array([lo])
     A, S, V = np.meshgrid(alpha, spin, SPEEDS, indexing="ij")           # (A, S, n)
     v = np.stack([V * np.cos(A), V * np.sin(A)], axis=-1).reshape(-1, 2)
-    cross = task_test(p, v, S.ravel(), e_d, e_m, d, horizon, predictor=predictor,
-                      n_grid=n_grid)
-    dy = cross.dy.reshape(A.shape)
+    dy = _dy(p, v, S.ravel(), e_d, e_m, d, predictor, horizon, n_grid).reshape(A.shape)
     ok = np.isfinite(dy[..., :-1]) & np.isfinite(dy[..., 1:]) & (dy[..., :-1] < 0) & (
         dy[..., 1:] >= 0)
     has = ok.any(axis=-1)
@@ -93,9 +101,8 @@ def build_task_table(p: np.ndarray, e_d: float, e_m: float, d: np.ndarray, predi
     if rows.size:
         a_r, s_r = A[..., 0].ravel()[rows], S[..., 0].ravel()[rows]
         sp = speed.ravel()[rows]
-        cr = task_test(p, np.stack([sp * np.cos(a_r), sp * np.sin(a_r)], -1), s_r, e_d, e_m,
-                       d, horizon, predictor=predictor, n_grid=n_grid)
-        dy_s = cr.dy
+        dy_s = _dy(p, np.stack([sp * np.cos(a_r), sp * np.sin(a_r)], -1), s_r, e_d, e_m, d,
+                   predictor, horizon, n_grid)
         near_lo = dy_s < 0                     # the root lies between u_star and u1
         ua, da = np.where(near_lo, 1.0 / sp**2, u0.ravel()[rows]), np.where(
             near_lo, dy_s, d0.ravel()[rows])

@@ -1,0 +1,99 @@
+"""A compiled task test for many flights of eq. (35) from one point: the task table's flights.
+
+`crossing_dy(p, v, w, e_d, e_m, d, t_max)` integrates each flight (x, y, v_x, v_y) under
+gravity, drag and Magnus, v̇ = (0, −g) − e_d ‖v‖ v + e_m ω v⊥ (eq. 35), by classical RK4 with
+a fixed step `STEP`, until x crosses d_x (or t_max), then solves x(t) = d_x on the cubic
+Hermite interpolant of the last step (positions and velocities at both ends; Newton from the
+linear guess) and returns q_y − d_y there (NaN where d_x is not reached). One compiled loop
+over the flights (numba; the plain-Python fallback gives the same numbers, slowly).
+
+It is the same model as the "rk4" predictor of `wambat.prediction` (which steps at most
+0.05 s with quintic Hermite output, ≈ 4 µm); the tests compare both with the reference
+integrator (DOP853 of `simulate_reference`): this kernel 1e-7 m, the predictor 1e-5 m. The planner
+uses it only for the task table's sign tests (`wambat.planning.task_table`) when its predictor
+is "rk4"; every returned plan's crossing is solved with the predictor itself.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from wambat.config import GRAVITY
+
+try:
+    import numba
+except ImportError:  # pragma: no cover - numba is a dependency; the fallback is for safety
+    numba = None  # type: ignore[assignment]
+
+__all__ = ["STEP", "available", "crossing_dy"]
+
+STEP = 0.01           # [s] RK4 step: 1.5e-9 m from the reference (DOP853) at d, measured
+NEWTON_STEPS = 6      # on the Hermite cubic of the crossing step
+
+
+def available() -> bool:
+    return numba is not None
+
+
+def _accel(vx, vy, w, e_d, e_m, g):
+    s = math.sqrt(vx * vx + vy * vy)
+    return -e_d * s * vx - e_m * w * vy, -g - e_d * s * vy + e_m * w * vx   # eq. (35)
+
+
+def _kernel(px, py, vx0, vy0, w, e_d, e_m, g, dx, dy, h, t_max, out):
+    for i in range(vx0.shape[0]):
+        x, y, vx, vy = px, py, vx0[i], vy0[i]
+        out[i] = math.nan
+        t = 0.0
+        while t < t_max:
+            ax1, ay1 = _accel(vx, vy, w[i], e_d, e_m, g)
+            ax2, ay2 = _accel(vx + 0.5 * h * ax1, vy + 0.5 * h * ay1, w[i], e_d, e_m, g)
+            ax3, ay3 = _accel(vx + 0.5 * h * ax2, vy + 0.5 * h * ay2, w[i], e_d, e_m, g)
+            ax4, ay4 = _accel(vx + h * ax3, vy + h * ay3, w[i], e_d, e_m, g)
+            nx = x + h * (vx + h * (ax1 + ax2 + ax3) / 6.0)
+            ny = y + h * (vy + h * (ay1 + ay2 + ay3) / 6.0)   # x + h v + h²/6 (k1+k2+k3)
+            nvx = vx + h * (ax1 + 2 * ax2 + 2 * ax3 + ax4) / 6.0
+            nvy = vy + h * (ay1 + 2 * ay2 + 2 * ay3 + ay4) / 6.0
+            if (x - dx) * (nx - dx) <= 0.0 and nx != x:
+                # cubic Hermite in u ∈ [0, 1] for x and y over this step
+                u = (dx - x) / (nx - x)
+                for _ in range(NEWTON_STEPS):
+                    h00 = 2 * u**3 - 3 * u**2 + 1
+                    h10 = u**3 - 2 * u**2 + u
+                    h01 = -2 * u**3 + 3 * u**2
+                    h11 = u**3 - u**2
+                    f = h00 * x + h10 * h * vx + h01 * nx + h11 * h * nvx - dx
+                    df = ((6 * u**2 - 6 * u) * x + (3 * u**2 - 4 * u + 1) * h * vx
+                          + (-6 * u**2 + 6 * u) * nx + (3 * u**2 - 2 * u) * h * nvx)
+                    if df == 0.0:
+                        break
+                    u = min(1.0, max(0.0, u - f / df))
+                h00 = 2 * u**3 - 3 * u**2 + 1
+                h10 = u**3 - 2 * u**2 + u
+                h01 = -2 * u**3 + 3 * u**2
+                h11 = u**3 - u**2
+                if t + u * h <= t_max:
+                    out[i] = h00 * y + h10 * h * vy + h01 * ny + h11 * h * nvy - dy
+                break
+            x, y, vx, vy = nx, ny, nvx, nvy
+            t += h
+
+
+if numba is not None:
+    _accel = numba.njit(cache=True, error_model="numpy", nogil=True)(_accel)
+    _kernel = numba.njit(cache=True, error_model="numpy", nogil=True)(_kernel)
+
+
+def crossing_dy(p: np.ndarray, v: np.ndarray, w: np.ndarray, e_d: float, e_m: float,
+                d: np.ndarray, t_max: float, g: float = GRAVITY) -> np.ndarray:
+    """q_y − d_y (K,) [m] at the first x = d_x of the flights from p (2,) [m] with velocities
+    v (K, 2) [m/s] and spins w (K,) [rad/s]; NaN where d_x is not reached within t_max [s]."""
+    v = np.ascontiguousarray(v, dtype=float)
+    w = np.ascontiguousarray(np.broadcast_to(np.asarray(w, dtype=float), v.shape[:1]))
+    out = np.empty(v.shape[0])
+    _kernel(float(p[0]), float(p[1]), np.ascontiguousarray(v[:, 0]),
+            np.ascontiguousarray(v[:, 1]), w, float(e_d), float(e_m), float(g), float(d[0]),
+            float(d[1]), STEP, float(t_max), out)
+    return out
