@@ -174,7 +174,8 @@ def stream(arm: Arm, client: ArmClient, seconds: float, rate: float,
     (read as they arrive), each from t_a = now + lead [s]. As a planner must, the stand-in
     plans from what the arm runs: after a refusal it re-plans from the last accepted segment.
     Counts from the arm's signed answers (each carries the sequence of the segment the arm
-    runs): sent, accepted, refused (by verdict), lost (sent, never accepted), reordered."""
+    runs): sent, answered (each message gets a signed answer), accepted, refused (by verdict),
+    lost (sent but never run: refused or unanswered), reordered."""
     planner = SwingStream(arm, HOME, AWAY, motion=at_rest(client), lead=lead)
     rest = planner.motion
     period = 1.0 / rate
@@ -203,7 +204,7 @@ def stream(arm: Arm, client: ArmClient, seconds: float, rate: float,
     accepted = [seq for verdict, seq in answers if verdict is Verdict.ACCEPTED]
     refused = Counter(v.name for v, _ in answers if v is not Verdict.ACCEPTED)
     return {"seconds": seconds, "rate_hz": rate, "lead_s": lead, "sent": len(sent),
-            "accepted": len(accepted), "refused": dict(refused),
+            "answered": len(answers), "accepted": len(accepted), "refused": dict(refused),
             "lost": len(set(sent) - set(accepted)),
             "reordered": int(np.sum(np.diff(accepted) <= 0)) if len(accepted) > 1 else 0,
             "elapsed_s": now - start}
