@@ -45,6 +45,7 @@ __all__ = ["Planner", "PlannerConfig", "SEARCHES"]
 SEARCHES = {"paper": paper_search, "region": region_search}
 MAX_SPEED = 50.0      # [m/s] above any thrown object's speed: an estimate this fast is junk
 MAX_SPIN = 2000.0     # [rad/s] likewise for the spin
+MAX_MISS = 1e-3       # [m] a plan's crossing of d under the predictor, checked before return
 # how far a cycle got, to report the constraint that emptied Ξ (later = more informative)
 _PROGRESS = [Reason.T_STAR_PAST, Reason.OUT_OF_REACH, Reason.NO_POSE, Reason.NO_OMEGA2,
              Reason.NO_OMEGA1, Reason.NO_TASK, Reason.NO_TRAJECTORY]
@@ -252,7 +253,11 @@ class Planner:
                 return NoPlan(t0, Reason.NO_TRAJECTORY,
                               f"peak torques {np.round(torque.peak, 2).tolist()} N·m exceed "
                               "the limits")
-        hit = space.strike(np.array([p]), omega[None, :])
+        hit = space.strike(np.array([p]), omega[None, :])     # the predictor itself
+        miss = float(hit.crossing[0, 1] - space.target[1])
+        if not abs(miss) <= MAX_MISS:
+            return NoPlan(t0, Reason.NO_TASK, f"the chosen state's crossing misses d by "
+                          f"{miss!r} m under the predictor")
         return Plan(
             t0=t0, t_star=space.predicted.t, phi=phi.copy(), omega=omega, side=int(P.side[p]),
             contact_offset=float(P.a[p]), contact_point=P.c[p].copy(), normal=P.n[p].copy(),

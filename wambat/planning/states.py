@@ -31,6 +31,7 @@ from wambat.model.impact import (
     object_after,
     solve_batch,
 )
+from wambat.planning import flight_kernel
 from wambat.planning.poses import FeasiblePoses
 from wambat.planning.settings import PlannerSettings
 from wambat.planning.task_table import TaskTable, build_task_table
@@ -161,11 +162,19 @@ class StateSpace:
 
     def objective(self, pose: np.ndarray, omega: np.ndarray,
                   table: TaskTable | None = None) -> np.ndarray:
-        """The sign test of (53) per state (K,): q_y − d_y [m] by the predictor, or with a
-        `table` its tabulated stand-in ‖v⁺‖ − v*(α, ω⁺) [m/s] (same sign)."""
-        if table is None:
+        """The sign test of (53) per state (K,): q_y − d_y [m] by the predictor (for "rk4"
+        its compiled twin `flight_kernel.crossing_dy`, the same model (35) to 1e-6 m), or with
+        a `table` its tabulated stand-in ‖v⁺‖ − v*(α, ω⁺) [m/s] (same sign)."""
+        s, o = self.settings, self.obj
+        if table is None and not (s.predictor == "rk4" and flight_kernel.available()):
             return self.strike(pose, omega).dy
         hit = self.impact(pose, omega)
+        if table is None:
+            v = np.where(hit.valid[:, None], hit.v, 0.0)
+            w = np.where(hit.valid, hit.omega, 0.0)
+            dy = flight_kernel.crossing_dy(self.predicted.position, v, w, o.e_d, o.e_m,
+                                           self.target, s.task_horizon)
+            return np.where(hit.valid, dy, np.nan)
         return np.where(hit.valid, table.residual(hit.v, hit.omega), np.nan)
 
     def task_table(self, pose: np.ndarray, omega: np.ndarray, margin: float = 0.0,
@@ -201,7 +210,7 @@ class StateSpace:
             return float("nan")
         for half in (0.01, 0.03, 0.1, 0.3):
             a, b = max(lo[0], omega1 - half), min(hi[0], omega1 + half)
-            f = self.strike(np.array([pose, pose]), np.array([[a, omega2], [b, omega2]])).dy
+            f = self.objective(np.array([pose, pose]), np.array([[a, omega2], [b, omega2]]))
             if np.all(np.isfinite(f)) and np.sign(f[0]) != np.sign(f[1]):
                 root = self._bisect(np.array([pose]), np.array([omega2]), np.array([a]),
                                     np.array([b]), f[:1].copy(), f[1:].copy())
