@@ -40,6 +40,7 @@ import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import cv2
 import numpy as np
@@ -52,6 +53,9 @@ from wambat.perception.plane_moments import (
     plane_centroid,
     plane_covariance,
 )
+
+if TYPE_CHECKING:
+    from wambat.perception.camera import Camera
 
 __all__ = ["DetectorSettings", "Detection", "ball_silhouette_offset", "detect",
            "detect_full_frame", "detect_in_window", "plane_centroid", "plane_covariance"]
@@ -104,7 +108,7 @@ def _value(img: np.ndarray) -> np.ndarray:
     return np.maximum(np.maximum(img[..., 0], img[..., 1]), img[..., 2]).astype(np.float32)
 
 
-def detect_in_window(image: np.ndarray, camera, app: Appearance,
+def detect_in_window(image: np.ndarray, camera: Camera, app: Appearance,
                      window: tuple[int, int, int, int], origin: tuple[int, int] = (0, 0),
                      settings: DetectorSettings = DetectorSettings()) -> Detection:
     """Detect the object inside `window` = (u0, v0, w, h) [px, full-frame coordinates].
@@ -286,7 +290,8 @@ def _weighted_moments(wgt: np.ndarray, offset, third: bool = False):
     return s, centre, cov, M[_M3_NV, 3 - _M3_NV]
 
 
-def detect_full_frame(image: np.ndarray, camera, app: Appearance, origin: tuple[int, int] = (0, 0),
+def detect_full_frame(image: np.ndarray, camera: Camera, app: Appearance,
+                      origin: tuple[int, int] = (0, 0),
                       settings: DetectorSettings = DetectorSettings()) -> Detection:
     """Search all of `image` (pixel [0, 0] at `origin`): a decimated threshold finds the
     object, then `detect_in_window` measures it."""
@@ -309,7 +314,8 @@ def detect_full_frame(image: np.ndarray, camera, app: Appearance, origin: tuple[
     return detect_in_window(image, camera, app, window, origin, settings)
 
 
-def detect(image: np.ndarray, camera, app: Appearance, window=None,
+def detect(image: np.ndarray, camera: Camera, app: Appearance,
+           window: tuple[int, int, int, int] | None = None,
            origin: tuple[int, int] = (0, 0),
            settings: DetectorSettings = DetectorSettings()) -> Detection:
     """Detect in `window` (u0, v0, w, h) [px], or in all of `image` when it is None.

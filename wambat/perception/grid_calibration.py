@@ -31,12 +31,16 @@ counts.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from wambat.errors import InputError
 from wambat.perception.camera import PlanePoints
 from wambat.validate import finite_array, non_negative
+
+if TYPE_CHECKING:
+    from wambat.perception.camera import Camera
 
 __all__ = ["GRID_SPACING", "GridLayout", "GridMap", "fit_grid", "synthetic_vertices"]
 
@@ -83,7 +87,7 @@ class GridLayout:
         return slice(0, self.n_rows - self.extra_down), slice(self.extra_left, self.n_cols)
 
 
-def synthetic_vertices(camera, layout: GridLayout, noise_px: float = 0.1,
+def synthetic_vertices(camera: Camera, layout: GridLayout, noise_px: float = 0.1,
                        rng: np.random.Generator | None = None) -> np.ndarray:
     """Measured image vertices (27, 71, 2) [px]: the true vertices projected, plus noise."""
     non_negative("noise_px", noise_px)

@@ -12,8 +12,12 @@ project's.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from wambat.perception.camera import Camera
 
 __all__ = ["ball_silhouette_offset", "plane_centroid", "plane_covariance"]
 
@@ -86,7 +90,7 @@ def _plane_derivatives(camera, mu: np.ndarray, z: np.ndarray | float = 0.0,
     return _PlaneDerivatives(X=X[:, 1, 1], J=J, H=H, g=g)
 
 
-def plane_centroid(camera, mu: np.ndarray, cov: np.ndarray, z: float = 0.0,
+def plane_centroid(camera: Camera, mu: np.ndarray, cov: np.ndarray, z: float = 0.0,
                    step: float = 4.0, deriv: _PlaneDerivatives | None = None) -> np.ndarray:
     """Centroid (2,) [m] on the plane z of a planar shape (image centroid mu [px], covariance cov).
 
@@ -103,8 +107,9 @@ def plane_centroid(camera, mu: np.ndarray, cov: np.ndarray, z: float = 0.0,
     return X0 + J @ (cov @ g) + 0.5 * np.einsum("ljk,jk->l", H, cov)
 
 
-def plane_covariance(camera, mu: np.ndarray, cov: np.ndarray, m3: np.ndarray, z: float = 0.0,
-                     step: float = 4.0, deriv: _PlaneDerivatives | None = None) -> np.ndarray:
+def plane_covariance(camera: Camera, mu: np.ndarray, cov: np.ndarray, m3: np.ndarray,
+                     z: float = 0.0, step: float = 4.0,
+                     deriv: _PlaneDerivatives | None = None) -> np.ndarray:
     """Covariance (2, 2) [m²] on the plane z of a shape of image moments mu, cov, m3 [px, px², px³].
 
     To third order: Σ_w = J Σ Jᵀ + ½ (A + Aᵀ) + J (Σ_k ∇a_k/a M3[:, :, k]) Jᵀ with

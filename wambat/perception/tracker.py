@@ -12,6 +12,7 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -22,6 +23,9 @@ from wambat.perception.detect import (
     detect_full_frame,
     detect_in_window,
 )
+
+if TYPE_CHECKING:
+    from wambat.perception.camera import Camera
 
 __all__ = ["TrackMode", "TrackState", "TrackStep", "track", "tracking_window"]
 
@@ -52,7 +56,7 @@ class TrackStep:
     window: tuple[int, int, int, int] | None          # the tracking window tried, if any
 
 
-def tracking_window(camera, app: Appearance, center_px,
+def tracking_window(camera: Camera, app: Appearance, center_px: tuple[float, float],
                     margin_px: float = 20.0) -> tuple[int, int, int, int]:
     """Square window (u0, v0, w, h) [px] around `center_px` that holds the object plus a margin."""
     r = bounding_radius(app) / camera.metres_per_pixel() + margin_px
@@ -61,7 +65,7 @@ def tracking_window(camera, app: Appearance, center_px,
     return int(round(u - r)), int(round(v - r)), n, n
 
 
-def track(image: np.ndarray, state: TrackState, camera, app: Appearance,
+def track(image: np.ndarray, state: TrackState, camera: Camera, app: Appearance,
           predicted_px: tuple[float, float] | None = None, margin_px: float = 20.0,
           origin: tuple[int, int] = (0, 0),
           settings: DetectorSettings | None = None) -> TrackStep:

@@ -9,11 +9,27 @@ looped over in Python: use it for tests and benchmarks, not in planning loops.
 
 from __future__ import annotations
 
+from typing import Protocol
+
 import numpy as np
 import pinocchio as pin
 
 from wambat.model.arm.planar import check_side
+from wambat.model.arm.urdf import Derived
 from wambat.validate import finite_array
+
+
+class _ArmParts(Protocol):
+    """What `PinocchioArm` reads of a `wambat.model.arm.Arm` (which imports this module)."""
+
+    @property
+    def model(self) -> pin.Model: ...       # the reduced model: joints (J1, J2)
+
+    @property
+    def derived(self) -> Derived: ...
+
+    @property
+    def frame_ids(self) -> dict[str, int]: ...
 
 __all__ = ["PinocchioArm"]
 
@@ -33,7 +49,7 @@ def _batch(*arrays: np.ndarray, tails: tuple[int, ...]) -> tuple[tuple[int, ...]
 class PinocchioArm:
     """Pinocchio evaluation of the planar arm `arm` (a `wambat.model.arm.Arm`)."""
 
-    def __init__(self, arm) -> None:
+    def __init__(self, arm: _ArmParts) -> None:
         self.arm = arm
         self.model = arm.model
         self.data = arm.model.createData()
@@ -66,7 +82,8 @@ class PinocchioArm:
             out[i] = self._d.to_planar(self.data.oMf[fid].translation)
         return out.reshape(batch + (2,))
 
-    def contact_point(self, phi, a, side, offset: float = 0.0) -> np.ndarray:
+    def contact_point(self, phi: np.ndarray, a: np.ndarray, side: object,
+                      offset: float = 0.0) -> np.ndarray:
         """Planar point (..., 2) [m]: the bat point at offset a, placed by Pinocchio."""
         batch, (phi_f, a_f, s_f) = _batch(phi, a, check_side(side), tails=(1, 0, 0))
         out = np.empty((len(phi_f), 2))
@@ -76,7 +93,8 @@ class PinocchioArm:
             out[i] = self._d.to_planar(p)
         return out.reshape(batch + (2,))
 
-    def contact_jacobian(self, phi, a, side, offset: float = 0.0) -> np.ndarray:
+    def contact_jacobian(self, phi: np.ndarray, a: np.ndarray, side: object,
+                         offset: float = 0.0) -> np.ndarray:
         """∂c/∂φ (..., 2, 2) from Pinocchio's frame Jacobian at the mount."""
         batch, (phi_f, a_f, s_f) = _batch(phi, a, check_side(side), tails=(1, 0, 0))
         out = np.empty((len(phi_f), 2, 2))
@@ -90,7 +108,8 @@ class PinocchioArm:
             out[i] = self._P @ Jp @ self._S
         return out.reshape(batch + (2, 2))
 
-    def contact_velocity(self, phi, omega, a, side, offset: float = 0.0) -> np.ndarray:
+    def contact_velocity(self, phi: np.ndarray, omega: np.ndarray, a: np.ndarray, side: object,
+                         offset: float = 0.0) -> np.ndarray:
         """Velocity (..., 2) [m/s] of the bat point from Pinocchio's frame velocity."""
         batch, (phi_f, w_f, a_f, s_f) = _batch(phi, omega, a, check_side(side), tails=(1, 1, 0, 0))
         out = np.empty((len(phi_f), 2))
@@ -104,7 +123,7 @@ class PinocchioArm:
             out[i] = self._P @ (vel.linear + np.cross(vel.angular, r))
         return out.reshape(batch + (2,))
 
-    def mass_matrix(self, phi) -> np.ndarray:
+    def mass_matrix(self, phi: np.ndarray) -> np.ndarray:
         """M(φ) (..., 2, 2) from crba."""
         batch, (phi_f,) = _batch(phi, tails=(1,))
         out = np.empty((len(phi_f), 2, 2))
@@ -114,7 +133,8 @@ class PinocchioArm:
             out[i] = self._S @ M @ self._S
         return out.reshape(batch + (2, 2))
 
-    def inverse_dynamics(self, phi, omega, alpha) -> np.ndarray:
+    def inverse_dynamics(self, phi: np.ndarray, omega: np.ndarray,
+                         alpha: np.ndarray) -> np.ndarray:
         """Joint torques (..., 2) [N m] conjugate to φ, from rnea."""
         batch, (p_f, w_f, a_f) = _batch(phi, omega, alpha, tails=(1, 1, 1))
         s = self._d.signs
@@ -148,7 +168,7 @@ class PinocchioArm:
             d_q[i], d_v[i], d_a[i] = outer * dq, outer * dv, outer * da
         return tau, d_q, d_v, d_a
 
-    def gravity_torque(self, phi) -> np.ndarray:
+    def gravity_torque(self, phi: np.ndarray) -> np.ndarray:
         """Gravity torques (..., 2) [N m] from computeGeneralizedGravity."""
         batch, (p_f,) = _batch(phi, tails=(1,))
         s = self._d.signs
@@ -156,7 +176,8 @@ class PinocchioArm:
                         for p in p_f]).reshape(-1, 2)
         return out.reshape(batch + (2,))
 
-    def forward_dynamics(self, phi, omega, tau) -> np.ndarray:
+    def forward_dynamics(self, phi: np.ndarray, omega: np.ndarray,
+                         tau: np.ndarray) -> np.ndarray:
         """Joint accelerations (..., 2) [rad/s²] from aba."""
         batch, (p_f, w_f, t_f) = _batch(phi, omega, tau, tails=(1, 1, 1))
         s = self._d.signs
