@@ -48,8 +48,8 @@ FLIGHT_TIME = 0.75                           # [s] launch to batting point
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--flights", type=int, default=1, help="flights per object")
-    parser.add_argument("--cycles", type=int, default=5, help="cycles (frames) per flight")
+    parser.add_argument("--flights", type=int, default=2, help="flights per object")
+    parser.add_argument("--cycles", type=int, default=10, help="cycles (frames) per flight")
     parser.add_argument("--start", type=float, default=0.20, help="first cycle's t0 [s]")
     parser.add_argument("--modes", nargs="+", default=["paper", "region"],
                         choices=["paper", "region"])
