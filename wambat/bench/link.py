@@ -36,7 +36,8 @@ import numpy as np
 
 from wambat.errors import InputError, StateError
 from wambat.link.client import ArmClient
-from wambat.link.protocol import SIZES, Kind, Status, Verdict
+from wambat.link.executor import Executor
+from wambat.link.protocol import SIZES, Decoded, Kind, Status, Verdict, decode, encode
 from wambat.link.safety import SafetyLimits, check_motion
 from wambat.link.segment import Motion, SwingSegment, hold
 from wambat.link.server import ArmServer
@@ -56,6 +57,7 @@ AWAY = (0.7, 1.6)
 LEAD = 0.01              # [s] t_a − send time (the paper's τ_p is 3.25 ms; margin for load)
 SWITCH_INTERVAL = 0.005  # [s] Python's default; smaller values cost more switching under load
 SERVER_START_TIMEOUT = 60.0   # [s] for the child server (imports, kernel compile)
+CONTROL_PERIOD = 0.002    # [s] the arm's 500 Hz tick
 PHASES_TRIED = 4         # phases a stream looks ahead for a feasible swing
 
 
@@ -115,6 +117,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="segments per second while streaming (the camera's 150 fps)")
     parser.add_argument("--lead", type=float, default=LEAD,
                         help="t_a ahead of each send [s] while streaming")
+    parser.add_argument("--simulated-seconds", type=float, default=0.0,
+                        help="also stream this much arm time faster than real time, no "
+                             "sockets (0: skip)")
     parser.add_argument("--server", default="process",
                         help="where the arm server runs: process (its own, as deployed) or "
                              "thread (in this process, sharing its GIL)")
@@ -220,6 +225,45 @@ def run(args: argparse.Namespace, progress_enabled: bool) -> dict:
         sys.setswitchinterval(prior_switch)
 
 
+def simulated_stream(arm: Arm, seconds: float, rate: float, key: bytes = BENCH_KEY) -> dict:
+    """Streaming in simulated time, faster than real time and without sockets: the planner
+    stand-in's segments at `rate` Hz through encode/decode into an `Executor`, whose
+    reference is read at every 500 Hz tick for `seconds` of arm time. Counts and the
+    reference's extremes against the limits (angle range, |velocity|) per joint."""
+    limits = SafetyLimits.from_arm(arm)
+    executor = Executor(arm, limits, np.asarray(HOME))
+    planner = SwingStream(arm, HOME, AWAY, motion=hold(0.0, np.asarray(HOME)))
+    ticks = int(round(seconds / CONTROL_PERIOD))
+    every = max(1, int(round(1.0 / (rate * CONTROL_PERIOD))))
+    refused: Counter = Counter()
+    accepted: list[int] = []
+    reference = np.empty((ticks, 2, 2))
+    for k in range(ticks):
+        t = k * CONTROL_PERIOD
+        if k % every == 0:
+            decoded = decode(key, encode(key, k + 1, planner.next(t)))
+            assert isinstance(decoded, Decoded) and isinstance(decoded.content, SwingSegment)
+            result = executor.submit(decoded.content, t + CONTROL_PERIOD)
+            if result.ok:
+                planner.accepted(decoded.content)
+                accepted.append(decoded.sequence)
+            else:
+                refused[result.verdict.name] += 1
+        angle, velocity, _ = executor.reference(t)
+        executor.prune(t)
+        reference[k] = angle, velocity
+    inside = all(lim.angle[0] <= reference[:, 0, j].min() <= reference[:, 0, j].max()
+                 <= lim.angle[1] and np.abs(reference[:, 1, j]).max() <= lim.velocity[1]
+                 for j, lim in enumerate(limits.joints))
+    return {"arm_seconds": seconds, "rate_hz": rate, "ticks": ticks,
+            "sent": len(accepted) + sum(refused.values()), "accepted": len(accepted),
+            "refused": dict(refused),
+            "reordered": int(np.sum(np.diff(accepted) <= 0)) if len(accepted) > 1 else 0,
+            "reference_within_limits": bool(inside),
+            "swing_rad": np.ptp(reference[:, 0], axis=0).tolist(),
+            "_reference": reference}
+
+
 def _measure(arm: Arm, address, args: argparse.Namespace, progress: bool) -> dict:
     out: dict = {}
     with ArmClient(address, BENCH_KEY) as client:
@@ -293,4 +337,9 @@ def _run(arm: Arm, args: argparse.Namespace, progress_enabled: bool) -> dict:
                  "targets": {"p50_ms": TARGET_P50_S * 1e3, "p99_ms": TARGET_P99_S * 1e3,
                              "bytes": PAPER_PACKET_BYTES}}
     out.update(MODES[args.server](arm, args, progress_enabled))
+    if args.simulated_seconds > 0.0:
+        started = time.monotonic()
+        sim = simulated_stream(arm, float(args.simulated_seconds), float(args.rate))
+        sim.pop("_reference")
+        out["simulated_stream"] = {**sim, "wall_s": time.monotonic() - started}
     return out
