@@ -100,10 +100,9 @@ def propagate(x: np.ndarray, P: np.ndarray, dt: float, omega: float, e_d: float,
     steps = max(1, math.ceil(dt / max_step - 1e-9))
     h = dt / steps
     p, v = x[:2], x[2:4]
-    a = acceleration(v, omega, e_d, e_m, g)
     for _ in range(steps):
-        p, v, (v1, v2, v3, v4) = rk4_step(p, v, a, h, omega, e_d, e_m, g)
         a = acceleration(v, omega, e_d, e_m, g)
+        p, v, (v1, v2, v3, v4) = rk4_step(p, v, a, h, omega, e_d, e_m, g)
         N1, N2, N3, N4 = (_jacobian(float(w[0]), float(w[1]), n, omega, e_d, e_m)
                           for w in (v1, v2, v3, v4))
         k1 = _covariance_rate(N1, P, q)
