@@ -20,12 +20,12 @@ The first four are imported on first use (PEP 562), so `import wambat` (and `wam
 from __future__ import annotations
 
 import importlib
-from typing import TYPE_CHECKING
 
 from wambat.errors import ConfigError, InputError, NumericalError, StateError, WambatError
 
 __version__ = "0.1.0"
 
+TYPE_CHECKING = False   # True for type checkers; not `typing`'s, whose import costs a few ms
 if TYPE_CHECKING:
     from wambat.estimation.hybrid import HybridEstimator
     from wambat.model.arm import load_arm
