@@ -15,8 +15,9 @@ Forward dynamics is Pinocchio's ABA: M(q) q̈ + h(q, q̇) = τ_q, with the paper
 φ = s q + offset (s = ±1 per joint), so q̇ = s ω and τ_q = s τ_φ. Joint tracking runs at
 the control period (2 ms, libbarrett's 500 Hz): τ = τ_ff + K_p (φ_r − φ) + K_d (ω_r − ω)
 with the feed-forward τ_ff the inverse dynamics of the *controller's* model (the URDF arm
-plus the nominal armature, no friction) at the reference, saturated at the torque limits
-and held over the period; the state is integrated by RK4 in `substeps` steps.
+plus the nominal armature, no friction) at the reference (at mid-tick when given),
+saturated at the torque limits and held over the period; the state is integrated by RK4 in
+`substeps` steps.
 
 `SimulatedArm.step(reference) -> ArmState` is the whole API a backend needs; `mass_matrix`,
 `state_within_tick` and `jump_within_tick` (or `apply_impulse`) serve the contact: the tick
@@ -192,10 +193,16 @@ class SimulatedArm:
         return self._s * tau_q + self._ff_model.armature * reference.acceleration
 
     # ------------------------------------------------------------------ stepping
-    def step(self, reference: JointReference) -> ArmState:
-        """One control period: PD + feed-forward torque, saturated, held; RK4 integration."""
+    def step(self, reference: JointReference,
+             ahead: JointReference | None = None) -> ArmState:
+        """One control period: PD + feed-forward torque, saturated, held; RK4 integration.
+
+        reference: the reference now (the PD's); ahead: the reference at mid-tick for the
+        feed-forward (the torque is held over the tick, so the mid-tick inverse dynamics is
+        its best constant; None: `reference`).
+        """
         err = reference.angle - self.angle
-        tau = (self.feedforward(reference) + self._kp * err
+        tau = (self.feedforward(reference if ahead is None else ahead) + self._kp * err
                + self._kd * (reference.velocity - self.velocity))
         saturated = (tau < self._tau_lo) | (tau > self._tau_hi)
         tau = np.clip(tau, self._tau_lo, self._tau_hi)

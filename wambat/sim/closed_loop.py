@@ -175,7 +175,7 @@ def run_episode(settings: EpisodeSettings, seed: int, index: int, rng: np.random
             running = last_plan.trajectory
         ref = _reference(t, running, hold)
         phi0, w0 = sim.angle.copy(), sim.velocity.copy()
-        st = sim.step(ref)
+        st = sim.step(ref, _reference(t + 0.5 * dt, running, hold))
         if strike is None:
             saturated += int(np.any(st.saturated)) if running is not None else 0
             max_err = max(max_err, float(np.max(np.abs(st.tracking_error))))
