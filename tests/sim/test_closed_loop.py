@@ -132,8 +132,8 @@ def test_noise_off_prediction_and_simulation_agree(arm):
         assert ep.strike.approaching
         assert ep.strike.kinetic_after <= ep.strike.kinetic_before
         err = np.linalg.norm(np.subtract(ep.planned_crossing, ep.simulated_crossing))
-        # measured 9-17 mm over 2.2 m of post-impact flight: the estimate at the first converged
-        # frame (EKF lag), the held bat's residual tracking error and the tick-end Δω
+        # measured 6-9 mm over 2.2 m of post-impact flight: the estimate at the first
+        # converged frame (EKF lag) and the held bat's residual tracking error
         assert err < 0.03, (i, ep.planned_crossing, ep.simulated_crossing)
         rec = ep.record()
         assert rec["impact"]["W"] and rec["object"]["name"] == "pingpong"
