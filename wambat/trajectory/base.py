@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import enum
 import functools
-import math
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
@@ -216,14 +215,15 @@ def validate_problem(start: StartState, tau: float, limits: JointLimits,
             ("start.angle", start.angle, limits.angle),
             ("start.velocity", start.velocity, limits.velocity),
             ("start.acceleration", start.acceleration, limits.acceleration)))
-    shapes = [phi_a.shape, omega_a.shape, psi_a.shape]
+    arrays = [phi_a, omega_a, psi_a]
     if terminal is not None:
-        shapes += [finite_array("terminal.angle", terminal.angle).shape,
-                   finite_array("terminal.velocity", terminal.velocity).shape]
+        arrays += [finite_array("terminal.angle", terminal.angle),
+                   finite_array("terminal.velocity", terminal.velocity)]
     try:
-        shape = np.broadcast_shapes(*shapes)
+        size = np.broadcast(*arrays).size      # C-level: cheaper than np.broadcast_shapes
     except ValueError as err:
+        shapes = [a.shape for a in arrays]
         raise InputError(f"the start's and terminal's shapes {shapes} do not broadcast") from err
-    batch_size("the start and terminal batch", math.prod(shape))
+    batch_size("the start and terminal batch", size)
     phi_a, omega_a, psi_a = np.broadcast_arrays(phi_a, omega_a, psi_a)
     return phi_a, omega_a, psi_a, tau
