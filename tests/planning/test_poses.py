@@ -61,3 +61,22 @@ def test_poses_missing_from_the_feasible_set_fail_a_condition(arm):
             inr = ((phi[:, 0] >= r[0][0]) & (phi[:, 0] <= r[0][1]) & (phi[:, 1] >= r[1][0])
                    & (phi[:, 1] <= r[1][1]))
             assert not np.any(ok & inr & (cs.n[i, 0] > 0))
+
+
+def test_the_second_starting_configuration_has_its_own_ranges():
+    """Configuration b (Φ2 = [−3.1, 0.9], wam_j3 locked at π): its ranges ∩ the WAM's."""
+    import math
+    from dataclasses import replace
+    from types import MappingProxyType
+
+    from wambat.config import load_arm as load_arm_config
+    from wambat.model.arm import load_arm
+
+    c = load_arm_config()
+    cb = replace(c, configuration="b", locked=MappingProxyType({"wam_j1": 0.0, "wam_j3": math.pi}),
+                 joints=(c.joints[0], replace(c.joints[1], angle=c.phi2_ranges["b"])))
+    arm_b = load_arm(cb)
+    r1, r2 = joint_ranges(arm_b)
+    wam = arm_b.wam_ranges()
+    assert r2 == (max(-3.1, wam[1][0]), min(0.9, wam[1][1])) and r2[1] == 0.9
+    assert joint_ranges(arm_b, "paper")[1] == (-3.1, 0.9)
