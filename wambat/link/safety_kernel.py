@@ -131,24 +131,23 @@ def ranges_and_torques(coefficients, breaks, times, params, armature, viscous):
         while piece < k - 1 and t >= breaks[piece + 1]:
             piece += 1
         s = min(max(t, 0.0), breaks[k]) - breaks[piece]
-        q = np.zeros((3, 2))
-        for j in range(2):
-            c = coefficients[piece, j]
-            q[0, j] = (((c[4] * s + c[3]) * s + c[2]) * s + c[1]) * s + c[0]
-            q[1, j] = ((4.0 * c[4] * s + 3.0 * c[3]) * s + 2.0 * c[2]) * s + c[1]
-            q[2, j] = (12.0 * c[4] * s + 6.0 * c[3]) * s + 2.0 * c[2]
-        rel = q[0, 1] + beta2                                   # eq. (55)'s angle of body 2
+        a = coefficients[piece, 0]
+        b = coefficients[piece, 1]
+        th1 = (((a[4] * s + a[3]) * s + a[2]) * s + a[1]) * s + a[0]
+        th2 = (((b[4] * s + b[3]) * s + b[2]) * s + b[1]) * s + b[0]
+        w1 = ((4.0 * a[4] * s + 3.0 * a[3]) * s + 2.0 * a[2]) * s + a[1]
+        w2 = ((4.0 * b[4] * s + 3.0 * b[3]) * s + 2.0 * b[2]) * s + b[1]
+        al1 = (12.0 * a[4] * s + 6.0 * a[3]) * s + 2.0 * a[2]
+        al2 = (12.0 * b[4] * s + 6.0 * b[3]) * s + 2.0 * b[2]
+        rel = th2 + beta2                                       # eq. (55)'s angle of body 2
         cr, sr = np.cos(rel), np.sin(rel)
         m11 = base11 + 2.0 * m2 * l1 * r2 * cr
         m12 = m22 + m2 * l1 * r2 * cr
         h = m2 * l1 * r2 * sr
-        w1, w2 = q[1, 0], q[1, 1]
-        g2 = g * m2 * r2 * np.cos(q[0, 0] + rel)
-        g1 = g * (m1 * r1 * np.cos(q[0, 0] + beta1) + m2 * l1 * np.cos(q[0, 0])) + g2
-        tau1 = m11 * q[2, 0] + m12 * q[2, 1] - h * (2.0 * w1 * w2 + w2 * w2) + g1
-        tau2 = m12 * q[2, 0] + m22 * q[2, 1] + h * w1 * w1 + g2
-        tau1 += armature[0] * q[2, 0] + viscous[0] * w1
-        tau2 += armature[1] * q[2, 1] + viscous[1] * w2
-        _extend(lo, hi, 4, 0, tau1)
-        _extend(lo, hi, 4, 1, tau2)
+        g2 = g * m2 * r2 * np.cos(th1 + rel)
+        g1 = g * (m1 * r1 * np.cos(th1 + beta1) + m2 * l1 * np.cos(th1)) + g2
+        tau1 = m11 * al1 + m12 * al2 - h * (2.0 * w1 * w2 + w2 * w2) + g1
+        tau2 = m12 * al1 + m22 * al2 + h * w1 * w1 + g2
+        _extend(lo, hi, 4, 0, tau1 + armature[0] * al1 + viscous[0] * w1)
+        _extend(lo, hi, 4, 1, tau2 + armature[1] * al2 + viscous[1] * w2)
     return lo, hi

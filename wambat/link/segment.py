@@ -183,8 +183,10 @@ class SwingSegment:
         acceleration = (12.0 * c4 * tau + 6.0 * c3) * tau + 2.0 * c2
         pieces = np.empty((2, 2, 5))
         pieces[0] = c
-        pieces[1] = rest_coefficients(angle, velocity, acceleration, T)
-        f = pieces[1]
+        f = pieces[1]                             # rest_coefficients, for (2,) states
+        f[:, 0], f[:, 1], f[:, 2] = angle, velocity, 0.5 * acceleration
+        f[:, 3] = -velocity / T**2 - 2.0 * acceleration / (3.0 * T)
+        f[:, 4] = (velocity + 0.5 * acceleration * T) / (2.0 * T**3)
         end = (((f[:, 4] * T + f[:, 3]) * T + f[:, 2]) * T + f[:, 1]) * T + f[:, 0]
         motion = Motion(self.t_a, np.array([0.0, tau, tau + T]), pieces, end)
         object.__setattr__(self, "_motion", motion)
