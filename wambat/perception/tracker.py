@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import enum
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -56,7 +57,7 @@ class TrackStep:
     window: tuple[int, int, int, int] | None          # the tracking window tried, if any
 
 
-def tracking_window(camera: Camera, app: Appearance, center_px: tuple[float, float],
+def tracking_window(camera: Camera, app: Appearance, center_px: Sequence[float] | np.ndarray,
                     margin_px: float = 20.0) -> tuple[int, int, int, int]:
     """Square window (u0, v0, w, h) [px] around `center_px` that holds the object plus a margin."""
     r = bounding_radius(app) / camera.metres_per_pixel() + margin_px
