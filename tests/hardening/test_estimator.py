@@ -241,3 +241,24 @@ def test_flight_ekf_predict_refuses_bad_times(t, words):
 def test_time_settings_are_checked(make, words):
     with pytest.raises(InputError, match=words):
         make()
+
+
+@pytest.mark.parametrize("variance", [0.0, -1e-6, math.nan, math.inf])
+def test_a_bad_measurement_variance_is_refused_by_name(variance):
+    est = estimator()
+    with pytest.raises(InputError, match="variance = "):
+        est.update(FLIGHT.t[0], FLIGHT.z[0], FLIGHT.angle[0], variance)
+
+
+def test_a_per_frame_variance_is_the_measurement_noise_of_that_frame():
+    """update(..., variance=R) equals the default run when R is the settings' R, and a
+    variance 10 × larger on every frame gives a posterior covariance about 10 × larger (q = 0,
+    diffuse P₀: P ∝ R; measured 10.0 ×)."""
+    _, ref = clean()
+    same, large = estimator(), estimator()
+    for k in range(GOOD):
+        a = same.update(FLIGHT.t[k], FLIGHT.z[k], FLIGHT.angle[k], 1.11e-5)
+        b = large.update(FLIGHT.t[k], FLIGHT.z[k], FLIGHT.angle[k], 1.11e-4)
+    assert same_state(a, ref)
+    ratio = np.diag(b.covariance) / np.diag(ref.covariance)
+    assert np.all((ratio > 9.0) & (ratio < 11.0))

@@ -202,7 +202,7 @@ class FlightEKF:
         self._ekf = ExtendedKalmanFilter(dim_x=s.dim_x, dim_z=2)
         self._ekf.R = np.eye(2) * s.measurement_noise
         self._t: float | None = None          # time of the current estimate
-        self._buffer: list[tuple[float, np.ndarray, float]] = []   # (t, z, ω) before init
+        self._buffer: list[tuple[float, np.ndarray, float, float | None]] = []  # (t, z, ω, r)
         self._last_t: float | None = None      # time of the last accepted frame
         self._n_gated_row = 0
         self._time_refused: list[tuple[float, np.ndarray | None, float]] = []  # in a row
@@ -242,16 +242,20 @@ class FlightEKF:
         self._ekf.x_prior, self._ekf.P_prior = x.copy(), P.copy()
         self._t = t
 
-    def _correct(self, z: np.ndarray, gate: bool) -> tuple[bool, float]:
-        """Gate z on its NIS, then filterpy's EKF update; returns (accepted, NIS)."""
+    def _correct(self, z: np.ndarray, gate: bool, r: float | None = None) -> tuple[bool, float]:
+        """Gate z on its NIS, then filterpy's EKF update; returns (accepted, NIS).
+
+        r: this measurement's variance per coordinate [m²] (None: the settings' R).
+        """
         P = self._ekf.P
         y = z - self._ekf.x[:2]
-        r = self.settings.measurement_noise
+        if r is None:
+            r = self.settings.measurement_noise
         a, b, d = P[0, 0] + r, P[0, 1], P[1, 1] + r           # S = H P Hᵀ + R (2 × 2)
         nis = float((d * y[0] * y[0] - 2.0 * b * y[0] * y[1] + a * y[1] * y[1]) / (a * d - b * b))
         if gate and not nis <= self.settings.gate_chi2:
             return False, nis
-        self._ekf.update(z, _h_jacobian, _hx)
+        self._ekf.update(z, _h_jacobian, _hx, R=np.eye(2) * r)
         self._ekf.P = 0.5 * (self._ekf.P + self._ekf.P.T)
         return True, nis
 
@@ -272,9 +276,9 @@ class FlightEKF:
             P0 = np.eye(4) * s.initial_variance
         self._ekf.x, self._ekf.P = x0, P0
         self._t = float(ts[0])
-        for t_i, z_i, w_i in self._buffer:     # filter the initial frames themselves
+        for t_i, z_i, w_i, r_i in self._buffer:     # filter the initial frames themselves
             self._propagate_to(t_i, w_i)
-            self._correct(z_i, gate=False)
+            self._correct(z_i, gate=False, r=r_i)
             self.n_updates_since_init += 1
         self._buffer = []
 
@@ -289,14 +293,18 @@ class FlightEKF:
         except ValueError:  # includes InputError: a position the camera model cannot map
             return False
 
-    def step(self, t: float, z: np.ndarray | None, omega: float = 0.0) -> FilterStep:
+    def step(self, t: float, z: np.ndarray | None, omega: float = 0.0,
+             variance: float | None = None) -> FilterStep:
         """Process the frame taken at time t [s] with measured position z (2,) [m] or None.
 
         omega: the object's angular velocity over the interval ending at t [rad/s] (the
-        EKF's input, from the spin fit). Never raises on bad measured values (NaN, out of
-        view, outliers, stale times): the returned status says what happened. A z of the
-        wrong shape is a caller's bug and raises InputError.
+        EKF's input, from the spin fit). variance: this measurement's noise variance per
+        coordinate [m²] (a tracker's own figure or a calibrated noise model; None: the
+        settings' R). Never raises on bad measured values (NaN, out of view, outliers, stale
+        times): the returned status says what happened. A z of the wrong shape or a variance
+        that is not a positive finite number is a caller's bug and raises InputError.
         """
+        r = None if variance is None else positive("variance", variance)
         if z is not None:
             z = np.asarray(z, dtype=float)
             if z.shape != (2,):
@@ -330,7 +338,7 @@ class FlightEKF:
         if not self.initialized:
             if status is None:
                 assert z is not None  # status is set for every frame without a position
-                self._buffer.append((t, z, float(omega)))
+                self._buffer.append((t, z, float(omega), r))
                 if len(self._buffer) >= self.settings.init_frames:
                     self._initialize()
                 if self.initialized:
@@ -342,7 +350,7 @@ class FlightEKF:
         if status is not None:
             return self._result(t, status, math.nan)
         assert z is not None
-        accepted, nis = self._correct(z, gate=True)
+        accepted, nis = self._correct(z, gate=True, r=r)
         if accepted:
             self._n_gated_row = 0
             c.updates += 1
@@ -354,7 +362,7 @@ class FlightEKF:
             c.resets += 1
             self._restart()
             self._last_t = t
-            self._buffer.append((t, z, float(omega)))
+            self._buffer.append((t, z, float(omega), r))
             return self._result(t, FrameStatus.RESET, nis,
                                 f"{self.settings.max_consecutive_gated} measurements in a row "
                                 "refused by the gate: the filter restarts on this one")
@@ -391,7 +399,7 @@ class FlightEKF:
             if z_i is None:
                 continue
             if np.all(np.isfinite(z_i)) and self._inside(z_i):
-                self._buffer.append((t_i, z_i, w_i))
+                self._buffer.append((t_i, z_i, w_i, None))
         return True
 
     def _result(self, t: float, status: FrameStatus, nis: float, reason: str = "") -> FilterStep:

@@ -178,10 +178,12 @@ class HybridEstimator:
         else:
             c.gated = self.spin.n_rejected
 
-    def update(self, t: float, measurement=None, angle=None) -> Estimate:
+    def update(self, t: float, measurement=None, angle=None,
+               variance: float | None = None) -> Estimate:
         """Process the frame taken at t [s].
 
-        measurement: position (2,) [m] or None; angle: rotation angle [rad] or None.
+        measurement: position (2,) [m] or None; angle: rotation angle [rad] or None;
+        variance: the position's noise variance per coordinate [m²] (None: the settings' R).
         """
         t = float(t)
         if self.ekf.time_problem(t):          # a refused frame time brings no angle either
@@ -189,7 +191,7 @@ class HybridEstimator:
         else:
             self._add_angle(t, angle)
             omega = self._omega_at(t if self._t_prev is None else 0.5 * (self._t_prev + t))
-        step = self.ekf.step(t, measurement, omega)
+        step = self.ekf.step(t, measurement, omega, variance)
         if step.status is not FrameStatus.REJECTED_TIME:
             self._t_prev = t
         if step.status is FrameStatus.RESET:

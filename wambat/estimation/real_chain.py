@@ -16,9 +16,13 @@ Two corrections measured on these flights (docs/estimation.md, "Measured flights
   of the tracker or the launch, not white noise). Its median over the *other* flights of the
   class, at the same time since the first sample, is subtracted from the flight's samples
   before the filter sees them (leave-one-out, like the coefficients).
-- `calibrate_noise`: R from the data. With q = 0 and the diffuse P₀ the filter's estimate
-  hardly depends on R and its NIS is proportional to 1/R, so R = R₀ · mean NIS(R₀) / 2 over the
-  other flights' frames makes the mean NIS 2 (leave-one-out).
+- `calibrate_noise`: the noise's scale from the data. With q = 0 and the diffuse P₀ the
+  filter's estimate hardly depends on the scale of R and its NIS is proportional to 1/scale, so
+  R · mean NIS(R) / 2 over the other flights' frames makes the mean NIS 2 (leave-one-out).
+- `noise_profile`: the measurement noise as a function of time since the first sample, from
+  the other flights: in 20 ms bins the robust scatter (1.4826 MAD) of their own-fit residuals
+  about their median there; the samples near the launcher are noisier (2-3.6 mm sd in the
+  first 0.13 s against about 1 mm after 0.17 s). Each sample's variance goes to `update`.
 - `online_coefficients`: e_d and k = e_m·ω in the filter's state (Section 9.1) with the
   leave-one-out class values as prior mean and the spread of the other flights' own fits as
   prior σ, so that the covariance carries the flight-to-flight coefficient scatter (with
@@ -47,6 +51,9 @@ __all__ = ["DEFAULT_PLAN_TIMES", "ChainFlight", "ChainPoint", "ChainSettings", "
 
 DEFAULT_PLAN_TIMES = (0.10, 0.15, 0.20)  # [s] after the first sample (issue 17)
 RESIDUAL_CLIP = 0.01  # [m] own-fit residuals beyond this are tracking outliers, not template
+NOISE_BIN = 0.02      # [s] time bins of the measurement-noise profile
+MIN_VARIANCE = 1e-7   # [m²] floor of a bin's variance (0.3 mm): bins with few samples
+MAD_TO_SIGMA = 1.4826  # σ = 1.4826 · median absolute deviation for normal data
 BAND = 0.95           # the consistency bands of NIS and NEES
 
 
@@ -60,6 +67,7 @@ class ChainSettings:
     residual_template: bool = True        # subtract the other flights' early residual
     process_noise: float = 0.0            # q [m²/s³]
     online_coefficients: bool = True      # e_d, k in the state, prior (e_d, k) ± class spread
+    noise_profile: bool = True            # R(t) from the other flights' scatter per time bin
 
     def __post_init__(self):
         for t in self.plan_times:
@@ -152,6 +160,27 @@ def _template(flights: Sequence[ChainFlight], j: int, res: list[np.ndarray]) -> 
     return out
 
 
+def _profile(flights: Sequence[ChainFlight], j: int, res: list[np.ndarray]) -> np.ndarray:
+    """(n,) noise variance per coordinate at flight j's times [m²]: in each NOISE_BIN-long bin
+    of time since the first sample, the scatter of the other flights' own-fit residuals about
+    their mean there (the template's part removed), averaged over the two coordinates."""
+    t = flights[j].t
+    edges = np.arange(0.0, max(float(f.t[-1]) for f in flights) + NOISE_BIN, NOISE_BIN)
+    var = np.full(edges.size, np.nan)
+    pooled = [(flights[i].t, res[i]) for i in range(len(flights)) if i != j]
+    for b, lo in enumerate(edges):
+        vals = [r[(tt >= lo) & (tt < lo + NOISE_BIN)] for tt, r in pooled]
+        vals = [v for v in vals if v.size]
+        if vals:
+            stack = np.concatenate(vals)
+            if stack.shape[0] >= 2:  # robust: (1.4826 MAD)², outliers do not inflate it
+                mad = np.median(np.abs(stack - np.median(stack, axis=0)), axis=0)
+                var[b] = max(float(np.mean((MAD_TO_SIGMA * mad) ** 2)), MIN_VARIANCE)
+    known = np.flatnonzero(np.isfinite(var))
+    var = np.interp(np.arange(edges.size), known, var[known])  # empty bins: neighbours
+    return var[np.minimum((t / NOISE_BIN).astype(int), edges.size - 1)]
+
+
 def _estimator(f: ChainFlight, R: float, s: ChainSettings) -> HybridEstimator:
     ekf = EKFSettings(e_d=f.e_d, e_m=f.k, measurement_noise=R, process_noise=s.process_noise)
     if s.online_coefficients:
@@ -161,14 +190,16 @@ def _estimator(f: ChainFlight, R: float, s: ChainSettings) -> HybridEstimator:
     return HybridEstimator(HybridSettings(ekf=ekf, track_spin=False, omega_default=1.0))
 
 
-def _chain_one(f: ChainFlight, z: np.ndarray, R: float, s: ChainSettings) -> list[ChainPoint]:
+def _chain_one(f: ChainFlight, z: np.ndarray, var: np.ndarray,
+               s: ChainSettings) -> list[ChainPoint]:
+    R = float(np.median(var))
     est = _estimator(f, R, s)
     t_target, target = float(f.t[-1]), f.z[-1]
     points, i, e = [], 0, None
     nis_sum, nis_n = 0.0, 0
     for t_p in sorted(s.plan_times):
         while i < f.t.size - 1 and f.t[i] <= t_p + 1e-9:   # never the target sample itself
-            e = est.update(f.t[i], z[i])
+            e = est.update(f.t[i], z[i], None, float(var[i]))
             if math.isfinite(e.nis):
                 nis_sum += e.nis
                 nis_n += 1
@@ -195,7 +226,7 @@ def _chain_one(f: ChainFlight, z: np.ndarray, R: float, s: ChainSettings) -> lis
             float(math.sqrt(u @ e.covariance[2:, 2:] @ u)),
             float(d @ np.linalg.solve(e.covariance, d)),
             float(math.sqrt(np.trace(ahead.covariance[:2, :2]))),
-            float(miss @ np.linalg.solve(ahead.covariance[:2, :2] + R * np.eye(2), miss)),
+            float(miss @ np.linalg.solve(ahead.covariance[:2, :2] + var[-1] * np.eye(2), miss)),
             nis_sum, nis_n,
             bool(e.converged),
             e.counters.gated, e.counters.resets, R))
@@ -211,16 +242,16 @@ def run_chain(flights: Sequence[ChainFlight],
     res = [_residuals(f) for f in flights]
     zs = [f.z - _template(flights, j, res) if s.residual_template else f.z
           for j, f in enumerate(flights)]
-    R = [s.measurement_noise] * len(flights)
-    if s.calibrate_noise:  # NIS ∝ 1/R (q = 0, diffuse P₀): R₀ · mean NIS / 2, leave-one-out
+    var = [_profile(flights, j, res) if s.noise_profile else np.full(f.t.size, s.measurement_noise)
+           for j, f in enumerate(flights)]
+    if s.calibrate_noise:  # NIS ∝ 1/R (q = 0, diffuse P₀): R · mean NIS / 2, leave-one-out
         last = replace(s, plan_times=(max(s.plan_times),))
-        pilot = [_chain_one(f, z, s.measurement_noise, last)[-1] for f, z in zip(flights, zs,
-                                                                             strict=True)]
+        pilot = [_chain_one(f, z, v, last)[-1] for f, z, v in zip(flights, zs, var, strict=True)]
         sums = np.array([p.nis_sum for p in pilot])
         counts = np.array([p.nis_frames for p in pilot])
-        R = [s.measurement_noise * float((sums.sum() - sums[j]) / (counts.sum() - counts[j])) / 2
-             for j in range(len(flights))]
-    per_flight = tuple(tuple(_chain_one(f, z, r, s)) for f, z, r in zip(flights, zs, R,
+        var = [v * float((sums.sum() - sums[j]) / (counts.sum() - counts[j])) / 2
+               for j, v in enumerate(var)]
+    per_flight = tuple(tuple(_chain_one(f, z, v, s)) for f, z, v in zip(flights, zs, var,
                                                                           strict=True))
     summaries = tuple(_summary([pts[k] for pts in per_flight])
                       for k in range(len(s.plan_times)))
