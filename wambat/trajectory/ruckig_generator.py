@@ -38,6 +38,8 @@ from wambat.trajectory.intervals import IntervalUnion
 from wambat.trajectory.roots import root_candidates
 from wambat.validate import integer, positive
 
+Num = np.ndarray | float   # a scalar or an array of them (broadcast)
+
 __all__ = ["RuckigGenerator", "RuckigTrajectory", "min_durations", "quartic_terminal_acceleration",
            "Phases", "ruckig_preconditions", "solve"]
 
@@ -45,8 +47,8 @@ DURATION_TOL = 1e-9     # relative slack for "ends exactly at τ" [-]
 ANGLE_TOL = 1e-12       # slack on Φ for the position extrema [rad]
 
 
-def ruckig_preconditions(start_velocity, start_acceleration, target_velocity,
-                         target_acceleration, jerk, limits: JointLimits
+def ruckig_preconditions(start_velocity: Num, start_acceleration: Num, target_velocity: Num,
+                         target_acceleration: Num, jerk: Num, limits: JointLimits
                          ) -> tuple[np.ndarray, np.ndarray]:
     """Where ruckig's time-optimality holds: (current_ok, target_ok) (arrays broadcast).
 
@@ -64,7 +66,8 @@ def ruckig_preconditions(start_velocity, start_acceleration, target_velocity,
     return (ahead >= lo) & (ahead <= hi), (behind >= lo) & (behind <= hi)
 
 
-def quartic_terminal_acceleration(phi_a, omega_a, psi_a, phi, omega, tau):
+def quartic_terminal_acceleration(phi_a: Num, omega_a: Num, psi_a: Num, phi: Num, omega: Num,
+                                  tau: float) -> Num:
     """θ̈(t*) of the quartic to (φ, ω): eq. (63)'s middle term [rad/s²] (arrays broadcast)."""
     return (-12.0 * phi / tau**2 + 6.0 * omega / tau
             + (12.0 * phi_a / tau**2 + 6.0 * omega_a / tau + psi_a))

@@ -15,6 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from wambat.model.impact.inertia import inverse_inertia_free, inverse_inertia_object
 from wambat.model.impact.velocities import contact_velocity
@@ -44,7 +45,7 @@ V_O = {"b": (-1.52, -2.75), "c": (-1.52, -2.75), "e": (-1.52, -2.75),
 FIG3_LABELS = tuple(MU)
 
 
-def polygon_properties(vertices) -> tuple[float, np.ndarray, float]:
+def polygon_properties(vertices: ArrayLike) -> tuple[float, np.ndarray, float]:
     """Area, centroid and polar moment of area about the centroid divided by the area.
 
     vertices: (k, 2) in counter-clockwise order [m]. Returns (A [m^2], c (2,) [m],
@@ -60,7 +61,7 @@ def polygon_properties(vertices) -> tuple[float, np.ndarray, float]:
     return float(area), centroid, float(J_origin / area - centroid @ centroid)
 
 
-def ellipse_properties(axes=ELLIPSE_AXES) -> tuple[float, float]:
+def ellipse_properties(axes: tuple[float, float] = ELLIPSE_AXES) -> tuple[float, float]:
     """Area pi a b [m^2] and polar moment per unit mass (a^2 + b^2) / 4 [m^2]."""
     a, b = axes
     return float(np.pi * a * b), (a * a + b * b) / 4.0
@@ -72,13 +73,14 @@ def _ellipse_local(point, center=ELLIPSE_CENTER, angle=ELLIPSE_ANGLE) -> np.ndar
     return np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]])  # R(angle)^T d
 
 
-def ellipse_level(point, axes=ELLIPSE_AXES) -> float:
+def ellipse_level(point: ArrayLike, axes: tuple[float, float] = ELLIPSE_AXES) -> float:
     """x^2/a^2 + y^2/b^2 of `point` in the ellipse frame (1 on the boundary)."""
     x, y = _ellipse_local(point)
     return float((x / axes[0]) ** 2 + (y / axes[1]) ** 2)
 
 
-def ellipse_normal(point, axes=ELLIPSE_AXES, angle=ELLIPSE_ANGLE) -> np.ndarray:
+def ellipse_normal(point: ArrayLike, axes: tuple[float, float] = ELLIPSE_AXES,
+                   angle: float = ELLIPSE_ANGLE) -> np.ndarray:
     """Outward unit normal of the rotated ellipse at `point` (gradient of its level)."""
     x, y = _ellipse_local(point)
     g = np.array([x / axes[0] ** 2, y / axes[1] ** 2])

@@ -20,6 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from wambat.errors import NumericalError
 from wambat.model.impact.closed_form import _hypothesis
@@ -75,7 +76,8 @@ def _after_zero(W, n, t, mu):
     return np.where(stick, need, -direction * mu), stick, np.where(stick, 0.0, direction)
 
 
-def integrate_batch(W, n, v, mu, e, hypothesis: str = "stronge", *, first_step: float = 1e-2,
+def integrate_batch(W: ArrayLike, n: ArrayLike, v: ArrayLike, mu: ArrayLike, e: ArrayLike,
+                    hypothesis: str = "stronge", *, first_step: float = 1e-2,
                     growth: float = 1.25, max_relative_step: float = 0.05,
                     max_steps: int = 200_000) -> ReferenceBatch:
     """Integrate impacts numerically (valid input assumed: see `solve` for the rules).
