@@ -259,3 +259,26 @@ def test_a_client_may_connect_as_soon_as_the_previous_one_closed(server):
             assert client.request(Heartbeat(0.0)).verdict is Verdict.ACCEPTED
     with server.lock:
         assert server.stats.refused[Verdict.BUSY] == 0
+
+
+def test_a_stalled_stream_stops_the_arm_after_the_watchdog_time(server):
+    """Connected but silent after one long swing: 0.3 s later the arm decelerates to rest,
+    well before the swing's own follow-through would have ended."""
+    with ArmClient(server.address, KEY) as client:
+        t_a = client.arm_time() + 0.05
+        seg = swing(server.executor.reference(t_a), t_a, speed=(0.3, 0.8), tau=0.35,
+                    follow=1.5)
+        assert client.request(seg).verdict is Verdict.ACCEPTED
+        last = server.arm_time()
+        planned_end = seg.motion().end
+        deadline = time.monotonic() + 5.0
+        while time.monotonic() < deadline:
+            with server.lock:
+                if server.stats.watchdog_stops:
+                    break
+            time.sleep(0.01)
+        with server.lock:
+            stops, end = server.stats.watchdog_stops, server.executor.end
+            assert server.stats.disconnects == 0
+        assert stops == 1 and server.arm_time() - last >= 0.3 - 0.01
+        assert end < planned_end - 0.5
