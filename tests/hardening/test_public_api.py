@@ -156,6 +156,14 @@ CASES: list[tuple[str, Callable[..., object], str]] = [
      r"t_end = .*complex"),
     ("flight-max-step-nan", lambda arm: rk4(P0, V0, 10.0, 0.01, 0.001, [0.1],
                                             max_step=math.nan), r"max_step = nan"),
+    ("flight-rk4-horizon-too-long", lambda arm: rk4(P0, V0, 10.0, 0.01, 0.001, [1e6]),
+     r"the RK4 flight \(batch \(\) x 20000001 nodes to t_end = 1000000\.0 s\) has 20000001 "
+     r"elements, more than the limit"),
+    ("flight-rk4-trajectory-batch-too-large", lambda arm: rk4_trajectory(
+        _huge((2,), P0), V0, 10.0, 0.01, 0.001, 0.01), r"the RK4 flight \(batch \(10000001,\)"),
+    ("flight-closed-form-batch-too-large", lambda arm: closed_form(
+        _huge((2,), P0), V0, 10.0, 0.01, 0.001, [0.1, 0.2]),
+     rf"the flight's batch x times has {2 * HUGE} elements"),
     # ---------------------------------------------------------------- quartic
     ("quartic-tol-nan", lambda arm: QuarticGenerator(tol=math.nan), r"tol = nan must be finite"),
     ("quartic-tol-negative", lambda arm: QuarticGenerator(tol=-1.0), r"tol = -1\.0 must be >= 0"),

@@ -20,16 +20,26 @@ occurrence of L is multiplied by a² or a⁴, so at a = 0 those terms vanish (a�
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike
 
 from wambat.model.flight._inputs import FlightInputs, flight_inputs
 from wambat.model.flight.dynamics import GRAVITY
-from wambat.validate import time_axis
+from wambat.validate import batch_size, time_axis
 
 __all__ = ["closed_form", "closed_form_eval", "gravity_only", "gravity_only_eval"]
 
 _TINY_VX = 1e-100  # |a| below this is treated as 0 in asinh(b/|a|) (a² L then underflows to 0)
+
+
+def _times(t: ArrayLike, batch: tuple[int, ...]) -> np.ndarray:
+    """`validate.time_axis`, and the output batch × T within `validate.MAX_BATCH`."""
+    t = time_axis("t", t, batch)
+    batch_size("the flight's batch x times", math.prod(np.broadcast_shapes(batch + (1,),
+                                                                            t.shape)))
+    return t
 
 
 def _expand(x: np.ndarray) -> np.ndarray:
@@ -55,7 +65,7 @@ def gravity_only(p0: ArrayLike, v0: ArrayLike, omega: ArrayLike, e_d: ArrayLike,
     Returns p, v of shape (..., T, 2).
     """
     fi = flight_inputs(p0, v0, omega, e_d, e_m)
-    return gravity_only_eval(fi, time_axis("t", t, fi.batch), g)
+    return gravity_only_eval(fi, _times(t, fi.batch), g)
 
 
 def _a2_log(aa: np.ndarray, abs_a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -108,4 +118,4 @@ def closed_form(p0: ArrayLike, v0: ArrayLike, omega: ArrayLike, e_d: ArrayLike,
     Returns p, v of shape (..., T, 2). Exact at t = 0; error O(t³) in p, O(t²) in v.
     """
     fi = flight_inputs(p0, v0, omega, e_d, e_m)
-    return closed_form_eval(fi, time_axis("t", t, fi.batch), g)
+    return closed_form_eval(fi, _times(t, fi.batch), g)

@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike
 from wambat.errors import InputError
 from wambat.model.flight._inputs import FlightInputs, broadcast_inputs, flight_inputs
 from wambat.model.flight.dynamics import GRAVITY, acceleration
-from wambat.validate import finite_array, positive, time_axis
+from wambat.validate import batch_size, finite_array, positive, time_axis
 
 __all__ = ["DEFAULT_MAX_STEP", "DenseTrajectory", "integrate", "rk4", "rk4_step", "rk4_trajectory"]
 
@@ -118,6 +118,13 @@ def rk4_step(p: np.ndarray, v: np.ndarray, a: np.ndarray, h: np.ndarray | float,
     return p, v_new, (v, v2, v3, v4)
 
 
+def _node_count(batch: tuple[int, ...], t_end: np.ndarray, max_step: float) -> int:
+    """RK4 nodes `integrate` stores (batch × steps); over `MAX_BATCH` raises InputError."""
+    n = max(1, math.ceil(float(np.max(t_end, initial=0.0)) / max_step))
+    return batch_size(f"the RK4 flight (batch {batch} x {n + 1} nodes to t_end = "
+                      f"{float(np.max(t_end, initial=0.0))!r} s)", math.prod(batch) * (n + 1))
+
+
 def integrate(fi: FlightInputs, t_end: np.ndarray, max_step: float, g: float) -> DenseTrajectory:
     """RK4 nodes of every start state of `fi` over [0, t_end] (batch, ≥ 0); no validation."""
     n = max(1, math.ceil(float(np.max(t_end, initial=0.0)) / max_step))
@@ -148,8 +155,10 @@ def rk4_trajectory(p0: ArrayLike, v0: ArrayLike, omega: ArrayLike, e_d: ArrayLik
     t_end = finite_array("t_end", t_end)
     if np.any(t_end < 0.0):
         raise InputError(f"t_end = {t_end} must be >= 0")
-    return integrate(fi, np.broadcast_to(t_end, fi.batch).astype(float),
-                      positive("max_step", max_step), g)
+    t_end = np.broadcast_to(t_end, fi.batch).astype(float)
+    max_step = positive("max_step", max_step)
+    _node_count(fi.batch, t_end, max_step)
+    return integrate(fi, t_end, max_step, g)
 
 
 def rk4(p0: ArrayLike, v0: ArrayLike, omega: ArrayLike, e_d: ArrayLike, e_m: ArrayLike,
@@ -166,7 +175,9 @@ def rk4(p0: ArrayLike, v0: ArrayLike, omega: ArrayLike, e_d: ArrayLike, e_m: Arr
         fi = broadcast_inputs(*(np.broadcast_to(x, batch + x.shape[len(fi.batch):])
                                 for x in (fi.p0, fi.v0, fi.omega, fi.e_d, fi.e_m)))
     t_end = np.broadcast_to(np.max(t, axis=-1), batch) if t.shape[-1] else np.zeros(batch)
-    dense = integrate(fi, np.array(t_end, dtype=float), positive("max_step", max_step), g)
+    max_step = positive("max_step", max_step)
+    _node_count(batch, t_end, max_step)
+    dense = integrate(fi, np.array(t_end, dtype=float), max_step, g)
     return dense(t)
 
 
