@@ -10,7 +10,8 @@ from wambat.bench import planner as bench
 def test_bench_reports_percentiles_plans_and_areas_per_object():
     parser = argparse.ArgumentParser()
     bench.add_arguments(parser)
-    args = parser.parse_args(["--cycles", "2", "--modes", "region", "--contact-samples", "12",
+    args = parser.parse_args(["--flights", "1", "--cycles", "2", "--modes", "region",
+                              "--contact-samples", "12",
                               "--omega2-samples", "12"])
     out = bench.run(args, progress_enabled=False)
     region = out["modes"]["region"]

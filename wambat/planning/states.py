@@ -32,6 +32,7 @@ from wambat.model.impact import (
     solve_batch,
 )
 from wambat.planning import flight_kernel
+from wambat.planning.impulse_table import ImpulseTable, build_impulse_table
 from wambat.planning.poses import FeasiblePoses
 from wambat.planning.settings import PlannerSettings
 from wambat.planning.task_table import TaskTable, build_task_table
@@ -148,6 +149,18 @@ class StateSpace:
                                       o.moment_of_inertia, P.r_o[pose], impact.impulse)
         return BattedObject(v=v_plus, omega=w_plus, valid=impact.valid, impact=impact)
 
+    def impact_lookup(self, pose: np.ndarray, omega: np.ndarray,
+                      table: ImpulseTable) -> BattedObject:
+        """As `impact`, the impulse read from the per-pose `table` (for the sign tests of many
+        cells); the returned `impact` field is None."""
+        P, o = self.poses, self.obj
+        v = self.u_o[pose] - np.einsum("kij,kj->ki", self.J[pose], omega)   # eqs. (2), (52)
+        impulse, valid = table.impulse(pose, v)
+        valid = valid & np.all(np.isfinite(impulse), axis=-1)
+        v_plus, w_plus = object_after(self.predicted.velocity, self.predicted.omega, o.mass,
+                                      o.moment_of_inertia, P.r_o[pose], impulse)
+        return BattedObject(v=v_plus, omega=w_plus, valid=valid, impact=None)  # type: ignore
+
     def strike(self, pose: np.ndarray, omega: np.ndarray) -> Strike:
         """Impact and task test (step 2(b)i-ii) for states (K,), ω (K, 2)."""
         o, s = self.obj, self.settings
@@ -246,7 +259,12 @@ class StateSpace:
             w2 = np.repeat(omega2[cells], n + 1)
             om = np.stack([w1.ravel(), w2], axis=-1)
             if table is None and tabulate:      # one impact solve serves table and tests
-                hit = self.impact(pc, om)
+                if self.settings.impulse_table:  # Stronge's impulse is homogeneous in v⁻
+                    o = self.obj
+                    hit = self.impact_lookup(pc, om, build_impulse_table(
+                        self.W, self.poses.n, o.friction, o.restitution))
+                else:
+                    hit = self.impact(pc, om)
                 table = self.task_table(pc, om, hit=hit)
                 dy = np.where(hit.valid, table.residual(hit.v, hit.omega), np.nan)
             else:
