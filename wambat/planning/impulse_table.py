@@ -7,8 +7,8 @@ I(v⁻) = ‖v⁻‖ Î(θ), θ the direction of v⁻ in the contact frame (t̂,
 (v_n⁻ < 0) for θ ∈ (−π, 0). One batched `solve_batch` of `DIRECTIONS` unit approach
 velocities per pose gives Î(θ); a cell's impulse is then ‖v⁻‖ times the linear
 interpolation of Î (zero at the grazing ends) — an O(Δθ²) error on smooth stretches, O(Δθ)
-next to a change of contact mode. Region mode uses it for its cells' sign tests; the chosen state is solved again with
-the exact impact.
+next to a change of contact mode. Region mode uses it for its cells' sign tests; the chosen
+state is solved again with the exact impact.
 """
 
 from __future__ import annotations
