@@ -43,7 +43,7 @@ class PlannerSettings:
     task_tolerance: float = 1e-4      # [m] |q_y − d_y| at which ω1's bisection stops
     task_horizon: float = 1.2         # [s] search horizon of the task test
     task_table: bool = True           # region mode: (53)'s sign tests from a per-t* table
-    impulse_table: bool = True        # region mode: cells' impulses from a per-pose table
+    impulse_table: bool = True        # tabulated sign tests: impulses from a per-pose table
     task_grid: int = 24               # bracketing intervals of the task test
     batting_x: float = 0.30           # [m] t* initialised where the object reaches this x
     delta_t: float = 0.01             # [s] δt of Algorithm 1 line 13

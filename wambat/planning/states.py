@@ -19,6 +19,7 @@ The constraints of Fig. 10 and where they are exerted:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -149,6 +150,18 @@ class StateSpace:
                                       o.moment_of_inertia, P.r_o[pose], impact.impulse)
         return BattedObject(v=v_plus, omega=w_plus, valid=impact.valid, impact=impact)
 
+    @cached_property
+    def impulses(self) -> ImpulseTable:
+        """The per-pose impulse table (built on first use, once per t*)."""
+        return build_impulse_table(self.W, self.poses.n, self.obj.friction,
+                                   self.obj.restitution)
+
+    def _tabulated_impact(self, pose: np.ndarray, omega: np.ndarray) -> BattedObject:
+        """The impacts for tabulated sign tests: by the impulse table when it is enabled."""
+        if self.settings.impulse_table:    # Stronge's impulse is homogeneous in v⁻
+            return self.impact_lookup(pose, omega, self.impulses)
+        return self.impact(pose, omega)
+
     def impact_lookup(self, pose: np.ndarray, omega: np.ndarray,
                       table: ImpulseTable) -> BattedObject:
         """As `impact`, the impulse read from the per-pose `table` (for the sign tests of many
@@ -181,7 +194,7 @@ class StateSpace:
         s, o = self.settings, self.obj
         if table is None and not (s.predictor == "rk4" and flight_kernel.available()):
             return self.strike(pose, omega).dy
-        hit = self.impact(pose, omega)
+        hit = self.impact(pose, omega) if table is None else self._tabulated_impact(pose, omega)
         if table is None:
             v = np.where(hit.valid[:, None], hit.v, 0.0)
             w = np.where(hit.valid, hit.omega, 0.0)
@@ -259,12 +272,7 @@ class StateSpace:
             w2 = np.repeat(omega2[cells], n + 1)
             om = np.stack([w1.ravel(), w2], axis=-1)
             if table is None and tabulate:      # one impact solve serves table and tests
-                if self.settings.impulse_table:  # Stronge's impulse is homogeneous in v⁻
-                    o = self.obj
-                    hit = self.impact_lookup(pc, om, build_impulse_table(
-                        self.W, self.poses.n, o.friction, o.restitution))
-                else:
-                    hit = self.impact(pc, om)
+                hit = self._tabulated_impact(pc, om)
                 table = self.task_table(pc, om, hit=hit)
                 dy = np.where(hit.valid, table.residual(hit.v, hit.omega), np.nan)
             else:
