@@ -30,9 +30,10 @@ def report():
 
 
 def test_chain_reports_every_plan_time_with_consistent_numbers(report):
-    """Three plan times; median ≤ worst; no lost track; the calibrated R makes the mean NIS
-    over the frames up to 0.20 s lie in its 95 % band (within the pilot's leave-one-out
-    spread: 1.5-2.6), and R is below the paper's 1.11e-5 m² (measured ≈ 4-6e-6)."""
+    """Three plan times; median ≤ worst; no lost track; the calibrated noise model makes the
+    mean NIS over the frames up to 0.20 s near 2 (within the pilot's leave-one-out spread:
+    1.5-2.6; measured 1.84 on these 5 flights), and its median R is below the paper's
+    1.11e-5 m² (measured 1.7e-6)."""
     assert [c.t_plan for c in report.chain] == [0.10, 0.15, 0.20]
     for c in report.chain + report.chain_baseline:
         assert c.flights == 5 and c.lost_tracks == 0
@@ -49,7 +50,7 @@ def test_chain_reports_every_plan_time_with_consistent_numbers(report):
 def test_the_residual_template_removes_the_early_velocity_bias(report):
     """At 0.10 s the uncorrected chain's velocity is below the whole-flight fit (issue 17:
     2-5 cm/s); with the other flights' residual template subtracted the bias is smaller by
-    more than half (these 5 topspin flights: measured ≈ -4.5 -> +0.3 cm/s)."""
+    more than half (these 5 topspin flights: measured -3.0 -> -0.06 cm/s)."""
     before, after = report.chain_baseline[0].velocity_bias_m_s, report.chain[0].velocity_bias_m_s
     assert before < -0.02
     assert abs(after) < 0.5 * abs(before)
