@@ -34,16 +34,24 @@ def _common_options() -> argparse.ArgumentParser:
     return common
 
 
-def build_parser() -> argparse.ArgumentParser:
+def _command_modules() -> list[str]:
+    """The subcommand modules of this package, by name (`arm_server` is `wambat arm-server`)."""
+    return sorted(info.name for info in pkgutil.iter_modules(__path__)
+                  if not info.name.startswith("_"))
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The `wambat` parser; with `command` (as typed, e.g. "arm-server") only that subcommand's
+    module is imported, so that one command does not pay for importing every other."""
     parser = argparse.ArgumentParser(
         prog="wambat", description="Batting an in-flight object to a target with a WAM arm.")
     parser.add_argument("--version", action="version", version=f"wambat {__version__}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     common = _common_options()
-    for info in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
-        if info.name.startswith("_"):
-            continue
-        module = importlib.import_module(f"{__name__}.{info.name}")
+    names = _command_modules()
+    wanted = None if command is None else command.replace("-", "_")
+    for name in ([wanted] if wanted in names else names):
+        module = importlib.import_module(f"{__name__}.{name}")
         module.register(subparsers, common)
     _finite_floats(parser)
     return parser
@@ -88,7 +96,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     stderr never gives a traceback: a result that cannot be printed is said on stderr (if it
     is writable) with status 1; a reader that left (`| head`) is not an error.
     """
-    parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser(argv[0] if argv and not argv[0].startswith("-") else None)
     try:
         args = parser.parse_args(argv)
     except SystemExit as done:  # a refused argument (2, said by argparse), --help, --version
