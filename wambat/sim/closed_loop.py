@@ -212,8 +212,9 @@ def run_episode(settings: EpisodeSettings, seed: int, index: int, rng: np.random
         if strike is None and flight_now.state(min(t, flight_now.t_end)).position[1] < FLOOR:
             break
     judgement = None if post is None else judge(target, target_x, post, shape, radius)
-    failure = _failure(plans, no_plans, strike, second, judgement, saturated, strike_error(
-        ticks, strike))
+    err = 0.0 if strike_tracking is None else float(np.max(np.abs(
+        np.subtract(strike_tracking["planned_angle"], strike_tracking["actual_angle"]))))
+    failure = _failure(plans, no_plans, strike, second, judgement, saturated, err)
     series = None
     if settings.record_series:
         series = _series(ticks, f_rows)
@@ -229,16 +230,6 @@ def run_episode(settings: EpisodeSettings, seed: int, index: int, rng: np.random
         plans=plans, no_plans=dict(no_plans), saturated_ticks=saturated,
         max_tracking_error=max_err, redraws=throw.redraws, camera_mode=settings.camera_mode,
         strike_tracking=strike_tracking, series=series)
-
-
-def strike_error(ticks: list, strike) -> float:
-    """Largest |φ_r − φ| [rad] at the tick of the strike (0 without a strike)."""
-    if strike is None:
-        return 0.0
-    for t, phi, _, ref, _, _ in ticks:
-        if t >= strike.time - 2e-3:
-            return float(np.max(np.abs(np.asarray(ref) - phi)))
-    return 0.0
 
 
 def _failure(plans, no_plans, strike, second, judgement, saturated, err) -> Failure | None:
