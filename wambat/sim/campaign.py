@@ -35,6 +35,7 @@ from wambat.validate import positive_int
 __all__ = ["CampaignResult", "CampaignSettings", "run_campaign", "wilson_interval"]
 
 Z_95 = 1.959963984540054   # two-sided 95 % normal quantile
+PLOT_RANGE = 0.5           # [m] misses drawn up to this size; larger ones at the edge
 _ARM: dict[str, Any] = {}  # per worker process: the arm, loaded once (not shared state)
 
 
@@ -203,11 +204,14 @@ def _plot(result: CampaignResult, path: Path) -> None:
     fig, ax = plt.subplots(figsize=(6, 3.5))
     for ep in result.episodes:
         x = ep.target["position"][0]
-        miss = ep.judgement.miss if ep.judgement is not None else np.nan
-        y = miss if math.isfinite(miss) else np.nan
-        ax.plot(x, y if np.isfinite(y) else 0.0, "o" if ep.success else "x",
-                color="tab:green" if ep.success else "tab:red", alpha=1.0 if np.isfinite(y)
-                else 0.3)
+        miss = ep.judgement.miss if ep.judgement is not None else math.nan
+        if not math.isfinite(miss):  # never reached the target: faint cross on the axis
+            ax.plot(x, 0.0, "x", color="tab:red", alpha=0.3)
+            continue
+        y = min(max(miss, -PLOT_RANGE), PLOT_RANGE)  # beyond the range: a triangle at its edge
+        marker = "o" if ep.success else ("x" if y == miss else ("v" if y < 0 else "^"))
+        ax.plot(x, y, marker, color="tab:green" if ep.success else "tab:red")
+    ax.set_ylim(-1.05 * PLOT_RANGE, 1.05 * PLOT_RANGE)
     ax.axhline(0.0, color="k", lw=0.5)
     ax.set_xlabel("target x [m]")
     ax.set_ylabel("miss at the target [m]")
