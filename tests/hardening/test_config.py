@@ -10,7 +10,6 @@ override files (`[arm.joint1] velocty = ...`), and edited copies of whole files 
 from __future__ import annotations
 
 import copy
-import json
 import math
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -73,11 +72,18 @@ def _bad_values(value: Any) -> list[tuple[str, Any]]:
     return out
 
 
+def _toml_string(text: str) -> str:
+    """A TOML basic string: backslash, quote and control characters escaped, the rest as is."""
+    body = "".join(f"\\u{ord(c):04x}" if ord(c) < 0x20 or ord(c) == 0x7F or c in '"\\' else c
+                   for c in text)
+    return f'"{body}"'
+
+
 def _toml_value(v: Any) -> str:
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, str):
-        return json.dumps(v, ensure_ascii=False)  # a TOML basic string
+        return _toml_string(v)
     if isinstance(v, float):
         return "nan" if math.isnan(v) else ("inf" if v == math.inf else
                                             "-inf" if v == -math.inf else repr(v))
