@@ -32,6 +32,7 @@ from wambat.model.impact import (
     object_after,
     solve_batch,
 )
+from wambat.planning import cells as cells_numpy
 from wambat.planning import flight_kernel
 from wambat.planning.impulse_table import ImpulseTable, build_impulse_table
 from wambat.planning.poses import FeasiblePoses
@@ -46,6 +47,15 @@ __all__ = ["Extension", "StateSpace", "Strike"]
 APPROACH_MARGIN = 1e-6   # [m/s] v_n⁻ must be below −this for the impact condition (55)
 MAX_BISECTIONS = 40      # Illinois iterations at most (each halves the bracket or better)
 TABLE_TOLERANCE = 1e-3   # [m/s] |‖v⁺‖ − v*| at which a tabulated root is accepted
+
+
+def _cells_backend():
+    """`cells_numba` when numba is installed, else the NumPy reference `cells`."""
+    try:
+        from wambat.planning import cells_numba
+    except ImportError:  # pragma: no cover - numba is a dependency
+        return cells_numpy
+    return cells_numba
 
 
 @dataclass(frozen=True)
@@ -156,6 +166,42 @@ class StateSpace:
         return build_impulse_table(self.W, self.poses.n, self.obj.friction,
                                    self.obj.restitution)
 
+    @cached_property
+    def _packed(self) -> tuple:
+        """The per-pose arrays of `wambat.planning.cells` (built on first use, once per t*)."""
+        P = self.poses
+        zeta_lo, zeta_hi = self.reach1.bounds()
+        packed = cells_numpy.pack_poses(zeta_lo, zeta_hi, self.k1, self.k2, self.u_on,
+                                        self.u_o, self.J, P.n, self.impulses.t, P.r_o)
+        c = np.ascontiguousarray
+        pred, o = self.predicted, self.obj
+        obj = (np.asarray(pred.velocity, float), float(pred.omega), float(o.mass),
+               float(o.moment_of_inertia))
+        return (packed, c(self.reach1.lo), c(self.reach1.hi), c(self.reach2.lo),
+                c(self.reach2.hi), c(self.impulses.unit_impulse), obj)
+
+    def _cells_tabulated(self, pose: np.ndarray, omega2: np.ndarray,
+                         table: TaskTable | None) -> tuple[Extension, TaskTable]:
+        """`extend(..., solve=False)` through the impulse and task tables in one compiled
+        loop (`cells_numba`; `cells` without numba); the table built here when None."""
+        impl = _cells_backend()
+        P, r1lo, r1hi, r2lo, r2hi, unit, obj = self._packed
+        n = self.settings.omega1_intervals
+        if table is None:
+            w_lo, w_hi, top, count = impl.sample_ranges(P, r2lo, r2hi, unit, obj, pose,
+                                                        omega2, n)
+            o, s = self.obj, self.settings
+            table = build_task_table(self.predicted.position, o.e_d, o.e_m, self.target,
+                                     s.predictor, s.task_horizon, s.task_grid,
+                                     (w_lo, w_hi), top if count else 0.0)
+        packed_table = (np.ascontiguousarray(table.alpha, float),
+                        np.ascontiguousarray(table.spin, float),
+                        np.ascontiguousarray(table.speed, float), float(table.sight))
+        found, omega1, reason = impl.feasible_cells(P, r1lo, r1hi, r2lo, r2hi, unit, obj,
+                                                    packed_table, pose, omega2, n)
+        return Extension(pose=pose, omega2=omega2, found=found, omega1=omega1,
+                         reason=reason), table
+
     def _tabulated_impact(self, pose: np.ndarray, omega: np.ndarray) -> BattedObject:
         """The impacts for tabulated sign tests: by the impulse table when it is enabled."""
         if self.settings.impulse_table:    # Stronge's impulse is homogeneous in v⁻
@@ -256,6 +302,10 @@ class StateSpace:
         (Extension, the table used) with return_table."""
         pose = np.asarray(pose, dtype=int).ravel()
         omega2 = np.asarray(omega2, dtype=float).ravel()
+        if (not solve and self.settings.impulse_table and (tabulate or table is not None)
+                and pose.size):
+            ext, table = self._cells_tabulated(pose, omega2, table)
+            return (ext, table) if return_table else ext
         K, n = pose.shape[0], self.settings.omega1_intervals
         reason = np.zeros(K, dtype=int)
         ok2 = self.reach2[pose].contains(omega2) if K else np.zeros(0, bool)

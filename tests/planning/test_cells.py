@@ -1,0 +1,70 @@
+"""The compiled cell test (`cells_numba`) against its NumPy reference (`cells`), and both
+against the planner's generic sign tests through the same tables."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tests.planning.helpers import at_rest, planner, true_state
+from wambat.planning import cells, cells_numba
+
+TAU_P = 0.02   # [s] switch delay used below (any positive value serves)
+
+
+@pytest.fixture(scope="module", params=[("pingpong", "board", 2.5, (0.30, 0.40)),
+                                        ("dumbbell", "pins", 2.6, (0.40, 0.60))])
+def space(request, arm):
+    name, target, x, point = request.param
+    pl = planner(arm, name, target, x)
+    t0 = 0.2
+    state = true_state(name, t0, batting_point=point)
+    start = pl._start(at_rest(t0), t0 + TAU_P)
+    t_star = pl.initial_t_star(state, at_rest(t0), t0 + TAU_P)
+    return pl.space_at(pl.predict(state, t_star), start, t0 + TAU_P)
+
+
+def _cells(space):
+    m = space.poses.count
+    grid = np.linspace(*space.limits[1].velocity, 50)
+    return np.repeat(np.arange(m), grid.size), np.tile(grid, m)
+
+
+def test_compiled_cells_match_the_numpy_reference(space):
+    P, r1lo, r1hi, r2lo, r2hi, unit, obj = space._packed
+    pose, omega2 = _cells(space)
+    n = space.settings.omega1_intervals
+    ranges = [impl.sample_ranges(P, r2lo, r2hi, unit, obj, pose, omega2, n)
+              for impl in (cells, cells_numba)]
+    assert ranges[0][3] == ranges[1][3] > 0
+    assert np.allclose(ranges[0][:3], ranges[1][:3], rtol=0, atol=1e-12)
+    table = space.task_table(pose, np.stack([omega2, omega2], -1))   # any table serves
+    packed = (table.alpha, table.spin, table.speed, table.sight)
+    ref = cells.feasible_cells(P, r1lo, r1hi, r2lo, r2hi, unit, obj, packed, pose, omega2, n)
+    jit = cells_numba.feasible_cells(P, r1lo, r1hi, r2lo, r2hi, unit, obj, packed, pose,
+                                     omega2, n)
+    assert ref[0].any() and np.array_equal(ref[0], jit[0])
+    assert np.array_equal(ref[2], jit[2]) and set(np.unique(ref[2])) <= {0, 1, 2, 3}
+    assert np.allclose(ref[1][ref[0]], jit[1][jit[0]], rtol=0, atol=1e-9)
+
+
+def test_cells_agree_with_the_generic_tabulated_sign_tests(space):
+    """The same cells decided by `StateSpace.omega1_range`, `objective` (through the same
+    impulse and task tables) and the reachable sets, one NumPy call each."""
+    pose, omega2 = _cells(space)
+    ext, table = space.extend(pose, omega2, tabulate=True, solve=False, return_table=True)
+    n = space.settings.omega1_intervals
+    lo, hi = space.omega1_range(pose, omega2)
+    ok = space.reach2[pose].contains(omega2) & (lo <= hi)
+    w1 = np.where(ok[:, None], lo[:, None] + (hi - lo)[:, None] * np.linspace(0, 1, n + 1), 0)
+    om = np.stack([w1.ravel(), np.repeat(omega2, n + 1)], -1)
+    g = space.objective(np.repeat(pose, n + 1), om, table).reshape(w1.shape)
+    g = np.where(space.reach1[pose].contains(w1.T).T & ok[:, None], g, np.nan)
+    flip = ~np.isnan(g[:, :-1]) & ~np.isnan(g[:, 1:]) & (
+        (np.sign(g[:, :-1]) != np.sign(g[:, 1:])) | (g[:, :-1] == 0.0))
+    assert ext.found.any() and np.array_equal(ext.found, flip.any(axis=1))
+    rows = np.nonzero(ext.found)[0]
+    first = np.argmax(flip[rows], axis=1)
+    a, b = w1[rows, first], w1[rows, first + 1]
+    assert np.all((ext.omega1[rows] >= np.minimum(a, b) - 1e-12)
+                  & (ext.omega1[rows] <= np.maximum(a, b) + 1e-12))

@@ -1,0 +1,187 @@
+"""The compiled twin of `wambat.planning.cells` (numba, cache=True): one loop over the cells.
+
+Same arguments and the same numbers as the NumPy reference (the tests compare both); per cell
+the l + 1 points of step 2(b) are evaluated in order and the loop stops at the first bracket
+of a sign change, so a cell costs a few hundred flops instead of ~30 array passes.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from wambat.planning.cells import APPROACH_MARGIN
+
+__all__ = ["feasible_cells", "sample_ranges"]
+
+
+@njit(cache=True)
+def _in_union(lo, hi, p, x):
+    for r in range(lo.shape[1]):
+        if lo[p, r] <= x <= hi[p, r]:
+            return True
+    return False
+
+
+@njit(cache=True)
+def _zeta(P, p, w2):
+    """Step 2(a): [ζ_a, ζ_b] at pose p for ω2 (NaN, NaN when (55) never holds)."""
+    lo, hi, k1, k2, u_on = P[p, 0], P[p, 1], P[p, 2], P[p, 3], P[p, 4]
+    if k1 == 0.0:
+        if not (k2 * w2 > u_on + APPROACH_MARGIN):
+            return math.nan, math.nan
+        return lo, hi
+    bound = (u_on - k2 * w2 + APPROACH_MARGIN) / k1                        # eq. (55)
+    if k1 > 0.0:
+        lo = bound if (math.isnan(lo) or bound > lo) else lo                # np.fmax
+    else:
+        hi = bound if (math.isnan(hi) or bound < hi) else hi                # np.fmin
+    return lo, hi
+
+
+@njit(cache=True)
+def _after(P, unit, vox, voy, omega_o, mass, sigma, p, w1, w2):
+    """(v⁺_x, v⁺_y, ω⁺, valid) by the impulse table, eqs. (2), (52), (6), (7)."""
+    vx = P[p, 5] - (P[p, 7] * w1 + P[p, 8] * w2)
+    vy = P[p, 6] - (P[p, 9] * w1 + P[p, 10] * w2)
+    vn = P[p, 11] * vx + P[p, 12] * vy
+    vt = P[p, 13] * vx + P[p, 14] * vy
+    speed = math.hypot(vn, vt)
+    D = unit.shape[1]
+    x = (math.atan2(vn, vt) + math.pi) * (D - 1) / math.pi
+    x = min(max(x, 0.0), D - 1.0)
+    i0 = min(int(math.floor(x)), D - 2)
+    f = x - i0
+    ix = speed * ((1 - f) * unit[p, i0, 0] + f * unit[p, i0 + 1, 0])
+    iy = speed * ((1 - f) * unit[p, i0, 1] + f * unit[p, i0 + 1, 1])
+    valid = vn < 0.0 and math.isfinite(ix) and math.isfinite(iy)
+    return (vox + ix / mass, voy + iy / mass,
+            omega_o + (P[p, 15] * iy - P[p, 16] * ix) / sigma, valid)
+
+
+@njit(cache=True)
+def _index(xp, x):
+    """np.interp(x, xp, arange(len(xp))) for increasing xp."""
+    k = xp.shape[0]
+    if x <= xp[0]:
+        return 0.0
+    if x >= xp[k - 1]:
+        return k - 1.0
+    j = 0
+    while xp[j + 1] < x:
+        j += 1
+    return j + (x - xp[j]) / (xp[j + 1] - xp[j])
+
+
+@njit(cache=True)
+def _residual(alpha_t, spin_t, star_t, sight, vx, vy, w):
+    """The task table's g = ‖v⁺‖ − v*(α, ω⁺) (NaN outside the table, −inf below sight)."""
+    alpha = math.atan2(vy, vx)
+    A, S = alpha_t.shape[0], spin_t.shape[0]
+    if not (w >= spin_t[0] - 1e-9 and w <= spin_t[S - 1] + 1e-9 and alpha <= alpha_t[A - 1]):
+        return math.nan
+    if vx <= 0.0:
+        return math.nan
+    if alpha <= sight:
+        return -math.inf
+    a = _index(alpha_t, alpha)
+    s = _index(spin_t, w) if S > 1 else 0.0
+    i0 = min(max(int(math.floor(a)), 0), A - 2)
+    j0 = min(max(int(math.floor(s)), 0), max(S - 2, 0))
+    fa, fs = a - i0, s - j0
+    j1 = min(j0 + 1, S - 1)
+    star = ((1 - fa) * (1 - fs) * star_t[i0, j0] + fa * (1 - fs) * star_t[i0 + 1, j0]
+            + (1 - fa) * fs * star_t[i0, j1] + fa * fs * star_t[i0 + 1, j1])
+    return math.hypot(vx, vy) - star
+
+
+@njit(cache=True)
+def _frac(j, n):
+    """np.linspace(0, 1, n + 1)[j]."""
+    return 1.0 if j == n else j * (1.0 / n)
+
+
+@njit(cache=True)
+def _sign(x):
+    return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
+
+
+@njit(cache=True)
+def _cells(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma,
+           alpha_t, spin_t, star_t, sight, pose, omega2, n, found, omega1, reason):
+    for k in range(pose.shape[0]):
+        p, w2 = pose[k], omega2[k]
+        found[k], omega1[k], reason[k] = False, math.nan, 0
+        if not _in_union(r2lo, r2hi, p, w2):
+            reason[k] = 1
+            continue
+        lo, hi = _zeta(P, p, w2)
+        if not lo <= hi:
+            reason[k] = 2
+            continue
+        reason[k] = 3
+        g_prev, w_prev = math.nan, math.nan
+        for j in range(n + 1):
+            w1 = lo + (hi - lo) * _frac(j, n)
+            g = math.nan
+            if _in_union(r1lo, r1hi, p, w1):
+                vx, vy, w, valid = _after(P, unit, vox, voy, omega_o, mass, sigma, p, w1, w2)
+                if valid:
+                    g = _residual(alpha_t, spin_t, star_t, sight, vx, vy, w)
+            if j > 0 and not math.isnan(g_prev) and not math.isnan(g) and (
+                    _sign(g_prev) != _sign(g) or g_prev == 0.0):
+                root = w_prev + (w1 - w_prev) * g_prev / (g_prev - g)
+                if not math.isfinite(root):
+                    root = 0.5 * (w_prev + w1)
+                if math.isfinite(root):
+                    found[k], omega1[k], reason[k] = True, root, 0
+                break
+            g_prev, w_prev = g, w1
+
+
+@njit(cache=True)
+def _ranges(P, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma, pose, omega2, n, out):
+    lo_w, hi_w, top, count = math.inf, -math.inf, -math.inf, 0
+    for k in range(pose.shape[0]):
+        p, w2 = pose[k], omega2[k]
+        if not _in_union(r2lo, r2hi, p, w2):
+            continue
+        lo, hi = _zeta(P, p, w2)
+        if not lo <= hi:
+            continue
+        for j in range(n + 1):
+            w1 = lo + (hi - lo) * _frac(j, n)
+            vx, vy, w, valid = _after(P, unit, vox, voy, omega_o, mass, sigma, p, w1, w2)
+            if valid:
+                lo_w, hi_w = min(lo_w, w), max(hi_w, w)
+                top = max(top, math.atan2(vy, vx))
+                count += 1
+    out[0], out[1], out[2], out[3] = lo_w, hi_w, top, count
+
+
+def feasible_cells(P, reach1_lo, reach1_hi, reach2_lo, reach2_hi, unit, obj, table, pose,
+                   omega2, n):
+    """As `wambat.planning.cells.feasible_cells`, compiled."""
+    v_o, omega_o, mass, sigma = obj
+    alpha_t, spin_t, star_t, sight = table
+    K = pose.shape[0]
+    found, omega1, reason = np.empty(K, np.bool_), np.empty(K), np.empty(K, np.int64)
+    _cells(P, reach1_lo, reach1_hi, reach2_lo, reach2_hi, unit, float(v_o[0]), float(v_o[1]),
+           float(omega_o), float(mass), float(sigma), alpha_t, spin_t, star_t, float(sight),
+           np.ascontiguousarray(pose, np.int64), np.ascontiguousarray(omega2, float), int(n),
+           found, omega1, reason)
+    return found, omega1, reason
+
+
+def sample_ranges(P, reach2_lo, reach2_hi, unit, obj, pose, omega2, n):
+    """As `wambat.planning.cells.sample_ranges`, compiled."""
+    v_o, omega_o, mass, sigma = obj
+    out = np.zeros(4)
+    _ranges(P, reach2_lo, reach2_hi, unit, float(v_o[0]), float(v_o[1]), float(omega_o),
+            float(mass), float(sigma), np.ascontiguousarray(pose, np.int64),
+            np.ascontiguousarray(omega2, float), int(n), out)
+    if out[3] == 0:
+        return 0.0, 0.0, 0.0, 0
+    return float(out[0]), float(out[1]), float(out[2]), int(out[3])
