@@ -2,7 +2,7 @@
 
 `StillBatPlanner` plans once, from the first converged estimate: it predicts the object at
 x = 0.3 m (rk4, Table 2 coefficients), puts the bat's front face across the incoming path
-(normal against the incoming velocity), moves there by a cosine blend and holds still, and
+(normal against the incoming velocity), moves there by a cosine blend, settles and holds still, and
 predicts the outcome with the arm-inclusive impact (nominal M + armature) and rk4. With every
 noise source off, the simulated crossing must agree with that prediction.
 """
@@ -24,6 +24,7 @@ from wambat.sim.noise import NoiseModel
 from wambat.sim.throws import LaunchRanges, draw_throw, throw_generators
 
 BATTING_X = 0.3
+SETTLE = 0.15  # [s] the double's bat is still this long before t* (plus its blend's 0.05 s)
 
 
 @dataclass(frozen=True)
@@ -117,7 +118,7 @@ class StillBatPlanner:
         crossing = q[i - 1] + f * (q[i] - q[i - 1])
         self.done = True
         t_star = estimate.t + t[j - 1] + f * (t[1] - t[0])
-        return _Plan(_Blend(t0 + 3.25e-3, t_star - 0.05, np.asarray(arm_state.angle), phi),
+        return _Plan(_Blend(t0 + 3.25e-3, t_star - SETTLE, np.asarray(arm_state.angle), phi),
                      crossing)
 
 
@@ -132,9 +133,9 @@ def test_noise_off_prediction_and_simulation_agree(arm):
         assert ep.strike.approaching
         assert ep.strike.kinetic_after <= ep.strike.kinetic_before
         err = np.linalg.norm(np.subtract(ep.planned_crossing, ep.simulated_crossing))
-        # measured 6-9 mm over 2.2 m of post-impact flight: the estimate at the first
-        # converged frame (EKF lag) and the held bat's residual tracking error
-        assert err < 0.03, (i, ep.planned_crossing, ep.simulated_crossing)
+        # measured 0.3-1.5 mm over 2.2 m of post-impact flight (the estimate at the first
+        # converged frame, the settled bat's residual tracking error)
+        assert err < 0.005, (i, ep.planned_crossing, ep.simulated_crossing)
         rec = ep.record()
         assert rec["impact"]["W"] and rec["object"]["name"] == "pingpong"
         assert rec["true_coefficients"]["e"] == 0.70

@@ -28,7 +28,7 @@ from wambat.errors import InputError
 from wambat.model.arm import Arm
 from wambat.sim.arm import JointReference, SimulatedArm
 from wambat.sim.camera import CAMERA_MODES, SimCamera, frame_times
-from wambat.sim.contact import ArmMotion, first_contact, resolve_strike
+from wambat.sim.contact import ArmMotion, bat_shape, first_contact, resolve_strike
 from wambat.sim.episode import Episode, EpisodeSeries, Failure
 from wambat.sim.flight import fly
 from wambat.sim.noise import NoiseModel
@@ -44,6 +44,7 @@ SEPARATION = 2e-3           # [m] gap after the strike that counts as separated
 FLOOR = -1.1                # [m] below this, an unbatted object is gone
 TRACKING_LIMIT = 0.01       # [rad] tracking error at the strike that is blamed for a miss
 REPLAN_MARGIN = 0.01        # [s] no new cycle this close to the running plan's t*
+READY_WINDOW = 0.4          # [s] the rest pose keeps clear of the flight until zone time + this
 
 
 @dataclass(frozen=True)
@@ -54,7 +55,9 @@ class EpisodeSettings:
     target_name: str = "board"
     camera_mode: str = "measurement"
     noise: NoiseModel = field(default_factory=NoiseModel)
-    ready_pose: tuple[float, float] = (0.0, 1.6)   # [rad] the arm at rest before the swing
+    # [rad] rest poses before the swing: folded back (for higher throws) and out straight
+    # (lower ones), Section 8; each throw starts from the one whose bat is farther from it
+    ready_poses: tuple[tuple[float, float], ...] = ((1.6, 1.2), (-0.3, 0.6))
     flight_time: float = 1.4                      # [s] longest incoming flight followed
     record_series: bool = True
 
@@ -116,6 +119,24 @@ def _crossing_x(segment, x: float) -> list | None:
     return (y[i, :2] + f * (y[i + 1, :2] - y[i, :2])).tolist()
 
 
+def ready_pose(arm: Arm, poses, flight, shape: Shape, t_end: float) -> np.ndarray:
+    """The rest pose whose bat stays farthest from the incoming flight on [0, t_end] [s].
+
+    The paper's operator chose the start pose per throw ("folded back when batting higher
+    throws, and out straight for lower throws"); this is that choice, made on the true path.
+    """
+    states = flight.states(np.arange(0.0, t_end, 0.01))
+    best, best_gap = None, -math.inf
+    for pose in poses:
+        bat = bat_shape(arm, np.asarray(pose, dtype=float))
+        gap = min(distance(bat, place(shape, s[:2], s[4])).gap for s in states)
+        if gap > best_gap:
+            best, best_gap = np.asarray(pose, dtype=float), gap
+    if best is None:
+        raise InputError("ready_poses must hold at least one pose")
+    return best
+
+
 def run_episode(settings: EpisodeSettings, seed: int, index: int, rng: np.random.Generator,
                 arm: Arm, planner_factory: Callable[[Arm, ObjectConfig, np.ndarray], Any]
                 = default_planner) -> Episode:
@@ -142,11 +163,13 @@ def run_episode(settings: EpisodeSettings, seed: int, index: int, rng: np.random
 
     estimator = HybridEstimator(HybridSettings.from_config(obj.name))
     planner = planner_factory(arm, obj, d)
-    sim = SimulatedArm(arm, world.arm, angle=settings.ready_pose)
+    rest = ready_pose(arm, settings.ready_poses, throw.flight, shape,
+                      min(throw.zone_time + READY_WINDOW, throw.flight.t_end))
+    sim = SimulatedArm(arm, world.arm, angle=rest)
     dt = sim.control_period
     frames = list(frame_times(camera_rng, cam_cfg.fps, world.jitter, settings.flight_time))
     segment = throw.flight
-    hold = np.asarray(settings.ready_pose, dtype=float)
+    hold = rest
     running, pending, last_plan = None, [], None
     plans, no_plans = 0, Counter[str]()
     strike, second, post, separated = None, None, None, False
@@ -184,8 +207,6 @@ def run_episode(settings: EpisodeSettings, seed: int, index: int, rng: np.random
         flight_now = segment if post is None else post
         if strike is not None and not separated:
             o = flight_now.state(min(t + dt, flight_now.t_end))
-            from wambat.sim.contact import bat_shape
-
             gap = distance(bat_shape(arm, st.angle), place(shape, o.position, o.angle)).gap
             separated = gap > SEPARATION
         elif t + dt <= flight_now.t_end:
