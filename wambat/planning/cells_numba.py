@@ -14,7 +14,7 @@ from numba import njit
 
 from wambat.planning.cells import APPROACH_MARGIN
 
-__all__ = ["feasible_cells", "sample_ranges"]
+__all__ = ["cell", "feasible_cells", "flat_arguments", "sample_ranges"]
 
 
 @njit(cache=True)
@@ -109,36 +109,42 @@ def _sign(x):
 
 
 @njit(cache=True)
+def cell(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma,
+         alpha_t, spin_t, star_t, sight, n, p, w2):
+    """(reason, ω1) of one cell (pose p, ω2): reason 0 found (ω1 the bracket's root),
+    1 ω2 unreachable, 2 [ζ_a, ζ_b] empty, 3 no bracket of a sign change."""
+    if not _in_union(r2lo, r2hi, p, w2):
+        return 1, math.nan
+    lo, hi = _zeta(P, p, w2)
+    if not lo <= hi:
+        return 2, math.nan
+    g_prev, w_prev = math.nan, math.nan
+    for j in range(n + 1):
+        w1 = lo + (hi - lo) * _frac(j, n)
+        g = math.nan
+        if _in_union(r1lo, r1hi, p, w1):
+            vx, vy, w, valid = _after(P, unit, vox, voy, omega_o, mass, sigma, p, w1, w2)
+            if valid:
+                g = _residual(alpha_t, spin_t, star_t, sight, vx, vy, w)
+        if j > 0 and not math.isnan(g_prev) and not math.isnan(g) and (
+                _sign(g_prev) != _sign(g) or g_prev == 0.0):
+            root = w_prev + (w1 - w_prev) * g_prev / (g_prev - g)
+            if not math.isfinite(root):
+                root = 0.5 * (w_prev + w1)
+            if math.isfinite(root):
+                return 0, root
+            return 3, math.nan
+        g_prev, w_prev = g, w1
+    return 3, math.nan
+
+
+@njit(cache=True)
 def _cells(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma,
            alpha_t, spin_t, star_t, sight, pose, omega2, n, found, omega1, reason):
     for k in range(pose.shape[0]):
-        p, w2 = pose[k], omega2[k]
-        found[k], omega1[k], reason[k] = False, math.nan, 0
-        if not _in_union(r2lo, r2hi, p, w2):
-            reason[k] = 1
-            continue
-        lo, hi = _zeta(P, p, w2)
-        if not lo <= hi:
-            reason[k] = 2
-            continue
-        reason[k] = 3
-        g_prev, w_prev = math.nan, math.nan
-        for j in range(n + 1):
-            w1 = lo + (hi - lo) * _frac(j, n)
-            g = math.nan
-            if _in_union(r1lo, r1hi, p, w1):
-                vx, vy, w, valid = _after(P, unit, vox, voy, omega_o, mass, sigma, p, w1, w2)
-                if valid:
-                    g = _residual(alpha_t, spin_t, star_t, sight, vx, vy, w)
-            if j > 0 and not math.isnan(g_prev) and not math.isnan(g) and (
-                    _sign(g_prev) != _sign(g) or g_prev == 0.0):
-                root = w_prev + (w1 - w_prev) * g_prev / (g_prev - g)
-                if not math.isfinite(root):
-                    root = 0.5 * (w_prev + w1)
-                if math.isfinite(root):
-                    found[k], omega1[k], reason[k] = True, root, 0
-                break
-            g_prev, w_prev = g, w1
+        r, w1 = cell(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma,
+                     alpha_t, spin_t, star_t, sight, n, pose[k], omega2[k])
+        found[k], omega1[k], reason[k] = r == 0, w1, r
 
 
 @njit(cache=True)
@@ -161,17 +167,23 @@ def _ranges(P, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma, pose, omega2, n
     out[0], out[1], out[2], out[3] = lo_w, hi_w, top, count
 
 
+def flat_arguments(P, reach1_lo, reach1_hi, reach2_lo, reach2_hi, unit, obj, table, n):
+    """The leading arguments of `cell` (the per-t* data, flattened to arrays and floats)."""
+    v_o, omega_o, mass, sigma = obj
+    alpha_t, spin_t, star_t, sight = table
+    return (P, reach1_lo, reach1_hi, reach2_lo, reach2_hi, unit, float(v_o[0]),
+            float(v_o[1]), float(omega_o), float(mass), float(sigma), alpha_t, spin_t, star_t,
+            float(sight), int(n))
+
+
 def feasible_cells(P, reach1_lo, reach1_hi, reach2_lo, reach2_hi, unit, obj, table, pose,
                    omega2, n):
     """As `wambat.planning.cells.feasible_cells`, compiled."""
-    v_o, omega_o, mass, sigma = obj
-    alpha_t, spin_t, star_t, sight = table
+    args = flat_arguments(P, reach1_lo, reach1_hi, reach2_lo, reach2_hi, unit, obj, table, n)
     K = pose.shape[0]
     found, omega1, reason = np.empty(K, np.bool_), np.empty(K), np.empty(K, np.int64)
-    _cells(P, reach1_lo, reach1_hi, reach2_lo, reach2_hi, unit, float(v_o[0]), float(v_o[1]),
-           float(omega_o), float(mass), float(sigma), alpha_t, spin_t, star_t, float(sight),
-           np.ascontiguousarray(pose, np.int64), np.ascontiguousarray(omega2, float), int(n),
-           found, omega1, reason)
+    _cells(*args[:15], np.ascontiguousarray(pose, np.int64),
+           np.ascontiguousarray(omega2, float), args[15], found, omega1, reason)
     return found, omega1, reason
 
 

@@ -23,13 +23,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from wambat.planning import tracking
 from wambat.planning.states import StateSpace
-from wambat.planning.task_table import TaskTable
 
 __all__ = ["Choice", "Region", "TrackedRun", "paper_search", "region_search"]
 
-WINDOW = 4          # ω2 steps evaluated per call on each side of a tracked bound
-SECTION_BITS = 3    # each refinement call splits a bracket into 2**3 parts
 MAX_CHOICE_TRIES = 5   # region mode: innermost cells tried when one's ω1 does not solve
 
 
@@ -75,58 +73,16 @@ def _phi1_spacing(space: StateSpace, poses: np.ndarray) -> np.ndarray:
     return 0.5 * (np.concatenate([gaps[:1], gaps]) + np.concatenate([gaps, gaps[-1:]]))
 
 
-def _refine(space: StateSpace, p: int, inside: np.ndarray, outside: np.ndarray,
-            rounds: int, table: TaskTable | None) -> np.ndarray:
-    """Move each feasible end `inside` (B,) towards `outside` (B,) as far as still feasible."""
-    frac = np.arange(1, 2 ** SECTION_BITS) / 2 ** SECTION_BITS
-    for _ in range(rounds):
-        pts = inside[:, None] + (outside - inside)[:, None] * frac             # (B, 7)
-        ok = space.extend(np.full(pts.size, p), pts.ravel(), table=table,
-                          solve=False).found.reshape(pts.shape)
-        # the first infeasible point from `inside` ends the feasible stretch
-        bad = ~ok
-        first_bad = np.where(bad.any(axis=1), np.argmax(bad, axis=1), pts.shape[1])
-        k = first_bad - 1
-        new_in = np.where(k >= 0, pts[np.arange(len(k)), np.maximum(k, 0)], inside)
-        new_out = np.where(first_bad < pts.shape[1],
-                           pts[np.arange(len(k)), np.minimum(first_bad, pts.shape[1] - 1)],
-                           outside)
-        inside, outside = new_in, new_out
-    return inside
-
-
-def _track_bound(space: StateSpace, p: int, start: float, direction: float, step: float,
-                 lo: float, hi: float, table: TaskTable | None) -> float | None:
-    """The bound of the feasible ω2 at pose p nearest `start`, on the side `direction` (−1 for
-    η_a, +1 for η_b): step outwards while feasible, or inwards until feasible, then refine."""
-    span = hi - lo
-    max_steps = int(np.ceil(span / step)) + 1
-    f0 = bool(space.extend(np.array([p]), np.array([start]), table=table,
-                           solve=False).found[0])
-    sign = direction if f0 else -direction        # outwards if feasible, else inwards
-    last, k = start, 0
-    while k < max_steps:
-        pts = np.clip(start + sign * step * np.arange(k + 1, k + WINDOW + 1), lo, hi)
-        ok = space.extend(np.full(WINDOW, p), pts, table=table, solve=False).found
-        change = ok != f0
-        if change.any():
-            i = int(np.argmax(change))
-            before = last if i == 0 else float(pts[i - 1])
-            feasible, infeasible = (before, float(pts[i])) if f0 else (float(pts[i]), before)
-            rounds = int(np.ceil(space.settings.boundary_bisections / SECTION_BITS))
-            return float(_refine(space, p, np.array([feasible]), np.array([infeasible]),
-                                 rounds, table)[0])
-        last, k = float(pts[-1]), k + WINDOW
-        if (sign > 0 and last >= hi) or (sign < 0 and last <= lo):
-            break
-    return last if f0 else None
-
-
-def _first_interval(space: StateSpace, p: int, lo: float, hi: float,
-                    table: TaskTable | None):
-    grid = np.linspace(lo, hi, space.settings.omega2_samples)
-    ext = space.extend(np.full(grid.size, p), grid, table=table, solve=False)
-    return ext, grid[ext.found]
+def _tracker(compiled: bool):
+    """`tracking_numba.track_segment` for tabulated sign tests when numba is installed, else
+    the NumPy reference `tracking.track_segment`."""
+    if compiled:
+        try:
+            from wambat.planning import tracking_numba
+        except ImportError:  # pragma: no cover - numba is a dependency
+            return tracking.track_segment
+        return tracking_numba.track_segment
+    return tracking.track_segment
 
 
 def paper_search(space: StateSpace) -> Region:
@@ -139,34 +95,19 @@ def paper_search(space: StateSpace) -> Region:
     runs: list[TrackedRun] = []
     cells: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
     reasons: dict[int, int] = {}
+    track = _tracker(s.task_table and s.impulse_table)
     for seg in space.poses.segments:
-        run_p: list[int] = []
-        eta_a: list[float] = []
-        eta_b: list[float] = []
-        for p in seg:
-            p = int(p)
-            if not (w2lo[p] <= w2hi[p]):
-                if run_p:
-                    break
-                continue
-            if not run_p:                                                     # steps 2-3
-                ext, ok = _first_interval(space, p, w2lo[p], w2hi[p], table)
-                cells.append((ext.pose, ext.omega2, ext.found, ext.omega1))
-                for r in ext.reason:
-                    reasons[int(r)] = reasons.get(int(r), 0) + 1
-                if ok.size:
-                    run_p, eta_a, eta_b = [p], [float(ok.min())], [float(ok.max())]
-                continue
-            a = _track_bound(space, p, eta_a[-1], -1.0, step, w2lo[p], w2hi[p], table)
-            b = None if a is None else _track_bound(space, p, eta_b[-1], +1.0, step,
-                                                    w2lo[p], w2hi[p], table)
-            if a is None or b is None or a > b:
-                break                                    # s_{j+1} is not extendable
-            run_p.append(p)
-            eta_a.append(a)
-            eta_b.append(b)
-        if run_p:
-            runs.append(TrackedRun(np.array(run_p), np.array(eta_a), np.array(eta_b)))
+        run, tried = track(space, seg, w2lo, w2hi, step, table)
+        if tried.size:                 # the first intervals tried (step 2 at each s_j)
+            grid = np.linspace(0.0, 1.0, s.omega2_samples)
+            pose = np.repeat(tried, grid.size)
+            w2 = (w2lo[tried][:, None] + (w2hi - w2lo)[tried][:, None] * grid).ravel()
+            ext = space.extend(pose, w2, table=table, solve=False)
+            cells.append((ext.pose, ext.omega2, ext.found, ext.omega1))
+            for r in ext.reason:
+                reasons[int(r)] = reasons.get(int(r), 0) + 1
+        if run is not None:
+            runs.append(TrackedRun(*run))
     area = sum(float(np.sum(_phi1_spacing(space, r.poses) * (r.eta_b - r.eta_a))) for r in runs)
     choice = None
     if runs:

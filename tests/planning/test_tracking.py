@@ -1,0 +1,45 @@
+"""Paper mode's compiled tracking (`tracking_numba`) against its NumPy reference (`tracking`)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tests.planning.helpers import at_rest, planner, true_state
+from wambat.planning import tracking, tracking_numba
+
+TAU_P = 0.02   # [s]
+
+
+@pytest.fixture(scope="module", params=[("pingpong", "board", 2.5, (0.30, 0.40), 0.0),
+                                        ("dumbbell", "pins", 2.6, (0.40, 0.60), 0.0),
+                                        ("square", "net", 2.7, (0.40, 0.60), -2.0)])
+def space(request, arm):
+    name, target, x, point, omega = request.param
+    pl = planner(arm, name, target, x, contact_samples=50, omega2_samples=50, mode="paper")
+    t0 = 0.2
+    state = true_state(name, t0, omega=omega, batting_point=point)
+    start = pl._start(at_rest(t0), t0 + TAU_P)
+    t_star = pl.initial_t_star(state, at_rest(t0), t0 + TAU_P)
+    return pl.space_at(pl.predict(state, t_star), start, t0 + TAU_P)
+
+
+def test_compiled_tracking_matches_the_reference(space):
+    w2lo, w2hi = space.omega2_range()
+    lo, hi = space.limits[1].velocity
+    step = space.settings.tracking_step_fraction * (hi - lo)
+    table = space.coarse_table()
+    runs = 0
+    for seg in space.poses.segments:
+        ref, tried_ref = tracking.track_segment(space, seg, w2lo, w2hi, step, table)
+        jit, tried_jit = tracking_numba.track_segment(space, seg, w2lo, w2hi, step, table)
+        assert np.array_equal(tried_ref, tried_jit)
+        assert (ref is None) == (jit is None)
+        if ref is not None:
+            runs += 1
+            assert np.array_equal(ref[0], jit[0])
+            # the bounds agree to rounding (the ω2 grids are built in two ways)
+            assert np.allclose(ref[1], jit[1], rtol=0, atol=1e-9)
+            assert np.allclose(ref[2], jit[2], rtol=0, atol=1e-9)
+            assert np.all(ref[1] <= ref[2])
+    assert runs >= 1
