@@ -33,7 +33,12 @@ def test_compiled_tracking_matches_the_reference(space):
     for seg in space.poses.segments:
         ref, tried_ref = tracking.track_segment(space, seg, w2lo, w2hi, step, table)
         jit, tried_jit = tracking_numba.track_segment(space, seg, w2lo, w2hi, step, table)
-        assert np.array_equal(tried_ref, tried_jit)
+        assert np.array_equal(tried_ref[0], tried_jit[0])      # poses tried
+        assert np.allclose(tried_ref[1], tried_jit[1], rtol=0, atol=1e-12)
+        for k in (2, 4):                                         # found, reason
+            assert np.array_equal(tried_ref[k], tried_jit[k])
+        f = tried_ref[2]
+        assert np.allclose(tried_ref[3][f], tried_jit[3][f], rtol=0, atol=1e-9)
         assert (ref is None) == (jit is None)
         if ref is not None:
             runs += 1

@@ -98,14 +98,9 @@ def paper_search(space: StateSpace) -> Region:
     track = _tracker(s.task_table and s.impulse_table)
     for seg in space.poses.segments:
         run, tried = track(space, seg, w2lo, w2hi, step, table)
-        if tried.size:                 # the first intervals tried (step 2 at each s_j)
-            grid = np.linspace(0.0, 1.0, s.omega2_samples)
-            pose = np.repeat(tried, grid.size)
-            w2 = (w2lo[tried][:, None] + (w2hi - w2lo)[tried][:, None] * grid).ravel()
-            ext = space.extend(pose, w2, table=table, solve=False)
-            cells.append((ext.pose, ext.omega2, ext.found, ext.omega1))
-            for r in ext.reason:
-                reasons[int(r)] = reasons.get(int(r), 0) + 1
+        cells.append(tried[:4])        # the first intervals tried (step 2 at each s_j)
+        for r, c in zip(*np.unique(tried[4], return_counts=True), strict=True):
+            reasons[int(r)] = reasons.get(int(r), 0) + int(c)
         if run is not None:
             runs.append(TrackedRun(*run))
     area = sum(float(np.sum(_phi1_spacing(space, r.poses) * (r.eta_b - r.eta_a))) for r in runs)

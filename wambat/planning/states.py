@@ -266,13 +266,15 @@ class StateSpace:
                                 s.predictor, s.task_horizon, s.task_grid, spin, alpha)
 
     def coarse_table(self, samples: int = 5) -> TaskTable:
-        """A table for every pose × `samples`² (ω1, ω2) over Ω1 × Ω2, widened by 20 %."""
+        """A table for every pose × `samples`² (ω1, ω2) over Ω1 × Ω2, widened by 20 % (the
+        samples' impacts by the impulse table when it is enabled)."""
         m = self.poses.count
         g1 = np.linspace(*self.limits[0].velocity, samples)
         g2 = np.linspace(*self.limits[1].velocity, samples)
         W1, W2 = np.meshgrid(g1, g2, indexing="ij")
         om = np.tile(np.stack([W1.ravel(), W2.ravel()], -1), (m, 1))
-        return self.task_table(np.repeat(np.arange(m), W1.size), om, margin=0.2)
+        pose = np.repeat(np.arange(m), W1.size)   # the range only: tabulated impacts serve
+        return self.task_table(pose, om, margin=0.2, hit=self._tabulated_impact(pose, om))
 
     def refine(self, pose: int, omega2: float, omega1: float) -> float:
         """ω1 solving (53) with the predictor itself near a tabulated root (NaN if none

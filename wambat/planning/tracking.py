@@ -78,13 +78,14 @@ def _first_interval(space: StateSpace, p: int, lo: float, hi: float,
 
 def track_segment(space: StateSpace, seg: np.ndarray, w2lo: np.ndarray, w2hi: np.ndarray,
                   step: float, table: TaskTable | None):
-    """((poses (r,), η_a (r,), η_b (r,)) of the run or None, the poses (t,) whose first
-    interval was tried) along the pose indices `seg`; w2lo, w2hi (m,) step 1's ranges [rad/s],
-    `step` the tracking step [rad/s]."""
+    """(run, cells) along the pose indices `seg`: run = (poses (r,), η_a (r,), η_b (r,)) or
+    None; cells = (pose, ω2, found, ω1, reason) (K,) of the first intervals tried (step 2 at
+    each s_j before the run starts). w2lo, w2hi (m,) step 1's ranges [rad/s], `step` the
+    tracking step [rad/s]."""
     run_p: list[int] = []
     eta_a: list[float] = []
     eta_b: list[float] = []
-    tried: list[int] = []
+    tried: list = []
     for p in seg:
         p = int(p)
         if not (w2lo[p] <= w2hi[p]):
@@ -92,8 +93,8 @@ def track_segment(space: StateSpace, seg: np.ndarray, w2lo: np.ndarray, w2hi: np
                 break
             continue
         if not run_p:                                                     # steps 2-3
-            tried.append(p)
-            _, ok = _first_interval(space, p, w2lo[p], w2hi[p], table)
+            ext, ok = _first_interval(space, p, w2lo[p], w2hi[p], table)
+            tried.append((ext.pose, ext.omega2, ext.found, ext.omega1, ext.reason))
             if ok.size:
                 run_p, eta_a, eta_b = [p], [float(ok.min())], [float(ok.max())]
             continue
@@ -106,4 +107,7 @@ def track_segment(space: StateSpace, seg: np.ndarray, w2lo: np.ndarray, w2hi: np
         eta_a.append(a)
         eta_b.append(b)
     run = (np.array(run_p), np.array(eta_a), np.array(eta_b)) if run_p else None
-    return run, np.array(tried, dtype=int)
+    if not tried:
+        return run, (np.empty(0, int), np.empty(0), np.empty(0, bool), np.empty(0),
+                     np.empty(0, int))
+    return run, tuple(np.concatenate(x) for x in zip(*tried, strict=True))

@@ -63,8 +63,10 @@ def _track_bound(C, p, start, direction, step, lo, hi, rounds):
 
 
 @njit(cache=True)
-def _segment(C, seg, w2lo, w2hi, step, samples, rounds, run, eta_a, eta_b, tried):
-    """Fills run/eta_a/eta_b/tried; returns (run length, tried count)."""
+def _segment(C, seg, w2lo, w2hi, step, samples, rounds, run, eta_a, eta_b, tried,
+             grid_w2, grid_reason, grid_w1):
+    """Fills run/eta_a/eta_b, and tried with the first intervals' cells (ω2, reason, ω1 per
+    sample); returns (run length, tried count)."""
     r, t = 0, 0
     for jj in range(seg.shape[0]):
         p = seg[jj]
@@ -74,12 +76,16 @@ def _segment(C, seg, w2lo, w2hi, step, samples, rounds, run, eta_a, eta_b, tried
             continue
         if r == 0:                                                        # steps 2-3
             tried[t] = p
-            t += 1
             grid = np.linspace(w2lo[p], w2hi[p], samples)
             lo, hi = math.inf, -math.inf
-            for x in grid:
-                if _ok(C, p, x):
+            for i in range(samples):
+                x = grid[i]
+                reason, w1 = cell(C[0], C[1], C[2], C[3], C[4], C[5], C[6], C[7], C[8], C[9],
+                                  C[10], C[11], C[12], C[13], C[14], C[15], p, x)
+                grid_w2[t, i], grid_reason[t, i], grid_w1[t, i] = x, reason, w1
+                if reason == 0:
                     lo, hi = min(lo, x), max(hi, x)
+            t += 1
             if lo <= hi:
                 run[0], eta_a[0], eta_b[0], r = p, lo, hi, 1
             continue
@@ -106,8 +112,14 @@ def track_segment(space, seg, w2lo, w2hi, step, table):
     run, tried = np.empty(seg.size, np.int64), np.empty(seg.size, np.int64)
     eta_a, eta_b = np.empty(seg.size), np.empty(seg.size)
     rounds = int(np.ceil(space.settings.boundary_bisections / SECTION_BITS))
+    q = int(space.settings.omega2_samples)
+    grid_w2, grid_w1 = np.empty((seg.size, q)), np.empty((seg.size, q))
+    grid_reason = np.empty((seg.size, q), np.int64)
     r, t = _segment(C, seg, np.ascontiguousarray(w2lo, float),
-                    np.ascontiguousarray(w2hi, float), float(step),
-                    int(space.settings.omega2_samples), rounds, run, eta_a, eta_b, tried)
+                    np.ascontiguousarray(w2hi, float), float(step), q, rounds, run, eta_a,
+                    eta_b, tried, grid_w2, grid_reason, grid_w1)
     out = (run[:r].copy(), eta_a[:r].copy(), eta_b[:r].copy()) if r else None
-    return out, tried[:t].copy()
+    reason = grid_reason[:t].ravel()
+    cells = (np.repeat(tried[:t], q), grid_w2[:t].ravel(), reason == 0, grid_w1[:t].ravel(),
+             reason)
+    return out, cells
