@@ -7,7 +7,7 @@ from scipy.optimize import brentq
 
 from wambat.config import load_object
 from wambat.model.flight import simulate_reference
-from wambat.planning.flight_kernel import crossing_dy
+from wambat.planning.flight_kernel import crossing_dy, scan_dy
 from wambat.prediction import task_test
 
 
@@ -37,3 +37,23 @@ def test_crossing_matches_the_reference_flight_and_the_rk4_predictor():
     assert np.max(np.abs(got[ok] - ref[ok])) < 1e-7
     lib = task_test(p, v, w, obj.e_d, obj.e_m, d, 1.2, predictor="rk4", n_grid=200).dy
     assert np.max(np.abs(lib[ok] - ref[ok])) < 1e-5
+
+
+def test_scan_stops_at_the_first_root_bracket_with_the_full_grids_numbers():
+    obj = load_object("pingpong")
+    p, d = np.array([0.3, 0.4]), np.array([2.5, 1.03])
+    alpha = np.linspace(0.3, 1.2, 7)
+    w = np.linspace(-60.0, 60.0, 7)
+    speeds = np.geomspace(1.5, 20.0, 10)
+    got = scan_dy(p, alpha, w, speeds, obj.e_d, obj.e_m, d, 1.2)
+    A, V = np.meshgrid(alpha, speeds, indexing="ij")
+    full = crossing_dy(p, np.stack([V * np.cos(A), V * np.sin(A)], -1).reshape(-1, 2),
+                       np.repeat(w, speeds.size), obj.e_d, obj.e_m, d, 1.2).reshape(A.shape)
+    stopped = 0
+    for r in range(alpha.size):
+        pair = np.nonzero((full[r, :-1] < 0) & (full[r, 1:] >= 0))[0]
+        last = pair[0] + 1 if pair.size else speeds.size - 1
+        assert np.array_equal(got[r, :last + 1], full[r, :last + 1], equal_nan=True)
+        assert np.all(np.isnan(got[r, last + 1:]))
+        stopped += last + 1 < speeds.size
+    assert stopped >= 3                  # the scan did stop early on several rows

@@ -27,7 +27,7 @@ try:
 except ImportError:  # pragma: no cover - numba is a dependency; the fallback is for safety
     numba = None  # type: ignore[assignment]
 
-__all__ = ["STEP", "available", "crossing_dy"]
+__all__ = ["STEP", "available", "crossing_dy", "scan_dy"]
 
 STEP = 0.01           # [s] RK4 step: 1.5e-9 m from the reference (DOP853) at d, measured
 NEWTON_STEPS = 6      # on the Hermite cubic of the crossing step
@@ -81,9 +81,42 @@ def _kernel(px, py, vx0, vy0, w, e_d, e_m, g, dx, dy, h, t_max, out):
             t += h
 
 
+def _scan(px, py, ca, sa, w, speeds, e_d, e_m, g, dx, dy, h, t_max, out):
+    """Per direction r (cos α, sin α = ca[r], sa[r]; spin w[r]) the flights at `speeds` in
+    order until the first pair with q_y − d_y < 0 then ≥ 0; later entries stay NaN."""
+    vx, vy, wr, o = np.empty(1), np.empty(1), np.empty(1), np.empty(1)
+    n = speeds.shape[0]
+    for r in range(ca.shape[0]):
+        for k in range(n):
+            out[r, k] = math.nan
+        wr[0] = w[r]
+        for k in range(n):
+            vx[0], vy[0] = speeds[k] * ca[r], speeds[k] * sa[r]
+            _kernel(px, py, vx, vy, wr, e_d, e_m, g, dx, dy, h, t_max, o)
+            out[r, k] = o[0]
+            if k > 0 and out[r, k - 1] < 0.0 and o[0] >= 0.0:   # NaN compares False
+                break
+
+
 if numba is not None:
     _accel = numba.njit(cache=True, error_model="numpy", nogil=True)(_accel)
     _kernel = numba.njit(cache=True, error_model="numpy", nogil=True)(_kernel)
+    _scan = numba.njit(cache=True, error_model="numpy", nogil=True)(_scan)
+
+
+def scan_dy(p: np.ndarray, alpha: np.ndarray, w: np.ndarray, speeds: np.ndarray, e_d: float,
+            e_m: float, d: np.ndarray, t_max: float, g: float = GRAVITY) -> np.ndarray:
+    """q_y − d_y (R, n) [m] of the flights from p at launch angles alpha (R,) [rad], spins
+    w (R,) at `speeds` (n,) [m/s] (increasing), each row computed only up to its first
+    bracket of a root (dy < 0 then ≥ 0): the entries after it are NaN (the task table
+    uses the first bracket alone, so it gets the numbers of `crossing_dy` on the full grid)."""
+    alpha = np.asarray(alpha, dtype=float).ravel()
+    out = np.empty((alpha.size, speeds.size))
+    _scan(float(p[0]), float(p[1]), np.cos(alpha), np.sin(alpha),
+          np.ascontiguousarray(np.broadcast_to(np.asarray(w, float).ravel(), alpha.shape)),
+          np.ascontiguousarray(speeds, float), float(e_d), float(e_m), float(g), float(d[0]),
+          float(d[1]), STEP, float(t_max), out)
+    return out
 
 
 def crossing_dy(p: np.ndarray, v: np.ndarray, w: np.ndarray, e_d: float, e_m: float,

@@ -83,8 +83,12 @@ def build_task_table(p: np.ndarray, e_d: float, e_m: float, d: np.ndarray, predi
     lo, hi = spin_range
     spin = np.linspace(lo, hi, SPINS) if hi > lo else np.array([lo])
     A, S, V = np.meshgrid(alpha, spin, SPEEDS, indexing="ij")           # (A, S, n)
-    v = np.stack([V * np.cos(A), V * np.sin(A)], axis=-1).reshape(-1, 2)
-    dy = _dy(p, v, S.ravel(), e_d, e_m, d, predictor, horizon, n_grid).reshape(A.shape)
+    if predictor == "rk4" and flight_kernel.available():   # each row up to its root only
+        dy = flight_kernel.scan_dy(p, A[..., 0], S[..., 0], SPEEDS, e_d, e_m, d,
+                                   horizon).reshape(A.shape)
+    else:
+        v = np.stack([V * np.cos(A), V * np.sin(A)], axis=-1).reshape(-1, 2)
+        dy = _dy(p, v, S.ravel(), e_d, e_m, d, predictor, horizon, n_grid).reshape(A.shape)
     ok = np.isfinite(dy[..., :-1]) & np.isfinite(dy[..., 1:]) & (dy[..., :-1] < 0) & (
         dy[..., 1:] >= 0)
     has = ok.any(axis=-1)
