@@ -45,6 +45,7 @@ FLOOR = -1.1                # [m] below this, an unbatted object is gone
 TRACKING_LIMIT = 0.01       # [rad] tracking error at the strike that is blamed for a miss
 REPLAN_MARGIN = 0.01        # [s] no new cycle this close to the running plan's t*
 READY_WINDOW = 0.4          # [s] the rest pose keeps clear of the flight until zone time + this
+READY_CLEARANCE = 0.05      # [m] gap the resting bat keeps from the incoming flight
 
 
 @dataclass(frozen=True)
@@ -55,9 +56,9 @@ class EpisodeSettings:
     target_name: str = "board"
     camera_mode: str = "measurement"
     noise: NoiseModel = field(default_factory=NoiseModel)
-    # [rad] rest poses before the swing: folded back (for higher throws) and out straight
-    # (lower ones), Section 8; each throw starts from the one whose bat is farther from it
-    ready_poses: tuple[tuple[float, float], ...] = ((1.6, 1.2), (-0.3, 0.6))
+    # [rad] rest poses before the swing, in order of preference (Section 8: the start pose was
+    # chosen per throw); a throw starts from the first whose bat keeps clear of its path
+    ready_poses: tuple[tuple[float, float], ...] = ((0.0, 1.6), (0.4, 1.6), (-0.3, 1.6))
     flight_time: float = 1.4                      # [s] longest incoming flight followed
     record_series: bool = True
 
@@ -120,16 +121,20 @@ def _crossing_x(segment, x: float) -> list | None:
 
 
 def ready_pose(arm: Arm, poses, flight, shape: Shape, t_end: float) -> np.ndarray:
-    """The rest pose whose bat stays farthest from the incoming flight on [0, t_end] [s].
+    """The first rest pose whose bat keeps `READY_CLEARANCE` from the incoming flight on
+    [0, t_end] [s], else the one that keeps farthest from it.
 
     The paper's operator chose the start pose per throw ("folded back when batting higher
-    throws, and out straight for lower throws"); this is that choice, made on the true path.
+    throws, and out straight for lower throws"); this is that choice, made on the true path,
+    so that a throw is not batted by the arm at rest.
     """
     states = flight.states(np.arange(0.0, t_end, 0.01))
     best, best_gap = None, -math.inf
     for pose in poses:
         bat = bat_shape(arm, np.asarray(pose, dtype=float))
         gap = min(distance(bat, place(shape, s[:2], s[4])).gap for s in states)
+        if gap >= READY_CLEARANCE:
+            return np.asarray(pose, dtype=float)
         if gap > best_gap:
             best, best_gap = np.asarray(pose, dtype=float), gap
     if best is None:
