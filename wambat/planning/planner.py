@@ -23,7 +23,7 @@ import numpy as np
 from wambat.config import JointLimits, ObjectConfig
 from wambat.errors import InputError
 from wambat.model.arm import Arm
-from wambat.planning.boundary import Boundary, boundary_of, contact_samples
+from wambat.planning.boundary import Boundary, ContactSamples, boundary_of, contact_samples
 from wambat.planning.poses import feasible_poses, joint_ranges
 from wambat.planning.search import Region, paper_search, region_search
 from wambat.planning.settings import PlannerSettings
@@ -209,8 +209,11 @@ class Planner:
         """The state space at t* = pred.t (poses, reachable sets), or why it is empty."""
         c = self.config
         geometry, scan = c.obj.geometry, c.settings.scan_samples
-        poses = feasible_poses(c.arm, contact_samples(
-            self.boundary, geometry, scan, pred.position, pred.theta), self.ranges)
+        scanned = contact_samples(self.boundary, geometry, scan, pred.position, pred.theta)
+        front = scanned.n[:, 0] > 0.0     # footnote 7 keeps no other: the IK only for these
+        poses = feasible_poses(c.arm, ContactSamples(
+            scanned.angle[front], scanned.c[front], scanned.n[front], scanned.r_o[front]),
+            self.ranges)                  # (only the feasible s are used from the scan)
         if poses.count:   # resample the feasible stretch of normals at the requested resolution
             window = _feasible_window(poses.s, 2 * math.pi, 2 * math.pi / scan)
             poses = feasible_poses(c.arm, contact_samples(
