@@ -7,7 +7,7 @@ from scipy.optimize import brentq
 
 from wambat.config import load_object
 from wambat.model.flight import simulate_reference
-from wambat.planning.flight_kernel import crossing_dy, scan_dy
+from wambat.planning.flight_kernel import STEP, _kernel, crossing_dy, scan_dy
 from wambat.prediction import task_test
 
 
@@ -57,3 +57,21 @@ def test_scan_stops_at_the_first_root_bracket_with_the_full_grids_numbers():
         assert np.all(np.isnan(got[r, last + 1:]))
         stopped += last + 1 < speeds.size
     assert stopped >= 3                  # the scan did stop early on several rows
+
+
+def test_out_of_reach_pruning_changes_no_result():
+    """The early stop (d_x provably out of reach) against integrating every flight to t_max:
+    bitwise the same, over slow, fast, spinning, rising and falling flights."""
+    obj = load_object("pingpong")
+    rng = np.random.default_rng(7)
+    K = 3000
+    speed = rng.uniform(0.5, 20.0, K)
+    angle = rng.uniform(-1.2, 1.5, K)
+    w = rng.uniform(-400.0, 400.0, K)
+    vx, vy = speed * np.cos(angle), speed * np.sin(angle)
+    args = (0.3, 0.4, vx, vy, w, obj.e_d, obj.e_m, 9.81, 2.5, 1.03, STEP, 1.2)
+    pruned, full = np.empty(K), np.empty(K)
+    _kernel(*args, pruned, True)
+    _kernel(*args, full, False)
+    assert np.array_equal(pruned, full, equal_nan=True)
+    assert 0.2 < np.isnan(full).mean() < 0.9          # both kinds of flight are present

@@ -7,6 +7,13 @@ Hermite interpolant of the last step (positions and velocities at both ends; New
 linear guess) and returns q_y − d_y there (NaN where d_x is not reached). One compiled loop
 over the flights (numba; the plain-Python fallback gives the same numbers, slowly).
 
+A flight stops early (NaN) when d_x is provably out of reach before t_max: under (35) the
+speed grows at most at g (d‖v‖/dt = −g v_y/‖v‖ − e_d ‖v‖² ≤ g), drag only slows v_x > 0,
+and the Magnus term adds at most e_m |ω| ‖v‖ to v̇_x, so over the remaining τ
+x ≤ x + max(v_x, 0) τ + ½ e_m |ω| (‖v‖ + g τ) τ²; with `REACH_MARGIN` to spare over the
+integration error the result is the same as integrating on (the slow flights of the task
+table's scan that fall short of d_x were most of its cost).
+
 It is the same model as the "rk4" predictor of `wambat.prediction` (which steps at most
 0.05 s with quintic Hermite output, ≈ 4 µm); the tests compare both with the reference
 integrator (DOP853 of `simulate_reference`): this kernel 1e-7 m, the predictor 1e-5 m. The planner
@@ -31,6 +38,7 @@ __all__ = ["STEP", "available", "crossing_dy", "scan_dy"]
 
 STEP = 0.01           # [s] RK4 step: 1.5e-9 m from the reference (DOP853) at d, measured
 NEWTON_STEPS = 6      # on the Hermite cubic of the crossing step
+REACH_MARGIN = 0.01   # [m] kept between the bound on the reachable x and d_x (RK4 error ≪)
 
 
 def available() -> bool:
@@ -42,12 +50,18 @@ def _accel(vx, vy, w, e_d, e_m, g):
     return -e_d * s * vx - e_m * w * vy, -g - e_d * s * vy + e_m * w * vx   # eq. (35)
 
 
-def _kernel(px, py, vx0, vy0, w, e_d, e_m, g, dx, dy, h, t_max, out):
+def _kernel(px, py, vx0, vy0, w, e_d, e_m, g, dx, dy, h, t_max, out, prune=True):
     for i in range(vx0.shape[0]):
         x, y, vx, vy = px, py, vx0[i], vy0[i]
         out[i] = math.nan
         t = 0.0
         while t < t_max:
+            if prune and x < dx and e_d >= 0.0:     # d_x provably out of reach: stop (NaN)
+                tau = t_max - t
+                bound = math.sqrt(vx * vx + vy * vy) + g * tau     # speed ≤ s + g τ
+                if x + max(vx, 0.0) * tau + 0.5 * e_m * abs(w[i]) * bound * tau * tau \
+                        < dx - REACH_MARGIN:
+                    break
             ax1, ay1 = _accel(vx, vy, w[i], e_d, e_m, g)
             ax2, ay2 = _accel(vx + 0.5 * h * ax1, vy + 0.5 * h * ay1, w[i], e_d, e_m, g)
             ax3, ay3 = _accel(vx + 0.5 * h * ax2, vy + 0.5 * h * ay2, w[i], e_d, e_m, g)
