@@ -46,6 +46,12 @@ def test_compiled_cells_match_the_numpy_reference(space):
     assert ref[0].any() and np.array_equal(ref[0], jit[0])
     assert np.array_equal(ref[2], jit[2]) and set(np.unique(ref[2])) <= {0, 1, 2, 3}
     assert np.allclose(ref[1][ref[0]], jit[1][jit[0]], rtol=0, atol=1e-9)
+    # region mode's path: the points' impacts kept from the range pass, not solved again
+    (_, cached) = cells_numba.sample_ranges(P, r2lo, r2hi, unit, obj, pose, omega2, n, keep=True)
+    again = cells_numba.feasible_cells(P, r1lo, r1hi, r2lo, r2hi, unit, obj, packed, pose,
+                                       omega2, n, cached=cached)
+    for a, b in zip(jit, again, strict=True):
+        assert np.array_equal(a, b, equal_nan=True)
 
 
 def test_cells_agree_with_the_generic_tabulated_sign_tests(space):

@@ -110,9 +110,10 @@ def _sign(x):
 
 @njit(cache=True)
 def cell(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma,
-         alpha_t, spin_t, star_t, sight, n, p, w2):
+         alpha_t, spin_t, star_t, sight, n, p, w2, cached=None, k=0):
     """(reason, ω1) of one cell (pose p, ω2): reason 0 found (ω1 the bracket's root),
-    1 ω2 unreachable, 2 [ζ_a, ζ_b] empty, 3 no bracket of a sign change."""
+    1 ω2 unreachable, 2 [ζ_a, ζ_b] empty, 3 no bracket of a sign change. `cached` (K, n+1,
+    4): the points' (v⁺_x, v⁺_y, ω⁺, valid) from `_ranges`, row k (else solved here)."""
     if not _in_union(r2lo, r2hi, p, w2):
         return 1, math.nan
     lo, hi = _zeta(P, p, w2)
@@ -123,7 +124,11 @@ def cell(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma,
         w1 = lo + (hi - lo) * _frac(j, n)
         g = math.nan
         if _in_union(r1lo, r1hi, p, w1):
-            vx, vy, w, valid = _after(P, unit, vox, voy, omega_o, mass, sigma, p, w1, w2)
+            if cached is None:
+                vx, vy, w, valid = _after(P, unit, vox, voy, omega_o, mass, sigma, p, w1, w2)
+            else:
+                vx, vy, w = cached[k, j, 0], cached[k, j, 1], cached[k, j, 2]
+                valid = cached[k, j, 3] > 0.0
             if valid:
                 g = _residual(alpha_t, spin_t, star_t, sight, vx, vy, w)
         if j > 0 and not math.isnan(g_prev) and not math.isnan(g) and (
@@ -148,7 +153,18 @@ def _cells(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma,
 
 
 @njit(cache=True)
-def _ranges(P, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma, pose, omega2, n, out):
+def _cells_cached(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma,
+                  alpha_t, spin_t, star_t, sight, pose, omega2, n, found, omega1, reason,
+                  cached):
+    for k in range(pose.shape[0]):
+        r, w1 = cell(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma,
+                     alpha_t, spin_t, star_t, sight, n, pose[k], omega2[k], cached, k)
+        found[k], omega1[k], reason[k] = r == 0, w1, r
+
+
+@njit(cache=True)
+def _ranges(P, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma, pose, omega2, n, out,
+            cached):
     lo_w, hi_w, top, count = math.inf, -math.inf, -math.inf, 0
     for k in range(pose.shape[0]):
         p, w2 = pose[k], omega2[k]
@@ -160,6 +176,8 @@ def _ranges(P, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma, pose, omega2, n
         for j in range(n + 1):
             w1 = lo + (hi - lo) * _frac(j, n)
             vx, vy, w, valid = _after(P, unit, vox, voy, omega_o, mass, sigma, p, w1, w2)
+            cached[k, j, 0], cached[k, j, 1], cached[k, j, 2] = vx, vy, w
+            cached[k, j, 3] = 1.0 if valid else 0.0
             if valid:
                 lo_w, hi_w = min(lo_w, w), max(hi_w, w)
                 top = max(top, math.atan2(vy, vx))
@@ -177,23 +195,31 @@ def flat_arguments(P, reach1_lo, reach1_hi, reach2_lo, reach2_hi, unit, obj, tab
 
 
 def feasible_cells(P, reach1_lo, reach1_hi, reach2_lo, reach2_hi, unit, obj, table, pose,
-                   omega2, n):
-    """As `wambat.planning.cells.feasible_cells`, compiled."""
+                   omega2, n, cached=None):
+    """As `wambat.planning.cells.feasible_cells`, compiled; `cached` the points' impacts
+    from `sample_ranges(..., keep=True)` for the same cells (the same numbers, not solved
+    again)."""
     args = flat_arguments(P, reach1_lo, reach1_hi, reach2_lo, reach2_hi, unit, obj, table, n)
     K = pose.shape[0]
     found, omega1, reason = np.empty(K, np.bool_), np.empty(K), np.empty(K, np.int64)
-    _cells(*args[:15], np.ascontiguousarray(pose, np.int64),
-           np.ascontiguousarray(omega2, float), args[15], found, omega1, reason)
+    pose = np.ascontiguousarray(pose, np.int64)
+    omega2 = np.ascontiguousarray(omega2, float)
+    if cached is None:
+        _cells(*args[:15], pose, omega2, args[15], found, omega1, reason)
+    else:
+        _cells_cached(*args[:15], pose, omega2, args[15], found, omega1, reason, cached)
     return found, omega1, reason
 
 
-def sample_ranges(P, reach2_lo, reach2_hi, unit, obj, pose, omega2, n):
-    """As `wambat.planning.cells.sample_ranges`, compiled."""
+def sample_ranges(P, reach2_lo, reach2_hi, unit, obj, pose, omega2, n, keep=False):
+    """As `wambat.planning.cells.sample_ranges`, compiled; with keep, returns also the
+    points' impacts (K, n+1, 4) for `feasible_cells(..., cached=)`."""
     v_o, omega_o, mass, sigma = obj
     out = np.zeros(4)
+    cached = np.zeros((pose.shape[0], int(n) + 1, 4))
     _ranges(P, reach2_lo, reach2_hi, unit, float(v_o[0]), float(v_o[1]), float(omega_o),
             float(mass), float(sigma), np.ascontiguousarray(pose, np.int64),
-            np.ascontiguousarray(omega2, float), int(n), out)
-    if out[3] == 0:
-        return 0.0, 0.0, 0.0, 0
-    return float(out[0]), float(out[1]), float(out[2]), int(out[3])
+            np.ascontiguousarray(omega2, float), int(n), out, cached)
+    ranges = (0.0, 0.0, 0.0, 0) if out[3] == 0 else (float(out[0]), float(out[1]),
+                                                      float(out[2]), int(out[3]))
+    return (ranges, cached) if keep else ranges

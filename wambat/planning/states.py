@@ -187,9 +187,14 @@ class StateSpace:
         impl = _cells_backend()
         P, r1lo, r1hi, r2lo, r2hi, unit, obj = self._packed
         n = self.settings.omega1_intervals
-        if table is None:
+        cached = None
+        if table is None and impl is not cells_numpy:   # the points' impacts kept
+            (w_lo, w_hi, top, count), cached = impl.sample_ranges(
+                P, r2lo, r2hi, unit, obj, pose, omega2, n, keep=True)
+        elif table is None:
             w_lo, w_hi, top, count = impl.sample_ranges(P, r2lo, r2hi, unit, obj, pose,
                                                         omega2, n)
+        if table is None:
             o, s = self.obj, self.settings
             table = build_task_table(self.predicted.position, o.e_d, o.e_m, self.target,
                                      s.predictor, s.task_horizon, s.task_grid,
@@ -197,8 +202,9 @@ class StateSpace:
         packed_table = (np.ascontiguousarray(table.alpha, float),
                         np.ascontiguousarray(table.spin, float),
                         np.ascontiguousarray(table.speed, float), float(table.sight))
+        extra = {} if cached is None else {"cached": cached}
         found, omega1, reason = impl.feasible_cells(P, r1lo, r1hi, r2lo, r2hi, unit, obj,
-                                                    packed_table, pose, omega2, n)
+                                                    packed_table, pose, omega2, n, **extra)
         return Extension(pose=pose, omega2=omega2, found=found, omega1=omega1,
                          reason=reason), table
 
