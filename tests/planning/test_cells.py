@@ -74,3 +74,18 @@ def test_cells_agree_with_the_generic_tabulated_sign_tests(space):
     a, b = w1[rows, first], w1[rows, first + 1]
     assert np.all((ext.omega1[rows] >= np.minimum(a, b) - 1e-12)
                   & (ext.omega1[rows] <= np.maximum(a, b) + 1e-12))
+
+
+def test_region_search_without_numba_gives_the_same_cells(space, monkeypatch):
+    """The planner's NumPy fallback (`cells` instead of `cells_numba`) on a whole region."""
+    from wambat.planning import states
+    from wambat.planning.search import region_search
+
+    compiled = region_search(space)
+    monkeypatch.setattr(states, "_cells_backend", lambda: cells)
+    fallback = region_search(space)
+    assert compiled.cells_found.any()
+    assert np.array_equal(compiled.cells_found, fallback.cells_found)
+    assert np.allclose(compiled.cells_omega1, fallback.cells_omega1, rtol=0, atol=1e-9,
+                       equal_nan=True)
+    assert compiled.area == fallback.area
