@@ -127,6 +127,7 @@ def _linearization(th: Throw, theta: np.ndarray, model: str, g: float):
     """
     tau = th.t - th.t[0]
     p0 = th.positions[0] if th.p0 is None else th.p0
+    assert th.v0 is not None  # fit_coefficients refuses a throw without v0 before this
     if model == "closed_form":
         M = closed_form_basis(th.v0, th.omega, tau, g)  # eqs. (99)-(102), (104)
         p_tilde, _ = gravity_only_eval(broadcast_inputs(p0, th.v0, 0.0, 0.0, 0.0), tau, g)

@@ -24,11 +24,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from wambat.config import load_camera, load_experiments, load_object
-from wambat.errors import InputError
+from wambat.errors import InputError, StateError
 from wambat.output import Progress, save_figure
 
 __all__ = ["DemoSettings", "run_demo"]
@@ -102,6 +103,8 @@ def _perceive(obj, s: DemoSettings, p0, v0, rng, progress_enabled: bool = True) 
     found = np.array([r[0] for r in rows])
     meas = np.array([r[1] for r in rows])
     det_err = np.linalg.norm(meas[found] - p[found], axis=-1)
+    if estimate is None:  # t holds at least the first frame (plan_time >= 0 is checked)
+        raise StateError("demo: no camera frame before the plan time")
     t_full = np.linspace(0.0, s.batting_time, 200)
     return {
         "estimator": est, "estimate": estimate, "t": t, "true_p": p, "true_v": v, "meas": meas,
@@ -150,7 +153,8 @@ def _swing(arm, s: DemoSettings, plan, tau: float) -> dict:
     from wambat.trajectory.dense_check import dense_check
     from wambat.trajectory.torque import check_torque
 
-    out = {"tau_s": tau, "joints": []}
+    out: dict[str, Any] = {"tau_s": tau, "joints": []}
+    joints: list[dict[str, Any]] = out["joints"]
     trajs = []
     for k in range(2):
         start = StartState(angle=s.ready_pose[k])
@@ -160,19 +164,20 @@ def _swing(arm, s: DemoSettings, plan, tau: float) -> dict:
         report = dense_check(traj, arm.limits[k])
         worst = {name: float(np.max(r.violation)) for name, r in report.limits.items()}
         jerk = report.limits["jerk"]
-        joint = {"dense_check_passes": all(worst[k] <= 0.0 for k in ("angle", "velocity",
-                                                                     "acceleration")),
-                 "samples": report.samples,
-                 "worst_violation": {k: worst[k] for k in ("angle", "velocity", "acceleration")},
-                 # the paper's quartic has no jerk limit; the config's is ruckig's
-                 "peak_jerk": float(max(-np.min(jerk.min), np.max(jerk.max))),
-                 "jerk_limit": float(arm.limits[k].jerk[1])}
+        kinematic = ("angle", "velocity", "acceleration")
+        joint: dict[str, Any] = {
+            "dense_check_passes": all(worst[name] <= 0.0 for name in kinematic),
+            "samples": report.samples,
+            "worst_violation": {name: worst[name] for name in kinematic},
+            # the paper's quartic has no jerk limit; the config's is ruckig's
+            "peak_jerk": float(max(-np.min(jerk.min), np.max(jerk.max))),
+            "jerk_limit": float(arm.limits[k].jerk[1])}
         joint["ruckig_min_duration_s"] = {
             "jerk_as_quartic": _ruckig_duration(start, term, tau, arm.limits[k], traj,
                                                 max(joint["peak_jerk"], 1e-9)),
             "jerk_limit": _ruckig_duration(start, term, tau, arm.limits[k], traj,
                                            joint["jerk_limit"])}
-        out["joints"].append(joint)
+        joints.append(joint)
     torque = check_torque(arm, trajs, duration=tau)
     out["peak_torque_Nm"] = torque.peak.tolist()
     out["torque_within_limits"] = bool(torque.ok)
@@ -190,7 +195,7 @@ def _ruckig_duration(start, term, tau, limits, traj, jerk: float) -> float:
     from wambat.trajectory.ruckig_generator import min_durations
 
     accel_end = float(np.asarray(traj.sample(np.array([tau]))[2]).ravel()[-1])
-    return float(min_durations(start, term, accel_end, limits, jerk))
+    return float(min_durations(start, term, np.asarray(accel_end), limits, np.asarray(jerk)))
 
 
 def run_demo(settings: DemoSettings | None = None, out_dir: Path | str = "out/demo",
