@@ -439,7 +439,7 @@ def test_settings_validation_messages():
 
 
 def test_wrong_measurement_shape_raises(flight):
-    with pytest.raises(InputError, match=r"measurement has shape \(3,\), expected \(2,\)"):
+    with pytest.raises(InputError, match=r"measurement .*has shape \(3,\), expected shape \(2\)"):
         HybridEstimator(settings_for("dumbbell")).update(0.0, [1.0, 2.0, 3.0], None)
 
 

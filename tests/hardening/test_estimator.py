@@ -262,3 +262,31 @@ def test_a_per_frame_variance_is_the_measurement_noise_of_that_frame():
     assert same_state(a, ref)
     ratio = np.diag(b.covariance) / np.diag(ref.covariance)
     assert np.all((ratio > 9.0) & (ratio < 11.0))
+
+
+@pytest.mark.parametrize(("kwargs", "words"), [
+    ({"t": 1j}, "t = 1j must be real, not complex"),
+    ({"t": "0.1"}, "t = '0.1' must be"),
+    ({"t": True}, "t = True must be"),
+    ({"measurement": np.array([1.0 + 1.0j, 0.5])}, r"measurement .* must be real, not complex"),
+    ({"measurement": ["1.0", "0.5"]}, r"measurement .* must be an array of numbers"),
+    ({"measurement": np.array([True, False])}, r"measurement .* must be an array of numbers"),
+    ({"measurement": np.zeros(3)}, r"measurement .* has shape \(3,\)"),
+    ({"angle": "0.3"}, "angle = '0.3' must be"),
+    ({"angle": 0.3j}, "angle = 0.3j must be real, not complex"),
+    ({"angle": True}, "angle = True must be"),
+])
+def test_a_frame_of_the_wrong_type_is_a_callers_error_and_changes_nothing(kwargs, words):
+    """Strings, bools and complex numbers are not silently read as numbers (float("0.1"),
+    True as 1, a complex's real part): InputError naming the argument, and the estimator's
+    state and counters are those of the clean run (nothing was half-applied)."""
+    _, ref = clean()
+    est = estimator()
+    for k in range(GOOD):
+        if k == 8:
+            frame = {"t": FLIGHT.t[k], "measurement": FLIGHT.z[k], "angle": FLIGHT.angle[k]}
+            frame.update(kwargs)
+            with pytest.raises(InputError, match=words):
+                est.update(frame["t"], frame["measurement"], frame["angle"])
+        last = est.update(FLIGHT.t[k], FLIGHT.z[k], FLIGHT.angle[k])
+    assert same_state(last, ref)

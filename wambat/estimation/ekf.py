@@ -42,7 +42,7 @@ from filterpy.kalman import ExtendedKalmanFilter
 from wambat.errors import InputError, StateError
 from wambat.estimation.propagation import DEFAULT_MAX_STEP, propagate
 from wambat.model.flight import GRAVITY
-from wambat.validate import finite, non_negative, positive
+from wambat.validate import finite, non_negative, positive, real_array
 
 __all__ = [
     "DEFAULT_GATE_CHI2",
@@ -306,9 +306,8 @@ class FlightEKF:
         """
         r = None if variance is None else positive("variance", variance)
         if z is not None:
-            z = np.asarray(z, dtype=float)
-            if z.shape != (2,):
-                raise InputError(f"measurement has shape {z.shape}, expected (2,) world (x, y) [m]")
+            # a caller's bug (not a bad frame): strings, bools, complex or another shape raise
+            z = real_array("measurement (world (x, y) [m])", z, shape=(2,), exact=True)
         c = self.counters
         c.frames += 1
         t = float(t)

@@ -31,7 +31,7 @@ from wambat.estimation.ekf import EKFSettings, FilterCounters, FlightEKF, FrameS
 from wambat.estimation.propagation import MAX_HORIZON, propagate
 from wambat.estimation.spin import FULL_TURN, SpinTracker
 from wambat.prediction import get_predictor
-from wambat.validate import finite, in_closed, positive
+from wambat.validate import finite, in_closed, positive, real_array
 
 __all__ = ["Estimate", "HybridEstimator", "HybridSettings", "PredictedState", "PredictionStatus",
            "SpinCounters"]
@@ -171,7 +171,7 @@ class HybridEstimator:
             return
         if angle is None:
             c.missing += 1
-        elif not math.isfinite(float(angle)):
+        elif not math.isfinite(angle := float(real_array("angle", angle, shape=(), exact=True))):
             c.rejected_nonfinite += 1
         elif self.spin.add(t, float(angle)):
             c.accepted += 1
@@ -184,8 +184,14 @@ class HybridEstimator:
 
         measurement: position (2,) [m] or None; angle: rotation angle [rad] or None;
         variance: the position's noise variance per coordinate [m²] (None: the settings' R).
+        A time, measurement or angle that is not a real number of its shape (a string, a bool,
+        a complex number) is a caller's bug and raises InputError; a NaN one is a bad frame,
+        refused in the returned status.
         """
-        t = float(t)
+        t = float(real_array("t", t, shape=(), exact=True))
+        if measurement is not None:  # checked before the angle changes any state
+            measurement = real_array("measurement (world (x, y) [m])", measurement, shape=(2,),
+                                     exact=True)
         if self.ekf.time_problem(t):          # a refused frame time brings no angle either
             omega = self.settings.omega_default
         else:
