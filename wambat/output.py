@@ -15,7 +15,7 @@ from typing import Any, TypeVar
 import numpy as np
 
 __all__ = ["Progress", "atomic_path", "check_folder", "check_plot_file", "plot_formats",
-           "print_human", "print_json", "save_figure", "to_jsonable", "write_text"]
+           "print_human", "print_json", "save_figure", "say", "to_jsonable", "write_text"]
 
 T = TypeVar("T")
 
@@ -42,6 +42,16 @@ def to_jsonable(obj: Any) -> Any:
     if isinstance(obj, float) and not math.isfinite(obj):
         return None
     return obj
+
+
+def say(text: str, end: str = "\n") -> None:
+    """Write `text` to stderr if it can still be written (it may be closed, full or gone):
+    a message for a person never costs a result."""
+    try:
+        sys.stderr.write(text + end)
+        sys.stderr.flush()
+    except (AttributeError, OSError, ValueError):
+        pass
 
 
 def print_json(result: Any, stream=None) -> None:

@@ -98,6 +98,22 @@ def _cases(tmp: str) -> list:
         (["bench", "kinematics", "--batch", "-5"], "--batch"),
         (["bench", "trajectory", "--taus", "0.3", "inf"], "--taus"),
         (["bench", "vision", "--batch", "1e9"], "--batch"),
+        (["arm-server", "--port", "99999"], "--port"),
+        (["arm-server", "--port", "-1"], "--port"),
+        (["arm-server", "--watchdog", "0"], "--watchdog"),
+        (["arm-server", "--duration", "-1"], "--duration"),
+        (["plan", "--state", "1,1,-3,1", "--contact-samples", "1"], "--contact-samples"),
+        (["plan", "--state", "1,1,-3,1", "--omega2-samples", "1e9"], "--omega2-samples"),
+        (["plan", "--state", "nan,1,-3,1"], "--state"),
+        (["plan", "--state", "1,1,-3"], "--state"),
+        (["plot", "plan-history", "--seed", "-1", "--out", f"{tmp}/h.png"], "--seed"),
+        (["plot", "region", "--contact-samples", "1", "--out", f"{tmp}/r.png"],
+         "--contact-samples"),
+        (["plot", "region", "--out", f"{tmp}/r.unknown"], "--out"),
+        (["campaign", "--throws", "0"], "--throws"),
+        (["campaign", "--seed", "-1"], "--seed"),
+        (["view", "--episode", tmp], "has no episodes.jsonl"),
+        (["preview", "--seed", "-1"], "--seed"),
     ]
 
 

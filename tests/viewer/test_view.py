@@ -111,7 +111,7 @@ def test_view_command_writes_the_static_page_and_stops(tmp_path, arm, capsys):
     assert main(["view", "--episode", f"{tmp_path}:3", "--html", str(page), "--json",
                  "--quiet"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["shown"] and out["note"] is None and out["held_s"] == 0.0
+    assert out["shown"] and out["held_s"] == 0.0
     assert out["source"] == "episode 3 (seed 11)" and out["frame_rate"] == 500.0
     assert page.stat().st_size > 500_000
 
@@ -124,17 +124,11 @@ def test_view_command_refuses_a_bad_episode_spec(tmp_path, capsys):
     assert "must end in .html" in capsys.readouterr().err
 
 
-def test_view_without_episodes_shows_the_planned_demo_throw_and_says_so(tmp_path, arm,
-                                                                         monkeypatch, capsys):
-    import wambat.viewer.planned_scene as planned
-
-    monkeypatch.setattr(planned, "scene_from_planner", lambda *a, **k: synthetic_scene(arm))
-    page = tmp_path / "demo.html"
-    assert main(["view", "--episode", str(tmp_path), "--html", str(page), "--json",
-                 "--quiet"]) == 0
-    out = json.loads(capsys.readouterr().out)
-    assert "has no episodes.jsonl" in out["note"] and "demo's throw" in out["note"]
-    assert out["source"] == "synthetic test swing" and page.is_file()
+def test_view_refuses_a_folder_without_episodes_before_any_work(tmp_path, capsys):
+    """A folder no campaign wrote into is refused naming it (no stand-in scene is shown)."""
+    assert main(["view", "--episode", str(tmp_path), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert str(tmp_path) in err and "has no episodes.jsonl" in err and "Traceback" not in err
 
 
 def test_preview_writes_the_page_of_the_planned_swing(tmp_path, arm, monkeypatch, capsys):

@@ -42,6 +42,7 @@ from wambat.link.safety import SafetyLimits, check_motion
 from wambat.link.segment import Motion, SwingSegment, hold
 from wambat.link.server import ArmServer
 from wambat.model.arm import Arm, load_arm
+from wambat.output import say
 from wambat.trajectory.base import StartState, Terminal
 from wambat.trajectory.quartic.generator import coefficients
 
@@ -163,7 +164,7 @@ def _latency(arm: Arm, client: ArmClient, n: int, progress: bool) -> dict:
         else:
             refused += 1
         if progress and i % 100 == 0:
-            print(f"\rlink latency {i}/{n}", end="", file=sys.stderr)
+            say(f"\rlink latency {i}/{n}", end="")
     out: dict = {"transport": _quantiles(transport), "send_to_execution": _quantiles(execution),
                  "check": _quantiles(list(np.subtract(execution, transport, dtype=float))),
                  "round_trip": _quantiles(round_trip), "refused": refused}

@@ -20,7 +20,7 @@ from wambat import __version__
 from wambat.cli._args import real
 from wambat.config import CONFIG_ENV, check_overrides
 from wambat.errors import WambatError
-from wambat.output import print_human, print_json
+from wambat.output import print_human, print_json, say
 
 __all__ = ["build_parser", "main"]
 
@@ -73,11 +73,7 @@ def _finite_floats(parser: argparse.ArgumentParser) -> None:
 
 def _say(text: str) -> None:
     """Write one line to stderr if it can still be written (it may be closed or full)."""
-    try:
-        sys.stderr.write(text + "\n")
-        sys.stderr.flush()
-    except (AttributeError, OSError, ValueError):
-        pass
+    say(text)
 
 
 def _silence_stdout() -> None:

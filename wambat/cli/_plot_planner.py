@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from wambat.cli._args import real
+from wambat.cli._args import SEED, count, plot_file, real
 from wambat.config import OBJECT_NAMES
 
 
@@ -34,17 +34,17 @@ def register_plot(sub, common) -> None:
     p.add_argument("--object", choices=OBJECT_NAMES, default="dumbbell")
     p.add_argument("--t0", type=real(0.0, 0.7, unit="s"), default=0.2,
                    help="time of the planning cycle on the simulated throw [s]")
-    p.add_argument("--contact-samples", type=int, default=60)
-    p.add_argument("--omega2-samples", type=int, default=60)
-    p.add_argument("--out", type=Path, default=Path("region.png"))
+    p.add_argument("--contact-samples", type=count(2, 2000), default=60)
+    p.add_argument("--omega2-samples", type=count(2, 2000), default=60)
+    p.add_argument("--out", type=plot_file, default=Path("region.png"))
     p.set_defaults(func=_region)
 
     p = sub.add_parser("plan-history", parents=[common],
                        help="planned (φ1, ω2) per frame over a simulated flight (Fig. 12)")
     p.add_argument("--object", choices=OBJECT_NAMES, default="dumbbell")
     p.add_argument("--mode", choices=("paper", "region"), default="region")
-    p.add_argument("--seed", type=int, default=42)
-    p.add_argument("--contact-samples", type=int, default=30)
-    p.add_argument("--omega2-samples", type=int, default=30)
-    p.add_argument("--out", type=Path, default=Path("history.png"))
+    p.add_argument("--seed", type=SEED, default=42)
+    p.add_argument("--contact-samples", type=count(2, 2000), default=30)
+    p.add_argument("--omega2-samples", type=count(2, 2000), default=30)
+    p.add_argument("--out", type=plot_file, default=Path("history.png"))
     p.set_defaults(func=_history)

@@ -14,6 +14,7 @@ import logging
 import os
 from pathlib import Path
 
+from wambat.cli._args import count, real
 from wambat.errors import InputError
 from wambat.link.protocol import check_key
 from wambat.link.safety import DEFAULT_METHOD, METHODS
@@ -40,14 +41,16 @@ def register(subparsers, common) -> None:
                               help="the arm side of the link: checked segments at 500 Hz")
     p.add_argument("--backend", default="sim", help=f"arm backend: {', '.join(BACKENDS)}")
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
-    p.add_argument("--port", type=int, default=DEFAULT_PORT, help="TCP port (0: any free one)")
+    p.add_argument("--port", type=count(0, 65535), default=DEFAULT_PORT,
+                   help="TCP port (0: any free one)")
     p.add_argument("--key-file", type=Path, help="file holding the shared key (>= 16 bytes)")
     p.add_argument("--key-env", default=KEY_ENV,
                    help=f"environment variable holding the key (default {KEY_ENV})")
-    p.add_argument("--watchdog", type=float, default=DEFAULT_WATCHDOG,
+    p.add_argument("--watchdog", type=real(0.0, 10.0, lo_open=True), default=DEFAULT_WATCHDOG,
                    help="stall [s] after which the arm is brought to rest")
     p.add_argument("--check", default=DEFAULT_METHOD, help=f"segment check: {', '.join(METHODS)}")
-    p.add_argument("--duration", type=float, default=0.0, help="run time [s] (0: until Ctrl-C)")
+    p.add_argument("--duration", type=real(0.0, 86400.0), default=0.0,
+                   help="run time [s] (0: until Ctrl-C)")
     p.add_argument("--start-pose", type=float, nargs=2, default=list(START_POSE),
                    metavar=("PHI1", "PHI2"), help="simulated arm's start pose [rad]")
     p.set_defaults(func=run)

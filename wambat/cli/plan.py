@@ -14,7 +14,7 @@ import argparse
 
 import numpy as np
 
-from wambat.cli._args import real
+from wambat.cli._args import count, real
 from wambat.config import OBJECT_NAMES, TARGET_KINDS
 from wambat.planning import ArmState, ObjectState, Planner, PlannerConfig, PlannerSettings
 from wambat.planning.report import result_summary
@@ -61,8 +61,8 @@ def register(subparsers, common) -> None:
     p.add_argument("--generator", choices=GENERATOR_NAMES, default=d.generator)
     p.add_argument("--inertia", choices=INERTIA, default=d.inertia)
     p.add_argument("--limits", choices=LIMITS, default=d.limits)
-    p.add_argument("--contact-samples", type=int, default=d.contact_samples)
-    p.add_argument("--omega2-samples", type=int, default=d.omega2_samples)
+    p.add_argument("--contact-samples", type=count(2, 2000), default=d.contact_samples)
+    p.add_argument("--omega2-samples", type=count(2, 2000), default=d.omega2_samples)
     p.set_defaults(func=run)
 
 

@@ -2,9 +2,9 @@
 
 DIR is a campaign's `--out` folder (its `episodes.jsonl` and the series files the records
 name; `wambat.viewer.episode_scene`); INDEX picks the episode by its index (default: the
-first). When DIR has no `episodes.jsonl` (no campaign has written one there), the planner's
-swing on the demo's throw is shown instead and the output says so. The live view is served
-on 127.0.0.1 and stopped before the command returns; `--html FILE` writes the static page.
+first). A DIR without `episodes.jsonl` (no campaign wrote one there) is refused before any
+work. The live view is served on 127.0.0.1 and stopped before the command returns; `--html
+FILE` writes the static page.
 """
 
 from __future__ import annotations
@@ -27,6 +27,9 @@ def episode_spec(text: str) -> tuple[Path, int | None]:
     path = Path(folder)
     if path.exists() and not path.is_dir():
         raise argparse.ArgumentTypeError(f"{folder!r} is a file, not a campaign folder")
+    if not (path / "episodes.jsonl").is_file():
+        raise argparse.ArgumentTypeError(
+            f"{folder!r} has no episodes.jsonl: give the --out folder of `wambat campaign`")
     return path, (int(index) if index else None)
 
 
@@ -46,21 +49,13 @@ def run(args) -> dict:
 
     folder, index = args.episode
     arm = load_arm()
-    note = None
-    if (folder / "episodes.jsonl").is_file():
-        from wambat.viewer.episode_scene import load_episode, scene_from_episode
+    from wambat.viewer.episode_scene import load_episode, scene_from_episode
 
-        record, series = load_episode(folder, index)
-        scene = scene_from_episode(record, series, arm)
-    else:
-        from wambat.viewer.planned_scene import scene_from_planner
-
-        note = (f"{str(folder)!r} has no episodes.jsonl (no campaign wrote one there): "
-                f"showing the planner's swing on the demo's throw instead")
-        scene = scene_from_planner()
+    record, series = load_episode(folder, index)
+    scene = scene_from_episode(record, series, arm)
     if isinstance(scene, NoSwing):
         args.exit_code = 1
-        return {"shown": False, "reason": scene.reason, "note": note}
+        return {"shown": False, "reason": scene.reason}
     result = show(arm, scene, html=args.html, hold=hold_of(args), play=not args.no_play,
                   quiet=args.quiet)
-    return {"shown": True, "note": note, **result.to_dict()}
+    return {"shown": True, **result.to_dict()}

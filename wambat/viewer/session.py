@@ -8,11 +8,11 @@ all) and stops the server on every way out. Returns a `ShowResult` for the comma
 
 from __future__ import annotations
 
-import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from wambat.output import say
 from wambat.validate import non_negative
 from wambat.viewer.scene import SwingScene
 
@@ -47,14 +47,13 @@ def show(arm, scene: SwingScene, html: Path | None = None, hold: float = 0.0,
     non_negative("hold", hold)
     with SwingView(arm, scene, play=play) as view:
         if not quiet or hold > 0:   # the URL is the point of serving: said even when quiet
-            print(f"wambat: the swing is at {view.url} (scene: {scene.source})",
-                  file=sys.stderr, flush=True)
+            say(f"wambat: the swing is at {view.url} (scene: {scene.source})")
         written = str(view.write_html(html)) if html is not None else None
         if written and not quiet:
-            print(f"wambat: static page {written} (opens offline)", file=sys.stderr, flush=True)
+            say(f"wambat: static page {written} (opens offline)")
         start = time.monotonic()
         if hold > 0 and not quiet:
-            print(f"wambat: serving for {hold:g} s; Ctrl-C stops", file=sys.stderr, flush=True)
+            say(f"wambat: serving for {hold:g} s; Ctrl-C stops")
         try:
             while time.monotonic() - start < hold:
                 time.sleep(min(_POLL, max(hold - (time.monotonic() - start), 0.0)))
