@@ -97,3 +97,14 @@ def test_plot_real_chain_writes_a_png(tmp_path, capsys):
     res = json.loads(capsys.readouterr().out)
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert len(res["classes"]["mn5008_topspin"]["chain_median_mm"]) == 2
+
+
+def test_a_class_of_two_flights_reports_why_its_chain_was_not_run():
+    """With two flights the leave-one-out prior spread of the online coefficients would come
+    from one flight (σ = 0): the chain is not run and the report says why; the ideal-state
+    figures are still there (this input was refused with 'e_d_sigma = 0.0 must be > 0')."""
+    r = validate_class(load_flight_class(TOPSPIN, limit=2), predictors=("rk4",),
+                       chain=ChainSettings())
+    assert r.chain == () and r.chain_baseline == ()
+    assert "chain not run: 2 flights" in r.chain_note and ">= 3" in r.chain_note
+    assert math.isfinite(r.median_error["rk4"])

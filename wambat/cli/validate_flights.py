@@ -106,6 +106,7 @@ def _class_row(r) -> dict:
         "frame_clock_flights": int(sum(fp.regular_clock for fp in r.per_flight)),
         "chain": [_chain_row(c) for c in r.chain],
         "chain_baseline": [_chain_row(c) for c in r.chain_baseline],
+        "chain_note": r.chain_note,
     }
 
 
@@ -139,7 +140,7 @@ def _print_table(result: dict) -> None:
             f"{c['t_plan']:.2f}s {1e3 * c['median_error_m']:5.1f} / {1e3 * c['worst_error_m']:5.1f}"
             f" ({1e3 * c['median_error_ideal_m']:4.1f}) NIS {c['mean_nis']:4.2f}"
             f" lost {c['lost_tracks']}" for c in row["chain"])
-        print(f"{row['class']:24s} {cells}")
+        print(f"{row['class']:24s} {cells or row['chain_note']}")
     if "plot" in result:
         print(f"plot: {result['plot']}")
 

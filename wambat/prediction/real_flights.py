@@ -46,6 +46,7 @@ __all__ = ["CLOCKS", "ClassReport", "FlightPrediction", "validate_class"]
 
 DEFAULT_START = 0.1  # time after the first sample at which predictions start [s]
 DEFAULT_OUTLIER_GATE = 0.01  # a sample this far from its flight's own fit is dropped [m]
+MIN_CHAIN_FLIGHTS = 3  # the chain's leave-one-out prior spread needs two other flights
 CLOCKS = ("frame", "stamps")  # time base: the frame clock (`flightdata.regular_times`) or raw
 
 
@@ -107,6 +108,7 @@ class ClassReport:
     max_rk4_to_reference: float = float("nan")  # largest RK4 − reference distance [m]
     chain: tuple[ChainSummary, ...] = ()  # the estimator's chain per plan time (issue 17)
     chain_baseline: tuple[ChainSummary, ...] = ()  # the same without the corrections
+    chain_note: str = ""  # why the chain was not run (too few flights), else empty
 
 
 def _throw(f: MeasuredFlight) -> Throw:
@@ -213,7 +215,11 @@ def validate_class(cls: FlightClass, t_start: float = DEFAULT_START,
     errs = {n: np.array([fp.errors[n] for fp in per_flight]) for n in predictors}
     summaries: tuple[ChainSummary, ...] = ()
     baseline: tuple[ChainSummary, ...] = ()
-    if chain is not None:
+    chain_note = ""
+    if chain is not None and len(flights) < MIN_CHAIN_FLIGHTS:
+        chain_note = (f"chain not run: {len(flights)} flights; the online coefficients' prior "
+                      f"spread comes from the other flights, which needs >= {MIN_CHAIN_FLIGHTS}")
+    elif chain is not None:
         summaries = run_chain(chain_flights, chain)[0]
         baseline = run_chain(chain_flights, replace(chain, calibrate_noise=False,
                                                     residual_template=False,
@@ -230,7 +236,7 @@ def validate_class(cls: FlightClass, t_start: float = DEFAULT_START,
         float(np.median([fp.own_k_error for fp in per_flight])),
         _median_se(errs["rk4"]) if "rk4" in errs else float("nan"),
         float(np.median([fp.reference_error for fp in per_flight])),
-        float(np.max([fp.rk4_to_reference for fp in per_flight])), summaries, baseline)
+        float(np.max([fp.rk4_to_reference for fp in per_flight])), summaries, baseline, chain_note)
 
 
 def _shifted(traj, t0: float):
