@@ -40,7 +40,15 @@ def acceleration(v: ArrayLike, omega: ArrayLike, e_d: ArrayLike, e_m: ArrayLike,
 
     v: (..., 2) velocity [m/s]; omega, e_d, e_m: scalars or arrays broadcastable to (...).
     Returns (..., 2) [m/s²]. Pure NumPy, no validation (used inside integration loops).
+    One state (v of shape (2,), Python-float constants, as in the EKF's propagation) takes a
+    path of scalar arithmetic: the same IEEE operations in the same order, so the same bits.
     """
+    if (type(v) is np.ndarray and v.shape == (2,) and type(omega) is float
+            and type(e_d) is float and type(e_m) is float):
+        vx, vy = float(v[0]), float(v[1])
+        drag = e_d * float(np.hypot(vx, vy))
+        lift = e_m * omega
+        return np.array((-drag * vx - lift * vy, -g - drag * vy + lift * vx))  # eq. (35)
     v = np.asarray(v, dtype=float)
     vx, vy = v[..., 0], v[..., 1]
     speed = np.hypot(vx, vy)
