@@ -187,10 +187,11 @@ class SimulatedArm:
         return self._s[:, None] * M * self._s[None, :]
 
     def feedforward(self, reference: JointReference) -> np.ndarray:
-        """τ_ff (2,) [N m]: the controller model's inverse dynamics at the reference."""
+        """τ_ff (2,) [N m]: the controller model's inverse dynamics at the reference (its
+        armature included: Pinocchio's rnea adds armature × q̈ itself)."""
         tau_q = pin.rnea(self._ff_model, self._ff_data, self._q(reference.angle),
                          self._s * reference.velocity, self._s * reference.acceleration)
-        return self._s * tau_q + self._ff_model.armature * reference.acceleration
+        return self._s * tau_q
 
     # ------------------------------------------------------------------ stepping
     def step(self, reference: JointReference,
