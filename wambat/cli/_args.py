@@ -77,3 +77,22 @@ def out_folder(text: str) -> Path:
         return check_folder(text, name="folder")
     except InputError as err:
         raise argparse.ArgumentTypeError(str(err)) from None
+
+
+def numbers(counts: tuple[int, ...]) -> Callable[[str], tuple[float, ...]]:
+    """Comma-separated finite numbers, as many as one of `counts` ("1.2,0.9,-4.5,0.6")."""
+
+    def parse(text: str) -> tuple[float, ...]:
+        try:
+            values = tuple(float(v) for v in text.split(","))
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a list of numbers") from None
+        if len(values) not in counts:
+            raise argparse.ArgumentTypeError(
+                f"{text!r} must have {' or '.join(map(str, counts))} comma-separated numbers")
+        if not all(math.isfinite(v) for v in values):
+            raise argparse.ArgumentTypeError(f"{text!r} must be finite numbers")
+        return values
+
+    parse.__name__ = "numbers"
+    return parse

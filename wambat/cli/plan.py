@@ -10,34 +10,15 @@ origin, x right, y up; m, m/s, rad, rad/s). --arm-state gives φ1, φ2, ω1, ω2
 
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
 
-from wambat.cli._args import count, real
+from wambat.cli._args import count, numbers, real
 from wambat.config import OBJECT_NAMES, TARGET_KINDS
 from wambat.planning import ArmState, ObjectState, Planner, PlannerConfig, PlannerSettings
 from wambat.planning.report import result_summary
 from wambat.planning.settings import GENERATOR_NAMES, INERTIA, LIMITS, MODES, PREDICTOR_NAMES
 
 READY_POSE = (0.0, 1.6)   # [rad] the ready pose of the demo
-
-
-def _numbers(counts: tuple[int, ...]):
-    def parse(text: str) -> tuple[float, ...]:
-        try:
-            values = tuple(float(v) for v in text.split(","))
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a list of numbers") from None
-        if len(values) not in counts:
-            raise argparse.ArgumentTypeError(
-                f"{text!r} must have {' or '.join(map(str, counts))} comma-separated numbers")
-        if not np.all(np.isfinite(values)):
-            raise argparse.ArgumentTypeError(f"{text!r} must be finite numbers")
-        return values
-
-    parse.__name__ = "numbers"
-    return parse
 
 
 def register(subparsers, common) -> None:
@@ -48,10 +29,10 @@ def register(subparsers, common) -> None:
                    help="experiment target (default: the object's own)")
     p.add_argument("--target-x", type=real(unit="m"), default=None,
                    help="x of the target [m] (default: the middle of its range)")
-    p.add_argument("--state", type=_numbers((4, 6)), required=True,
+    p.add_argument("--state", type=numbers((4, 6)), required=True,
                    metavar="x,y,vx,vy[,theta,omega]")
     p.add_argument("--t0", type=real(0.0, 100.0, unit="s"), default=0.0)
-    p.add_argument("--arm-state", type=_numbers((2, 4, 6)), default=None,
+    p.add_argument("--arm-state", type=numbers((2, 4, 6)), default=None,
                    metavar="phi1,phi2[,w1,w2[,psi1,psi2]]")
     d = PlannerSettings.from_file()
     p.add_argument("--mode", choices=MODES, default=d.mode)

@@ -11,10 +11,9 @@ before the command returns.
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
 
-from wambat.cli._args import SEED, real
+from wambat.cli._args import SEED, numbers, real
 from wambat.config import load_experiments
 from wambat.errors import InputError
 from wambat.output import check_folder
@@ -58,25 +57,6 @@ def hold_of(args) -> float:
     return 0.0 if args.html is not None else DEFAULT_HOLD
 
 
-def _numbers(counts: tuple[int, ...]):
-    """Comma-separated finite numbers, as many as one of `counts`."""
-
-    def parse(text: str) -> tuple[float, ...]:
-        try:
-            values = tuple(float(v) for v in text.split(","))
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a list of numbers") from None
-        if len(values) not in counts:
-            raise argparse.ArgumentTypeError(
-                f"{text!r} must have {' or '.join(map(str, counts))} comma-separated numbers")
-        if not all(math.isfinite(v) for v in values):
-            raise argparse.ArgumentTypeError(f"{text!r} must be finite numbers")
-        return values
-
-    parse.__name__ = "numbers"
-    return parse
-
-
 def register(subparsers, common) -> None:
     from wambat.config import OBJECT_NAMES, TARGET_KINDS
     from wambat.planning.settings import (
@@ -97,11 +77,11 @@ def register(subparsers, common) -> None:
     g.add_argument("--target-x", type=real(unit="m"), default=None,
                    help="x of the target [m] (default: the demo's 2.5 m for the board, else "
                         "the middle of its range)")
-    g.add_argument("--state", type=_numbers((4, 6)), default=None,
+    g.add_argument("--state", type=numbers((4, 6)), default=None,
                    metavar="x,y,vx,vy[,theta,omega]",
                    help="the object's state at --t0 (default: the demo's throw, estimated)")
     g.add_argument("--t0", type=real(0.0, 100.0, unit="s"), default=0.0)
-    g.add_argument("--arm-state", type=_numbers((2, 4, 6)), default=None,
+    g.add_argument("--arm-state", type=numbers((2, 4, 6)), default=None,
                    metavar="phi1,phi2[,w1,w2[,psi1,psi2]]",
                    help="the arm at t0 (default: at rest in the ready pose)")
     g.add_argument("--seed", type=SEED, default=DemoSettings.seed,
