@@ -212,3 +212,42 @@ def test_a_server_that_stops_answering_raises_instead_of_hanging(arm):
         view._proc.wait(timeout=10)
         with pytest.raises(StateError, match="exited with status"):
             view.static_html()
+
+
+def test_a_terminated_view_stops_its_meshcat_server(tmp_path):
+    """SIGTERM to a command that is serving (as `timeout` or a session's end sends it) stops
+    the meshcat server on the way out, as Ctrl-C does: no orphaned server process remains."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    script = tmp_path / "serve.py"
+    script.write_text(
+        "from wambat.model.arm import load_arm\n"
+        "from tests.viewer.helpers import synthetic_scene\n"
+        "from wambat.viewer.session import show\n"
+        "arm = load_arm()\n"
+        "show(arm, synthetic_scene(arm), hold=60.0)\n")
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[2])}
+    proc = subprocess.Popen([sys.executable, str(script)], stderr=subprocess.PIPE, text=True,
+                            env=env)
+    try:
+        deadline = time.monotonic() + 90.0
+        for line in proc.stderr:  # bounded: the deadline, or the process ends
+            if "serving for" in line or time.monotonic() > deadline:
+                break
+        children = subprocess.run(["pgrep", "-P", str(proc.pid)], capture_output=True,
+                                  text=True).stdout.split()
+        assert children, "the view's server process was not found"
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(timeout=20)
+        time.sleep(0.5)
+        for pid in map(int, children):
+            with pytest.raises(ProcessLookupError):
+                os.kill(pid, 0)
+    finally:
+        if proc.poll() is None:
+            proc.kill()

@@ -8,7 +8,11 @@ all) and stops the server on every way out. Returns a `ShowResult` for the comma
 
 from __future__ import annotations
 
+import signal
+import threading
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -39,13 +43,32 @@ class ShowResult:
         return dict(self.__dict__)
 
 
+@contextmanager
+def _terminate_as_interrupt() -> Iterator[None]:
+    """While serving, SIGTERM and SIGHUP end the command as Ctrl-C does, so that the server is
+    stopped on the way out (by default they end Python at once and leave it running)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    previous = {sig: signal.signal(sig, interrupt) for sig in (signal.SIGTERM, signal.SIGHUP)}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
 def show(arm, scene: SwingScene, html: Path | None = None, hold: float = 0.0,
          play: bool = True, quiet: bool = False) -> ShowResult:
     """Serve `scene` for up to `hold` seconds [s], writing the static page to `html` first."""
     from wambat.viewer.view import FRAME_RATE, SwingView
 
     non_negative("hold", hold)
-    with SwingView(arm, scene, play=play) as view:
+    with _terminate_as_interrupt(), SwingView(arm, scene, play=play) as view:
         if not quiet or hold > 0:   # the URL is the point of serving: said even when quiet
             say(f"wambat: the swing is at {view.url} (scene: {scene.source})")
         written = str(view.write_html(html)) if html is not None else None
