@@ -6,9 +6,8 @@ import numpy as np
 import pytest
 
 from wambat.errors import InputError
+from wambat.model.arm.drives import DRIVE_ARMATURE, DRIVE_VISCOUS_FRICTION
 from wambat.sim.arm import (
-    DRIVE_ARMATURE,
-    DRIVE_VISCOUS_FRICTION,
     ArmTruth,
     JointReference,
     SimulatedArm,

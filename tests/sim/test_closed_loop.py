@@ -14,9 +14,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from wambat.model.arm.drives import DRIVE_ARMATURE
 from wambat.model.impact import object_after_impact
 from wambat.prediction import get_predictor
-from wambat.sim.arm import DRIVE_ARMATURE
 from wambat.sim.camera import SimCamera
 from wambat.sim.closed_loop import EpisodeSettings, run_episode
 from wambat.sim.contact import point_jacobian

@@ -40,14 +40,12 @@ from wambat.errors import InputError
 from wambat.link.protocol import Verdict
 from wambat.link.safety_kernel import planar_parameters, ranges_and_torques
 from wambat.link.segment import Motion, SwingSegment
+from wambat.model.arm.drives import CONTROL_PERIOD, DRIVE_ARMATURE, DRIVE_VISCOUS_FRICTION
 from wambat.trajectory.dense_check import dense_check
 
 __all__ = ["DEFAULT_METHOD", "METHODS", "SafetyCheck", "SafetyLimits", "check_motion",
            "check_segment"]
 
-WAM_ARMATURE = (0.128, 0.0346)      # [kg m²] drives' reflected inertia, J1, J2 (wam-facts.md)
-WAM_VISCOUS = (0.78, 0.23)          # [N m s/rad] drives' reflected viscous friction, J1, J2
-CONTROL_PERIOD = 0.002              # [s] libbarrett's 500 Hz loop
 DEGENERATE = 1e-12                  # |leading coefficient| / max |coefficient| below: lower degree
 DENSE_RATE_HZ = 10_000.0            # the referee's sampling rate for method "dense"
 _QUANTITIES = (("angle", Verdict.ANGLE, "rad"), ("velocity", Verdict.VELOCITY, "rad/s"),
@@ -66,8 +64,8 @@ class SafetyLimits:
     """
 
     joints: tuple[JointLimits, JointLimits]
-    armature: tuple[float, float] = WAM_ARMATURE
-    viscous: tuple[float, float] = WAM_VISCOUS
+    armature: tuple[float, float] = DRIVE_ARMATURE
+    viscous: tuple[float, float] = DRIVE_VISCOUS_FRICTION
     continuity: tuple[float, float, float] = (1e-6, 1e-5, 1e-3)
     max_lead: float = 1.0
     max_duration: float = 5.0

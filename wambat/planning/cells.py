@@ -28,7 +28,7 @@ __all__ = ["COLUMNS", "feasible_cells", "pack_poses", "sample_ranges"]
 # per-pose columns of the packed (m, 17) array
 COLUMNS = ("zeta_lo", "zeta_hi", "k1", "k2", "u_on", "uo_x", "uo_y", "J00", "J01", "J10",
            "J11", "n_x", "n_y", "t_x", "t_y", "r_x", "r_y")
-APPROACH_MARGIN = 1e-6   # [m/s] as `wambat.planning.states.APPROACH_MARGIN`
+APPROACH_MARGIN = 1e-6   # [m/s] v_n⁻ must be below −this for the impact condition (55)
 
 
 def pack_poses(zeta_lo, zeta_hi, k1, k2, u_on, u_o, J, n, t, r_o) -> np.ndarray:
@@ -38,15 +38,19 @@ def pack_poses(zeta_lo, zeta_hi, k1, k2, u_on, u_o, J, n, t, r_o) -> np.ndarray:
     return np.ascontiguousarray(np.stack([np.asarray(c, float) for c in cols], axis=-1))
 
 
-def _omega1_range(P, pose, omega2):
-    lo, hi = P[pose, 0].copy(), P[pose, 1].copy()
-    k1, k2, u_on = P[pose, 2], P[pose, 3], P[pose, 4]
+def impact_bracket(lo, hi, k1, k2, u_on, omega2) -> tuple[np.ndarray, np.ndarray]:
+    """[lo, hi] (K,) of ω1 cut by the impact condition (55): the approach velocity
+    u_on − (k1 ω1 + k2 ω2) < −margin ⇔ k1 ω1 > u_on − k2 ω2 + margin; NaN where no ω1 meets it."""
     with np.errstate(divide="ignore", invalid="ignore"):
         bound = (u_on - k2 * omega2 + APPROACH_MARGIN) / k1                 # eq. (55)
     lo = np.where(k1 > 0.0, np.fmax(lo, bound), lo)
     hi = np.where(k1 < 0.0, np.fmin(hi, bound), hi)
     never = (k1 == 0.0) & ~(k2 * omega2 > u_on + APPROACH_MARGIN)
     return np.where(never, np.nan, lo), np.where(never, np.nan, hi)
+
+
+def _omega1_range(P, pose, omega2):
+    return impact_bracket(P[pose, 0], P[pose, 1], P[pose, 2], P[pose, 3], P[pose, 4], omega2)
 
 
 def _contains(lo, hi, x):

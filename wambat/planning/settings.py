@@ -13,6 +13,7 @@ from pathlib import Path
 import tomllib
 
 from wambat.errors import ConfigError, InputError
+from wambat.model.arm.drives import DRIVE_ARMATURE
 
 __all__ = ["INERTIA", "LIMITS", "MODES", "PlannerSettings"]
 
@@ -49,7 +50,7 @@ class PlannerSettings:
     delta_t: float = 0.01             # [s] δt of Algorithm 1 line 13
     max_tries: int = 7                # batting times tried per cycle (t*, t*+δt, t*−δt, …)
     min_swing: float = 0.02           # [s] smallest t* − t_a planned for
-    armature: tuple[float, float] = (0.128, 0.0346)  # [kg m²] drives' reflected inertia
+    armature: tuple[float, float] = DRIVE_ARMATURE  # [kg m²] drives' reflected inertia
 
     def __post_init__(self) -> None:
         for name, choices in (("mode", MODES), ("inertia", INERTIA), ("limits", LIMITS),

@@ -44,7 +44,6 @@ from wambat.trajectory import Generator, IntervalUnion, StartState
 
 __all__ = ["Extension", "StateSpace", "Strike"]
 
-APPROACH_MARGIN = 1e-6   # [m/s] v_n⁻ must be below −this for the impact condition (55)
 MAX_BISECTIONS = 40      # Illinois iterations at most (each halves the bracket or better)
 TABLE_TOLERANCE = 1e-3   # [m/s] |‖v⁺‖ − v*| at which a tabulated root is accepted
 
@@ -139,14 +138,8 @@ class StateSpace:
     def omega1_range(self, pose: np.ndarray, omega2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Step 2(a): [ζ_a, ζ_b] (K,) = hull of joint 1's reachable ω1 ∩ the impact condition."""
         lo, hi = self.reach1[pose].bounds() if pose.size else (np.empty(0), np.empty(0))
-        k1, k2 = self.k1[pose], self.k2[pose]
-        # (55): u_on − (k1 ω1 + k2 ω2) < −margin  ⇔  k1 ω1 > u_on − k2 ω2 + margin
-        with np.errstate(divide="ignore", invalid="ignore"):
-            bound = (self.u_on[pose] - k2 * omega2 + APPROACH_MARGIN) / k1
-        lo = np.where(k1 > 0.0, np.fmax(lo, bound), lo)
-        hi = np.where(k1 < 0.0, np.fmin(hi, bound), hi)
-        never = (k1 == 0.0) & ~(k2 * omega2 > self.u_on[pose] + APPROACH_MARGIN)
-        return np.where(never, np.nan, lo), np.where(never, np.nan, hi)
+        return cells_numpy.impact_bracket(lo, hi, self.k1[pose], self.k2[pose],
+                                          self.u_on[pose], omega2)
 
     # ------------------------------------------------------------------ step 2(b)
     def impact(self, pose: np.ndarray, omega: np.ndarray) -> BattedObject:

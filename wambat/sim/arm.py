@@ -35,12 +35,11 @@ import pinocchio as pin
 
 from wambat.errors import InputError
 from wambat.model.arm import Arm
+from wambat.model.arm.drives import CONTROL_PERIOD, DRIVE_ARMATURE, DRIVE_VISCOUS_FRICTION
 from wambat.model.impact import joint_velocity_jump
 from wambat.validate import finite_array, positive, positive_int
 
 __all__ = [
-    "DRIVE_ARMATURE",
-    "DRIVE_VISCOUS_FRICTION",
     "ArmState",
     "ArmTruth",
     "JointReference",
@@ -48,9 +47,6 @@ __all__ = [
     "TrackingGains",
 ]
 
-DRIVE_ARMATURE = (0.128, 0.0346)        # [kg m²] reflected rotor inertia of J1, J2 (wam-facts)
-DRIVE_VISCOUS_FRICTION = (0.78, 0.23)   # [N m s/rad] reflected viscous friction of J1, J2
-CONTROL_PERIOD = 0.002                  # [s] libbarrett's 500 Hz loop
 TRACKING_BANDWIDTH = 40.0               # [rad/s] natural frequency of the PD loop
 TRACKING_DAMPING = 1.0                  # damping ratio of the PD loop
 _NOMINAL_INERTIA = (0.85, 0.17)         # [kg m²] diagonal of M with armature near the paper's pose

@@ -12,7 +12,8 @@ from __future__ import annotations
 import numpy as np
 
 from wambat.link.backend import MeasuredState
-from wambat.sim.arm import CONTROL_PERIOD, JointReference, SimulatedArm
+from wambat.model.arm.drives import CONTROL_PERIOD
+from wambat.sim.arm import JointReference, SimulatedArm
 
 __all__ = ["SimulatedWam"]
 

@@ -28,7 +28,8 @@ from types import MappingProxyType
 import numpy as np
 
 from wambat.errors import InputError
-from wambat.sim.arm import DRIVE_ARMATURE, DRIVE_VISCOUS_FRICTION, ArmTruth
+from wambat.model.arm.drives import DRIVE_ARMATURE, DRIVE_VISCOUS_FRICTION
+from wambat.sim.arm import ArmTruth
 
 __all__ = ["NOISE_SOURCES", "NoiseModel", "WorldDraw", "parse_noise"]
 
