@@ -6,7 +6,9 @@
 - `arm`: `Arm`, the planar arm with its measured parameters, and `load_arm`;
 - `reference`: the same quantities from Pinocchio's algorithms, the closed forms' reference;
 - `protocol`: `ArmDynamics` (what the trajectory layer calls on an arm) and `ArmModel`
-  (with the bat's kinematics the planner calls).
+  (with the bat's kinematics the planner calls);
+- `drives`: the drives' reflected inertia and viscous friction, no URDF carries them, and the
+  500 Hz control period.
 """
 
 from wambat.model.arm.arm import BAT_FRAMES, PLANAR_JOINTS, Arm, load_arm
