@@ -23,8 +23,8 @@ import numpy as np
 from wambat.config import JointLimits, ObjectConfig
 from wambat.errors import InputError
 from wambat.model.arm import Arm
-from wambat.planning.boundary import Boundary, ContactSamples, boundary_of, contact_samples
-from wambat.planning.poses import feasible_poses, joint_ranges
+from wambat.planning.boundary import Boundary, boundary_of, contact_samples
+from wambat.planning.poses import feasible_angles, feasible_poses, joint_ranges
 from wambat.planning.search import Region, paper_search, region_search
 from wambat.planning.settings import PlannerSettings
 from wambat.planning.states import StateSpace
@@ -210,16 +210,15 @@ class Planner:
         c = self.config
         geometry, scan = c.obj.geometry, c.settings.scan_samples
         scanned = contact_samples(self.boundary, geometry, scan, pred.position, pred.theta)
-        front = scanned.n[:, 0] > 0.0     # footnote 7 keeps no other: the IK only for these
-        poses = feasible_poses(c.arm, ContactSamples(
-            scanned.angle[front], scanned.c[front], scanned.n[front], scanned.r_o[front]),
-            self.ranges)                  # (only the feasible s are used from the scan)
-        if poses.count:   # resample the feasible stretch of normals at the requested resolution
-            window = _feasible_window(poses.s, 2 * math.pi, 2 * math.pi / scan)
+        feasible = feasible_angles(c.arm, scanned, self.ranges)
+        if feasible.size:  # resample the feasible stretch of normals at the requested resolution
+            window = _feasible_window(feasible, 2 * math.pi, 2 * math.pi / scan)
             poses = feasible_poses(c.arm, contact_samples(
                 self.boundary, geometry, c.settings.contact_samples, pred.position,
                 pred.theta, window=window), self.ranges)
-        if poses.count == 0:
+        else:
+            poses = None
+        if poses is None or poses.count == 0:
             return NoPlan(t_a, Reason.NO_POSE, f"t* = {pred.t:.4f} s")
         return StateSpace.build(c.arm, c.obj, c.settings, self.generator, c.target, pred,
                                 poses, start, pred.t - t_a, self.limits)

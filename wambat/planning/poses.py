@@ -8,6 +8,9 @@ for an object flying in from the right towards a target on the right) prunes the
 
 Poses of one (side, branch) at consecutive s form the curve segments of Fig. 8(b); Section 6
 tracks the region along one segment at a time.
+
+The candidates come from the compiled scan `poses_numba.ik_candidates` when numba is
+installed (`compiled=False`: the NumPy reference `ik.solve`; the tests compare both).
 """
 
 from __future__ import annotations
@@ -17,10 +20,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from wambat.model.arm import Arm
-from wambat.model.arm.ik import solve
+from wambat.model.arm.ik import BRANCHES, solve
 from wambat.planning.boundary import ContactSamples
 
-__all__ = ["FeasiblePoses", "feasible_poses", "joint_ranges"]
+__all__ = ["FeasiblePoses", "feasible_angles", "feasible_poses", "joint_ranges"]
+
+SIDES = np.array([1, 1, -1, -1])                       # ik.solve's columns: side-major,
+BRANCH_SIGNS = np.array(BRANCHES * 2)                  # the + then − branch of (47)
 
 
 def joint_ranges(arm: Arm, limits: str = "wam") -> tuple[tuple[float, float], tuple[float, float]]:
@@ -80,13 +86,47 @@ def _runs(mask: np.ndarray) -> list[np.ndarray]:
     return runs
 
 
-def feasible_poses(arm: Arm, contacts: ContactSamples,
-                   ranges: tuple[tuple[float, float], tuple[float, float]]) -> FeasiblePoses:
-    """The feasible poses for the contact samples (Section 4.3) and their segments."""
+def _candidates(arm: Arm, contacts: ContactSamples,
+                ranges: tuple[tuple[float, float], tuple[float, float]], compiled: bool
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(phi (n, 4, 2), a (n, 4), keep (n, 4), side (4,), branch (4,)) of the IK (45)-(49) with
+    (44), (49) and footnote 7 (n_x > 0) for every contact sample."""
     normal_angle = np.arctan2(contacts.n[:, 1], contacts.n[:, 0])        # polar angle φ of n̂
-    ik = solve(arm.planar, contacts.c, normal_angle, side=None, ranges=ranges,
-               offset=arm.face_offset)                                  # eqs. (45)-(49)
-    keep = ik.valid & (contacts.n[:, 0] > 0.0)[:, None]                # (n, 4); footnote 7
+    impl = _compiled() if compiled else None
+    if impl is None:
+        ik = solve(arm.planar, contacts.c, normal_angle, side=None, ranges=ranges,
+                   offset=arm.face_offset)                              # eqs. (45)-(49)
+        phi, a, valid, side, branch = ik.phi, ik.a, ik.valid, ik.side, ik.branch
+    else:
+        phi, a, valid = impl.ik_candidates(arm.planar, contacts.c, normal_angle, ranges,
+                                           arm.face_offset)
+        side, branch = SIDES, BRANCH_SIGNS
+    return phi, a, valid & (contacts.n[:, 0] > 0.0)[:, None], side, branch   # footnote 7
+
+
+def _compiled():
+    """`poses_numba` when numba is installed, else None (the NumPy reference is used)."""
+    try:
+        from wambat.planning import poses_numba
+    except ImportError:  # pragma: no cover - numba is a dependency
+        return None
+    return poses_numba
+
+
+def feasible_angles(arm: Arm, contacts: ContactSamples,
+                    ranges: tuple[tuple[float, float], tuple[float, float]],
+                    compiled: bool = True) -> np.ndarray:
+    """The body-frame normal angles (k,) [rad] of the samples with a feasible pose (the scan
+    that finds the feasible stretch: no poses, no segments)."""
+    _, _, keep, _, _ = _candidates(arm, contacts, ranges, compiled)
+    return contacts.angle[keep.any(axis=1)]
+
+
+def feasible_poses(arm: Arm, contacts: ContactSamples,
+                   ranges: tuple[tuple[float, float], tuple[float, float]],
+                   compiled: bool = True) -> FeasiblePoses:
+    """The feasible poses for the contact samples (Section 4.3) and their segments."""
+    phi, a, keep, side, branch = _candidates(arm, contacts, ranges, compiled)   # (n, 4)
     index = np.full(keep.shape, -1)
     rows, cols = np.nonzero(keep)
     order = np.lexsort((rows, cols))                                    # column-major
@@ -94,6 +134,6 @@ def feasible_poses(arm: Arm, contacts: ContactSamples,
     index[rows, cols] = np.arange(rows.shape[0])
     segments = tuple(index[run, k] for k in range(keep.shape[1]) for run in _runs(keep[:, k]))
     return FeasiblePoses(
-        s=contacts.angle[rows], phi=ik.phi[rows, cols], side=ik.side[cols], branch=ik.branch[cols],
-        a=ik.a[rows, cols], c=contacts.c[rows], n=contacts.n[rows], r_o=contacts.r_o[rows],
+        s=contacts.angle[rows], phi=phi[rows, cols], side=side[cols], branch=branch[cols],
+        a=a[rows, cols], c=contacts.c[rows], n=contacts.n[rows], r_o=contacts.r_o[rows],
         segments=segments)

@@ -1,0 +1,45 @@
+"""The compiled IK scan (`poses_numba`) against its NumPy reference `ik.solve`."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from wambat.config import load_object
+from wambat.model.arm.ik import solve
+from wambat.planning import poses_numba
+from wambat.planning.boundary import boundary_of, contact_samples
+from wambat.planning.poses import feasible_angles, feasible_poses, joint_ranges
+
+
+def test_compiled_candidates_equal_the_numpy_ik_on_random_contacts(arm):
+    """Poses, offsets and the (44)/(49) flags of all four candidates, 4000 random contacts
+    around the arm (both range choices)."""
+    rng = np.random.default_rng(42)
+    c = rng.uniform([-0.6, -0.6], [1.0, 1.0], (4000, 2))
+    angle = rng.uniform(-np.pi, np.pi, 4000)
+    for limits in ("wam", "paper"):
+        ranges = joint_ranges(arm, limits)
+        ik = solve(arm.planar, c, angle, side=None, ranges=ranges, offset=arm.face_offset)
+        phi, a, valid = poses_numba.ik_candidates(arm.planar, c, angle, ranges,
+                                                  arm.face_offset)
+        assert valid.sum() > 200
+        assert np.array_equal(valid, ik.valid)
+        assert np.allclose(phi, ik.phi, atol=1e-12, rtol=0, equal_nan=True)
+        assert np.allclose(a, ik.a, atol=1e-12, rtol=0, equal_nan=True)
+
+
+def test_compiled_feasible_poses_equal_the_reference_for_each_object(arm):
+    """The same poses and segments through either path, for the three objects."""
+    ranges = joint_ranges(arm)
+    for name, theta in (("pingpong", 0.0), ("dumbbell", 0.4), ("square", -0.7)):
+        obj = load_object(name)
+        b = boundary_of(obj.shape, obj.geometry)
+        cs = contact_samples(b, obj.geometry, 720, np.array([0.32, 0.42]), theta=theta)
+        fast, ref = feasible_poses(arm, cs, ranges), feasible_poses(arm, cs, ranges,
+                                                                    compiled=False)
+        assert fast.count == ref.count > 0
+        for field in ("s", "phi", "a", "c", "n", "r_o"):
+            assert np.allclose(getattr(fast, field), getattr(ref, field), atol=1e-12, rtol=0)
+        assert np.array_equal(fast.side, ref.side) and np.array_equal(fast.branch, ref.branch)
+        assert [list(s) for s in fast.segments] == [list(s) for s in ref.segments]
+        assert np.array_equal(feasible_angles(arm, cs, ranges), np.unique(ref.s))
