@@ -89,3 +89,20 @@ def test_region_search_without_numba_gives_the_same_cells(space, monkeypatch):
     assert np.allclose(compiled.cells_omega1, fallback.cells_omega1, rtol=0, atol=1e-9,
                        equal_nan=True)
     assert compiled.area == fallback.area
+
+
+def test_compiled_solved_cells_match_the_numpy_bisection(space):
+    """Step 2(b)iii on the table (`extend(..., table=...)`, solve=True): the compiled
+    Illinois iteration gives the NumPy path's cells and ω1, and |g(ω1)| ≤ the tolerance."""
+    from wambat.planning.states import TABLE_TOLERANCE
+
+    pose, omega2 = _cells(space)
+    _, table = space.extend(pose, omega2, tabulate=True, solve=False, return_table=True)
+    fast = space.extend(pose, omega2, table=table)
+    ref = space.extend(pose, omega2, table=table, compiled=False)
+    assert fast.found.any()
+    assert np.array_equal(fast.found, ref.found) and np.array_equal(fast.reason, ref.reason)
+    assert np.allclose(fast.omega1[fast.found], ref.omega1[ref.found], rtol=0, atol=1e-9)
+    g = space.objective(pose[fast.found], np.stack([fast.omega1, omega2], -1)[fast.found],
+                        table)
+    assert np.all(np.abs(g) <= TABLE_TOLERANCE)

@@ -14,7 +14,8 @@ from numba import njit
 
 from wambat.planning.cells import APPROACH_MARGIN
 
-__all__ = ["cell", "feasible_cells", "flat_arguments", "sample_ranges"]
+__all__ = ["bracket", "cell", "feasible_cells", "flat_arguments", "sample_ranges",
+           "solve_cells"]
 
 
 @njit(cache=True)
@@ -109,16 +110,18 @@ def _sign(x):
 
 
 @njit(cache=True)
-def cell(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma,
-         alpha_t, spin_t, star_t, sight, n, p, w2, cached=None, k=0):
-    """(reason, ω1) of one cell (pose p, ω2): reason 0 found (ω1 the bracket's root),
-    1 ω2 unreachable, 2 [ζ_a, ζ_b] empty, 3 no bracket of a sign change. `cached` (K, n+1,
-    4): the points' (v⁺_x, v⁺_y, ω⁺, valid) from `_ranges`, row k (else solved here)."""
+def bracket(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma,
+            alpha_t, spin_t, star_t, sight, n, p, w2, cached=None, k=0):
+    """(reason, a, b, g(a), g(b)) of one cell (pose p, ω2): reason 0 with the first bracket
+    [a, b] of a sign change of the tabulated g among the l + 1 points, 1 ω2 unreachable,
+    2 [ζ_a, ζ_b] empty, 3 no bracket. `cached` (K, n+1, 4): the points' (v⁺_x, v⁺_y, ω⁺,
+    valid) from `_ranges`, row k (else solved here)."""
+    nan = math.nan
     if not _in_union(r2lo, r2hi, p, w2):
-        return 1, math.nan
+        return 1, nan, nan, nan, nan
     lo, hi = _zeta(P, p, w2)
     if not lo <= hi:
-        return 2, math.nan
+        return 2, nan, nan, nan, nan
     g_prev, w_prev = math.nan, math.nan
     for j in range(n + 1):
         w1 = lo + (hi - lo) * _frac(j, n)
@@ -133,13 +136,72 @@ def cell(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma,
                 g = _residual(alpha_t, spin_t, star_t, sight, vx, vy, w)
         if j > 0 and not math.isnan(g_prev) and not math.isnan(g) and (
                 _sign(g_prev) != _sign(g) or g_prev == 0.0):
-            root = w_prev + (w1 - w_prev) * g_prev / (g_prev - g)
-            if not math.isfinite(root):
-                root = 0.5 * (w_prev + w1)
-            if math.isfinite(root):
-                return 0, root
-            return 3, math.nan
+            return 0, w_prev, w1, g_prev, g
         g_prev, w_prev = g, w1
+    return 3, nan, nan, nan, nan
+
+
+@njit(cache=True)
+def cell(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma,
+         alpha_t, spin_t, star_t, sight, n, p, w2, cached=None, k=0):
+    """(reason, ω1) of one cell (pose p, ω2): reason 0 found (ω1 the bracket's linear
+    root), else the reason of `bracket`."""
+    r, a, b, ga, gb = bracket(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass,
+                              sigma, alpha_t, spin_t, star_t, sight, n, p, w2, cached, k)
+    if r != 0:
+        return r, math.nan
+    root = a + (b - a) * ga / (ga - gb)
+    if not math.isfinite(root):
+        root = 0.5 * (a + b)
+    if math.isfinite(root):
+        return 0, root
+    return 3, math.nan
+
+
+@njit(cache=True)
+def _g(P, unit, vox, voy, omega_o, mass, sigma, alpha_t, spin_t, star_t, sight, p, w1, w2):
+    """The tabulated sign test of (53) at one state (NaN where the impact is not valid)."""
+    vx, vy, w, valid = _after(P, unit, vox, voy, omega_o, mass, sigma, p, w1, w2)
+    if not valid:
+        return math.nan
+    return _residual(alpha_t, spin_t, star_t, sight, vx, vy, w)
+
+
+@njit(cache=True)
+def solve_cell(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma,
+               alpha_t, spin_t, star_t, sight, n, p, w2, tol, max_iter):
+    """(reason, ω1) of one cell with ω1 solved on the table's g to |g| ≤ tol [m/s] (step
+    2(b)iii: Illinois false position in the first bracket, as `StateSpace._bisect`); reason 3
+    when the iteration leaves the valid impacts or does not converge."""
+    r, a, b, fa, fb = bracket(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass,
+                              sigma, alpha_t, spin_t, star_t, sight, n, p, w2)
+    if r != 0:
+        return r, math.nan
+    x, fx = (a, fa) if abs(fa) <= abs(fb) else (b, fb)
+    side = 0
+    for _ in range(max_iter):
+        if not abs(fx) > tol:
+            break
+        c = b - fb * (b - a) / (fb - fa)
+        if not (math.isfinite(c) and min(a, b) < c < max(a, b)):
+            c = 0.5 * (a + b)
+        fc = _g(P, unit, vox, voy, omega_o, mass, sigma, alpha_t, spin_t, star_t, sight,
+                p, c, w2)
+        x, fx = c, fc
+        if math.isnan(fc):
+            return 3, math.nan
+        if _sign(fc) == _sign(fa):                                   # root in [c, b]
+            a, fa = c, fc
+            if side == 1:
+                fb *= 0.5                                            # Illinois
+            side = 1
+        else:
+            b, fb = c, fc
+            if side == -1:
+                fa *= 0.5
+            side = -1
+    if abs(fx) <= tol:
+        return 0, x
     return 3, math.nan
 
 
@@ -223,3 +285,26 @@ def sample_ranges(P, reach2_lo, reach2_hi, unit, obj, pose, omega2, n, keep=Fals
     ranges = (0.0, 0.0, 0.0, 0) if out[3] == 0 else (float(out[0]), float(out[1]),
                                                       float(out[2]), int(out[3]))
     return (ranges, cached) if keep else ranges
+
+
+@njit(cache=True)
+def _solve_cells(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma,
+                 alpha_t, spin_t, star_t, sight, pose, omega2, n, tol, max_iter, omega1,
+                 reason):
+    for k in range(pose.shape[0]):
+        reason[k], omega1[k] = solve_cell(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy,
+                                          omega_o, mass, sigma, alpha_t, spin_t, star_t,
+                                          sight, n, pose[k], omega2[k], tol, max_iter)
+
+
+def solve_cells(P, reach1_lo, reach1_hi, reach2_lo, reach2_hi, unit, obj, table, pose,
+                omega2, n, tol, max_iter):
+    """(found (K,), ω1 (K,) [rad/s], reason (K,)) as `feasible_cells`, with ω1 solved on the
+    table to |g| ≤ tol [m/s] in at most `max_iter` Illinois steps (`solve_cell`)."""
+    args = flat_arguments(P, reach1_lo, reach1_hi, reach2_lo, reach2_hi, unit, obj, table, n)
+    K = pose.shape[0]
+    omega1, reason = np.empty(K), np.empty(K, np.int64)
+    _solve_cells(*args[:15], np.ascontiguousarray(pose, np.int64),
+                 np.ascontiguousarray(omega2, float), args[15], float(tol), int(max_iter),
+                 omega1, reason)
+    return reason == 0, omega1, reason

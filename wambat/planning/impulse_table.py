@@ -49,16 +49,31 @@ class ImpulseTable:
         return speed[:, None] * unit, vn < 0.0
 
 
-def build_impulse_table(W: np.ndarray, n: np.ndarray, mu: float, e: float) -> ImpulseTable:
-    """The table for m contacts: W (m, 2, 2), n (m, 2) into the object, μ, e."""
+def build_impulse_table(W: np.ndarray, n: np.ndarray, mu: float, e: float,
+                        compiled: bool = True) -> ImpulseTable:
+    """The table for m contacts: W (m, 2, 2), n (m, 2) into the object, μ, e (the impulses by
+    the compiled `impact_numba.unit_impulses` when numba is installed, else `solve_batch`)."""
     m = n.shape[0]
     t = np.stack([n[:, 1], -n[:, 0]], axis=-1)                         # t̂ × n̂ = 1
     theta = -math.pi + np.arange(DIRECTIONS) * math.pi / (DIRECTIONS - 1)
-    c, s = np.cos(theta), np.sin(theta)
-    v = c[None, :, None] * t[:, None, :] + s[None, :, None] * n[:, None, :]   # (m, D, 2)
-    Wb = np.broadcast_to(W[:, None], (m, DIRECTIONS, 2, 2))
-    nb = np.broadcast_to(n[:, None], (m, DIRECTIONS, 2))
-    hit = solve_batch(Wb.reshape(-1, 2, 2), nb.reshape(-1, 2), v.reshape(-1, 2), mu, e)
-    unit = np.where(hit.valid[:, None], hit.impulse, np.nan).reshape(m, DIRECTIONS, 2)
+    impl = _compiled() if compiled else None
+    if impl is not None:
+        unit = impl.unit_impulses(W, n, t, theta, mu, e)
+    else:
+        c, s = np.cos(theta), np.sin(theta)
+        v = c[None, :, None] * t[:, None, :] + s[None, :, None] * n[:, None, :]   # (m, D, 2)
+        Wb = np.broadcast_to(W[:, None], (m, DIRECTIONS, 2, 2))
+        nb = np.broadcast_to(n[:, None], (m, DIRECTIONS, 2))
+        hit = solve_batch(Wb.reshape(-1, 2, 2), nb.reshape(-1, 2), v.reshape(-1, 2), mu, e)
+        unit = np.where(hit.valid[:, None], hit.impulse, np.nan).reshape(m, DIRECTIONS, 2)
     unit[:, [0, -1]] = 0.0                     # grazing: v_n⁻ = 0, no impulse
     return ImpulseTable(unit_impulse=unit, n=n.copy(), t=t)
+
+
+def _compiled():
+    """`impact_numba` when numba is installed, else None."""
+    try:
+        from wambat.planning import impact_numba
+    except ImportError:  # pragma: no cover - numba is a dependency
+        return None
+    return impact_numba

@@ -57,6 +57,15 @@ def _cells_backend():
     return cells_numba
 
 
+def _impact_backend():
+    """`impact_numba` (the compiled exact impulse) when numba is installed, else None."""
+    try:
+        from wambat.planning import impact_numba
+    except ImportError:  # pragma: no cover - numba is a dependency
+        return None
+    return impact_numba
+
+
 @dataclass(frozen=True)
 class Strike:
     """Impact and task test for a batch (K,) of states (Section 6 step 2(b)i-ii)."""
@@ -144,14 +153,23 @@ class StateSpace:
     # ------------------------------------------------------------------ step 2(b)
     def impact(self, pose: np.ndarray, omega: np.ndarray) -> BattedObject:
         """Impact (Section 2) for states (K,), ω (K, 2): eqs. (2), (52), (6), (7) with the
-        per-pose W and J of `build` (the same steps as `object_after_impact`)."""
+        per-pose W and J of `build` (the same steps as `object_after_impact`; the impulse by
+        the compiled `impact_numba.impulses`, whose `impact` field is then None)."""
         P, o = self.poses, self.obj
         u_b = np.einsum("kij,kj->ki", self.J[pose], omega)              # eq. (52)
-        impact = solve_batch(self.W[pose], P.n[pose], self.u_o[pose] - u_b, o.friction,
-                             o.restitution)                              # eq. (2), Section 2
+        impl = _impact_backend()
+        if impl is None:
+            impact = solve_batch(self.W[pose], P.n[pose], self.u_o[pose] - u_b, o.friction,
+                                 o.restitution)                          # eq. (2), Section 2
+            impulse, valid = impact.impulse, impact.valid
+        else:                     # the compiled twin: the impulse and validity only
+            impact = None
+            impulse, valid = impl.impulses(self.W[pose], P.n[pose], self.u_o[pose] - u_b,
+                                           o.friction, o.restitution)
         v_plus, w_plus = object_after(self.predicted.velocity, self.predicted.omega, o.mass,
-                                      o.moment_of_inertia, P.r_o[pose], impact.impulse)
-        return BattedObject(v=v_plus, omega=w_plus, valid=impact.valid, impact=impact)
+                                      o.moment_of_inertia, P.r_o[pose], impulse)
+        return BattedObject(v=v_plus, omega=w_plus, valid=valid,
+                            impact=impact)  # type: ignore[arg-type]
 
     @cached_property
     def impulses(self) -> ImpulseTable:
@@ -200,6 +218,21 @@ class StateSpace:
                                                     packed_table, pose, omega2, n, **extra)
         return Extension(pose=pose, omega2=omega2, found=found, omega1=omega1,
                          reason=reason), table
+
+    def _solve_tabulated(self, pose: np.ndarray, omega2: np.ndarray,
+                         table: TaskTable) -> Extension:
+        """`extend(..., table=table)` compiled: the bracket of step 2(b)ii and the Illinois
+        iteration of 2(b)iii on the table's g (`cells_numba.solve_cells`)."""
+        from wambat.planning import cells_numba
+
+        P, r1lo, r1hi, r2lo, r2hi, unit, obj = self._packed
+        packed_table = (np.ascontiguousarray(table.alpha, float),
+                        np.ascontiguousarray(table.spin, float),
+                        np.ascontiguousarray(table.speed, float), float(table.sight))
+        found, omega1, reason = cells_numba.solve_cells(
+            P, r1lo, r1hi, r2lo, r2hi, unit, obj, packed_table, pose, omega2,
+            self.settings.omega1_intervals, TABLE_TOLERANCE, MAX_BISECTIONS)
+        return Extension(pose=pose, omega2=omega2, found=found, omega1=omega1, reason=reason)
 
     def _tabulated_impact(self, pose: np.ndarray, omega: np.ndarray) -> BattedObject:
         """The impacts for tabulated sign tests: by the impulse table when it is enabled."""
@@ -292,20 +325,26 @@ class StateSpace:
 
     def extend(self, pose: np.ndarray, omega2: np.ndarray, tabulate: bool = False,
                table: TaskTable | None = None, solve: bool = True,
-               return_table: bool = False):
+               return_table: bool = False, compiled: bool = True):
         """Steps 2(a)-(b) for the cells (pose[i], omega2[i]), all at once.
 
         tabulate: answer the sign tests of (53) from a `TaskTable` built for these cells, or
         from `table` when given (the returned ω1 then solves the table's stand-in; `refine`
         solves the predictor's). solve=False decides feasibility by the bracket alone (the
         bisection of step 2(b)iii converges in every bracket of the continuous residual) and
-        returns the bracket's linear-interpolation estimate of ω1. Returns an `Extension`, or
-        (Extension, the table used) with return_table."""
+        returns the bracket's linear-interpolation estimate of ω1. With a `table`, the
+        impulse table and numba, both run compiled (`cells_numba`; compiled=False: the
+        NumPy path below, the reference). Returns an `Extension`, or (Extension, the table
+        used) with return_table."""
         pose = np.asarray(pose, dtype=int).ravel()
         omega2 = np.asarray(omega2, dtype=float).ravel()
         if (not solve and self.settings.impulse_table and (tabulate or table is not None)
                 and pose.size):
             ext, table = self._cells_tabulated(pose, omega2, table)
+            return (ext, table) if return_table else ext
+        if (solve and compiled and table is not None and self.settings.impulse_table
+                and pose.size and _cells_backend() is not cells_numpy):
+            ext = self._solve_tabulated(pose, omega2, table)
             return (ext, table) if return_table else ext
         K, n = pose.shape[0], self.settings.omega1_intervals
         reason = np.zeros(K, dtype=int)
