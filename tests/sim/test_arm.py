@@ -104,14 +104,16 @@ def test_within_tick_states_and_jumps(arm):
 
 
 def test_feedforward_is_the_closed_form_plus_the_drives_armature_once(arm):
-    """τ_ff = τ(φ, ω, α) of the URDF's planar closed form + armature × α: Pinocchio's rnea
-    already adds the model's armature, so the drives' inertia is counted once (it was added a
-    second time: 0.26 N m too much on J1 at α = 2 rad/s²)."""
+    """τ_ff = τ(φ, ω, α) of the URDF's planar closed form + armature × α + b₀ ω: Pinocchio's
+    rnea already adds the model's armature, so the drives' inertia is counted once (it was
+    added a second time: 0.26 N m too much on J1 at α = 2 rad/s²); the drives' nominal viscous
+    friction b₀ is fed forward."""
     sim = SimulatedArm(arm)
     rng = np.random.default_rng(5)
     for _ in range(20):
         phi = rng.uniform(-1, 1, 2) + [0.3, 1.5]
         omega, alpha = rng.normal(0, 2, 2), rng.normal(0, 20, 2)
         tau = sim.feedforward(JointReference(phi, omega, alpha))
-        expected = arm.inverse_dynamics(phi, omega, alpha) + np.asarray(DRIVE_ARMATURE) * alpha
+        expected = (arm.inverse_dynamics(phi, omega, alpha) + np.asarray(DRIVE_ARMATURE) * alpha
+                    + np.asarray(DRIVE_VISCOUS_FRICTION) * omega)
         np.testing.assert_allclose(tau, expected, rtol=1e-9, atol=1e-9)

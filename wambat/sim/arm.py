@@ -8,14 +8,16 @@ the same kinematics with a different truth (issue 14's noise model):
 - the drives' reflected inertia as `model.armature` (Barrett's rotor inertias reflected
   through the transmissions: J1 0.128, J2 0.0346 kg m², docs/simulator.md), which
   Pinocchio's crba and aba add to the diagonal of M;
-- the drives' viscous friction τ_f = -b ω (J1 0.78, J2 0.23 N m s/rad), which the planner
-  does not model.
+- the drives' viscous friction τ_f = -b ω, b = (1 + u) × the nominal b₀ (J1 0.78, J2 0.23
+  N m s/rad), which the planner does not model.
 
 Forward dynamics is Pinocchio's ABA: M(q) q̈ + h(q, q̇) = τ_q, with the paper's angles
 φ = s q + offset (s = ±1 per joint), so q̇ = s ω and τ_q = s τ_φ. Joint tracking runs at
 the control period (2 ms, libbarrett's 500 Hz): τ = τ_ff + K_p (φ_r − φ) + K_d (ω_r − ω)
-with the feed-forward τ_ff the inverse dynamics of the *controller's* model (the URDF arm
-plus the nominal armature, no friction) at the reference (at mid-tick when given),
+with the feed-forward τ_ff = RNEA(φ_r, ω_r, α_r) + b₀ ω_r of the *controller's* model: the
+URDF arm, the drives' nominal armature and nominal viscous friction b₀ (what a real WAM's
+controller knows from Barrett's data; never the simulated arm's perturbed truth), at the
+reference (at mid-tick when given),
 saturated at the torque limits and held over the period; the state is integrated by RK4 in
 `substeps` steps.
 
@@ -66,14 +68,16 @@ class ArmTruth:
     mass_scale: tuple[float, float] = (1.0, 1.0)      # 1 + u of each body's mass
     inertia_scale: tuple[float, float] = (1.0, 1.0)   # 1 + u of each body's rotational inertia
     armature: tuple[float, float] = DRIVE_ARMATURE    # [kg m²]
-    viscous_friction: tuple[float, float] = DRIVE_VISCOUS_FRICTION  # [N m s/rad]
+    viscous_friction: tuple[float, float] = DRIVE_VISCOUS_FRICTION  # [N m s/rad] true b
+    # [N m s/rad] the drives' nominal b₀, which the controller feeds forward (b = (1 + u) b₀)
+    nominal_viscous_friction: tuple[float, float] = DRIVE_VISCOUS_FRICTION
 
     def __post_init__(self) -> None:
         for name in ("mass_scale", "inertia_scale"):
             v = _pair(name, getattr(self, name))
             if np.any(v <= 0.0):
                 raise InputError(f"ArmTruth.{name} = {v.tolist()} must be > 0")
-        for name in ("armature", "viscous_friction"):
+        for name in ("armature", "viscous_friction", "nominal_viscous_friction"):
             v = _pair(name, getattr(self, name))
             if np.any(v < 0.0):
                 raise InputError(f"ArmTruth.{name} = {v.tolist()} must be >= 0")
@@ -139,6 +143,7 @@ class SimulatedArm:
         self._ff_model.armature = np.array(_pair("feedforward_armature", feedforward_armature))
         self._ff_data = self._ff_model.createData()
         self._friction = np.asarray(self.truth.viscous_friction, dtype=float)
+        self._ff_friction = np.asarray(self.truth.nominal_viscous_friction, dtype=float)
         self._kp = np.asarray(self.gains.stiffness, dtype=float)
         self._kd = np.asarray(self.gains.damping, dtype=float)
         self._tau_lo = np.array([j.torque[0] for j in arm.limits], dtype=float)
@@ -183,11 +188,12 @@ class SimulatedArm:
         return self._s[:, None] * M * self._s[None, :]
 
     def feedforward(self, reference: JointReference) -> np.ndarray:
-        """τ_ff (2,) [N m]: the controller model's inverse dynamics at the reference (its
-        armature included: Pinocchio's rnea adds armature × q̈ itself)."""
+        """τ_ff (2,) [N m]: the controller model's inverse dynamics at the reference, its
+        armature included (Pinocchio's rnea adds armature × q̈ itself), plus the drives'
+        nominal viscous torque b₀ ω_r."""
         tau_q = pin.rnea(self._ff_model, self._ff_data, self._q(reference.angle),
                          self._s * reference.velocity, self._s * reference.acceleration)
-        return self._s * tau_q
+        return self._s * tau_q + self._ff_friction * reference.velocity
 
     # ------------------------------------------------------------------ stepping
     def step(self, reference: JointReference,

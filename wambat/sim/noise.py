@@ -147,7 +147,10 @@ class NoiseModel:
         viscous = tuple(fr * b * (1.0 + rng.uniform(-FRICTION_SPREAD * fr, FRICTION_SPREAD * fr))
                         for b in DRIVE_VISCOUS_FRICTION)
         arm = ArmTruth(mass_scale=mass, inertia_scale=inertia,  # type: ignore[arg-type]
-                       armature=DRIVE_ARMATURE, viscous_friction=viscous)  # type: ignore[arg-type]
+                       armature=DRIVE_ARMATURE, viscous_friction=viscous,  # type: ignore[arg-type]
+                       # the drives' nominal b₀ (the controller's feed-forward) at this factor
+                       nominal_viscous_friction=tuple(  # type: ignore[arg-type]
+                           fr * b for b in DRIVE_VISCOUS_FRICTION))
         decay = f("spin_decay")
         cam = f("camera")
         return WorldDraw(
