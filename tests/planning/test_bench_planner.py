@@ -21,3 +21,6 @@ def test_bench_reports_percentiles_plans_and_areas_per_object():
     assert set(region["objects"]) == {"pingpong", "dumbbell", "square"}
     assert region["fraction_with_plan"] == 1.0 and region["mean_region_area"] > 0
     assert region["meets_target"] == (region["p95_ms"] <= bench.TARGETS_MS["region"])
+    # each flight's first cycle is cold, the others warm; together they are all cycles
+    assert region["cpu_cold"]["cycles"] == len(bench.SCENARIOS)
+    assert region["cpu_warm"]["cycles"] == len(bench.SCENARIOS)

@@ -106,3 +106,12 @@ def test_compiled_solved_cells_match_the_numpy_bisection(space):
     g = space.objective(pose[fast.found], np.stack([fast.omega1, omega2], -1)[fast.found],
                         table)
     assert np.all(np.abs(g) <= TABLE_TOLERANCE)
+
+
+def test_compiled_coarse_table_equals_the_numpy_one(space):
+    """Paper mode's coarse task table: the sample ranges in one compiled pass give the
+    table of the NumPy lookups."""
+    fast, ref = space.coarse_table(), space.coarse_table(compiled=False)
+    for field in ("alpha", "spin", "speed"):
+        assert np.allclose(getattr(fast, field), getattr(ref, field), rtol=1e-12, atol=1e-12)
+    assert fast.sight == ref.sight

@@ -43,3 +43,16 @@ def test_compiled_feasible_poses_equal_the_reference_for_each_object(arm):
         assert np.array_equal(fast.side, ref.side) and np.array_equal(fast.branch, ref.branch)
         assert [list(s) for s in fast.segments] == [list(s) for s in ref.segments]
         assert np.array_equal(feasible_angles(arm, cs, ranges), np.unique(ref.s))
+
+
+def test_masked_contacts_have_no_candidate_and_the_others_are_unchanged(arm):
+    rng = np.random.default_rng(3)
+    c = rng.uniform([-0.6, -0.6], [1.0, 1.0], (2000, 2))
+    angle = rng.uniform(-np.pi, np.pi, 2000)
+    mask = rng.random(2000) < 0.5
+    ranges = joint_ranges(arm)
+    full = poses_numba.ik_candidates(arm.planar, c, angle, ranges, arm.face_offset)
+    part = poses_numba.ik_candidates(arm.planar, c, angle, ranges, arm.face_offset, mask=mask)
+    assert not part[2][~mask].any() and np.all(np.isnan(part[0][~mask]))
+    for a, b in zip(full, part, strict=True):
+        assert np.array_equal(a[mask], b[mask], equal_nan=True)

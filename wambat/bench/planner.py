@@ -8,7 +8,9 @@ lines 16-21). Reports per mode the cycle time percentiles (p50, p95, p99, max) [
 time and, under "cpu", of this process's CPU time (the machine is shared), the
 fraction of cycles with a plan, and the mean area of the region Ξ each mode finds in the
 (φ1, ω2) plane [rad²/s], per object and overall, against the issue's targets (paper mode
-p95 ≤ 2 ms, region mode p95 ≤ 7 ms on this machine).
+p95 ≤ 2 ms, region mode p95 ≤ 7 ms on this machine). "cpu_cold" is each flight's first cycle
+(no running plan: t* initialised from the predicted flight, the arm at rest), "cpu_warm"
+the following cycles of the flight (consecutive camera frames, the arm on its last plan).
 """
 
 from __future__ import annotations
@@ -120,6 +122,8 @@ def run(args: argparse.Namespace, progress_enabled: bool = True) -> dict:
         mode_cpus: list[float] = []
         mode_area: list[float] = []
         mode_found, per_object = 0, {}
+        mode_cold: list[float] = []   # CPU time of each flight's first cycle (arm at rest)
+        mode_warm: list[float] = []   # of the following ones (a running plan to follow)
         for i, (name, (target, x, point, omega)) in enumerate(SCENARIOS.items()):
             obj = load_object(name)
             planner = Planner(PlannerConfig.load(name, target, x, settings=settings, arm=arm))
@@ -128,9 +132,11 @@ def run(args: argparse.Namespace, progress_enabled: bool = True) -> dict:
             times, cpus, found, areas = [], [], 0, []
             for f in range(args.flights):
                 p0, v0 = _throw(obj, np.array(point) + jitter[i, f], omega)
-                for dt, dcpu, result in _flight_cycles(planner, obj, p0, v0, omega, t0s):
+                for k, (dt, dcpu, result) in enumerate(_flight_cycles(planner, obj, p0, v0,
+                                                                      omega, t0s)):
                     times.append(dt)
                     cpus.append(dcpu)
+                    (mode_cold if k == 0 else mode_warm).append(dcpu)
                     if isinstance(result, Plan):
                         found += 1
                         areas.append(result.region_area)
@@ -146,6 +152,7 @@ def run(args: argparse.Namespace, progress_enabled: bool = True) -> dict:
         summary = _percentiles(mode_times)
         report["modes"][mode] = {
             **summary, "cpu": _percentiles(mode_cpus),
+            "cpu_cold": _percentiles(mode_cold), "cpu_warm": _percentiles(mode_warm),
             "load_average_1min": _load(),
             "fraction_with_plan": mode_found / max(len(mode_times), 1),
             "mean_region_area": float(np.mean(mode_area)) if mode_area else None,

@@ -14,8 +14,10 @@ from numba import njit
 
 from wambat.planning.cells import APPROACH_MARGIN
 
-__all__ = ["bracket", "cell", "feasible_cells", "flat_arguments", "sample_ranges",
-           "solve_cells"]
+CACHED = 6   # per point of the range pass: v⁺_x, v⁺_y, ω⁺, valid, launch angle α, ‖v⁺‖
+
+__all__ = ["bracket", "cell", "feasible_cells", "flat_arguments", "point_ranges",
+           "sample_ranges", "solve_cells"]
 
 
 @njit(cache=True)
@@ -79,7 +81,13 @@ def _index(xp, x):
 @njit(cache=True)
 def _residual(alpha_t, spin_t, star_t, sight, vx, vy, w):
     """The task table's g = ‖v⁺‖ − v*(α, ω⁺) (NaN outside the table, −inf below sight)."""
-    alpha = math.atan2(vy, vx)
+    return _residual_at(alpha_t, spin_t, star_t, sight, vx, math.atan2(vy, vx),
+                        math.hypot(vx, vy), w)
+
+
+@njit(cache=True)
+def _residual_at(alpha_t, spin_t, star_t, sight, vx, alpha, speed, w):
+    """`_residual` with the launch angle α = atan2(v_y, v_x) and ‖v⁺‖ given."""
     A, S = alpha_t.shape[0], spin_t.shape[0]
     if not (w >= spin_t[0] - 1e-9 and w <= spin_t[S - 1] + 1e-9 and alpha <= alpha_t[A - 1]):
         return math.nan
@@ -95,7 +103,7 @@ def _residual(alpha_t, spin_t, star_t, sight, vx, vy, w):
     j1 = min(j0 + 1, S - 1)
     star = ((1 - fa) * (1 - fs) * star_t[i0, j0] + fa * (1 - fs) * star_t[i0 + 1, j0]
             + (1 - fa) * fs * star_t[i0, j1] + fa * fs * star_t[i0 + 1, j1])
-    return math.hypot(vx, vy) - star
+    return speed - star
 
 
 @njit(cache=True)
@@ -114,8 +122,8 @@ def bracket(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma,
             alpha_t, spin_t, star_t, sight, n, p, w2, cached=None, k=0):
     """(reason, a, b, g(a), g(b)) of one cell (pose p, ω2): reason 0 with the first bracket
     [a, b] of a sign change of the tabulated g among the l + 1 points, 1 ω2 unreachable,
-    2 [ζ_a, ζ_b] empty, 3 no bracket. `cached` (K, n+1, 4): the points' (v⁺_x, v⁺_y, ω⁺,
-    valid) from `_ranges`, row k (else solved here)."""
+    2 [ζ_a, ζ_b] empty, 3 no bracket. `cached` (K, n+1, CACHED): the points' (v⁺_x, v⁺_y,
+    ω⁺, valid, α, ‖v⁺‖) from `_ranges`, row k (else solved here)."""
     nan = math.nan
     if not _in_union(r2lo, r2hi, p, w2):
         return 1, nan, nan, nan, nan
@@ -129,11 +137,11 @@ def bracket(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma,
         if _in_union(r1lo, r1hi, p, w1):
             if cached is None:
                 vx, vy, w, valid = _after(P, unit, vox, voy, omega_o, mass, sigma, p, w1, w2)
-            else:
-                vx, vy, w = cached[k, j, 0], cached[k, j, 1], cached[k, j, 2]
-                valid = cached[k, j, 3] > 0.0
-            if valid:
-                g = _residual(alpha_t, spin_t, star_t, sight, vx, vy, w)
+                if valid:
+                    g = _residual(alpha_t, spin_t, star_t, sight, vx, vy, w)
+            elif cached[k, j, 3] > 0.0:
+                g = _residual_at(alpha_t, spin_t, star_t, sight, cached[k, j, 0],
+                                 cached[k, j, 4], cached[k, j, 5], cached[k, j, 2])
         if j > 0 and not math.isnan(g_prev) and not math.isnan(g) and (
                 _sign(g_prev) != _sign(g) or g_prev == 0.0):
             return 0, w_prev, w1, g_prev, g
@@ -241,8 +249,10 @@ def _ranges(P, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma, pose, omega2, n
             cached[k, j, 0], cached[k, j, 1], cached[k, j, 2] = vx, vy, w
             cached[k, j, 3] = 1.0 if valid else 0.0
             if valid:
+                alpha = math.atan2(vy, vx)
+                cached[k, j, 4], cached[k, j, 5] = alpha, math.hypot(vx, vy)
                 lo_w, hi_w = min(lo_w, w), max(hi_w, w)
-                top = max(top, math.atan2(vy, vx))
+                top = max(top, alpha)
                 count += 1
     out[0], out[1], out[2], out[3] = lo_w, hi_w, top, count
 
@@ -275,10 +285,10 @@ def feasible_cells(P, reach1_lo, reach1_hi, reach2_lo, reach2_hi, unit, obj, tab
 
 def sample_ranges(P, reach2_lo, reach2_hi, unit, obj, pose, omega2, n, keep=False):
     """As `wambat.planning.cells.sample_ranges`, compiled; with keep, returns also the
-    points' impacts (K, n+1, 4) for `feasible_cells(..., cached=)`."""
+    points' impacts (K, n+1, CACHED) for `feasible_cells(..., cached=)`."""
     v_o, omega_o, mass, sigma = obj
     out = np.zeros(4)
-    cached = np.zeros((pose.shape[0], int(n) + 1, 4))
+    cached = np.zeros((pose.shape[0], int(n) + 1, CACHED))
     _ranges(P, reach2_lo, reach2_hi, unit, float(v_o[0]), float(v_o[1]), float(omega_o),
             float(mass), float(sigma), np.ascontiguousarray(pose, np.int64),
             np.ascontiguousarray(omega2, float), int(n), out, cached)
@@ -308,3 +318,28 @@ def solve_cells(P, reach1_lo, reach1_hi, reach2_lo, reach2_hi, unit, obj, table,
                  np.ascontiguousarray(omega2, float), args[15], float(tol), int(max_iter),
                  omega1, reason)
     return reason == 0, omega1, reason
+
+
+@njit(cache=True)
+def _point_ranges(P, unit, vox, voy, omega_o, mass, sigma, pose, w1, w2, out):
+    lo_w, hi_w, top, count = math.inf, -math.inf, -math.inf, 0
+    for k in range(pose.shape[0]):
+        vx, vy, w, valid = _after(P, unit, vox, voy, omega_o, mass, sigma, pose[k], w1[k], w2[k])
+        if valid:
+            lo_w, hi_w = min(lo_w, w), max(hi_w, w)
+            top = max(top, math.atan2(vy, vx))
+            count += 1
+    out[0], out[1], out[2], out[3] = lo_w, hi_w, top, count
+
+
+def point_ranges(P, unit, obj, pose, omega):
+    """(spin min, spin max, launch angle max, count) of the valid tabulated impacts at the
+    states pose (K,), ω (K, 2) [rad/s] (no reachability test: paper mode's coarse table)."""
+    v_o, omega_o, mass, sigma = obj
+    out = np.zeros(4)
+    omega = np.asarray(omega, float)
+    _point_ranges(P, unit, float(v_o[0]), float(v_o[1]), float(omega_o), float(mass),
+                  float(sigma), np.ascontiguousarray(pose, np.int64),
+                  np.ascontiguousarray(omega[:, 0]), np.ascontiguousarray(omega[:, 1]), out)
+    return (0.0, 0.0, 0.0, 0) if out[3] == 0 else (float(out[0]), float(out[1]),
+                                                    float(out[2]), int(out[3]))

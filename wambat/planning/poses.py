@@ -92,6 +92,7 @@ def _candidates(arm: Arm, contacts: ContactSamples,
     """(phi (n, 4, 2), a (n, 4), keep (n, 4), side (4,), branch (4,)) of the IK (45)-(49) with
     (44), (49) and footnote 7 (n_x > 0) for every contact sample."""
     normal_angle = np.arctan2(contacts.n[:, 1], contacts.n[:, 0])        # polar angle φ of n̂
+    front = contacts.n[:, 0] > 0.0                                      # footnote 7
     impl = _compiled() if compiled else None
     if impl is None:
         ik = solve(arm.planar, contacts.c, normal_angle, side=None, ranges=ranges,
@@ -99,9 +100,9 @@ def _candidates(arm: Arm, contacts: ContactSamples,
         phi, a, valid, side, branch = ik.phi, ik.a, ik.valid, ik.side, ik.branch
     else:
         phi, a, valid = impl.ik_candidates(arm.planar, contacts.c, normal_angle, ranges,
-                                           arm.face_offset)
+                                           arm.face_offset, mask=front)
         side, branch = SIDES, BRANCH_SIGNS
-    return phi, a, valid & (contacts.n[:, 0] > 0.0)[:, None], side, branch   # footnote 7
+    return phi, a, valid & front[:, None], side, branch
 
 
 def _compiled():

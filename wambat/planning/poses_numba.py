@@ -31,9 +31,14 @@ def _wrap_from(x, lo):
 
 
 @njit(cache=True)
-def _scan(cx, cy, normal_angle, l1, l2, phi_b, l_b, offset, lo1, hi1, lo2, hi2,
+def _scan(cx, cy, normal_angle, mask, l1, l2, phi_b, l_b, offset, lo1, hi1, lo2, hi2,
           phi, a_out, valid):
     for i in range(cx.shape[0]):
+        if not mask[i]:                  # not asked for: no candidate
+            for col in range(4):
+                phi[i, col, 0], phi[i, col, 1], a_out[i, col] = math.nan, math.nan, math.nan
+                valid[i, col] = False
+            continue
         ang = normal_angle[i]
         nx, ny = math.cos(ang), math.sin(ang)
         px, py = cx[i] - offset * nx, cy[i] - offset * ny              # the centre line
@@ -64,15 +69,17 @@ def _scan(cx, cy, normal_angle, l1, l2, phi_b, l_b, offset, lo1, hi1, lo2, hi2,
 
 
 def ik_candidates(model: PlanarModel, c: np.ndarray, normal_angle: np.ndarray,
-                  ranges: tuple[tuple[float, float], tuple[float, float]], offset: float
-                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                  ranges: tuple[tuple[float, float], tuple[float, float]], offset: float,
+                  mask: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(phi (n, 4, 2) [rad], a (n, 4) [m], valid (n, 4)) for contacts c (n, 2) [m] with normal
-    angles (n,) [rad], joint ranges (Φ1, Φ2) [rad] and the face offset [m] (see module)."""
+    angles (n,) [rad], joint ranges (Φ1, Φ2) [rad] and the face offset [m] (see module);
+    `mask` (n,): solve only these contacts (the others: NaN, not valid)."""
     c = np.ascontiguousarray(c, dtype=float)
     angle = np.ascontiguousarray(normal_angle, dtype=float)
     n = angle.shape[0]
+    mask = np.ones(n, np.bool_) if mask is None else np.ascontiguousarray(mask, np.bool_)
     phi, a, valid = np.empty((n, 4, 2)), np.empty((n, 4)), np.empty((n, 4), np.bool_)
-    _scan(np.ascontiguousarray(c[:, 0]), np.ascontiguousarray(c[:, 1]), angle,
+    _scan(np.ascontiguousarray(c[:, 0]), np.ascontiguousarray(c[:, 1]), angle, mask,
           float(model.l1), float(model.l2), float(model.phi_b), float(model.l_b),
           float(offset), float(ranges[0][0]), float(ranges[0][1]), float(ranges[1][0]),
           float(ranges[1][1]), phi, a, valid)

@@ -46,6 +46,7 @@ __all__ = ["Extension", "StateSpace", "Strike"]
 
 MAX_BISECTIONS = 40      # Illinois iterations at most (each halves the bracket or better)
 TABLE_TOLERANCE = 1e-3   # [m/s] |‖v⁺‖ − v*| at which a tabulated root is accepted
+COARSE_MARGIN = 0.2      # paper mode's coarse table: its range widened by 20 %
 
 
 def _cells_backend():
@@ -285,28 +286,41 @@ class StateSpace:
                    hit: BattedObject | None = None) -> TaskTable:
         """The table of (53) over the spins and launch angles that the states (K,) produce
         (their impacts `hit` if already solved), widened by `margin` × their spread."""
-        o, s = self.obj, self.settings
         hit = self.impact(pose, omega) if hit is None else hit
         w = hit.omega[hit.valid]
         v = hit.v[hit.valid]
         spin = (float(w.min()), float(w.max())) if w.size else (0.0, 0.0)
+        alpha = float(np.max(np.arctan2(v[:, 1], v[:, 0]))) if v.size else 0.0
+        return self._table_over(spin, alpha, margin)
+
+    def _table_over(self, spin: tuple[float, float], alpha: float, margin: float) -> TaskTable:
+        """The task table over spins [spin] [rad/s] and launch angles up to `alpha` [rad],
+        widened by `margin` × the spin spread and `margin` / 2 rad."""
+        o, s = self.obj, self.settings
         spread = spin[1] - spin[0]
         spin = (spin[0] - margin * spread, spin[1] + margin * spread)
-        alpha = float(np.max(np.arctan2(v[:, 1], v[:, 0]))) if v.size else 0.0
-        alpha += margin * 0.5
         return build_task_table(self.predicted.position, o.e_d, o.e_m, self.target,
-                                s.predictor, s.task_horizon, s.task_grid, spin, alpha)
+                                s.predictor, s.task_horizon, s.task_grid, spin,
+                                alpha + margin * 0.5)
 
-    def coarse_table(self, samples: int = 5) -> TaskTable:
+    def coarse_table(self, samples: int = 5, compiled: bool = True) -> TaskTable:
         """A table for every pose × `samples`² (ω1, ω2) over Ω1 × Ω2, widened by 20 % (the
-        samples' impacts by the impulse table when it is enabled)."""
+        samples' impacts by the impulse table when it is enabled; their ranges in one
+        compiled pass, `cells_numba.point_ranges`, unless compiled=False)."""
         m = self.poses.count
         g1 = np.linspace(*self.limits[0].velocity, samples)
         g2 = np.linspace(*self.limits[1].velocity, samples)
         W1, W2 = np.meshgrid(g1, g2, indexing="ij")
         om = np.tile(np.stack([W1.ravel(), W2.ravel()], -1), (m, 1))
         pose = np.repeat(np.arange(m), W1.size)   # the range only: tabulated impacts serve
-        return self.task_table(pose, om, margin=0.2, hit=self._tabulated_impact(pose, om))
+        impl = _cells_backend()
+        if compiled and self.settings.impulse_table and impl is not cells_numpy:
+            P, _, _, _, _, unit, obj = self._packed
+            lo, hi, top, count = impl.point_ranges(P, unit, obj, pose, om)
+            return self._table_over((lo, hi) if count else (0.0, 0.0), top if count else 0.0,
+                                    COARSE_MARGIN)
+        return self.task_table(pose, om, margin=COARSE_MARGIN,
+                               hit=self._tabulated_impact(pose, om))
 
     def refine(self, pose: int, omega2: float, omega1: float) -> float:
         """ω1 solving (53) with the predictor itself near a tabulated root (NaN if none
