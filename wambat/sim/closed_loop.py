@@ -32,11 +32,12 @@ from wambat.sim.contact import ArmMotion, bat_shape, first_contact, resolve_stri
 from wambat.sim.episode import Episode, EpisodeSeries, Failure
 from wambat.sim.flight import fly
 from wambat.sim.noise import NoiseModel
+from wambat.sim.rest import REST_CANDIDATES, batting_poses, ready_pose
 from wambat.sim.shapes import Circle, Polygon, Shape, distance, object_shape, place
 from wambat.sim.targets import judge
 from wambat.sim.throws import LaunchRanges, draw_throw
 
-__all__ = ["EpisodeSettings", "arm_snapshot", "default_planner", "run_episode"]
+__all__ = ["EpisodeSettings", "arm_snapshot", "default_planner", "ready_pose", "run_episode"]
 
 POST_STRIKE_WATCH = 0.3     # [s] a second touch is looked for this long after the strike
 POST_FLIGHT = 2.5           # [s] post-impact flight integrated for the judgement
@@ -45,7 +46,7 @@ FLOOR = -1.1                # [m] below this, an unbatted object is gone
 TRACKING_LIMIT = 0.01       # [rad] tracking error at the strike that is blamed for a miss
 REPLAN_MARGIN = 0.01        # [s] no new cycle this close to the running plan's t*
 READY_WINDOW = 0.4          # [s] the rest pose keeps clear of the flight until zone time + this
-READY_CLEARANCE = 0.05      # [m] gap the resting bat keeps from the incoming flight
+BATTING_X = 0.30            # [m] the batting line when the planner does not say its own
 
 
 @dataclass(frozen=True)
@@ -56,9 +57,9 @@ class EpisodeSettings:
     target_name: str = "board"
     camera_mode: str = "measurement"
     noise: NoiseModel = field(default_factory=NoiseModel)
-    # [rad] rest poses before the swing, in order of preference (Section 8: the start pose was
-    # chosen per throw); a throw starts from the first whose bat keeps clear of its path
-    ready_poses: tuple[tuple[float, float], ...] = ((0.0, 1.6), (0.4, 1.6), (-0.3, 1.6))
+    # [rad] candidate rest poses before the swing (Section 8: the start pose was chosen per
+    # throw); a throw starts from the clear one nearest the batting poses (`sim.rest`)
+    ready_poses: tuple[tuple[float, float], ...] = REST_CANDIDATES
     flight_time: float = 1.4                      # [s] longest incoming flight followed
     record_series: bool = True
 
@@ -120,28 +121,6 @@ def _crossing_x(segment, x: float) -> list | None:
     return (y[i, :2] + f * (y[i + 1, :2] - y[i, :2])).tolist()
 
 
-def ready_pose(arm: Arm, poses, flight, shape: Shape, t_end: float) -> np.ndarray:
-    """The first rest pose whose bat keeps `READY_CLEARANCE` from the incoming flight on
-    [0, t_end] [s], else the one that keeps farthest from it.
-
-    The paper's operator chose the start pose per throw ("folded back when batting higher
-    throws, and out straight for lower throws"); this is that choice, made on the true path,
-    so that a throw is not batted by the arm at rest.
-    """
-    states = flight.states(np.arange(0.0, t_end, 0.01))
-    best, best_gap = None, -math.inf
-    for pose in poses:
-        bat = bat_shape(arm, np.asarray(pose, dtype=float))
-        gap = min(distance(bat, place(shape, s[:2], s[4])).gap for s in states)
-        if gap >= READY_CLEARANCE:
-            return np.asarray(pose, dtype=float)
-        if gap > best_gap:
-            best, best_gap = np.asarray(pose, dtype=float), gap
-    if best is None:
-        raise InputError("ready_poses must hold at least one pose")
-    return best
-
-
 def run_episode(settings: EpisodeSettings, seed: int, index: int, rng: np.random.Generator,
                 arm: Arm, planner_factory: Callable[[Arm, ObjectConfig, np.ndarray], Any]
                 = default_planner) -> Episode:
@@ -168,8 +147,11 @@ def run_episode(settings: EpisodeSettings, seed: int, index: int, rng: np.random
 
     estimator = HybridEstimator(HybridSettings.from_config(obj.name))
     planner = planner_factory(arm, obj, d)
+    planner_settings = getattr(getattr(planner, "config", None), "settings", None)
+    batting = batting_poses(arm, obj, throw.flight,
+                            getattr(planner_settings, "batting_x", BATTING_X))
     rest = ready_pose(arm, settings.ready_poses, throw.flight, shape,
-                      min(throw.zone_time + READY_WINDOW, throw.flight.t_end))
+                      min(throw.zone_time + READY_WINDOW, throw.flight.t_end), batting)
     sim = SimulatedArm(arm, world.arm, angle=rest)
     dt = sim.control_period
     frames = list(frame_times(camera_rng, cam_cfg.fps, world.jitter, settings.flight_time))
