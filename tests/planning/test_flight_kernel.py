@@ -1,4 +1,4 @@
-"""The compiled RK4 task test against the reference integrator and the library's RK4."""
+"""The planner's compiled flights: the RK4 predictor's own crossing, and the v* secant."""
 
 from __future__ import annotations
 
@@ -7,71 +7,90 @@ from scipy.optimize import brentq
 
 from wambat.config import load_object
 from wambat.model.flight import simulate_reference
-from wambat.planning.flight_kernel import STEP, _kernel, crossing_dy, scan_dy
+from wambat.planning.flight_kernel import DY_TOL, SPEED_RANGE, crossing_dy, target_speeds
 from wambat.prediction import task_test
 
+P, D = np.array([0.3, 0.4]), np.array([2.5, 1.03])
 
-def test_crossing_matches_the_reference_flight_and_the_rk4_predictor():
+
+def test_crossing_is_the_predictors_task_test_and_near_the_reference_flight():
+    """crossing_dy is the final check's number (task_test under "rk4", the planner's grid of
+    24 over 1.2 s) to 1e-12 m, and within the predictor's error (10 µm) of DOP853 + brentq."""
     obj = load_object("pingpong")
     rng = np.random.default_rng(42)
-    K = 12
-    v = np.column_stack([rng.uniform(3, 8, K), rng.uniform(1, 6, K)])
-    w = rng.uniform(-150, 150, K)
-    p, d = np.array([0.3, 0.4]), np.array([2.5, 1.03])
-    got = crossing_dy(p, v, w, obj.e_d, obj.e_m, d, 1.2)
-    ref = np.full(K, np.nan)
+    k = 12
+    v = np.column_stack([rng.uniform(3, 8, k), rng.uniform(1, 6, k)])
+    w = rng.uniform(-150, 150, k)
+    got = crossing_dy(P, v, w, obj.e_d, obj.e_m, D, 1.2)
+    lib = task_test(P, v, w, obj.e_d, obj.e_m, D, 1.2, predictor="rk4", n_grid=24).dy
+    assert np.allclose(got, lib, rtol=0.0, atol=1e-12, equal_nan=True)
+    ref = np.full(k, np.nan)
     grid = np.linspace(0.0, 1.2, 1201)
-    for i in range(K):
+    for i in range(k):
         def x_minus(t, i=i):
-            return simulate_reference(p, v[i], w[i], obj.e_d, obj.e_m,
-                                      np.array([t]))[0][0, 0] - d[0]
-        xs = simulate_reference(p, v[i], w[i], obj.e_d, obj.e_m, grid)[0][:, 0] - d[0]
+            return simulate_reference(P, v[i], w[i], obj.e_d, obj.e_m,
+                                      np.array([t]))[0][0, 0] - D[0]
+        xs = simulate_reference(P, v[i], w[i], obj.e_d, obj.e_m, grid)[0][:, 0] - D[0]
         change = np.nonzero(np.sign(xs[:-1]) != np.sign(xs[1:]))[0]
         if change.size:            # the first crossing (strong spin can turn a flight back)
-            k = change[0]
-            t = brentq(x_minus, grid[k], grid[k + 1], xtol=1e-13)
-            ref[i] = simulate_reference(p, v[i], w[i], obj.e_d, obj.e_m,
-                                        np.array([t]))[0][0, 1] - d[1]
+            j = change[0]
+            t = brentq(x_minus, grid[j], grid[j + 1], xtol=1e-13)
+            ref[i] = simulate_reference(P, v[i], w[i], obj.e_d, obj.e_m,
+                                        np.array([t]))[0][0, 1] - D[1]
     assert np.array_equal(np.isnan(got), np.isnan(ref)) and np.isfinite(ref).sum() >= 8
     ok = np.isfinite(ref)
-    assert np.max(np.abs(got[ok] - ref[ok])) < 1e-7
-    lib = task_test(p, v, w, obj.e_d, obj.e_m, d, 1.2, predictor="rk4", n_grid=200).dy
-    assert np.max(np.abs(lib[ok] - ref[ok])) < 1e-5
+    assert np.max(np.abs(got[ok] - ref[ok])) < 1e-5
 
 
-def test_scan_stops_at_the_first_root_bracket_with_the_full_grids_numbers():
+def _dense_roots(obj, alpha, w, speeds):
+    """q_y − d_y over a dense speed grid (S,) for one (α, ω), and its root brackets (finite
+    negative then ≥ 0, the task table's rule)."""
+    v = np.stack([speeds * np.cos(alpha), speeds * np.sin(alpha)], -1)
+    dy = crossing_dy(P, v, np.full(speeds.size, w), obj.e_d, obj.e_m, D, 1.2)
+    pairs = np.nonzero(np.isfinite(dy[:-1]) & np.isfinite(dy[1:]) & (dy[:-1] < 0)
+                       & (dy[1:] >= 0))[0]
+    return [(speeds[j], speeds[j + 1]) for j in pairs]
+
+
+def test_target_speeds_pass_d_and_agree_with_a_dense_scan():
+    """Every v* found passes d (|q_y − d_y| ≤ DY_TOL) and lies in a root bracket of a dense
+    400-speed scan; every 'none' has no bracket on that scan; ≤ 5 flights per (α, ω) on
+    average (the 10-speed scan and secant step it replaces took ≈ 9-11)."""
     obj = load_object("pingpong")
-    p, d = np.array([0.3, 0.4]), np.array([2.5, 1.03])
-    alpha = np.linspace(0.3, 1.2, 7)
-    w = np.linspace(-60.0, 60.0, 7)
-    speeds = np.geomspace(1.5, 20.0, 10)
-    got = scan_dy(p, alpha, w, speeds, obj.e_d, obj.e_m, d, 1.2)
-    A, V = np.meshgrid(alpha, speeds, indexing="ij")
-    full = crossing_dy(p, np.stack([V * np.cos(A), V * np.sin(A)], -1).reshape(-1, 2),
-                       np.repeat(w, speeds.size), obj.e_d, obj.e_m, d, 1.2).reshape(A.shape)
-    stopped = 0
-    for r in range(alpha.size):
-        pair = np.nonzero((full[r, :-1] < 0) & (full[r, 1:] >= 0))[0]
-        last = pair[0] + 1 if pair.size else speeds.size - 1
-        assert np.array_equal(got[r, :last + 1], full[r, :last + 1], equal_nan=True)
-        assert np.all(np.isnan(got[r, last + 1:]))
-        stopped += last + 1 < speeds.size
-    assert stopped >= 3                  # the scan did stop early on several rows
+    sight = np.arctan2(D[1] - P[1], D[0] - P[0])
+    alpha = np.linspace(sight + 1e-4, 1.2, 12)
+    spin = np.linspace(-60.0, 60.0, 5)
+    A, S = np.meshgrid(alpha, spin, indexing="ij")
+    speed, flights = target_speeds(P, A.ravel(), S.ravel(), obj.e_d, obj.e_m, D, 1.2,
+                                   stride=spin.size)
+    found = np.isfinite(speed)
+    assert 30 < found.sum() < speed.size
+    v = np.stack([speed * np.cos(A.ravel()), speed * np.sin(A.ravel())], -1)[found]
+    dy = crossing_dy(P, v, S.ravel()[found], obj.e_d, obj.e_m, D, 1.2)
+    assert np.max(np.abs(dy)) <= DY_TOL
+    dense = np.geomspace(*SPEED_RANGE, 400)
+    for r in range(speed.size):
+        brackets = _dense_roots(obj, A.ravel()[r], S.ravel()[r], dense)
+        if found[r]:
+            assert any(lo - 1e-9 <= speed[r] <= hi + 1e-9 for lo, hi in brackets), r
+        else:
+            assert not brackets, r
+    assert flights.mean() <= 5.0 and flights.max() <= 14
 
 
-def test_out_of_reach_pruning_changes_no_result():
-    """The early stop (d_x provably out of reach) against integrating every flight to t_max:
-    bitwise the same, over slow, fast, spinning, rising and falling flights."""
+def test_target_speeds_without_a_root():
+    """None (inf) for d behind the start point and for a steep launch whose flights either
+    miss d_x within t_max or pass above d (no root between those, 14 flights at most); the
+    cold start (stride 1) finds the same roots as the warm one."""
     obj = load_object("pingpong")
-    rng = np.random.default_rng(7)
-    K = 3000
-    speed = rng.uniform(0.5, 20.0, K)
-    angle = rng.uniform(-1.2, 1.5, K)
-    w = rng.uniform(-400.0, 400.0, K)
-    vx, vy = speed * np.cos(angle), speed * np.sin(angle)
-    args = (0.3, 0.4, vx, vy, w, obj.e_d, obj.e_m, 9.81, 2.5, 1.03, STEP, 1.2)
-    pruned, full = np.empty(K), np.empty(K)
-    _kernel(*args, pruned, True)
-    _kernel(*args, full, False)
-    assert np.array_equal(pruned, full, equal_nan=True)
-    assert 0.2 < np.isnan(full).mean() < 0.9          # both kinds of flight are present
+    speed, flights = target_speeds(np.array([2.6, 0.4]), np.array([0.5]), np.array([0.0]),
+                                   obj.e_d, obj.e_m, D, 1.2)
+    assert np.isinf(speed[0]) and flights[0] == 0
+    high, _ = target_speeds(P, np.array([1.3]), np.array([-400.0]), obj.e_d, obj.e_m,
+                            np.array([2.5, -3.0]), 1.2)
+    assert np.isinf(high[0])
+    alpha = np.repeat(np.linspace(0.4, 1.0, 4), 3)
+    spin = np.tile([-30.0, 0.0, 30.0], 4)
+    warm, _ = target_speeds(P, alpha, spin, obj.e_d, obj.e_m, D, 1.2, stride=3)
+    cold, _ = target_speeds(P, alpha, spin, obj.e_d, obj.e_m, D, 1.2)
+    assert np.all(np.isfinite(warm)) and np.allclose(warm, cold, rtol=0.0, atol=1e-4)

@@ -1,24 +1,23 @@
-"""A compiled task test for many flights of eq. (35) from one point: the task table's flights.
+"""The planner's compiled flights of eq. (35): sign tests of (53) and the task table's v*.
 
-`crossing_dy(p, v, w, e_d, e_m, d, t_max)` integrates each flight (x, y, v_x, v_y) under
-gravity, drag and Magnus, v̇ = (0, −g) − e_d ‖v‖ v + e_m ω v⊥ (eq. 35), by classical RK4 with
-a fixed step `STEP`, until x crosses d_x (or t_max), then solves x(t) = d_x on the cubic
-Hermite interpolant of the last step (positions and velocities at both ends; Newton from the
-linear guess) and returns q_y − d_y there (NaN where d_x is not reached). One compiled loop
-over the flights (numba; the plain-Python fallback gives the same numbers, slowly).
+Both run the RK4 predictor's own integrator, `wambat.model.flight.rk4_numba` (the compiled
+twin of `wambat.model.flight.rk4`: same steps, same quintic interpolant, same first-crossing
+search as the task test), so a sign the planner tabulates or bisects is the sign its final
+check under the "rk4" predictor finds (one integrator, not two). The flights stop early once
+d_x is provably out of reach (`rk4_numba.first_crossing`'s `prune`; the same results).
 
-A flight stops early (NaN) when d_x is provably out of reach before t_max: under (35) the
-speed grows at most at g (d‖v‖/dt = −g v_y/‖v‖ − e_d ‖v‖² ≤ g), drag only slows v_x > 0,
-and the Magnus term adds at most e_m |ω| ‖v‖ to v̇_x, so over the remaining τ
-x ≤ x + max(v_x, 0) τ + ½ e_m |ω| (‖v‖ + g τ) τ²; with `REACH_MARGIN` to spare over the
-integration error the result is the same as integrating on (the slow flights of the task
-table's scan that fall short of d_x were most of its cost).
-
-It is the same model as the "rk4" predictor of `wambat.prediction` (which steps at most
-0.05 s with quintic Hermite output, ≈ 4 µm); the tests compare both with the reference
-integrator (DOP853 of `simulate_reference`): this kernel 1e-7 m, the predictor 1e-5 m. The planner
-uses it only for the task table's sign tests (`wambat.planning.task_table`) when its predictor
-is "rk4"; every returned plan's crossing is solved with the predictor itself.
+- `crossing_dy(p, v, w, e_d, e_m, d, t_max)`: q_y − d_y at the first x = d_x of K flights
+  from one point (NaN where d_x is not reached within t_max);
+- `target_speeds(p, alpha, w, e_d, e_m, d, t_max)`: per launch angle α and spin ω the speed
+  v* whose flight passes d (q_y − d_y = 0), by a safeguarded secant in u = 1/‖v‖² started
+  from the drag-free speed of eq. (32), y = x tan α − g x² / (2 ‖v‖² cos² α), i.e.
+  q_y − d_y ≈ Δx tan α − Δy − (g Δx² / (2 cos² α)) u, which is also the secant's first slope;
+  each row's start is the drag-free speed scaled by v*/v_free of the same spin at the
+  previous angle (the roots vary smoothly over the table); the first step's slope is the
+  chord from u = 0, where every flight is the straight line (q_y − d_y = Δx tan α − Δy for
+  any drag and spin). Illinois false position once a sign change is bracketed.
+  A flight that does not reach d_x counts as too slow but is never a bracket's end (no root
+  between a flight that falls short of d_x within t_max and one that passes above d).
 """
 
 from __future__ import annotations
@@ -28,119 +27,149 @@ import math
 import numpy as np
 
 from wambat.config import GRAVITY
+from wambat.model.flight import rk4_numba
+from wambat.model.flight._inputs import broadcast_inputs
+from wambat.model.flight.rk4 import DEFAULT_MAX_STEP
+from wambat.prediction.crossing import DEFAULT_X_TOL, MAX_REFINE
 
-try:
-    import numba
-except ImportError:  # pragma: no cover - numba is a dependency; the fallback is for safety
-    numba = None  # type: ignore[assignment]
+__all__ = ["DY_TOL", "MAX_FLIGHTS", "SPEED_RANGE", "available", "crossing_dy",
+           "target_speeds"]
 
-__all__ = ["STEP", "available", "crossing_dy", "scan_dy"]
-
-STEP = 0.01           # [s] RK4 step: 1.5e-9 m from the reference (DOP853) at d, measured
-NEWTON_STEPS = 6      # on the Hermite cubic of the crossing step
-REACH_MARGIN = 0.01   # [m] kept between the bound on the reachable x and d_x (RK4 error ≪)
+SPEED_RANGE = (1.5, 20.0)   # [m/s] speeds v* is searched in (a batted flight's)
+DY_TOL = 1e-6               # [m] |q_y − d_y| at which v* is accepted (≈ 5e-6 m/s in speed)
+U_TOL = 1e-12               # relative width in u = 1/‖v‖² at which a bracket is closed
+MAX_FLIGHTS = 14            # flights per (α, ω) at most
+GROWTH = 4.0                # an unbracketed secant step changes u by this factor at most
 
 
 def available() -> bool:
-    return numba is not None
+    """True when the kernels are compiled (numba imports)."""
+    return rk4_numba.available()
 
 
-def _accel(vx, vy, w, e_d, e_m, g):
-    s = math.sqrt(vx * vx + vy * vy)
-    return -e_d * s * vx - e_m * w * vy, -g - e_d * s * vy + e_m * w * vx   # eq. (35)
+def _steps(t_max: float) -> int:
+    return max(1, math.ceil(t_max / DEFAULT_MAX_STEP))   # the predictor's node grid
 
 
-def _kernel(px, py, vx0, vy0, w, e_d, e_m, g, dx, dy, h, t_max, out, prune=True):
-    for i in range(vx0.shape[0]):
-        x, y, vx, vy = px, py, vx0[i], vy0[i]
-        out[i] = math.nan
-        t = 0.0
-        while t < t_max:
-            if prune and x < dx and e_d >= 0.0:     # d_x provably out of reach: stop (NaN)
-                tau = t_max - t
-                bound = math.sqrt(vx * vx + vy * vy) + g * tau     # speed ≤ s + g τ
-                if x + max(vx, 0.0) * tau + 0.5 * e_m * abs(w[i]) * bound * tau * tau \
-                        < dx - REACH_MARGIN:
-                    break
-            ax1, ay1 = _accel(vx, vy, w[i], e_d, e_m, g)
-            ax2, ay2 = _accel(vx + 0.5 * h * ax1, vy + 0.5 * h * ay1, w[i], e_d, e_m, g)
-            ax3, ay3 = _accel(vx + 0.5 * h * ax2, vy + 0.5 * h * ay2, w[i], e_d, e_m, g)
-            ax4, ay4 = _accel(vx + h * ax3, vy + h * ay3, w[i], e_d, e_m, g)
-            nx = x + h * (vx + h * (ax1 + ax2 + ax3) / 6.0)
-            ny = y + h * (vy + h * (ay1 + ay2 + ay3) / 6.0)   # x + h v + h²/6 (k1+k2+k3)
-            nvx = vx + h * (ax1 + 2 * ax2 + 2 * ax3 + ax4) / 6.0
-            nvy = vy + h * (ay1 + 2 * ay2 + 2 * ay3 + ay4) / 6.0
-            if (x - dx) * (nx - dx) <= 0.0 and nx != x:
-                # cubic Hermite in u ∈ [0, 1] for x and y over this step
-                u = (dx - x) / (nx - x)
-                for _ in range(NEWTON_STEPS):
-                    h00 = 2 * u**3 - 3 * u**2 + 1
-                    h10 = u**3 - 2 * u**2 + u
-                    h01 = -2 * u**3 + 3 * u**2
-                    h11 = u**3 - u**2
-                    f = h00 * x + h10 * h * vx + h01 * nx + h11 * h * nvx - dx
-                    df = ((6 * u**2 - 6 * u) * x + (3 * u**2 - 4 * u + 1) * h * vx
-                          + (-6 * u**2 + 6 * u) * nx + (3 * u**2 - 2 * u) * h * nvx)
-                    if df == 0.0:
-                        break
-                    u = min(1.0, max(0.0, u - f / df))
-                h00 = 2 * u**3 - 3 * u**2 + 1
-                h10 = u**3 - 2 * u**2 + u
-                h01 = -2 * u**3 + 3 * u**2
-                h11 = u**3 - u**2
-                if t + u * h <= t_max:
-                    out[i] = h00 * y + h10 * h * vy + h01 * ny + h11 * h * nvy - dy
+def _dy_at(nodes, px, py, speed, ca, sa, w, e_d, e_m, g, h, dx, dy, t_max, n, out):
+    """q_y − d_y of one flight at `speed` along (cos α, sin α) = (ca, sa); NaN: no crossing."""
+    rk4_numba._crossing(nodes, px, py, speed * ca, speed * sa, w, e_d, e_m, g, h, dx, t_max, n,
+                        DEFAULT_X_TOL, MAX_REFINE, True, out)
+    return out[2] - dy
+
+
+def _solve_row(nodes, px, py, ca, sa, w, e_d, e_m, g, h, dx, dy, t_max, n, u_min, u_max,
+               ratio, out):
+    """(v* [m/s] or inf, flights used, u*/u_free) for one (α, ω); see the module docstring."""
+    du, dv = dx - px, dy - py
+    slope = g * du * du / (2.0 * ca * ca)          # −∂(q_y − d_y)/∂u of eq. (32)
+    rise = du * sa / ca - dv                       # q_y − d_y at u = 0, any drag and spin
+    u_free = rise / slope                          # the drag-free root
+    if not (du > 0.0 and ca > 0.0 and u_free > 0.0 and math.isfinite(u_free)):
+        return math.inf, 0, ratio                  # d behind p, or α at or below sight
+    u = min(max(u_free * ratio, u_min), u_max)
+    slow_u = fast_u = math.nan                     # bracket: f < 0 (or no crossing), f ≥ 0
+    slow_f = fast_f = math.nan
+    last_u = last_f = math.nan                     # the previous finite point (secant)
+    side = 0                                       # Illinois: the end moved last time
+    for flights in range(1, MAX_FLIGHTS + 1):
+        f = _dy_at(nodes, px, py, 1.0 / math.sqrt(u), ca, sa, w, e_d, e_m, g, h, dx, dy,
+                   t_max, n, out)
+        if math.isfinite(f) and abs(f) <= DY_TOL:
+            return 1.0 / math.sqrt(u), flights, u / u_free
+        if not f >= 0.0:                           # below d, or d_x not reached: too slow
+            if side == 1 and math.isfinite(fast_f):
+                fast_f *= 0.5                      # Illinois
+            slow_u, slow_f, side = u, f, 1
+        else:
+            if side == 2 and math.isfinite(slow_f):
+                slow_f *= 0.5
+            fast_u, fast_f, side = u, f, 2
+        secant = math.nan                          # through the last two finite points
+        if math.isfinite(f) and math.isfinite(last_f) and last_f != f:
+            secant = u - f * (u - last_u) / (f - last_f)
+        if math.isfinite(f):
+            last_u, last_f = u, f
+        if not math.isnan(slow_u) and not math.isnan(fast_u):       # bracketed
+            if abs(slow_u - fast_u) <= U_TOL * fast_u:
                 break
-            x, y, vx, vy = nx, ny, nvx, nvy
-            t += h
+            if min(slow_u, fast_u) < secant < max(slow_u, fast_u):
+                u = secant
+            elif math.isfinite(slow_f):
+                u = fast_u + (slow_u - fast_u) * fast_f / (fast_f - slow_f)
+            else:
+                u = 0.5 * (slow_u + fast_u)
+            continue
+        if math.isfinite(f):                       # one side only: a secant step
+            nxt = secant if secant > 0.0 else u + f * u / (rise - f)   # else the chord from
+            if not nxt > 0.0:                                          # u = 0 (straight line)
+                nxt = u + f / slope
+        else:
+            nxt = u / GROWTH                       # no crossing yet: faster
+        nxt = min(max(nxt, u / GROWTH, u_min), GROWTH * u, u_max)
+        if nxt == u:                               # at the end of the speed range
+            return math.inf, flights, ratio
+        u = nxt
+    if math.isnan(slow_u) or math.isnan(fast_u) or not math.isfinite(slow_f):
+        return math.inf, MAX_FLIGHTS, ratio        # no root bracketed
+    u = fast_u + (slow_u - fast_u) * fast_f / (fast_f - slow_f)
+    return 1.0 / math.sqrt(u), MAX_FLIGHTS, u / u_free
 
 
-def _scan(px, py, ca, sa, w, speeds, e_d, e_m, g, dx, dy, h, t_max, out):
-    """Per direction r (cos α, sin α = ca[r], sa[r]; spin w[r]) the flights at `speeds` in
-    order until the first pair with q_y − d_y < 0 then ≥ 0; later entries stay NaN."""
-    vx, vy, wr, o = np.empty(1), np.empty(1), np.empty(1), np.empty(1)
-    n = speeds.shape[0]
+def _solve_rows(px, py, ca, sa, w, e_d, e_m, g, dx, dy, t_max, n, u_min, u_max, stride,
+                speed, flights):
+    """`_solve_row` for every row r (ca[r], sa[r], w[r]), warm-started from row r − stride
+    (the same spin at the previous angle) when it has a root, else from the last root."""
+    nodes = np.empty((n + 1, 6))
+    out = np.empty(5)
+    ratios = np.empty(ca.shape[0])
+    h = t_max / n
+    last = 1.0
     for r in range(ca.shape[0]):
-        for k in range(n):
-            out[r, k] = math.nan
-        wr[0] = w[r]
-        for k in range(n):
-            vx[0], vy[0] = speeds[k] * ca[r], speeds[k] * sa[r]
-            _kernel(px, py, vx, vy, wr, e_d, e_m, g, dx, dy, h, t_max, o)
-            out[r, k] = o[0]
-            if k > 0 and out[r, k - 1] < 0.0 and o[0] >= 0.0:   # NaN compares False
-                break
+        start = last
+        if r >= stride and math.isfinite(speed[r - stride]):
+            start = ratios[r - stride]
+            if r >= 2 * stride and math.isfinite(speed[r - 2 * stride]):   # extrapolated
+                start = 2.0 * ratios[r - stride] - ratios[r - 2 * stride]
+        speed[r], flights[r], ratios[r] = _solve_row(nodes, px, py, ca[r], sa[r], w[r], e_d,
+                                                     e_m, g, h, dx, dy, t_max, n, u_min,
+                                                     u_max, start, out)
+        if math.isfinite(speed[r]):
+            last = ratios[r]
 
 
-if numba is not None:
-    _accel = numba.njit(cache=True, error_model="numpy", nogil=True)(_accel)
-    _kernel = numba.njit(cache=True, error_model="numpy", nogil=True)(_kernel)
-    _scan = numba.njit(cache=True, error_model="numpy", nogil=True)(_scan)
+if rk4_numba.numba is not None:
+    _jit = rk4_numba.numba.njit(cache=True, error_model="numpy", nogil=True)
+    _dy_at, _solve_row, _solve_rows = (_jit(f) for f in (_dy_at, _solve_row, _solve_rows))
 
 
-def scan_dy(p: np.ndarray, alpha: np.ndarray, w: np.ndarray, speeds: np.ndarray, e_d: float,
-            e_m: float, d: np.ndarray, t_max: float, g: float = GRAVITY) -> np.ndarray:
-    """q_y − d_y (R, n) [m] of the flights from p at launch angles alpha (R,) [rad], spins
-    w (R,) at `speeds` (n,) [m/s] (increasing), each row computed only up to its first
-    bracket of a root (dy < 0 then ≥ 0): the entries after it are NaN (the task table
-    uses the first bracket alone, so it gets the numbers of `crossing_dy` on the full grid)."""
-    alpha = np.asarray(alpha, dtype=float).ravel()
-    out = np.empty((alpha.size, speeds.size))
-    _scan(float(p[0]), float(p[1]), np.cos(alpha), np.sin(alpha),
-          np.ascontiguousarray(np.broadcast_to(np.asarray(w, float).ravel(), alpha.shape)),
-          np.ascontiguousarray(speeds, float), float(e_d), float(e_m), float(g), float(d[0]),
-          float(d[1]), STEP, float(t_max), out)
-    return out
+def target_speeds(p: np.ndarray, alpha: np.ndarray, w: np.ndarray, e_d: float, e_m: float,
+                  d: np.ndarray, t_max: float, g: float = GRAVITY, stride: int = 1
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """v* (R,) [m/s] of the flights from p (2,) [m] at launch angles alpha (R,) [rad] (above
+    the line of sight to d, |α| < π/2) with spins w (R,) [rad/s] that pass d (2,) [m] within
+    t_max [s] at a speed in `SPEED_RANGE` (inf where none), and the flights each took (R,).
+    Row r starts from row r − stride's root (a table's rows: stride = its spins per angle)."""
+    alpha = np.ascontiguousarray(alpha, dtype=float).ravel()
+    w = np.ascontiguousarray(np.broadcast_to(np.asarray(w, dtype=float).ravel(), alpha.shape))
+    speed, flights = np.empty(alpha.size), np.empty(alpha.size, dtype=np.int64)
+    lo, hi = SPEED_RANGE
+    _solve_rows(float(p[0]), float(p[1]), np.cos(alpha), np.sin(alpha), w, float(e_d),
+                float(e_m), float(g), float(d[0]), float(d[1]), float(t_max),
+                _steps(float(t_max)), 1.0 / hi**2, 1.0 / lo**2, max(1, int(stride)), speed,
+                flights)
+    return speed, flights
 
 
 def crossing_dy(p: np.ndarray, v: np.ndarray, w: np.ndarray, e_d: float, e_m: float,
                 d: np.ndarray, t_max: float, g: float = GRAVITY) -> np.ndarray:
     """q_y − d_y (K,) [m] at the first x = d_x of the flights from p (2,) [m] with velocities
-    v (K, 2) [m/s] and spins w (K,) [rad/s]; NaN where d_x is not reached within t_max [s]."""
-    v = np.ascontiguousarray(v, dtype=float)
-    w = np.ascontiguousarray(np.broadcast_to(np.asarray(w, dtype=float), v.shape[:1]))
-    out = np.empty(v.shape[0])
-    _kernel(float(p[0]), float(p[1]), np.ascontiguousarray(v[:, 0]),
-            np.ascontiguousarray(v[:, 1]), w, float(e_d), float(e_m), float(g), float(d[0]),
-            float(d[1]), STEP, float(t_max), out)
-    return out
+    v (K, 2) [m/s] and spins w (K,) [rad/s]; NaN where d_x is not reached within t_max [s].
+    The task test of the "rk4" predictor with its grid on the integrator's nodes."""
+    v = np.asarray(v, dtype=float)
+    fi = broadcast_inputs(p, v, np.broadcast_to(np.asarray(w, dtype=float), v.shape[:1]),
+                          e_d, e_m)
+    n = _steps(float(t_max))
+    hit = rk4_numba.first_crossing(fi, float(d[0]), float(t_max), n, DEFAULT_X_TOL,
+                                   MAX_REFINE, g, DEFAULT_MAX_STEP, prune=True)
+    return hit.p[:, 1] - float(d[1])

@@ -8,11 +8,14 @@ flights from the chosen predictor, and each cell's sign of q_y − d_y is then t
 g = ‖v⁺‖ − v*(α, ω), read by bilinear interpolation. Below the line of sight to d no speed
 reaches it (g = −∞ there).
 
-v* is found per (α, ω) by scanning `SPEEDS` speeds in one batched task test (for the "rk4"
-predictor the compiled RK4 of `wambat.planning.flight_kernel`, the same model (35)), interpolating
-the first sign change linearly in 1/‖v‖² (the drop is nearly linear in it), and one secant
-step with a second batched test. The table answers the region's sign tests; the chosen state
-is then solved with the predictor itself (`wambat.planning.states.StateSpace.refine`).
+For the "rk4" predictor v* is solved per (α, ω) in the compiled kernel
+(`wambat.planning.flight_kernel.target_speeds`: a secant in 1/‖v‖² from the drag-free speed,
+each row warm-started from the previous one, to |q_y − d_y| ≤ 1e-6 m; ≈ 3 flights per row
+on the planner's tables, against the 10-speed scan and secant step of ≈ 9). For the other
+predictors by scanning `SPEEDS` speeds in one batched task test, interpolating the first sign
+change linearly in 1/‖v‖² (the drop is nearly linear in it), and one secant step with a
+second batched test. The table answers the region's sign tests; the chosen state is then
+solved with the predictor itself (`wambat.planning.states.StateSpace.refine`).
 """
 
 from __future__ import annotations
@@ -65,10 +68,7 @@ class TaskTable:
 
 
 def _dy(p, v, w, e_d, e_m, d, predictor, horizon, n_grid) -> np.ndarray:
-    """q_y − d_y of the flights: the compiled RK4 of (35) for the "rk4" predictor, else the
-    predictor's own task test."""
-    if predictor == "rk4" and flight_kernel.available():
-        return flight_kernel.crossing_dy(p, v, w, e_d, e_m, d, horizon)
+    """q_y − d_y of the flights by the predictor's own task test."""
     return task_test(p, v, w, e_d, e_m, d, horizon, predictor=predictor, n_grid=n_grid).dy
 
 
@@ -82,13 +82,14 @@ def build_task_table(p: np.ndarray, e_d: float, e_m: float, d: np.ndarray, predi
     alpha = np.linspace(sight + 1e-4, min(top, math.pi / 2 - 1e-3), ANGLES)
     lo, hi = spin_range
     spin = np.linspace(lo, hi, SPINS) if hi > lo else np.array([lo])
+    if predictor == "rk4" and flight_kernel.available():   # v* solved in the kernel
+        A, S = np.meshgrid(alpha, spin, indexing="ij")               # (A, S)
+        speed, _ = flight_kernel.target_speeds(p, A.ravel(), S.ravel(), e_d, e_m, d, horizon,
+                                               stride=spin.size)
+        return TaskTable(alpha=alpha, spin=spin, speed=speed.reshape(A.shape), sight=sight)
     A, S, V = np.meshgrid(alpha, spin, SPEEDS, indexing="ij")           # (A, S, n)
-    if predictor == "rk4" and flight_kernel.available():   # each row up to its root only
-        dy = flight_kernel.scan_dy(p, A[..., 0], S[..., 0], SPEEDS, e_d, e_m, d,
-                                   horizon).reshape(A.shape)
-    else:
-        v = np.stack([V * np.cos(A), V * np.sin(A)], axis=-1).reshape(-1, 2)
-        dy = _dy(p, v, S.ravel(), e_d, e_m, d, predictor, horizon, n_grid).reshape(A.shape)
+    v = np.stack([V * np.cos(A), V * np.sin(A)], axis=-1).reshape(-1, 2)
+    dy = _dy(p, v, S.ravel(), e_d, e_m, d, predictor, horizon, n_grid).reshape(A.shape)
     ok = np.isfinite(dy[..., :-1]) & np.isfinite(dy[..., 1:]) & (dy[..., :-1] < 0) & (
         dy[..., 1:] >= 0)
     has = ok.any(axis=-1)

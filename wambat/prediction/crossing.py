@@ -8,7 +8,8 @@ x = d_x within t_max is flagged (`found` False, NaN values), not an exception.
 Method: q_x - d_x is sampled on a uniform grid of `n_grid` intervals over [0, t_max] to bracket
 the first sign change, then refined by safeguarded Newton steps (derivative q̇_x = v_x from the
 predictor; a step leaving the bracket is replaced by bisection) until |q_x - d_x| ≤ x_tol.
-Works with every predictor of `wambat.prediction.predictors` (for RK4 it uses the dense output).
+Works with every predictor of `wambat.prediction.predictors` (for RK4 it uses the dense output;
+a predictor with a compiled `crossing`, RK4 under numba, runs this same search compiled).
 Two crossings closer together than one grid interval can be missed (a trajectory that turns
 back within t_max / n_grid); the default grid (64 intervals over ≤ 1 s) makes that irrelevant
 for batted flights.
@@ -73,6 +74,13 @@ def task_test(p0, v0, omega, e_d, e_m, d, t_max, predictor: str = "closed_form",
                          (fi.p0, fi.v0, fi.omega, fi.e_d, fi.e_m)))
     d_x = np.broadcast_to(d[..., 0], batch)
     d_y = np.broadcast_to(d[..., 1], batch)
+    compiled = get_predictor(predictor).crossing
+    if compiled is not None:   # the same grid and refinement, compiled (rk4_numba)
+        hit = compiled(fi, d_x, np.broadcast_to(t_max, batch).astype(float), int(n_grid),
+                       x_tol, MAX_REFINE, g)
+        dy = hit.p[..., 1] - d_y
+        return Crossing(found=hit.found, t=hit.t, dy=dy, p=hit.p, v=hit.v,
+                        sign=np.where(hit.found, np.sign(dy), 0).astype(int))
     traj = get_predictor(predictor).evaluator(fi, np.broadcast_to(t_max, batch).astype(float), g)
 
     frac = np.linspace(0.0, 1.0, int(n_grid) + 1)

@@ -6,7 +6,10 @@ callable `traj(t) -> (p, v)` for times 0 ≤ t ≤ t_end broadcastable to (..., 
 test (`wambat.prediction.crossing`) evaluates repeatedly without re-validating or re-integrating.
 
 - "closed_form": the paper's Appendix C approximation, eqs. (80), (85).
-- "rk4": fixed-step RK4 of (35) with quintic Hermite dense output (`wambat.model.flight.rk4`).
+- "rk4": fixed-step RK4 of (35) with quintic Hermite dense output (`wambat.model.flight.rk4`);
+  run by its compiled twin `wambat.model.flight.rk4_numba` when numba imports (the same
+  numbers; the NumPy code stays the reference of the tests), which also gives the task test
+  its first crossing (`FlightPredictor.crossing`).
 - "gravity": gravity only, eq. (32).
 
 Horizons: every time asked of a predictor (`predict`'s t, `trajectory`'s t_end) is at most
@@ -24,6 +27,7 @@ from functools import partial
 import numpy as np
 
 from wambat.errors import InputError
+from wambat.model.flight import rk4_numba
 from wambat.model.flight._inputs import FlightInputs, flight_inputs
 from wambat.model.flight.closed_form import (
     closed_form,
@@ -70,12 +74,16 @@ class FlightPredictor:
 
     predict: (p0, v0, omega, e_d, e_m, t, g) -> (p, v), validated, t ≥ 0.
     evaluator: (FlightInputs, t_end batch array, g) -> traj, traj(t) -> (p, v); no validation.
+    crossing: None, or a compiled first crossing of x = d_x for the task test:
+    (FlightInputs, d_x, t_max batch array, n_grid, x_tol, max_refine, g) -> a
+    `rk4_numba.FirstCrossing` (the search of `wambat.prediction.crossing`, its numbers).
     """
 
     name: str
     description: str
     predict: Callable
     evaluator: Callable[[FlightInputs, np.ndarray, float], Callable]
+    crossing: Callable | None = None
 
     def trajectory(self, p0, v0, omega, e_d, e_m, t_end, g: float = GRAVITY) -> Callable:
         """A callable t -> (p, v) for the batch of start states, valid for 0 ≤ t ≤ t_end."""
@@ -96,14 +104,22 @@ def _gravity_evaluator(fi: FlightInputs, t_end: np.ndarray, g: float) -> Callabl
 
 
 def _rk4_evaluator(fi: FlightInputs, t_end: np.ndarray, g: float) -> Callable:
-    return integrate(fi, t_end, DEFAULT_MAX_STEP, g)
+    nodes = rk4_numba.integrate if rk4_numba.available() else integrate   # the same nodes
+    return nodes(fi, t_end, DEFAULT_MAX_STEP, g)
+
+
+def _rk4_crossing(fi: FlightInputs, d_x: np.ndarray, t_max: np.ndarray, n_grid: int,
+                  x_tol: float, max_refine: int, g: float) -> rk4_numba.FirstCrossing:
+    return rk4_numba.first_crossing(fi, d_x, t_max, n_grid, x_tol, max_refine, g,
+                                    max_step=DEFAULT_MAX_STEP)
 
 
 PREDICTORS: dict[str, FlightPredictor] = {
     "closed_form": FlightPredictor("closed_form", "Appendix C closed form, eqs. (80), (85)",
                              _within_horizon(closed_form), _closed_form_evaluator),
     "rk4": FlightPredictor("rk4", "fixed-step RK4 of eq. (35), quintic Hermite dense output",
-                     _within_horizon(rk4), _rk4_evaluator),
+                           _within_horizon(rk4_numba.rk4 if rk4_numba.available() else rk4),
+                           _rk4_evaluator, _rk4_crossing if rk4_numba.available() else None),
     "gravity": FlightPredictor("gravity", "gravity only, eq. (32)", _within_horizon(gravity_only),
                          _gravity_evaluator),
 }
