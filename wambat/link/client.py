@@ -16,22 +16,29 @@ import numpy as np
 
 from wambat.errors import StateError
 from wambat.link.protocol import (
+    HEADER,
     SIZES,
     Decoded,
     Heartbeat,
     Kind,
+    SimRequest,
+    SimState,
     Status,
     Verdict,
     check_key,
     decode,
     encode,
+    frame_length,
 )
+from wambat.link.safety import DEFAULT_METHOD, check_motion
 from wambat.link.segment import SwingSegment
 
-__all__ = ["ArmClient", "parse_address", "segment_from_plan"]
+__all__ = ["FOLLOW_THROUGHS", "ArmClient", "parse_address", "segment_from_plan",
+           "segment_with_follow_through"]
 
 DEFAULT_TIMEOUT = 1.0   # [s] longest wait for a reply
 SYNC_ROUNDS = 5         # heartbeat round trips of a clock synchronization
+FOLLOW_THROUGHS = tuple(np.round(0.1 * 1.25 ** np.arange(15), 4))   # [s] T_f tried, 0.1 ... 2.3
 
 
 def parse_address(url: str) -> tuple[str, int]:
@@ -60,6 +67,21 @@ def segment_from_plan(trajectory, follow_through: float) -> SwingSegment:
                          "(5,) per joint: only the quartic (59) can be streamed")
     return SwingSegment(trajectory.t_start, trajectory.t_end, follow_through,
                         np.stack([np.asarray(c, dtype=float) for c in coefficients])).validated()
+
+
+def segment_with_follow_through(arm, trajectory, limits, method: str = DEFAULT_METHOD,
+                                durations=FOLLOW_THROUGHS) -> SwingSegment:
+    """The plan's segment (`segment_from_plan`) with the shortest follow-through T_f of
+    `durations` [s] whose whole motion passes the arm's own checks of its limits
+    (`wambat.link.safety.check_motion` with `limits`, a `SafetyLimits`); the longest if
+    none does (the arm then refuses it and says why)."""
+    segment = segment_from_plan(trajectory, durations[-1])
+    for duration in durations[:-1]:
+        candidate = SwingSegment(segment.t_a, segment.t_star, float(duration),
+                                 segment.coefficients)
+        if check_motion(arm, candidate.motion(), limits, method).ok:
+            return candidate
+    return segment
 
 
 class ArmClient:
@@ -113,7 +135,7 @@ class ArmClient:
                              f"{status.verdict.name if status else 'no answer'}")
         return status
 
-    def send(self, content: SwingSegment | Heartbeat) -> int:
+    def send(self, content: SwingSegment | Heartbeat | SimRequest) -> int:
         """Send without waiting; returns the message's sequence number."""
         if isinstance(content, SwingSegment):
             content.validated()
@@ -121,14 +143,28 @@ class ArmClient:
         self.sock.sendall(encode(self.key, self.sequence, content))
         return self.sequence
 
-    def receive(self) -> Status:
-        """The next status from the arm (StateError if none within `timeout`)."""
-        size = SIZES[Kind.STATUS]
+    def _complete(self) -> bytes | None:
+        """One whole message from the buffer (removed from it), or None if incomplete."""
+        if len(self._buffer) < HEADER.size:
+            return None
+        length = frame_length(bytes(self._buffer[:HEADER.size]))
+        if isinstance(length, Verdict):
+            raise StateError(f"the arm's reply has a bad header: {length.name}")
+        if len(self._buffer) < length:
+            return None
+        message = bytes(self._buffer[:length])
+        del self._buffer[:length]
+        return message
+
+    def receive_any(self) -> Decoded:
+        """The next authenticated message from the arm (StateError if none within `timeout`
+        or if it is refused)."""
         deadline = time.monotonic() + self.timeout
-        while len(self._buffer) < size:
+        message = self._complete()
+        while message is None:
             remaining = deadline - time.monotonic()
             if remaining <= 0.0:
-                raise StateError(f"no status from the arm within {self.timeout:g} s")
+                raise StateError(f"no answer from the arm within {self.timeout:g} s")
             self.sock.settimeout(remaining)
             try:
                 data = self.sock.recv(4096)
@@ -137,16 +173,35 @@ class ArmClient:
             if not data:
                 raise StateError("the arm closed the connection")
             self._buffer += data
-        message = bytes(self._buffer[:size])
-        del self._buffer[:size]
+            message = self._complete()
         decoded = decode(self.key, message)
-        if not isinstance(decoded, Decoded) or decoded.kind is not Kind.STATUS:
+        if not isinstance(decoded, Decoded) or decoded.kind not in (Kind.STATUS,
+                                                                     Kind.SIM_STATE):
             raise StateError(f"the arm's reply was refused: {decoded!r}"[:200])
-        assert isinstance(decoded.content, Status)
-        if decoded.content.verdict is Verdict.REPLAY:
-            self.sequence = max(self.sequence, decoded.sequence)
+        if decoded.kind is Kind.STATUS:
+            assert isinstance(decoded.content, Status)
+            if decoded.content.verdict is Verdict.REPLAY:
+                self.sequence = max(self.sequence, decoded.sequence)
+            self.last_status = decoded.content
         self.acknowledged = decoded.sequence
-        self.last_status = decoded.content
+        return decoded
+
+    def receive(self) -> Status:
+        """The next status from the arm (StateError if none within `timeout`)."""
+        decoded = self.receive_any()
+        if not isinstance(decoded.content, Status):
+            raise StateError(f"expected a status from the arm, got {decoded.kind.name}")
+        return decoded.content
+
+    def simulate(self, request: SimRequest) -> SimState:
+        """A simulation request (a server on the simulated clock) and the arm's state after
+        it; StateError naming the verdict if the arm refused the message itself."""
+        self.send(request)
+        decoded = self.receive_any()
+        if isinstance(decoded.content, Status):
+            raise StateError(f"the arm refused the {request.op.name} request: "
+                             f"{decoded.content.verdict.name}")
+        assert isinstance(decoded.content, SimState)
         return decoded.content
 
     def poll(self) -> list[tuple[int, Status]]:

@@ -103,6 +103,12 @@ class Executor:
             self.accepted += 1
         return result
 
+    def install_accepted(self, segment: SwingSegment) -> None:
+        """Install a segment the arm has already accepted, without checking it again: for a
+        client's copy of the arm's plan (the same references, bit for bit); the arm itself
+        only installs through `submit`."""
+        self._install(segment.motion())
+
     def stop(self, t: float) -> StopOutcome:
         """Bring the arm to rest from arm time t: the shortest passing rest motion."""
         angle, velocity, acceleration = self.reference(t)

@@ -7,7 +7,8 @@ tag included. Every message, little-endian (`struct` "<"):
     offset size  field
     0      2     magic b"WB"
     2      1     version (1)
-    3      1     kind: 1 segment, 2 heartbeat (client → arm), 3 status (arm → client)
+    3      1     kind: 1 segment, 2 heartbeat (client → arm), 3 status (arm → client),
+                 4 simulation request (client → arm), 5 simulated state (arm → client)
     4      2     length: bytes of the whole message, tag included (u16)
     6      4     sequence (u32): strictly increasing over the client's messages
     10     n     body (by kind, below)
@@ -22,6 +23,13 @@ tag included. Every message, little-endian (`struct` "<"):
         whole message and when it decided (2 × f64, the host's monotonic clock [s], NaN if
         unknown) — 118 bytes; its sequence field is the last authentic sequence the arm saw
         (a client continues numbering from it)
+    simulation request (n = 88; only a server on the simulated clock, `wambat.link.simclock`):
+        op (u8: 1 reset, 2 tick, 3 probe, 4 jump), 7 reserved zero bytes, 10 × f64 arguments
+        (`SimOp`) — 130 bytes
+    simulated state (n = 152): verdict (u8), saturation bits (u8: bit j = joint j), 2 zero
+        bytes, sequence of the segment the arm runs (u32), then 18 × f64: arm time, angle,
+        velocity, torque, tracking error, reference angle, velocity, acceleration (2 each),
+        mass matrix M11, M12, M22 (NaN unless probed) — 194 bytes
 
 `decode` never raises on bytes from the wire: it returns a `Decoded` message or a `Verdict`
 saying why the bytes were refused; tags are compared with `hmac.compare_digest`.
@@ -52,6 +60,9 @@ __all__ = [
     "Heartbeat",
     "Kind",
     "Status",
+    "SimOp",
+    "SimRequest",
+    "SimState",
     "Verdict",
     "decode",
     "encode",
@@ -71,6 +82,8 @@ class Kind(enum.IntEnum):
     SEGMENT = 1
     HEARTBEAT = 2
     STATUS = 3
+    SIM = 4            # a simulation request (simulated clock only)
+    SIM_STATE = 5      # the simulated arm's answer to one
 
 
 class Verdict(enum.IntEnum):
@@ -92,10 +105,31 @@ class Verdict(enum.IntEnum):
     TORQUE = 13
     NOT_AT_REST = 14    # the motion does not end at rest
     BUSY = 15           # another client holds the link
+    NOT_SIMULATED = 16  # a simulation request to an arm on the wall clock
+    BAD_REQUEST = 17    # a simulation request with an unknown op or arguments out of range
+
+
+class SimOp(enum.IntEnum):
+    """Simulation requests (the server's simulated clock; `wambat.link.simclock`).
+
+    RESET: arguments angle J1, J2 [rad], mass scale, inertia scale, armature [kg m²] and
+    viscous friction [N m s/rad] of J1, J2 (the episode's true arm), the clock back to 0;
+    TICK: argument the tick's time t [s] (must be the arm's next tick): one control period;
+    PROBE: argument t [s] inside the last tick: the arm's state there and its mass matrix;
+    JUMP: arguments t [s] inside the last tick and Δω J1, J2 [rad/s] (a strike, eq. (56)):
+    the last tick redone with the velocity jump at t.
+    """
+
+    RESET = 1
+    TICK = 2
+    PROBE = 3
+    JUMP = 4
 
 
 _BODIES = {Kind.SEGMENT: struct.Struct("<13d"), Kind.HEARTBEAT: struct.Struct("<d"),
-           Kind.STATUS: struct.Struct("<B3xIIdd4d2d")}
+           Kind.STATUS: struct.Struct("<B3xIIdd4d2d"), Kind.SIM: struct.Struct("<B7x10d"),
+           Kind.SIM_STATE: struct.Struct("<BB2xI18d")}
+SIM_ARGUMENTS = 10
 SIZES = {kind: HEADER.size + body.size + TAG_BYTES for kind, body in _BODIES.items()}
 MAX_MESSAGE = max(SIZES.values())
 
@@ -123,12 +157,73 @@ class Status:
 
 
 @dataclass(frozen=True)
+class SimRequest:
+    """A simulation request: `op` and its arguments (10,) (unused ones 0; see `SimOp`)."""
+
+    op: SimOp
+    arguments: tuple[float, ...] = (0.0,) * SIM_ARGUMENTS
+
+    def __post_init__(self) -> None:
+        values = tuple(float(v) for v in self.arguments)
+        if len(values) > SIM_ARGUMENTS:
+            raise InputError(f"simulation request has {len(values)} arguments, at most "
+                             f"{SIM_ARGUMENTS}")
+        object.__setattr__(self, "arguments", values + (0.0,) * (SIM_ARGUMENTS - len(values)))
+
+
+@dataclass(frozen=True)
+class SimState:
+    """The simulated arm after a request: arm time t [s]; angle, velocity (2,) [rad, rad/s];
+    torque (2,) the drives gave over the tick [N m]; saturated (2,) bool; tracking error (2,)
+    φ_r − φ at the tick's start [rad]; the reference angle, velocity, acceleration (2,) of the
+    tick; mass matrix (2, 2) [kg m²] (NaN unless probed); segment: sequence of the running
+    segment (0: none)."""
+
+    verdict: Verdict
+    segment: int
+    t: float
+    angle: np.ndarray
+    velocity: np.ndarray
+    torque: np.ndarray
+    saturated: np.ndarray
+    tracking_error: np.ndarray
+    ref_angle: np.ndarray
+    ref_velocity: np.ndarray
+    ref_acceleration: np.ndarray
+    mass_matrix: np.ndarray
+
+
+def _sim_state_values(s: SimState) -> tuple:
+    bits = int(bool(s.saturated[0])) | (int(bool(s.saturated[1])) << 1)
+    m = np.asarray(s.mass_matrix, float)
+    vectors = (s.angle, s.velocity, s.torque, s.tracking_error, s.ref_angle, s.ref_velocity,
+               s.ref_acceleration)
+    return (int(s.verdict), bits, int(s.segment), s.t,
+            *(float(x) for v in vectors for x in np.asarray(v, float).reshape(2)),
+            m[0, 0], m[0, 1], m[1, 1])
+
+
+def _sim_state(values: tuple) -> SimState | Verdict:
+    try:
+        verdict = Verdict(values[0])
+    except ValueError:
+        return Verdict.BAD_FRAME
+    bits, f = values[1], values[4:]
+    pairs = [np.array(f[i:i + 2]) for i in range(0, 14, 2)]
+    m11, m12, m22 = f[14:17]
+    angle, velocity, torque, error, ref_angle, ref_velocity, ref_acceleration = pairs
+    return SimState(verdict, values[2], values[3], angle, velocity, torque,
+                    np.array([bool(bits & 1), bool(bits & 2)]), error, ref_angle, ref_velocity,
+                    ref_acceleration, np.array([[m11, m12], [m12, m22]]))
+
+
+@dataclass(frozen=True)
 class Decoded:
     """An authenticated message: its kind, sequence and content."""
 
     kind: Kind
     sequence: int
-    content: SwingSegment | Heartbeat | Status
+    content: SwingSegment | Heartbeat | Status | SimRequest | SimState
 
 
 def _tag(key: bytes, data: bytes) -> bytes:
@@ -143,7 +238,8 @@ def check_key(key: bytes) -> bytes:
     return bytes(key)
 
 
-def encode(key: bytes, sequence: int, content: SwingSegment | Heartbeat | Status) -> bytes:
+def encode(key: bytes, sequence: int,
+           content: SwingSegment | Heartbeat | Status | SimRequest | SimState) -> bytes:
     """The framed, tagged message (bytes) for `content` with `sequence` (0 ≤ sequence < 2³²)."""
     if not 0 <= int(sequence) <= SEQUENCE_MAX:
         raise InputError(f"sequence = {sequence!r} must lie in [0, {SEQUENCE_MAX}]")
@@ -161,6 +257,12 @@ def encode(key: bytes, sequence: int, content: SwingSegment | Heartbeat | Status
                                   content.clock, *np.asarray(content.angle, float),
                                   *np.asarray(content.velocity, float), content.received,
                                   content.decided)
+    elif isinstance(content, SimRequest):
+        kind = Kind.SIM
+        body = _BODIES[kind].pack(int(content.op), *content.arguments)
+    elif isinstance(content, SimState):
+        kind = Kind.SIM_STATE
+        body = _BODIES[kind].pack(*_sim_state_values(content))
     else:
         raise InputError(f"content of type {type(content).__name__} cannot be encoded")
     head = HEADER.pack(MAGIC, VERSION, int(kind), SIZES[kind], int(sequence))
@@ -198,11 +300,21 @@ def decode(key: bytes, data: bytes) -> Decoded | Verdict:
     _, _, kind, _, sequence = HEADER.unpack(data[:HEADER.size])
     kind = Kind(kind)
     values = _BODIES[kind].unpack(signed[HEADER.size:])
-    content: SwingSegment | Heartbeat | Status
+    content: SwingSegment | Heartbeat | Status | SimRequest | SimState
     if kind is Kind.SEGMENT:
         content = SwingSegment(values[0], values[1], values[2], np.reshape(values[3:], (2, 5)))
     elif kind is Kind.HEARTBEAT:
         content = Heartbeat(values[0])
+    elif kind is Kind.SIM:
+        try:
+            content = SimRequest(SimOp(values[0]), values[1:])
+        except ValueError:
+            return Verdict.BAD_REQUEST
+    elif kind is Kind.SIM_STATE:
+        state = _sim_state(values)
+        if isinstance(state, Verdict):
+            return state
+        content = state
     else:
         try:
             verdict = Verdict(values[0])

@@ -9,6 +9,13 @@ Two threads share an `Executor` under a lock:
   hands segments to the executor's checks (`wambat.link.safety`) and answers each message
   with a signed `Status`.
 
+On the simulated clock (`clock="simulated"`, a `SimulatedBackend`; `wambat.link.simclock`)
+there is no control thread: the client's authenticated TICK requests advance the arm one
+period each on the episode's clock and return its state, so a closed-loop episode streamed
+over the link runs the same numbers as in process; segments are checked exactly as on the
+wall clock, "now" being the next simulated tick. Ticks come from the client, so they keep
+the watchdog fed; a disconnect still stops the arm (from its next tick).
+
 The watchdog: when the plan is moving and no authentic message came for `watchdog` seconds
 (default 0.3 s, as Barrett's `wam_node`), or the client disconnected, the executor's `stop`
 replaces the rest of the plan with a bounded deceleration to rest. Every refusal — framing,
@@ -31,13 +38,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from wambat.errors import InputError
-from wambat.link.backend import ArmBackend
+from wambat.link.backend import ArmBackend, SimulatedBackend
 from wambat.link.executor import Executor
 from wambat.link.protocol import (
     HEADER,
     Decoded,
     Heartbeat,
     Kind,
+    SimOp,
+    SimRequest,
     Status,
     Verdict,
     check_key,
@@ -47,8 +56,11 @@ from wambat.link.protocol import (
 )
 from wambat.link.safety import DEFAULT_METHOD, SafetyLimits, check_motion
 from wambat.link.segment import SwingSegment, rest_motion
+from wambat.link.simclock import SimulatedClock
 
-__all__ = ["DEFAULT_WATCHDOG", "ArmServer", "LinkStats"]
+__all__ = ["CLOCKS", "DEFAULT_WATCHDOG", "ArmServer", "LinkStats"]
+
+CLOCKS = ("wall", "simulated")   # the arm's clock: 500 Hz real time, or the client's ticks
 
 DEFAULT_WATCHDOG = 0.3     # [s] stall before the arm is brought to rest (wam_node's 0.3 s)
 PARTIAL_TIMEOUT = 0.1      # [s] a message begun but not completed in this time is truncated
@@ -83,13 +95,21 @@ class ArmServer:
     """The arm side of the link. Use as a context manager, or `start()` / `close()`.
 
     arm: `wambat.model.arm.Arm`; backend: an `ArmBackend`; key: shared key (≥ 16 bytes);
-    port 0 picks a free one (see `address`); limits: default `SafetyLimits.from_arm(arm)`.
+    port 0 picks a free one (see `address`); limits: default `SafetyLimits.from_arm(arm)`;
+    clock: "wall" (a control thread at the backend's period) or "simulated" (the client's
+    TICK requests; the backend must be a `SimulatedBackend`).
     """
 
     def __init__(self, arm, backend: ArmBackend, key: bytes, host: str = "127.0.0.1",
                  port: int = 0, watchdog: float = DEFAULT_WATCHDOG,
-                 limits: SafetyLimits | None = None, method: str = DEFAULT_METHOD):
+                 limits: SafetyLimits | None = None, method: str = DEFAULT_METHOD,
+                 clock: str = "wall"):
         self.key = check_key(key)
+        if clock not in CLOCKS:
+            raise InputError(f"clock = {clock!r} must be one of {', '.join(CLOCKS)}")
+        if clock == "simulated" and not isinstance(backend, SimulatedBackend):
+            raise InputError(f"clock 'simulated' needs a SimulatedBackend, not "
+                             f"{type(backend).__name__}")
         if not watchdog > 0.0:
             raise InputError(f"watchdog = {watchdog!r} must be > 0 [s]")
         self.backend = backend
@@ -97,7 +117,9 @@ class ArmServer:
         self.period = float(backend.period)
         limits = limits if limits is not None else SafetyLimits.from_arm(arm)
         angle = backend.read().angle
-        self.executor = Executor(arm, limits, angle, 0.0, method)
+        self._executor = Executor(arm, limits, angle, 0.0, method)
+        self._simclock = (SimulatedClock(arm, backend, limits, method)   # type: ignore[arg-type]
+                          if clock == "simulated" else None)
         check_motion(arm, rest_motion(0.0, angle, np.full(2, 0.1), np.zeros(2), 1.0), limits,
                      method)            # a first check (compiles the kernel) before listening
         self.stats = LinkStats()
@@ -112,8 +134,10 @@ class ArmServer:
         self._disconnected = False
         self._last_sequence = -1
         self._reference = (np.zeros(2), np.zeros(2))
-        self._threads = [threading.Thread(target=self._control, name="arm-control", daemon=True),
-                         threading.Thread(target=self._network, name="arm-link", daemon=True)]
+        self._threads = [threading.Thread(target=self._network, name="arm-link", daemon=True)]
+        if self._simclock is None:
+            self._threads.append(threading.Thread(target=self._control, name="arm-control",
+                                                  daemon=True))
 
     # ------------------------------------------------------------------ life
     def start(self) -> ArmServer:
@@ -137,8 +161,21 @@ class ArmServer:
     def __exit__(self, *exc) -> None:
         self.close()
 
+    @property
+    def executor(self) -> Executor:
+        """The running plan (on the simulated clock, the one since the last reset)."""
+        return self._executor if self._simclock is None else self._simclock.executor
+
+    @property
+    def simulated(self) -> SimulatedClock | None:
+        """The simulated clock's state (None on the wall clock)."""
+        return self._simclock
+
     def arm_time(self) -> float:
-        """Seconds since the server started (the clock of t_a and t*)."""
+        """Seconds since the server started (the clock of t_a and t*); on the simulated
+        clock, the time of the next tick."""
+        if self._simclock is not None:
+            return self._simclock.next_tick
         return time.monotonic() - self._epoch
 
     def wait(self, seconds: float) -> None:
@@ -193,6 +230,8 @@ class ArmServer:
                 with self.lock:
                     self._disconnected = True
                     self.stats.disconnects += 1
+                    if self._simclock is not None:
+                        self._simclock.stop()
                 LOGGER.info("client %s:%d disconnected", *peer[:2])
 
     def _serve(self, conn: socket.socket) -> None:
@@ -255,7 +294,7 @@ class ArmServer:
         if isinstance(decoded, Verdict):
             self._refuse(conn, decoded, "", -1, received)
             return
-        if decoded.kind is Kind.STATUS:
+        if decoded.kind in (Kind.STATUS, Kind.SIM_STATE):
             self._refuse(conn, Verdict.BAD_FRAME, "a status sent to the arm", decoded.sequence,
                          received)
             return
@@ -275,6 +314,9 @@ class ArmServer:
     def _execute(self, conn: socket.socket, decoded: Decoded, received: int) -> None:
         content = decoded.content
         clock = float("nan")
+        if isinstance(content, SimRequest):
+            self._simulate(conn, decoded.sequence, content, received)
+            return
         if isinstance(content, Heartbeat):
             with self.lock:
                 self.stats.heartbeats += 1
@@ -282,7 +324,10 @@ class ArmServer:
         else:
             assert isinstance(content, SwingSegment)
             with self.lock:
-                result = self.executor.submit(content, self._tick_time + self.period)
+                if self._simclock is not None:
+                    result = self._simclock.submit(content)
+                else:
+                    result = self.executor.submit(content, self._tick_time + self.period)
                 if result.ok:
                     self.stats.accepted_segments += 1
                     self.stats.accepted_sequences.append(decoded.sequence)
@@ -293,13 +338,41 @@ class ArmServer:
                 return
         self._reply(conn, Verdict.ACCEPTED, clock, received)
 
-    def _refuse(self, conn: socket.socket | None, verdict: Verdict, detail: str,
-                sequence: int, received: int | None = None) -> None:
+    def _simulate(self, conn: socket.socket, sequence: int, request: SimRequest,
+                  received: int) -> None:
+        """A simulation request: refused on the wall clock, else carried out and answered
+        with the simulated arm's state (a refused request is counted and logged too)."""
+        if self._simclock is None:
+            self._refuse(conn, Verdict.NOT_SIMULATED, f"{request.op.name} to an arm on the "
+                         "wall clock", sequence, received)
+            return
+        with self.lock:
+            segment = self.stats.accepted_sequences[-1] if self.stats.accepted_sequences else 0
+            state = self._simclock.answer(request, segment)
+            if state.verdict is Verdict.ACCEPTED and request.op is SimOp.TICK:
+                self.stats.ticks += 1
+                self._tick_time = state.t
+                self._reference = (state.ref_angle, state.ref_velocity)
+            last = max(self._last_sequence, 0)
+        if state.verdict is not Verdict.ACCEPTED:
+            self._count_refusal(state.verdict, f"{request.op.name} {request.arguments[:3]}",
+                                sequence)
+        try:
+            conn.send(encode(self.key, last, state))
+        except (BlockingIOError, InterruptedError, OSError):
+            with self.lock:
+                self.stats.dropped_replies += 1
+
+    def _count_refusal(self, verdict: Verdict, detail: str, sequence: int) -> None:
         with self.lock:
             self.stats.refused[verdict] += 1
             n = self.stats.refused[verdict]
         if n <= 10 or np.log10(n).is_integer():
             LOGGER.warning("refused (%s, #%d) sequence %d: %s", verdict.name, n, sequence, detail)
+
+    def _refuse(self, conn: socket.socket | None, verdict: Verdict, detail: str,
+                sequence: int, received: int | None = None) -> None:
+        self._count_refusal(verdict, detail, sequence)
         if conn is not None:
             self._reply(conn, verdict, float("nan"), received)
 
