@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -108,3 +109,31 @@ def test_a_class_of_two_flights_reports_why_its_chain_was_not_run():
     assert r.chain == () and r.chain_baseline == ()
     assert "chain not run: 2 flights" in r.chain_note and ">= 3" in r.chain_note
     assert math.isfinite(r.median_error["rk4"])
+
+
+def test_the_known_coefficients_diagnostic_is_the_chain_with_the_own_coefficients():
+    """With online coefficients off and each flight's own e_d, k equal to its class values, the
+    known-coefficients figures are the chain's own, bit for bit; with the flights' own
+    (hindsight) coefficients on the measured flights they are below the chain's at 0.15 s."""
+    cls = load_flight_class(TOPSPIN, limit=3)
+    flights = []
+    for f in cls.flights:
+        traj = rk4_trajectory([0.0, f.positions[0, 1]], [5.0, 1.0], 1.0, 0.14, -0.3, f.t[-1])
+        flights.append(ChainFlight(f.name, f.t, f.positions, 0.14, -0.35, traj, 0.004, 0.01,
+                                   0.14, -0.35))
+    s = ChainSettings(plan_times=(0.10, 0.15), online_coefficients=False)
+    for c in run_chain(flights, s)[0]:
+        assert c.median_error_known_coefficients_m == c.median_error_m
+        assert c.worst_error_known_coefficients_m == c.worst_error_m
+        assert c.median_prediction_rms_known_coefficients_m == c.median_prediction_rms_m
+    without = [replace(f, own_e_d=math.nan) for f in flights]
+    assert math.isnan(run_chain(without, s)[0][0].median_error_known_coefficients_m)
+
+
+def test_own_coefficients_leave_a_smaller_error_on_the_measured_flights(report):
+    """The state part of the floor (issue 17): the chain's filter with each flight's own
+    coefficients is closer at 0.15 s than the chain with the class prior (5 topspin flights:
+    measured 1.8 against 8.2 mm median)."""
+    c = report.chain[1]
+    assert c.t_plan == 0.15
+    assert c.median_error_known_coefficients_m < c.median_error_m

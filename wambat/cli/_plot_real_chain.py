@@ -4,7 +4,8 @@ Per flight class: the error at the last pre-bounce sample against the plan time,
 state (the whole-flight fit, hindsight), the chain as built (the estimator on the samples up
 to the plan time, with the other flights' residual template, calibrated R and online
 coefficients) and the uncorrected chain the
-issue first measured; medians (lines) and worst flights (dashed), and below, the mean velocity
+issue first measured, and the same filter with each flight's own (hindsight) coefficients, the
+state part of the floor; medians (lines) and worst flights (dashed), and below, the mean velocity
 bias along the track against the whole-flight fit with the filter's mean σ. The numbers are
 `wambat validate-flights`' `chain` (same run, `wambat.prediction.real_flights`).
 """
@@ -57,6 +58,9 @@ def _real_chain(args: argparse.Namespace) -> dict:
                                                      for c in r.chain],
                                  "baseline_median_mm": [1e3 * c.median_error_m
                                                         for c in r.chain_baseline],
+                                 "known_coefficients_median_mm": [
+                                     1e3 * c.median_error_known_coefficients_m
+                                     for c in r.chain],
                                  "velocity_bias_cm_s": [1e2 * c.velocity_bias_m_s
                                                         for c in r.chain],
                                  "baseline_velocity_bias_cm_s": [1e2 * c.velocity_bias_m_s
@@ -82,7 +86,10 @@ def _draw(reports, path: Path) -> None:
                   ("chain", "tab:blue", [c.median_error_m for c in r.chain],
                    [c.worst_error_m for c in r.chain]),
                   ("chain, uncorrected", "tab:red", [c.median_error_m for c in r.chain_baseline],
-                   [c.worst_error_m for c in r.chain_baseline]))
+                   [c.worst_error_m for c in r.chain_baseline]),
+                  ("chain, own coefficients (hindsight)", "tab:purple",
+                   [c.median_error_known_coefficients_m for c in r.chain],
+                   [c.worst_error_known_coefficients_m for c in r.chain]))
         for label, color, med, worst in series:
             ax.plot(t, 1e3 * np.array(med), "o-", color=color, label=f"{label} median")
             ax.plot(t, 1e3 * np.array(worst), "--", color=color, alpha=0.6, label="worst")

@@ -77,7 +77,9 @@ def run(args: argparse.Namespace) -> dict:
                  "median_error_ideal_m from the whole-flight fit's state at the same time; "
                  "velocity bias along the track against the whole-flight fit [m/s]; "
                  "chain_baseline: fixed coefficients, no template, R = 1.11e-5 m^2 (the issue's "
-                 "first measurement)",
+                 "first measurement); *_known_coefficients_m: the chain's filter, samples and R "
+                 "with each flight's own whole-flight coefficients fixed (hindsight, a diagnostic "
+                 "of the floor: the error left by the state known from the samples alone)",
         "classes": [_class_row(r) for r in reports],
     }
     if args.per_flight:
@@ -121,7 +123,11 @@ def _chain_row(c) -> dict:
             "mean_prediction_nees": c.mean_prediction_nees,
             "prediction_nees_band_95": list(c.prediction_nees_band), "converged": c.converged,
             "gated_frames": c.gated_frames, "lost_tracks": c.lost_tracks,
-            "flights": c.flights, "measurement_noise_m2": c.measurement_noise_m2}
+            "flights": c.flights, "measurement_noise_m2": c.measurement_noise_m2,
+            "median_error_known_coefficients_m": c.median_error_known_coefficients_m,
+            "worst_error_known_coefficients_m": c.worst_error_known_coefficients_m,
+            "median_prediction_rms_known_coefficients_m":
+                c.median_prediction_rms_known_coefficients_m}
 
 
 def _print_table(result: dict) -> None:
@@ -134,11 +140,13 @@ def _print_table(result: dict) -> None:
         cells = "  ".join(f"{1e3 * med[n]:11.1f} / {1e3 * worst[n]:8.1f}" for n in names)
         print(f"{row['class']:24s} {row['flights']:3d} {row['e_d']:7.4f} {row['e_m_omega']:7.3f}  "
               f"{cells}")
-    print("chain (estimator at t_plan -> last sample), median / worst [mm], ideal in brackets:")
+    print("chain (estimator at t_plan -> last sample), median / worst [mm], ideal-state and "
+          "own-coefficient medians in brackets:")
     for row in result["classes"]:
         cells = "  ".join(
             f"{c['t_plan']:.2f}s {1e3 * c['median_error_m']:5.1f} / {1e3 * c['worst_error_m']:5.1f}"
-            f" ({1e3 * c['median_error_ideal_m']:4.1f}) NIS {c['mean_nis']:4.2f}"
+            f" ({1e3 * c['median_error_ideal_m']:4.1f}; own coefficients"
+            f" {1e3 * c['median_error_known_coefficients_m']:4.1f}) NIS {c['mean_nis']:4.2f}"
             f" lost {c['lost_tracks']}" for c in row["chain"])
         print(f"{row['class']:24s} {cells or row['chain_note']}")
     if "plot" in result:

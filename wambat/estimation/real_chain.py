@@ -92,6 +92,8 @@ class ChainFlight:
     own: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
     e_d_sigma: float = math.nan   # spread of the other flights' own e_d (online prior σ)
     k_sigma: float = math.nan     # spread of the other flights' own k
+    own_e_d: float = math.nan     # the flight's own whole-flight e_d, k: hindsight, used only by
+    own_k: float = math.nan       # the known-coefficients diagnostic (never by the chain)
 
 
 @dataclass(frozen=True)
@@ -139,6 +141,12 @@ class ChainSummary:
     gated_frames: int
     lost_tracks: int
     measurement_noise_m2: float     # median R used
+    # The same filter, samples and R(t) with the flight's own coefficients fixed (hindsight: a
+    # diagnostic of the floor, not a chain a planner can run): the error left by the state
+    # known from the samples up to t_p alone; nan when the flights carry no own coefficients.
+    median_error_known_coefficients_m: float = math.nan
+    worst_error_known_coefficients_m: float = math.nan
+    median_prediction_rms_known_coefficients_m: float = math.nan  # its own √trace at the target
 
 
 def _residuals(f: ChainFlight) -> np.ndarray:
@@ -255,7 +263,27 @@ def run_chain(flights: Sequence[ChainFlight],
                                                                           strict=True))
     summaries = tuple(_summary([pts[k] for pts in per_flight])
                       for k in range(len(s.plan_times)))
+    if all(math.isfinite(f.own_e_d) and math.isfinite(f.own_k) for f in flights):
+        known = _known_coefficients(flights, zs, var, s)
+        summaries = tuple(_with_known(c, [pts[k] for pts in known])
+                          for k, c in enumerate(summaries))
     return summaries, per_flight
+
+
+def _known_coefficients(flights: Sequence[ChainFlight], zs: list[np.ndarray],
+                        var: list[np.ndarray], s: ChainSettings) -> list[list[ChainPoint]]:
+    """The chain with each flight's own (hindsight) e_d, k fixed: the floor's state part."""
+    fixed = replace(s, online_coefficients=False)
+    return [_chain_one(replace(f, e_d=f.own_e_d, k=f.own_k), z, v, fixed)
+            for f, z, v in zip(flights, zs, var, strict=True)]
+
+
+def _with_known(c: ChainSummary, points: list[ChainPoint]) -> ChainSummary:
+    err = [p.error_m for p in points if not math.isnan(p.error_m)]
+    rms = [p.prediction_rms_m for p in points if not math.isnan(p.error_m)]
+    return replace(c, median_error_known_coefficients_m=float(np.median(err)),
+                   worst_error_known_coefficients_m=float(np.max(err)),
+                   median_prediction_rms_known_coefficients_m=float(np.median(rms)))
 
 
 def _summary(points: list[ChainPoint]) -> ChainSummary:

@@ -192,7 +192,7 @@ def validate_class(cls: FlightClass, t_start: float = DEFAULT_START,
             _shifted(rk4_trajectory(o.p0[0], o.v0[0], 1.0, o.e_d, o.k, f.t[-1], max_step=0.01),
                      float(throws[j].t[0])),
             float(np.std([own[i].e_d for i in np.flatnonzero(keep)])),
-            float(np.std([own[i].k for i in np.flatnonzero(keep)]))))
+            float(np.std([own[i].k for i in np.flatnonzero(keep)])), o.e_d, o.k))
         p_s, v_s = (x[0] for x in state(np.array([t_start])))
         errors, ends = {}, {}
         for name in predictors:
