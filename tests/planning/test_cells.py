@@ -3,6 +3,8 @@ against the planner's generic sign tests through the same tables."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -111,6 +113,7 @@ def test_compiled_solved_cells_match_the_numpy_bisection(space):
 def test_compiled_coarse_table_equals_the_numpy_one(space):
     """Paper mode's coarse task table: the sample ranges in one compiled pass give the
     table of the NumPy lookups."""
+    space = dataclasses.replace(space, reuse=None)     # a table of its own, none kept
     fast, ref = space.coarse_table(), space.coarse_table(compiled=False)
     for field in ("alpha", "spin", "speed"):
         assert np.allclose(getattr(fast, field), getattr(ref, field), rtol=1e-12, atol=1e-12)

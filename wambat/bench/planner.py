@@ -58,6 +58,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--contact-samples", type=int, default=50)
     parser.add_argument("--omega2-samples", type=int, default=50)
     parser.add_argument("--seed", type=int, default=42)
+    parser.add_argument("--estimate-noise", type=float, nargs=2, default=(0.0, 0.0),
+                        metavar=("POSITION_M", "VELOCITY_M_S"),
+                        help="standard deviations of an error added to each frame's "
+                             "state, independently per frame (default: perfect estimates)")
 
 
 def _throw(obj, batting_point, omega: float) -> tuple[np.ndarray, np.ndarray]:
@@ -88,11 +92,14 @@ def _percentiles(times: list[float]) -> dict:
             "cycles": int(ms.size)}
 
 
-def _flight_cycles(planner: Planner, obj, p0, v0, omega, t0s
+def _flight_cycles(planner: Planner, obj, p0, v0, omega, t0s, noise=(0.0, 0.0), rng=None
                    ) -> list[tuple[float, float, Plan | NoPlan]]:
     loop = Replanner(planner, READY)
     out = []
     p, v = simulate_reference(p0, v0, omega, obj.e_d, obj.e_m, np.asarray(t0s))
+    if rng is not None and any(noise):        # an estimate's error, independent per frame
+        p = p + rng.normal(0.0, noise[0], p.shape)
+        v = v + rng.normal(0.0, noise[1], v.shape)
     for k, t0 in enumerate(t0s):
         state = ObjectState(t=float(t0), position=p[k], velocity=v[k], theta=omega * t0,
                             omega=omega)
@@ -104,13 +111,15 @@ def _flight_cycles(planner: Planner, obj, p0, v0, omega, t0s
 
 def run(args: argparse.Namespace, progress_enabled: bool = True) -> dict:
     rng = np.random.default_rng(args.seed)
+    noise_rng = np.random.default_rng(args.seed + 1)
     arm = load_arm()
     period = load_camera().frame_period
     t0s = args.start + period * np.arange(args.cycles)
     report: dict = {"settings": {"flights_per_object": args.flights, "cycles": args.cycles,
                                  "start_s": args.start, "frame_period_s": period,
                                  "contact_samples": args.contact_samples,
-                                 "omega2_samples": args.omega2_samples},
+                                 "omega2_samples": args.omega2_samples,
+                                 "estimate_noise": list(args.estimate_noise)},
                     "targets_p95_ms": TARGETS_MS, "modes": {}}
     jitter = rng.normal(0.0, 0.02, (len(SCENARIOS), args.flights, 2))   # batting points [m]
     bar = Progress("bench planner", total=len(args.modes) * len(SCENARIOS) * args.flights,
@@ -122,18 +131,21 @@ def run(args: argparse.Namespace, progress_enabled: bool = True) -> dict:
         mode_cpus: list[float] = []
         mode_area: list[float] = []
         mode_found, per_object = 0, {}
+        mode_hits = mode_lookups = 0  # task tables reused from an earlier cycle / asked for
         mode_cold: list[float] = []   # CPU time of each flight's first cycle (arm at rest)
         mode_warm: list[float] = []   # of the following ones (a running plan to follow)
         for i, (name, (target, x, point, omega)) in enumerate(SCENARIOS.items()):
             obj = load_object(name)
-            planner = Planner(PlannerConfig.load(name, target, x, settings=settings, arm=arm))
+            config = PlannerConfig.load(name, target, x, settings=settings, arm=arm)
             if not mode_times:       # first call compiles and imports: not a planning cycle
-                _flight_cycles(planner, obj, *_throw(obj, point, omega), omega, t0s[:1])
+                _flight_cycles(Planner(config), obj, *_throw(obj, point, omega), omega, t0s[:1])
+            planner = Planner(config)
             times, cpus, found, areas = [], [], 0, []
             for f in range(args.flights):
                 p0, v0 = _throw(obj, np.array(point) + jitter[i, f], omega)
-                for k, (dt, dcpu, result) in enumerate(_flight_cycles(planner, obj, p0, v0,
-                                                                      omega, t0s)):
+                cycles = _flight_cycles(planner, obj, p0, v0, omega, t0s,
+                                        tuple(args.estimate_noise), noise_rng)
+                for k, (dt, dcpu, result) in enumerate(cycles):
                     times.append(dt)
                     cpus.append(dcpu)
                     (mode_cold if k == 0 else mode_warm).append(dcpu)
@@ -141,6 +153,9 @@ def run(args: argparse.Namespace, progress_enabled: bool = True) -> dict:
                         found += 1
                         areas.append(result.region_area)
                 bar.update()
+            reuse = planner.tables
+            if reuse is not None:
+                mode_hits, mode_lookups = mode_hits + reuse.hits, mode_lookups + reuse.lookups
             per_object[name] = {**_percentiles(times),
                                 "cpu": _percentiles(cpus),
                                 "fraction_with_plan": found / len(times),
@@ -153,6 +168,7 @@ def run(args: argparse.Namespace, progress_enabled: bool = True) -> dict:
         report["modes"][mode] = {
             **summary, "cpu": _percentiles(mode_cpus),
             "cpu_cold": _percentiles(mode_cold), "cpu_warm": _percentiles(mode_warm),
+            "task_tables_reused": {"hits": mode_hits, "lookups": mode_lookups},
             "load_average_1min": _load(),
             "fraction_with_plan": mode_found / max(len(mode_times), 1),
             "mean_region_area": float(np.mean(mode_area)) if mode_area else None,

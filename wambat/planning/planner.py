@@ -25,6 +25,7 @@ from wambat.errors import InputError
 from wambat.model.arm import Arm
 from wambat.planning.boundary import Boundary, boundary_of, contact_samples
 from wambat.planning.poses import feasible_angles, feasible_poses, joint_ranges
+from wambat.planning.reuse import TableReuse
 from wambat.planning.search import Region, paper_search, region_search
 from wambat.planning.settings import PlannerSettings
 from wambat.planning.states import StateSpace
@@ -86,7 +87,8 @@ class PlannerConfig:
 
 
 class Planner:
-    """Algorithm 1's planning step; one instance per flight (it holds no flight state)."""
+    """Algorithm 1's planning step; one instance per flight (it holds no flight state but
+    the task tables it may reuse in the next cycle, `reuse.TableReuse`)."""
 
     def __init__(self, config: PlannerConfig):
         self.config = config
@@ -102,6 +104,8 @@ class Planner:
                               2 * g.get("rod_length", 0.0) + 2 * g.get("ball_diameter", 0.0))
         a = config.arm
         self.reach = a.l1 + a.l2 + a.l_b + self.size
+        # task tables kept between this flight's cycles (None: every cycle builds its own)
+        self.tables = TableReuse(s.reuse_shift) if s.reuse_shift > 0.0 else None
 
     # ------------------------------------------------------------------ prediction
     def predict(self, state: ObjectState, t_star: float) -> PredictedObject:
@@ -221,7 +225,7 @@ class Planner:
         if poses is None or poses.count == 0:
             return NoPlan(t_a, Reason.NO_POSE, f"t* = {pred.t:.4f} s")
         return StateSpace.build(c.arm, c.obj, c.settings, self.generator, c.target, pred,
-                                poses, start, pred.t - t_a, self.limits)
+                                poses, start, pred.t - t_a, self.limits, self.tables)
 
     def plan_at(self, pred: PredictedObject, start, t0: float, t_a: float) -> Plan | NoPlan:
         """Search Ξ at one t* and build the plan (Section 6 and line 17)."""

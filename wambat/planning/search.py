@@ -144,8 +144,9 @@ def region_search(space: StateSpace) -> Region:
             best_seg, best_area = seg, a
     choice = None
     if best_seg is not None:
-        ranked = choose_innermost(space.poses.phi[best_seg, 0], grid, found[best_seg])
-        for j, k in ranked[:MAX_CHOICE_TRIES]:      # the next best when ω1 does not solve
+        ranked = choose_innermost(space.poses.phi[best_seg, 0], grid, found[best_seg],
+                                  limit=MAX_CHOICE_TRIES)
+        for j, k in ranked:      # the next best when ω1 does not solve
             p = int(best_seg[j])
             one = space.extend(np.array([p]), grid[k:k + 1], table=table)   # step 2(b)iii
             w1 = float(one.omega1[0])
@@ -160,14 +161,14 @@ def region_search(space: StateSpace) -> Region:
                   reasons)
 
 
-def choose_innermost(phi1: np.ndarray, omega2: np.ndarray, found: np.ndarray
-                     ) -> list[tuple[int, int]]:
+def choose_innermost(phi1: np.ndarray, omega2: np.ndarray, found: np.ndarray,
+                     limit: int | None = None) -> list[tuple[int, int]]:
     """The feasible cells ranked by their distance from Ξ's boundary (a non-feasible cell or
     the grid's edge), farthest first, with φ1 and ω2 each scaled by the region's own extent,
     so that neither axis dominates.
 
-    phi1 (r,), omega2 (q,), found (r, q) → [(row, column), …]. Ties go to the cell nearest the
-    feasible cells' centroid."""
+    phi1 (r,), omega2 (q,), found (r, q) → [(row, column), …] (the first `limit` only when
+    given). Ties go to the cell nearest the feasible cells' centroid."""
     from scipy.ndimage import distance_transform_edt
 
     rows, cols = np.nonzero(found)
@@ -179,5 +180,5 @@ def choose_innermost(phi1: np.ndarray, omega2: np.ndarray, found: np.ndarray
     dist = distance_transform_edt(padded, sampling=(d1 / ext1, d2 / ext2))[1:-1, 1:-1]
     centre = np.array([rows.mean(), cols.mean()])
     score = dist[rows, cols] - 1e-9 * np.hypot(rows - centre[0], cols - centre[1])
-    order = np.argsort(-score, kind="stable")
+    order = np.argsort(-score, kind="stable")[:limit]
     return [(int(rows[i]), int(cols[i])) for i in order]

@@ -50,6 +50,8 @@ class PlannerSettings:
     delta_t: float = 0.01             # [s] δt of Algorithm 1 line 13
     max_tries: int = 7                # batting times tried per cycle (t*, t*+δt, t*−δt, …)
     min_swing: float = 0.02           # [s] smallest t* − t_a planned for
+    reuse_shift: float = 1e-3         # [m] a task table kept for a later cycle at the same t*
+                                      # while p(t*) moves at most this (0: never kept)
     armature: tuple[float, float] = DRIVE_ARMATURE  # [kg m²] drives' reflected inertia
 
     def __post_init__(self) -> None:
@@ -71,6 +73,8 @@ class PlannerSettings:
             value = float(getattr(self, name))
             if not value > 0.0:
                 raise InputError(f"{name} = {value!r} must be > 0")
+        if not float(self.reuse_shift) >= 0.0:
+            raise InputError(f"reuse_shift = {self.reuse_shift!r} must be >= 0 [m]")
         if len(self.armature) != 2 or any(not float(x) >= 0.0 for x in self.armature):
             raise InputError(f"armature = {self.armature!r} must be two values >= 0 [kg m²]")
 

@@ -36,6 +36,7 @@ from wambat.planning import cells as cells_numpy
 from wambat.planning import flight_kernel
 from wambat.planning.impulse_table import ImpulseTable, build_impulse_table
 from wambat.planning.poses import FeasiblePoses
+from wambat.planning.reuse import TableReuse
 from wambat.planning.settings import PlannerSettings
 from wambat.planning.task_table import TaskTable, build_task_table
 from wambat.planning.types import PredictedObject
@@ -47,6 +48,7 @@ __all__ = ["Extension", "StateSpace", "Strike"]
 MAX_BISECTIONS = 40      # Illinois iterations at most (each halves the bracket or better)
 TABLE_TOLERANCE = 1e-3   # [m/s] |‖v⁺‖ − v*| at which a tabulated root is accepted
 COARSE_MARGIN = 0.2      # paper mode's coarse table: its range widened by 20 %
+REUSE_MARGIN = 0.05      # tables kept for later cycles: widened by 5 % more
 
 
 def _cells_backend():
@@ -112,12 +114,14 @@ class StateSpace:
     J: np.ndarray                          # (m, 2, 2) contact Jacobian, u_b = J ω, eq. (52)
     W: np.ndarray                          # (m, 2, 2) inverse inertia, (57) or arm-inclusive
     u_o: np.ndarray                        # (m, 2) the object's contact-point velocity [m/s]
+    reuse: TableReuse | None = None        # task tables kept between cycles (`reuse.py`)
 
     @classmethod
     def build(cls, arm: Arm, obj: ObjectConfig, settings: PlannerSettings,
               generator: Generator, target: np.ndarray, predicted: PredictedObject,
               poses: FeasiblePoses, start: tuple[StartState, StartState], tau: float,
-              limits: tuple[JointLimits, JointLimits]) -> StateSpace:
+              limits: tuple[JointLimits, JointLimits],
+              reuse: TableReuse | None = None) -> StateSpace:
         m = poses.count
         reach = []
         for k in range(2):
@@ -138,7 +142,7 @@ class StateSpace:
             W = inverse_inertia_object(obj.mass, obj.moment_of_inertia, poses.r_o)  # eq. (57)
         return cls(arm, obj, settings, generator, np.asarray(target, float), predicted, poses,
                    start, float(tau), limits, reach[0], reach[1], kn[:, 0], kn[:, 1],
-                   np.sum(poses.n * u_o, axis=-1), J, W, u_o)
+                   np.sum(poses.n * u_o, axis=-1), J, W, u_o, reuse)
 
     # ------------------------------------------------------------------ steps 1 and 2(a)
     def omega2_range(self) -> tuple[np.ndarray, np.ndarray]:
@@ -207,10 +211,8 @@ class StateSpace:
             w_lo, w_hi, top, count = impl.sample_ranges(P, r2lo, r2hi, unit, obj, pose,
                                                         omega2, n)
         if table is None:
-            o, s = self.obj, self.settings
-            table = build_task_table(self.predicted.position, o.e_d, o.e_m, self.target,
-                                     s.predictor, s.task_horizon, s.task_grid,
-                                     (w_lo, w_hi), top if count else 0.0)
+            table = self._kept_or_built("region", (w_lo, w_hi) if count else (0.0, 0.0),
+                                        top if count else 0.0, 0.0)
         packed_table = (np.ascontiguousarray(table.alpha, float),
                         np.ascontiguousarray(table.spin, float),
                         np.ascontiguousarray(table.speed, float), float(table.sight))
@@ -303,6 +305,21 @@ class StateSpace:
                                 s.predictor, s.task_horizon, s.task_grid, spin,
                                 alpha + margin * 0.5)
 
+    def _kept_or_built(self, kind: str, spin: tuple[float, float], alpha: float,
+                       margin: float) -> TaskTable:
+        """The task table for these ranges: a kept one (`reuse`) that covers them, else one
+        built (widened by `REUSE_MARGIN` more when tables are kept, so that the next
+        frame's slightly moved ranges still fall inside) and kept."""
+        if self.reuse is None:
+            return self._table_over(spin, alpha, margin)
+        t, p = self.predicted.t, self.predicted.position
+        kept = self.reuse.lookup(kind, t, p, spin, alpha)
+        if kept is not None:
+            return kept
+        table = self._table_over(spin, alpha, margin + REUSE_MARGIN)
+        self.reuse.store(kind, t, p, table)
+        return table
+
     def coarse_table(self, samples: int = 5, compiled: bool = True) -> TaskTable:
         """A table for every pose × `samples`² (ω1, ω2) over Ω1 × Ω2, widened by 20 % (the
         samples' impacts by the impulse table when it is enabled; their ranges in one
@@ -317,8 +334,8 @@ class StateSpace:
         if compiled and self.settings.impulse_table and impl is not cells_numpy:
             P, _, _, _, _, unit, obj = self._packed
             lo, hi, top, count = impl.point_ranges(P, unit, obj, pose, om)
-            return self._table_over((lo, hi) if count else (0.0, 0.0), top if count else 0.0,
-                                    COARSE_MARGIN)
+            return self._kept_or_built("coarse", (lo, hi) if count else (0.0, 0.0),
+                                       top if count else 0.0, COARSE_MARGIN)
         return self.task_table(pose, om, margin=COARSE_MARGIN,
                                hit=self._tabulated_impact(pose, om))
 

@@ -1,0 +1,58 @@
+"""Task tables kept between consecutive cycles (`reuse.TableReuse`): when they are reused,
+and that the plans made with them pass the independent re-check of every constraint."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tests.planning.helpers import READY, planner, true_state
+from tests.planning.test_planner import recheck
+from wambat.planning import Plan, Replanner
+from wambat.planning.reuse import TableReuse
+from wambat.planning.task_table import TaskTable
+
+PERIOD = 1 / 142   # [s] camera frame
+
+
+def _table(spin=(-1.0, 1.0), top=0.8) -> TaskTable:
+    return TaskTable(alpha=np.linspace(0.1, top, 4), spin=np.linspace(*spin, 3),
+                     speed=np.ones((4, 3)), sight=0.1)
+
+
+def test_a_table_is_reused_only_at_the_same_t_star_nearby_and_when_it_covers_the_range():
+    kept = TableReuse(shift=1e-3)
+    p = np.array([0.3, 0.4])
+    kept.store("region", 0.75, p, _table())
+    assert kept.lookup("region", 0.75, p + [6e-4, 6e-4], (-0.5, 0.9), 0.7) is not None
+    assert kept.lookup("region", 0.75, p + [8e-4, 8e-4], (-0.5, 0.9), 0.7) is None  # 1.1 mm
+    assert kept.lookup("region", 0.76, p, (-0.5, 0.9), 0.7) is None                 # t*
+    assert kept.lookup("coarse", 0.75, p, (-0.5, 0.9), 0.7) is None                 # kind
+    assert kept.lookup("region", 0.75, p, (-1.2, 0.9), 0.7) is None                 # spin
+    assert kept.lookup("region", 0.75, p, (-0.5, 0.9), 0.9) is None                 # angle
+    assert (kept.hits, kept.lookups) == (1, 6)
+    kept.store("region", 0.8, p, _table(top=np.pi / 2 - 1e-3))   # angles above the cap
+    assert kept.lookup("region", 0.8, p, (-0.5, 0.9), 3.1) is not None
+    for k in range(40):                                     # the oldest tables are dropped
+        kept.store("region", 1.0 + k, p, _table())
+    assert len(kept.entries) == 16 and kept.lookup("region", 0.75, p, (0, 0), 0.5) is None
+
+
+def test_plans_of_consecutive_frames_reusing_tables_pass_the_recheck(arm):
+    """Ten frames of the dumbbell's flight in both modes: later frames reuse the tables of
+    the first at the same t*, and every plan still meets all sixteen constraints."""
+    for mode in ("region", "paper"):
+        pl = planner(arm, "dumbbell", "pins", 2.6, mode=mode)
+        loop = Replanner(pl, READY)
+        for k in range(10):
+            t0 = 0.2 + k * PERIOD
+            state = true_state("dumbbell", t0, batting_point=(0.40, 0.60))
+            arm_state = loop.arm_at(t0)
+            plan = loop.cycle(state, t0)
+            assert isinstance(plan, Plan), plan
+            recheck(plan, pl, arm_state)
+        assert pl.tables is not None and pl.tables.hits >= 8, (mode, pl.tables)
+
+
+def test_without_reuse_no_table_is_kept(arm):
+    pl = planner(arm, "pingpong", reuse_shift=0.0)
+    assert pl.tables is None
