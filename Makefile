@@ -15,6 +15,8 @@ $(STAMP): pyproject.toml
 
 venv: $(STAMP)
 
+# a short closed-loop campaign per object (20 throws each; table, plots, JSON and episodes
+# under out/demo; a miss is not an error); `wambat demo --single` is the one-throw walk-through
 demo: $(STAMP)
 	$(WAMBAT) demo
 
