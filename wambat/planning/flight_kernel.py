@@ -28,7 +28,6 @@ import numpy as np
 
 from wambat.config import GRAVITY
 from wambat.model.flight import rk4_numba
-from wambat.model.flight._inputs import broadcast_inputs
 from wambat.model.flight.rk4 import DEFAULT_MAX_STEP
 from wambat.prediction.crossing import DEFAULT_X_TOL, MAX_REFINE
 
@@ -138,9 +137,20 @@ def _solve_rows(px, py, ca, sa, w, e_d, e_m, g, dx, dy, t_max, n, u_min, u_max, 
             last = ratios[r]
 
 
+def _crossings_dy(px, py, vx, vy, w, e_d, e_m, g, dx, dy, t_max, n, out):
+    """q_y − d_y (K,) of K flights from one point, on the predictor's node grid."""
+    nodes = np.empty((n + 1, 6))
+    hit = np.empty(5)
+    h = t_max / n
+    for i in range(vx.shape[0]):
+        out[i] = _dy_at(nodes, px, py, 1.0, vx[i], vy[i], w[i], e_d, e_m, g, h, dx, dy,
+                        t_max, n, hit)
+
+
 if rk4_numba.numba is not None:
     _jit = rk4_numba.numba.njit(cache=True, error_model="numpy", nogil=True)
-    _dy_at, _solve_row, _solve_rows = (_jit(f) for f in (_dy_at, _solve_row, _solve_rows))
+    _dy_at, _solve_row, _solve_rows, _crossings_dy = (
+        _jit(f) for f in (_dy_at, _solve_row, _solve_rows, _crossings_dy))
 
 
 def target_speeds(p: np.ndarray, alpha: np.ndarray, w: np.ndarray, e_d: float, e_m: float,
@@ -167,9 +177,12 @@ def crossing_dy(p: np.ndarray, v: np.ndarray, w: np.ndarray, e_d: float, e_m: fl
     v (K, 2) [m/s] and spins w (K,) [rad/s]; NaN where d_x is not reached within t_max [s].
     The task test of the "rk4" predictor with its grid on the integrator's nodes."""
     v = np.asarray(v, dtype=float)
-    fi = broadcast_inputs(p, v, np.broadcast_to(np.asarray(w, dtype=float), v.shape[:1]),
-                          e_d, e_m)
-    n = _steps(float(t_max))
-    hit = rk4_numba.first_crossing(fi, float(d[0]), float(t_max), n, DEFAULT_X_TOL,
-                                   MAX_REFINE, g, DEFAULT_MAX_STEP, prune=True)
-    return hit.p[:, 1] - float(d[1])
+    w = np.asarray(w, dtype=float)
+    out = np.empty(v.shape[0])
+    if w.shape != out.shape:
+        w = np.broadcast_to(w, out.shape)
+    _crossings_dy(float(p[0]), float(p[1]), np.ascontiguousarray(v[:, 0]),
+                  np.ascontiguousarray(v[:, 1]), np.ascontiguousarray(w),
+                  float(e_d), float(e_m), float(g), float(d[0]), float(d[1]), float(t_max),
+                  _steps(float(t_max)), out)
+    return out

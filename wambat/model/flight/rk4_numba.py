@@ -285,16 +285,18 @@ def first_crossing(fi: FlightInputs, d_x: ArrayLike, t_max: ArrayLike, n_grid: i
     Newton/bisection on the interpolant to |x − d_x| ≤ x_tol [m], at most max_refine
     iterations.
     prune: stop flights that provably cannot reach d_x (same results, fewer steps)."""
-    batch = np.broadcast_shapes(fi.batch, np.shape(d_x), np.shape(t_max))
+    d_x, t_max = np.asarray(d_x, dtype=float), np.asarray(t_max, dtype=float)
+    batch = fi.batch
+    if d_x.shape != batch or t_max.shape != batch:
+        batch = np.broadcast_shapes(batch, d_x.shape, t_max.shape)
+        d_x, t_max = np.broadcast_to(d_x, batch), np.broadcast_to(t_max, batch)
     if batch != fi.batch:
         fi = broadcast_inputs(*(np.broadcast_to(x, batch + x.shape[len(fi.batch):])
                                 for x in (fi.p0, fi.v0, fi.omega, fi.e_d, fi.e_m)))
-    t_end = np.broadcast_to(np.asarray(t_max, dtype=float), batch)
-    n = max(1, math.ceil(float(np.max(t_end, initial=0.0)) / max_step))
+    n = max(1, math.ceil(float(np.max(t_max, initial=0.0)) / max_step))
     flat = np.empty((math.prod(batch), 5))
     _crossings(_flat(fi.p0, (2,)), _flat(fi.v0, (2,)), _flat(fi.omega), _flat(fi.e_d),
-               _flat(fi.e_m), float(g), _flat(t_end / n),
-               _flat(np.broadcast_to(np.asarray(d_x, dtype=float), batch)), _flat(t_end), n,
+               _flat(fi.e_m), float(g), _flat(t_max / n), _flat(d_x), _flat(t_max), n,
                int(n_grid), float(x_tol), int(max_refine), bool(prune), flat)
     out = flat.reshape(batch + (5,))
     return FirstCrossing(t=out[..., 0], p=out[..., 1:3], v=out[..., 3:5])
