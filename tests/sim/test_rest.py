@@ -109,3 +109,42 @@ def test_rest_pose_outside_the_joint_ranges_is_refused(arm):
     obj, _, throw = _throw(0)
     with pytest.raises(InputError, match=r"-0\.4"):
         ready_pose(arm, ((-0.4, 1.6),), throw.flight, object_shape(obj), 0.5)
+
+
+def test_probe_picks_the_first_clear_pose_it_accepts(arm):
+    obj, _, throw = _throw(4)
+    shape = object_shape(obj)
+    t_end = min(throw.zone_time + 0.4, throw.flight.t_end)
+    batting = batting_poses(arm, obj, throw.flight, 0.30)
+    asked = []
+
+    def probe(pose):
+        asked.append(tuple(pose))
+        return pose[1] >= 2.0
+
+    rest = ready_pose(arm, REST_CANDIDATES, throw.flight, shape, t_end, batting, probe)
+    assert rest[1] >= 2.0 and tuple(rest) == asked[-1]
+    assert all(p[1] < 2.0 for p in asked[:-1])
+    states = throw.flight.states(np.arange(0.0, t_end, 0.005))
+    assert _gap(arm, rest, shape, states) >= READY_CLEARANCE - 5e-3
+    never = ready_pose(arm, REST_CANDIDATES, throw.flight, shape, t_end, batting,
+                       lambda pose: False)
+    assert np.allclose(never, ready_pose(arm, REST_CANDIDATES, throw.flight, shape, t_end,
+                                         batting))   # none accepted: the nearest clear one
+
+
+def test_planner_probe_finds_a_rest_pose_that_plans(arm):
+    """Seed 14, ball throw 4: the nearest clear poses leave no plan (ω2 < 0 is wanted);
+    the probed rest pose gives the real planner a plan from the true state."""
+    from wambat.sim.closed_loop import default_planner
+    from wambat.sim.rest import planner_probe
+
+    obj, d, throw = _throw(4)
+    shape = object_shape(obj)
+    t_end = min(throw.zone_time + 0.4, throw.flight.t_end)
+    batting = batting_poses(arm, obj, throw.flight, 0.30)
+    probe = planner_probe(default_planner(arm, obj, d), throw.flight)
+    nearest = ready_pose(arm, REST_CANDIDATES, throw.flight, shape, t_end, batting)
+    rest = ready_pose(arm, REST_CANDIDATES, throw.flight, shape, t_end, batting, probe)
+    assert not probe(nearest)
+    assert probe(rest)

@@ -6,20 +6,29 @@ operator who has watched the catapult would, in two steps:
 
 1. the candidate poses whose bat keeps `READY_CLEARANCE` from the incoming flight (so that the
    object is not batted by the arm at rest);
-2. of those, the one nearest to the batting poses — the feasible poses (Section 4.3,
+2. of those, in order of travel time to the batting poses — the feasible poses (Section 4.3,
    `wambat.planning.poses.feasible_poses`) for contact where the path crosses the planner's
-   batting line x = `batting_x` — in travel time at the joints' velocity limits,
-   max_k |Δφ_k| / ω_k,max. J1 is the slow joint (1.6 rad/s, 8 rad/s²): a rest pose 0.4 rad of
-   J1 away from every batting pose leaves no reachable ω1 in the ~0.5 s between convergence
-   and t* (traced: seed 14's ball throws 4 and 8 from (0.4, 1.6)).
+   batting line x = `batting_x` — at the joints' velocity limits, max_k |Δφ_k| / ω_k,max
+   (J1 is the slow joint, 1.6 rad/s and 8 rad/s²: a rest pose 0.4 rad of J1 away from every
+   batting pose leaves no reachable ω1 in the ~0.5 s between convergence and t*; traced on
+   seed 14's ball throws 4 and 8 from (0.4, 1.6));
+3. the first of them from which the planner, probed once with the true state at
+   `PROBE_TIME` after the launch (the paper began predicting 0.14–0.17 s after a throw),
+   finds a plan — at most `MAX_PROBES` tried; none: the first in that order. Poses near in
+   J1 can still leave no plan: the ball wants ω2 < 0 at the strike, which a quartic from a
+   forearm below the batting φ2 cannot reach (seed 14's throws 4, 13, 24, 25: plans only from
+   φ2 ≥ 2.0, wound up).
 
-Without a clear candidate the farthest from the path is used; without a batting pose (the
-path crosses the batting line out of reach) the clear candidates keep their order.
+The rest pose is the operator's choice and never what the planner is told about the flight:
+each cycle still plans from the camera's estimate. Without a clear candidate the farthest
+from the path is used; without a batting pose (the path crosses the batting line out of
+reach) the clear candidates keep their order.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
@@ -29,16 +38,20 @@ from wambat.model.arm import Arm
 from wambat.sim.contact import bat_shape
 from wambat.sim.shapes import Shape, distance, place
 
-__all__ = ["READY_CLEARANCE", "REST_CANDIDATES", "batting_poses", "ready_pose", "travel_time"]
+__all__ = ["MAX_PROBES", "PROBE_TIME", "READY_CLEARANCE", "REST_CANDIDATES", "batting_poses",
+           "planner_probe", "ready_pose", "travel_time"]
 
 READY_CLEARANCE = 0.05      # [m] gap the resting bat keeps from the incoming flight
 PATH_STEP = 0.01            # [s] the path sampled this finely for the clearance
+PROBE_TIME = 0.15           # [s] after the launch: the true state the planner is probed with
+MAX_PROBES = 12             # planning cycles tried at most per throw
 # [rad] candidate rest poses (φ1, φ2): the upper arm from 0.3 rad below horizontal (Φ1 ∩ the
-# WAM's stop starts at −0.348) to 0.4 above, the forearm and bat from out straight (0.8) to
-# folded up (2.4); listed from the old single ready pose (0, 1.6) outwards, which is also
-# the order when no batting pose is known
+# WAM's stop starts at −0.348) to 0.4 above, the forearm and bat from out straight (0.4) to
+# folded up (2.8; Φ2 ends at 2.908); listed from the old single ready pose (0, 1.6)
+# outwards, which is also the order when no batting pose is known
 REST_CANDIDATES: tuple[tuple[float, float], ...] = tuple(sorted(
-    ((p1, p2) for p1 in (-0.3, -0.15, 0.0, 0.2, 0.4) for p2 in (0.8, 1.2, 1.6, 2.0, 2.4)),
+    ((p1, p2) for p1 in (-0.3, -0.15, 0.0, 0.2, 0.4)
+     for p2 in (0.4, 0.8, 1.2, 1.6, 2.0, 2.4, 2.8)),
     key=lambda p: (abs(p[0]) / 1.6 + abs(p[1] - 1.6) / 5.0, p)))
 
 
@@ -70,12 +83,14 @@ def travel_time(pose: np.ndarray, targets: np.ndarray, max_velocity: np.ndarray)
 
 
 def ready_pose(arm: Arm, poses, flight, shape: Shape, t_end: float,
-               batting: np.ndarray | None = None) -> np.ndarray:
+               batting: np.ndarray | None = None,
+               probe: Callable[[np.ndarray], bool] | None = None) -> np.ndarray:
     """The rest pose (2,) [rad] for this throw (see the module docstring).
 
     poses: candidate (φ1, φ2) pairs [rad] inside the joint ranges Φ1, Φ2 (`joint_ranges`,
     else InputError naming them); flight: the true incoming flight, checked on
-    [0, t_end] [s]; batting: the batting poses (m, 2) (None or empty: keep the poses' order).
+    [0, t_end] [s]; batting: the batting poses (m, 2) (None or empty: keep the poses' order);
+    probe: pose (2,) -> whether the planner finds a plan from rest there (None: no probing).
     """
     from wambat.planning.poses import joint_ranges
 
@@ -94,8 +109,29 @@ def ready_pose(arm: Arm, poses, flight, shape: Shape, t_end: float,
     clear = [k for k, g in enumerate(gaps) if g >= READY_CLEARANCE]
     if not clear:
         return poses[int(np.argmax(gaps))]
-    if batting is None or not len(batting):
-        return poses[clear[0]]
-    vmax = np.array([arm.limits[k].velocity[1] for k in range(2)], dtype=float)
-    cost = [travel_time(poses[k], batting, vmax) for k in clear]
-    return poses[clear[int(np.argmin(cost))]]   # the first of equal costs
+    if batting is not None and len(batting):
+        vmax = np.array([arm.limits[k].velocity[1] for k in range(2)], dtype=float)
+        cost = [travel_time(poses[k], batting, vmax) for k in clear]
+        clear = [clear[i] for i in np.argsort(cost, kind="stable")]  # equal costs keep order
+    if probe is not None:
+        for k in clear[:MAX_PROBES]:
+            if probe(poses[k]):
+                return poses[k]
+    return poses[clear[0]]
+
+
+def planner_probe(planner, flight, t0: float = PROBE_TIME) -> Callable[[np.ndarray], bool]:
+    """pose (2,) [rad] -> whether `planner.plan` finds a plan at t0 [s] for the true state of
+    `flight` with the arm at rest in that pose (the planner's `ObjectState`, `ArmState`)."""
+    from wambat.planning.types import ArmState, ObjectState
+
+    s = flight.state(min(max(t0, flight.start.t), flight.t_end))
+    state = ObjectState(t=s.t, position=s.position, velocity=s.velocity, theta=s.angle,
+                        omega=s.spin)
+
+    def probe(pose: np.ndarray) -> bool:
+        arm_state = ArmState(t=s.t, angle=np.asarray(pose, dtype=float).copy(),
+                             velocity=np.zeros(2), acceleration=np.zeros(2), running=None)
+        return bool(getattr(planner.plan(state, arm_state, s.t), "found", False))
+
+    return probe
