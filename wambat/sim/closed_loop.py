@@ -124,8 +124,17 @@ def _crossing_x(segment, x: float) -> list | None:
 
 def run_episode(settings: EpisodeSettings, seed: int, index: int, rng: np.random.Generator,
                 arm: Arm, planner_factory: Callable[[Arm, ObjectConfig, np.ndarray], Any]
-                = default_planner) -> Episode:
-    """Simulate throw `index` of the campaign `seed` with its generator `rng`."""
+                = default_planner, arm_link: Callable[..., Any] | None = None) -> Episode:
+    """Simulate throw `index` of the campaign `seed` with its generator `rng`.
+
+    arm_link: None (the true arm in process, tracking each plan's trajectory), or
+    `(arm, truth, rest) -> ` an arm behind the link (`wambat.sim.link_backend`: `LocalArm`,
+    `RemoteArm`) with `SimulatedArm`'s stepping API, whose plan is the segments it accepted
+    (`submit(trajectory)` -> a check with `ok`, `verdict`; `reference(t)`): each cycle's plan
+    is streamed to it and a refused one counts as no plan (`ARM_<verdict>`); the planner
+    starts from the arm's plan (`running`: the last trajectory it accepted, which it runs
+    from that trajectory's t_a, before its arrival tick here).
+    """
     obj = load_object(settings.object_name)
     targets = load_experiments().targets
     if settings.target_name not in targets:
@@ -155,7 +164,8 @@ def run_episode(settings: EpisodeSettings, seed: int, index: int, rng: np.random
              if settings.probe_rest else None)
     rest = ready_pose(arm, settings.ready_poses, throw.flight, shape,
                       min(throw.zone_time + READY_WINDOW, throw.flight.t_end), batting, probe)
-    sim = SimulatedArm(arm, world.arm, angle=rest)
+    linked = None if arm_link is None else arm_link(arm, world.arm, rest)
+    sim = SimulatedArm(arm, world.arm, angle=rest) if linked is None else linked
     dt = sim.control_period
     frames = list(frame_times(camera_rng, cam_cfg.fps, world.jitter, settings.flight_time))
     segment = throw.flight
@@ -167,17 +177,26 @@ def run_episode(settings: EpisodeSettings, seed: int, index: int, rng: np.random
     saturated, max_err = 0, 0.0
     ticks, f_rows = [], []
     t = 0.0
+
+    def reference(t: float) -> JointReference:
+        return _reference(t, running, hold) if linked is None else linked.reference(t)
+
     while t < settings.flight_time + POST_STRIKE_WATCH:
         while frames and frames[0] <= t + dt and strike is None:
             tk = frames.pop(0)
             obs = camera.observe(segment.state(tk))
             est = estimator.update(tk, obs.position, obs.angle)
             f_rows.append((tk, segment.state(tk).position, est.position, est.velocity))
-            if running is not None and tk + camera.latency > running.t_end - REPLAN_MARGIN:
+            basis = running if linked is None else linked.running  # the arm's plan at t_a
+            if basis is not None and tk + camera.latency > basis.t_end - REPLAN_MARGIN:
                 continue
-            ref_k = _reference(tk, running, hold)
-            result = planner.plan(est, arm_snapshot(tk, ref_k, running), tk)
-            if getattr(result, "found", False):
+            ref_k = reference(tk)
+            result = planner.plan(est, arm_snapshot(tk, ref_k, basis), tk)
+            check = (None if linked is None or not getattr(result, "found", False)
+                     else linked.submit(result.trajectory))
+            if check is not None and not check.ok:
+                no_plans[f"ARM_{check.verdict.name}"] += 1
+            elif getattr(result, "found", False):
                 plans += 1
                 pending.append((obs.arrival, result))
             else:
@@ -186,9 +205,9 @@ def run_episode(settings: EpisodeSettings, seed: int, index: int, rng: np.random
         while pending and pending[0][0] <= t:
             _, last_plan = pending.pop(0)
             running = last_plan.trajectory
-        ref = _reference(t, running, hold)
+        ref = reference(t)
         phi0, w0 = sim.angle.copy(), sim.velocity.copy()
-        st = sim.step(ref, _reference(t + 0.5 * dt, running, hold))
+        st = sim.step(ref, reference(t + 0.5 * dt))
         if strike is None:
             saturated += int(np.any(st.saturated)) if running is not None else 0
             max_err = max(max_err, float(np.max(np.abs(st.tracking_error))))
@@ -207,7 +226,7 @@ def run_episode(settings: EpisodeSettings, seed: int, index: int, rng: np.random
                 strike = resolve_strike(arm, sim.mass_matrix(phi_c), phi_c, w_c, contact, o,
                                         mass, sigma, world.restitution, world.friction)
                 sim.jump_within_tick(t_c, strike.arm_velocity_jump)
-                planned = _reference(t_c, running, hold)
+                planned = reference(t_c)
                 strike_tracking = {"planned_angle": planned.angle.tolist(),
                                    "planned_velocity": planned.velocity.tolist(),
                                    "actual_angle": phi_c.tolist(),
