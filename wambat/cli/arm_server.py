@@ -4,7 +4,9 @@ Runs an `ArmServer` on a backend (registry `BACKENDS`; "sim" is the simulated WA
 127.0.0.1 unless `--host` says otherwise. The shared key comes from `--key-file` or the
 environment variable named by `--key-env` (default WAMBAT_LINK_KEY); there is no default key
 and the server refuses to start without one. Runs for `--duration` seconds (0: until
-interrupted) and prints the link's counters.
+interrupted) and prints the link's counters. `--clock simulated` (backend "sim" only) serves
+closed-loop episodes (`wambat bat --arm`, `wambat campaign --arm`): no 500 Hz thread, the
+client's TICK requests step the simulated arm on the episode's clock.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from wambat.cli._args import count, real
 from wambat.errors import InputError
 from wambat.link.protocol import check_key
 from wambat.link.safety import DEFAULT_METHOD, METHODS
-from wambat.link.server import DEFAULT_WATCHDOG, ArmServer
+from wambat.link.server import CLOCKS, DEFAULT_WATCHDOG, ArmServer
 from wambat.model.arm import load_arm
 
 KEY_ENV = "WAMBAT_LINK_KEY"
@@ -48,6 +50,8 @@ def register(subparsers, common) -> None:
                    help=f"environment variable holding the key (default {KEY_ENV})")
     p.add_argument("--watchdog", type=real(0.0, 10.0, lo_open=True), default=DEFAULT_WATCHDOG,
                    help="stall [s] after which the arm is brought to rest")
+    p.add_argument("--clock", choices=CLOCKS, default="wall",
+                   help="wall: 500 Hz in real time; simulated: stepped by the client's ticks")
     p.add_argument("--check", default=DEFAULT_METHOD, help=f"segment check: {', '.join(METHODS)}")
     p.add_argument("--duration", type=real(0.0, 86400.0), default=0.0,
                    help="run time [s] (0: until Ctrl-C)")
@@ -77,12 +81,15 @@ def run(args: argparse.Namespace) -> dict:
         raise InputError(f"--check {args.check!r} is unknown; valid: {', '.join(METHODS)}")
     if args.duration < 0.0:
         raise InputError(f"--duration {args.duration!r} must be >= 0 [s]")
+    if args.clock == "simulated" and args.backend != "sim":
+        raise InputError(f"--clock simulated needs --backend sim, not {args.backend!r}")
     key = read_key(args.key_file, args.key_env)
     if not args.quiet:
         logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
     arm = load_arm()
     server = ArmServer(arm, BACKENDS[args.backend](arm, args), key, host=args.host,
-                       port=args.port, watchdog=args.watchdog, method=args.check)
+                       port=args.port, watchdog=args.watchdog, method=args.check,
+                       clock=args.clock)
     with server:
         try:
             if args.duration > 0.0:
@@ -94,6 +101,7 @@ def run(args: argparse.Namespace) -> dict:
             pass
     s = server.stats
     return {"address": f"{server.address[0]}:{server.address[1]}", "backend": args.backend,
+            "clock": args.clock,
             "ticks": s.ticks, "late_ticks": s.late_ticks,
             "accepted_segments": s.accepted_segments, "heartbeats": s.heartbeats,
             "refused": {v.name: n for v, n in s.refused.items()},

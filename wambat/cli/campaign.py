@@ -6,6 +6,8 @@ Prints the success rate with its 95 % Wilson interval and the failures by cause;
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from wambat.cli._args import SEED, count, out_folder
 from wambat.config import load_experiments
 from wambat.errors import InputError
@@ -42,6 +44,11 @@ def register(subparsers, common) -> None:
                    help=f"configurations side by side: {', '.join(CONFIGURATIONS)}")
     p.add_argument("--sweep", default=None, metavar="NAME=F1,F2,...",
                    help="one campaign per factor of a noise source (e.g. camera=0,0.5,1,2)")
+    p.add_argument("--arm", default=None, metavar="tcp://HOST:PORT",
+                   help="stream each plan to `wambat arm-server --clock simulated` (throws one "
+                        "after another; --key-file or WAMBAT_LINK_KEY); 'local': the link's "
+                        "arm side in process (the same episodes)")
+    p.add_argument("--key-file", type=Path, default=None, help="link key file (with --arm)")
     p.add_argument("--out", type=out_folder, default=None,
                    help="folder for episodes.jsonl, series/, summary.json, outcome.png")
     p.set_defaults(func=run)
@@ -112,11 +119,13 @@ def run(args) -> dict:
                                 camera_mode=args.camera, noise=NoiseModel(noise)),
         throws=args.throws, seed=args.seed, workers=args.workers, planner=planner)
         for _, planner, noise in variants]  # all checked before the first throw
+    link = _arm_link(args)
     summaries = {}
     for (label, _, _), s in zip(variants, settings, strict=True):
         out = None if args.out is None else (args.out if len(variants) == 1
                                              else args.out / label.replace("/", "_"))
-        result = run_campaign(s, out=out, progress=not args.quiet, scheduler=args.scheduler)
+        result = (run_campaign(s, out=out, progress=not args.quiet, scheduler=args.scheduler)
+                  if link is None else link(s, out, not args.quiet))
         summary = result.summary()
         if out is not None:
             summary["outputs"] = {"episodes": str(out / "episodes.jsonl"),
@@ -124,3 +133,23 @@ def run(args) -> dict:
                                   "plot": str(out / "outcome.png")}
         summaries[label] = summary
     return summaries["run"] if list(summaries) == ["run"] else {"campaigns": summaries}
+
+
+def _arm_link(args):
+    """With --arm: run a campaign over the link (`sim.link_backend.run_linked_campaign`)."""
+    if args.arm is None:
+        return None
+    if args.scheduler:
+        raise InputError("--arm and --scheduler exclude each other (one client holds the link)")
+    from wambat.cli.arm_server import KEY_ENV, read_key
+    from wambat.link.client import ArmClient, parse_address
+    from wambat.sim.link_backend import run_linked_campaign
+
+    if args.arm == "local":
+        return lambda settings, out, progress: run_linked_campaign(settings, None, out, progress)
+    address, key = parse_address(args.arm), read_key(args.key_file, KEY_ENV)
+
+    def run(settings, out, progress):
+        with ArmClient(address, key) as client:
+            return run_linked_campaign(settings, client, out, progress)
+    return run
