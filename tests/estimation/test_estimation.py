@@ -7,6 +7,7 @@ Table 2 coefficients, throws of 5-8 m/s across ~4 m, N(0, R) noise with R = 1.11
 """
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -494,3 +495,44 @@ def test_measured_topspin_flights_need_the_online_coefficients(tmp_path):
     assert res["online"]["resets"] == 0 and res["online"]["nis_mean"] < 2.0
     assert res["online"]["prediction"]["60"]["error_mm_median"] < 5.0
 
+
+
+# ----------------------------------------------------------------------------- launch prior
+
+
+def _pingpong_flight(seed=3):
+    return synthetic_flight(np.random.default_rng(seed), *TABLE2["pingpong"],
+                            object_name="pingpong")
+
+
+def test_an_initial_prior_replaces_the_five_frame_fit():
+    """A tight prior (mean, covariance) on (p, v, e_d, e_m) at the first frame is where the
+    filter starts: with the true state and σ = 1e-5 its estimate after the five initial frames
+    stays within 0.1 mm and 1 mm/s of the truth, while the five-frame fit alone is ~1 mm off."""
+    f = _pingpong_flight()
+    e_d, e_m = TABLE2["pingpong"]
+    truth = (*f.p[0], *f.v[0], e_d, e_m)
+    prior = (truth, tuple(map(tuple, np.eye(6) * 1e-10)))
+    ekf = EKFSettings(e_d=e_d, e_m=e_m, estimate_coefficients=True, initial_prior=prior)
+    est = HybridEstimator(HybridSettings(ekf=ekf, track_spin=False))
+    plain = HybridEstimator(HybridSettings(ekf=replace(ekf, initial_prior=None),
+                                           track_spin=False))
+    for k in range(5):
+        e = est.update(f.t[k], f.z[k], None)
+        e_plain = plain.update(f.t[k], f.z[k], None)
+    assert e.initialized and e_plain.initialized
+    assert np.linalg.norm(e.position - f.p[4]) < 1e-4
+    assert np.linalg.norm(e.velocity - f.v[4]) < 1e-3
+    assert np.linalg.norm(e_plain.velocity - f.v[4]) > 10 * np.linalg.norm(e.velocity - f.v[4])
+
+
+@pytest.mark.parametrize("prior, needle", [
+    (((0.0,) * 4, tuple(map(tuple, np.eye(4)))), "(4,)"),              # 6 states augmented
+    (((0.0,) * 6, tuple(map(tuple, -np.eye(6)))), "positive definite"),
+    (((math.nan,) + (0.0,) * 5, tuple(map(tuple, np.eye(6)))), "finite"),
+    ("prior", "must be (mean, covariance)"),
+])
+def test_a_bad_initial_prior_is_refused_naming_it(prior, needle):
+    with pytest.raises(InputError) as exc:
+        EKFSettings(estimate_coefficients=True, initial_prior=prior)
+    assert needle in str(exc.value)

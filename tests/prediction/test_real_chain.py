@@ -15,6 +15,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from wambat.errors import InputError
 from wambat.estimation.real_chain import ChainFlight, ChainSettings, run_chain
 from wambat.model.flight import rk4_trajectory
 from wambat.paths import TEST_DATA_DIR
@@ -137,3 +138,30 @@ def test_own_coefficients_leave_a_smaller_error_on_the_measured_flights(report):
     c = report.chain[1]
     assert c.t_plan == 0.15
     assert c.median_error_known_coefficients_m < c.median_error_m
+
+
+def test_the_launch_prior_comes_from_the_other_flights_only():
+    """ChainSettings(launch_prior=4): the filter starts from the other flights' own-fit launch
+    states and coefficients; changing flight 0's own fit leaves its estimates bit for bit (and
+    changes flight 1's); fewer than 8 flights are refused."""
+    cls = load_flight_class(TOPSPIN, limit=8)
+    rng = np.random.default_rng(5)
+    flights = []
+    for f in cls.flights:
+        a = rng.normal(size=6)
+        traj = rk4_trajectory([0.002 * a[0], f.positions[0, 1] + 0.002 * a[1]],
+                              [5.9 + 0.05 * a[2], 2.2 + 0.05 * a[3]], 1.0, 0.14, -0.3, f.t[-1])
+        flights.append(ChainFlight(f.name, f.t, f.positions, 0.14, -0.35, traj, 0.004, 0.01,
+                                   0.14 + 0.003 * a[4], -0.35 + 0.01 * a[5]))
+    s = ChainSettings(plan_times=(0.10, 0.15), launch_prior=4.0, calibrate_noise=False)
+    summary, before = run_chain(flights, s)
+    assert all(c.lost_tracks == 0 for c in summary)
+    other = rk4_trajectory([0.0, 0.3], [4.0, 2.0], 1.0, 0.1, 0.0, flights[0].t[-1])
+    flights[0] = replace(flights[0], own=other, own_e_d=0.2, own_k=0.5)
+    _, after = run_chain(flights, s)
+    def seen(points):  # what the estimator gave (the ideal and NEES use the own fit itself)
+        return [(p.error_m, p.prediction_rms_m, p.nis_sum, p.converged) for p in points]
+
+    assert seen(after[0]) == seen(before[0]) and seen(after[1]) != seen(before[1])
+    with pytest.raises(InputError, match="launch_prior with 7 flights"):
+        run_chain(flights[:7], s)

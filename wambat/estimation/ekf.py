@@ -114,6 +114,10 @@ class EKFSettings:
     coefficient_prior: tuple[float, float, float, float] = (0.05, 0.05, 0.0, 0.005)
     # (e_d mean, e_d σ, e_m mean, e_m σ) of the augmented state's prior
     g: float = GRAVITY                    # [m/s²]
+    initial_prior: tuple[tuple[float, ...], tuple[tuple[float, ...], ...]] | None = None
+    # (mean (dim_x,), covariance (dim_x, dim_x)) of the state at the first valid frame, in
+    # place of the five-frame fit and P₀ (e.g. a launcher's spread of launch states and
+    # coefficients learned from other flights); None: Appendix D step 1
 
     def __post_init__(self):
         non_negative("e_d", self.e_d)
@@ -137,10 +141,27 @@ class EKFSettings:
         for i, name in enumerate(("e_d prior mean", "e_d prior sigma", "e_m prior mean",
                                   "e_m prior sigma")):
             (positive if i % 2 else finite)(f"coefficient_prior {name}", self.coefficient_prior[i])
+        if self.initial_prior is not None:
+            _check_prior(self.initial_prior, self.dim_x)
 
     @property
     def dim_x(self) -> int:
         return 6 if self.estimate_coefficients else 4
+
+
+def _check_prior(prior, n: int) -> None:
+    """An initial prior must be a finite mean (n,) and a symmetric positive definite (n, n)."""
+    try:
+        mean, cov = (np.array(a, dtype=float) for a in prior)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"initial_prior = {prior!r} must be (mean, covariance): {exc}") from None
+    if mean.shape != (n,) or cov.shape != (n, n) or not (np.all(np.isfinite(mean))
+                                                         and np.all(np.isfinite(cov))):
+        raise InputError(f"initial_prior has mean {mean.shape} and covariance {cov.shape}: "
+                         f"expected finite ({n},) and ({n}, {n})")
+    if not np.allclose(cov, cov.T) or np.linalg.eigvalsh(cov).min() <= 0.0:
+        raise InputError(f"initial_prior covariance = {cov.tolist()} is not symmetric "
+                         "positive definite")
 
 
 @dataclass(frozen=True)
@@ -268,7 +289,9 @@ class FlightEKF:
         if np.max(np.abs(res[worst])) > INIT_OUTLIER_SIGMA * math.sqrt(s.measurement_noise):
             del self._buffer[worst]             # an outlier among the first frames: wait
             return
-        if s.estimate_coefficients:
+        if s.initial_prior is not None:
+            x0, P0 = (np.array(a, dtype=float) for a in s.initial_prior)
+        elif s.estimate_coefficients:
             ed, ed_sig, em, em_sig = s.coefficient_prior
             x0 = np.concatenate([x0, [ed, em]])
             P0 = np.diag([s.initial_variance] * 4 + [ed_sig ** 2, em_sig ** 2])

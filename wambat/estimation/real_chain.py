@@ -41,6 +41,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.stats import chi2
 
+from wambat.errors import InputError
 from wambat.estimation.ekf import PAPER_R, EKFSettings
 from wambat.estimation.hybrid import HybridEstimator, HybridSettings
 from wambat.model.flight import rk4
@@ -55,6 +56,7 @@ NOISE_BIN = 0.02      # [s] time bins of the measurement-noise profile
 MIN_VARIANCE = 1e-7   # [m²] floor of a bin's variance (0.3 mm): bins with few samples
 MAD_TO_SIGMA = 1.4826  # σ = 1.4826 · median absolute deviation for normal data
 BAND = 0.95           # the consistency bands of NIS and NEES
+MIN_PRIOR_FLIGHTS = 8  # the launch prior's (6, 6) covariance from >= 7 other flights
 
 
 @dataclass(frozen=True)
@@ -68,6 +70,9 @@ class ChainSettings:
     process_noise: float = 0.0            # q [m²/s³]
     online_coefficients: bool = True      # e_d, k in the state, prior (e_d, k) ± class spread
     noise_profile: bool = True            # R(t) from the other flights' scatter per time bin
+    launch_prior: float = 0.0             # > 0: the filter starts from the other flights'
+    #   own-fit (p, v, e_d, k) at the first sample, mean and this × covariance (needs own
+    #   coefficients and online coefficients); 0: the five-frame fit, P₀ = 100
 
     def __post_init__(self):
         for t in self.plan_times:
@@ -189,19 +194,36 @@ def _profile(flights: Sequence[ChainFlight], j: int, res: list[np.ndarray]) -> n
     return var[np.minimum((t / NOISE_BIN).astype(int), edges.size - 1)]
 
 
-def _estimator(f: ChainFlight, R: float, s: ChainSettings) -> HybridEstimator:
+def _estimator(f: ChainFlight, R: float, s: ChainSettings,
+               prior: tuple | None = None) -> HybridEstimator:
     ekf = EKFSettings(e_d=f.e_d, e_m=f.k, measurement_noise=R, process_noise=s.process_noise)
     if s.online_coefficients:
         ekf = replace(ekf, estimate_coefficients=True,
                       coefficient_prior=(f.e_d, positive("e_d_sigma", f.e_d_sigma), f.k,
-                                         positive("k_sigma", f.k_sigma)))
+                                         positive("k_sigma", f.k_sigma)), initial_prior=prior)
     return HybridEstimator(HybridSettings(ekf=ekf, track_spin=False, omega_default=1.0))
 
 
+def _launch_priors(flights: Sequence[ChainFlight], scale: float) -> list[tuple]:
+    """Per flight, the other flights' own-fit (p, v, e_d, k) at their first sample: mean
+    (6,) and scale × covariance (6, 6), as the EKF's `initial_prior` (leave-one-out)."""
+    if len(flights) < MIN_PRIOR_FLIGHTS:
+        raise InputError(f"launch_prior with {len(flights)} flights: a (6, 6) covariance from "
+                         f"the other flights needs >= {MIN_PRIOR_FLIGHTS} flights")
+    own = np.array([np.concatenate([*(x[0] for x in f.own(f.t[:1])), [f.own_e_d, f.own_k]])
+                    for f in flights])
+    out = []
+    for j in range(len(flights)):
+        others = np.delete(own, j, axis=0)
+        cov = scale * np.cov(others.T)
+        out.append((tuple(others.mean(axis=0)), tuple(map(tuple, cov))))
+    return out
+
+
 def _chain_one(f: ChainFlight, z: np.ndarray, var: np.ndarray,
-               s: ChainSettings) -> list[ChainPoint]:
+               s: ChainSettings, prior: tuple | None = None) -> list[ChainPoint]:
     R = float(np.median(var))
-    est = _estimator(f, R, s)
+    est = _estimator(f, R, s, prior)
     t_target, target = float(f.t[-1]), f.z[-1]
     points, i, e = [], 0, None
     nis_sum, nis_n = 0.0, 0
@@ -259,8 +281,10 @@ def run_chain(flights: Sequence[ChainFlight],
         counts = np.array([p.nis_frames for p in pilot])
         var = [v * float((sums.sum() - sums[j]) / (counts.sum() - counts[j])) / 2
                for j, v in enumerate(var)]
-    per_flight = tuple(tuple(_chain_one(f, z, v, s)) for f, z, v in zip(flights, zs, var,
-                                                                          strict=True))
+    priors = (_launch_priors(flights, s.launch_prior) if s.launch_prior > 0.0
+              else [None] * len(flights))
+    per_flight = tuple(tuple(_chain_one(f, z, v, s, pr))
+                       for f, z, v, pr in zip(flights, zs, var, priors, strict=True))
     summaries = tuple(_summary([pts[k] for pts in per_flight])
                       for k in range(len(s.plan_times)))
     if all(math.isfinite(f.own_e_d) and math.isfinite(f.own_k) for f in flights):
