@@ -36,6 +36,7 @@ from wambat.sim.rest import REST_CANDIDATES, batting_poses, planner_probe, ready
 from wambat.sim.shapes import Circle, Polygon, Shape, distance, object_shape, place
 from wambat.sim.targets import judge
 from wambat.sim.throws import LaunchRanges, draw_throw
+from wambat.sim.tracking import feedforward_time, swing_reference, switch_time
 
 __all__ = ["EpisodeSettings", "arm_snapshot", "default_planner", "ready_pose", "run_episode"]
 
@@ -100,14 +101,10 @@ def arm_snapshot(t: float, ref: JointReference, running):
                     acceleration=ref.acceleration.copy(), running=running)
 
 
-def _reference(t: float, running, hold: np.ndarray) -> JointReference:
-    if running is None:
-        return JointReference(hold)
-    if t <= running.t_end:
-        q, qd, qdd = running.sample(np.array(t))
-        return JointReference(np.asarray(q), np.asarray(qd), np.asarray(qdd))
-    q, _, _ = running.sample(np.array(running.t_end))
-    return JointReference(np.asarray(q))  # after t*: hold the batting pose
+def _reference(t: float, running, hold: np.ndarray, limits) -> JointReference:
+    """The controller's reference at t: `sim.tracking.swing_reference` (rest, swing, and the
+    follow-through after t*)."""
+    return swing_reference(t, running, hold, limits)
 
 
 def _crossing_x(segment, x: float) -> list | None:
@@ -179,7 +176,8 @@ def run_episode(settings: EpisodeSettings, seed: int, index: int, rng: np.random
     t = 0.0
 
     def reference(t: float) -> JointReference:
-        return _reference(t, running, hold) if linked is None else linked.reference(t)
+        return (_reference(t, running, hold, arm.limits) if linked is None
+                else linked.reference(t))
 
     while t < settings.flight_time + POST_STRIKE_WATCH:
         while frames and frames[0] <= t + dt and strike is None:
@@ -198,7 +196,7 @@ def run_episode(settings: EpisodeSettings, seed: int, index: int, rng: np.random
                 no_plans[f"ARM_{check.verdict.name}"] += 1
             elif getattr(result, "found", False):
                 plans += 1
-                pending.append((obs.arrival, result))
+                pending.append((switch_time(obs.arrival, result.trajectory), result))
             else:
                 reason = getattr(result, "reason", "no plan")
                 no_plans[getattr(reason, "name", str(reason))] += 1
@@ -207,7 +205,7 @@ def run_episode(settings: EpisodeSettings, seed: int, index: int, rng: np.random
             running = last_plan.trajectory
         ref = reference(t)
         phi0, w0 = sim.angle.copy(), sim.velocity.copy()
-        st = sim.step(ref, reference(t + 0.5 * dt))
+        st = sim.step(ref, reference(feedforward_time(t, dt, running)))
         if strike is None:
             saturated += int(np.any(st.saturated)) if running is not None else 0
             max_err = max(max_err, float(np.max(np.abs(st.tracking_error))))
