@@ -54,6 +54,14 @@ def test_compiled_cells_match_the_numpy_reference(space):
                                        omega2, n, cached=cached)
     for a, b in zip(jit, again, strict=True):
         assert np.array_equal(a, b, equal_nan=True)
+    # the one-pass path through a kept table: the same answer, and the range it evaluated
+    # lies within the range pass's (it stops at each cell's first bracket)
+    once, (lo, hi, top, any_valid) = cells_numba.cells_with_ranges(
+        P, r1lo, r1hi, r2lo, r2hi, unit, obj, packed, pose, omega2, n)
+    for a, b in zip(jit, once, strict=True):
+        assert np.array_equal(a, b, equal_nan=True)
+    full = ranges[1]
+    assert any_valid and full[0] <= lo <= hi <= full[1] and top <= full[2]
 
 
 def test_cells_agree_with_the_generic_tabulated_sign_tests(space):

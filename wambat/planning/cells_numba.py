@@ -16,8 +16,8 @@ from wambat.planning.cells import APPROACH_MARGIN
 
 CACHED = 6   # per point of the range pass: v⁺_x, v⁺_y, ω⁺, valid, launch angle α, ‖v⁺‖
 
-__all__ = ["bracket", "cell", "feasible_cells", "flat_arguments", "point_ranges",
-           "sample_ranges", "solve_cells"]
+__all__ = ["bracket", "cell", "cells_with_ranges", "feasible_cells", "flat_arguments",
+           "point_ranges", "sample_ranges", "solve_cells"]
 
 
 @njit(cache=True)
@@ -119,11 +119,12 @@ def _sign(x):
 
 @njit(cache=True)
 def bracket(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma,
-            alpha_t, spin_t, star_t, sight, n, p, w2, cached=None, k=0):
+            alpha_t, spin_t, star_t, sight, n, p, w2, cached=None, k=0, seen=None):
     """(reason, a, b, g(a), g(b)) of one cell (pose p, ω2): reason 0 with the first bracket
     [a, b] of a sign change of the tabulated g among the l + 1 points, 1 ω2 unreachable,
     2 [ζ_a, ζ_b] empty, 3 no bracket. `cached` (K, n+1, CACHED): the points' (v⁺_x, v⁺_y,
-    ω⁺, valid, α, ‖v⁺‖) from `_ranges`, row k (else solved here)."""
+    ω⁺, valid, α, ‖v⁺‖) from `_ranges`, row k (else solved here). `seen` (3,): the spin
+    min, max and launch angle max of the valid impacts evaluated, updated in place."""
     nan = math.nan
     if not _in_union(r2lo, r2hi, p, w2):
         return 1, nan, nan, nan, nan
@@ -138,7 +139,12 @@ def bracket(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma,
             if cached is None:
                 vx, vy, w, valid = _after(P, unit, vox, voy, omega_o, mass, sigma, p, w1, w2)
                 if valid:
-                    g = _residual(alpha_t, spin_t, star_t, sight, vx, vy, w)
+                    alpha = math.atan2(vy, vx)
+                    if seen is not None:
+                        seen[0], seen[1] = min(seen[0], w), max(seen[1], w)
+                        seen[2] = max(seen[2], alpha)
+                    g = _residual_at(alpha_t, spin_t, star_t, sight, vx, alpha,
+                                     math.hypot(vx, vy), w)
             elif cached[k, j, 3] > 0.0:
                 g = _residual_at(alpha_t, spin_t, star_t, sight, cached[k, j, 0],
                                  cached[k, j, 4], cached[k, j, 5], cached[k, j, 2])
@@ -343,3 +349,35 @@ def point_ranges(P, unit, obj, pose, omega):
                   np.ascontiguousarray(omega[:, 0]), np.ascontiguousarray(omega[:, 1]), out)
     return (0.0, 0.0, 0.0, 0) if out[3] == 0 else (float(out[0]), float(out[1]),
                                                     float(out[2]), int(out[3]))
+
+
+@njit(cache=True)
+def _cells_seen(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma,
+                alpha_t, spin_t, star_t, sight, pose, omega2, n, found, omega1, reason, seen):
+    for k in range(pose.shape[0]):
+        r, a, b, ga, gb = bracket(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass,
+                                  sigma, alpha_t, spin_t, star_t, sight, n, pose[k],
+                                  omega2[k], None, 0, seen)
+        w1 = math.nan
+        if r == 0:
+            w1 = a + (b - a) * ga / (ga - gb)
+            if not math.isfinite(w1):
+                w1 = 0.5 * (a + b)
+            if not math.isfinite(w1):
+                r = 3
+        found[k], omega1[k], reason[k] = r == 0, w1, r
+
+
+def cells_with_ranges(P, reach1_lo, reach1_hi, reach2_lo, reach2_hi, unit, obj, table, pose,
+                      omega2, n):
+    """`feasible_cells` in one pass (no range pass first), with the range (spin min, spin
+    max, launch angle max, count > 0) of the valid impacts it evaluated: the cells' answer
+    through a kept table is valid when that range lies in the table's (`reuse`)."""
+    args = flat_arguments(P, reach1_lo, reach1_hi, reach2_lo, reach2_hi, unit, obj, table, n)
+    K = pose.shape[0]
+    found, omega1, reason = np.empty(K, np.bool_), np.empty(K), np.empty(K, np.int64)
+    seen = np.array([math.inf, -math.inf, -math.inf])
+    _cells_seen(*args[:15], np.ascontiguousarray(pose, np.int64),
+                np.ascontiguousarray(omega2, float), args[15], found, omega1, reason, seen)
+    return (found, omega1, reason), (float(seen[0]), float(seen[1]), float(seen[2]),
+                                     bool(seen[0] <= seen[1]))

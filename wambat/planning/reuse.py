@@ -23,7 +23,7 @@ import numpy as np
 
 from wambat.planning.task_table import TaskTable
 
-__all__ = ["TableReuse"]
+__all__ = ["TableReuse", "covers"]
 
 SAME_T_STAR = 1e-9   # [s] batting times this close are the same
 KEPT = 16            # tables kept (a cycle tries at most `max_tries` batting times)
@@ -52,19 +52,35 @@ class TableReuse:
     def lookup(self, kind: str, t_star: float, position: np.ndarray,
                spin: tuple[float, float], alpha_max: float) -> TaskTable | None:
         """A kept table of `kind` at t* for p(t*) = position (2,) [m] covering the spins
-        [spin] [rad/s] and launch angles up to alpha_max [rad], else None."""
-        self.lookups += 1
+        [spin] [rad/s] and launch angles up to alpha_max [rad], else None (counted)."""
+        table = self.kept(kind, t_star, position)
+        if table is not None and not covers(table, spin, alpha_max):
+            table = None
+        self.count(table is not None)
+        return table
+
+    def kept(self, kind: str, t_star: float, position: np.ndarray) -> TaskTable | None:
+        """The latest kept table of `kind` at t* built within `shift` of position (not yet
+        checked for its range, not counted)."""
         for e in reversed(self.entries):
-            T = e.table
             if (e.kind == kind and abs(e.t_star - t_star) <= SAME_T_STAR
-                    and float(np.hypot(*(position - e.position))) <= self.shift
-                    and T.spin[0] - COVER_SLACK <= spin[0] and spin[1] <= T.spin[-1] + COVER_SLACK
-                    and min(alpha_max, ALPHA_CAP) <= T.alpha[-1] + COVER_SLACK):
-                self.hits += 1
-                return T
+                    and float(np.hypot(*(position - e.position))) <= self.shift):
+                return e.table
         return None
+
+    def count(self, hit: bool) -> None:
+        """Count one lookup, and a hit."""
+        self.lookups += 1
+        self.hits += int(hit)
 
     def store(self, kind: str, t_star: float, position: np.ndarray, table: TaskTable) -> None:
         """Keep `table` (built for p(t*) = position at t*); the oldest beyond `KEPT` go."""
         self.entries.append(_Entry(kind, float(t_star), np.array(position, float), table))
         del self.entries[:-KEPT]
+
+
+def covers(table: TaskTable, spin: tuple[float, float], alpha_max: float) -> bool:
+    """Whether `table` answers every impact with spins in [spin] [rad/s] and launch angles up
+    to alpha_max [rad] (those above `ALPHA_CAP` are above every table)."""
+    return bool(table.spin[0] - COVER_SLACK <= spin[0] and spin[1] <= table.spin[-1] + COVER_SLACK
+                and min(alpha_max, ALPHA_CAP) <= table.alpha[-1] + COVER_SLACK)

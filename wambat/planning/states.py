@@ -36,7 +36,7 @@ from wambat.planning import cells as cells_numpy
 from wambat.planning import flight_kernel
 from wambat.planning.impulse_table import ImpulseTable, build_impulse_table
 from wambat.planning.poses import FeasiblePoses
-from wambat.planning.reuse import TableReuse
+from wambat.planning.reuse import TableReuse, covers
 from wambat.planning.settings import PlannerSettings
 from wambat.planning.task_table import TaskTable, build_task_table
 from wambat.planning.types import PredictedObject
@@ -58,6 +58,13 @@ def _cells_backend():
     except ImportError:  # pragma: no cover - numba is a dependency
         return cells_numpy
     return cells_numba
+
+
+def _packed_table(table: TaskTable) -> tuple:
+    """A task table as the compiled cells take it: (alpha, spin, speed, sight)."""
+    c = np.ascontiguousarray
+    return (c(table.alpha, float), c(table.spin, float), c(table.speed, float),
+            float(table.sight))
 
 
 def _impact_backend():
@@ -203,6 +210,17 @@ class StateSpace:
         impl = _cells_backend()
         P, r1lo, r1hi, r2lo, r2hi, unit, obj = self._packed
         n = self.settings.omega1_intervals
+        if table is None and self.reuse is not None and impl is not cells_numpy:
+            kept = self.reuse.kept("region", self.predicted.t, self.predicted.position)
+            if kept is not None:      # one pass through a kept table, if it covers the cells
+                answer, (lo, hi, top, any_valid) = impl.cells_with_ranges(
+                    P, r1lo, r1hi, r2lo, r2hi, unit, obj, _packed_table(kept), pose, omega2, n)
+                hit = not any_valid or covers(kept, (lo, hi), top)
+                self.reuse.count(hit)
+                if hit:
+                    found, omega1, reason = answer
+                    return Extension(pose=pose, omega2=omega2, found=found, omega1=omega1,
+                                     reason=reason), kept
         cached = None
         if table is None and impl is not cells_numpy:   # the points' impacts kept
             (w_lo, w_hi, top, count), cached = impl.sample_ranges(
@@ -212,10 +230,8 @@ class StateSpace:
                                                         omega2, n)
         if table is None:
             table = self._kept_or_built("region", (w_lo, w_hi) if count else (0.0, 0.0),
-                                        top if count else 0.0, 0.0)
-        packed_table = (np.ascontiguousarray(table.alpha, float),
-                        np.ascontiguousarray(table.spin, float),
-                        np.ascontiguousarray(table.speed, float), float(table.sight))
+                                        top if count else 0.0, 0.0, counted=False)
+        packed_table = _packed_table(table)
         extra = {} if cached is None else {"cached": cached}
         found, omega1, reason = impl.feasible_cells(P, r1lo, r1hi, r2lo, r2hi, unit, obj,
                                                     packed_table, pose, omega2, n, **extra)
@@ -229,9 +245,7 @@ class StateSpace:
         from wambat.planning import cells_numba
 
         P, r1lo, r1hi, r2lo, r2hi, unit, obj = self._packed
-        packed_table = (np.ascontiguousarray(table.alpha, float),
-                        np.ascontiguousarray(table.spin, float),
-                        np.ascontiguousarray(table.speed, float), float(table.sight))
+        packed_table = _packed_table(table)
         found, omega1, reason = cells_numba.solve_cells(
             P, r1lo, r1hi, r2lo, r2hi, unit, obj, packed_table, pose, omega2,
             self.settings.omega1_intervals, TABLE_TOLERANCE, MAX_BISECTIONS)
@@ -306,14 +320,19 @@ class StateSpace:
                                 alpha + margin * 0.5)
 
     def _kept_or_built(self, kind: str, spin: tuple[float, float], alpha: float,
-                       margin: float) -> TaskTable:
+                       margin: float, counted: bool = True) -> TaskTable:
         """The task table for these ranges: a kept one (`reuse`) that covers them, else one
         built (widened by `REUSE_MARGIN` more when tables are kept, so that the next
-        frame's slightly moved ranges still fall inside) and kept."""
+        frame's slightly moved ranges still fall inside) and kept. counted=False: the
+        lookup was counted already (region mode's one-pass try)."""
         if self.reuse is None:
             return self._table_over(spin, alpha, margin)
         t, p = self.predicted.t, self.predicted.position
-        kept = self.reuse.lookup(kind, t, p, spin, alpha)
+        kept = self.reuse.kept(kind, t, p)
+        if kept is not None and not covers(kept, spin, alpha):
+            kept = None
+        if counted:
+            self.reuse.count(kept is not None)
         if kept is not None:
             return kept
         table = self._table_over(spin, alpha, margin + REUSE_MARGIN)
