@@ -48,7 +48,7 @@ from wambat.model.flight import rk4
 from wambat.validate import positive
 
 __all__ = ["DEFAULT_PLAN_TIMES", "ChainFlight", "ChainPoint", "ChainSettings", "ChainSummary",
-           "run_chain"]
+           "prepare", "run_chain", "summarize"]
 
 DEFAULT_PLAN_TIMES = (0.10, 0.15, 0.20)  # [s] after the first sample (issue 17)
 RESIDUAL_CLIP = 0.01  # [m] own-fit residuals beyond this are tracking outliers, not template
@@ -263,29 +263,38 @@ def _chain_one(f: ChainFlight, z: np.ndarray, var: np.ndarray,
     return points
 
 
-def run_chain(flights: Sequence[ChainFlight],
-              settings: ChainSettings | None = None) -> tuple[tuple[ChainSummary, ...],
-                                                              tuple[tuple[ChainPoint, ...], ...]]:
-    """The chain over one class's flights (≥ 2, leave-one-out): per plan time a summary, and
-    per flight its points (flight order, plan times sorted)."""
-    s = settings or ChainSettings()
+def prepare(flights: Sequence[ChainFlight],
+            s: ChainSettings) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """What the filter of each flight is fed: its samples with the other flights' residual
+    template subtracted, z (n, 2) [m], and each sample's noise variance per coordinate (n,)
+    [m²] (the other flights' R(t), scaled on their NIS) — both leave-one-out."""
     res = [_residuals(f) for f in flights]
     zs = [f.z - _template(flights, j, res) if s.residual_template else f.z
           for j, f in enumerate(flights)]
     var = [_profile(flights, j, res) if s.noise_profile else np.full(f.t.size, s.measurement_noise)
            for j, f in enumerate(flights)]
     if s.calibrate_noise:  # NIS ∝ 1/R (q = 0, diffuse P₀): R · mean NIS / 2, leave-one-out
-        last = replace(s, plan_times=(max(s.plan_times),))
+        last = replace(s, plan_times=(max(s.plan_times),), launch_prior=0.0)
         pilot = [_chain_one(f, z, v, last)[-1] for f, z, v in zip(flights, zs, var, strict=True)]
         sums = np.array([p.nis_sum for p in pilot])
         counts = np.array([p.nis_frames for p in pilot])
         var = [v * float((sums.sum() - sums[j]) / (counts.sum() - counts[j])) / 2
                for j, v in enumerate(var)]
+    return zs, var
+
+
+def run_chain(flights: Sequence[ChainFlight],
+              settings: ChainSettings | None = None) -> tuple[tuple[ChainSummary, ...],
+                                                              tuple[tuple[ChainPoint, ...], ...]]:
+    """The chain over one class's flights (≥ 2, leave-one-out): per plan time a summary, and
+    per flight its points (flight order, plan times sorted)."""
+    s = settings or ChainSettings()
+    zs, var = prepare(flights, s)
     priors = (_launch_priors(flights, s.launch_prior) if s.launch_prior > 0.0
               else [None] * len(flights))
     per_flight = tuple(tuple(_chain_one(f, z, v, s, pr))
                        for f, z, v, pr in zip(flights, zs, var, priors, strict=True))
-    summaries = tuple(_summary([pts[k] for pts in per_flight])
+    summaries = tuple(summarize([pts[k] for pts in per_flight])
                       for k in range(len(s.plan_times)))
     if all(math.isfinite(f.own_e_d) and math.isfinite(f.own_k) for f in flights):
         known = _known_coefficients(flights, zs, var, s)
@@ -310,7 +319,8 @@ def _with_known(c: ChainSummary, points: list[ChainPoint]) -> ChainSummary:
                    median_prediction_rms_known_coefficients_m=float(np.median(rms)))
 
 
-def _summary(points: list[ChainPoint]) -> ChainSummary:
+def summarize(points: list[ChainPoint]) -> ChainSummary:
+    """One plan time's summary over a class's points (one per flight)."""
     ok = [p for p in points if not math.isnan(p.error_m)]
     err = np.array([p.error_m for p in ok])
     ideal = np.array([p.ideal_error_m for p in ok])

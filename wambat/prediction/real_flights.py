@@ -109,6 +109,7 @@ class ClassReport:
     chain: tuple[ChainSummary, ...] = ()  # the estimator's chain per plan time (issue 17)
     chain_baseline: tuple[ChainSummary, ...] = ()  # the same without the corrections
     chain_note: str = ""  # why the chain was not run (too few flights), else empty
+    chain_input: tuple[ChainFlight, ...] = ()  # the flights as the chain takes them (studies)
 
 
 def _throw(f: MeasuredFlight) -> Throw:
@@ -236,7 +237,8 @@ def validate_class(cls: FlightClass, t_start: float = DEFAULT_START,
         float(np.median([fp.own_k_error for fp in per_flight])),
         _median_se(errs["rk4"]) if "rk4" in errs else float("nan"),
         float(np.median([fp.reference_error for fp in per_flight])),
-        float(np.max([fp.rk4_to_reference for fp in per_flight])), summaries, baseline, chain_note)
+        float(np.max([fp.rk4_to_reference for fp in per_flight])), summaries, baseline, chain_note,
+        tuple(chain_flights))
 
 
 def _shifted(traj, t0: float):

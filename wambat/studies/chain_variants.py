@@ -1,0 +1,104 @@
+"""The chain's variants on the measured flights, side by side (issue 17; docs/estimation.md).
+
+`python -m wambat.studies.chain_variants [--json] [--limit N] [--variants a,b]` runs every
+flight class of `tests/data/real-ball-flights` through `wambat.prediction.real_flights` once
+and then each variant below on the same flights (leave-one-out throughout), printing per class
+and plan time the median / worst error at the last pre-bounce sample, the ideal-state figure,
+the mean NIS (or whitened χ² per sample), the 4-D NEES with its 95 % band and the lost tracks.
+
+Variants: the EKF chain as built (`default`), with process noise, with the joint launch prior
+(×1, ×4, ×8 the other flights' covariance), with each flight's own coefficients (hindsight:
+the floor's state part); the batch MAP fit (`wambat.studies.chain_batch`) with the chain's
+noise, split per coordinate, with AR(1) correlated noise, and with the launch prior.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Callable
+from dataclasses import asdict, replace
+from pathlib import Path
+
+from wambat.estimation.real_chain import ChainFlight, ChainSettings, ChainSummary, run_chain
+from wambat.prediction.flight_data import DEFAULT_FLIGHT_DIR, load_flight_classes
+from wambat.prediction.real_flights import validate_class
+from wambat.studies.chain_batch import BatchSettings, batch_chain
+
+__all__ = ["VARIANTS", "run_variants"]
+
+Variant = Callable[[list[ChainFlight]], tuple[ChainSummary, ...]]
+
+
+def _ekf(**changes) -> Variant:
+    return lambda flights: run_chain(flights, ChainSettings(**changes))[0]
+
+
+def _known(flights: list[ChainFlight]) -> tuple[ChainSummary, ...]:
+    return tuple(replace(c, median_error_m=c.median_error_known_coefficients_m,
+                         worst_error_m=c.worst_error_known_coefficients_m)
+                 for c in run_chain(flights, ChainSettings())[0])
+
+
+def _batch(**changes) -> Variant:
+    return lambda flights: batch_chain(flights, ChainSettings(), BatchSettings(**changes))
+
+
+VARIANTS: dict[str, Variant] = {
+    "default": _ekf(),
+    "process_noise_0.001": _ekf(process_noise=0.001),
+    "process_noise_0.01": _ekf(process_noise=0.01),
+    "launch_prior_1": _ekf(launch_prior=1.0),
+    "launch_prior_4": _ekf(launch_prior=4.0),
+    "launch_prior_8": _ekf(launch_prior=8.0),
+    "own_coefficients_hindsight": _known,
+    "batch": _batch(),
+    "batch_per_coordinate": _batch(noise="per_coordinate"),
+    "batch_ar1": _batch(noise="per_coordinate", ar1=True),
+    "batch_launch_prior_1": _batch(launch_prior=1.0),
+}
+
+
+def run_variants(names: list[str], directory: Path = DEFAULT_FLIGHT_DIR,
+                 limit: int | None = None) -> dict[str, dict[str, list[dict]]]:
+    """{variant: {class: [summary per plan time as a dict]}}."""
+    out: dict[str, dict[str, list[dict]]] = {n: {} for n in names}
+    for cls in load_flight_classes(directory, limit=limit):
+        flights = list(validate_class(cls, predictors=("rk4",)).chain_input)
+        for n in names:
+            out[n][cls.name] = [asdict(c) for c in VARIANTS[n](flights)]
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m wambat.studies.chain_variants")
+    ap.add_argument("--variants", default=",".join(VARIANTS),
+                    help=f"comma-separated, of {list(VARIANTS)}")
+    ap.add_argument("--limit", type=int, default=None, help="first N flights per class")
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args(argv)
+    names = [n for n in args.variants.split(",") if n]
+    unknown = [n for n in names if n not in VARIANTS]
+    if unknown:
+        print(f"unknown variants {unknown}: valid are {list(VARIANTS)}", file=sys.stderr)
+        return 2
+    result = run_variants(names, limit=args.limit)
+    if args.json:
+        print(json.dumps(result, indent=1))
+        return 0
+    for n, classes in result.items():
+        print(n)
+        for cls, rows in classes.items():
+            for c in rows:
+                print(f"  {cls:22s} {c['t_plan']:.2f} s  {1e3 * c['median_error_m']:5.1f} / "
+                      f"{1e3 * c['worst_error_m']:5.1f} mm (ideal "
+                      f"{1e3 * c['median_error_ideal_m']:4.1f} / "
+                      f"{1e3 * c['worst_error_ideal_m']:4.1f})  NIS {c['mean_nis']:5.2f}  NEES "
+                      f"{c['mean_nees']:5.2f} [{c['nees_band'][0]:.1f}, {c['nees_band'][1]:.1f}]"
+                      f"  lost {c['lost_tracks']}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
