@@ -138,6 +138,13 @@ def test_own_coefficients_leave_a_smaller_error_on_the_measured_flights(report):
     c = report.chain[1]
     assert c.t_plan == 0.15
     assert c.median_error_known_coefficients_m < c.median_error_m
+    for c in report.chain:  # the floor combines both parts flight by flight
+        assert c.median_error_floor_m >= max(c.median_error_known_coefficients_m,
+                                             c.median_error_ideal_m)
+        assert c.worst_error_floor_m >= max(c.worst_error_known_coefficients_m,
+                                            c.worst_error_ideal_m)
+        assert c.worst_error_floor_m <= math.hypot(c.worst_error_known_coefficients_m,
+                                                   c.worst_error_ideal_m)
 
 
 def test_the_launch_prior_comes_from_the_other_flights_only():

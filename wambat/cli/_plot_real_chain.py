@@ -90,6 +90,8 @@ def _draw(reports, path: Path) -> None:
                   ("chain, own coefficients (hindsight)", "tab:purple",
                    [c.median_error_known_coefficients_m for c in r.chain],
                    [c.worst_error_known_coefficients_m for c in r.chain]))
+        ax.plot(t, 1e3 * np.array([c.median_error_floor_m for c in r.chain]), "s:",
+                color="k", ms=3, label="floor √(own² + ideal²) median")
         for label, color, med, worst in series:
             ax.plot(t, 1e3 * np.array(med), "o-", color=color, label=f"{label} median")
             ax.plot(t, 1e3 * np.array(worst), "--", color=color, alpha=0.6, label="worst")

@@ -79,7 +79,9 @@ def run(args: argparse.Namespace) -> dict:
                  "chain_baseline: fixed coefficients, no template, R = 1.11e-5 m^2 (the issue's "
                  "first measurement); *_known_coefficients_m: the chain's filter, samples and R "
                  "with each flight's own whole-flight coefficients fixed (hindsight, a diagnostic "
-                 "of the floor: the error left by the state known from the samples alone)",
+                 "of the floor: the error left by the state known from the samples alone); "
+                 "*_floor_m: per flight the root sum of squares of that and the ideal-state "
+                 "error (the floor if the two parts were independent)",
         "classes": [_class_row(r) for r in reports],
     }
     if args.per_flight:
@@ -127,7 +129,9 @@ def _chain_row(c) -> dict:
             "median_error_known_coefficients_m": c.median_error_known_coefficients_m,
             "worst_error_known_coefficients_m": c.worst_error_known_coefficients_m,
             "median_prediction_rms_known_coefficients_m":
-                c.median_prediction_rms_known_coefficients_m}
+                c.median_prediction_rms_known_coefficients_m,
+            "median_error_floor_m": c.median_error_floor_m,
+            "worst_error_floor_m": c.worst_error_floor_m}
 
 
 def _print_table(result: dict) -> None:

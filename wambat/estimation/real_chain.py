@@ -152,6 +152,10 @@ class ChainSummary:
     median_error_known_coefficients_m: float = math.nan
     worst_error_known_coefficients_m: float = math.nan
     median_prediction_rms_known_coefficients_m: float = math.nan  # its own √trace at the target
+    # Per flight √(known-coefficients error² + ideal-state error²): the floor if the state
+    # part (samples up to t_p) and the coefficient part (the class prior) were independent.
+    median_error_floor_m: float = math.nan
+    worst_error_floor_m: float = math.nan
 
 
 def _residuals(f: ChainFlight) -> np.ndarray:
@@ -298,7 +302,8 @@ def run_chain(flights: Sequence[ChainFlight],
                       for k in range(len(s.plan_times)))
     if all(math.isfinite(f.own_e_d) and math.isfinite(f.own_k) for f in flights):
         known = _known_coefficients(flights, zs, var, s)
-        summaries = tuple(_with_known(c, [pts[k] for pts in known])
+        summaries = tuple(_with_known(c, [pts[k] for pts in known],
+                                      [pts[k] for pts in per_flight])
                           for k, c in enumerate(summaries))
     return summaries, per_flight
 
@@ -311,12 +316,18 @@ def _known_coefficients(flights: Sequence[ChainFlight], zs: list[np.ndarray],
             for f, z, v in zip(flights, zs, var, strict=True)]
 
 
-def _with_known(c: ChainSummary, points: list[ChainPoint]) -> ChainSummary:
-    err = [p.error_m for p in points if not math.isnan(p.error_m)]
-    rms = [p.prediction_rms_m for p in points if not math.isnan(p.error_m)]
+def _with_known(c: ChainSummary, points: list[ChainPoint],
+                chain: list[ChainPoint]) -> ChainSummary:
+    ok = [(p, q) for p, q in zip(points, chain, strict=True)
+          if not (math.isnan(p.error_m) or math.isnan(q.ideal_error_m))]
+    err = np.array([p.error_m for p, _ in ok])
+    floor = np.hypot(err, [q.ideal_error_m for _, q in ok])
     return replace(c, median_error_known_coefficients_m=float(np.median(err)),
                    worst_error_known_coefficients_m=float(np.max(err)),
-                   median_prediction_rms_known_coefficients_m=float(np.median(rms)))
+                   median_prediction_rms_known_coefficients_m=float(
+                       np.median([p.prediction_rms_m for p, _ in ok])),
+                   median_error_floor_m=float(np.median(floor)),
+                   worst_error_floor_m=float(np.max(floor)))
 
 
 def summarize(points: list[ChainPoint]) -> ChainSummary:
