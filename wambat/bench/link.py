@@ -16,6 +16,14 @@ each as p50, p99, max [ms], against the targets p50 ≤ 0.25 ms (the paper's tra
 Appendix G) and p99 < 1 ms; the segment message's size against the paper's 147 bytes; and,
 with `--stream-seconds S`, S seconds of streaming at `--rate` Hz without waiting for answers:
 segments sent, accepted, refused, lost or reordered, and the control loop's late ticks.
+
+`parse_and_check` is the arm side's own work per segment, without sockets or threads: the
+CPU time (`time.thread_time_ns`, its own cost given beside) of `decode` (framing, HMAC,
+unpacking) and `Executor.submit` (continuity, the compiled check of the whole motion,
+installation) for `--segments` streamed segments; on a machine shared with other work it is
+the figure that does not depend on waiting for a core. `--realtime N` runs the server's
+threads and this client under SCHED_FIFO priority N (as a real-time arm loop runs) where
+the process may.
 """
 
 from __future__ import annotations
@@ -124,6 +132,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--server", default="process",
                         help="where the arm server runs: process (its own, as deployed) or "
                              "thread (in this process, sharing its GIL)")
+    parser.add_argument("--realtime", type=int, default=0,
+                        help="SCHED_FIFO priority of the server's threads and the client (0: "
+                             "ordinary scheduling)")
     parser.add_argument("--switch-interval", type=float, default=SWITCH_INTERVAL,
                         help="Python's thread switch interval during the run [s] (server, "
                              "client and simulated arm share this process and its GIL)")
@@ -265,6 +276,51 @@ def simulated_stream(arm: Arm, seconds: float, rate: float, key: bytes = BENCH_K
             "_reference": reference}
 
 
+def parse_and_check(arm: Arm, n: int, key: bytes = BENCH_KEY) -> dict:
+    """CPU time [µs] of the arm side's decode and submit for n segments of the planner
+    stand-in, one every 10 ms of arm time (no sockets, no threads)."""
+    executor = Executor(arm, SafetyLimits.from_arm(arm), np.asarray(HOME))
+    planner = SwingStream(arm, HOME, AWAY, motion=hold(0.0, np.asarray(HOME)))
+    messages = []
+    for k in range(n):
+        t = k * 0.01
+        segment = planner.next(t)
+        planner.accepted(segment)
+        messages.append((t, encode(key, k + 1, segment)))
+    clock = time.thread_time_ns
+    empty = [-clock() + clock() for _ in range(200)]
+    decode_ns, submit_ns, refused = [], [], 0
+    for t, message in messages:
+        a = clock()
+        decoded = decode(key, message)
+        b = clock()
+        assert isinstance(decoded, Decoded) and isinstance(decoded.content, SwingSegment)
+        refused += not executor.submit(decoded.content, t + CONTROL_PERIOD).ok
+        c = clock()
+        executor.prune(t)
+        decode_ns.append(b - a)
+        submit_ns.append(c - b)
+
+    def us(values) -> dict:
+        v = np.asarray(values, float) / 1e3
+        return {"p50_us": float(np.percentile(v, 50)), "p99_us": float(np.percentile(v, 99)),
+                "max_us": float(v.max())}
+    return {"n": n, "refused": refused, "decode": us(decode_ns), "submit": us(submit_ns),
+            "decode_and_submit": us(np.add(decode_ns, submit_ns)),
+            "clock_cost_us": float(np.median(empty)) / 1e3}
+
+
+def _realtime(priority: int) -> bool:
+    """This thread under SCHED_FIFO `priority` (0: leave it); whether that took."""
+    if priority <= 0:
+        return False
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        return True
+    except (OSError, AttributeError):
+        return False
+
+
 def _measure(arm: Arm, address, args: argparse.Namespace, progress: bool) -> dict:
     out: dict = {}
     with ArmClient(address, BENCH_KEY) as client:
@@ -285,7 +341,8 @@ def _free_port() -> int:
 def _in_process(arm: Arm, args: argparse.Namespace, progress: bool) -> dict:
     from wambat.sim.link_backend import SimulatedWam
 
-    with ArmServer(arm, SimulatedWam(arm, angle=HOME), BENCH_KEY, watchdog=1.0) as server:
+    with ArmServer(arm, SimulatedWam(arm, angle=HOME), BENCH_KEY, watchdog=1.0,
+                   realtime=int(args.realtime)) as server:
         out = _measure(arm, server.address, args, progress)
     s = server.stats
     out["server"] = {"ticks": s.ticks, "late_ticks": s.late_ticks,
@@ -298,7 +355,8 @@ def _own_process(arm: Arm, args: argparse.Namespace, progress: bool) -> dict:
     port = _free_port()
     env = dict(os.environ, WAMBAT_LINK_KEY=BENCH_KEY.decode())
     cmd = [sys.executable, "-m", "wambat.cli", "arm-server", "--port", str(port), "--json",
-           "--quiet", "--watchdog", "1.0", "--start-pose", *map(str, HOME)]
+           "--quiet", "--watchdog", "1.0", "--start-pose", *map(str, HOME),
+           "--realtime", str(int(args.realtime))]
     child = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
                              text=True)
     try:
@@ -322,7 +380,8 @@ def _own_process(arm: Arm, args: argparse.Namespace, progress: bool) -> dict:
             stdout, _ = child.communicate()
     counters = json.loads(stdout) if stdout.strip() else {}
     out["server"] = {k: counters.get(k) for k in ("ticks", "late_ticks", "refused",
-                                                  "watchdog_stops", "dropped_replies")}
+                                                  "watchdog_stops", "dropped_replies",
+                                                  "realtime_threads")}
     return out
 
 
@@ -332,12 +391,18 @@ MODES = {"process": _own_process, "thread": _in_process}
 def _run(arm: Arm, args: argparse.Namespace, progress_enabled: bool) -> dict:
     if args.server not in MODES:
         raise InputError(f"--server {args.server!r} is unknown; valid: {', '.join(MODES)}")
+    if not 0 <= int(args.realtime) <= 49:
+        raise InputError(f"--realtime {args.realtime!r} must lie in [0, 49]")
     out: dict = {"server_mode": args.server, "switch_interval_s": float(args.switch_interval),
                  "message_bytes": {k.name.lower(): v for k, v in SIZES.items()},
                  "segment_fits_paper_packet": SIZES[Kind.SEGMENT] <= PAPER_PACKET_BYTES,
                  "targets": {"p50_ms": TARGET_P50_S * 1e3, "p99_ms": TARGET_P99_S * 1e3,
-                             "bytes": PAPER_PACKET_BYTES}}
+                             "bytes": PAPER_PACKET_BYTES},
+                 "load_average_before": list(os.getloadavg())}
+    out["parse_and_check"] = parse_and_check(arm, max(int(args.segments), 1))
+    out["client_realtime"] = _realtime(int(args.realtime))
     out.update(MODES[args.server](arm, args, progress_enabled))
+    out["load_average_after"] = list(os.getloadavg())
     if args.simulated_seconds > 0.0:
         started = time.monotonic()
         sim = simulated_stream(arm, float(args.simulated_seconds), float(args.rate))

@@ -20,7 +20,7 @@ from wambat.cli._args import count, real
 from wambat.errors import InputError
 from wambat.link.protocol import check_key
 from wambat.link.safety import DEFAULT_METHOD, METHODS
-from wambat.link.server import CLOCKS, DEFAULT_WATCHDOG, ArmServer
+from wambat.link.server import CLOCKS, DEFAULT_WATCHDOG, REALTIME_MAX, ArmServer
 from wambat.model.arm import load_arm
 
 KEY_ENV = "WAMBAT_LINK_KEY"
@@ -52,6 +52,8 @@ def register(subparsers, common) -> None:
                    help="stall [s] after which the arm is brought to rest")
     p.add_argument("--clock", choices=CLOCKS, default="wall",
                    help="wall: 500 Hz in real time; simulated: stepped by the client's ticks")
+    p.add_argument("--realtime", type=count(0, REALTIME_MAX), default=0,
+                   help="SCHED_FIFO priority of the server's threads (0: ordinary scheduling)")
     p.add_argument("--check", default=DEFAULT_METHOD, help=f"segment check: {', '.join(METHODS)}")
     p.add_argument("--duration", type=real(0.0, 86400.0), default=0.0,
                    help="run time [s] (0: until Ctrl-C)")
@@ -89,7 +91,7 @@ def run(args: argparse.Namespace) -> dict:
     arm = load_arm()
     server = ArmServer(arm, BACKENDS[args.backend](arm, args), key, host=args.host,
                        port=args.port, watchdog=args.watchdog, method=args.check,
-                       clock=args.clock)
+                       clock=args.clock, realtime=args.realtime)
     with server:
         try:
             if args.duration > 0.0:
@@ -106,4 +108,4 @@ def run(args: argparse.Namespace) -> dict:
             "accepted_segments": s.accepted_segments, "heartbeats": s.heartbeats,
             "refused": {v.name: n for v, n in s.refused.items()},
             "watchdog_stops": s.watchdog_stops, "connections": s.connections,
-            "dropped_replies": s.dropped_replies}
+            "dropped_replies": s.dropped_replies, "realtime_threads": s.realtime_threads}

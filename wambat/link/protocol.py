@@ -38,7 +38,6 @@ saying why the bytes were refused; tags are compared with `hmac.compare_digest`.
 from __future__ import annotations
 
 import enum
-import hashlib
 import hmac
 import struct
 from dataclasses import dataclass
@@ -227,7 +226,7 @@ class Decoded:
 
 
 def _tag(key: bytes, data: bytes) -> bytes:
-    return hmac.new(key, data, hashlib.sha256).digest()
+    return hmac.digest(key, data, "sha256")      # HMAC-SHA256, OpenSSL's one-shot path
 
 
 def check_key(key: bytes) -> bytes:

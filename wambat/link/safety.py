@@ -38,7 +38,11 @@ import numpy as np
 from wambat.config import JointLimits
 from wambat.errors import InputError
 from wambat.link.protocol import Verdict
-from wambat.link.safety_kernel import planar_parameters, ranges_and_torques
+from wambat.link.safety_kernel import (
+    first_violation,
+    planar_parameters,
+    ranges_and_torques_at_ticks,
+)
 from wambat.link.segment import Motion, SwingSegment
 from wambat.model.arm.drives import CONTROL_PERIOD, DRIVE_ARMATURE, DRIVE_VISCOUS_FRICTION
 from wambat.trajectory.dense_check import dense_check
@@ -195,13 +199,11 @@ def _verdict_for(name_index: int, joint: int, value: float, limits: SafetyLimits
 
 def _first_violation(lo: np.ndarray, hi: np.ndarray, limits: SafetyLimits) -> SafetyCheck:
     """The first quantity (angle .. torque) of `lo`, `hi` (q, 2) outside its limits."""
-    for q in range(len(lo)):
-        for j in range(2):
-            if not hi[q, j] <= limits.hi[q, j] + limits.tol:        # NaN fails too
-                return _verdict_for(q, j, hi[q, j], limits)
-            if not lo[q, j] >= limits.lo[q, j] - limits.tol:
-                return _verdict_for(q, j, lo[q, j], limits)
-    return SafetyCheck(Verdict.ACCEPTED)
+    code = first_violation(lo, hi, limits.lo, limits.hi, limits.tol)     # NaN fails too
+    if code < 0:
+        return SafetyCheck(Verdict.ACCEPTED)
+    q, j, side = code // 4, (code % 4) // 2, code % 2
+    return _verdict_for(q, j, (lo if side else hi)[q, j], limits)
 
 
 def _check_numpy(arm, motion: Motion, limits: SafetyLimits) -> SafetyCheck:
@@ -253,10 +255,10 @@ def _kernel_parameters(planar) -> np.ndarray:
 
 
 def _check_compiled(arm, motion: Motion, limits: SafetyLimits) -> SafetyCheck:
-    times = _tick_times(motion, limits.period) - motion.t0
-    lo, hi = ranges_and_torques(np.ascontiguousarray(motion.coefficients), motion.breaks,
-                                times, _kernel_parameters(arm.planar), limits.drive[0],
-                                limits.drive[1])
+    lo, hi = ranges_and_torques_at_ticks(np.ascontiguousarray(motion.coefficients),
+                                         motion.breaks, motion.t0, limits.period,
+                                         _kernel_parameters(arm.planar), limits.drive[0],
+                                         limits.drive[1])
     if len(motion.coefficients) == 0:           # a hold: angle only, torque at the ticks
         lo[:4], hi[:4] = 0.0, 0.0
         lo[0] = hi[0] = motion.hold_angle

@@ -19,7 +19,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["planar_parameters", "ranges_and_torques"]
+__all__ = ["first_violation", "planar_parameters", "ranges_and_torques",
+           "ranges_and_torques_at_ticks", "tick_times"]
 
 BISECTIONS = 80          # halvings of a bracket (far below double precision of any [0, L])
 
@@ -31,7 +32,7 @@ def planar_parameters(planar) -> np.ndarray:
                      p.inertia2, p.gravity], dtype=float)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _horner(c, n, s):
     """Value at s of the polynomial with coefficients c[0..n-1] (low to high)."""
     v = 0.0
@@ -40,7 +41,7 @@ def _horner(c, n, s):
     return v
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _roots_between(c, n, cuts, m, L, out):
     """Roots in (0, L) of the polynomial c[0..n-1], given the m sorted roots `cuts` of its
     derivative (f monotone between them): one bisection per sign change. Returns count."""
@@ -71,7 +72,7 @@ def _roots_between(c, n, cuts, m, L, out):
     return count
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _extend(lo, hi, q, j, v):
     """Widen [lo, hi][q, j] to hold v; a NaN v makes both NaN (then no limit check passes)."""
     if not v >= lo[q, j]:
@@ -80,7 +81,7 @@ def _extend(lo, hi, q, j, v):
         hi[q, j] = v
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _piece_ranges(c, L, lo, hi, joint):
     """Update lo, hi (4, 2) with one joint's quartic c (5,) on [0, L]."""
     d = np.zeros((5, 5))                   # d[r]: coefficients of the r-th derivative
@@ -108,7 +109,7 @@ def _piece_ranges(c, L, lo, hi, joint):
                 _extend(lo, hi, q, joint, _horner(d[q], n, roots[i]))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def ranges_and_torques(coefficients, breaks, times, params, armature, viscous):
     """(5, 2) min and max of angle, velocity, acceleration, jerk over the motion and of the
     drive torque at `times` (local to the motion's start, ascending) [SI units].
@@ -126,6 +127,7 @@ def ranges_and_torques(coefficients, breaks, times, params, armature, viscous):
     l1, m1, r1, beta1, inertia1, m2, r2, beta2, inertia2, g = params[:10]
     m22 = inertia2 + m2 * r2 * r2
     base11 = inertia1 + m1 * r1 * r1 + m22 + m2 * l1 * l1
+    cb1, sb1 = np.cos(beta1), np.sin(beta1)
     piece = 0
     for t in times:
         while piece < k - 1 and t >= breaks[piece + 1]:
@@ -141,13 +143,49 @@ def ranges_and_torques(coefficients, breaks, times, params, armature, viscous):
         al2 = (12.0 * b[4] * s + 6.0 * b[3]) * s + 2.0 * b[2]
         rel = th2 + beta2                                       # eq. (55)'s angle of body 2
         cr, sr = np.cos(rel), np.sin(rel)
+        c1, s1 = np.cos(th1), np.sin(th1)          # cos(th1 + x) by the addition theorem
         m11 = base11 + 2.0 * m2 * l1 * r2 * cr
         m12 = m22 + m2 * l1 * r2 * cr
         h = m2 * l1 * r2 * sr
-        g2 = g * m2 * r2 * np.cos(th1 + rel)
-        g1 = g * (m1 * r1 * np.cos(th1 + beta1) + m2 * l1 * np.cos(th1)) + g2
+        g2 = g * m2 * r2 * (c1 * cr - s1 * sr)
+        g1 = g * (m1 * r1 * (c1 * cb1 - s1 * sb1) + m2 * l1 * c1) + g2
         tau1 = m11 * al1 + m12 * al2 - h * (2.0 * w1 * w2 + w2 * w2) + g1
         tau2 = m12 * al1 + m22 * al2 + h * w1 * w1 + g2
         _extend(lo, hi, 4, 0, tau1 + armature[0] * al1 + viscous[0] * w1)
         _extend(lo, hi, 4, 1, tau2 + armature[1] * al2 + viscous[1] * w2)
     return lo, hi
+
+
+@numba.njit(cache=True, nogil=True)
+def tick_times(t0, end, period):
+    """The control ticks within [t0, end] (multiples of `period`), with t0 and end
+    themselves, local to t0 [s]: the same numbers as `safety._tick_times` − t0."""
+    first = np.ceil(t0 / period) * period
+    n = max(int(np.floor((end - first) / period)) + 1, 0)
+    out = np.empty(n + 2)
+    out[0] = t0 - t0
+    for i in range(n):
+        out[i + 1] = (first + period * i) - t0
+    out[n + 1] = end - t0
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def ranges_and_torques_at_ticks(coefficients, breaks, t0, period, params, armature, viscous):
+    """`ranges_and_torques` at the motion's control ticks (`tick_times`), in one call: the
+    motion starts at arm time t0 [s] and lasts breaks[-1]."""
+    times = tick_times(t0, t0 + breaks[-1], period)
+    return ranges_and_torques(coefficients, breaks, times, params, armature, viscous)
+
+
+@numba.njit(cache=True, nogil=True)
+def first_violation(lo, hi, limit_lo, limit_hi, tol):
+    """The first (quantity, joint) of lo, hi (q, 2) outside [limit_lo − tol, limit_hi + tol]
+    as 4 q + 2 joint + (0: the maximum, 1: the minimum), or −1 if none (a NaN is outside)."""
+    for q in range(lo.shape[0]):
+        for j in range(2):
+            if not hi[q, j] <= limit_hi[q, j] + tol:
+                return 4 * q + 2 * j
+            if not lo[q, j] >= limit_lo[q, j] - tol:
+                return 4 * q + 2 * j + 1
+    return -1

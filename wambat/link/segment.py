@@ -86,12 +86,15 @@ class Motion:
         i = 0
         while i < k - 1 and s >= self.breaks[i + 1]:
             i += 1
-        u = max(s, 0.0) - self.breaks[i]
-        c0, c1, c2, c3, c4 = self.coefficients[i].T                       # each (2,)
-        return ((((c4 * u + c3) * u + c2) * u + c1) * u + c0,
-                ((4.0 * c4 * u + 3.0 * c3) * u + 2.0 * c2) * u + c1,
-                (12.0 * c4 * u + 6.0 * c3) * u + 2.0 * c2,
-                24.0 * c4 * u + 6.0 * c3)
+        u = max(s, 0.0) - float(self.breaks[i])
+        out = []
+        for c0, c1, c2, c3, c4 in self.coefficients[i].tolist():  # per joint: Python floats,
+            out.append(((((c4 * u + c3) * u + c2) * u + c1) * u + c0,       # the same IEEE
+                        ((4.0 * c4 * u + 3.0 * c3) * u + 2.0 * c2) * u + c1,  # operations as
+                        (12.0 * c4 * u + 6.0 * c3) * u + 2.0 * c2,            # `state`
+                        24.0 * c4 * u + 6.0 * c3))
+        angle, velocity, acceleration, jerk = np.array(out).T                 # each (2,)
+        return angle, velocity, acceleration, jerk
 
     def state(self, t: np.ndarray | float) -> tuple[np.ndarray, ...]:
         """(angle, velocity, acceleration, jerk) at arm times t: each (2,) + t.shape."""
@@ -126,6 +129,17 @@ def rest_motion(t0: float, angle: np.ndarray, velocity: np.ndarray,
     c = rest_coefficients(angle, velocity, acceleration, duration)       # (2, 5)
     end = _evaluate(c, np.full(2, float(duration)))[0]
     return Motion(float(t0), np.array([0.0, float(duration)]), c[None], end)
+
+
+def _ratio(a: float, b: float) -> float:
+    """a / b of Python floats with IEEE semantics (±inf or NaN for b = 0), as NumPy divides:
+    a follow-through so short that T³ underflows gives infinite coefficients, which the
+    arm's check refuses, never a ZeroDivisionError."""
+    try:
+        return a / b
+    except ZeroDivisionError:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return float(np.float64(a) / np.float64(b))
 
 
 @dataclass(frozen=True)
@@ -176,18 +190,17 @@ class SwingSegment:
         if cached is not None:
             return cached
         tau, T = self.tau, self.follow_through
-        c = self.coefficients
-        c0, c1, c2, c3, c4 = c[:, 0], c[:, 1], c[:, 2], c[:, 3], c[:, 4]     # each (2,)
-        angle = (((c4 * tau + c3) * tau + c2) * tau + c1) * tau + c0          # at t*
-        velocity = ((4.0 * c4 * tau + 3.0 * c3) * tau + 2.0 * c2) * tau + c1
-        acceleration = (12.0 * c4 * tau + 6.0 * c3) * tau + 2.0 * c2
-        pieces = np.empty((2, 2, 5))
-        pieces[0] = c
-        f = pieces[1]                             # rest_coefficients, for (2,) states
-        f[:, 0], f[:, 1], f[:, 2] = angle, velocity, 0.5 * acceleration
-        f[:, 3] = -velocity / T**2 - 2.0 * acceleration / (3.0 * T)
-        f[:, 4] = (velocity + 0.5 * acceleration * T) / (2.0 * T**3)
-        end = (((f[:, 4] * T + f[:, 3]) * T + f[:, 2]) * T + f[:, 1]) * T + f[:, 0]
-        motion = Motion(self.t_a, np.array([0.0, tau, tau + T]), pieces, end)
+        pieces, end = [], []
+        for c0, c1, c2, c3, c4 in self.coefficients.tolist():      # per joint, Python floats
+            angle = (((c4 * tau + c3) * tau + c2) * tau + c1) * tau + c0          # at t*
+            velocity = ((4.0 * c4 * tau + 3.0 * c3) * tau + 2.0 * c2) * tau + c1
+            acceleration = (12.0 * c4 * tau + 6.0 * c3) * tau + 2.0 * c2
+            f3 = _ratio(-velocity, T**2) - _ratio(2.0 * acceleration, 3.0 * T)  # rest_coeff.
+            f4 = _ratio(velocity + 0.5 * acceleration * T, 2.0 * T**3)
+            f = (angle, velocity, 0.5 * acceleration, f3, f4)
+            pieces.append(((c0, c1, c2, c3, c4), f))
+            end.append((((f4 * T + f3) * T + f[2]) * T + velocity) * T + angle)
+        motion = Motion(self.t_a, np.array([0.0, tau, tau + T]),
+                        np.array(pieces).transpose(1, 0, 2), np.array(end))
         object.__setattr__(self, "_motion", motion)
         return motion

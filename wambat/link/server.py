@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import collections
 import logging
+import os
 import selectors
 import socket
 import threading
@@ -65,6 +66,7 @@ CLOCKS = ("wall", "simulated")   # the arm's clock: 500 Hz real time, or the cli
 DEFAULT_WATCHDOG = 0.3     # [s] stall before the arm is brought to rest (wam_node's 0.3 s)
 PARTIAL_TIMEOUT = 0.1      # [s] a message begun but not completed in this time is truncated
 POLL = 0.02                # [s] the network thread's longest wait
+REALTIME_MAX = 49          # highest SCHED_FIFO priority asked for (below the kernel's threads)
 INSTALL_LOG = 100_000      # accepted segments whose timings are kept
 LOGGER = logging.getLogger("wambat.link")
 
@@ -82,6 +84,7 @@ class LinkStats:
     ticks: int = 0
     late_ticks: int = 0            # ticks that began more than one period late
     dropped_replies: int = 0
+    realtime_threads: int = 0      # threads running under SCHED_FIFO
     accepted_sequences: list = field(default_factory=list)        # in order of acceptance
     installs: collections.deque = field(                          # (seq, received, installed)
         default_factory=lambda: collections.deque(maxlen=INSTALL_LOG))  # monotonic_ns
@@ -97,14 +100,20 @@ class ArmServer:
     arm: `wambat.model.arm.Arm`; backend: an `ArmBackend`; key: shared key (≥ 16 bytes);
     port 0 picks a free one (see `address`); limits: default `SafetyLimits.from_arm(arm)`;
     clock: "wall" (a control thread at the backend's period) or "simulated" (the client's
-    TICK requests; the backend must be a `SimulatedBackend`).
+    TICK requests; the backend must be a `SimulatedBackend`); realtime: SCHED_FIFO priority
+    of the server's threads (0: the ordinary scheduler; where the process may not, it logs a
+    warning and stays ordinary), as libbarrett's real-time loop runs, so that a segment is
+    not kept waiting for a core by other work on the machine.
     """
 
     def __init__(self, arm, backend: ArmBackend, key: bytes, host: str = "127.0.0.1",
                  port: int = 0, watchdog: float = DEFAULT_WATCHDOG,
                  limits: SafetyLimits | None = None, method: str = DEFAULT_METHOD,
-                 clock: str = "wall"):
+                 clock: str = "wall", realtime: int = 0):
         self.key = check_key(key)
+        if not (isinstance(realtime, int) and 0 <= realtime <= REALTIME_MAX):
+            raise InputError(f"realtime = {realtime!r} must be an integer in [0, {REALTIME_MAX}]")
+        self.realtime = realtime
         if clock not in CLOCKS:
             raise InputError(f"clock = {clock!r} must be one of {', '.join(CLOCKS)}")
         if clock == "simulated" and not isinstance(backend, SimulatedBackend):
@@ -182,8 +191,21 @@ class ArmServer:
         """Run for `seconds` (or until closed)."""
         self._stop.wait(seconds)
 
+    def _enter_realtime(self) -> None:
+        """The calling thread under SCHED_FIFO at `realtime` (if asked and permitted)."""
+        if not self.realtime:
+            return
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self.realtime))
+            with self.lock:
+                self.stats.realtime_threads += 1
+        except (OSError, AttributeError) as err:
+            LOGGER.warning("realtime priority %d refused (%s): ordinary scheduling",
+                           self.realtime, err)
+
     # ------------------------------------------------------------------ control thread
     def _control(self) -> None:
+        self._enter_realtime()
         k = 0
         while not self._stop.is_set():
             t = k * self.period
@@ -215,6 +237,7 @@ class ArmServer:
 
     # ------------------------------------------------------------------ network thread
     def _network(self) -> None:
+        self._enter_realtime()
         while not self._stop.is_set():
             try:
                 conn, peer = self._sock.accept()
