@@ -51,6 +51,7 @@ def test_plans_of_consecutive_frames_reusing_tables_pass_the_recheck(arm):
             assert isinstance(plan, Plan), plan
             recheck(plan, pl, arm_state)
         assert pl.tables is not None and pl.tables.hits >= 8, (mode, pl.tables)
+        assert pl.tables.lookups >= 10          # every cycle asks, the first one misses
 
 
 def test_without_reuse_no_table_is_kept(arm):

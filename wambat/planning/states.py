@@ -210,6 +210,7 @@ class StateSpace:
         impl = _cells_backend()
         P, r1lo, r1hi, r2lo, r2hi, unit, obj = self._packed
         n = self.settings.omega1_intervals
+        kept = None
         if table is None and self.reuse is not None and impl is not cells_numpy:
             kept = self.reuse.kept("region", self.predicted.t, self.predicted.position)
             if kept is not None:      # one pass through a kept table, if it covers the cells
@@ -230,7 +231,7 @@ class StateSpace:
                                                         omega2, n)
         if table is None:
             table = self._kept_or_built("region", (w_lo, w_hi) if count else (0.0, 0.0),
-                                        top if count else 0.0, 0.0, counted=False)
+                                        top if count else 0.0, 0.0, counted=kept is None)
         packed_table = _packed_table(table)
         extra = {} if cached is None else {"cached": cached}
         found, omega1, reason = impl.feasible_cells(P, r1lo, r1hi, r2lo, r2hi, unit, obj,
@@ -323,8 +324,8 @@ class StateSpace:
                        margin: float, counted: bool = True) -> TaskTable:
         """The task table for these ranges: a kept one (`reuse`) that covers them, else one
         built (widened by `REUSE_MARGIN` more when tables are kept, so that the next
-        frame's slightly moved ranges still fall inside) and kept. counted=False: the
-        lookup was counted already (region mode's one-pass try)."""
+        frame's slightly moved ranges still fall inside) and kept. counted=False: this
+        lookup was counted already (region mode's one-pass try through a kept table)."""
         if self.reuse is None:
             return self._table_over(spin, alpha, margin)
         t, p = self.predicted.t, self.predicted.position
