@@ -180,3 +180,17 @@ def test_measurement_and_rendered_modes_give_consistent_estimation_errors():
     # 2n samples of a χ² with n degrees of freedom: a ratio of RMS outside [0.45, 2.2] is
     # a real difference (p < 0.02 per component for equal variances)
     assert np.all(rms_r / rms_m < 2.2) and np.all(rms_r / rms_m > 0.45), (rms_m, rms_r)
+
+
+def test_a_strike_by_the_arm_at_rest_is_never_a_success():
+    """No plan was taken: a lucky strike by the resting bat counts as no feasible state,
+    even when the object lands on the target."""
+    from types import SimpleNamespace
+
+    from wambat.sim.closed_loop import _failure
+    from wambat.sim.episode import Failure
+
+    landed = SimpleNamespace(success=True)
+    assert _failure(0, {"NO_TASK": 3}, object(), None, landed, 0, 0.0) \
+        is Failure.NO_FEASIBLE_STATE
+    assert _failure(2, {}, object(), None, landed, 0, 0.0) is None

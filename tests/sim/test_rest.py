@@ -148,3 +148,21 @@ def test_planner_probe_finds_a_rest_pose_that_plans(arm):
     rest = ready_pose(arm, REST_CANDIDATES, throw.flight, shape, t_end, batting, probe)
     assert not probe(nearest)
     assert probe(rest)
+
+
+def test_probe_falls_back_to_poses_in_the_path(arm):
+    """When the planner plans from no clear candidate, the ones whose resting bat lies in
+    the path are probed (the swing moves the bat away), nearest the batting poses first."""
+    obj, _, throw = _throw(4)
+    shape = object_shape(obj)
+    t_end = min(throw.zone_time + 0.4, throw.flight.t_end)
+    batting = batting_poses(arm, obj, throw.flight, 0.30)
+    states = throw.flight.states(np.arange(0.0, t_end, 0.01))   # the rule's own sampling
+    in_path = {p for p in REST_CANDIDATES if _gap(arm, p, shape, states) < READY_CLEARANCE}
+    assert in_path
+    rest = ready_pose(arm, REST_CANDIDATES, throw.flight, shape, t_end, batting,
+                      lambda pose: tuple(pose) in in_path)
+    assert tuple(rest) in in_path
+    vmax = np.array([1.6, 5.0])
+    assert travel_time(rest, batting, vmax) == pytest.approx(
+        min(travel_time(np.asarray(p), batting, vmax) for p in in_path))

@@ -270,10 +270,10 @@ def _failure(plans, no_plans, strike, second, judgement, saturated, err) -> Fail
         if saturated:
             return Failure.TORQUE_SATURATION
         return Failure.MISSED_CONTACT
+    if plans == 0:  # struck by the arm at rest, never planned for: never a success
+        return Failure.NO_FEASIBLE_STATE
     if judgement is not None and judgement.success:
         return None
-    if plans == 0:  # struck by the arm at rest, never planned for
-        return Failure.NO_FEASIBLE_STATE
     if err > TRACKING_LIMIT:
         return Failure.TRACKING_ERROR
     if saturated:

@@ -14,7 +14,10 @@ operator who has watched the catapult would, in two steps:
    seed 14's ball throws 4 and 8 from (0.4, 1.6));
 3. the first of them from which the planner, probed once with the true state at
    `PROBE_TIME` after the launch (the paper began predicting 0.14–0.17 s after a throw),
-   finds a plan — at most `MAX_PROBES` tried; none: the first in that order. Poses near in
+   finds a plan — at most `MAX_PROBES` tried; then, likewise, of the candidates whose resting
+   bat lies in the path (the swing takes it away: a large square passes through every pose
+   near its batting poses; seed 14's square throw 0 plans only from those); none: the first
+   clear one in that order. Poses near in
    J1 can still leave no plan: the ball wants ω2 < 0 at the strike, which a quartic from a
    forearm below the batting φ2 cannot reach (seed 14's throws 4, 13, 24, 25: plans only from
    φ2 ≥ 2.0, wound up).
@@ -107,17 +110,18 @@ def ready_pose(arm: Arm, poses, flight, shape: Shape, t_end: float,
     placed = [place(shape, s[:2], s[4]) for s in states]
     gaps = [min(distance(bat_shape(arm, p), o).gap for o in placed) for p in poses]
     clear = [k for k, g in enumerate(gaps) if g >= READY_CLEARANCE]
-    if not clear:
-        return poses[int(np.argmax(gaps))]
+    in_path = [k for k, g in enumerate(gaps) if g < READY_CLEARANCE]
     if batting is not None and len(batting):
         vmax = np.array([arm.limits[k].velocity[1] for k in range(2)], dtype=float)
-        cost = [travel_time(poses[k], batting, vmax) for k in clear]
-        clear = [clear[i] for i in np.argsort(cost, kind="stable")]  # equal costs keep order
-    if probe is not None:
-        for k in clear[:MAX_PROBES]:
+        cost = [travel_time(p, batting, vmax) for p in poses]
+        clear = sorted(clear, key=lambda k: cost[k])      # stable: equal costs keep order
+        in_path = sorted(in_path, key=lambda k: cost[k])
+    fallback = clear[0] if clear else int(np.argmax(gaps))
+    if probe is not None:    # in the path too: the swing takes the bat off it
+        for k in clear[:MAX_PROBES] + in_path[:MAX_PROBES]:
             if probe(poses[k]):
                 return poses[k]
-    return poses[clear[0]]
+    return poses[fallback]
 
 
 def planner_probe(planner, flight, t0: float = PROBE_TIME) -> Callable[[np.ndarray], bool]:
