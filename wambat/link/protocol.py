@@ -268,25 +268,28 @@ def encode(key: bytes, sequence: int,
     return head + body + _tag(key, head + body)
 
 
-def frame_length(header: bytes) -> int | Verdict:
-    """From the first HEADER.size bytes: the whole message's length, or why it is refused."""
-    magic, version, kind, length, _ = HEADER.unpack(header)
+_KIND_OF = {int(k): k for k in Kind}       # wire byte → Kind
+
+
+def frame_length(header: bytes | bytearray) -> int | Verdict:
+    """From the first HEADER.size bytes (of a longer buffer too): the whole message's length,
+    or why it is refused."""
+    magic, version, kind, length, _ = HEADER.unpack_from(header)
     if magic != MAGIC or version != VERSION:
         return Verdict.BAD_FRAME
     if length > MAX_MESSAGE:
         return Verdict.OVERSIZED
-    try:
-        expected = SIZES[Kind(kind)]
-    except ValueError:
+    known = _KIND_OF.get(kind)
+    if known is None:
         return Verdict.BAD_FRAME
-    return length if length == expected else Verdict.BAD_FRAME
+    return length if length == SIZES[known] else Verdict.BAD_FRAME
 
 
 def decode(key: bytes, data: bytes) -> Decoded | Verdict:
     """Parse and authenticate one whole message (bytes); a `Verdict` when refused."""
     if len(data) < HEADER.size:
         return Verdict.TRUNCATED
-    length = frame_length(data[:HEADER.size])
+    length = frame_length(data)
     if isinstance(length, Verdict):
         return length
     if len(data) < length:
@@ -296,9 +299,9 @@ def decode(key: bytes, data: bytes) -> Decoded | Verdict:
     signed, tag = data[:-TAG_BYTES], data[-TAG_BYTES:]
     if not hmac.compare_digest(_tag(key, signed), tag):
         return Verdict.BAD_TAG
-    _, _, kind, _, sequence = HEADER.unpack(data[:HEADER.size])
-    kind = Kind(kind)
-    values = _BODIES[kind].unpack(signed[HEADER.size:])
+    sequence = HEADER.unpack_from(data)[4]
+    kind = _KIND_OF[data[3]]
+    values = _BODIES[kind].unpack_from(signed, HEADER.size)
     content: SwingSegment | Heartbeat | Status | SimRequest | SimState
     if kind is Kind.SEGMENT:
         content = SwingSegment(values[0], values[1], values[2], np.reshape(values[3:], (2, 5)))

@@ -290,7 +290,7 @@ class ArmServer:
                 received = time.monotonic_ns()
                 buffer += data
                 while len(buffer) >= HEADER.size:
-                    length = frame_length(bytes(buffer[:HEADER.size]))
+                    length = frame_length(buffer)
                     if isinstance(length, Verdict):
                         self._refuse(conn, length, f"header {bytes(buffer[:HEADER.size]).hex()}",
                                      -1)

@@ -1,0 +1,53 @@
+"""The arm side's faster per-segment code gives the numbers of its reference forms: `Motion.at`
+(Python floats) equals `Motion.state` (NumPy) bit for bit, the compiled tick times equal
+`safety._tick_times`, and a follow-through so short that T³ underflows is refused, not a
+ZeroDivisionError in the server's thread."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tests.link.helpers import START, swing
+from wambat.link.protocol import Verdict
+from wambat.link.safety import SafetyLimits, _tick_times, check_segment
+from wambat.link.safety_kernel import tick_times
+from wambat.link.segment import SwingSegment, rest_coefficients
+
+REST = (START, np.zeros(2), np.zeros(2))
+
+
+def test_motion_at_equals_state_bit_for_bit():
+    rng = np.random.default_rng(42)
+    motion = swing(REST, 0.1).motion()
+    for t in rng.uniform(-0.2, 1.2, 3000):
+        at = motion.at(t)
+        state = motion.state(np.array([t]))
+        assert all(np.array_equal(a, s[:, 0]) for a, s in zip(at, state, strict=True)), t
+
+
+def test_follow_through_equals_rest_coefficients():
+    segment = swing(REST, 0.1)
+    motion = segment.motion()
+    a, v, acc, _ = motion.state(np.array([segment.t_star]))
+    expected = rest_coefficients(a[:, 0], v[:, 0], acc[:, 0], segment.follow_through)
+    assert np.allclose(motion.coefficients[1], expected, rtol=1e-13, atol=1e-13)
+
+
+def test_compiled_tick_times_equal_the_reference():
+    rng = np.random.default_rng(7)
+    for t0, duration in zip(rng.uniform(0.0, 100.0, 300), rng.uniform(0.0, 2.0, 300),
+                            strict=True):
+        segment = SwingSegment(t0, t0 + 0.5 * duration + 1e-3, 0.5 * duration + 1e-3,
+                               np.zeros((2, 5)))
+        motion = segment.motion()
+        expected = _tick_times(motion, 0.002) - motion.t0
+        assert np.array_equal(tick_times(motion.t0, motion.end, 0.002), expected)
+
+
+def test_underflowing_follow_through_is_refused(arm):
+    limits = SafetyLimits.from_arm(arm)
+    good = swing(REST, 0.1)
+    tiny = SwingSegment(good.t_a, good.t_star, 1e-120, good.coefficients)
+    result = check_segment(arm, tiny, REST, 0.1, limits)
+    assert result.verdict is not Verdict.ACCEPTED
+    assert not np.all(np.isfinite(tiny.motion().coefficients[1]))
