@@ -162,23 +162,37 @@ def region_search(space: StateSpace) -> Region:
 
 
 def choose_innermost(phi1: np.ndarray, omega2: np.ndarray, found: np.ndarray,
-                     limit: int | None = None) -> list[tuple[int, int]]:
+                     limit: int | None = None, compiled: bool = True) -> list[tuple[int, int]]:
     """The feasible cells ranked by their distance from Ξ's boundary (a non-feasible cell or
     the grid's edge), farthest first, with φ1 and ω2 each scaled by the region's own extent,
     so that neither axis dominates.
 
     phi1 (r,), omega2 (q,), found (r, q) → [(row, column), …] (the first `limit` only when
-    given). Ties go to the cell nearest the feasible cells' centroid."""
-    from scipy.ndimage import distance_transform_edt
-
+    given). Ties go to the cell nearest the feasible cells' centroid. The distances by the
+    compiled `choice_numba.boundary_distance` when numba is installed (compiled=False:
+    scipy's exact distance transform, the reference)."""
     rows, cols = np.nonzero(found)
     ext1 = max(float(np.ptp(phi1[rows])), 1e-12)
     ext2 = max(float(np.ptp(omega2[cols])), 1e-12)
     d1 = max(float(np.mean(np.abs(np.diff(phi1)))) if phi1.size > 1 else ext1, 1e-12)
     d2 = float(omega2[1] - omega2[0]) if omega2.size > 1 else ext2
-    padded = np.pad(found, 1, constant_values=False)
-    dist = distance_transform_edt(padded, sampling=(d1 / ext1, d2 / ext2))[1:-1, 1:-1]
+    dist = _boundary_distance(found, d1 / ext1, d2 / ext2, compiled)
     centre = np.array([rows.mean(), cols.mean()])
     score = dist[rows, cols] - 1e-9 * np.hypot(rows - centre[0], cols - centre[1])
     order = np.argsort(-score, kind="stable")[:limit]
     return [(int(rows[i]), int(cols[i])) for i in order]
+
+
+def _boundary_distance(found: np.ndarray, s1: float, s2: float, compiled: bool) -> np.ndarray:
+    """Distance (r, q) of each feasible cell from the nearest infeasible one or the edge."""
+    if compiled:
+        try:
+            from wambat.planning import choice_numba
+        except ImportError:  # pragma: no cover - numba is a dependency
+            pass
+        else:
+            return choice_numba.boundary_distance(found, s1, s2)
+    from scipy.ndimage import distance_transform_edt
+
+    padded = np.pad(found, 1, constant_values=False)
+    return distance_transform_edt(padded, sampling=(s1, s2))[1:-1, 1:-1]
