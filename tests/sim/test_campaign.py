@@ -92,3 +92,11 @@ def test_rings_campaign_plot(tmp_path):
     assert rec["target"]["kind"] == "rings" and rec["target"]["position"][0] == 2.8321
     assert (tmp_path / "outcome.png").stat().st_size > 0
     assert r.summary()["throws"] == 1
+    from wambat.bench.sim import campaign_measured  # bench sim --campaign-summary reads it
+
+    measured = campaign_measured(str(tmp_path / "summary.json"))
+    assert measured["wall_time_s"] == pytest.approx(r.wall_time)
+    assert measured["throws"] == 1 and measured["target"] == "rings"
+    (tmp_path / "bad.json").write_text('{"throws": 1}')
+    with pytest.raises(InputError, match="bad.json"):
+        campaign_measured(str(tmp_path / "bad.json"))

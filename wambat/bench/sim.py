@@ -9,7 +9,9 @@ Two figures per camera mode, one process (= one core):
   (default settings) running one cycle per frame — what a campaign pays.
 
 Throws per second per core are 1 / (seconds per throw); the 200-throw campaign's wall time
-on this machine is estimated as 200 × (seconds per throw with the planner) / workers.
+on this machine is estimated as 200 × (seconds per throw with the planner) / workers, and
+with `--campaign-summary FILE` (a campaign's `summary.json`) its measured wall time is
+reported beside it (`campaign_measured`).
 """
 
 from __future__ import annotations
@@ -44,6 +46,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--throws", type=int, default=3, help="throws timed per figure")
     parser.add_argument("--skip-planner", action="store_true", help="world-only figures")
     parser.add_argument("--skip-rendered", action="store_true", help="measurement mode only")
+    parser.add_argument("--campaign-summary", default=None, metavar="FILE",
+                        help="a campaign's summary.json: report its measured wall time too")
 
 
 def _time(settings, factory, n: int, arm) -> dict:
@@ -62,10 +66,30 @@ def _time(settings, factory, n: int, arm) -> dict:
             "throws_per_second_per_core": 1.0 / per, "plans": plans}
 
 
+def campaign_measured(path: str) -> dict:
+    """The measured figures of a campaign's summary.json (throws, workers, wall time [s],
+    throws per second per core); InputError naming the file when it is not one."""
+    import json
+    from pathlib import Path
+
+    from wambat.errors import InputError
+
+    try:
+        summary = json.loads(Path(path).read_text())
+        fields = {k: summary[k] for k in ("object", "target", "throws", "seed", "workers",
+                                          "wall_time_s", "throws_per_second_per_core")}
+    except (OSError, ValueError, KeyError, TypeError) as err:
+        raise InputError(f"--campaign-summary {path!r} is not a campaign's summary.json: "
+                         f"{err!r}") from err
+    return {**fields, "file": str(path)}
+
+
 def run(args: argparse.Namespace, progress_enabled: bool) -> dict:
     from wambat.model.arm import load_arm
     from wambat.sim.closed_loop import EpisodeSettings, default_planner
 
+    measured = (None if getattr(args, "campaign_summary", None) is None
+                else campaign_measured(args.campaign_summary))   # checked before the timing
     arm = load_arm()
     target = {"pingpong": "board", "dumbbell": "pins", "square": "net"}[args.object]
     n = max(1, int(args.throws))
@@ -84,4 +108,6 @@ def run(args: argparse.Namespace, progress_enabled: bool) -> dict:
         out["campaign_200_estimate_s"] = {"workers": workers, "wall_time_s": 200 * per / workers,
                                           "rule": "200 x median s per throw (measurement mode, "
                                                   "planner) / workers"}
+    if measured is not None:
+        out["campaign_measured"] = measured
     return out
