@@ -101,6 +101,8 @@ def test_demo_command_runs_a_campaign_and_a_miss_is_not_an_error(tmp_path, capsy
     (["--objects", "ball"], "objects = ['ball'] must be among"),
     (["--target-x", "2.5"], "applies to --single only"),
     (["--single", "--target-x", "9"], "--target-x = 9.0 must lie in"),
+    (["--single", "--throws", "5"], "--throws applies to the campaigns, not to --single"),
+    (["--objects", ""], "objects = [] must be among"),
 ])
 def test_demo_command_refuses_bad_arguments(tmp_path, capsys, argv, message):
     assert main(["demo", "--quiet", "--out", str(tmp_path), *argv]) == 2

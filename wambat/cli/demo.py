@@ -20,6 +20,7 @@ from wambat.sim.demo_campaigns import DEMO_OBJECTS, DemoCampaigns, run_demo_camp
 CAMPAIGN_OUT = "out/demo"
 SINGLE_OUT = "out/demo/single"
 PLANNERS = ("default", *CONFIGURATIONS)   # default: config/planner.toml as it stands
+CAMPAIGN_OPTIONS = ("throws", "objects", "planner", "workers")
 
 
 def register(subparsers, common) -> None:
@@ -33,15 +34,15 @@ def register(subparsers, common) -> None:
     p.add_argument("--seed", type=SEED, default=None,
                    help=f"campaign seed (default {DemoCampaigns.seed}); with --single the "
                         f"noise seed (default {DemoSettings.seed})")
-    p.add_argument("--throws", type=count(1, 100000), default=DemoCampaigns.throws,
-                   help="throws per object")
-    p.add_argument("--objects", default=",".join(DEMO_OBJECTS), metavar="A,B",
-                   help=f"objects to throw, comma-separated ({', '.join(DEMO_OBJECTS)})")
-    p.add_argument("--planner", choices=PLANNERS, default="best",
-                   help="planner configuration: best (the project's), paper (the paper's "
-                        "choices) or default (config/planner.toml)")
-    p.add_argument("--workers", type=count(0, 256), default=0,
-                   help="local processes (0: one per core)")
+    p.add_argument("--throws", type=count(1, 100000), default=None,
+                   help=f"throws per object (default {DemoCampaigns.throws})")
+    p.add_argument("--objects", default=None, metavar="A,B",
+                   help=f"objects to throw, comma-separated (default {','.join(DEMO_OBJECTS)})")
+    p.add_argument("--planner", choices=PLANNERS, default=None,
+                   help="planner configuration: best (the project's, default), paper (the "
+                        "paper's choices) or default (config/planner.toml)")
+    p.add_argument("--workers", type=count(0, 256), default=None,
+                   help="local processes (default 0: one per core)")
     p.add_argument("--target-x", type=real(unit="m"), default=None,
                    help="with --single: x of the hanging board [m] (Section 8: 1.9377 to "
                         "3.1577)")
@@ -54,6 +55,9 @@ def _format(result: dict) -> None:
 
 def run(args) -> dict:
     if args.single:
+        given = [f"--{n}" for n in CAMPAIGN_OPTIONS if getattr(args, n) is not None]
+        if given:
+            raise InputError(f"{', '.join(given)} applies to the campaigns, not to --single")
         target_x = DemoSettings.target_x if args.target_x is None else args.target_x
         lo, hi = load_experiments().targets[DemoSettings.target].x_range
         if not lo <= target_x <= hi:  # checked before the demo creates its folder
@@ -65,11 +69,14 @@ def run(args) -> dict:
     if args.target_x is not None:
         raise InputError(f"--target-x = {args.target_x!r} applies to --single only (each "
                          "campaign throw draws its target's position)")
-    objects = tuple(o.strip() for o in args.objects.split(",") if o.strip())
+    objects = (DEMO_OBJECTS if args.objects is None else
+               tuple(dict.fromkeys(o.strip() for o in args.objects.split(",") if o.strip())))
+    planner = args.planner or "best"
     campaigns = DemoCampaigns(
-        throws=args.throws, seed=DemoCampaigns.seed if args.seed is None else args.seed,
-        workers=args.workers, objects=objects, configuration=args.planner,
-        planner=dict(CONFIGURATIONS.get(args.planner, {})))
+        throws=args.throws or DemoCampaigns.throws,
+        seed=DemoCampaigns.seed if args.seed is None else args.seed,
+        workers=args.workers or 0, objects=objects, configuration=planner,
+        planner=dict(CONFIGURATIONS.get(planner, {})))
     args.formatter = _format
     return run_demo_campaigns(campaigns, args.out or check_folder(CAMPAIGN_OUT),
                               progress=not args.quiet)
