@@ -4,6 +4,8 @@ outcome, bit for bit. The server is started on 127.0.0.1 by the test and closed 
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 
@@ -75,3 +77,25 @@ def test_wall_clock_server_refuses_simulation_requests(arm):
         with pytest.raises(StateError, match="NOT_SIMULATED"):
             client.simulate(SimRequest(SimOp.TICK, (0.0,)))
         assert srv.stats.refused[Verdict.NOT_SIMULATED] == 1
+
+
+def test_client_gone_mid_swing_on_the_simulated_clock_stops_the_arm(arm, sim_server):
+    """A disconnect mid-swing: the arm's plan is replaced by a checked stop from its next
+    tick, which ends sooner than the swing's own follow-through."""
+    from tests.link.helpers import START, swing
+
+    rest = (START, np.zeros(2), np.zeros(2))
+    segment = swing(rest, 0.01)
+    with ArmClient(sim_server.address, KEY) as client:
+        RemoteArm(client, arm, ArmTruth(), START)
+        assert client.request(segment).verdict is Verdict.ACCEPTED
+        for k in range(100):                                  # 0.2 s into the swing
+            assert client.simulate(SimRequest(SimOp.TICK, (k * 0.002,))).verdict is \
+                Verdict.ACCEPTED
+    deadline = time.monotonic() + 5.0
+    while sim_server.stats.disconnects < 1 and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert sim_server.stats.watchdog_stops == 1
+    ex = sim_server.simulated.executor
+    assert ex.end < segment.motion().end
+    assert not ex.moving(ex.end)

@@ -294,7 +294,7 @@ def check_segment(arm, segment: SwingSegment, reference: tuple[np.ndarray, ...],
     each, the running reference at segment.t_a; now: the arm time of the next tick [s]."""
     c = segment.coefficients.tolist()                                  # (2, 5) floats
     times = (segment.t_a, segment.t_star, segment.follow_through)
-    if not all(math.isfinite(v) for v in (*times, *c[0], *c[1])):
+    if not all(map(math.isfinite, (*times, *c[0], *c[1]))):
         return SafetyCheck(Verdict.NOT_FINITE, f"segment times {times} or coefficients "
                                                "hold a NaN or infinity")
     total = segment.tau + segment.follow_through

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from wambat.link.backend import Reference, SimulatedBackend, TickState
-from wambat.link.executor import Executor
+from wambat.link.executor import Executor, StopOutcome
 from wambat.link.protocol import SimOp, SimRequest, SimState, Verdict
 from wambat.link.safety import DEFAULT_METHOD, SafetyCheck, SafetyLimits
 from wambat.link.segment import SwingSegment
@@ -155,10 +155,12 @@ class SimulatedClock:
         self._last = _Tick(self.backend.jump(t, d), self._last.reference)
         return Verdict.ACCEPTED
 
-    def stop(self) -> None:
-        """The watchdog's stop from the next tick (a client gone mid-swing)."""
+    def stop(self) -> StopOutcome | None:
+        """The watchdog's stop from the next tick (a client gone mid-swing); None if the
+        plan was not moving."""
         if self.executor.moving(self.next_tick):
-            self.executor.stop(self.next_tick)
+            return self.executor.stop(self.next_tick)
+        return None
 
     def answer(self, request: SimRequest, segment: int = 0) -> SimState:
         """Carry out one wire request and give the state to send back."""
