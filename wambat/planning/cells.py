@@ -66,7 +66,7 @@ def _after(P, unit, obj, pose, w1, w2):
     vy = Pk[..., 6] - (Pk[..., 9] * w1 + Pk[..., 10] * w2[:, None])
     vn = Pk[..., 11] * vx + Pk[..., 12] * vy
     vt = Pk[..., 13] * vx + Pk[..., 14] * vy
-    speed = np.hypot(vn, vt)
+    speed = np.sqrt(vn * vn + vt * vt)             # as the compiled twin
     D = unit.shape[1]
     x = np.clip((np.arctan2(vn, vt) + math.pi) * (D - 1) / math.pi, 0.0, D - 1.0)
     i0 = np.minimum(np.floor(x).astype(int), D - 2)
@@ -111,7 +111,7 @@ def feasible_cells(P, reach1_lo, reach1_hi, reach2_lo, reach2_hi, unit, obj, tab
     alpha_t, spin_t, star_t, sight = table
     v, w, valid, w1, ok2, ok1 = _points(P, reach2_lo, reach2_hi, unit, obj, pose, omega2, n)
     alpha = np.arctan2(v[..., 1], v[..., 0])
-    speed = np.hypot(v[..., 0], v[..., 1])
+    speed = np.sqrt(v[..., 0] * v[..., 0] + v[..., 1] * v[..., 1])
     A, S = alpha_t.size, spin_t.size
     a = np.interp(alpha, alpha_t, np.arange(A))
     s = np.interp(w, spin_t, np.arange(S)) if S > 1 else np.zeros_like(w)

@@ -51,7 +51,7 @@ def _after(P, unit, vox, voy, omega_o, mass, sigma, p, w1, w2):
     vy = P[p, 6] - (P[p, 9] * w1 + P[p, 10] * w2)
     vn = P[p, 11] * vx + P[p, 12] * vy
     vt = P[p, 13] * vx + P[p, 14] * vy
-    speed = math.hypot(vn, vt)
+    speed = math.sqrt(vn * vn + vt * vt)                     # ‖v⁻‖
     D = unit.shape[1]
     x = (math.atan2(vn, vt) + math.pi) * (D - 1) / math.pi
     x = min(max(x, 0.0), D - 1.0)
@@ -82,7 +82,7 @@ def _index(xp, x):
 def _residual(alpha_t, spin_t, star_t, sight, vx, vy, w):
     """The task table's g = ‖v⁺‖ − v*(α, ω⁺) (NaN outside the table, −inf below sight)."""
     return _residual_at(alpha_t, spin_t, star_t, sight, vx, math.atan2(vy, vx),
-                        math.hypot(vx, vy), w)
+                        math.sqrt(vx * vx + vy * vy), w)
 
 
 @njit(cache=True)
@@ -144,7 +144,7 @@ def bracket(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma,
                         seen[0], seen[1] = min(seen[0], w), max(seen[1], w)
                         seen[2] = max(seen[2], alpha)
                     g = _residual_at(alpha_t, spin_t, star_t, sight, vx, alpha,
-                                     math.hypot(vx, vy), w)
+                                     math.sqrt(vx * vx + vy * vy), w)
             elif cached[k, j, 3] > 0.0:
                 g = _residual_at(alpha_t, spin_t, star_t, sight, cached[k, j, 0],
                                  cached[k, j, 4], cached[k, j, 5], cached[k, j, 2])
@@ -256,7 +256,7 @@ def _ranges(P, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma, pose, omega2, n
             cached[k, j, 3] = 1.0 if valid else 0.0
             if valid:
                 alpha = math.atan2(vy, vx)
-                cached[k, j, 4], cached[k, j, 5] = alpha, math.hypot(vx, vy)
+                cached[k, j, 4], cached[k, j, 5] = alpha, math.sqrt(vx * vx + vy * vy)
                 lo_w, hi_w = min(lo_w, w), max(hi_w, w)
                 top = max(top, alpha)
                 count += 1

@@ -38,7 +38,7 @@ class ImpulseTable:
         """(impulse (K, 2) [N s], valid (K,)) for contact velocities v (K, 2) at `pose` (K,)."""
         vn = np.sum(self.n[pose] * v, axis=-1)
         vt = np.sum(self.t[pose] * v, axis=-1)
-        speed = np.hypot(vn, vt)
+        speed = np.sqrt(vn * vn + vt * vt)             # ‖v⁻‖, as in `cells`
         theta = np.arctan2(vn, vt)                                     # (−π, 0) approaching
         D = self.unit_impulse.shape[1]
         x = np.clip((theta + math.pi) * (D - 1) / math.pi, 0.0, D - 1.0)
