@@ -253,11 +253,12 @@ class ArmServer:
                 with self.lock:
                     self._disconnected = True
                     self.stats.disconnects += 1
-                    outcome = None if self._simclock is None else self._simclock.stop()
-                    if outcome is not None:
+                    clock = self._simclock
+                    outcome = None if clock is None else clock.stop()
+                    if clock is not None and outcome is not None:
                         self.stats.watchdog_stops += 1
                         LOGGER.warning("watchdog at simulated t = %.3f s (disconnected): rest "
-                                       "in %.3f s", self._simclock.next_tick, outcome.duration)
+                                       "in %.3f s", clock.next_tick, outcome.duration)
                 LOGGER.info("client %s:%d disconnected", *peer[:2])
 
     def _serve(self, conn: socket.socket) -> None:
