@@ -7,7 +7,13 @@ from scipy.optimize import brentq
 
 from wambat.config import load_object
 from wambat.model.flight import simulate_reference
-from wambat.planning.flight_kernel import DY_TOL, SPEED_RANGE, crossing_dy, target_speeds
+from wambat.planning.flight_kernel import (
+    DY_TOL,
+    MAX_FLIGHTS,
+    SPEED_RANGE,
+    crossing_dy,
+    target_speeds,
+)
 from wambat.prediction import task_test
 
 P, D = np.array([0.3, 0.4]), np.array([2.5, 1.03])
@@ -75,20 +81,21 @@ def test_target_speeds_pass_d_and_agree_with_a_dense_scan():
             assert any(lo - 1e-9 <= speed[r] <= hi + 1e-9 for lo, hi in brackets), r
         else:
             assert not brackets, r
-    assert flights.mean() <= 5.0 and flights.max() <= 14
+    assert flights.mean() <= 5.0 and flights.max() <= MAX_FLIGHTS
 
 
 def test_target_speeds_without_a_root():
     """None (inf) for d behind the start point and for a steep launch whose flights either
-    miss d_x within t_max or pass above d (no root between those, 14 flights at most); the
+    miss d_x within t_max or pass above d (no root between those: given up after
+    NO_CROSSING_HALVINGS halvings of that bracket, well before MAX_FLIGHTS); the
     cold start (stride 1) finds the same roots as the warm one."""
     obj = load_object("pingpong")
     speed, flights = target_speeds(np.array([2.6, 0.4]), np.array([0.5]), np.array([0.0]),
                                    obj.e_d, obj.e_m, D, 1.2)
     assert np.isinf(speed[0]) and flights[0] == 0
-    high, _ = target_speeds(P, np.array([1.3]), np.array([-400.0]), obj.e_d, obj.e_m,
+    high, used = target_speeds(P, np.array([1.3]), np.array([-400.0]), obj.e_d, obj.e_m,
                             np.array([2.5, -3.0]), 1.2)
-    assert np.isinf(high[0])
+    assert np.isinf(high[0]) and used[0] < MAX_FLIGHTS
     alpha = np.repeat(np.linspace(0.4, 1.0, 4), 3)
     spin = np.tile([-30.0, 0.0, 30.0], 4)
     warm, _ = target_speeds(P, alpha, spin, obj.e_d, obj.e_m, D, 1.2, stride=3)

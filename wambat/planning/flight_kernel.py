@@ -17,7 +17,8 @@ d_x is provably out of reach (`rk4_numba.first_crossing`'s `prune`; the same res
   chord from u = 0, where every flight is the straight line (q_y − d_y = Δx tan α − Δy for
   any drag and spin). Illinois false position once a sign change is bracketed.
   A flight that does not reach d_x counts as too slow but is never a bracket's end (no root
-  between a flight that falls short of d_x within t_max and one that passes above d).
+  between a flight that falls short of d_x within t_max and one that passes above d); such a
+  bracket is halved `NO_CROSSING_HALVINGS` times for a flight below d before 'none'.
 """
 
 from __future__ import annotations
@@ -31,14 +32,16 @@ from wambat.model.flight import rk4_numba
 from wambat.model.flight.rk4 import DEFAULT_MAX_STEP
 from wambat.prediction.crossing import DEFAULT_X_TOL, MAX_REFINE
 
-__all__ = ["DY_TOL", "MAX_FLIGHTS", "SPEED_RANGE", "available", "crossing_dy",
-           "target_speeds"]
+__all__ = ["DY_TOL", "MAX_FLIGHTS", "NO_CROSSING_HALVINGS", "SPEED_RANGE", "available",
+           "crossing_dy", "target_speeds"]
 
 SPEED_RANGE = (1.5, 20.0)   # [m/s] speeds v* is searched in (a batted flight's)
 DY_TOL = 1e-6               # [m] |q_y − d_y| at which v* is accepted (≈ 5e-6 m/s in speed)
 U_TOL = 1e-12               # relative width in u = 1/‖v‖² at which a bracket is closed
 MAX_FLIGHTS = 14            # flights per (α, ω) at most
 GROWTH = 4.0                # an unbracketed secant step changes u by this factor at most
+NO_CROSSING_HALVINGS = 6    # halvings of a bracket between a flight that misses d_x and one
+                            # above d before 'none' (u to 3/64 of the bracket, ≈ 2 % in speed)
 
 
 def available() -> bool:
@@ -71,7 +74,10 @@ def _solve_row(nodes, px, py, ca, sa, w, e_d, e_m, g, h, dx, dy, t_max, n, u_min
     slow_f = fast_f = math.nan
     last_u = last_f = math.nan                     # the previous finite point (secant)
     side = 0                                       # Illinois: the end moved last time
+    halvings = 0                                   # of a bracket whose slow end misses d_x
+    used = 0
     for flights in range(1, MAX_FLIGHTS + 1):
+        used = flights
         f = _dy_at(nodes, px, py, 1.0 / math.sqrt(u), ca, sa, w, e_d, e_m, g, h, dx, dy,
                    t_max, n, out)
         if math.isfinite(f) and abs(f) <= DY_TOL:
@@ -97,6 +103,9 @@ def _solve_row(nodes, px, py, ca, sa, w, e_d, e_m, g, h, dx, dy, t_max, n, u_min
             elif math.isfinite(slow_f):
                 u = fast_u + (slow_u - fast_u) * fast_f / (fast_f - slow_f)
             else:
+                halvings += 1
+                if halvings > NO_CROSSING_HALVINGS:
+                    break
                 u = 0.5 * (slow_u + fast_u)
             continue
         if math.isfinite(f):                       # one side only: a secant step
@@ -110,9 +119,9 @@ def _solve_row(nodes, px, py, ca, sa, w, e_d, e_m, g, h, dx, dy, t_max, n, u_min
             return math.inf, flights, ratio
         u = nxt
     if math.isnan(slow_u) or math.isnan(fast_u) or not math.isfinite(slow_f):
-        return math.inf, MAX_FLIGHTS, ratio        # no root bracketed
+        return math.inf, used, ratio               # no root bracketed
     u = fast_u + (slow_u - fast_u) * fast_f / (fast_f - slow_f)
-    return 1.0 / math.sqrt(u), MAX_FLIGHTS, u / u_free
+    return 1.0 / math.sqrt(u), used, u / u_free
 
 
 def _solve_rows(px, py, ca, sa, w, e_d, e_m, g, dx, dy, t_max, n, u_min, u_max, stride,
