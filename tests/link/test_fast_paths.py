@@ -51,3 +51,19 @@ def test_underflowing_follow_through_is_refused(arm):
     result = check_segment(arm, tiny, REST, 0.1, limits)
     assert result.verdict is not Verdict.ACCEPTED
     assert not np.all(np.isfinite(tiny.motion().coefficients[1]))
+
+
+def test_tag_is_hmac_sha256_of_the_message():
+    """The keyed-once tag equals the standard library's one-shot HMAC-SHA256, for two keys
+    used in turn (each its own cached state)."""
+    import hashlib
+    import hmac
+
+    from wambat.link.protocol import _tag
+
+    rng = np.random.default_rng(3)
+    keys = [bytes(rng.integers(0, 256, 32, dtype=np.uint8)) for _ in range(2)]
+    for i in range(200):
+        key, data = keys[i % 2], bytes(rng.integers(0, 256, int(rng.integers(0, 300)),
+                                                    dtype=np.uint8))
+        assert _tag(key, data) == hmac.new(key, data, hashlib.sha256).digest()

@@ -38,6 +38,7 @@ saying why the bytes were refused; tags are compared with `hmac.compare_digest`.
 from __future__ import annotations
 
 import enum
+import functools
 import hmac
 import struct
 from dataclasses import dataclass
@@ -225,8 +226,16 @@ class Decoded:
     content: SwingSegment | Heartbeat | Status | SimRequest | SimState
 
 
+@functools.lru_cache(maxsize=8)
+def _keyed(key: bytes) -> hmac.HMAC:
+    """HMAC-SHA256 keyed once: each tag copies it (no key schedule, no digest look-up)."""
+    return hmac.new(key, digestmod="sha256")
+
+
 def _tag(key: bytes, data: bytes) -> bytes:
-    return hmac.digest(key, data, "sha256")      # HMAC-SHA256, OpenSSL's one-shot path
+    mac = _keyed(key).copy()
+    mac.update(data)
+    return mac.digest()
 
 
 def check_key(key: bytes) -> bytes:
