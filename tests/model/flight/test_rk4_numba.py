@@ -18,6 +18,14 @@ from wambat.prediction import PREDICTORS, task_test
 from wambat.prediction.predictors import _rk4_evaluator
 
 reference = importlib.import_module("wambat.model.flight.rk4")   # the package exports rk4()
+_JIT = compiled.available() and not compiled.numba.config.DISABLE_JIT   # compiled kernels
+
+
+def _same(a: np.ndarray, b: np.ndarray) -> bool:
+    """Bit for bit when compiled; to 1e-12 on the plain-Python fallback (its math.hypot)."""
+    if _JIT:
+        return bool(np.array_equal(a, b, equal_nan=True))
+    return bool(np.allclose(a, b, rtol=0.0, atol=1e-12, equal_nan=True))
 
 
 def _states(rng: np.random.Generator, k: int):
@@ -29,19 +37,20 @@ def _states(rng: np.random.Generator, k: int):
 
 @pytest.mark.parametrize("name", OBJECT_NAMES)
 def test_nodes_and_predictions_match_the_numpy_rk4(name):
-    """Same nodes and the same interpolated p, v as rk4.py to ≤ 1e-9 m (in fact bit for bit)."""
+    """Same nodes and the same interpolated p, v as rk4.py to ≤ 1e-9 m; compiled, bit for bit
+    (numba's hypot is the C library's, as NumPy's; Python's math.hypot rounds otherwise)."""
     o = load_object(name)
     p, v, w = _states(np.random.default_rng(1), 400)
     t = np.sort(np.random.default_rng(2).uniform(0.0, 1.5, 37))
     p_ref, v_ref = reference.rk4(p, v, w, o.e_d, o.e_m, t)
     p_c, v_c = compiled.rk4(p, v, w, o.e_d, o.e_m, t)
     assert np.max(np.abs(p_c - p_ref)) <= 1e-9 and np.max(np.abs(v_c - v_ref)) <= 1e-9
-    assert np.array_equal(p_c, p_ref) and np.array_equal(v_c, v_ref)
+    assert _same(p_c, p_ref) and _same(v_c, v_ref)
     fi = flight_inputs(p, v, w, o.e_d, o.e_m)
     t_end = np.random.default_rng(3).uniform(0.0, 1.2, 400)
     a, b = reference.integrate(fi, t_end, 0.05, 9.81), compiled.integrate(fi, t_end, 0.05, 9.81)
     for x, y in ((a.h, b.h), (a.p, b.p), (a.v, b.v), (a.a, b.a)):
-        assert np.array_equal(x, y)
+        assert _same(x, y)
 
 
 def test_batch_shapes_and_per_state_times_follow_rk4():
@@ -54,7 +63,7 @@ def test_batch_shapes_and_per_state_times_follow_rk4():
     t[..., 0] = 0.0
     p_c, v_c = compiled.rk4(p, v, w, o.e_d, o.e_m, t)
     p_r, v_r = reference.rk4(p, v, w, o.e_d, o.e_m, t)
-    assert p_c.shape == (3, 4, 5, 2) and np.array_equal(p_c, p_r) and np.array_equal(v_c, v_r)
+    assert p_c.shape == (3, 4, 5, 2) and _same(p_c, p_r) and _same(v_c, v_r)
     assert np.array_equal(p_c[..., 0, :], p) and np.array_equal(v_c[..., 0, :], v)
 
 
@@ -128,10 +137,10 @@ def test_registry_predictor_is_the_compiled_twin_and_validates():
     o = load_object("dumbbell")
     p, v, w = _states(np.random.default_rng(8), 5)
     t = np.array([0.0, 0.3, 0.61])
-    assert np.array_equal(PREDICTORS["rk4"].predict(p, v, w, o.e_d, o.e_m, t)[0],
-                          reference.rk4(p, v, w, o.e_d, o.e_m, t)[0])
+    assert _same(PREDICTORS["rk4"].predict(p, v, w, o.e_d, o.e_m, t)[0],
+                 reference.rk4(p, v, w, o.e_d, o.e_m, t)[0])
     traj = _rk4_evaluator(flight_inputs(p, v, w, o.e_d, o.e_m), np.full(5, 0.61), 9.81)
-    assert np.array_equal(traj(t)[0], reference.rk4(p, v, w, o.e_d, o.e_m, t)[0])
+    assert _same(traj(t)[0], reference.rk4(p, v, w, o.e_d, o.e_m, t)[0])
     for args, message in (((p[0], [np.nan, 1.0], 0.0, 0.1, 0.0, t), "v0"),
                           ((p[0], v[0], 0.0, -0.1, 0.0, t), "e_d"),
                           ((p[0], v[0], 0.0, 0.1, 0.0, [-0.1]), "t"),
