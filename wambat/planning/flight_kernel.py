@@ -11,7 +11,7 @@ d_x is provably out of reach (`rk4_numba.first_crossing`'s `prune`; the same res
 - `target_speeds(p, alpha, w, e_d, e_m, d, t_max)`: per launch angle α and spin ω the speed
   v* whose flight passes d (q_y − d_y = 0), by a safeguarded secant in u = 1/‖v‖² started
   from the drag-free speed of eq. (32), y = x tan α − g x² / (2 ‖v‖² cos² α), i.e.
-  q_y − d_y ≈ Δx tan α − Δy − (g Δx² / (2 cos² α)) u, which is also the secant's first slope;
+  q_y − d_y ≈ Δx tan α − Δy − (g Δx² / (2 cos² α)) u (its slope is the last resort step);
   each row's start is the drag-free speed scaled by v*/v_free of the same spin at the
   previous angle (the roots vary smoothly over the table); the first step's slope is the
   chord from u = 0, where every flight is the straight line (q_y − d_y = Δx tan α − Δy for
@@ -41,7 +41,7 @@ U_TOL = 1e-12               # relative width in u = 1/‖v‖² at which a brack
 MAX_FLIGHTS = 14            # flights per (α, ω) at most
 GROWTH = 4.0                # an unbracketed secant step changes u by this factor at most
 NO_CROSSING_HALVINGS = 6    # halvings of a bracket between a flight that misses d_x and one
-                            # above d before 'none' (u to 3/64 of the bracket, ≈ 2 % in speed)
+                            # above d before 'none' (the bracket to 1/64 of its width in u)
 
 
 def available() -> bool:
