@@ -29,6 +29,12 @@ Two corrections measured on these flights (docs/estimation.md, "Measured flights
   fixed coefficients and the calibrated R the 4-D NEES against the whole-flight fit was 4-14,
   over-confident); the prediction uses the coefficients in the state.
 
+Measured and kept as options (off; docs/estimation.md, "The floor at 0.15 s"): `launch_prior`,
+the filter started from the other flights' own-fit launch states and coefficients (mean and a
+multiple of their covariance) instead of the five-frame fit; `process_noise`. Reported beside
+the chain when the flights carry their own coefficients: the same filter with those fixed
+(hindsight, the floor's state part) and the floor √(state part² + ideal²) per flight.
+
 Only samples up to t_p of the flight itself and the other flights' fits are used.
 """
 
@@ -73,6 +79,8 @@ class ChainSettings:
     launch_prior: float = 0.0             # > 0: the filter starts from the other flights'
     #   own-fit (p, v, e_d, k) at the first sample, mean and this × covariance (needs own
     #   coefficients and online coefficients); 0: the five-frame fit, P₀ = 100
+    launch_prior_coupled: bool = True     # False: the launch state's prior alone, and the
+    #   coefficients' class prior (mean, σ) independent of it
 
     def __post_init__(self):
         for t in self.plan_times:
@@ -208,9 +216,11 @@ def _estimator(f: ChainFlight, R: float, s: ChainSettings,
     return HybridEstimator(HybridSettings(ekf=ekf, track_spin=False, omega_default=1.0))
 
 
-def _launch_priors(flights: Sequence[ChainFlight], scale: float) -> list[tuple]:
+def _launch_priors(flights: Sequence[ChainFlight], scale: float,
+                   coupled: bool = True) -> list[tuple]:
     """Per flight, the other flights' own-fit (p, v, e_d, k) at their first sample: mean
-    (6,) and scale × covariance (6, 6), as the EKF's `initial_prior` (leave-one-out)."""
+    (6,) and scale × covariance (6, 6), as the EKF's `initial_prior` (leave-one-out).
+    coupled False: the (p, v) block alone, and (e_d, k) ~ the flight's class prior."""
     if len(flights) < MIN_PRIOR_FLIGHTS:
         raise InputError(f"launch_prior with {len(flights)} flights: a (6, 6) covariance from "
                          f"the other flights needs >= {MIN_PRIOR_FLIGHTS} flights")
@@ -219,8 +229,13 @@ def _launch_priors(flights: Sequence[ChainFlight], scale: float) -> list[tuple]:
     out = []
     for j in range(len(flights)):
         others = np.delete(own, j, axis=0)
-        cov = scale * np.cov(others.T)
-        out.append((tuple(others.mean(axis=0)), tuple(map(tuple, cov))))
+        mean, cov = others.mean(axis=0), scale * np.cov(others.T)
+        if not coupled:
+            f = flights[j]
+            cov[4:, :], cov[:, 4:] = 0.0, 0.0
+            cov[4, 4], cov[5, 5] = f.e_d_sigma ** 2, f.k_sigma ** 2
+            mean[4:] = (f.e_d, f.k)
+        out.append((tuple(mean), tuple(map(tuple, cov))))
     return out
 
 
@@ -294,7 +309,8 @@ def run_chain(flights: Sequence[ChainFlight],
     per flight its points (flight order, plan times sorted)."""
     s = settings or ChainSettings()
     zs, var = prepare(flights, s)
-    priors = (_launch_priors(flights, s.launch_prior) if s.launch_prior > 0.0
+    priors = (_launch_priors(flights, s.launch_prior, s.launch_prior_coupled)
+              if s.launch_prior > 0.0
               else [None] * len(flights))
     per_flight = tuple(tuple(_chain_one(f, z, v, s, pr))
                        for f, z, v, pr in zip(flights, zs, var, priors, strict=True))

@@ -7,9 +7,10 @@ and plan time the median / worst error at the last pre-bounce sample, the ideal-
 the mean NIS (or whitened χ² per sample), the 4-D NEES with its 95 % band and the lost tracks.
 
 Variants: the EKF chain as built (`default`), with process noise, with the joint launch prior
-(×1, ×4, ×8 the other flights' covariance), with each flight's own coefficients (hindsight:
-the floor's state part); the batch MAP fit (`wambat.studies.chain_batch`) with the chain's
-noise, split per coordinate, with AR(1) correlated noise, and with the launch prior.
+(×1, ×4, ×8 the other flights' covariance) and the launch state's prior alone (×1), with each
+flight's own coefficients (hindsight: the floor's state part); the batch MAP fit
+(`wambat.studies.chain_batch`) with the chain's noise, split per coordinate, with AR(1)
+correlated noise, and with the launch prior.
 """
 
 from __future__ import annotations
@@ -52,6 +53,7 @@ VARIANTS: dict[str, Variant] = {
     "launch_prior_1": _ekf(launch_prior=1.0),
     "launch_prior_4": _ekf(launch_prior=4.0),
     "launch_prior_8": _ekf(launch_prior=8.0),
+    "launch_state_prior_1": _ekf(launch_prior=1.0, launch_prior_coupled=False),
     "own_coefficients_hindsight": _known,
     "batch": _batch(),
     "batch_per_coordinate": _batch(noise="per_coordinate"),
