@@ -19,27 +19,28 @@ def _table(spin=(-1.0, 1.0), top=0.8) -> TaskTable:
                      speed=np.ones((4, 3)), sight=0.1)
 
 
-def test_a_table_is_reused_only_at_the_same_t_star_nearby_and_when_it_covers_the_range():
+def test_a_table_is_reused_only_nearby_and_when_it_covers_the_range():
     kept = TableReuse(shift=1e-3)
     p = np.array([0.3, 0.4])
-    kept.store("region", 0.75, p, _table())
-    assert kept.lookup("region", 0.75, p + [6e-4, 6e-4], (-0.5, 0.9), 0.7) is not None
-    assert kept.lookup("region", 0.75, p + [8e-4, 8e-4], (-0.5, 0.9), 0.7) is None  # 1.1 mm
-    assert kept.lookup("region", 0.76, p, (-0.5, 0.9), 0.7) is None                 # t*
-    assert kept.lookup("coarse", 0.75, p, (-0.5, 0.9), 0.7) is None                 # kind
-    assert kept.lookup("region", 0.75, p, (-1.2, 0.9), 0.7) is None                 # spin
-    assert kept.lookup("region", 0.75, p, (-0.5, 0.9), 0.9) is None                 # angle
-    assert (kept.hits, kept.lookups) == (1, 6)
-    kept.store("region", 0.8, p, _table(top=np.pi / 2 - 1e-3))   # angles above the cap
-    assert kept.lookup("region", 0.8, p, (-0.5, 0.9), 3.1) is not None
+    kept.store("region", p, _table())
+    assert kept.lookup("region", p + [6e-4, 6e-4], (-0.5, 0.9), 0.7) is not None
+    assert kept.lookup("region", p + [8e-4, 8e-4], (-0.5, 0.9), 0.7) is None     # 1.1 mm
+    assert kept.lookup("coarse", p, (-0.5, 0.9), 0.7) is None                    # kind
+    assert kept.lookup("region", p, (-1.2, 0.9), 0.7) is None                    # spin
+    assert kept.lookup("region", p, (-0.5, 0.9), 0.9) is None                    # angle
+    assert (kept.hits, kept.lookups) == (1, 5)
+    q = p + [0.1, 0.0]
+    kept.store("region", q, _table(top=np.pi / 2 - 1e-3))     # angles above the cap
+    assert kept.lookup("region", q, (-0.5, 0.9), 3.1) is not None
     for k in range(40):                                     # the oldest tables are dropped
-        kept.store("region", 1.0 + k, p, _table())
-    assert len(kept.entries) == 16 and kept.lookup("region", 0.75, p, (0, 0), 0.5) is None
+        kept.store("region", p + [1.0 + k, 0.0], _table())
+    assert len(kept.entries) == 16 and kept.lookup("region", p, (0, 0), 0.5) is None
 
 
 def test_plans_of_consecutive_frames_reusing_tables_pass_the_recheck(arm):
-    """Ten frames of the dumbbell's flight in both modes: later frames reuse the tables of
-    the first at the same t*, and every plan still meets all sixteen constraints."""
+    """Ten frames of the dumbbell's flight in both modes: later frames (the same t*, p(t*)
+    within 1 mm) reuse the tables of the first, and every plan still meets all sixteen
+    constraints."""
     for mode in ("region", "paper"):
         pl = planner(arm, "dumbbell", "pins", 2.6, mode=mode)
         loop = Replanner(pl, READY)

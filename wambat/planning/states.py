@@ -212,7 +212,7 @@ class StateSpace:
         n = self.settings.omega1_intervals
         kept = None
         if table is None and self.reuse is not None and impl is not cells_numpy:
-            kept = self.reuse.kept("region", self.predicted.t, self.predicted.position)
+            kept = self.reuse.kept("region", self.predicted.position)
             if kept is not None:      # one pass through a kept table, if it covers the cells
                 answer, (lo, hi, top, any_valid) = impl.cells_with_ranges(
                     P, r1lo, r1hi, r2lo, r2hi, unit, obj, _packed_table(kept), pose, omega2, n)
@@ -328,8 +328,8 @@ class StateSpace:
         lookup was counted already (region mode's one-pass try through a kept table)."""
         if self.reuse is None:
             return self._table_over(spin, alpha, margin)
-        t, p = self.predicted.t, self.predicted.position
-        kept = self.reuse.kept(kind, t, p)
+        p = self.predicted.position
+        kept = self.reuse.kept(kind, p)
         if kept is not None and not covers(kept, spin, alpha):
             kept = None
         if counted:
@@ -337,7 +337,7 @@ class StateSpace:
         if kept is not None:
             return kept
         table = self._table_over(spin, alpha, margin + REUSE_MARGIN)
-        self.reuse.store(kind, t, p, table)
+        self.reuse.store(kind, p, table)
         return table
 
     def coarse_table(self, samples: int = 5, compiled: bool = True) -> TaskTable:
