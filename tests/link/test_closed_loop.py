@@ -99,3 +99,31 @@ def test_client_gone_mid_swing_on_the_simulated_clock_stops_the_arm(arm, sim_ser
     ex = sim_server.simulated.executor
     assert ex.end < segment.motion().end
     assert not ex.moving(ex.end)
+
+
+def test_fuzzed_simulation_requests_never_stop_the_server(arm, sim_server):
+    """2000 simulation requests with random ops and arguments (NaN, infinities, huge and tiny
+    numbers, times near and off the clock): each answered, no fault, and the server then
+    runs a clean reset and tick."""
+    rng = np.random.default_rng(11)
+    specials = np.array([np.nan, np.inf, -np.inf, 1e300, -1e300, 1e-300, 0.0, -0.0])
+    answered = 0
+    with ArmClient(sim_server.address, KEY) as client:
+        for i in range(2000):
+            op = SimOp(int(rng.integers(1, 5)))
+            args = rng.normal(0.0, 2.0, 10)
+            mask = rng.random(10) < 0.2
+            args[mask] = rng.choice(specials, int(mask.sum()))
+            if op is SimOp.TICK and i % 3 == 0:
+                args[0] = sim_server.simulated.next_tick
+            elif op in (SimOp.PROBE, SimOp.JUMP) and i % 3 == 0:
+                edge = rng.choice([-0.002 - 5e-10, -0.002, -0.001, 0.0, 5e-10])  # the tick's
+                args[0] = sim_server.simulated.next_tick + edge              # ends, and past
+            client.simulate(SimRequest(op, tuple(args)))
+            answered += 1
+        assert answered == 2000 and sim_server.stats.faults == 0
+        reset = client.simulate(SimRequest(SimOp.RESET, (0.0, 1.6, 1, 1, 1, 1, 0.1, 0.03, 0.7,
+                                                         0.2)))
+        tick = client.simulate(SimRequest(SimOp.TICK, (0.0,)))
+    assert reset.verdict is Verdict.ACCEPTED and tick.verdict is Verdict.ACCEPTED
+    assert np.all(np.isfinite(tick.angle))

@@ -85,6 +85,7 @@ class LinkStats:
     late_ticks: int = 0            # ticks that began more than one period late
     dropped_replies: int = 0
     realtime_threads: int = 0      # threads running under SCHED_FIFO
+    faults: int = 0                # connections closed by an unexpected error (logged)
     accepted_sequences: list = field(default_factory=list)        # in order of acceptance
     installs: collections.deque = field(                          # (seq, received, installed)
         default_factory=lambda: collections.deque(maxlen=INSTALL_LOG))  # monotonic_ns
@@ -248,6 +249,10 @@ class ArmServer:
             LOGGER.info("client %s:%d connected", *peer[:2])
             try:
                 self._serve(conn)
+            except Exception:          # a fault in one connection must not stop the server
+                with self.lock:
+                    self.stats.faults += 1
+                LOGGER.exception("fault while serving %s:%d: connection closed", *peer[:2])
             finally:
                 conn.close()
                 with self.lock:

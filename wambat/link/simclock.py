@@ -20,7 +20,8 @@ code on the same numbers.
   the contact time, then the velocity jump of eq. (56)).
 
 Requests that do not fit (a tick off the clock, a probe outside the last tick, a non-finite
-or out-of-range argument) return `Verdict.BAD_REQUEST` and change nothing. The real-WAM path
+or out-of-range argument, one the simulated arm itself refuses) return `Verdict.BAD_REQUEST`
+and change nothing. The real-WAM path
 stays on the wall clock at 500 Hz (`ArmServer`'s control thread).
 """
 
@@ -31,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from wambat.errors import InputError
 from wambat.link.backend import Reference, SimulatedBackend, TickState
 from wambat.link.executor import Executor, StopOutcome
 from wambat.link.protocol import SimOp, SimRequest, SimState, Verdict
@@ -103,7 +105,10 @@ class SimulatedClock:
         if not (np.all(np.isfinite(u)) and np.all(np.isfinite(a)) and inside
                 and np.all(u[:4] > 0.0) and np.all(u[4:] >= 0.0)):
             return Verdict.BAD_REQUEST
-        state = self.backend.reset(a, u)
+        try:
+            state = self.backend.reset(a, u)
+        except (InputError, ValueError, FloatingPointError):
+            return Verdict.BAD_REQUEST
         self._start(a, state)
         return Verdict.ACCEPTED
 
@@ -134,7 +139,10 @@ class SimulatedClock:
         and velocity there."""
         if not self._in_last_tick(t):
             return Verdict.BAD_REQUEST, _NO_MASS
-        angle, velocity, mass = self.backend.within_tick(t)
+        try:
+            angle, velocity, mass = self.backend.within_tick(t)
+        except (InputError, ValueError, FloatingPointError):
+            return Verdict.BAD_REQUEST, _NO_MASS
         s = self._last.state
         self._probed = TickState(t, angle, velocity, s.torque, s.saturated, s.tracking_error)
         return Verdict.ACCEPTED, mass
@@ -152,7 +160,11 @@ class SimulatedClock:
         d = np.asarray(d_omega, float).reshape(2)
         if not (self._in_last_tick(t) and np.all(np.abs(d) <= MAX_JUMP)):
             return Verdict.BAD_REQUEST
-        self._last = _Tick(self.backend.jump(t, d), self._last.reference)
+        try:
+            state = self.backend.jump(t, d)
+        except (InputError, ValueError, FloatingPointError):
+            return Verdict.BAD_REQUEST
+        self._last = _Tick(state, self._last.reference)
         return Verdict.ACCEPTED
 
     def stop(self) -> StopOutcome | None:
