@@ -108,4 +108,5 @@ def run(args: argparse.Namespace) -> dict:
             "accepted_segments": s.accepted_segments, "heartbeats": s.heartbeats,
             "refused": {v.name: n for v, n in s.refused.items()},
             "watchdog_stops": s.watchdog_stops, "connections": s.connections,
-            "dropped_replies": s.dropped_replies, "realtime_threads": s.realtime_threads}
+            "dropped_replies": s.dropped_replies, "realtime_threads": s.realtime_threads,
+            "faults": s.faults}
