@@ -34,8 +34,8 @@ def report():
 def test_chain_reports_every_plan_time_with_consistent_numbers(report):
     """Three plan times; median ≤ worst; no lost track; the calibrated noise model makes the
     mean NIS over the frames up to 0.20 s near 2 (within the pilot's leave-one-out spread:
-    1.5-2.6; measured 1.84 on these 5 flights), and its median R is below the paper's
-    1.11e-5 m² (measured 1.7e-6)."""
+    1.5-2.6; measured 2.35 on these 5 flights, NIS of accepted frames), and its median R is
+    below the paper's 1.11e-5 m² (measured 1.25e-6)."""
     assert [c.t_plan for c in report.chain] == [0.10, 0.15, 0.20]
     for c in report.chain + report.chain_baseline:
         assert c.flights == 5 and c.lost_tracks == 0
@@ -52,7 +52,7 @@ def test_chain_reports_every_plan_time_with_consistent_numbers(report):
 def test_the_residual_template_removes_the_early_velocity_bias(report):
     """At 0.10 s the uncorrected chain's velocity is below the whole-flight fit (issue 17:
     2-5 cm/s); with the other flights' residual template subtracted the bias is smaller by
-    more than half (these 5 topspin flights: measured -3.0 -> -0.06 cm/s)."""
+    more than half (these 5 topspin flights: measured -3.0 -> -0.23 cm/s)."""
     before, after = report.chain_baseline[0].velocity_bias_m_s, report.chain[0].velocity_bias_m_s
     assert before < -0.02
     assert abs(after) < 0.5 * abs(before)
@@ -134,7 +134,7 @@ def test_the_known_coefficients_diagnostic_is_the_chain_with_the_own_coefficient
 def test_own_coefficients_leave_a_smaller_error_on_the_measured_flights(report):
     """The state part of the floor (issue 17): the chain's filter with each flight's own
     coefficients is closer at 0.15 s than the chain with the class prior (5 topspin flights:
-    measured 1.8 against 8.2 mm median)."""
+    measured 2.1 against 8.4 mm median)."""
     c = report.chain[1]
     assert c.t_plan == 0.15
     assert c.median_error_known_coefficients_m < c.median_error_m
@@ -172,3 +172,24 @@ def test_the_launch_prior_comes_from_the_other_flights_only():
     assert seen(after[0]) == seen(before[0]) and seen(after[1]) != seen(before[1])
     with pytest.raises(InputError, match="launch_prior with 7 flights"):
         run_chain(flights[:7], s)
+
+
+def test_the_nis_counts_only_the_frames_the_filter_accepted(report):
+    """A sample 5 cm off in every flight is gated (refused) and leaves the chain's mean NIS
+    and its calibrated R nearly as they were (the gated frames' NIS, > 18, were counted before
+    and raised R for every flight of the class)."""
+    flights = list(report.chain_input)
+    s = ChainSettings(plan_times=(0.15,))
+    clean = run_chain(flights, s)[0][0]
+    spoiled = []
+    for f in flights:
+        z = f.z.copy()
+        z[20] += 0.05
+        spoiled.append(replace(f, z=z))
+    dirty = run_chain(spoiled, s)[0][0]
+    assert dirty.gated_frames >= clean.gated_frames + len(flights) - 1
+    # measured: NIS 2.48 -> 2.33, R 1.26e-6 -> 1.37e-6 m² (the clipped outliers shift the other
+    # flights' noise profile a little); counting the refused frames' NIS (≈ 170 each) would
+    # have put the mean NIS near 8
+    assert dirty.mean_nis == pytest.approx(clean.mean_nis, rel=0.1)
+    assert dirty.measurement_noise_m2 == pytest.approx(clean.measurement_noise_m2, rel=0.15)

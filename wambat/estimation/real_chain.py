@@ -48,7 +48,7 @@ import numpy as np
 from scipy.stats import chi2
 
 from wambat.errors import InputError
-from wambat.estimation.ekf import PAPER_R, EKFSettings
+from wambat.estimation.ekf import PAPER_R, EKFSettings, FrameStatus
 from wambat.estimation.hybrid import HybridEstimator, HybridSettings
 from wambat.model.flight import rk4
 from wambat.validate import positive
@@ -249,7 +249,7 @@ def _chain_one(f: ChainFlight, z: np.ndarray, var: np.ndarray,
     for t_p in sorted(s.plan_times):
         while i < f.t.size - 1 and f.t[i] <= t_p + 1e-9:   # never the target sample itself
             e = est.update(f.t[i], z[i], None, float(var[i]))
-            if math.isfinite(e.nis):
+            if e.status is FrameStatus.UPDATED and math.isfinite(e.nis):  # gated: not counted
                 nis_sum += e.nis
                 nis_n += 1
             i += 1
