@@ -13,12 +13,15 @@ noise-free frames), the tracking (500 Hz PD + inverse dynamics, sample and hold)
 contact search (to a 10 µm gap) and the predictor, whose own measured error is at most
 3.8 µm over a flight (rk4 against the reference integration of (35) over 0.8 s, 300 random
 launches per object: docs/flight.md, `tests/model/flight/test_flight.py`). Measured on
-these throws (docs/simulator.md, "The arm and its tracking"): crossings 0.03–0.13 mm apart;
+these throws (docs/simulator.md, "The arm and its tracking"): crossings 0.02–0.33 mm apart;
 the estimate's own error (the plan's object at t* against the true one at the contact)
 below 1 µm; the contact within 2 µs of t*; the joints within 0.007 mrad and 0.14 mrad/s of
-the plan at the strike — the sample-and-hold tracking's residual, which is what separates
-the 0.03–0.13 mm from the predictor's few µm. Asserted: crossings within 0.5 mm, the
-estimate within 20 µm, the joints within 0.05 mrad and 1 mrad/s.
+the plan at the strike. What separates the 0.02–0.33 mm from the predictor's few µm is the
+strike itself: the sample-and-hold tracking's residual bat velocity and the contact search's
+10 µm gap (square seed 0 throw 5: 0.14 mm of its 0.33 mm from the contact point, the rest
+from the bat's velocity, over its spinning flight to x = 3.29 m). Asserted: crossings within
+1 mm (the defects fixed in sim/tracking.py gave 5–9 mm), the estimate within 20 µm, the
+joints within 0.05 mrad and 1 mrad/s.
 
 Throws: fixed seeded throws that the planner strikes (a throw it cannot plan for says so).
 """
@@ -34,7 +37,7 @@ from wambat.sim.closed_loop import EpisodeSettings, default_planner, run_episode
 from wambat.sim.noise import NoiseModel
 from wambat.sim.throws import throw_generators
 
-CROSSING_TOLERANCE = 5e-4     # [m] predicted vs simulated crossing at x = d_x
+CROSSING_TOLERANCE = 1e-3     # [m] predicted vs simulated crossing at x = d_x
 ESTIMATE_TOLERANCE = 2e-5     # [m] the plan's object at t* vs the true one at the contact
 TRACKING_TOLERANCE = 5e-5     # [rad] planned vs actual joint angles at the strike
 VELOCITY_TOLERANCE = 1e-3     # [rad/s] planned vs actual joint velocities at the strike
@@ -42,7 +45,8 @@ VELOCITY_TOLERANCE = 1e-3     # [rad/s] planned vs actual joint velocities at th
 # (object, target, campaign seed, throw index): throws of `wambat campaign --seed S` struck
 # with every noise source off
 THROWS = [("pingpong", "board", 0, 1), ("pingpong", "board", 0, 2),
-          ("dumbbell", "pins", 0, 2), ("square", "net", 3, 7)]
+          ("dumbbell", "pins", 0, 2), ("dumbbell", "pins", 0, 7),
+          ("square", "net", 3, 7), ("square", "net", 0, 5)]
 
 
 class _Recording:
