@@ -37,8 +37,11 @@ def _ekf(**changes) -> Variant:
 
 
 def _known(flights: list[ChainFlight]) -> tuple[ChainSummary, ...]:
+    """The own-coefficient errors in the error fields; the rest (NIS, NEES) is not theirs."""
+    nan = float("nan")
     return tuple(replace(c, median_error_m=c.median_error_known_coefficients_m,
-                         worst_error_m=c.worst_error_known_coefficients_m)
+                         worst_error_m=c.worst_error_known_coefficients_m, mean_nis=nan,
+                         mean_nees=nan, mean_prediction_nees=nan)
                  for c in run_chain(flights, ChainSettings())[0])
 
 
