@@ -193,3 +193,11 @@ def test_the_nis_counts_only_the_frames_the_filter_accepted(report):
     # have put the mean NIS near 8
     assert dirty.mean_nis == pytest.approx(clean.mean_nis, rel=0.1)
     assert dirty.measurement_noise_m2 == pytest.approx(clean.measurement_noise_m2, rel=0.15)
+
+
+@pytest.mark.parametrize("changes, needle", [({"gate_chi2": 0.0}, "gate_chi2"),
+                                             ({"launch_prior": -1.0}, "launch_prior")])
+def test_bad_chain_settings_are_refused_naming_them(changes, needle):
+    with pytest.raises(InputError, match=needle):
+        ChainSettings(**changes)
+

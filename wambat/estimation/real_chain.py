@@ -48,10 +48,10 @@ import numpy as np
 from scipy.stats import chi2
 
 from wambat.errors import InputError
-from wambat.estimation.ekf import PAPER_R, EKFSettings, FrameStatus
+from wambat.estimation.ekf import DEFAULT_GATE_CHI2, PAPER_R, EKFSettings, FrameStatus
 from wambat.estimation.hybrid import HybridEstimator, HybridSettings
 from wambat.model.flight import rk4
-from wambat.validate import positive
+from wambat.validate import non_negative, positive
 
 __all__ = ["DEFAULT_PLAN_TIMES", "ChainFlight", "ChainPoint", "ChainSettings", "ChainSummary",
            "prepare", "run_chain", "summarize"]
@@ -79,6 +79,7 @@ class ChainSettings:
     launch_prior: float = 0.0             # > 0: the filter starts from the other flights'
     #   own-fit (p, v, e_d, k) at the first sample, mean and this × covariance (needs own
     #   coefficients and online coefficients); 0: the five-frame fit, P₀ = 100
+    gate_chi2: float = DEFAULT_GATE_CHI2  # the EKF's NIS gate (χ²₂ at 1 − 10⁻⁴)
     launch_prior_coupled: bool = True     # False: the launch state's prior alone, and the
     #   coefficients' class prior (mean, σ) independent of it
 
@@ -86,6 +87,8 @@ class ChainSettings:
         for t in self.plan_times:
             positive("plan time", t)
         positive("measurement_noise", self.measurement_noise)
+        positive("gate_chi2", self.gate_chi2)
+        non_negative("launch_prior", self.launch_prior)
 
 
 @dataclass(frozen=True)
@@ -208,7 +211,8 @@ def _profile(flights: Sequence[ChainFlight], j: int, res: list[np.ndarray]) -> n
 
 def _estimator(f: ChainFlight, R: float, s: ChainSettings,
                prior: tuple | None = None) -> HybridEstimator:
-    ekf = EKFSettings(e_d=f.e_d, e_m=f.k, measurement_noise=R, process_noise=s.process_noise)
+    ekf = EKFSettings(e_d=f.e_d, e_m=f.k, measurement_noise=R, process_noise=s.process_noise,
+                      gate_chi2=s.gate_chi2)
     if s.online_coefficients:
         ekf = replace(ekf, estimate_coefficients=True,
                       coefficient_prior=(f.e_d, positive("e_d_sigma", f.e_d_sigma), f.k,

@@ -6,9 +6,10 @@ and then each variant below on the same flights (leave-one-out throughout), prin
 and plan time the median / worst error at the last pre-bounce sample, the ideal-state figure,
 the mean NIS (or whitened χ² per sample), the 4-D NEES with its 95 % band and the lost tracks.
 
-Variants: the EKF chain as built (`default`), with process noise, with the joint launch prior
-(×1, ×4, ×8 the other flights' covariance) and the launch state's prior alone (×1), with each
-flight's own coefficients (hindsight: the floor's state part); the batch MAP fit
+Variants: the EKF chain as built (`default`), with process noise, with tighter NIS gates,
+with the joint launch prior (×1, ×4, ×8 the other flights' covariance) and the launch state's
+prior alone (×1), with each flight's own coefficients (hindsight: the floor's state part);
+the batch MAP fit
 (`wambat.studies.chain_batch`) with the chain's noise, split per coordinate, with AR(1)
 correlated noise, and with the launch prior.
 """
@@ -57,6 +58,8 @@ VARIANTS: dict[str, Variant] = {
     "launch_prior_4": _ekf(launch_prior=4.0),
     "launch_prior_8": _ekf(launch_prior=8.0),
     "launch_state_prior_1": _ekf(launch_prior=1.0, launch_prior_coupled=False),
+    "gate_13.82": _ekf(gate_chi2=13.82),   # χ²₂ at 1 − 10⁻³
+    "gate_9.21": _ekf(gate_chi2=9.21),     # χ²₂ at 1 − 10⁻²
     "own_coefficients_hindsight": _known,
     "batch": _batch(),
     "batch_per_coordinate": _batch(noise="per_coordinate"),
