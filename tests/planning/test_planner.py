@@ -224,3 +224,27 @@ def test_replanner_keeps_the_running_trajectories_between_frames(arm):
     recheck(second, pl, arm_t2)
     assert len(loop.history) == 3 and not loop.finished(t2)
     assert loop.finished(second.t_star)
+
+
+def test_the_scalar_quartic_plan_equals_the_generators(arm):
+    """`_quartic_one` (the planner's path for the chosen state) against `generator.plan`:
+    the same coefficients, ok and violation flags on 400 random states of both joints."""
+    from wambat.planning.planner import _quartic_one
+    from wambat.trajectory import StartState, Terminal
+
+    pl = planner(arm, "pingpong")
+    rng = np.random.default_rng(42)
+    seen = set()
+    for _ in range(200):
+        for lim in pl.limits:
+            start = StartState(angle=float(rng.uniform(*lim.angle)),
+                               velocity=float(rng.uniform(*lim.velocity) * 0.5),
+                               acceleration=float(rng.uniform(*lim.acceleration) * 0.5))
+            term = Terminal(float(rng.uniform(*lim.angle)), float(rng.uniform(*lim.velocity)))
+            tau = float(rng.uniform(0.05, 0.6))
+            fast = _quartic_one(pl.generator, start, term, tau, lim)
+            ref = pl.generator.plan(start, term, tau, lim)
+            assert np.allclose(fast.coefficients, ref.coefficients, rtol=1e-14, atol=0)
+            assert bool(fast.ok) == bool(ref.ok) and int(fast.reason) == int(ref.reason)
+            seen.add(int(ref.reason))
+    assert 0 in seen and len(seen) >= 3          # feasible and several kinds of violation

@@ -40,6 +40,12 @@ from wambat.planning.types import (
 )
 from wambat.prediction import get_predictor
 from wambat.trajectory import StartState, Terminal, make_generator
+from wambat.trajectory.quartic import (
+    QuarticGenerator,
+    QuarticTrajectory,
+    check_one,
+    coefficients,
+)
 
 __all__ = ["Planner", "PlannerConfig", "SEARCHES"]
 
@@ -171,6 +177,14 @@ class Planner:
             return NoPlan(t0, Reason.T_STAR_PAST, "the object has passed x = batting_x")
         return self._search(state, start, t0, t_a, t_init)
 
+    def _joint_plan(self, start: StartState, terminal: Terminal, tau: float,
+                    limits: JointLimits):
+        """The generator's trajectory of one joint to its batting state (the quartic's by
+        its scalar check, `_quartic_one`)."""
+        if isinstance(self.generator, QuarticGenerator):
+            return _quartic_one(self.generator, start, terminal, tau, limits)
+        return self.generator.plan(start, terminal, tau, limits)
+
     def _start(self, arm: ArmState, t_a: float) -> tuple[StartState, StartState] | None:
         if not (arm.is_finite() and math.isfinite(arm.t)) or t_a < arm.t:
             return None
@@ -246,8 +260,8 @@ class Planner:
         phi, omega = P.phi[p], np.array([ch.omega1, ch.omega2])
         joints = []
         for k in range(2):
-            traj = self.generator.plan(space.start[k], Terminal(float(phi[k]), float(omega[k])),
-                                       space.tau, self.limits[k])
+            traj = self._joint_plan(space.start[k], Terminal(float(phi[k]), float(omega[k])),
+                                    space.tau, self.limits[k])
             if not bool(np.all(traj.ok)):
                 return NoPlan(t0, Reason.NO_TRAJECTORY, f"joint {k + 1}: {traj.reason!r}")
             joints.append(traj)
@@ -274,6 +288,18 @@ class Planner:
             trajectory=ArmTrajectory(t_a, space.predicted.t, (joints[0], joints[1]),
                                      self.config.settings.generator),
             mode=region.mode, region_area=region.area, tries=1)
+
+
+def _quartic_one(generator: QuarticGenerator, start: StartState, terminal: Terminal,
+                 tau: float, limits: JointLimits) -> QuarticTrajectory:
+    """`generator.plan` for one joint's one state: the quartic (59) with its exact check
+    (60)-(64) in plain floats (`check_one`, tested equal to the vectorized check; the cycle
+    has validated the start state, τ and the terminal state already)."""
+    reason = check_one(float(start.angle), float(start.velocity), float(start.acceleration),
+                       float(terminal.angle), float(terminal.velocity), float(tau), limits,
+                       generator.tol)
+    return QuarticTrajectory(coefficients(start, terminal, float(tau)), float(tau),
+                             np.array(reason == 0), np.array(reason, dtype=np.int64))
 
 
 def _feasible_window(s: np.ndarray, length: float, ds: float) -> tuple[float, float]:
