@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from wambat.estimation.ekf import FrameStatus
 from wambat.estimation.hybrid import HybridEstimator, HybridSettings
 from wambat.sim.synthetic import synthetic_flight
 
@@ -109,8 +110,8 @@ def real_flight_study(prediction_frames=(30, 60), horizon: float = 0.1,
                 est = HybridEstimator(settings)
                 for k in range(f.t.size):
                     e = est.update(f.t[k], f.positions[k], None)
-                    if math.isfinite(e.nis):
-                        nis.append(e.nis)
+                    if e.status is FrameStatus.UPDATED and math.isfinite(e.nis):
+                        nis.append(e.nis)  # a gated frame's NIS is the refused outlier's
                     j = int(np.searchsorted(f.t, f.t[k] + horizon))
                     if k in perr and j < f.t.size and e.initialized:
                         pr = est.predict(f.t[j])
