@@ -169,8 +169,9 @@ def test_closed_or_full_stdout_is_a_clean_exit(redirect, code, message):
 
 @pytest.mark.parametrize("redirect", ["2>&-", "2>/dev/full"])
 def test_a_closed_or_full_stderr_costs_no_result(tmp_path, redirect):
-    """The demo draws a progress bar on stderr: its result still reaches stdout, exit 0."""
-    run = _run(redirect, "demo", "--json", "--out", str(tmp_path / "demo"))
+    """The one-throw demo draws a progress bar on stderr: its result still reaches stdout,
+    exit 0."""
+    run = _run(redirect, "demo", "--single", "--json", "--out", str(tmp_path / "demo"))
     assert run.returncode == 0, run
     assert json.loads(run.stdout)["perception"]["frames"] > 0
     assert (tmp_path / "demo" / "summary.json").is_file()
