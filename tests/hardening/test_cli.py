@@ -94,6 +94,7 @@ def _cases(tmp: str) -> list:
         (["arm-server", "--duration", "inf"], "--duration"),  # takes nan or inf
         (["arm-server", "--start-pose", "0", "-inf"], "--start-pose"),
         (["bench", "link", "--segments", "0"], "--segments"),
+        (["bench", "link", "--realtime", "50"], "--realtime"),
         (["bench", "kinematics", "--min-time", "1e300"], "--min-time"),
         (["bench", "kinematics", "--batch", "-5"], "--batch"),
         (["bench", "trajectory", "--taus", "0.3", "inf"], "--taus"),
@@ -139,6 +140,14 @@ def test_demo_with_a_bad_target_creates_no_folder(tmp_path, capsys):
         assert main(["demo", "--quiet", "--out", str(out), "--target-x", value]) == 2
         assert not out.exists()
     assert "--target-x" in capsys.readouterr().err
+
+
+def test_bench_link_takes_realtime_zero_as_its_help_says():
+    """`--realtime 0` is ordinary scheduling (the default), not an error."""
+    from wambat.cli import build_parser
+
+    args = build_parser("bench").parse_args(["bench", "link", "--realtime", "0"])
+    assert args.realtime == 0
 
 
 def test_help_and_version_return_zero(capsys):

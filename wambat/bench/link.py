@@ -42,6 +42,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from wambat.cli._args import count
 from wambat.errors import InputError, StateError
 from wambat.link.client import ArmClient
 from wambat.link.executor import Executor
@@ -132,7 +133,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--server", default="process",
                         help="where the arm server runs: process (its own, as deployed) or "
                              "thread (in this process, sharing its GIL)")
-    parser.add_argument("--realtime", type=int, default=0,
+    parser.add_argument("--realtime", type=count(0, 49), default=0,
                         help="SCHED_FIFO priority of the server's threads and the client (0: "
                              "ordinary scheduling)")
     parser.add_argument("--switch-interval", type=float, default=SWITCH_INTERVAL,
