@@ -198,3 +198,26 @@ def test_count_refuses_floats_written_as_integers():
         with pytest.raises(argparse.ArgumentTypeError):
             parse(text)
     assert parse("100") == 100
+
+
+def test_the_listing_imports_no_command_and_shows_each_ones_help_line():
+    """`wambat --help` reads each command's HELP from its source: no command module, nor
+    Pinocchio, SciPy or numba, is imported, and every line equals the command's own."""
+    import subprocess
+    import sys
+
+    from wambat.cli import _command_modules, build_parser
+
+    code = ("import sys; from wambat.cli import main; main(['--help']); "
+            "print(sorted(m for m in sys.modules if m.startswith('wambat.cli.') "
+            "and not m.startswith('wambat.cli._') or m in ('pinocchio', 'scipy', 'numba')))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    assert out.strip().splitlines()[-1] == "[]"
+    full = build_parser()
+    sub = next(a for a in full._actions if isinstance(a, argparse._SubParsersAction))
+    helps = {c.dest: c.help for c in sub._choices_actions}
+    assert sorted(helps) == sorted(n.replace("_", "-") for n in _command_modules())
+    text = " ".join(out.split())
+    for name, line in helps.items():
+        assert line and f"{name} {line}" in text, name

@@ -3,14 +3,18 @@
 Each module in this package (whose name does not start with `_`) defines
 `register(subparsers, common)`, which adds one subcommand whose parser has
 `common` among its parents and sets `func` to a function `run(args)` that returns a
-JSON-able result. Results are printed as JSON with `--json`, else as an indented
-listing (or by the command's own `formatter`). Progress goes to stderr.
+JSON-able result, and `HELP`, the subcommand's line in `wambat --help`, a string literal
+that the listing reads from the module's source without importing the module. Results are
+printed as JSON with `--json`, else as an indented listing (or by the command's own
+`formatter`). Progress goes to stderr.
 """
 
 from __future__ import annotations
 
 import argparse
+import ast
 import importlib
+import importlib.util
 import os
 import pkgutil
 import sys
@@ -40,12 +44,43 @@ def _command_modules() -> list[str]:
                   if not info.name.startswith("_"))
 
 
-def build_parser(command: str | None = None) -> argparse.ArgumentParser:
-    """The `wambat` parser; with `command` (as typed, e.g. "arm-server") only that subcommand's
-    module is imported, so that one command does not pay for importing every other."""
+def _help_line(name: str) -> str:
+    """The literal `HELP = "..."` of command module `name`, read from its source (no import)."""
+    spec = importlib.util.find_spec(f"{__name__}.{name}")
+    origin = spec.origin if spec is not None else None
+    if origin is None:
+        return ""
+    with open(origin, encoding="utf-8") as fh:
+        tree = ast.parse(fh.read(), origin)
+    for node in tree.body:
+        if (isinstance(node, ast.Assign) and len(node.targets) == 1
+                and isinstance(node.targets[0], ast.Name) and node.targets[0].id == "HELP"
+                and isinstance(node.value, ast.Constant) and isinstance(node.value.value, str)):
+            return node.value.value
+    return ""
+
+
+def _listing_parser() -> argparse.ArgumentParser:
+    """The parser of `wambat`, `wambat --help` and `--version`: every command with its help
+    line, no command module imported (a command's own options come with `wambat CMD -h`)."""
+    parser = _top_parser()
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name in _command_modules():
+        subparsers.add_parser(name.replace("_", "-"), help=_help_line(name), add_help=False)
+    return parser
+
+
+def _top_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="wambat", description="Batting an in-flight object to a target with a WAM arm.")
     parser.add_argument("--version", action="version", version=f"wambat {__version__}")
+    return parser
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The `wambat` parser; with `command` (as typed, e.g. "arm-server") only that subcommand's
+    module is imported, so that one command does not pay for importing every other."""
+    parser = _top_parser()
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     common = _common_options()
     names = _command_modules()
@@ -93,7 +128,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     is writable) with status 1; a reader that left (`| head`) is not an error.
     """
     argv = list(sys.argv[1:] if argv is None else argv)
-    parser = build_parser(argv[0] if argv and not argv[0].startswith("-") else None)
+    if not argv or argv[0] in ("-h", "--help", "--version"):
+        parser = _listing_parser()
+    else:
+        parser = build_parser(argv[0] if not argv[0].startswith("-") else None)
     try:
         args = parser.parse_args(argv)
     except SystemExit as done:  # a refused argument (2, said by argparse), --help, --version

@@ -38,9 +38,12 @@ def _sim_backend(arm, args):
 BACKENDS = {"sim": _sim_backend}
 
 
+# its line in `wambat --help`, which reads it from this file without importing it
+HELP = "the arm side of the link: checked segments at 500 Hz"
+
+
 def register(subparsers, common) -> None:
-    p = subparsers.add_parser("arm-server", parents=[common],
-                              help="the arm side of the link: checked segments at 500 Hz")
+    p = subparsers.add_parser("arm-server", parents=[common], help=HELP)
     p.add_argument("--backend", default="sim", help=f"arm backend: {', '.join(BACKENDS)}")
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
     p.add_argument("--port", type=count(0, 65535), default=DEFAULT_PORT,

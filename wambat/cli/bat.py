@@ -22,10 +22,12 @@ from wambat.config import load_experiments
 from wambat.errors import InputError
 from wambat.sim.camera import CAMERA_MODES
 
+# its line in `wambat --help`, which reads it from this file without importing it
+HELP = "one simulated throw, closed loop, plans streamed to the arm"
+
 
 def register(subparsers, common) -> None:
-    p = subparsers.add_parser("bat", parents=[common],
-                              help="one simulated throw, closed loop, plans streamed to the arm")
+    p = subparsers.add_parser("bat", parents=[common], help=HELP)
     p.add_argument("--object", choices=OBJECTS, default="pingpong", help="the object thrown")
     p.add_argument("--target", default=None,
                    help="board | pins | net | rings (default: the object's experiment)")

@@ -30,8 +30,12 @@ def _checked_types(parser: argparse.ArgumentParser) -> None:
             action.type = real(0.0, BENCH_MAX_NUMBER)
 
 
+# its line in `wambat --help`, which reads it from this file without importing it
+HELP = "run a benchmark, print figures"
+
+
 def register(subparsers, common) -> None:
-    parser = subparsers.add_parser("bench", parents=[common], help="run a benchmark, print figures")
+    parser = subparsers.add_parser("bench", parents=[common], help=HELP)
     sub = parser.add_subparsers(dest="bench_name", metavar="NAME", required=True)
     benches = load_benchmarks()
     for name, module in benches.items():

@@ -22,9 +22,12 @@ CONFIGURATIONS = {
 }
 
 
+# its line in `wambat --help`, which reads it from this file without importing it
+HELP = "simulated batting campaign: throws, success rate, causes"
+
+
 def register(subparsers, common) -> None:
-    p = subparsers.add_parser("campaign", parents=[common],
-                              help="simulated batting campaign: throws, success rate, causes")
+    p = subparsers.add_parser("campaign", parents=[common], help=HELP)
     p.add_argument("--object", choices=OBJECTS, default="pingpong", help="the object thrown")
     p.add_argument("--target", default=None,
                    help="board | pins | net | rings (default: the object's experiment)")

@@ -19,10 +19,12 @@ MAX_SAMPLES = 1001  # --n-phi, --n-grid: 1001² ruckig problems already take min
 MAX_ACCELERATIONS = 101
 
 
+# its line in `wambat --help`, which reads it from this file without importing it
+HELP = "area of terminal states reachable at t* by the quartic vs ruckig (PNG + JSON)"
+
+
 def register(subparsers, common) -> None:
-    p = subparsers.add_parser(
-        "compare-limits", parents=[common],
-        help="area of terminal states reachable at t* by the quartic vs ruckig (PNG + JSON)")
+    p = subparsers.add_parser("compare-limits", parents=[common], help=HELP)
     p.add_argument("--joint", type=int, choices=(1, 2), required=True,
                    help="the paper's joint J1 (WAM j2) or J2 (WAM j4)")
     p.add_argument("--tau", type=real(0.0, MAX_TAU, lo_open=True, unit="s"), required=True,

@@ -23,10 +23,12 @@ PLANNERS = ("default", *CONFIGURATIONS)   # default: config/planner.toml as it s
 CAMPAIGN_OPTIONS = ("throws", "objects", "planner", "workers")
 
 
+# its line in `wambat --help`, which reads it from this file without importing it
+HELP = "short simulated batting campaigns for the three objects (--single: one throw)"
+
+
 def register(subparsers, common) -> None:
-    p = subparsers.add_parser(
-        "demo", parents=[common],
-        help="short simulated batting campaigns for the three objects (--single: one throw)")
+    p = subparsers.add_parser("demo", parents=[common], help=HELP)
     p.add_argument("--single", action="store_true",
                    help="one ball throw, open loop, through every layer (the former demo)")
     p.add_argument("--out", type=out_folder, default=None,

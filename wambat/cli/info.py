@@ -22,9 +22,12 @@ LIBRARIES = ("pin", "ruckig", "toppra", "osqp", "numpy", "scipy", "opencv-python
              "filterpy", "meshcat")  # distribution names
 
 
+# its line in `wambat --help`, which reads it from this file without importing it
+HELP = "the derived planar arm model and the installed libraries"
+
+
 def register(subparsers, common) -> None:
-    p = subparsers.add_parser("info", parents=[common],
-                              help="the derived planar arm model and the installed libraries")
+    p = subparsers.add_parser("info", parents=[common], help=HELP)
     p.add_argument("--pose", nargs=2, type=real(unit="rad"), default=list(REFERENCE_POSE),
                    metavar=("PHI1", "PHI2"), help="reference pose [rad] (default: eq. (66))")
     p.add_argument("--plot", metavar="PNG", type=plot_file,

@@ -21,9 +21,12 @@ from wambat.planning.settings import GENERATOR_NAMES, INERTIA, LIMITS, MODES, PR
 READY_POSE = (0.0, 1.6)   # [rad] the ready pose of the demo
 
 
+# its line in `wambat --help`, which reads it from this file without importing it
+HELP = "one planning cycle from a given object state (Algorithm 1)"
+
+
 def register(subparsers, common) -> None:
-    p = subparsers.add_parser("plan", parents=[common],
-                              help="one planning cycle from a given object state (Algorithm 1)")
+    p = subparsers.add_parser("plan", parents=[common], help=HELP)
     p.add_argument("--object", choices=OBJECT_NAMES, default="pingpong")
     p.add_argument("--target", choices=TARGET_KINDS, default=None,
                    help="experiment target (default: the object's own)")

@@ -65,8 +65,12 @@ def _real_flights(args: argparse.Namespace) -> dict:
     return real_flight_study()
 
 
+# its line in `wambat --help`, which reads it from this file without importing it
+HELP = "draw a figure as PNG"
+
+
 def register(subparsers, common) -> None:
-    parser = subparsers.add_parser("plot", parents=[common], help="draw a figure as PNG")
+    parser = subparsers.add_parser("plot", parents=[common], help=HELP)
     sub = parser.add_subparsers(dest="plot_name", metavar="NAME", required=True)
 
     p = sub.add_parser("estimate", parents=[common],

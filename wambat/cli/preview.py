@@ -57,6 +57,10 @@ def hold_of(args) -> float:
     return 0.0 if args.html is not None else DEFAULT_HOLD
 
 
+# its line in `wambat --help`, which reads it from this file without importing it
+HELP = "plan one swing and show it in a meshcat browser view"
+
+
 def register(subparsers, common) -> None:
     from wambat.config import OBJECT_NAMES, TARGET_KINDS
     from wambat.planning.settings import (
@@ -68,8 +72,7 @@ def register(subparsers, common) -> None:
         PlannerSettings,
     )
 
-    p = subparsers.add_parser("preview", parents=[common],
-                              help="plan one swing and show it in a meshcat browser view")
+    p = subparsers.add_parser("preview", parents=[common], help=HELP)
     g = p.add_argument_group("scenario (as wambat plan; without --state: the demo's throw)")
     g.add_argument("--object", choices=OBJECT_NAMES, default="pingpong")
     g.add_argument("--target", choices=TARGET_KINDS, default=None,

@@ -24,12 +24,13 @@ from wambat.prediction.real_flights import (
     validate_class,
 )
 
+# its line in `wambat --help`, which reads it from this file without importing it
+HELP = ("fit e_d, e_m·ω per flight class of measured flights and report the leave-one-out "
+        "prediction errors of each predictor")
+
 
 def register(subparsers, common) -> None:
-    p = subparsers.add_parser(
-        "validate-flights", parents=[common],
-        help="fit e_d, e_m·ω per flight class of measured flights and report the "
-             "leave-one-out prediction errors of each predictor")
+    p = subparsers.add_parser("validate-flights", parents=[common], help=HELP)
     p.add_argument("directory", nargs="?", default=str(DEFAULT_FLIGHT_DIR), metavar="DIR",
                    help="folder of *.hdf5 flight files (default: tests/data/real-ball-flights)")
     p.add_argument("--start", type=real(0.0, 10.0, unit="s"), default=DEFAULT_START,

@@ -33,9 +33,12 @@ def episode_spec(text: str) -> tuple[Path, int | None]:
     return path, (int(index) if index else None)
 
 
+# its line in `wambat --help`, which reads it from this file without importing it
+HELP = "replay a simulated episode in a meshcat browser view"
+
+
 def register(subparsers, common) -> None:
-    p = subparsers.add_parser("view", parents=[common],
-                              help="replay a simulated episode in a meshcat browser view")
+    p = subparsers.add_parser("view", parents=[common], help=HELP)
     p.add_argument("--episode", type=episode_spec, required=True, metavar="DIR[:INDEX]",
                    help="a campaign's --out folder and the episode's index")
     add_show_arguments(p)
