@@ -23,8 +23,6 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from wambat.config import load_experiments
 from wambat.errors import InputError
 from wambat.sim.closed_loop import EpisodeSettings, default_planner, run_episode
@@ -225,15 +223,28 @@ def _plot(result: CampaignResult, path: Path) -> None:
 
 
 def _rings(ax, result: CampaignResult) -> None:
-    """Fig. 16-like: landing points along the floor line, relative to the rings' centre."""
+    """Fig. 16-like: landing points along the floor line relative to the rings' centre, one
+    row per throw, coloured by the smallest ring reached (red: outside them all); landings
+    beyond ±`PLOT_RANGE` drawn as triangles at the edge."""
     ax.cla()
     from wambat.config import load_experiments
 
     radii = load_experiments().targets[result.settings.episode.target_name].size["radii"]
     for r in radii:
         ax.axvspan(-r, r, color="tab:blue", alpha=0.08)
-    misses = [e.judgement.miss for e in result.episodes
-              if e.judgement is not None and math.isfinite(e.judgement.miss)]
-    ax.plot(misses, np.zeros(len(misses)), "o", color="tab:green")
-    ax.set_xlabel("landing point - ring centre [m] (rings shaded)")
-    ax.set_yticks([])
+    colours = ("darkgreen", "tab:green", "yellowgreen")
+    counts = [0] * (len(radii) + 1)
+    for row, e in enumerate(result.episodes):
+        j = e.judgement
+        if j is None or not math.isfinite(j.miss):
+            continue
+        ring = j.ring if e.success else None
+        counts[len(radii) if ring is None else ring] += 1
+        x = min(max(j.miss, -PLOT_RANGE), PLOT_RANGE)
+        marker = "o" if x == j.miss else ("<" if x < 0 else ">")
+        ax.plot(x, row, marker, ms=3, color="tab:red" if ring is None else colours[ring % 3])
+    inside = [sum(counts[:k + 1]) for k in range(len(radii))]
+    ax.set_xlim(-1.05 * PLOT_RANGE, 1.05 * PLOT_RANGE)
+    ax.set_xlabel("landing point − ring centre [m]; inside r = " + ", ".join(
+        f"{r:g}: {k}" for r, k in zip(radii, inside, strict=True)))
+    ax.set_ylabel("throw")
