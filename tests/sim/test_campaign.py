@@ -42,6 +42,30 @@ def test_same_seed_same_numbers_whatever_the_workers(tmp_path):
     assert json.loads((tmp_path / "summary.json").read_text())["throws"] == 2
 
 
+_RAN_HERE: list[int] = []   # the throws this process ran (a forked worker appends to its copy)
+_ONE = None
+
+
+def _recorded(job):
+    _RAN_HERE.append(job[2])
+    return _ONE(job)
+
+
+def test_throw_0_runs_here_before_the_workers_start(monkeypatch):
+    """With 2 processes, the calling process runs throw 0 (compiling numba's kernels once)
+    and forked workers the rest: the throws this process ran are exactly [0]."""
+    global _ONE
+    import wambat.sim.campaign as campaign
+
+    _ONE = campaign._one
+    _RAN_HERE.clear()
+    monkeypatch.setattr(campaign, "_one", _recorded)
+    s = CampaignSettings(EpisodeSettings("pingpong", "board"), throws=3, seed=4, workers=2)
+    r = run_campaign(s, progress=False, planner_factory=StillBatPlanner)
+    assert _RAN_HERE == [0]
+    assert [e.index for e in r.episodes] == [0, 1, 2]
+
+
 def test_dask_cluster_gives_the_in_process_numbers():
     """A local dask.distributed cluster with two worker processes = the in-process run."""
     distributed = pytest.importorskip("distributed")

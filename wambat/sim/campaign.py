@@ -152,8 +152,17 @@ def run_campaign(settings: CampaignSettings, out: Path | None = None, progress: 
                    enabled=progress)
     t0 = time.perf_counter()
     episodes: list[Episode] = []
+    if workers > 1 or scheduler is not None:
+        # the first throw here, before any worker starts: this process then holds (or has
+        # cached on disk) every numba kernel a throw compiles, so that forked workers inherit
+        # them and local Dask workers load them, instead of several processes compiling and
+        # writing numba's cache at once (which can crash it; docs/simulator.md)
+        episodes.append(_one(jobs[0]))
+        bar.update()
+        jobs = jobs[1:]
     if scheduler is not None:
-        episodes, workers = _on_dask(jobs, scheduler, bar)
+        rest, workers = _on_dask(jobs, scheduler, bar)
+        episodes.extend(rest)
     elif workers == 1:
         for job in jobs:
             episodes.append(_one(job))
