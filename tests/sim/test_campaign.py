@@ -124,3 +124,16 @@ def test_rings_campaign_plot(tmp_path):
     (tmp_path / "bad.json").write_text('{"throws": 1}')
     with pytest.raises(InputError, match="bad.json"):
         campaign_measured(str(tmp_path / "bad.json"))
+
+
+def test_the_rest_rule_is_chosen_and_recorded():
+    """`--rest nearest` asks no planner for the rest pose; the summary names the rule."""
+    from wambat.cli import build_parser
+
+    args = build_parser("campaign").parse_args(["campaign", "--rest", "nearest"])
+    assert args.rest == "nearest"
+    for probe, name in ((True, "probe"), (False, "nearest")):
+        s = CampaignSettings(EpisodeSettings("pingpong", "board", probe_rest=probe), throws=1,
+                             seed=2, workers=1)
+        assert run_campaign(s, progress=False,
+                            planner_factory=StillBatPlanner).summary()["rest"] == name

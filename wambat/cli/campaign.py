@@ -35,6 +35,10 @@ def register(subparsers, common) -> None:
     p.add_argument("--seed", type=SEED, default=0, help="campaign seed (throw k: spawn k)")
     p.add_argument("--camera", choices=CAMERA_MODES, default="measurement",
                    help="camera mode: measurement-level noise or rendered frames")
+    p.add_argument("--rest", choices=("probe", "nearest"), default="probe",
+                   help="the operator's rest pose per throw (docs/simulator.md): probe = the "
+                        "nearest clear pose from which a planner, given the TRUE state, plans "
+                        "(an oracle); nearest = the nearest clear pose, no planner asked")
     p.add_argument("--noise", action="append", default=[], metavar="NAME=FACTOR",
                    help="scale or switch off a noise source (repeatable; 0 = off)")
     p.add_argument("--workers", type=count(0, 256), default=0,
@@ -119,7 +123,8 @@ def run(args) -> dict:
     variants = _variants(args)
     settings = [CampaignSettings(
         episode=EpisodeSettings(object_name=args.object, target_name=target,
-                                camera_mode=args.camera, noise=NoiseModel(noise)),
+                                camera_mode=args.camera, noise=NoiseModel(noise),
+                                probe_rest=args.rest == "probe"),
         throws=args.throws, seed=args.seed, workers=args.workers, planner=planner)
         for _, planner, noise in variants]  # all checked before the first throw
     link = _arm_link(args)
