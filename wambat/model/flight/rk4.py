@@ -168,6 +168,17 @@ def rk4(p0: ArrayLike, v0: ArrayLike, omega: ArrayLike, e_d: ArrayLike, e_m: Arr
 
     t: (T,) or broadcastable to (..., T), t ≥ 0 [s]. Returns p, v of shape (..., T, 2).
     """
+    fi, t, t_end, max_step = prediction_inputs(p0, v0, omega, e_d, e_m, t, max_step)
+    dense = integrate(fi, t_end, max_step, g)
+    return dense(t)
+
+
+def prediction_inputs(p0: ArrayLike, v0: ArrayLike, omega: ArrayLike, e_d: ArrayLike,
+                      e_m: ArrayLike, t: ArrayLike, max_step: float
+                      ) -> tuple[FlightInputs, np.ndarray, np.ndarray, float]:
+    """The checked inputs of a prediction at times t, shared by `rk4` and its compiled twin:
+    (inputs broadcast to the batch of both the state and t, t (..., T) [s], t_end (batch,)
+    = the last time of each flight [s], max_step [s]); the node count is checked too."""
     fi = flight_inputs(p0, v0, omega, e_d, e_m)
     t = time_axis("t", t, fi.batch)
     batch = np.broadcast_shapes(fi.batch, t.shape[:-1])  # t may carry batch axes of its own
@@ -177,8 +188,7 @@ def rk4(p0: ArrayLike, v0: ArrayLike, omega: ArrayLike, e_d: ArrayLike, e_m: Arr
     t_end = np.broadcast_to(np.max(t, axis=-1), batch) if t.shape[-1] else np.zeros(batch)
     max_step = positive("max_step", max_step)
     _node_count(batch, t_end, max_step)
-    dense = integrate(fi, np.array(t_end, dtype=float), max_step, g)
-    return dense(t)
+    return fi, t, np.array(t_end, dtype=float), max_step
 
 
 

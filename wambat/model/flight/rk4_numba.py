@@ -29,10 +29,13 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from wambat.model.flight._inputs import FlightInputs, broadcast_inputs, flight_inputs
+from wambat.model.flight._inputs import FlightInputs, broadcast_inputs
 from wambat.model.flight.dynamics import GRAVITY
-from wambat.model.flight.rk4 import DEFAULT_MAX_STEP, DenseTrajectory, _node_count
-from wambat.validate import positive, time_axis
+from wambat.model.flight.rk4 import (
+    DEFAULT_MAX_STEP,
+    DenseTrajectory,
+    prediction_inputs,
+)
 
 try:
     import numba
@@ -246,16 +249,9 @@ def rk4(p0: ArrayLike, v0: ArrayLike, omega: ArrayLike, e_d: ArrayLike, e_m: Arr
 
     t: (T,) or broadcastable to (..., T), t ≥ 0 [s]. Returns p, v of shape (..., T, 2).
     """
-    fi = flight_inputs(p0, v0, omega, e_d, e_m)
-    t = time_axis("t", t, fi.batch)
-    batch = np.broadcast_shapes(fi.batch, t.shape[:-1])  # t may carry batch axes of its own
-    if batch != fi.batch:
-        fi = broadcast_inputs(*(np.broadcast_to(x, batch + x.shape[len(fi.batch):])
-                                for x in (fi.p0, fi.v0, fi.omega, fi.e_d, fi.e_m)))
-    t_end = np.broadcast_to(np.max(t, axis=-1), batch) if t.shape[-1] else np.zeros(batch)
-    max_step = positive("max_step", max_step)
-    _node_count(batch, t_end, max_step)
-    h, nodes = _node_array(fi, np.asarray(t_end, dtype=float), max_step, g)
+    fi, t, t_end, max_step = prediction_inputs(p0, v0, omega, e_d, e_m, t, max_step)
+    batch = fi.batch
+    h, nodes = _node_array(fi, t_end, max_step, g)
     times = _flat(np.broadcast_to(t, batch + t.shape[-1:]), t.shape[-1:])
     out = np.empty(times.shape + (4,))
     _evaluate(nodes, h, times, out)
