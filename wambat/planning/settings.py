@@ -50,7 +50,7 @@ class PlannerSettings:
     delta_t: float = 0.01             # [s] δt of Algorithm 1 line 13
     max_tries: int = 7                # batting times tried per cycle (t*, t*+δt, t*−δt, …)
     min_swing: float = 0.02           # [s] smallest t* − t_a planned for
-    reuse_shift: float = 1e-3         # [m] a task table kept for a later cycle at the same t*
+    reuse_shift: float = 1e-3         # [m] a task table kept for a later cycle
                                       # while p(t*) moves at most this (0: never kept)
     armature: tuple[float, float] = DRIVE_ARMATURE  # [kg m²] drives' reflected inertia
 
