@@ -17,10 +17,9 @@ from pathlib import Path
 
 from wambat.cli._args import SEED, count
 from wambat.cli.arm_server import KEY_ENV, read_key
-from wambat.cli.campaign import OBJECTS, _planner_fields
+from wambat.cli.campaign import _planner_fields, add_throw_options
 from wambat.config import load_experiments
 from wambat.errors import InputError
-from wambat.sim.camera import CAMERA_MODES
 
 # its line in `wambat --help`, which reads it from this file without importing it
 HELP = "one simulated throw, closed loop, plans streamed to the arm"
@@ -28,17 +27,10 @@ HELP = "one simulated throw, closed loop, plans streamed to the arm"
 
 def register(subparsers, common) -> None:
     p = subparsers.add_parser("bat", parents=[common], help=HELP)
-    p.add_argument("--object", choices=OBJECTS, default="pingpong", help="the object thrown")
-    p.add_argument("--target", default=None,
-                   help="board | pins | net | rings (default: the object's experiment)")
+    add_throw_options(p)
     p.add_argument("--seed", type=SEED, default=0, help="campaign seed")
     p.add_argument("--throw", type=count(0, 99999), default=0,
                    help="which throw of the campaign (0: the first)")
-    p.add_argument("--camera", choices=CAMERA_MODES, default="measurement", help="camera mode")
-    p.add_argument("--noise", action="append", default=[], metavar="NAME=FACTOR",
-                   help="scale or switch off a noise source (repeatable; 0 = off)")
-    p.add_argument("--planner", action="append", default=[], metavar="FIELD=VALUE",
-                   help="planner setting (repeatable)")
     p.add_argument("--arm", default=None, metavar="tcp://HOST:PORT",
                    help="arm server on the simulated clock (default: the arm side in process)")
     p.add_argument("--direct", action="store_true",
@@ -66,7 +58,7 @@ def run(args) -> dict:
                          f"{', '.join(n for n, t in targets.items() if t.object == args.object)}")
     settings = EpisodeSettings(object_name=args.object, target_name=target,
                                camera_mode=args.camera, noise=NoiseModel(parse_noise(args.noise)),
-                               record_series=False)
+                               probe_rest=args.rest == "probe", record_series=False)
     factory = functools.partial(default_planner, **_planner_fields(args.planner))
     address = parse_address(args.arm) if args.arm else None
     key = read_key(args.key_file, args.key_env) if address else None

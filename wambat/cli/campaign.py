@@ -28,25 +28,13 @@ HELP = "simulated batting campaign: throws, success rate, causes"
 
 def register(subparsers, common) -> None:
     p = subparsers.add_parser("campaign", parents=[common], help=HELP)
-    p.add_argument("--object", choices=OBJECTS, default="pingpong", help="the object thrown")
-    p.add_argument("--target", default=None,
-                   help="board | pins | net | rings (default: the object's experiment)")
+    add_throw_options(p)
     p.add_argument("--throws", type=count(1, 100000), default=20, help="number of throws")
     p.add_argument("--seed", type=SEED, default=0, help="campaign seed (throw k: spawn k)")
-    p.add_argument("--camera", choices=CAMERA_MODES, default="measurement",
-                   help="camera mode: measurement-level noise or rendered frames")
-    p.add_argument("--rest", choices=("probe", "nearest"), default="probe",
-                   help="the operator's rest pose per throw (docs/simulator.md): probe = the "
-                        "nearest clear pose from which a planner, given the TRUE state, plans "
-                        "(an oracle); nearest = the nearest clear pose, no planner asked")
-    p.add_argument("--noise", action="append", default=[], metavar="NAME=FACTOR",
-                   help="scale or switch off a noise source (repeatable; 0 = off)")
     p.add_argument("--workers", type=count(0, 256), default=0,
                    help="local processes (0: one per core)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run on a Dask cluster (tcp://host:port) instead of local processes")
-    p.add_argument("--planner", action="append", default=[], metavar="FIELD=VALUE",
-                   help="planner setting, e.g. inertia=arm, mode=region (repeatable)")
     p.add_argument("--compare", default=None, metavar="A,B",
                    help=f"configurations side by side: {', '.join(CONFIGURATIONS)}")
     p.add_argument("--sweep", default=None, metavar="NAME=F1,F2,...",
@@ -59,6 +47,24 @@ def register(subparsers, common) -> None:
     p.add_argument("--out", type=out_folder, default=None,
                    help="folder for episodes.jsonl, series/, summary.json, outcome.png")
     p.set_defaults(func=run)
+
+
+def add_throw_options(p) -> None:
+    """The options of what is thrown and how the world and the planner are set, shared by
+    `wambat campaign` and `wambat bat`."""
+    p.add_argument("--object", choices=OBJECTS, default="pingpong", help="the object thrown")
+    p.add_argument("--target", default=None,
+                   help="board | pins | net | rings (default: the object's experiment)")
+    p.add_argument("--camera", choices=CAMERA_MODES, default="measurement",
+                   help="camera mode: measurement-level noise or rendered frames")
+    p.add_argument("--rest", choices=("probe", "nearest"), default="probe",
+                   help="the operator's rest pose per throw (docs/simulator.md): probe = the "
+                        "nearest clear pose from which a planner, given the TRUE state, plans "
+                        "(an oracle); nearest = the nearest clear pose, no planner asked")
+    p.add_argument("--noise", action="append", default=[], metavar="NAME=FACTOR",
+                   help="scale or switch off a noise source (repeatable; 0 = off)")
+    p.add_argument("--planner", action="append", default=[], metavar="FIELD=VALUE",
+                   help="planner setting, e.g. inertia=arm, mode=region (repeatable)")
 
 
 def _planner_fields(items) -> dict:
