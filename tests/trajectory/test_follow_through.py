@@ -1,0 +1,138 @@
+"""The follow-through law (`wambat.trajectory.follow_through`): rest within the limits,
+continuous at t*, as short as ruckig's time-optimal stop, travel and extremes in closed form."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import ruckig
+
+from wambat.config import JointLimits
+from wambat.errors import InputError
+from wambat.trajectory.dense_check import dense_check
+from wambat.trajectory.follow_through import (
+    JointStop,
+    follow_through,
+    stop_phases,
+    stop_reasons,
+)
+
+J1 = JointLimits((-0.35, 3.57), (-1.6, 1.6), (-8.0, 8.0), (-100.0, 100.0), (-84.0, 84.0))
+J2 = JointLimits((-0.9, 2.9077), (-5.0, 5.0), (-60.0, 60.0), (-800.0, 800.0), (-27.0, 27.0))
+
+
+def _states(rng, n, limits, fraction=0.999):
+    v = rng.uniform(*limits.velocity, n) * fraction
+    a = rng.uniform(*limits.acceleration, n) * fraction
+    theta = rng.uniform(*limits.angle, n)
+    return theta, v, a
+
+
+def _ruckig_stop_time(velocity, acceleration, limits):
+    """Ruckig's time-optimal duration to ω = α = 0 (its velocity interface), the reference."""
+    otg, inp, out = ruckig.Ruckig(1), ruckig.InputParameter(1), ruckig.Trajectory(1)
+    inp.control_interface = ruckig.ControlInterface.Velocity
+    inp.current_position, inp.current_velocity = [0.0], [velocity]
+    inp.current_acceleration = [acceleration]
+    inp.target_velocity, inp.target_acceleration = [0.0], [0.0]
+    inp.max_velocity, inp.max_acceleration = [100.0], [limits.acceleration[1]]
+    inp.max_jerk = [limits.jerk[1]]
+    assert otg.calculate(inp, out) == ruckig.Result.Working
+    return out.duration
+
+
+@pytest.mark.parametrize("limits", [J1, J2])
+def test_stop_is_as_short_as_ruckigs_time_optimal_stop(limits):
+    rng = np.random.default_rng(1)
+    theta, v, a = _states(rng, 60, limits)
+    ph = stop_phases(theta, v, a, limits.acceleration[1], limits.jerk[1])
+    reference = np.array([_ruckig_stop_time(x, y, limits) for x, y in zip(v, a, strict=True)])
+    assert np.allclose(ph.duration, reference, rtol=1e-9, atol=1e-9)
+
+
+@pytest.mark.parametrize("limits", [J1, J2])
+def test_stop_reaches_rest_within_limits_on_dense_samples(limits):
+    rng = np.random.default_rng(2)
+    theta, v, a = _states(rng, 40, limits)
+    theta = np.full_like(theta, 0.5 * sum(limits.angle))       # far from the stops
+    wide = JointLimits((-50.0, 50.0), (-50.0, 50.0), limits.acceleration, limits.jerk,
+                       limits.torque)
+    for x, y, z in zip(theta, v, a, strict=True):
+        stop = JointStop.of(x, y, z, limits)
+        if stop.duration == 0.0:
+            continue
+        start = stop.sample(0.0)
+        assert np.allclose([float(s) for s in start], [x, y, z], atol=1e-12)   # continuous
+        end = stop.sample(stop.duration)
+        assert abs(float(end[1])) < 1e-9 and abs(float(end[2])) < 1e-9        # at rest
+        # the referee's parabola fit around a corner of the acceleration (a phase break at
+        # ±A) overshoots by up to 1.1e-6 rad/s² (of 60); the samples themselves stay within 1e-9
+        report = dense_check(stop, wide, tol=1e-5)
+        assert report.ok, {k: float(v.violation) for k, v in report.limits.items()}
+        s = np.linspace(0.0, stop.duration, 4001)
+        angle, velocity, acceleration = stop.sample(s)
+        assert np.all(np.abs(acceleration) <= limits.acceleration[1] + 1e-9)
+        assert np.all(np.abs(stop.jerk(s)) <= limits.jerk[1] + 1e-9)
+        assert np.all(np.abs(np.diff(angle)) < 1e-3)                            # no jumps
+        assert np.all(np.abs(np.diff(velocity)) < 1e-2)
+        assert np.all(np.abs(np.diff(acceleration)) <= limits.jerk[1] * s[1] * (1 + 1e-9))
+        ph = stop_phases(x, y, z, limits.acceleration[1], limits.jerk[1])       # closed form
+        assert abs(float(ph.stop_angle) - angle[-1]) < 1e-12
+        assert abs(stop.travel - (angle[-1] - x)) < 1e-12
+        assert float(ph.velocity_max) >= velocity.max() - 1e-12
+        assert float(ph.velocity_max) <= velocity.max() + 1e-6
+        assert float(ph.velocity_min) <= velocity.min() + 1e-12
+        assert float(ph.velocity_min) >= velocity.min() - 1e-6
+        assert float(ph.angle_max) >= angle.max() - 1e-12
+        assert float(ph.angle_max) <= angle.max() + 1e-6
+        assert float(ph.angle_min) <= angle.min() + 1e-12
+        assert float(ph.angle_min) >= angle.min() - 1e-6
+
+
+def test_velocity_overshoot_of_the_measured_refusal_is_flagged():
+    # the state the arm refused last session: J2 at −3.42 rad/s, still −51 rad/s² at t*:
+    # bringing −51 rad/s² to zero at 800 rad/s³ alone adds 51²/1600 = 1.63 rad/s
+    code, ph = stop_reasons(1.0, -3.42, -51.0, J2)
+    assert int(code) == 2
+    assert float(ph.velocity_min) == pytest.approx(-3.42 - 51.0**2 / 1600.0, abs=1e-12)
+    code, _ = stop_reasons(1.0, -3.0, -51.0, J2)                   # 3 + 1.63 < 5: stops
+    assert int(code) == 0
+
+
+def test_angle_reasons_and_the_velocity_crossing_zero():
+    # moving up fast near the upper stop: the stop travels past it
+    code, ph = stop_reasons(2.85, 4.0, 0.0, J2)
+    assert int(code) == 3 and float(ph.stop_angle) > J2.angle[1]
+    # ω < 0 but α > 0 large: the velocity crosses zero, the angle's minimum is inside
+    stop = JointStop.of(1.0, -0.5, 55.0, J2)
+    angle = stop.sample(np.linspace(0.0, stop.duration, 20001))[0]
+    ph = stop_phases(1.0, -0.5, 55.0, 60.0, 800.0)
+    assert angle.min() < min(1.0, float(ph.stop_angle)) - 1e-4
+    assert float(ph.angle_min) == pytest.approx(angle.min(), abs=1e-9)
+    code, _ = stop_reasons(1.0, -0.5, 55.0, J2, angle_range=(float(ph.angle_min) + 1e-3, 2.9))
+    assert int(code) == 3
+    assert int(stop_reasons(1.0, 0.0, 61.0, J2)[0]) == 1          # α at t* beyond Ψ
+    assert int(stop_reasons(np.nan, 0.0, 1.0, J2)[0]) == 4
+
+
+def test_two_joints_share_breaks_and_match_each_joint():
+    ft = follow_through([1.0, 2.0], [1.2, -3.0], [5.0, 40.0], (J1, J2))
+    assert ft.ok and ft.why() == ""
+    assert ft.duration == max(j.duration for j in ft.joints)
+    for i in range(len(ft.coefficients)):
+        lo, hi = ft.breaks[i], ft.breaks[i + 1]
+        u = np.linspace(0.0, hi - lo, 7)
+        for k in range(2):
+            c = ft.coefficients[i, k]
+            angle = c[0] + u * (c[1] + u * (c[2] + u * c[3]))
+            assert np.allclose(angle, ft.joints[k].sample(lo + u)[0], atol=1e-12)
+    assert np.allclose(ft.stop_angle, [j.stop_angle for j in ft.joints])
+    bad = follow_through([1.0, 2.0], [1.2, -3.42], [5.0, -51.0], (J1, J2))
+    assert not bad.ok and bad.reasons == (0, 2) and "J2" in bad.why()
+
+
+def test_rest_state_needs_no_motion_and_bad_limits_are_refused():
+    ft = follow_through([1.0, 2.0], [0.0, 0.0], [0.0, 0.0], (J1, J2))
+    assert ft.duration == 0.0 and ft.ok
+    with pytest.raises(InputError, match="jerk"):
+        JointStop.of(0.0, 1.0, 0.0, JointLimits((-1, 1), (-1, 1), (-1, 1), (0.0, 0.0), (-1, 1)))
