@@ -129,11 +129,17 @@ def test_rings_campaign_plot(tmp_path):
 def test_the_rest_rule_is_chosen_and_recorded():
     """`--rest nearest` asks no planner for the rest pose; the summary names the rule."""
     from wambat.cli import build_parser
+    from wambat.cli.campaign import REST_RULES as CLI_RULES
+    from wambat.sim.closed_loop import REST_RULES
 
+    assert CLI_RULES == REST_RULES
     args = build_parser("campaign").parse_args(["campaign", "--rest", "nearest"])
     assert args.rest == "nearest"
-    for probe, name in ((True, "probe"), (False, "nearest")):
-        s = CampaignSettings(EpisodeSettings("pingpong", "board", probe_rest=probe), throws=1,
+    for name in REST_RULES:
+        s = CampaignSettings(EpisodeSettings("pingpong", "board", rest=name), throws=1,
                              seed=2, workers=1)
-        assert run_campaign(s, progress=False,
-                            planner_factory=StillBatPlanner).summary()["rest"] == name
+        result = run_campaign(s, progress=False, planner_factory=StillBatPlanner)
+        assert result.summary()["rest"] == name
+        assert result.episodes[0].rest["rule"] == name
+    with pytest.raises(InputError, match="rest = 'oracle'"):
+        EpisodeSettings("pingpong", "board", rest="oracle")

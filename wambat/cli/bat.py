@@ -58,7 +58,7 @@ def run(args) -> dict:
                          f"{', '.join(n for n, t in targets.items() if t.object == args.object)}")
     settings = EpisodeSettings(object_name=args.object, target_name=target,
                                camera_mode=args.camera, noise=NoiseModel(parse_noise(args.noise)),
-                               probe_rest=args.rest == "probe", record_series=False)
+                               rest=args.rest, record_series=False)
     factory = functools.partial(default_planner, **_planner_fields(args.planner))
     address = parse_address(args.arm) if args.arm else None
     key = read_key(args.key_file, args.key_env) if address else None

@@ -13,6 +13,9 @@ from wambat.config import load_experiments
 from wambat.errors import InputError
 from wambat.sim.camera import CAMERA_MODES
 
+# the arm's start rules (`wambat.sim.closed_loop.REST_RULES`, not imported: it loads the arm)
+REST_RULES = ("ready", "probe", "nearest")
+
 OBJECTS = ("pingpong", "dumbbell", "square")
 # --compare: the paper's choices against the project's best (PlannerSettings fields)
 CONFIGURATIONS = {
@@ -57,10 +60,12 @@ def add_throw_options(p) -> None:
                    help="board | pins | net | rings (default: the object's experiment)")
     p.add_argument("--camera", choices=CAMERA_MODES, default="measurement",
                    help="camera mode: measurement-level noise or rendered frames")
-    p.add_argument("--rest", choices=("probe", "nearest"), default="probe",
-                   help="the operator's rest pose per throw (docs/simulator.md): probe = the "
-                        "nearest clear pose from which a planner, given the TRUE state, plans "
-                        "(an oracle); nearest = the nearest clear pose, no planner asked")
+    p.add_argument("--rest", choices=REST_RULES, default="probe",
+                   help="the arm's start (docs/simulator.md): ready = a neutral rest pose, "
+                        "then a ready motion chosen from the estimate (nothing sees the true "
+                        "flight); probe = the clear pose from which a planner given the TRUE "
+                        "state plans (an oracle); nearest = the clear pose nearest the TRUE "
+                        "path's batting poses")
     p.add_argument("--noise", action="append", default=[], metavar="NAME=FACTOR",
                    help="scale or switch off a noise source (repeatable; 0 = off)")
     p.add_argument("--planner", action="append", default=[], metavar="FIELD=VALUE",
@@ -130,7 +135,7 @@ def run(args) -> dict:
     settings = [CampaignSettings(
         episode=EpisodeSettings(object_name=args.object, target_name=target,
                                 camera_mode=args.camera, noise=NoiseModel(noise),
-                                probe_rest=args.rest == "probe"),
+                                rest=args.rest),
         throws=args.throws, seed=args.seed, workers=args.workers, planner=planner)
         for _, planner, noise in variants]  # all checked before the first throw
     link = _arm_link(args)

@@ -32,13 +32,15 @@ from wambat.sim.contact import ArmMotion, bat_shape, first_contact, resolve_stri
 from wambat.sim.episode import Episode, EpisodeSeries, Failure
 from wambat.sim.flight import fly
 from wambat.sim.noise import NoiseModel
+from wambat.sim.ready_start import NEUTRAL_POSE, ReadyStart
 from wambat.sim.rest import REST_CANDIDATES, batting_poses, planner_probe, ready_pose
 from wambat.sim.shapes import Circle, Polygon, Shape, distance, object_shape, place
 from wambat.sim.targets import judge
 from wambat.sim.throws import LaunchRanges, draw_throw
 from wambat.sim.tracking import feedforward_time, swing_reference, switch_time
 
-__all__ = ["EpisodeSettings", "arm_snapshot", "default_planner", "ready_pose", "run_episode"]
+__all__ = ["REST_RULES", "EpisodeSettings", "arm_snapshot", "default_planner", "ready_pose",
+           "run_episode"]
 
 POST_STRIKE_WATCH = 0.3     # [s] a second touch is looked for this long after the strike
 POST_FLIGHT = 2.5           # [s] post-impact flight integrated for the judgement
@@ -48,6 +50,10 @@ TRACKING_LIMIT = 0.01       # [rad] tracking error at the strike that is blamed 
 REPLAN_MARGIN = 0.01        # [s] no new cycle this close to the running plan's t*
 READY_WINDOW = 0.4          # [s] the rest pose keeps clear of the flight until zone time + this
 BATTING_X = 0.30            # [m] the batting line when the planner does not say its own
+# the arm's start: "ready" (`sim.ready_start`: the neutral pose, then a ready motion chosen from
+# the estimate; nothing looks at the true flight), "probe" (`sim.rest` with its planner probed
+# on the TRUE state: an oracle), "nearest" (`sim.rest` on the true path, no planner asked)
+REST_RULES = ("ready", "probe", "nearest")
 
 
 @dataclass(frozen=True)
@@ -61,7 +67,7 @@ class EpisodeSettings:
     # [rad] candidate rest poses before the swing (Section 8: the start pose was chosen per
     # throw); a throw starts from the clear one nearest the batting poses (`sim.rest`)
     ready_poses: tuple[tuple[float, float], ...] = REST_CANDIDATES
-    probe_rest: bool = True     # the rest pose probed with a planner of its own (`sim.rest`)
+    rest: str = "probe"         # one of REST_RULES
     flight_time: float = 1.4                      # [s] longest incoming flight followed
     record_series: bool = True
 
@@ -69,6 +75,8 @@ class EpisodeSettings:
         if self.camera_mode not in CAMERA_MODES:
             raise InputError(f"camera_mode = {self.camera_mode!r} must be one of "
                              f"{', '.join(CAMERA_MODES)}")
+        if self.rest not in REST_RULES:
+            raise InputError(f"rest = {self.rest!r} must be one of {', '.join(REST_RULES)}")
 
 
 def _radius(shape: Shape) -> float:
@@ -155,12 +163,24 @@ def run_episode(settings: EpisodeSettings, seed: int, index: int, rng: np.random
     estimator = HybridEstimator(HybridSettings.from_config(obj.name))
     planner = planner_factory(arm, obj, d)
     planner_settings = getattr(getattr(planner, "config", None), "settings", None)
-    batting = batting_poses(arm, obj, throw.flight,
-                            getattr(planner_settings, "batting_x", BATTING_X))
-    probe = (planner_probe(planner_factory(arm, obj, d), throw.flight)
-             if settings.probe_rest else None)
-    rest = ready_pose(arm, settings.ready_poses, throw.flight, shape,
-                      min(throw.zone_time + READY_WINDOW, throw.flight.t_end), batting, probe)
+    batting_x = getattr(planner_settings, "batting_x", BATTING_X)
+    starter = None
+    if settings.rest == "ready":
+        if arm_link is not None:
+            raise InputError("rest = 'ready' needs the arm in process: the link carries "
+                             "planned swings only, not the ready motion")
+        rest = np.array(NEUTRAL_POSE, dtype=float)       # the same for every throw
+        starter = ReadyStart(arm, obj, shape, planner_factory(arm, obj, d), batting_x,
+                             settings.ready_poses)
+    else:   # the operator's rules on the true path (`sim.rest`)
+        batting = batting_poses(arm, obj, throw.flight, batting_x)
+        probe = (planner_probe(planner_factory(arm, obj, d), throw.flight)
+                 if settings.rest == "probe" else None)
+        rest = ready_pose(arm, settings.ready_poses, throw.flight, shape,
+                          min(throw.zone_time + READY_WINDOW, throw.flight.t_end), batting,
+                          probe)
+    tau_p = getattr(getattr(planner, "config", None), "tau_p", None)
+    ready, ready_record = None, None
     linked = None if arm_link is None else arm_link(arm, world.arm, rest)
     sim = SimulatedArm(arm, world.arm, angle=rest) if linked is None else linked
     dt = sim.control_period
@@ -176,8 +196,11 @@ def run_episode(settings: EpisodeSettings, seed: int, index: int, rng: np.random
     t = 0.0
 
     def reference(t: float) -> JointReference:
-        return (_reference(t, running, hold, arm.limits) if linked is None
-                else linked.reference(t))
+        if linked is not None:
+            return linked.reference(t)
+        if running is None and ready is not None:
+            return ready.at(t)
+        return _reference(t, running, hold, arm.limits)
 
     while t < settings.flight_time + POST_STRIKE_WATCH:
         while frames and frames[0] <= t + dt and strike is None:
@@ -188,8 +211,18 @@ def run_episode(settings: EpisodeSettings, seed: int, index: int, rng: np.random
             basis = running if linked is None else linked.running  # the arm's plan at t_a
             if basis is not None and tk + camera.latency > basis.t_end - REPLAN_MARGIN:
                 continue
-            ref_k = reference(tk)
-            result = planner.plan(est, arm_snapshot(tk, ref_k, basis), tk)
+            if starter is not None and ready_record is None and getattr(est, "converged",
+                                                                        False):
+                goal = starter.target(est, hold)
+                ready = starter.motion(obs.arrival, hold, goal)
+                ready_record = {"decided_at": float(tk), "target": goal.tolist(),
+                                "start": None if ready is None else ready.t_start,
+                                "end": None if ready is None else ready.t_end}
+            if basis is None and ready is not None and tau_p is not None:
+                t_a = tk + tau_p      # the planner's own t_a: the swing starts from the
+                result = planner.plan(est, arm_snapshot(t_a, ready.at(t_a), None), tk)  # ready
+            else:
+                result = planner.plan(est, arm_snapshot(tk, reference(tk), basis), tk)
             check = (None if linked is None or not getattr(result, "found", False)
                      else linked.submit(result.trajectory))
             if check is not None and not check.ok:
@@ -257,7 +290,9 @@ def run_episode(settings: EpisodeSettings, seed: int, index: int, rng: np.random
         simulated_crossing=None if post is None else _crossing_x(post, target_x),
         plans=plans, no_plans=dict(no_plans), saturated_ticks=saturated,
         max_tracking_error=max_err, redraws=throw.redraws, camera_mode=settings.camera_mode,
-        strike_tracking=strike_tracking, series=series)
+        strike_tracking=strike_tracking, series=series,
+        rest={"rule": settings.rest, "pose": np.asarray(rest, float).tolist(),
+              "ready": ready_record})
 
 
 def _failure(plans, no_plans, strike, second, judgement, saturated, err) -> Failure | None:

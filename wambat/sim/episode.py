@@ -76,6 +76,9 @@ class Episode:
     camera_mode: str
     # at the strike: the reference (planned) and the actual joint angles [rad] and velocities
     strike_tracking: dict | None = None
+    # the start: rule (closed_loop.REST_RULES), the rest pose [rad], and for "ready" the ready
+    # motion (decided_at: the estimate's time, target [rad], start, end [s]; None: none built)
+    rest: dict | None = None
     series: EpisodeSeries | None = field(default=None, repr=False)
 
     @property
@@ -100,4 +103,4 @@ class Episode:
                 "saturated_ticks": self.saturated_ticks,
                 "max_tracking_error": self.max_tracking_error, "redraws": self.redraws,
                 "camera_mode": self.camera_mode, "strike_tracking": self.strike_tracking,
-                "series_file": series_file}
+                "rest": self.rest, "series_file": series_file}

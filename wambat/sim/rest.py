@@ -91,9 +91,11 @@ def ready_pose(arm: Arm, poses, flight, shape: Shape, t_end: float,
     """The rest pose (2,) [rad] for this throw (see the module docstring).
 
     poses: candidate (φ1, φ2) pairs [rad] inside the joint ranges Φ1, Φ2 (`joint_ranges`,
-    else InputError naming them); flight: the true incoming flight, checked on
-    [0, t_end] [s]; batting: the batting poses (m, 2) (None or empty: keep the poses' order);
-    probe: pose (2,) -> whether the planner finds a plan from rest there (None: no probing).
+    else InputError naming them); flight: the incoming flight (the true one, or one
+    predicted from an estimate: `sim.ready_start.PredictedPath`), checked on
+    [flight.start.t, t_end] [s]; batting: the batting poses (m, 2) (None or empty: keep
+    the poses' order); probe: pose (2,) -> whether the planner finds a plan from rest there
+    (None: no probing).
     """
     from wambat.planning.poses import joint_ranges
 
@@ -106,7 +108,7 @@ def ready_pose(arm: Arm, poses, flight, shape: Shape, t_end: float,
     if outside:   # the planner would refuse every cycle from there (BAD_ARM_STATE)
         raise InputError(f"ready_poses {outside} lie outside the joint ranges "
                          f"{[list(map(float, r)) for r in ranges]} [rad]")
-    states = flight.states(np.arange(0.0, t_end, PATH_STEP))
+    states = flight.states(np.arange(flight.start.t, t_end, PATH_STEP))
     placed = [place(shape, s[:2], s[4]) for s in states]
     gaps = [min(distance(bat_shape(arm, p), o).gap for o in placed) for p in poses]
     clear = [k for k, g in enumerate(gaps) if g >= READY_CLEARANCE]
