@@ -273,7 +273,7 @@ class Planner:
                 return NoPlan(t0, Reason.NO_TRAJECTORY,
                               f"peak torques {np.round(torque.peak, 2).tolist()} N·m exceed "
                               "the limits")
-        hit = space.strike(np.array([p]), omega[None, :])     # the predictor itself
+        hit = space.strike_one(p, omega)                       # the predictor itself
         miss = float(hit.crossing[0, 1] - space.target[1])
         if not abs(miss) <= MAX_MISS:
             return NoPlan(t0, Reason.NO_TASK, f"the chosen state's crossing misses d by "

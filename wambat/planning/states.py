@@ -23,7 +23,7 @@ from functools import cached_property
 
 import numpy as np
 
-from wambat.config import JointLimits, ObjectConfig
+from wambat.config import GRAVITY, JointLimits, ObjectConfig
 from wambat.model.arm import Arm
 from wambat.model.impact import (
     BattedObject,
@@ -49,6 +49,7 @@ MAX_BISECTIONS = 40      # Illinois iterations at most (each halves the bracket 
 TABLE_TOLERANCE = 1e-3   # [m/s] |‖v⁺‖ − v*| at which a tabulated root is accepted
 COARSE_MARGIN = 0.2      # paper mode's coarse table: its range widened by 20 %
 REUSE_MARGIN = 0.05      # tables kept for later cycles: widened by 5 % more
+REFINE_HALF_WIDTHS = (0.01, 0.03, 0.1, 0.3)   # [rad/s] refine's brackets around ω1
 
 
 def _cells_backend():
@@ -190,18 +191,36 @@ class StateSpace:
                                    self.obj.restitution)
 
     @cached_property
-    def _packed(self) -> tuple:
-        """The per-pose arrays of `wambat.planning.cells` (built on first use, once per t*)."""
+    def _pose_columns(self) -> np.ndarray:
+        """The per-pose quantities as one (m, 17) array (`cells.pack_poses`; once per t*)."""
         P = self.poses
         zeta_lo, zeta_hi = self.reach1.bounds()
-        packed = cells_numpy.pack_poses(zeta_lo, zeta_hi, self.k1, self.k2, self.u_on,
-                                        self.u_o, self.J, P.n, self.impulses.t, P.r_o)
+        tangent = np.stack([P.n[:, 1], -P.n[:, 0]], axis=-1)          # t̂ × n̂ = 1
+        return cells_numpy.pack_poses(zeta_lo, zeta_hi, self.k1, self.k2, self.u_on,
+                                      self.u_o, self.J, P.n, tangent, P.r_o)
+
+    @cached_property
+    def _packed(self) -> tuple:
+        """The per-pose arrays of `wambat.planning.cells` (built on first use, once per t*)."""
         c = np.ascontiguousarray
         pred, o = self.predicted, self.obj
         obj = (np.asarray(pred.velocity, float), float(pred.omega), float(o.mass),
                float(o.moment_of_inertia))
-        return (packed, c(self.reach1.lo), c(self.reach1.hi), c(self.reach2.lo),
+        return (self._pose_columns, c(self.reach1.lo), c(self.reach1.hi), c(self.reach2.lo),
                 c(self.reach2.hi), c(self.impulses.unit_impulse), obj)
+
+    def _exact_arguments(self) -> tuple | None:
+        """The leading arguments of `strike_numba`'s kernels (P, W, obj, μ, e, p(t*), e_d,
+        e_m, g, d, t_max), or None when they do not apply (a predictor other than "rk4", or
+        no numba)."""
+        if self.settings.predictor != "rk4" or not flight_kernel.available():
+            return None
+        pred, o = self.predicted, self.obj
+        obj = np.array([pred.velocity[0], pred.velocity[1], pred.omega, o.mass,
+                        o.moment_of_inertia], dtype=float)
+        return (self._pose_columns, np.ascontiguousarray(self.W, float), obj,
+                float(o.friction), float(o.restitution), np.asarray(pred.position, float),
+                float(o.e_d), float(o.e_m), GRAVITY, self.target, float(self.settings.task_horizon))
 
     def _cells_tabulated(self, pose: np.ndarray, omega2: np.ndarray,
                          table: TaskTable | None) -> tuple[Extension, TaskTable]:
@@ -282,6 +301,24 @@ class StateSpace:
         return Strike(valid=valid, dy=np.where(valid, cross.dy, np.nan), v_after=hit.v,
                       spin_after=hit.omega, crossing=cross.p, t_cross=cross.t)
 
+    def strike_one(self, pose: int, omega: np.ndarray) -> Strike:
+        """`strike` for one state (pose, ω (2,)): for "rk4" by one compiled call
+        (`strike_numba.strike_one`: the same impact and first crossing), else `strike`. Where
+        the impact is not valid, crossing and time are NaN."""
+        exact = self._exact_arguments()
+        if exact is None:
+            return self.strike(np.array([pose]), np.asarray(omega, float)[None, :])
+        from wambat.planning import strike_numba
+
+        P, W, obj, mu, e, p, e_d, e_m, g, d, t_max = exact
+        out = strike_numba.strike_one(P, W, pose, obj, mu, e, p, e_d, e_m, g, d, t_max,
+                                      self.settings.task_grid, float(omega[0]), float(omega[1]))
+        valid = bool(out[0]) and np.isfinite(out[4])
+        return Strike(valid=np.array([valid]),
+                      dy=np.array([out[6] - d[1] if valid else np.nan]),
+                      v_after=out[None, 1:3], spin_after=out[3:4], crossing=out[None, 5:7],
+                      t_cross=out[4:5])
+
     def objective(self, pose: np.ndarray, omega: np.ndarray,
                   table: TaskTable | None = None) -> np.ndarray:
         """The sign test of (53) per state (K,): q_y − d_y [m] by the predictor (for "rk4"
@@ -359,13 +396,23 @@ class StateSpace:
         return self.task_table(pose, om, margin=COARSE_MARGIN,
                                hit=self._tabulated_impact(pose, om))
 
-    def refine(self, pose: int, omega2: float, omega1: float) -> float:
+    def refine(self, pose: int, omega2: float, omega1: float, compiled: bool = True) -> float:
         """ω1 solving (53) with the predictor itself near a tabulated root (NaN if none
-        within the joint's reduced range): brackets widen from ±0.01 rad/s."""
+        within the joint's reduced range): brackets widen from ±0.01 rad/s. For "rk4" in one
+        compiled call (`strike_numba.refine_omega1`; compiled=False: the NumPy path below,
+        the reference)."""
+        exact = self._exact_arguments() if compiled else None
+        if exact is not None:
+            from wambat.planning import strike_numba
+
+            P, W, obj, mu, e, p, e_d, e_m, g, d, t_max = exact
+            return strike_numba.refine_omega1(P, W, pose, obj, mu, e, p, e_d, e_m, g, d, t_max,
+                                              omega1, omega2, REFINE_HALF_WIDTHS,
+                                              self.settings.task_tolerance, MAX_BISECTIONS)
         lo, hi = self.omega1_range(np.array([pose]), np.array([omega2]))
         if not lo[0] <= hi[0]:
             return float("nan")
-        for half in (0.01, 0.03, 0.1, 0.3):
+        for half in REFINE_HALF_WIDTHS:
             a, b = max(lo[0], omega1 - half), min(hi[0], omega1 + half)
             f = self.objective(np.array([pose, pose]), np.array([[a, omega2], [b, omega2]]))
             if np.all(np.isfinite(f)) and np.sign(f[0]) != np.sign(f[1]):
