@@ -9,28 +9,46 @@ reference state at t that passes the same checks (a bounded deceleration: every 
 `SafetyLimits` holds along it). If no duration of `STOP_DURATIONS` shorter than what remains
 of the running motion passes, the running motion is kept: it was checked before it ran and
 ends at rest within the limits.
+
+`submit_message` is `submit` on a segment message's bytes (authenticated) by the compiled
+checks of `wambat.link.segment_check`, the server's fast path: the same checks and verdicts,
+the same motion installed; a refusal asks the reference `submit`'s checks for the readable
+detail.
 """
 
 from __future__ import annotations
 
+import struct
 from dataclasses import dataclass
 
 import numpy as np
 
-from wambat.link.protocol import Verdict
+from wambat.link.protocol import HEADER, Verdict, parse
 from wambat.link.safety import (
     DEFAULT_METHOD,
     SafetyCheck,
     SafetyLimits,
+    _kernel_parameters,
     check_motion,
     check_segment,
 )
 from wambat.link.segment import Motion, SwingSegment, hold, rest_motion
+from wambat.link.segment_check import (
+    OUT,
+    OUT_CODE,
+    OUT_VALUE,
+    check_motion_pack,
+    check_segment_start,
+    limits_config,
+    pack_motion,
+)
 
 __all__ = ["STOP_DURATIONS", "Executor", "StopOutcome"]
 
 STOP_DURATIONS = tuple(np.round(0.05 * 1.25 ** np.arange(20), 4))   # [s] 0.05 ... 3.5 tried
 MOVING = 1e-9   # |velocity|, |acceleration| above which the reference counts as moving
+ACCEPTED = SafetyCheck(Verdict.ACCEPTED)
+_T_A = struct.Struct("<d")      # a segment's t_a, the body's first f64
 
 
 @dataclass(frozen=True)
@@ -56,15 +74,22 @@ class Executor:
         self.limits = limits
         self.method = method
         self._pieces: list[Motion] = [hold(t0, angle)]
+        self._packs: list[np.ndarray | None] = [None]   # `pack_motion` of each, when needed
+        self.config = limits_config(limits, _kernel_parameters(arm.planar))  # the kernels'
+        self._out = np.zeros(OUT)                         # the kernel's output, reused
         self.accepted = 0
         self.stops = 0
+        self.disagreements = 0      # fast-path refusals the reference check would accept
 
     # ------------------------------------------------------------------ reading
+    def _index_at(self, t: float) -> int:
+        for i in range(len(self._pieces) - 1, -1, -1):
+            if self._pieces[i].t0 <= t:
+                return i
+        return 0
+
     def _motion_at(self, t: float) -> Motion:
-        for motion in reversed(self._pieces):
-            if motion.t0 <= t:
-                return motion
-        return self._pieces[0]
+        return self._pieces[self._index_at(t)]
 
     def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(angle, velocity, acceleration) (2,) each of the plan at arm time t [s]."""
@@ -82,13 +107,16 @@ class Executor:
         return self._pieces[-1].end
 
     # ------------------------------------------------------------------ changing
-    def _install(self, motion: Motion) -> None:
-        self._pieces = [m for m in self._pieces if m.t0 < motion.t0] + [motion]
+    def _install(self, motion: Motion, pack: np.ndarray | None = None) -> None:
+        keep = [i for i, m in enumerate(self._pieces) if m.t0 < motion.t0]
+        self._pieces = [self._pieces[i] for i in keep] + [motion]
+        self._packs = [self._packs[i] for i in keep] + [pack]
 
     def prune(self, t: float) -> None:
         """Forget motions that ended before arm time t (keep the one running at t)."""
         while len(self._pieces) > 1 and self._pieces[1].t0 <= t:
             self._pieces.pop(0)
+            self._packs.pop(0)
 
     def submit(self, segment: SwingSegment, now: float) -> SafetyCheck:
         """Check `segment` against the plan's reference at its t_a; install it if it passes.
@@ -102,6 +130,49 @@ class Executor:
             self._install(segment.motion())
             self.accepted += 1
         return result
+
+    def submit_message(self, message: np.ndarray, offset: int, now: float) -> SafetyCheck:
+        """`submit` of the segment message at `message[offset:]` (uint8 array over the
+        receive buffer; framing and HMAC already verified) by the compiled checks
+        (`wambat.link.segment_check`): finiteness, timing and continuity on the bytes, then
+        the segment's `Motion` (`SwingSegment.motion`) checked whole; installed from t_a if
+        it passes. now: arm time of the next control tick [s]."""
+        t_a = _T_A.unpack_from(message.data, offset + HEADER.size)[0]
+        i = self._index_at(t_a) if t_a == t_a else 0              # NaN: refused anyway
+        running = self._packs[i]
+        if running is None:
+            running = self._packs[i] = pack_motion(self._pieces[i])
+        out = self._out
+        verdict = check_segment_start(message, offset, now, running, self.config, out)
+        if verdict == 0:
+            decoded = parse(message.data[offset:])
+            assert not isinstance(decoded, Verdict) and isinstance(decoded.content, SwingSegment)
+            motion = decoded.content.motion()
+            pack = pack_motion(motion)
+            verdict = check_motion_pack(pack, self.config, out)
+            if verdict == 0:
+                self._install(motion, pack)
+                self.accepted += 1
+                return ACCEPTED
+        return self._refusal(Verdict(verdict), message, offset, now)
+
+    def _refusal(self, verdict: Verdict, message: np.ndarray, offset: int,
+                 now: float) -> SafetyCheck:
+        """The reference check's detail for a fast-path refusal (and its verdict, which must
+        be the same: if it is not, the segment stays refused and the disagreement counted)."""
+        decoded = parse(message.data[offset:])
+        assert not isinstance(decoded, Verdict) and isinstance(decoded.content, SwingSegment)
+        segment = decoded.content
+        reference = (self.reference(segment.t_a) if np.isfinite(segment.t_a)
+                     else (np.zeros(2),) * 3)
+        result = check_segment(self.arm, segment, reference, now, self.limits, self.method)
+        if result.verdict is verdict:
+            return result
+        self.disagreements += 1
+        code, value = int(self._out[OUT_CODE]), float(self._out[OUT_VALUE])
+        return SafetyCheck(verdict, f"compiled check: {verdict.name} (code {code}, value "
+                                    f"{value:.6g}); reference check: {result.verdict.name} "
+                                    f"{result.detail}")
 
     def install_accepted(self, segment: SwingSegment) -> None:
         """Install a segment the arm has already accepted, without checking it again: for a

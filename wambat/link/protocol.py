@@ -64,8 +64,10 @@ __all__ = [
     "SimRequest",
     "SimState",
     "Verdict",
+    "authenticate",
     "decode",
     "encode",
+    "parse",
     "check_key",
     "frame_length",
 ]
@@ -232,7 +234,7 @@ def _keyed(key: bytes) -> hmac.HMAC:
     return hmac.new(key, digestmod="sha256")
 
 
-def _tag(key: bytes, data: bytes) -> bytes:
+def _tag(key: bytes, data: bytes | memoryview) -> bytes:
     mac = _keyed(key).copy()
     mac.update(data)
     return mac.digest()
@@ -280,7 +282,7 @@ def encode(key: bytes, sequence: int,
 _KIND_OF = {int(k): k for k in Kind}       # wire byte → Kind
 
 
-def frame_length(header: bytes | bytearray) -> int | Verdict:
+def frame_length(header: bytes | bytearray | memoryview) -> int | Verdict:
     """From the first HEADER.size bytes (of a longer buffer too): the whole message's length,
     or why it is refused."""
     magic, version, kind, length, _ = HEADER.unpack_from(header)
@@ -294,8 +296,9 @@ def frame_length(header: bytes | bytearray) -> int | Verdict:
     return length if length == SIZES[known] else Verdict.BAD_FRAME
 
 
-def decode(key: bytes, data: bytes) -> Decoded | Verdict:
-    """Parse and authenticate one whole message (bytes); a `Verdict` when refused."""
+def authenticate(key: bytes, data: bytes | memoryview) -> Verdict | None:
+    """Framing and HMAC of one whole message (bytes-like): None if it is authentic, else
+    the `Verdict` that refuses it (the first half of `decode`)."""
     if len(data) < HEADER.size:
         return Verdict.TRUNCATED
     length = frame_length(data)
@@ -305,12 +308,17 @@ def decode(key: bytes, data: bytes) -> Decoded | Verdict:
         return Verdict.TRUNCATED
     if len(data) > length:
         return Verdict.OVERSIZED
-    signed, tag = data[:-TAG_BYTES], data[-TAG_BYTES:]
-    if not hmac.compare_digest(_tag(key, signed), tag):
+    if not hmac.compare_digest(_tag(key, data[:-TAG_BYTES]), data[-TAG_BYTES:]):
         return Verdict.BAD_TAG
+    return None
+
+
+def parse(data: bytes | memoryview) -> Decoded | Verdict:
+    """The content of an authenticated message (`authenticate` returned None): the second
+    half of `decode`; a `Verdict` if its body does not make sense."""
     sequence = HEADER.unpack_from(data)[4]
     kind = _KIND_OF[data[3]]
-    values = _BODIES[kind].unpack_from(signed, HEADER.size)
+    values = _BODIES[kind].unpack_from(data, HEADER.size)
     content: SwingSegment | Heartbeat | Status | SimRequest | SimState
     if kind is Kind.SEGMENT:
         content = SwingSegment(values[0], values[1], values[2], np.reshape(values[3:], (2, 5)))
@@ -334,3 +342,9 @@ def decode(key: bytes, data: bytes) -> Decoded | Verdict:
         content = Status(verdict, values[1], values[2], values[3], values[4],
                          np.array(values[5:7]), np.array(values[7:9]), values[9], values[10])
     return Decoded(kind, sequence, content)
+
+
+def decode(key: bytes, data: bytes | memoryview) -> Decoded | Verdict:
+    """Parse and authenticate one whole message (bytes-like); a `Verdict` when refused."""
+    refused = authenticate(key, data)
+    return refused if refused is not None else parse(data)

@@ -255,13 +255,14 @@ def _kernel_parameters(planar) -> np.ndarray:
 
 
 def _check_compiled(arm, motion: Motion, limits: SafetyLimits) -> SafetyCheck:
-    lo, hi = ranges_and_torques_at_ticks(np.ascontiguousarray(motion.coefficients),
-                                         motion.breaks, motion.t0, limits.period,
+    coefficients, breaks = np.ascontiguousarray(motion.coefficients), motion.breaks
+    if len(coefficients) == 0:          # a hold: one constant piece of length 0 (the kernel
+        coefficients = np.zeros((1, 2, 5))              # reads a piece at every tick)
+        coefficients[0, :, 0] = motion.hold_angle
+        breaks = np.zeros(2)
+    lo, hi = ranges_and_torques_at_ticks(coefficients, breaks, motion.t0, limits.period,
                                          _kernel_parameters(arm.planar), limits.drive[0],
                                          limits.drive[1])
-    if len(motion.coefficients) == 0:           # a hold: angle only, torque at the ticks
-        lo[:4], hi[:4] = 0.0, 0.0
-        lo[0] = hi[0] = motion.hold_angle
     return _first_violation(lo, hi, limits)
 
 

@@ -50,14 +50,17 @@ from wambat.link.protocol import (
     SimRequest,
     Status,
     Verdict,
+    authenticate,
     check_key,
-    decode,
     encode,
     frame_length,
+    parse,
 )
-from wambat.link.safety import DEFAULT_METHOD, SafetyLimits, check_motion
+from wambat.link.safety import DEFAULT_METHOD, METHODS, SafetyLimits, check_motion
 from wambat.link.segment import SwingSegment, rest_motion
+from wambat.link.segment_check import LITTLE_ENDIAN, warm_up
 from wambat.link.simclock import SimulatedClock
+from wambat.link.trace import Step, StepTrace
 
 __all__ = ["CLOCKS", "DEFAULT_WATCHDOG", "ArmServer", "LinkStats"]
 
@@ -68,6 +71,8 @@ PARTIAL_TIMEOUT = 0.1      # [s] a message begun but not completed in this time 
 POLL = 0.02                # [s] the network thread's longest wait
 REALTIME_MAX = 49          # highest SCHED_FIFO priority asked for (below the kernel's threads)
 INSTALL_LOG = 100_000      # accepted segments whose timings are kept
+RECEIVE_BYTES = 65536      # the receive buffer, allocated once per connection
+BUSY_POLL_MAX = 0.01       # [s] longest busy-poll window after a message
 LOGGER = logging.getLogger("wambat.link")
 
 
@@ -105,13 +110,33 @@ class ArmServer:
     of the server's threads (0: the ordinary scheduler; where the process may not, it logs a
     warning and stays ordinary), as libbarrett's real-time loop runs, so that a segment is
     not kept waiting for a core by other work on the machine.
+
+    Latency options (off by default): trace: keep the steps of the first `trace` segment
+    messages (`wambat.link.trace`; `trace_rows()`); busy_poll: after each message the
+    network thread retries its non-blocking socket for this long [s] (≤ BUSY_POLL_MAX)
+    before waiting in select, so a message arriving meanwhile skips the kernel's wake-up —
+    it burns the network thread's core (and takes the GIL between its syscalls) for that
+    window after every message: at 500 Hz and busy_poll ≥ 2 ms, a whole core; pin: (network
+    CPU, control CPU) each thread's `os.sched_setaffinity`.
     """
 
     def __init__(self, arm, backend: ArmBackend, key: bytes, host: str = "127.0.0.1",
                  port: int = 0, watchdog: float = DEFAULT_WATCHDOG,
                  limits: SafetyLimits | None = None, method: str = DEFAULT_METHOD,
-                 clock: str = "wall", realtime: int = 0):
+                 clock: str = "wall", realtime: int = 0, trace: int = 0,
+                 busy_poll: float = 0.0, pin: tuple[int, int] | None = None):
         self.key = check_key(key)
+        if method not in METHODS:
+            raise InputError(f"method = {method!r} is unknown; valid: {', '.join(METHODS)}")
+        self.method = method
+        if not 0.0 <= busy_poll <= BUSY_POLL_MAX:
+            raise InputError(f"busy_poll = {busy_poll!r} must lie in [0, {BUSY_POLL_MAX}] [s]")
+        self.busy_poll = float(busy_poll)
+        cpus = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else []
+        if pin is not None and (len(pin) != 2 or any(c not in cpus for c in pin)):
+            raise InputError(f"pin = {pin!r} must be two CPUs of this process's {cpus}")
+        self.pin = pin
+        self._trace = StepTrace(trace) if trace else None
         if not (isinstance(realtime, int) and 0 <= realtime <= REALTIME_MAX):
             raise InputError(f"realtime = {realtime!r} must be an integer in [0, {REALTIME_MAX}]")
         self.realtime = realtime
@@ -132,6 +157,8 @@ class ArmServer:
                           if clock == "simulated" else None)
         check_motion(arm, rest_motion(0.0, angle, np.full(2, 0.1), np.zeros(2), 1.0), limits,
                      method)            # a first check (compiles the kernel) before listening
+        warm_up(self._executor.config)  # and the fast path's, and the follow-through's
+        SwingSegment(0.0, 0.1, 0.1, np.tile(angle[:, None], 5) * [1, 0, 0, 0, 0]).motion()
         self.stats = LinkStats()
         self.lock = threading.Lock()
         self._stop = threading.Event()
@@ -143,6 +170,7 @@ class ArmServer:
         self._last_message: float | None = None   # arm time of the last authentic message
         self._disconnected = False
         self._last_sequence = -1
+        self._running_sequence = 0     # the segment the arm runs (0: none yet)
         self._reference = (np.zeros(2), np.zeros(2))
         self._threads = [threading.Thread(target=self._network, name="arm-link", daemon=True)]
         if self._simclock is None:
@@ -192,8 +220,18 @@ class ArmServer:
         """Run for `seconds` (or until closed)."""
         self._stop.wait(seconds)
 
-    def _enter_realtime(self) -> None:
-        """The calling thread under SCHED_FIFO at `realtime` (if asked and permitted)."""
+    def trace_rows(self) -> np.ndarray:
+        """(n, 1 + len(Step)) the traced messages' sequences and steps [ns] (empty if off)."""
+        if self._trace is None:
+            return np.zeros((0, 1 + len(Step)), dtype=np.int64)
+        with self.lock:
+            return self._trace.rows()
+
+    def _enter_realtime(self, thread: int) -> None:
+        """The calling thread on its CPU (`pin`[thread]) and under SCHED_FIFO at `realtime`
+        (if asked and permitted)."""
+        if self.pin is not None:
+            os.sched_setaffinity(0, {self.pin[thread]})     # 0: the calling thread
         if not self.realtime:
             return
         try:
@@ -206,7 +244,7 @@ class ArmServer:
 
     # ------------------------------------------------------------------ control thread
     def _control(self) -> None:
-        self._enter_realtime()
+        self._enter_realtime(1)
         k = 0
         while not self._stop.is_set():
             t = k * self.period
@@ -238,7 +276,7 @@ class ArmServer:
 
     # ------------------------------------------------------------------ network thread
     def _network(self) -> None:
-        self._enter_realtime()
+        self._enter_realtime(0)
         while not self._stop.is_set():
             try:
                 conn, peer = self._sock.accept()
@@ -267,11 +305,21 @@ class ArmServer:
                 LOGGER.info("client %s:%d disconnected", *peer[:2])
 
     def _serve(self, conn: socket.socket) -> None:
-        """Serve one connection until it closes, breaks its framing or the server stops."""
+        """Serve one connection until it closes, breaks its framing or the server stops.
+
+        Bytes go into one preallocated buffer (`recv_into`); each whole message is handled
+        in place (a memoryview, and a uint8 array over the same bytes for the compiled
+        check), so a message costs no copy. With `busy_poll` > 0 the loop retries the
+        non-blocking socket for that long after each message before waiting in select.
+        """
         conn.setblocking(False)
         conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-        buffer = bytearray()
+        buffer = bytearray(RECEIVE_BYTES)
+        view, array = memoryview(buffer), np.frombuffer(buffer, dtype=np.uint8)
+        filled = 0
         begun = None
+        spin_until = 0
+        trace = self._trace
         with selectors.DefaultSelector() as sel:
             sel.register(conn, selectors.EVENT_READ)
             sel.register(self._sock, selectors.EVENT_READ)
@@ -280,36 +328,46 @@ class ArmServer:
                     self._refuse(conn, Verdict.TRUNCATED, "message incomplete after "
                                  f"{PARTIAL_TIMEOUT:g} s", -1)
                     return
-                ready = {key.fileobj for key, _ in sel.select(POLL)}
-                if conn not in ready:
-                    if self._sock in ready:    # the holder first: its EOF frees the link
-                        self._turn_away()
-                    continue
+                if time.monotonic_ns() >= spin_until:
+                    ready = {key.fileobj for key, _ in sel.select(POLL)}
+                    if conn not in ready:
+                        if self._sock in ready:    # the holder first: its EOF frees the link
+                            self._turn_away()
+                        continue
+                if trace is not None:
+                    trace.mark(Step.WOKE)
                 try:
-                    data = conn.recv(65536)
+                    n = conn.recv_into(view[filled:])
                 except (BlockingIOError, InterruptedError):
                     continue
                 except OSError:
-                    data = b""
-                if not data:
-                    if buffer:
-                        self._refuse(None, Verdict.TRUNCATED, f"{len(buffer)} bytes left "
+                    n = 0
+                if n == 0:
+                    if filled:
+                        self._refuse(None, Verdict.TRUNCATED, f"{filled} bytes left "
                                      "when the connection closed", -1)
                     return
                 received = time.monotonic_ns()
-                buffer += data
-                while len(buffer) >= HEADER.size:
-                    length = frame_length(buffer)
+                if trace is not None:
+                    trace.mark(Step.RECEIVED)
+                filled += n
+                start = 0
+                while filled - start >= HEADER.size:
+                    length = frame_length(view[start:start + HEADER.size])
                     if isinstance(length, Verdict):
-                        self._refuse(conn, length, f"header {bytes(buffer[:HEADER.size]).hex()}",
-                                     -1)
+                        self._refuse(conn, length, "header "
+                                     f"{bytes(view[start:start + HEADER.size]).hex()}", -1)
                         return                      # framing lost: drop the connection
-                    if len(buffer) < length:
+                    if filled - start < length:
                         break
-                    message = bytes(buffer[:length])
-                    del buffer[:length]
-                    self._handle(conn, message, received)
-                begun = (begun or time.monotonic()) if buffer else None
+                    self._handle(conn, view[start:start + length], array, start, received)
+                    start += length
+                if start:                           # an incomplete message to the front
+                    view[:filled - start] = view[start:filled]
+                    filled -= start
+                begun = (begun or time.monotonic()) if filled else None
+                if self.busy_poll:
+                    spin_until = time.monotonic_ns() + int(self.busy_poll * 1e9)
 
     def _turn_away(self) -> None:
         """A second client while one holds the link: a BUSY status, then closed."""
@@ -321,27 +379,76 @@ class ArmServer:
             self._refuse(other, Verdict.BUSY, f"{peer[0]}:{peer[1]} while a client holds the "
                          "link", -1)
 
-    def _handle(self, conn: socket.socket, message: bytes, received: int) -> None:
-        decoded = decode(self.key, message)
+    def _handle(self, conn: socket.socket, message: memoryview, array: np.ndarray,
+                offset: int, received: int) -> None:
+        """One whole message (`message` = array[offset:offset + its length], in the receive
+        buffer; valid during this call only)."""
+        trace = self._trace
+        if trace is not None:
+            trace.mark(Step.FRAMED)
+        refused = authenticate(self.key, message)
+        if refused is not None:
+            self._refuse(conn, refused, "", -1, received)
+            return
+        if trace is not None:
+            trace.mark(Step.VERIFIED)
+        fast = (message[3] == Kind.SEGMENT and self._simclock is None and LITTLE_ENDIAN
+                and self.method == "compiled")
+        decoded = None if fast else parse(message)
         if isinstance(decoded, Verdict):
             self._refuse(conn, decoded, "", -1, received)
             return
-        if decoded.kind in (Kind.STATUS, Kind.SIM_STATE):
-            self._refuse(conn, Verdict.BAD_FRAME, "a status sent to the arm", decoded.sequence,
+        sequence = HEADER.unpack_from(message)[4]
+        if decoded is not None and decoded.kind in (Kind.STATUS, Kind.SIM_STATE):
+            self._refuse(conn, Verdict.BAD_FRAME, "a status sent to the arm", sequence,
                          received)
             return
         with self.lock:
-            if decoded.sequence <= self._last_sequence:
+            if sequence <= self._last_sequence:
                 replay = True
             else:
                 replay = False
-                self._last_sequence = decoded.sequence
+                self._last_sequence = sequence
                 self._last_message = self._tick_time
         if replay:
-            self._refuse(conn, Verdict.REPLAY, f"sequence {decoded.sequence} <= "
-                         f"{self._last_sequence}", decoded.sequence, received)
+            self._refuse(conn, Verdict.REPLAY, f"sequence {sequence} <= "
+                         f"{self._last_sequence}", sequence, received)
             return
-        self._execute(conn, decoded, received)
+        if trace is not None:
+            trace.mark(Step.SEQUENCED)
+        if fast:
+            self._install_message(conn, array, offset, sequence, received)
+        else:
+            assert decoded is not None
+            self._execute(conn, decoded, received)
+
+    def _install_message(self, conn: socket.socket, array: np.ndarray, offset: int,
+                         sequence: int, received: int) -> None:
+        """The fast path of a segment on the wall clock: parsed, checked and installed by
+        `Executor.submit_message` under the lock; the acknowledgement before the
+        bookkeeping."""
+        trace = self._trace
+        with self.lock:
+            result = self._executor.submit_message(array, offset,
+                                                   self._tick_time + self.period)
+            if trace is not None:
+                trace.mark(Step.CHECKED)
+            if result.ok:
+                self._running_sequence = sequence
+        if not result.ok:
+            self._refuse(conn, result.verdict, result.detail, sequence, received)
+            return
+        decided = time.monotonic()
+        if trace is not None:
+            trace.mark(Step.INSTALLED)
+        self._reply(conn, Verdict.ACCEPTED, float("nan"), received, decided)
+        if trace is not None:
+            trace.mark(Step.ACKED)
+            trace.keep(sequence)
+        with self.lock:
+            self.stats.accepted_segments += 1
+            self.stats.accepted_sequences.append(sequence)
+            self.stats.installs.append((sequence, received, int(decided * 1e9)))
 
     def _execute(self, conn: socket.socket, decoded: Decoded, received: int) -> None:
         content = decoded.content
@@ -361,6 +468,7 @@ class ArmServer:
                 else:
                     result = self.executor.submit(content, self._tick_time + self.period)
                 if result.ok:
+                    self._running_sequence = decoded.sequence
                     self.stats.accepted_segments += 1
                     self.stats.accepted_sequences.append(decoded.sequence)
                     self.stats.installs.append((decoded.sequence, received,
@@ -379,8 +487,7 @@ class ArmServer:
                          "wall clock", sequence, received)
             return
         with self.lock:
-            segment = self.stats.accepted_sequences[-1] if self.stats.accepted_sequences else 0
-            state = self._simclock.answer(request, segment)
+            state = self._simclock.answer(request, self._running_sequence)
             if state.verdict is Verdict.ACCEPTED and request.op is SimOp.TICK:
                 self.stats.ticks += 1
                 self._tick_time = state.t
@@ -409,13 +516,12 @@ class ArmServer:
             self._reply(conn, verdict, float("nan"), received)
 
     def _reply(self, conn: socket.socket, verdict: Verdict, clock: float,
-               received: int | None = None) -> None:
-        decided = time.monotonic()
+               received: int | None = None, decided: float | None = None) -> None:
+        decided = time.monotonic() if decided is None else decided
         with self.lock:
             angle, velocity = self._reference
-            segment = self.stats.accepted_sequences[-1] if self.stats.accepted_sequences else 0
-            status = Status(verdict, self.stats.refused_total, segment, self.arm_time(), clock,
-                            angle, velocity,
+            status = Status(verdict, self.stats.refused_total, self._running_sequence,
+                            self.arm_time(), clock, angle, velocity,
                             received * 1e-9 if received is not None else float("nan"), decided)
             last = max(self._last_sequence, 0)
         try:

@@ -1,0 +1,172 @@
+"""A segment message checked by two compiled calls: the arm server's fast path.
+
+`check_segment` and `check_motion` of `wambat.link.safety` (method "compiled") are the
+reference; the same steps, in the same order, with the same IEEE operations:
+
+- `check_segment_start` on the message's bytes (after its HMAC was verified): the body (13
+  little-endian f64 at byte 10: t_a, t*, T_f, c0..c4 of J1 then J2, eq. (59)); every number
+  finite (`NOT_FINITE`); 0 < t* − t_a, 0 < T_f, their sum ≤ max_duration and now ≤ t_a ≤
+  now + max_lead (`BAD_TIMING`); continuity with the running motion at t_a (`Motion.at`'s
+  Horner forms; `DISCONTINUOUS`);
+- then the arm builds the segment's `Motion` (`SwingSegment.motion`: the swing and the
+  follow-through law, whatever that law is), and `check_motion_pack` checks it: rest at the
+  end (`NOT_AT_REST`), then `safety_kernel.ranges_and_torques_at_ticks` and
+  `first_violation` (`ANGLE` ... `TORQUE`).
+
+Motions travel packed (`pack_motion`, (3 + 11 k + 2,) floats for k pieces): t0, k, breaks
+(k + 1), coefficients (k × 2 joints × 5), hold angle (2). `out` (`OUT`) receives a
+violation's code (`first_violation`'s) and value. The compiled calls release the GIL. A
+refusal's readable detail comes from the reference check
+(`wambat.link.executor.Executor.submit_message`).
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numba
+import numpy as np
+
+from wambat.link.protocol import HEADER, Verdict
+from wambat.link.safety import SafetyLimits
+from wambat.link.safety_kernel import first_violation, ranges_and_torques_at_ticks
+from wambat.link.segment import Motion
+
+__all__ = ["LITTLE_ENDIAN", "OUT", "OUT_CODE", "OUT_VALUE", "check_motion_pack",
+           "check_segment_start", "limits_config", "motion_from_pack", "pack_motion", "warm_up"]
+
+LITTLE_ENDIAN = sys.byteorder == "little"   # the kernel reads the body's f64 in host order
+BODY_VALUES = 13                            # t_a, t*, T_f and 10 coefficients
+OUT_CODE, OUT_VALUE, OUT_BODY = 0, 1, 2     # offsets in `out`
+OUT = OUT_BODY + BODY_VALUES                # 15 floats
+_CONFIG_SCALARS = 8     # continuity (3), max_lead, max_duration, rest, period, tol
+CONFIG = _CONFIG_SCALARS + 10 + 10 + 10 + 4          # + limits lo, hi (5, 2), planar (10), drive
+
+
+def pack_motion(motion: Motion) -> np.ndarray:
+    """(3 + 11 k + 2,) float64 of a `Motion` of k pieces."""
+    k = len(motion.coefficients)
+    return np.concatenate([[motion.t0, k], motion.breaks,
+                           np.asarray(motion.coefficients, dtype=float).reshape(-1),
+                           motion.hold_angle])
+
+
+def motion_from_pack(pack: np.ndarray) -> Motion:
+    """The `Motion` of a pack (copies)."""
+    k = int(pack[1])
+    return Motion(float(pack[0]), pack[2:3 + k].copy(),
+                  pack[3 + k:3 + 11 * k].reshape(k, 2, 5).copy(), pack[3 + 11 * k:].copy())
+
+
+def limits_config(limits: SafetyLimits, planar_parameters: np.ndarray) -> np.ndarray:
+    """(CONFIG,) the kernels' constants: `limits` and the arm's `planar_parameters` (10,)."""
+    scalars = [*limits.continuity, limits.max_lead, limits.max_duration, limits.rest,
+               limits.period, limits.tol]
+    out = np.concatenate([scalars, limits.lo.reshape(-1), limits.hi.reshape(-1),
+                          planar_parameters, limits.drive.reshape(-1)]).astype(float)
+    assert out.shape == (CONFIG,), out.shape
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _reference_at(running, t, out):
+    """`Motion.at(t)` of a packed motion: angle, velocity, acceleration into out (3, 2)."""
+    s = t - running[0]
+    k = int(running[1])
+    if k == 0 or s >= running[2 + k]:
+        for j in range(2):
+            out[0, j] = running[3 + 11 * k + j]
+            out[1, j] = 0.0
+            out[2, j] = 0.0
+        return
+    i = 0
+    while i < k - 1 and s >= running[2 + i + 1]:
+        i += 1
+    u = max(s, 0.0) - running[2 + i]
+    for j in range(2):
+        c = running[3 + k + 10 * i + 5 * j:3 + k + 10 * i + 5 * j + 5]
+        out[0, j] = (((c[4] * u + c[3]) * u + c[2]) * u + c[1]) * u + c[0]
+        out[1, j] = ((4.0 * c[4] * u + 3.0 * c[3]) * u + 2.0 * c[2]) * u + c[1]
+        out[2, j] = (12.0 * c[4] * u + 6.0 * c[3]) * u + 2.0 * c[2]
+
+
+@numba.njit(cache=True, nogil=True)
+def check_segment_start(message, offset, now, running, config, out):
+    """Steps 1-3 (`check_segment`'s finiteness, timing, continuity) of the segment message at
+    `message[offset:]` (uint8, authenticated) against the packed running motion at its t_a;
+    now: arm time of the next tick [s]; config: `limits_config`. The `Verdict` (int; 0: go
+    on to the motion); out[OUT_BODY:] receives the body."""
+    body = out[OUT_BODY:OUT_BODY + BODY_VALUES]
+    raw = body.view(np.uint8)
+    start = offset + 10                             # HEADER.size, checked at import
+    for i in range(8 * BODY_VALUES):
+        raw[i] = message[start + i]
+    out[OUT_CODE] = -1.0
+    out[OUT_VALUE] = np.nan
+    for v in body:
+        if not np.isfinite(v):
+            return 6                                # NOT_FINITE
+    t_a, t_star, T = body[0], body[1], body[2]
+    tau = t_star - t_a
+    if not (tau > 0.0 and T > 0.0 and tau + T <= config[4]):
+        return 7                                    # BAD_TIMING
+    if not (now <= t_a <= now + config[3]):
+        return 7
+    ref = np.empty((3, 2))
+    _reference_at(running, t_a, ref)
+    for q in range(3):
+        scale = 2.0 if q == 2 else 1.0              # θ̈(t_a) = 2 c2
+        for j in range(2):
+            if not abs(scale * body[3 + 5 * j + q] - ref[q, j]) <= config[q]:
+                return 8                            # DISCONTINUOUS
+    return 0
+
+
+@numba.njit(cache=True, nogil=True)
+def check_motion_pack(pack, config, out):
+    """`check_motion` (method "compiled") of a packed motion: the `Verdict` (int); on a limit
+    violation out[OUT_CODE], out[OUT_VALUE] receive `first_violation`'s code and the value."""
+    out[OUT_CODE] = -1.0
+    out[OUT_VALUE] = np.nan
+    k = int(pack[1])
+    if k > 0:                                       # at rest at the end of the last piece
+        L = pack[2 + k] - pack[2 + k - 1]
+        for j in range(2):
+            f = pack[3 + k + 10 * (k - 1) + 5 * j:3 + k + 10 * (k - 1) + 5 * j + 5]
+            v_end = abs(((4.0 * f[4] * L + 3.0 * f[3]) * L + 2.0 * f[2]) * L + f[1])
+            a_end = abs((12.0 * f[4] * L + 6.0 * f[3]) * L + 2.0 * f[2])
+            if not (v_end <= config[5] and a_end <= config[5]):
+                return 14                           # NOT_AT_REST
+    if k > 0:
+        coefficients = pack[3 + k:3 + 11 * k].copy().reshape(k, 2, 5)
+        breaks = pack[2:3 + k].copy()
+    else:                                           # a hold: one constant piece of length 0
+        coefficients = np.zeros((1, 2, 5))
+        coefficients[0, 0, 0], coefficients[0, 1, 0] = pack[3], pack[4]
+        breaks = np.zeros(2)
+    lo, hi = ranges_and_torques_at_ticks(coefficients, breaks, pack[0], config[6],
+                                         config[28:38], config[38:40], config[40:42])
+    code = first_violation(lo, hi, config[8:18].copy().reshape(5, 2),
+                           config[18:28].copy().reshape(5, 2), config[7])
+    if code < 0:
+        return 0                                    # ACCEPTED
+    q, j, side = code // 4, (code % 4) // 2, code % 2
+    out[OUT_CODE] = code
+    out[OUT_VALUE] = lo[q, j] if side else hi[q, j]
+    return 9 + q                                    # ANGLE, VELOCITY, ..., TORQUE
+
+
+def warm_up(config: np.ndarray) -> None:
+    """Compile (or load from numba's cache) both kernels for the server's argument types,
+    before it listens: else the first segment would wait for them, holding the lock."""
+    pack = np.zeros(5)                                  # a hold at the origin
+    out = np.zeros(OUT)
+    check_segment_start(np.zeros(HEADER.size + 8 * BODY_VALUES, dtype=np.uint8), 0, 0.0,
+                        pack, config, out)
+    check_motion_pack(pack, config, out)
+
+
+assert HEADER.size == 10
+assert [int(v) for v in (Verdict.NOT_FINITE, Verdict.BAD_TIMING, Verdict.DISCONTINUOUS,
+                         Verdict.NOT_AT_REST, Verdict.ANGLE, Verdict.TORQUE)] == \
+    [6, 7, 8, 14, 9, 13]
