@@ -84,9 +84,12 @@ def test_validate_flights_json_has_the_chain_keys(tmp_path, capsys):
     assert main(["validate-flights", str(tmp_path), "--limit", "3", "--json", "--quiet"]) == 0
     row = json.loads(capsys.readouterr().out)["classes"][0]
     keys = {"t_plan", "median_error_m", "worst_error_m", "median_error_ideal_m", "mean_nis",
-            "converged", "gated_frames"}
+            "converged", "gated_frames", "median_error_crb_floor_m", "worst_error_crb_floor_m",
+            "crb_floor_target_fraction", "crb_floor_per_flight"}
     assert [c["t_plan"] for c in row["chain"]] == [0.10, 0.15, 0.20]
     assert all(keys <= set(c) for c in row["chain"] + row["chain_baseline"])
+    per = row["chain"][1]["crb_floor_per_flight"]
+    assert len(per) == 3 and all(p["rms_m"] >= p["crb_rms_m"] > 0 for p in per)
 
 
 def test_plot_real_chain_writes_a_png(tmp_path, capsys):
@@ -201,3 +204,18 @@ def test_bad_chain_settings_are_refused_naming_them(changes, needle):
     with pytest.raises(InputError, match=needle):
         ChainSettings(**changes)
 
+
+
+def test_the_cramer_rao_floor_is_reported_per_class_and_flight(report):
+    """Per plan time the floor's expected median <= worst, its fraction of draws meeting the
+    target a probability, one bound per flight, and the bound shrinking with the plan time
+    (5 topspin flights: measured √tr C_T median 12.2 / 7.1 / 5.6 mm, the floor's median
+    9.8 / 5.9 / 4.9 mm at 0.10 / 0.15 / 0.20 s)."""
+    med = []
+    for c in report.chain:
+        assert 0.0 < c.median_error_crb_floor_m <= c.worst_error_crb_floor_m < 0.1
+        assert 0.0 <= c.crb_floor_target_fraction <= 1.0
+        assert [fp.name for fp in c.crb_floor_flights] == [f.name for f in report.chain_input]
+        assert c.median_crb_rms_m > 0.0 and c.median_model_error_m > 0.0
+        med.append(c.median_crb_rms_m)
+    assert med[0] > med[1] > med[2]

@@ -5,7 +5,9 @@ state (the whole-flight fit, hindsight), the chain as built (the estimator on th
 to the plan time, with the other flights' residual template, calibrated R and online
 coefficients) and the uncorrected chain the
 issue first measured, and the same filter with each flight's own (hindsight) coefficients, the
-state part of the floor; medians (lines) and worst flights (dashed), and below, the mean velocity
+state part of the floor; the Cramér–Rao floor (`wambat.estimation.floor`, black: the best any
+estimator of the model can do from those samples, with the hindsight fit's miss at the target);
+medians (lines) and worst flights (dashed), and below, the mean velocity
 bias along the track against the whole-flight fit with the filter's mean σ. The numbers are
 `wambat validate-flights`' `chain` (same run, `wambat.prediction.real_flights`).
 """
@@ -61,6 +63,10 @@ def _real_chain(args: argparse.Namespace) -> dict:
                                  "known_coefficients_median_mm": [
                                      1e3 * c.median_error_known_coefficients_m
                                      for c in r.chain],
+                                 "crb_floor_median_mm": [1e3 * c.median_error_crb_floor_m
+                                                         for c in r.chain],
+                                 "crb_floor_worst_mm": [1e3 * c.worst_error_crb_floor_m
+                                                        for c in r.chain],
                                  "velocity_bias_cm_s": [1e2 * c.velocity_bias_m_s
                                                         for c in r.chain],
                                  "baseline_velocity_bias_cm_s": [1e2 * c.velocity_bias_m_s
@@ -91,7 +97,11 @@ def _draw(reports, path: Path) -> None:
                    [c.median_error_known_coefficients_m for c in r.chain],
                    [c.worst_error_known_coefficients_m for c in r.chain]))
         ax.plot(t, 1e3 * np.array([c.median_error_floor_m for c in r.chain]), "s:",
-                color="k", ms=3, label="floor √(own² + ideal²) median")
+                color="0.45", ms=3, label="√(own² + ideal²) median")
+        ax.plot(t, 1e3 * np.array([c.median_error_crb_floor_m for c in r.chain]), "-",
+                color="k", lw=2, label="Cramér–Rao floor median")
+        ax.plot(t, 1e3 * np.array([c.worst_error_crb_floor_m for c in r.chain]), "--",
+                color="k", lw=1.2, label="worst")
         for label, color, med, worst in series:
             ax.plot(t, 1e3 * np.array(med), "o-", color=color, label=f"{label} median")
             ax.plot(t, 1e3 * np.array(worst), "--", color=color, alpha=0.6, label="worst")

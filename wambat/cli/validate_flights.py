@@ -82,7 +82,13 @@ def run(args: argparse.Namespace) -> dict:
                  "with each flight's own whole-flight coefficients fixed (hindsight, a diagnostic "
                  "of the floor: the error left by the state known from the samples alone); "
                  "*_floor_m: per flight the root sum of squares of that and the ideal-state "
-                 "error (the floor if the two parts were independent)",
+                 "error (the floor if the two parts were independent); *_crb_floor_m: the "
+                 "Cramer-Rao floor (wambat.estimation.floor): per flight the bound of the "
+                 "model's prediction at the target from the samples up to t_plan with the "
+                 "chain's R(t) and class prior (crb_rms_m = sqrt(trace)), plus the hindsight "
+                 "fit's miss at the target (model_error_m); the class median and worst "
+                 "expected over seeded draws, crb_floor_target_fraction = the fraction of "
+                 "draws with median <= 6 mm and worst <= 15 mm",
         "classes": [_class_row(r) for r in reports],
     }
     if args.per_flight:
@@ -132,7 +138,16 @@ def _chain_row(c) -> dict:
             "median_prediction_rms_known_coefficients_m":
                 c.median_prediction_rms_known_coefficients_m,
             "median_error_floor_m": c.median_error_floor_m,
-            "worst_error_floor_m": c.worst_error_floor_m}
+            "worst_error_floor_m": c.worst_error_floor_m,
+            "median_error_crb_floor_m": c.median_error_crb_floor_m,
+            "worst_error_crb_floor_m": c.worst_error_crb_floor_m,
+            "crb_floor_target_fraction": c.crb_floor_target_fraction,
+            "median_crb_rms_m": c.median_crb_rms_m,
+            "median_model_error_m": c.median_model_error_m,
+            "crb_floor_per_flight": [
+                {"flight": fp.name, "samples": fp.samples, "crb_rms_m": fp.crb_rms_m,
+                 "model_error_m": float(np.linalg.norm(fp.model_error)), "rms_m": fp.rms_m}
+                for fp in c.crb_floor_flights]}
 
 
 def _print_table(result: dict) -> None:

@@ -62,6 +62,7 @@ INIT_OUTLIER_SIGMA = 6.0   # an initial-fit residual beyond this many σ drops t
 MAX_FRAME_GAP = 0.5        # [s] a frame later than this after the last one is refused: the
 #                            whole flights last < 1 s and a 0.5 s gap is 70-90 lost frames
 RESYNC_FRAMES = 3          # this many time-refused frames in a row, in order, restart the filter
+_Var = float | tuple[float, float] | None  # a measurement's variance [m²]: both, or (r_x, r_y)
 
 
 class FrameStatus(enum.Enum):
@@ -193,6 +194,14 @@ def initial_state(t: np.ndarray, z: np.ndarray,
     return np.concatenate([coef[0], coef[1]]), target - a @ coef
 
 
+def _variance(variance) -> float | tuple[float, float]:
+    """A measurement's variance [m²]: a positive number, or (r_x, r_y) positive numbers."""
+    if np.ndim(variance) == 0:
+        return positive("variance", variance)
+    v = real_array("variance (r_x, r_y) [m²]", variance, shape=(2,), exact=True)
+    return positive("variance r_x", float(v[0])), positive("variance r_y", float(v[1]))
+
+
 def _h_jacobian(x: np.ndarray) -> np.ndarray:
     H = np.zeros((2, x.shape[0]))
     H[0, 0] = H[1, 1] = 1.0                                # H = (U₂, 0), eq. (90)
@@ -223,7 +232,7 @@ class FlightEKF:
         self._ekf = ExtendedKalmanFilter(dim_x=s.dim_x, dim_z=2)
         self._ekf.R = np.eye(2) * s.measurement_noise
         self._t: float | None = None          # time of the current estimate
-        self._buffer: list[tuple[float, np.ndarray, float, float | None]] = []  # (t, z, ω, r)
+        self._buffer: list[tuple[float, np.ndarray, float, _Var]] = []  # (t, z, ω, r)
         self._last_t: float | None = None      # time of the last accepted frame
         self._n_gated_row = 0
         self._time_refused: list[tuple[float, np.ndarray | None, float]] = []  # in a row
@@ -263,20 +272,23 @@ class FlightEKF:
         self._ekf.x_prior, self._ekf.P_prior = x.copy(), P.copy()
         self._t = t
 
-    def _correct(self, z: np.ndarray, gate: bool, r: float | None = None) -> tuple[bool, float]:
+    def _correct(self, z: np.ndarray, gate: bool,
+                 r: _Var = None) -> tuple[bool, float]:
         """Gate z on its NIS, then filterpy's EKF update; returns (accepted, NIS).
 
-        r: this measurement's variance per coordinate [m²] (None: the settings' R).
+        r: this measurement's variance [m²], one for both coordinates or (r_x, r_y) (None:
+        the settings' R); R = diag(r_x, r_y).
         """
         P = self._ekf.P
         y = z - self._ekf.x[:2]
         if r is None:
             r = self.settings.measurement_noise
-        a, b, d = P[0, 0] + r, P[0, 1], P[1, 1] + r           # S = H P Hᵀ + R (2 × 2)
+        rx, ry = (r, r) if isinstance(r, float) else r
+        a, b, d = P[0, 0] + rx, P[0, 1], P[1, 1] + ry         # S = H P Hᵀ + R (2 × 2)
         nis = float((d * y[0] * y[0] - 2.0 * b * y[0] * y[1] + a * y[1] * y[1]) / (a * d - b * b))
         if gate and not nis <= self.settings.gate_chi2:
             return False, nis
-        self._ekf.update(z, _h_jacobian, _hx, R=np.eye(2) * r)
+        self._ekf.update(z, _h_jacobian, _hx, R=np.diag([rx, ry]))
         self._ekf.P = 0.5 * (self._ekf.P + self._ekf.P.T)
         return True, nis
 
@@ -317,17 +329,18 @@ class FlightEKF:
             return False
 
     def step(self, t: float, z: np.ndarray | None, omega: float = 0.0,
-             variance: float | None = None) -> FilterStep:
+             variance: float | tuple[float, float] | None = None) -> FilterStep:
         """Process the frame taken at time t [s] with measured position z (2,) [m] or None.
 
         omega: the object's angular velocity over the interval ending at t [rad/s] (the
-        EKF's input, from the spin fit). variance: this measurement's noise variance per
-        coordinate [m²] (a tracker's own figure or a calibrated noise model; None: the
-        settings' R). Never raises on bad measured values (NaN, out of view, outliers, stale
-        times): the returned status says what happened. A z of the wrong shape or a variance
-        that is not a positive finite number is a caller's bug and raises InputError.
+        EKF's input, from the spin fit). variance: this measurement's noise variance [m²],
+        one for both coordinates or (r_x, r_y) (a tracker's own figure or a calibrated noise
+        model; None: the settings' R). Never raises on bad measured values (NaN, out of view,
+        outliers, stale times): the returned status says what happened. A z of the wrong
+        shape or a variance that is not a positive finite number (or two) is a caller's bug
+        and raises InputError.
         """
-        r = None if variance is None else positive("variance", variance)
+        r = None if variance is None else _variance(variance)
         if z is not None:
             # a caller's bug (not a bad frame): strings, bools, complex or another shape raise
             z = real_array("measurement (world (x, y) [m])", z, shape=(2,), exact=True)

@@ -179,11 +179,12 @@ class HybridEstimator:
             c.gated = self.spin.n_rejected
 
     def update(self, t: float, measurement=None, angle=None,
-               variance: float | None = None) -> Estimate:
+               variance: float | tuple[float, float] | None = None) -> Estimate:
         """Process the frame taken at t [s].
 
         measurement: position (2,) [m] or None; angle: rotation angle [rad] or None;
-        variance: the position's noise variance per coordinate [m²] (None: the settings' R).
+        variance: the position's noise variance [m²], one for both coordinates or (r_x, r_y)
+        (None: the settings' R).
         A time, measurement or angle that is not a real number of its shape (a string, a bool,
         a complex number) is a caller's bug and raises InputError; a NaN one is a bad frame,
         refused in the returned status.

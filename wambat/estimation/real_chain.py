@@ -49,6 +49,7 @@ from scipy.stats import chi2
 
 from wambat.errors import InputError
 from wambat.estimation.ekf import DEFAULT_GATE_CHI2, PAPER_R, EKFSettings, FrameStatus
+from wambat.estimation.floor import FloorPoint, bound, summarize_floor
 from wambat.estimation.hybrid import HybridEstimator, HybridSettings
 from wambat.model.flight import rk4
 from wambat.validate import non_negative, positive
@@ -82,6 +83,7 @@ class ChainSettings:
     gate_chi2: float = DEFAULT_GATE_CHI2  # the EKF's NIS gate (χ²₂ at 1 − 10⁻⁴)
     launch_prior_coupled: bool = True     # False: the launch state's prior alone, and the
     #   coefficients' class prior (mean, σ) independent of it
+    noise_per_coordinate: bool = False    # R(t) per coordinate (x along the track, y)
 
     def __post_init__(self):
         for t in self.plan_times:
@@ -167,6 +169,16 @@ class ChainSummary:
     # part (samples up to t_p) and the coefficient part (the class prior) were independent.
     median_error_floor_m: float = math.nan
     worst_error_floor_m: float = math.nan
+    # The Cramér–Rao floor (`wambat.estimation.floor`): the best any estimator of the model can
+    # do from the samples up to t_p with this R(t) and the class prior, plus the hindsight
+    # fit's miss at the target; expected class median and worst, the fraction of draws that
+    # meet the 6 / 15 mm target, and per flight its bound.
+    median_error_crb_floor_m: float = math.nan
+    worst_error_crb_floor_m: float = math.nan
+    crb_floor_target_fraction: float = math.nan
+    median_crb_rms_m: float = math.nan          # √tr C_T, median over flights
+    median_model_error_m: float = math.nan      # |b|, median over flights
+    crb_floor_flights: tuple[FloorPoint, ...] = ()
 
 
 def _residuals(f: ChainFlight) -> np.ndarray:
@@ -188,13 +200,15 @@ def _template(flights: Sequence[ChainFlight], j: int, res: list[np.ndarray]) -> 
     return out
 
 
-def _profile(flights: Sequence[ChainFlight], j: int, res: list[np.ndarray]) -> np.ndarray:
-    """(n,) noise variance per coordinate at flight j's times [m²]: in each NOISE_BIN-long bin
-    of time since the first sample, the scatter of the other flights' own-fit residuals about
-    their mean there (the template's part removed), averaged over the two coordinates."""
+def _profile(flights: Sequence[ChainFlight], j: int, res: list[np.ndarray],
+             per_coordinate: bool = False) -> np.ndarray:
+    """Noise variance at flight j's times [m²]: in each NOISE_BIN-long bin of time since the
+    first sample, the scatter of the other flights' own-fit residuals about their median
+    there (the template's part removed), averaged over the two coordinates, (n,); or, with
+    per_coordinate, per coordinate, (n, 2) columns x (along the track) and y."""
     t = flights[j].t
     edges = np.arange(0.0, max(float(f.t[-1]) for f in flights) + NOISE_BIN, NOISE_BIN)
-    var = np.full(edges.size, np.nan)
+    var = np.full((edges.size, 2), np.nan)
     pooled = [(flights[i].t, res[i]) for i in range(len(flights)) if i != j]
     for b, lo in enumerate(edges):
         vals = [r[(tt >= lo) & (tt < lo + NOISE_BIN)] for tt, r in pooled]
@@ -203,10 +217,14 @@ def _profile(flights: Sequence[ChainFlight], j: int, res: list[np.ndarray]) -> n
             stack = np.concatenate(vals)
             if stack.shape[0] >= 2:  # robust: (1.4826 MAD)², outliers do not inflate it
                 mad = np.median(np.abs(stack - np.median(stack, axis=0)), axis=0)
-                var[b] = max(float(np.mean((MAD_TO_SIGMA * mad) ** 2)), MIN_VARIANCE)
-    known = np.flatnonzero(np.isfinite(var))
-    var = np.interp(np.arange(edges.size), known, var[known])  # empty bins: neighbours
-    return var[np.minimum((t / NOISE_BIN).astype(int), edges.size - 1)]
+                v = (MAD_TO_SIGMA * mad) ** 2
+                var[b] = v if per_coordinate else np.mean(v)
+    var = np.maximum(var, MIN_VARIANCE)
+    known = np.flatnonzero(np.isfinite(var[:, 0]))
+    var = np.stack([np.interp(np.arange(edges.size), known, var[known, c]) for c in range(2)],
+                   axis=1)  # empty bins: neighbours
+    out = var[np.minimum((t / NOISE_BIN).astype(int), edges.size - 1)]
+    return out if per_coordinate else out[:, 0]
 
 
 def _estimator(f: ChainFlight, R: float, s: ChainSettings,
@@ -247,12 +265,13 @@ def _chain_one(f: ChainFlight, z: np.ndarray, var: np.ndarray,
                s: ChainSettings, prior: tuple | None = None) -> list[ChainPoint]:
     R = float(np.median(var))
     est = _estimator(f, R, s, prior)
+    rxy = var if var.ndim == 2 else np.stack([var, var], axis=1)  # (n, 2) [m²]
     t_target, target = float(f.t[-1]), f.z[-1]
     points, i, e = [], 0, None
     nis_sum, nis_n = 0.0, 0
     for t_p in sorted(s.plan_times):
         while i < f.t.size - 1 and f.t[i] <= t_p + 1e-9:   # never the target sample itself
-            e = est.update(f.t[i], z[i], None, float(var[i]))
+            e = est.update(f.t[i], z[i], None, (float(rxy[i, 0]), float(rxy[i, 1])))
             if e.status is FrameStatus.UPDATED and math.isfinite(e.nis):  # gated: not counted
                 nis_sum += e.nis
                 nis_n += 1
@@ -279,7 +298,7 @@ def _chain_one(f: ChainFlight, z: np.ndarray, var: np.ndarray,
             float(math.sqrt(u @ e.covariance[2:, 2:] @ u)),
             float(d @ np.linalg.solve(e.covariance, d)),
             float(math.sqrt(np.trace(ahead.covariance[:2, :2]))),
-            float(miss @ np.linalg.solve(ahead.covariance[:2, :2] + var[-1] * np.eye(2), miss)),
+            float(miss @ np.linalg.solve(ahead.covariance[:2, :2] + np.diag(rxy[-1]), miss)),
             nis_sum, nis_n,
             bool(e.converged),
             e.counters.gated, e.counters.resets, R))
@@ -294,8 +313,8 @@ def prepare(flights: Sequence[ChainFlight],
     res = [_residuals(f) for f in flights]
     zs = [f.z - _template(flights, j, res) if s.residual_template else f.z
           for j, f in enumerate(flights)]
-    var = [_profile(flights, j, res) if s.noise_profile else np.full(f.t.size, s.measurement_noise)
-           for j, f in enumerate(flights)]
+    var = [_profile(flights, j, res, s.noise_per_coordinate) if s.noise_profile
+           else np.full(f.t.size, s.measurement_noise) for j, f in enumerate(flights)]
     if s.calibrate_noise:  # NIS ∝ 1/R (q = 0, diffuse P₀): R · mean NIS / 2, leave-one-out
         last = replace(s, plan_times=(max(s.plan_times),), launch_prior=0.0)
         pilot = [_chain_one(f, z, v, last)[-1] for f, z, v in zip(flights, zs, var, strict=True)]
@@ -322,10 +341,27 @@ def run_chain(flights: Sequence[ChainFlight],
                       for k in range(len(s.plan_times)))
     if all(math.isfinite(f.own_e_d) and math.isfinite(f.own_k) for f in flights):
         known = _known_coefficients(flights, zs, var, s)
-        summaries = tuple(_with_known(c, [pts[k] for pts in known],
-                                      [pts[k] for pts in per_flight])
+        summaries = tuple(_with_crb_floor(_with_known(c, [pts[k] for pts in known],
+                                                      [pts[k] for pts in per_flight]),
+                                          flights, var)
                           for k, c in enumerate(summaries))
     return summaries, per_flight
+
+
+def _with_crb_floor(c: ChainSummary, flights: Sequence[ChainFlight],
+                    var: list[np.ndarray]) -> ChainSummary:
+    """The summary with the Cramér–Rao floor at its plan time (needs the own fits)."""
+    points = []
+    for f, v in zip(flights, var, strict=True):
+        p0, v0 = (x[0] for x in f.own(f.t[:1]))
+        theta = np.array([*p0, *v0, f.own_e_d, f.own_k])
+        points.append(bound(f.t, f.z, v, theta, (f.e_d_sigma, f.k_sigma), c.t_plan, f.name))
+    fl = summarize_floor(points)
+    return replace(c, median_error_crb_floor_m=fl.median_m, worst_error_crb_floor_m=fl.worst_m,
+                   crb_floor_target_fraction=fl.target_fraction,
+                   median_crb_rms_m=fl.median_crb_rms_m,
+                   median_model_error_m=fl.median_model_error_m,
+                   crb_floor_flights=tuple(points))
 
 
 def _known_coefficients(flights: Sequence[ChainFlight], zs: list[np.ndarray],
