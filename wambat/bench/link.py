@@ -24,6 +24,14 @@ installation) for `--segments` streamed segments; on a machine shared with other
 the figure that does not depend on waiting for a core. `--realtime N` runs the server's
 threads and this client under SCHED_FIFO priority N (as a real-time arm loop runs) where
 the process may.
+
+`--breakdown` times each step of every round trip (`wambat.link.trace`: the server keeps
+its steps' CLOCK_MONOTONIC times, the client its own, matched by sequence): the client's
+validation and encoding (HMAC included), its send, the kernel's wake-up of the receive loop,
+recv, framing, HMAC verification, the replay check, the parse-and-check, the installation,
+the acknowledgement and its way back; as p50/p99/max [µs]. Off, the server's hot path only
+tests that tracing is off. `--busy-poll S`, `--pin NET CONTROL` and
+`--server-switch-interval S` pass the server's latency options (`wambat arm-server`).
 """
 
 from __future__ import annotations
@@ -49,7 +57,8 @@ from wambat.link.executor import Executor
 from wambat.link.protocol import SIZES, Decoded, Kind, Status, Verdict, decode, encode
 from wambat.link.safety import SafetyLimits, check_motion
 from wambat.link.segment import Motion, SwingSegment, hold
-from wambat.link.server import ArmServer
+from wambat.link.server import BUSY_POLL_MAX, ArmServer
+from wambat.link.trace import Step
 from wambat.model.arm import Arm, load_arm
 from wambat.output import say
 from wambat.trajectory.base import StartState, Terminal
@@ -139,6 +148,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--switch-interval", type=float, default=SWITCH_INTERVAL,
                         help="Python's thread switch interval during the run [s] (server, "
                              "client and simulated arm share this process and its GIL)")
+    parser.add_argument("--breakdown", action="store_true",
+                        help="time each step of every round trip (client and server)")
+    parser.add_argument("--busy-poll", type=float, default=0.0,
+                        help=f"the server's busy-poll window after each message [s] (0: off, "
+                             f"at most {BUSY_POLL_MAX:g}; burns its core meanwhile)")
+    parser.add_argument("--pin", type=int, nargs=2, default=None, metavar=("NET", "CONTROL"),
+                        help="the server's network and control threads on these CPUs")
+    parser.add_argument("--server-switch-interval", type=float, default=None,
+                        help="the server process's thread switch interval [s] (default: "
+                             "wambat arm-server's)")
 
 
 def _quantiles(seconds: list[float]) -> dict:
@@ -158,21 +177,46 @@ def at_rest(client: ArmClient, timeout: float = 5.0) -> Motion:
     raise StateError(f"the arm did not come to rest within {timeout:g} s")
 
 
-def _latency(arm: Arm, client: ArmClient, n: int, progress: bool) -> dict:
+CLIENT_STEPS = ("begin", "encoded", "sent", "answered")   # the client's stamps per round trip
+
+
+def _send_stamped(client: ArmClient, segment: SwingSegment, stamps: list[int]) -> None:
+    """`client.send` with its steps stamped (monotonic_ns): validated and encoded (the
+    sequence and HMAC included), then handed to the socket."""
+    segment.validated()
+    client.sequence += 1
+    message = encode(client.key, client.sequence, segment)
+    stamps.append(time.monotonic_ns())
+    client.sock.sendall(message)
+    stamps.append(time.monotonic_ns())
+
+
+def _latency(arm: Arm, client: ArmClient, n: int, progress: bool,
+             breakdown: bool = False) -> dict:
     """n request/answer round trips; the arm's own receive and decision times (host
-    monotonic clock, in its status) against the client's send time."""
+    monotonic clock, in its status) against the client's send time. With `breakdown`, the
+    client's steps per accepted segment too (`_latency`'s "client_steps": sequence, then
+    CLIENT_STEPS [ns])."""
     planner = SwingStream(arm, HOME, AWAY, motion=at_rest(client))
     transport, execution, round_trip, refused = [], [], [], 0
+    steps: list[list[int]] = []
     for i in range(n):
         segment = planner.next(client.arm_time())
+        stamps = [time.monotonic_ns()]
         t0 = time.monotonic()
-        client.send(segment)
+        if breakdown:
+            _send_stamped(client, segment, stamps)
+        else:
+            client.send(segment)
         status = client.receive()
+        stamps.append(time.monotonic_ns())
         round_trip.append(time.monotonic() - t0)
         if status.verdict is Verdict.ACCEPTED:
             planner.accepted(segment)
             transport.append(status.received - t0)
             execution.append(status.decided - t0)
+            if breakdown:
+                steps.append([client.sequence, *stamps])
         else:
             refused += 1
         if progress and i % 100 == 0:
@@ -183,6 +227,44 @@ def _latency(arm: Arm, client: ArmClient, n: int, progress: bool) -> dict:
     e = out["send_to_execution"]
     out["meets_p50"] = e["p50_ms"] * 1e-3 <= TARGET_P50_S
     out["meets_p99"] = e["p99_ms"] * 1e-3 < TARGET_P99_S
+    if breakdown:
+        out["client_steps"] = steps
+    return out
+
+
+# (name, from, to): the intervals of a round trip; "c:" the client's stamps, else `Step`s
+INTERVALS = (("client_validate_encode", "c:begin", "c:encoded"),
+             ("client_send", "c:encoded", "c:sent"),
+             ("wake_up", "c:sent", "WOKE"), ("recv", "WOKE", "RECEIVED"),
+             ("framing", "RECEIVED", "FRAMED"), ("hmac", "FRAMED", "VERIFIED"),
+             ("replay_check", "VERIFIED", "SEQUENCED"), ("parse_and_check", "SEQUENCED",
+                                                          "CHECKED"),
+             ("install", "CHECKED", "INSTALLED"), ("ack", "INSTALLED", "ACKED"),
+             ("ack_to_client", "ACKED", "c:answered"),
+             ("send_to_execution", "c:begin", "INSTALLED"))
+
+
+def breakdown(client_steps: list[list[int]], server_rows: np.ndarray) -> dict:
+    """Per interval of INTERVALS, p50/p99/max [µs] over the round trips both sides
+    recorded (matched by sequence)."""
+    rows = {int(r[0]): r[1:] for r in np.asarray(server_rows, dtype=np.int64)}
+    times: dict[str, list[float]] = {name: [] for name, _, _ in INTERVALS}
+    for sequence, *stamps in client_steps:
+        server = rows.get(int(sequence))
+        if server is None:
+            continue
+
+        def at(name: str, server=server, stamps=stamps) -> int:
+            if name.startswith("c:"):
+                return stamps[CLIENT_STEPS.index(name[2:])]
+            return int(server[Step[name]])
+        for name, a, b in INTERVALS:
+            times[name].append((at(b) - at(a)) / 1e3)
+    out: dict = {"n": len(times["wake_up"])}
+    for name, values in times.items():
+        v = np.asarray(values, dtype=float)
+        out[name] = ({"p50_us": float(np.percentile(v, 50)), "p99_us": float(np.percentile(v, 99)),
+                      "max_us": float(v.max())} if v.size else None)
     return out
 
 
@@ -325,7 +407,8 @@ def _realtime(priority: int) -> bool:
 def _measure(arm: Arm, address, args: argparse.Namespace, progress: bool) -> dict:
     out: dict = {}
     with ArmClient(address, BENCH_KEY) as client:
-        out["latency"] = _latency(arm, client, int(args.segments), progress)
+        out["latency"] = _latency(arm, client, int(args.segments), progress,
+                                  bool(args.breakdown))
     if args.stream_seconds > 0.0:
         with ArmClient(address, BENCH_KEY) as client:
             out["stream"] = stream(arm, client, float(args.stream_seconds), float(args.rate),
@@ -343,12 +426,19 @@ def _in_process(arm: Arm, args: argparse.Namespace, progress: bool) -> dict:
     from wambat.sim.link_backend import SimulatedWam
 
     with ArmServer(arm, SimulatedWam(arm, angle=HOME), BENCH_KEY, watchdog=1.0,
-                   realtime=int(args.realtime)) as server:
+                   realtime=int(args.realtime), trace=_trace_capacity(args),
+                   busy_poll=float(args.busy_poll),
+                   pin=tuple(args.pin) if args.pin else None) as server:
         out = _measure(arm, server.address, args, progress)
     s = server.stats
     out["server"] = {"ticks": s.ticks, "late_ticks": s.late_ticks,
                      "refused": {v.name: n for v, n in s.refused.items()}}
+    out["_trace"] = server.trace_rows()
     return out
+
+
+def _trace_capacity(args: argparse.Namespace) -> int:
+    return int(args.segments) + 10 if args.breakdown else 0
 
 
 def _own_process(arm: Arm, args: argparse.Namespace, progress: bool) -> dict:
@@ -357,7 +447,12 @@ def _own_process(arm: Arm, args: argparse.Namespace, progress: bool) -> dict:
     env = dict(os.environ, WAMBAT_LINK_KEY=BENCH_KEY.decode())
     cmd = [sys.executable, "-m", "wambat.cli", "arm-server", "--port", str(port), "--json",
            "--quiet", "--watchdog", "1.0", "--start-pose", *map(str, HOME),
-           "--realtime", str(int(args.realtime))]
+           "--realtime", str(int(args.realtime)), "--trace", str(_trace_capacity(args)),
+           "--busy-poll", repr(float(args.busy_poll))]
+    if args.pin:
+        cmd += ["--pin", *map(str, args.pin)]
+    if args.server_switch_interval is not None:
+        cmd += ["--switch-interval", repr(float(args.server_switch_interval))]
     child = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
                              text=True)
     try:
@@ -382,7 +477,8 @@ def _own_process(arm: Arm, args: argparse.Namespace, progress: bool) -> dict:
     counters = json.loads(stdout) if stdout.strip() else {}
     out["server"] = {k: counters.get(k) for k in ("ticks", "late_ticks", "refused",
                                                   "watchdog_stops", "dropped_replies",
-                                                  "realtime_threads")}
+                                                  "realtime_threads", "switch_interval_s")}
+    out["_trace"] = np.asarray(counters.get("trace", []), dtype=np.int64).reshape(-1, 1 + len(Step))
     return out
 
 
@@ -394,6 +490,8 @@ def _run(arm: Arm, args: argparse.Namespace, progress_enabled: bool) -> dict:
         raise InputError(f"--server {args.server!r} is unknown; valid: {', '.join(MODES)}")
     if not 0 <= int(args.realtime) <= 49:
         raise InputError(f"--realtime {args.realtime!r} must lie in [0, 49]")
+    if not 0.0 <= float(args.busy_poll) <= BUSY_POLL_MAX:
+        raise InputError(f"--busy-poll {args.busy_poll!r} must lie in [0, {BUSY_POLL_MAX:g}] [s]")
     out: dict = {"server_mode": args.server, "switch_interval_s": float(args.switch_interval),
                  "message_bytes": {k.name.lower(): v for k, v in SIZES.items()},
                  "segment_fits_paper_packet": SIZES[Kind.SEGMENT] <= PAPER_PACKET_BYTES,
@@ -403,6 +501,10 @@ def _run(arm: Arm, args: argparse.Namespace, progress_enabled: bool) -> dict:
     out["parse_and_check"] = parse_and_check(arm, max(int(args.segments), 1))
     out["client_realtime"] = _realtime(int(args.realtime))
     out.update(MODES[args.server](arm, args, progress_enabled))
+    trace = out.pop("_trace")
+    steps = out["latency"].pop("client_steps", None)
+    if steps is not None:
+        out["breakdown"] = breakdown(steps, trace)
     out["load_average_after"] = list(os.getloadavg())
     if args.simulated_seconds > 0.0:
         started = time.monotonic()

@@ -7,6 +7,11 @@ and the server refuses to start without one. Runs for `--duration` seconds (0: u
 interrupted) and prints the link's counters. `--clock simulated` (backend "sim" only) serves
 closed-loop episodes (`wambat bat --arm`, `wambat campaign --arm`): no 500 Hz thread, the
 client's TICK requests step the simulated arm on the episode's clock.
+
+Latency options (docs/arm-link.md, "latency"): `--switch-interval` (Python's thread switch
+interval in this process, default SWITCH_INTERVAL: how long the network thread can wait for
+the GIL while the control thread's backend runs Python), `--busy-poll S`, `--pin NET
+CONTROL`, and `--trace N` (each step's time of the first N segments, in the `--json` output).
 """
 
 from __future__ import annotations
@@ -14,19 +19,22 @@ from __future__ import annotations
 import argparse
 import logging
 import os
+import sys
 from pathlib import Path
 
 from wambat.cli._args import count, real
 from wambat.errors import InputError
 from wambat.link.protocol import check_key
 from wambat.link.safety import DEFAULT_METHOD, METHODS
-from wambat.link.server import CLOCKS, DEFAULT_WATCHDOG, REALTIME_MAX, ArmServer
+from wambat.link.server import BUSY_POLL_MAX, CLOCKS, DEFAULT_WATCHDOG, REALTIME_MAX, ArmServer
 from wambat.model.arm import load_arm
 
 KEY_ENV = "WAMBAT_LINK_KEY"
 DEFAULT_PORT = 5016
 START_POSE = (0.0, 1.6)   # [rad] the simulated arm's pose at start (J1, J2)
 RUN_FOREVER_STEP = 3600.0  # [s] wait granularity when --duration is 0
+SWITCH_INTERVAL = 0.005    # [s] Python's own default, kept unless --switch-interval says
+TRACE_MAX = 1_000_000      # segments a --trace may keep
 
 
 def _sim_backend(arm, args):
@@ -62,6 +70,15 @@ def register(subparsers, common) -> None:
                    help="run time [s] (0: until Ctrl-C)")
     p.add_argument("--start-pose", type=float, nargs=2, default=list(START_POSE),
                    metavar=("PHI1", "PHI2"), help="simulated arm's start pose [rad]")
+    p.add_argument("--switch-interval", type=real(1e-6, 0.1), default=SWITCH_INTERVAL,
+                   help="Python's thread switch interval in this process [s]")
+    p.add_argument("--busy-poll", type=real(0.0, BUSY_POLL_MAX), default=0.0,
+                   help="after each message, poll the socket this long before waiting [s] "
+                        "(0: off; burns the network thread's core meanwhile)")
+    p.add_argument("--pin", type=count(0, 4095), nargs=2, default=None,
+                   metavar=("NET", "CONTROL"), help="the network and control threads' CPUs")
+    p.add_argument("--trace", type=count(0, TRACE_MAX), default=0,
+                   help="keep each step's time of the first N segments (in --json output)")
     p.set_defaults(func=run)
 
 
@@ -94,7 +111,10 @@ def run(args: argparse.Namespace) -> dict:
     arm = load_arm()
     server = ArmServer(arm, BACKENDS[args.backend](arm, args), key, host=args.host,
                        port=args.port, watchdog=args.watchdog, method=args.check,
-                       clock=args.clock, realtime=args.realtime)
+                       clock=args.clock, realtime=args.realtime, trace=args.trace,
+                       busy_poll=args.busy_poll,
+                       pin=tuple(args.pin) if args.pin is not None else None)
+    sys.setswitchinterval(args.switch_interval)
     with server:
         try:
             if args.duration > 0.0:
@@ -112,4 +132,5 @@ def run(args: argparse.Namespace) -> dict:
             "refused": {v.name: n for v, n in s.refused.items()},
             "watchdog_stops": s.watchdog_stops, "connections": s.connections,
             "dropped_replies": s.dropped_replies, "realtime_threads": s.realtime_threads,
-            "faults": s.faults}
+            "faults": s.faults, "switch_interval_s": sys.getswitchinterval(),
+            **({"trace": server.trace_rows().tolist()} if args.trace else {})}

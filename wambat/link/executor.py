@@ -35,6 +35,7 @@ from wambat.link.safety import (
 from wambat.link.segment import Motion, SwingSegment, hold, rest_motion
 from wambat.link.segment_check import (
     OUT,
+    OUT_BODY,
     OUT_CODE,
     OUT_VALUE,
     check_motion_pack,
@@ -145,9 +146,8 @@ class Executor:
         out = self._out
         verdict = check_segment_start(message, offset, now, running, self.config, out)
         if verdict == 0:
-            decoded = parse(message.data[offset:])
-            assert not isinstance(decoded, Verdict) and isinstance(decoded.content, SwingSegment)
-            motion = decoded.content.motion()
+            body = out[OUT_BODY:]                              # the kernel unpacked it
+            motion = SwingSegment(body[0], body[1], body[2], body[3:].reshape(2, 5)).motion()
             pack = pack_motion(motion)
             verdict = check_motion_pack(pack, self.config, out)
             if verdict == 0:

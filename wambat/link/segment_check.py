@@ -46,9 +46,12 @@ CONFIG = _CONFIG_SCALARS + 10 + 10 + 10 + 4          # + limits lo, hi (5, 2), p
 def pack_motion(motion: Motion) -> np.ndarray:
     """(3 + 11 k + 2,) float64 of a `Motion` of k pieces."""
     k = len(motion.coefficients)
-    return np.concatenate([[motion.t0, k], motion.breaks,
-                           np.asarray(motion.coefficients, dtype=float).reshape(-1),
-                           motion.hold_angle])
+    out = np.empty(5 + 11 * k)
+    out[0], out[1] = motion.t0, k
+    out[2:3 + k] = motion.breaks
+    out[3 + k:3 + 11 * k] = np.reshape(motion.coefficients, -1)
+    out[3 + 11 * k:] = motion.hold_angle
+    return out
 
 
 def motion_from_pack(pack: np.ndarray) -> Motion:
