@@ -54,7 +54,16 @@ from wambat.cli._args import count
 from wambat.errors import InputError, StateError
 from wambat.link.client import ArmClient
 from wambat.link.executor import Executor
-from wambat.link.protocol import SIZES, Decoded, Kind, Status, Verdict, decode, encode
+from wambat.link.protocol import (
+    SIZES,
+    Decoded,
+    Kind,
+    Status,
+    Verdict,
+    authenticate,
+    decode,
+    encode,
+)
 from wambat.link.safety import SafetyLimits, check_motion
 from wambat.link.segment import Motion, SwingSegment, hold
 from wambat.link.server import BUSY_POLL_MAX, ArmServer
@@ -360,9 +369,11 @@ def simulated_stream(arm: Arm, seconds: float, rate: float, key: bytes = BENCH_K
 
 
 def parse_and_check(arm: Arm, n: int, key: bytes = BENCH_KEY) -> dict:
-    """CPU time [µs] of the arm side's decode and submit for n segments of the planner
-    stand-in, one every 10 ms of arm time (no sockets, no threads)."""
-    executor = Executor(arm, SafetyLimits.from_arm(arm), np.asarray(HOME))
+    """CPU time [µs] of the arm side's work on n segments of the planner stand-in, one every
+    10 ms of arm time (no sockets, no threads): the reference path, `decode` then
+    `Executor.submit` ("decode", "submit", "decode_and_submit"), and the server's fast path,
+    `authenticate` then `Executor.submit_message` on the bytes ("fast": "authenticate",
+    "submit_message", "total"), each on its own executor."""
     planner = SwingStream(arm, HOME, AWAY, motion=hold(0.0, np.asarray(HOME)))
     messages = []
     for k in range(n):
@@ -372,6 +383,14 @@ def parse_and_check(arm: Arm, n: int, key: bytes = BENCH_KEY) -> dict:
         messages.append((t, encode(key, k + 1, segment)))
     clock = time.thread_time_ns
     empty = [-clock() + clock() for _ in range(200)]
+
+    def us(values) -> dict:
+        v = np.asarray(values, float) / 1e3
+        return {"p50_us": float(np.percentile(v, 50)), "p99_us": float(np.percentile(v, 99)),
+                "max_us": float(v.max())}
+
+    limits = SafetyLimits.from_arm(arm)
+    executor = Executor(arm, limits, np.asarray(HOME))
     decode_ns, submit_ns, refused = [], [], 0
     for t, message in messages:
         a = clock()
@@ -383,13 +402,23 @@ def parse_and_check(arm: Arm, n: int, key: bytes = BENCH_KEY) -> dict:
         executor.prune(t)
         decode_ns.append(b - a)
         submit_ns.append(c - b)
-
-    def us(values) -> dict:
-        v = np.asarray(values, float) / 1e3
-        return {"p50_us": float(np.percentile(v, 50)), "p99_us": float(np.percentile(v, 99)),
-                "max_us": float(v.max())}
+    fast = Executor(arm, limits, np.asarray(HOME))
+    auth_ns, fast_ns, fast_refused = [], [], 0
+    for t, message in messages:
+        array = np.frombuffer(bytearray(message), dtype=np.uint8)
+        a = clock()
+        refusal = authenticate(key, array.data)
+        b = clock()
+        assert refusal is None
+        fast_refused += not fast.submit_message(array, 0, t + CONTROL_PERIOD).ok
+        c = clock()
+        fast.prune(t)
+        auth_ns.append(b - a)
+        fast_ns.append(c - b)
     return {"n": n, "refused": refused, "decode": us(decode_ns), "submit": us(submit_ns),
             "decode_and_submit": us(np.add(decode_ns, submit_ns)),
+            "fast": {"refused": fast_refused, "authenticate": us(auth_ns),
+                     "submit_message": us(fast_ns), "total": us(np.add(auth_ns, fast_ns))},
             "clock_cost_us": float(np.median(empty)) / 1e3}
 
 
