@@ -4,6 +4,7 @@ ready motion as a reference, and a closed loop in which nothing reads the true p
 from __future__ import annotations
 
 import functools
+import json
 
 import numpy as np
 import pytest
@@ -106,6 +107,9 @@ def test_the_ready_start_reads_no_true_path(arm, monkeypatch):
     ready = ep.rest["ready"]
     assert ready is not None and ready["start"] >= ready["decided_at"]
     assert ep.plans > 0
+    last = ep.last_plan          # recorded for the audit of the strike against the plan
+    assert last is not None and last["t0"] < last["t_star"]
+    assert json.loads(json.dumps(ep.record()))["last_plan"]["t_star"] == last["t_star"]
     s = ep.series
     assert np.allclose(s.ref_angle[s.tick_t < ready["decided_at"]], NEUTRAL_POSE)
     before_strike = s.tick_t < (ep.strike.time if ep.strike is not None else np.inf)

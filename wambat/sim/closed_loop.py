@@ -29,7 +29,7 @@ from wambat.model.arm import Arm
 from wambat.sim.arm import JointReference, SimulatedArm
 from wambat.sim.camera import CAMERA_MODES, SimCamera, frame_times
 from wambat.sim.contact import ArmMotion, bat_shape, first_contact, resolve_strike
-from wambat.sim.episode import Episode, EpisodeSeries, Failure
+from wambat.sim.episode import Episode, EpisodeSeries, Failure, plan_record
 from wambat.sim.flight import fly
 from wambat.sim.noise import NoiseModel
 from wambat.sim.ready_start import NEUTRAL_POSE, ReadyStart
@@ -292,7 +292,7 @@ def run_episode(settings: EpisodeSettings, seed: int, index: int, rng: np.random
         max_tracking_error=max_err, redraws=throw.redraws, camera_mode=settings.camera_mode,
         strike_tracking=strike_tracking, series=series,
         rest={"rule": settings.rest, "pose": np.asarray(rest, float).tolist(),
-              "ready": ready_record})
+              "ready": ready_record}, last_plan=plan_record(last_plan))
 
 
 def _failure(plans, no_plans, strike, second, judgement, saturated, err) -> Failure | None:

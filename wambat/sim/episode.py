@@ -19,7 +19,7 @@ import numpy as np
 from wambat.sim.contact import Strike
 from wambat.sim.targets import Judgement
 
-__all__ = ["Episode", "EpisodeSeries", "Failure"]
+__all__ = ["Episode", "EpisodeSeries", "Failure", "plan_record"]
 
 
 class Failure(str, enum.Enum):
@@ -79,6 +79,9 @@ class Episode:
     # the start: rule (closed_loop.REST_RULES), the rest pose [rad], and for "ready" the ready
     # motion (decided_at: the estimate's time, target [rad], start, end [s]; None: none built)
     rest: dict | None = None
+    # the last plan switched in: t0, t*, the object predicted at t* (position, velocity, angle,
+    # spin), the planned contact point, normal, v_o⁺ and ω_o⁺ (`plan_record`)
+    last_plan: dict | None = None
     series: EpisodeSeries | None = field(default=None, repr=False)
 
     @property
@@ -103,4 +106,22 @@ class Episode:
                 "saturated_ticks": self.saturated_ticks,
                 "max_tracking_error": self.max_tracking_error, "redraws": self.redraws,
                 "camera_mode": self.camera_mode, "strike_tracking": self.strike_tracking,
-                "rest": self.rest, "series_file": series_file}
+                "rest": self.rest, "last_plan": self.last_plan, "series_file": series_file}
+
+
+def plan_record(plan) -> dict | None:
+    """The last plan switched in (a `wambat.planning.Plan`): its estimate time t0, t*, the
+    object it predicted at t* and the strike it planned; None without one (or for a planner
+    whose plan does not say these)."""
+    ob = getattr(plan, "object_at_t_star", None)
+    if ob is None:
+        return None
+    return {"t0": float(plan.t0), "t_star": float(plan.t_star),
+            "object_at_t_star": {"position": np.asarray(ob.position, float).tolist(),
+                                 "velocity": np.asarray(ob.velocity, float).tolist(),
+                                 "angle": float(ob.theta), "spin": float(ob.omega)},
+            "contact_point": np.asarray(plan.contact_point, float).tolist(),
+            "normal": np.asarray(plan.normal, float).tolist(),
+            "velocity_after": np.asarray(plan.velocity_after, float).tolist(),
+            "spin_after": float(plan.spin_after)}
+
