@@ -35,7 +35,7 @@ def test_a_segment_replaces_the_running_motion_from_its_t_a(executor):
 
 def test_a_refused_segment_leaves_the_plan_untouched(executor):
     before = [executor.reference(t)[0] for t in (0.1, 0.5, 2.0)]
-    bad = swing(executor.reference(0.1), 0.1, speed=(3.0, 2.5))
+    bad = swing(executor.reference(0.1), 0.1, speed=(1.7, 2.5))    # ω1 at t* > 1.6 rad/s
     assert executor.submit(bad, 0.0).verdict is Verdict.VELOCITY
     after = [executor.reference(t)[0] for t in (0.1, 0.5, 2.0)]
     assert all(np.array_equal(b, a) for b, a in zip(before, after, strict=True))
@@ -51,7 +51,7 @@ def test_watchdog_stop_from_mid_swing_is_within_limits_by_the_dense_referee(arm,
     plan_end = executor.end
     limits = executor.limits
     stops = 0
-    for t in np.linspace(0.02, 0.7, 6):
+    for t in np.linspace(0.02, plan_end - 0.02, 6):
         ex = Executor(arm, limits, START)
         assert ex.submit(seg, 0.0).ok
         outcome = ex.stop(float(t))
@@ -60,9 +60,11 @@ def test_watchdog_stop_from_mid_swing_is_within_limits_by_the_dense_referee(arm,
         assert outcome.kept == (motion.t0 == seg.t_a)
         assert check_motion(arm, motion, limits, "dense").ok
         stops += not outcome.kept
+        if t > seg.t_star:      # the swing's follow-through is the time-optimal stop: kept
+            assert outcome.kept
         _, velocity, acceleration = ex.reference(outcome.end + 0.01)
         assert np.allclose(velocity, 0.0, atol=1e-9) and np.allclose(acceleration, 0.0, atol=1e-9)
-    assert stops >= 4                       # most stops are new decelerations, not the swing's
+    assert stops >= 3                       # the stops before t* are new decelerations
     ex = Executor(arm, limits, START)
     assert ex.stop(1.0).duration == 0.0                                # at rest: a hold
 

@@ -1,17 +1,19 @@
 """The arm side's faster per-segment code gives the numbers of its reference forms: `Motion.at`
 (Python floats) equals `Motion.state` (NumPy) bit for bit, the compiled tick times equal
-`safety._tick_times`, and a follow-through so short that T³ underflows is refused, not a
-ZeroDivisionError in the server's thread."""
+`safety._tick_times`, the follow-through is the law's stop, and a T_f far too short is
+refused (not at rest), not an error in the server's thread."""
 
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from tests.link.helpers import START, swing
 from wambat.link.protocol import Verdict
 from wambat.link.safety import SafetyLimits, _tick_times, check_segment
 from wambat.link.safety_kernel import tick_times
-from wambat.link.segment import SwingSegment, rest_coefficients
+from wambat.link.segment import SwingSegment, arm_stop_limits
+from wambat.trajectory.follow_through import follow_through
 
 REST = (START, np.zeros(2), np.zeros(2))
 
@@ -25,12 +27,14 @@ def test_motion_at_equals_state_bit_for_bit():
         assert all(np.array_equal(a, s[:, 0]) for a, s in zip(at, state, strict=True)), t
 
 
-def test_follow_through_equals_rest_coefficients():
+def test_follow_through_is_the_law_of_trajectory_follow_through():
     segment = swing(REST, 0.1)
     motion = segment.motion()
     a, v, acc, _ = motion.state(np.array([segment.t_star]))
-    expected = rest_coefficients(a[:, 0], v[:, 0], acc[:, 0], segment.follow_through)
-    assert np.allclose(motion.coefficients[1], expected, rtol=1e-13, atol=1e-13)
+    expected = follow_through(a[:, 0], v[:, 0], acc[:, 0], arm_stop_limits())
+    assert np.allclose(motion.breaks[1:] - segment.tau, expected.breaks, rtol=0, atol=1e-15)
+    assert np.allclose(motion.coefficients[1:], expected.coefficients, rtol=1e-13, atol=1e-13)
+    assert motion.duration == pytest.approx(segment.tau + segment.follow_through, abs=1e-15)
 
 
 def test_compiled_tick_times_equal_the_reference():
@@ -49,8 +53,7 @@ def test_underflowing_follow_through_is_refused(arm):
     good = swing(REST, 0.1)
     tiny = SwingSegment(good.t_a, good.t_star, 1e-120, good.coefficients)
     result = check_segment(arm, tiny, REST, 0.1, limits)
-    assert result.verdict is not Verdict.ACCEPTED
-    assert not np.all(np.isfinite(tiny.motion().coefficients[1]))
+    assert result.verdict is Verdict.NOT_AT_REST         # the stop cut at T_f: not at rest
 
 
 def test_tag_is_hmac_sha256_of_the_message():

@@ -103,13 +103,19 @@ def test_all_three_methods_agree(arm, limits):
 @pytest.mark.parametrize("change, verdict", [
     (dict(speed=(1.7, 2.5)), Verdict.VELOCITY),                    # ω1 at t* > 1.6 rad/s
     (dict(target=(-0.38, 1.4), speed=(0.0, 0.0), tau=1.2), Verdict.ANGLE),  # WAM J2's stop
-    (dict(follow=0.15), Verdict.ACCELERATION),                     # too short a stop
+    (dict(speed=(0.0, 0.0)), Verdict.ACCELERATION),                # J1 brakes at 13.3 rad/s²
     (dict(tau=0.2), Verdict.JERK),
-    (dict(speed=(1.2, 4.0), follow=0.6), Verdict.ANGLE),           # J2 runs past its range
+    (dict(target=(0.6, 2.8), speed=(0.8, 3.0), tau=0.6), Verdict.ANGLE),  # J2's stop runs
+    # past its range (the follow-through law from 3 rad/s near J2's stop at 2.9077 rad)
 ])
 def test_out_of_limit_segments_are_refused_with_their_reason(arm, limits, change, verdict):
     result = check_segment(arm, swing(REST, 0.1, **change), REST, 0.0, limits)
     assert result.verdict is verdict and "outside" in result.detail
+
+
+def test_too_short_a_follow_through_is_refused_not_at_rest(arm, limits):
+    result = check_segment(arm, swing(REST, 0.1, follow=0.15), REST, 0.0, limits)
+    assert result.verdict is Verdict.NOT_AT_REST
 
 
 def test_the_wam_stop_cuts_the_papers_range(limits):

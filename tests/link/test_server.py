@@ -101,7 +101,7 @@ def test_ten_thousand_fuzzed_messages_none_executed_server_answers(server, arm):
             batch = [encode(KEY, 1, Heartbeat(1.0))] * BATCH
         elif kind == 8:                                        # authentic, out of limits/time
             seq, t_a = 100 + sent, server.arm_time() + 0.5
-            fast = swing(rest, t_a, speed=(3.0, 2.5))          # continuous, too fast
+            fast = swing(rest, t_a, speed=(1.7, 2.5))          # continuous, too fast
             batch = [encode(KEY, seq + i, fast if i % 2 else swing(rest, 0.0))  # or too late
                      for i in range(BATCH)]
         else:                                                  # framing errors: one per connection
@@ -263,11 +263,10 @@ def test_a_client_may_connect_as_soon_as_the_previous_one_closed(server):
 
 def test_a_stalled_stream_stops_the_arm_after_the_watchdog_time(server):
     """Connected but silent after one long swing: 0.3 s later the arm decelerates to rest,
-    well before the swing's own follow-through would have ended."""
+    well before the swing and its follow-through would have ended."""
     with ArmClient(server.address, KEY) as client:
         t_a = client.arm_time() + 0.05
-        seg = swing(server.executor.reference(t_a), t_a, speed=(0.3, 0.8), tau=0.35,
-                    follow=1.5)
+        seg = swing(server.executor.reference(t_a), t_a, speed=(0.3, 0.8), tau=1.2)
         assert client.request(seg).verdict is Verdict.ACCEPTED
         last = server.arm_time()
         planned_end = seg.motion().end

@@ -1,4 +1,5 @@
-"""Every returned state re-checked independently against the sixteen constraints of Fig. 10.
+"""Every returned state re-checked independently against the sixteen constraints of Fig. 10
+and the stop constraint (`wambat.planning.stopping`).
 
 The impact is solved again by the scalar `impact.solve` with W of (57) and eqs. (6), (7)
 written out here; the post-impact flight is predicted again (the planner's predictor on a fine
@@ -13,6 +14,7 @@ import pytest
 from scipy.optimize import brentq
 
 from tests.planning.helpers import at_rest, planner, true_state
+from tests.planning.test_stopping import recheck_stop
 from wambat.model.flight import simulate_reference
 from wambat.model.impact import inverse_inertia_object, solve
 from wambat.planning import ArmState, Plan
@@ -80,6 +82,7 @@ def recheck(plan: Plan, pl, arm_state: ArmState, limit_tol: float = 1e-9) -> Non
         for name in ("angle", "velocity", "acceleration"):
             width = np.ptp(getattr(pl.limits[k], name))
             assert float(np.max(report.limits[name].violation)) <= limit_tol * width, (k, name)
+    recheck_stop(plan, arm)          # the seventeenth: the arm can stop after ξ
 
 
 @pytest.fixture(scope="module")
@@ -151,7 +154,9 @@ def test_replanning_continues_the_running_trajectories(arm, ball_plans):
 
 @pytest.mark.parametrize("inertia", ["arm"])
 def test_arm_inclusive_inertia_plans_and_crosses_the_target(arm, inertia):
-    pl = planner(arm, mode="region", inertia=inertia)
+    # 32 values of ω2: at 16 (0.67 rad/s apart) this region's cells all end at ω2 = −3 rad/s
+    # with J2 braking too hard to stop within Ω2 (the stop constraint, planning/stopping)
+    pl = planner(arm, mode="region", inertia=inertia, omega2_samples=32)
     plan = pl.plan(true_state("pingpong", T0), at_rest(T0), T0)
     assert isinstance(plan, Plan), plan
     assert abs(plan.miss) < 1e-3

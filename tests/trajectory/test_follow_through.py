@@ -13,6 +13,8 @@ from wambat.trajectory.dense_check import dense_check
 from wambat.trajectory.follow_through import (
     JointStop,
     follow_through,
+    magnitudes,
+    scalar_phases,
     stop_phases,
     stop_reasons,
 )
@@ -22,6 +24,7 @@ J2 = JointLimits((-0.9, 2.9077), (-5.0, 5.0), (-60.0, 60.0), (-800.0, 800.0), (-
 
 
 def _states(rng, n, limits, fraction=0.999):
+    """n random states (θ, ω, α) inside `limits` (α up to `fraction` of Ψ)."""
     v = rng.uniform(*limits.velocity, n) * fraction
     a = rng.uniform(*limits.acceleration, n) * fraction
     theta = rng.uniform(*limits.angle, n)
@@ -35,8 +38,9 @@ def _ruckig_stop_time(velocity, acceleration, limits):
     inp.current_position, inp.current_velocity = [0.0], [velocity]
     inp.current_acceleration = [acceleration]
     inp.target_velocity, inp.target_acceleration = [0.0], [0.0]
-    inp.max_velocity, inp.max_acceleration = [100.0], [limits.acceleration[1]]
-    inp.max_jerk = [limits.jerk[1]]
+    A, J = magnitudes(limits)                       # the limits less the law's margin
+    assert A == pytest.approx(limits.acceleration[1], rel=2e-6) and A < limits.acceleration[1]
+    inp.max_velocity, inp.max_acceleration, inp.max_jerk = [100.0], [A], [J]
     assert otg.calculate(inp, out) == ruckig.Result.Working
     return out.duration
 
@@ -45,7 +49,7 @@ def _ruckig_stop_time(velocity, acceleration, limits):
 def test_stop_is_as_short_as_ruckigs_time_optimal_stop(limits):
     rng = np.random.default_rng(1)
     theta, v, a = _states(rng, 60, limits)
-    ph = stop_phases(theta, v, a, limits.acceleration[1], limits.jerk[1])
+    ph = stop_phases(theta, v, a, *magnitudes(limits))
     reference = np.array([_ruckig_stop_time(x, y, limits) for x, y in zip(v, a, strict=True)])
     assert np.allclose(ph.duration, reference, rtol=1e-9, atol=1e-9)
 
@@ -76,7 +80,7 @@ def test_stop_reaches_rest_within_limits_on_dense_samples(limits):
         assert np.all(np.abs(np.diff(angle)) < 1e-3)                            # no jumps
         assert np.all(np.abs(np.diff(velocity)) < 1e-2)
         assert np.all(np.abs(np.diff(acceleration)) <= limits.jerk[1] * s[1] * (1 + 1e-9))
-        ph = stop_phases(x, y, z, limits.acceleration[1], limits.jerk[1])       # closed form
+        ph = stop_phases(x, y, z, *magnitudes(limits))       # closed form
         assert abs(float(ph.stop_angle) - angle[-1]) < 1e-12
         assert abs(stop.travel - (angle[-1] - x)) < 1e-12
         assert float(ph.velocity_max) >= velocity.max() - 1e-12
@@ -94,7 +98,7 @@ def test_velocity_overshoot_of_the_measured_refusal_is_flagged():
     # bringing −51 rad/s² to zero at 800 rad/s³ alone adds 51²/1600 = 1.63 rad/s
     code, ph = stop_reasons(1.0, -3.42, -51.0, J2)
     assert int(code) == 2
-    assert float(ph.velocity_min) == pytest.approx(-3.42 - 51.0**2 / 1600.0, abs=1e-12)
+    assert float(ph.velocity_min) == pytest.approx(-3.42 - 51.0**2 / 1600.0, rel=1e-6)
     code, _ = stop_reasons(1.0, -3.0, -51.0, J2)                   # 3 + 1.63 < 5: stops
     assert int(code) == 0
 
@@ -106,13 +110,27 @@ def test_angle_reasons_and_the_velocity_crossing_zero():
     # ω < 0 but α > 0 large: the velocity crosses zero, the angle's minimum is inside
     stop = JointStop.of(1.0, -0.5, 55.0, J2)
     angle = stop.sample(np.linspace(0.0, stop.duration, 20001))[0]
-    ph = stop_phases(1.0, -0.5, 55.0, 60.0, 800.0)
+    ph = stop_phases(1.0, -0.5, 55.0, *magnitudes(J2))
     assert angle.min() < min(1.0, float(ph.stop_angle)) - 1e-4
     assert float(ph.angle_min) == pytest.approx(angle.min(), abs=1e-9)
     code, _ = stop_reasons(1.0, -0.5, 55.0, J2, angle_range=(float(ph.angle_min) + 1e-3, 2.9))
     assert int(code) == 3
     assert int(stop_reasons(1.0, 0.0, 61.0, J2)[0]) == 1          # α at t* beyond Ψ
     assert int(stop_reasons(np.nan, 0.0, 1.0, J2)[0]) == 4
+
+
+def test_a_state_braking_beyond_psi_is_flagged_and_still_brought_to_rest():
+    for v, a in ((1.0, -75.0), (-1.0, 75.0), (4.0, -70.0)):
+        stop = JointStop.of(1.0, v, a, J2)
+        s = np.linspace(0.0, stop.duration, 20001)
+        angle, velocity, acceleration = stop.sample(s)
+        assert abs(velocity[-1]) < 1e-9 and abs(acceleration[-1]) < 1e-9
+        assert np.all(np.abs(acceleration) <= abs(a) + 1e-9)          # back towards Ψ at once
+        assert np.all(np.abs(np.diff(velocity)) < 0.05) and abs(stop.travel) < 0.5
+        assert int(stop_reasons(1.0, v, a, J2)[0]) == 1
+        ph = stop_phases(1.0, v, a, *magnitudes(J2))
+        assert float(ph.stop_angle) == pytest.approx(angle[-1], abs=1e-12)
+        assert float(ph.duration) == pytest.approx(stop.duration, abs=1e-15)
 
 
 def test_two_joints_share_breaks_and_match_each_joint():
@@ -131,8 +149,20 @@ def test_two_joints_share_breaks_and_match_each_joint():
     assert not bad.ok and bad.reasons == (0, 2) and "J2" in bad.why()
 
 
+def test_scalar_phases_equal_the_array_version():
+    rng = np.random.default_rng(3)
+    for limits in (J1, J2):
+        _, v, a = _states(rng, 200, limits)
+        A, J = magnitudes(limits)
+        ph = stop_phases(0.0, v, a, A, J)
+        for i in range(v.size):
+            durations, jerks = scalar_phases(float(v[i]), float(a[i]), A, J)
+            assert np.allclose(durations, ph.durations[i], rtol=0, atol=1e-15)
+            assert jerks == tuple(ph.jerks[i].tolist())
+
+
 def test_rest_state_needs_no_motion_and_bad_limits_are_refused():
     ft = follow_through([1.0, 2.0], [0.0, 0.0], [0.0, 0.0], (J1, J2))
-    assert ft.duration == 0.0 and ft.ok
+    assert ft.duration == 0.0 and ft.ok and ft.coefficients.shape == (0, 2, 5)
     with pytest.raises(InputError, match="jerk"):
         JointStop.of(0.0, 1.0, 0.0, JointLimits((-1, 1), (-1, 1), (-1, 1), (0.0, 0.0), (-1, 1)))

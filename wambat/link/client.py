@@ -30,15 +30,13 @@ from wambat.link.protocol import (
     encode,
     frame_length,
 )
-from wambat.link.safety import DEFAULT_METHOD, check_motion
 from wambat.link.segment import SwingSegment
+from wambat.model.arm.drives import CONTROL_PERIOD
 
-__all__ = ["FOLLOW_THROUGHS", "ArmClient", "parse_address", "segment_from_plan",
-           "segment_with_follow_through"]
+__all__ = ["ArmClient", "parse_address", "segment_from_plan", "segment_with_follow_through"]
 
 DEFAULT_TIMEOUT = 1.0   # [s] longest wait for a reply
 SYNC_ROUNDS = 5         # heartbeat round trips of a clock synchronization
-FOLLOW_THROUGHS = tuple(np.round(0.1 * 1.25 ** np.arange(15), 4))   # [s] T_f tried, 0.1 ... 2.3
 
 
 def parse_address(url: str) -> tuple[str, int]:
@@ -69,19 +67,17 @@ def segment_from_plan(trajectory, follow_through: float) -> SwingSegment:
                         np.stack([np.asarray(c, dtype=float) for c in coefficients])).validated()
 
 
-def segment_with_follow_through(arm, trajectory, limits, method: str = DEFAULT_METHOD,
-                                durations=FOLLOW_THROUGHS) -> SwingSegment:
-    """The plan's segment (`segment_from_plan`) with the shortest follow-through T_f of
-    `durations` [s] whose whole motion passes the arm's own checks of its limits
-    (`wambat.link.safety.check_motion` with `limits`, a `SafetyLimits`); the longest if
-    none does (the arm then refuses it and says why)."""
-    segment = segment_from_plan(trajectory, durations[-1])
-    for duration in durations[:-1]:
-        candidate = SwingSegment(segment.t_a, segment.t_star, float(duration),
-                                 segment.coefficients)
-        if check_motion(arm, candidate.motion(), limits, method).ok:
-            return candidate
-    return segment
+def segment_with_follow_through(trajectory) -> SwingSegment:
+    """The plan's segment (`segment_from_plan`) with T_f the duration of the arm's
+    follow-through law from the swing's state at t* (`wambat.trajectory.follow_through`, the
+    stop `SwingSegment.motion` runs): the arm is at rest exactly when that stop ends (one
+    control period when the swing already ends at rest, as T_f must be > 0). Whether the
+    stop keeps within the limits and the joint stops is the arm's check to make."""
+    segment = segment_from_plan(trajectory, CONTROL_PERIOD)
+    stop = max(j.duration for j in segment.stops())
+    if not stop > 0.0:
+        return segment
+    return SwingSegment(segment.t_a, segment.t_star, stop, segment.coefficients).validated()
 
 
 class ArmClient:

@@ -1,13 +1,17 @@
-"""What the link carries and the arm executes: piecewise-quartic motions of both joints.
+"""What the link carries and the arm executes: piecewise-polynomial motions of both joints.
 
 A streamed `SwingSegment` is the planner's quartic (59) of each joint,
 
     θ_k(t) = c0 + c1 s + c2 s² + c3 s³ + c4 s⁴,  s = t − t_a ∈ [0, t* − t_a],   eq. (59)
 
-followed by a *follow-through*: after the strike at t* the arm decelerates to rest in a given
-time T_f along the unique quartic that continues θ, θ̇, θ̈ at t* and ends with θ̇ = θ̈ = 0
-(`rest_coefficients`; the paper stops its account at t*, so the follow-through is this
-project's), and then holds. The arm's side turns every segment, the watchdog's stop and the
+followed by the *follow-through*: after the strike at t* each joint stops along the arm's one
+law, the time-optimal jerk-limited stop to rest (`wambat.trajectory.follow_through`: from
+θ, θ̇, θ̈ at t* to θ̇ = θ̈ = 0 within the joint's acceleration and jerk limits, at most three
+phases of constant jerk; the paper stops its account at t*, so the follow-through is this
+project's), and then holds. The segment's T_f is the time by which the arm must be at rest:
+the law's stop when it is done by then (`segment_with_follow_through` sends exactly its
+duration), else the stop cut at T_f, which does not end at rest and which the arm's check
+refuses (`NOT_AT_REST`). The arm's side turns every segment, the watchdog's stop and the
 initial hold into one `Motion` (absolute start time, piece break times, (k, 2, 5)
 coefficients), which it samples at its 500 Hz ticks and checks before running.
 
@@ -17,13 +21,28 @@ clock; samples (2,) + s.shape [rad, rad/s, rad/s², rad/s³].
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
+from wambat.config import JointLimits
 from wambat.errors import InputError
+from wambat.trajectory.follow_through import JointStop, pieces
 
-__all__ = ["Motion", "SwingSegment", "hold", "rest_coefficients", "rest_motion"]
+__all__ = ["Motion", "SwingSegment", "arm_stop_limits", "hold", "rest_coefficients",
+           "rest_motion"]
+
+
+@functools.cache
+def arm_stop_limits() -> tuple[JointLimits, JointLimits]:
+    """The configured arm's joint limits (`config/arm.toml`), whose acceleration and jerk
+    ranges the follow-through law keeps within (read once)."""
+    from wambat.config import load_arm
+
+    joints = load_arm().joints
+    return joints[0], joints[1]
 
 
 def rest_coefficients(angle: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray,
@@ -184,23 +203,38 @@ class SwingSegment:
         """τ = t* − t_a [s]."""
         return self.t_star - self.t_a
 
-    def motion(self) -> Motion:
-        """The swing and its follow-through as a two-piece `Motion` from t_a (computed once)."""
-        cached = self.__dict__.get("_motion")
-        if cached is not None:
-            return cached
-        tau, T = self.tau, self.follow_through
-        pieces, end = [], []
-        for c0, c1, c2, c3, c4 in self.coefficients.tolist():      # per joint, Python floats
+    def stops(self, limits: Sequence[JointLimits] | None = None) -> tuple[JointStop, JointStop]:
+        """Each joint's follow-through: the law's stop from the swing's (θ, θ̇, θ̈) at t*
+        within `limits` (per joint; default `arm_stop_limits()`), in Python floats."""
+        tau, out = self.tau, []
+        for (c0, c1, c2, c3, c4), lim in zip(self.coefficients.tolist(),
+                                             limits or arm_stop_limits(), strict=True):
             angle = (((c4 * tau + c3) * tau + c2) * tau + c1) * tau + c0          # at t*
             velocity = ((4.0 * c4 * tau + 3.0 * c3) * tau + 2.0 * c2) * tau + c1
             acceleration = (12.0 * c4 * tau + 6.0 * c3) * tau + 2.0 * c2
-            f3 = _ratio(-velocity, T**2) - _ratio(2.0 * acceleration, 3.0 * T)  # rest_coeff.
-            f4 = _ratio(velocity + 0.5 * acceleration * T, 2.0 * T**3)
-            f = (angle, velocity, 0.5 * acceleration, f3, f4)
-            pieces.append(((c0, c1, c2, c3, c4), f))
-            end.append((((f4 * T + f3) * T + f[2]) * T + velocity) * T + angle)
-        motion = Motion(self.t_a, np.array([0.0, tau, tau + T]),
-                        np.array(pieces).transpose(1, 0, 2), np.array(end))
-        object.__setattr__(self, "_motion", motion)
+            out.append(JointStop.of(angle, velocity, acceleration, lim))
+        return out[0], out[1]
+
+    def motion(self, limits: Sequence[JointLimits] | None = None) -> Motion:
+        """The swing and its follow-through (the law's stop within `limits`, per joint;
+        default `arm_stop_limits()`, the computation then kept) as a `Motion` from t_a: the
+        swing's piece, then the stop's pieces up to T_f (module docstring)."""
+        cached = self.__dict__.get("_motion") if limits is None else None
+        if cached is not None:
+            return cached
+        tau, T = self.tau, self.follow_through
+        swing = [tuple(c) for c in self.coefficients.tolist()]
+        stops = self.stops(limits)
+        breaks, follow = pieces(stops[0], stops[1])
+        keep = sum(1 for b in breaks[:-1] if b < T)        # the stop's pieces begun before T_f
+        ends = [tau] + [tau + b for b in breaks[1:keep]]
+        if keep:
+            ends.append(tau + min(breaks[keep], T))
+        last = ([swing] + follow[:keep])[-1]
+        u = ends[-1] - (ends[-2] if len(ends) > 1 else 0.0)
+        end = [(((c4 * u + c3) * u + c2) * u + c1) * u + c0 for c0, c1, c2, c3, c4 in last]
+        motion = Motion(self.t_a, np.array([0.0] + ends), np.array([swing] + follow[:keep]),
+                        np.array(end))
+        if limits is None:
+            object.__setattr__(self, "_motion", motion)
         return motion

@@ -29,6 +29,7 @@ from wambat.planning.reuse import TableReuse
 from wambat.planning.search import Region, paper_search, region_search
 from wambat.planning.settings import PlannerSettings
 from wambat.planning.states import StateSpace
+from wambat.planning.stopping import StopLimits, check_stop, stoppable_choice
 from wambat.planning.types import (
     ArmState,
     ArmTrajectory,
@@ -55,7 +56,7 @@ MAX_SPIN = 2000.0     # [rad/s] likewise for the spin
 MAX_MISS = 1e-3       # [m] a plan's crossing of d under the predictor, checked before return
 # how far a cycle got, to report the constraint that emptied Ξ (later = more informative)
 _PROGRESS = [Reason.T_STAR_PAST, Reason.OUT_OF_REACH, Reason.NO_POSE, Reason.NO_OMEGA2,
-             Reason.NO_OMEGA1, Reason.NO_TASK, Reason.NO_TRAJECTORY]
+             Reason.NO_OMEGA1, Reason.NO_TASK, Reason.NO_TRAJECTORY, Reason.NO_STOP]
 
 
 @dataclass(frozen=True, eq=False)
@@ -253,8 +254,9 @@ class Planner:
 
     def _plan_from(self, space: StateSpace, region: Region, t0: float,
                    t_a: float) -> Plan | NoPlan:
-        ch = region.choice
-        assert ch is not None
+        ch = stoppable_choice(space, region, StopLimits.of(self.config.arm))  # stopping.py
+        if ch is None:
+            return NoPlan(t0, Reason.NO_STOP, "no state of the region can stop within the limits")
         P = space.poses
         p = ch.pose
         phi, omega = P.phi[p], np.array([ch.omega1, ch.omega2])
@@ -273,6 +275,9 @@ class Planner:
                 return NoPlan(t0, Reason.NO_TRAJECTORY,
                               f"peak torques {np.round(torque.peak, 2).tolist()} N·m exceed "
                               "the limits")
+        stop = check_stop(StopLimits.of(self.config.arm), joints, space.tau)  # stopping.py
+        if not stop.ok:
+            return NoPlan(t0, Reason.NO_STOP, stop.detail)
         hit = space.strike_one(p, omega)                       # the predictor itself
         miss = float(hit.crossing[0, 1] - space.target[1])
         if not abs(miss) <= MAX_MISS:

@@ -43,6 +43,7 @@ class Reason(enum.Enum):
     NO_OMEGA1 = "joint 1's reachable velocities with the impact condition (55) are empty"
     NO_TASK = "no state satisfies the task constraint (53): the target is never bracketed"
     NO_TRAJECTORY = "the chosen state's trajectory failed the generator's check"
+    NO_STOP = "the arm cannot stop after the chosen state within its limits and joint stops"
 
 
 @dataclass(frozen=True)

@@ -10,7 +10,8 @@ masses, inertias and friction) and probed and jolted at the strike.
 
 `LocalArm` and `RemoteArm` are the closed loop's arm when its plans go through the link
 (`run_episode(..., arm_link=...)`): each cycle's plan becomes a `SwingSegment` (the quartic
-(59) with the shortest follow-through the arm's limits allow) that the arm side checks and
+(59) and T_f the duration of the arm's follow-through law,
+`wambat.trajectory.follow_through`) that the arm side checks and
 installs from its t_a; each 2 ms tick is a TICK request on the episode's clock. `LocalArm`
 runs the arm side's `SimulatedClock` in process; `RemoteArm` sends the same requests over
 TCP to `wambat arm-server --clock simulated` and keeps a copy of the accepted plan (the
@@ -148,8 +149,7 @@ class _LinkedArm:
 
     def submit(self, trajectory) -> SafetyCheck:
         """Stream a plan's trajectory (the arm checks it; installed from t_a if it passes)."""
-        check = self._send(segment_with_follow_through(self.arm, trajectory, self.limits,
-                                                       self.method))
+        check = self._send(segment_with_follow_through(trajectory))
         if check.ok:
             self.running = trajectory
         return check

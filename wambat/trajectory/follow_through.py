@@ -4,15 +4,16 @@ The paper plans each joint to its batting state (φ*, ω*) at t* (Section 5.3, e
 and says nothing of what follows. Here every joint stops along the *time-optimal jerk-limited
 stop*: from (θ, ω, α) at t* (α the swing's acceleration there, so angle, velocity and
 acceleration are continuous) to ω = α = 0, with |jerk| ≤ J and |α| ≤ A of the joint
-(`config/arm.toml`; the smaller magnitude of each range). It has at most three phases of
-constant jerk (this project's derivation; the paper has none):
+(`config/arm.toml`; the smaller magnitude of each range, less 1e-6 of it). It has at most
+three phases of constant jerk (this project's derivation; the paper has none):
 
 - let v₁ = ω + α|α|/(2J), the velocity reached by bringing α to zero at once; σ = sgn(v₁)
   (+1 for v₁ = 0) is the side the velocity must leave, and in the mirrored variables
   w = σω, a = σα the stop reduces a positive velocity;
 - phase 1: jerk −σJ from a to the peak a_p = −√(J w + a²/2) (clipped to −A), t₁ = (a − a_p)/J;
 - phase 2: acceleration a_p = −A held for t₂ = (w + a²/(2J) − A²/J)/A when the peak is clipped
-  (else t₂ = 0);
+  (else t₂ = 0); a state braking harder than Ψ at t* (a < −A, only from a swing that broke
+  its limits) first goes back to −A at jerk +σJ, t₁ = (−A − a)/J, t₂ = (w − a²/(2J))/A;
 - phase 3: jerk +σJ back to α = 0, t₃ = −a_p/J; the velocity reaches 0 with it
   (w + (a² − a_p²)/(2J) + a_p t₂ − a_p²/(2J) = 0 is how a_p and t₂ are chosen).
 
@@ -30,6 +31,7 @@ Units: rad, rad/s, rad/s², rad/s³, s.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -39,18 +41,21 @@ from wambat.config import JointLimits
 from wambat.errors import InputError
 
 __all__ = ["STOP_OK", "STOP_REASONS", "FollowThrough", "JointStop", "follow_through",
-           "magnitudes", "stop_phases", "stop_reasons"]
+           "magnitudes", "pieces", "scalar_phases", "stop_phases", "stop_reasons"]
 
 TOL = 1e-9          # slack on every limit, as the arm side's check (`wambat.link.safety`)
+MARGIN = 1e-6       # the stop rides A and J less this fraction: no referee's interpolation
+                    # at a corner of α (up to 2e-8 of A measured) sees a limit crossed
 STOP_OK = 0
 STOP_REASONS = {1: "acceleration at t* outside the range", 2: "velocity leaves the range",
                 3: "angle leaves the joint stops", 4: "not finite"}
 
 
 def magnitudes(limits: JointLimits) -> tuple[float, float]:
-    """(A, J): the smaller magnitude of the acceleration and of the jerk range [rad/s², rad/s³]."""
-    a = min(-float(limits.acceleration[0]), float(limits.acceleration[1]))
-    j = min(-float(limits.jerk[0]), float(limits.jerk[1]))
+    """(A, J): the smaller magnitude of the acceleration and of the jerk range, less the
+    relative `MARGIN` [rad/s², rad/s³]."""
+    a = min(-float(limits.acceleration[0]), float(limits.acceleration[1])) * (1.0 - MARGIN)
+    j = min(-float(limits.jerk[0]), float(limits.jerk[1])) * (1.0 - MARGIN)
     if not (a > 0.0 and j > 0.0):
         raise InputError(f"acceleration {limits.acceleration!r} and jerk {limits.jerk!r} ranges "
                          "must each hold 0 strictly inside")
@@ -94,9 +99,13 @@ def stop_phases(angle, velocity, acceleration, a_max: float, j_max: float) -> Ph
         a_p = np.where(clipped, -A, peak)
         t2 = np.where(clipped, np.maximum((w + a * a / (2.0 * J) - A * A / J) / A, 0.0), 0.0)
         t1 = np.maximum((a - a_p) / J, 0.0)
+        over = a < -A                # braking beyond Ψ at t*: first back to −A at +J
+        t1 = np.where(over, (-A - a) / J, t1)
+        t2 = np.where(over, np.maximum((w - a * a / (2.0 * J)) / A, 0.0), t2)
         t3 = -a_p / J
     durations = np.stack([t1, t2, t3], axis=-1)
-    jerks = np.stack([-sigma * J, np.zeros_like(sigma), sigma * J], axis=-1)
+    jerks = np.stack([np.where(over, sigma, -sigma) * J, np.zeros_like(sigma), sigma * J],
+                     axis=-1)
     state = (theta, omega, alpha)
     for k in range(3):
         state = _advance(*state, jerks[..., k], durations[..., k])
@@ -113,6 +122,25 @@ def stop_phases(angle, velocity, acceleration, a_max: float, j_max: float) -> Ph
     return Phases(durations, jerks, durations.sum(axis=-1), stop,
                   v_lo, v_hi, np.minimum(np.minimum(theta, stop), turn),
                   np.maximum(np.maximum(theta, stop), turn))
+
+
+def scalar_phases(velocity: float, acceleration: float, a_max: float, j_max: float
+                  ) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """`stop_phases`' durations and jerks of one state in Python floats (the same formulas,
+    for the arm side's per-segment path; tested equal to the array version)."""
+    J, A = j_max, a_max
+    v1 = velocity + acceleration * abs(acceleration) / (2.0 * J)
+    sigma = -1.0 if v1 < 0.0 else 1.0
+    w, a = sigma * velocity, sigma * acceleration
+    peak = -math.sqrt(max(J * w + 0.5 * a * a, 0.0))
+    a_p, t2 = peak, 0.0
+    if peak < -A:
+        a_p, t2 = -A, max((w + a * a / (2.0 * J) - A * A / J) / A, 0.0)
+    if a < -A:                   # braking beyond Ψ at t*: first back to −A at +J
+        return (((-A - a) / J, max((w - a * a / (2.0 * J)) / A, 0.0), -a_p / J),
+                (sigma * J, 0.0, sigma * J))
+    t1 = max((a - a_p) / J, 0.0)
+    return (t1, t2, -a_p / J), (-sigma * J, 0.0, sigma * J)
 
 
 def stop_reasons(angle, velocity, acceleration, limits: JointLimits,
@@ -152,14 +180,15 @@ class JointStop:
            limits: JointLimits) -> JointStop:
         """The time-optimal stop of one state within `limits` (it may break them: see
         `stop_reasons`)."""
-        ph = stop_phases(float(angle), float(velocity), float(acceleration), *magnitudes(limits))
-        return cls(float(angle), float(velocity), float(acceleration),
-                   tuple(ph.durations.tolist()), tuple(ph.jerks.tolist()))  # type: ignore[arg-type]
+        durations, jerks = scalar_phases(float(velocity), float(acceleration),
+                                         *magnitudes(limits))
+        return cls(float(angle), float(velocity), float(acceleration), durations, jerks)
 
     @property
     def breaks(self) -> np.ndarray:
         """(4,) phase boundaries [s from t*]."""
-        return np.concatenate([[0.0], np.cumsum(self.durations)])
+        t1, t2, t3 = self.durations
+        return np.array([0.0, t1, t1 + t2, t1 + t2 + t3])
 
     @property
     def duration(self) -> float:
@@ -183,7 +212,7 @@ class JointStop:
 
     def state_at(self, s: float) -> tuple[float, float, float, float]:
         """(θ, ω, α, jerk) at one s ≥ 0 [s], from the start of its phase (at rest after)."""
-        starts, b = self.phase_starts(), self.breaks
+        starts, b = self.phase_starts(), self.breaks.tolist()
         for k in range(3):
             if s < b[k + 1]:
                 theta, omega, alpha = _advance(*starts[k], self.jerks[k], max(s, 0.0) - b[k])
@@ -247,21 +276,34 @@ def follow_through(angle, velocity, acceleration, limits: Sequence[JointLimits],
     """The follow-through of both joints from their batting state (each (2,)) within
     `limits` (per joint); angle_ranges: the joint stops to judge the travel against (default
     each `limits[k].angle`)."""
-    state = [np.asarray(x, dtype=float).reshape(2) for x in (angle, velocity, acceleration)]
+    state = [np.asarray(x, dtype=float).reshape(2).tolist()
+             for x in (angle, velocity, acceleration)]
     joints, reasons = [], []
     for k in range(2):
         rng = None if angle_ranges is None else angle_ranges[k]
         code, _ = stop_reasons(state[0][k], state[1][k], state[2][k], limits[k], rng)
         reasons.append(int(code))
         joints.append(JointStop.of(state[0][k], state[1][k], state[2][k], limits[k]))
-    cuts = np.unique(np.concatenate([j.breaks for j in joints]))
-    breaks = cuts[cuts <= max(j.duration for j in joints)]
-    if breaks.size < 2:                                     # both at rest already: one
-        breaks = np.array([0.0, 0.0])                       # empty piece, holding still
-    coefficients = np.empty((breaks.size - 1, 2, 5))
-    for i, u in enumerate(breaks[:-1].tolist()):
-        for k, joint in enumerate(joints):
-            theta, omega, alpha, jerk = joint.state_at(u)
-            coefficients[i, k] = (theta, omega, 0.5 * alpha, jerk / 6.0, 0.0)
-    return FollowThrough((joints[0], joints[1]), breaks, coefficients,
+    breaks, coefficients = pieces(joints[0], joints[1])
+    return FollowThrough((joints[0], joints[1]), np.array(breaks),
+                         np.array(coefficients, dtype=float).reshape(-1, 2, 5),
                          (reasons[0], reasons[1]))
+
+
+def pieces(first: JointStop, second: JointStop) -> tuple[list[float], list]:
+    """Both stops on common breaks (Python floats): breaks (k + 1) [s from t*] and, per piece,
+    per joint, c0..c4 in the piece's own time (c4 = 0); no piece when both are at rest."""
+    joints = (first, second)
+    ends = [j.breaks.tolist() for j in joints]
+    last = max(e[-1] for e in ends)
+    breaks = sorted({b for e in ends for b in e if b <= last})
+    if len(breaks) < 2:
+        return [0.0], []
+    coefficients = []
+    for u in breaks[:-1]:
+        row = []
+        for joint in joints:
+            theta, omega, alpha, jerk = joint.state_at(u)
+            row.append((theta, omega, 0.5 * alpha, jerk / 6.0, 0.0))
+        coefficients.append(row)
+    return breaks, coefficients

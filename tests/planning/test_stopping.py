@@ -1,0 +1,120 @@
+"""The stop constraint (`wambat.planning.stopping`), the seventeenth: a returned state is one
+the arm can stop from, re-checked by ruckig's own time-optimal stop; a cycle whose every state
+fails it says NO_STOP."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+import ruckig
+
+from tests.planning.helpers import at_rest, planner, true_state
+from wambat.planning import NoPlan, Plan, Reason
+from wambat.planning.stopping import StopLimits, check_stop, stop_ranges
+
+T0 = 0.20
+
+
+@dataclass(frozen=True)
+class _End:
+    """A joint trajectory that is at (θ, ω, α) at s = tau (all that `check_stop` samples)."""
+
+    state: tuple[float, float, float]
+
+    def sample(self, s):
+        return tuple(np.full(np.shape(s), x) for x in self.state)
+
+
+def recheck_stop(plan: Plan, arm) -> None:
+    """The independent re-check: from the plan's state at t* (its trajectory sampled there),
+    ruckig's time-optimal stop (velocity interface, the arm's Ψ and jerk limits), sampled
+    every 0.5 ms, keeps each joint within its velocity range and inside the WAM's stops."""
+    q, qd, qdd = plan.trajectory.sample(np.array(plan.t_star))
+    ranges = stop_ranges(arm)
+    for k in range(2):
+        lim = arm.limits[k]
+        otg, inp, out = ruckig.Ruckig(1), ruckig.InputParameter(1), ruckig.Trajectory(1)
+        inp.control_interface = ruckig.ControlInterface.Velocity
+        inp.current_position, inp.current_velocity = [float(q[k])], [float(qd[k])]
+        inp.current_acceleration = [float(qdd[k])]
+        inp.target_velocity, inp.target_acceleration = [0.0], [0.0]
+        inp.max_velocity, inp.max_acceleration = [100.0], [lim.acceleration[1]]
+        inp.max_jerk = [lim.jerk[1]]
+        assert otg.calculate(inp, out) == ruckig.Result.Working
+        samples = np.array([out.at_time(t)[:2] for t in np.arange(0.0, out.duration, 5e-4)]
+                           + [out.at_time(out.duration)[:2]])[:, :, 0]
+        assert ranges[k][0] - 1e-6 <= samples[:, 0].min() <= samples[:, 0].max() \
+            <= ranges[k][1] + 1e-6, (k, samples[:, 0].min(), samples[:, 0].max())
+        assert lim.velocity[0] - 1e-6 <= samples[:, 1].min() <= samples[:, 1].max() \
+            <= lim.velocity[1] + 1e-6, (k, samples[:, 1].min(), samples[:, 1].max())
+
+
+def test_the_state_the_arm_refused_fails_the_stop_constraint(arm):
+    limits = StopLimits.of(arm)
+    bad = check_stop(limits, (_End((1.0, 0.5, 1.0)), _End((1.0, -3.42, -51.0))), 0.3)
+    assert not bad.ok and bad.reasons == (0, 2) and "J2" in bad.detail and "velocity" in bad.detail
+    good = check_stop(limits, (_End((1.0, 0.5, 1.0)), _End((1.0, -3.0, -51.0))), 0.3)
+    assert good.ok and good.detail == "" and all(d > 0 for d in good.duration)
+    near = check_stop(limits, (_End((1.0, 0.5, 1.0)), _End((2.85, 4.0, 0.0))), 0.3)
+    assert near.reasons == (0, 3) and near.stop_angle[1] > limits.ranges[1][1]
+
+
+def test_joint2_filter_equals_the_check_on_the_quartic(arm):
+    """`joint2_can_stop`'s closed-form α* of (59) gives the verdicts of `check_stop` on the
+    generator's own quartics, cell by cell."""
+    from wambat.planning.stopping import joint2_can_stop
+    from wambat.trajectory import StartState, Terminal
+    from wambat.trajectory.quartic import QuarticTrajectory, coefficients
+
+    start = (StartState(0.0, 0.0, 0.0), StartState(1.6, 0.3, -2.0))
+    tau = 0.4
+
+    @dataclass(frozen=True)
+    class _Poses:
+        phi: np.ndarray
+
+    @dataclass(frozen=True)
+    class _Space:
+        start: tuple
+        tau: float
+        poses: _Poses
+
+    rng = np.random.default_rng(5)
+    phi = np.stack([np.zeros(300), rng.uniform(0.5, 2.8, 300)], axis=1)
+    w2 = rng.uniform(-5.0, 5.0, 300)
+    limits = StopLimits.of(arm)
+    got = joint2_can_stop(_Space(start, tau, _Poses(phi)), np.arange(300), w2, limits)
+    assert 20 < got.sum() < 280
+    for i in range(300):
+        c = coefficients(start[1], Terminal(float(phi[i, 1]), float(w2[i])), tau)
+        j2 = QuarticTrajectory(np.asarray(c), tau, np.array(True), np.array(0))
+        check = check_stop(limits, (_End((0.0, 0.0, 0.0)), j2), tau)
+        assert check.ok == bool(got[i]), i
+
+
+def test_stop_ranges_are_the_config_cut_to_the_wam_stops(arm):
+    ranges = stop_ranges(arm)
+    assert ranges[0][0] == pytest.approx(-0.34757, abs=1e-5)      # WAM J2's stop, not Φ1's
+    assert ranges[1][1] == pytest.approx(2.9077, abs=1e-4)         # WAM J4's stop
+
+
+@pytest.mark.parametrize("mode", ["paper", "region"])
+def test_returned_plans_can_stop(arm, mode):
+    pl = planner(arm, mode=mode)
+    plan = pl.plan(true_state("pingpong", T0), at_rest(T0), T0)
+    assert isinstance(plan, Plan), plan
+    recheck_stop(plan, arm)
+
+
+def test_a_cycle_emptied_by_the_stop_constraint_says_no_stop(arm, monkeypatch):
+    """With the joint stops moved to a hair around the rest pose no state can stop inside
+    them: every t* tried ends at the stop constraint and the cycle reports NO_STOP."""
+    from wambat.planning import planner as planner_module
+
+    tight = StopLimits((arm.limits[0], arm.limits[1]), ((-0.01, 0.01), (1.59, 1.61)))
+    monkeypatch.setattr(planner_module.StopLimits, "of", classmethod(lambda cls, a: tight))
+    result = planner(arm).plan(true_state("pingpong", T0), at_rest(T0), T0)
+    assert isinstance(result, NoPlan) and result.reason is Reason.NO_STOP
+    assert "can stop" in result.detail

@@ -1,0 +1,145 @@
+"""The stop constraint: a batting state is feasible only if the arm can come to rest after it.
+
+Fig. 10's sixteen constraints end at t*: the swing reaches ξ = (φ, ω) within the limits
+(eqs. (58), (61)-(64)), but nothing asks that the arm can stop afterwards. A swing that ends
+at J2's ω = −3.42 rad/s still accelerating at −51 rad/s² cannot: bringing the acceleration to
+zero at J2's 800 rad/s³ alone adds 51²/(2·800) = 1.63 rad/s, past Ω2's 5 rad/s, whatever the
+stop; the arm side refuses such a plan (`wambat.link.safety`). This module is the
+seventeenth constraint: from the chosen state's (θ*, ω*, α*) at t* (α* the trajectory's own
+acceleration there) each joint's follow-through — the arm's one law,
+`wambat.trajectory.follow_through`, the time-optimal jerk-limited stop, which no stop
+betters in time or in velocity overshoot — must keep within the joint's velocity range and
+travel inside the WAM's own joint stops (the configured range cut to the URDF's, as the arm
+side's `SafetyLimits.from_arm`); its acceleration and jerk are within the limits by
+construction, and α* within Ψ by the swing's own check.
+
+Joint 2's part depends on the cell (φ2, ω2) alone (its quartic (59) from the start state
+at t_a: α* = α_a + (6Eτ − 12D)/τ², D = φ2 − θ_a − ω_a τ − α_a τ²/2, E = ω2 − ω_a − α_a τ,
+from the two terminal conditions of (59)), so `stoppable_choice` filters the region's cells
+in one array call: the search's own choice when J2 can stop from it, else the nearest cells
+(in φ1 and ω2 scaled by the region's extent) that can, ω1 solved for them by the search's
+step 2(b) (`StateSpace.extend`). `check_stop` then re-checks both joints of the chosen
+state on its trajectories (tens of microseconds). A cycle whose states all fail is a
+`NoPlan` with `Reason.NO_STOP` and the cycle tries its next t*.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from wambat.config import JointLimits
+from wambat.trajectory.follow_through import STOP_REASONS, stop_reasons
+
+__all__ = ["StopCheck", "StopLimits", "check_stop", "joint2_can_stop", "stop_ranges",
+           "stoppable_choice"]
+
+MAX_TRIES = 5      # cells tried for ω1 when the search's choice cannot stop
+
+
+def stop_ranges(arm) -> tuple[tuple[float, float], tuple[float, float]]:
+    """Each joint's angle range the follow-through must stay in [rad]: the configured range
+    (`config/arm.toml`) intersected with the WAM's joint stops from the URDF."""
+    out = []
+    for limit, stop in zip(arm.limits, arm.wam_ranges(), strict=True):
+        out.append((max(float(limit.angle[0]), float(stop[0])),
+                    min(float(limit.angle[1]), float(stop[1]))))
+    return out[0], out[1]
+
+
+@dataclass(frozen=True)
+class StopLimits:
+    """What the stop must keep within: per joint the arm's limits (`joints`) and the angle
+    range of its stops (`ranges`, [rad])."""
+
+    joints: tuple[JointLimits, JointLimits]
+    ranges: tuple[tuple[float, float], tuple[float, float]]
+
+    @classmethod
+    def of(cls, arm) -> StopLimits:
+        """From the arm (`wambat.model.arm.Arm`): its configured limits and joint stops."""
+        return cls((arm.limits[0], arm.limits[1]), stop_ranges(arm))
+
+
+@dataclass(frozen=True)
+class StopCheck:
+    """Outcome for one state: `ok`; per joint the reason code (`STOP_REASONS`, 0 = stops),
+    the stop's duration [s], its stopping angle [rad]; `detail` says what fails."""
+
+    ok: bool
+    reasons: tuple[int, int]
+    duration: tuple[float, float]
+    stop_angle: tuple[float, float]
+    detail: str = ""
+
+
+def check_stop(limits: StopLimits, joints: Sequence, tau: float) -> StopCheck:
+    """The stop constraint for a chosen state: `joints`, the two joints' trajectories to it
+    (anything with `sample(s) -> (angle, velocity, acceleration)`), tau = t* − t_a [s]."""
+    reasons, durations, stops, words = [], [], [], []
+    for k, (traj, lim, rng) in enumerate(zip(joints, limits.joints, limits.ranges,
+                                             strict=True)):
+        theta, omega, alpha = (float(np.asarray(x).reshape(-1)[0])
+                               for x in traj.sample(float(tau)))
+        codes, ph = stop_reasons(theta, omega, alpha, lim, rng)
+        code = int(codes)
+        reasons.append(code)
+        durations.append(float(ph.duration))
+        stops.append(float(ph.stop_angle))
+        if code:
+            words.append(f"J{k + 1} from (θ, ω, α) = ({theta:.4g} rad, {omega:.4g} rad/s, "
+                         f"{alpha:.4g} rad/s²): {STOP_REASONS[code]} (velocity "
+                         f"[{float(ph.velocity_min):.4g}, {float(ph.velocity_max):.4g}] in "
+                         f"{lim.velocity}, angle [{float(ph.angle_min):.4g}, "
+                         f"{float(ph.angle_max):.4g}] in {rng})")
+    return StopCheck(not words, (reasons[0], reasons[1]), (durations[0], durations[1]),
+                     (stops[0], stops[1]), "; ".join(words))
+
+
+def joint2_can_stop(space, pose: np.ndarray, omega2: np.ndarray, limits: StopLimits
+                    ) -> np.ndarray:
+    """(K,) bool: J2's quartic (59) to (φ2 of each pose, ω2) over τ ends in a state it can stop
+    from (module docstring), for the cells of a `StateSpace`."""
+    start, tau = space.start[1], float(space.tau)
+    theta, omega, alpha = (float(start.angle), float(start.velocity), float(start.acceleration))
+    phi2 = space.poses.phi[np.asarray(pose, dtype=int), 1]
+    w2 = np.asarray(omega2, dtype=float)
+    D = phi2 - theta - omega * tau - 0.5 * alpha * tau * tau
+    E = w2 - omega - alpha * tau
+    alpha_star = alpha + (6.0 * E * tau - 12.0 * D) / (tau * tau)
+    codes, _ = stop_reasons(phi2, w2, alpha_star, limits.joints[1], limits.ranges[1])
+    return codes == 0
+
+
+def stoppable_choice(space, region, limits: StopLimits):
+    """The region's choice (a `search.Choice`) when J2 can stop from it; else the nearest
+    found cells (paper mode: also five ω2 across each tracked run's [η_a, η_b]) that can,
+    with ω1 by `space.extend`; None when none can."""
+    from wambat.planning.search import Choice
+
+    ch = region.choice
+    if ch is None or joint2_can_stop(space, np.array([ch.pose]), np.array([ch.omega2]),
+                                     limits)[0]:
+        return ch
+    pose = [region.cells_pose[region.cells_found]]
+    omega2 = [region.cells_omega2[region.cells_found]]
+    for run in region.runs:
+        pose.append(np.repeat(run.poses, 5))
+        omega2.append(np.linspace(run.eta_a, run.eta_b, 5, axis=-1).ravel())
+    p, w2 = np.concatenate(pose).astype(int), np.concatenate(omega2)
+    ok = joint2_can_stop(space, p, w2, limits)
+    p, w2 = p[ok], w2[ok]
+    if not p.size:
+        return None
+    phi1 = space.poses.phi[p, 0]
+    scale1 = max(float(np.ptp(phi1)), 1e-9)
+    scale2 = max(float(np.ptp(w2)), 1e-9)
+    far = np.hypot((phi1 - space.poses.phi[ch.pose, 0]) / scale1, (w2 - ch.omega2) / scale2)
+    for i in np.argsort(far, kind="stable")[:MAX_TRIES]:
+        ext = space.extend(np.array([p[i]]), np.array([w2[i]]))
+        w1 = float(ext.omega1[0])
+        if bool(ext.found[0]) and np.isfinite(w1):
+            return Choice(int(p[i]), w1, float(w2[i]))
+    return None
