@@ -112,3 +112,22 @@ def test_a_planned_quartic_swing_becomes_a_segment(arm):
                            atol=1e-12)
     with pytest.raises(InputError, match="'ruckig'"):
         segment_from_plan(ArmTrajectory(2.0, 2.3, (object(), object()), "ruckig"), 0.4)
+
+
+def test_segment_encoding_is_the_documented_layout():
+    """The segment's one-pack encoding equals header + body + HMAC-SHA256 laid out field by
+    field as docs/arm-link.md gives them (200 random segments)."""
+    import hashlib
+    import hmac
+    import struct
+
+    rng = np.random.default_rng(11)
+    for _ in range(200):
+        c = rng.normal(0.0, 10.0, (2, 5))
+        segment = SwingSegment(*rng.uniform(0.0, 100.0, 3), c)
+        sequence = int(rng.integers(0, 2**32))
+        signed = (b"WB" + bytes([1, 1]) + struct.pack("<H", 146) + struct.pack("<I", sequence)
+                  + struct.pack("<3d", segment.t_a, segment.t_star, segment.follow_through)
+                  + b"".join(struct.pack("<d", v) for v in c.reshape(-1)))
+        expected = signed + hmac.new(KEY, signed, hashlib.sha256).digest()
+        assert encode(KEY, sequence, segment) == expected

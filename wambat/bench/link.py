@@ -192,9 +192,7 @@ CLIENT_STEPS = ("begin", "encoded", "sent", "answered")   # the client's stamps 
 def _send_stamped(client: ArmClient, segment: SwingSegment, stamps: list[int]) -> None:
     """`client.send` with its steps stamped (monotonic_ns): validated and encoded (the
     sequence and HMAC included), then handed to the socket."""
-    segment.validated()
-    client.sequence += 1
-    message = encode(client.key, client.sequence, segment)
+    message = client.message(segment)
     stamps.append(time.monotonic_ns())
     client.sock.sendall(message)
     stamps.append(time.monotonic_ns())

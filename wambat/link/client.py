@@ -9,6 +9,7 @@ send without waiting (the server answers every message; `receive` reads the answ
 
 from __future__ import annotations
 
+import math
 import socket
 import time
 
@@ -80,6 +81,13 @@ def segment_with_follow_through(trajectory) -> SwingSegment:
     return SwingSegment(segment.t_a, segment.t_star, stop, segment.coefficients).validated()
 
 
+def _plausible(segment: SwingSegment) -> bool:
+    """`segment.validated()`'s conditions in Python floats (the per-send check, cheaply)."""
+    times = (segment.t_a, segment.t_star, segment.follow_through)
+    return (all(map(math.isfinite, (*times, *segment.coefficients.ravel().tolist())))
+            and segment.t_star > segment.t_a and segment.follow_through > 0.0)
+
+
 class ArmClient:
     """A connection to an `ArmServer`. Use as a context manager.
 
@@ -132,12 +140,17 @@ class ArmClient:
         return status
 
     def send(self, content: SwingSegment | Heartbeat | SimRequest) -> int:
-        """Send without waiting; returns the message's sequence number."""
-        if isinstance(content, SwingSegment):
-            content.validated()
-        self.sequence += 1
-        self.sock.sendall(encode(self.key, self.sequence, content))
+        """Send without waiting; returns the message's sequence number. A segment that is
+        not finite or not t_a < t*, T_f > 0 raises `SwingSegment.validated`'s InputError."""
+        self.sock.sendall(self.message(content))
         return self.sequence
+
+    def message(self, content: SwingSegment | Heartbeat | SimRequest) -> bytes:
+        """The next message's bytes (the sequence moves on): what `send` sends."""
+        if isinstance(content, SwingSegment) and not _plausible(content):
+            content.validated()                          # raises, naming the values
+        self.sequence += 1
+        return encode(self.key, self.sequence, content)
 
     def _complete(self) -> bytes | None:
         """One whole message from the buffer (removed from it), or None if incomplete."""

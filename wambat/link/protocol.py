@@ -132,6 +132,7 @@ _BODIES = {Kind.SEGMENT: struct.Struct("<13d"), Kind.HEARTBEAT: struct.Struct("<
            Kind.STATUS: struct.Struct("<B3xIIdd4d2d"), Kind.SIM: struct.Struct("<B7x10d"),
            Kind.SIM_STATE: struct.Struct("<BB2xI18d")}
 SIM_ARGUMENTS = 10
+_SEGMENT = struct.Struct("<2sBBHI13d")     # header and segment body, packed at once
 SIZES = {kind: HEADER.size + body.size + TAG_BYTES for kind, body in _BODIES.items()}
 MAX_MESSAGE = max(SIZES.values())
 
@@ -253,19 +254,20 @@ def encode(key: bytes, sequence: int,
     """The framed, tagged message (bytes) for `content` with `sequence` (0 ≤ sequence < 2³²)."""
     if not 0 <= int(sequence) <= SEQUENCE_MAX:
         raise InputError(f"sequence = {sequence!r} must lie in [0, {SEQUENCE_MAX}]")
-    if isinstance(content, SwingSegment):
-        kind = Kind.SEGMENT
-        body = _BODIES[kind].pack(content.t_a, content.t_star, content.follow_through,
-                                  *content.coefficients.reshape(-1))
-    elif isinstance(content, Heartbeat):
+    if isinstance(content, SwingSegment):             # the hot path: one pack, Python floats
+        head_body = _SEGMENT.pack(MAGIC, VERSION, Kind.SEGMENT, SIZES[Kind.SEGMENT],
+                                  int(sequence), content.t_a, content.t_star,
+                                  content.follow_through, *content.coefficients.ravel().tolist())
+        return head_body + _tag(key, head_body)
+    if isinstance(content, Heartbeat):
         kind = Kind.HEARTBEAT
         body = _BODIES[kind].pack(content.clock)
     elif isinstance(content, Status):
         kind = Kind.STATUS
         body = _BODIES[kind].pack(int(content.verdict), int(content.refused),
                                   int(content.segment), content.arm_time,
-                                  content.clock, *np.asarray(content.angle, float),
-                                  *np.asarray(content.velocity, float), content.received,
+                                  content.clock, *np.asarray(content.angle, float).tolist(),
+                                  *np.asarray(content.velocity, float).tolist(), content.received,
                                   content.decided)
     elif isinstance(content, SimRequest):
         kind = Kind.SIM
