@@ -19,12 +19,13 @@ run with the most samples is used (`docs/planner.md`).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from wambat.planning import tracking
-from wambat.planning.states import StateSpace
+from wambat.planning.states import MAX_BISECTIONS, TABLE_TOLERANCE, StateSpace
 
 __all__ = ["Choice", "Region", "TrackedRun", "paper_search", "region_search"]
 
@@ -73,31 +74,52 @@ def _phi1_spacing(space: StateSpace, poses: np.ndarray) -> np.ndarray:
     return 0.5 * (np.concatenate([gaps[:1], gaps]) + np.concatenate([gaps, gaps[-1:]]))
 
 
-def _tracker(compiled: bool):
-    """`tracking_numba.track_segment` for tabulated sign tests when numba is installed, else
-    the NumPy reference `tracking.track_segment`."""
-    if compiled:
-        try:
-            from wambat.planning import tracking_numba
-        except ImportError:  # pragma: no cover - numba is a dependency
-            return tracking.track_segment
-        return tracking_numba.track_segment
-    return tracking.track_segment
+def _paper_backend():
+    """`paper_numba` (the whole search at one t* compiled) when numba is installed, else
+    None (the NumPy reference below)."""
+    try:
+        from wambat.planning import paper_numba
+    except ImportError:  # pragma: no cover - numba is a dependency
+        return None
+    return paper_numba
 
 
-def paper_search(space: StateSpace) -> Region:
-    """Section 6, steps 1-3 with the incremental tracking and the choice (65)."""
+def paper_search(space: StateSpace, compiled: bool = True) -> Region:
+    """Section 6, steps 1-3 with the incremental tracking and the choice (65).
+
+    With the task and impulse tables (the defaults) and numba, one compiled call per t*
+    (`paper_numba.paper_pass`: every segment, both bounds, the first intervals and (65)'s
+    candidates); compiled=False or without them: the NumPy reference, segment by segment
+    (`tracking.track_segment`) and (65) through `StateSpace.extend(..., compiled=False)`.
+    Both then solve the chosen ω1 again with the predictor (`StateSpace.refine`)."""
+    s = space.settings
+    table = space.coarse_table() if s.task_table else None
+    impl = _paper_backend() if compiled and table is not None and s.impulse_table else None
+    if impl is not None:
+        found = impl.paper_pass(space, table, TABLE_TOLERANCE, MAX_BISECTIONS)
+        choice = None
+        for c in found.candidates:    # (65)'s middle, then the bounds (footnote 11)
+            w1 = space.refine(c.pose, c.omega2, c.omega1) if c.found else math.nan
+            if math.isfinite(w1):
+                choice = Choice(c.pose, w1, c.omega2)
+                break
+        pose, w2, ok, w1 = found.cells
+        return Region("paper", pose, w2, ok, w1, tuple(TrackedRun(*r) for r in found.runs),
+                      found.area, choice, found.reason_counts)
+    return _paper_reference(space, table)
+
+
+def _paper_reference(space: StateSpace, table) -> Region:
+    """`paper_search` segment by segment in NumPy (`tracking.track_segment`)."""
     s = space.settings
     w2lo, w2hi = space.omega2_range()                                         # step 1
     lo_all, hi_all = space.limits[1].velocity
     step = s.tracking_step_fraction * (hi_all - lo_all)
-    table = space.coarse_table() if s.task_table else None
     runs: list[TrackedRun] = []
     cells: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
     reasons: dict[int, int] = {}
-    track = _tracker(s.task_table and s.impulse_table)
     for seg in space.poses.segments:
-        run, tried = track(space, seg, w2lo, w2hi, step, table)
+        run, tried = tracking.track_segment(space, seg, w2lo, w2hi, step, table)
         cells.append(tried[:4])        # the first intervals tried (step 2 at each s_j)
         for r, c in zip(*np.unique(tried[4], return_counts=True), strict=True):
             reasons[int(r)] = reasons.get(int(r), 0) + int(c)
@@ -111,7 +133,7 @@ def paper_search(space: StateSpace) -> Region:
         p = int(best.poses[i])
         # eq. (65); footnote 11 assumes the middle is feasible: if not, the nearer bound is
         for w2 in (0.5 * (best.eta_a[i] + best.eta_b[i]), best.eta_a[i], best.eta_b[i]):
-            ext = space.extend(np.array([p]), np.array([w2]), table=table)
+            ext = space.extend(np.array([p]), np.array([w2]), table=table, compiled=False)
             w1 = float(ext.omega1[0])
             if ext.found[0] and table is not None:   # solved again with the predictor
                 w1 = space.refine(p, float(w2), w1)

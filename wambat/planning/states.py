@@ -380,19 +380,20 @@ class StateSpace:
     def coarse_table(self, samples: int = 5, compiled: bool = True) -> TaskTable:
         """A table for every pose × `samples`² (ω1, ω2) over Ω1 × Ω2, widened by 20 % (the
         samples' impacts by the impulse table when it is enabled; their ranges in one
-        compiled pass, `cells_numba.point_ranges`, unless compiled=False)."""
+        compiled loop over the grid, `paper_numba.coarse_ranges`, unless compiled=False)."""
         m = self.poses.count
         g1 = np.linspace(*self.limits[0].velocity, samples)
         g2 = np.linspace(*self.limits[1].velocity, samples)
+        if compiled and self.settings.impulse_table and _cells_backend() is not cells_numpy:
+            from wambat.planning import paper_numba  # the grid not built: one compiled loop
+
+            P, _, _, _, _, unit, obj = self._packed
+            lo, hi, top, count = paper_numba.coarse_ranges(P, unit, obj, g1, g2)
+            return self._kept_or_built("coarse", (lo, hi) if count else (0.0, 0.0),
+                                       top if count else 0.0, COARSE_MARGIN)
         W1, W2 = np.meshgrid(g1, g2, indexing="ij")
         om = np.tile(np.stack([W1.ravel(), W2.ravel()], -1), (m, 1))
         pose = np.repeat(np.arange(m), W1.size)   # the range only: tabulated impacts serve
-        impl = _cells_backend()
-        if compiled and self.settings.impulse_table and impl is not cells_numpy:
-            P, _, _, _, _, unit, obj = self._packed
-            lo, hi, top, count = impl.point_ranges(P, unit, obj, pose, om)
-            return self._kept_or_built("coarse", (lo, hi) if count else (0.0, 0.0),
-                                       top if count else 0.0, COARSE_MARGIN)
         return self.task_table(pose, om, margin=COARSE_MARGIN,
                                hit=self._tabulated_impact(pose, om))
 
