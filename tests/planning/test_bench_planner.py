@@ -10,9 +10,11 @@ from wambat.bench import planner as bench
 def test_bench_reports_percentiles_plans_and_areas_per_object():
     parser = argparse.ArgumentParser()
     bench.add_arguments(parser)
+    # the bench's own 50 × 50 (since the stop constraint, bfa10d7, the ball's flights have
+    # no stoppable state at 12-30 samples per axis)
     args = parser.parse_args(["--flights", "1", "--cycles", "2", "--modes", "region",
-                              "--contact-samples", "12",
-                              "--omega2-samples", "12"])
+                              "--contact-samples", "50",
+                              "--omega2-samples", "50"])
     out = bench.run(args, progress_enabled=False)
     region = out["modes"]["region"]
     assert region["cycles"] == 2 * len(bench.SCENARIOS)

@@ -3,6 +3,18 @@
 Same arguments and the same numbers as the NumPy reference (the tests compare both); per cell
 the l + 1 points of step 2(b) are evaluated in order and the loop stops at the first bracket
 of a sign change, so a cell costs a few hundred flops instead of ~30 array passes.
+
+A cell whose points cannot reach the table's slowest target speed is answered without its
+points (`_too_slow`, reason 3, the answer its points would give): every point's v⁻ lies on
+the segment v⁻(ω1) = u_o − J (ω1, ω2), ω1 ∈ [ζ_a, ζ_b], at a speed s ∈ [s_min, s_max] (the
+segment's distance from the origin and its farther end) and a direction between the ends'
+(a point moving on a line turns monotonically; all directions where an end does not approach);
+its v⁺ = v_o + s ((1 − f) Î_i + f Î_{i+1}) / m_o, eq. (6), is a convex combination of
+v_o + s Î_i / m_o over those table nodes, and each norm is convex in s, so ‖v⁺‖ ≤ the largest
+‖v_o + s Î_i / m_o‖ over the nodes and s ∈ {s_min, s_max}. Below the smallest finite v* of
+the table every point's g = ‖v⁺‖ − v*(α, ω⁺) is negative, −∞ or NaN: no sign change. The
+bound is used when the caller passes that speed (`star_min`; NaN: never), as the wrappers
+below do; the points of the other cells are evaluated as before (the same numbers).
 """
 
 from __future__ import annotations
@@ -15,12 +27,13 @@ from numba import njit
 from wambat.planning.cells import APPROACH_MARGIN
 
 CACHED = 6   # per point of the range pass: v⁺_x, v⁺_y, ω⁺, valid, launch angle α, ‖v⁺‖
+BOUND_SLACK = 1e-9   # relative: the speed bound below exceeds every point's ‖v⁺‖ by this
 
 __all__ = ["bracket", "cell", "cells_with_ranges", "feasible_cells", "flat_arguments",
-           "point_ranges", "sample_ranges", "solve_cells"]
+           "point_ranges", "sample_ranges", "solve_cells", "star_floor"]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def _in_union(lo, hi, p, x):
     for r in range(lo.shape[1]):
         if lo[p, r] <= x <= hi[p, r]:
@@ -28,7 +41,7 @@ def _in_union(lo, hi, p, x):
     return False
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def _zeta(P, p, w2):
     """Step 2(a): [ζ_a, ζ_b] at pose p for ω2 (NaN, NaN when (55) never holds)."""
     lo, hi, k1, k2, u_on = P[p, 0], P[p, 1], P[p, 2], P[p, 3], P[p, 4]
@@ -44,7 +57,7 @@ def _zeta(P, p, w2):
     return lo, hi
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def _after(P, unit, vox, voy, omega_o, mass, sigma, p, w1, w2):
     """(v⁺_x, v⁺_y, ω⁺, valid) by the impulse table, eqs. (2), (52), (6), (7)."""
     vx = P[p, 5] - (P[p, 7] * w1 + P[p, 8] * w2)
@@ -64,7 +77,7 @@ def _after(P, unit, vox, voy, omega_o, mass, sigma, p, w1, w2):
             omega_o + (P[p, 15] * iy - P[p, 16] * ix) / sigma, valid)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def _index(xp, x):
     """np.interp(x, xp, arange(len(xp))) for increasing xp."""
     k = xp.shape[0]
@@ -78,14 +91,14 @@ def _index(xp, x):
     return j + (x - xp[j]) / (xp[j + 1] - xp[j])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def _residual(alpha_t, spin_t, star_t, sight, vx, vy, w):
     """The task table's g = ‖v⁺‖ − v*(α, ω⁺) (NaN outside the table, −inf below sight)."""
     return _residual_at(alpha_t, spin_t, star_t, sight, vx, math.atan2(vy, vx),
                         math.sqrt(vx * vx + vy * vy), w)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def _residual_at(alpha_t, spin_t, star_t, sight, vx, alpha, speed, w):
     """`_residual` with the launch angle α = atan2(v_y, v_x) and ‖v⁺‖ given."""
     A, S = alpha_t.shape[0], spin_t.shape[0]
@@ -106,31 +119,78 @@ def _residual_at(alpha_t, spin_t, star_t, sight, vx, alpha, speed, w):
     return speed - star
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
+def _direction(P, D, p, vx, vy):
+    """The impulse table's fractional index (θ + π)(D − 1)/π of v⁻ = (vx, vy) at pose p, as
+    `_after` computes it, and whether v⁻ approaches (v_n⁻ < 0)."""
+    vn = P[p, 11] * vx + P[p, 12] * vy
+    vt = P[p, 13] * vx + P[p, 14] * vy
+    x = (math.atan2(vn, vt) + math.pi) * (D - 1) / math.pi
+    return min(max(x, 0.0), D - 1.0), vn < 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def _too_slow(P, unit, vox, voy, mass, p, lo, hi, w2, star_min):
+    """True when no point of the cell (pose p, ω2, ω1 ∈ [lo, hi]) can reach the speed
+    star_min [m/s] (see the module docstring); False when star_min is NaN."""
+    if math.isnan(star_min):
+        return False
+    ax = P[p, 5] - (P[p, 7] * lo + P[p, 8] * w2)                # v⁻ at ζ_a, eqs. (2), (52)
+    ay = P[p, 6] - (P[p, 9] * lo + P[p, 10] * w2)
+    bx = P[p, 5] - (P[p, 7] * hi + P[p, 8] * w2)                # at ζ_b
+    by = P[p, 6] - (P[p, 9] * hi + P[p, 10] * w2)
+    D = unit.shape[1]
+    xa, in_a = _direction(P, D, p, ax, ay)
+    xb, in_b = _direction(P, D, p, bx, by)
+    first, last = 0, D - 1                      # the nodes the points' lookups can use
+    if in_a and in_b:                           # one margin node each side for rounding
+        first = max(int(math.floor(min(xa, xb))) - 1, 0)
+        last = min(int(math.floor(max(xa, xb))) + 2, D - 1)
+    dx, dy = bx - ax, by - ay
+    length = dx * dx + dy * dy
+    t = 0.0 if length == 0.0 else min(max(-(ax * dx + ay * dy) / length, 0.0), 1.0)
+    s_min = math.sqrt((ax + t * dx) ** 2 + (ay + t * dy) ** 2)
+    s_max = max(math.sqrt(ax * ax + ay * ay), math.sqrt(bx * bx + by * by))
+    top = 0.0
+    for i in range(first, last + 1):
+        ux, uy = unit[p, i, 0] / mass, unit[p, i, 1] / mass
+        for s in (s_min, s_max):
+            q = (vox + s * ux) ** 2 + (voy + s * uy) ** 2
+            if q > top:                         # NaN nodes: no valid impact uses them
+                top = q
+    return math.sqrt(top) * (1.0 + BOUND_SLACK) < star_min
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _frac(j, n):
     """np.linspace(0, 1, n + 1)[j]."""
     return 1.0 if j == n else j * (1.0 / n)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def _sign(x):
     return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def bracket(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma,
-            alpha_t, spin_t, star_t, sight, n, p, w2, cached=None, k=0, seen=None):
+            alpha_t, spin_t, star_t, sight, n, p, w2, cached=None, k=0, seen=None,
+            star_min=math.nan):
     """(reason, a, b, g(a), g(b)) of one cell (pose p, ω2): reason 0 with the first bracket
     [a, b] of a sign change of the tabulated g among the l + 1 points, 1 ω2 unreachable,
     2 [ζ_a, ζ_b] empty, 3 no bracket. `cached` (K, n+1, CACHED): the points' (v⁺_x, v⁺_y,
     ω⁺, valid, α, ‖v⁺‖) from `_ranges`, row k (else solved here). `seen` (3,): the spin
-    min, max and launch angle max of the valid impacts evaluated, updated in place."""
+    min, max and launch angle max of the valid impacts evaluated, updated in place.
+    star_min: the table's smallest finite v* (`star_floor`): reason 3 without evaluating the
+    points when `_too_slow` proves none reaches it (NaN: always evaluate)."""
     nan = math.nan
     if not _in_union(r2lo, r2hi, p, w2):
         return 1, nan, nan, nan, nan
     lo, hi = _zeta(P, p, w2)
     if not lo <= hi:
         return 2, nan, nan, nan, nan
+    if _too_slow(P, unit, vox, voy, mass, p, lo, hi, w2, star_min):
+        return 3, nan, nan, nan, nan
     g_prev, w_prev = math.nan, math.nan
     for j in range(n + 1):
         w1 = lo + (hi - lo) * _frac(j, n)
@@ -155,13 +215,14 @@ def bracket(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma,
     return 3, nan, nan, nan, nan
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def cell(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma,
-         alpha_t, spin_t, star_t, sight, n, p, w2, cached=None, k=0):
+         alpha_t, spin_t, star_t, sight, n, p, w2, cached=None, k=0, star_min=math.nan):
     """(reason, ω1) of one cell (pose p, ω2): reason 0 found (ω1 the bracket's linear
-    root), else the reason of `bracket`."""
+    root), else the reason of `bracket` (star_min as there)."""
     r, a, b, ga, gb = bracket(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass,
-                              sigma, alpha_t, spin_t, star_t, sight, n, p, w2, cached, k)
+                              sigma, alpha_t, spin_t, star_t, sight, n, p, w2, cached, k,
+                              None, star_min)
     if r != 0:
         return r, math.nan
     root = a + (b - a) * ga / (ga - gb)
@@ -172,7 +233,7 @@ def cell(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma,
     return 3, math.nan
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _g(P, unit, vox, voy, omega_o, mass, sigma, alpha_t, spin_t, star_t, sight, p, w1, w2):
     """The tabulated sign test of (53) at one state (NaN where the impact is not valid)."""
     vx, vy, w, valid = _after(P, unit, vox, voy, omega_o, mass, sigma, p, w1, w2)
@@ -181,7 +242,7 @@ def _g(P, unit, vox, voy, omega_o, mass, sigma, alpha_t, spin_t, star_t, sight, 
     return _residual(alpha_t, spin_t, star_t, sight, vx, vy, w)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def solve_cell(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma,
                alpha_t, spin_t, star_t, sight, n, p, w2, tol, max_iter):
     """(reason, ω1) of one cell with ω1 solved on the table's g to |g| ≤ tol [m/s] (step
@@ -219,26 +280,28 @@ def solve_cell(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma,
     return 3, math.nan
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _cells(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma,
-           alpha_t, spin_t, star_t, sight, pose, omega2, n, found, omega1, reason):
+           alpha_t, spin_t, star_t, sight, pose, omega2, n, found, omega1, reason,
+           star_min):
     for k in range(pose.shape[0]):
         r, w1 = cell(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma,
-                     alpha_t, spin_t, star_t, sight, n, pose[k], omega2[k])
+                     alpha_t, spin_t, star_t, sight, n, pose[k], omega2[k], None, 0, star_min)
         found[k], omega1[k], reason[k] = r == 0, w1, r
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _cells_cached(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma,
                   alpha_t, spin_t, star_t, sight, pose, omega2, n, found, omega1, reason,
-                  cached):
+                  cached, star_min):
     for k in range(pose.shape[0]):
         r, w1 = cell(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma,
-                     alpha_t, spin_t, star_t, sight, n, pose[k], omega2[k], cached, k)
+                     alpha_t, spin_t, star_t, sight, n, pose[k], omega2[k], cached, k,
+                     star_min)
         found[k], omega1[k], reason[k] = r == 0, w1, r
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _ranges(P, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma, pose, omega2, n, out,
             cached):
     lo_w, hi_w, top, count = math.inf, -math.inf, -math.inf, 0
@@ -272,20 +335,29 @@ def flat_arguments(P, reach1_lo, reach1_hi, reach2_lo, reach2_hi, unit, obj, tab
             float(sight), int(n))
 
 
+def star_floor(star_t: np.ndarray) -> float:
+    """The smallest finite target speed v* of a task table [m/s] (inf when it has none)."""
+    finite = star_t[np.isfinite(star_t)]
+    return float(finite.min()) if finite.size else math.inf
+
+
 def feasible_cells(P, reach1_lo, reach1_hi, reach2_lo, reach2_hi, unit, obj, table, pose,
-                   omega2, n, cached=None):
+                   omega2, n, cached=None, bound=True):
     """As `wambat.planning.cells.feasible_cells`, compiled; `cached` the points' impacts
     from `sample_ranges(..., keep=True)` for the same cells (the same numbers, not solved
-    again)."""
+    again). bound: cells proven too slow for the table are answered without their points
+    (`_too_slow`: the same answer; False: every point evaluated)."""
     args = flat_arguments(P, reach1_lo, reach1_hi, reach2_lo, reach2_hi, unit, obj, table, n)
     K = pose.shape[0]
     found, omega1, reason = np.empty(K, np.bool_), np.empty(K), np.empty(K, np.int64)
     pose = np.ascontiguousarray(pose, np.int64)
     omega2 = np.ascontiguousarray(omega2, float)
+    star_min = star_floor(args[13]) if bound else math.nan
     if cached is None:
-        _cells(*args[:15], pose, omega2, args[15], found, omega1, reason)
+        _cells(*args[:15], pose, omega2, args[15], found, omega1, reason, star_min)
     else:
-        _cells_cached(*args[:15], pose, omega2, args[15], found, omega1, reason, cached)
+        _cells_cached(*args[:15], pose, omega2, args[15], found, omega1, reason, cached,
+                      star_min)
     return found, omega1, reason
 
 
@@ -303,7 +375,7 @@ def sample_ranges(P, reach2_lo, reach2_hi, unit, obj, pose, omega2, n, keep=Fals
     return (ranges, cached) if keep else ranges
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _solve_cells(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma,
                  alpha_t, spin_t, star_t, sight, pose, omega2, n, tol, max_iter, omega1,
                  reason):
@@ -326,7 +398,7 @@ def solve_cells(P, reach1_lo, reach1_hi, reach2_lo, reach2_hi, unit, obj, table,
     return reason == 0, omega1, reason
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _point_ranges(P, unit, vox, voy, omega_o, mass, sigma, pose, w1, w2, out):
     lo_w, hi_w, top, count = math.inf, -math.inf, -math.inf, 0
     for k in range(pose.shape[0]):
@@ -351,13 +423,14 @@ def point_ranges(P, unit, obj, pose, omega):
                                                     float(out[2]), int(out[3]))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _cells_seen(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma,
-                alpha_t, spin_t, star_t, sight, pose, omega2, n, found, omega1, reason, seen):
+                alpha_t, spin_t, star_t, sight, pose, omega2, n, found, omega1, reason, seen,
+                star_min):
     for k in range(pose.shape[0]):
         r, a, b, ga, gb = bracket(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass,
                                   sigma, alpha_t, spin_t, star_t, sight, n, pose[k],
-                                  omega2[k], None, 0, seen)
+                                  omega2[k], None, 0, seen, star_min)
         w1 = math.nan
         if r == 0:
             w1 = a + (b - a) * ga / (ga - gb)
@@ -369,15 +442,18 @@ def _cells_seen(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma,
 
 
 def cells_with_ranges(P, reach1_lo, reach1_hi, reach2_lo, reach2_hi, unit, obj, table, pose,
-                      omega2, n):
+                      omega2, n, bound=True):
     """`feasible_cells` in one pass (no range pass first), with the range (spin min, spin
     max, launch angle max, count > 0) of the valid impacts it evaluated: the cells' answer
-    through a kept table is valid when that range lies in the table's (`reuse`)."""
+    through a kept table is valid when that range lies in the table's (`reuse`). The cells
+    that `bound` answers without their points (too slow for this table: reason 3 whatever
+    their points' range) add nothing to it."""
     args = flat_arguments(P, reach1_lo, reach1_hi, reach2_lo, reach2_hi, unit, obj, table, n)
     K = pose.shape[0]
     found, omega1, reason = np.empty(K, np.bool_), np.empty(K), np.empty(K, np.int64)
     seen = np.array([math.inf, -math.inf, -math.inf])
     _cells_seen(*args[:15], np.ascontiguousarray(pose, np.int64),
-                np.ascontiguousarray(omega2, float), args[15], found, omega1, reason, seen)
+                np.ascontiguousarray(omega2, float), args[15], found, omega1, reason, seen,
+                star_floor(args[13]) if bound else math.nan)
     return (found, omega1, reason), (float(seen[0]), float(seen[1]), float(seen[2]),
                                      bool(seen[0] <= seen[1]))

@@ -1,0 +1,96 @@
+"""The compiled cells' speed bound (`cells_numba._too_slow`): a cell it answers without its
+points (reason 3) is one whose points all fall short of the table's slowest v*, and the
+answers with and without it are the same."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from tests.planning.helpers import at_rest, planner, true_state
+from wambat.planning import cells, cells_numba
+
+TAU_P = 0.02   # [s] switch delay used below (any positive value serves)
+SCENARIOS = [("pingpong", "board", 2.5, (0.30, 0.40), 0.0),
+             ("dumbbell", "pins", 2.6, (0.40, 0.60), 0.0),
+             ("square", "net", 2.7, (0.40, 0.60), -2.0)]
+
+
+@pytest.fixture(scope="module", params=SCENARIOS, ids=[s[0] for s in SCENARIOS])
+def case(request, arm):
+    """A t*'s state space, its 50 × 50 cells and the task table region mode builds."""
+    name, target, x, point, omega = request.param
+    pl = planner(arm, name, target, x, mode="region", contact_samples=50, omega2_samples=50,
+                 reuse_shift=0.0)
+    t0 = 0.2
+    state = true_state(name, t0, omega=omega, batting_point=point)
+    start = pl._start(at_rest(t0), t0 + TAU_P)
+    t_star = pl.initial_t_star(state, at_rest(t0), t0 + TAU_P)
+    space = pl.space_at(pl.predict(state, t_star), start, t0 + TAU_P)
+    m = space.poses.count
+    grid = np.linspace(*space.limits[1].velocity, 50)
+    pose, omega2 = np.repeat(np.arange(m), grid.size), np.tile(grid, m)
+    _, table = space.extend(pose, omega2, tabulate=True, solve=False, return_table=True)
+    return space, pose, omega2, (table.alpha, table.spin, table.speed, table.sight)
+
+
+def test_bounded_cells_reach_no_target_speed(case):
+    """Every cell the bound skips has no valid point (NumPy reference impacts) at or above
+    the table's smallest finite v*; and it skips most no-bracket cells here."""
+    space, pose, omega2, table = case
+    P, r1lo, r1hi, r2lo, r2hi, unit, obj = space._packed
+    n = space.settings.omega1_intervals
+    star_min = cells_numba.star_floor(table[2])
+    assert math.isfinite(star_min)
+    v, _, valid, _, _, ok1 = cells._points(P, r2lo, r2hi, unit, obj, pose, omega2, n)
+    lo, hi = cells._omega1_range(P, pose, omega2)
+    v_o, _, mass, _ = obj
+    skipped = np.zeros(pose.size, bool)
+    for k in np.nonzero(ok1)[0]:
+        skipped[k] = cells_numba._too_slow(P, unit, float(v_o[0]), float(v_o[1]), float(mass),
+                                           int(pose[k]), float(lo[k]), float(hi[k]),
+                                           float(omega2[k]), star_min)
+    speed = np.where(valid, np.hypot(v[..., 0], v[..., 1]), 0.0)
+    assert np.all(speed[skipped].max(axis=1) < star_min)
+    *_, reason = cells.feasible_cells(P, r1lo, r1hi, r2lo, r2hi, unit, obj, table, pose,
+                                      omega2, n)
+    assert np.all(reason[skipped] == 3)
+    assert skipped.sum() > 0.5 * np.sum(reason == 3)
+    # NaN: never skip
+    assert not cells_numba._too_slow(P, unit, 0.0, 0.0, 1.0, 0, float(lo[ok1][0]),
+                                     float(hi[ok1][0]), float(omega2[ok1][0]), math.nan)
+
+
+def test_bound_changes_no_answer(case):
+    """The compiled cells with the bound give exactly the answers without it and the NumPy
+    reference's (found, reason; ω1 to 1e-9), in all three compiled passes."""
+    space, pose, omega2, table = case
+    P, r1lo, r1hi, r2lo, r2hi, unit, obj = space._packed
+    n = space.settings.omega1_intervals
+    args = (P, r1lo, r1hi, r2lo, r2hi, unit, obj, table, pose, omega2, n)
+    ref = cells.feasible_cells(*args)
+    plain = cells_numba.feasible_cells(*args, bound=False)
+    _, cached = cells_numba.sample_ranges(P, r2lo, r2hi, unit, obj, pose, omega2, n, keep=True)
+    once, _ = cells_numba.cells_with_ranges(*args)
+    for answer in (cells_numba.feasible_cells(*args),
+                   cells_numba.feasible_cells(*args, cached=cached), once):
+        for a, b in zip(answer, plain, strict=True):
+            assert np.array_equal(a, b, equal_nan=True)
+    assert ref[0].any() and np.array_equal(ref[0], plain[0]) and np.array_equal(ref[2], plain[2])
+    assert np.allclose(ref[1][ref[0]], plain[1][plain[0]], rtol=0, atol=1e-9)
+
+
+def test_no_finite_target_speed_skips_every_reachable_cell(case):
+    """A table without any finite v* (no speed reaches d) brackets nothing: with the bound
+    every cell past step 2(a) is reason 3 at once, as without it."""
+    space, pose, omega2, table = case
+    P, r1lo, r1hi, r2lo, r2hi, unit, obj = space._packed
+    n = space.settings.omega1_intervals
+    none = (table[0], table[1], np.full_like(table[2], np.inf), table[3])
+    args = (P, r1lo, r1hi, r2lo, r2hi, unit, obj, none, pose, omega2, n)
+    fast, plain = cells_numba.feasible_cells(*args), cells_numba.feasible_cells(*args,
+                                                                               bound=False)
+    assert not fast[0].any() and np.array_equal(fast[2], plain[2])
+    assert cells_numba.star_floor(none[2]) == math.inf
