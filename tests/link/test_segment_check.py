@@ -14,16 +14,14 @@ from wambat.link.executor import Executor
 from wambat.link.protocol import Verdict, encode
 from wambat.link.safety import SafetyLimits, _kernel_parameters, check_motion
 from wambat.link.segment import SwingSegment, hold, rest_motion
-from wambat.link.segment_check import (
-    OUT,
-    _reference_at,
-    check_motion_pack,
-    limits_config,
-    motion_from_pack,
-    pack_motion,
-)
+from wambat.link.segment_check import OUT, _reference_at, check_motion_arrays, limits_config
 
 PERIOD = 0.002
+
+
+def _arrays(motion):
+    return (motion.t0, motion.breaks, np.ascontiguousarray(motion.coefficients),
+            motion.hold_angle)
 
 
 def _message(segment: SwingSegment, sequence: int = 1) -> np.ndarray:
@@ -136,21 +134,17 @@ def test_compiled_reference_at_equals_motion_at_bit_for_bit(arm):
                swing((START, np.zeros(2), np.zeros(2)), 0.1).motion()]
     out = np.empty((3, 2))
     for motion in motions:
-        pack = pack_motion(motion)
-        assert all(np.array_equal(a, b) for a, b in zip(
-            (motion.t0, motion.breaks, motion.coefficients, motion.hold_angle),
-            (motion_from_pack(pack).t0, motion_from_pack(pack).breaks,
-             motion_from_pack(pack).coefficients, motion_from_pack(pack).hold_angle),
-            strict=True))
+        arrays = (motion.t0, motion.breaks, np.ascontiguousarray(motion.coefficients),
+                  motion.hold_angle)
         for t in rng.uniform(-0.5, 2.0, 500):
-            _reference_at(pack, t, out)
+            _reference_at(*arrays, t, out)
             expected = motion.at(t)[:3]
             assert all(np.array_equal(out[q], expected[q]) for q in range(3)), (t, motion)
 
 
 @pytest.mark.parametrize("duration", [0.05, 0.2, 1.0])
-def test_packed_motion_check_equals_check_motion(arm, duration):
-    """Rest motions (the watchdog's) and a hold: `check_motion_pack` gives `check_motion`'s
+def test_compiled_motion_check_equals_check_motion(arm, duration):
+    """Rest motions (the watchdog's) and a hold: `check_motion_arrays` gives `check_motion`'s
     verdict (several of them pass, several break a limit)."""
     limits = SafetyLimits.from_arm(arm)
     config = limits_config(limits, _kernel_parameters(arm.planar))
@@ -160,9 +154,9 @@ def test_packed_motion_check_equals_check_motion(arm, duration):
     for _ in range(100):
         motion = rest_motion(rng.uniform(0, 1), START + rng.normal(0, 0.3, 2),
                              rng.normal(0, 2.0, 2), rng.normal(0, 20.0, 2), duration)
-        got = Verdict(check_motion_pack(pack_motion(motion), config, out))
+        got = Verdict(check_motion_arrays(*_arrays(motion), config, out))
         assert got is check_motion(arm, motion, limits).verdict
         verdicts.add(got)
-    assert Verdict(check_motion_pack(pack_motion(hold(0.1, START)), config, out)) is \
+    assert Verdict(check_motion_arrays(*_arrays(hold(0.1, START)), config, out)) is \
         check_motion(arm, hold(0.1, START), limits).verdict is Verdict.ACCEPTED
     assert len(verdicts) >= 2 or duration >= 1.0

@@ -38,10 +38,9 @@ from wambat.link.segment_check import (
     OUT_BODY,
     OUT_CODE,
     OUT_VALUE,
-    check_motion_pack,
+    check_motion_arrays,
     check_segment_start,
     limits_config,
-    pack_motion,
 )
 
 __all__ = ["STOP_DURATIONS", "Executor", "StopOutcome"]
@@ -75,7 +74,6 @@ class Executor:
         self.limits = limits
         self.method = method
         self._pieces: list[Motion] = [hold(t0, angle)]
-        self._packs: list[np.ndarray | None] = [None]   # `pack_motion` of each, when needed
         self.config = limits_config(limits, _kernel_parameters(arm.planar))  # the kernels'
         self._out = np.zeros(OUT)                         # the kernel's output, reused
         self.accepted = 0
@@ -108,16 +106,13 @@ class Executor:
         return self._pieces[-1].end
 
     # ------------------------------------------------------------------ changing
-    def _install(self, motion: Motion, pack: np.ndarray | None = None) -> None:
-        keep = [i for i, m in enumerate(self._pieces) if m.t0 < motion.t0]
-        self._pieces = [self._pieces[i] for i in keep] + [motion]
-        self._packs = [self._packs[i] for i in keep] + [pack]
+    def _install(self, motion: Motion) -> None:
+        self._pieces = [m for m in self._pieces if m.t0 < motion.t0] + [motion]
 
     def prune(self, t: float) -> None:
         """Forget motions that ended before arm time t (keep the one running at t)."""
         while len(self._pieces) > 1 and self._pieces[1].t0 <= t:
             self._pieces.pop(0)
-            self._packs.pop(0)
 
     def submit(self, segment: SwingSegment, now: float) -> SafetyCheck:
         """Check `segment` against the plan's reference at its t_a; install it if it passes.
@@ -139,19 +134,19 @@ class Executor:
         the segment's `Motion` (`SwingSegment.motion`) checked whole; installed from t_a if
         it passes. now: arm time of the next control tick [s]."""
         t_a = _T_A.unpack_from(message.data, offset + HEADER.size)[0]
-        i = self._index_at(t_a) if t_a == t_a else 0              # NaN: refused anyway
-        running = self._packs[i]
-        if running is None:
-            running = self._packs[i] = pack_motion(self._pieces[i])
-        out = self._out
-        verdict = check_segment_start(message, offset, now, running, self.config, out)
+        run = self._pieces[self._index_at(t_a) if t_a == t_a else 0]   # NaN: refused anyway
+        kernel_args = (self.config, self._out)        # constants and the output, reused
+        verdict = check_segment_start(message, offset, now, run.t0, run.breaks,
+                                      np.ascontiguousarray(run.coefficients), run.hold_angle,
+                                      *kernel_args)
         if verdict == 0:
-            body = out[OUT_BODY:]                              # the kernel unpacked it
+            body = self._out[OUT_BODY:]                        # the kernel unpacked it
             motion = SwingSegment(body[0], body[1], body[2], body[3:].reshape(2, 5)).motion()
-            pack = pack_motion(motion)
-            verdict = check_motion_pack(pack, self.config, out)
+            verdict = check_motion_arrays(motion.t0, motion.breaks,
+                                          np.ascontiguousarray(motion.coefficients),
+                                          motion.hold_angle, *kernel_args)
             if verdict == 0:
-                self._install(motion, pack)
+                self._install(motion)
                 self.accepted += 1
                 return ACCEPTED
         return self._refusal(Verdict(verdict), message, offset, now)

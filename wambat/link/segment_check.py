@@ -9,12 +9,12 @@ reference; the same steps, in the same order, with the same IEEE operations:
   now + max_lead (`BAD_TIMING`); continuity with the running motion at t_a (`Motion.at`'s
   Horner forms; `DISCONTINUOUS`);
 - then the arm builds the segment's `Motion` (`SwingSegment.motion`: the swing and the
-  follow-through law, whatever that law is), and `check_motion_pack` checks it: rest at the
-  end (`NOT_AT_REST`), then `safety_kernel.ranges_and_torques_at_ticks` and
+  follow-through law, whatever that law is), and `check_motion_arrays` checks it: rest at
+  the end (`NOT_AT_REST`), then `safety_kernel.ranges_and_torques_at_ticks` and
   `first_violation` (`ANGLE` ... `TORQUE`).
 
-Motions travel packed (`pack_motion`, (3 + 11 k + 2,) floats for k pieces): t0, k, breaks
-(k + 1), coefficients (k × 2 joints × 5), hold angle (2). `out` (`OUT`) receives a
+A motion goes to the kernels as its own arrays (t0 [s], breaks (k + 1,), coefficients
+(k, 2, 5) C-contiguous, hold angle (2,)): no copy. `out` (`OUT`) receives the body and a
 violation's code (`first_violation`'s) and value. The compiled calls release the GIL. A
 refusal's readable detail comes from the reference check
 (`wambat.link.executor.Executor.submit_message`).
@@ -30,10 +30,9 @@ import numpy as np
 from wambat.link.protocol import HEADER, Verdict
 from wambat.link.safety import SafetyLimits
 from wambat.link.safety_kernel import first_violation, ranges_and_torques_at_ticks
-from wambat.link.segment import Motion
 
-__all__ = ["LITTLE_ENDIAN", "OUT", "OUT_CODE", "OUT_VALUE", "check_motion_pack",
-           "check_segment_start", "limits_config", "motion_from_pack", "pack_motion", "warm_up"]
+__all__ = ["LITTLE_ENDIAN", "OUT", "OUT_BODY", "OUT_CODE", "OUT_VALUE", "check_motion_arrays",
+           "check_segment_start", "limits_config", "warm_up"]
 
 LITTLE_ENDIAN = sys.byteorder == "little"   # the kernel reads the body's f64 in host order
 BODY_VALUES = 13                            # t_a, t*, T_f and 10 coefficients
@@ -41,24 +40,6 @@ OUT_CODE, OUT_VALUE, OUT_BODY = 0, 1, 2     # offsets in `out`
 OUT = OUT_BODY + BODY_VALUES                # 15 floats
 _CONFIG_SCALARS = 8     # continuity (3), max_lead, max_duration, rest, period, tol
 CONFIG = _CONFIG_SCALARS + 10 + 10 + 10 + 4          # + limits lo, hi (5, 2), planar (10), drive
-
-
-def pack_motion(motion: Motion) -> np.ndarray:
-    """(3 + 11 k + 2,) float64 of a `Motion` of k pieces."""
-    k = len(motion.coefficients)
-    out = np.empty(5 + 11 * k)
-    out[0], out[1] = motion.t0, k
-    out[2:3 + k] = motion.breaks
-    out[3 + k:3 + 11 * k] = np.reshape(motion.coefficients, -1)
-    out[3 + 11 * k:] = motion.hold_angle
-    return out
-
-
-def motion_from_pack(pack: np.ndarray) -> Motion:
-    """The `Motion` of a pack (copies)."""
-    k = int(pack[1])
-    return Motion(float(pack[0]), pack[2:3 + k].copy(),
-                  pack[3 + k:3 + 11 * k].reshape(k, 2, 5).copy(), pack[3 + 11 * k:].copy())
 
 
 def limits_config(limits: SafetyLimits, planar_parameters: np.ndarray) -> np.ndarray:
@@ -72,31 +53,32 @@ def limits_config(limits: SafetyLimits, planar_parameters: np.ndarray) -> np.nda
 
 
 @numba.njit(cache=True, nogil=True)
-def _reference_at(running, t, out):
-    """`Motion.at(t)` of a packed motion: angle, velocity, acceleration into out (3, 2)."""
-    s = t - running[0]
-    k = int(running[1])
-    if k == 0 or s >= running[2 + k]:
+def _reference_at(t0, breaks, coefficients, hold, t, out):
+    """`Motion.at(t)` of a motion's arrays: angle, velocity, acceleration into out (3, 2)."""
+    s = t - t0
+    k = coefficients.shape[0]
+    if k == 0 or s >= breaks[k]:
         for j in range(2):
-            out[0, j] = running[3 + 11 * k + j]
+            out[0, j] = hold[j]
             out[1, j] = 0.0
             out[2, j] = 0.0
         return
     i = 0
-    while i < k - 1 and s >= running[2 + i + 1]:
+    while i < k - 1 and s >= breaks[i + 1]:
         i += 1
-    u = max(s, 0.0) - running[2 + i]
+    u = max(s, 0.0) - breaks[i]
     for j in range(2):
-        c = running[3 + k + 10 * i + 5 * j:3 + k + 10 * i + 5 * j + 5]
+        c = coefficients[i, j]
         out[0, j] = (((c[4] * u + c[3]) * u + c[2]) * u + c[1]) * u + c[0]
         out[1, j] = ((4.0 * c[4] * u + 3.0 * c[3]) * u + 2.0 * c[2]) * u + c[1]
         out[2, j] = (12.0 * c[4] * u + 6.0 * c[3]) * u + 2.0 * c[2]
 
 
 @numba.njit(cache=True, nogil=True)
-def check_segment_start(message, offset, now, running, config, out):
+def check_segment_start(message, offset, now, t0, breaks, coefficients, hold, config, out):
     """Steps 1-3 (`check_segment`'s finiteness, timing, continuity) of the segment message at
-    `message[offset:]` (uint8, authenticated) against the packed running motion at its t_a;
+    `message[offset:]` (uint8, authenticated) against the running motion at its t_a (its
+    arrays: t0, breaks, coefficients, hold);
     now: arm time of the next tick [s]; config: `limits_config`. The `Verdict` (int; 0: go
     on to the motion); out[OUT_BODY:] receives the body."""
     body = out[OUT_BODY:OUT_BODY + BODY_VALUES]
@@ -116,7 +98,7 @@ def check_segment_start(message, offset, now, running, config, out):
     if not (now <= t_a <= now + config[3]):
         return 7
     ref = np.empty((3, 2))
-    _reference_at(running, t_a, ref)
+    _reference_at(t0, breaks, coefficients, hold, t_a, ref)
     for q in range(3):
         scale = 2.0 if q == 2 else 1.0              # θ̈(t_a) = 2 c2
         for j in range(2):
@@ -126,29 +108,28 @@ def check_segment_start(message, offset, now, running, config, out):
 
 
 @numba.njit(cache=True, nogil=True)
-def check_motion_pack(pack, config, out):
-    """`check_motion` (method "compiled") of a packed motion: the `Verdict` (int); on a limit
-    violation out[OUT_CODE], out[OUT_VALUE] receive `first_violation`'s code and the value."""
+def check_motion_arrays(t0, breaks, coefficients, hold, config, out):
+    """`check_motion` (method "compiled") of a motion's arrays: the `Verdict` (int); on a
+    limit violation out[OUT_CODE], out[OUT_VALUE] receive `first_violation`'s code and the
+    value."""
     out[OUT_CODE] = -1.0
     out[OUT_VALUE] = np.nan
-    k = int(pack[1])
+    k = coefficients.shape[0]
     if k > 0:                                       # at rest at the end of the last piece
-        L = pack[2 + k] - pack[2 + k - 1]
+        L = breaks[k] - breaks[k - 1]
         for j in range(2):
-            f = pack[3 + k + 10 * (k - 1) + 5 * j:3 + k + 10 * (k - 1) + 5 * j + 5]
+            f = coefficients[k - 1, j]
             v_end = abs(((4.0 * f[4] * L + 3.0 * f[3]) * L + 2.0 * f[2]) * L + f[1])
             a_end = abs((12.0 * f[4] * L + 6.0 * f[3]) * L + 2.0 * f[2])
             if not (v_end <= config[5] and a_end <= config[5]):
                 return 14                           # NOT_AT_REST
-    if k > 0:
-        coefficients = pack[3 + k:3 + 11 * k].copy().reshape(k, 2, 5)
-        breaks = pack[2:3 + k].copy()
+        lo, hi = ranges_and_torques_at_ticks(coefficients, breaks, t0, config[6],
+                                             config[28:38], config[38:40], config[40:42])
     else:                                           # a hold: one constant piece of length 0
-        coefficients = np.zeros((1, 2, 5))
-        coefficients[0, 0, 0], coefficients[0, 1, 0] = pack[3], pack[4]
-        breaks = np.zeros(2)
-    lo, hi = ranges_and_torques_at_ticks(coefficients, breaks, pack[0], config[6],
-                                         config[28:38], config[38:40], config[40:42])
+        still = np.zeros((1, 2, 5))
+        still[0, 0, 0], still[0, 1, 0] = hold[0], hold[1]
+        lo, hi = ranges_and_torques_at_ticks(still, np.zeros(2), t0, config[6],
+                                             config[28:38], config[38:40], config[40:42])
     code = first_violation(lo, hi, config[8:18].copy().reshape(5, 2),
                            config[18:28].copy().reshape(5, 2), config[7])
     if code < 0:
@@ -162,11 +143,11 @@ def check_motion_pack(pack, config, out):
 def warm_up(config: np.ndarray) -> None:
     """Compile (or load from numba's cache) both kernels for the server's argument types,
     before it listens: else the first segment would wait for them, holding the lock."""
-    pack = np.zeros(5)                                  # a hold at the origin
+    breaks, coefficients, hold = np.zeros(1), np.zeros((0, 2, 5)), np.zeros(2)
     out = np.zeros(OUT)
-    check_segment_start(np.zeros(HEADER.size + 8 * BODY_VALUES, dtype=np.uint8), 0, 0.0,
-                        pack, config, out)
-    check_motion_pack(pack, config, out)
+    check_segment_start(np.zeros(HEADER.size + 8 * BODY_VALUES, dtype=np.uint8), 0, 0.0, 0.0,
+                        breaks, coefficients, hold, config, out)
+    check_motion_arrays(0.0, breaks, coefficients, hold, config, out)
 
 
 assert HEADER.size == 10
