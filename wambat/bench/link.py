@@ -162,7 +162,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--busy-poll", type=float, default=0.0,
                         help=f"the server's busy-poll window after each message [s] (0: off, "
                              f"at most {BUSY_POLL_MAX:g}; burns its core meanwhile)")
-    parser.add_argument("--pin", type=int, nargs=2, default=None, metavar=("NET", "CONTROL"),
+    parser.add_argument("--pin", type=count(0, 4095), nargs=2, default=None,
+                        metavar=("NET", "CONTROL"),
                         help="the server's network and control threads on these CPUs")
     parser.add_argument("--server-switch-interval", type=float, default=None,
                         help="the server process's thread switch interval [s] (default: "

@@ -328,20 +328,23 @@ class ArmServer:
                     self._refuse(conn, Verdict.TRUNCATED, "message incomplete after "
                                  f"{PARTIAL_TIMEOUT:g} s", -1)
                     return
-                if time.monotonic_ns() >= spin_until:
+                spinning = time.monotonic_ns() < spin_until
+                if not spinning:
                     ready = {key.fileobj for key, _ in sel.select(POLL)}
                     if conn not in ready:
                         if self._sock in ready:    # the holder first: its EOF frees the link
                             self._turn_away()
                         continue
-                if trace is not None:
-                    trace.mark(Step.WOKE)
+                    if trace is not None:
+                        trace.mark(Step.WOKE)
                 try:
                     n = conn.recv_into(view[filled:])
                 except (BlockingIOError, InterruptedError):
                     continue
                 except OSError:
                     n = 0
+                if spinning and trace is not None:
+                    trace.mark(Step.WOKE)          # busy-polling: woken = the bytes in hand
                 if n == 0:
                     if filled:
                         self._refuse(None, Verdict.TRUNCATED, f"{filled} bytes left "

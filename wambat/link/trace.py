@@ -5,7 +5,7 @@ trace=N)` (`wambat arm-server --trace N`, `wambat bench link --breakdown`) keeps
 segment messages' steps, each a `time.monotonic_ns()` [ns] (CLOCK_MONOTONIC, the clock the
 client stamps its own steps with, so the two sides compare on one host):
 
-    WOKE       the receive loop's wait (select) returned
+    WOKE       the receive loop's wait (select) returned (busy-polling: the bytes in hand)
     RECEIVED   recv_into returned the bytes
     FRAMED     the header parsed and the whole message in the buffer
     VERIFIED   the HMAC-SHA256 tag compared
