@@ -11,12 +11,12 @@ import pytest
 from wambat.model.arm.drives import CONTROL_PERIOD, DRIVE_VISCOUS_FRICTION
 from wambat.sim.arm import ArmTruth, JointReference, SimulatedArm
 from wambat.sim.tracking import (
-    FOLLOW_THROUGH_COAST,
     feedforward_time,
     follow_through,
     swing_reference,
     switch_time,
 )
+from wambat.trajectory.follow_through import JointStop
 
 
 @dataclass(frozen=True)
@@ -40,39 +40,41 @@ def _swing(t_start=0.1, duration=0.25, end_velocity=(1.2, -4.0)):
     return _Swing(t_start, t_start + duration, np.array([0.1, 1.9]), c)
 
 
-def test_follow_through_is_continuous_coasts_then_brakes_to_rest():
-    """Angle and velocity continuous at t*; ω* held for the coast; then braking at the given
-    deceleration to rest; the closed-form angle is the integral of the velocity (checked by
-    the trapezoid rule on 20 µs samples) and the velocity's slope is the acceleration."""
-    phi0, w0, a = np.array([0.4, 1.2]), np.array([1.5, -4.5]), np.array([8.0, 60.0])
+def test_follow_through_is_the_law_continuous_and_within_the_limits(arm):
+    """Angle, velocity and acceleration continuous at t*; the angle is the integral of the
+    velocity (trapezoid rule, 20 µs samples) and the velocity's slope the acceleration; each
+    joint at rest at the law's stopping angle after its stop, acceleration and jerk within
+    the configured limits; the same values as `trajectory.follow_through.JointStop`."""
+    phi0, w0, a0 = np.array([0.4, 1.2]), np.array([1.5, -4.5]), np.array([3.0, -20.0])
     s = np.arange(0.0, 0.4, 2e-5)
-    refs = [follow_through(x, phi0, w0, a) for x in s]
+    refs = [follow_through(x, phi0, w0, a0, arm.limits) for x in s]
     phi = np.array([r.angle for r in refs])
     w = np.array([r.velocity for r in refs])
     alpha = np.array([r.acceleration for r in refs])
     np.testing.assert_allclose(phi[0], phi0)
     np.testing.assert_allclose(w[0], w0)
-    coast = s <= FOLLOW_THROUGH_COAST
-    np.testing.assert_allclose(w[coast], np.broadcast_to(w0, w[coast].shape))
+    np.testing.assert_allclose(alpha[0], a0)
     integral = phi0 + np.concatenate([[[0.0, 0.0]], np.cumsum(
         0.5 * (w[1:] + w[:-1]) * np.diff(s)[:, None], axis=0)])
     np.testing.assert_allclose(phi, integral, atol=1e-8)
     slope = np.diff(w, axis=0) / np.diff(s)[:, None]
-    mid_alpha = alpha[1:]
-    inside = np.all(np.abs(slope - mid_alpha) < 1e-6, axis=1)
-    assert inside.mean() > 0.99  # all but the samples that straddle a kink
-    t_stop = FOLLOW_THROUGH_COAST + np.abs(w0) / a
+    gap = np.abs(slope - 0.5 * (alpha[1:] + alpha[:-1]))
+    assert np.mean(gap < 1e-6) > 0.99                      # all but samples across a break
+    assert np.all(gap <= 800.0 * 2e-5)                     # there: at most J Δs
     for j in range(2):
-        after = s > t_stop[j] + 1e-4
-        assert np.all(w[after, j] == 0.0) and np.all(alpha[after, j] == 0.0)
-        rest = phi0[j] + w0[j] * FOLLOW_THROUGH_COAST + np.sign(w0[j]) * w0[j]**2 / (2 * a[j])
-        np.testing.assert_allclose(phi[-1, j], rest, atol=1e-12)
-        assert np.all(np.abs(w[:, j]) <= abs(w0[j]) + 1e-12)
+        lim = arm.limits[j]
+        stop = JointStop.of(phi0[j], w0[j], a0[j], lim)
+        after = s > stop.duration + 1e-4
+        assert after.any() and np.all(w[after, j] == 0.0) and np.all(alpha[after, j] == 0.0)
+        np.testing.assert_allclose(phi[-1, j], stop.stop_angle, atol=1e-12)
+        assert np.all(np.abs(alpha[:, j]) <= lim.acceleration[1] + 1e-9)
+        jerk = np.diff(alpha[:, j]) / np.diff(s)
+        assert np.all(np.abs(jerk) <= lim.jerk[1] * (1 + 1e-9))
 
 
 def test_swing_reference_hold_swing_and_follow_through(arm):
-    """No swing: the rest pose; on the swing: its samples; after t*: the follow-through from the
-    swing's end state, braked at the configured acceleration limits (8, 60 rad/s²)."""
+    """No swing: the rest pose; on the swing: its samples; after t*: the follow-through law
+    from the swing's end state (φ*, ω*, α*) within the configured limits."""
     hold = np.array([0.0, 1.6])
     ref = swing_reference(0.3, None, hold, arm.limits)
     np.testing.assert_allclose(ref.angle, hold)
@@ -83,11 +85,12 @@ def test_swing_reference_hold_swing_and_follow_through(arm):
     np.testing.assert_allclose(ref.angle, q)
     np.testing.assert_allclose(ref.velocity, qd)
     np.testing.assert_allclose(ref.acceleration, qdd)
-    q, qd, _ = sw.sample(np.array(sw.t_end))
+    q, qd, qdd = sw.sample(np.array(sw.t_end))
     late = swing_reference(sw.t_end + 0.05, sw, hold, arm.limits)
-    expected = follow_through(0.05, q, qd, np.array([8.0, 60.0]))
-    np.testing.assert_allclose(late.angle, expected.angle)
-    np.testing.assert_allclose(late.velocity, expected.velocity)
+    for j in range(2):
+        expected = JointStop.of(q[j], qd[j], qdd[j], arm.limits[j]).state_at(0.05)
+        assert (late.angle[j], late.velocity[j], late.acceleration[j]) == \
+            pytest.approx(expected[:3], abs=1e-12)
 
 
 def test_feedforward_time_and_switch_time():
@@ -123,7 +126,7 @@ def test_exact_model_tracks_the_swing_and_its_end_to_micro_radians(arm):
     rows = _run(sim, sw, hold, arm.limits, sw.t_end + 0.15)
     for t, st in rows:
         ref = swing_reference(t + sim.control_period, sw, hold, arm.limits)
-        strict = t + sim.control_period <= sw.t_end + FOLLOW_THROUGH_COAST
+        strict = t + sim.control_period <= sw.t_end
         assert np.max(np.abs(ref.angle - st.angle)) < (5e-5 if strict else 1e-3), t
         assert np.max(np.abs(ref.velocity - st.velocity)) < (1e-3 if strict else 0.1), t
         assert not np.any(st.saturated), t

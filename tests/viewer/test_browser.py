@@ -57,11 +57,12 @@ def chromium():
 
 @pytest.fixture(scope="module")
 def swing(arm, chromium, tmp_path_factory):
-    """A swing scene (the demo's batting state, `helpers`), two instants (mid-swing, just
-    after t*), and four screenshots: the live view and the static page (opened offline after
-    the server stopped) at each."""
+    """A swing scene (the demo's batting state, `helpers`), two instants (a quarter into the
+    swing, and just after t*: the follow-through law brakes from t*, so mid-swing lay only
+    11 px from the bat then), and four screenshots: the live view and the static page
+    (opened offline after the server stopped) at each."""
     scene = synthetic_scene(arm)
-    instants = (scene.index_at(0.5 * (scene.t_a + scene.t_star)),
+    instants = (scene.index_at(scene.t_a + 0.25 * (scene.t_star - scene.t_a)),
                 scene.index_at(scene.t_star + _FOLLOW))
     html = tmp_path_factory.mktemp("viewer") / "swing.html"
     shots = {}

@@ -68,7 +68,9 @@ def test_stop_is_continuous_within_the_acceleration_range_and_ends_at_rest(arm, 
     # the closed-form angle is the integral of the velocity (trapezoid as the referee)
     integral = 2.0 + np.concatenate([[0.0], np.cumsum(0.5 * (w[1:] + w[:-1]) * np.diff(s))])
     np.testing.assert_allclose(q, integral, atol=1e-8)
-    np.testing.assert_allclose(np.gradient(w, s)[100:-100], acc[100:-100], atol=1e-3)
+    # the law's acceleration has corners (its jerk steps): there the difference is <= J Δs
+    np.testing.assert_allclose(np.gradient(w, s)[100:-100], acc[100:-100],
+                               atol=max(1e-3, limits.jerk[1] * (s[1] - s[0])))
 
 
 def test_stop_outside_the_acceleration_range_is_refused(arm):

@@ -3,22 +3,18 @@ the follow-through after the batting time t*.
 
 The planner's swing (an `ArmTrajectory`-like value: `sample(t)`, `t_start` = t_a, `t_end` =
 t*) ends at the batting state (φ*, ω*, α*). A real arm does not stop dead at t*: the
-controller's reference keeps going. Here it *follows through*:
+controller's reference keeps going along the arm's one follow-through law,
+`wambat.trajectory.follow_through` (the one the link's arm side runs, `wambat.link.segment`):
+each joint's time-optimal jerk-limited stop from (φ*, ω*, α*) to rest within its acceleration
+and jerk limits (`config/arm.toml`), continuous in angle, velocity and acceleration at t*,
+then a hold where it stopped. An object that arrives a few ms late meets a bat whose velocity
+has changed by at most |α*| s + J s²/2 (s the delay).
 
-- coast: for `FOLLOW_THROUGH_COAST` after t* each joint keeps its batting velocity,
-  φ = φ* + ω* s, ω = ω*, α = 0 (s = t − t*), so an object that arrives a few ms late still
-  meets the planned bat velocity;
-- brake: each joint then decelerates to rest at its acceleration limit |Ψ_j|
-  (`config/arm.toml`), φ = φ_c + ω* u − sgn(ω*) |Ψ| u²/2, and holds where it stopped.
-
-The reference's angle and velocity are continuous at t*; its acceleration steps (α* → 0 →
-−sgn(ω*)|Ψ|), which the feed-forward follows. The travel after t* is at most
-|ω| T_c + ω²/(2|Ψ|): 0.18 rad on J1 (1.6 rad/s, 8 rad/s²), 0.26 rad on J2 (5 rad/s,
-60 rad/s²); the simulated arm has no joint stops and this is not checked against the ranges.
-
-Before, the reference jumped to the batting pose at rest at t*: for an object that arrived
-2–6 ms after t* (all 24 torque-saturation and tracking failures of the 200-throw ball campaign,
-seed 14), the PD's velocity term braked the bat at the torque limit before the strike.
+Before, the reference jumped to the batting pose at rest at t* (all 24 torque-saturation and
+tracking failures of the 200-throw ball campaign, seed 14, were objects arriving 2-6 ms after
+t*, braked by the PD's velocity term at the torque limit); then it coasted 10 ms at ω* and
+braked at the acceleration limits, an acceleration step the feed-forward followed, never
+checked against the jerk limits or the joint stops.
 
 The torque is held over each 2 ms tick, so its feed-forward is taken at the middle of the part
 of the tick that lies on the swing (`feedforward_time`): at mid-tick, and for the tick that
@@ -34,11 +30,9 @@ from typing import Any
 import numpy as np
 
 from wambat.sim.arm import JointReference
+from wambat.trajectory.follow_through import JointStop
 
-__all__ = ["FOLLOW_THROUGH_COAST", "feedforward_time", "follow_through", "switch_time",
-           "swing_reference"]
-
-FOLLOW_THROUGH_COAST = 0.01   # [s] the batting velocity is held this long after t*
+__all__ = ["feedforward_time", "follow_through", "switch_time", "swing_reference"]
 
 
 def switch_time(arrival: float, trajectory: Any) -> float:
@@ -51,40 +45,29 @@ def switch_time(arrival: float, trajectory: Any) -> float:
 
 
 def follow_through(s: float, angle: np.ndarray, velocity: np.ndarray,
-                   deceleration: np.ndarray, coast: float = FOLLOW_THROUGH_COAST
-                   ) -> JointReference:
-    """The reference s ≥ 0 [s] after t* from the batting state angle, velocity (2,) [rad,
-    rad/s]: coast for `coast` [s], then brake at deceleration (2,) [rad/s², > 0] to rest."""
-    phi0 = np.asarray(angle, dtype=float)
-    w0 = np.asarray(velocity, dtype=float)
-    a = np.asarray(deceleration, dtype=float)
-    if s <= coast:
-        return JointReference(phi0 + w0 * s, w0, np.zeros(2))
-    phi_c = phi0 + w0 * coast
-    u = s - coast
-    sign = np.sign(w0)
-    t_stop = np.abs(w0) / a
-    braking = u < t_stop
-    u_b = np.minimum(u, t_stop)
-    phi = phi_c + w0 * u_b - sign * a * u_b * u_b / 2.0
-    omega = np.where(braking, w0 - sign * a * u_b, 0.0)
-    alpha = np.where(braking, -sign * a, 0.0)
-    return JointReference(phi, omega, alpha)
+                   acceleration: np.ndarray, limits: Sequence[Any]) -> JointReference:
+    """The reference s [s] after t* from the batting state angle, velocity, acceleration
+    (2,) each [rad, rad/s, rad/s²]: each joint's stop of the follow-through law within its
+    `limits` (per joint, `JointLimits`), then at rest."""
+    out = [JointStop.of(float(angle[k]), float(velocity[k]), float(acceleration[k]),
+                        limits[k]).state_at(float(s)) for k in range(2)]
+    return JointReference(np.array([o[0] for o in out]), np.array([o[1] for o in out]),
+                          np.array([o[2] for o in out]))
 
 
 def swing_reference(t: float, swing: Any, hold: np.ndarray,
                     limits: Sequence[Any]) -> JointReference:
     """The controller's reference at t [s]: `hold` (2,) [rad] at rest without a swing; the
-    swing on [t_start, t*]; its follow-through after t* (limits: per joint, `.acceleration`
-    (lo, hi) [rad/s²] brakes it)."""
+    swing on [t_start, t*]; its follow-through after t* (limits: per joint `JointLimits`,
+    whose acceleration and jerk ranges the stop keeps within)."""
     if swing is None:
         return JointReference(np.asarray(hold, dtype=float))
     if t <= swing.t_end:
         q, qd, qdd = swing.sample(np.array(t))
         return JointReference(np.asarray(q), np.asarray(qd), np.asarray(qdd))
-    q, qd, _ = swing.sample(np.array(swing.t_end))
-    decel = np.array([min(-lim.acceleration[0], lim.acceleration[1]) for lim in limits])
-    return follow_through(t - swing.t_end, np.asarray(q), np.asarray(qd), decel)
+    q, qd, qdd = swing.sample(np.array(swing.t_end))
+    return follow_through(t - swing.t_end, np.asarray(q), np.asarray(qd), np.asarray(qdd),
+                          limits)
 
 
 def feedforward_time(t: float, period: float, swing: Any) -> float:
