@@ -7,6 +7,7 @@ from scipy.optimize import brentq
 
 from wambat.config import load_object
 from wambat.model.flight import simulate_reference
+from wambat.planning import flight_kernel
 from wambat.planning.flight_kernel import (
     DY_TOL,
     MAX_FLIGHTS,
@@ -101,3 +102,21 @@ def test_target_speeds_without_a_root():
     warm, _ = target_speeds(P, alpha, spin, obj.e_d, obj.e_m, D, 1.2, stride=3)
     cold, _ = target_speeds(P, alpha, spin, obj.e_d, obj.e_m, D, 1.2)
     assert np.all(np.isfinite(warm)) and np.allclose(warm, cold, rtol=0.0, atol=1e-4)
+
+
+def test_predict_one_is_the_rk4_predictor():
+    """`predict_one` (the planner's incoming flight) gives the "rk4" predictor's p(t), v(t)
+    bit for bit on random states of the three objects and times up to 1.5 s (t = 0 too)."""
+    from wambat.config import load_object
+    from wambat.prediction import get_predictor
+
+    predictor = get_predictor("rk4")
+    rng = np.random.default_rng(11)
+    for name in ("pingpong", "dumbbell", "square"):
+        o = load_object(name)
+        for t in np.concatenate([[0.0, 0.05, 0.1], rng.uniform(0.0, 1.5, 30)]):
+            p0, v0 = rng.uniform(-1, 3, 2), rng.uniform(-8, 8, 2)
+            w = float(rng.uniform(-60, 60))
+            p, v = flight_kernel.predict_one(p0, v0, w, o.e_d, o.e_m, float(t))
+            p_ref, v_ref = predictor.predict(p0, v0, w, o.e_d, o.e_m, np.array([t]))
+            assert np.array_equal(p, p_ref[0]) and np.array_equal(v, v_ref[0]), (name, t)

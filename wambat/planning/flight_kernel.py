@@ -8,6 +8,8 @@ d_x is provably out of reach (`rk4_numba.first_crossing`'s `prune`; the same res
 
 - `crossing_dy(p, v, w, e_d, e_m, d, t_max)`: q_y − d_y at the first x = d_x of K flights
   from one point (NaN where d_x is not reached within t_max);
+- `predict_one(p, v, w, e_d, e_m, t)`: the incoming flight to t* (`Planner.predict`), the
+  "rk4" predictor's numbers without its checks;
 - `target_speeds(p, alpha, w, e_d, e_m, d, t_max)`: per launch angle α and spin ω the speed
   v* whose flight passes d (q_y − d_y = 0), by a safeguarded secant in u = 1/‖v‖² started
   from the drag-free speed of eq. (32), y = x tan α − g x² / (2 ‖v‖² cos² α), i.e.
@@ -33,7 +35,7 @@ from wambat.model.flight.rk4 import DEFAULT_MAX_STEP
 from wambat.prediction.crossing import DEFAULT_X_TOL, MAX_REFINE
 
 __all__ = ["DY_TOL", "MAX_FLIGHTS", "NO_CROSSING_HALVINGS", "SPEED_RANGE", "available",
-           "crossing_dy", "target_speeds"]
+           "crossing_dy", "predict_one", "target_speeds"]
 
 SPEED_RANGE = (1.5, 20.0)   # [m/s] speeds v* is searched in (a batted flight's)
 DY_TOL = 1e-6               # [m] |q_y − d_y| at which v* is accepted (≈ 5e-6 m/s in speed)
@@ -156,10 +158,34 @@ def _crossings_dy(px, py, vx, vy, w, e_d, e_m, g, dx, dy, t_max, n, out):
                         t_max, n, hit)
 
 
+def _predict_one(px, py, vx, vy, w, e_d, e_m, g, t, n, out):
+    """p, v at time t of one flight on n RK4 steps of t / n: out = (p_x, p_y, v_x, v_y)."""
+    nodes = np.empty((n + 1, 6))
+    h = t / n
+    rk4_numba._store(nodes, 0, px, py, vx, vy, w, e_d, e_m, g)
+    for j in range(n):
+        rk4_numba._advance(nodes, j, h, w, e_d, e_m, g)
+    k, s = rk4_numba._local(t, h, n)
+    out[0], out[2] = rk4_numba._hermite(nodes, k, s, h, 0)
+    out[1], out[3] = rk4_numba._hermite(nodes, k, s, h, 1)
+
+
 if rk4_numba.numba is not None:
     _jit = rk4_numba.numba.njit(cache=True, error_model="numpy", nogil=True)
-    _dy_at, _solve_row, _solve_rows, _crossings_dy = (
-        _jit(f) for f in (_dy_at, _solve_row, _solve_rows, _crossings_dy))
+    _dy_at, _solve_row, _solve_rows, _crossings_dy, _predict_one = (
+        _jit(f) for f in (_dy_at, _solve_row, _solve_rows, _crossings_dy, _predict_one))
+
+
+def predict_one(p: np.ndarray, v: np.ndarray, w: float, e_d: float, e_m: float, t: float,
+                g: float = GRAVITY) -> tuple[np.ndarray, np.ndarray]:
+    """The RK4 predictor's p(t), v(t) (2,) [m, m/s] of one flight from p, v (2,) with spin w
+    [rad/s] at one time t ≥ 0 [s]: the node grid of `rk4_numba.rk4` (n = ⌈t / 0.05 s⌉ steps
+    of t / n) and its quintic interpolant, without its input checks (the caller's inputs are
+    finite, e_d ≥ 0, t within the horizon)."""
+    out = np.empty(4)
+    _predict_one(float(p[0]), float(p[1]), float(v[0]), float(v[1]), float(w), float(e_d),
+                 float(e_m), float(g), float(t), _steps(float(t)), out)
+    return out[:2], out[2:]
 
 
 def target_speeds(p: np.ndarray, alpha: np.ndarray, w: np.ndarray, e_d: float, e_m: float,

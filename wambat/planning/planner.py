@@ -23,6 +23,7 @@ import numpy as np
 from wambat.config import JointLimits, ObjectConfig
 from wambat.errors import InputError
 from wambat.model.arm import Arm
+from wambat.planning import flight_kernel
 from wambat.planning.boundary import Boundary, boundary_of, contact_samples
 from wambat.planning.poses import feasible_angles, feasible_poses, joint_ranges
 from wambat.planning.reuse import TableReuse
@@ -40,6 +41,7 @@ from wambat.planning.types import (
     Reason,
 )
 from wambat.prediction import get_predictor
+from wambat.prediction.predictors import MAX_HORIZON
 from wambat.trajectory import StartState, Terminal, make_generator
 from wambat.trajectory.quartic import (
     QuarticGenerator,
@@ -113,11 +115,21 @@ class Planner:
         self.reach = a.l1 + a.l2 + a.l_b + self.size
         # task tables kept between this flight's cycles (None: every cycle builds its own)
         self.tables = TableReuse(s.reuse_shift) if s.reuse_shift > 0.0 else None
+        # the incoming flight by the compiled RK4 directly (`predict`)
+        self._direct_rk4 = s.incoming_predictor == "rk4" and flight_kernel.available()
 
     # ------------------------------------------------------------------ prediction
     def predict(self, state: ObjectState, t_star: float) -> PredictedObject:
-        """The object at t* (Algorithm 1 lines 9-10), from its state at state.t ≤ t*."""
+        """The object at t* (Algorithm 1 lines 9-10), from its state at state.t ≤ t*. The
+        "rk4" predictor by `flight_kernel.predict_one` (its numbers, without the checks the
+        cycle's entry made) for a horizon in [0, MAX_HORIZON]."""
         o = self.config.obj
+        dt = t_star - state.t
+        if self._direct_rk4 and 0.0 <= dt <= MAX_HORIZON:
+            p1, v1 = flight_kernel.predict_one(state.position, state.velocity, state.omega,
+                                               o.e_d, o.e_m, dt)
+            return PredictedObject(t=float(t_star), position=p1, velocity=v1,
+                                   theta=state.theta + state.omega * dt, omega=state.omega)
         p, v = self.predictor.predict(state.position, state.velocity, state.omega, o.e_d, o.e_m,
                                       np.array([t_star - state.t]))
         return PredictedObject(t=float(t_star), position=p[0], velocity=v[0],
