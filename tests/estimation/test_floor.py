@@ -23,18 +23,20 @@ def model_samples() -> np.ndarray:
     return p
 
 
-def test_the_bound_is_the_information_filter_s_covariance_at_the_target():
+@pytest.mark.parametrize("tau", [(0.0, 0.0), (0.004, 0.003)])
+def test_the_bound_is_the_information_filter_s_covariance_at_the_target(tau):
     """Batch Fisher information (central-difference sensitivities, this module) against the
     recursive route: the chain's EKF (diffuse P₀, coefficients in the state with the same
     prior) fed the noise-free model samples up to t_p, its covariance predicted to the target
-    (the Riccati recursion and the RK4 covariance propagation). Measured: equal to 1e-4
-    relative on the measured flights' fits; asserted 1 %."""
+    (the Riccati recursion and the RK4 covariance propagation), white or AR(1) noise (the
+    filter's measurement differencing). Measured: equal to 1e-4 relative on the measured
+    flights' fits; asserted 1 %."""
     z = model_samples()
     flight = ChainFlight("model", T, z, THETA[4], THETA[5], lambda t: (z, z), PRIOR[0],
                          PRIOR[1])
     for t_plan in (0.10, 0.15, 0.20):
-        fp = bound(T, z, VAR, THETA, PRIOR, t_plan)
-        est = _estimator(flight, float(np.median(VAR)), ChainSettings())
+        fp = bound(T, z, VAR, THETA, PRIOR, t_plan, tau=tau)
+        est = _estimator(flight, float(np.median(VAR)), ChainSettings(), tau=tau)
         i = 0
         while T[i] <= t_plan + 1e-9:
             est.update(T[i], z[i], None, float(VAR[i]))

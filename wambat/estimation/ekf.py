@@ -40,6 +40,7 @@ import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
 
 from wambat.errors import InputError, StateError
+from wambat.estimation.correlated import PreviousSample, differenced
 from wambat.estimation.propagation import DEFAULT_MAX_STEP, propagate
 from wambat.model.flight import GRAVITY
 from wambat.validate import finite, non_negative, positive, real_array
@@ -119,6 +120,8 @@ class EKFSettings:
     # (mean (dim_x,), covariance (dim_x, dim_x)) of the state at the first valid frame, in
     # place of the five-frame fit and P₀ (e.g. a launcher's spread of launch states and
     # coefficients learned from other flights); None: Appendix D step 1
+    noise_correlation_time: tuple[float, float] = (0.0, 0.0)
+    # (τ_x, τ_y) [s] of AR(1) time-correlated position noise (`correlated`); 0: white
 
     def __post_init__(self):
         non_negative("e_d", self.e_d)
@@ -144,6 +147,11 @@ class EKFSettings:
             (positive if i % 2 else finite)(f"coefficient_prior {name}", self.coefficient_prior[i])
         if self.initial_prior is not None:
             _check_prior(self.initial_prior, self.dim_x)
+        if len(self.noise_correlation_time) != 2:
+            raise InputError(f"noise_correlation_time = {self.noise_correlation_time!r} must be "
+                             "(tau_x, tau_y) [s]")
+        for tc in self.noise_correlation_time:
+            non_negative("noise_correlation_time", tc)
 
     @property
     def dim_x(self) -> int:
@@ -237,6 +245,8 @@ class FlightEKF:
         self._n_gated_row = 0
         self._time_refused: list[tuple[float, np.ndarray | None, float]] = []  # in a row
         self.n_updates_since_init = 0
+        self._prev: PreviousSample | None = None  # last sample used (correlated noise)
+        self._omega = 0.0                          # ω of the last propagation [rad/s]
 
     # ----------------------------------------------------------------- state access
     @property
@@ -271,6 +281,7 @@ class FlightEKF:
         self._ekf.x, self._ekf.P = x, P
         self._ekf.x_prior, self._ekf.P_prior = x.copy(), P.copy()
         self._t = t
+        self._omega = omega
 
     def _correct(self, z: np.ndarray, gate: bool,
                  r: _Var = None) -> tuple[bool, float]:
@@ -280,16 +291,32 @@ class FlightEKF:
         the settings' R); R = diag(r_x, r_y).
         """
         P = self._ekf.P
-        y = z - self._ekf.x[:2]
         if r is None:
             r = self.settings.measurement_noise
         rx, ry = (r, r) if isinstance(r, float) else r
-        a, b, d = P[0, 0] + rx, P[0, 1], P[1, 1] + ry         # S = H P Hᵀ + R (2 × 2)
-        nis = float((d * y[0] * y[0] - 2.0 * b * y[0] * y[1] + a * y[1] * y[1]) / (a * d - b * b))
-        if gate and not nis <= self.settings.gate_chi2:
-            return False, nis
-        self._ekf.update(z, _h_jacobian, _hx, R=np.diag([rx, ry]))
+        tau = self.settings.noise_correlation_time
+        if self._prev is not None and max(tau) > 0.0:   # AR(1) noise: the differenced sample
+            assert self._t is not None
+            e_d, e_m = self.coefficients()
+            zd, hd, H, R = differenced(self._ekf.x, self._t, z, (rx, ry), self._prev, tau,
+                                       self._omega, e_d, e_m, self.settings.g)
+            y = zd - hd
+            S = H @ P @ H.T + R
+            nis = float(y @ np.linalg.solve(S, y))
+            if gate and not nis <= self.settings.gate_chi2:
+                return False, nis
+            self._ekf.update(zd, lambda _x: H, lambda _x: hd, R=R)
+        else:
+            y = z - self._ekf.x[:2]
+            a, b, d = P[0, 0] + rx, P[0, 1], P[1, 1] + ry     # S = H P Hᵀ + R (2 × 2)
+            nis = float((d * y[0] * y[0] - 2.0 * b * y[0] * y[1] + a * y[1] * y[1])
+                        / (a * d - b * b))
+            if gate and not nis <= self.settings.gate_chi2:
+                return False, nis
+            self._ekf.update(z, _h_jacobian, _hx, R=np.diag([rx, ry]))
         self._ekf.P = 0.5 * (self._ekf.P + self._ekf.P.T)
+        assert self._t is not None
+        self._prev = PreviousSample(self._t, z.copy(), (float(rx), float(ry)))
         return True, nis
 
     def _initialize(self) -> None:

@@ -88,12 +88,16 @@ def _positions(theta: np.ndarray, tau: np.ndarray) -> np.ndarray:
 
 
 def bound(t: np.ndarray, z: np.ndarray, variance: np.ndarray, theta: np.ndarray,
-          prior_sigma: tuple[float, float], t_plan: float, name: str = "") -> FloorPoint:
+          prior_sigma: tuple[float, float], t_plan: float, name: str = "",
+          tau: tuple[float, float] = (0.0, 0.0)) -> FloorPoint:
     """The bound for one flight (see the module docstring).
 
     t: (n,) sample times from the first sample [s], the last one the target; z: (n, 2)
     samples [m]; variance: (n,) or (n, 2) noise variance per sample [m²]; theta: (6,) the
-    own fit's (p₀, v₀, e_d, k) at t[0]; prior_sigma: (σ_ed, σ_k) of the class prior.
+    own fit's (p₀, v₀, e_d, k) at t[0]; prior_sigma: (σ_ed, σ_k) of the class prior; tau:
+    (τ_x, τ_y) [s] of AR(1) noise (`wambat.estimation.correlated`; 0: white), whose inverse
+    covariance enters F through the whitened sensitivities (J_i − s J_{i−1}) / (σ_i √(1 − ρ²)),
+    s = ρ σ_i / σ_{i−1}, ρ = exp(−Δt/τ).
     """
     positive("t_plan", t_plan)
     var = np.asarray(variance, dtype=float)
@@ -101,17 +105,22 @@ def bound(t: np.ndarray, z: np.ndarray, variance: np.ndarray, theta: np.ndarray,
     use = np.flatnonzero(t[:-1] <= t_plan + 1e-9)
     if use.size < 3:
         raise InputError(f"t_plan = {t_plan!r} s leaves {use.size} samples: the bound needs 3")
-    tau = np.append(t[use] - t[0], t[-1] - t[0])
+    since = np.append(t[use] - t[0], t[-1] - t[0])       # [s] after the first sample
     shifted = theta + np.concatenate([np.diag(STEPS), -np.diag(STEPS)])  # (12, 6)
-    p = _positions(shifted, tau)
+    p = _positions(shifted, since)
     jac = (p[:6] - p[6:]) / (2.0 * STEPS[:, None, None])   # (6, T, 2): ∂p(t_i)/∂θ_a
     J, G = jac[:, :-1, :], jac[:, -1, :].T                  # (6, n_use, 2), (2, 6)
-    w = 1.0 / var[use]                                       # (n_use, 2) = R_i⁻¹ diagonal
-    F = np.einsum("aic,ic,bic->ab", J, w, J)                 # Σ J_iᵀ R_i⁻¹ J_i
+    sd = np.sqrt(var[use])                                   # (n_use, 2) σ_i per coordinate
+    rho = np.stack([np.exp(-np.diff(t[use]) / tc) if tc > 0.0 else np.zeros(use.size - 1)
+                    for tc in tau], axis=1)                  # (n_use − 1, 2)
+    white = J / sd                                           # whitened sensitivities
+    white[:, 1:] = ((J[:, 1:] - rho * (sd[1:] / sd[:-1]) * J[:, :-1])
+                    / (sd[1:] * np.sqrt(1.0 - rho * rho)))
+    F = np.einsum("aic,bic->ab", white, white)               # Jᵀ Σ⁻¹ J
     F[4, 4] += 1.0 / positive("prior σ of e_d", prior_sigma[0]) ** 2
     F[5, 5] += 1.0 / positive("prior σ of k", prior_sigma[1]) ** 2
     C = np.linalg.inv(F)
-    own = _positions(theta[None, :], tau[-1:])[0, 0]
+    own = _positions(theta[None, :], since[-1:])[0, 0]
     return FloorPoint(t_plan, int(use.size), G @ C @ G.T, own - z[-1], name)
 
 

@@ -48,6 +48,7 @@ import numpy as np
 from scipy.stats import chi2
 
 from wambat.errors import InputError
+from wambat.estimation.correlated import leave_one_out_correlation_times
 from wambat.estimation.ekf import DEFAULT_GATE_CHI2, PAPER_R, EKFSettings, FrameStatus
 from wambat.estimation.floor import FloorPoint, bound, summarize_floor
 from wambat.estimation.hybrid import HybridEstimator, HybridSettings
@@ -84,6 +85,8 @@ class ChainSettings:
     launch_prior_coupled: bool = True     # False: the launch state's prior alone, and the
     #   coefficients' class prior (mean, σ) independent of it
     noise_per_coordinate: bool = False    # R(t) per coordinate (x along the track, y)
+    noise_correlation: bool = True        # AR(1) noise in the EKF (`correlated`), τ_x, τ_y
+    #   from the other flights' lag-one residual correlation
 
     def __post_init__(self):
         for t in self.plan_times:
@@ -227,10 +230,10 @@ def _profile(flights: Sequence[ChainFlight], j: int, res: list[np.ndarray],
     return out if per_coordinate else out[:, 0]
 
 
-def _estimator(f: ChainFlight, R: float, s: ChainSettings,
-               prior: tuple | None = None) -> HybridEstimator:
+def _estimator(f: ChainFlight, R: float, s: ChainSettings, prior: tuple | None = None,
+               tau: tuple[float, float] = (0.0, 0.0)) -> HybridEstimator:
     ekf = EKFSettings(e_d=f.e_d, e_m=f.k, measurement_noise=R, process_noise=s.process_noise,
-                      gate_chi2=s.gate_chi2)
+                      gate_chi2=s.gate_chi2, noise_correlation_time=tau)
     if s.online_coefficients:
         ekf = replace(ekf, estimate_coefficients=True,
                       coefficient_prior=(f.e_d, positive("e_d_sigma", f.e_d_sigma), f.k,
@@ -261,10 +264,11 @@ def _launch_priors(flights: Sequence[ChainFlight], scale: float,
     return out
 
 
-def _chain_one(f: ChainFlight, z: np.ndarray, var: np.ndarray,
-               s: ChainSettings, prior: tuple | None = None) -> list[ChainPoint]:
+def _chain_one(f: ChainFlight, z: np.ndarray, var: np.ndarray, s: ChainSettings,
+               prior: tuple | None = None,
+               tau: tuple[float, float] = (0.0, 0.0)) -> list[ChainPoint]:
     R = float(np.median(var))
-    est = _estimator(f, R, s, prior)
+    est = _estimator(f, R, s, prior, tau)
     rxy = var if var.ndim == 2 else np.stack([var, var], axis=1)  # (n, 2) [m²]
     t_target, target = float(f.t[-1]), f.z[-1]
     points, i, e = [], 0, None
@@ -335,27 +339,32 @@ def run_chain(flights: Sequence[ChainFlight],
     priors = (_launch_priors(flights, s.launch_prior, s.launch_prior_coupled)
               if s.launch_prior > 0.0
               else [None] * len(flights))
-    per_flight = tuple(tuple(_chain_one(f, z, v, s, pr))
-                       for f, z, v, pr in zip(flights, zs, var, priors, strict=True))
+    taus = (leave_one_out_correlation_times([f.t for f in flights],
+                                            [_residuals(f) for f in flights])
+            if s.noise_correlation else [(0.0, 0.0)] * len(flights))
+    per_flight = tuple(tuple(_chain_one(f, z, v, s, pr, tau))
+                       for f, z, v, pr, tau in zip(flights, zs, var, priors, taus, strict=True))
     summaries = tuple(summarize([pts[k] for pts in per_flight])
                       for k in range(len(s.plan_times)))
     if all(math.isfinite(f.own_e_d) and math.isfinite(f.own_k) for f in flights):
-        known = _known_coefficients(flights, zs, var, s)
+        known = _known_coefficients(flights, zs, var, s, taus)
         summaries = tuple(_with_crb_floor(_with_known(c, [pts[k] for pts in known],
                                                       [pts[k] for pts in per_flight]),
-                                          flights, var)
+                                          flights, var, taus)
                           for k, c in enumerate(summaries))
     return summaries, per_flight
 
 
-def _with_crb_floor(c: ChainSummary, flights: Sequence[ChainFlight],
-                    var: list[np.ndarray]) -> ChainSummary:
-    """The summary with the Cramér–Rao floor at its plan time (needs the own fits)."""
+def _with_crb_floor(c: ChainSummary, flights: Sequence[ChainFlight], var: list[np.ndarray],
+                    taus: list[tuple[float, float]]) -> ChainSummary:
+    """The summary with the Cramér–Rao floor at its plan time (needs the own fits), with the
+    chain's noise model: R(t) and, if the chain uses it, the AR(1) correlation."""
     points = []
-    for f, v in zip(flights, var, strict=True):
+    for f, v, tau in zip(flights, var, taus, strict=True):
         p0, v0 = (x[0] for x in f.own(f.t[:1]))
         theta = np.array([*p0, *v0, f.own_e_d, f.own_k])
-        points.append(bound(f.t, f.z, v, theta, (f.e_d_sigma, f.k_sigma), c.t_plan, f.name))
+        points.append(bound(f.t, f.z, v, theta, (f.e_d_sigma, f.k_sigma), c.t_plan, f.name,
+                            tau))
     fl = summarize_floor(points)
     return replace(c, median_error_crb_floor_m=fl.median_m, worst_error_crb_floor_m=fl.worst_m,
                    crb_floor_target_fraction=fl.target_fraction,
@@ -365,11 +374,12 @@ def _with_crb_floor(c: ChainSummary, flights: Sequence[ChainFlight],
 
 
 def _known_coefficients(flights: Sequence[ChainFlight], zs: list[np.ndarray],
-                        var: list[np.ndarray], s: ChainSettings) -> list[list[ChainPoint]]:
+                        var: list[np.ndarray], s: ChainSettings,
+                        taus: list[tuple[float, float]]) -> list[list[ChainPoint]]:
     """The chain with each flight's own (hindsight) e_d, k fixed: the floor's state part."""
     fixed = replace(s, online_coefficients=False)
-    return [_chain_one(replace(f, e_d=f.own_e_d, k=f.own_k), z, v, fixed)
-            for f, z, v in zip(flights, zs, var, strict=True)]
+    return [_chain_one(replace(f, e_d=f.own_e_d, k=f.own_k), z, v, fixed, None, tau)
+            for f, z, v, tau in zip(flights, zs, var, taus, strict=True)]
 
 
 def _with_known(c: ChainSummary, points: list[ChainPoint],

@@ -225,7 +225,8 @@ def validate_class(cls: FlightClass, t_start: float = DEFAULT_START,
         baseline = run_chain(chain_flights, replace(chain, calibrate_noise=False,
                                                     residual_template=False,
                                                     online_coefficients=False,
-                                                    noise_profile=False))[0]
+                                                    noise_profile=False,
+                                                    noise_correlation=False))[0]
     return ClassReport(
         cls.name, len(flights), whole.e_d, whole.k, whole.sigma_e_d, whole.sigma_k,
         linear.e_d, linear.e_m,
