@@ -45,7 +45,7 @@ def run(args) -> dict:
     from wambat.link.client import ArmClient, parse_address
     from wambat.model.arm import load_arm
     from wambat.sim.closed_loop import EpisodeSettings, default_planner, run_episode
-    from wambat.sim.link_backend import run_linked_throw
+    from wambat.sim.linked import run_linked_throw
     from wambat.sim.noise import NoiseModel, parse_noise
     from wambat.sim.throws import throw_generators
 

@@ -45,7 +45,11 @@ def register(subparsers, common) -> None:
     p.add_argument("--arm", default=None, metavar="tcp://HOST:PORT",
                    help="stream each plan to `wambat arm-server --clock simulated` (throws one "
                         "after another; --key-file or WAMBAT_LINK_KEY); 'local': the link's "
-                        "arm side in process (the same episodes)")
+                        "arm side in process, throws one after another (default: the same "
+                        "arm side in process, in the workers; the same episodes)")
+    p.add_argument("--direct", action="store_true",
+                   help="the old in-process arm: each plan tracked as planned, no arm-side "
+                        "checks (for comparison; --rest ready needs it)")
     p.add_argument("--key-file", type=Path, default=None, help="link key file (with --arm)")
     p.add_argument("--out", type=out_folder, default=None,
                    help="folder for episodes.jsonl, series/, summary.json, outcome.png")
@@ -135,7 +139,7 @@ def run(args) -> dict:
     settings = [CampaignSettings(
         episode=EpisodeSettings(object_name=args.object, target_name=target,
                                 camera_mode=args.camera, noise=NoiseModel(noise),
-                                rest=args.rest),
+                                rest=args.rest, arm="direct" if args.direct else "link"),
         throws=args.throws, seed=args.seed, workers=args.workers, planner=planner)
         for _, planner, noise in variants]  # all checked before the first throw
     link = _arm_link(args)
@@ -155,14 +159,19 @@ def run(args) -> dict:
 
 
 def _arm_link(args):
-    """With --arm: run a campaign over the link (`sim.link_backend.run_linked_campaign`)."""
+    """With --arm: run a campaign over the link (`sim.linked.run_linked_campaign`)."""
+    if args.direct and (args.arm is not None):
+        raise InputError("--arm and --direct exclude each other (--direct runs no link)")
+    if args.rest == "ready" and not args.direct:
+        raise InputError("--rest ready needs --direct: the link carries planned swings "
+                         "only, not the ready motion")
     if args.arm is None:
         return None
     if args.scheduler:
         raise InputError("--arm and --scheduler exclude each other (one client holds the link)")
     from wambat.cli.arm_server import KEY_ENV, read_key
     from wambat.link.client import ArmClient, parse_address
-    from wambat.sim.link_backend import run_linked_campaign
+    from wambat.sim.linked import run_linked_campaign
 
     if args.arm == "local":
         return lambda settings, out, progress: run_linked_campaign(settings, None, out, progress)

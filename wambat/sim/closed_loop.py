@@ -70,6 +70,10 @@ class EpisodeSettings:
     rest: str = "probe"         # one of REST_RULES
     flight_time: float = 1.4                      # [s] longest incoming flight followed
     record_series: bool = True
+    # "direct": the true arm in process tracks each plan; "link": the link's arm side in
+    # process (`sim.link_backend.LocalArm`: the arm's checks, its follow-through), as
+    # `wambat campaign` and `wambat bat` run by default
+    arm: str = "direct"
 
     def __post_init__(self) -> None:
         if self.camera_mode not in CAMERA_MODES:
@@ -77,6 +81,8 @@ class EpisodeSettings:
                              f"{', '.join(CAMERA_MODES)}")
         if self.rest not in REST_RULES:
             raise InputError(f"rest = {self.rest!r} must be one of {', '.join(REST_RULES)}")
+        if self.arm not in ("direct", "link"):
+            raise InputError(f"arm = {self.arm!r} must be 'direct' or 'link'")
 
 
 def _radius(shape: Shape) -> float:
@@ -140,6 +146,10 @@ def run_episode(settings: EpisodeSettings, seed: int, index: int, rng: np.random
     starts from the arm's plan (`running`: the last trajectory it accepted, which it runs
     from that trajectory's t_a, before its arrival tick here).
     """
+    if arm_link is None and settings.arm == "link":
+        from wambat.sim.link_backend import LocalArm
+
+        arm_link = LocalArm
     obj = load_object(settings.object_name)
     targets = load_experiments().targets
     if settings.target_name not in targets:
