@@ -15,7 +15,10 @@ reference; the same steps, in the same order, with the same IEEE operations:
 
 A motion goes to the kernels as its own arrays (t0 [s], breaks (k + 1,), coefficients
 (k, 2, 5) C-contiguous, hold angle (2,)): no copy. `out` (`OUT`) receives the body and a
-violation's code (`first_violation`'s) and value. The compiled calls release the GIL. A
+violation's code (`first_violation`'s) and value. The two calls keep the GIL (measured: when
+they released it, the control thread's Python tick took it and the network thread waited
+for its end, 40-70 µs more per segment while busy-polling); the server's lock is held over
+them anyway. A
 refusal's readable detail comes from the reference check
 (`wambat.link.executor.Executor.submit_message`).
 """
@@ -74,7 +77,7 @@ def _reference_at(t0, breaks, coefficients, hold, t, out):
         out[2, j] = (12.0 * c[4] * u + 6.0 * c[3]) * u + 2.0 * c[2]
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True)
 def check_segment_start(message, offset, now, t0, breaks, coefficients, hold, config, out):
     """Steps 1-3 (`check_segment`'s finiteness, timing, continuity) of the segment message at
     `message[offset:]` (uint8, authenticated) against the running motion at its t_a (its
@@ -107,7 +110,7 @@ def check_segment_start(message, offset, now, t0, breaks, coefficients, hold, co
     return 0
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True)
 def check_motion_arrays(t0, breaks, coefficients, hold, config, out):
     """`check_motion` (method "compiled") of a motion's arrays: the `Verdict` (int); on a
     limit violation out[OUT_CODE], out[OUT_VALUE] receive `first_violation`'s code and the

@@ -340,6 +340,8 @@ class ArmServer:
                 try:
                     n = conn.recv_into(view[filled:])
                 except (BlockingIOError, InterruptedError):
+                    if spinning:
+                        time.sleep(0.0)            # the GIL to the control thread meanwhile
                     continue
                 except OSError:
                     n = 0
