@@ -90,3 +90,20 @@ def test_strike_one_is_strike(space):
             invalid += 1
             assert np.isnan(one.dy[0]) and np.all(np.isnan(one.crossing))
     assert valid > 0 and invalid > 0
+
+
+def test_compiled_exact_cells_are_the_numpy_extend(space):
+    """Step 2 with the predictor and no table (`extend(pose, ω2)`, as the stop constraint's
+    alternates use it): the compiled cells give the NumPy path's reasons and ω1 bit for bit,
+    on the region's feasible cells and on a random sample of all cells."""
+    rng = np.random.default_rng(5)
+    pose, omega2, _ = _found_cells(space)
+    m = space.poses.count
+    grid = np.linspace(*space.limits[1].velocity, space.settings.omega2_samples)
+    pose = np.concatenate([pose, rng.integers(m, size=60)])
+    omega2 = np.concatenate([omega2, rng.choice(grid, 60)])
+    fast = space.extend(pose, omega2)
+    ref = space.extend(pose, omega2, compiled=False)
+    assert np.array_equal(fast.reason, ref.reason) and np.array_equal(fast.found, ref.found)
+    assert np.array_equal(fast.omega1, ref.omega1, equal_nan=True)
+    assert fast.found.any() and set(np.unique(fast.reason)) >= {0, 3}

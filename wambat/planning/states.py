@@ -432,8 +432,9 @@ class StateSpace:
         solves the predictor's). solve=False decides feasibility by the bracket alone (the
         bisection of step 2(b)iii converges in every bracket of the continuous residual) and
         returns the bracket's linear-interpolation estimate of ω1. With a `table`, the
-        impulse table and numba, both run compiled (`cells_numba`; compiled=False: the
-        NumPy path below, the reference). Returns an `Extension`, or (Extension, the table
+        impulse table and numba, both run compiled (`cells_numba`); without a table, solved,
+        under "rk4" too (`strike_numba.solve_cells`); compiled=False: the NumPy path below,
+        the reference. Returns an `Extension`, or (Extension, the table
         used) with return_table."""
         pose = np.asarray(pose, dtype=int).ravel()
         omega2 = np.asarray(omega2, dtype=float).ravel()
@@ -446,6 +447,19 @@ class StateSpace:
             ext = self._solve_tabulated(pose, omega2, table)
             return (ext, table) if return_table else ext
         K, n = pose.shape[0], self.settings.omega1_intervals
+        exact = self._exact_arguments() if (solve and compiled and table is None
+                                            and not tabulate and K) else None
+        if exact is not None:       # step 2 with the predictor, compiled (`strike_numba`)
+            from wambat.planning import strike_numba
+
+            P, W, obj, mu, e, p, e_d, e_m, g, d, t_max = exact
+            omega1, reason = strike_numba.solve_cells(
+                P, W, obj, mu, e, p, e_d, e_m, g, d, t_max, (self.reach1.lo, self.reach1.hi),
+                (self.reach2.lo, self.reach2.hi), pose, omega2, n,
+                self.settings.task_tolerance, MAX_BISECTIONS)
+            ext = Extension(pose=pose, omega2=omega2, found=reason == 0, omega1=omega1,
+                            reason=reason)
+            return (ext, table) if return_table else ext
         reason = np.zeros(K, dtype=int)
         ok2 = self.reach2[pose].contains(omega2) if K else np.zeros(0, bool)
         reason[~ok2] = 1

@@ -6,6 +6,9 @@ the predictor's own flight, and used to pay NumPy call overhead per flight:
   q_y − d_y = 0, near the tabulated root: brackets [ω1 − h, ω1 + h] ∩ [ζ_a, ζ_b] for the
   caller's h (0.01, 0.03, 0.1, 0.3 rad/s) until one brackets a sign change, then Illinois
   false position to |q_y − d_y| ≤ tol (step 2(b)iii; the same iteration as `StateSpace._bisect`);
+- `solve_cells`: `StateSpace.extend(pose, omega2)` without tables — step 2 for K cells:
+  ω2 reachable, [ζ_a, ζ_b] (55), the l + 1 samples of ω1 with the exact impact and the flight,
+  the first bracket of a sign change and the same Illinois iteration;
 - `strike_one`: `StateSpace.strike` for one state (the final check of a plan): the exact
   impact and the first crossing of x = d_x on the task test's grid.
 
@@ -26,11 +29,11 @@ from numba import njit
 
 from wambat.model.flight import rk4_numba
 from wambat.planning import flight_kernel
-from wambat.planning.cells_numba import _zeta
+from wambat.planning.cells_numba import _frac, _in_union, _zeta
 from wambat.planning.impact_numba import impulse
 from wambat.prediction.crossing import DEFAULT_X_TOL, MAX_REFINE
 
-__all__ = ["refine_omega1", "strike_one"]
+__all__ = ["refine_omega1", "solve_cells", "strike_one"]
 
 
 @njit(cache=True, error_model="numpy")
@@ -112,6 +115,37 @@ def _refine(P, W, p, obj, mu, e, flight, n, w1, w2, halves, tol, max_iter):
 
 
 @njit(cache=True, error_model="numpy")
+def _solve_cells(P, W, obj, mu, e, flight, n_steps, r1lo, r1hi, r2lo, r2hi, pose, omega2, n,
+                 tol, max_iter, omega1, reason):
+    nodes = np.empty((n_steps + 1, 6))
+    hit = np.empty(5)
+    for k in range(pose.shape[0]):
+        p, w2 = pose[k], omega2[k]
+        omega1[k], reason[k] = math.nan, 3
+        if not _in_union(r2lo, r2hi, p, w2):
+            reason[k] = 1
+            continue
+        lo, hi = _zeta(P, p, w2)                                  # step 2(a)
+        if not lo <= hi:
+            reason[k] = 2
+            continue
+        g_prev, w_prev = math.nan, math.nan
+        for j in range(n + 1):                                    # step 2(b)i-ii
+            w1 = lo + (hi - lo) * _frac(j, n)
+            g = math.nan
+            if _in_union(r1lo, r1hi, p, w1):
+                g = _dy(P, W, p, obj, mu, e, flight, nodes, hit, w1, w2)
+            if j > 0 and not math.isnan(g_prev) and not math.isnan(g) and (
+                    _sign(g_prev) != _sign(g) or g_prev == 0.0):
+                root = _illinois(P, W, p, obj, mu, e, flight, nodes, hit, w2, w_prev, w1,
+                                 g_prev, g, tol, max_iter)           # step 2(b)iii
+                if math.isfinite(root):
+                    omega1[k], reason[k] = root, 0
+                break
+            g_prev, w_prev = g, w1
+
+
+@njit(cache=True, error_model="numpy")
 def _strike(P, W, p, obj, mu, e, flight, n, n_grid, x_tol, max_refine, w1, w2, out):
     """out = (valid, v⁺_x, v⁺_y, ω⁺, t, q_x, q_y, v_x, v_y) at the crossing (NaN: none)."""
     vx, vy, w, valid = _exact_after(P, W, p, obj[0], obj[1], obj[2], obj[3], obj[4], mu, e,
@@ -163,3 +197,22 @@ def strike_one(P: np.ndarray, W: np.ndarray, pose: int, obj: np.ndarray, mu: flo
             flight_kernel._steps(float(t_max)), int(n_grid), DEFAULT_X_TOL, MAX_REFINE,
             float(omega1), float(omega2), out)
     return out
+
+
+def solve_cells(P: np.ndarray, W: np.ndarray, obj: np.ndarray, mu: float, e: float,
+                p: np.ndarray, e_d: float, e_m: float, g: float, d: np.ndarray, t_max: float,
+                reach1: tuple[np.ndarray, np.ndarray], reach2: tuple[np.ndarray, np.ndarray],
+                pose: np.ndarray, omega2: np.ndarray, n: int, tol: float, max_iter: int
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """(ω1 (K,) [rad/s], NaN where none; reason (K,): 0 found, 1 ω2 unreachable, 2 [ζ_a, ζ_b]
+    empty, 3 no bracket or no convergence) of the cells pose (K,), omega2 (K,) [rad/s] with n
+    subintervals of [ζ_a, ζ_b]; reach1, reach2 the joints' reachable unions (lo, hi) (m, r).
+    Other arguments as `refine_omega1`."""
+    K = pose.shape[0]
+    omega1, reason = np.empty(K), np.empty(K, np.int64)
+    c = np.ascontiguousarray
+    _solve_cells(P, W, obj, float(mu), float(e), _flight(p, e_d, e_m, g, d, t_max),
+                 flight_kernel._steps(float(t_max)), c(reach1[0], float), c(reach1[1], float),
+                 c(reach2[0], float), c(reach2[1], float), c(pose, np.int64), c(omega2, float),
+                 int(n), float(tol), int(max_iter), omega1, reason)
+    return omega1, reason
