@@ -14,7 +14,7 @@ from wambat.errors import InputError
 from wambat.sim.camera import CAMERA_MODES
 
 # the arm's start rules (`wambat.sim.closed_loop.REST_RULES`, not imported: it loads the arm)
-REST_RULES = ("ready", "probe", "nearest")
+REST_RULES = ("ready", "neutral", "probe", "nearest")
 
 OBJECTS = ("pingpong", "dumbbell", "square")
 # --compare: the paper's choices against the project's best (PlannerSettings fields)
@@ -67,9 +67,10 @@ def add_throw_options(p) -> None:
     p.add_argument("--rest", choices=REST_RULES, default="probe",
                    help="the arm's start (docs/simulator.md): ready = a neutral rest pose, "
                         "then a ready motion chosen from the estimate (nothing sees the true "
-                        "flight); probe = the clear pose from which a planner given the TRUE "
-                        "state plans (an oracle); nearest = the clear pose nearest the TRUE "
-                        "path's batting poses")
+                        "flight); neutral = the neutral pose, no ready motion; probe = the "
+                        "clear pose from which a planner given the TRUE state plans (an "
+                        "oracle); nearest = the clear pose nearest the TRUE path's batting "
+                        "poses")
     p.add_argument("--noise", action="append", default=[], metavar="NAME=FACTOR",
                    help="scale or switch off a noise source (repeatable; 0 = off)")
     p.add_argument("--planner", action="append", default=[], metavar="FIELD=VALUE",

@@ -51,9 +51,10 @@ REPLAN_MARGIN = 0.01        # [s] no new cycle this close to the running plan's 
 READY_WINDOW = 0.4          # [s] the rest pose keeps clear of the flight until zone time + this
 BATTING_X = 0.30            # [m] the batting line when the planner does not say its own
 # the arm's start: "ready" (`sim.ready_start`: the neutral pose, then a ready motion chosen from
-# the estimate; nothing looks at the true flight), "probe" (`sim.rest` with its planner probed
-# on the TRUE state: an oracle), "nearest" (`sim.rest` on the true path, no planner asked)
-REST_RULES = ("ready", "probe", "nearest")
+# the estimate; nothing looks at the true flight), "neutral" (the neutral pose and no ready
+# motion: the planner plans from rest there), "probe" (`sim.rest` with its planner probed on
+# the TRUE state: an oracle), "nearest" (`sim.rest` on the true path, no planner asked)
+REST_RULES = ("ready", "neutral", "probe", "nearest")
 
 
 @dataclass(frozen=True)
@@ -175,14 +176,15 @@ def run_episode(settings: EpisodeSettings, seed: int, index: int, rng: np.random
     planner_settings = getattr(getattr(planner, "config", None), "settings", None)
     batting_x = getattr(planner_settings, "batting_x", BATTING_X)
     starter = None
+    if settings.rest in ("ready", "neutral"):
+        rest = np.array(NEUTRAL_POSE, dtype=float)       # the same for every throw
     if settings.rest == "ready":
         if arm_link is not None:
             raise InputError("rest = 'ready' needs the arm in process: the link carries "
                              "planned swings only, not the ready motion")
-        rest = np.array(NEUTRAL_POSE, dtype=float)       # the same for every throw
         starter = ReadyStart(arm, obj, shape, planner_factory(arm, obj, d), batting_x,
                              settings.ready_poses)
-    else:   # the operator's rules on the true path (`sim.rest`)
+    elif settings.rest in ("probe", "nearest"):   # the operator's rules on the true path
         batting = batting_poses(arm, obj, throw.flight, batting_x)
         probe = (planner_probe(planner_factory(arm, obj, d), throw.flight)
                  if settings.rest == "probe" else None)
