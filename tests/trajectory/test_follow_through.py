@@ -15,6 +15,7 @@ from wambat.trajectory.follow_through import (
     follow_through,
     magnitudes,
     scalar_phases,
+    scalar_reason,
     stop_phases,
     stop_reasons,
 )
@@ -159,6 +160,23 @@ def test_scalar_phases_equal_the_array_version():
             durations, jerks = scalar_phases(float(v[i]), float(a[i]), A, J)
             assert np.allclose(durations, ph.durations[i], rtol=0, atol=1e-15)
             assert jerks == tuple(ph.jerks[i].tolist())
+
+
+def test_scalar_reason_equals_the_array_version():
+    rng = np.random.default_rng(4)
+    for limits in (J1, J2):
+        theta, v, a = _states(rng, 300, limits, fraction=1.05)   # some beyond Ψ
+        codes, ph = stop_reasons(theta, v, a, limits)
+        assert set(codes.tolist()) >= {0, 1, 2, 3}
+        for i in range(v.size):
+            code, duration, stop, (v_lo, v_hi), (a_lo, a_hi) = scalar_reason(
+                theta[i], v[i], a[i], limits)
+            assert code == codes[i]
+            assert np.allclose([duration, stop, v_lo, v_hi, a_lo, a_hi],
+                               [ph.duration[i], ph.stop_angle[i], ph.velocity_min[i],
+                                ph.velocity_max[i], ph.angle_min[i], ph.angle_max[i]],
+                               rtol=0, atol=1e-12)
+    assert scalar_reason(np.nan, 0.0, 0.0, J2)[0] == 4
 
 
 def test_rest_state_needs_no_motion_and_bad_limits_are_refused():

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from wambat.config import JointLimits
-from wambat.trajectory.follow_through import STOP_REASONS, stop_reasons
+from wambat.trajectory.follow_through import STOP_REASONS, scalar_reason, stop_reasons
 
 __all__ = ["StopCheck", "StopLimits", "check_stop", "joint2_can_stop", "stop_ranges",
            "stoppable_choice"]
@@ -83,17 +83,16 @@ def check_stop(limits: StopLimits, joints: Sequence, tau: float) -> StopCheck:
                                              strict=True)):
         theta, omega, alpha = (float(np.asarray(x).reshape(-1)[0])
                                for x in traj.sample(float(tau)))
-        codes, ph = stop_reasons(theta, omega, alpha, lim, rng)
-        code = int(codes)
+        code, duration, stop, (v_lo, v_hi), (a_lo, a_hi) = scalar_reason(theta, omega, alpha,
+                                                                        lim, rng)
         reasons.append(code)
-        durations.append(float(ph.duration))
-        stops.append(float(ph.stop_angle))
+        durations.append(duration)
+        stops.append(stop)
         if code:
             words.append(f"J{k + 1} from (θ, ω, α) = ({theta:.4g} rad, {omega:.4g} rad/s, "
                          f"{alpha:.4g} rad/s²): {STOP_REASONS[code]} (velocity "
-                         f"[{float(ph.velocity_min):.4g}, {float(ph.velocity_max):.4g}] in "
-                         f"{lim.velocity}, angle [{float(ph.angle_min):.4g}, "
-                         f"{float(ph.angle_max):.4g}] in {rng})")
+                         f"[{v_lo:.4g}, {v_hi:.4g}] in {lim.velocity}, angle "
+                         f"[{a_lo:.4g}, {a_hi:.4g}] in {rng})")
     return StopCheck(not words, (reasons[0], reasons[1]), (durations[0], durations[1]),
                      (stops[0], stops[1]), "; ".join(words))
 
@@ -113,6 +112,17 @@ def joint2_can_stop(space, pose: np.ndarray, omega2: np.ndarray, limits: StopLim
     return codes == 0
 
 
+def _joint2_stops(space, pose: int, omega2: float, limits: StopLimits) -> bool:
+    """`joint2_can_stop` of one cell in Python floats (the same formulas)."""
+    start, tau = space.start[1], float(space.tau)
+    theta, omega, alpha = (float(start.angle), float(start.velocity), float(start.acceleration))
+    phi2, w2 = float(space.poses.phi[pose, 1]), float(omega2)
+    D = phi2 - theta - omega * tau - 0.5 * alpha * tau * tau
+    E = w2 - omega - alpha * tau
+    alpha_star = alpha + (6.0 * E * tau - 12.0 * D) / (tau * tau)
+    return scalar_reason(phi2, w2, alpha_star, limits.joints[1], limits.ranges[1])[0] == 0
+
+
 def stoppable_choice(space, region, limits: StopLimits):
     """The region's choice (a `search.Choice`) when J2 can stop from it; else the nearest
     found cells (paper mode: also five ω2 across each tracked run's [η_a, η_b]) that can,
@@ -120,8 +130,7 @@ def stoppable_choice(space, region, limits: StopLimits):
     from wambat.planning.search import Choice
 
     ch = region.choice
-    if ch is None or joint2_can_stop(space, np.array([ch.pose]), np.array([ch.omega2]),
-                                     limits)[0]:
+    if ch is None or _joint2_stops(space, ch.pose, ch.omega2, limits):
         return ch
     pose = [region.cells_pose[region.cells_found]]
     omega2 = [region.cells_omega2[region.cells_found]]

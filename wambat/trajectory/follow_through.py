@@ -41,7 +41,8 @@ from wambat.config import JointLimits
 from wambat.errors import InputError
 
 __all__ = ["STOP_OK", "STOP_REASONS", "FollowThrough", "JointStop", "follow_through",
-           "magnitudes", "pieces", "scalar_phases", "stop_phases", "stop_reasons"]
+           "magnitudes", "pieces", "scalar_phases", "scalar_reason", "stop_phases",
+           "stop_reasons"]
 
 TOL = 1e-9          # slack on every limit, as the arm side's check (`wambat.link.safety`)
 MARGIN = 1e-6       # the stop rides A and J less this fraction: no referee's interpolation
@@ -141,6 +142,43 @@ def scalar_phases(velocity: float, acceleration: float, a_max: float, j_max: flo
                 (sigma * J, 0.0, sigma * J))
     t1 = max((a - a_p) / J, 0.0)
     return (t1, t2, -a_p / J), (-sigma * J, 0.0, sigma * J)
+
+
+def scalar_reason(angle: float, velocity: float, acceleration: float, limits: JointLimits,
+                  angle_range: tuple[float, float] | None = None
+                  ) -> tuple[int, float, float, tuple[float, float], tuple[float, float]]:
+    """`stop_reasons` of one state in Python floats (tens of microseconds less than the
+    array form; tested equal): (reason code, duration, stop angle, velocity (min, max),
+    angle (min, max))."""
+    A, J = magnitudes(limits)
+    theta, omega, alpha = float(angle), float(velocity), float(acceleration)
+    if not all(map(math.isfinite, (theta, omega, alpha))):
+        return 4, math.nan, math.nan, (math.nan, math.nan), (math.nan, math.nan)
+    durations, jerks = scalar_phases(omega, alpha, A, J)
+    state = (theta, omega, alpha)
+    for jerk, t in zip(jerks, durations, strict=True):
+        state = _advance(*state, jerk, t)
+    stop = state[0]
+    sigma = jerks[2] / J                      # +1 or −1: the side the velocity leaves
+    w, a = sigma * omega, sigma * alpha
+    bump = sigma * (w + a * a / (2.0 * J)) if a > 0.0 else omega
+    v_lo, v_hi = min(omega, 0.0, bump), max(omega, 0.0, bump)
+    turn = theta
+    if a > 0.0 and w < 0.0:
+        t0 = (a - math.sqrt(max(a * a + 2.0 * J * w, 0.0))) / J
+        turn = _advance(theta, omega, alpha, jerks[0], t0)[0]
+    a_lo, a_hi = min(theta, stop, turn), max(theta, stop, turn)
+    lo, hi = limits.angle if angle_range is None else angle_range
+    code = 0
+    if not (a_lo >= lo - TOL and a_hi <= hi + TOL):
+        code = 3
+    if not (v_lo >= limits.velocity[0] - TOL and v_hi <= limits.velocity[1] + TOL):
+        code = 2
+    if not (limits.acceleration[0] - TOL <= alpha <= limits.acceleration[1] + TOL):
+        code = 1
+    if not (math.isfinite(stop) and math.isfinite(sum(durations))):
+        code = 4
+    return code, sum(durations), stop, (v_lo, v_hi), (a_lo, a_hi)
 
 
 def stop_reasons(angle, velocity, acceleration, limits: JointLimits,
