@@ -122,6 +122,10 @@ class EKFSettings:
     # coefficients learned from other flights); None: Appendix D step 1
     noise_correlation_time: tuple[float, float] = (0.0, 0.0)
     # (τ_x, τ_y) [s] of AR(1) time-correlated position noise (`correlated`); 0: white
+    coefficient_process_noise: tuple[float, float] = (0.0, 0.0)
+    # random-walk densities of (e_d, e_m) in the augmented state [1/(m² s), 1/s]; 0: constant
+    huber_k: float = math.inf
+    # a position whose NIS exceeds k² gets its variance × √NIS / k (Huber weights); inf: off
 
     def __post_init__(self):
         non_negative("e_d", self.e_d)
@@ -152,6 +156,10 @@ class EKFSettings:
                              "(tau_x, tau_y) [s]")
         for tc in self.noise_correlation_time:
             non_negative("noise_correlation_time", tc)
+        for qc in self.coefficient_process_noise:
+            non_negative("coefficient_process_noise", qc)
+        if not self.huber_k > 0.0:
+            raise InputError(f"huber_k = {self.huber_k!r} must be > 0 (inf: off)")
 
     @property
     def dim_x(self) -> int:
@@ -278,6 +286,9 @@ class FlightEKF:
         assert self._t is not None  # called on an initialized filter only
         x, P = propagate(self._ekf.x, self._ekf.P, t - self._t, omega, e_d, e_m,
                          s.process_noise, s.g, s.max_step)
+        if s.estimate_coefficients and max(s.coefficient_process_noise) > 0.0:
+            P[4, 4] += (t - self._t) * s.coefficient_process_noise[0]   # random walk
+            P[5, 5] += (t - self._t) * s.coefficient_process_noise[1]
         self._ekf.x, self._ekf.P = x, P
         self._ekf.x_prior, self._ekf.P_prior = x.copy(), P.copy()
         self._t = t
@@ -305,7 +316,7 @@ class FlightEKF:
             nis = float(y @ np.linalg.solve(S, y))
             if gate and not nis <= self.settings.gate_chi2:
                 return False, nis
-            self._ekf.update(zd, lambda _x: H, lambda _x: hd, R=R)
+            self._ekf.update(zd, lambda _x: H, lambda _x: hd, R=R * self._huber(nis))
         else:
             y = z - self._ekf.x[:2]
             a, b, d = P[0, 0] + rx, P[0, 1], P[1, 1] + ry     # S = H P Hᵀ + R (2 × 2)
@@ -313,11 +324,16 @@ class FlightEKF:
                         / (a * d - b * b))
             if gate and not nis <= self.settings.gate_chi2:
                 return False, nis
-            self._ekf.update(z, _h_jacobian, _hx, R=np.diag([rx, ry]))
+            self._ekf.update(z, _h_jacobian, _hx, R=np.diag([rx, ry]) * self._huber(nis))
         self._ekf.P = 0.5 * (self._ekf.P + self._ekf.P.T)
         assert self._t is not None
         self._prev = PreviousSample(self._t, z.copy(), (float(rx), float(ry)))
         return True, nis
+
+    def _huber(self, nis: float) -> float:
+        """The variance factor of a measurement with this NIS: √NIS / k above k², else 1."""
+        k = self.settings.huber_k
+        return math.sqrt(nis) / k if nis > k * k else 1.0
 
     def _initialize(self) -> None:
         s = self.settings

@@ -87,6 +87,9 @@ class ChainSettings:
     noise_per_coordinate: bool = False    # R(t) per coordinate (x along the track, y)
     noise_correlation: bool = True        # AR(1) noise in the EKF (`correlated`), τ_x, τ_y
     #   from the other flights' lag-one residual correlation
+    coefficient_prior_scale: float = 1.0  # the online prior's σ × this
+    coefficient_random_walk: float = 0.0  # c: e_d, k random walks of density c σ² per s
+    huber_k: float = math.inf             # Huber weights in the update (EKFSettings.huber_k)
 
     def __post_init__(self):
         for t in self.plan_times:
@@ -94,6 +97,10 @@ class ChainSettings:
         positive("measurement_noise", self.measurement_noise)
         positive("gate_chi2", self.gate_chi2)
         non_negative("launch_prior", self.launch_prior)
+        positive("coefficient_prior_scale", self.coefficient_prior_scale)
+        non_negative("coefficient_random_walk", self.coefficient_random_walk)
+        if not self.huber_k > 0.0:
+            raise InputError(f"huber_k = {self.huber_k!r} must be > 0 (inf: off)")
 
 
 @dataclass(frozen=True)
@@ -233,11 +240,14 @@ def _profile(flights: Sequence[ChainFlight], j: int, res: list[np.ndarray],
 def _estimator(f: ChainFlight, R: float, s: ChainSettings, prior: tuple | None = None,
                tau: tuple[float, float] = (0.0, 0.0)) -> HybridEstimator:
     ekf = EKFSettings(e_d=f.e_d, e_m=f.k, measurement_noise=R, process_noise=s.process_noise,
-                      gate_chi2=s.gate_chi2, noise_correlation_time=tau)
+                      gate_chi2=s.gate_chi2, noise_correlation_time=tau, huber_k=s.huber_k)
     if s.online_coefficients:
+        c = s.coefficient_prior_scale
+        sd, sk = positive("e_d_sigma", f.e_d_sigma), positive("k_sigma", f.k_sigma)
         ekf = replace(ekf, estimate_coefficients=True,
-                      coefficient_prior=(f.e_d, positive("e_d_sigma", f.e_d_sigma), f.k,
-                                         positive("k_sigma", f.k_sigma)), initial_prior=prior)
+                      coefficient_prior=(f.e_d, c * sd, f.k, c * sk), initial_prior=prior,
+                      coefficient_process_noise=(s.coefficient_random_walk * sd ** 2,
+                                                 s.coefficient_random_walk * sk ** 2))
     return HybridEstimator(HybridSettings(ekf=ekf, track_spin=False, omega_default=1.0))
 
 

@@ -6,7 +6,9 @@ and then each variant below on the same flights (leave-one-out throughout), prin
 and plan time the median / worst error at the last pre-bounce sample, the ideal-state figure,
 the mean NIS (or whitened χ² per sample), the 4-D NEES with its 95 % band and the lost tracks.
 
-Variants: the EKF chain as built (`default`), with process noise, with tighter NIS gates,
+Variants: the EKF chain as built (`default`: AR(1) noise), with white noise (the chain before
+it), R(t) per coordinate, Huber weights, the coefficient prior's σ scaled, random-walk
+coefficients (density c σ² per s), with process noise, with tighter NIS gates,
 with the joint launch prior (×1, ×4, ×8 the other flights' covariance) and the launch state's
 prior alone (×1), with each flight's own coefficients (hindsight: the floor's state part);
 the batch MAP fit
@@ -52,6 +54,17 @@ def _batch(**changes) -> Variant:
 
 VARIANTS: dict[str, Variant] = {
     "default": _ekf(),
+    "white_noise": _ekf(noise_correlation=False),   # the chain until the AR(1) noise
+    "per_coordinate_noise": _ekf(noise_per_coordinate=True),
+    "per_coordinate_white": _ekf(noise_per_coordinate=True, noise_correlation=False),
+    "huber_2": _ekf(huber_k=2.0),
+    "huber_3": _ekf(huber_k=3.0),
+    "coefficient_prior_x0.7": _ekf(coefficient_prior_scale=0.7),
+    "coefficient_prior_x1.5": _ekf(coefficient_prior_scale=1.5),
+    "coefficient_prior_x2": _ekf(coefficient_prior_scale=2.0),
+    "coefficient_walk_1": _ekf(coefficient_random_walk=1.0),
+    "coefficient_walk_2": _ekf(coefficient_random_walk=2.0),
+    "coefficient_walk_4": _ekf(coefficient_random_walk=4.0),
     "process_noise_0.001": _ekf(process_noise=0.001),
     "process_noise_0.01": _ekf(process_noise=0.01),
     "launch_prior_1": _ekf(launch_prior=1.0),
