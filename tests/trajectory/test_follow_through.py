@@ -17,6 +17,7 @@ from wambat.trajectory.follow_through import (
     scalar_phases,
     scalar_reason,
     stop_phases,
+    stop_pieces,
     stop_reasons,
 )
 
@@ -177,6 +178,17 @@ def test_scalar_reason_equals_the_array_version():
                                 ph.velocity_max[i], ph.angle_min[i], ph.angle_max[i]],
                                rtol=0, atol=1e-12)
     assert scalar_reason(np.nan, 0.0, 0.0, J2)[0] == 4
+
+
+def test_the_arm_sides_fast_pieces_equal_the_joint_stops_bit_for_bit():
+    rng = np.random.default_rng(6)
+    for _ in range(200):
+        state = [rng.uniform(0.0, 2.0, 2), rng.uniform(-1.5, 1.5, 2) * [1.0, 3.0],
+                 rng.uniform(-7.5, 7.5, 2) * [1.0, 7.0]]
+        ft = follow_through(*state, (J1, J2))
+        breaks, coefficients = stop_pieces(*(x.tolist() for x in state), (J1, J2))
+        assert breaks == ft.breaks.tolist()
+        assert np.array_equal(np.array(coefficients).reshape(-1, 2, 5), ft.coefficients)
 
 
 def test_rest_state_needs_no_motion_and_bad_limits_are_refused():

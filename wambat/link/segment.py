@@ -29,7 +29,7 @@ import numpy as np
 
 from wambat.config import JointLimits
 from wambat.errors import InputError
-from wambat.trajectory.follow_through import JointStop, pieces
+from wambat.trajectory.follow_through import JointStop, stop_pieces
 
 __all__ = ["Motion", "SwingSegment", "arm_stop_limits", "hold", "rest_coefficients",
            "rest_motion"]
@@ -203,17 +203,24 @@ class SwingSegment:
         """τ = t* − t_a [s]."""
         return self.t_star - self.t_a
 
+    def _at_t_star(self) -> tuple[list[float], list[float], list[float]]:
+        """(θ, θ̇, θ̈) of both joints at t* from the swing's quartic, Python floats."""
+        tau = self.tau
+        out: tuple[list[float], list[float], list[float]] = ([], [], [])
+        for c0, c1, c2, c3, c4 in self.coefficients.tolist():
+            out[0].append((((c4 * tau + c3) * tau + c2) * tau + c1) * tau + c0)
+            out[1].append(((4.0 * c4 * tau + 3.0 * c3) * tau + 2.0 * c2) * tau + c1)
+            out[2].append((12.0 * c4 * tau + 6.0 * c3) * tau + 2.0 * c2)
+        return out
+
     def stops(self, limits: Sequence[JointLimits] | None = None) -> tuple[JointStop, JointStop]:
         """Each joint's follow-through: the law's stop from the swing's (θ, θ̇, θ̈) at t*
-        within `limits` (per joint; default `arm_stop_limits()`), in Python floats."""
-        tau, out = self.tau, []
-        for (c0, c1, c2, c3, c4), lim in zip(self.coefficients.tolist(),
-                                             limits or arm_stop_limits(), strict=True):
-            angle = (((c4 * tau + c3) * tau + c2) * tau + c1) * tau + c0          # at t*
-            velocity = ((4.0 * c4 * tau + 3.0 * c3) * tau + 2.0 * c2) * tau + c1
-            acceleration = (12.0 * c4 * tau + 6.0 * c3) * tau + 2.0 * c2
-            out.append(JointStop.of(angle, velocity, acceleration, lim))
-        return out[0], out[1]
+        within `limits` (per joint; default `arm_stop_limits()`)."""
+        angle, velocity, acceleration = self._at_t_star()
+        lim = limits or arm_stop_limits()
+        first, second = (JointStop.of(angle[k], velocity[k], acceleration[k], lim[k])
+                         for k in range(2))
+        return first, second
 
     def motion(self, limits: Sequence[JointLimits] | None = None) -> Motion:
         """The swing and its follow-through (the law's stop within `limits`, per joint;
@@ -224,8 +231,7 @@ class SwingSegment:
             return cached
         tau, T = self.tau, self.follow_through
         swing = [tuple(c) for c in self.coefficients.tolist()]
-        stops = self.stops(limits)
-        breaks, follow = pieces(stops[0], stops[1])
+        breaks, follow = stop_pieces(*self._at_t_star(), limits or arm_stop_limits())
         keep = sum(1 for b in breaks[:-1] if b < T)        # the stop's pieces begun before T_f
         ends = [tau] + [tau + b for b in breaks[1:keep]]
         if keep:

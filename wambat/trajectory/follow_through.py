@@ -31,6 +31,7 @@ Units: rad, rad/s, rad/s², rad/s³, s.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -42,7 +43,7 @@ from wambat.errors import InputError
 
 __all__ = ["STOP_OK", "STOP_REASONS", "FollowThrough", "JointStop", "follow_through",
            "magnitudes", "pieces", "scalar_phases", "scalar_reason", "stop_phases",
-           "stop_reasons"]
+           "stop_pieces", "stop_reasons"]
 
 TOL = 1e-9          # slack on every limit, as the arm side's check (`wambat.link.safety`)
 MARGIN = 1e-6       # the stop rides A and J less this fraction: no referee's interpolation
@@ -52,6 +53,7 @@ STOP_REASONS = {1: "acceleration at t* outside the range", 2: "velocity leaves t
                 3: "angle leaves the joint stops", 4: "not finite"}
 
 
+@functools.lru_cache(maxsize=64)
 def magnitudes(limits: JointLimits) -> tuple[float, float]:
     """(A, J): the smaller magnitude of the acceleration and of the jerk range, less the
     relative `MARGIN` [rad/s², rad/s³]."""
@@ -222,27 +224,31 @@ class JointStop:
                                          *magnitudes(limits))
         return cls(float(angle), float(velocity), float(acceleration), durations, jerks)
 
-    @property
-    def breaks(self) -> np.ndarray:
-        """(4,) phase boundaries [s from t*]."""
-        t1, t2, t3 = self.durations
-        return np.array([0.0, t1, t1 + t2, t1 + t2 + t3])
-
-    @property
-    def duration(self) -> float:
-        return float(self.breaks[-1])
-
-    def phase_starts(self) -> list[tuple[float, float, float]]:
-        """(θ, ω, α) at the start of each phase and at the end (4 states)."""
+    def __post_init__(self) -> None:
+        t1, t2, t3 = self.durations                      # kept as Python floats: the arm
+        object.__setattr__(self, "_breaks", (0.0, t1, t1 + t2, t1 + t2 + t3))   # side's path
         out = [(self.angle, self.velocity, self.acceleration)]
         for jerk, t in zip(self.jerks, self.durations, strict=True):
             theta, omega, alpha = _advance(*out[-1], jerk, t)
             out.append((float(theta), float(omega), float(alpha)))
-        return out
+        object.__setattr__(self, "_starts", tuple(out))
+
+    @property
+    def breaks(self) -> np.ndarray:
+        """(4,) phase boundaries [s from t*]."""
+        return np.array(self.__dict__["_breaks"])
+
+    @property
+    def duration(self) -> float:
+        return self.__dict__["_breaks"][3]
+
+    def phase_starts(self) -> list[tuple[float, float, float]]:
+        """(θ, ω, α) at the start of each phase and at the end (4 states)."""
+        return list(self.__dict__["_starts"])
 
     @property
     def stop_angle(self) -> float:
-        return self.phase_starts()[-1][0]
+        return self.__dict__["_starts"][3][0]
 
     @property
     def travel(self) -> float:
@@ -250,12 +256,13 @@ class JointStop:
 
     def state_at(self, s: float) -> tuple[float, float, float, float]:
         """(θ, ω, α, jerk) at one s ≥ 0 [s], from the start of its phase (at rest after)."""
-        starts, b = self.phase_starts(), self.breaks.tolist()
+        starts, b = self.__dict__["_starts"], self.__dict__["_breaks"]
         for k in range(3):
             if s < b[k + 1]:
-                theta, omega, alpha = _advance(*starts[k], self.jerks[k], max(s, 0.0) - b[k])
+                th, om, al = starts[k]
+                theta, omega, alpha = _advance(th, om, al, self.jerks[k], max(s, 0.0) - b[k])
                 return float(theta), float(omega), float(alpha), self.jerks[k]
-        return starts[-1][0], 0.0, 0.0, 0.0
+        return starts[3][0], 0.0, 0.0, 0.0
 
     def sample(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(θ, ω, α) at times s (any shape) [s from t*] (the `Trajectory` protocol)."""
@@ -328,11 +335,51 @@ def follow_through(angle, velocity, acceleration, limits: Sequence[JointLimits],
                          (reasons[0], reasons[1]))
 
 
+def _table(theta: float, omega: float, alpha: float, A: float, J: float):
+    """One joint's stop as (breaks (4,), phase-start states (4,), jerks (3,)), Python floats."""
+    (t1, t2, t3), jerks = scalar_phases(omega, alpha, A, J)
+    starts = [(theta, omega, alpha)]
+    for jerk, t in ((jerks[0], t1), (0.0, t2), (jerks[2], t3)):
+        th, om, al = starts[-1]
+        starts.append((th + t * (om + t * (0.5 * al + t * jerk / 6.0)),
+                       om + t * (al + 0.5 * t * jerk), al + t * jerk))
+    return (0.0, t1, t1 + t2, t1 + t2 + t3), starts, jerks
+
+
+def stop_pieces(angle: Sequence[float], velocity: Sequence[float],
+                acceleration: Sequence[float], limits: Sequence[JointLimits]
+                ) -> tuple[list[float], list]:
+    """`pieces` of both joints' stops straight from their states (2 each) and `limits`, in
+    Python floats without the dataclasses: the arm side's per-segment path (equal to
+    `pieces(JointStop.of(...), JointStop.of(...))`, tested)."""
+    tables = [_table(float(angle[k]), float(velocity[k]), float(acceleration[k]),
+                     *magnitudes(limits[k])) for k in range(2)]
+    last = max(tables[0][0][3], tables[1][0][3])
+    breaks = sorted({b for t in tables for b in t[0] if b <= last})
+    if len(breaks) < 2:
+        return [0.0], []
+    coefficients = []
+    for u in breaks[:-1]:
+        row = []
+        for b, starts, jerks in tables:
+            if u >= b[3]:
+                row.append((starts[3][0], 0.0, 0.0, 0.0, 0.0))
+                continue
+            k = 0 if u < b[1] else (1 if u < b[2] else 2)
+            jerk = (jerks[0], 0.0, jerks[2])[k]
+            th, om, al = starts[k]
+            t = u - b[k]
+            row.append((th + t * (om + t * (0.5 * al + t * jerk / 6.0)),
+                        om + t * (al + 0.5 * t * jerk), 0.5 * (al + t * jerk), jerk / 6.0, 0.0))
+        coefficients.append(row)
+    return breaks, coefficients
+
+
 def pieces(first: JointStop, second: JointStop) -> tuple[list[float], list]:
     """Both stops on common breaks (Python floats): breaks (k + 1) [s from t*] and, per piece,
     per joint, c0..c4 in the piece's own time (c4 = 0); no piece when both are at rest."""
     joints = (first, second)
-    ends = [j.breaks.tolist() for j in joints]
+    ends = [j.__dict__["_breaks"] for j in joints]
     last = max(e[-1] for e in ends)
     breaks = sorted({b for e in ends for b in e if b <= last})
     if len(breaks) < 2:
