@@ -78,6 +78,13 @@ def test_ready_motion_reference_is_rest_then_the_motion_then_rest(arm):
     # the velocity is the angle's derivative (central differences, 1 ms)
     assert np.max(np.abs((q[2:] - q[:-2]) / 2e-3 - w[1:-1])) < 0.05
     assert start.motion(0.5, a, a) is None     # nothing to move
+    # toppra's 5 % margin is overshot between its grid points on this one (J2 by 1 %): a
+    # wider margin is tried, and the motion is within the limits on the dense check
+    wide = start.motion(0.0, a, np.array([-0.15, 1.2]))
+    assert wide is not None
+    t = np.arange(0.0, wide.t_end, 1e-4)
+    acc = np.array([wide.at(x).acceleration for x in t])
+    assert np.all(np.abs(acc) <= np.array([8.0, 60.0]) + 1e-9)
 
 
 def test_ready_start_needs_the_arm_in_process(arm):

@@ -45,6 +45,7 @@ NEUTRAL_POSE = (0.0, 2.4)   # [rad] the rest pose of every throw (module docstri
 READY_WINDOW = 0.4          # [s] the ready target keeps clear of the path until zone time + this
 PATH_HORIZON = 1.2          # [s] the predicted path is followed this long after the estimate
 LIMIT_SHARE = 0.95          # the ready motion's share of the velocity and acceleration limits
+MARGINS = (0.05, 0.1, 0.2)  # toppra's limit margins tried in turn until the dense check passes
 
 
 @dataclass(frozen=True)
@@ -177,15 +178,20 @@ class ReadyStart:
                ) -> ReadyReference | None:
         """The ready motion from rest at `start` to rest at `target` (2,) [rad] from t_start
         [s]; None when there is nothing to move (within 1 µrad) or no motion within the
-        limits (toppra's failure or the dense check's)."""
-        from wambat.trajectory.ready import ready_motion
+        limits (toppra's failure or the dense check's at every margin of `MARGINS`: toppra
+        holds its limits at its grid points only, and between them the acceleration can
+        overshoot the 5 % margin, e.g. J2 by 1 % from (0, 2.4) to (−0.15, 1.2))."""
+        from wambat.trajectory.ready import ReadySettings, ready_motion
 
         if float(np.max(np.abs(np.asarray(target) - np.asarray(start)))) < 1e-6:
             return None
-        try:
-            motion = ready_motion(self.arm, np.asarray(start, float), np.asarray(target, float))
-        except InputError:
-            return None
-        if not motion.trajectory.ok or not math.isfinite(motion.duration):
-            return None
-        return ReadyReference(t_start, motion.trajectory)
+        for margin in MARGINS:
+            try:
+                motion = ready_motion(self.arm, np.asarray(start, float),
+                                      np.asarray(target, float),
+                                      settings=ReadySettings(margin=margin))
+            except InputError:
+                return None
+            if motion.trajectory.ok and math.isfinite(motion.duration):
+                return ReadyReference(t_start, motion.trajectory)
+        return None
