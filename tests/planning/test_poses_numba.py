@@ -56,3 +56,26 @@ def test_masked_contacts_have_no_candidate_and_the_others_are_unchanged(arm):
     assert not part[2][~mask].any() and np.all(np.isnan(part[0][~mask]))
     for a, b in zip(full, part, strict=True):
         assert np.array_equal(a[mask], b[mask], equal_nan=True)
+
+
+def test_fused_scan_gives_the_reference_feasible_angles(arm):
+    """The planner's 720-normal scan in one compiled call (`scan_angles`: contact samples by
+    the support's closed forms + the IK) finds the same feasible normal angles as
+    `contact_samples` + the NumPy IK, for the three objects at 150 random centres and
+    rotations each."""
+    from wambat.planning.poses import scan_angles
+
+    rng = np.random.default_rng(3)
+    ranges = joint_ranges(arm)
+    for name in ("pingpong", "dumbbell", "square"):
+        obj = load_object(name)
+        b = boundary_of(obj.shape, obj.geometry)
+        found = 0
+        for _ in range(150):
+            centre = rng.uniform([0.1, 0.2], [0.7, 0.9])
+            theta = float(rng.uniform(-10.0, 10.0))
+            fast = scan_angles(arm, b, obj.geometry, 720, centre, theta, ranges)
+            ref = scan_angles(arm, b, obj.geometry, 720, centre, theta, ranges, compiled=False)
+            assert np.array_equal(fast, ref), (name, centre, theta)
+            found += fast.size
+        assert found > 0

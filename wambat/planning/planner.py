@@ -25,7 +25,7 @@ from wambat.errors import InputError
 from wambat.model.arm import Arm
 from wambat.planning import flight_kernel
 from wambat.planning.boundary import Boundary, boundary_of, contact_samples
-from wambat.planning.poses import feasible_angles, feasible_poses, joint_ranges
+from wambat.planning.poses import feasible_poses, joint_ranges, scan_angles
 from wambat.planning.reuse import TableReuse
 from wambat.planning.search import Region, paper_search, region_search
 from wambat.planning.settings import PlannerSettings
@@ -240,8 +240,8 @@ class Planner:
         """The state space at t* = pred.t (poses, reachable sets), or why it is empty."""
         c = self.config
         geometry, scan = c.obj.geometry, c.settings.scan_samples
-        scanned = contact_samples(self.boundary, geometry, scan, pred.position, pred.theta)
-        feasible = feasible_angles(c.arm, scanned, self.ranges)
+        feasible = scan_angles(c.arm, self.boundary, geometry, scan, pred.position, pred.theta,
+                               self.ranges)
         if feasible.size:  # resample the feasible stretch of normals at the requested resolution
             window = _feasible_window(feasible, 2 * math.pi, 2 * math.pi / scan)
             poses = feasible_poses(c.arm, contact_samples(

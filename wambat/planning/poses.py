@@ -16,14 +16,15 @@ installed (`compiled=False`: the NumPy reference `ik.solve`; the tests compare b
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from wambat.model.arm import Arm
 from wambat.model.arm.ik import BRANCHES, solve
-from wambat.planning.boundary import ContactSamples
+from wambat.planning.boundary import Boundary, ContactSamples, contact_samples
 
-__all__ = ["FeasiblePoses", "feasible_angles", "feasible_poses", "joint_ranges"]
+__all__ = ["FeasiblePoses", "feasible_angles", "feasible_poses", "joint_ranges", "scan_angles"]
 
 SIDES = np.array([1, 1, -1, -1])                       # ik.solve's columns: side-major,
 BRANCH_SIGNS = np.array(BRANCHES * 2)                  # the + then − branch of (47)
@@ -121,6 +122,21 @@ def feasible_angles(arm: Arm, contacts: ContactSamples,
     that finds the feasible stretch: no poses, no segments)."""
     _, _, keep, _, _ = _candidates(arm, contacts, ranges, compiled)
     return contacts.angle[keep.any(axis=1)]
+
+
+def scan_angles(arm: Arm, boundary: Boundary, geometry: Any, count: int, centre: np.ndarray,
+                theta: float, ranges: tuple[tuple[float, float], tuple[float, float]],
+                compiled: bool = True) -> np.ndarray:
+    """`feasible_angles` of `count` contact samples over the whole boundary posed at centre
+    (2,) [m], rotation θ [rad]: in one compiled call when numba is installed
+    (`poses_numba.scan_feasible_angles`; compiled=False: `boundary.contact_samples` and the
+    reference IK)."""
+    impl = _compiled() if compiled else None
+    if impl is None:
+        return feasible_angles(arm, contact_samples(boundary, geometry, count, centre, theta),
+                               ranges, compiled)
+    return impl.scan_feasible_angles(boundary.shape, geometry, count, centre, theta,
+                                     arm.planar, ranges, arm.face_offset)
 
 
 def feasible_poses(arm: Arm, contacts: ContactSamples,

@@ -19,7 +19,7 @@ from numba import njit
 from wambat.model.arm.ik import ARCCOS_SLACK
 from wambat.model.arm.planar import ON_BAT_SLACK, PlanarModel
 
-__all__ = ["ik_candidates"]
+__all__ = ["SHAPES", "ik_candidates", "scan_feasible_angles"]
 
 TWO_PI = 2.0 * math.pi
 
@@ -84,3 +84,70 @@ def ik_candidates(model: PlanarModel, c: np.ndarray, normal_angle: np.ndarray,
           float(offset), float(ranges[0][0]), float(ranges[0][1]), float(ranges[1][0]),
           float(ranges[1][1]), phi, a, valid)
     return phi, a, valid
+
+
+SHAPES = {"ball": 0, "dumbbell": 1, "square": 2}   # `support`'s closed forms below
+
+
+@njit(cache=True)
+def _sign(x):
+    return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
+
+
+@njit(cache=True)
+def _scan_contacts(kind, r, d, count, start, width, px, py, theta, l1, l2, phi_b, l_b,
+                   offset, lo1, hi1, lo2, hi2, feasible):
+    """`boundary.contact_samples` (count samples of the window) and `_scan` fused: feasible
+    (count,) = the sample has a pose with (44), (49) and footnote 7's n_x > 0."""
+    angle = np.empty(count)
+    cx, cy, na = np.empty(count), np.empty(count), np.empty(count)
+    front = np.empty(count, np.bool_)
+    c, s = math.cos(theta), math.sin(theta)
+    for j in range(count):
+        a = (start + (j + 0.5) * width / count) % TWO_PI
+        angle[j] = a
+        ux, uy = -math.cos(a), -math.sin(a)            # outward: the support's direction
+        if kind == 0:                                  # ball: γ = r u
+            gx, gy = r * ux, r * uy
+        elif kind == 1:                                # dumbbell: the nearer ball's circle
+            gx, gy = d * _sign(ux) + r * ux, r * uy
+        else:                                          # square: the extreme corner
+            gx, gy = d * _sign(ux), d * _sign(uy)
+        cx[j] = px + (gx * c - gy * s)                 # centre + R(θ) γ
+        cy[j] = py + (gx * s + gy * c)
+        nx, ny = math.cos(a + theta), math.sin(a + theta)
+        na[j] = math.atan2(ny, nx)
+        front[j] = nx > 0.0
+    phi, a_out, valid = np.empty((count, 4, 2)), np.empty((count, 4)), np.empty((count, 4),
+                                                                              np.bool_)
+    _scan(cx, cy, na, front, l1, l2, phi_b, l_b, offset, lo1, hi1, lo2, hi2, phi, a_out,
+          valid)
+    for j in range(count):
+        feasible[j] = front[j] and (valid[j, 0] or valid[j, 1] or valid[j, 2] or valid[j, 3])
+    return angle
+
+
+def scan_feasible_angles(shape: str, geometry, count: int, centre: np.ndarray, theta: float,
+                         model: PlanarModel,
+                         ranges: tuple[tuple[float, float], tuple[float, float]],
+                         offset: float) -> np.ndarray:
+    """The body-frame normal angles (k,) [rad] of the `count` samples over the whole boundary
+    that have a feasible pose: `poses.feasible_angles(arm, boundary.contact_samples(...))` in
+    one compiled call (the support points of the ball, the dumbbell's stadium and the
+    square's corners by their closed forms; `boundary.support`)."""
+    from wambat.model.objects import dumbbell_ball_offset
+
+    kind = SHAPES[shape]
+    if kind == 0:
+        r, d = float(geometry["diameter"]) / 2, 0.0
+    elif kind == 1:
+        r, d = float(geometry["ball_diameter"]) / 2, float(dumbbell_ball_offset(geometry))
+    else:
+        r, d = 0.0, float(geometry["edge"]) / 2
+    feasible = np.empty(int(count), np.bool_)
+    angle = _scan_contacts(kind, r, d, int(count), 0.0, 2 * math.pi, float(centre[0]),
+                           float(centre[1]), float(theta), float(model.l1), float(model.l2),
+                           float(model.phi_b), float(model.l_b), float(offset),
+                           float(ranges[0][0]), float(ranges[0][1]), float(ranges[1][0]),
+                           float(ranges[1][1]), feasible)
+    return angle[feasible]
