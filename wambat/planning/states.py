@@ -68,6 +68,15 @@ def _packed_table(table: TaskTable) -> tuple:
             float(table.sight))
 
 
+def _space_backend():
+    """`space_numba` (the per-pose terms compiled) when numba is installed, else None."""
+    try:
+        from wambat.planning import space_numba
+    except ImportError:  # pragma: no cover - numba is a dependency
+        return None
+    return space_numba
+
+
 def _impact_backend():
     """`impact_numba` (the compiled exact impulse) when numba is installed, else None."""
     try:
@@ -129,7 +138,10 @@ class StateSpace:
               generator: Generator, target: np.ndarray, predicted: PredictedObject,
               poses: FeasiblePoses, start: tuple[StartState, StartState], tau: float,
               limits: tuple[JointLimits, JointLimits],
-              reuse: TableReuse | None = None) -> StateSpace:
+              reuse: TableReuse | None = None, compiled: bool = True) -> StateSpace:
+        """The space at t* for `poses` (the reachable sets by the generator; J, k of (54),
+        u_o, n̂ᵀu_o and W of (57) by `space_numba.pose_terms` when numba is installed,
+        compiled=False: the NumPy reference)."""
         m = poses.count
         reach = []
         for k in range(2):
@@ -139,18 +151,26 @@ class StateSpace:
                                acceleration=np.full(m, float(s.acceleration)))
             reach.append(generator.reachable_velocities(batch, tau, limits[k],
                                                         np.ascontiguousarray(poses.phi[:, k])))
-        J = arm.contact_jacobian(poses.phi, poses.a, poses.side, offset=arm.face_offset)
-        kn = np.einsum("mi,mij->mj", poses.n, J)                     # n̂ᵀ J, eq. (54)
-        u_o = predicted.velocity + predicted.omega * np.stack(
-            [-poses.r_o[:, 1], poses.r_o[:, 0]], axis=-1)           # v_o + ω_o r_o⊥, eq. (2)
+        terms = _space_backend() if compiled else None
+        if terms is not None:             # the same terms in one compiled loop
+            model = arm.planar
+            J, kn, u_o, u_on, W = terms.pose_terms(
+                poses.phi, poses.a, poses.side, poses.n, poses.r_o, model.l1, model.l2,
+                model.phi_b, arm.face_offset, predicted.velocity, predicted.omega, obj.mass,
+                obj.moment_of_inertia)
+        else:
+            J = arm.contact_jacobian(poses.phi, poses.a, poses.side, offset=arm.face_offset)
+            kn = np.einsum("mi,mij->mj", poses.n, J)                     # n̂ᵀ J, eq. (54)
+            u_o = predicted.velocity + predicted.omega * np.stack(
+                [-poses.r_o[:, 1], poses.r_o[:, 0]], axis=-1)           # v_o + ω_o r_o⊥, eq. (2)
+            u_on = np.sum(poses.n * u_o, axis=-1)
+            W = inverse_inertia_object(obj.mass, obj.moment_of_inertia, poses.r_o)  # eq. (57)
         if settings.inertia == "arm":     # W_o + J M⁻¹ Jᵀ, eq. (56), drives' armature in M
             M = arm.mass_matrix(poses.phi) + np.diag(np.asarray(settings.armature, float))
             W = inverse_inertia_arm(obj.mass, obj.moment_of_inertia, poses.r_o, J, M)
-        else:
-            W = inverse_inertia_object(obj.mass, obj.moment_of_inertia, poses.r_o)  # eq. (57)
         return cls(arm, obj, settings, generator, np.asarray(target, float), predicted, poses,
                    start, float(tau), limits, reach[0], reach[1], kn[:, 0], kn[:, 1],
-                   np.sum(poses.n * u_o, axis=-1), J, W, u_o, reuse)
+                   u_on, J, W, u_o, reuse)
 
     # ------------------------------------------------------------------ steps 1 and 2(a)
     def omega2_range(self) -> tuple[np.ndarray, np.ndarray]:

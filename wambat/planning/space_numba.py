@@ -1,0 +1,66 @@
+"""The per-pose terms of a state space at one t* compiled (numba, cache=True): one loop.
+
+`pose_terms` gives, for m feasible poses, what `StateSpace.build` used to assemble from a
+dozen NumPy calls: the contact Jacobian J = ∂c/∂φ of eq. (52) (columns l1 l̂1⊥ + col2 and
+col2 = l2 l̂2⊥ + a n̂ − offset t̂, n̂ = side (sin ψ, −cos ψ) of eq. (41), t̂ = −side (cos ψ,
+sin ψ), ψ = φ1 + φ2 + φ_b), k = n̂ᵀ J of eq. (54), the object's contact-point velocity
+u_o = v_o + ω_o r_o⊥ of eq. (2) and n̂ᵀ u_o, and the inverse inertia W = I/m_o + r_o⊥ r_o⊥ᵀ/σ_o
+of eq. (57). The NumPy references are `Arm.contact_jacobian` (`wambat.model.arm.planar`) and
+`inverse_inertia_object`; the tests compare both (1e-14).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = ["pose_terms"]
+
+
+@njit(cache=True, error_model="numpy")
+def _terms(phi, a, side, n, r_o, l1, l2, phi_b, offset, vox, voy, omega_o, mass, sigma, J,
+           k, u_o, u_on, W):
+    for i in range(phi.shape[0]):
+        p1, p2 = phi[i, 0], phi[i, 1]
+        psi = p1 + p2 + phi_b                                       # the bat's axis
+        s = float(side[i])
+        nx, ny = s * math.sin(psi), -(s * math.cos(psi))            # eq. (41)
+        tx, ty = -s * math.cos(psi), -s * math.sin(psi)             # t̂
+        c2x = l2 * -math.sin(p1 + p2) + a[i] * nx                   # l2 l̂2⊥ + a n̂
+        c2y = l2 * math.cos(p1 + p2) + a[i] * ny
+        if offset != 0.0:
+            c2x, c2y = c2x - offset * tx, c2y - offset * ty
+        c1x = l1 * -math.sin(p1) + c2x                              # l1 l̂1⊥ + col2
+        c1y = l1 * math.cos(p1) + c2y
+        J[i, 0, 0], J[i, 0, 1], J[i, 1, 0], J[i, 1, 1] = c1x, c2x, c1y, c2y   # eq. (52)
+        k[i, 0] = n[i, 0] * c1x + n[i, 1] * c1y                     # n̂ᵀ J, eq. (54)
+        k[i, 1] = n[i, 0] * c2x + n[i, 1] * c2y
+        rx, ry = r_o[i, 0], r_o[i, 1]
+        ux, uy = vox + omega_o * -ry, voy + omega_o * rx            # eq. (2)
+        u_o[i, 0], u_o[i, 1] = ux, uy
+        u_on[i] = n[i, 0] * ux + n[i, 1] * uy
+        W[i, 0, 0] = 1.0 / mass + ry * ry / sigma                   # eq. (57), r⊥ = (−r_y, r_x)
+        W[i, 0, 1] = -ry * rx / sigma
+        W[i, 1, 0] = rx * -ry / sigma
+        W[i, 1, 1] = 1.0 / mass + rx * rx / sigma
+
+
+def pose_terms(phi: np.ndarray, a: np.ndarray, side: np.ndarray, n: np.ndarray,
+               r_o: np.ndarray, l1: float, l2: float, phi_b: float, offset: float,
+               v_o: np.ndarray, omega_o: float, mass: float, sigma: float
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(J (m, 2, 2) [m/rad], k (m, 2) [m/rad], u_o (m, 2) [m/s], n̂ᵀu_o (m,) [m/s],
+    W (m, 2, 2) [1/kg]) for poses phi (m, 2) [rad] with contact offsets a (m,) [m], sides
+    (m,) ±1, normals n (m, 2) into the object and r_o (m, 2) = c − o_o [m]; the links l1, l2
+    [m], the bat's angle φ_b [rad] and face offset [m]; the object's v_o (2,) [m/s], ω_o
+    [rad/s], mass [kg] and moment of inertia σ_o [kg m²] at t*."""
+    m = phi.shape[0]
+    J, k, u_o = np.empty((m, 2, 2)), np.empty((m, 2)), np.empty((m, 2))
+    u_on, W = np.empty(m), np.empty((m, 2, 2))
+    c = np.ascontiguousarray
+    _terms(c(phi, float), c(a, float), c(side, np.int64), c(n, float), c(r_o, float),
+           float(l1), float(l2), float(phi_b), float(offset), float(v_o[0]), float(v_o[1]),
+           float(omega_o), float(mass), float(sigma), J, k, u_o, u_on, W)
+    return J, k, u_o, u_on, W
