@@ -37,6 +37,7 @@ __all__ = ["StopCheck", "StopLimits", "check_stop", "joint2_can_stop", "stop_ran
            "stoppable_choice"]
 
 MAX_TRIES = 5      # cells tried for ω1 when the search's choice cannot stop
+RUN_SAMPLES = 5    # paper mode: ω2 values across each tracked pose's [η_a, η_b]
 
 
 def stop_ranges(arm) -> tuple[tuple[float, float], tuple[float, float]]:
@@ -135,8 +136,8 @@ def stoppable_choice(space, region, limits: StopLimits):
     pose = [region.cells_pose[region.cells_found]]
     omega2 = [region.cells_omega2[region.cells_found]]
     for run in region.runs:
-        pose.append(np.repeat(run.poses, 5))
-        omega2.append(np.linspace(run.eta_a, run.eta_b, 5, axis=-1).ravel())
+        pose.append(np.repeat(run.poses, RUN_SAMPLES))
+        omega2.append(np.linspace(run.eta_a, run.eta_b, RUN_SAMPLES, axis=-1).ravel())
     p, w2 = np.concatenate(pose).astype(int), np.concatenate(omega2)
     ok = joint2_can_stop(space, p, w2, limits)
     p, w2 = p[ok], w2[ok]
