@@ -112,6 +112,12 @@ def test_hinted_cell_test_gives_the_cells_answer(spaces):
     assert found >= 10
 
 
+def _point(C, p, w1, w2):
+    """`tracking_numba._point` with the arguments `cell_test` unpacks from C."""
+    return tracking_numba._point(C[0], C[1], C[2], C[5], (C[6], C[7]), C[8], C[9], C[10],
+                                 C[11], C[12], C[13], C[14], (C[16], C[17]), C[18], p, w1, w2)
+
+
 def test_the_sight_shortcut_returns_the_tables_value(spaces):
     """`_point` with the cross-product test below the line of sight against the same point
     with the test switched off (`_residual_at` for every point): equal values (−∞, NaN and
@@ -121,12 +127,12 @@ def test_the_sight_shortcut_returns_the_tables_value(spaces):
     for space in spaces:
         C = tracking_numba.flat_tables(space, space.coarse_table())
         assert C[18]
-        off = C[:18] + (False,)
+        off = C[:18] + (False,) + C[19:]
         (lo1, hi1), (lo2, hi2) = space.limits[0].velocity, space.limits[1].velocity
         for _ in range(1500):
             p = int(rng.integers(space.poses.count))
             w1, w2 = rng.uniform(lo1, hi1), rng.uniform(lo2, hi2)
-            a, b = tracking_numba._point(C, p, w1, w2), tracking_numba._point(off, p, w1, w2)
+            a, b = _point(C, p, w1, w2), _point(off, p, w1, w2)
             assert (a == b) or (np.isnan(a) and np.isnan(b))
             shortcut += a == -math.inf
     assert shortcut >= 100

@@ -53,7 +53,7 @@ class PaperPass:
     candidates: tuple[Candidate, ...]  # (65)'s middle, η_a, η_b of the longest run; () none
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _hull(lo, hi, out_lo, out_hi):
     """Step 1: (m,) hull of each pose's union of intervals (lo, hi) (m, R); NaN where empty
     (`IntervalUnion.bounds`)."""
@@ -69,7 +69,7 @@ def _hull(lo, hi, out_lo, out_hi):
         out_lo[p], out_hi[p] = (math.nan, math.nan) if empty else (a, b)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _run_area(phi1, poses, a, b):
     """Σ_i w_i (b_i − a_i) [rad²/s] with w_i the φ1 width pose i stands for: half the gaps to
     its neighbours (`search._phi1_spacing`; 0 for a run of one pose)."""
@@ -84,7 +84,7 @@ def _run_area(phi1, poses, a, b):
     return total
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _search(C, segs, offsets, phi1, step, samples, rounds, tol, max_iter, w2lo, w2hi,
             run_pose, run_a, run_b, run_len, tried, grid_w2, grid_reason, grid_w1, cand,
             counts):
@@ -155,7 +155,7 @@ def paper_pass(space, table, tol: float, max_iter: int) -> PaperPass:
                      float(area), candidates)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _coarse(P, unit, vox, voy, omega_o, mass, sigma, g1, g2, out):
     lo_w, hi_w, top, count = math.inf, -math.inf, -math.inf, 0
     for p in range(P.shape[0]):

@@ -27,8 +27,10 @@ from wambat.planning.cells_numba import (
     _in_union,
     _residual_at,
     _sign,
+    _too_slow,
     _zeta,
     flat_arguments,
+    star_floor,
 )
 from wambat.planning.tracking import SECTION_BITS, WINDOW
 
@@ -37,31 +39,32 @@ __all__ = ["SIGHT_MARGIN", "cell_test", "flat_tables", "track_bound", "track_seg
 SIGHT_MARGIN = 1e-9   # relative margin of the cross-product test below the line of sight
 
 
-@njit(cache=True, inline="always")
-def _point(C, p, w1, w2):
+@njit(cache=True, error_model="numpy", inline="always")
+def _point(P, r1lo, r1hi, unit, vo, omega_o, mass, sigma, alpha_t, spin_t, star_t, sight,
+           sight_cs, fast, p, w1, w2):
     """The tabulated residual of (53) at one state, as `cells_numba.bracket` evaluates its
-    points (NaN: ω1 unreachable, no valid impact, outside the table; −inf below sight)."""
-    if not _in_union(C[1], C[2], p, w1):
+    points (NaN: ω1 unreachable, no valid impact, outside the table; −inf below sight).
+    vo = (v_ox, v_oy), sight_cs = (cos α_s, sin α_s), fast: the cross-product test applies."""
+    if not _in_union(r1lo, r1hi, p, w1):
         return math.nan
-    vx, vy, w, valid = _after(C[0], C[5], C[6], C[7], C[8], C[9], C[10], p, w1, w2)
+    vx, vy, w, valid = _after(P, unit, vo[0], vo[1], omega_o, mass, sigma, p, w1, w2)
     if not valid:
         return math.nan
-    spin_t = C[12]
-    if (C[18] and vx > 0.0 and spin_t[0] - 1e-9 <= w <= spin_t[spin_t.shape[0] - 1] + 1e-9
-            and vy * C[16] - vx * C[17] < -SIGHT_MARGIN * (abs(vx) + abs(vy))):
+    if (fast and vx > 0.0 and spin_t[0] - 1e-9 <= w <= spin_t[spin_t.shape[0] - 1] + 1e-9
+            and vy * sight_cs[0] - vx * sight_cs[1] < -SIGHT_MARGIN * (abs(vx) + abs(vy))):
         return -math.inf                      # below the line of sight: `_residual_at`'s −inf
-    return _residual_at(C[11], spin_t, C[13], C[14], vx, math.atan2(vy, vx),
+    return _residual_at(alpha_t, spin_t, star_t, sight, vx, math.atan2(vy, vx),
                         math.sqrt(vx * vx + vy * vy), w)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _bracketed(a, b):
     """`cells_numba.bracket`'s rule for two neighbouring points: neither NaN, and a change of
     sign (or the first exactly zero)."""
     return not math.isnan(a) and not math.isnan(b) and (_sign(a) != _sign(b) or a == 0.0)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _root(lo, hi, n, j, ga, gb):
     """`cells_numba.cell`'s answer for the bracket of samples j, j + 1 over [lo, hi]: (0, its
     linear root, or the midpoint), or (3, NaN) when neither is finite."""
@@ -72,26 +75,35 @@ def _root(lo, hi, n, j, ga, gb):
     return (0, root) if math.isfinite(root) else (3, math.nan)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def cell_test(C, p, w2, hint):
     """(reason, ω1) of the cell (pose p, ω2), as `cells_numba.cell`: reason 0 when a pair of
     neighbouring samples of ω1 brackets a sign change (ω1 its linear root), 1 ω2
-    unreachable, 2 [ζ_a, ζ_b] empty, 3 no bracket. With a finite `hint` (ω1 of a nearby
-    feasible cell) the pair holding it is tested first, and the bracket found may be another
-    than the first (the same reason; its ends are finite samples, so its root is finite);
-    hint NaN: the pairs in order, the same answer and ω1 as `cell`."""
+    unreachable, 2 [ζ_a, ζ_b] empty, 3 no bracket (also, without its points, when
+    `cells_numba._too_slow` proves that none reaches the table's slowest v*: the same
+    answer). With a finite `hint` (ω1 of a nearby feasible cell) the pair holding it is
+    tested first, and the bracket found may be another than the first (the same reason: its
+    ends are finite samples, so its root is finite); hint NaN: the pairs in order, the same
+    answer and ω1 as `cell`."""
     if not _in_union(C[3], C[4], p, w2):
         return 1, math.nan
     lo, hi = _zeta(C[0], p, w2)
     if not lo <= hi:
         return 2, math.nan
-    n = C[15]
+    if _too_slow(C[0], C[5], C[6], C[7], C[9], p, lo, hi, w2, C[19]):
+        return 3, math.nan                   # no point reaches the table's slowest v*
+    P, r1lo, r1hi, unit = C[0], C[1], C[2], C[5]
+    alpha_t, spin_t, star_t = C[11], C[12], C[13]
+    vo, omega_o, mass, sigma, sight, n = (C[6], C[7]), C[8], C[9], C[10], C[14], C[15]
+    cs, fast = (C[16], C[17]), C[18]
     h = -2                                   # the hinted pair (h, h + 1); −2: none
     gh0, gh1 = math.nan, math.nan
     if math.isfinite(hint) and hi > lo:
         h = min(max(int(math.floor((hint - lo) / (hi - lo) * n)), 0), n - 1)
-        gh0 = _point(C, p, lo + (hi - lo) * _frac(h, n), w2)
-        gh1 = _point(C, p, lo + (hi - lo) * _frac(h + 1, n), w2)
+        gh0 = _point(P, r1lo, r1hi, unit, vo, omega_o, mass, sigma, alpha_t, spin_t, star_t,
+                     sight, cs, fast, p, lo + (hi - lo) * _frac(h, n), w2)
+        gh1 = _point(P, r1lo, r1hi, unit, vo, omega_o, mass, sigma, alpha_t, spin_t, star_t,
+                     sight, cs, fast, p, lo + (hi - lo) * _frac(h + 1, n), w2)
         if _bracketed(gh0, gh1):
             return _root(lo, hi, n, h, gh0, gh1)
     g_prev = math.nan
@@ -101,14 +113,15 @@ def cell_test(C, p, w2, hint):
         elif j == h + 1:
             g = gh1
         else:
-            g = _point(C, p, lo + (hi - lo) * _frac(j, n), w2)
+            g = _point(P, r1lo, r1hi, unit, vo, omega_o, mass, sigma, alpha_t, spin_t,
+                       star_t, sight, cs, fast, p, lo + (hi - lo) * _frac(j, n), w2)
         if j > 0 and j - 1 != h and _bracketed(g_prev, g):
             return _root(lo, hi, n, j - 1, g_prev, g)
         g_prev = g
     return 3, math.nan
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _refine(C, p, inside, outside, rounds, hint):
     """Move the feasible end `inside` towards `outside` as far as still feasible, by
     `SECTION_BITS`-bit sections (`tracking._refine`); returns (bound, hint)."""
@@ -126,7 +139,7 @@ def _refine(C, p, inside, outside, rounds, hint):
     return inside, hint
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def track_bound(C, p, start, direction, step, lo, hi, rounds, hint):
     """(found, bound, hint) as `tracking._track_bound` (found False for its None): the bound
     of the feasible ω2 at pose p nearest `start` on the side `direction` (−1 η_a, +1 η_b),
@@ -157,7 +170,7 @@ def track_bound(C, p, start, direction, step, lo, hi, rounds, hint):
     return f0, last if f0 else math.nan, hint
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def segment(C, seg, w2lo, w2hi, step, samples, rounds, run, eta_a, eta_b, tried, t,
             grid_w2, grid_reason, grid_w1):
     """One segment's tracking: fills run/eta_a/eta_b from 0, and tried/grid_* (the first
@@ -203,8 +216,9 @@ def segment(C, seg, w2lo, w2hi, step, samples, rounds, run, eta_a, eta_b, tried,
 def flat_tables(space, table) -> tuple:
     """The arguments C of `cell_test` at this t*: `cells_numba.flat_arguments` of the state
     space's packed poses and the task `table` (16 items), then cos α_s, sin α_s of the line
-    of sight and whether the cross-product test applies (|α_s| < π/2, α_s ≤ the table's
-    largest launch angle, so that every point below sight is the table's −∞)."""
+    of sight, whether the cross-product test applies (|α_s| < π/2, α_s ≤ the table's
+    largest launch angle, so that every point below sight is the table's −∞), and the
+    table's smallest finite v* (`cells_numba.star_floor`, for `_too_slow`)."""
     P, r1lo, r1hi, r2lo, r2hi, unit, obj = space._packed
     c = np.ascontiguousarray
     packed_table = (c(table.alpha, float), c(table.spin, float), c(table.speed, float),
@@ -212,8 +226,8 @@ def flat_tables(space, table) -> tuple:
     sight = float(table.sight)
     fast = bool(abs(sight) < 0.5 * math.pi and sight <= float(table.alpha[-1]))
     return flat_arguments(P, r1lo, r1hi, r2lo, r2hi, unit, obj, packed_table,
-                          space.settings.omega1_intervals) + (math.cos(sight),
-                                                              math.sin(sight), fast)
+                          space.settings.omega1_intervals) + (
+        math.cos(sight), math.sin(sight), fast, star_floor(packed_table[2]))
 
 
 def track_segment(space, seg, w2lo, w2hi, step, table):
