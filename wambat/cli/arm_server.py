@@ -133,4 +133,5 @@ def run(args: argparse.Namespace) -> dict:
             "watchdog_stops": s.watchdog_stops, "connections": s.connections,
             "dropped_replies": s.dropped_replies, "realtime_threads": s.realtime_threads,
             "faults": s.faults, "switch_interval_s": sys.getswitchinterval(),
+            "check_disagreements": server.executor.disagreements,   # fast vs reference
             **({"trace": server.trace_rows().tolist()} if args.trace else {})}
