@@ -33,6 +33,11 @@ def recheck_stop(plan: Plan, arm) -> None:
     every 0.5 ms, keeps each joint within its velocity range and inside the WAM's stops."""
     q, qd, qdd = plan.trajectory.sample(np.array(plan.t_star))
     ranges = stop_ranges(arm)
+    s = np.linspace(plan.trajectory.t_start, plan.t_star, 2001) - plan.trajectory.t_start
+    for k in range(2):                        # the swing's jerk, which the arm also checks
+        jerk = plan.trajectory.joints[k].jerk(s)
+        assert arm.limits[k].jerk[0] - 1e-9 <= jerk.min() <= jerk.max() \
+            <= arm.limits[k].jerk[1] + 1e-9, (k, jerk.min(), jerk.max())
     for k in range(2):
         lim = arm.limits[k]
         otg, inp, out = ruckig.Ruckig(1), ruckig.InputParameter(1), ruckig.Trajectory(1)
@@ -92,6 +97,25 @@ def test_joint2_filter_equals_the_check_on_the_quartic(arm):
         j2 = QuarticTrajectory(np.asarray(c), tau, np.array(True), np.array(0))
         check = check_stop(limits, (_End((0.0, 0.0, 0.0)), j2), tau)
         assert check.ok == bool(got[i]), i
+
+
+def test_a_swing_beyond_the_jerk_limit_is_no_trajectory(arm):
+    from wambat.trajectory import StartState, Terminal
+    from wambat.trajectory.quartic import QuarticTrajectory, coefficients
+
+    limits = StopLimits.of(arm)
+
+    def quartic(k, target, speed, tau):
+        c = coefficients(StartState(0.5 if k == 0 else 1.2, 0.0, 0.0), Terminal(target, speed),
+                         tau)
+        return QuarticTrajectory(np.asarray(c), tau, np.array(True), np.array(0))
+
+    fast = (quartic(0, 0.52, 0.0, 0.2), quartic(1, 1.3, 0.5, 0.2))   # J1's jerk: −120 rad/s³
+    check = check_stop(limits, fast, 0.2)
+    assert not check.ok and check.reason is Reason.NO_TRAJECTORY and "J1 swing jerk" in check.detail
+    slow = (quartic(0, 0.55, 0.2, 0.5), quartic(1, 1.3, 0.5, 0.5))
+    check = check_stop(limits, slow, 0.5)
+    assert check.ok, check.detail
 
 
 def test_stop_ranges_are_the_config_cut_to_the_wam_stops(arm):

@@ -289,7 +289,7 @@ class Planner:
                               "the limits")
         stop = check_stop(StopLimits.of(self.config.arm), joints, space.tau)  # stopping.py
         if not stop.ok:
-            return NoPlan(t0, Reason.NO_STOP, stop.detail)
+            return NoPlan(t0, stop.reason, stop.detail)
         hit = space.strike_one(p, omega)                       # the predictor itself
         miss = float(hit.crossing[0, 1] - space.target[1])
         if not abs(miss) <= MAX_MISS:

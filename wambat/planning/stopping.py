@@ -20,7 +20,9 @@ in one array call: the search's own choice when J2 can stop from it, else the ne
 (in φ1 and ω2 scaled by the region's extent) that can, ω1 solved for them by the search's
 step 2(b) (`StateSpace.extend`). `check_stop` then re-checks both joints of the chosen
 state on its trajectories (tens of microseconds). A cycle whose states all fail is a
-`NoPlan` with `Reason.NO_STOP` and the cycle tries its next t*.
+`NoPlan` with `Reason.NO_STOP` and the cycle tries its next t*. `check_stop` also reads the
+chosen swing's jerk against the jerk limits, which the arm side enforces along the swing and
+the generator's check (60)-(64) does not (`Reason.NO_TRAJECTORY` when it fails).
 """
 
 from __future__ import annotations
@@ -31,10 +33,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from wambat.config import JointLimits
-from wambat.trajectory.follow_through import STOP_REASONS, scalar_reason, stop_reasons
+from wambat.planning.types import Reason
+from wambat.trajectory.follow_through import STOP_REASONS, TOL, scalar_reason, stop_reasons
 
 __all__ = ["StopCheck", "StopLimits", "check_stop", "joint2_can_stop", "stop_ranges",
-           "stoppable_choice"]
+           "stoppable_choice", "swing_jerk"]
 
 MAX_TRIES = 5      # cells tried for ω1 when the search's choice cannot stop
 RUN_SAMPLES = 5    # paper mode: ω2 values across each tracked pose's [η_a, η_b]
@@ -67,13 +70,15 @@ class StopLimits:
 @dataclass(frozen=True)
 class StopCheck:
     """Outcome for one state: `ok`; per joint the reason code (`STOP_REASONS`, 0 = stops),
-    the stop's duration [s], its stopping angle [rad]; `detail` says what fails."""
+    the stop's duration [s], its stopping angle [rad]; `detail` says what fails; `reason`
+    the cycle's `Reason` when it fails (NO_STOP, or NO_TRAJECTORY for the swing's jerk)."""
 
     ok: bool
     reasons: tuple[int, int]
     duration: tuple[float, float]
     stop_angle: tuple[float, float]
     detail: str = ""
+    reason: Reason = Reason.NO_STOP
 
 
 def check_stop(limits: StopLimits, joints: Sequence, tau: float) -> StopCheck:
@@ -94,8 +99,30 @@ def check_stop(limits: StopLimits, joints: Sequence, tau: float) -> StopCheck:
                          f"{alpha:.4g} rad/s²): {STOP_REASONS[code]} (velocity "
                          f"[{v_lo:.4g}, {v_hi:.4g}] in {lim.velocity}, angle "
                          f"[{a_lo:.4g}, {a_hi:.4g}] in {rng})")
-    return StopCheck(not words, (reasons[0], reasons[1]), (durations[0], durations[1]),
-                     (stops[0], stops[1]), "; ".join(words))
+    jerk = "" if words else swing_jerk(limits, joints, tau)
+    return StopCheck(not (words or jerk), (reasons[0], reasons[1]),
+                     (durations[0], durations[1]), (stops[0], stops[1]),
+                     "; ".join(words) or jerk, Reason.NO_TRAJECTORY if jerk else Reason.NO_STOP)
+
+
+JERK_SAMPLES = 65   # times on [0, τ] where a swing's jerk is read (a quartic's is linear)
+
+
+def swing_jerk(limits: StopLimits, joints: Sequence, tau: float) -> str:
+    """What the arm side also refuses and the generator's check (60)-(64) does not hold: the
+    swing's jerk beyond the joint's jerk range ("" when within; trajectories without `jerk`
+    are not judged). The quartic's jerk 6c3 + 24c4 s is linear, so its ends are its extremes."""
+    s = np.linspace(0.0, float(tau), JERK_SAMPLES)
+    for k, (traj, lim) in enumerate(zip(joints, limits.joints, strict=True)):
+        jerk_of = getattr(traj, "jerk", None)
+        values = None if jerk_of is None else jerk_of(s)
+        if values is None:
+            continue
+        lo, hi = float(np.min(values)), float(np.max(values))
+        if not (lo >= lim.jerk[0] - TOL and hi <= lim.jerk[1] + TOL):
+            return (f"J{k + 1} swing jerk reaches [{lo:.4g}, {hi:.4g}] rad/s³, outside "
+                    f"{lim.jerk} (the arm's check refuses it)")
+    return ""
 
 
 def joint2_can_stop(space, pose: np.ndarray, omega2: np.ndarray, limits: StopLimits
