@@ -72,8 +72,10 @@ def test_noise_off_prediction_and_simulation_agree(arm, obj, target, seed, index
         made.append(_Recording(arm_, obj_, d))
         return made[-1]
 
+    # the throws were chosen as struck from the probe rule's rest pose (the start does not
+    # enter what is compared: the plan's predicted outcome against the simulated one)
     settings = EpisodeSettings(object_name=obj, target_name=target, noise=NoiseModel.off(),
-                               record_series=False)
+                               record_series=False, rest="probe")
     rng = throw_generators(seed, index + 1)[index]
     ep = run_episode(settings, seed, index, rng, arm, functools.partial(factory))
     assert ep.strike is not None and ep.planned_crossing is not None, (

@@ -64,13 +64,14 @@ def add_throw_options(p) -> None:
                    help="board | pins | net | rings (default: the object's experiment)")
     p.add_argument("--camera", choices=CAMERA_MODES, default="measurement",
                    help="camera mode: measurement-level noise or rendered frames")
-    p.add_argument("--rest", choices=REST_RULES, default="probe",
-                   help="the arm's start (docs/simulator.md): ready = a neutral rest pose, "
-                        "then a ready motion chosen from the estimate (nothing sees the true "
-                        "flight); neutral = the neutral pose, no ready motion; probe = the "
-                        "clear pose from which a planner given the TRUE state plans (an "
-                        "oracle); nearest = the clear pose nearest the TRUE path's batting "
-                        "poses")
+    p.add_argument("--rest", choices=REST_RULES, default="neutral",
+                   help="the arm's start (docs/simulator.md): neutral (default) = one rest "
+                        "pose for every throw, the planner plans from rest there; ready = "
+                        "that pose, then a ready motion chosen from the estimate (needs "
+                        "--direct); nothing in either sees the true flight. ORACLES, for "
+                        "comparison: probe = the clear pose from which a planner given the "
+                        "TRUE state plans; nearest = the clear pose nearest the TRUE path's "
+                        "batting poses")
     p.add_argument("--noise", action="append", default=[], metavar="NAME=FACTOR",
                    help="scale or switch off a noise source (repeatable; 0 = off)")
     p.add_argument("--planner", action="append", default=[], metavar="FIELD=VALUE",

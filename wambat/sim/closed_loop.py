@@ -68,7 +68,7 @@ class EpisodeSettings:
     # [rad] candidate rest poses before the swing (Section 8: the start pose was chosen per
     # throw); a throw starts from the clear one nearest the batting poses (`sim.rest`)
     ready_poses: tuple[tuple[float, float], ...] = REST_CANDIDATES
-    rest: str = "probe"         # one of REST_RULES
+    rest: str = "neutral"       # one of REST_RULES (probe, nearest: oracles on the true path)
     flight_time: float = 1.4                      # [s] longest incoming flight followed
     record_series: bool = True
     # "direct": the true arm in process tracks each plan; "link": the link's arm side in
