@@ -125,3 +125,21 @@ def test_the_ready_start_reads_no_true_path(arm, monkeypatch):
     steps = np.max(np.abs(np.diff(w, axis=0)), axis=0)
     assert np.all(steps <= np.array([8.0, 60.0]) * dt * 1.05), steps
     assert np.all(np.max(np.abs(np.diff(q, axis=0)), axis=0) <= np.array([1.6, 5.0]) * dt * 1.05)
+
+
+def test_the_neutral_start_reads_no_true_path(arm, monkeypatch):
+    """`rest="neutral"` (the default): the arm rests at the neutral pose, no ready motion, and
+    the true-path rules are never called (a test-double planner, so that it is quick)."""
+    import wambat.sim.closed_loop as loop
+    from tests.sim.test_closed_loop import StillBatPlanner
+
+    def forbidden(*args, **kwargs):
+        raise AssertionError("the true path was read")
+
+    for name in ("batting_poses", "ready_pose", "planner_probe"):
+        monkeypatch.setattr(loop, name, forbidden)
+    assert EpisodeSettings().rest == "neutral"
+    ep = run_episode(EpisodeSettings("pingpong", "board"), 14, 0, throw_generators(14, 1)[0],
+                     arm, StillBatPlanner)
+    assert ep.rest == {"rule": "neutral", "pose": list(NEUTRAL_POSE), "ready": None}
+    assert np.allclose(ep.series.arm_angle[0], NEUTRAL_POSE)
