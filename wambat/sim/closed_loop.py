@@ -65,8 +65,8 @@ class EpisodeSettings:
     target_name: str = "board"
     camera_mode: str = "measurement"
     noise: NoiseModel = field(default_factory=NoiseModel)
-    # [rad] candidate rest poses before the swing (Section 8: the start pose was chosen per
-    # throw); a throw starts from the clear one nearest the batting poses (`sim.rest`)
+    # [rad] candidate poses of the ready target (`sim.ready_start`) and of the oracle rest rules
+    # (`sim.rest`: the clear one nearest the true path's batting poses)
     ready_poses: tuple[tuple[float, float], ...] = REST_CANDIDATES
     rest: str = "neutral"       # one of REST_RULES (probe, nearest: oracles on the true path)
     flight_time: float = 1.4                      # [s] longest incoming flight followed

@@ -1,5 +1,9 @@
 """The arm's rest pose before a throw (Section 8: the operator chose the start pose per throw).
 
+ORACLES (`--rest probe|nearest`): these rules read the throw's true path, and `probe` the true
+state; the default start reads neither (`sim.ready_start`, `--rest neutral`). `ready_pose` and
+`batting_poses` also serve the honest `ready` rule, on a path predicted from the estimate.
+
 The paper's operator set the start pose by the throw ("folded back when batting higher throws,
 and out straight for lower throws"). Here the choice is made on the throw's true path, as an
 operator who has watched the catapult would, in two steps:
