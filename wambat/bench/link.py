@@ -44,6 +44,7 @@ import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 from collections import Counter
 from dataclasses import dataclass, field
@@ -85,6 +86,7 @@ AWAY = (0.7, 1.6)
 LEAD = 0.01              # [s] t_a − send time (the paper's τ_p is 3.25 ms; margin for load)
 SWITCH_INTERVAL = 0.005  # [s] Python's default; smaller values cost more switching under load
 SERVER_START_TIMEOUT = 60.0   # [s] for the child server (imports, kernel compile)
+SERVER_STOP_TIMEOUT = 30.0    # [s] for it to print its counters after SIGINT
 CONTROL_PERIOD = 0.002    # [s] the arm's 500 Hz tick
 PHASES_TRIED = 4         # phases a stream looks ahead for a feasible swing
 
@@ -481,8 +483,8 @@ def _own_process(arm: Arm, args: argparse.Namespace, progress: bool) -> dict:
         cmd += ["--pin", *map(str, args.pin)]
     if args.server_switch_interval is not None:
         cmd += ["--switch-interval", repr(float(args.server_switch_interval))]
-    child = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
-                             text=True)
+    errors = tempfile.TemporaryFile(mode="w+")              # the child's stderr, if needed
+    child = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=errors, text=True)
     try:
         deadline = time.monotonic() + SERVER_START_TIMEOUT
         while True:
@@ -498,14 +500,19 @@ def _own_process(arm: Arm, args: argparse.Namespace, progress: bool) -> dict:
     finally:
         child.send_signal(signal.SIGINT)
         try:
-            stdout, _ = child.communicate(timeout=10.0)
+            stdout, _ = child.communicate(timeout=SERVER_STOP_TIMEOUT)
         except subprocess.TimeoutExpired:
             child.kill()
             stdout, _ = child.communicate()
     counters = json.loads(stdout) if stdout.strip() else {}
+    if not counters:                        # say why the server's counters are missing
+        errors.seek(0)
+        counters["error"] = f"exit status {child.returncode}: {errors.read()[-500:]}"
+    errors.close()
     out["server"] = {k: counters.get(k) for k in ("ticks", "late_ticks", "refused",
                                                   "watchdog_stops", "dropped_replies",
-                                                  "realtime_threads", "switch_interval_s")}
+                                                  "realtime_threads", "switch_interval_s",
+                                                  "check_disagreements", "error")}
     out["_trace"] = np.asarray(counters.get("trace", []), dtype=np.int64).reshape(-1, 1 + len(Step))
     return out
 
