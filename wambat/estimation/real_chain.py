@@ -23,6 +23,10 @@ Two corrections measured on these flights (docs/estimation.md, "Measured flights
   the other flights: in 20 ms bins the robust scatter (1.4826 MAD) of their own-fit residuals
   about their median there; the samples near the launcher are noisier (2-3.6 mm sd in the
   first 0.13 s against about 1 mm after 0.17 s). Each sample's variance goes to `update`.
+- `noise_correlation`: the residuals are correlated from frame to frame (lag-one ρ up to
+  0.27 along the track); AR(1) noise inside the EKF (`wambat.estimation.correlated`, measurement
+  differencing) with τ_x, τ_y from the other flights' lag-one correlation (leave-one-out)
+  brings the 4-D NEES into its band in three classes at 0.15 s (docs, "Third pass").
 - `online_coefficients`: e_d and k = e_m·ω in the filter's state (Section 9.1) with the
   leave-one-out class values as prior mean and the spread of the other flights' own fits as
   prior σ, so that the covariance carries the flight-to-flight coefficient scatter (with
@@ -33,7 +37,8 @@ Measured and kept as options (off; docs/estimation.md, "The floor at 0.15 s"): `
 the filter started from the other flights' own-fit launch states and coefficients (mean and a
 multiple of their covariance) instead of the five-frame fit; `process_noise`. Reported beside
 the chain when the flights carry their own coefficients: the same filter with those fixed
-(hindsight, the floor's state part) and the floor √(state part² + ideal²) per flight.
+(hindsight, the floor's state part) and the floor √(state part² + ideal²) per flight, and
+the Cramér–Rao floor (`wambat.estimation.floor`) with the chain's noise model.
 
 Only samples up to t_p of the flight itself and the other flights' fits are used.
 """
