@@ -18,8 +18,10 @@ from __future__ import annotations
 
 import argparse
 import logging
+import math
 import os
 import sys
+import time
 from pathlib import Path
 
 from wambat.cli._args import count, real
@@ -32,7 +34,8 @@ from wambat.model.arm import load_arm
 KEY_ENV = "WAMBAT_LINK_KEY"
 DEFAULT_PORT = 5016
 START_POSE = (0.0, 1.6)   # [rad] the simulated arm's pose at start (J1, J2)
-RUN_FOREVER_STEP = 3600.0  # [s] wait granularity when --duration is 0
+WAIT_STEP = 0.5            # [s] the main thread's longest wait: a Ctrl-C (SIGINT) is acted
+                           # on within it even when it woke another thread first
 SWITCH_INTERVAL = 0.005    # [s] Python's own default, kept unless --switch-interval says
 TRACE_MAX = 1_000_000      # segments a --trace may keep
 
@@ -116,12 +119,10 @@ def run(args: argparse.Namespace) -> dict:
                        pin=tuple(args.pin) if args.pin is not None else None)
     sys.setswitchinterval(args.switch_interval)
     with server:
+        end = time.monotonic() + (args.duration if args.duration > 0.0 else math.inf)
         try:
-            if args.duration > 0.0:
-                server.wait(args.duration)
-            else:
-                while True:
-                    server.wait(RUN_FOREVER_STEP)
+            while (left := end - time.monotonic()) > 0.0:
+                server.wait(min(left, WAIT_STEP))
         except KeyboardInterrupt:
             pass
     s = server.stats
