@@ -484,7 +484,15 @@ def _own_process(arm: Arm, args: argparse.Namespace, progress: bool) -> dict:
     if args.server_switch_interval is not None:
         cmd += ["--switch-interval", repr(float(args.server_switch_interval))]
     errors = tempfile.TemporaryFile(mode="w+")              # the child's stderr, if needed
-    child = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=errors, text=True)
+    # the child must act on the SIGINT that stops it: a bench started as a background job
+    # has SIGINT ignored, which exec passes on, and the server then never stopped (killed
+    # after SERVER_STOP_TIMEOUT, its counters lost); a handler here is reset to the default
+    # by exec, so the child's Python installs its KeyboardInterrupt
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        child = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=errors, text=True)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     try:
         deadline = time.monotonic() + SERVER_START_TIMEOUT
         while True:
