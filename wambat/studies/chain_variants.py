@@ -81,6 +81,14 @@ VARIANTS: dict[str, Variant] = {
 }
 
 
+def _row(c: ChainSummary) -> dict:
+    """A summary as JSON: the per-flight floor bounds as their rms figures [m]."""
+    row = asdict(c)
+    row["crb_floor_flights"] = [{"flight": fp.name, "crb_rms_m": fp.crb_rms_m, "rms_m": fp.rms_m}
+                                for fp in c.crb_floor_flights]
+    return row
+
+
 def run_variants(names: list[str], directory: Path = DEFAULT_FLIGHT_DIR,
                  limit: int | None = None) -> dict[str, dict[str, list[dict]]]:
     """{variant: {class: [summary per plan time as a dict]}}."""
@@ -88,7 +96,7 @@ def run_variants(names: list[str], directory: Path = DEFAULT_FLIGHT_DIR,
     for cls in load_flight_classes(directory, limit=limit):
         flights = list(validate_class(cls, predictors=("rk4",)).chain_input)
         for n in names:
-            out[n][cls.name] = [asdict(c) for c in VARIANTS[n](flights)]
+            out[n][cls.name] = [_row(c) for c in VARIANTS[n](flights)]
     return out
 
 

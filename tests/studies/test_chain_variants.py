@@ -1,0 +1,27 @@
+"""`python -m wambat.studies.chain_variants --json` prints JSON with the floor's keys."""
+
+from __future__ import annotations
+
+import json
+
+from wambat.paths import TEST_DATA_DIR
+from wambat.studies import chain_variants
+
+
+def test_the_variants_study_prints_json_with_the_floor(tmp_path, capsys, monkeypatch):
+    """Two variants on 3 topspin flights: every plan time's row, the Cramér–Rao floor per
+    flight as numbers (its (2, 2) covariances once broke the JSON)."""
+    src = TEST_DATA_DIR / "real-ball-flights" / "mn5008_topspin.hdf5"
+    (tmp_path / src.name).symlink_to(src)
+    monkeypatch.setattr(chain_variants, "DEFAULT_FLIGHT_DIR", tmp_path)
+    real = chain_variants.run_variants
+    monkeypatch.setattr(chain_variants, "run_variants",
+                        lambda names, limit=None: real(names, tmp_path, limit))
+    assert chain_variants.main(["--variants", "default,white_noise", "--limit", "3",
+                                "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    rows = out["default"]["mn5008_topspin"]
+    assert [r["t_plan"] for r in rows] == [0.10, 0.15, 0.20]
+    assert len(rows[1]["crb_floor_flights"]) == 3
+    assert all(f["rms_m"] >= f["crb_rms_m"] > 0 for f in rows[1]["crb_floor_flights"])
+    assert out["white_noise"]["mn5008_topspin"][1]["mean_nees"] > 0
