@@ -24,6 +24,9 @@ from the bat's velocity, over its spinning flight to x = 3.29 m). Asserted: cros
 joints within 0.05 mrad and 1 mrad/s.
 
 Throws: fixed seeded throws that the planner strikes (a throw it cannot plan for says so).
+Square seed 0 throw 5 (the 0.33 mm above) is no longer planned since the planner's stop
+constraint (NO_STOP in 47 cycles): square seed 0 throw 1 stands in for it (0.047 mm apart,
+a hit, measured at b00d283).
 """
 
 from __future__ import annotations
@@ -46,7 +49,7 @@ VELOCITY_TOLERANCE = 1e-3     # [rad/s] planned vs actual joint velocities at th
 # with every noise source off
 THROWS = [("pingpong", "board", 0, 1), ("pingpong", "board", 0, 2),
           ("dumbbell", "pins", 0, 2), ("dumbbell", "pins", 0, 7),
-          ("square", "net", 3, 7), ("square", "net", 0, 5)]
+          ("square", "net", 3, 7), ("square", "net", 0, 1)]
 
 
 class _Recording:
