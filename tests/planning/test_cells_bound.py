@@ -94,3 +94,26 @@ def test_no_finite_target_speed_skips_every_reachable_cell(case):
                                                                                bound=False)
     assert not fast[0].any() and np.array_equal(fast[2], plain[2])
     assert cells_numba.star_floor(none[2]) == math.inf
+
+
+def test_range_pass_solves_only_the_launch_angles_that_can_raise_its_top(case):
+    """The range pass leaves α unsolved (NaN) for points provably below the top found so
+    far; its range equals the NumPy reference's, the unsolved points lie below that top, and
+    the cell pass through these kept impacts answers as without them."""
+    space, pose, omega2, table = case
+    P, r1lo, r1hi, r2lo, r2hi, unit, obj = space._packed
+    n = space.settings.omega1_intervals
+    ranges, kept = cells_numba.sample_ranges(P, r2lo, r2hi, unit, obj, pose, omega2, n,
+                                             keep=True)
+    ref = cells.sample_ranges(P, r2lo, r2hi, unit, obj, pose, omega2, n)
+    assert ranges[3] == ref[3] > 0
+    assert np.allclose(ranges[:3], ref[:3], rtol=0, atol=1e-12)
+    valid = kept[..., 3] > 0
+    unsolved = valid & np.isnan(kept[..., 4])
+    assert unsolved.sum() > 0.5 * valid.sum()
+    alpha = np.arctan2(kept[..., 1], kept[..., 0])
+    assert np.all(alpha[unsolved] < ranges[2])
+    args = (P, r1lo, r1hi, r2lo, r2hi, unit, obj, table, pose, omega2, n)
+    for a, b in zip(cells_numba.feasible_cells(*args, cached=kept),
+                    cells_numba.feasible_cells(*args), strict=True):
+        assert np.array_equal(a, b, equal_nan=True)

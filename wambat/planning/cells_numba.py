@@ -26,7 +26,9 @@ from numba import njit
 
 from wambat.planning.cells import APPROACH_MARGIN
 
-CACHED = 6   # per point of the range pass: v⁺_x, v⁺_y, ω⁺, valid, launch angle α, ‖v⁺‖
+CACHED = 6   # per point of the range pass: v⁺_x, v⁺_y, ω⁺, valid, launch angle α (NaN:
+             # below the range's top, not solved), ‖v⁺‖
+BELOW_SLACK = 1e-9   # relative: a point is below the launch angles' top by more than this
 BOUND_SLACK = 1e-9   # relative: the speed bound below exceeds every point's ‖v⁺‖ by this
 
 __all__ = ["bracket", "cell", "cells_with_ranges", "feasible_cells", "flat_arguments",
@@ -206,8 +208,11 @@ def bracket(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma,
                     g = _residual_at(alpha_t, spin_t, star_t, sight, vx, alpha,
                                      math.sqrt(vx * vx + vy * vy), w)
             elif cached[k, j, 3] > 0.0:
-                g = _residual_at(alpha_t, spin_t, star_t, sight, cached[k, j, 0],
-                                 cached[k, j, 4], cached[k, j, 5], cached[k, j, 2])
+                alpha = cached[k, j, 4]
+                if math.isnan(alpha):          # not needed by the range pass: solved here
+                    alpha = math.atan2(cached[k, j, 1], cached[k, j, 0])
+                g = _residual_at(alpha_t, spin_t, star_t, sight, cached[k, j, 0], alpha,
+                                 cached[k, j, 5], cached[k, j, 2])
         if j > 0 and not math.isnan(g_prev) and not math.isnan(g) and (
                 _sign(g_prev) != _sign(g) or g_prev == 0.0):
             return 0, w_prev, w1, g_prev, g
@@ -305,6 +310,7 @@ def _cells_cached(P, r1lo, r1hi, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigm
 def _ranges(P, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma, pose, omega2, n, out,
             cached):
     lo_w, hi_w, top, count = math.inf, -math.inf, -math.inf, 0
+    tan_top = -math.inf                        # tan(top) while top < π/2
     for k in range(pose.shape[0]):
         p, w2 = pose[k], omega2[k]
         if not _in_union(r2lo, r2hi, p, w2):
@@ -318,11 +324,18 @@ def _ranges(P, r2lo, r2hi, unit, vox, voy, omega_o, mass, sigma, pose, omega2, n
             cached[k, j, 0], cached[k, j, 1], cached[k, j, 2] = vx, vy, w
             cached[k, j, 3] = 1.0 if valid else 0.0
             if valid:
-                alpha = math.atan2(vy, vx)
-                cached[k, j, 4], cached[k, j, 5] = alpha, math.sqrt(vx * vx + vy * vy)
+                cached[k, j, 5] = math.sqrt(vx * vx + vy * vy)
                 lo_w, hi_w = min(lo_w, w), max(hi_w, w)
-                top = max(top, alpha)
                 count += 1
+                if vx > 0.0 and (top >= 0.5 * math.pi
+                                 or vy < vx * tan_top - BELOW_SLACK * (vx + abs(vy))):
+                    cached[k, j, 4] = math.nan     # α < top for sure: `bracket` solves it
+                    continue                       # if it needs it
+                alpha = math.atan2(vy, vx)
+                cached[k, j, 4] = alpha
+                if alpha > top:
+                    top = alpha
+                    tan_top = math.tan(top) if top < 0.5 * math.pi else math.inf
     out[0], out[1], out[2], out[3] = lo_w, hi_w, top, count
 
 
