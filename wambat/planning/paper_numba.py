@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit
 
 from wambat.planning.cells_numba import _after, solve_cell
-from wambat.planning.tracking import SECTION_BITS
+from wambat.planning.settings import SECTION_BITS
 from wambat.planning.tracking_numba import flat_tables, segment
 
 __all__ = ["Candidate", "PaperPass", "coarse_ranges", "paper_pass"]

@@ -15,13 +15,17 @@ import tomllib
 from wambat.errors import ConfigError, InputError
 from wambat.model.arm.drives import DRIVE_ARMATURE
 
-__all__ = ["INERTIA", "LIMITS", "MODES", "PlannerSettings"]
+__all__ = ["INERTIA", "LIMITS", "MODES", "SECTION_BITS", "WINDOW", "PlannerSettings"]
 
 MODES = ("paper", "region")
 INERTIA = ("infinite", "arm")       # W of eq. (57), or W_o + J M⁻¹ Jᵀ (eq. 56)
 LIMITS = ("wam", "paper")           # Φ1, Φ2 ∩ the WAM's stops, or the paper's Φ1, Φ2
 PREDICTOR_NAMES = ("closed_form", "rk4", "gravity")
 GENERATOR_NAMES = ("quartic", "ruckig", "mpc")
+
+# paper mode's tracking of [η_a, η_b] (Section 6, step 3; `tracking`, `paper_numba`)
+WINDOW = 4          # ω2 steps evaluated per call on each side of a tracked bound
+SECTION_BITS = 3    # each refinement call splits a bracket into 2**3 parts
 
 
 @dataclass(frozen=True)

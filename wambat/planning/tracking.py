@@ -13,13 +13,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from wambat.planning.settings import SECTION_BITS, WINDOW
 from wambat.planning.states import StateSpace
 from wambat.planning.task_table import TaskTable
 
 __all__ = ["SECTION_BITS", "WINDOW", "track_segment"]
 
-WINDOW = 4          # ω2 steps evaluated per call on each side of a tracked bound
-SECTION_BITS = 3    # each refinement call splits a bracket into 2**3 parts
 
 
 def _refine(space: StateSpace, p: int, inside: np.ndarray, outside: np.ndarray,

@@ -32,7 +32,7 @@ from wambat.planning.cells_numba import (
     flat_arguments,
     star_floor,
 )
-from wambat.planning.tracking import SECTION_BITS, WINDOW
+from wambat.planning.settings import SECTION_BITS, WINDOW
 
 __all__ = ["SIGHT_MARGIN", "cell_test", "flat_tables", "track_bound", "track_segment"]
 
