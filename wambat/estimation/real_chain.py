@@ -26,7 +26,8 @@ Two corrections measured on these flights (docs/estimation.md, "Measured flights
 - `noise_correlation`: the residuals are correlated from frame to frame (lag-one ρ up to
   0.27 along the track); AR(1) noise inside the EKF (`wambat.estimation.correlated`, measurement
   differencing) with τ_x, τ_y from the other flights' lag-one correlation (leave-one-out)
-  brings the 4-D NEES into its band in three classes at 0.15 s (docs, "Third pass").
+  brings the 4-D NEES at 0.15 s into its band for no spin and robot, backspin to its edge
+  (docs, "Third pass").
 - `online_coefficients`: e_d and k = e_m·ω in the filter's state (Section 9.1) with the
   leave-one-out class values as prior mean and the spread of the other flights' own fits as
   prior σ, so that the covariance carries the flight-to-flight coefficient scatter (with
