@@ -14,7 +14,16 @@ from wambat.link.executor import Executor
 from wambat.link.protocol import Verdict, encode
 from wambat.link.safety import SafetyLimits, _kernel_parameters, check_motion
 from wambat.link.segment import SwingSegment, hold, rest_motion
-from wambat.link.segment_check import OUT, _reference_at, check_motion_arrays, limits_config
+from wambat.link.segment_check import (
+    MOTION_BREAKS,
+    MOTION_PIECES,
+    OUT,
+    _reference_at,
+    check_motion_arrays,
+    limits_config,
+    segment_motion_arrays,
+    stop_magnitudes,
+)
 
 PERIOD = 0.002
 
@@ -160,3 +169,51 @@ def test_compiled_motion_check_equals_check_motion(arm, duration):
     assert Verdict(check_motion_arrays(*_arrays(hold(0.1, START)), config, out)) is \
         check_motion(arm, hold(0.1, START), limits).verdict is Verdict.ACCEPTED
     assert len(verdicts) >= 2 or duration >= 1.0
+
+
+def _segments(rng, base, n):
+    """n swings mutated as the 2000-mutant test does (all kinds: cut short, overflowing)."""
+    for _ in range(n):
+        c = base.coefficients.copy()
+        c[:, 3:] *= rng.choice([0.0, 0.5, 1.0, 1.5, 3.0, -1.0, 1e6, 1e200], size=(2, 2))
+        c[:, 1:3] *= rng.choice([0.0, 1.0, 2.0, -1.0], size=(2, 2))
+        yield SwingSegment(0.1, 0.1 + rng.choice([0.05, 0.3, 0.6, 2.0]), float(rng.choice(
+            [1e-3, 0.05, 0.4, 1.0, 3.0, 1e-300, 1e300])), c)
+
+
+def test_compiled_motion_arrays_equal_swing_segment_motion_bit_for_bit(arm):
+    """`segment_motion_arrays` gives `SwingSegment.motion()`'s breaks, coefficients and
+    hold, bit for bit (NaN where it has NaN), on 3000 mutated swings and the bench's stream."""
+    rng = np.random.default_rng(77)
+    ex = Executor(arm, SafetyLimits.from_arm(arm), np.asarray(START))
+    planner = SwingStream(arm, HOME, AWAY, motion=hold(0.0, np.asarray(HOME)))
+    stream = [planner.next(0.01 * k) for k in range(50)]
+    stops = stop_magnitudes()
+    breaks, coefficients, end = np.empty(MOTION_BREAKS), np.empty((MOTION_PIECES, 2, 5)), \
+        np.empty(2)
+    sizes = set()
+    for segment in [*_segments(rng, swing(ex.reference(0.1), 0.1), 3000), *stream]:
+        body = np.array([segment.t_a, segment.t_star, segment.follow_through,
+                         *segment.coefficients.reshape(-1)])
+        k = segment_motion_arrays(body, stops, breaks, coefficients, end)
+        want = segment.motion()
+        for got, expected in ((breaks[:k + 1], want.breaks), (coefficients[:k],
+                              want.coefficients), (end, want.hold_angle)):
+            assert got.shape == expected.shape, (segment, got, expected)
+            assert np.array_equal(got, expected, equal_nan=True), (segment, got, expected)
+        sizes.add(k)
+    assert len(sizes) >= 4, sizes                       # cut at T_f after 0 ... 5 stop pieces
+
+
+def test_the_fast_path_installs_the_motion_of_swing_segment_motion(arm):
+    """An accepted message installs a `Motion` equal to `SwingSegment.motion()` (its own
+    arrays, not the kernel's reused buffers)."""
+    fast, _ = _pair(arm)
+    segment = swing(fast.reference(0.1), 0.1)
+    assert fast.submit_message(_message(segment), 7, 0.05).ok
+    installed, want = fast._motion_at(0.2), segment.motion()
+    assert installed.t0 == want.t0
+    for a, b in ((installed.breaks, want.breaks), (installed.coefficients, want.coefficients),
+                 (installed.hold_angle, want.hold_angle)):
+        assert np.array_equal(a, b) and a.dtype == b.dtype
+        assert not any(np.shares_memory(a, buf) for buf in fast._motion)

@@ -34,13 +34,14 @@ from wambat.link.safety import (
 )
 from wambat.link.segment import Motion, SwingSegment, hold, rest_motion
 from wambat.link.segment_check import (
+    MOTION_BREAKS,
+    MOTION_PIECES,
     OUT,
-    OUT_BODY,
     OUT_CODE,
     OUT_VALUE,
-    check_motion_arrays,
-    check_segment_start,
+    check_segment_message,
     limits_config,
+    stop_magnitudes,
 )
 
 __all__ = ["STOP_DURATIONS", "Executor", "StopOutcome"]
@@ -76,6 +77,9 @@ class Executor:
         self._pieces: list[Motion] = [hold(t0, angle)]
         self.config = limits_config(limits, _kernel_parameters(arm.planar))  # the kernels'
         self._out = np.zeros(OUT)                         # the kernel's output, reused
+        self._stops = stop_magnitudes()                   # the follow-through law's (A, J)
+        self._motion = (np.zeros(MOTION_BREAKS), np.zeros((MOTION_PIECES, 2, 5)),
+                        np.zeros(2))                      # the fast path's motion buffers
         self.accepted = 0
         self.stops = 0
         self.disagreements = 0      # fast-path refusals the reference check would accept
@@ -130,25 +134,22 @@ class Executor:
     def submit_message(self, message: np.ndarray, offset: int, now: float) -> SafetyCheck:
         """`submit` of the segment message at `message[offset:]` (uint8 array over the
         receive buffer; framing and HMAC already verified) by the compiled checks
-        (`wambat.link.segment_check`): finiteness, timing and continuity on the bytes, then
-        the segment's `Motion` (`SwingSegment.motion`) checked whole; installed from t_a if
-        it passes. now: arm time of the next control tick [s]."""
+        (`wambat.link.segment_check.check_segment_message`): finiteness, timing and
+        continuity on the bytes, then the segment's `Motion` (`SwingSegment.motion`, built
+        by the kernel) checked whole; installed from t_a if it passes. now: arm time of the
+        next control tick [s]."""
         t_a = _T_A.unpack_from(message.data, offset + HEADER.size)[0]
         run = self._pieces[self._index_at(t_a) if t_a == t_a else 0]   # NaN: refused anyway
-        kernel_args = (self.config, self._out)        # constants and the output, reused
-        verdict = check_segment_start(message, offset, now, run.t0, run.breaks,
-                                      np.ascontiguousarray(run.coefficients), run.hold_angle,
-                                      *kernel_args)
-        if verdict == 0:
-            body = self._out[OUT_BODY:]                        # the kernel unpacked it
-            motion = SwingSegment(body[0], body[1], body[2], body[3:].reshape(2, 5)).motion()
-            verdict = check_motion_arrays(motion.t0, motion.breaks,
-                                          np.ascontiguousarray(motion.coefficients),
-                                          motion.hold_angle, *kernel_args)
-            if verdict == 0:
-                self._install(motion)
-                self.accepted += 1
-                return ACCEPTED
+        breaks, coefficients, end = self._motion
+        verdict, k = check_segment_message(message, offset, now, run.t0, run.breaks,
+                                           np.ascontiguousarray(run.coefficients),
+                                           run.hold_angle, self.config, self._stops,
+                                           self._out, breaks, coefficients, end)
+        if verdict == 0:                  # `SwingSegment.motion()`, from the kernel's arrays
+            self._install(Motion(t_a, breaks[:k + 1].copy(), coefficients[:k].copy(),
+                                 end.copy()))
+            self.accepted += 1
+            return ACCEPTED
         return self._refusal(Verdict(verdict), message, offset, now)
 
     def _refusal(self, verdict: Verdict, message: np.ndarray, offset: int,

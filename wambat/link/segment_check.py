@@ -13,6 +13,12 @@ reference; the same steps, in the same order, with the same IEEE operations:
   the end (`NOT_AT_REST`), then `safety_kernel.ranges_and_torques_at_ticks` and
   `first_violation` (`ANGLE` ... `TORQUE`).
 
+`check_segment_message` is the three in one compiled call: the motion's arrays come from
+`segment_motion_arrays`, `SwingSegment.motion` compiled (the swing's state at t*, the law's
+stop pieces by `wambat.trajectory.follow_through_numba`, cut at T_f; the same IEEE
+operations, tested equal bit for bit), into buffers the caller owns (`MOTION_BREAKS`,
+`MOTION_PIECES`): no Python `SwingSegment` or `Motion` before the verdict.
+
 A motion goes to the kernels as its own arrays (t0 [s], breaks (k + 1,), coefficients
 (k, 2, 5) C-contiguous, hold angle (2,)): no copy. `out` (`OUT`) receives the body and a
 violation's code (`first_violation`'s) and value. The two calls keep the GIL (measured: when
@@ -33,9 +39,13 @@ import numpy as np
 from wambat.link.protocol import HEADER, Verdict
 from wambat.link.safety import SafetyLimits
 from wambat.link.safety_kernel import first_violation, ranges_and_torques_at_ticks
+from wambat.link.segment import arm_stop_limits
+from wambat.trajectory.follow_through import magnitudes
+from wambat.trajectory.follow_through_numba import MAX_BREAKS, MAX_PIECES, stop_pieces_into
 
-__all__ = ["LITTLE_ENDIAN", "OUT", "OUT_BODY", "OUT_CODE", "OUT_VALUE", "check_motion_arrays",
-           "check_segment_start", "limits_config", "warm_up"]
+__all__ = ["LITTLE_ENDIAN", "MOTION_BREAKS", "MOTION_PIECES", "OUT", "OUT_BODY", "OUT_CODE",
+           "OUT_VALUE", "check_motion_arrays", "check_segment_message", "check_segment_start",
+           "limits_config", "segment_motion_arrays", "stop_magnitudes", "warm_up"]
 
 LITTLE_ENDIAN = sys.byteorder == "little"   # the kernel reads the body's f64 in host order
 BODY_VALUES = 13                            # t_a, t*, T_f and 10 coefficients
@@ -43,6 +53,14 @@ OUT_CODE, OUT_VALUE, OUT_BODY = 0, 1, 2     # offsets in `out`
 OUT = OUT_BODY + BODY_VALUES                # 15 floats
 _CONFIG_SCALARS = 8     # continuity (3), max_lead, max_duration, rest, period, tol
 CONFIG = _CONFIG_SCALARS + 10 + 10 + 10 + 4          # + limits lo, hi (5, 2), planar (10), drive
+MOTION_PIECES = 1 + MAX_PIECES              # the swing and the stop's pieces
+MOTION_BREAKS = MOTION_PIECES + 1
+
+
+def stop_magnitudes() -> np.ndarray:
+    """(2, 2) (A, J) per joint of the follow-through law within the configured arm's limits
+    (`arm_stop_limits`, as `SwingSegment.motion` uses) [rad/s², rad/s³]."""
+    return np.array([magnitudes(limits) for limits in arm_stop_limits()], dtype=float)
 
 
 def limits_config(limits: SafetyLimits, planar_parameters: np.ndarray) -> np.ndarray:
@@ -143,14 +161,74 @@ def check_motion_arrays(t0, breaks, coefficients, hold, config, out):
     return 9 + q                                    # ANGLE, VELOCITY, ..., TORQUE
 
 
+@numba.njit(cache=True)
+def segment_motion_arrays(body, stops, breaks, coefficients, hold):
+    """`SwingSegment(*body[:3], body[3:].reshape(2, 5)).motion()` as arrays: body (13,) (t_a,
+    t*, T_f, c0..c4 of J1 then J2, eq. (59)); stops: `stop_magnitudes()`; into breaks
+    (MOTION_BREAKS,) [s from t_a], coefficients (MOTION_PIECES, 2, 5), hold (2,) [rad].
+    Returns the number of pieces k (the motion: breaks[:k + 1], coefficients[:k], hold)."""
+    t_a, t_star, T = body[0], body[1], body[2]
+    tau = t_star - t_a
+    state = np.empty((3, 2))                        # (θ, θ̇, θ̈) at t* of the quartic (59)
+    for j in range(2):
+        c0, c1, c2, c3, c4 = body[3 + 5 * j], body[4 + 5 * j], body[5 + 5 * j], \
+            body[6 + 5 * j], body[7 + 5 * j]
+        state[0, j] = (((c4 * tau + c3) * tau + c2) * tau + c1) * tau + c0
+        state[1, j] = ((4.0 * c4 * tau + 3.0 * c3) * tau + 2.0 * c2) * tau + c1
+        state[2, j] = (12.0 * c4 * tau + 6.0 * c3) * tau + 2.0 * c2
+        for i in range(5):
+            coefficients[0, j, i] = body[3 + 5 * j + i]
+    stop_breaks = np.empty(MAX_BREAKS)
+    n = stop_pieces_into(state[0], state[1], state[2], stops, stop_breaks, coefficients[1:])
+    keep = 0                                        # the stop's pieces begun before T_f
+    for i in range(n):
+        if stop_breaks[i] < T:
+            keep += 1
+    breaks[0] = 0.0
+    breaks[1] = tau
+    for i in range(1, keep):
+        breaks[1 + i] = tau + stop_breaks[i]
+    if keep:
+        b = stop_breaks[keep]
+        breaks[1 + keep] = tau + (T if T < b else b)     # Python's min(b, T)
+    k = 1 + keep
+    u = breaks[k] - (breaks[k - 1] if k > 1 else 0.0)
+    for j in range(2):
+        c = coefficients[k - 1, j]
+        hold[j] = (((c[4] * u + c[3]) * u + c[2]) * u + c[1]) * u + c[0]
+    return k
+
+
+@numba.njit(cache=True)
+def check_segment_message(message, offset, now, t0, breaks, coefficients, hold, config, stops,
+                          out, motion_breaks, motion_coefficients, motion_hold):
+    """`check_segment_start`, then (if it passes) `segment_motion_arrays` into the motion
+    buffers and `check_motion_arrays` of that motion, in one call: (the `Verdict` (int), the
+    motion's number of pieces k, 0 before the motion is built)."""
+    verdict = check_segment_start(message, offset, now, t0, breaks, coefficients, hold, config,
+                                  out)
+    if verdict != 0:
+        return verdict, 0
+    k = segment_motion_arrays(out[OUT_BODY:OUT_BODY + BODY_VALUES], stops, motion_breaks,
+                              motion_coefficients, motion_hold)
+    verdict = check_motion_arrays(out[OUT_BODY], motion_breaks[:k + 1], motion_coefficients[:k],
+                                  motion_hold, config, out)
+    return verdict, k
+
+
 def warm_up(config: np.ndarray) -> None:
-    """Compile (or load from numba's cache) both kernels for the server's argument types,
+    """Compile (or load from numba's cache) the kernels for the server's argument types,
     before it listens: else the first segment would wait for them, holding the lock."""
     breaks, coefficients, hold = np.zeros(1), np.zeros((0, 2, 5)), np.zeros(2)
     out = np.zeros(OUT)
-    check_segment_start(np.zeros(HEADER.size + 8 * BODY_VALUES, dtype=np.uint8), 0, 0.0, 0.0,
-                        breaks, coefficients, hold, config, out)
+    message = np.zeros(HEADER.size + 8 * BODY_VALUES, dtype=np.uint8)
+    check_segment_start(message, 0, 0.0, 0.0, breaks, coefficients, hold, config, out)
     check_motion_arrays(0.0, breaks, coefficients, hold, config, out)
+    body = np.frombuffer(np.array([0.0, 0.1, 0.1] + [0.0] * 10).tobytes(), dtype=np.uint8)
+    message[HEADER.size:] = body
+    check_segment_message(message, 0, 0.0, 0.0, breaks, coefficients, hold, config,
+                          stop_magnitudes(), out, np.zeros(MOTION_BREAKS),
+                          np.zeros((MOTION_PIECES, 2, 5)), np.zeros(2))
 
 
 assert HEADER.size == 10
