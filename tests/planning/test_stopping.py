@@ -142,3 +142,127 @@ def test_a_cycle_emptied_by_the_stop_constraint_says_no_stop(arm, monkeypatch):
     result = planner(arm).plan(true_state("pingpong", T0), at_rest(T0), T0)
     assert isinstance(result, NoPlan) and result.reason is Reason.NO_STOP
     assert "can stop" in result.detail
+
+
+def _fake_space(start, tau, phi):
+    @dataclass(frozen=True)
+    class _Poses:
+        phi: np.ndarray
+
+    @dataclass(frozen=True)
+    class _Space:
+        start: tuple
+        tau: float
+        poses: _Poses
+
+    return _Space(start, tau, _Poses(phi))
+
+
+@pytest.mark.parametrize("j2_start, tau", [((1.6, 0.0, 0.0), 0.4), ((1.6, 0.3, -2.0), 0.4),
+                                           ((1.2, -1.5, 20.0), 0.15), ((2.0, 2.0, -30.0), 0.6)])
+def test_joint2_band_is_the_velocity_and_acceleration_verdict_on_dense_omega2(arm, j2_start,
+                                                                              tau):
+    """`joint2_band`'s closed form holds exactly the ω2 whose quartic's end J2 stops from
+    within its velocity and acceleration limits (`stop_reasons` codes other than 1 and 2), on
+    2001 ω2 across [−8, 8] rad/s for each of 40 poses; only within 1e-6 rad/s of its ends may
+    the two disagree. Every ω2 `joint2_can_stop` accepts is in the band."""
+    from wambat.planning.stopping import joint2_band, joint2_can_stop
+    from wambat.trajectory import StartState
+    from wambat.trajectory.follow_through import stop_reasons
+
+    rng = np.random.default_rng(11)
+    phi = np.stack([np.zeros(40), rng.uniform(-0.8, 2.8, 40)], axis=1)
+    space = _fake_space((StartState(0.0, 0.0, 0.0), StartState(*j2_start)), tau, phi)
+    limits = StopLimits.of(arm)
+    lo, hi = joint2_band(space, limits)
+    w2 = np.linspace(-8.0, 8.0, 2001)
+    pose = np.repeat(np.arange(40), w2.size)
+    cells = np.tile(w2, 40)
+    th, om, al = (float(x) for x in j2_start)
+    D = phi[pose, 1] - th - om * tau - 0.5 * al * tau * tau
+    alpha = al + (6.0 * (cells - om - al * tau) * tau - 12.0 * D) / (tau * tau)
+    codes, _ = stop_reasons(phi[pose, 1], cells, alpha, limits.joints[1], limits.ranges[1])
+    verdict = (codes != 1) & (codes != 2)
+    inside = (cells >= lo[pose]) & (cells <= hi[pose])
+    near = (np.abs(cells - lo[pose]) < 1e-6) | (np.abs(cells - hi[pose]) < 1e-6)
+    assert 0 < verdict.sum() < verdict.size
+    assert np.array_equal(verdict[~near], inside[~near])
+    ok = joint2_can_stop(space, pose, cells, limits)
+    assert np.all(inside[ok])
+
+
+def test_joint2_band_is_empty_when_rest_is_outside_the_velocity_range(arm):
+    from dataclasses import replace
+
+    from wambat.planning.stopping import joint2_band
+    from wambat.trajectory import StartState
+
+    limits = StopLimits.of(arm)
+    moving = StopLimits((limits.joints[0], replace(limits.joints[1], velocity=(4.9, 5.0))),
+                        limits.ranges)
+    space = _fake_space((StartState(0.0, 0.0, 0.0), StartState(1.6, 0.0, 0.0)), 0.4,
+                        np.array([[0.0, 1.0], [0.0, 2.0]]))
+    lo, hi = joint2_band(space, moving)
+    assert np.all(lo > hi)
+
+
+def test_the_cut_space_is_step_1_reach_intersected_with_the_band(arm):
+    """`stoppable_space` cuts each pose's reachable ω2 (step 1) to the band: the same set as
+    `IntervalUnion.intersect`, kept intervals first; both searches over it find only cells
+    whose J2 verdict (velocity, acceleration) is within the limits (but at the band's ends,
+    where paper mode's tracked bounds sit)."""
+    from wambat.planning.search import paper_search, region_search
+    from wambat.planning.stopping import joint2_band, stoppable_space
+    from wambat.trajectory import IntervalUnion
+    from wambat.trajectory.follow_through import stop_reasons
+
+    pl = planner(arm, mode="region")
+    state = true_state("pingpong", T0)
+    t_a = T0 + pl.config.tau_p
+    start = pl._start(at_rest(T0), t_a)
+    t_star = pl.initial_t_star(state, at_rest(T0), t_a)
+    limits = StopLimits.of(arm)
+    space = pl.space_at(pl.predict(state, t_star), start, t_a)
+    cut, kept = stoppable_space(space, limits)
+    assert kept
+    band = IntervalUnion.from_bounds(*joint2_band(space, limits))
+    want = space.reach2.intersect(band)
+    for row in range(space.poses.count):
+        assert cut.reach2[row].to_list() == want[row].to_list()
+    assert float(np.sum(cut.reach2.measure())) < float(np.sum(space.reach2.measure()))
+    for search in (region_search, paper_search):
+        region = search(cut)
+        p, w2 = region.cells_pose[region.cells_found], region.cells_omega2[region.cells_found]
+        assert p.size
+        tau = cut.tau
+        s2 = cut.start[1]
+        phi2 = cut.poses.phi[p, 1]
+        D = phi2 - s2.angle - s2.velocity * tau - 0.5 * s2.acceleration * tau * tau
+        alpha = s2.acceleration + (6.0 * (w2 - s2.velocity - s2.acceleration * tau) * tau
+                                   - 12.0 * D) / (tau * tau)
+        codes, _ = stop_reasons(phi2, w2, alpha, limits.joints[1], limits.ranges[1])
+        lo, hi = joint2_band(cut, limits)       # the band's ends (widened by 1e-9) excepted
+        edge = (np.abs(w2 - lo[p]) < 1e-6) | (np.abs(w2 - hi[p]) < 1e-6)
+        assert np.all(((codes != 1) & (codes != 2)) | edge), codes
+        assert np.all((w2 >= lo[p]) & (w2 <= hi[p]))
+
+
+def test_a_t_star_with_no_stoppable_omega2_is_no_stop_before_the_search(arm, monkeypatch):
+    """J2's velocity range moved off rest: no ω2 of any pose is in the band, so each t*
+    returns NO_STOP without searching (the search is not called)."""
+    from dataclasses import replace
+
+    from wambat.planning import planner as planner_module
+
+    real = StopLimits.of(arm)
+    moving = StopLimits((real.joints[0], replace(real.joints[1], velocity=(4.9, 5.0))),
+                        real.ranges)
+    monkeypatch.setattr(planner_module.StopLimits, "of", classmethod(lambda cls, a: moving))
+
+    def no_search(space):
+        raise AssertionError("searched")
+
+    monkeypatch.setitem(planner_module.SEARCHES, "region", no_search)
+    result = planner(arm, mode="region").plan(true_state("pingpong", T0), at_rest(T0), T0)
+    assert isinstance(result, NoPlan) and result.reason is Reason.NO_STOP
+    assert "J2 can stop from" in result.detail

@@ -30,7 +30,7 @@ from wambat.planning.reuse import TableReuse
 from wambat.planning.search import Region, paper_search, region_search
 from wambat.planning.settings import PlannerSettings
 from wambat.planning.states import StateSpace
-from wambat.planning.stopping import StopLimits, check_stop, stoppable_choice
+from wambat.planning.stopping import StopLimits, check_stop, stoppable_choice, stoppable_space
 from wambat.planning.types import (
     ArmState,
     ArmTrajectory,
@@ -259,6 +259,11 @@ class Planner:
         space = self.space_at(pred, start, t_a)
         if isinstance(space, NoPlan):
             return replace(space, t0=t0)
+        if not bool(np.all(space.reach2.is_empty())):   # stopping.py: search stoppable ω2 only
+            space, kept = stoppable_space(space, StopLimits.of(self.config.arm))
+            if not kept:
+                return NoPlan(t0, Reason.NO_STOP, f"t* = {pred.t:.4f} s: no reachable ω2 J2 "
+                              "can stop from within its velocity and acceleration limits")
         region = SEARCHES[self.config.settings.mode](space)
         if region.choice is None:
             return NoPlan(t0, _empty_reason(region), f"t* = {pred.t:.4f} s", 0)

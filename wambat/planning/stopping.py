@@ -34,10 +34,17 @@ import numpy as np
 
 from wambat.config import JointLimits
 from wambat.planning.types import Reason
-from wambat.trajectory.follow_through import STOP_REASONS, TOL, scalar_reason, stop_reasons
+from wambat.trajectory import IntervalUnion
+from wambat.trajectory.follow_through import (
+    STOP_REASONS,
+    TOL,
+    magnitudes,
+    scalar_reason,
+    stop_reasons,
+)
 
-__all__ = ["StopCheck", "StopLimits", "check_stop", "joint2_can_stop", "stop_ranges",
-           "stoppable_choice", "swing_jerk"]
+__all__ = ["StopCheck", "StopLimits", "check_stop", "joint2_band", "joint2_can_stop",
+           "stop_ranges", "stoppable_choice", "stoppable_space", "swing_jerk"]
 
 MAX_TRIES = 5      # cells tried for ω1 when the search's choice cannot stop
 RUN_SAMPLES = 5    # paper mode: ω2 values across each tracked pose's [η_a, η_b]
@@ -140,15 +147,80 @@ def joint2_can_stop(space, pose: np.ndarray, omega2: np.ndarray, limits: StopLim
     return codes == 0
 
 
-def _joint2_stops(space, pose: int, omega2: float, limits: StopLimits) -> bool:
-    """`joint2_can_stop` of one cell in Python floats (the same formulas)."""
-    start, tau = space.start[1], float(space.tau)
-    theta, omega, alpha = (float(start.angle), float(start.velocity), float(start.acceleration))
-    phi2, w2 = float(space.poses.phi[pose, 1]), float(omega2)
-    D = phi2 - theta - omega * tau - 0.5 * alpha * tau * tau
-    E = w2 - omega - alpha * tau
-    alpha_star = alpha + (6.0 * E * tau - 12.0 * D) / (tau * tau)
-    return scalar_reason(phi2, w2, alpha_star, limits.joints[1], limits.ranges[1])[0] == 0
+def _alpha_star(start, tau: float, phi, omega):
+    """α* of the quartic (59) from `start` (a `StartState`) to (φ, ω) over τ (module
+    docstring): D = φ − θ_a − ω_a τ − α_a τ²/2, E = ω − ω_a − α_a τ."""
+    theta, w_a, a_a = float(start.angle), float(start.velocity), float(start.acceleration)
+    D = phi - theta - w_a * tau - 0.5 * a_a * tau * tau
+    E = omega - w_a - a_a * tau
+    return a_a + (6.0 * E * tau - 12.0 * D) / (tau * tau)
+
+
+def _joint_stops(space, k: int, pose: int, omega: float, limits: StopLimits) -> bool:
+    """Joint k (0 or 1) can stop from its quartic's end at (φ_k of the pose, ω) (Python
+    floats, the formulas of `joint2_can_stop`)."""
+    phi = float(space.poses.phi[pose, k])
+    alpha = _alpha_star(space.start[k], float(space.tau), phi, float(omega))
+    return scalar_reason(phi, float(omega), alpha, limits.joints[k], limits.ranges[k])[0] == 0
+
+
+BAND_SLACK = 1e-9   # [rad/s] the band is widened by this: a filter never stricter than the check
+
+
+def _velocity_root(w0: np.ndarray, b: float, J: float, target: float) -> np.ndarray:
+    """ω where v₁(ω) = ω + α|α|/(2J) equals `target`, α = (ω − w0)/b along the quartics'
+    ends (α* = c0 + c1 ω of (59), w0 = −c0/c1, b = 1/c1 = τ/6): with k = target − w0,
+    α b + α|α|/(2J) = k, so |α| = 2|k| / (b + √(b² + 2|k|/J)), sgn α = sgn k, ω = w0 + α b
+    (v₁ is strictly increasing in ω, one root)."""
+    k = target - w0
+    alpha = np.sign(k) * 2.0 * np.abs(k) / (b + np.sqrt(b * b + 2.0 * np.abs(k) / J))
+    return w0 + alpha * b
+
+
+def joint2_band(space, limits: StopLimits) -> tuple[np.ndarray, np.ndarray]:
+    """Per pose (m,) the interval [lo, hi] of ω2 whose quartic (59) ends in a state the
+    follow-through stops from within J2's velocity and acceleration limits [rad/s], in
+    closed form: α* = c0 + c1 ω2 (c1 = 6/τ) must lie in Ψ2, and the stop's velocity extremes
+    are ω2, 0 and v₁ = ω2 + α*|α*|/(2J) (`wambat.trajectory.follow_through`), so ω2 and v₁,
+    both increasing in ω2, must lie in Ω2 (and 0, where the stop ends): v₁'s two roots
+    (`_velocity_root`) bound the band (empty: lo > hi).
+    The angle's part (the travel inside the joint stops) is not in the band: the chosen
+    state's check (`stoppable_choice`, `check_stop`) holds it. Widened by `BAND_SLACK`."""
+    lim, tau = limits.joints[1], float(space.tau)
+    A, J = magnitudes(lim)
+    del A                                  # Ψ itself bounds α* below; A shapes the stop only
+    c1 = 6.0 / tau
+    phi2 = np.asarray(space.poses.phi[:, 1], dtype=float)
+    c0 = _alpha_star(space.start[1], tau, phi2, 0.0)
+    w0, b = -c0 / c1, 1.0 / c1
+    v_lo, v_hi = float(lim.velocity[0]) - TOL, float(lim.velocity[1]) + TOL
+    a_lo, a_hi = float(lim.acceleration[0]) - TOL, float(lim.acceleration[1]) + TOL
+    lo = np.maximum.reduce([np.full(phi2.shape, v_lo), _velocity_root(w0, b, J, v_lo),
+                            w0 + a_lo * b])
+    hi = np.minimum.reduce([np.full(phi2.shape, v_hi), _velocity_root(w0, b, J, v_hi),
+                            w0 + a_hi * b])
+    if not v_lo <= 0.0 <= v_hi:           # the stop ends at ω = 0: it must be in Ω2
+        lo = np.full(phi2.shape, np.inf)
+    return lo - BAND_SLACK, hi + BAND_SLACK
+
+
+def stoppable_space(space, limits: StopLimits):
+    """The space with step 1's reachable ω2 of each pose cut to `joint2_band`: both
+    searches then see only cells J2 can stop from (as far as its velocity and acceleration
+    go). Returns (the cut space, whether any pose keeps an ω2)."""
+    from dataclasses import replace
+
+    band_lo, band_hi = joint2_band(space, limits)
+    r_lo, r_hi = space.reach2.lo, space.reach2.hi          # (m, r) sorted, disjoint
+    with np.errstate(invalid="ignore"):
+        lo = np.maximum(r_lo, band_lo[:, None])            # NaN stays NaN (no interval)
+        hi = np.minimum(r_hi, band_hi[:, None])
+        empty = ~(lo <= hi)
+    # the kept intervals of a row are consecutive: moved to its front, NaN-padded behind
+    order = np.argsort(empty, axis=1, kind="stable")
+    lo = np.take_along_axis(np.where(empty, np.nan, lo), order, axis=1)
+    hi = np.take_along_axis(np.where(empty, np.nan, hi), order, axis=1)
+    return replace(space, reach2=IntervalUnion(lo, hi)), not bool(np.all(empty))
 
 
 def stoppable_choice(space, region, limits: StopLimits):
@@ -158,7 +230,8 @@ def stoppable_choice(space, region, limits: StopLimits):
     from wambat.planning.search import Choice
 
     ch = region.choice
-    if ch is None or _joint2_stops(space, ch.pose, ch.omega2, limits):
+    if ch is None or (_joint_stops(space, 1, ch.pose, ch.omega2, limits)
+                      and _joint_stops(space, 0, ch.pose, ch.omega1, limits)):
         return ch
     pose = [region.cells_pose[region.cells_found]]
     omega2 = [region.cells_omega2[region.cells_found]]
@@ -177,6 +250,7 @@ def stoppable_choice(space, region, limits: StopLimits):
     for i in np.argsort(far, kind="stable")[:MAX_TRIES]:
         ext = space.extend(np.array([p[i]]), np.array([w2[i]]))
         w1 = float(ext.omega1[0])
-        if bool(ext.found[0]) and np.isfinite(w1):
+        if (bool(ext.found[0]) and np.isfinite(w1)
+                and _joint_stops(space, 0, int(p[i]), w1, limits)):   # J1 from its ω1 too
             return Choice(int(p[i]), w1, float(w2[i]))
     return None
