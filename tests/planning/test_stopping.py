@@ -266,3 +266,18 @@ def test_a_t_star_with_no_stoppable_omega2_is_no_stop_before_the_search(arm, mon
     result = planner(arm, mode="region").plan(true_state("pingpong", T0), at_rest(T0), T0)
     assert isinstance(result, NoPlan) and result.reason is Reason.NO_STOP
     assert "J2 can stop from" in result.detail
+
+
+def test_a_choice_joint1_cannot_stop_from_is_not_returned(arm, monkeypatch):
+    """`stoppable_choice` asks J1 too (from its solved ω1): with J1's verdict refused for
+    every state, no choice is returned and the cycle says NO_STOP; with it allowed the same
+    cycle plans."""
+    from wambat.planning import stopping
+
+    real = stopping._joint_stops
+    assert isinstance(planner(arm).plan(true_state("pingpong", T0), at_rest(T0), T0), Plan)
+    monkeypatch.setattr(stopping, "_joint_stops",
+                        lambda space, k, pose, w, limits: k == 1 and real(space, k, pose, w,
+                                                                          limits))
+    result = planner(arm).plan(true_state("pingpong", T0), at_rest(T0), T0)
+    assert isinstance(result, NoPlan) and result.reason is Reason.NO_STOP

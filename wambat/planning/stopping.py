@@ -15,11 +15,15 @@ construction, and α* within Ψ by the swing's own check.
 
 Joint 2's part depends on the cell (φ2, ω2) alone (its quartic (59) from the start state
 at t_a: α* = α_a + (6Eτ − 12D)/τ², D = φ2 − θ_a − ω_a τ − α_a τ²/2, E = ω2 − ω_a − α_a τ,
-from the two terminal conditions of (59)), so `stoppable_choice` filters the region's cells
-in one array call: the search's own choice when J2 can stop from it, else the nearest cells
-(in φ1 and ω2 scaled by the region's extent) that can, ω1 solved for them by the search's
-step 2(b) (`StateSpace.extend`). `check_stop` then re-checks both joints of the chosen
-state on its trajectories (tens of microseconds). A cycle whose states all fail is a
+from the two terminal conditions of (59)). Before the search, `stoppable_space` cuts step 1's
+reachable ω2 of each pose to the band J2 can stop from within its velocity and acceleration
+limits (`joint2_band`, closed form), so both searches see only those cells; an empty cut is
+NO_STOP at once. After it, `stoppable_choice` keeps the search's own choice when J2 can stop
+from it and J1 from its ω1, else the nearest found cells (in φ1 and ω2 scaled by the
+region's extent) J2 can stop from (one array call; the band leaves the joint stops to it),
+ω1 solved for them by the search's step 2(b) (`StateSpace.extend`), J1 checked again.
+`check_stop` then re-checks both joints of the chosen state on its trajectories (tens of
+microseconds). A cycle whose states all fail is a
 `NoPlan` with `Reason.NO_STOP` and the cycle tries its next t*. `check_stop` also reads the
 chosen swing's jerk against the jerk limits, which the arm side enforces along the swing and
 the generator's check (60)-(64) does not (`Reason.NO_TRAJECTORY` when it fails).
