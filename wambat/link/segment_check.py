@@ -1,4 +1,4 @@
-"""A segment message checked by two compiled calls: the arm server's fast path.
+"""A segment message checked by one compiled call: the arm server's fast path.
 
 `check_segment` and `check_motion` of `wambat.link.safety` (method "compiled") are the
 reference; the same steps, in the same order, with the same IEEE operations:
@@ -17,11 +17,14 @@ reference; the same steps, in the same order, with the same IEEE operations:
 `segment_motion_arrays`, `SwingSegment.motion` compiled (the swing's state at t*, the law's
 stop pieces by `wambat.trajectory.follow_through_numba`, cut at T_f; the same IEEE
 operations, tested equal bit for bit), into buffers the caller owns (`MOTION_BREAKS`,
-`MOTION_PIECES`): no Python `SwingSegment` or `Motion` before the verdict.
+`MOTION_PIECES`): no Python `SwingSegment` or `Motion` before the verdict. A change of the
+law in `follow_through.stop_pieces` must be made in its twin too:
+`tests/link/test_segment_check.py` compares the arrays with `SwingSegment.motion()` on 3000
+mutated swings and fails otherwise.
 
 A motion goes to the kernels as its own arrays (t0 [s], breaks (k + 1,), coefficients
 (k, 2, 5) C-contiguous, hold angle (2,)): no copy. `out` (`OUT`) receives the body and a
-violation's code (`first_violation`'s) and value. The two calls keep the GIL (measured: when
+violation's code (`first_violation`'s) and value. The calls keep the GIL (measured: when
 they released it, the control thread's Python tick took it and the network thread waited
 for its end, 40-70 µs more per segment while busy-polling); the server's lock is held over
 them anyway. A
