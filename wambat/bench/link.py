@@ -84,6 +84,7 @@ BENCH_KEY = b"wambat-bench-key-not-secret"   # loopback benchmark only
 HOME = (0.5, 1.2)        # [rad] the stream's two poses (J1, J2)
 AWAY = (0.7, 1.6)
 LEAD = 0.01              # [s] t_a − send time (the paper's τ_p is 3.25 ms; margin for load)
+KEPT_SEGMENTS = 1000     # segments the stream keeps for re-planning after a refusal
 SWITCH_INTERVAL = 0.005  # [s] Python's default; smaller values cost more switching under load
 SERVER_START_TIMEOUT = 60.0   # [s] for the child server (imports, kernel compile)
 SERVER_STOP_TIMEOUT = 30.0    # [s] for it to print its counters after SIGINT
@@ -285,12 +286,16 @@ def stream(arm: Arm, client: ArmClient, seconds: float, rate: float,
     plans from what the arm runs: after a refusal it re-plans from the last accepted segment.
     Counts from the arm's signed answers (each carries the sequence of the segment the arm
     runs): sent, answered (each message gets a signed answer), accepted, refused (by verdict),
-    lost (sent but never run: refused or unanswered), reordered."""
+    lost (sent but never run: refused or unanswered), reordered. Only the last
+    `KEPT_SEGMENTS` segments are kept for re-planning (answers come within milliseconds): keeping
+    every one made the client's own garbage collector stop it for ~80 ms twice a minute, longer
+    than any lead, and the late segments were counted as the link's."""
     planner = SwingStream(arm, HOME, AWAY, motion=at_rest(client), lead=lead)
     rest = planner.motion
     period = 1.0 / rate
     start = time.monotonic()
-    sent: dict[int, SwingSegment] = {}
+    sent: dict[int, SwingSegment] = {}            # the last KEPT_SEGMENTS, by sequence
+    sequences: list[int] = []
     answers: list[tuple[Verdict, int]] = []
 
     def record(status: Status) -> None:
@@ -301,7 +306,11 @@ def stream(arm: Arm, client: ArmClient, seconds: float, rate: float,
     k = 0
     while (now := time.monotonic()) - start < seconds:
         segment = planner.next(client.arm_time())
-        sent[client.send(segment)] = segment
+        sequence = client.send(segment)
+        sent[sequence] = segment
+        sequences.append(sequence)
+        if len(sent) > KEPT_SEGMENTS:
+            del sent[next(iter(sent))]
         planner.accepted(segment)                 # assumed until an answer says otherwise
         for _, status in client.poll():
             record(status)
@@ -309,13 +318,13 @@ def stream(arm: Arm, client: ArmClient, seconds: float, rate: float,
         delay = start + k * period - time.monotonic()
         if delay > 0.0:
             time.sleep(delay)
-    while len(answers) < len(sent):
+    while len(answers) < len(sequences):
         record(client.receive())
     accepted = [seq for verdict, seq in answers if verdict is Verdict.ACCEPTED]
     refused = Counter(v.name for v, _ in answers if v is not Verdict.ACCEPTED)
-    return {"seconds": seconds, "rate_hz": rate, "lead_s": lead, "sent": len(sent),
+    return {"seconds": seconds, "rate_hz": rate, "lead_s": lead, "sent": len(sequences),
             "answered": len(answers), "accepted": len(accepted), "refused": dict(refused),
-            "lost": len(set(sent) - set(accepted)),
+            "lost": len(set(sequences) - set(accepted)),
             "reordered": int(np.sum(np.diff(accepted) <= 0)) if len(accepted) > 1 else 0,
             "elapsed_s": now - start}
 
