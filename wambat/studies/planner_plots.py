@@ -31,6 +31,7 @@ from wambat.planning import (
     Replanner,
 )
 from wambat.planning.search import paper_search, region_search
+from wambat.planning.stopping import StopLimits, stoppable_space
 
 __all__ = ["history_figure", "region_figure"]
 
@@ -82,12 +83,22 @@ def region_figure(object_name: str, t0: float, path: str | Path, contact_samples
     space = pl.space_at(plan.object_at_t_star, pl._start(arm, t_a), t_a)
     if isinstance(space, NoPlan):
         raise RuntimeError(f"no state space at t* = {plan.t_star}: {space.reason.name}")
+    # the planner searches only the ω2 joint 2 can stop from (stopping.stoppable_space): Ξ of
+    # the sixteen constraints is drawn in grey, the cut region and both modes' runs and
+    # choices as the planner finds them
+    full = region_search(space)
+    cut, kept = stoppable_space(space, StopLimits.of(pl.config.arm))
+    space = cut if kept else space
     region, paper = region_search(space), paper_search(space)
+    fig, ax = plt.subplots(figsize=(7.5, 5.5), dpi=120)
+    all_found = full.cells_found
+    ax.scatter(space.poses.phi[full.cells_pose[all_found], 0], full.cells_omega2[all_found],
+               s=9, color="0.82", label=f"Ξ, sixteen constraints ({all_found.sum()} cells)")
     phi1 = space.poses.phi[region.cells_pose, 0]
     found = region.cells_found
-    fig, ax = plt.subplots(figsize=(7.5, 5.5), dpi=120)
     sc = ax.scatter(phi1[found], region.cells_omega2[found], c=region.cells_omega1[found],
-                    s=9, cmap="viridis", label=f"region mode: Ξ ({found.sum()} cells)")
+                    s=9, cmap="viridis",
+                    label=f"region mode: Ξ that joint 2 can stop from ({found.sum()} cells)")
     fig.colorbar(sc, ax=ax, label="ω1 at t* [rad/s]")
     for k, run in enumerate(paper.runs):
         x = space.poses.phi[run.poses, 0]
@@ -111,6 +122,7 @@ def region_figure(object_name: str, t0: float, path: str | Path, contact_samples
     save_figure(fig, path)
     plt.close(fig)
     return {"figure": str(path), "t_star": plan.t_star, "region_area": region.area,
+            "unstopped_region_area": full.area,
             "paper_area": paper.area, "region_cells_found": int(found.sum()),
             "paper_runs": len(paper.runs), "choices_phi1_omega2_omega1": chosen}
 
