@@ -75,22 +75,11 @@ def test_joint2_filter_equals_the_check_on_the_quartic(arm):
 
     start = (StartState(0.0, 0.0, 0.0), StartState(1.6, 0.3, -2.0))
     tau = 0.4
-
-    @dataclass(frozen=True)
-    class _Poses:
-        phi: np.ndarray
-
-    @dataclass(frozen=True)
-    class _Space:
-        start: tuple
-        tau: float
-        poses: _Poses
-
     rng = np.random.default_rng(5)
     phi = np.stack([np.zeros(300), rng.uniform(0.5, 2.8, 300)], axis=1)
     w2 = rng.uniform(-5.0, 5.0, 300)
     limits = StopLimits.of(arm)
-    got = joint2_can_stop(_Space(start, tau, _Poses(phi)), np.arange(300), w2, limits)
+    got = joint2_can_stop(_fake_space(start, tau, phi), np.arange(300), w2, limits)
     assert 20 < got.sum() < 280
     for i in range(300):
         c = coefficients(start[1], Terminal(float(phi[i, 1]), float(w2[i])), tau)
