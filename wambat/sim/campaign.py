@@ -221,6 +221,12 @@ def _plot(result: CampaignResult, path: Path) -> None:
         ax.plot(x, y, marker, color="tab:green" if ep.success else "tab:red")
     ax.set_ylim(-1.05 * PLOT_RANGE, 1.05 * PLOT_RANGE)
     ax.axhline(0.0, color="k", lw=0.5)
+    keys = [("o", "tab:green", 1.0, "hit"), ("x", "tab:red", 1.0, "miss"),
+            ("v", "tab:red", 1.0, f"miss beyond ±{PLOT_RANGE:g} m"),
+            ("x", "tab:red", 0.3, "never reached the target")]
+    for marker, color, alpha, label in keys:           # legend entries only (no data)
+        ax.plot([], [], marker, color=color, alpha=alpha, label=label)
+    ax.legend(fontsize=7, loc="upper left", ncol=2, framealpha=0.8)
     ax.set_xlabel("target x [m]")
     ax.set_ylabel("miss at the target [m]")
     if result.episodes and result.episodes[0].target["kind"] == "rings":
