@@ -44,3 +44,22 @@ def planner(arm, object_name="pingpong", target="board", target_x=2.5, **setting
 
 def at_rest(t: float) -> ArmState:
     return ArmState(t=t, angle=READY.copy())
+
+
+TAU_P = 0.02   # [s] switch delay of the scenario spaces (any positive value serves)
+# object, target, target x [m], batting point [m], spin [rad/s]
+SCENARIOS = [("pingpong", "board", 2.5, (0.30, 0.40), 0.0),
+             ("dumbbell", "pins", 2.6, (0.40, 0.60), 0.0),
+             ("square", "net", 2.7, (0.40, 0.60), -2.0)]
+
+
+def scenario_spaces(arm, scenario, dts=(0.0,), t0: float = 0.2, **settings) -> list:
+    """The state spaces of one of `SCENARIOS` planned from rest at t0 [s], at the initial t*
+    shifted by each of `dts` [s] (those with a space; a NoPlan is left out)."""
+    name, target, x, point, omega = scenario
+    pl = planner(arm, name, target, x, **settings)
+    state = true_state(name, t0, omega=omega, batting_point=point)
+    start = pl._start(at_rest(t0), t0 + TAU_P)
+    t_star = pl.initial_t_star(state, at_rest(t0), t0 + TAU_P)
+    spaces = (pl.space_at(pl.predict(state, t_star + dt), start, t0 + TAU_P) for dt in dts)
+    return [space for space in spaces if not hasattr(space, "reason")]

@@ -9,26 +9,15 @@ import math
 import numpy as np
 import pytest
 
-from tests.planning.helpers import at_rest, planner, true_state
+from tests.planning.helpers import SCENARIOS, scenario_spaces
 from wambat.planning import cells, cells_numba
-
-TAU_P = 0.02   # [s] switch delay used below (any positive value serves)
-SCENARIOS = [("pingpong", "board", 2.5, (0.30, 0.40), 0.0),
-             ("dumbbell", "pins", 2.6, (0.40, 0.60), 0.0),
-             ("square", "net", 2.7, (0.40, 0.60), -2.0)]
 
 
 @pytest.fixture(scope="module", params=SCENARIOS, ids=[s[0] for s in SCENARIOS])
 def case(request, arm):
     """A t*'s state space, its 50 × 50 cells and the task table region mode builds."""
-    name, target, x, point, omega = request.param
-    pl = planner(arm, name, target, x, mode="region", contact_samples=50, omega2_samples=50,
-                 reuse_shift=0.0)
-    t0 = 0.2
-    state = true_state(name, t0, omega=omega, batting_point=point)
-    start = pl._start(at_rest(t0), t0 + TAU_P)
-    t_star = pl.initial_t_star(state, at_rest(t0), t0 + TAU_P)
-    space = pl.space_at(pl.predict(state, t_star), start, t0 + TAU_P)
+    (space,) = scenario_spaces(arm, request.param, mode="region", contact_samples=50,
+                               omega2_samples=50, reuse_shift=0.0)
     m = space.poses.count
     grid = np.linspace(*space.limits[1].velocity, 50)
     pose, omega2 = np.repeat(np.arange(m), grid.size), np.tile(grid, m)

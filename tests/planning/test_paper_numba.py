@@ -10,37 +10,22 @@ import math
 import numpy as np
 import pytest
 
-from tests.planning.helpers import at_rest, planner, true_state
+from tests.planning.helpers import SCENARIOS, scenario_spaces
 from wambat.planning import cells_numba, paper_numba, tracking_numba
 from wambat.planning.search import paper_search
 
-TAU_P = 0.02   # [s]
-# object, target, target x [m], batting point [m], spin [rad/s]
-SCENARIOS = [("pingpong", "board", 2.5, (0.30, 0.40), 0.0),
-             ("dumbbell", "pins", 2.6, (0.40, 0.60), 0.0),
-             ("square", "net", 2.7, (0.40, 0.60), -2.0)]
 
-
-def _spaces(arm, name, target, x, point, omega, samples):
-    pl = planner(arm, name, target, x, contact_samples=samples, omega2_samples=samples,
-                 mode="paper")
-    t0 = 0.2
-    state = true_state(name, t0, omega=omega, batting_point=point)
-    start = pl._start(at_rest(t0), t0 + TAU_P)
-    t_star = pl.initial_t_star(state, at_rest(t0), t0 + TAU_P)
-    out = []
-    for dt in (-0.02, 0.0, 0.02):      # around the batting line: runs of several lengths
-        space = pl.space_at(pl.predict(state, t_star + dt), start, t0 + TAU_P)
-        if not hasattr(space, "reason"):
-            out.append(space)
-    return out
+def _spaces(arm, scenario, samples):
+    """Around the batting line (t* ± 20 ms): runs of several lengths."""
+    return scenario_spaces(arm, scenario, dts=(-0.02, 0.0, 0.02), contact_samples=samples,
+                           omega2_samples=samples, mode="paper")
 
 
 @pytest.fixture(scope="module", params=[(s, n) for s in SCENARIOS for n in (50, 16)],
                 ids=lambda p: f"{p[0][0]}-{p[1]}")
 def spaces(request, arm):
-    (name, target, x, point, omega), samples = request.param
-    return _spaces(arm, name, target, x, point, omega, samples)
+    scenario, samples = request.param
+    return _spaces(arm, scenario, samples)
 
 
 def test_one_call_finds_the_references_intervals_area_and_choice(spaces):

@@ -5,23 +5,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tests.planning.helpers import at_rest, planner, true_state
+from tests.planning.helpers import SCENARIOS, scenario_spaces
 from wambat.planning import tracking, tracking_numba
 
-TAU_P = 0.02   # [s]
 
-
-@pytest.fixture(scope="module", params=[("pingpong", "board", 2.5, (0.30, 0.40), 0.0),
-                                        ("dumbbell", "pins", 2.6, (0.40, 0.60), 0.0),
-                                        ("square", "net", 2.7, (0.40, 0.60), -2.0)])
+@pytest.fixture(scope="module", params=SCENARIOS)
 def space(request, arm):
-    name, target, x, point, omega = request.param
-    pl = planner(arm, name, target, x, contact_samples=50, omega2_samples=50, mode="paper")
-    t0 = 0.2
-    state = true_state(name, t0, omega=omega, batting_point=point)
-    start = pl._start(at_rest(t0), t0 + TAU_P)
-    t_star = pl.initial_t_star(state, at_rest(t0), t0 + TAU_P)
-    return pl.space_at(pl.predict(state, t_star), start, t0 + TAU_P)
+    (space,) = scenario_spaces(arm, request.param, contact_samples=50, omega2_samples=50,
+                               mode="paper")
+    return space
 
 
 def test_compiled_tracking_matches_the_reference(space):
