@@ -117,6 +117,7 @@ class Planner:
         self.tables = TableReuse(s.reuse_shift) if s.reuse_shift > 0.0 else None
         # the incoming flight by the compiled RK4 directly (`predict`)
         self._direct_rk4 = s.incoming_predictor == "rk4" and flight_kernel.available()
+        self.stop_limits = StopLimits.of(config.arm)   # the arm's stop constraint (stopping.py)
 
     # ------------------------------------------------------------------ prediction
     def predict(self, state: ObjectState, t_star: float) -> PredictedObject:
@@ -260,7 +261,7 @@ class Planner:
         if isinstance(space, NoPlan):
             return replace(space, t0=t0)
         if not bool(np.all(space.reach2.is_empty())):   # stopping.py: search stoppable ω2 only
-            space, kept = stoppable_space(space, StopLimits.of(self.config.arm))
+            space, kept = stoppable_space(space, self.stop_limits)
             if not kept:
                 return NoPlan(t0, Reason.NO_STOP, f"t* = {pred.t:.4f} s: no reachable ω2 J2 "
                               "can stop from within its velocity and acceleration limits")
@@ -271,7 +272,7 @@ class Planner:
 
     def _plan_from(self, space: StateSpace, region: Region, t0: float,
                    t_a: float) -> Plan | NoPlan:
-        ch = stoppable_choice(space, region, StopLimits.of(self.config.arm))  # stopping.py
+        ch = stoppable_choice(space, region, self.stop_limits)   # stopping.py
         if ch is None:
             return NoPlan(t0, Reason.NO_STOP, "no state of the region can stop within the limits")
         P = space.poses
@@ -292,7 +293,7 @@ class Planner:
                 return NoPlan(t0, Reason.NO_TRAJECTORY,
                               f"peak torques {np.round(torque.peak, 2).tolist()} N·m exceed "
                               "the limits")
-        stop = check_stop(StopLimits.of(self.config.arm), joints, space.tau)  # stopping.py
+        stop = check_stop(self.stop_limits, joints, space.tau)   # stopping.py
         if not stop.ok:
             return NoPlan(t0, stop.reason, stop.detail)
         hit = space.strike_one(p, omega)                       # the predictor itself

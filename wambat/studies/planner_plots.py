@@ -31,7 +31,7 @@ from wambat.planning import (
     Replanner,
 )
 from wambat.planning.search import paper_search, region_search
-from wambat.planning.stopping import StopLimits, stoppable_space
+from wambat.planning.stopping import stoppable_space
 
 __all__ = ["history_figure", "region_figure"]
 
@@ -87,7 +87,7 @@ def region_figure(object_name: str, t0: float, path: str | Path, contact_samples
     # the sixteen constraints is drawn in grey, the cut region and both modes' runs and
     # choices as the planner finds them
     full = region_search(space)
-    cut, kept = stoppable_space(space, StopLimits.of(pl.config.arm))
+    cut, kept = stoppable_space(space, pl.stop_limits)
     space = cut if kept else space
     region, paper = region_search(space), paper_search(space)
     fig, ax = plt.subplots(figsize=(7.5, 5.5), dpi=120)
