@@ -13,6 +13,12 @@ and P by integrating eqs. (88)-(91) from the current estimate in steps of at mos
 extrapolation along the way; θ_o, ω_o by extrapolating the fit. A t* before the estimate's
 time or more than `max_horizon` after it is refused: the result's `status` says why and its
 numbers are NaN (the real-time loop never raises and never integrates for long).
+
+The spin's decay rate λ of ω̇_o = −λ ω_o (`Estimate.decay_rate`, ≥ 0, with its σ) is read off
+the same fit's curvature against a weak prior N(0, `decay_prior_sigma`²)
+(`wambat.estimation.spin.estimate_decay`); the planner extrapolates θ_o, ω_o to t* with it
+(`wambat.model.flight.spin_decay`). It is 0 without a spin fit, for an untracked spin and
+with `estimate_decay=False` (the paper's constant spin).
 """
 
 from __future__ import annotations
@@ -29,7 +35,7 @@ from wambat.errors import StateError
 from wambat.estimation.convergence import ConvergenceCriterion, ConvergenceReport
 from wambat.estimation.ekf import EKFSettings, FilterCounters, FlightEKF, FrameStatus
 from wambat.estimation.propagation import MAX_HORIZON, propagate
-from wambat.estimation.spin import FULL_TURN, SpinTracker
+from wambat.estimation.spin import DECAY_PRIOR_SIGMA, FULL_TURN, SpinTracker
 from wambat.prediction import get_predictor
 from wambat.validate import finite, in_closed, positive, real_array
 
@@ -53,12 +59,15 @@ class HybridSettings:
     omega_default: float = 0.0                # ω_o used before / without a spin fit [rad/s]
     criterion: ConvergenceCriterion = field(default_factory=ConvergenceCriterion)
     max_horizon: float = DEFAULT_MAX_HORIZON  # predict(t*) refuses t* beyond t + this [s]
+    estimate_decay: bool = True               # False: decay_rate 0 (constant spin, the paper)
+    decay_prior_sigma: float = DECAY_PRIOR_SIGMA  # σ of the decay rate's prior N(0, σ²) [1/s]
 
     def __post_init__(self):
         in_closed("max_horizon", self.max_horizon, 1e-3, MAX_HORIZON)
         positive("angle_sigma", self.angle_sigma)
         positive("angle_period", self.angle_period)
         positive("angle_gate_sigma", self.angle_gate_sigma)
+        positive("decay_prior_sigma", self.decay_prior_sigma)
         finite("omega_default", self.omega_default)
 
     @classmethod
@@ -114,6 +123,8 @@ class Estimate:
     e_m: float
     coefficient_sigma: tuple[float, float]  # σ of (e_d, e_m); nan when not estimated
     reason: str = ""                # why the frame was refused or the filter restarted
+    decay_rate: float = 0.0         # λ ≥ 0 of ω̇_o = −λ ω_o [1/s] (0: constant spin)
+    decay_rate_sigma: float = math.nan  # σ of λ's posterior [1/s]; nan when not estimated
 
 
 class PredictionStatus(enum.Enum):
@@ -231,13 +242,17 @@ class HybridEstimator:
             coef_sig = ((math.sqrt(P[4, 4]), math.sqrt(P[5, 5])) if x.shape[0] == 6
                         else (math.nan, math.nan))
         d = np.sqrt(np.diag(cov))
+        decay = (self.spin.decay(self.settings.decay_prior_sigma)
+                 if self.spin is not None and self.settings.estimate_decay else None)
         return Estimate(
             t=t, initialized=x is not None, position=pos, velocity=vel, covariance=cov,
             position_sigma=d[:2], velocity_sigma=d[2:4], theta=theta, omega=omega,
             theta_sigma=theta_sig, omega_sigma=omega_sig, converged=report.converged,
             convergence=report, status=status, nis=nis, counters=self.ekf.counters.copy(),
             spin_counters=replace(self.spin_counters), e_d=e_d, e_m=e_m,
-            coefficient_sigma=coef_sig, reason=reason)
+            coefficient_sigma=coef_sig, reason=reason,
+            decay_rate=0.0 if decay is None else decay.rate,
+            decay_rate_sigma=math.nan if decay is None else decay.sigma)
 
     def predict(self, t_star: float, predictor: str | None = None) -> PredictedState:
         """(p, v, P, θ_o, ω_o) at t* ≥ the last frame's time (see the module docstring).

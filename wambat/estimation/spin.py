@@ -10,6 +10,8 @@ extrapolated to the batting time t* (Algorithm 1, line 10; Fig. 5(a)). This modu
 - `fit_spin`: the batch quadratic least-squares fit with its covariance (a `SpinFit`);
 - `SpinTracker`: the online version, fed one angle per frame, unwrapping each new angle
   against the current fit's prediction (robust to missed frames) and gating outliers;
+- `estimate_decay`: the spin's decay rate λ of ω̇_o = −λ ω_o read off a fit's curvature, with
+  a weak prior (`DecayEstimate`; `SpinTracker.decay` for the online fit);
 - `constant_rate_filter`: the paper's rejected alternative, a Kalman filter on (θ_o, ω_o) with
   dθ/dt = ω, dω/dt = 0 (Section 3.2, "the second EKF" of Fig. 5(a)), for comparison.
 
@@ -27,11 +29,14 @@ from wambat.errors import InputError
 from wambat.validate import finite_array, positive
 
 __all__ = [
+    "DECAY_PRIOR_SIGMA",
     "FULL_TURN",
+    "DecayEstimate",
     "SpinFit",
     "SpinExtrapolation",
     "SpinTracker",
     "constant_rate_filter",
+    "estimate_decay",
     "fit_spin",
     "unwrap_angles",
     "unwrap_to",
@@ -40,6 +45,11 @@ __all__ = [
 FULL_TURN = 2.0 * math.pi  # period of an angle with a full orientation marker [rad]
 _N_COEF = 3  # θ(t) = c0 + c1 τ + c2 τ², τ = t - t_ref
 MIN_FRAMES = _N_COEF  # fewest angles that determine the quadratic
+# σ of the decay rate's prior N(0, σ²) [1/s]: one σ is a spin that falls by e in 1 s, two σ
+# halves it in 0.35 s, within one flight; the air's damping of a 0.1 m-radius body spinning
+# at ~10 rad/s is of order e_d r ω ≈ 0.1 1/s (Table 2's e_d), so the prior holds "no decay"
+# and decays an order of magnitude faster than that (docs/estimation.md, "spin decay").
+DECAY_PRIOR_SIGMA = 1.0
 
 
 def unwrap_angles(theta: np.ndarray, period: float = FULL_TURN) -> np.ndarray:
@@ -162,6 +172,51 @@ def fit_spin(t, theta, sigma: float | None = None, period: float | None = FULL_T
     return fit
 
 
+@dataclass(frozen=True)
+class DecayEstimate:
+    """The spin's decay rate λ [1/s] of ω̇_o = −λ ω_o, with its prior N(0, σ_p²).
+
+    `measured` ± `measured_sigma` is λ read off the fit alone (NaN when the spin is too slow
+    to show it); `mean` ± `sigma` the Gaussian posterior with the prior; `rate` = max(0,
+    mean) is the posterior's mode once λ ≥ 0 is imposed (the air only damps a spin): the
+    value the planner uses.
+    """
+
+    rate: float
+    sigma: float
+    mean: float
+    measured: float
+    measured_sigma: float
+
+
+def estimate_decay(fit: SpinFit, t_first: float, t_last: float,
+                   prior_sigma: float = DECAY_PRIOR_SIGMA) -> DecayEstimate:
+    """λ from the curvature of a quadratic fit of angles taken over [t_first, t_last] [s].
+
+    Under ω̇ = −λω, θ̈ = −λω; a least-squares quadratic over evenly spaced frames has
+    2 c2 = θ̈ at the middle t_m of its span (exact up to a cubic), so λ = −2 c2 / ω(t_m) with
+    ω(t_m) = c1 + 2 c2 τ_m from the fit, and its variance gᵀ C g by the delta method,
+    g = ∂λ/∂(c0, c1, c2) = (0, 2 c2, −2 c1) / ω(t_m)². Combined with the prior N(0,
+    prior_sigma²) [1/s] as two Gaussians (precisions add).
+    """
+    prior_sigma = positive("prior_sigma", prior_sigma)
+    c, C = fit.coefficients, fit.covariance
+    tau_m = 0.5 * (float(t_first) + float(t_last)) - fit.t_ref
+    w = float(c[1] + 2.0 * c[2] * tau_m)
+    measured = measured_sigma = math.nan
+    precision, weighted = 1.0 / prior_sigma**2, 0.0
+    if math.isfinite(w) and w != 0.0:
+        g = np.array([0.0, 2.0 * c[2], -2.0 * c[1]]) / (w * w)
+        var = float(g @ C @ g)
+        if math.isfinite(var) and var > 0.0:
+            measured, measured_sigma = -2.0 * float(c[2]) / w, math.sqrt(var)
+            precision += 1.0 / var
+            weighted = measured / var
+    mean = weighted / precision
+    return DecayEstimate(rate=max(0.0, mean), sigma=math.sqrt(1.0 / precision), mean=mean,
+                         measured=measured, measured_sigma=measured_sigma)
+
+
 class SpinTracker:
     """Online quadratic fit of θ_o(t): one `add(t, angle)` per frame with a detected angle.
 
@@ -236,6 +291,13 @@ class SpinTracker:
             if fit is not None:
                 self._fit = fit
         return True
+
+    def decay(self, prior_sigma: float = DECAY_PRIOR_SIGMA) -> DecayEstimate | None:
+        """The decay rate from the current fit over its angles' span (`estimate_decay`);
+        None before the fit exists."""
+        if self._fit is None or self._last is None or self._t_ref is None:
+            return None
+        return estimate_decay(self._fit, self._t_ref, self._last[0], prior_sigma)
 
     def predict(self, t) -> SpinExtrapolation | None:
         """θ_o, ω_o and their σ at times t from the current fit; None before it exists."""

@@ -9,7 +9,9 @@ d_x is provably out of reach (`rk4_numba.first_crossing`'s `prune`; the same res
 - `crossing_dy(p, v, w, e_d, e_m, d, t_max)`: q_y − d_y at the first x = d_x of K flights
   from one point (NaN where d_x is not reached within t_max);
 - `predict_one(p, v, w, e_d, e_m, t)`: the incoming flight to t* (`Planner.predict`), the
-  "rk4" predictor's numbers without its checks;
+  "rk4" predictor's numbers without its checks; `predict_decaying(p, v, w, rate, ...)` the
+  same flight with the spin of the Magnus term decaying, ω_o(s) = w e^{−rate·s}, each RK4
+  stage at its own time (used only for a non-zero rate: rate 0 is `predict_one`);
 - `target_speeds(p, alpha, w, e_d, e_m, d, t_max)`: per launch angle α and spin ω the speed
   v* whose flight passes d (q_y − d_y = 0), by a safeguarded secant in u = 1/‖v‖² started
   from the drag-free speed of eq. (32), y = x tan α − g x² / (2 ‖v‖² cos² α), i.e.
@@ -35,7 +37,7 @@ from wambat.model.flight.rk4 import DEFAULT_MAX_STEP
 from wambat.prediction.crossing import DEFAULT_X_TOL, MAX_REFINE
 
 __all__ = ["DY_TOL", "MAX_FLIGHTS", "NO_CROSSING_HALVINGS", "SPEED_RANGE", "available",
-           "crossing_dy", "predict_one", "target_speeds"]
+           "crossing_dy", "predict_decaying", "predict_one", "target_speeds"]
 
 SPEED_RANGE = (1.5, 20.0)   # [m/s] speeds v* is searched in (a batted flight's)
 DY_TOL = 1e-6               # [m] |q_y − d_y| at which v* is accepted (≈ 5e-6 m/s in speed)
@@ -170,10 +172,39 @@ def _predict_one(px, py, vx, vy, w, e_d, e_m, g, t, n, out):
     out[1], out[3] = rk4_numba._hermite(nodes, k, s, h, 1)
 
 
+def _predict_decaying(px, py, vx, vy, w, rate, e_d, e_m, g, t, n, out):
+    """`_predict_one` with spin w e^{−rate·s} at time s: RK4 of the non-autonomous (35), its
+    stages' spins at s_j, s_j + h/2 (twice), s_j + h, each node's acceleration at its time."""
+    nodes = np.empty((n + 1, 6))
+    h = t / n
+    half = 0.5 * h
+    sixth = h / 6.0
+    rk4_numba._store(nodes, 0, px, py, vx, vy, w, e_d, e_m, g)
+    for j in range(n):
+        w_mid = w * math.exp(-rate * (j * h + half))
+        w_end = w * math.exp(-rate * (j + 1) * h)
+        ax, ay = nodes[j, 4], nodes[j, 5]
+        v2x, v2y = vx + half * ax, vy + half * ay
+        k2x, k2y = rk4_numba._accel(v2x, v2y, w_mid, e_d, e_m, g)
+        v3x, v3y = vx + half * k2x, vy + half * k2y
+        k3x, k3y = rk4_numba._accel(v3x, v3y, w_mid, e_d, e_m, g)
+        v4x, v4y = vx + h * k3x, vy + h * k3y
+        k4x, k4y = rk4_numba._accel(v4x, v4y, w_end, e_d, e_m, g)
+        px = px + sixth * (vx + 2.0 * v2x + 2.0 * v3x + v4x)
+        py = py + sixth * (vy + 2.0 * v2y + 2.0 * v3y + v4y)
+        vx = vx + sixth * (ax + 2.0 * k2x + 2.0 * k3x + k4x)
+        vy = vy + sixth * (ay + 2.0 * k2y + 2.0 * k3y + k4y)
+        rk4_numba._store(nodes, j + 1, px, py, vx, vy, w_end, e_d, e_m, g)
+    k, s = rk4_numba._local(t, h, n)
+    out[0], out[2] = rk4_numba._hermite(nodes, k, s, h, 0)
+    out[1], out[3] = rk4_numba._hermite(nodes, k, s, h, 1)
+
+
 if rk4_numba.numba is not None:
     _jit = rk4_numba.numba.njit(cache=True, error_model="numpy", nogil=True)
-    _dy_at, _solve_row, _solve_rows, _crossings_dy, _predict_one = (
-        _jit(f) for f in (_dy_at, _solve_row, _solve_rows, _crossings_dy, _predict_one))
+    _dy_at, _solve_row, _solve_rows, _crossings_dy, _predict_one, _predict_decaying = (
+        _jit(f) for f in (_dy_at, _solve_row, _solve_rows, _crossings_dy, _predict_one,
+                          _predict_decaying))
 
 
 def predict_one(p: np.ndarray, v: np.ndarray, w: float, e_d: float, e_m: float, t: float,
@@ -185,6 +216,17 @@ def predict_one(p: np.ndarray, v: np.ndarray, w: float, e_d: float, e_m: float, 
     out = np.empty(4)
     _predict_one(float(p[0]), float(p[1]), float(v[0]), float(v[1]), float(w), float(e_d),
                  float(e_m), float(g), float(t), _steps(float(t)), out)
+    return out[:2], out[2:]
+
+
+def predict_decaying(p: np.ndarray, v: np.ndarray, w: float, rate: float, e_d: float,
+                     e_m: float, t: float, g: float = GRAVITY) -> tuple[np.ndarray, np.ndarray]:
+    """`predict_one` with the Magnus term's spin decaying as w e^{−rate·s} [rad/s] over the
+    flight (rate [1/s] of ω̇_o = −rate·ω_o): p(t), v(t) (2,) on the same node grid."""
+    out = np.empty(4)
+    _predict_decaying(float(p[0]), float(p[1]), float(v[0]), float(v[1]), float(w),
+                      float(rate), float(e_d), float(e_m), float(g), float(t),
+                      _steps(float(t)), out)
     return out[:2], out[2:]
 
 

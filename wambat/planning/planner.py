@@ -23,6 +23,7 @@ import numpy as np
 from wambat.config import JointLimits, ObjectConfig
 from wambat.errors import InputError
 from wambat.model.arm import Arm
+from wambat.model.flight.spin_decay import decayed_rotation, mean_spin
 from wambat.planning import flight_kernel
 from wambat.planning.boundary import Boundary, boundary_of, contact_samples
 from wambat.planning.poses import feasible_poses, joint_ranges, scan_angles
@@ -123,19 +124,28 @@ class Planner:
     def predict(self, state: ObjectState, t_star: float) -> PredictedObject:
         """The object at t* (Algorithm 1 lines 9-10), from its state at state.t ≤ t*. The
         "rk4" predictor by `flight_kernel.predict_one` (its numbers, without the checks the
-        cycle's entry made) for a horizon in [0, MAX_HORIZON]."""
+        cycle's entry made) for a horizon in [0, MAX_HORIZON]. θ_o, ω_o at t* under the
+        state's spin decay λ (`spin_decay.decayed_rotation`; λ = 0: line 10's θ_o + ω_o Δt);
+        the Magnus term's spin decays along the compiled flight (`predict_decaying`), and is
+        the mean spin over [state.t, t*] for the other predictors (which hold it constant)."""
         o = self.config.obj
         dt = t_star - state.t
+        rate = state.decay_rate
+        theta, omega = decayed_rotation(state.theta, state.omega, rate, dt)
         if self._direct_rk4 and 0.0 <= dt <= MAX_HORIZON:
-            p1, v1 = flight_kernel.predict_one(state.position, state.velocity, state.omega,
-                                               o.e_d, o.e_m, dt)
+            if rate == 0.0:
+                p1, v1 = flight_kernel.predict_one(state.position, state.velocity, state.omega,
+                                                   o.e_d, o.e_m, dt)
+            else:
+                p1, v1 = flight_kernel.predict_decaying(state.position, state.velocity,
+                                                        state.omega, rate, o.e_d, o.e_m, dt)
             return PredictedObject(t=float(t_star), position=p1, velocity=v1,
-                                   theta=state.theta + state.omega * dt, omega=state.omega)
-        p, v = self.predictor.predict(state.position, state.velocity, state.omega, o.e_d, o.e_m,
+                                   theta=theta, omega=omega)
+        spin = mean_spin(state.omega, rate, dt)
+        p, v = self.predictor.predict(state.position, state.velocity, spin, o.e_d, o.e_m,
                                       np.array([t_star - state.t]))
         return PredictedObject(t=float(t_star), position=p[0], velocity=v[0],
-                               theta=state.theta + state.omega * (t_star - state.t),
-                               omega=state.omega)
+                               theta=theta, omega=omega)
 
     def initial_t_star(self, state: ObjectState, arm: ArmState, t_a: float) -> float | None:
         """Line 7: the running plan's t*, else when the object reaches x = batting_x (−inf

@@ -51,7 +51,9 @@ class ObjectState:
     """The object's estimated state at time t (Section 3.2).
 
     position, velocity: (2,) [m, m/s]; theta [rad], omega [rad/s]: rotation and spin in the
-    work plane; converged: Algorithm 1 line 6; covariance: (4, 4) of (p, v) or None.
+    work plane; converged: Algorithm 1 line 6; covariance: (4, 4) of (p, v) or None;
+    decay_rate: λ [1/s] of ω̇_o = −λ ω_o (0: the paper's constant spin; see
+    `wambat.model.flight.spin_decay`).
     """
 
     t: float
@@ -61,6 +63,7 @@ class ObjectState:
     omega: float = 0.0
     converged: bool = True
     covariance: np.ndarray | None = None
+    decay_rate: float = 0.0
 
     @classmethod
     def from_estimate(cls, estimate: Any) -> ObjectState:
@@ -70,19 +73,23 @@ class ObjectState:
                    theta=float(getattr(estimate, "theta", 0.0)),
                    omega=float(getattr(estimate, "omega", 0.0)),
                    converged=bool(getattr(estimate, "converged", True)),
-                   covariance=getattr(estimate, "covariance", None))
+                   covariance=getattr(estimate, "covariance", None),
+                   decay_rate=float(getattr(estimate, "decay_rate", 0.0)))
 
     def without_rotation(self) -> ObjectState:
-        """The same state with a NaN angle or spin read as 0 (a ball's rotation is untracked)."""
+        """The same state with a NaN angle, spin or decay read as 0 (a ball's rotation is
+        untracked)."""
         theta = self.theta if math.isfinite(self.theta) else 0.0
         omega = self.omega if math.isfinite(self.omega) else 0.0
-        return replace(self, theta=theta, omega=omega)
+        decay = self.decay_rate if math.isfinite(self.decay_rate) else 0.0
+        return replace(self, theta=theta, omega=omega, decay_rate=decay)
 
     def is_finite(self) -> bool:
         p, v = np.asarray(self.position, float), np.asarray(self.velocity, float)
         return (p.shape == (2,) and v.shape == (2,) and bool(np.all(np.isfinite(p)))
                 and bool(np.all(np.isfinite(v))) and math.isfinite(self.t)
-                and math.isfinite(self.theta) and math.isfinite(self.omega))
+                and math.isfinite(self.theta) and math.isfinite(self.omega)
+                and math.isfinite(self.decay_rate))
 
 
 @dataclass(frozen=True)
