@@ -94,18 +94,51 @@ def _sign(x):
     return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
 
 
+@njit(cache=True, inline="always")
+def _any_pose(cx, cy, ang, l1, l2, phi_b, l_b, offset, lo1, hi1, lo2, hi2):
+    """Whether contact (cx, cy) with normal angle `ang` has a candidate of `_scan` with (44)
+    and (49): `_scan`'s expressions in its order, stopping at the first candidate that passes
+    and skipping (44)'s terms where (49) fails already (the same flags, fewer operations)."""
+    nx, ny = math.cos(ang), math.sin(ang)
+    px, py = cx - offset * nx, cy - offset * ny                         # the centre line
+    for s in (1.0, -1.0):
+        l2x, l2y = -s * math.sin(ang - phi_b), s * math.cos(ang - phi_b)   # eq. (46)
+        arg = (nx * (px - l2 * l2x) + ny * (py - l2 * l2y)) / l1           # eq. (45)
+        if not abs(arg) <= 1.0 + ARCCOS_SLACK:
+            continue
+        acos = math.acos(min(max(arg, -1.0), 1.0))
+        for b in (1.0, -1.0):
+            phi1 = ang + b * acos                                         # eq. (47)
+            phi2 = ang + s * math.pi / 2 - phi1 - phi_b                   # eq. (48)
+            phi1, phi2 = _wrap_from(phi1, lo1), _wrap_from(phi2, lo2)
+            if not (lo1 <= phi1 <= hi1 and lo2 <= phi2 <= hi2):          # eq. (49)
+                continue
+            psi = phi1 + phi2 + phi_b
+            ex = l1 * math.cos(phi1) + l2 * math.cos(phi1 + phi2)       # link 2's end
+            ey = l1 * math.sin(phi1) + l2 * math.sin(phi1 + phi2)
+            a = -s * (math.cos(psi) * (px - ex) + math.sin(psi) * (py - ey))    # t̂ᵀ(c − e)
+            u = -s * a                                                    # eq. (44)
+            if u > 0.0 and u <= l_b + ON_BAT_SLACK:
+                return True
+    return False
+
+
 @njit(cache=True)
 def _scan_contacts(kind, r, d, count, start, width, px, py, theta, l1, l2, phi_b, l_b,
                    offset, lo1, hi1, lo2, hi2, feasible):
     """`boundary.contact_samples` (count samples of the window) and `_scan` fused: feasible
-    (count,) = the sample has a pose with (44), (49) and footnote 7's n_x > 0."""
+    (count,) = the sample has a pose with (44), (49) and footnote 7's n_x > 0. A sample
+    footnote 7 rejects is not posed (`_scan` gives it no candidate either)."""
     angle = np.empty(count)
-    cx, cy, na = np.empty(count), np.empty(count), np.empty(count)
-    front = np.empty(count, np.bool_)
     c, s = math.cos(theta), math.sin(theta)
     for j in range(count):
         a = (start + (j + 0.5) * width / count) % TWO_PI
         angle[j] = a
+        nx = math.cos(a + theta)
+        if not nx > 0.0:                               # footnote 7
+            feasible[j] = False
+            continue
+        ny = math.sin(a + theta)
         ux, uy = -math.cos(a), -math.sin(a)            # outward: the support's direction
         if kind == 0:                                  # ball: γ = r u
             gx, gy = r * ux, r * uy
@@ -113,17 +146,9 @@ def _scan_contacts(kind, r, d, count, start, width, px, py, theta, l1, l2, phi_b
             gx, gy = d * _sign(ux) + r * ux, r * uy
         else:                                          # square: the extreme corner
             gx, gy = d * _sign(ux), d * _sign(uy)
-        cx[j] = px + (gx * c - gy * s)                 # centre + R(θ) γ
-        cy[j] = py + (gx * s + gy * c)
-        nx, ny = math.cos(a + theta), math.sin(a + theta)
-        na[j] = math.atan2(ny, nx)
-        front[j] = nx > 0.0
-    phi, a_out, valid = np.empty((count, 4, 2)), np.empty((count, 4)), np.empty((count, 4),
-                                                                              np.bool_)
-    _scan(cx, cy, na, front, l1, l2, phi_b, l_b, offset, lo1, hi1, lo2, hi2, phi, a_out,
-          valid)
-    for j in range(count):
-        feasible[j] = front[j] and (valid[j, 0] or valid[j, 1] or valid[j, 2] or valid[j, 3])
+        feasible[j] = _any_pose(px + (gx * c - gy * s), py + (gx * s + gy * c),  # o + R(θ) γ
+                                math.atan2(ny, nx), l1, l2, phi_b, l_b, offset, lo1, hi1,
+                                lo2, hi2)
     return angle
 
 
