@@ -38,7 +38,7 @@ from wambat.errors import InputError
 from wambat.model.flight import rk4
 from wambat.validate import positive
 
-__all__ = ["FloorPoint", "FloorSummary", "bound", "summarize_floor"]
+__all__ = ["ErrorParts", "FloorPoint", "FloorSummary", "bound", "error_parts", "summarize_floor"]
 
 STEPS = np.array([1e-5, 1e-5, 1e-4, 1e-4, 1e-4, 1e-4])  # central-difference steps of θ
 FD_MAX_STEP = 0.01  # [s] RK4 step of the sensitivities
@@ -87,18 +87,9 @@ def _positions(theta: np.ndarray, tau: np.ndarray) -> np.ndarray:
     return p
 
 
-def bound(t: np.ndarray, z: np.ndarray, variance: np.ndarray, theta: np.ndarray,
-          prior_sigma: tuple[float, float], t_plan: float, name: str = "",
-          tau: tuple[float, float] = (0.0, 0.0)) -> FloorPoint:
-    """The bound for one flight (see the module docstring).
-
-    t: (n,) sample times from the first sample [s], the last one the target; z: (n, 2)
-    samples [m]; variance: (n,) or (n, 2) noise variance per sample [m²]; theta: (6,) the
-    own fit's (p₀, v₀, e_d, k) at t[0]; prior_sigma: (σ_ed, σ_k) of the class prior; tau:
-    (τ_x, τ_y) [s] of AR(1) noise (`wambat.estimation.correlated`; 0: white), whose inverse
-    covariance enters F through the whitened sensitivities (J_i − s J_{i−1}) / (σ_i √(1 − ρ²)),
-    s = ρ σ_i / σ_{i−1}, ρ = exp(−Δt/τ).
-    """
+def _information(t: np.ndarray, variance: np.ndarray, theta: np.ndarray,
+                 prior_sigma: tuple[float, float], t_plan: float, tau: tuple[float, float]):
+    """(samples used (n_use,), whitened J (6, n_use, 2), F (6, 6), G (2, 6), whitening)."""
     positive("t_plan", t_plan)
     var = np.asarray(variance, dtype=float)
     var = np.stack([var, var], axis=1) if var.ndim == 1 else var
@@ -113,15 +104,74 @@ def bound(t: np.ndarray, z: np.ndarray, variance: np.ndarray, theta: np.ndarray,
     sd = np.sqrt(var[use])                                   # (n_use, 2) σ_i per coordinate
     rho = np.stack([np.exp(-np.diff(t[use]) / tc) if tc > 0.0 else np.zeros(use.size - 1)
                     for tc in tau], axis=1)                  # (n_use − 1, 2)
-    white = J / sd                                           # whitened sensitivities
-    white[:, 1:] = ((J[:, 1:] - rho * (sd[1:] / sd[:-1]) * J[:, :-1])
-                    / (sd[1:] * np.sqrt(1.0 - rho * rho)))
+    def whiten(r: np.ndarray) -> np.ndarray:                 # (..., n_use, 2)
+        w = r / sd
+        w[..., 1:, :] = ((r[..., 1:, :] - rho * (sd[1:] / sd[:-1]) * r[..., :-1, :])
+                         / (sd[1:] * np.sqrt(1.0 - rho * rho)))
+        return w
+    white = whiten(J)                                        # whitened sensitivities
     F = np.einsum("aic,bic->ab", white, white)               # Jᵀ Σ⁻¹ J
     F[4, 4] += 1.0 / positive("prior σ of e_d", prior_sigma[0]) ** 2
     F[5, 5] += 1.0 / positive("prior σ of k", prior_sigma[1]) ** 2
+    return use, since, white, F, G, whiten
+
+
+def bound(t: np.ndarray, z: np.ndarray, variance: np.ndarray, theta: np.ndarray,
+          prior_sigma: tuple[float, float], t_plan: float, name: str = "",
+          tau: tuple[float, float] = (0.0, 0.0)) -> FloorPoint:
+    """The bound for one flight (see the module docstring).
+
+    t: (n,) sample times from the first sample [s], the last one the target; z: (n, 2)
+    samples [m]; variance: (n,) or (n, 2) noise variance per sample [m²]; theta: (6,) the
+    own fit's (p₀, v₀, e_d, k) at t[0]; prior_sigma: (σ_ed, σ_k) of the class prior; tau:
+    (τ_x, τ_y) [s] of AR(1) noise (`wambat.estimation.correlated`; 0: white), whose inverse
+    covariance enters F through the whitened sensitivities (J_i − s J_{i−1}) / (σ_i √(1 − ρ²)),
+    s = ρ σ_i / σ_{i−1}, ρ = exp(−Δt/τ).
+    """
+    use, since, _, F, G, _ = _information(t, variance, theta, prior_sigma, t_plan, tau)
     C = np.linalg.inv(F)
     own = _positions(theta[None, :], since[-1:])[0, 0]
     return FloorPoint(t_plan, int(use.size), G @ C @ G.T, own - z[-1], name)
+
+
+@dataclass(frozen=True)
+class ErrorParts:
+    """The MAP estimate's error at the target sample, linearized about the own fit θ (2,) [m]
+    each: error ≈ model_error + prior_part + noise_part."""
+
+    model_error: np.ndarray   # b = p_own(t_T) − z_T
+    prior_part: np.ndarray    # G C F_p (μ − θ): the class prior's pull on this flight
+    noise_part: np.ndarray    # −G C Jᵀ Σ⁻¹ (p_own − z): these samples' realized noise
+    # Their expected covariances (2, 2) [m²] under the model: the noise part's G C Jᵀ Σ⁻¹ J C Gᵀ
+    # and, for θ drawn from the prior, the prior part's G C F_p C Gᵀ; the two sum to C_T.
+    noise_covariance: np.ndarray
+    prior_covariance: np.ndarray
+
+    @property
+    def error(self) -> np.ndarray:
+        return self.model_error + self.prior_part + self.noise_part
+
+
+def error_parts(t: np.ndarray, z: np.ndarray, variance: np.ndarray, theta: np.ndarray,
+                prior: tuple[float, float, float, float], t_plan: float,
+                tau: tuple[float, float] = (0.0, 0.0), target: np.ndarray | None = None
+                ) -> ErrorParts:
+    """Where a flight's MAP error comes from (the estimator the bound is of; with q = 0 the
+    chain's EKF equals it, `wambat.estimation.real_batch`): linearizing the MAP normal
+    equations about θ = the own fit, δθ = C [F_p (μ − θ) − Jᵀ Σ⁻¹ (p(θ) − z)], C = F⁻¹,
+    and the error at the target b + G δθ. Arguments as `bound`; prior = (μ_ed, σ_ed, μ_k,
+    σ_k); z (n, 2) the samples the estimator saw; target (2,): the measured target sample
+    (default z[-1])."""
+    use, since, white, F, G, whiten = _information(t, variance, theta, prior[1::2], t_plan, tau)
+    C = np.linalg.inv(F)
+    p = _positions(theta[None, :], since)[0]                 # (n_use + 1, 2)
+    w = whiten(p[:-1] - z[use])                              # (n_use, 2)
+    mu = np.array([0, 0, 0, 0, prior[0], prior[2]], dtype=float)
+    fp = np.diag([0, 0, 0, 0, prior[1] ** -2, prior[3] ** -2])
+    zt = z[-1] if target is None else np.asarray(target, dtype=float)
+    return ErrorParts(p[-1] - zt, G @ C @ fp @ (mu - theta),
+                      -G @ C @ np.einsum("aic,ic->a", white, w),
+                      G @ C @ (F - fp) @ C @ G.T, G @ C @ fp @ C @ G.T)
 
 
 def summarize_floor(points: list[FloorPoint], draws: int = DEFAULT_DRAWS,

@@ -58,11 +58,12 @@ from wambat.estimation.correlated import leave_one_out_correlation_times
 from wambat.estimation.ekf import DEFAULT_GATE_CHI2, PAPER_R, EKFSettings, FrameStatus
 from wambat.estimation.floor import FloorPoint, bound, summarize_floor
 from wambat.estimation.hybrid import HybridEstimator, HybridSettings
+from wambat.estimation.walk import leave_one_out_walk_rates, split_drift
 from wambat.model.flight import rk4
 from wambat.validate import non_negative, positive
 
 __all__ = ["DEFAULT_PLAN_TIMES", "ChainFlight", "ChainPoint", "ChainSettings", "ChainSummary",
-           "prepare", "run_chain", "summarize"]
+           "effective_settings", "predictive_prior", "prepare", "run_chain", "summarize"]
 
 DEFAULT_PLAN_TIMES = (0.10, 0.15, 0.20)  # [s] after the first sample (issue 17)
 RESIDUAL_CLIP = 0.01  # [m] own-fit residuals beyond this are tracking outliers, not template
@@ -95,6 +96,10 @@ class ChainSettings:
     #   from the other flights' lag-one residual correlation
     coefficient_prior_scale: float = 1.0  # the online prior's σ × this
     coefficient_random_walk: float = 0.0  # c: e_d, k random walks of density c σ² per s
+    predictive_prior: bool = False        # the online prior's σ × √((m + 1)/(m − 1)), m the
+    #   other flights: the predictive spread of a new flight (`predictive_prior`)
+    coefficient_walk_from_flights: bool = False  # e_d, k random walks at the rate derived from
+    #   the other flights' split-flight fits (`wambat.estimation.walk`); replaces c
     huber_k: float = math.inf             # Huber weights in the update (EKFSettings.huber_k)
 
     def __post_init__(self):
@@ -197,6 +202,26 @@ class ChainSummary:
     crb_floor_flights: tuple[FloorPoint, ...] = ()
 
 
+def predictive_prior(others: int) -> tuple[float, float]:
+    """(ν, scale factor) of the predictive distribution of a new flight's coefficient from
+    `others` = m flights' values under a normal class (mean and variance unknown, flat prior):
+    Student's t with ν = m − 1 degrees of freedom, location their mean and scale s √(1 + 1/m),
+    s their sd with ddof = 1; as a factor on their sd with ddof = 0 (`ChainFlight.e_d_sigma`,
+    `k_sigma`), √(m/(m − 1)) √(1 + 1/m) = √((m + 1)/(m − 1)). m ≥ 3."""
+    if others < 3:
+        raise InputError(f"others = {others!r}: the predictive prior needs >= 3 other flights")
+    return float(others - 1), math.sqrt((others + 1) / (others - 1))
+
+
+def effective_settings(s: ChainSettings, flights: int) -> ChainSettings:
+    """s with `predictive_prior` folded into coefficient_prior_scale (for a class of this many
+    flights, each held out against the others)."""
+    if not s.predictive_prior:
+        return s
+    return replace(s, predictive_prior=False, coefficient_prior_scale=(
+        s.coefficient_prior_scale * predictive_prior(flights - 1)[1]))
+
+
 def _residuals(f: ChainFlight) -> np.ndarray:
     p, _ = f.own(f.t)
     return np.clip(f.z - p, -RESIDUAL_CLIP, RESIDUAL_CLIP)
@@ -244,16 +269,18 @@ def _profile(flights: Sequence[ChainFlight], j: int, res: list[np.ndarray],
 
 
 def _estimator(f: ChainFlight, R: float, s: ChainSettings, prior: tuple | None = None,
-               tau: tuple[float, float] = (0.0, 0.0)) -> HybridEstimator:
+               tau: tuple[float, float] = (0.0, 0.0),
+               walk: tuple[float, float] | None = None) -> HybridEstimator:
     ekf = EKFSettings(e_d=f.e_d, e_m=f.k, measurement_noise=R, process_noise=s.process_noise,
                       gate_chi2=s.gate_chi2, noise_correlation_time=tau, huber_k=s.huber_k)
     if s.online_coefficients:
         c = s.coefficient_prior_scale
         sd, sk = positive("e_d_sigma", f.e_d_sigma), positive("k_sigma", f.k_sigma)
+        q = walk if walk is not None else (s.coefficient_random_walk * sd ** 2,
+                                           s.coefficient_random_walk * sk ** 2)
         ekf = replace(ekf, estimate_coefficients=True,
                       coefficient_prior=(f.e_d, c * sd, f.k, c * sk), initial_prior=prior,
-                      coefficient_process_noise=(s.coefficient_random_walk * sd ** 2,
-                                                 s.coefficient_random_walk * sk ** 2))
+                      coefficient_process_noise=q)
     return HybridEstimator(HybridSettings(ekf=ekf, track_spin=False, omega_default=1.0))
 
 
@@ -281,10 +308,10 @@ def _launch_priors(flights: Sequence[ChainFlight], scale: float,
 
 
 def _chain_one(f: ChainFlight, z: np.ndarray, var: np.ndarray, s: ChainSettings,
-               prior: tuple | None = None,
-               tau: tuple[float, float] = (0.0, 0.0)) -> list[ChainPoint]:
+               prior: tuple | None = None, tau: tuple[float, float] = (0.0, 0.0),
+               walk: tuple[float, float] | None = None) -> list[ChainPoint]:
     R = float(np.median(var))
-    est = _estimator(f, R, s, prior, tau)
+    est = _estimator(f, R, s, prior, tau, walk)
     rxy = var if var.ndim == 2 else np.stack([var, var], axis=1)  # (n, 2) [m²]
     t_target, target = float(f.t[-1]), f.z[-1]
     points, i, e = [], 0, None
@@ -350,7 +377,7 @@ def run_chain(flights: Sequence[ChainFlight],
                                                               tuple[tuple[ChainPoint, ...], ...]]:
     """The chain over one class's flights (≥ 2, leave-one-out): per plan time a summary, and
     per flight its points (flight order, plan times sorted)."""
-    s = settings or ChainSettings()
+    s = effective_settings(settings or ChainSettings(), len(flights))
     zs, var = prepare(flights, s)
     priors = (_launch_priors(flights, s.launch_prior, s.launch_prior_coupled)
               if s.launch_prior > 0.0
@@ -358,8 +385,13 @@ def run_chain(flights: Sequence[ChainFlight],
     taus = (leave_one_out_correlation_times([f.t for f in flights],
                                             [_residuals(f) for f in flights])
             if s.noise_correlation else [(0.0, 0.0)] * len(flights))
-    per_flight = tuple(tuple(_chain_one(f, z, v, s, pr, tau))
-                       for f, z, v, pr, tau in zip(flights, zs, var, priors, taus, strict=True))
+    walks: list[tuple[float, float] | None] = [None] * len(flights)
+    if s.coefficient_walk_from_flights:   # the rate from the other flights' split fits
+        walks = list(leave_one_out_walk_rates([split_drift(f.t, f.z, (f.e_d, f.k))
+                                               for f in flights]))
+    per_flight = tuple(tuple(_chain_one(f, z, v, s, pr, tau, w))
+                       for f, z, v, pr, tau, w in zip(flights, zs, var, priors, taus, walks,
+                                                      strict=True))
     summaries = tuple(summarize([pts[k] for pts in per_flight])
                       for k in range(len(s.plan_times)))
     if all(math.isfinite(f.own_e_d) and math.isfinite(f.own_k) for f in flights):

@@ -1,0 +1,112 @@
+"""The chain on the measured flights with the batch MAP estimator instead of the EKF (issue 17).
+
+Per flight and plan time t_p: the flight's samples up to t_p (never the target sample), as the
+EKF chain feeds them (`real_chain.prepare`: the other flights' residual template subtracted,
+their R(t) scaled on their NIS), go to `wambat.estimation.batch.map_fit` with the EKF chain's
+noise model (R(t), the AR(1) correlation times from the other flights,
+`leave_one_out_correlation_times`) and its class prior on (e_d, k) (the other flights' values
+and spread, × `coefficient_prior_scale`): the estimator the Cramér–Rao floor bounds, with the
+floor's own whitening. Each plan time's fit starts from the previous one's θ̂ (as a planner
+refitting every cycle would). θ̂ is carried by the RK4 predictor of (35) to the target sample;
+the ChainPoint's NEES and NIS come from the Laplace covariance and the whitened χ²
+(`nis_sum` is the χ² of the samples kept, `nis_frames` their count, so `mean_nis` is 2 when the
+noise model holds). `converged` (Algorithm 1 line 6, a frame-by-frame test) is not tested
+here and reported False. Wall time per `map_fit` call is recorded.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from wambat.estimation.batch import map_fit, predict
+from wambat.estimation.correlated import leave_one_out_correlation_times
+from wambat.estimation.real_chain import (
+    ChainFlight,
+    ChainPoint,
+    ChainSettings,
+    ChainSummary,
+    _known_coefficients,
+    _residuals,
+    _with_crb_floor,
+    _with_known,
+    effective_settings,
+    predictive_prior,
+    prepare,
+    summarize,
+)
+from wambat.model.flight import rk4
+
+__all__ = ["BatchChain", "batch_chain"]
+
+
+@dataclass(frozen=True)
+class BatchChain:
+    """Per plan time the class summary; per flight its points; the wall time of each fit [s]."""
+
+    summaries: tuple[ChainSummary, ...]
+    points: tuple[tuple[ChainPoint, ...], ...]
+    fit_seconds: tuple[float, ...]
+
+
+def _point(f: ChainFlight, t_p: float, idx: np.ndarray, fit, var_last: np.ndarray
+           ) -> ChainPoint:
+    t_e, t_target = float(f.t[idx[-1]]), float(f.t[-1])
+    p_e, v_e, P = predict(fit, t_e - float(f.t[0]))
+    p_t, _, P_t = predict(fit, t_target - float(f.t[0]))
+    p_own, v_own = (a[0] for a in f.own(np.array([t_e])))
+    u = v_own / np.linalg.norm(v_own)
+    p_ideal, _ = rk4(p_own, v_own, 1.0, f.e_d, f.k, np.array([t_target - t_e]))
+    d = np.concatenate([p_e - p_own, v_e - v_own])
+    miss = p_t - f.z[-1]
+    S = P_t[:2, :2] + np.diag(var_last)
+    return ChainPoint(
+        t_p, t_e, False, float(np.linalg.norm(miss)),
+        float(np.linalg.norm(p_ideal[0] - f.z[-1])), float((v_e - v_own) @ u),
+        float(math.sqrt(u @ P[2:, 2:] @ u)), float(d @ np.linalg.solve(P, d)),
+        float(math.sqrt(np.trace(P_t[:2, :2]))), float(miss @ np.linalg.solve(S, miss)),
+        fit.chi2, fit.samples, False, fit.gated, 0, float(np.median(var_last)))
+
+
+def batch_chain(flights: Sequence[ChainFlight], settings: ChainSettings | None = None,
+                student_prior: bool = False) -> BatchChain:
+    """The batch chain over one class (≥ 2 flights, leave-one-out), with the Cramér–Rao floor
+    and the own-coefficient diagnostic of `real_chain.run_chain` when the flights carry own
+    coefficients. Uses settings' plan_times, residual_template, noise_profile,
+    calibrate_noise, noise_correlation, gate_chi2 and coefficient_prior_scale (and
+    predictive_prior); student_prior: the coefficients' prior is the predictive Student's t of
+    the other flights (`predictive_prior`: ν = m − 1, scale × √((m + 1)/(m − 1))), which
+    replaces the prior's scale factors."""
+    s = effective_settings(settings or ChainSettings(), len(flights))
+    zs, var = prepare(flights, s)
+    taus = (leave_one_out_correlation_times([f.t for f in flights],
+                                            [_residuals(f) for f in flights])
+            if s.noise_correlation else [(0.0, 0.0)] * len(flights))
+    dof, widen = predictive_prior(len(flights) - 1) if student_prior else (math.inf, 1.0)
+    c = widen if student_prior else s.coefficient_prior_scale
+    per_flight, seconds = [], []
+    for f, z, v, tau in zip(flights, zs, var, taus, strict=True):
+        v2 = v if v.ndim == 2 else np.stack([v, v], axis=1)
+        prior = (f.e_d, c * f.e_d_sigma, f.k, c * f.k_sigma)
+        theta, row = None, []
+        for t_p in sorted(s.plan_times):
+            idx = np.flatnonzero((f.t <= t_p + 1e-9) & (np.arange(f.t.size) < f.t.size - 1))
+            start = time.perf_counter()
+            fit = map_fit(f.t[idx], z[idx], v2[idx], prior, tau, s.gate_chi2, theta, dof)
+            seconds.append(time.perf_counter() - start)
+            theta = fit.theta
+            row.append(_point(f, t_p, idx, fit, v2[-1]))
+        per_flight.append(tuple(row))
+    summaries = tuple(summarize([pts[k] for pts in per_flight])
+                      for k in range(len(s.plan_times)))
+    if all(math.isfinite(f.own_e_d) and math.isfinite(f.own_k) for f in flights):
+        known = _known_coefficients(flights, zs, var, s, taus)
+        summaries = tuple(_with_crb_floor(_with_known(cs, [pts[k] for pts in known],
+                                                      [pts[k] for pts in per_flight]),
+                                          flights, var, taus)
+                          for k, cs in enumerate(summaries))
+    return BatchChain(summaries, tuple(per_flight), tuple(seconds))
