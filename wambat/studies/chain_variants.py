@@ -13,7 +13,11 @@ with the joint launch prior (×1, ×4, ×8 the other flights' covariance) and th
 prior alone (×1), with each flight's own coefficients (hindsight: the floor's state part);
 the batch MAP fit
 (`wambat.studies.chain_batch`) with the chain's noise, split per coordinate, with AR(1)
-correlated noise, and with the launch prior.
+correlated noise, and with the launch prior; the batch MAP estimator of
+`wambat.estimation.real_batch` with the chain's AR(1) noise (`batch_map`) and with the
+predictive Student's t prior (`batch_map_student`); the EKF chain with the predictive prior
+spread (`predictive_prior`) and with random-walk coefficients at the rate derived from the
+other flights' split fits (`coefficient_walk_loo`).
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ from collections.abc import Callable
 from dataclasses import asdict, replace
 from pathlib import Path
 
+from wambat.estimation.real_batch import batch_chain as batch_chain_map
 from wambat.estimation.real_chain import ChainFlight, ChainSettings, ChainSummary, run_chain
 from wambat.prediction.flight_data import DEFAULT_FLIGHT_DIR, load_flight_classes
 from wambat.prediction.real_flights import validate_class
@@ -46,6 +51,10 @@ def _known(flights: list[ChainFlight]) -> tuple[ChainSummary, ...]:
                          worst_error_m=c.worst_error_known_coefficients_m, mean_nis=nan,
                          mean_nees=nan, mean_prediction_nees=nan)
                  for c in run_chain(flights, ChainSettings())[0])
+
+
+def _map(student: bool = False, **changes) -> Variant:
+    return lambda flights: batch_chain_map(flights, ChainSettings(**changes), student).summaries
 
 
 def _batch(**changes) -> Variant:
@@ -78,6 +87,12 @@ VARIANTS: dict[str, Variant] = {
     "batch_per_coordinate": _batch(noise="per_coordinate"),
     "batch_ar1": _batch(noise="per_coordinate", ar1=True),
     "batch_launch_prior_1": _batch(launch_prior=1.0),
+    # the fourth pass (docs/estimation.md): the estimator the floor bounds, priors and walk
+    # rates derived from the other flights
+    "batch_map": _map(),                           # wambat.estimation.real_batch, AR(1)
+    "batch_map_student": _map(student=True),       # its prior the predictive Student's t
+    "predictive_prior": _ekf(predictive_prior=True),
+    "coefficient_walk_loo": _ekf(coefficient_walk_from_flights=True),
 }
 
 
