@@ -44,6 +44,7 @@ from wambat.planning.types import (
 from wambat.prediction import get_predictor
 from wambat.prediction.predictors import MAX_HORIZON
 from wambat.trajectory import StartState, Terminal, make_generator
+from wambat.trajectory.follow_through import magnitudes
 from wambat.trajectory.quartic import (
     QuarticGenerator,
     QuarticTrajectory,
@@ -119,6 +120,15 @@ class Planner:
         # the incoming flight by the compiled RK4 directly (`predict`)
         self._direct_rk4 = s.incoming_predictor == "rk4" and flight_kernel.available()
         self.stop_limits = StopLimits.of(config.arm)   # the arm's stop constraint (stopping.py)
+        # the chosen state's checks in one compiled call (`_plan_from`): their limits as arrays
+        self._chosen = _chosen_backend()
+        self._fast_checks = (isinstance(self.generator, QuarticGenerator)
+                             and not s.torque_check and self._chosen is not None)
+        self._plan_limits = _limits_array(self.limits)
+        self._stop_limits = _limits_array(self.stop_limits.joints)
+        self._stop_ranges = np.array(self.stop_limits.ranges, dtype=float)
+        self._stop_magnitudes = np.array([magnitudes(lim) for lim in self.stop_limits.joints])
+        self._quartic_tol = float(getattr(self.generator, "tol", 0.0))
 
     # ------------------------------------------------------------------ prediction
     def predict(self, state: ObjectState, t_star: float) -> PredictedObject:
@@ -282,12 +292,23 @@ class Planner:
 
     def _plan_from(self, space: StateSpace, region: Region, t0: float,
                    t_a: float) -> Plan | NoPlan:
+        """The chosen state's checks and the plan (line 17): the stop constraint's choice
+        (`stoppable_choice`), the trajectories' check, the torques when enabled, the stop
+        from the swing's end and its jerk (`check_stop`), the crossing of d under the
+        predictor. For the quartic generator the checks first run as one compiled call
+        (`chosen_numba.verdict`); when it passes every one, the trajectories are built
+        without their checks, else the Python checks below decide and word the reason."""
+        ch = region.choice
+        if ch is not None and self._fast_checks:
+            stage = self._verdict(space, ch.pose, ch.omega1, ch.omega2)
+            if stage == 0:
+                return self._plan_of(space, region, ch, t0, t_a,
+                                     self._quartics(space, ch.pose, ch.omega1, ch.omega2))
         ch = stoppable_choice(space, region, self.stop_limits)   # stopping.py
         if ch is None:
             return NoPlan(t0, Reason.NO_STOP, "no state of the region can stop within the limits")
         P = space.poses
-        p = ch.pose
-        phi, omega = P.phi[p], np.array([ch.omega1, ch.omega2])
+        phi, omega = P.phi[ch.pose], np.array([ch.omega1, ch.omega2])
         joints = []
         for k in range(2):
             traj = self._joint_plan(space.start[k], Terminal(float(phi[k]), float(omega[k])),
@@ -306,21 +327,47 @@ class Planner:
         stop = check_stop(self.stop_limits, joints, space.tau)   # stopping.py
         if not stop.ok:
             return NoPlan(t0, stop.reason, stop.detail)
+        return self._plan_of(space, region, ch, t0, t_a, (joints[0], joints[1]))
+
+    def _plan_of(self, space: StateSpace, region: Region, ch, t0: float, t_a: float,
+                 joints: tuple) -> Plan | NoPlan:
+        """The plan of a checked state `ch` (a `search.Choice`) with its trajectories, once
+        its crossing of d under the predictor is within `MAX_MISS`."""
+        P, p = space.poses, ch.pose
+        omega = np.array([ch.omega1, ch.omega2])
         hit = space.strike_one(p, omega)                       # the predictor itself
         miss = float(hit.crossing[0, 1] - space.target[1])
         if not abs(miss) <= MAX_MISS:
             return NoPlan(t0, Reason.NO_TASK, f"the chosen state's crossing misses d by "
                           f"{miss!r} m under the predictor")
         return Plan(
-            t0=t0, t_star=space.predicted.t, phi=phi.copy(), omega=omega, side=int(P.side[p]),
-            contact_offset=float(P.a[p]), contact_point=P.c[p].copy(), normal=P.n[p].copy(),
-            contact_angle=float(P.s[p]), object_at_t_star=space.predicted,
-            velocity_after=hit.v_after[0], spin_after=float(hit.spin_after[0]),
-            target=space.target.copy(), predicted_crossing=hit.crossing[0],
-            crossing_time=float(hit.t_cross[0]),
-            trajectory=ArmTrajectory(t_a, space.predicted.t, (joints[0], joints[1]),
+            t0=t0, t_star=space.predicted.t, phi=P.phi[p].copy(), omega=omega,
+            side=int(P.side[p]), contact_offset=float(P.a[p]), contact_point=P.c[p].copy(),
+            normal=P.n[p].copy(), contact_angle=float(P.s[p]),
+            object_at_t_star=space.predicted, velocity_after=hit.v_after[0],
+            spin_after=float(hit.spin_after[0]), target=space.target.copy(),
+            predicted_crossing=hit.crossing[0], crossing_time=float(hit.t_cross[0]),
+            trajectory=ArmTrajectory(t_a, space.predicted.t, joints,
                                      self.config.settings.generator),
             mode=region.mode, region_area=region.area, tries=1)
+
+    def _verdict(self, space: StateSpace, pose: int, omega1: float, omega2: float) -> int:
+        """`chosen_numba.verdict` of the state (pose, ω1, ω2) of `space`: the first stage of
+        `_plan_from`'s checks that fails, 0 when all pass."""
+        s0, s1 = space.start
+        start = np.array([[s0.angle, s0.velocity, s0.acceleration],
+                          [s1.angle, s1.velocity, s1.acceleration]], dtype=float)
+        return self._chosen.verdict(start, space.poses.phi[pose], np.array([omega1, omega2]),
+                                   space.tau, self._plan_limits, self._stop_limits,
+                                   self._stop_ranges, self._stop_magnitudes, self._quartic_tol)
+
+    def _quartics(self, space: StateSpace, pose: int, omega1: float, omega2: float) -> tuple:
+        """Both joints' quartics (59) to a state `_verdict` passed (ok, no flags)."""
+        phi = space.poses.phi[pose]
+        return tuple(QuarticTrajectory(
+            coefficients(space.start[k], Terminal(float(phi[k]), float(w)), space.tau),
+            space.tau, np.array(True), np.array(0, dtype=np.int64))
+            for k, w in enumerate((omega1, omega2)))
 
 
 def _quartic_one(generator: QuarticGenerator, start: StartState, terminal: Terminal,
@@ -333,6 +380,22 @@ def _quartic_one(generator: QuarticGenerator, start: StartState, terminal: Termi
                        generator.tol)
     return QuarticTrajectory(coefficients(start, terminal, float(tau)), float(tau),
                              np.array(reason == 0), np.array(reason, dtype=np.int64))
+
+
+def _chosen_backend():
+    """`chosen_numba` (the chosen state's checks compiled) when numba is installed, else None
+    (`_plan_from` then runs the Python checks only)."""
+    try:
+        from wambat.planning import chosen_numba
+    except ImportError:  # pragma: no cover - numba is a dependency
+        return None
+    return chosen_numba
+
+
+def _limits_array(limits) -> np.ndarray:
+    """(2, 4, 2) angle, velocity, acceleration, jerk ranges of two `JointLimits`."""
+    return np.array([[lim.angle, lim.velocity, lim.acceleration, lim.jerk] for lim in limits],
+                    dtype=float)
 
 
 def _feasible_window(s: np.ndarray, length: float, ds: float) -> tuple[float, float]:
