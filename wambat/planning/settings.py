@@ -14,6 +14,7 @@ import tomllib
 
 from wambat.errors import ConfigError, InputError
 from wambat.model.arm.drives import DRIVE_ARMATURE
+from wambat.prediction.predictors import MAX_HORIZON
 
 __all__ = ["INERTIA", "LIMITS", "MODES", "SECTION_BITS", "WINDOW", "PlannerSettings"]
 
@@ -57,6 +58,14 @@ class PlannerSettings:
     reuse_shift: float = 1e-3         # [m] a task table kept for a later cycle
                                       # while p(t*) moves at most this (0: never kept)
     armature: tuple[float, float] = DRIVE_ARMATURE  # [kg m²] drives' reflected inertia
+    # the chosen state's second-contact screen (`second_contact`): the bat's follow-through
+    # against the object's predicted post-impact flight, sampled after t*
+    second_contact_check: bool = False
+    second_contact_window: float = 0.3        # [s] after t* (the simulator watches 0.3 s)
+    second_contact_step: float = 1e-3         # [s] sampling step (refined where close)
+    second_contact_separation: float = 2e-3   # [m] gap that counts as separated
+    second_contact_clearance: float = 0.0     # [m] a later gap at most this is a contact
+    second_contact_alternates: int = 4        # other states of the region tried on failure
 
     def __post_init__(self) -> None:
         for name, choices in (("mode", MODES), ("inertia", INERTIA), ("limits", LIMITS),
@@ -68,15 +77,23 @@ class PlannerSettings:
                                  f"{', '.join(map(repr, choices))}")
         for name, lo in (("contact_samples", 2), ("scan_samples", 8), ("omega2_samples", 2),
                          ("omega1_intervals", 1), ("boundary_bisections", 0),
-                         ("task_grid", 1), ("max_tries", 1)):
+                         ("task_grid", 1), ("max_tries", 1),
+                         ("second_contact_alternates", 0)):
             value = getattr(self, name)
             if not isinstance(value, int) or value < lo:
                 raise InputError(f"{name} = {value!r} must be an integer >= {lo}")
         for name in ("tracking_step_fraction", "task_tolerance", "task_horizon", "delta_t",
-                     "min_swing"):
+                     "min_swing", "second_contact_window", "second_contact_step",
+                     "second_contact_separation"):
             value = float(getattr(self, name))
             if not value > 0.0:
                 raise InputError(f"{name} = {value!r} must be > 0")
+        if not float(self.second_contact_window) <= MAX_HORIZON:
+            raise InputError(f"second_contact_window = {self.second_contact_window!r} s must be "
+                             f"<= MAX_HORIZON = {MAX_HORIZON} s")
+        if not float(self.second_contact_clearance) >= 0.0:
+            raise InputError(f"second_contact_clearance = {self.second_contact_clearance!r} "
+                             "must be >= 0 [m]")
         if not float(self.reuse_shift) >= 0.0:
             raise InputError(f"reuse_shift = {self.reuse_shift!r} must be >= 0 [m]")
         if len(self.armature) != 2 or any(not float(x) >= 0.0 for x in self.armature):

@@ -44,6 +44,8 @@ class Reason(enum.Enum):
     NO_TASK = "no state satisfies the task constraint (53): the target is never bracketed"
     NO_TRAJECTORY = "the chosen state's trajectory failed the generator's check"
     NO_STOP = "the arm cannot stop after the chosen state within its limits and joint stops"
+    SECOND_CONTACT = ("the bat touches the object again after the strike (the planner's own "
+                      "model) for every state tried")
 
 
 @dataclass(frozen=True)
