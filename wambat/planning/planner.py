@@ -29,6 +29,7 @@ from wambat.planning.boundary import Boundary, boundary_of, contact_samples
 from wambat.planning.poses import feasible_poses, joint_ranges, scan_angles
 from wambat.planning.reuse import TableReuse
 from wambat.planning.search import Region, paper_search, region_search
+from wambat.planning.second_contact import Screen
 from wambat.planning.settings import PlannerSettings
 from wambat.planning.states import StateSpace
 from wambat.planning.stopping import StopLimits, check_stop, stoppable_choice, stoppable_space
@@ -60,7 +61,8 @@ MAX_SPIN = 2000.0     # [rad/s] likewise for the spin
 MAX_MISS = 1e-3       # [m] a plan's crossing of d under the predictor, checked before return
 # how far a cycle got, to report the constraint that emptied Ξ (later = more informative)
 _PROGRESS = [Reason.T_STAR_PAST, Reason.OUT_OF_REACH, Reason.NO_POSE, Reason.NO_OMEGA2,
-             Reason.NO_OMEGA1, Reason.NO_TASK, Reason.NO_TRAJECTORY, Reason.NO_STOP]
+             Reason.NO_OMEGA1, Reason.NO_TASK, Reason.NO_TRAJECTORY, Reason.NO_STOP,
+             Reason.SECOND_CONTACT]
 
 
 @dataclass(frozen=True, eq=False)
@@ -120,6 +122,7 @@ class Planner:
         # the incoming flight by the compiled RK4 directly (`predict`)
         self._direct_rk4 = s.incoming_predictor == "rk4" and flight_kernel.available()
         self.stop_limits = StopLimits.of(config.arm)   # the arm's stop constraint (stopping.py)
+        self.second_contact = Screen.of(config)   # None when off (second_contact.py)
         # the chosen state's checks in one compiled call (`_plan_from`): their limits as arrays
         self._chosen = _chosen_backend()
         self._fast_checks = (isinstance(self.generator, QuarticGenerator)
@@ -288,7 +291,22 @@ class Planner:
         region = SEARCHES[self.config.settings.mode](space)
         if region.choice is None:
             return NoPlan(t0, _empty_reason(region), f"t* = {pred.t:.4f} s", 0)
-        return self._plan_from(space, region, t0, t_a)
+        return self._screened(space, region, t0, t_a)
+
+    def _screened(self, space: StateSpace, region: Region, t0: float,
+                  t_a: float) -> Plan | NoPlan:
+        """`_plan_from`, its plan checked for a second contact in the planner's own model
+        (`second_contact.Screen.first_clear`: the next states of the region when it fails;
+        none clears: `Reason.SECOND_CONTACT`)."""
+        plan = self._plan_from(space, region, t0, t_a)
+        if self.second_contact is None or not isinstance(plan, Plan):
+            return plan
+        clear, checks = self.second_contact.first_clear(
+            plan, space, region, lambda other: self._plan_from(space, other, t0, t_a))
+        if clear is None:
+            return NoPlan(t0, Reason.SECOND_CONTACT, f"t* = {space.predicted.t:.4f} s: "
+                          f"{len(checks)} states touch the object again after the strike")
+        return clear
 
     def _plan_from(self, space: StateSpace, region: Region, t0: float,
                    t_a: float) -> Plan | NoPlan:
