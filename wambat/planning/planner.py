@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from wambat.config import JointLimits, ObjectConfig
+from wambat.config import GRAVITY, JointLimits, ObjectConfig
 from wambat.errors import InputError
 from wambat.model.arm import Arm
 from wambat.model.flight.spin_decay import decayed_rotation, mean_spin
@@ -59,6 +59,7 @@ SEARCHES = {"paper": paper_search, "region": region_search}
 MAX_SPEED = 50.0      # [m/s] above any thrown object's speed: an estimate this fast is junk
 MAX_SPIN = 2000.0     # [rad/s] likewise for the spin
 MAX_MISS = 1e-3       # [m] a plan's crossing of d under the predictor, checked before return
+T_STAR_SAMPLES = 401  # times of the incoming flight where line 7's t* is looked for
 # how far a cycle got, to report the constraint that emptied Ξ (later = more informative)
 _PROGRESS = [Reason.T_STAR_PAST, Reason.OUT_OF_REACH, Reason.NO_POSE, Reason.NO_OMEGA2,
              Reason.NO_OMEGA1, Reason.NO_TASK, Reason.NO_TRAJECTORY, Reason.NO_STOP,
@@ -132,6 +133,9 @@ class Planner:
         self._stop_ranges = np.array(self.stop_limits.ranges, dtype=float)
         self._stop_magnitudes = np.array([magnitudes(lim) for lim in self.stop_limits.joints])
         self._quartic_tol = float(getattr(self.generator, "tol", 0.0))
+        # line 7's first t*: the incoming flight's samples, compiled for "rk4"
+        self._t_samples = np.linspace(0.0, s.task_horizon, T_STAR_SAMPLES)
+        self._t_star_kernel = _t_star_backend() if self._direct_rk4 else None
 
     # ------------------------------------------------------------------ prediction
     def predict(self, state: ObjectState, t_star: float) -> PredictedObject:
@@ -160,13 +164,24 @@ class Planner:
         return PredictedObject(t=float(t_star), position=p[0], velocity=v[0],
                                theta=theta, omega=omega)
 
-    def initial_t_star(self, state: ObjectState, arm: ArmState, t_a: float) -> float | None:
+    def initial_t_star(self, state: ObjectState, arm: ArmState, t_a: float,
+                       compiled: bool = True) -> float | None:
         """Line 7: the running plan's t*, else when the object reaches x = batting_x (−inf
-        when it has passed that line already, None when it never reaches it)."""
+        when it has passed that line already, None when it never reaches it): the first
+        sign change of x − batting_x over `T_STAR_SAMPLES` times of the incoming predictor,
+        interpolated linearly. For "rk4" the samples in one compiled call
+        (`t_star_numba.first_reach`, the predictor's numbers; compiled=False: the predictor)."""
         if arm.running is not None and arm.running.t_end > t_a:
             return float(arm.running.t_end)
         o, s = self.config.obj, self.config.settings
-        t = np.linspace(0.0, s.task_horizon, 401)
+        t = self._t_samples
+        if compiled and self._t_star_kernel is not None:
+            status, i, d0, d1 = self._t_star_kernel.first_reach(
+                state.position, state.velocity, state.omega, o.e_d, o.e_m, GRAVITY, t,
+                s.batting_x)
+            if status:     # 1 never reached, 2 not finite, 3 past the line and moving away
+                return (None, math.nan, -math.inf)[status - 1]
+            return float(state.t + t[i] + (t[i + 1] - t[i]) * d0 / (d0 - d1))
         p, _ = self.predictor.predict(state.position, state.velocity, state.omega, o.e_d,
                                       o.e_m, t)
         if not np.all(np.isfinite(p)):
@@ -408,6 +423,15 @@ def _chosen_backend():
     except ImportError:  # pragma: no cover - numba is a dependency
         return None
     return chosen_numba
+
+
+def _t_star_backend():
+    """`t_star_numba` (line 7's samples compiled) when numba is installed, else None."""
+    try:
+        from wambat.planning import t_star_numba
+    except ImportError:  # pragma: no cover - numba is a dependency
+        return None
+    return t_star_numba
 
 
 def _limits_array(limits) -> np.ndarray:
