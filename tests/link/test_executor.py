@@ -45,7 +45,7 @@ def test_a_refused_segment_leaves_the_plan_untouched(executor):
 def test_watchdog_stop_from_mid_swing_is_within_limits_by_the_dense_referee(arm, executor):
     """Stops from many points of a fast swing: each passes the dense check (10 kHz, refined)
     at once, ends at rest, and comes to rest no later than the swing's own follow-through
-    (which is kept where it ends sooner than any passing deceleration)."""
+    (which is kept after t*: it is the same law's stop, so no stop ends sooner)."""
     seg = swing(executor.reference(0.0), 0.0, speed=(1.0, 3.0), tau=0.35, follow=0.45)
     assert executor.submit(seg, 0.0).ok
     plan_end = executor.end

@@ -22,8 +22,11 @@ CPU time (`time.thread_time_ns`, its own cost given beside) of `decode` (framing
 unpacking) and `Executor.submit` (continuity, the compiled check of the whole motion,
 installation) for `--segments` streamed segments; on a machine shared with other work it is
 the figure that does not depend on waiting for a core. `--realtime N` runs the server's
-threads and this client under SCHED_FIFO priority N (as a real-time arm loop runs) where
-the process may.
+threads under SCHED_FIFO priority N (as a real-time arm loop runs) where the process may,
+and the client too unless `--client-realtime M` gives its own (the client then also locks
+its memory and freezes its warm-up objects out of the collector: `wambat.link.realtime`).
+While streaming the client never sends a stale plan: one whose t_a lies less than
+`--min-lead` ahead of the arm's clock as it would leave is re-planned (`replanned_stale`).
 
 `--breakdown` times each step of every round trip (`wambat.link.trace`: the server keeps
 its steps' CLOCK_MONOTONIC times, the client its own, matched by sequence): the client's
@@ -53,7 +56,7 @@ import numpy as np
 
 from wambat.cli._args import count
 from wambat.errors import InputError, StateError
-from wambat.link.client import ArmClient
+from wambat.link.client import MIN_LEAD, ArmClient
 from wambat.link.executor import Executor
 from wambat.link.protocol import (
     SIZES,
@@ -65,6 +68,7 @@ from wambat.link.protocol import (
     decode,
     encode,
 )
+from wambat.link.realtime import FIFO_MAX, GcPauses, enter_realtime, quiet_collector
 from wambat.link.safety import SafetyLimits, check_motion
 from wambat.link.segment import Motion, SwingSegment, hold
 from wambat.link.server import BUSY_POLL_MAX, ArmServer
@@ -154,9 +158,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--server", default="process",
                         help="where the arm server runs: process (its own, as deployed) or "
                              "thread (in this process, sharing its GIL)")
-    parser.add_argument("--realtime", type=count(0, 49), default=0,
-                        help="SCHED_FIFO priority of the server's threads and the client (0: "
-                             "ordinary scheduling)")
+    parser.add_argument("--realtime", type=count(0, FIFO_MAX), default=0,
+                        help="SCHED_FIFO priority of the server's threads (0: ordinary "
+                             "scheduling); the client's too unless --client-realtime says")
+    parser.add_argument("--client-realtime", type=count(0, FIFO_MAX), default=None,
+                        help="the client's SCHED_FIFO priority, with its memory locked "
+                             "(mlockall) and its warm-up objects frozen out of the collector "
+                             "(0: none of it; default: --realtime's)")
+    parser.add_argument("--min-lead", type=float, default=MIN_LEAD,
+                        help="while streaming, a plan whose t_a lies less than this ahead of "
+                             "the arm's clock when it would be sent is re-planned [s]")
     parser.add_argument("--switch-interval", type=float, default=SWITCH_INTERVAL,
                         help="Python's thread switch interval during the run [s] (server, "
                              "client and simulated arm share this process and its GIL)")
@@ -280,53 +291,72 @@ def breakdown(client_steps: list[list[int]], server_rows: np.ndarray) -> dict:
 
 
 def stream(arm: Arm, client: ArmClient, seconds: float, rate: float,
-           lead: float = LEAD) -> dict:
+           lead: float = LEAD, min_lead: float = MIN_LEAD) -> dict:
     """Stream segments at `rate` Hz for `seconds` in real time without waiting for answers
-    (read as they arrive), each from t_a = now + lead [s]. As a planner must, the stand-in
-    plans from what the arm runs: after a refusal it re-plans from the last accepted segment.
-    Counts from the arm's signed answers (each carries the sequence of the segment the arm
-    runs): sent, answered (each message gets a signed answer), accepted, refused (by verdict),
-    lost (sent but never run: refused or unanswered), reordered. Only the last
-    `KEPT_SEGMENTS` segments are kept for re-planning (answers come within milliseconds): keeping
-    every one made the client's own garbage collector stop it for ~80 ms twice a minute, longer
-    than any lead, and the late segments were counted as the link's."""
+    (read as they arrive), each planned from t_a = now + lead [s] and sent only if its t_a
+    still lies `min_lead` ahead of the arm's clock as it leaves (`ArmClient.send_planned`:
+    a stale plan is re-planned from the current clock and counted, never sent). As a planner
+    must, the stand-in plans from what the arm runs: after a refusal it re-plans from the
+    last accepted segment. Counts from the arm's signed answers (each carries the sequence of
+    the segment the arm runs): sent, answered (each message gets a signed answer), accepted,
+    refused (by verdict), lost (sent but never run: refused or unanswered), reordered,
+    replanned_stale and skipped_stale, and the client's collector pauses during the stream.
+
+    Before the first send the client's objects are frozen out of the collector
+    (`realtime.quiet_collector`): a full collection of the whole process stopped the client
+    for 70-170 ms of CPU about once a minute, and the segment planned meanwhile reached the
+    arm late (docs/arm-link.md). The bookkeeping holds ints, and only the last
+    `KEPT_SEGMENTS` segments for re-planning."""
     planner = SwingStream(arm, HOME, AWAY, motion=at_rest(client), lead=lead)
     rest = planner.motion
+    planner.next(client.arm_time())                 # warm: every code path of a cycle
     period = 1.0 / rate
-    start = time.monotonic()
     sent: dict[int, SwingSegment] = {}            # the last KEPT_SEGMENTS, by sequence
-    sequences: list[int] = []
-    answers: list[tuple[Verdict, int]] = []
+    sequences: list[int] = []                     # ints: nothing the collector must trace
+    verdicts: list[int] = []
+    running: list[int] = []                       # the sequence the arm runs, per answer
+    stale_before = (client.replanned_stale, client.skipped_stale)
 
     def record(status: Status) -> None:
-        answers.append((status.verdict, status.segment))
+        verdicts.append(int(status.verdict))
+        running.append(status.segment)
         if status.verdict is not Verdict.ACCEPTED:     # the arm runs its last accepted segment
             planner.motion = sent[status.segment].motion() if status.segment in sent else rest
 
-    k = 0
-    while (now := time.monotonic()) - start < seconds:
-        segment = planner.next(client.arm_time())
-        sequence = client.send(segment)
-        sent[sequence] = segment
-        sequences.append(sequence)
-        if len(sent) > KEPT_SEGMENTS:
-            del sent[next(iter(sent))]
-        planner.accepted(segment)                 # assumed until an answer says otherwise
-        for _, status in client.poll():
-            record(status)
-        k += 1
-        delay = start + k * period - time.monotonic()
-        if delay > 0.0:
-            time.sleep(delay)
-    while len(answers) < len(sequences):
-        record(client.receive())
-    accepted = [seq for verdict, seq in answers if verdict is Verdict.ACCEPTED]
-    refused = Counter(v.name for v, _ in answers if v is not Verdict.ACCEPTED)
-    return {"seconds": seconds, "rate_hz": rate, "lead_s": lead, "sent": len(sequences),
-            "answered": len(answers), "accepted": len(accepted), "refused": dict(refused),
-            "lost": len(set(sequences) - set(accepted)),
-            "reordered": int(np.sum(np.diff(accepted) <= 0)) if len(accepted) > 1 else 0,
-            "elapsed_s": now - start}
+    quiet_collector()
+    with GcPauses() as pauses:
+        start = time.monotonic()
+        k = 0
+        while (now := time.monotonic()) - start < seconds:
+            planned = client.send_planned(planner.next, min_lead)
+            if planned is not None:
+                sequence, segment = planned
+                sent[sequence] = segment
+                sequences.append(sequence)
+                if len(sent) > KEPT_SEGMENTS:
+                    del sent[next(iter(sent))]
+                planner.accepted(segment)             # assumed until an answer says otherwise
+            for _, status in client.poll():
+                record(status)
+            k += 1
+            delay = start + k * period - time.monotonic()
+            if delay > 0.0:
+                time.sleep(delay)
+        while len(verdicts) < len(sequences):
+            record(client.receive())
+    ok = int(Verdict.ACCEPTED)
+    accepted = [seq for verdict, seq in zip(verdicts, running, strict=True) if verdict == ok]
+    refused = Counter(Verdict(v).name for v in verdicts if v != ok)
+    lost = len(set(sequences) - set(accepted))
+    reordered = int(np.sum(np.diff(accepted) <= 0)) if len(accepted) > 1 else 0
+    return {"seconds": seconds, "rate_hz": rate, "lead_s": lead, "min_lead_s": min_lead,
+            "cycles": k, "sent": len(sequences), "answered": len(verdicts),
+            "accepted": len(accepted), "refused": dict(refused), "lost": lost,
+            "reordered": reordered,
+            "replanned_stale": client.replanned_stale - stale_before[0],
+            "skipped_stale": client.skipped_stale - stale_before[1],
+            "all_sent_ran_in_order": lost == 0 and reordered == 0,
+            "client_gc": pauses.summary(), "elapsed_s": now - start}
 
 
 def run(args: argparse.Namespace, progress_enabled: bool) -> dict:
@@ -432,17 +462,6 @@ def parse_and_check(arm: Arm, n: int, key: bytes = BENCH_KEY) -> dict:
             "clock_cost_us": float(np.median(empty)) / 1e3}
 
 
-def _realtime(priority: int) -> bool:
-    """This thread under SCHED_FIFO `priority` (0: leave it); whether that took."""
-    if priority <= 0:
-        return False
-    try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
-        return True
-    except (OSError, AttributeError):
-        return False
-
-
 def _measure(arm: Arm, address, args: argparse.Namespace, progress: bool) -> dict:
     out: dict = {}
     with ArmClient(address, BENCH_KEY) as client:
@@ -451,7 +470,7 @@ def _measure(arm: Arm, address, args: argparse.Namespace, progress: bool) -> dic
     if args.stream_seconds > 0.0:
         with ArmClient(address, BENCH_KEY) as client:
             out["stream"] = stream(arm, client, float(args.stream_seconds), float(args.rate),
-                                   float(args.lead))
+                                   float(args.lead), float(args.min_lead))
     return out
 
 
@@ -529,7 +548,8 @@ def _own_process(arm: Arm, args: argparse.Namespace, progress: bool) -> dict:
     out["server"] = {k: counters.get(k) for k in ("ticks", "late_ticks", "refused",
                                                   "watchdog_stops", "dropped_replies",
                                                   "realtime_threads", "switch_interval_s",
-                                                  "check_disagreements", "error")}
+                                                  "check_disagreements", "memory_locked",
+                                                  "gc", "error")}
     out["_trace"] = np.asarray(counters.get("trace", []), dtype=np.int64).reshape(-1, 1 + len(Step))
     return out
 
@@ -540,8 +560,12 @@ MODES = {"process": _own_process, "thread": _in_process}
 def _run(arm: Arm, args: argparse.Namespace, progress_enabled: bool) -> dict:
     if args.server not in MODES:
         raise InputError(f"--server {args.server!r} is unknown; valid: {', '.join(MODES)}")
-    if not 0 <= int(args.realtime) <= 49:
-        raise InputError(f"--realtime {args.realtime!r} must lie in [0, 49]")
+    for name in ("realtime", "client_realtime"):
+        value = getattr(args, name)
+        if value is not None and not 0 <= int(value) <= FIFO_MAX:
+            raise InputError(f"--{name.replace('_', '-')} {value!r} must lie in [0, {FIFO_MAX}]")
+    if not (math.isfinite(float(args.min_lead)) and float(args.min_lead) >= 0.0):
+        raise InputError(f"--min-lead {args.min_lead!r} must be a finite number >= 0 [s]")
     if not 0.0 <= float(args.busy_poll) <= BUSY_POLL_MAX:
         raise InputError(f"--busy-poll {args.busy_poll!r} must lie in [0, {BUSY_POLL_MAX:g}] [s]")
     out: dict = {"server_mode": args.server, "switch_interval_s": float(args.switch_interval),
@@ -551,7 +575,12 @@ def _run(arm: Arm, args: argparse.Namespace, progress_enabled: bool) -> dict:
                              "bytes": PAPER_PACKET_BYTES},
                  "load_average_before": list(os.getloadavg())}
     out["parse_and_check"] = parse_and_check(arm, max(int(args.segments), 1))
-    out["client_realtime"] = _realtime(int(args.realtime))
+    client_priority = int(args.realtime if args.client_realtime is None
+                          else args.client_realtime)
+    state = enter_realtime(client_priority)
+    out["client_realtime"] = {"priority": client_priority, "fifo": state.fifo,
+                              "memory_locked": state.memory_locked,
+                              "collector_frozen": state.collector_frozen}
     out.update(MODES[args.server](arm, args, progress_enabled))
     trace = out.pop("_trace")
     steps = out["latency"].pop("client_steps", None)

@@ -12,6 +12,12 @@ Latency options (docs/arm-link.md, "latency"): `--switch-interval` (Python's thr
 interval in this process, default SWITCH_INTERVAL: how long the network thread can wait for
 the GIL while the control thread's backend runs Python), `--busy-poll S`, `--pin NET
 CONTROL`, and `--trace N` (each step's time of the first N segments, in the `--json` output).
+
+Once the server is built (its kernels warmed), every object alive is frozen out of Python's
+collector (`wambat.link.realtime.quiet_collector`): a full collection of the whole process
+takes 70-170 ms here, which would hold a segment past its t_a. With `--realtime N` the
+process's memory is also locked (`mlockall`). The counters report the collector's pauses
+while serving (`gc`) and whether the memory was locked.
 """
 
 from __future__ import annotations
@@ -27,6 +33,7 @@ from pathlib import Path
 from wambat.cli._args import count, real
 from wambat.errors import InputError
 from wambat.link.protocol import check_key
+from wambat.link.realtime import GcPauses, lock_memory, quiet_collector
 from wambat.link.safety import DEFAULT_METHOD, METHODS
 from wambat.link.server import BUSY_POLL_MAX, CLOCKS, DEFAULT_WATCHDOG, REALTIME_MAX, ArmServer
 from wambat.model.arm import load_arm
@@ -118,7 +125,9 @@ def run(args: argparse.Namespace) -> dict:
                        busy_poll=args.busy_poll,
                        pin=tuple(args.pin) if args.pin is not None else None)
     sys.setswitchinterval(args.switch_interval)
-    with server:
+    memory_locked = lock_memory() if args.realtime else False
+    quiet_collector()
+    with GcPauses() as pauses, server:
         end = time.monotonic() + (args.duration if args.duration > 0.0 else math.inf)
         try:
             while (left := end - time.monotonic()) > 0.0:
@@ -134,5 +143,6 @@ def run(args: argparse.Namespace) -> dict:
             "watchdog_stops": s.watchdog_stops, "connections": s.connections,
             "dropped_replies": s.dropped_replies, "realtime_threads": s.realtime_threads,
             "faults": s.faults, "switch_interval_s": sys.getswitchinterval(),
+            "memory_locked": memory_locked, "gc": pauses.summary(),
             "check_disagreements": server.executor.disagreements,   # fast vs reference
             **({"trace": server.trace_rows().tolist()} if args.trace else {})}

@@ -5,6 +5,13 @@ heartbeat's signed `Status`, and sends `SwingSegment`s (eq. (59)'s quartic of bo
 from t_a, with t* and the follow-through) with strictly increasing sequence numbers. It can
 send without waiting (the server answers every message; `receive` reads the answers) or
 `request` and wait for the verdict. All waits are bounded by `timeout`.
+
+A client is honest about time the way a real planner must be: `send_planned` plans a segment
+from the arm's clock now and, if the planning took so long that its t_a has come closer than
+`min_lead` to the arm's clock when it would leave, does not send it: it re-plans from the
+current clock (counted in `replanned_stale`; after `attempts` stale plans in a row the
+cycle sends nothing, counted in `skipped_stale`). The arm's own timing check (t_a not before
+its next tick) stays as it is; this keeps a late plan from reaching it.
 """
 
 from __future__ import annotations
@@ -12,10 +19,11 @@ from __future__ import annotations
 import math
 import socket
 import time
+from collections.abc import Callable
 
 import numpy as np
 
-from wambat.errors import StateError
+from wambat.errors import InputError, StateError
 from wambat.link.protocol import (
     HEADER,
     SIZES,
@@ -37,13 +45,14 @@ from wambat.model.arm.drives import CONTROL_PERIOD
 __all__ = ["ArmClient", "parse_address", "segment_from_plan", "segment_with_follow_through"]
 
 DEFAULT_TIMEOUT = 1.0   # [s] longest wait for a reply
+MIN_LEAD = 2 * CONTROL_PERIOD   # [s] least t_a − arm clock at the send: the arm's next tick
+                                # may be one period away, and the bytes must get there first
+STALE_ATTEMPTS = 3      # plans tried per cycle before the cycle sends nothing
 SYNC_ROUNDS = 5         # heartbeat round trips of a clock synchronization
 
 
 def parse_address(url: str) -> tuple[str, int]:
     """("host", port) from "tcp://HOST:PORT" (InputError otherwise)."""
-    from wambat.errors import InputError
-
     prefix = "tcp://"
     host, _, port = url[len(prefix):].rpartition(":") if url.startswith(prefix) else ("", "", "")
     if not host or not port.isdigit() or not 0 < int(port) < 65536:
@@ -56,8 +65,6 @@ def segment_from_plan(trajectory, follow_through: float) -> SwingSegment:
     and two quartic joints with `.coefficients` (5,) (the planner's `ArmTrajectory` of the
     quartic generator, eq. (59)); follow_through: T_f [s]. Generators without coefficients
     (ruckig, the MPC) cannot be carried by this message: InputError naming the generator."""
-    from wambat.errors import InputError
-
     joints = getattr(trajectory, "joints", ())
     coefficients = [getattr(j, "coefficients", None) for j in joints]
     if len(joints) != 2 or any(c is None or np.shape(c) != (5,) for c in coefficients):
@@ -104,6 +111,8 @@ class ArmClient:
         self.offset = 0.0            # arm time − local monotonic time [s]
         self.last_status: Status | None = None
         self.acknowledged = -1       # the sequence field of the last status: last accepted
+        self.replanned_stale = 0     # plans not sent: t_a too close when they would leave
+        self.skipped_stale = 0       # cycles whose every plan was stale: nothing sent
         self.sync()
 
     def __enter__(self) -> ArmClient:
@@ -144,6 +153,25 @@ class ArmClient:
         not finite or not t_a < t*, T_f > 0 raises `SwingSegment.validated`'s InputError."""
         self.sock.sendall(self.message(content))
         return self.sequence
+
+    def send_planned(self, plan: Callable[[float], SwingSegment], min_lead: float = MIN_LEAD,
+                     attempts: int = STALE_ATTEMPTS) -> tuple[int, SwingSegment] | None:
+        """Plan from the arm's clock now (`plan(arm_time) -> SwingSegment`) and send the
+        segment if its t_a still lies at least `min_lead` [s] ahead of the arm's clock as it
+        leaves; else re-plan from the current clock (`replanned_stale` += 1), at most
+        `attempts` plans. Returns (sequence, segment) as sent, or None when every plan was
+        stale (`skipped_stale` += 1: nothing sent this cycle)."""
+        if not (math.isfinite(min_lead) and min_lead >= 0.0):
+            raise InputError(f"min_lead = {min_lead!r} must be a finite number >= 0 [s]")
+        if not (isinstance(attempts, int) and attempts >= 1):
+            raise InputError(f"attempts = {attempts!r} must be an integer >= 1")
+        for _ in range(attempts):
+            segment = plan(self.arm_time())
+            if segment.t_a - self.arm_time() >= min_lead:
+                return self.send(segment), segment
+            self.replanned_stale += 1
+        self.skipped_stale += 1
+        return None
 
     def message(self, content: SwingSegment | Heartbeat | SimRequest) -> bytes:
         """The next message's bytes (the sequence moves on): what `send` sends."""

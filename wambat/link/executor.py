@@ -4,11 +4,14 @@
 faster than real time): it holds the running `Motion`, answers `reference(t)` at each 500 Hz
 tick, installs a received segment from its t_a after `check_segment` (as ros2_control's
 joint trajectory controller replaces a running trajectory from the new one's start time),
-and on `stop(t)` replaces the rest of the plan with the fastest rest motion from the
-reference state at t that passes the same checks (a bounded deceleration: every limit of
-`SafetyLimits` holds along it). If no duration of `STOP_DURATIONS` shorter than what remains
-of the running motion passes, the running motion is kept: it was checked before it ran and
-ends at rest within the limits.
+and on `stop(t)` replaces the rest of the plan with the arm's one stop law from the
+reference state at t: the follow-through law (`wambat.trajectory.follow_through`, the
+time-optimal jerk-limited stop within each joint's acceleration and jerk limits; the law the
+planner's stop constraint and the simulated arm use; `segment.stop_motion`), checked whole
+by the same checks as a segment (every limit of `SafetyLimits`, the joint stops, the
+torques at every tick, at rest at the end) before it is installed. If it fails them, or if
+the running motion comes to rest no later, the running motion is kept: it was checked
+before it ran and ends at rest within the limits (the hold fallback).
 
 `submit_message` is `submit` on a segment message's bytes (authenticated) by the compiled
 checks of `wambat.link.segment_check`, the server's fast path: the same checks and verdicts,
@@ -32,7 +35,7 @@ from wambat.link.safety import (
     check_motion,
     check_segment,
 )
-from wambat.link.segment import Motion, SwingSegment, hold, rest_motion
+from wambat.link.segment import Motion, SwingSegment, hold, stop_motion
 from wambat.link.segment_check import (
     MOTION_BREAKS,
     MOTION_PIECES,
@@ -44,9 +47,8 @@ from wambat.link.segment_check import (
     stop_magnitudes,
 )
 
-__all__ = ["STOP_DURATIONS", "Executor", "StopOutcome"]
+__all__ = ["Executor", "StopOutcome"]
 
-STOP_DURATIONS = tuple(np.round(0.05 * 1.25 ** np.arange(20), 4))   # [s] 0.05 ... 3.5 tried
 MOVING = 1e-9   # |velocity|, |acceleration| above which the reference counts as moving
 ACCEPTED = SafetyCheck(Verdict.ACCEPTED)
 _T_A = struct.Struct("<d")      # a segment's t_a, the body's first f64
@@ -55,11 +57,14 @@ _T_A = struct.Struct("<d")      # a segment's t_a, the body's first f64
 @dataclass(frozen=True)
 class StopOutcome:
     """What `stop` did: time to rest [s] (0: already at rest), when the arm is at rest
-    [arm time, s], and whether the running motion was kept (it came to rest sooner)."""
+    [arm time, s], whether the running motion was kept (it came to rest no later, or the
+    law's stop failed the checks) and, if so, why the law's stop was not taken ("" when it
+    was)."""
 
     duration: float
     end: float
     kept: bool = False
+    reason: str = ""
 
 
 class Executor:
@@ -177,18 +182,21 @@ class Executor:
         self._install(segment.motion())
 
     def stop(self, t: float) -> StopOutcome:
-        """Bring the arm to rest from arm time t: the shortest passing rest motion."""
+        """Bring the arm to rest from arm time t [s]: the follow-through law's stop from the
+        reference state at t, checked whole before it is installed (module docstring)."""
         angle, velocity, acceleration = self.reference(t)
         if max(np.max(np.abs(velocity)), np.max(np.abs(acceleration))) <= MOVING:
             self._install(hold(t, angle))
             return StopOutcome(0.0, t)
-        for duration in STOP_DURATIONS:
-            if t + duration >= self.end:
-                break
-            motion = rest_motion(t, angle, velocity, acceleration, float(duration))
-            if check_motion(self.arm, motion, self.limits, self.method).verdict is \
-                    Verdict.ACCEPTED:
-                self._install(motion)
-                self.stops += 1
-                return StopOutcome(float(duration), motion.end)
-        return StopOutcome(self.end - t, self.end, kept=True)
+        motion = stop_motion(t, angle, velocity, acceleration)
+        if motion.end >= self.end:
+            return StopOutcome(self.end - t, self.end, kept=True,
+                               reason="the running motion is at rest no later")
+        check = check_motion(self.arm, motion, self.limits, self.method)
+        if not check.ok:
+            return StopOutcome(self.end - t, self.end, kept=True,
+                               reason=f"the law's stop fails: {check.verdict.name} "
+                                      f"{check.detail}")
+        self._install(motion)
+        self.stops += 1
+        return StopOutcome(motion.duration, motion.end)

@@ -32,7 +32,7 @@ from wambat.errors import InputError
 from wambat.trajectory.follow_through import JointStop, stop_pieces
 
 __all__ = ["Motion", "SwingSegment", "arm_stop_limits", "hold", "rest_coefficients",
-           "rest_motion"]
+           "rest_motion", "stop_motion"]
 
 
 @functools.cache
@@ -148,6 +148,24 @@ def rest_motion(t0: float, angle: np.ndarray, velocity: np.ndarray,
     c = rest_coefficients(angle, velocity, acceleration, duration)       # (2, 5)
     end = _evaluate(c, np.full(2, float(duration)))[0]
     return Motion(float(t0), np.array([0.0, float(duration)]), c[None], end)
+
+
+def stop_motion(t0: float, angle: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray,
+                limits: Sequence[JointLimits] | None = None) -> Motion:
+    """The follow-through law's stop (`wambat.trajectory.follow_through.stop_pieces`: each
+    joint's time-optimal jerk-limited stop to θ̇ = θ̈ = 0 within its acceleration and jerk
+    limits, default `arm_stop_limits()`) from the state (2,) each at arm time t0 [s], as a
+    `Motion`: the stop's pieces on common breaks, then a hold at the stop angles. The
+    watchdog's stop; the same law as a segment's follow-through (`SwingSegment.motion`)."""
+    theta, omega, alpha = (np.asarray(v, dtype=float).reshape(2).tolist()
+                           for v in (angle, velocity, acceleration))
+    breaks, pieces = stop_pieces(theta, omega, alpha, limits or arm_stop_limits())
+    if not pieces:                                   # both joints already at rest
+        return hold(t0, np.array(theta))
+    u = breaks[-1] - breaks[-2]
+    end = [(((c4 * u + c3) * u + c2) * u + c1) * u + c0 for c0, c1, c2, c3, c4 in pieces[-1]]
+    return Motion(float(t0), np.array(breaks), np.array(pieces, dtype=float).reshape(-1, 2, 5),
+                  np.array(end))
 
 
 def _ratio(a: float, b: float) -> float:

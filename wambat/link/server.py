@@ -168,10 +168,9 @@ class ArmServer:
         self._epoch = time.monotonic()
         self._tick_time = 0.0          # arm time of the last tick commanded
         self._last_message: float | None = None   # arm time of the last authentic message
-        self._disconnected = False
         self._last_sequence = -1
         self._running_sequence = 0     # the segment the arm runs (0: none yet)
-        self._reference = (np.zeros(2), np.zeros(2))
+        self._reference = (np.array(angle, dtype=float), np.zeros(2))   # the start hold
         self._threads = [threading.Thread(target=self._network, name="arm-link", daemon=True)]
         if self._simclock is None:
             self._threads.append(threading.Thread(target=self._control, name="arm-control",
@@ -257,15 +256,9 @@ class ArmServer:
                 ex = self.executor
                 stalled = (self._last_message is not None
                            and t - self._last_message > self.watchdog)
-                if (stalled or self._disconnected) and ex.moving(t):
-                    outcome = ex.stop(t)
-                    self.stats.watchdog_stops += 1
-                    LOGGER.warning("watchdog at t = %.3f s (%s): rest in %.3f s%s", t,
-                                   "disconnected" if self._disconnected else "stream stalled",
-                                   outcome.duration,
-                                   " (the running motion ends sooner)" if outcome.kept else "")
-                    self._last_message = None
-                self._disconnected = False
+                if stalled and ex.moving(t):
+                    self._watchdog_stop(t, "stream stalled")
+                self._last_message = None if stalled else self._last_message
                 angle, velocity, acceleration = ex.reference(t)
                 ex.prune(t)
                 self._tick_time = t
@@ -273,6 +266,15 @@ class ArmServer:
                 self.stats.ticks += 1
             self.backend.command(t, angle, velocity, acceleration)
             k += 1
+
+    def _watchdog_stop(self, t: float, why: str) -> None:
+        """The executor's stop from arm time t (the caller holds the lock), counted and
+        logged."""
+        outcome = self.executor.stop(t)
+        self.stats.watchdog_stops += 1
+        LOGGER.warning("watchdog at t = %.3f s (%s): rest in %.3f s%s", t, why,
+                       outcome.duration, f" (the running motion kept: {outcome.reason})"
+                       if outcome.kept else "")
 
     # ------------------------------------------------------------------ network thread
     def _network(self) -> None:
@@ -294,8 +296,11 @@ class ArmServer:
             finally:
                 conn.close()
                 with self.lock:
-                    self._disconnected = True
                     self.stats.disconnects += 1
+                    t = self._tick_time + self.period      # the next tick on the wall clock
+                    if self._simclock is None and self._executor.moving(t):
+                        self._watchdog_stop(t, "disconnected")
+                    self._last_message = None
                     clock = self._simclock
                     outcome = None if clock is None else clock.stop()
                     if clock is not None and outcome is not None:
