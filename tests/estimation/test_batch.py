@@ -1,5 +1,6 @@
 """The batch MAP estimator (`wambat.estimation.batch`), its chain (`real_batch`), the linearized
-error parts of the floor (`floor.error_parts`) and the walk rate from split fits (`walk`).
+error parts of the floor (`floor.error_parts`) and the walk and drift rates from split fits
+(`walk`).
 
 Model flights of (35) (seeded): the MAP fit recovers the truth, its Laplace covariance at the
 target equals the Cramér–Rao bound computed independently by `floor.bound` and describes the
@@ -13,10 +14,11 @@ import math
 
 import numpy as np
 import pytest
+from scipy.integrate import solve_ivp
 from scipy.stats import chi2
 
 from wambat.errors import InputError
-from wambat.estimation.batch import _prior_rows, map_fit, predict
+from wambat.estimation.batch import _drifting, _positions, _prior_rows, map_fit, predict
 from wambat.estimation.floor import bound, error_parts
 from wambat.estimation.real_batch import batch_chain
 from wambat.estimation.real_chain import (
@@ -26,8 +28,13 @@ from wambat.estimation.real_chain import (
     predictive_prior,
     run_chain,
 )
-from wambat.estimation.walk import SplitDrift, leave_one_out_walk_rates, split_drift
-from wambat.model.flight import rk4_trajectory
+from wambat.estimation.walk import (
+    SplitDrift,
+    leave_one_out_drift_rates,
+    leave_one_out_walk_rates,
+    split_drift,
+)
+from wambat.model.flight import acceleration, rk4_trajectory
 
 E_D, K, SD_ED, SD_K = 0.11, -0.2, 0.003, 0.01
 FPS = 180.0
@@ -188,3 +195,25 @@ def test_the_chain_with_the_derived_walk_rate_runs_and_stays_near_the_plain_chai
                                             coefficient_walk_from_flights=True))[0][0]
     assert walk.lost_tracks == 0
     assert abs(walk.median_error_m - plain.median_error_m) < 1e-3
+
+
+def test_the_drifting_coefficients_model_matches_an_independent_integrator():
+    tau = T[::7]
+    zero = _drifting(THETA[None], tau, (0.0, 0.0))[0]
+    assert np.abs(zero - _positions(THETA[None], tau)).max() < 1e-8
+    rate = (0.05, 0.3)
+
+    def rhs(t, x):
+        a = acceleration(x[2:], 1.0, THETA[4] + rate[0] * t, THETA[5] + rate[1] * t)
+        return np.concatenate([x[2:], a])
+    ref = solve_ivp(rhs, (0.0, tau[-1]), THETA[:4], t_eval=tau, rtol=1e-11, atol=1e-12).y[:2].T
+    p = _drifting(THETA[None], tau, rate)[0][0]
+    assert np.abs(p - ref).max() < 1e-7
+    assert np.abs(p - _positions(THETA[None], tau)[0]).max() > 1e-3   # the drift matters
+
+
+def test_the_drift_rate_is_the_other_flights_mean_change_per_half_span():
+    drifts = [SplitDrift(np.array([d, -d]), np.zeros(2), 0.4) for d in (0.01, 0.03, 0.5)]
+    r = leave_one_out_drift_rates(drifts)
+    assert r[2][0] == pytest.approx(0.02 / 0.2) and r[2][1] == pytest.approx(-0.02 / 0.2)
+    assert r[2][2] == pytest.approx(0.2)

@@ -35,12 +35,13 @@ import numpy as np
 
 from wambat.errors import InputError
 from wambat.estimation.ekf import DEFAULT_GATE_CHI2
-from wambat.model.flight import GRAVITY, rk4
+from wambat.model.flight import GRAVITY, acceleration, rk4
 from wambat.validate import finite_array, positive
 
 __all__ = ["BatchFit", "map_fit", "predict"]
 
 FIT_STEP = 0.01        # [s] RK4 step of the fitted model
+DRIFT_STEP = 0.003     # [s] longest RK4 step of the model with drifting coefficients
 FD_STEPS = np.array([1e-6, 1e-6, 1e-5, 1e-5, 1e-5, 1e-5])  # central differences of θ
 MAX_ITERATIONS = 30
 TOLERANCE = 1e-9       # relative change of the cost that ends the iterations
@@ -60,10 +61,41 @@ class BatchFit:
     samples: int
     gated: int
     iterations: int
+    drift: tuple[float, float] = (0.0, 0.0)   # (ė_d, k̇) [1/s] the fit assumed
 
 
-def _positions(theta: np.ndarray, tau: np.ndarray) -> np.ndarray:
+def _drifting(theta: np.ndarray, tau: np.ndarray, drift: tuple[float, float]
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """p, v (B, T, 2) at the sorted times tau (T,) [s after the first sample] of (35) with
+    e_d(t) = θ₄ + ė_d t, k(t) = θ₅ + k̇ t: classical RK4, each interval between two times
+    (and from 0 to the first) in ceil(Δ / DRIFT_STEP) equal steps."""
+    p, v = theta[:, :2].copy(), theta[:, 2:4].copy()
+    P, V = np.empty((theta.shape[0], tau.size, 2)), np.empty((theta.shape[0], tau.size, 2))
+    t = 0.0
+
+    def acc(vel, time):
+        return acceleration(vel, 1.0, (theta[:, 4] + drift[0] * time),
+                            (theta[:, 5] + drift[1] * time))
+    for j, t_j in enumerate(tau):
+        n = max(1, math.ceil((t_j - t) / DRIFT_STEP - 1e-9))
+        h = (t_j - t) / n
+        for _ in range(n):
+            k1v = acc(v, t)
+            k2v = acc(v + 0.5 * h * k1v, t + 0.5 * h)
+            k3v = acc(v + 0.5 * h * k2v, t + 0.5 * h)
+            k4v = acc(v + h * k3v, t + h)
+            p = p + h * (v + h / 6.0 * (k1v + k2v + k3v))   # eq. (35) integrated, p' = v
+            v = v + h / 6.0 * (k1v + 2 * k2v + 2 * k3v + k4v)
+            t += h
+        P[:, j], V[:, j] = p, v
+    return P, V
+
+
+def _positions(theta: np.ndarray, tau: np.ndarray,
+               drift: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
     """(B, T, 2) model positions at tau (T,) [s after the first sample] for θ (B, 6)."""
+    if drift != (0.0, 0.0):
+        return _drifting(theta, tau, drift)[0]
     p, _ = rk4(theta[:, :2], theta[:, 2:4], 1.0, theta[:, 4], theta[:, 5],
                np.broadcast_to(tau, (theta.shape[0], tau.size)), max_step=FIT_STEP)
     return p
@@ -101,16 +133,18 @@ def _prior_rows(u: np.ndarray, dof: float) -> np.ndarray:
     return np.sign(u) * np.sqrt((dof + 1.0) * np.log1p(u * u / dof))
 
 
-def _residuals(theta: np.ndarray, tau, z, whiten, mean, inv_sd, dof=math.inf) -> np.ndarray:
+def _residuals(theta: np.ndarray, tau, z, whiten, mean, inv_sd, dof=math.inf,
+               drift=(0.0, 0.0)) -> np.ndarray:
     """(B, 2n + 2): the whitened residuals and the prior's rows, for θ (B, 6)."""
-    w = whiten(_positions(theta, tau) - z).reshape(theta.shape[0], -1)
+    w = whiten(_positions(theta, tau, drift) - z).reshape(theta.shape[0], -1)
     return np.concatenate([w, _prior_rows((theta[:, 4:] - mean) * inv_sd, dof)], axis=1)
 
 
-def _solve(theta, tau, z, whiten, mean, inv_sd, dof) -> tuple[np.ndarray, np.ndarray, int]:
+def _solve(theta, tau, z, whiten, mean, inv_sd, dof, drift
+           ) -> tuple[np.ndarray, np.ndarray, int]:
     """Levenberg–Marquardt from θ; returns θ̂, J at θ̂ and the iterations."""
     lam, it = 1e-3, 0
-    f = _residuals(_shifted(theta), tau, z, whiten, mean, inv_sd, dof)
+    f = _residuals(_shifted(theta), tau, z, whiten, mean, inv_sd, dof, drift)
     for it in range(1, MAX_ITERATIONS + 1):
         r = f[0]
         J = np.stack([(f[1 + 2 * a] - f[2 + 2 * a]) / (2 * FD_STEPS[a]) for a in range(6)],
@@ -119,7 +153,8 @@ def _solve(theta, tau, z, whiten, mean, inv_sd, dof) -> tuple[np.ndarray, np.nda
         A, g = J.T @ J, J.T @ r
         while True:
             step = np.linalg.solve(A + lam * np.diag(np.diag(A)), -g)
-            f_new = _residuals(_shifted(theta + step), tau, z, whiten, mean, inv_sd, dof)
+            f_new = _residuals(_shifted(theta + step), tau, z, whiten, mean, inv_sd, dof,
+                               drift)
             new = float(f_new[0] @ f_new[0])
             if new <= cost:
                 theta, f, lam = theta + step, f_new, max(lam / 10.0, 1e-9)
@@ -145,7 +180,7 @@ def _start(tau: np.ndarray, z: np.ndarray, mean) -> np.ndarray:
 def map_fit(t: np.ndarray, z: np.ndarray, variance: np.ndarray,
             prior: tuple[float, float, float, float], tau: tuple[float, float] = (0.0, 0.0),
             gate_chi2: float = DEFAULT_GATE_CHI2, initial: np.ndarray | None = None,
-            prior_dof: float = math.inf) -> BatchFit:
+            prior_dof: float = math.inf, drift: tuple[float, float] = (0.0, 0.0)) -> BatchFit:
     """The MAP fit of the samples (see the module docstring).
 
     t: (n,) sample times [s], increasing, t[0] the first sample (θ's time); z: (n, 2) samples
@@ -153,7 +188,8 @@ def map_fit(t: np.ndarray, z: np.ndarray, variance: np.ndarray,
     tau: (τ_x, τ_y) [s] AR(1) correlation times (0: white); initial: θ (6,) to start from (a
     previous plan time's θ̂), else a gravity-only line through the first samples; prior_dof:
     ν > 0 makes each coefficient's prior Student's t with ν degrees of freedom, location μ and
-    scale σ (inf: normal).
+    scale σ (inf: normal); drift: (ė_d, k̇) [1/s], the coefficients' known rate of change
+    (θ's e_d, k are then their values at the first sample, and the prior's μ too).
     """
     t = finite_array("t", t)
     z = finite_array("z", z, shape=(None, 2))
@@ -181,16 +217,17 @@ def map_fit(t: np.ndarray, z: np.ndarray, variance: np.ndarray,
     iterations = 0
     while True:
         whiten = _whitener(tau_s[keep], np.sqrt(var[keep]), tau)
-        theta, J, it = _solve(theta, tau_s[keep], z[keep], whiten, mean, inv_sd, prior_dof)
+        theta, J, it = _solve(theta, tau_s[keep], z[keep], whiten, mean, inv_sd, prior_dof,
+                              drift)
         iterations += it
-        w = whiten(_positions(theta[None], tau_s[keep]) - z[keep])[0]
+        w = whiten(_positions(theta[None], tau_s[keep], drift) - z[keep])[0]
         chi = np.sum(w * w, axis=1)
         over = np.flatnonzero(keep)[chi > gate_chi2]
         if over.size == 0 or (~keep).sum() + over.size > MAX_GATED_SHARE * t.size:
             break
         keep[over] = False
     return BatchFit(theta, np.linalg.inv(J.T @ J), float(chi.sum()), int(keep.sum()),
-                    int((~keep).sum()), iterations)
+                    int((~keep).sum()), iterations, drift)
 
 
 def predict(fit: BatchFit, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -199,8 +236,11 @@ def predict(fit: BatchFit, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray
     if not (math.isfinite(t) and t >= 0.0):
         raise InputError(f"t = {t!r} must be finite and >= 0 (seconds after the first sample)")
     T = _shifted(fit.theta)
-    p, v = rk4(T[:, :2], T[:, 2:4], 1.0, T[:, 4], T[:, 5], np.full((13, 1), float(t)),
-               max_step=FIT_STEP)
+    if fit.drift != (0.0, 0.0):
+        p, v = _drifting(T, np.array([float(t)]), fit.drift)
+    else:
+        p, v = rk4(T[:, :2], T[:, 2:4], 1.0, T[:, 4], T[:, 5], np.full((13, 1), float(t)),
+                   max_step=FIT_STEP)
     x = np.concatenate([p[:, 0], v[:, 0]], axis=1)   # (13, 4)
     G = np.stack([(x[1 + 2 * a] - x[2 + 2 * a]) / (2 * FD_STEPS[a]) for a in range(6)], axis=1)
     return x[0, :2], x[0, 2:], G @ fit.covariance @ G.T

@@ -39,6 +39,7 @@ from wambat.estimation.real_chain import (
     prepare,
     summarize,
 )
+from wambat.estimation.walk import leave_one_out_drift_rates, split_drift
 from wambat.model.flight import rk4
 
 __all__ = ["BatchChain", "batch_chain"]
@@ -73,14 +74,16 @@ def _point(f: ChainFlight, t_p: float, idx: np.ndarray, fit, var_last: np.ndarra
 
 
 def batch_chain(flights: Sequence[ChainFlight], settings: ChainSettings | None = None,
-                student_prior: bool = False) -> BatchChain:
+                student_prior: bool = False, coefficient_drift: bool = False) -> BatchChain:
     """The batch chain over one class (≥ 2 flights, leave-one-out), with the Cramér–Rao floor
     and the own-coefficient diagnostic of `real_chain.run_chain` when the flights carry own
     coefficients. Uses settings' plan_times, residual_template, noise_profile,
     calibrate_noise, noise_correlation, gate_chi2 and coefficient_prior_scale (and
     predictive_prior); student_prior: the coefficients' prior is the predictive Student's t of
     the other flights (`predictive_prior`: ν = m − 1, scale × √((m + 1)/(m − 1))), which
-    replaces the prior's scale factors."""
+    replaces the prior's scale factors; coefficient_drift: the model's e_d, k change along the
+    flight at the other flights' mean split-fit rate (`walk.leave_one_out_drift_rates`), the
+    class prior's mean taken as the value at the other flights' mean half-span."""
     s = effective_settings(settings or ChainSettings(), len(flights))
     zs, var = prepare(flights, s)
     taus = (leave_one_out_correlation_times([f.t for f in flights],
@@ -88,15 +91,18 @@ def batch_chain(flights: Sequence[ChainFlight], settings: ChainSettings | None =
             if s.noise_correlation else [(0.0, 0.0)] * len(flights))
     dof, widen = predictive_prior(len(flights) - 1) if student_prior else (math.inf, 1.0)
     c = widen if student_prior else s.coefficient_prior_scale
+    rates = (leave_one_out_drift_rates([split_drift(f.t, f.z, (f.e_d, f.k)) for f in flights])
+             if coefficient_drift else [(0.0, 0.0, 0.0)] * len(flights))
     per_flight, seconds = [], []
-    for f, z, v, tau in zip(flights, zs, var, taus, strict=True):
+    for f, z, v, tau, (r_ed, r_k, mid) in zip(flights, zs, var, taus, rates, strict=True):
         v2 = v if v.ndim == 2 else np.stack([v, v], axis=1)
-        prior = (f.e_d, c * f.e_d_sigma, f.k, c * f.k_sigma)
+        prior = (f.e_d - r_ed * mid, c * f.e_d_sigma, f.k - r_k * mid, c * f.k_sigma)
         theta, row = None, []
         for t_p in sorted(s.plan_times):
             idx = np.flatnonzero((f.t <= t_p + 1e-9) & (np.arange(f.t.size) < f.t.size - 1))
             start = time.perf_counter()
-            fit = map_fit(f.t[idx], z[idx], v2[idx], prior, tau, s.gate_chi2, theta, dof)
+            fit = map_fit(f.t[idx], z[idx], v2[idx], prior, tau, s.gate_chi2, theta, dof,
+                          (r_ed, r_k))
             seconds.append(time.perf_counter() - start)
             theta = fit.theta
             row.append(_point(f, t_p, idx, fit, v2[-1]))

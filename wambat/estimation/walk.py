@@ -33,7 +33,7 @@ import numpy as np
 from wambat.errors import InputError
 from wambat.estimation.batch import map_fit
 
-__all__ = ["SplitDrift", "leave_one_out_walk_rates", "split_drift"]
+__all__ = ["SplitDrift", "leave_one_out_drift_rates", "leave_one_out_walk_rates", "split_drift"]
 
 FLAT_PRIOR_SIGMA = (1.0, 10.0)   # σ_ed, σ_k of the split fits: no prior in effect
 SPLIT_VARIANCE = 4e-6            # [m²] start noise variance; rescaled by the fit's χ²/dof
@@ -86,4 +86,21 @@ def leave_one_out_walk_rates(drifts: Sequence[SplitDrift]) -> list[tuple[float, 
         excess = np.var(delta[keep], axis=0, ddof=1) - np.mean(var[keep], axis=0)
         q = np.maximum(excess, 0.0) / (np.mean(span[keep]) / 3.0)
         out.append((float(q[0]), float(q[1])))
+    return out
+
+
+def leave_one_out_drift_rates(drifts: Sequence[SplitDrift]) -> list[tuple[float, float, float]]:
+    """Per flight j, the class's systematic change of (e_d, k) along a flight from the other
+    flights: (ė_d, k̇) [1/s] = mean over i ≠ j of Δ_i / (T_i/2) (the two windows' centres are
+    T_i/2 apart), and the other flights' mean T/2 [s], the time at which a whole-flight fit's
+    constant coefficient is taken to hold (the middle of the flight)."""
+    if len(drifts) < 2:
+        raise InputError(f"{len(drifts)} flights: the drift rate needs >= 1 other flight")
+    rate = np.array([d.delta / (d.span / 2) for d in drifts])
+    half = np.array([d.span / 2 for d in drifts])
+    out = []
+    for j in range(len(drifts)):
+        keep = np.arange(len(drifts)) != j
+        r = rate[keep].mean(axis=0)
+        out.append((float(r[0]), float(r[1]), float(half[keep].mean())))
     return out

@@ -15,9 +15,11 @@ the batch MAP fit
 (`wambat.studies.chain_batch`) with the chain's noise, split per coordinate, with AR(1)
 correlated noise, and with the launch prior; the batch MAP estimator of
 `wambat.estimation.real_batch` with the chain's AR(1) noise (`batch_map`) and with the
-predictive Student's t prior (`batch_map_student`); the EKF chain with the predictive prior
-spread (`predictive_prior`) and with random-walk coefficients at the rate derived from the
-other flights' split fits (`coefficient_walk_loo`).
+predictive Student's t prior (`batch_map_student`), with e_d, k drifting along the flight at
+the other flights' split-fit rate, with and without the residual template
+(`batch_map_drift`, `batch_map_drift_no_template`, `batch_map_no_template`); the EKF chain
+with the predictive prior spread (`predictive_prior`) and with random-walk coefficients at
+the rate derived from the other flights' split fits (`coefficient_walk_loo`).
 """
 
 from __future__ import annotations
@@ -53,8 +55,9 @@ def _known(flights: list[ChainFlight]) -> tuple[ChainSummary, ...]:
                  for c in run_chain(flights, ChainSettings())[0])
 
 
-def _map(student: bool = False, **changes) -> Variant:
-    return lambda flights: batch_chain_map(flights, ChainSettings(**changes), student).summaries
+def _map(student: bool = False, drift: bool = False, **changes) -> Variant:
+    return lambda flights: batch_chain_map(flights, ChainSettings(**changes), student,
+                                           drift).summaries
 
 
 def _batch(**changes) -> Variant:
@@ -91,6 +94,9 @@ VARIANTS: dict[str, Variant] = {
     # rates derived from the other flights
     "batch_map": _map(),                           # wambat.estimation.real_batch, AR(1)
     "batch_map_student": _map(student=True),       # its prior the predictive Student's t
+    "batch_map_drift": _map(drift=True),           # coefficients drifting at the others' rate
+    "batch_map_drift_no_template": _map(drift=True, residual_template=False),
+    "batch_map_no_template": _map(residual_template=False),
     "predictive_prior": _ekf(predictive_prior=True),
     "coefficient_walk_loo": _ekf(coefficient_walk_from_flights=True),
 }
