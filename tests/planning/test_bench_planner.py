@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+import numpy as np
+
 from wambat.bench import planner as bench
 
 
@@ -26,3 +28,29 @@ def test_bench_reports_percentiles_plans_and_areas_per_object():
     # each flight's first cycle is cold, the others warm; together they are all cycles
     assert region["cpu_cold"]["cycles"] == len(bench.SCENARIOS)
     assert region["cpu_warm"]["cycles"] == len(bench.SCENARIOS)
+
+
+def test_flight_sampling_plans_until_the_loop_stops_replanning():
+    """--sampling flight: every frame from --start until the running t* is within
+    REPLAN_MARGIN of t0 + τ_p (as the closed loop), one cold cycle per flight."""
+    from wambat.config import load_camera, load_object
+    from wambat.model.arm import load_arm
+    from wambat.planning import Plan, Planner, PlannerConfig, PlannerSettings
+
+    name, (target, x, point, omega) = "dumbbell", bench.SCENARIOS["dumbbell"]
+    obj = load_object(name)
+    settings = PlannerSettings(mode="region", contact_samples=50, omega2_samples=50)
+    pl = Planner(PlannerConfig.load(name, target, x, settings=settings, arm=load_arm()))
+    period = load_camera().frame_period
+    t0s = 0.2 + period * np.arange(int((bench.FLIGHT_TIME + bench.FLIGHT_TAIL - 0.2) / period))
+    out = bench._flight_cycles(pl, obj, *bench._throw(obj, point, omega), omega, t0s,
+                               whole=True)
+    n = len(out)
+    assert 40 <= n < t0s.size
+    plans = [r for _, _, r in out if isinstance(r, Plan)]
+    t_end = plans[-1].trajectory.t_end              # the running plan after the last cycle
+    assert t0s[n] + pl.config.tau_p > t_end - bench.REPLAN_MARGIN
+    before = [r for _, _, r in out[:-1] if isinstance(r, Plan)][-1].trajectory.t_end
+    assert t0s[n - 1] + pl.config.tau_p <= before - bench.REPLAN_MARGIN
+    frames = bench._flight_cycles(pl, obj, *bench._throw(obj, point, omega), omega, t0s[:10])
+    assert len(frames) == 10                        # the default sampling: --cycles frames

@@ -11,6 +11,13 @@ fraction of cycles with a plan, and the mean area of the region Ξ each mode fin
 p95 ≤ 2 ms, region mode p95 ≤ 7 ms on this machine). "cpu_cold" is each flight's first cycle
 (no running plan: t* initialised from the predicted flight, the arm at rest), "cpu_warm"
 the following cycles of the flight (consecutive camera frames, the arm on its last plan).
+
+Two samplings of a flight's cycles (`--sampling`): "frames" (the default, the bench's sample
+since issue 13) takes `--cycles` consecutive frames from `--start`, so one cycle in `--cycles`
+is cold; "flight" takes every frame from `--start` until the closed loop stops replanning
+(the running plan's t* within `REPLAN_MARGIN` of t0 + τ_p, as `wambat.sim.closed_loop`), or,
+without a plan, until `FLIGHT_TAIL` after the batting point's time: the cycles a real flight
+plans (≈ 80 per flight here, one of them cold). `docs/planner.md` reports both.
 """
 
 from __future__ import annotations
@@ -47,11 +54,18 @@ SCENARIOS = {"pingpong": ("board", 2.5, (0.30, 0.40), 0.0),
              "dumbbell": ("pins", 2.6, (0.40, 0.60), 0.0),
              "square": ("net", 2.7, (0.40, 0.60), -2.0)}
 FLIGHT_TIME = 0.75                           # [s] launch to batting point
+REPLAN_MARGIN = 0.01    # [s] no cycle this close to the running t* (`sim.closed_loop`'s)
+FLIGHT_TAIL = 0.25      # [s] --sampling flight: frames at most this long after FLIGHT_TIME
+SAMPLINGS = ("frames", "flight")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--flights", type=int, default=2, help="flights per object")
-    parser.add_argument("--cycles", type=int, default=10, help="cycles (frames) per flight")
+    parser.add_argument("--cycles", type=int, default=10,
+                        help="cycles (frames) per flight with --sampling frames")
+    parser.add_argument("--sampling", choices=SAMPLINGS, default="frames",
+                        help="frames: --cycles frames from --start; flight: every frame from "
+                             "--start until the loop stops replanning (module docstring)")
     parser.add_argument("--start", type=float, default=0.20, help="first cycle's t0 [s]")
     parser.add_argument("--modes", nargs="+", default=["paper", "region"],
                         choices=["paper", "region"])
@@ -92,15 +106,20 @@ def _percentiles(times: list[float]) -> dict:
             "cycles": int(ms.size)}
 
 
-def _flight_cycles(planner: Planner, obj, p0, v0, omega, t0s, noise=(0.0, 0.0), rng=None
-                   ) -> list[tuple[float, float, Plan | NoPlan]]:
+def _flight_cycles(planner: Planner, obj, p0, v0, omega, t0s, noise=(0.0, 0.0), rng=None,
+                   whole: bool = False) -> list[tuple[float, float, Plan | NoPlan]]:
+    """(wall, CPU time [s], result) of the cycles at the frames t0s [s] of one flight; with
+    `whole`, only up to where the closed loop stops replanning (module docstring)."""
     loop = Replanner(planner, READY)
     out = []
     p, v = simulate_reference(p0, v0, omega, obj.e_d, obj.e_m, np.asarray(t0s))
     if rng is not None and any(noise):        # an estimate's error, independent per frame
         p = p + rng.normal(0.0, noise[0], p.shape)
         v = v + rng.normal(0.0, noise[1], v.shape)
+    tau_p = planner.config.tau_p
     for k, t0 in enumerate(t0s):
+        if whole and loop.running is not None and loop.running.t_end - REPLAN_MARGIN < t0 + tau_p:
+            break
         state = ObjectState(t=float(t0), position=p[k], velocity=v[k], theta=omega * t0,
                             omega=omega)
         tic, cpu = time.perf_counter(), time.process_time()
@@ -114,8 +133,12 @@ def run(args: argparse.Namespace, progress_enabled: bool = True) -> dict:
     noise_rng = np.random.default_rng(args.seed + 1)
     arm = load_arm()
     period = load_camera().frame_period
-    t0s = args.start + period * np.arange(args.cycles)
-    report: dict = {"settings": {"flights_per_object": args.flights, "cycles": args.cycles,
+    whole = args.sampling == "flight"
+    frames = (int(np.ceil((FLIGHT_TIME + FLIGHT_TAIL - args.start) / period)) + 1 if whole
+              else args.cycles)
+    t0s = args.start + period * np.arange(max(frames, 1))
+    report: dict = {"settings": {"flights_per_object": args.flights, "sampling": args.sampling,
+                                 "cycles": None if whole else args.cycles,
                                  "start_s": args.start, "frame_period_s": period,
                                  "contact_samples": args.contact_samples,
                                  "omega2_samples": args.omega2_samples,
@@ -144,7 +167,7 @@ def run(args: argparse.Namespace, progress_enabled: bool = True) -> dict:
             for f in range(args.flights):
                 p0, v0 = _throw(obj, np.array(point) + jitter[i, f], omega)
                 cycles = _flight_cycles(planner, obj, p0, v0, omega, t0s,
-                                        tuple(args.estimate_noise), noise_rng)
+                                        tuple(args.estimate_noise), noise_rng, whole)
                 for k, (dt, dcpu, result) in enumerate(cycles):
                     times.append(dt)
                     cpus.append(dcpu)
