@@ -79,3 +79,37 @@ def test_fused_scan_gives_the_reference_feasible_angles(arm):
             assert np.array_equal(fast, ref), (name, centre, theta)
             found += fast.size
         assert found > 0
+
+
+def _reference_selection(keep):
+    """`poses.feasible_poses`' NumPy order (column-major) and segments (`poses._runs`)."""
+    from wambat.planning.poses import _runs
+
+    index = np.full(keep.shape, -1)
+    rows, cols = np.nonzero(keep)
+    order = np.lexsort((rows, cols))
+    rows, cols = rows[order], cols[order]
+    index[rows, cols] = np.arange(rows.shape[0])
+    segments = [index[run, k] for k in range(keep.shape[1]) for run in _runs(keep[:, k])]
+    return rows, cols, segments
+
+
+def test_compiled_selection_equals_the_numpy_order_and_segments():
+    """`select_poses` gives the kept candidates in the same column-major order and the same
+    circular runs as the NumPy selection, on 600 random masks (runs that wrap around the
+    circle, whole columns kept, empty columns, single rows)."""
+    rng = np.random.default_rng(42)
+    shapes = 0
+    for i in range(600):
+        n = int(rng.integers(1, 60))
+        keep = rng.random((n, 4)) < rng.uniform(0.0, 1.0, 4)
+        if i % 5 == 0:
+            keep[:, int(rng.integers(4))] = True          # a column kept entirely
+        if i % 7 == 0:
+            keep[:, int(rng.integers(4))] = False         # a column without poses
+        rows, cols, segments = poses_numba.select_poses(keep)
+        ref_rows, ref_cols, ref_segments = _reference_selection(keep)
+        assert np.array_equal(rows, ref_rows) and np.array_equal(cols, ref_cols)
+        assert [s.tolist() for s in segments] == [s.tolist() for s in ref_segments]
+        shapes += int(keep[0].any() and keep[-1].any())
+    assert shapes > 50      # many masks have runs across the circle's seam

@@ -142,8 +142,17 @@ def scan_angles(arm: Arm, boundary: Boundary, geometry: Any, count: int, centre:
 def feasible_poses(arm: Arm, contacts: ContactSamples,
                    ranges: tuple[tuple[float, float], tuple[float, float]],
                    compiled: bool = True) -> FeasiblePoses:
-    """The feasible poses for the contact samples (Section 4.3) and their segments."""
+    """The feasible poses for the contact samples (Section 4.3) and their segments (the
+    candidates' order and segments by `poses_numba.select_poses` when numba is installed;
+    compiled=False: NumPy and `_runs`, the reference)."""
     phi, a, keep, side, branch = _candidates(arm, contacts, ranges, compiled)   # (n, 4)
+    impl = _compiled() if compiled else None
+    if impl is not None and keep.shape[1] == 4:   # the order and segments in one pass
+        rows, cols, segments = impl.select_poses(keep)
+        return FeasiblePoses(
+            s=contacts.angle[rows], phi=phi[rows, cols], side=side[cols],
+            branch=branch[cols], a=a[rows, cols], c=contacts.c[rows], n=contacts.n[rows],
+            r_o=contacts.r_o[rows], segments=segments)
     index = np.full(keep.shape, -1)
     rows, cols = np.nonzero(keep)
     order = np.lexsort((rows, cols))                                    # column-major

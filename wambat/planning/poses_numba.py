@@ -176,3 +176,65 @@ def scan_feasible_angles(shape: str, geometry, count: int, centre: np.ndarray, t
                            float(ranges[0][0]), float(ranges[0][1]), float(ranges[1][0]),
                            float(ranges[1][1]), feasible)
     return angle[feasible]
+
+
+@njit(cache=True)
+def _select(keep, index, offsets):
+    """The kept candidates (n, 4) in column-major order (index (m,) of their rows) and the
+    segments: for each column, the maximal circular runs of kept rows, each in traversal
+    order from the first row after a rejected one (`poses._runs`), as indices into the m
+    poses in `index`'s order: segment k is seg[offsets[k]:offsets[k + 1]]. Returns (m, the
+    number of segments, seg)."""
+    n = keep.shape[0]
+    number = np.full((n, 4), -1, np.int64)
+    m = 0
+    for col in range(4):
+        for row in range(n):
+            if keep[row, col]:
+                number[row, col] = m
+                index[m] = row * 4 + col
+                m += 1
+    seg = np.empty(m, np.int64)
+    k, t = 0, 0
+    offsets[0] = 0
+    for col in range(4):
+        start, every = -1, True
+        for row in range(n):
+            if not keep[row, col]:
+                every = False
+                if start < 0:
+                    start = row                  # the first rejected row
+        if every:
+            for row in range(n):
+                seg[t] = number[row, col]
+                t += 1
+            k += 1
+            offsets[k] = t
+            continue
+        open_run = False
+        for i in range(n):
+            row = (start + i) % n
+            if keep[row, col]:
+                seg[t] = number[row, col]
+                t += 1
+                open_run = True
+            elif open_run:
+                k += 1
+                offsets[k] = t
+                open_run = False
+        if open_run:
+            k += 1
+            offsets[k] = t
+    return m, k, seg
+
+
+def select_poses(keep: np.ndarray) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, ...]]:
+    """(rows (m,), cols (m,), segments) of the kept candidates keep (n, 4): `poses.
+    feasible_poses`' column-major order and its segments (circular runs of one column), in
+    one compiled pass."""
+    keep = np.ascontiguousarray(keep, np.bool_)
+    index = np.empty(keep.size, np.int64)
+    offsets = np.empty(keep.size + 1, np.int64)
+    m, k, seg = _select(keep, index, offsets)
+    rows, cols = np.divmod(index[:m], 4)
+    return rows, cols, tuple(seg[offsets[j]:offsets[j + 1]] for j in range(k))

@@ -16,7 +16,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["pose_terms"]
+__all__ = ["cut_union", "pose_terms"]
 
 
 @njit(cache=True, error_model="numpy")
@@ -64,3 +64,49 @@ def pose_terms(phi: np.ndarray, a: np.ndarray, side: np.ndarray, n: np.ndarray,
            float(l1), float(l2), float(phi_b), float(offset), float(v_o[0]), float(v_o[1]),
            float(omega_o), float(mass), float(sigma), J, k, u_o, u_on, W)
     return J, k, u_o, u_on, W
+
+
+@njit(cache=True, inline="always")
+def _np_max(a, b):
+    """np.maximum's rule for two floats: NaN when either is NaN, else the larger (b on ties:
+    np.maximum(0.0, -0.0) is -0.0)."""
+    if math.isnan(a) or math.isnan(b):
+        return math.nan
+    return a if a > b else b
+
+
+@njit(cache=True, inline="always")
+def _np_min(a, b):
+    """np.minimum's rule for two floats: NaN when either is NaN, else the smaller (b on ties)."""
+    if math.isnan(a) or math.isnan(b):
+        return math.nan
+    return a if a < b else b
+
+
+@njit(cache=True)
+def _cut(r_lo, r_hi, band_lo, band_hi, lo, hi):
+    kept = False
+    for p in range(r_lo.shape[0]):
+        j = 0
+        for r in range(r_lo.shape[1]):
+            a, b = _np_max(r_lo[p, r], band_lo[p]), _np_min(r_hi[p, r], band_hi[p])
+            if a <= b:                          # NaN: no interval
+                lo[p, j], hi[p, j] = a, b
+                j += 1
+        kept = kept or j > 0
+        for r in range(j, r_lo.shape[1]):
+            lo[p, r], hi[p, r] = math.nan, math.nan
+    return kept
+
+
+def cut_union(r_lo: np.ndarray, r_hi: np.ndarray, band_lo: np.ndarray, band_hi: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Each row p of the interval union (r_lo, r_hi) (m, R) cut to [band_lo[p], band_hi[p]]
+    (m,): the intervals left moved to the row's front in their order, NaN behind
+    (`stopping.stoppable_space`'s NumPy cut, the reference); returns (lo, hi, any left)."""
+    r_lo = np.ascontiguousarray(r_lo, float)
+    r_hi = np.ascontiguousarray(r_hi, float)
+    lo, hi = np.empty(r_lo.shape), np.empty(r_lo.shape)
+    kept = _cut(r_lo, r_hi, np.ascontiguousarray(band_lo, float),
+                np.ascontiguousarray(band_hi, float), lo, hi)
+    return lo, hi, bool(kept)

@@ -38,6 +38,7 @@ from wambat.planning.impulse_table import ImpulseTable, build_impulse_table
 from wambat.planning.poses import FeasiblePoses
 from wambat.planning.reuse import TableReuse, covers
 from wambat.planning.settings import PlannerSettings
+from wambat.planning.space_memo import SpaceMemo
 from wambat.planning.task_table import TaskTable, build_task_table
 from wambat.planning.types import PredictedObject
 from wambat.prediction import task_test
@@ -132,16 +133,18 @@ class StateSpace:
     W: np.ndarray                          # (m, 2, 2) inverse inertia, (57) or arm-inclusive
     u_o: np.ndarray                        # (m, 2) the object's contact-point velocity [m/s]
     reuse: TableReuse | None = None        # task tables kept between cycles (`reuse.py`)
+    memo: SpaceMemo | None = None          # impulse tables kept for equal inputs (`space_memo`)
 
     @classmethod
     def build(cls, arm: Arm, obj: ObjectConfig, settings: PlannerSettings,
               generator: Generator, target: np.ndarray, predicted: PredictedObject,
               poses: FeasiblePoses, start: tuple[StartState, StartState], tau: float,
               limits: tuple[JointLimits, JointLimits],
-              reuse: TableReuse | None = None, compiled: bool = True) -> StateSpace:
+              reuse: TableReuse | None = None, compiled: bool = True,
+              memo: SpaceMemo | None = None) -> StateSpace:
         """The space at t* for `poses` (the reachable sets by the generator; J, k of (54),
         u_o, n̂ᵀu_o and W of (57) by `space_numba.pose_terms` when numba is installed,
-        compiled=False: the NumPy reference)."""
+        compiled=False: the NumPy reference). `memo`: the planner's kept impulse tables."""
         m = poses.count
         reach = []
         for k in range(2):
@@ -170,7 +173,7 @@ class StateSpace:
             W = inverse_inertia_arm(obj.mass, obj.moment_of_inertia, poses.r_o, J, M)
         return cls(arm, obj, settings, generator, np.asarray(target, float), predicted, poses,
                    start, float(tau), limits, reach[0], reach[1], kn[:, 0], kn[:, 1],
-                   u_on, J, W, u_o, reuse)
+                   u_on, J, W, u_o, reuse, memo)
 
     # ------------------------------------------------------------------ steps 1 and 2(a)
     def omega2_range(self) -> tuple[np.ndarray, np.ndarray]:
@@ -206,7 +209,11 @@ class StateSpace:
 
     @cached_property
     def impulses(self) -> ImpulseTable:
-        """The per-pose impulse table (built on first use, once per t*)."""
+        """The per-pose impulse table (built on first use, once per t*; a kept one of the
+        `memo` when an earlier space had the same W, n̂, μ, e)."""
+        if self.memo is not None:
+            return self.memo.impulse_table(self.W, self.poses.n, self.obj.friction,
+                                           self.obj.restitution)
         return build_impulse_table(self.W, self.poses.n, self.obj.friction,
                                    self.obj.restitution)
 

@@ -208,14 +208,24 @@ def joint2_band(space, limits: StopLimits) -> tuple[np.ndarray, np.ndarray]:
     return lo - BAND_SLACK, hi + BAND_SLACK
 
 
-def stoppable_space(space, limits: StopLimits):
+def stoppable_space(space, limits: StopLimits, compiled: bool = True):
     """The space with step 1's reachable ω2 of each pose cut to `joint2_band`: both
     searches then see only cells J2 can stop from (as far as its velocity and acceleration
-    go). Returns (the cut space, whether any pose keeps an ω2)."""
+    go). Returns (the cut space, whether any pose keeps an ω2). The cut in one compiled
+    pass (`space_numba.cut_union`) when numba is installed; compiled=False: NumPy, the
+    reference."""
     from dataclasses import replace
 
     band_lo, band_hi = joint2_band(space, limits)
     r_lo, r_hi = space.reach2.lo, space.reach2.hi          # (m, r) sorted, disjoint
+    if compiled and r_lo.ndim == 2:
+        try:
+            from wambat.planning.space_numba import cut_union
+        except ImportError:  # pragma: no cover - numba is a dependency
+            pass
+        else:
+            lo, hi, kept = cut_union(r_lo, r_hi, band_lo, band_hi)
+            return replace(space, reach2=IntervalUnion(lo, hi)), kept
     with np.errstate(invalid="ignore"):
         lo = np.maximum(r_lo, band_lo[:, None])            # NaN stays NaN (no interval)
         hi = np.minimum(r_hi, band_hi[:, None])

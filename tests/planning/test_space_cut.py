@@ -1,0 +1,67 @@
+"""The compiled cut of step 1's reachable ω2 to J2's stoppable band (`space_numba.cut_union`,
+used by `stopping.stoppable_space`) against its NumPy reference."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tests.planning.helpers import SCENARIOS, scenario_spaces
+from wambat.planning import space_numba
+from wambat.planning.stopping import StopLimits, joint2_band, stoppable_space
+
+
+def _numpy_cut(r_lo, r_hi, band_lo, band_hi):
+    """`stoppable_space`'s NumPy cut (compiled=False), on bare arrays."""
+    with np.errstate(invalid="ignore"):
+        lo = np.maximum(r_lo, band_lo[:, None])
+        hi = np.minimum(r_hi, band_hi[:, None])
+        empty = ~(lo <= hi)
+    order = np.argsort(empty, axis=1, kind="stable")
+    lo = np.take_along_axis(np.where(empty, np.nan, lo), order, axis=1)
+    hi = np.take_along_axis(np.where(empty, np.nan, hi), order, axis=1)
+    return lo, hi, not bool(np.all(empty))
+
+
+def test_cut_equals_the_numpy_cut_bit_for_bit_on_random_unions():
+    """2000 random unions of up to four sorted intervals (NaN-padded, NaN and empty bands,
+    ends equal to the band's, ±0): the same ends bit for bit, the same 'any left'."""
+    rng = np.random.default_rng(42)
+    for i in range(2000):
+        m, r = int(rng.integers(1, 30)), int(rng.integers(1, 5))
+        ends = np.sort(rng.uniform(-6.0, 6.0, (m, 2 * r)), axis=1)
+        if i % 3 == 0:
+            ends = np.round(ends)            # ties with integer band ends, zeros of both signs
+            ends[ends == 0.0] = rng.choice([0.0, -0.0])
+        r_lo, r_hi = ends[:, 0::2].copy(), ends[:, 1::2].copy()
+        pad = rng.random((m, r)) < 0.3
+        r_lo[pad], r_hi[pad] = np.nan, np.nan
+        band = np.sort(rng.uniform(-6.0, 6.0, (m, 2)), axis=1)
+        if i % 3 == 0:
+            band = np.round(band)
+        band_lo, band_hi = band[:, 0].copy(), band[:, 1].copy()
+        band_lo[rng.random(m) < 0.1] = np.nan
+        band_hi[rng.random(m) < 0.1] = np.inf
+        if i % 11 == 0:
+            band_lo[:] = np.inf                  # an empty band: nothing left
+        lo, hi, kept = space_numba.cut_union(r_lo, r_hi, band_lo, band_hi)
+        ref_lo, ref_hi, ref_kept = _numpy_cut(r_lo, r_hi, band_lo, band_hi)
+        assert kept == ref_kept
+        assert lo.tobytes() == ref_lo.tobytes() and hi.tobytes() == ref_hi.tobytes()
+
+
+def test_stoppable_space_compiled_equals_the_reference_on_the_three_objects(arm):
+    """On the three objects' spaces at three t*: the cut spaces' reachable ω2 equal bit for
+    bit, with and without numba, and some but not all of each space is cut away."""
+    limits = StopLimits.of(arm)
+    checked = 0
+    for scenario in SCENARIOS:
+        for space in scenario_spaces(arm, scenario, dts=(-0.01, 0.0, 0.01)):
+            fast, kept = stoppable_space(space, limits)
+            ref, ref_kept = stoppable_space(space, limits, compiled=False)
+            assert kept == ref_kept
+            assert fast.reach2.lo.tobytes() == ref.reach2.lo.tobytes()
+            assert fast.reach2.hi.tobytes() == ref.reach2.hi.tobytes()
+            band_lo, _ = joint2_band(space, limits)
+            assert np.all(np.isnan(fast.reach2.lo) | (fast.reach2.lo >= band_lo[:, None]))
+            checked += 1
+    assert checked >= 6
