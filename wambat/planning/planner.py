@@ -31,6 +31,7 @@ from wambat.planning.reuse import TableReuse
 from wambat.planning.search import Region, paper_search, region_search
 from wambat.planning.second_contact import Screen
 from wambat.planning.settings import PlannerSettings
+from wambat.planning.space_memo import SpaceMemo
 from wambat.planning.states import StateSpace
 from wambat.planning.stopping import StopLimits, check_stop, stoppable_choice, stoppable_space
 from wambat.planning.types import (
@@ -123,6 +124,7 @@ class Planner:
         # the incoming flight by the compiled RK4 directly (`predict`)
         self._direct_rk4 = s.incoming_predictor == "rk4" and flight_kernel.available()
         self.stop_limits = StopLimits.of(config.arm)   # the arm's stop constraint (stopping.py)
+        self.memo = SpaceMemo()   # impulse tables kept for equal inputs (space_memo.py)
         self.second_contact = Screen.of(config)   # None when off (second_contact.py)
         # the chosen state's checks in one compiled call (`_plan_from`): their limits as arrays
         self._chosen = _chosen_backend()
@@ -291,7 +293,8 @@ class Planner:
         if poses is None or poses.count == 0:
             return NoPlan(t_a, Reason.NO_POSE, f"t* = {pred.t:.4f} s")
         return StateSpace.build(c.arm, c.obj, c.settings, self.generator, c.target, pred,
-                                poses, start, pred.t - t_a, self.limits, self.tables)
+                                poses, start, pred.t - t_a, self.limits, self.tables,
+                                memo=self.memo)
 
     def plan_at(self, pred: PredictedObject, start, t0: float, t_a: float) -> Plan | NoPlan:
         """Search Ξ at one t* and build the plan (Section 6 and line 17)."""
