@@ -157,3 +157,24 @@ def test_step_one_hull_equals_omega2_range(spaces):
     ref = u.bounds()
     assert np.array_equal(lo, ref[0], equal_nan=True)
     assert np.array_equal(hi, ref[1], equal_nan=True)
+
+
+def test_coarse_ranges_skip_no_launch_angle_that_raises_the_top(spaces):
+    """The coarse pass solves a point's launch angle only when it can raise the top: its
+    (spin min, spin max, top, count) equal the plain NumPy ranges of every valid point's
+    atan2 over the grid (the impulse table's NumPy lookup, `StateSpace.impact_lookup`)."""
+    for space in spaces:
+        P, _, _, _, _, unit, obj = space._packed
+        g1 = np.linspace(*space.limits[0].velocity, 5)
+        g2 = np.linspace(*space.limits[1].velocity, 5)
+        W1, W2 = np.meshgrid(g1, g2, indexing="ij")
+        m = space.poses.count
+        om = np.tile(np.stack([W1.ravel(), W2.ravel()], -1), (m, 1))
+        hit = space.impact_lookup(np.repeat(np.arange(m), W1.size), om, space.impulses)
+        ok = hit.valid & np.all(np.isfinite(hit.v), axis=-1)
+        lo, hi, top, count = paper_numba.coarse_ranges(P, unit, obj, g1, g2)
+        assert count == int(ok.sum()) > 0
+        assert lo == pytest.approx(float(hit.omega[ok].min()), abs=1e-9)
+        assert hi == pytest.approx(float(hit.omega[ok].max()), abs=1e-9)
+        assert top == pytest.approx(float(np.max(np.arctan2(hit.v[ok, 1], hit.v[ok, 0]))),
+                                    abs=1e-9)

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from wambat.planning.cells_numba import _after, solve_cell
+from wambat.planning.cells_numba import BELOW_SLACK, _after, solve_cell
 from wambat.planning.settings import SECTION_BITS
 from wambat.planning.tracking_numba import flat_tables, segment
 
@@ -157,15 +157,25 @@ def paper_pass(space, table, tol: float, max_iter: int) -> PaperPass:
 
 @njit(cache=True, error_model="numpy")
 def _coarse(P, unit, vox, voy, omega_o, mass, sigma, g1, g2, out):
+    """The ranges of `coarse_ranges`; a point's launch angle is solved only when it can
+    raise the top found so far (v⁺_x > 0 and v⁺_y below v⁺_x tan(top) by `BELOW_SLACK`
+    relative: α < top for sure, as `cells_numba`'s range pass): the same top."""
     lo_w, hi_w, top, count = math.inf, -math.inf, -math.inf, 0
+    tan_top = -math.inf                        # tan(top) while top < π/2
     for p in range(P.shape[0]):
         for w1 in g1:
             for w2 in g2:
                 vx, vy, w, valid = _after(P, unit, vox, voy, omega_o, mass, sigma, p, w1, w2)
                 if valid:
                     lo_w, hi_w = min(lo_w, w), max(hi_w, w)
-                    top = max(top, math.atan2(vy, vx))
                     count += 1
+                    if vx > 0.0 and (top >= 0.5 * math.pi
+                                     or vy < vx * tan_top - BELOW_SLACK * (vx + abs(vy))):
+                        continue
+                    alpha = math.atan2(vy, vx)
+                    if alpha > top:
+                        top = alpha
+                        tan_top = math.tan(top) if top < 0.5 * math.pi else math.inf
     out[0], out[1], out[2], out[3] = lo_w, hi_w, top, count
 
 
