@@ -17,7 +17,7 @@ from wambat.planning.planner import _limits_array, _quartic_one
 from wambat.planning.stopping import StopLimits, _alpha_star, check_stop
 from wambat.trajectory import StartState, Terminal
 from wambat.trajectory.follow_through import magnitudes, scalar_reason
-from wambat.trajectory.quartic import QuarticGenerator, check_one
+from wambat.trajectory.quartic import QuarticGenerator, check_one, coefficients
 
 RNG_SEED = 7
 
@@ -107,12 +107,17 @@ def test_verdict_equals_the_python_checks(arm):
         states.append((start, phi, rng.uniform(-2.0, 2.0, 2), rng.uniform(0.2, 0.6)))
     for start, phi, omega, tau in states:
         ref = _reference_stage(arm, limits, start, phi, omega, tau)
-        got = cn.verdict(start, phi, omega, tau, plan_L, stop_L, ranges, AJ, 0.0)
+        got, coef = cn.verdict(start, phi, omega, tau, plan_L, stop_L, ranges, AJ, 0.0)
         assert got == ref, (start, phi, omega, tau)
         stages[ref] = stages.get(ref, 0) + 1
         if ref != 1:
             assert cn.verdict(start, phi, omega, tau, plan_L, stop_L, ranges, AJ, 0.0,
-                              with_choice=False) == ref
+                              with_choice=False)[0] == ref
+        if ref in (0, 4, 5):                 # the coefficients: `coefficients`', bit for bit
+            for k in range(2):
+                want = coefficients(StartState(*map(float, start[k])),
+                                    Terminal(float(phi[k]), float(omega[k])), float(tau))
+                assert np.array_equal(coef[k], want), (k, coef[k], want)
     assert set(stages) >= {0, 1, 2, 3}, stages
 
 

@@ -6,7 +6,8 @@ test, α* in closed form), each joint's quartic (59) against Φ, Ω, Ψ by the e
 (61)-(64) (`wambat.trajectory.quartic.check_one`), the stop again from the quartic sampled at
 τ and the swing's jerk (`stopping.check_stop`). Each of those is a handful of floating-point
 operations behind several Python calls; `verdict` runs them all in plain floats, in the
-references' formulas and order, and says the first that fails (0: all pass). The planner
+references' formulas and order, says the first that fails (0: all pass) and gives the
+quartics' coefficients. The planner
 runs the Python references whenever a check fails (for their messages and the fallback
 choices), so a failure here is never reported unchecked; the tests compare every verdict
 with the references on random and boundary states (`tests/planning/test_chosen_numba.py`).
@@ -175,7 +176,19 @@ def alpha_star(theta_a, omega_a, psi_a, tau, phi, omega):
 
 
 @njit(cache=True, error_model="numpy")
-def _verdict(start, phi, omega, tau, plan_L, stop_L, ranges, AJ, tol, with_choice):
+def _coefficients(theta_a, omega_a, psi_a, phi, omega, tau, out):
+    """c0..c4 of the quartic (59) in s = t − t_a, eqs. (92)-(96), into out (5,), in the
+    operations of `wambat.trajectory.quartic.coefficients` (τ³, τ⁴ by pow, as Python's)."""
+    dphi = phi - theta_a
+    a_a = psi_a * tau * tau
+    C3 = 4.0 * dphi - (omega + 3.0 * omega_a) * tau - a_a            # eq. (95) × τ³
+    C4 = -3.0 * dphi + (omega + 2.0 * omega_a) * tau + 0.5 * a_a     # eq. (96) × τ⁴
+    out[0], out[1], out[2] = theta_a, omega_a, 0.5 * psi_a
+    out[3], out[4] = C3 / math.pow(tau, 3.0), C4 / math.pow(tau, 4.0)
+
+
+@njit(cache=True, error_model="numpy")
+def _verdict(start, phi, omega, tau, plan_L, stop_L, ranges, AJ, tol, with_choice, coef):
     if with_choice:                        # `stoppable_choice`: J2, then J1, from α*
         for k in (1, 0):
             a = alpha_star(start[k, 0], start[k, 1], start[k, 2], tau, phi[k], omega[k])
@@ -188,12 +201,8 @@ def _verdict(start, phi, omega, tau, plan_L, stop_L, ranges, AJ, tol, with_choic
             return 2 + k
     jerk_bad = False
     for k in range(2):                     # `check_stop`: the quartic sampled at τ
-        C3 = 4.0 * (phi[k] - start[k, 0]) - (omega[k] + 3.0 * start[k, 1]) * tau \
-            - start[k, 2] * tau * tau
-        C4 = -3.0 * (phi[k] - start[k, 0]) + (omega[k] + 2.0 * start[k, 1]) * tau \
-            + 0.5 * (start[k, 2] * tau * tau)
-        c0, c1, c2 = start[k, 0], start[k, 1], 0.5 * start[k, 2]
-        c3, c4 = C3 / tau ** 3, C4 / tau ** 4
+        _coefficients(start[k, 0], start[k, 1], start[k, 2], phi[k], omega[k], tau, coef[k])
+        c0, c1, c2, c3, c4 = coef[k, 0], coef[k, 1], coef[k, 2], coef[k, 3], coef[k, 4]
         s = tau
         th = (((c4 * s + c3) * s + c2) * s + c1) * s + c0
         om = ((4 * c4 * s + 3 * c3) * s + 2 * c2) * s + c1
@@ -210,13 +219,18 @@ def _verdict(start, phi, omega, tau, plan_L, stop_L, ranges, AJ, tol, with_choic
 
 def verdict(start: np.ndarray, phi: np.ndarray, omega: np.ndarray, tau: float,
             plan_limits: np.ndarray, stop_limits: np.ndarray, ranges: np.ndarray,
-            magnitudes: np.ndarray, tol: float, with_choice: bool = True) -> int:
-    """The first failing stage of the chosen state's checks (module docstring; 0: all pass).
+            magnitudes: np.ndarray, tol: float, with_choice: bool = True
+            ) -> tuple[int, np.ndarray]:
+    """(the first failing stage of the chosen state's checks (module docstring; 0: all
+    pass), both quartics' coefficients c0..c4 (2, 5) of eq. (59) in s = t − t_a, equal to
+    `wambat.trajectory.quartic.coefficients`' — NaN unless stage 4 was reached).
 
     start (2, 3): each joint's (θ, ω, α) at t_a; phi, omega (2,) the batting state; τ [s];
     plan_limits (2, 4, 2) the quartics' angle, velocity, acceleration, jerk ranges,
     stop_limits (2, 4, 2) the stop's (the arm's), ranges (2, 2) the joint stops the stop
     keeps within, magnitudes (2, 2) each joint's (A, J) (`follow_through.magnitudes`); tol
     the generator's slack; with_choice=False skips stage 1."""
-    return int(_verdict(start, phi, omega, float(tau), plan_limits, stop_limits, ranges,
-                        magnitudes, float(tol), bool(with_choice)))
+    coef = np.full((2, 5), np.nan)
+    stage = _verdict(start, phi, omega, float(tau), plan_limits, stop_limits, ranges,
+                     magnitudes, float(tol), bool(with_choice), coef)
+    return int(stage), coef

@@ -336,10 +336,9 @@ class Planner:
         without their checks, else the Python checks below decide and word the reason."""
         ch = region.choice
         if ch is not None and self._fast_checks:
-            stage = self._verdict(space, ch.pose, ch.omega1, ch.omega2)
+            stage, coef = self._verdict(space, ch.pose, ch.omega1, ch.omega2)
             if stage == 0:
-                return self._plan_of(space, region, ch, t0, t_a,
-                                     self._quartics(space, ch.pose, ch.omega1, ch.omega2))
+                return self._plan_of(space, region, ch, t0, t_a, self._quartics(space, coef))
         ch = stoppable_choice(space, region, self.stop_limits)   # stopping.py
         if ch is None:
             return NoPlan(t0, Reason.NO_STOP, "no state of the region can stop within the limits")
@@ -387,9 +386,10 @@ class Planner:
                                      self.config.settings.generator),
             mode=region.mode, region_area=region.area, tries=1)
 
-    def _verdict(self, space: StateSpace, pose: int, omega1: float, omega2: float) -> int:
+    def _verdict(self, space: StateSpace, pose: int, omega1: float,
+                 omega2: float) -> tuple[int, np.ndarray]:
         """`chosen_numba.verdict` of the state (pose, ω1, ω2) of `space`: the first stage of
-        `_plan_from`'s checks that fails, 0 when all pass."""
+        `_plan_from`'s checks that fails (0 when all pass), the quartics' coefficients."""
         s0, s1 = space.start
         start = np.array([[s0.angle, s0.velocity, s0.acceleration],
                           [s1.angle, s1.velocity, s1.acceleration]], dtype=float)
@@ -397,13 +397,11 @@ class Planner:
                                    space.tau, self._plan_limits, self._stop_limits,
                                    self._stop_ranges, self._stop_magnitudes, self._quartic_tol)
 
-    def _quartics(self, space: StateSpace, pose: int, omega1: float, omega2: float) -> tuple:
-        """Both joints' quartics (59) to a state `_verdict` passed (ok, no flags)."""
-        phi = space.poses.phi[pose]
-        return tuple(QuarticTrajectory(
-            coefficients(space.start[k], Terminal(float(phi[k]), float(w)), space.tau),
-            space.tau, np.array(True), np.array(0, dtype=np.int64))
-            for k, w in enumerate((omega1, omega2)))
+    def _quartics(self, space: StateSpace, coef: np.ndarray) -> tuple:
+        """Both joints' quartics (59) of a state `_verdict` passed (ok, no flags) from its
+        coefficients (2, 5)."""
+        return tuple(QuarticTrajectory(coef[k], space.tau, np.array(True),
+                                       np.array(0, dtype=np.int64)) for k in range(2))
 
 
 def _quartic_one(generator: QuarticGenerator, start: StartState, terminal: Terminal,
@@ -435,6 +433,22 @@ def _t_star_backend():
     except ImportError:  # pragma: no cover - numba is a dependency
         return None
     return t_star_numba
+
+
+def _limits_array(limits) -> np.ndarray:
+    """(2, 4, 2) angle, velocity, acceleration, jerk ranges of two `JointLimits`."""
+    return np.array([[lim.angle, lim.velocity, lim.acceleration, lim.jerk] for lim in limits],
+                    dtype=float)
+
+
+def _chosen_backend():
+    """`chosen_numba` (the chosen state's checks compiled) when numba is installed, else None
+    (`_plan_from` then runs the Python checks only)."""
+    try:
+        from wambat.planning import chosen_numba
+    except ImportError:  # pragma: no cover - numba is a dependency
+        return None
+    return chosen_numba
 
 
 def _limits_array(limits) -> np.ndarray:

@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from wambat.trajectory.base import Trajectory
+from wambat.trajectory.quartic import QuarticTrajectory
 
 __all__ = ["ArmState", "ArmTrajectory", "NoPlan", "ObjectState", "Plan", "PredictedObject",
            "Reason"]
@@ -117,13 +118,31 @@ class ArmTrajectory:
     def sample(self, t: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(angle, velocity, acceleration), each t.shape + (2,), at absolute times t [s].
 
-        Times are clipped to [t_start, t_end]."""
+        Times are clipped to [t_start, t_end]. One finite time on two quartics (59) in
+        Python floats (`_quartics_at`: the same operations, a tenth of the NumPy calls)."""
+        if np.ndim(t) == 0 and math.isfinite(t) and all(
+                type(j) is QuarticTrajectory and j.coefficients.shape == (5,)
+                for j in self.joints):
+            return _quartics_at(self.joints, min(max(float(t), self.t_start), self.t_end)
+                                - self.t_start)
         t = np.asarray(t, dtype=float)
         s = np.clip(t, self.t_start, self.t_end) - self.t_start
         out = [j.sample(np.atleast_1d(s)) for j in self.joints]
         return tuple(np.stack([np.asarray(o[i]).reshape(np.atleast_1d(s).shape)
                                for o in out], axis=-1).reshape(t.shape + (2,))
                      for i in range(3))  # type: ignore[return-value]
+
+
+def _quartics_at(joints, s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`QuarticTrajectory.sample` of two joints at one time s [s] in Python floats (the
+    same Horner forms): (angle, velocity, acceleration) (2,) each."""
+    out = []
+    for j in joints:
+        c0, c1, c2, c3, c4 = (float(c) for c in j.coefficients)
+        out.append(((((c4 * s + c3) * s + c2) * s + c1) * s + c0,
+                    ((4 * c4 * s + 3 * c3) * s + 2 * c2) * s + c1,
+                    (12 * c4 * s + 6 * c3) * s + 2 * c2))
+    return tuple(np.array([out[0][i], out[1][i]]) for i in range(3))  # type: ignore[return-value]
 
 
 @dataclass(frozen=True)
