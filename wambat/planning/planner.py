@@ -441,22 +441,6 @@ def _limits_array(limits) -> np.ndarray:
                     dtype=float)
 
 
-def _chosen_backend():
-    """`chosen_numba` (the chosen state's checks compiled) when numba is installed, else None
-    (`_plan_from` then runs the Python checks only)."""
-    try:
-        from wambat.planning import chosen_numba
-    except ImportError:  # pragma: no cover - numba is a dependency
-        return None
-    return chosen_numba
-
-
-def _limits_array(limits) -> np.ndarray:
-    """(2, 4, 2) angle, velocity, acceleration, jerk ranges of two `JointLimits`."""
-    return np.array([[lim.angle, lim.velocity, lim.acceleration, lim.jerk] for lim in limits],
-                    dtype=float)
-
-
 def _feasible_window(s: np.ndarray, length: float, ds: float) -> tuple[float, float]:
     """The shortest arc [start, start + width] of the circular s axis holding every s, widened
     by one scan step on each side (the feasible stretch lies within)."""
