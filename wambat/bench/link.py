@@ -23,8 +23,9 @@ unpacking) and `Executor.submit` (continuity, the compiled check of the whole mo
 installation) for `--segments` streamed segments; on a machine shared with other work it is
 the figure that does not depend on waiting for a core. `--realtime N` runs the server's
 threads under SCHED_FIFO priority N (as a real-time arm loop runs) where the process may,
-and the client too unless `--client-realtime M` gives its own (the client then also locks
-its memory and freezes its warm-up objects out of the collector: `wambat.link.realtime`).
+and the client too unless `--client-realtime M` gives its own (the client then also freezes
+its warm-up objects out of the collector: `wambat.link.realtime`); `--lock-memory` mlockalls
+the server and the real-time client.
 While streaming the client never sends a stale plan: one whose t_a lies less than
 `--min-lead` ahead of the arm's clock as it would leave is re-planned (`replanned_stale`).
 
@@ -40,9 +41,11 @@ tests that tracing is off. `--busy-poll S`, `--pin NET CONTROL` and
 from __future__ import annotations
 
 import argparse
+import collections
 import json
 import math
 import os
+import resource
 import signal
 import socket
 import subprocess
@@ -88,7 +91,6 @@ BENCH_KEY = b"wambat-bench-key-not-secret"   # loopback benchmark only
 HOME = (0.5, 1.2)        # [rad] the stream's two poses (J1, J2)
 AWAY = (0.7, 1.6)
 LEAD = 0.01              # [s] t_a − send time (the paper's τ_p is 3.25 ms; margin for load)
-KEPT_SEGMENTS = 1000     # segments the stream keeps for re-planning after a refusal
 SWITCH_INTERVAL = 0.005  # [s] Python's default; smaller values cost more switching under load
 SERVER_START_TIMEOUT = 60.0   # [s] for the child server (imports, kernel compile)
 SERVER_STOP_TIMEOUT = 30.0    # [s] for it to print its counters after SIGINT
@@ -162,9 +164,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="SCHED_FIFO priority of the server's threads (0: ordinary "
                              "scheduling); the client's too unless --client-realtime says")
     parser.add_argument("--client-realtime", type=count(0, FIFO_MAX), default=None,
-                        help="the client's SCHED_FIFO priority, with its memory locked "
-                             "(mlockall) and its warm-up objects frozen out of the collector "
-                             "(0: none of it; default: --realtime's)")
+                        help="the client's SCHED_FIFO priority, with its warm-up objects "
+                             "frozen out of the collector (0: neither; default: --realtime's)")
+    parser.add_argument("--lock-memory", action="store_true",
+                        help="mlockall the server's memory, and the client's under "
+                             "--client-realtime")
     parser.add_argument("--min-lead", type=float, default=MIN_LEAD,
                         help="while streaming, a plan whose t_a lies less than this ahead of "
                              "the arm's clock when it would be sent is re-planned [s]")
@@ -297,7 +301,8 @@ def stream(arm: Arm, client: ArmClient, seconds: float, rate: float,
     still lies `min_lead` ahead of the arm's clock as it leaves (`ArmClient.send_planned`:
     a stale plan is re-planned from the current clock and counted, never sent). As a planner
     must, the stand-in plans from what the arm runs: after a refusal it re-plans from the
-    last accepted segment. Counts from the arm's signed answers (each carries the sequence of
+    last accepted segment (kept apart from the segments in flight, which are dropped as they
+    are answered). Counts from the arm's signed answers (each carries the sequence of
     the segment the arm runs): sent, answered (each message gets a signed answer), accepted,
     refused (by verdict), lost (sent but never run: refused or unanswered), reordered,
     replanned_stale and skipped_stale, and the client's collector pauses during the stream.
@@ -305,23 +310,30 @@ def stream(arm: Arm, client: ArmClient, seconds: float, rate: float,
     Before the first send the client's objects are frozen out of the collector
     (`realtime.quiet_collector`): a full collection of the whole process stopped the client
     for 70-170 ms of CPU about once a minute, and the segment planned meanwhile reached the
-    arm late (docs/arm-link.md). The bookkeeping holds ints, and only the last
-    `KEPT_SEGMENTS` segments for re-planning."""
+    arm late (docs/arm-link.md). The bookkeeping holds ints and the segments in flight."""
     planner = SwingStream(arm, HOME, AWAY, motion=at_rest(client), lead=lead)
     rest = planner.motion
     planner.next(client.arm_time())                 # warm: every code path of a cycle
     period = 1.0 / rate
-    sent: dict[int, SwingSegment] = {}            # the last KEPT_SEGMENTS, by sequence
+    in_flight: collections.deque[tuple[int, SwingSegment]] = collections.deque()
+    running: list[SwingSegment] = []              # the last segment the arm accepted
     sequences: list[int] = []                     # ints: nothing the collector must trace
     verdicts: list[int] = []
-    running: list[int] = []                       # the sequence the arm runs, per answer
+    runs: list[int] = []                          # the sequence the arm runs, per answer
     stale_before = (client.replanned_stale, client.skipped_stale)
+    faults_before = _faults()
 
-    def record(status: Status) -> None:
+    def record(acknowledged: int, status: Status) -> None:
+        """One answer (they come in order, one per segment: `acknowledged` is its
+        segment's sequence); a refusal puts the mirror back on the arm's running segment."""
+        while in_flight and in_flight[0][0] <= acknowledged:
+            sequence, segment = in_flight.popleft()
+            if sequence == acknowledged and status.verdict is Verdict.ACCEPTED:
+                running[:] = [segment]
         verdicts.append(int(status.verdict))
-        running.append(status.segment)
-        if status.verdict is not Verdict.ACCEPTED:     # the arm runs its last accepted segment
-            planner.motion = sent[status.segment].motion() if status.segment in sent else rest
+        runs.append(status.segment)
+        if status.verdict is not Verdict.ACCEPTED:
+            planner.motion = running[0].motion() if running else rest
 
     quiet_collector()
     with GcPauses() as pauses:
@@ -330,22 +342,20 @@ def stream(arm: Arm, client: ArmClient, seconds: float, rate: float,
         while (now := time.monotonic()) - start < seconds:
             planned = client.send_planned(planner.next, min_lead)
             if planned is not None:
-                sequence, segment = planned
-                sent[sequence] = segment
-                sequences.append(sequence)
-                if len(sent) > KEPT_SEGMENTS:
-                    del sent[next(iter(sent))]
-                planner.accepted(segment)             # assumed until an answer says otherwise
-            for _, status in client.poll():
-                record(status)
+                in_flight.append(planned)
+                sequences.append(planned[0])
+                planner.accepted(planned[1])          # assumed until an answer says otherwise
+            for acknowledged, status in client.poll():
+                record(acknowledged, status)
             k += 1
             delay = start + k * period - time.monotonic()
             if delay > 0.0:
                 time.sleep(delay)
         while len(verdicts) < len(sequences):
-            record(client.receive())
+            status = client.receive()
+            record(client.acknowledged, status)
     ok = int(Verdict.ACCEPTED)
-    accepted = [seq for verdict, seq in zip(verdicts, running, strict=True) if verdict == ok]
+    accepted = [seq for verdict, seq in zip(verdicts, runs, strict=True) if verdict == ok]
     refused = Counter(Verdict(v).name for v in verdicts if v != ok)
     lost = len(set(sequences) - set(accepted))
     reordered = int(np.sum(np.diff(accepted) <= 0)) if len(accepted) > 1 else 0
@@ -356,7 +366,14 @@ def stream(arm: Arm, client: ArmClient, seconds: float, rate: float,
             "replanned_stale": client.replanned_stale - stale_before[0],
             "skipped_stale": client.skipped_stale - stale_before[1],
             "all_sent_ran_in_order": lost == 0 and reordered == 0,
-            "client_gc": pauses.summary(), "elapsed_s": now - start}
+            "client_gc": pauses.summary(), "client_page_faults": _faults(faults_before),
+            "elapsed_s": now - start}
+
+
+def _faults(since: tuple[int, int] = (0, 0)) -> tuple[int, int]:
+    """(major, minor) page faults of this process since `since`."""
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return usage.ru_majflt - since[0], usage.ru_minflt - since[1]
 
 
 def run(args: argparse.Namespace, progress_enabled: bool) -> dict:
@@ -474,6 +491,31 @@ def _measure(arm: Arm, address, args: argparse.Namespace, progress: bool) -> dic
     return out
 
 
+def host_steal_seconds() -> float:
+    """CPU time the hypervisor took from this machine's CPUs so far (the "steal" column of
+    /proc/stat, all CPUs) [s]; NaN where the system does not say."""
+    try:
+        with open("/proc/stat") as f:
+            fields = f.readline().split()
+        return int(fields[8]) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return float("nan")
+
+
+def host_file_refaults() -> int:
+    """File pages this machine read back after evicting them, so far (/proc/vmstat
+    `workingset_refault_file`; -1 where the system does not say)."""
+    try:
+        with open("/proc/vmstat") as f:
+            for line in f:
+                name, value = line.split()
+                if name == "workingset_refault_file":
+                    return int(value)
+    except (OSError, ValueError):
+        pass
+    return -1
+
+
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -507,6 +549,8 @@ def _own_process(arm: Arm, args: argparse.Namespace, progress: bool) -> dict:
            "--quiet", "--watchdog", "1.0", "--start-pose", *map(str, HOME),
            "--realtime", str(int(args.realtime)), "--trace", str(_trace_capacity(args)),
            "--busy-poll", repr(float(args.busy_poll))]
+    if args.lock_memory:
+        cmd.append("--lock-memory")
     if args.pin:
         cmd += ["--pin", *map(str, args.pin)]
     if args.server_switch_interval is not None:
@@ -549,7 +593,7 @@ def _own_process(arm: Arm, args: argparse.Namespace, progress: bool) -> dict:
                                                   "watchdog_stops", "dropped_replies",
                                                   "realtime_threads", "switch_interval_s",
                                                   "check_disagreements", "memory_locked",
-                                                  "gc", "error")}
+                                                  "gc", "page_faults", "error")}
     out["_trace"] = np.asarray(counters.get("trace", []), dtype=np.int64).reshape(-1, 1 + len(Step))
     return out
 
@@ -574,10 +618,11 @@ def _run(arm: Arm, args: argparse.Namespace, progress_enabled: bool) -> dict:
                  "targets": {"p50_ms": TARGET_P50_S * 1e3, "p99_ms": TARGET_P99_S * 1e3,
                              "bytes": PAPER_PACKET_BYTES},
                  "load_average_before": list(os.getloadavg())}
+    steal, refaults = host_steal_seconds(), host_file_refaults()
     out["parse_and_check"] = parse_and_check(arm, max(int(args.segments), 1))
     client_priority = int(args.realtime if args.client_realtime is None
                           else args.client_realtime)
-    state = enter_realtime(client_priority)
+    state = enter_realtime(client_priority, bool(args.lock_memory))
     out["client_realtime"] = {"priority": client_priority, "fifo": state.fifo,
                               "memory_locked": state.memory_locked,
                               "collector_frozen": state.collector_frozen}
@@ -587,6 +632,8 @@ def _run(arm: Arm, args: argparse.Namespace, progress_enabled: bool) -> dict:
     if steps is not None:
         out["breakdown"] = breakdown(steps, trace)
     out["load_average_after"] = list(os.getloadavg())
+    out["host_steal_s"] = host_steal_seconds() - steal     # during the run, all CPUs
+    out["host_file_refaults"] = host_file_refaults() - refaults
     if args.simulated_seconds > 0.0:
         started = time.monotonic()
         sim = simulated_stream(arm, float(args.simulated_seconds), float(args.rate))

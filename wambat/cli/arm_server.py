@@ -15,9 +15,10 @@ CONTROL`, and `--trace N` (each step's time of the first N segments, in the `--j
 
 Once the server is built (its kernels warmed), every object alive is frozen out of Python's
 collector (`wambat.link.realtime.quiet_collector`): a full collection of the whole process
-takes 70-170 ms here, which would hold a segment past its t_a. With `--realtime N` the
-process's memory is also locked (`mlockall`). The counters report the collector's pauses
-while serving (`gc`) and whether the memory was locked.
+takes 70-170 ms here, which would hold a segment past its t_a. `--lock-memory` locks the
+process's memory (`mlockall`; opt-in, see docs/arm-link.md). The counters report the
+collector's pauses and the page faults while serving (`gc`, `page_faults`) and whether the
+memory was locked.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ import argparse
 import logging
 import math
 import os
+import resource
 import sys
 import time
 from pathlib import Path
@@ -75,6 +77,8 @@ def register(subparsers, common) -> None:
                    help="wall: 500 Hz in real time; simulated: stepped by the client's ticks")
     p.add_argument("--realtime", type=count(0, REALTIME_MAX), default=0,
                    help="SCHED_FIFO priority of the server's threads (0: ordinary scheduling)")
+    p.add_argument("--lock-memory", action="store_true",
+                   help="mlockall the process's memory (no page of it is paged out)")
     p.add_argument("--check", default=DEFAULT_METHOD, help=f"segment check: {', '.join(METHODS)}")
     p.add_argument("--duration", type=real(0.0, 86400.0), default=0.0,
                    help="run time [s] (0: until Ctrl-C)")
@@ -125,8 +129,9 @@ def run(args: argparse.Namespace) -> dict:
                        busy_poll=args.busy_poll,
                        pin=tuple(args.pin) if args.pin is not None else None)
     sys.setswitchinterval(args.switch_interval)
-    memory_locked = lock_memory() if args.realtime else False
+    memory_locked = lock_memory() if args.lock_memory else False
     quiet_collector()
+    before = resource.getrusage(resource.RUSAGE_SELF)
     with GcPauses() as pauses, server:
         end = time.monotonic() + (args.duration if args.duration > 0.0 else math.inf)
         try:
@@ -134,6 +139,7 @@ def run(args: argparse.Namespace) -> dict:
                 server.wait(min(left, WAIT_STEP))
         except KeyboardInterrupt:
             pass
+    after = resource.getrusage(resource.RUSAGE_SELF)
     s = server.stats
     return {"address": f"{server.address[0]}:{server.address[1]}", "backend": args.backend,
             "clock": args.clock,
@@ -144,5 +150,7 @@ def run(args: argparse.Namespace) -> dict:
             "dropped_replies": s.dropped_replies, "realtime_threads": s.realtime_threads,
             "faults": s.faults, "switch_interval_s": sys.getswitchinterval(),
             "memory_locked": memory_locked, "gc": pauses.summary(),
+            "page_faults": {"major": after.ru_majflt - before.ru_majflt,     # while serving
+                            "minor": after.ru_minflt - before.ru_minflt},
             "check_disagreements": server.executor.disagreements,   # fast vs reference
             **({"trace": server.trace_rows().tolist()} if args.trace else {})}

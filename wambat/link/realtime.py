@@ -6,7 +6,8 @@ server and for a planner client alike:
 - `set_fifo(priority)`: the calling thread under SCHED_FIFO `priority` (1-49), so other work
   on the machine does not keep it waiting for a core (needs root or CAP_SYS_NICE);
 - `lock_memory()`: `mlockall(MCL_CURRENT | MCL_FUTURE)` through the C library, so none of
-  the process's pages is paged out and faulted back in mid-stream (no-op where unavailable);
+  the process's pages is paged out and faulted back in mid-stream (no-op where unavailable;
+  opt-in: with no swap it buys nothing, and every later mapping is faulted in whole);
 - `quiet_collector()`: every object alive after the warm-up moved out of the garbage
   collector's view (`gc.collect()` then `gc.freeze()`). Python's full (generation-2)
   collection traverses every tracked object of the process: with numba, NumPy and the
@@ -84,14 +85,15 @@ def quiet_collector() -> bool:
     return True
 
 
-def enter_realtime(priority: int) -> RealtimeState:
+def enter_realtime(priority: int, lock: bool = False) -> RealtimeState:
     """For a process about to stream (after its warm-up): with priority > 0 the calling thread
-    under SCHED_FIFO, the memory locked and the collector quieted; with 0, nothing."""
+    under SCHED_FIFO and the collector quieted, and with `lock` the memory locked; with
+    priority 0, nothing."""
     if priority == 0:
         set_fifo(0)                     # validates
         return RealtimeState(False, False, False)
     fifo = set_fifo(priority)
-    return RealtimeState(fifo, lock_memory(), quiet_collector())
+    return RealtimeState(fifo, lock_memory() if lock else False, quiet_collector())
 
 
 class GcPauses:
