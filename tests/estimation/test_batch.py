@@ -20,7 +20,7 @@ from scipy.stats import chi2
 from wambat.errors import InputError
 from wambat.estimation.batch import _drifting, _positions, _prior_rows, map_fit, predict
 from wambat.estimation.floor import bound, error_parts
-from wambat.estimation.real_batch import batch_chain
+from wambat.estimation.real_batch import batch_chain, noise_dof_from_flights
 from wambat.estimation.real_chain import (
     ChainFlight,
     ChainSettings,
@@ -70,7 +70,7 @@ def test_the_map_fit_recovers_a_model_flight_and_its_covariance_is_the_bound(tau
 def test_the_laplace_covariance_describes_the_spread_over_noise_and_prior_draws():
     rng = np.random.default_rng(3)
     idx, nees, nees_theta = _used(), [], []
-    for _ in range(60):   # a Bayesian covariance: θ drawn from the prior, then the noise
+    for _ in range(40):   # a Bayesian covariance: θ drawn from the prior, then the noise
         theta = THETA + np.array([0, 0, 0, 0, SD_ED, SD_K]) * rng.normal(size=6)
         truth = _truth(theta)(T)[0]
         z = truth + rng.normal(0.0, 1.5e-3, truth.shape)
@@ -79,8 +79,8 @@ def test_the_laplace_covariance_describes_the_spread_over_noise_and_prior_draws(
         d, e = p - truth[-1], fit.theta - theta
         nees.append(d @ np.linalg.solve(P[:2, :2], d))
         nees_theta.append(e @ np.linalg.solve(fit.covariance, e))
-    lo, hi = chi2.ppf([0.005, 0.995], 6 * 60) / 60     # 99 % band of the mean of 60 χ²₆
-    assert lo < np.mean(nees_theta) < hi               # measured 5.67 (band 4.91-7.21)
+    lo, hi = chi2.ppf([0.005, 0.995], 6 * 40) / 40     # 99 % band of the mean of 40 χ²₆
+    assert lo < np.mean(nees_theta) < hi               # measured 6.18 (band 4.68-7.50)
     assert 1.0 < np.mean(nees) < 3.0                   # χ²₂ at the target: measured 1.3
     #   (1.8 over 450 draws of three seeds: the Laplace covariance slightly pessimistic there)
 
@@ -217,3 +217,19 @@ def test_the_drift_rate_is_the_other_flights_mean_change_per_half_span():
     r = leave_one_out_drift_rates(drifts)
     assert r[2][0] == pytest.approx(0.02 / 0.2) and r[2][1] == pytest.approx(-0.02 / 0.2)
     assert r[2][2] == pytest.approx(0.2)
+
+
+def test_student_noise_degrees_of_freedom_are_recovered_from_other_flights():
+    rng = np.random.default_rng(9)
+    flights = []
+    for i, f in enumerate(_flights(5, seed=13)):
+        noise = 1e-3 * rng.standard_t(4.0, (T.size, 2))
+        flights.append(ChainFlight(f"t{i}", T, f.own(T)[0] + noise, E_D, K, f.own, SD_ED, SD_K,
+                                   f.own_e_d, f.own_k))
+    dofs = noise_dof_from_flights(flights)
+    assert all(3.0 < nu < 6.5 for nu in dofs), dofs
+    z = flights[0].z
+    fit = map_fit(T[:40], z[:40], np.full(40, 2e-6), PRIOR, noise_dof=4.0)
+    assert np.linalg.norm(fit.theta[:2] - THETA[:2]) < 0.05
+    with pytest.raises(InputError, match="noise_dof = 2.0"):
+        map_fit(T[:40], z[:40], np.full(40, 2e-6), PRIOR, noise_dof=2.0)

@@ -180,7 +180,8 @@ def _start(tau: np.ndarray, z: np.ndarray, mean) -> np.ndarray:
 def map_fit(t: np.ndarray, z: np.ndarray, variance: np.ndarray,
             prior: tuple[float, float, float, float], tau: tuple[float, float] = (0.0, 0.0),
             gate_chi2: float = DEFAULT_GATE_CHI2, initial: np.ndarray | None = None,
-            prior_dof: float = math.inf, drift: tuple[float, float] = (0.0, 0.0)) -> BatchFit:
+            prior_dof: float = math.inf, drift: tuple[float, float] = (0.0, 0.0),
+            noise_dof: float = math.inf) -> BatchFit:
     """The MAP fit of the samples (see the module docstring).
 
     t: (n,) sample times [s], increasing, t[0] the first sample (θ's time); z: (n, 2) samples
@@ -189,7 +190,9 @@ def map_fit(t: np.ndarray, z: np.ndarray, variance: np.ndarray,
     previous plan time's θ̂), else a gravity-only line through the first samples; prior_dof:
     ν > 0 makes each coefficient's prior Student's t with ν degrees of freedom, location μ and
     scale σ (inf: normal); drift: (ė_d, k̇) [1/s], the coefficients' known rate of change
-    (θ's e_d, k are then their values at the first sample, and the prior's μ too).
+    (θ's e_d, k are then their values at the first sample, and the prior's μ too); noise_dof:
+    ν > 2 makes each whitened residual Student's t with ν degrees of freedom and unit variance
+    (scale √((ν − 2)/ν)), a heavy-tailed measurement (inf: normal; the gate stays χ²).
     """
     t = finite_array("t", t)
     z = finite_array("z", z, shape=(None, 2))
@@ -208,6 +211,9 @@ def map_fit(t: np.ndarray, z: np.ndarray, variance: np.ndarray,
         if not (math.isfinite(tc) and tc >= 0.0):
             raise InputError(f"tau = {tau!r} must be finite and >= 0")
     positive("gate_chi2", gate_chi2)
+    if not noise_dof > 2.0:
+        raise InputError(f"noise_dof = {noise_dof!r} must be > 2 (inf: normal noise)")
+    t_scale = 1.0 if math.isinf(noise_dof) else math.sqrt((noise_dof - 2.0) / noise_dof)
     if not prior_dof > 0.0:   # inf allowed (the normal prior); nan and <= 0 refused
         raise InputError(f"prior_dof = {prior_dof!r} must be > 0 (inf: a normal prior)")
     tau_s = t - t[0]
@@ -217,7 +223,10 @@ def map_fit(t: np.ndarray, z: np.ndarray, variance: np.ndarray,
     iterations = 0
     while True:
         whiten = _whitener(tau_s[keep], np.sqrt(var[keep]), tau)
-        theta, J, it = _solve(theta, tau_s[keep], z[keep], whiten, mean, inv_sd, prior_dof,
+
+        def rows(r, whiten=whiten):   # the measurement's cost rows (normal or Student's t)
+            return _prior_rows(whiten(r) / t_scale, noise_dof)
+        theta, J, it = _solve(theta, tau_s[keep], z[keep], rows, mean, inv_sd, prior_dof,
                               drift)
         iterations += it
         w = whiten(_positions(theta[None], tau_s[keep], drift) - z[keep])[0]

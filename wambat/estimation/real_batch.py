@@ -42,7 +42,10 @@ from wambat.estimation.real_chain import (
 from wambat.estimation.walk import leave_one_out_drift_rates, split_drift
 from wambat.model.flight import rk4
 
-__all__ = ["BatchChain", "batch_chain"]
+__all__ = ["BatchChain", "batch_chain", "noise_dof_from_flights"]
+
+MAD_TO_SIGMA = 1.4826
+MIN_NOISE_DOF = 2.5   # ν > 2 (a finite variance, as the chain's calibrated R(t) assumes)
 
 
 @dataclass(frozen=True)
@@ -73,8 +76,25 @@ def _point(f: ChainFlight, t_p: float, idx: np.ndarray, fit, var_last: np.ndarra
         fit.chi2, fit.samples, False, fit.gated, 0, float(np.median(var_last)))
 
 
+def noise_dof_from_flights(flights: Sequence[ChainFlight], window: float = 0.25) -> list[float]:
+    """Per flight j, the degrees of freedom ν of a Student's t fitted (maximum likelihood, loc 0,
+    free scale) to the other flights' own-fit residuals over t ≤ window [s], each flight's
+    standardized by its own robust scale (1.4826 MAD per coordinate): the class's tails."""
+    from scipy.stats import t as student_t
+    std = []
+    for f in flights:
+        r = _residuals(f)[f.t <= window]
+        std.append((r / (MAD_TO_SIGMA * np.median(np.abs(r), axis=0))).ravel())
+    out = []
+    for j in range(len(flights)):
+        pooled = np.concatenate([u for i, u in enumerate(std) if i != j])
+        out.append(float(max(student_t.fit(pooled, floc=0.0)[0], MIN_NOISE_DOF)))
+    return out
+
+
 def batch_chain(flights: Sequence[ChainFlight], settings: ChainSettings | None = None,
-                student_prior: bool = False, coefficient_drift: bool = False) -> BatchChain:
+                student_prior: bool = False, coefficient_drift: bool = False,
+                student_noise: bool = False) -> BatchChain:
     """The batch chain over one class (≥ 2 flights, leave-one-out), with the Cramér–Rao floor
     and the own-coefficient diagnostic of `real_chain.run_chain` when the flights carry own
     coefficients. Uses settings' plan_times, residual_template, noise_profile,
@@ -83,7 +103,9 @@ def batch_chain(flights: Sequence[ChainFlight], settings: ChainSettings | None =
     the other flights (`predictive_prior`: ν = m − 1, scale × √((m + 1)/(m − 1))), which
     replaces the prior's scale factors; coefficient_drift: the model's e_d, k change along the
     flight at the other flights' mean split-fit rate (`walk.leave_one_out_drift_rates`), the
-    class prior's mean taken as the value at the other flights' mean half-span."""
+    class prior's mean taken as the value at the other flights' mean half-span; student_noise:
+    Student's t measurements with ν from the other flights' residuals
+    (`noise_dof_from_flights`)."""
     s = effective_settings(settings or ChainSettings(), len(flights))
     zs, var = prepare(flights, s)
     taus = (leave_one_out_correlation_times([f.t for f in flights],
@@ -93,8 +115,10 @@ def batch_chain(flights: Sequence[ChainFlight], settings: ChainSettings | None =
     c = widen if student_prior else s.coefficient_prior_scale
     rates = (leave_one_out_drift_rates([split_drift(f.t, f.z, (f.e_d, f.k)) for f in flights])
              if coefficient_drift else [(0.0, 0.0, 0.0)] * len(flights))
+    dofs = noise_dof_from_flights(flights) if student_noise else [math.inf] * len(flights)
     per_flight, seconds = [], []
-    for f, z, v, tau, (r_ed, r_k, mid) in zip(flights, zs, var, taus, rates, strict=True):
+    for f, z, v, tau, (r_ed, r_k, mid), nu in zip(flights, zs, var, taus, rates, dofs,
+                                                    strict=True):
         v2 = v if v.ndim == 2 else np.stack([v, v], axis=1)
         prior = (f.e_d - r_ed * mid, c * f.e_d_sigma, f.k - r_k * mid, c * f.k_sigma)
         theta, row = None, []
@@ -102,7 +126,7 @@ def batch_chain(flights: Sequence[ChainFlight], settings: ChainSettings | None =
             idx = np.flatnonzero((f.t <= t_p + 1e-9) & (np.arange(f.t.size) < f.t.size - 1))
             start = time.perf_counter()
             fit = map_fit(f.t[idx], z[idx], v2[idx], prior, tau, s.gate_chi2, theta, dof,
-                          (r_ed, r_k))
+                          (r_ed, r_k), nu)
             seconds.append(time.perf_counter() - start)
             theta = fit.theta
             row.append(_point(f, t_p, idx, fit, v2[-1]))

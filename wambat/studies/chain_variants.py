@@ -17,7 +17,8 @@ correlated noise, and with the launch prior; the batch MAP estimator of
 `wambat.estimation.real_batch` with the chain's AR(1) noise (`batch_map`) and with the
 predictive Student's t prior (`batch_map_student`), with e_d, k drifting along the flight at
 the other flights' split-fit rate, with and without the residual template
-(`batch_map_drift`, `batch_map_drift_no_template`, `batch_map_no_template`); the EKF chain
+(`batch_map_drift`, `batch_map_drift_no_template`, `batch_map_no_template`), with Student's
+t measurements of ν from the other flights' residuals (`batch_map_student_noise`); the EKF chain
 with the predictive prior spread (`predictive_prior`) and with random-walk coefficients at
 the rate derived from the other flights' split fits (`coefficient_walk_loo`).
 """
@@ -55,9 +56,10 @@ def _known(flights: list[ChainFlight]) -> tuple[ChainSummary, ...]:
                  for c in run_chain(flights, ChainSettings())[0])
 
 
-def _map(student: bool = False, drift: bool = False, **changes) -> Variant:
+def _map(student: bool = False, drift: bool = False, student_noise: bool = False,
+         **changes) -> Variant:
     return lambda flights: batch_chain_map(flights, ChainSettings(**changes), student,
-                                           drift).summaries
+                                           drift, student_noise).summaries
 
 
 def _batch(**changes) -> Variant:
@@ -97,6 +99,7 @@ VARIANTS: dict[str, Variant] = {
     "batch_map_drift": _map(drift=True),           # coefficients drifting at the others' rate
     "batch_map_drift_no_template": _map(drift=True, residual_template=False),
     "batch_map_no_template": _map(residual_template=False),
+    "batch_map_student_noise": _map(student_noise=True),   # t measurements, ν from the others
     "predictive_prior": _ekf(predictive_prior=True),
     "coefficient_walk_loo": _ekf(coefficient_walk_from_flights=True),
 }
