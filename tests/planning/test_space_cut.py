@@ -65,3 +65,42 @@ def test_stoppable_space_compiled_equals_the_reference_on_the_three_objects(arm)
             assert np.all(np.isnan(fast.reach2.lo) | (fast.reach2.lo >= band_lo[:, None]))
             checked += 1
     assert checked >= 6
+
+
+def test_pose_columns_equal_pack_poses_bit_for_bit(arm):
+    """`space_numba.pose_columns` (the state space's per-pose array in one pass) equals
+    `cells.pack_poses` with ζ from `IntervalUnion.bounds`, bit for bit, on the three objects'
+    spaces and on random unions of joint 1's reachable ω1 (NaN pads, empty rows, ±0 ties)."""
+    from wambat.planning import cells
+    from wambat.trajectory import IntervalUnion
+
+    def reference(space, reach1):
+        P = space.poses
+        lo, hi = reach1.bounds()
+        tangent = np.stack([P.n[:, 1], -P.n[:, 0]], axis=-1)
+        return cells.pack_poses(lo, hi, space.k1, space.k2, space.u_on, space.u_o, space.J,
+                                P.n, tangent, P.r_o)
+
+    rng = np.random.default_rng(42)
+    checked = 0
+    for scenario in SCENARIOS:
+        for space in scenario_spaces(arm, scenario, dts=(-0.01, 0.0, 0.01)):
+            unions = [space.reach1]
+            for _ in range(20):
+                m, r = space.poses.count, int(rng.integers(1, 4))
+                ends = np.sort(np.round(rng.uniform(-3.0, 3.0, (m, 2 * r))), axis=1)
+                ends[ends == 0.0] = rng.choice([0.0, -0.0], size=int(np.sum(ends == 0.0)))
+                lo, hi = ends[:, 0::2].copy(), ends[:, 1::2].copy()
+                pad = rng.random((m, r)) < 0.3
+                lo[pad], hi[pad] = np.nan, np.nan
+                swap = rng.random((m, r)) < 0.1                   # an empty interval
+                lo[swap], hi[swap] = hi[swap] + 1.0, lo[swap]
+                unions.append(IntervalUnion(lo, hi))
+            for reach1 in unions:
+                fast = space_numba.pose_columns(reach1.lo, reach1.hi, space.k1, space.k2,
+                                                space.u_on, space.u_o, space.J,
+                                                space.poses.n, space.poses.r_o)
+                assert fast.tobytes() == reference(space, reach1).tobytes()
+            assert space._pose_columns.tobytes() == reference(space, space.reach1).tobytes()
+            checked += 1
+    assert checked >= 6

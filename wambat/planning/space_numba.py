@@ -16,7 +16,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["cut_union", "pose_terms"]
+__all__ = ["cut_union", "pose_columns", "pose_terms"]
 
 
 @njit(cache=True, error_model="numpy")
@@ -110,3 +110,38 @@ def cut_union(r_lo: np.ndarray, r_hi: np.ndarray, band_lo: np.ndarray, band_hi: 
     kept = _cut(r_lo, r_hi, np.ascontiguousarray(band_lo, float),
                 np.ascontiguousarray(band_hi, float), lo, hi)
     return lo, hi, bool(kept)
+
+
+@njit(cache=True)
+def _columns(r1lo, r1hi, k1, k2, u_on, u_o, J, n, r_o, out):
+    for p in range(out.shape[0]):
+        a, b, empty = math.inf, -math.inf, True      # the hull of joint 1's reachable set
+        for r in range(r1lo.shape[1]):
+            lo, hi = r1lo[p, r], r1hi[p, r]
+            if lo <= hi:
+                empty = False
+            if not math.isnan(lo) and lo < a:    # the first on ties, as np.nanmin
+                a = lo
+            if not math.isnan(hi) and hi > b:
+                b = hi
+        out[p, 0], out[p, 1] = (math.nan, math.nan) if empty else (a, b)
+        out[p, 2], out[p, 3], out[p, 4] = k1[p], k2[p], u_on[p]
+        out[p, 5], out[p, 6] = u_o[p, 0], u_o[p, 1]
+        out[p, 7], out[p, 8], out[p, 9], out[p, 10] = J[p, 0, 0], J[p, 0, 1], J[p, 1, 0], J[p, 1, 1]
+        out[p, 11], out[p, 12] = n[p, 0], n[p, 1]
+        out[p, 13], out[p, 14] = n[p, 1], -n[p, 0]   # t̂ × n̂ = 1
+        out[p, 15], out[p, 16] = r_o[p, 0], r_o[p, 1]
+
+
+def pose_columns(reach1_lo: np.ndarray, reach1_hi: np.ndarray, k1: np.ndarray,
+                 k2: np.ndarray, u_on: np.ndarray, u_o: np.ndarray, J: np.ndarray,
+                 n: np.ndarray, r_o: np.ndarray) -> np.ndarray:
+    """The per-pose quantities of `cells.pack_poses` as one (m, 17) array in one pass: ζ_a,
+    ζ_b (the hull of joint 1's reachable set (m, R) per pose, NaN where empty, as
+    `IntervalUnion.bounds`), k1, k2 of (54) [m/rad], n̂ᵀu_o [m/s], u_o (2) [m/s], J (4)
+    [m/rad], n̂ (2), t̂ = (n̂_y, −n̂_x), r_o (2) [m]."""
+    c = np.ascontiguousarray
+    out = np.empty((k1.shape[0], 17))
+    _columns(c(reach1_lo, float), c(reach1_hi, float), c(k1, float), c(k2, float),
+             c(u_on, float), c(u_o, float), c(J, float), c(n, float), c(r_o, float), out)
+    return out

@@ -219,8 +219,13 @@ class StateSpace:
 
     @cached_property
     def _pose_columns(self) -> np.ndarray:
-        """The per-pose quantities as one (m, 17) array (`cells.pack_poses`; once per t*)."""
+        """The per-pose quantities as one (m, 17) array (`cells.pack_poses`; once per t*; in
+        one compiled pass, `space_numba.pose_columns`, when numba is installed)."""
         P = self.poses
+        impl = _space_backend()
+        if impl is not None:
+            return impl.pose_columns(self.reach1.lo, self.reach1.hi, self.k1, self.k2,
+                                     self.u_on, self.u_o, self.J, P.n, P.r_o)
         zeta_lo, zeta_hi = self.reach1.bounds()
         tangent = np.stack([P.n[:, 1], -P.n[:, 0]], axis=-1)          # t̂ × n̂ = 1
         return cells_numpy.pack_poses(zeta_lo, zeta_hi, self.k1, self.k2, self.u_on,
