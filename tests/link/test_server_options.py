@@ -71,3 +71,15 @@ def test_the_trace_is_off_by_default_and_bounded(arm):
 def test_bad_options_are_refused_naming_them(arm, options, name):
     with pytest.raises(InputError, match=name):
         _server(arm, **options)
+
+
+def test_the_deployed_server_busy_polls_on_the_wall_clock_only():
+    """`wambat arm-server`'s default busy-poll: DEPLOYED_BUSY_POLL on the wall clock (a real
+    arm server owns a core), none on the simulated clock; a given value is kept, 0 too."""
+    from wambat.cli.arm_server import busy_poll
+    from wambat.link.server import DEPLOYED_BUSY_POLL
+
+    assert DEPLOYED_BUSY_POLL == 0.003
+    assert busy_poll(None, "wall") == DEPLOYED_BUSY_POLL
+    assert busy_poll(None, "simulated") == 0.0
+    assert busy_poll(0.0, "wall") == 0.0 and busy_poll(0.001, "simulated") == 0.001

@@ -34,7 +34,8 @@ its steps' CLOCK_MONOTONIC times, the client its own, matched by sequence): the 
 validation and encoding (HMAC included), its send, the kernel's wake-up of the receive loop,
 recv, framing, HMAC verification, the replay check, the parse-and-check, the installation,
 the acknowledgement and its way back; as p50/p99/max [µs]. Off, the server's hot path only
-tests that tracing is off. `--busy-poll S`, `--pin NET CONTROL` and
+tests that tracing is off. `--busy-poll S` (default: `wambat arm-server`'s,
+DEPLOYED_BUSY_POLL; `--busy-poll 0` the old default), `--pin NET CONTROL` and
 `--server-switch-interval S` pass the server's latency options (`wambat arm-server`).
 """
 
@@ -74,7 +75,7 @@ from wambat.link.protocol import (
 from wambat.link.realtime import FIFO_MAX, GcPauses, enter_realtime, quiet_collector
 from wambat.link.safety import SafetyLimits, check_motion
 from wambat.link.segment import Motion, SwingSegment, hold
-from wambat.link.server import BUSY_POLL_MAX, ArmServer
+from wambat.link.server import BUSY_POLL_MAX, DEPLOYED_BUSY_POLL, ArmServer
 from wambat.link.trace import Step
 from wambat.model.arm import Arm, load_arm
 from wambat.output import say
@@ -177,9 +178,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "client and simulated arm share this process and its GIL)")
     parser.add_argument("--breakdown", action="store_true",
                         help="time each step of every round trip (client and server)")
-    parser.add_argument("--busy-poll", type=float, default=0.0,
+    parser.add_argument("--busy-poll", type=float, default=DEPLOYED_BUSY_POLL,
                         help=f"the server's busy-poll window after each message [s] (0: off, "
-                             f"at most {BUSY_POLL_MAX:g}; burns its core meanwhile)")
+                             f"at most {BUSY_POLL_MAX:g}; default wambat arm-server's, "
+                             f"{DEPLOYED_BUSY_POLL:g}; burns its core meanwhile)")
     parser.add_argument("--pin", type=count(0, 4095), nargs=2, default=None,
                         metavar=("NET", "CONTROL"),
                         help="the server's network and control threads on these CPUs")
@@ -613,6 +615,7 @@ def _run(arm: Arm, args: argparse.Namespace, progress_enabled: bool) -> dict:
     if not 0.0 <= float(args.busy_poll) <= BUSY_POLL_MAX:
         raise InputError(f"--busy-poll {args.busy_poll!r} must lie in [0, {BUSY_POLL_MAX:g}] [s]")
     out: dict = {"server_mode": args.server, "switch_interval_s": float(args.switch_interval),
+                 "server_busy_poll_s": float(args.busy_poll),
                  "message_bytes": {k.name.lower(): v for k, v in SIZES.items()},
                  "segment_fits_paper_packet": SIZES[Kind.SEGMENT] <= PAPER_PACKET_BYTES,
                  "targets": {"p50_ms": TARGET_P50_S * 1e3, "p99_ms": TARGET_P99_S * 1e3,

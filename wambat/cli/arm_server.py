@@ -10,7 +10,9 @@ client's TICK requests step the simulated arm on the episode's clock.
 
 Latency options (docs/arm-link.md, "latency"): `--switch-interval` (Python's thread switch
 interval in this process, default SWITCH_INTERVAL: how long the network thread can wait for
-the GIL while the control thread's backend runs Python), `--busy-poll S`, `--pin NET
+the GIL while the control thread's backend runs Python), `--busy-poll S` (default
+DEPLOYED_BUSY_POLL on the wall clock: after each message the network thread polls its
+socket that long before sleeping in select, a whole core at 500 Hz), `--pin NET
 CONTROL`, and `--trace N` (each step's time of the first N segments, in the `--json` output).
 
 Once the server is built (its kernels warmed), every object alive is frozen out of Python's
@@ -37,7 +39,14 @@ from wambat.errors import InputError
 from wambat.link.protocol import check_key
 from wambat.link.realtime import GcPauses, lock_memory, quiet_collector
 from wambat.link.safety import DEFAULT_METHOD, METHODS
-from wambat.link.server import BUSY_POLL_MAX, CLOCKS, DEFAULT_WATCHDOG, REALTIME_MAX, ArmServer
+from wambat.link.server import (
+    BUSY_POLL_MAX,
+    CLOCKS,
+    DEFAULT_WATCHDOG,
+    DEPLOYED_BUSY_POLL,
+    REALTIME_MAX,
+    ArmServer,
+)
 from wambat.model.arm import load_arm
 
 KEY_ENV = "WAMBAT_LINK_KEY"
@@ -86,9 +95,11 @@ def register(subparsers, common) -> None:
                    metavar=("PHI1", "PHI2"), help="simulated arm's start pose [rad]")
     p.add_argument("--switch-interval", type=real(1e-6, 0.1), default=SWITCH_INTERVAL,
                    help="Python's thread switch interval in this process [s]")
-    p.add_argument("--busy-poll", type=real(0.0, BUSY_POLL_MAX), default=0.0,
-                   help="after each message, poll the socket this long before waiting [s] "
-                        "(0: off; burns the network thread's core meanwhile)")
+    p.add_argument("--busy-poll", type=real(0.0, BUSY_POLL_MAX), default=None,
+                   help=f"after each message, poll the socket this long before waiting [s] "
+                        f"(0: off; default {DEPLOYED_BUSY_POLL:g} on the wall clock, 0 on the "
+                        f"simulated one; burns the network thread's core meanwhile: at 500 "
+                        f"Hz a whole core)")
     p.add_argument("--pin", type=count(0, 4095), nargs=2, default=None,
                    metavar=("NET", "CONTROL"), help="the network and control threads' CPUs")
     p.add_argument("--trace", type=count(0, TRACE_MAX), default=0,
@@ -110,6 +121,15 @@ def read_key(key_file: Path | None, key_env: str) -> bytes:
     return check_key(key)
 
 
+def busy_poll(given: float | None, clock: str) -> float:
+    """The busy-poll window [s]: as given, else DEPLOYED_BUSY_POLL on the wall clock (a real
+    arm server owns a core; measured in docs/arm-link.md) and 0 on the simulated clock,
+    where nothing waits on the wall clock."""
+    if given is not None:
+        return float(given)
+    return DEPLOYED_BUSY_POLL if clock == "wall" else 0.0
+
+
 def run(args: argparse.Namespace) -> dict:
     if args.backend not in BACKENDS:
         raise InputError(f"--backend {args.backend!r} is unknown; valid: {', '.join(BACKENDS)}")
@@ -126,7 +146,7 @@ def run(args: argparse.Namespace) -> dict:
     server = ArmServer(arm, BACKENDS[args.backend](arm, args), key, host=args.host,
                        port=args.port, watchdog=args.watchdog, method=args.check,
                        clock=args.clock, realtime=args.realtime, trace=args.trace,
-                       busy_poll=args.busy_poll,
+                       busy_poll=busy_poll(args.busy_poll, args.clock),
                        pin=tuple(args.pin) if args.pin is not None else None)
     sys.setswitchinterval(args.switch_interval)
     memory_locked = lock_memory() if args.lock_memory else False
@@ -149,6 +169,7 @@ def run(args: argparse.Namespace) -> dict:
             "watchdog_stops": s.watchdog_stops, "connections": s.connections,
             "dropped_replies": s.dropped_replies, "realtime_threads": s.realtime_threads,
             "faults": s.faults, "switch_interval_s": sys.getswitchinterval(),
+            "busy_poll_s": server.busy_poll,
             "memory_locked": memory_locked, "gc": pauses.summary(),
             "page_faults": {"major": after.ru_majflt - before.ru_majflt,     # while serving
                             "minor": after.ru_minflt - before.ru_minflt},

@@ -62,7 +62,7 @@ from wambat.link.segment_check import LITTLE_ENDIAN, warm_up
 from wambat.link.simclock import SimulatedClock
 from wambat.link.trace import Step, StepTrace
 
-__all__ = ["CLOCKS", "DEFAULT_WATCHDOG", "ArmServer", "LinkStats"]
+__all__ = ["CLOCKS", "DEFAULT_WATCHDOG", "DEPLOYED_BUSY_POLL", "ArmServer", "LinkStats"]
 
 CLOCKS = ("wall", "simulated")   # the arm's clock: 500 Hz real time, or the client's ticks
 
@@ -73,6 +73,8 @@ REALTIME_MAX = 49          # highest SCHED_FIFO priority asked for (below the ke
 INSTALL_LOG = 100_000      # accepted segments whose timings are kept
 RECEIVE_BYTES = 65536      # the receive buffer, allocated once per connection
 BUSY_POLL_MAX = 0.01       # [s] longest busy-poll window after a message
+DEPLOYED_BUSY_POLL = 0.003  # [s] `wambat arm-server`'s default on the wall clock (the
+                            # deployed arm owns a core; ArmServer's own default stays 0)
 LOGGER = logging.getLogger("wambat.link")
 
 
