@@ -237,3 +237,19 @@ def test_screen_tries_other_states_of_the_region(arm):
 def test_bad_settings_are_refused_naming_the_value(field, value):
     with pytest.raises(InputError, match=field):
         PlannerSettings(**{field: value})
+
+
+@pytest.mark.parametrize("name", OBJECTS)
+def test_compiled_gaps_equal_the_numpy_reference(arm, name):
+    """`second_contact_numba.gaps` (board corners and gaps in one compiled loop) equals
+    `board_corners` + `gaps` on 2000 random poses near the board, apart and overlapping."""
+    from wambat.planning import second_contact_numba as compiled
+
+    obj, rng = load_object(name), np.random.default_rng(3)
+    pieces = sc.object_pieces(obj.shape, obj.geometry)
+    phi, board, pos, ang = _near_board(arm, rng, 2000)
+    params = np.array([arm.l1, arm.l2, arm.phi_b, arm.l_b, arm.face_offset])
+    fast = compiled.gaps(phi, params, *compiled.pack(pieces), pos, ang)
+    ref = sc.gaps(board, pieces, pos, ang)
+    assert np.any(ref < 0.0) and np.any(ref > 0.0)
+    assert np.max(np.abs(fast - ref)) < 1e-12

@@ -21,6 +21,8 @@ the board (a convex polygon) to a piece is the polygons' distance (the closest v
 pair, when apart) or minus their penetration (the separating axis test's smallest overlap,
 when they overlap) less the piece's radius.
 
+The gaps are computed by the compiled twin `second_contact_numba` (tested equal).
+
 Sampling (`check`): every `step` over [0, window] after t*; an interval whose sampled gaps
 could dip below the clearance between its ends — by at most half the step times a bound on
 the two bodies' closing speed (bat: Σ|ω_k| × the reach from joint k, object: ‖v‖ + |ω_o| ρ)
@@ -142,6 +144,20 @@ def gaps(board: np.ndarray, pieces: tuple[Piece, ...], position: np.ndarray,
     return out
 
 
+def _gaps(arm, pieces: tuple[Piece, ...], phi: np.ndarray, position: np.ndarray,
+          angle: np.ndarray) -> np.ndarray:
+    """`gaps` of the board at phi (N, 2): by the compiled twin (`second_contact_numba`, the
+    same numbers) when numba imports, else `board_corners` and `gaps`."""
+    try:
+        from wambat.planning import second_contact_numba as compiled
+    except ImportError:       # pragma: no cover - numba missing: the NumPy reference
+        return gaps(board_corners(arm, phi), pieces, position, angle)
+    params = np.array([arm.l1, arm.l2, arm.phi_b, arm.l_b, arm.face_offset], dtype=float)
+    return compiled.gaps(np.ascontiguousarray(phi, dtype=float), params,
+                         *compiled.pack(pieces), np.ascontiguousarray(position, dtype=float),
+                         np.ascontiguousarray(angle, dtype=float))
+
+
 @dataclass(frozen=True)
 class SecondContact:
     """The check of one strike: `clear` (no second contact predicted); `separated` [s after
@@ -176,7 +192,7 @@ class Motions:
         q = np.stack([x[0] for x in states], axis=-1)
         w = np.stack([x[1] for x in states], axis=-1)
         p, v = self.flight(s)
-        g = gaps(board_corners(arm, q), pieces, p, self.theta + self.spin * s)
+        g = _gaps(arm, pieces, q, p, self.theta + self.spin * s)
         rho = max(float(np.max(np.hypot(*pc.core.T))) + pc.radius for pc in pieces)
         reach2 = arm.l2 + arm.l_b + arm.face_offset
         bat = np.abs(w[:, 0]) * (arm.l1 + reach2) + np.abs(w[:, 1]) * reach2
