@@ -22,7 +22,9 @@ Unlike the EKF, which linearizes each sample once about the estimate of its time
 relinearizes every sample about the final θ̂ (the iterated smoother), and its prior on the
 coefficients need not be normal: with `prior_dof` = ν it is Student's t, whose −2 ln density
 (ν + 1) ln(1 + u²/ν), u = (c − μ)/σ, enters as the squared row sign(u) √((ν + 1) ln(1 + u²/ν))
-(a heavy-tailed prior pulls a flight far from the class less). `predict` carries θ̂
+(a heavy-tailed prior pulls a flight far from the class less); options also make the
+measurements Student's t (`noise_dof`, the same rows for the whitened residuals) and let the
+coefficients change linearly in time (`drift`, a known rate). `predict` carries θ̂
 and its covariance to any time by the model's sensitivity.
 """
 

@@ -9,9 +9,10 @@ and spread, × `coefficient_prior_scale`): the estimator the Cramér–Rao floor
 floor's own whitening. Each plan time's fit starts from the previous one's θ̂ (as a planner
 refitting every cycle would). θ̂ is carried by the RK4 predictor of (35) to the target sample;
 the ChainPoint's NEES and NIS come from the Laplace covariance and the whitened χ²
-(`nis_sum` is the χ² of the samples kept, `nis_frames` their count, so `mean_nis` is 2 when the
-noise model holds). `converged` (Algorithm 1 line 6, a frame-by-frame test) is not tested
-here and reported False. Wall time per `map_fit` call is recorded.
+(`nis_sum` is the χ² of the samples kept, `nis_frames` their count, so `mean_nis` is about
+2 − 6/n when the noise model holds: six parameters fitted to n samples). `converged`
+(Algorithm 1 line 6, a frame-by-frame test) is not tested here and reported False. Wall
+time per `map_fit` call is recorded.
 """
 
 from __future__ import annotations
