@@ -253,3 +253,18 @@ def test_compiled_gaps_equal_the_numpy_reference(arm, name):
     ref = sc.gaps(board, pieces, pos, ang)
     assert np.any(ref < 0.0) and np.any(ref > 0.0)
     assert np.max(np.abs(fast - ref)) < 1e-12
+
+
+def test_stop_samples_equal_the_follow_through_law(arm):
+    """The screen's sampling of a joint's stop equals `JointStop.sample` (angle, velocity) on
+    random batting states of both joints, through every phase and the rest after it."""
+    rng = np.random.default_rng(4)
+    s = np.concatenate([np.linspace(0.0, 0.4, 801), [0.0, 1e-9, 0.3]])
+    for _ in range(40):
+        for k in range(2):
+            stop = JointStop.of(rng.uniform(-1, 2), rng.uniform(-4, 4), rng.uniform(-40, 40),
+                                arm.limits[k])
+            theta, omega = sc._stop_samples(stop, s)
+            ref = stop.sample(s)
+            assert np.max(np.abs(theta - ref[0])) < 1e-12
+            assert np.max(np.abs(omega - ref[1])) < 1e-12

@@ -174,6 +174,23 @@ class SecondContact:
     samples: int
 
 
+def _stop_samples(stop: JointStop, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(θ, ω) of a joint's stop at times s (N,) ≥ 0 [s after t*]: `JointStop.sample` by
+    each sample's phase (its start state and constant jerk), at rest after the last."""
+    starts = np.array(stop.phase_starts())                         # (4, 3)
+    jerks = np.append(np.asarray(stop.jerks, dtype=float), 0.0)     # (4,)
+    breaks = stop.breaks
+    k = np.clip(np.searchsorted(breaks, s, side="right") - 1, 0, 3)
+    u = np.maximum(s, 0.0) - breaks[k]
+    th, om, al, j = starts[k, 0], starts[k, 1], starts[k, 2], jerks[k]
+    rest = k == 3
+    om_k = np.where(rest, 0.0, om)
+    al_k = np.where(rest, 0.0, al)
+    theta = th + u * (om_k + u * (0.5 * al_k + u * j / 6.0))
+    omega = om_k + u * (al_k + 0.5 * j * u)
+    return theta, omega
+
+
 @dataclass(frozen=True)
 class Motions:
     """Both bodies after t* in the planner's model: the joints' stops (2 `JointStop`), the
@@ -188,7 +205,7 @@ class Motions:
     def gaps(self, arm, pieces: tuple[Piece, ...], s: np.ndarray
              ) -> tuple[np.ndarray, np.ndarray]:
         """(gap (N,) [m], closing-speed bound (N,) [m/s]) at times s (N,) after t*."""
-        states = [j.sample(s) for j in self.joints]
+        states = [_stop_samples(j, s) for j in self.joints]
         q = np.stack([x[0] for x in states], axis=-1)
         w = np.stack([x[1] for x in states], axis=-1)
         p, v = self.flight(s)
