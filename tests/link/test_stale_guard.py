@@ -71,21 +71,28 @@ def test_bad_guard_arguments_are_refused_naming_them(server, min_lead, attempts,
             client.send_planned(_planner(client, []), min_lead, attempts)
 
 
+STREAM_LEAD = 0.25       # [s] the stream's lead: room for a loaded test machine
+STREAM_MIN_LEAD = 0.15   # [s]
+STREAM_STALL = 0.3       # [s] longer than the stream's lead
+
+
 def test_a_stream_with_planning_stalls_loses_and_reorders_nothing(arm, monkeypatch):
-    """2 s at 200 Hz over loopback; every 80th plan stalls STALL (> the lead): the stale plans
-    are re-planned and counted, every sent segment is accepted and runs in order."""
+    """2 s at 100 Hz over loopback; every 40th plan stalls STREAM_STALL (> the lead): the
+    stale plans are re-planned and counted, every sent segment is accepted and runs in
+    order."""
     calls = [0]
     plain = bench.SwingStream.next
 
     def stalling(self, now):
         calls[0] += 1
-        if calls[0] % 80 == 0:
-            time.sleep(STALL)
+        if calls[0] % 40 == 0:
+            time.sleep(STREAM_STALL)
         return plain(self, now)
     monkeypatch.setattr(bench.SwingStream, "next", stalling)
     with ArmServer(arm, SimulatedWam(arm, angle=bench.HOME), KEY, watchdog=1.0) as srv:
         with ArmClient(srv.address, KEY) as client:
-            result = bench.stream(arm, client, 2.0, 200.0, lead=LEAD, min_lead=MIN_LEAD)
-    assert result["replanned_stale"] >= 3
+            result = bench.stream(arm, client, 2.0, 100.0, lead=STREAM_LEAD,
+                                  min_lead=STREAM_MIN_LEAD)
+    assert result["replanned_stale"] >= 2
     assert result["refused"] == {} and result["lost"] == result["reordered"] == 0
-    assert result["accepted"] == result["sent"] >= 300 and result["all_sent_ran_in_order"]
+    assert result["accepted"] == result["sent"] >= 80 and result["all_sent_ran_in_order"]

@@ -17,8 +17,10 @@ wall clock, "now" being the next simulated tick. Ticks come from the client, so 
 the watchdog fed; a disconnect still stops the arm (from its next tick).
 
 The watchdog: when the plan is moving and no authentic message came for `watchdog` seconds
-(default 0.3 s, as Barrett's `wam_node`), or the client disconnected, the executor's `stop`
-replaces the rest of the plan with a bounded deceleration to rest. Every refusal — framing,
+(default 0.3 s, as Barrett's `wam_node`; checked by the control thread each tick), or the
+client disconnected (acted on at once by the network thread, before it serves another
+client), the executor's `stop` replaces the rest of the plan with the follow-through law's
+stop to rest, checked whole (`Executor.stop`). Every refusal — framing,
 truncation, size, tag, replay, any failed check — is counted per `Verdict` and logged on the
 "wambat.link" logger (the first ten of each kind, then every power of ten); the server stays
 up. Loops are bounded by the stop event and socket timeouts; replies never block (a client
