@@ -128,7 +128,9 @@ def test_a_cycle_emptied_by_the_stop_constraint_says_no_stop(arm, monkeypatch):
 
     tight = StopLimits((arm.limits[0], arm.limits[1]), ((-0.01, 0.01), (1.59, 1.61)))
     monkeypatch.setattr(planner_module.StopLimits, "of", classmethod(lambda cls, a: tight))
-    result = planner(arm).plan(true_state("pingpong", T0), at_rest(T0), T0)
+    pl = planner(arm)
+    pl._fast_checks = False   # the Python checks (the compiled ones: test_chosen_numba.py)
+    result = pl.plan(true_state("pingpong", T0), at_rest(T0), T0)
     assert isinstance(result, NoPlan) and result.reason is Reason.NO_STOP
     assert "can stop" in result.detail
 
@@ -268,5 +270,7 @@ def test_a_choice_joint1_cannot_stop_from_is_not_returned(arm, monkeypatch):
     monkeypatch.setattr(stopping, "_joint_stops",
                         lambda space, k, pose, w, limits: k == 1 and real(space, k, pose, w,
                                                                           limits))
-    result = planner(arm).plan(true_state("pingpong", T0), at_rest(T0), T0)
+    pl = planner(arm)
+    pl._fast_checks = False   # the Python checks (the compiled ones: test_chosen_numba.py)
+    result = pl.plan(true_state("pingpong", T0), at_rest(T0), T0)
     assert isinstance(result, NoPlan) and result.reason is Reason.NO_STOP
