@@ -65,3 +65,32 @@ def test_the_memo_returns_a_kept_table_only_for_equal_inputs():
         assert memo.impulse_table(*args) is not first
     assert memo.hits == 1 and len(memo.entries) == KEPT
     assert memo.impulse_table(W, n, 0.25, 0.8) is not first    # pushed out: built again
+
+
+def test_kept_contact_samples_equal_new_ones_bit_for_bit():
+    """Kept samples (same boundary, count, θ_o, window) at another centre equal
+    `contact_samples` there bit for bit; another θ_o (also −0.0 for 0.0) or window is new."""
+    from wambat.config import load_object
+    from wambat.planning.boundary import boundary_of, contact_samples
+
+    rng = np.random.default_rng(42)
+    for name in ("pingpong", "dumbbell", "square"):
+        obj = load_object(name)
+        b = boundary_of(obj.shape, obj.geometry)
+        memo = SpaceMemo()
+        window = (float(rng.uniform(0.0, 6.0)), float(rng.uniform(0.5, 3.0)))
+        theta = float(rng.uniform(-3.0, 3.0))
+        memo.contact_samples(b, obj.geometry, 50, np.array([0.3, 0.4]), theta, window=window)
+        for _ in range(20):
+            centre = rng.uniform([0.1, 0.2], [0.7, 0.9])
+            kept = memo.contact_samples(b, obj.geometry, 50, centre, theta, window=window)
+            new = contact_samples(b, obj.geometry, 50, centre, theta, window=window)
+            for field in ("angle", "c", "n", "r_o"):
+                assert getattr(kept, field).tobytes() == getattr(new, field).tobytes()
+        assert memo.contact_hits == 20
+        memo.contact_samples(b, obj.geometry, 50, centre, np.nextafter(theta, 9.0),
+                             window=window)
+        memo.contact_samples(b, obj.geometry, 50, centre, theta, window=(window[0], 1.0))
+        memo.contact_samples(b, obj.geometry, 50, centre, 0.0, window=window)
+        memo.contact_samples(b, obj.geometry, 50, centre, -0.0, window=window)
+        assert memo.contact_hits == 20

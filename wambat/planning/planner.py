@@ -285,7 +285,8 @@ class Planner:
                                self.ranges)
         if feasible.size:  # resample the feasible stretch of normals at the requested resolution
             window = _feasible_window(feasible, 2 * math.pi, 2 * math.pi / scan)
-            poses = feasible_poses(c.arm, contact_samples(
+            samples = contact_samples if self.memo is None else self.memo.contact_samples
+            poses = feasible_poses(c.arm, samples(
                 self.boundary, geometry, c.settings.contact_samples, pred.position,
                 pred.theta, window=window), self.ranges)
         else:
