@@ -58,3 +58,25 @@ def test_plans_of_consecutive_frames_reusing_tables_pass_the_recheck(arm):
 def test_without_reuse_no_table_is_kept(arm):
     pl = planner(arm, "pingpong", reuse_shift=0.0)
     assert pl.tables is None
+
+
+def test_kept_picks_the_latest_entry_the_norm_accepts():
+    """`kept`'s shortcut (entries beyond `shift` along an axis skipped) gives the reference
+    rule's entry: the latest of the kind with ‖p − p_entry‖ (np.hypot) ≤ shift."""
+    rng = np.random.default_rng(5)
+    shift = 1e-3
+    reuse = TableReuse(shift)
+    for i in range(16):                  # entries 0.3–1.6 mm apart, two kinds, distinct tables
+        reuse.store("coarse" if i % 3 else "region",
+                    np.array([0.3, 0.4]) + rng.uniform(-1.6e-3, 1.6e-3, 2), _table(top=0.5 + i))
+    agree = found = 0
+    for _ in range(4000):
+        p = np.array([0.3, 0.4]) + rng.uniform(-2.5e-3, 2.5e-3, 2)
+        for kind in ("coarse", "region"):
+            want = next((e.table for e in reversed(reuse.entries) if e.kind == kind
+                         and float(np.hypot(*(p - e.position))) <= shift), None)
+            got = reuse.kept(kind, p)
+            assert got is want
+            agree += 1
+            found += want is not None
+    assert 0 < found < agree

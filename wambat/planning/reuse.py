@@ -38,6 +38,14 @@ class _Entry:
     position: np.ndarray     # p(t*) the table was built for (2,) [m]
     table: TaskTable
 
+    @property
+    def x(self) -> float:
+        return float(self.position[0])
+
+    @property
+    def y(self) -> float:
+        return float(self.position[1])
+
 
 @dataclass
 class TableReuse:
@@ -60,9 +68,16 @@ class TableReuse:
 
     def kept(self, kind: str, position: np.ndarray) -> TaskTable | None:
         """The latest kept table of `kind` built within `shift` of position (not yet checked
-        for its range, not counted)."""
+        for its range, not counted). An entry farther than `shift` along x or y is passed
+        over without the norm (‖δ‖ ≥ max(|δx|, |δy|), so the norm's verdict is the same)."""
+        px, py = float(position[0]), float(position[1])
         for e in reversed(self.entries):
-            if e.kind == kind and float(np.hypot(*(position - e.position))) <= self.shift:
+            if e.kind != kind:
+                continue
+            dx, dy = px - e.x, py - e.y
+            if abs(dx) > self.shift or abs(dy) > self.shift:
+                continue
+            if float(np.hypot(dx, dy)) <= self.shift:
                 return e.table
         return None
 
