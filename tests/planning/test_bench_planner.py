@@ -54,3 +54,21 @@ def test_flight_sampling_plans_until_the_loop_stops_replanning():
     assert t0s[n - 1] + pl.config.tau_p <= before - bench.REPLAN_MARGIN
     frames = bench._flight_cycles(pl, obj, *bench._throw(obj, point, omega), omega, t0s[:10])
     assert len(frames) == 10                        # the default sampling: --cycles frames
+
+
+def test_warmup_cycles_run_unmeasured_before_the_first_flight(monkeypatch):
+    calls = []
+    real = bench._flight_cycles
+
+    def counted(planner, obj, p0, v0, omega, t0s, *args, **kw):
+        calls.append(len(t0s))
+        return real(planner, obj, p0, v0, omega, t0s, *args, **kw)
+
+    monkeypatch.setattr(bench, "_flight_cycles", counted)
+    parser = argparse.ArgumentParser()
+    bench.add_arguments(parser)
+    args = parser.parse_args(["--flights", "1", "--cycles", "3", "--modes", "paper",
+                              "--warmup-cycles", "2"])
+    out = bench.run(args, progress_enabled=False)
+    assert calls == [2, 3, 3, 3]          # the warm-up's 2 frames, then 3 per flight
+    assert out["modes"]["paper"]["cycles"] == 9 and out["settings"]["warmup_cycles"] == 2

@@ -72,6 +72,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--contact-samples", type=int, default=50)
     parser.add_argument("--omega2-samples", type=int, default=50)
     parser.add_argument("--seed", type=int, default=42)
+    parser.add_argument("--warmup-cycles", type=int, default=1,
+                        help="unmeasured cycles per mode before the first flight (the first "
+                             "object's first frames: numba's compilation and cache loads)")
     parser.add_argument("--estimate-noise", type=float, nargs=2, default=(0.0, 0.0),
                         metavar=("POSITION_M", "VELOCITY_M_S"),
                         help="standard deviations of an error added to each frame's "
@@ -138,6 +141,7 @@ def run(args: argparse.Namespace, progress_enabled: bool = True) -> dict:
               else args.cycles)
     t0s = args.start + period * np.arange(max(frames, 1))
     report: dict = {"settings": {"flights_per_object": args.flights, "sampling": args.sampling,
+                                 "warmup_cycles": max(args.warmup_cycles, 1),
                                  "cycles": None if whole else args.cycles,
                                  "start_s": args.start, "frame_period_s": period,
                                  "contact_samples": args.contact_samples,
@@ -160,8 +164,9 @@ def run(args: argparse.Namespace, progress_enabled: bool = True) -> dict:
         for i, (name, (target, x, point, omega)) in enumerate(SCENARIOS.items()):
             obj = load_object(name)
             config = PlannerConfig.load(name, target, x, settings=settings, arm=arm)
-            if not mode_times:       # first call compiles and imports: not a planning cycle
-                _flight_cycles(Planner(config), obj, *_throw(obj, point, omega), omega, t0s[:1])
+            if not mode_times:       # first calls compile and import: not planning cycles
+                _flight_cycles(Planner(config), obj, *_throw(obj, point, omega), omega,
+                               t0s[:max(args.warmup_cycles, 1)])
             planner = Planner(config)
             times, cpus, found, areas = [], [], 0, []
             for f in range(args.flights):
