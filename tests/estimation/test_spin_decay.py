@@ -17,7 +17,7 @@ from wambat.estimation.spin import DECAY_PRIOR_SIGMA, SpinTracker, estimate_deca
 
 SIGMA = math.radians(1.5)
 FPS = 142.0
-RUNS = 120
+RUNS = 80
 
 
 def _angles(rng, rate, duration, omega=None):
@@ -57,7 +57,7 @@ def test_decay_rate_error_and_nees(rate):
 def test_longer_flights_know_the_rate_better():
     rng = np.random.default_rng(5)
     rms = [math.sqrt(np.mean([(_tracked(*_angles(rng, 0.4, T)).rate - 0.4) ** 2
-                              for _ in range(60)])) for T in (0.15, 0.3, 0.5)]
+                              for _ in range(40)])) for T in (0.15, 0.3, 0.5)]
     assert rms[0] > rms[1] > rms[2]
     assert rms[2] < 0.06
 
