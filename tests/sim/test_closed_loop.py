@@ -194,3 +194,17 @@ def test_a_strike_by_the_arm_at_rest_is_never_a_success():
     assert _failure(0, {"NO_TASK": 3}, object(), None, landed, 0, 0.0) \
         is Failure.NO_FEASIBLE_STATE
     assert _failure(2, {}, object(), None, landed, 0, 0.0) is None
+
+
+def test_an_object_that_flies_into_the_resting_bat_is_no_feasible_state():
+    """Never planned for, the object touches the resting bat twice: the cause is that no
+    state was found, not a second contact after a planned strike; with a plan it is one."""
+    from types import SimpleNamespace
+
+    from wambat.sim.closed_loop import _failure
+    from wambat.sim.episode import Failure
+
+    missed = SimpleNamespace(success=False)
+    assert _failure(0, {"NO_TASK": 3}, object(), object(), missed, 0, 0.0) \
+        is Failure.NO_FEASIBLE_STATE
+    assert _failure(3, {}, object(), object(), missed, 0, 0.0) is Failure.SECOND_CONTACT

@@ -308,6 +308,8 @@ def run_episode(settings: EpisodeSettings, seed: int, index: int, rng: np.random
 
 
 def _failure(plans, no_plans, strike, second, judgement, saturated, err) -> Failure | None:
+    if strike is not None and plans == 0:  # the object flew into the bat at rest, never planned
+        return Failure.NO_FEASIBLE_STATE   # for (a second touch after it is not the cause)
     if second is not None:
         return Failure.SECOND_CONTACT
     if strike is None:
@@ -317,8 +319,6 @@ def _failure(plans, no_plans, strike, second, judgement, saturated, err) -> Fail
         if saturated:
             return Failure.TORQUE_SATURATION
         return Failure.MISSED_CONTACT
-    if plans == 0:  # struck by the arm at rest, never planned for: never a success
-        return Failure.NO_FEASIBLE_STATE
     if judgement is not None and judgement.success:
         return None
     if err > TRACKING_LIMIT:
