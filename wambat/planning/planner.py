@@ -29,7 +29,7 @@ from wambat.planning.boundary import Boundary, boundary_of, contact_samples
 from wambat.planning.poses import feasible_poses, joint_ranges, scan_angles
 from wambat.planning.reuse import TableReuse
 from wambat.planning.search import Region, paper_search, region_search
-from wambat.planning.second_contact import Screen
+from wambat.planning.second_contact import Screen, spread_choices
 from wambat.planning.settings import PlannerSettings
 from wambat.planning.space_memo import SpaceMemo
 from wambat.planning.states import StateSpace
@@ -65,6 +65,8 @@ T_STAR_SAMPLES = 401  # times of the incoming flight where line 7's t* is looked
 _PROGRESS = [Reason.T_STAR_PAST, Reason.OUT_OF_REACH, Reason.NO_POSE, Reason.NO_OMEGA2,
              Reason.NO_OMEGA1, Reason.NO_TASK, Reason.NO_TRAJECTORY, Reason.NO_STOP,
              Reason.SECOND_CONTACT]
+# a chosen state's own failures, after which region mode tries the region's other states
+_CHOICE_REASONS = (Reason.NO_TRAJECTORY, Reason.NO_STOP)
 
 
 @dataclass(frozen=True, eq=False)
@@ -314,10 +316,13 @@ class Planner:
 
     def _screened(self, space: StateSpace, region: Region, t0: float,
                   t_a: float) -> Plan | NoPlan:
-        """`_plan_from`, its plan checked for a second contact in the planner's own model
-        (`second_contact.Screen.first_clear`: the next states of the region when it fails;
-        none clears: `Reason.SECOND_CONTACT`)."""
+        """`_plan_from`, in region mode the region's other states when the choice fails its
+        own checks (`_alternates`), the plan checked for a second contact in the planner's own
+        model (`second_contact.Screen.first_clear`: the next states of the region when it
+        fails; none clears: `Reason.SECOND_CONTACT`)."""
         plan = self._plan_from(space, region, t0, t_a)
+        if isinstance(plan, NoPlan) and plan.reason in _CHOICE_REASONS:
+            plan = self._alternates(space, region, plan, t0, t_a)
         if self.second_contact is None or not isinstance(plan, Plan):
             return plan
         clear, checks = self.second_contact.first_clear(
@@ -326,6 +331,28 @@ class Planner:
             return NoPlan(t0, Reason.SECOND_CONTACT, f"t* = {space.predicted.t:.4f} s: "
                           f"{len(checks)} states touch the object again after the strike")
         return clear
+
+    def _alternates(self, space: StateSpace, region: Region, failed: NoPlan, t0: float,
+                    t_a: float) -> Plan | NoPlan:
+        """Region mode, when the choice fails a check of its own (`failed`: its trajectory's
+        or its stop's, `_CHOICE_REASONS`, which the region's cells are not filtered by): up to
+        `choice_alternates` other found states of the region spread over it
+        (`second_contact.spread_choices`), each through the same `_plan_from`; the first plan,
+        else `failed` (its detail counting the states tried). Paper mode keeps (65)'s choice
+        alone. Spread rather than nearest first: `stoppable_choice` has tried the nearest
+        stoppable cells already, and the failing limits (J1's jerk, the stop) vary smoothly
+        over the region, so the choice's neighbours tend to fail with it."""
+        s, ch = self.config.settings, region.choice
+        if s.mode != "region" or s.choice_alternates <= 0 or ch is None:
+            return failed
+        others = spread_choices(space, region, float(space.poses.phi[ch.pose, 0]), ch.omega2,
+                                s.choice_alternates)
+        for choice in others:
+            plan = self._plan_from(space, replace(region, choice=choice), t0, t_a)
+            if isinstance(plan, Plan):
+                return plan
+        return replace(failed, detail=f"{failed.detail} (and {len(others)} other states of "
+                       "the region)")
 
     def _plan_from(self, space: StateSpace, region: Region, t0: float,
                    t_a: float) -> Plan | NoPlan:

@@ -43,7 +43,8 @@ from wambat.errors import InputError
 from wambat.model.objects import dumbbell_ball_offset
 from wambat.trajectory.follow_through import JointStop
 
-__all__ = ["Piece", "SecondContact", "board_corners", "check", "gaps", "object_pieces"]
+__all__ = ["Piece", "SecondContact", "board_corners", "check", "gaps", "object_pieces",
+           "spread_choices"]
 
 REFINE = 16           # sub-samples of a coarse interval whose gap could dip below clearance
 SPEED_MARGIN = 1.2    # safety factor on the closing-speed bound
@@ -305,33 +306,9 @@ class Screen:
 
     def candidates(self, space, region, plan) -> list:
         """Up to `alternates` other found states of the region (`search.Choice`), spread over
-        it: the found cells ordered by their distance from the plan's (φ1, ω2) (scaled by the
-        region's extent, as `stopping.stoppable_choice`), taken at evenly spaced ranks, ω1
-        solved for each by the search's step 2(b) (`StateSpace.extend`: the cells' own ω1
-        may be a task table's)."""
-        from wambat.planning.search import Choice
-
-        found = np.asarray(region.cells_found, dtype=bool)
-        pose = np.asarray(region.cells_pose)[found].astype(int)
-        w2 = np.asarray(region.cells_omega2, dtype=float)[found]
-        if self.alternates <= 0 or not pose.size:
-            return []
-        phi1 = space.poses.phi[pose, 0]
-        scale1 = max(float(np.ptp(phi1)), 1e-9)
-        scale2 = max(float(np.ptp(w2)), 1e-9)
-        far = np.hypot((phi1 - float(plan.phi[0])) / scale1,
-                       (w2 - float(plan.omega[1])) / scale2)
-        order = np.argsort(far, kind="stable")
-        order = order[far[order] > 0.0]
-        if not order.size:
-            return []
-        ranks = np.unique(np.round(np.linspace(0, order.size - 1,
-                                               min(self.alternates, order.size))).astype(int))
-        pick = order[ranks]
-        ext = space.extend(pose[pick], w2[pick])       # ω1 solved as the search's choice is
-        return [Choice(int(pose[i]), float(ext.omega1[k]), float(w2[i]))
-                for k, i in enumerate(pick)
-                if bool(ext.found[k]) and math.isfinite(float(ext.omega1[k]))]
+        it from the plan's (φ1, ω2) (`spread_choices`)."""
+        return spread_choices(space, region, float(plan.phi[0]), float(plan.omega[1]),
+                              self.alternates)
 
     def first_clear(self, plan, space, region, plan_from):
         """`plan` when its check clears; else the first of `candidates` whose plan
@@ -356,3 +333,33 @@ class Screen:
             if checks[-1].clear:
                 return other, checks
         return None, checks
+
+
+def spread_choices(space, region, phi1: float, omega2: float, count: int) -> list:
+    """Up to `count` found states of the region other than the one at (φ1 [rad], ω2
+    [rad/s]) (`search.Choice`), spread over it: the found cells ordered by their distance
+    from (φ1, ω2) (scaled by the region's extent, as `stopping.stoppable_choice`), taken at
+    evenly spaced ranks (the nearest and the farthest among them), ω1 solved for each by the
+    search's step 2(b) (`StateSpace.extend`: the cells' own ω1 may be a task table's)."""
+    from wambat.planning.search import Choice
+
+    found = np.asarray(region.cells_found, dtype=bool)
+    pose = np.asarray(region.cells_pose)[found].astype(int)
+    w2 = np.asarray(region.cells_omega2, dtype=float)[found]
+    if count <= 0 or not pose.size:
+        return []
+    phi = space.poses.phi[pose, 0]
+    scale1 = max(float(np.ptp(phi)), 1e-9)
+    scale2 = max(float(np.ptp(w2)), 1e-9)
+    far = np.hypot((phi - phi1) / scale1, (w2 - omega2) / scale2)
+    order = np.argsort(far, kind="stable")
+    order = order[far[order] > 0.0]
+    if not order.size:
+        return []
+    ranks = np.unique(np.round(np.linspace(0, order.size - 1,
+                                           min(count, order.size))).astype(int))
+    pick = order[ranks]
+    ext = space.extend(pose[pick], w2[pick])       # ω1 solved as the search's choice is
+    return [Choice(int(pose[i]), float(ext.omega1[k]), float(w2[i]))
+            for k, i in enumerate(pick)
+            if bool(ext.found[k]) and math.isfinite(float(ext.omega1[k]))]

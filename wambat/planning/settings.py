@@ -66,6 +66,9 @@ class PlannerSettings:
     second_contact_separation: float = 2e-3   # [m] gap that counts as separated
     second_contact_clearance: float = 0.0     # [m] a later gap at most this is a contact
     second_contact_alternates: int = 4        # other states of the region tried on failure
+    # region mode: other found states of Ξ tried when the chosen one fails its own checks
+    # (NO_TRAJECTORY, NO_STOP of `_plan_from`; `Planner._alternates`); paper mode: never
+    choice_alternates: int = 4
 
     def __post_init__(self) -> None:
         for name, choices in (("mode", MODES), ("inertia", INERTIA), ("limits", LIMITS),
@@ -78,7 +81,7 @@ class PlannerSettings:
         for name, lo in (("contact_samples", 2), ("scan_samples", 8), ("omega2_samples", 2),
                          ("omega1_intervals", 1), ("boundary_bisections", 0),
                          ("task_grid", 1), ("max_tries", 1),
-                         ("second_contact_alternates", 0)):
+                         ("second_contact_alternates", 0), ("choice_alternates", 0)):
             value = getattr(self, name)
             if not isinstance(value, int) or value < lo:
                 raise InputError(f"{name} = {value!r} must be an integer >= {lo}")
