@@ -339,9 +339,10 @@ class Planner:
         `choice_alternates` other found states of the region spread over it
         (`second_contact.spread_choices`), each through the same `_plan_from`; the first plan,
         else `failed` (its detail counting the states tried). Paper mode keeps (65)'s choice
-        alone. Spread rather than nearest first: `stoppable_choice` has tried the nearest
-        stoppable cells already, and the failing limits (J1's jerk, the stop) vary smoothly
-        over the region, so the choice's neighbours tend to fail with it."""
+        alone. The order is `spread_choices`': the nearest other found cell first (on the
+        bench's whole flights it is the one that passes in 25 of 27 cycles rescued), then
+        evenly spaced ranks out to the farthest, so a failure that covers the choice's
+        neighbourhood still meets states elsewhere in Ξ (docs/planner.md)."""
         s, ch = self.config.settings, region.choice
         if s.mode != "region" or s.choice_alternates <= 0 or ch is None:
             return failed
