@@ -26,6 +26,7 @@ from wambat.model.arm import Arm
 from wambat.model.flight.spin_decay import decayed_rotation, mean_spin
 from wambat.planning import flight_kernel
 from wambat.planning.boundary import Boundary, boundary_of, contact_samples
+from wambat.planning.kernels import kernel
 from wambat.planning.poses import feasible_poses, joint_ranges, scan_angles
 from wambat.planning.reuse import TableReuse
 from wambat.planning.search import Region, paper_search, region_search
@@ -129,7 +130,7 @@ class Planner:
         self.memo = SpaceMemo()   # impulse tables kept for equal inputs (space_memo.py)
         self.second_contact = Screen.of(config)   # None when off (second_contact.py)
         # the chosen state's checks in one compiled call (`_plan_from`): their limits as arrays
-        self._chosen = _chosen_backend()
+        self._chosen = kernel("chosen_numba")
         self._fast_checks = (isinstance(self.generator, QuarticGenerator)
                              and not s.torque_check and self._chosen is not None)
         self._plan_limits = _limits_array(self.limits)
@@ -139,7 +140,7 @@ class Planner:
         self._quartic_tol = float(getattr(self.generator, "tol", 0.0))
         # line 7's first t*: the incoming flight's samples, compiled for "rk4"
         self._t_samples = np.linspace(0.0, s.task_horizon, T_STAR_SAMPLES)
-        self._t_star_kernel = _t_star_backend() if self._direct_rk4 else None
+        self._t_star_kernel = kernel("t_star_numba") if self._direct_rk4 else None
 
     # ------------------------------------------------------------------ prediction
     def predict(self, state: ObjectState, t_star: float) -> PredictedObject:
@@ -419,6 +420,7 @@ class Planner:
                  omega2: float) -> tuple[int, np.ndarray]:
         """`chosen_numba.verdict` of the state (pose, ω1, ω2) of `space`: the first stage of
         `_plan_from`'s checks that fails (0 when all pass), the quartics' coefficients."""
+        assert self._chosen is not None   # `_fast_checks` holds only with the kernel
         s0, s1 = space.start
         start = np.array([[s0.angle, s0.velocity, s0.acceleration],
                           [s1.angle, s1.velocity, s1.acceleration]], dtype=float)
@@ -443,25 +445,6 @@ def _quartic_one(generator: QuarticGenerator, start: StartState, terminal: Termi
                        generator.tol)
     return QuarticTrajectory(coefficients(start, terminal, float(tau)), float(tau),
                              np.array(reason == 0), np.array(reason, dtype=np.int64))
-
-
-def _chosen_backend():
-    """`chosen_numba` (the chosen state's checks compiled) when numba is installed, else None
-    (`_plan_from` then runs the Python checks only)."""
-    try:
-        from wambat.planning import chosen_numba
-    except ImportError:  # pragma: no cover - numba is a dependency
-        return None
-    return chosen_numba
-
-
-def _t_star_backend():
-    """`t_star_numba` (line 7's samples compiled) when numba is installed, else None."""
-    try:
-        from wambat.planning import t_star_numba
-    except ImportError:  # pragma: no cover - numba is a dependency
-        return None
-    return t_star_numba
 
 
 def _limits_array(limits) -> np.ndarray:

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from wambat.planning import tracking
+from wambat.planning.kernels import kernel
 from wambat.planning.states import MAX_BISECTIONS, TABLE_TOLERANCE, StateSpace
 
 __all__ = ["Choice", "Region", "TrackedRun", "paper_search", "region_search"]
@@ -74,16 +75,6 @@ def _phi1_spacing(space: StateSpace, poses: np.ndarray) -> np.ndarray:
     return 0.5 * (np.concatenate([gaps[:1], gaps]) + np.concatenate([gaps, gaps[-1:]]))
 
 
-def _paper_backend():
-    """`paper_numba` (the whole search at one t* compiled) when numba is installed, else
-    None (the NumPy reference below)."""
-    try:
-        from wambat.planning import paper_numba
-    except ImportError:  # pragma: no cover - numba is a dependency
-        return None
-    return paper_numba
-
-
 def paper_search(space: StateSpace, compiled: bool = True) -> Region:
     """Section 6, steps 1-3 with the incremental tracking and the choice (65).
 
@@ -94,7 +85,7 @@ def paper_search(space: StateSpace, compiled: bool = True) -> Region:
     Both then solve the chosen ω1 again with the predictor (`StateSpace.refine`)."""
     s = space.settings
     table = space.coarse_table() if s.task_table else None
-    impl = _paper_backend() if compiled and table is not None and s.impulse_table else None
+    impl = kernel("paper_numba") if compiled and table is not None and s.impulse_table else None
     if impl is not None:
         found = impl.paper_pass(space, table, TABLE_TOLERANCE, MAX_BISECTIONS)
         choice = None

@@ -35,6 +35,7 @@ from wambat.model.impact import (
 from wambat.planning import cells as cells_numpy
 from wambat.planning import flight_kernel
 from wambat.planning.impulse_table import ImpulseTable, build_impulse_table
+from wambat.planning.kernels import kernel
 from wambat.planning.poses import FeasiblePoses
 from wambat.planning.reuse import TableReuse, covers
 from wambat.planning.settings import PlannerSettings
@@ -67,24 +68,6 @@ def _packed_table(table: TaskTable) -> tuple:
     c = np.ascontiguousarray
     return (c(table.alpha, float), c(table.spin, float), c(table.speed, float),
             float(table.sight))
-
-
-def _space_backend():
-    """`space_numba` (the per-pose terms compiled) when numba is installed, else None."""
-    try:
-        from wambat.planning import space_numba
-    except ImportError:  # pragma: no cover - numba is a dependency
-        return None
-    return space_numba
-
-
-def _impact_backend():
-    """`impact_numba` (the compiled exact impulse) when numba is installed, else None."""
-    try:
-        from wambat.planning import impact_numba
-    except ImportError:  # pragma: no cover - numba is a dependency
-        return None
-    return impact_numba
 
 
 @dataclass(frozen=True)
@@ -154,7 +137,7 @@ class StateSpace:
                                acceleration=np.full(m, float(s.acceleration)))
             reach.append(generator.reachable_velocities(batch, tau, limits[k],
                                                         np.ascontiguousarray(poses.phi[:, k])))
-        terms = _space_backend() if compiled else None
+        terms = kernel("space_numba") if compiled else None
         if terms is not None:             # the same terms in one compiled loop
             model = arm.planar
             J, kn, u_o, u_on, W = terms.pose_terms(
@@ -193,7 +176,7 @@ class StateSpace:
         the compiled `impact_numba.impulses`, whose `impact` field is then None)."""
         P, o = self.poses, self.obj
         u_b = np.einsum("kij,kj->ki", self.J[pose], omega)              # eq. (52)
-        impl = _impact_backend()
+        impl = kernel("impact_numba")
         if impl is None:
             impact = solve_batch(self.W[pose], P.n[pose], self.u_o[pose] - u_b, o.friction,
                                  o.restitution)                          # eq. (2), Section 2
@@ -222,7 +205,7 @@ class StateSpace:
         """The per-pose quantities as one (m, 17) array (`cells.pack_poses`; once per t*; in
         one compiled pass, `space_numba.pose_columns`, when numba is installed)."""
         P = self.poses
-        impl = _space_backend()
+        impl = kernel("space_numba")
         if impl is not None:
             return impl.pose_columns(self.reach1.lo, self.reach1.hi, self.k1, self.k2,
                                      self.u_on, self.u_o, self.J, P.n, P.r_o)
