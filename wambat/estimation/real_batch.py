@@ -31,14 +31,11 @@ from wambat.estimation.real_chain import (
     ChainPoint,
     ChainSettings,
     ChainSummary,
-    _known_coefficients,
     _residuals,
-    _with_crb_floor,
-    _with_known,
     effective_settings,
     predictive_prior,
     prepare,
-    summarize,
+    summarize_chain,
 )
 from wambat.estimation.walk import leave_one_out_drift_rates, split_drift
 from wambat.model.flight import rk4
@@ -132,12 +129,5 @@ def batch_chain(flights: Sequence[ChainFlight], settings: ChainSettings | None =
             theta = fit.theta
             row.append(_point(f, t_p, idx, fit, v2[-1]))
         per_flight.append(tuple(row))
-    summaries = tuple(summarize([pts[k] for pts in per_flight])
-                      for k in range(len(s.plan_times)))
-    if all(math.isfinite(f.own_e_d) and math.isfinite(f.own_k) for f in flights):
-        known = _known_coefficients(flights, zs, var, s, taus)
-        summaries = tuple(_with_crb_floor(_with_known(cs, [pts[k] for pts in known],
-                                                      [pts[k] for pts in per_flight]),
-                                          flights, var, taus)
-                          for k, cs in enumerate(summaries))
+    summaries = summarize_chain(flights, zs, var, s, taus, per_flight)
     return BatchChain(summaries, tuple(per_flight), tuple(seconds))

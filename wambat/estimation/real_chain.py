@@ -392,6 +392,15 @@ def run_chain(flights: Sequence[ChainFlight],
     per_flight = tuple(tuple(_chain_one(f, z, v, s, pr, tau, w))
                        for f, z, v, pr, tau, w in zip(flights, zs, var, priors, taus, walks,
                                                       strict=True))
+    return summarize_chain(flights, zs, var, s, taus, per_flight), per_flight
+
+
+def summarize_chain(flights: Sequence[ChainFlight], zs: list[np.ndarray],
+                    var: list[np.ndarray], s: ChainSettings, taus: list,
+                    per_flight: Sequence[Sequence[ChainPoint]]) -> tuple[ChainSummary, ...]:
+    """One `ChainSummary` per plan time of `s` from every flight's points (per_flight[i][k]:
+    flight i at plan time k), with the hindsight-coefficient diagnostic and the Cramér–Rao
+    floor when every flight has its own whole-flight coefficients."""
     summaries = tuple(summarize([pts[k] for pts in per_flight])
                       for k in range(len(s.plan_times)))
     if all(math.isfinite(f.own_e_d) and math.isfinite(f.own_k) for f in flights):
@@ -400,7 +409,7 @@ def run_chain(flights: Sequence[ChainFlight],
                                                       [pts[k] for pts in per_flight]),
                                           flights, var, taus)
                           for k, c in enumerate(summaries))
-    return summaries, per_flight
+    return summaries
 
 
 def _with_crb_floor(c: ChainSummary, flights: Sequence[ChainFlight], var: list[np.ndarray],
