@@ -114,6 +114,27 @@ def test_a_law_stop_that_fails_the_checks_keeps_the_running_motion(arm):
     assert outcome.end == gentle.end and ex._pieces[-1] is gentle and ex.stops == 0
 
 
+def test_a_kept_running_motion_drops_the_segments_not_yet_started(arm):
+    """The fallback keeps only the motion running at the stop's time: a segment accepted for
+    a later t_a (streams always hold one) is dropped, so nothing that has not started runs
+    after the stop, and the outcome ends with the running motion, not the later one."""
+    base = SafetyLimits.from_arm(arm)
+    tight = tuple(JointLimits(j.angle, j.velocity, j.acceleration,
+                              (0.3 * j.jerk[0], 0.3 * j.jerk[1]), j.torque) for j in base.joints)
+    limits = SafetyLimits(tight)  # type: ignore[arg-type]
+    ex = Executor(arm, limits, START)
+    gentle = rest_motion(0.0, START, np.array([0.3, 0.5]), np.zeros(2), 2.0)
+    angle, velocity, acceleration, _ = gentle.at(1.0)
+    pending = rest_motion(1.0, angle, velocity, acceleration, 1.5)
+    assert check_motion(arm, gentle, limits).ok and check_motion(arm, pending, limits).ok
+    ex._install(gentle)
+    ex._install(pending)                        # accepted, starts at t = 1.0
+    outcome = ex.stop(0.6)
+    assert outcome.kept and "JERK" in outcome.reason
+    assert ex._pieces == [gentle] and outcome.end == gentle.end
+    assert np.array_equal(ex.reference(1.5)[0], gentle.at(1.5)[0])
+
+
 def _cut_off(sock: socket.socket) -> None:
     """Close as a killed process's socket goes: at once, with a reset (SO_LINGER 0)."""
     sock.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0))
@@ -169,3 +190,22 @@ def test_clients_cut_off_mid_swing_at_many_times_the_arm_rests_within_limits(arm
         assert np.abs(h["velocity"][:, j]).max() <= lim.velocity[1]
         assert np.abs(h["torque"][:, j]).max() <= lim.torque[1]
     assert np.abs(h["ref_velocity"][-10:]).max() == 0.0 and np.abs(h["velocity"][-1]).max() < 1e-2
+
+
+def test_a_stop_that_raises_is_a_counted_fault_and_the_running_motion_runs_on(arm,
+                                                                             monkeypatch):
+    """Should the executor's stop ever raise, the server's watchdog counts a fault and falls
+    back to the running motion (nothing later starts) instead of ending the thread."""
+    with ArmServer(arm, SimulatedWam(arm, angle=START), KEY, watchdog=1.0) as server:
+        ex = server.executor
+        gentle = rest_motion(0.0, START, np.array([0.3, 0.5]), np.zeros(2), 2.0)
+
+        def broken(t):
+            raise RuntimeError("a stop that raises")
+
+        with server.lock:
+            faults = server.stats.faults
+            ex._install(gentle)
+            monkeypatch.setattr(ex, "stop", broken)
+            server._watchdog_stop(0.5, "test")
+            assert server.stats.faults == faults + 1 and ex._pieces == [gentle]

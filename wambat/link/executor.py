@@ -11,7 +11,8 @@ planner's stop constraint and the simulated arm use; `segment.stop_motion`), che
 by the same checks as a segment (every limit of `SafetyLimits`, the joint stops, the
 torques at every tick, at rest at the end) before it is installed. If it fails them, or if
 the running motion comes to rest no later, the running motion is kept: it was checked
-before it ran and ends at rest within the limits (the hold fallback).
+before it ran and ends at rest within the limits (the hold fallback); every segment accepted
+for a later t_a is dropped then, so nothing that has not started runs after a stop.
 
 `submit_message` is `submit` on a segment message's bytes (authenticated) by the compiled
 checks of `wambat.link.segment_check`, the server's fast path: the same checks and verdicts,
@@ -189,14 +190,21 @@ class Executor:
             self._install(hold(t, angle))
             return StopOutcome(0.0, t)
         motion = stop_motion(t, angle, velocity, acceleration)
-        if motion.end >= self.end:
-            return StopOutcome(self.end - t, self.end, kept=True,
-                               reason="the running motion is at rest no later")
+        running = self._motion_at(t)
+        if motion.end >= running.end:
+            return self.keep_running(t, "the running motion is at rest no later")
         check = check_motion(self.arm, motion, self.limits, self.method)
         if not check.ok:
-            return StopOutcome(self.end - t, self.end, kept=True,
-                               reason=f"the law's stop fails: {check.verdict.name} "
-                                      f"{check.detail}")
+            return self.keep_running(t, f"the law's stop fails: {check.verdict.name} "
+                                         f"{check.detail}")
         self._install(motion)
         self.stops += 1
         return StopOutcome(motion.duration, motion.end)
+
+    def keep_running(self, t: float, reason: str) -> StopOutcome:
+        """The stop's fallback: the motion running at t runs on to its own end at rest (it was
+        checked whole before it ran); every segment accepted for a later t_a is dropped, so
+        nothing that has not started yet runs after a stop."""
+        self._pieces = [m for m in self._pieces if m.t0 <= t]
+        running = self._motion_at(t)
+        return StopOutcome(running.end - t, running.end, kept=True, reason=reason)

@@ -273,8 +273,15 @@ class ArmServer:
 
     def _watchdog_stop(self, t: float, why: str) -> None:
         """The executor's stop from arm time t (the caller holds the lock), counted and
-        logged."""
-        outcome = self.executor.stop(t)
+        logged. Should the stop itself raise, the fault is counted and the fallback runs: the
+        motion running at t goes on to its own checked end at rest, nothing later starts
+        (`Executor.keep_running`), so neither the control nor the network thread dies."""
+        try:
+            outcome = self.executor.stop(t)
+        except Exception:              # a fault in the stop must not end the thread calling it
+            self.stats.faults += 1
+            LOGGER.exception("the watchdog's stop at t = %.3f s raised", t)
+            outcome = self.executor.keep_running(t, "the stop raised (fault counted)")
         self.stats.watchdog_stops += 1
         LOGGER.warning("watchdog at t = %.3f s (%s): rest in %.3f s%s", t, why,
                        outcome.duration, f" (the running motion kept: {outcome.reason})"
