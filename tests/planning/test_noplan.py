@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from types import SimpleNamespace
 
 import numpy as np
@@ -49,6 +50,15 @@ def test_implausible_estimate(pl, good, change):
     result = pl.plan(_replace(good, **change), at_rest(T0), T0)
     assert isinstance(result, NoPlan) and result.reason is Reason.IMPLAUSIBLE_ESTIMATE
     assert "limits" in result.detail
+
+
+@pytest.mark.parametrize("rate", [-5000.0, -1e-3, 1e6])
+def test_an_implausible_spin_decay_rate_is_refused_by_name(pl, good, rate):
+    """A negative decay rate (a spin that grows: its exponential overflows for a large one)
+    or an absurdly fast one gives IMPLAUSIBLE_ESTIMATE naming the rate, never an exception."""
+    result = pl.plan(replace(good, decay_rate=rate), at_rest(T0), T0)
+    assert isinstance(result, NoPlan) and result.reason is Reason.IMPLAUSIBLE_ESTIMATE
+    assert "decay rate" in result.detail and f"{rate:.3g}" in result.detail
 
 
 def test_an_object_far_away_is_out_of_reach(pl, good):

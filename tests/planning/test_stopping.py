@@ -128,8 +128,7 @@ def test_a_cycle_emptied_by_the_stop_constraint_says_no_stop(arm, monkeypatch):
 
     tight = StopLimits((arm.limits[0], arm.limits[1]), ((-0.01, 0.01), (1.59, 1.61)))
     monkeypatch.setattr(planner_module.StopLimits, "of", classmethod(lambda cls, a: tight))
-    pl = planner(arm)
-    pl._fast_checks = False   # the Python checks (the compiled ones: test_chosen_numba.py)
+    pl = planner(arm)                    # the default path: the compiled checks first
     result = pl.plan(true_state("pingpong", T0), at_rest(T0), T0)
     assert isinstance(result, NoPlan) and result.reason is Reason.NO_STOP
     assert "can stop" in result.detail

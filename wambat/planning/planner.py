@@ -60,6 +60,7 @@ __all__ = ["Planner", "PlannerConfig", "SEARCHES"]
 SEARCHES = {"paper": paper_search, "region": region_search}
 MAX_SPEED = 50.0      # [m/s] above any thrown object's speed: an estimate this fast is junk
 MAX_SPIN = 2000.0     # [rad/s] likewise for the spin
+MAX_DECAY = 50.0      # [1/s] the spin's decay rate λ: air damps these bodies at ~0.1 1/s
 MAX_MISS = 1e-3       # [m] a plan's crossing of d under the predictor, checked before return
 T_STAR_SAMPLES = 401  # times of the incoming flight where line 7's t* is looked for
 # how far a cycle got, to report the constraint that emptied Ξ (later = more informative)
@@ -217,6 +218,9 @@ class Planner:
             return NoPlan(t0, Reason.IMPLAUSIBLE_ESTIMATE,
                           f"speed {float(np.hypot(*state.velocity)):.3g} m/s, spin "
                           f"{state.omega:.3g} rad/s (limits {MAX_SPEED}, {MAX_SPIN})")
+        if not 0.0 <= state.decay_rate <= MAX_DECAY:   # a negative λ is a spin that grows
+            return NoPlan(t0, Reason.IMPLAUSIBLE_ESTIMATE, f"spin decay rate "
+                          f"{state.decay_rate:.3g} 1/s outside [0, {MAX_DECAY}]")
         if not state.converged:
             return NoPlan(t0, Reason.NOT_CONVERGED)
         t_a = t0 + self.config.tau_p
