@@ -169,12 +169,15 @@ def test_clients_cut_off_mid_swing_at_many_times_the_arm_rests_within_limits(arm
                 time.sleep(0.002)
             _cut_off(client.sock)
             deadline = time.monotonic() + 2.0
-            while time.monotonic() < deadline:
+            seen = False
+            while time.monotonic() < deadline and not seen:
                 with server.lock:
-                    if server.stats.disconnects >= CUTS.index(cut) + 1:
+                    seen = server.stats.disconnects >= CUTS.index(cut) + 1
+                    if seen:
                         motion, end = server.executor._pieces[-1], server.executor.end
-                        break
-                time.sleep(0.002)
+                if not seen:
+                    time.sleep(0.002)
+            assert seen, f"the server did not see the cut at {cut} s within 2 s"
             assert check_motion(arm, motion, server.executor.limits, "dense").ok
             if cut < seg.tau - 0.05:
                 with server.lock:
