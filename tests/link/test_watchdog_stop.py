@@ -97,14 +97,20 @@ def test_stops_at_many_kill_times_rest_within_every_limit_by_dense_check(arm, sh
     assert taken >= KILL_TIMES // 3
 
 
+def _tight_jerk(arm) -> SafetyLimits:
+    """The arm's limits with a jerk range 0.3 × the law's: a gentle motion to rest passes
+    them, the law's stop from its middle does not."""
+    base = SafetyLimits.from_arm(arm)
+    return SafetyLimits(tuple(JointLimits(j.angle, j.velocity, j.acceleration,  # type: ignore
+                                          (0.3 * j.jerk[0], 0.3 * j.jerk[1]), j.torque)
+                              for j in base.joints))
+
+
 def test_a_law_stop_that_fails_the_checks_keeps_the_running_motion(arm):
     """Limits whose jerk range is tighter than the law's (config) one: a gentle motion to rest
     passes them, the law's stop from its middle does not (JERK), so the running motion,
     checked and ending at rest, is kept (the fallback), and the reason is given."""
-    base = SafetyLimits.from_arm(arm)
-    tight = tuple(JointLimits(j.angle, j.velocity, j.acceleration,
-                              (0.3 * j.jerk[0], 0.3 * j.jerk[1]), j.torque) for j in base.joints)
-    limits = SafetyLimits(tight)  # type: ignore[arg-type]
+    limits = _tight_jerk(arm)
     ex = Executor(arm, limits, START)
     gentle = rest_motion(0.0, START, np.array([0.3, 0.5]), np.zeros(2), 2.0)
     assert check_motion(arm, gentle, limits).ok
@@ -118,10 +124,7 @@ def test_a_kept_running_motion_drops_the_segments_not_yet_started(arm):
     """The fallback keeps only the motion running at the stop's time: a segment accepted for
     a later t_a (streams always hold one) is dropped, so nothing that has not started runs
     after the stop, and the outcome ends with the running motion, not the later one."""
-    base = SafetyLimits.from_arm(arm)
-    tight = tuple(JointLimits(j.angle, j.velocity, j.acceleration,
-                              (0.3 * j.jerk[0], 0.3 * j.jerk[1]), j.torque) for j in base.joints)
-    limits = SafetyLimits(tight)  # type: ignore[arg-type]
+    limits = _tight_jerk(arm)
     ex = Executor(arm, limits, START)
     gentle = rest_motion(0.0, START, np.array([0.3, 0.5]), np.zeros(2), 2.0)
     angle, velocity, acceleration, _ = gentle.at(1.0)
