@@ -24,6 +24,8 @@ import math
 import numpy as np
 from numba import njit
 
+from wambat.trajectory.follow_through_numba import joint_table
+
 __all__ = ["STAGES", "verdict"]
 
 STAGES = {0: "passes", 1: "the choice cannot stop", 2: "J1's quartic", 3: "J2's quartic",
@@ -129,25 +131,16 @@ def _advance(theta, omega, alpha, jerk, t):
 def stop_code(theta, omega, alpha, A, J, L, lo, hi):
     """`follow_through.scalar_reason`'s code (0 stops, 1 α outside Ψ, 2 the velocity leaves
     Ω, 3 the angle leaves [lo, hi], 4 not finite) of the time-optimal jerk-limited stop from
-    (θ, ω, α) with magnitudes A, J; L (4, 2) the joint's ranges."""
+    (θ, ω, α) with magnitudes A, J; L (4, 2) the joint's ranges. The stop's phases are the
+    law's own compiled table (`follow_through_numba.joint_table`)."""
     if not (math.isfinite(theta) and math.isfinite(omega) and math.isfinite(alpha)):
         return 4
-    v1 = omega + alpha * abs(alpha) / (2.0 * J)               # `scalar_phases`
+    breaks, starts, jerks = np.empty(4), np.empty((4, 3)), np.empty(3)
+    joint_table(theta, omega, alpha, A, J, breaks, starts, jerks)
+    stop, j1 = starts[3, 0], jerks[0]
+    v1 = omega + alpha * abs(alpha) / (2.0 * J)               # `scalar_phases`' direction
     sigma = -1.0 if v1 < 0.0 else 1.0
     w, a = sigma * omega, sigma * alpha
-    peak = -math.sqrt(max(J * w + 0.5 * a * a, 0.0))
-    a_p, t2 = peak, 0.0
-    if peak < -A:
-        a_p, t2 = -A, max((w + a * a / (2.0 * J) - A * A / J) / A, 0.0)
-    if a < -A:
-        t1, t2, t3 = (-A - a) / J, max((w - a * a / (2.0 * J)) / A, 0.0), -a_p / J
-        j1 = sigma * J
-    else:
-        t1, t3 = max((a - a_p) / J, 0.0), -a_p / J
-        j1 = -sigma * J
-    th, om, al = _advance(theta, omega, alpha, j1, t1)
-    th, om, al = _advance(th, om, al, 0.0, t2)
-    stop = _advance(th, om, al, sigma * J, t3)[0]
     bump = sigma * (w + a * a / (2.0 * J)) if a > 0.0 else omega
     v_lo, v_hi = min(omega, 0.0, bump), max(omega, 0.0, bump)
     turn = theta
@@ -162,7 +155,7 @@ def stop_code(theta, omega, alpha, A, J, L, lo, hi):
         code = 2
     if not (L[2, 0] - STOP_TOL <= alpha <= L[2, 1] + STOP_TOL):
         code = 1
-    if not (math.isfinite(stop) and math.isfinite(t1 + t2 + t3)):
+    if not (math.isfinite(stop) and math.isfinite(breaks[3])):
         code = 4
     return code
 

@@ -21,7 +21,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["MAX_BREAKS", "MAX_PIECES", "stop_pieces_arrays", "stop_pieces_into"]
+__all__ = ["MAX_BREAKS", "MAX_PIECES", "joint_table", "stop_pieces_arrays", "stop_pieces_into"]
 
 MAX_BREAKS = 7      # 0 and three phase ends per joint (0 shared)
 MAX_PIECES = MAX_BREAKS - 1
@@ -40,7 +40,7 @@ def _pmin(x, y):
 
 
 @numba.njit(cache=True)
-def _joint_table(theta, omega, alpha, A, J, breaks, starts, jerks):
+def joint_table(theta, omega, alpha, A, J, breaks, starts, jerks):
     """One joint's stop (`follow_through._table` and `scalar_phases`): breaks (4,), the
     phase-start states starts (4, 3) (θ, ω, α), jerks (3,) (the middle one 0)."""
     v1 = omega + alpha * abs(alpha) / (2.0 * J)
@@ -79,7 +79,7 @@ def stop_pieces_into(angle, velocity, acceleration, magnitudes, breaks, coeffici
     starts = np.empty((2, 4, 3))
     jerks = np.empty((2, 3))
     for j in range(2):
-        _joint_table(angle[j], velocity[j], acceleration[j], magnitudes[j, 0],
+        joint_table(angle[j], velocity[j], acceleration[j], magnitudes[j, 0],
                      magnitudes[j, 1], tables[j], starts[j], jerks[j])
     last = _pmax(tables[0, 3], tables[1, 3])
     # sorted({b for t in tables for b in t if b <= last}): the first of equal values kept
