@@ -123,17 +123,23 @@ def test_the_sight_shortcut_returns_the_tables_value(spaces):
     assert shortcut >= 100
 
 
+def _coarse_grid(space):
+    """The coarse pass's packed inputs and its 5 × 5 ω grid, materialized per pose: (P, unit,
+    obj, g1, g2, poses m, om (m·25, 2) in pose-major, ω1-major order)."""
+    P, _, _, _, _, unit, obj = space._packed
+    g1 = np.linspace(*space.limits[0].velocity, 5)
+    g2 = np.linspace(*space.limits[1].velocity, 5)
+    W1, W2 = np.meshgrid(g1, g2, indexing="ij")
+    m = space.poses.count
+    return P, unit, obj, g1, g2, m, np.tile(np.stack([W1.ravel(), W2.ravel()], -1), (m, 1))
+
+
 def test_coarse_ranges_equal_point_ranges_on_the_built_grid(spaces):
     """`paper_numba.coarse_ranges` (the grid looped over) against `cells_numba.point_ranges`
     on the materialized pose × ω1 × ω2 grid the coarse table used before."""
     for space in spaces:
-        P, _, _, _, _, unit, obj = space._packed
-        g1 = np.linspace(*space.limits[0].velocity, 5)
-        g2 = np.linspace(*space.limits[1].velocity, 5)
-        W1, W2 = np.meshgrid(g1, g2, indexing="ij")
-        m = space.poses.count
-        om = np.tile(np.stack([W1.ravel(), W2.ravel()], -1), (m, 1))
-        pose = np.repeat(np.arange(m), W1.size)
+        P, unit, obj, g1, g2, m, om = _coarse_grid(space)
+        pose = np.repeat(np.arange(m), g1.size * g2.size)
         assert (paper_numba.coarse_ranges(P, unit, obj, g1, g2)
                 == cells_numba.point_ranges(P, unit, obj, pose, om))
 
@@ -164,13 +170,8 @@ def test_coarse_ranges_skip_no_launch_angle_that_raises_the_top(spaces):
     (spin min, spin max, top, count) equal the plain NumPy ranges of every valid point's
     atan2 over the grid (the impulse table's NumPy lookup, `StateSpace.impact_lookup`)."""
     for space in spaces:
-        P, _, _, _, _, unit, obj = space._packed
-        g1 = np.linspace(*space.limits[0].velocity, 5)
-        g2 = np.linspace(*space.limits[1].velocity, 5)
-        W1, W2 = np.meshgrid(g1, g2, indexing="ij")
-        m = space.poses.count
-        om = np.tile(np.stack([W1.ravel(), W2.ravel()], -1), (m, 1))
-        hit = space.impact_lookup(np.repeat(np.arange(m), W1.size), om, space.impulses)
+        P, unit, obj, g1, g2, m, om = _coarse_grid(space)
+        hit = space.impact_lookup(np.repeat(np.arange(m), g1.size * g2.size), om, space.impulses)
         ok = hit.valid & np.all(np.isfinite(hit.v), axis=-1)
         lo, hi, top, count = paper_numba.coarse_ranges(P, unit, obj, g1, g2)
         assert count == int(ok.sum()) > 0
