@@ -7,6 +7,7 @@ import argparse
 import numpy as np
 
 from wambat.bench import planner as bench
+from wambat.sim.closed_loop import REPLAN_MARGIN
 
 
 def test_bench_reports_percentiles_plans_and_areas_per_object():
@@ -49,9 +50,9 @@ def test_flight_sampling_plans_until_the_loop_stops_replanning():
     assert 40 <= n < t0s.size
     plans = [r for _, _, r in out if isinstance(r, Plan)]
     t_end = plans[-1].trajectory.t_end              # the running plan after the last cycle
-    assert t0s[n] + pl.config.tau_p > t_end - bench.REPLAN_MARGIN
+    assert t0s[n] + pl.config.tau_p > t_end - REPLAN_MARGIN
     before = [r for _, _, r in out[:-1] if isinstance(r, Plan)][-1].trajectory.t_end
-    assert t0s[n - 1] + pl.config.tau_p <= before - bench.REPLAN_MARGIN
+    assert t0s[n - 1] + pl.config.tau_p <= before - REPLAN_MARGIN
     frames = bench._flight_cycles(pl, obj, *bench._throw(obj, point, omega), omega, t0s[:10])
     assert len(frames) == 10                        # the default sampling: --cycles frames
 

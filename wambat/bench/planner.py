@@ -54,7 +54,6 @@ SCENARIOS = {"pingpong": ("board", 2.5, (0.30, 0.40), 0.0),
              "dumbbell": ("pins", 2.6, (0.40, 0.60), 0.0),
              "square": ("net", 2.7, (0.40, 0.60), -2.0)}
 FLIGHT_TIME = 0.75                           # [s] launch to batting point
-REPLAN_MARGIN = 0.01    # [s] no cycle this close to the running t* (`sim.closed_loop`'s)
 FLIGHT_TAIL = 0.25      # [s] --sampling flight: frames at most this long after FLIGHT_TIME
 SAMPLINGS = ("frames", "flight")
 
@@ -113,6 +112,8 @@ def _flight_cycles(planner: Planner, obj, p0, v0, omega, t0s, noise=(0.0, 0.0), 
                    whole: bool = False) -> list[tuple[float, float, Plan | NoPlan]]:
     """(wall, CPU time [s], result) of the cycles at the frames t0s [s] of one flight; with
     `whole`, only up to where the closed loop stops replanning (module docstring)."""
+    from wambat.sim.closed_loop import REPLAN_MARGIN  # the closed loop's own margin
+
     loop = Replanner(planner, READY)
     out = []
     p, v = simulate_reference(p0, v0, omega, obj.e_d, obj.e_m, np.asarray(t0s))
