@@ -66,6 +66,8 @@ def test_the_trace_is_off_by_default_and_bounded(arm):
 @pytest.mark.parametrize("options, name", [({"busy_poll": 1.0}, "busy_poll"),
                                            ({"busy_poll": -0.001}, "busy_poll"),
                                            ({"pin": (0, 99999)}, "pin"),
+                                           ({"pin": (min(os.sched_getaffinity(0)),) * 2,
+                                             "busy_poll": 0.002}, "both threads on CPU"),
                                            ({"method": "fast"}, "method"),
                                            ({"trace": -1}, "trace")])
 def test_bad_options_are_refused_naming_them(arm, options, name):

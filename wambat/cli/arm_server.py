@@ -101,7 +101,9 @@ def register(subparsers, common) -> None:
                         f"simulated one; burns the network thread's core meanwhile: at 500 "
                         f"Hz a whole core)")
     p.add_argument("--pin", type=count(0, 4095), nargs=2, default=None,
-                   metavar=("NET", "CONTROL"), help="the network and control threads' CPUs")
+                   metavar=("NET", "CONTROL"),
+                   help="the network and control threads' CPUs (one CPU for both needs "
+                        "--busy-poll 0)")
     p.add_argument("--trace", type=count(0, TRACE_MAX), default=0,
                    help="keep each step's time of the first N segments (in --json output)")
     p.set_defaults(func=run)

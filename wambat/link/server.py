@@ -121,7 +121,8 @@ class ArmServer:
     before waiting in select, so a message arriving meanwhile skips the kernel's wake-up —
     it burns the network thread's core (and takes the GIL between its syscalls) for that
     window after every message: at 500 Hz and busy_poll ≥ 2 ms, a whole core; pin: (network
-    CPU, control CPU) each thread's `os.sched_setaffinity`.
+    CPU, control CPU) each thread's `os.sched_setaffinity`; one CPU for both only without
+    busy-polling (the spin would take the control thread's CPU).
     """
 
     def __init__(self, arm, backend: ArmBackend, key: bytes, host: str = "127.0.0.1",
@@ -139,6 +140,11 @@ class ArmServer:
         cpus = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else []
         if pin is not None and (len(pin) != 2 or any(c not in cpus for c in pin)):
             raise InputError(f"pin = {pin!r} must be two CPUs of this process's {cpus}")
+        if pin is not None and pin[0] == pin[1] and self.busy_poll > 0.0:
+            # the spinning network thread would hold the control thread's only CPU for up to
+            # busy_poll after every message (under SCHED_FIFO until the spin ends)
+            raise InputError(f"pin = {pin!r} puts both threads on CPU {pin[0]} while busy_poll "
+                             f"= {self.busy_poll!r} s: give two CPUs or busy_poll = 0")
         self.pin = pin
         self._trace = StepTrace(trace) if trace else None
         if not (isinstance(realtime, int) and 0 <= realtime <= REALTIME_MAX):
