@@ -166,6 +166,16 @@ def test_check_against_dense_sampling_of_both_paths(arm, bat, obj_speed, touches
         assert res.min_gap > 0.0
 
 
+def test_bodies_that_never_separate_are_not_clear(arm):
+    """A ball resting 1 mm in front of a bat at rest never separates by 2 mm within the
+    window: not a clean strike, so not clear (no touch time, no gap after separation)."""
+    motions, pieces, _ = _chase(arm, 0.0, 0.0, gap0=0.001)
+    res = sc.check(arm, pieces, motions, 0.1, 1e-3, 2e-3, 0.0)
+    assert not res.clear
+    assert math.isnan(res.separated) and math.isnan(res.touch) and res.min_gap == math.inf
+    assert abs(res.strike_gap - 0.001) < 1e-6
+
+
 def test_check_refines_between_samples(arm):
     """A touch that falls between two 5 ms samples is found by the refinement; with a 1 ms
     step the same touch is found at the same time to the refined step."""

@@ -27,7 +27,8 @@ Sampling (`check`): every `step` over [0, window] after t*; an interval whose sa
 could dip below the clearance between its ends — by at most half the step times a bound on
 the two bodies' closing speed (bat: Σ|ω_k| × the reach from joint k, object: ‖v‖ + |ω_o| ρ)
 — is resampled at step / `REFINE`. Separation: the first sample whose gap exceeds
-`separation` (the simulator's 2 mm); a second contact: any later gap ≤ `clearance`.
+`separation` (the simulator's 2 mm); a second contact: any later gap ≤ `clearance`, or no
+separation within the window (the object stays on the bat: no clean strike either).
 Units: m, s, rad.
 """
 
@@ -161,7 +162,8 @@ def _gaps(arm, pieces: tuple[Piece, ...], phi: np.ndarray, position: np.ndarray,
 
 @dataclass(frozen=True)
 class SecondContact:
-    """The check of one strike: `clear` (no second contact predicted); `separated` [s after
+    """The check of one strike: `clear` (the bodies separate and do not touch again; bodies
+    that never separate within the window are not clear); `separated` [s after
     t*] when the gap first exceeds the separation (NaN: never within the window); `touch`
     [s after t*] of the first later gap ≤ clearance (NaN: none); `min_gap` [m] the smallest
     gap after separation (inf: never separated); `strike_gap` [m] the gap at t* (≈ 0: the
@@ -227,8 +229,8 @@ def check(arm, pieces: tuple[Piece, ...], motions: Motions, window: float, step:
     g, speed = motions.gaps(arm, pieces, s)
     count = s.size
     apart = np.flatnonzero(g > separation)
-    if not apart.size:
-        return SecondContact(True, math.nan, math.nan, math.inf, float(g[0]), count)
+    if not apart.size:        # never apart: the object rides on the bat, no clean strike
+        return SecondContact(False, math.nan, math.nan, math.inf, float(g[0]), count)
     j0 = int(apart[0])
     dt = s[1] - s[0]
     lo = np.minimum(g[j0:-1], g[j0 + 1:]) - 0.5 * dt * np.maximum(speed[j0:-1],
