@@ -29,6 +29,7 @@ from wambat.planning.boundary import Boundary, boundary_of, contact_samples
 from wambat.planning.kernels import kernel
 from wambat.planning.poses import feasible_poses, joint_ranges, scan_angles
 from wambat.planning.reuse import TableReuse
+from wambat.planning.robust import estimate_uncertainty
 from wambat.planning.search import Region, paper_search, region_search
 from wambat.planning.second_contact import Screen, spread_choices
 from wambat.planning.settings import PlannerSettings
@@ -163,12 +164,14 @@ class Planner:
                 p1, v1 = flight_kernel.predict_decaying(state.position, state.velocity,
                                                         state.omega, rate, o.e_d, o.e_m, dt)
             return PredictedObject(t=float(t_star), position=p1, velocity=v1,
-                                   theta=theta, omega=omega)
+                                   theta=theta, omega=omega,
+                                   uncertainty=estimate_uncertainty(state, dt, rate))
         spin = mean_spin(state.omega, rate, dt)
         p, v = self.predictor.predict(state.position, state.velocity, spin, o.e_d, o.e_m,
                                       np.array([t_star - state.t]))
         return PredictedObject(t=float(t_star), position=p[0], velocity=v[0],
-                               theta=theta, omega=omega)
+                               theta=theta, omega=omega,
+                               uncertainty=estimate_uncertainty(state, dt, rate))
 
     def initial_t_star(self, state: ObjectState, arm: ArmState, t_a: float,
                        compiled: bool = True) -> float | None:

@@ -10,7 +10,9 @@
   points per call), until s_{j+1} is not extendable. The state is the choice (65): the median
   sample i of the run and the middle of [η_{i,a}, η_{i,b}].
 - `region_search`: the whole region at `contact_samples` × `omega2_samples` cells (ω1 by
-  bisection on (53) in each), batched in one call; its choice rule is in `choose_innermost`.
+  bisection on (53) in each), batched in one call; its choice rule (`region_choice`) is
+  `choose_innermost`, or `robust.choose_robust` (the inner cell whose crossing moves least
+  under the planner's uncertainty).
 
 Both return a `Region` (the cells or tracked intervals found, the area, the choice).
 Deviation from the paper: it speaks of one segment; here every segment is searched and the
@@ -26,9 +28,10 @@ import numpy as np
 
 from wambat.planning import tracking
 from wambat.planning.kernels import kernel
+from wambat.planning.robust import choose_robust
 from wambat.planning.states import MAX_BISECTIONS, TABLE_TOLERANCE, StateSpace
 
-__all__ = ["Choice", "Region", "TrackedRun", "paper_search", "region_search"]
+__all__ = ["Choice", "Region", "TrackedRun", "boundary_margins", "paper_search", "region_search"]
 
 MAX_CHOICE_TRIES = 5   # region mode: innermost cells tried when one's ω1 does not solve
 
@@ -157,8 +160,14 @@ def region_search(space: StateSpace) -> Region:
             best_seg, best_area = seg, a
     choice = None
     if best_seg is not None:
-        ranked = choose_innermost(space.poses.phi[best_seg, 0], grid, found[best_seg],
-                                  limit=MAX_CHOICE_TRIES)
+        phi1 = space.poses.phi[best_seg, 0]
+        if s.region_choice == "robust":      # robust.py: the least moved among the inner
+            ranked = choose_robust(space, best_seg, grid, found[best_seg],
+                                   ext.omega1.reshape(m, grid.size)[best_seg],
+                                   boundary_margins(phi1, grid, found[best_seg]),
+                                   limit=MAX_CHOICE_TRIES)
+        else:
+            ranked = choose_innermost(phi1, grid, found[best_seg], limit=MAX_CHOICE_TRIES)
         for j, k in ranked:      # the next best when ω1 does not solve
             p = int(best_seg[j])
             one = space.extend(np.array([p]), grid[k:k + 1], table=table)   # step 2(b)iii
@@ -185,15 +194,25 @@ def choose_innermost(phi1: np.ndarray, omega2: np.ndarray, found: np.ndarray,
     compiled `choice_numba.boundary_distance` when numba is installed (compiled=False:
     scipy's exact distance transform, the reference)."""
     rows, cols = np.nonzero(found)
-    ext1 = max(float(np.ptp(phi1[rows])), 1e-12)
-    ext2 = max(float(np.ptp(omega2[cols])), 1e-12)
-    d1 = max(float(np.mean(np.abs(np.diff(phi1)))) if phi1.size > 1 else ext1, 1e-12)
-    d2 = float(omega2[1] - omega2[0]) if omega2.size > 1 else ext2
-    dist = _boundary_distance(found, d1 / ext1, d2 / ext2, compiled)
+    dist = boundary_margins(phi1, omega2, found, compiled)
     centre = np.array([rows.mean(), cols.mean()])
     score = dist[rows, cols] - 1e-9 * np.hypot(rows - centre[0], cols - centre[1])
     order = np.argsort(-score, kind="stable")[:limit]
     return [(int(rows[i]), int(cols[i])) for i in order]
+
+
+def boundary_margins(phi1: np.ndarray, omega2: np.ndarray, found: np.ndarray,
+                     compiled: bool = True) -> np.ndarray:
+    """(r, q) each feasible cell's distance from Ξ's boundary (`choose_innermost`'s metric:
+    φ1 and ω2 each scaled by the feasible cells' extent; 0 on infeasible cells)."""
+    rows, cols = np.nonzero(found)
+    if not rows.size:
+        return np.zeros(found.shape)
+    ext1 = max(float(np.ptp(phi1[rows])), 1e-12)
+    ext2 = max(float(np.ptp(omega2[cols])), 1e-12)
+    d1 = max(float(np.mean(np.abs(np.diff(phi1)))) if phi1.size > 1 else ext1, 1e-12)
+    d2 = float(omega2[1] - omega2[0]) if omega2.size > 1 else ext2
+    return _boundary_distance(found, d1 / ext1, d2 / ext2, compiled)
 
 
 def _boundary_distance(found: np.ndarray, s1: float, s2: float, compiled: bool) -> np.ndarray:

@@ -16,9 +16,12 @@ from wambat.errors import ConfigError, InputError
 from wambat.model.arm.drives import DRIVE_ARMATURE
 from wambat.prediction.predictors import MAX_HORIZON
 
-__all__ = ["INERTIA", "LIMITS", "MODES", "SECTION_BITS", "WINDOW", "PlannerSettings"]
+__all__ = ["CHOICES", "INERTIA", "LIMITS", "MODES", "SECTION_BITS", "WINDOW", "WINDOWS",
+           "PlannerSettings"]
 
 MODES = ("paper", "region")
+CHOICES = ("innermost", "robust")   # region mode's choice rule (search.py, robust.py)
+WINDOWS = ("vertical", "horizontal")   # what the target reads of a crossing's move (robust.py)
 INERTIA = ("infinite", "arm")       # W of eq. (57), or W_o + J M⁻¹ Jᵀ (eq. 56)
 LIMITS = ("wam", "paper")           # Φ1, Φ2 ∩ the WAM's stops, or the paper's Φ1, Φ2
 PREDICTOR_NAMES = ("closed_form", "rk4", "gravity")
@@ -69,19 +72,32 @@ class PlannerSettings:
     # region mode: other found states of Ξ tried when the chosen one fails its own checks
     # (NO_TRAJECTORY, NO_STOP of `_plan_from`; `Planner._alternates`); paper mode: never
     choice_alternates: int = 4
+    # region mode's choice rule: the innermost cell, or the one whose crossing moves least
+    # under the planner's uncertainty (`robust.py`): the belief's relative σ of e, μ, e_d,
+    # e_m, the target's window, the boundary margin kept and the candidates evaluated
+    region_choice: str = "innermost"
+    belief_e: float = 0.05
+    belief_mu: float = 0.05
+    belief_e_d: float = 0.05
+    belief_e_m: float = 0.05
+    robust_window: str = "vertical"
+    robust_margin: float = 0.5
+    robust_candidates: int = 12
 
     def __post_init__(self) -> None:
         for name, choices in (("mode", MODES), ("inertia", INERTIA), ("limits", LIMITS),
                               ("predictor", PREDICTOR_NAMES),
                               ("incoming_predictor", PREDICTOR_NAMES),
-                              ("generator", GENERATOR_NAMES)):
+                              ("generator", GENERATOR_NAMES), ("region_choice", CHOICES),
+                              ("robust_window", WINDOWS)):
             if getattr(self, name) not in choices:
                 raise InputError(f"{name} = {getattr(self, name)!r} must be one of "
                                  f"{', '.join(map(repr, choices))}")
         for name, lo in (("contact_samples", 2), ("scan_samples", 8), ("omega2_samples", 2),
                          ("omega1_intervals", 1), ("boundary_bisections", 0),
                          ("task_grid", 1), ("max_tries", 1),
-                         ("second_contact_alternates", 0), ("choice_alternates", 0)):
+                         ("second_contact_alternates", 0), ("choice_alternates", 0),
+                         ("robust_candidates", 1)):
             value = getattr(self, name)
             if not isinstance(value, int) or value < lo:
                 raise InputError(f"{name} = {value!r} must be an integer >= {lo}")
@@ -97,6 +113,12 @@ class PlannerSettings:
         if not float(self.second_contact_clearance) >= 0.0:
             raise InputError(f"second_contact_clearance = {self.second_contact_clearance!r} "
                              "must be >= 0 [m]")
+        for name in ("belief_e", "belief_mu", "belief_e_d", "belief_e_m"):
+            value = float(getattr(self, name))
+            if not 0.0 <= value < 1.0:
+                raise InputError(f"{name} = {value!r} must be a relative σ in [0, 1)")
+        if not 0.0 <= float(self.robust_margin) <= 1.0:
+            raise InputError(f"robust_margin = {self.robust_margin!r} must be in [0, 1]")
         if not float(self.reuse_shift) >= 0.0:
             raise InputError(f"reuse_shift = {self.reuse_shift!r} must be >= 0 [m]")
         if len(self.armature) != 2 or any(not float(x) >= 0.0 for x in self.armature):

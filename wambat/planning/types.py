@@ -67,6 +67,7 @@ class ObjectState:
     converged: bool = True
     covariance: np.ndarray | None = None
     decay_rate: float = 0.0
+    omega_sigma: float = math.nan   # [rad/s] σ of omega (NaN: not given)
 
     @classmethod
     def from_estimate(cls, estimate: Any) -> ObjectState:
@@ -77,7 +78,8 @@ class ObjectState:
                    omega=float(getattr(estimate, "omega", 0.0)),
                    converged=bool(getattr(estimate, "converged", True)),
                    covariance=getattr(estimate, "covariance", None),
-                   decay_rate=float(getattr(estimate, "decay_rate", 0.0)))
+                   decay_rate=float(getattr(estimate, "decay_rate", 0.0)),
+                   omega_sigma=float(getattr(estimate, "omega_sigma", math.nan)))
 
     def without_rotation(self) -> ObjectState:
         """The same state with a NaN angle, spin or decay read as 0 (a ball's rotation is
@@ -97,13 +99,16 @@ class ObjectState:
 
 @dataclass(frozen=True)
 class PredictedObject:
-    """The object at the batting time t*: centre (2,) [m], velocity (2,) [m/s], θ_o, ω_o."""
+    """The object at the batting time t*: centre (2,) [m], velocity (2,) [m/s], θ_o, ω_o;
+    uncertainty: the covariance (3, 3) of (v_x, v_y, ω_o) at t* the estimate gives, or None
+    (region mode's robust choice reads it, `planning/robust.py`)."""
 
     t: float
     position: np.ndarray
     velocity: np.ndarray
     theta: float
     omega: float
+    uncertainty: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
