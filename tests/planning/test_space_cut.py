@@ -104,3 +104,48 @@ def test_pose_columns_equal_pack_poses_bit_for_bit(arm):
             assert space._pose_columns.tobytes() == reference(space, space.reach1).tobytes()
             checked += 1
     assert checked >= 6
+
+
+def test_stop_band_equals_joint2_band_bit_for_bit():
+    """`space_numba.stop_cut`'s band (used by `stoppable_space`) equals `joint2_band`'s NumPy
+    closed form bit for bit (NaN where the reference is NaN): 300 random J2 start states,
+    swing times, limits (Ω2 holding 0 or not) and poses, with NaN angles among them; the cut
+    equals `cut_union`'s on that band bit for bit."""
+    from types import SimpleNamespace
+
+    from wambat.config import JointLimits
+    from wambat.planning.stopping import BAND_SLACK, TOL
+    from wambat.trajectory import StartState
+    from wambat.trajectory.follow_through import magnitudes
+
+    rng = np.random.default_rng(7)
+    for i in range(300):
+        m = int(rng.integers(1, 60))
+        v = (-float(rng.uniform(1, 6)), float(rng.uniform(1, 6)))
+        if i % 10 == 0:
+            v = (0.5, 4.0)                      # rest outside Ω2: an empty band
+        lim = JointLimits(angle=(-3.0, 3.0), velocity=v,
+                          acceleration=(-float(rng.uniform(10, 60)), float(rng.uniform(10, 60))),
+                          jerk=(-float(rng.uniform(100, 900)), float(rng.uniform(100, 900))),
+                          torque=(-1.0, 1.0))
+        start = StartState(angle=float(rng.uniform(-2, 2)), velocity=float(rng.uniform(-3, 3)),
+                           acceleration=float(rng.uniform(-20, 20)))
+        phi = rng.uniform(-3.0, 3.0, (m, 2))
+        phi[rng.random(m) < 0.05, 1] = np.nan
+        space = SimpleNamespace(tau=float(rng.uniform(0.02, 0.6)), start=(start, start),
+                                poses=SimpleNamespace(phi=phi))
+        limits = SimpleNamespace(joints=(lim, lim))
+        band_lo, band_hi = joint2_band(space, limits)
+        ends = np.sort(rng.uniform(-6.0, 6.0, (m, 4)), axis=1)
+        r_lo, r_hi = ends[:, 0::2].copy(), ends[:, 1::2].copy()
+        lo, hi, kept, band = space_numba.stop_cut(
+            phi[:, 1], (start.angle, start.velocity, start.acceleration), space.tau,
+            magnitudes(lim)[1], (v[0] - TOL, v[1] + TOL),
+            (lim.acceleration[0] - TOL, lim.acceleration[1] + TOL), BAND_SLACK, r_lo, r_hi)
+        for fast, ref in ((band[:, 0], band_lo), (band[:, 1], band_hi)):
+            nan = np.isnan(ref)                 # NaN where φ2 is (its sign bit may differ)
+            assert np.array_equal(np.isnan(fast), nan)
+            assert fast[~nan].tobytes() == ref[~nan].tobytes()
+        ref_lo, ref_hi, ref_kept = space_numba.cut_union(r_lo, r_hi, band_lo, band_hi)
+        assert kept == ref_kept
+        assert lo.tobytes() == ref_lo.tobytes() and hi.tobytes() == ref_hi.tobytes()

@@ -7,6 +7,10 @@ sin ψ), ψ = φ1 + φ2 + φ_b), k = n̂ᵀ J of eq. (54), the object's contact-
 u_o = v_o + ω_o r_o⊥ of eq. (2) and n̂ᵀ u_o, and the inverse inertia W = I/m_o + r_o⊥ r_o⊥ᵀ/σ_o
 of eq. (57). The NumPy references are `Arm.contact_jacobian` (`wambat.model.arm.planar`) and
 `inverse_inertia_object`; the tests compare both (1e-14).
+
+`stop_cut` is `stopping.stoppable_space`'s band and cut in one call: J2's stoppable band per
+pose (`stopping.joint2_band`'s closed form, the same operations in the same order) and the
+cut of step 1's reachable ω2 to it (`cut_union`'s loop), bit for bit with the NumPy reference.
 """
 
 from __future__ import annotations
@@ -16,7 +20,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["cut_union", "pose_columns", "pose_terms"]
+__all__ = ["cut_union", "pose_columns", "pose_terms", "stop_cut"]
 
 
 @njit(cache=True, error_model="numpy")
@@ -110,6 +114,65 @@ def cut_union(r_lo: np.ndarray, r_hi: np.ndarray, band_lo: np.ndarray, band_hi: 
     kept = _cut(r_lo, r_hi, np.ascontiguousarray(band_lo, float),
                 np.ascontiguousarray(band_hi, float), lo, hi)
     return lo, hi, bool(kept)
+
+
+@njit(cache=True, inline="always")
+def _np_sign(x):
+    """np.sign for a float (NaN stays NaN, ±0 gives 0.0)."""
+    if math.isnan(x):
+        return math.nan
+    return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
+
+
+@njit(cache=True, inline="always")
+def _velocity_root(w0, b, J, target):
+    """`stopping._velocity_root` for one pose, its operations in its order."""
+    k = target - w0
+    alpha = _np_sign(k) * 2.0 * abs(k) / (b + math.sqrt(b * b + 2.0 * abs(k) / J))
+    return w0 + alpha * b
+
+
+@njit(cache=True)
+def _stop_cut(phi2, theta, w_a, a_a, tau, J, v_lo, v_hi, a_lo, a_hi, slack, r_lo, r_hi,
+              lo, hi, band):
+    c1 = 6.0 / tau
+    drift = w_a * tau                            # `stopping._alpha_star`'s scalar terms
+    accel = 0.5 * a_a * tau * tau
+    E = 0.0 - w_a - a_a * tau
+    b = 1.0 / c1
+    rest = v_lo <= 0.0 <= v_hi                   # the stop ends at ω = 0: it must be in Ω2
+    for p in range(phi2.shape[0]):
+        D = phi2[p] - theta - drift - accel
+        c0 = a_a + (6.0 * E * tau - 12.0 * D) / (tau * tau)     # α* at ω2 = 0, eq. (59)
+        w0 = -c0 / c1
+        if rest:
+            band[p, 0] = _np_max(_np_max(v_lo, _velocity_root(w0, b, J, v_lo)), w0 + a_lo * b)
+        else:
+            band[p, 0] = math.inf
+        band[p, 1] = _np_min(_np_min(v_hi, _velocity_root(w0, b, J, v_hi)), w0 + a_hi * b)
+        band[p, 0] -= slack
+        band[p, 1] += slack
+    return _cut(r_lo, r_hi, band[:, 0], band[:, 1], lo, hi)
+
+
+def stop_cut(phi2: np.ndarray, start: tuple[float, float, float], tau: float, J: float,
+             velocity: tuple[float, float], acceleration: tuple[float, float], slack: float,
+             r_lo: np.ndarray, r_hi: np.ndarray
+             ) -> tuple[np.ndarray, np.ndarray, bool, np.ndarray]:
+    """`stopping.stoppable_space`'s band and cut in one pass: for poses with φ2 (m,) [rad],
+    J2's start (θ_a, ω_a, α_a) at t_a, the swing time τ [s], the stop's jerk magnitude J
+    [rad/s³], Ω2 and Ψ2 already widened by the follow-through's TOL and the band's `slack`
+    [rad/s], the band [lo, hi] (m, 2) of `stopping.joint2_band` and the reachable union
+    (r_lo, r_hi) (m, R) cut to it (`cut_union`). Returns (lo, hi, any left, band)."""
+    r_lo = np.ascontiguousarray(r_lo, float)
+    r_hi = np.ascontiguousarray(r_hi, float)
+    lo, hi = np.empty(r_lo.shape), np.empty(r_lo.shape)
+    band = np.empty((r_lo.shape[0], 2))
+    kept = _stop_cut(np.ascontiguousarray(phi2, float), float(start[0]), float(start[1]),
+                     float(start[2]), float(tau), float(J), float(velocity[0]),
+                     float(velocity[1]), float(acceleration[0]), float(acceleration[1]),
+                     float(slack), r_lo, r_hi, lo, hi, band)
+    return lo, hi, bool(kept), band
 
 
 @njit(cache=True)

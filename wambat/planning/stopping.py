@@ -211,21 +211,27 @@ def joint2_band(space, limits: StopLimits) -> tuple[np.ndarray, np.ndarray]:
 def stoppable_space(space, limits: StopLimits, compiled: bool = True):
     """The space with step 1's reachable ω2 of each pose cut to `joint2_band`: both
     searches then see only cells J2 can stop from (as far as its velocity and acceleration
-    go). Returns (the cut space, whether any pose keeps an ω2). The cut in one compiled
-    pass (`space_numba.cut_union`) when numba is installed; compiled=False: NumPy, the
-    reference."""
+    go). Returns (the cut space, whether any pose keeps an ω2). The band and the cut in one
+    compiled pass (`space_numba.stop_cut`, bit for bit) when numba is installed;
+    compiled=False: NumPy, the reference."""
     from dataclasses import replace
 
-    band_lo, band_hi = joint2_band(space, limits)
     r_lo, r_hi = space.reach2.lo, space.reach2.hi          # (m, r) sorted, disjoint
     if compiled and r_lo.ndim == 2:
         try:
-            from wambat.planning.space_numba import cut_union
+            from wambat.planning.space_numba import stop_cut
         except ImportError:  # pragma: no cover - numba is a dependency
             pass
         else:
-            lo, hi, kept = cut_union(r_lo, r_hi, band_lo, band_hi)
+            lim, s = limits.joints[1], space.start[1]
+            _, J = magnitudes(lim)
+            lo, hi, kept, _ = stop_cut(
+                space.poses.phi[:, 1], (s.angle, s.velocity, s.acceleration), space.tau, J,
+                (float(lim.velocity[0]) - TOL, float(lim.velocity[1]) + TOL),
+                (float(lim.acceleration[0]) - TOL, float(lim.acceleration[1]) + TOL),
+                BAND_SLACK, r_lo, r_hi)
             return replace(space, reach2=IntervalUnion(lo, hi)), kept
+    band_lo, band_hi = joint2_band(space, limits)
     with np.errstate(invalid="ignore"):
         lo = np.maximum(r_lo, band_lo[:, None])            # NaN stays NaN (no interval)
         hi = np.minimum(r_hi, band_hi[:, None])
