@@ -27,7 +27,7 @@ from wambat.model.flight.spin_decay import decayed_rotation, mean_spin
 from wambat.planning import flight_kernel
 from wambat.planning.boundary import Boundary, boundary_of, contact_samples
 from wambat.planning.kernels import kernel
-from wambat.planning.poses import feasible_poses, joint_ranges, scan_angles
+from wambat.planning.poses import feasible_poses, joint_ranges, scan_window
 from wambat.planning.reuse import TableReuse
 from wambat.planning.robust import estimate_uncertainty
 from wambat.planning.search import Region, paper_search, region_search
@@ -291,10 +291,9 @@ class Planner:
         """The state space at t* = pred.t (poses, reachable sets), or why it is empty."""
         c = self.config
         geometry, scan = c.obj.geometry, c.settings.scan_samples
-        feasible = scan_angles(c.arm, self.boundary, geometry, scan, pred.position, pred.theta,
-                               self.ranges)
-        if feasible.size:  # resample the feasible stretch of normals at the requested resolution
-            window = _feasible_window(feasible, 2 * math.pi, 2 * math.pi / scan)
+        window = scan_window(c.arm, self.boundary, geometry, scan, pred.position, pred.theta,
+                             self.ranges)
+        if window is not None:  # resample the feasible stretch of normals at the resolution
             samples = contact_samples if self.memo is None else self.memo.contact_samples
             poses = feasible_poses(c.arm, samples(
                 self.boundary, geometry, c.settings.contact_samples, pred.position,
@@ -312,11 +311,12 @@ class Planner:
         space = self.space_at(pred, start, t_a)
         if isinstance(space, NoPlan):
             return replace(space, t0=t0)
-        if not bool(np.all(space.reach2.is_empty())):   # stopping.py: search stoppable ω2 only
-            space, kept = stoppable_space(space, self.stop_limits)
-            if not kept:
-                return NoPlan(t0, Reason.NO_STOP, f"t* = {pred.t:.4f} s: no reachable ω2 J2 "
-                              "can stop from within its velocity and acceleration limits")
+        if bool(np.all(space.reach2.is_empty())):   # step 1 leaves no ω2 at any pose: the
+            return NoPlan(t0, Reason.NO_OMEGA2, f"t* = {pred.t:.4f} s", 0)   # search's answer
+        space, kept = stoppable_space(space, self.stop_limits)   # stopping.py: stoppable ω2 only
+        if not kept:
+            return NoPlan(t0, Reason.NO_STOP, f"t* = {pred.t:.4f} s: no reachable ω2 J2 "
+                          "can stop from within its velocity and acceleration limits")
         region = SEARCHES[self.config.settings.mode](space)
         if region.choice is None:
             return NoPlan(t0, _empty_reason(region), f"t* = {pred.t:.4f} s", 0)
@@ -458,17 +458,6 @@ def _limits_array(limits) -> np.ndarray:
     """(2, 4, 2) angle, velocity, acceleration, jerk ranges of two `JointLimits`."""
     return np.array([[lim.angle, lim.velocity, lim.acceleration, lim.jerk] for lim in limits],
                     dtype=float)
-
-
-def _feasible_window(s: np.ndarray, length: float, ds: float) -> tuple[float, float]:
-    """The shortest arc [start, start + width] of the circular s axis holding every s, widened
-    by one scan step on each side (the feasible stretch lies within)."""
-    u = np.sort(np.mod(s, length))
-    gaps = np.diff(np.concatenate([u, u[:1] + length]))
-    k = int(np.argmax(gaps))                      # the largest gap is outside the window
-    start = float(u[(k + 1) % u.size])
-    width = float(length - gaps[k])
-    return start - ds, min(width + 2 * ds, length)
 
 
 def _empty_reason(region: Region) -> Reason:
