@@ -81,6 +81,36 @@ def test_fused_scan_gives_the_reference_feasible_angles(arm):
         assert found > 0
 
 
+def test_scan_window_equals_the_reference_window(arm):
+    """`scan_window` (the flags outside the feasible stretch only) gives the window of the
+    reference scan (`feasible_window` of the NumPy IK's feasible angles) to the bit, or None
+    with it, for the three objects at 100 random centres and rotations and 720 normals, and
+    at 8-30 normals (where the gap footnote 7 leaves can be less than half: every flag); the
+    path that computes every flag, forced, gives the same windows."""
+    from wambat.planning import poses_numba
+    from wambat.planning.poses import scan_window
+
+    rng = np.random.default_rng(5)
+    ranges = joint_ranges(arm)
+    for name in ("pingpong", "dumbbell", "square"):
+        obj = load_object(name)
+        b = boundary_of(obj.shape, obj.geometry)
+        windows = 0
+        for i in range(160):
+            count = 720 if i < 100 else int(rng.integers(8, 31))
+            centre = rng.uniform([0.1, 0.2], [0.7, 0.9])
+            theta = float(rng.uniform(-10.0, 10.0))
+            fast = scan_window(arm, b, obj.geometry, count, centre, theta, ranges)
+            ref = scan_window(arm, b, obj.geometry, count, centre, theta, ranges,
+                              compiled=False)
+            assert fast == ref, (name, count, centre, theta)
+            every = poses_numba.scan_window(obj.shape, obj.geometry, count, centre, theta,
+                                            arm.planar, ranges, arm.face_offset, outside=False)
+            assert every == ref, (name, count, centre, theta)
+            windows += fast is not None
+        assert 20 < windows < 160
+
+
 def _reference_selection(keep):
     """`poses.feasible_poses`' NumPy order (column-major) and segments (`poses._runs`)."""
     from wambat.planning.poses import _runs

@@ -15,6 +15,7 @@ installed (`compiled=False`: the NumPy reference `ik.solve`; the tests compare b
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -24,7 +25,8 @@ from wambat.model.arm import Arm
 from wambat.model.arm.ik import BRANCHES, solve
 from wambat.planning.boundary import Boundary, ContactSamples, contact_samples
 
-__all__ = ["FeasiblePoses", "feasible_angles", "feasible_poses", "joint_ranges", "scan_angles"]
+__all__ = ["FeasiblePoses", "feasible_angles", "feasible_poses", "feasible_window",
+           "joint_ranges", "scan_angles", "scan_window"]
 
 SIDES = np.array([1, 1, -1, -1])                       # ik.solve's columns: side-major,
 BRANCH_SIGNS = np.array(BRANCHES * 2)                  # the + then − branch of (47)
@@ -137,6 +139,33 @@ def scan_angles(arm: Arm, boundary: Boundary, geometry: Any, count: int, centre:
                                ranges, compiled)
     return impl.scan_feasible_angles(boundary.shape, geometry, count, centre, theta,
                                      arm.planar, ranges, arm.face_offset)
+
+
+def feasible_window(s: np.ndarray, length: float, ds: float) -> tuple[float, float]:
+    """The shortest arc [start, start + width] of the circular s axis holding every s, widened
+    by one scan step ds on each side (the feasible stretch lies within)."""
+    u = np.sort(np.mod(s, length))
+    gaps = np.diff(np.concatenate([u, u[:1] + length]))
+    k = int(np.argmax(gaps))                      # the largest gap is outside the window
+    start = float(u[(k + 1) % u.size])
+    width = float(length - gaps[k])
+    return start - ds, min(width + 2 * ds, length)
+
+
+def scan_window(arm: Arm, boundary: Boundary, geometry: Any, count: int, centre: np.ndarray,
+                theta: float, ranges: tuple[tuple[float, float], tuple[float, float]],
+                compiled: bool = True) -> tuple[float, float] | None:
+    """The window (start, width) [rad] of body-frame normal angle holding the feasible
+    stretch: `feasible_window` of `scan_angles(...)` (same arguments) with ds = 2π/count,
+    None when no sample has a feasible pose. Compiled, only the flags outside the stretch
+    are computed (`poses_numba.scan_window`: the same window); compiled=False: the
+    reference."""
+    impl = _compiled() if compiled else None
+    if impl is None:
+        s = scan_angles(arm, boundary, geometry, count, centre, theta, ranges, compiled)
+        return feasible_window(s, 2 * math.pi, 2 * math.pi / count) if s.size else None
+    return impl.scan_window(boundary.shape, geometry, count, centre, theta, arm.planar,
+                            ranges, arm.face_offset)
 
 
 def feasible_poses(arm: Arm, contacts: ContactSamples,

@@ -19,7 +19,7 @@ from numba import njit
 from wambat.model.arm.ik import ARCCOS_SLACK
 from wambat.model.arm.planar import ON_BAT_SLACK, PlanarModel
 
-__all__ = ["SHAPES", "ik_candidates", "scan_feasible_angles"]
+__all__ = ["SHAPES", "ik_candidates", "scan_feasible_angles", "scan_window"]
 
 TWO_PI = 2.0 * math.pi
 
@@ -123,6 +123,27 @@ def _any_pose(cx, cy, ang, l1, l2, phi_b, l_b, offset, lo1, hi1, lo2, hi2):
     return False
 
 
+@njit(cache=True, inline="always")
+def _sample_flag(kind, r, d, count, start, width, px, py, c, s, theta, l1, l2, phi_b, l_b,
+                 offset, lo1, hi1, lo2, hi2, j):
+    """(angle, feasible) of sample j of `_scan_contacts` (`boundary.contact_samples`' angle;
+    feasible: a pose with (44), (49) and footnote 7's n_x > 0; c, s = cos θ, sin θ)."""
+    a = (start + (j + 0.5) * width / count) % TWO_PI
+    nx = math.cos(a + theta)
+    if not nx > 0.0:                                   # footnote 7: not posed
+        return a, False
+    ny = math.sin(a + theta)
+    ux, uy = -math.cos(a), -math.sin(a)                # outward: the support's direction
+    if kind == 0:                                      # ball: γ = r u
+        gx, gy = r * ux, r * uy
+    elif kind == 1:                                    # dumbbell: the nearer ball's circle
+        gx, gy = d * _sign(ux) + r * ux, r * uy
+    else:                                              # square: the extreme corner
+        gx, gy = d * _sign(ux), d * _sign(uy)
+    return a, _any_pose(px + (gx * c - gy * s), py + (gx * s + gy * c),  # o + R(θ) γ
+                        math.atan2(ny, nx), l1, l2, phi_b, l_b, offset, lo1, hi1, lo2, hi2)
+
+
 @njit(cache=True)
 def _scan_contacts(kind, r, d, count, start, width, px, py, theta, l1, l2, phi_b, l_b,
                    offset, lo1, hi1, lo2, hi2, feasible):
@@ -132,24 +153,86 @@ def _scan_contacts(kind, r, d, count, start, width, px, py, theta, l1, l2, phi_b
     angle = np.empty(count)
     c, s = math.cos(theta), math.sin(theta)
     for j in range(count):
-        a = (start + (j + 0.5) * width / count) % TWO_PI
-        angle[j] = a
-        nx = math.cos(a + theta)
-        if not nx > 0.0:                               # footnote 7
-            feasible[j] = False
-            continue
-        ny = math.sin(a + theta)
-        ux, uy = -math.cos(a), -math.sin(a)            # outward: the support's direction
-        if kind == 0:                                  # ball: γ = r u
-            gx, gy = r * ux, r * uy
-        elif kind == 1:                                # dumbbell: the nearer ball's circle
-            gx, gy = d * _sign(ux) + r * ux, r * uy
-        else:                                          # square: the extreme corner
-            gx, gy = d * _sign(ux), d * _sign(uy)
-        feasible[j] = _any_pose(px + (gx * c - gy * s), py + (gx * s + gy * c),  # o + R(θ) γ
-                                math.atan2(ny, nx), l1, l2, phi_b, l_b, offset, lo1, hi1,
-                                lo2, hi2)
+        angle[j], feasible[j] = _sample_flag(kind, r, d, count, start, width, px, py, c, s,
+                                             theta, l1, l2, phi_b, l_b, offset, lo1, hi1,
+                                             lo2, hi2, j)
     return angle
+
+
+@njit(cache=True)
+def _scan_window(kind, r, d, count, px, py, theta, l1, l2, phi_b, l_b, offset, lo1, hi1,
+                 lo2, hi2, outside, out):
+    """`poses.feasible_window` of `_scan_contacts`' feasible angles over the whole circle,
+    without the flags inside the feasible stretch: from a sample footnote 7 rejects, the
+    first feasible sample forwards (F) and backwards (L) end the stretch. When the gap from
+    L round to F holds more than half of the samples (footnote 7 rejects about half, all in
+    it), it is the largest gap of the feasible angles, and the window [angle F, angle L] is
+    the reference's, its floats formed as that function forms them. Otherwise every flag is
+    computed and the gaps compared as there (always when `outside` is False: the test of
+    this path). out = (start, width); returns the count of flags computed (0: no feasible
+    sample)."""
+    c, s = math.cos(theta), math.sin(theta)
+    flags = np.zeros(count, np.bool_)
+    angle = np.empty(count)
+    for j in range(count):
+        angle[j] = (0.0 + (j + 0.5) * TWO_PI / count) % TWO_PI
+    back = -1
+    guess = int(((math.pi - theta) % TWO_PI) / TWO_PI * count) % count   # n_x ≈ −1 there
+    for i in range(count):
+        j = (guess + i) % count
+        if not math.cos(angle[j] + theta) > 0.0:
+            back = j
+            break
+    first, last, evaluated = -1, -1, 0
+    if back >= 0 and outside:
+        for i in range(1, count):                     # forwards from the back
+            j = (back + i) % count
+            _, flags[j] = _sample_flag(kind, r, d, count, 0.0, TWO_PI, px, py, c, s, theta,
+                                       l1, l2, phi_b, l_b, offset, lo1, hi1, lo2, hi2, j)
+            evaluated += 1
+            if flags[j]:
+                first = j
+                break
+        if first < 0:
+            return 0
+        for i in range(1, count):                     # backwards from the back
+            j = (back - i) % count
+            if j == first:
+                last = j
+                break
+            _, flags[j] = _sample_flag(kind, r, d, count, 0.0, TWO_PI, px, py, c, s, theta,
+                                       l1, l2, phi_b, l_b, offset, lo1, hi1, lo2, hi2, j)
+            evaluated += 1
+            if flags[j]:
+                last = j
+                break
+        gap = (first - last) % count                  # steps from L round to F (0: one)
+        if gap == 0 or 2 * gap > count + 2:
+            if first <= last:                        # the wrap-around gap of the sorted angles
+                out[1] = TWO_PI - ((angle[first] + TWO_PI) - angle[last])
+            else:
+                out[1] = TWO_PI - (angle[first] - angle[last])
+            out[0] = angle[first]
+            return evaluated
+    for j in range(count):                            # the general case: every flag
+        _, flags[j] = _sample_flag(kind, r, d, count, 0.0, TWO_PI, px, py, c, s, theta, l1,
+                                   l2, phi_b, l_b, offset, lo1, hi1, lo2, hi2, j)
+    k = 0
+    index = np.empty(count, np.int64)
+    for j in range(count):
+        if flags[j]:
+            index[k] = j
+            k += 1
+    if k == 0:
+        return 0
+    best, best_k = -math.inf, -1
+    for i in range(k):                                # np.argmax: the first largest gap
+        g = (angle[index[i + 1]] if i + 1 < k else angle[index[0]] + TWO_PI) - angle[index[i]]
+        if g > best:
+            best, best_k = g, i
+    out[0] = angle[index[(best_k + 1) % k]]
+    out[1] = TWO_PI - best
+    return count
 
 
 def scan_feasible_angles(shape: str, geometry, count: int, centre: np.ndarray, theta: float,
@@ -160,15 +243,7 @@ def scan_feasible_angles(shape: str, geometry, count: int, centre: np.ndarray, t
     that have a feasible pose: `poses.feasible_angles(arm, boundary.contact_samples(...))` in
     one compiled call (the support points of the ball, the dumbbell's stadium and the
     square's corners by their closed forms; `boundary.support`)."""
-    from wambat.model.objects import dumbbell_ball_offset
-
-    kind = SHAPES[shape]
-    if kind == 0:
-        r, d = float(geometry["diameter"]) / 2, 0.0
-    elif kind == 1:
-        r, d = float(geometry["ball_diameter"]) / 2, float(dumbbell_ball_offset(geometry))
-    else:
-        r, d = 0.0, float(geometry["edge"]) / 2
+    kind, r, d = _support_constants(shape, geometry)
     feasible = np.empty(int(count), np.bool_)
     angle = _scan_contacts(kind, r, d, int(count), 0.0, 2 * math.pi, float(centre[0]),
                            float(centre[1]), float(theta), float(model.l1), float(model.l2),
@@ -176,6 +251,37 @@ def scan_feasible_angles(shape: str, geometry, count: int, centre: np.ndarray, t
                            float(ranges[0][0]), float(ranges[0][1]), float(ranges[1][0]),
                            float(ranges[1][1]), feasible)
     return angle[feasible]
+
+
+def scan_window(shape: str, geometry, count: int, centre: np.ndarray, theta: float,
+                model: PlanarModel, ranges: tuple[tuple[float, float], tuple[float, float]],
+                offset: float, outside: bool = True) -> tuple[float, float] | None:
+    """`poses.feasible_window` of `scan_feasible_angles(...)` (same arguments) in one
+    compiled call that computes only the flags outside the feasible stretch
+    (`_scan_window`; outside=False: every flag); None when no sample has a feasible pose."""
+    kind, r, d = _support_constants(shape, geometry)
+    out = np.zeros(2)
+    n = _scan_window(kind, r, d, int(count), float(centre[0]), float(centre[1]),
+                     float(theta), float(model.l1), float(model.l2), float(model.phi_b),
+                     float(model.l_b), float(offset), float(ranges[0][0]),
+                     float(ranges[0][1]), float(ranges[1][0]), float(ranges[1][1]),
+                     bool(outside), out)
+    if n == 0:
+        return None
+    ds = 2 * math.pi / count
+    return float(out[0]) - ds, min(float(out[1]) + 2 * ds, 2 * math.pi)
+
+
+def _support_constants(shape: str, geometry) -> tuple[int, float, float]:
+    """(kind, r, d) of `_sample_flag`'s support closed forms for the object's shape."""
+    from wambat.model.objects import dumbbell_ball_offset
+
+    kind = SHAPES[shape]
+    if kind == 0:
+        return kind, float(geometry["diameter"]) / 2, 0.0
+    if kind == 1:
+        return kind, float(geometry["ball_diameter"]) / 2, float(dumbbell_ball_offset(geometry))
+    return kind, 0.0, float(geometry["edge"]) / 2
 
 
 @njit(cache=True)
