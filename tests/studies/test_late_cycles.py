@@ -4,17 +4,24 @@ planner where it planned, and name the constraint that emptied Ξ."""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
-from tests.planning.helpers import at_rest, planner, true_state
+from tests.planning.helpers import SCENARIOS, at_rest, planner, scenario_spaces, true_state
 from wambat.planning import ArmState
-from wambat.studies.late_cycles import Cycle, CycleDiagnosis, TStarCells, diagnose
+from wambat.studies.late_cycles import (
+    Cycle,
+    CycleDiagnosis,
+    TStarCells,
+    diagnose,
+    jerk_limited,
+)
 
 
 def _cells(swing: int, unstopped: int, box: int, stage: str = "cells") -> TStarCells:
-    return TStarCells(0.5, 0.2, stage, 100, swing, unstopped, box, {}, math.nan)
+    return TStarCells(0.5, 0.2, stage, 100, swing, unstopped, box, -1, {}, math.nan)
 
 
 @pytest.mark.parametrize("tries, verdict", [
@@ -65,3 +72,12 @@ def test_an_arm_running_the_wrong_way_is_the_swing_not_the_velocity_box(arm):
     assert all(t.swing == 0 and t.unstopped == 0 for t in d.tries)
     assert any(t.box > 0 for t in d.tries)
     assert d.verdict == "swing"
+
+
+def test_jerk_limited_counts_what_a_jerk_limited_swing_reaches(arm):
+    space = scenario_spaces(arm, SCENARIOS[0])[0]      # the ball from rest, τ ≈ 0.5 s
+    limits = tuple(replace(arm.limits[k], angle=(-math.pi, math.pi)) for k in range(2))
+    pose = np.array([0])
+    assert jerk_limited(space, limits, pose, np.array([0.5]), np.array([0.2])) == 1
+    short = replace(space, tau=0.01)   # 1.6 rad/s on J1 in 10 ms: beyond Ψ1 = ±8 rad/s²
+    assert jerk_limited(short, limits, pose, np.array([0.0]), np.array([1.6])) == 0

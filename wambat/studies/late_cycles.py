@@ -1,6 +1,6 @@
 """Why the closed loop's later cycles find no state (docs/results.md, "Session 9: why later
 cycles fail"): `python -m wambat.studies.late_cycles OBJECT TARGET K,K,... [--seed S]
-[--throws N] [--generator ruckig]`.
+[--throws N] [--jerk]` (one JSON line per throw).
 
 `replay` re-runs throws of a campaign (the same per-throw seeds, the best configuration, the
 link's arm side) with a recording planner: every cycle's estimate, arm state and result.
@@ -14,7 +14,10 @@ beyond the reach skipped as the planner does) and, at each, counts the cells of 
   band it can stop from (`stopping.stoppable_space`);
 - `unstopped`: the same reachable sets without the stop band;
 - `box`: the whole velocity box Ω1 × Ω2 instead (any start state, no stop): zero cells means
-  no state within the arm's velocity limits sends the predicted object to d at that t*.
+  no state within the arm's velocity limits sends the predicted object to d at that t*;
+- `jerk_limited` (with jerk=True): of the box's cells, those a jerk-limited motion of each
+  joint reaches from the running state at exactly τ ending with zero acceleration (so that
+  the stop stays within Ω): what the arm could still do that the quartic (59) cannot.
 
 It also gives `best_dy`, the q_y − d_y [m] closest to 0 over the `swing` cells that reach the
 impact condition (55) but have no sign change of (53) (reason 3: short when negative), and
@@ -37,8 +40,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["SEARCH_REASONS", "Cycle", "CycleDiagnosis", "TStarCells", "diagnose", "nearest_found",
-           "replay", "scan", "summarize"]
+__all__ = ["SEARCH_REASONS", "Cycle", "CycleDiagnosis", "TStarCells", "diagnose", "jerk_limited",
+           "nearest_found", "replay", "scan", "summarize"]
 
 BEST = {"predictor": "rk4", "generator": "quartic", "inertia": "arm", "mode": "region"}
 DY_SAMPLES = 9      # ω1 values per reason-3 cell where q_y − d_y is sampled for `best_dy`
@@ -65,6 +68,8 @@ class TStarCells:
     swing: int              # cells found with the running swing's reachable sets
     unstopped: int          # the same without joint 2's stop band
     box: int                # cells found with Ω1 × Ω2
+    jerk_limited: int       # of the box's cells, those a jerk-limited swing reaches (-1: not
+                            # computed; `jerk_limited`)
     reasons: dict           # `Extension.reason` code -> cells, swing sets
     best_dy: float          # [m] q_y − d_y closest to 0 over the swing's reason-3 cells (NaN: none)
 
@@ -156,29 +161,52 @@ def _best_dy(space, ext) -> float:
     return float(dy[np.argmin(np.abs(dy))]) if dy.size else math.nan
 
 
-def _at(planner, state, start, t_star: float, t_a: float) -> TStarCells:
+def jerk_limited(space, limits, pose: np.ndarray, omega2: np.ndarray,
+                 omega1: np.ndarray) -> int:
+    """How many states (pose, ω1, ω2) (K,) each joint reaches from its state at t_a at exactly
+    τ with zero acceleration at t* by a jerk-limited motion within its angle, velocity,
+    acceleration and jerk limits (`ruckig_generator.solve`, time-optimal profiles stretched to
+    τ: a lower bound of what the arm can do). From α(t*) = 0 the stop's velocity never passes
+    ω_k, so each such state can also be stopped within Ω_k (the joint stops' travel aside)."""
+    from wambat.trajectory import Terminal
+    from wambat.trajectory.ruckig_generator import solve
+
+    count = 0
+    for p, w1, w2 in zip(pose, omega1, omega2, strict=True):
+        phi = space.poses.phi[int(p)]
+        if all(solve(space.start[k], Terminal(float(phi[k]), float(w)), space.tau, limits[k],
+                     target_acceleration=0.0).ok for k, w in ((1, w2), (0, w1))):
+            count += 1
+    return count
+
+
+def _at(planner, state, start, t_star: float, t_a: float, jerk: bool = False) -> TStarCells:
     from wambat.planning.stopping import stoppable_space
     from wambat.planning.types import NoPlan
 
     pred = planner.predict(state, t_star)
     space = planner.space_at(pred, start, t_a)
     if isinstance(space, NoPlan):
-        return TStarCells(t_star, t_star - t_a, "no_pose", 0, 0, 0, 0, {}, math.nan)
+        return TStarCells(t_star, t_star - t_a, "no_pose", 0, 0, 0, 0, -1, {}, math.nan)
     cut, _ = stoppable_space(space, planner.stop_limits)
     pose, omega2 = _cells(space)
     ext = cut.extend(pose, omega2, tabulate=False, solve=False)
     unstopped = space.extend(pose, omega2, tabulate=False, solve=False)
     box = _box(space).extend(pose, omega2, tabulate=False, solve=False)
+    f = np.flatnonzero(box.found)
+    reached = jerk_limited(space, planner.limits, pose[f], omega2[f], box.omega1[f]) \
+        if jerk else -1
     reasons = {int(r): int(c) for r, c in zip(*np.unique(ext.reason, return_counts=True),
                                               strict=True)}
     return TStarCells(t_star, t_star - t_a, "cells", int(pose.size), int(ext.found.sum()),
-                      int(unstopped.found.sum()), int(box.found.sum()), reasons,
+                      int(unstopped.found.sum()), int(box.found.sum()), reached, reasons,
                       _best_dy(cut, ext))
 
 
-def diagnose(planner, cycle: Cycle) -> CycleDiagnosis:
+def diagnose(planner, cycle: Cycle, jerk: bool = False) -> CycleDiagnosis:
     """Walk a cycle's batting times (module docstring) with the loop's `planner` (a cycle that
-    planned has reason "PLAN")."""
+    planned has reason "PLAN"); jerk: also count the box's cells a jerk-limited swing reaches
+    (`jerk_limited`, ~0.5 ms per cell)."""
     from wambat.planning.types import ObjectState
 
     state = ObjectState.from_estimate(cycle.estimate)
@@ -196,13 +224,13 @@ def diagnose(planner, cycle: Cycle) -> CycleDiagnosis:
                 continue
             if float(np.hypot(*planner.predict(state, t_star).position)) > planner.reach:
                 tries.append(TStarCells(t_star, t_star - t_a, "out_of_reach", 0, 0, 0, 0,
-                                        {}, math.nan))
+                                        -1, {}, math.nan))
                 away += 1
                 if away >= 2:
                     break
                 continue
             away = 0
-            tries.append(_at(planner, state, start, t_star, t_a))
+            tries.append(_at(planner, state, start, t_star, t_a, jerk))
     r = cycle.result
     reason, detail = ("PLAN", "") if getattr(r, "found", False) else (r.reason.name, r.detail)
     return CycleDiagnosis(cycle.t0, reason, detail, cycle.arm.running is not None, tuple(tries))
@@ -256,11 +284,12 @@ def _main(argv: Sequence[str] | None = None) -> None:
     p.add_argument("indices", type=lambda v: [int(x) for x in v.split(",")])
     p.add_argument("--seed", type=int, default=14)
     p.add_argument("--throws", type=int, default=50)
+    p.add_argument("--jerk", action="store_true", help="count the jerk-limited cells too")
     a = p.parse_args(argv)
     out = []
     for k in a.indices:
         ep, cycles, planner = replay(a.object, a.target, a.seed, a.throws, k)
-        diags = [diagnose(planner, c) for c in cycles
+        diags = [diagnose(planner, c, a.jerk) for c in cycles
                  if not c.result.found and c.result.reason.name in SEARCH_REASONS]
         out.append({"index": k, "cause": None if ep.failure is None else ep.failure.value,
                     "plans": ep.plans, **summarize(diags),
