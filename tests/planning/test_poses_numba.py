@@ -111,6 +111,47 @@ def test_scan_window_equals_the_reference_window(arm):
         assert 20 < windows < 160
 
 
+def test_the_scan_certificate_never_rejects_a_feasible_sample(arm):
+    """`_rejects` (the scan's trig-free test that a sample has no pose) changes no flag:
+    the scan with and without it finds the same feasible angles for the three objects at
+    300 random centres and rotations each, 720 normals (about 300 000 samples posed); on
+    6000 single contacts (their polar angle given up to a multiple of 2π) it rejects none
+    that has a pose, and most of those that have none."""
+    from wambat.model.arm.ik import ARCCOS_SLACK
+    from wambat.model.arm.planar import ON_BAT_SLACK
+
+    rng = np.random.default_rng(11)
+    ranges = joint_ranges(arm)
+    m = arm.planar
+    rejected = infeasible = 0
+    for name in ("pingpong", "dumbbell", "square"):
+        obj = load_object(name)
+        kind, r, d = poses_numba._support_constants(obj.shape, obj.geometry)
+        for _ in range(300):
+            centre = rng.uniform([0.1, 0.2], [0.7, 0.9])
+            theta = float(rng.uniform(-10.0, 10.0))
+            args = (obj.shape, obj.geometry, 720, centre, theta, m, ranges, arm.face_offset)
+            fast = poses_numba.scan_feasible_angles(*args)
+            exact = poses_numba.scan_feasible_angles(*args, certify=False)
+            assert np.array_equal(fast, exact), (name, centre, theta)
+        for _ in range(2000):       # the certificate alone, on single samples
+            centre = rng.uniform([0.1, 0.2], [0.7, 0.9])
+            a = float(rng.uniform(-0.5 * np.pi, 0.5 * np.pi))
+            nx, ny = np.cos(a), np.sin(a)
+            cx, cy = centre - r * np.array([nx, ny])
+            ang = float(np.arctan2(ny, nx))
+            ok = poses_numba._any_pose(cx, cy, ang, m.l1, m.l2, m.phi_b, m.l_b,
+                                       arm.face_offset, *ranges[0], *ranges[1])
+            no = poses_numba._rejects(cx, cy, nx, ny, ang + 2 * np.pi * rng.integers(-3, 4),
+                                      m.l1, m.l2, m.phi_b, np.sin(m.phi_b), np.cos(m.phi_b),
+                                      m.l_b, arm.face_offset, *ranges[0], *ranges[1])
+            assert not (ok and no), (name, centre, a)
+            infeasible += not ok
+            rejected += no
+    assert ARCCOS_SLACK < poses_numba.CERT_ARG and ON_BAT_SLACK < poses_numba.CERT_OFFSET
+    assert rejected > 0.8 * infeasible
+
+
 def _reference_selection(keep):
     """`poses.feasible_poses`' NumPy order (column-major) and segments (`poses._runs`)."""
     from wambat.planning.poses import _runs

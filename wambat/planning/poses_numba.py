@@ -123,11 +123,63 @@ def _any_pose(cx, cy, ang, l1, l2, phi_b, l_b, offset, lo1, hi1, lo2, hi2):
     return False
 
 
+# `_rejects`' margins, far above the ~1e-12 by which its closed forms can differ from
+# `_any_pose`'s floats (acos's slope is below 1e3 where |arg| < 1 − CERT_ARG)
+CERT_ARG = 1e-6      # on (45)'s argument, and |arg| ≥ 1 − this goes to the exact test
+CERT_ANGLE = 1e-6    # [rad] on (49)
+CERT_OFFSET = 1e-6   # [m] on (44)
+
+
 @njit(cache=True, inline="always")
-def _sample_flag(kind, r, d, count, start, width, px, py, c, s, theta, l1, l2, phi_b, l_b,
-                 offset, lo1, hi1, lo2, hi2, j):
+def _outside(x, lo, hi):
+    """x wrapped from lo (as `_wrap_from`, to rounding: x − 2π ⌊(x − lo)/2π⌋) lies outside
+    [lo, hi] by more than CERT_ANGLE on both sides of the circle (away from the wrap point
+    too)."""
+    w = x - TWO_PI * math.floor((x - lo) / TWO_PI)
+    return w > hi + CERT_ANGLE and w < lo + TWO_PI - CERT_ANGLE
+
+
+@njit(cache=True, inline="always")
+def _rejects(cx, cy, nx, ny, ang, l1, l2, phi_b, sb, cb, l_b, offset, lo1, hi1, lo2, hi2):
+    """True only when no candidate of `_any_pose` for contact (cx, cy) with normal (nx, ny)
+    can pass, shown with margins by closed forms without its trig: n̂ᵀ l̂2 = s sin φ_b in
+    (45); cos φ1, sin φ1 from arg and √(1 − arg²) by (47); ψ = ang + sπ/2 so cos ψ = −s n_y,
+    sin ψ = s n_x, φ1 + φ2 = ψ − φ_b by (48); then (49) and the offset u of (44). ang: the
+    normal's polar angle up to a multiple of 2π (the wrap absorbs it); sb, cb = sin φ_b,
+    cos φ_b. False: undecided (`_any_pose` decides)."""
+    px, py = cx - offset * nx, cy - offset * ny
+    base = nx * px + ny * py
+    for s in (1.0, -1.0):
+        arg = (base - l2 * s * sb) / l1                                  # eq. (45)
+        if abs(arg) > 1.0 + ARCCOS_SLACK + CERT_ARG:
+            continue                                                    # no arccos
+        if not abs(arg) < 1.0 - CERT_ARG:
+            return False                                                # acos steep here
+        acos = math.acos(arg)
+        w = math.sqrt((1.0 - arg) * (1.0 + arg))                       # sin of acos(arg)
+        cp, sp = -s * ny, s * nx                                        # cos ψ, sin ψ
+        c12, s12 = cp * cb + sp * sb, sp * cb - cp * sb                 # of φ1 + φ2
+        for b in (1.0, -1.0):
+            phi1 = ang + b * acos                                       # eq. (47)
+            phi2 = ang + s * math.pi / 2 - phi1 - phi_b                 # eq. (48)
+            if _outside(phi1, lo1, hi1) or _outside(phi2, lo2, hi2):   # eq. (49)
+                continue
+            ex = l1 * (nx * arg - b * ny * w) + l2 * c12                # link 2's end
+            ey = l1 * (ny * arg + b * nx * w) + l2 * s12
+            u = cp * (px - ex) + sp * (py - ey)                         # eq. (44): −s a
+            if u > -CERT_OFFSET and u <= l_b + ON_BAT_SLACK + CERT_OFFSET:
+                return False
+    return True
+
+
+@njit(cache=True, inline="always")
+def _sample_flag(kind, r, d, count, start, width, px, py, c, s, theta, l1, l2, phi_b, sb,
+                 cb, l_b, offset, lo1, hi1, lo2, hi2, j, certify=True):
     """(angle, feasible) of sample j of `_scan_contacts` (`boundary.contact_samples`' angle;
-    feasible: a pose with (44), (49) and footnote 7's n_x > 0; c, s = cos θ, sin θ)."""
+    feasible: a pose with (44), (49) and footnote 7's n_x > 0; c, s = cos θ, sin θ; sb,
+    cb = sin φ_b, cos φ_b). With
+    `certify`, `_rejects` first: most samples fail (44) far from the bat's face, and it
+    decides them without `_any_pose`'s trig (the same flag)."""
     a = (start + (j + 0.5) * width / count) % TWO_PI
     nx = math.cos(a + theta)
     if not nx > 0.0:                                   # footnote 7: not posed
@@ -140,22 +192,28 @@ def _sample_flag(kind, r, d, count, start, width, px, py, c, s, theta, l1, l2, p
         gx, gy = d * _sign(ux) + r * ux, r * uy
     else:                                              # square: the extreme corner
         gx, gy = d * _sign(ux), d * _sign(uy)
-    return a, _any_pose(px + (gx * c - gy * s), py + (gx * s + gy * c),  # o + R(θ) γ
-                        math.atan2(ny, nx), l1, l2, phi_b, l_b, offset, lo1, hi1, lo2, hi2)
+    cx, cy = px + (gx * c - gy * s), py + (gx * s + gy * c)           # o + R(θ) γ
+    if certify and _rejects(cx, cy, nx, ny, a + theta, l1, l2, phi_b, sb, cb, l_b, offset,
+                            lo1, hi1, lo2, hi2):
+        return a, False
+    return a, _any_pose(cx, cy, math.atan2(ny, nx), l1, l2, phi_b, l_b, offset, lo1, hi1,
+                        lo2, hi2)
 
 
 @njit(cache=True)
 def _scan_contacts(kind, r, d, count, start, width, px, py, theta, l1, l2, phi_b, l_b,
-                   offset, lo1, hi1, lo2, hi2, feasible):
+                   offset, lo1, hi1, lo2, hi2, feasible, certify=True):
     """`boundary.contact_samples` (count samples of the window) and `_scan` fused: feasible
     (count,) = the sample has a pose with (44), (49) and footnote 7's n_x > 0. A sample
-    footnote 7 rejects is not posed (`_scan` gives it no candidate either)."""
+    footnote 7 rejects is not posed (`_scan` gives it no candidate either). certify=False:
+    `_any_pose` decides every sample (the test of `_rejects`)."""
     angle = np.empty(count)
     c, s = math.cos(theta), math.sin(theta)
+    sb, cb = math.sin(phi_b), math.cos(phi_b)
     for j in range(count):
         angle[j], feasible[j] = _sample_flag(kind, r, d, count, start, width, px, py, c, s,
-                                             theta, l1, l2, phi_b, l_b, offset, lo1, hi1,
-                                             lo2, hi2, j)
+                                             theta, l1, l2, phi_b, sb, cb, l_b, offset, lo1,
+                                             hi1, lo2, hi2, j, certify)
     return angle
 
 
@@ -172,6 +230,7 @@ def _scan_window(kind, r, d, count, px, py, theta, l1, l2, phi_b, l_b, offset, l
     this path). out = (start, width); returns the count of flags computed (0: no feasible
     sample)."""
     c, s = math.cos(theta), math.sin(theta)
+    sb, cb = math.sin(phi_b), math.cos(phi_b)
     flags = np.zeros(count, np.bool_)
     angle = np.empty(count)
     for j in range(count):
@@ -188,7 +247,8 @@ def _scan_window(kind, r, d, count, px, py, theta, l1, l2, phi_b, l_b, offset, l
         for i in range(1, count):                     # forwards from the back
             j = (back + i) % count
             _, flags[j] = _sample_flag(kind, r, d, count, 0.0, TWO_PI, px, py, c, s, theta,
-                                       l1, l2, phi_b, l_b, offset, lo1, hi1, lo2, hi2, j)
+                                       l1, l2, phi_b, sb, cb, l_b, offset, lo1, hi1, lo2,
+                                       hi2, j)
             evaluated += 1
             if flags[j]:
                 first = j
@@ -201,7 +261,8 @@ def _scan_window(kind, r, d, count, px, py, theta, l1, l2, phi_b, l_b, offset, l
                 last = j
                 break
             _, flags[j] = _sample_flag(kind, r, d, count, 0.0, TWO_PI, px, py, c, s, theta,
-                                       l1, l2, phi_b, l_b, offset, lo1, hi1, lo2, hi2, j)
+                                       l1, l2, phi_b, sb, cb, l_b, offset, lo1, hi1, lo2,
+                                       hi2, j)
             evaluated += 1
             if flags[j]:
                 last = j
@@ -216,7 +277,7 @@ def _scan_window(kind, r, d, count, px, py, theta, l1, l2, phi_b, l_b, offset, l
             return evaluated
     for j in range(count):                            # the general case: every flag
         _, flags[j] = _sample_flag(kind, r, d, count, 0.0, TWO_PI, px, py, c, s, theta, l1,
-                                   l2, phi_b, l_b, offset, lo1, hi1, lo2, hi2, j)
+                                   l2, phi_b, sb, cb, l_b, offset, lo1, hi1, lo2, hi2, j)
     k = 0
     index = np.empty(count, np.int64)
     for j in range(count):
@@ -238,18 +299,19 @@ def _scan_window(kind, r, d, count, px, py, theta, l1, l2, phi_b, l_b, offset, l
 def scan_feasible_angles(shape: str, geometry, count: int, centre: np.ndarray, theta: float,
                          model: PlanarModel,
                          ranges: tuple[tuple[float, float], tuple[float, float]],
-                         offset: float) -> np.ndarray:
+                         offset: float, certify: bool = True) -> np.ndarray:
     """The body-frame normal angles (k,) [rad] of the `count` samples over the whole boundary
     that have a feasible pose: `poses.feasible_angles(arm, boundary.contact_samples(...))` in
     one compiled call (the support points of the ball, the dumbbell's stadium and the
-    square's corners by their closed forms; `boundary.support`)."""
+    square's corners by their closed forms; `boundary.support`). certify=False: without
+    `_rejects` (the same angles; its test)."""
     kind, r, d = _support_constants(shape, geometry)
     feasible = np.empty(int(count), np.bool_)
     angle = _scan_contacts(kind, r, d, int(count), 0.0, 2 * math.pi, float(centre[0]),
                            float(centre[1]), float(theta), float(model.l1), float(model.l2),
                            float(model.phi_b), float(model.l_b), float(offset),
                            float(ranges[0][0]), float(ranges[0][1]), float(ranges[1][0]),
-                           float(ranges[1][1]), feasible)
+                           float(ranges[1][1]), feasible, bool(certify))
     return angle[feasible]
 
 
