@@ -83,6 +83,7 @@ class CycleDiagnosis:
     detail: str
     after_plan: bool        # a plan was running (a later cycle)
     tries: tuple[TStarCells, ...]
+    t_init: float = math.nan   # [s] the first t* tried (the running plan's in a later cycle)
 
     @property
     def verdict(self) -> str:
@@ -233,7 +234,8 @@ def diagnose(planner, cycle: Cycle, jerk: bool = False) -> CycleDiagnosis:
             tries.append(_at(planner, state, start, t_star, t_a, jerk))
     r = cycle.result
     reason, detail = ("PLAN", "") if getattr(r, "found", False) else (r.reason.name, r.detail)
-    return CycleDiagnosis(cycle.t0, reason, detail, cycle.arm.running is not None, tuple(tries))
+    return CycleDiagnosis(cycle.t0, reason, detail, cycle.arm.running is not None, tuple(tries),
+                          math.nan if t_init is None else float(t_init))
 
 
 def scan(planner, cycle: Cycle, span: float) -> tuple[TStarCells, ...]:
@@ -286,16 +288,20 @@ def _main(argv: Sequence[str] | None = None) -> None:
     p.add_argument("--throws", type=int, default=50)
     p.add_argument("--jerk", action="store_true", help="count the jerk-limited cells too")
     a = p.parse_args(argv)
-    out = []
     for k in a.indices:
         ep, cycles, planner = replay(a.object, a.target, a.seed, a.throws, k)
-        diags = [diagnose(planner, c, a.jerk) for c in cycles
-                 if not c.result.found and c.result.reason.name in SEARCH_REASONS]
-        out.append({"index": k, "cause": None if ep.failure is None else ep.failure.value,
-                    "plans": ep.plans, **summarize(diags),
-                    "cycles": [{"t0": d.t0, "reason": d.reason, "verdict": d.verdict,
-                                "tries": [t.__dict__ for t in d.tries]} for d in diags]})
-        print(json.dumps({k: v for k, v in out[-1].items() if k != "cycles"}), flush=True)
+        failed = [c for c in cycles
+                  if not c.result.found and c.result.reason.name in SEARCH_REASONS]
+        diags = [diagnose(planner, c) for c in failed]
+        if a.jerk:     # the jerk-limited cells where the swing or the stop band emptied Ξ
+            diags = [diagnose(planner, c, True) if d.verdict in ("swing", "stop_band") else d
+                     for c, d in zip(failed, diags, strict=True)]
+        row = {"index": k, "cause": None if ep.failure is None else ep.failure.value,
+               "plans": ep.plans, **summarize(diags),
+               "cycles": [{"t0": d.t0, "t_init": d.t_init, "after_plan": d.after_plan,
+                           "reason": d.reason, "verdict": d.verdict,
+                           "tries": [t.__dict__ for t in d.tries]} for d in diags]}
+        print(json.dumps(row), flush=True)
 
 
 if __name__ == "__main__":
