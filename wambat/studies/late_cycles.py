@@ -238,7 +238,7 @@ def diagnose(planner, cycle: Cycle, jerk: bool = False) -> CycleDiagnosis:
                           math.nan if t_init is None else float(t_init))
 
 
-def scan(planner, cycle: Cycle, span: float) -> tuple[TStarCells, ...]:
+def scan(planner, cycle: Cycle, span: float, jerk: bool = False) -> tuple[TStarCells, ...]:
     """Ξ's cells at every t* = t_init + k δt within ±`span` [s] of the cycle's first t*
     (the running plan's t* in a later cycle), those within `min_swing` of t_a and beyond the
     reach left out: where, beyond the batting times the planner tried, states exist."""
@@ -258,7 +258,7 @@ def scan(planner, cycle: Cycle, span: float) -> tuple[TStarCells, ...]:
         if t_star - t_a < s.min_swing or float(np.hypot(
                 *planner.predict(state, t_star).position)) > planner.reach:
             continue
-        out.append(_at(planner, state, start, t_star, t_a))
+        out.append(_at(planner, state, start, t_star, t_a, jerk))
     return tuple(out)
 
 
