@@ -182,3 +182,16 @@ def test_the_horizontal_window_reads_the_descent(arm):
 def test_bad_robust_settings_are_refused(field, value):
     with pytest.raises(InputError, match=field):
         PlannerSettings(**{field: value})
+
+
+def test_without_the_rk4_predictor_the_robust_rule_is_the_innermost(arm):
+    """Under the closed-form post-impact predictor (no compiled strike) the spreads are not
+    computed and region mode chooses the innermost cell, as with region_choice = innermost."""
+    chosen = []
+    for rule in ("innermost", "robust"):
+        space = scenario_spaces(arm, SCENARIOS[1], region_choice=rule, predictor="closed_form",
+                                **BEST)[0]
+        assert spreads(space, np.array([0]), np.array([0.0]), np.array([-3.0])) is None
+        c = region_search(space).choice
+        chosen.append((c.pose, c.omega2))
+    assert chosen[0] == chosen[1]

@@ -25,7 +25,7 @@ is kept as a filter: only cells whose scaled boundary distance is at least `robu
 the largest are candidates, at most `robust_candidates` of them taken at evenly spaced ranks
 of that distance (the innermost first), ranked by σ (ties and states without a finite σ after,
 by distance). Without the compiled kernels or under a post-impact predictor other than "rk4"
-the ranking is the innermost one (documented fallback).
+the ranking is the innermost one (`choose_robust` returns None and the search falls back).
 """
 
 from __future__ import annotations
@@ -87,11 +87,12 @@ def spreads(space, pose: np.ndarray, omega1: np.ndarray, omega2: np.ndarray) -> 
 
 def choose_robust(space, poses: np.ndarray, omega2: np.ndarray, found: np.ndarray,
                   omega1: np.ndarray, distance: np.ndarray,
-                  limit: int | None = None) -> list[tuple[int, int]]:
+                  limit: int | None = None) -> list[tuple[int, int]] | None:
     """The found cells (row, column) of one segment ranked for region mode's robust choice
     (module docstring): poses (r,) pose indices of the rows, omega2 (q,) [rad/s], found (r, q),
     omega1 (r, q) [rad/s] the cells' ω1 (a table's estimate serves: the sensitivities vary
-    slowly), distance (r, q) the scaled boundary distance of `search.boundary_margins`."""
+    slowly), distance (r, q) the scaled boundary distance of `search.boundary_margins`.
+    None when the spreads cannot be computed (`spreads`): the caller ranks innermost."""
     s = space.settings
     rows, cols = np.nonzero(found)
     if not rows.size:
@@ -105,9 +106,8 @@ def choose_robust(space, poses: np.ndarray, omega2: np.ndarray, found: np.ndarra
     r, c = rows[keep], cols[keep]
     spread = spreads(space, poses[r], omega1[r, c], omega2[c])
     if spread is None:
-        order = np.arange(keep.size)
-    else:
-        order = np.argsort(spread.sigma, kind="stable")   # ties: the distance order
+        return None
+    order = np.argsort(spread.sigma, kind="stable")   # ties: the distance order
     ranked = [(int(r[i]), int(c[i])) for i in order]
     chosen = set(ranked)
     rest = [(int(rows[i]), int(cols[i])) for i in by_distance

@@ -161,12 +161,13 @@ def region_search(space: StateSpace) -> Region:
     choice = None
     if best_seg is not None:
         phi1 = space.poses.phi[best_seg, 0]
+        ranked = None
         if s.region_choice == "robust":      # robust.py: the least moved among the inner
             ranked = choose_robust(space, best_seg, grid, found[best_seg],
                                    ext.omega1.reshape(m, grid.size)[best_seg],
                                    boundary_margins(phi1, grid, found[best_seg]),
                                    limit=MAX_CHOICE_TRIES)
-        else:
+        if ranked is None:                   # innermost, or robust without its kernels
             ranked = choose_innermost(phi1, grid, found[best_seg], limit=MAX_CHOICE_TRIES)
         for j, k in ranked:      # the next best when ω1 does not solve
             p = int(best_seg[j])
