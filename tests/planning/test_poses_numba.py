@@ -45,6 +45,44 @@ def test_compiled_feasible_poses_equal_the_reference_for_each_object(arm):
         assert np.array_equal(feasible_angles(arm, cs, ranges), np.unique(ref.s))
 
 
+def test_pose_arrays_equal_the_candidates_selected_and_indexed_bit_for_bit(arm):
+    """`pose_arrays` (the compiled `feasible_poses`: candidates, selection and gathering in
+    one pass) equals `ik_candidates` + `select_poses` + NumPy's indexing bit for bit (values
+    and dtypes) and gives the same segments, on 60 contact windows of each object (the
+    planner's for random centres and rotations, and random ones)."""
+    from wambat.planning.poses import BRANCH_SIGNS, SIDES, scan_window
+
+    rng = np.random.default_rng(9)
+    ranges = joint_ranges(arm)
+    poses_seen = 0
+    for name in ("pingpong", "dumbbell", "square"):
+        obj = load_object(name)
+        b = boundary_of(obj.shape, obj.geometry)
+        for _ in range(60):
+            centre = rng.uniform([0.1, 0.2], [0.7, 0.9])
+            theta = float(rng.uniform(-10.0, 10.0))
+            window = scan_window(arm, b, obj.geometry, 720, centre, theta, ranges)
+            if window is None or rng.random() < 0.2:     # a window with no pose, too
+                window = (float(rng.uniform(0.0, 6.3)), float(rng.uniform(0.05, 1.5)))
+            cs = contact_samples(b, obj.geometry, 50, centre, theta, window=window)
+            angle = np.arctan2(cs.n[:, 1], cs.n[:, 0])
+            front = cs.n[:, 0] > 0.0
+            phi, a, valid = poses_numba.ik_candidates(arm.planar, cs.c, angle, ranges,
+                                                      arm.face_offset, mask=front)
+            rows, cols, segments = poses_numba.select_poses(valid & front[:, None])
+            ref = (cs.angle[rows], phi[rows, cols], SIDES[cols], BRANCH_SIGNS[cols],
+                   a[rows, cols], cs.c[rows], cs.n[rows], cs.r_o[rows])
+            fast, fast_segments = poses_numba.pose_arrays(arm.planar, cs.angle, cs.c, cs.n,
+                                                          cs.r_o, angle, ranges,
+                                                          arm.face_offset)
+            for x, y in zip(fast, ref, strict=True):
+                assert x.dtype == y.dtype and x.shape == y.shape
+                assert x.tobytes() == y.tobytes()
+            assert [s.tolist() for s in fast_segments] == [s.tolist() for s in segments]
+            poses_seen += rows.size
+    assert poses_seen > 1000
+
+
 def test_masked_contacts_have_no_candidate_and_the_others_are_unchanged(arm):
     rng = np.random.default_rng(3)
     c = rng.uniform([-0.6, -0.6], [1.0, 1.0], (2000, 2))

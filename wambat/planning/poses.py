@@ -171,17 +171,20 @@ def scan_window(arm: Arm, boundary: Boundary, geometry: Any, count: int, centre:
 def feasible_poses(arm: Arm, contacts: ContactSamples,
                    ranges: tuple[tuple[float, float], tuple[float, float]],
                    compiled: bool = True) -> FeasiblePoses:
-    """The feasible poses for the contact samples (Section 4.3) and their segments (the
-    candidates' order and segments by `poses_numba.select_poses` when numba is installed;
-    compiled=False: NumPy and `_runs`, the reference)."""
-    phi, a, keep, side, branch = _candidates(arm, contacts, ranges, compiled)   # (n, 4)
+    """The feasible poses for the contact samples (Section 4.3) and their segments: when
+    numba is installed the IK candidates, their column-major order, the segments and the
+    gathered arrays by `poses_numba.pose_arrays` (NumPy's arctan2 gives the normals' polar
+    angles to it, as to the reference); compiled=False: `ik.solve`, NumPy and `_runs`, the
+    reference."""
     impl = _compiled() if compiled else None
-    if impl is not None and keep.shape[1] == 4:   # the order and segments in one pass
-        rows, cols, segments = impl.select_poses(keep)
-        return FeasiblePoses(
-            s=contacts.angle[rows], phi=phi[rows, cols], side=side[cols],
-            branch=branch[cols], a=a[rows, cols], c=contacts.c[rows], n=contacts.n[rows],
-            r_o=contacts.r_o[rows], segments=segments)
+    if impl is not None:       # candidates, order, segments and the gathered arrays compiled
+        normal_angle = np.arctan2(contacts.n[:, 1], contacts.n[:, 0])    # polar angle φ of n̂
+        (s, phi, side, branch, a, c, n, r_o), segments = impl.pose_arrays(
+            arm.planar, contacts.angle, contacts.c, contacts.n, contacts.r_o, normal_angle,
+            ranges, arm.face_offset)
+        return FeasiblePoses(s=s, phi=phi, side=side, branch=branch, a=a, c=c, n=n, r_o=r_o,
+                             segments=segments)
+    phi, a, keep, side, branch = _candidates(arm, contacts, ranges, compiled)   # (n, 4)
     index = np.full(keep.shape, -1)
     rows, cols = np.nonzero(keep)
     order = np.lexsort((rows, cols))                                    # column-major

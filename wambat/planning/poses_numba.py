@@ -19,7 +19,8 @@ from numba import njit
 from wambat.model.arm.ik import ARCCOS_SLACK
 from wambat.model.arm.planar import ON_BAT_SLACK, PlanarModel
 
-__all__ = ["SHAPES", "ik_candidates", "scan_feasible_angles", "scan_window"]
+__all__ = ["SHAPES", "ik_candidates", "pose_arrays", "scan_feasible_angles", "scan_window",
+           "select_poses"]
 
 TWO_PI = 2.0 * math.pi
 
@@ -394,6 +395,44 @@ def _select(keep, index, offsets):
             k += 1
             offsets[k] = t
     return m, k, seg
+
+
+@njit(cache=True)
+def _gather(angle, c, n, r_o, phi, a, keep, index, m, s_out, phi_out, side_out, branch_out,
+            a_out, c_out, n_out, r_out):
+    """The kept candidates index[:m] (row * 4 + column) gathered into the poses' arrays."""
+    for i in range(m):
+        row, col = index[i] // 4, index[i] % 4
+        s_out[i] = angle[row]
+        phi_out[i, 0], phi_out[i, 1] = phi[row, col, 0], phi[row, col, 1]
+        side_out[i] = 1 if col < 2 else -1                   # ik.solve's columns: side-major,
+        branch_out[i] = 1.0 if col % 2 == 0 else -1.0        # the + then − branch of (47)
+        a_out[i] = a[row, col]
+        for k in range(2):
+            c_out[i, k], n_out[i, k], r_out[i, k] = c[row, k], n[row, k], r_o[row, k]
+
+
+def pose_arrays(model: PlanarModel, angle: np.ndarray, c: np.ndarray, n: np.ndarray,
+                r_o: np.ndarray, normal_angle: np.ndarray,
+                ranges: tuple[tuple[float, float], tuple[float, float]], offset: float
+                ) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
+    """`poses.feasible_poses`' arrays for contact samples (angle (k,), c, n, r_o (k, 2)) with
+    normal polar angles (k,) [rad]: the IK candidates (`ik_candidates`, footnote 7's n_x > 0
+    as the mask), their column-major order and segments (`select_poses`) and the gathered
+    (s, phi, side, branch, a, c, n, r_o) of the m poses, in three compiled calls and no
+    NumPy indexing; returns (those eight arrays, the segments)."""
+    c = np.ascontiguousarray(c, float)
+    n = np.ascontiguousarray(n, float)
+    front = np.ascontiguousarray(n[:, 0] > 0.0)
+    phi, a, keep = ik_candidates(model, c, normal_angle, ranges, offset, mask=front)
+    index = np.empty(keep.size, np.int64)
+    offsets = np.empty(keep.size + 1, np.int64)
+    m, k, seg = _select(keep, index, offsets)
+    out = (np.empty(m), np.empty((m, 2)), np.empty(m, np.int64), np.empty(m),
+           np.empty(m), np.empty((m, 2)), np.empty((m, 2)), np.empty((m, 2)))
+    _gather(np.ascontiguousarray(angle, float), c, n, np.ascontiguousarray(r_o, float), phi,
+            a, keep, index, m, *out)
+    return out, tuple(seg[offsets[j]:offsets[j + 1]] for j in range(k))
 
 
 def select_poses(keep: np.ndarray) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, ...]]:
