@@ -28,6 +28,7 @@ from wambat.errors import InputError
 from wambat.model.arm import Arm
 from wambat.sim.arm import JointReference, SimulatedArm
 from wambat.sim.camera import CAMERA_MODES, SimCamera, frame_times
+from wambat.sim.commit import may_commit
 from wambat.sim.contact import ArmMotion, bat_shape, first_contact, resolve_strike
 from wambat.sim.episode import Episode, EpisodeSeries, Failure, plan_record
 from wambat.sim.flight import fly
@@ -75,6 +76,9 @@ class EpisodeSettings:
     # process (`sim.link_backend.LocalArm`: the arm's checks, its follow-through), as
     # `wambat campaign` and `wambat bat` run by default
     arm: str = "direct"
+    # [rad] the first plan starts the swing only when the predicted angle at its t* is known
+    # to this σ (`sim.commit`; inf: off, every plan runs as Algorithm 1 says)
+    commit_sigma: float = math.inf
 
     def __post_init__(self) -> None:
         if self.camera_mode not in CAMERA_MODES:
@@ -84,6 +88,8 @@ class EpisodeSettings:
             raise InputError(f"rest = {self.rest!r} must be one of {', '.join(REST_RULES)}")
         if self.arm not in ("direct", "link"):
             raise InputError(f"arm = {self.arm!r} must be 'direct' or 'link'")
+        if not float(self.commit_sigma) > 0.0:
+            raise InputError(f"commit_sigma = {self.commit_sigma!r} must be > 0 [rad] (inf: off)")
 
 
 def _radius(shape: Shape) -> float:
@@ -235,6 +241,11 @@ def run_episode(settings: EpisodeSettings, seed: int, index: int, rng: np.random
                 result = planner.plan(est, arm_snapshot(t_a, ready.at(t_a), None), tk)  # ready
             else:
                 result = planner.plan(est, arm_snapshot(tk, reference(tk), basis), tk)
+            if (basis is None and math.isfinite(settings.commit_sigma)
+                    and getattr(result, "found", False) and not may_commit(
+                        est, result.t_star - tk, settings.commit_sigma, obj.shape != "ball")):
+                no_plans["UNSURE_ANGLE"] += 1     # held back: the swing waits (sim.commit)
+                continue
             check = (None if linked is None or not getattr(result, "found", False)
                      else linked.submit(result.trajectory))
             if check is not None and not check.ok:
