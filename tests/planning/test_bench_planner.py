@@ -29,6 +29,11 @@ def test_bench_reports_percentiles_plans_and_areas_per_object():
     # each flight's first cycle is cold, the others warm; together they are all cycles
     assert region["cpu_cold"]["cycles"] == len(bench.SCENARIOS)
     assert region["cpu_warm"]["cycles"] == len(bench.SCENARIOS)
+    # every cycle planned: no NoPlan times; each tried at least one t*, at most max_tries
+    assert region["cpu_no_plan"] == {}
+    tried = region["t_star_tried"]
+    assert 1.0 <= tried["mean"] <= tried["max"] <= 7
+    assert 0 <= tried["cycles_over_one"] <= region["cycles"]
 
 
 def test_flight_sampling_plans_until_the_loop_stops_replanning():
@@ -73,3 +78,8 @@ def test_warmup_cycles_run_unmeasured_before_the_first_flight(monkeypatch):
     out = bench.run(args, progress_enabled=False)
     assert calls == [2, 3, 3, 3]          # the warm-up's 2 frames, then 3 per flight
     assert out["modes"]["paper"]["cycles"] == 9 and out["settings"]["warmup_cycles"] == 2
+
+
+def test_t_star_tried_counts_the_cycles_that_tried_more_than_one():
+    assert bench._tries([1, 1, 3, 7]) == {"mean": 3.0, "max": 7, "cycles_over_one": 2}
+    assert bench._tries([]) == {}

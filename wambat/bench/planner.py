@@ -10,7 +10,9 @@ fraction of cycles with a plan, and the mean area of the region Ξ each mode fin
 (φ1, ω2) plane [rad²/s], per object and overall, against the issue's targets (paper mode
 p95 ≤ 2 ms, region mode p95 ≤ 7 ms on this machine). "cpu_cold" is each flight's first cycle
 (no running plan: t* initialised from the predicted flight, the arm at rest), "cpu_warm"
-the following cycles of the flight (consecutive camera frames, the arm on its last plan).
+the following cycles of the flight (consecutive camera frames, the arm on its last plan),
+"cpu_no_plan" the cycles that returned a `NoPlan` (they try up to `max_tries` batting times:
+"t_star_tried" counts the t* per cycle).
 
 Two samplings of a flight's cycles (`--sampling`): "frames" (the default, the bench's sample
 since issue 13) takes `--cycles` consecutive frames from `--start`, so one cycle in `--cycles`
@@ -108,6 +110,14 @@ def _percentiles(times: list[float]) -> dict:
             "cycles": int(ms.size)}
 
 
+def _tries(tries: list[int]) -> dict:
+    """The batting times tried per cycle: mean, max, and the cycles that tried more than one."""
+    if not tries:
+        return {}
+    t = np.asarray(tries)
+    return {"mean": float(t.mean()), "max": int(t.max()), "cycles_over_one": int(np.sum(t > 1))}
+
+
 def _flight_cycles(planner: Planner, obj, p0, v0, omega, t0s, noise=(0.0, 0.0), rng=None,
                    whole: bool = False) -> list[tuple[float, float, Plan | NoPlan]]:
     """(wall, CPU time [s], result) of the cycles at the frames t0s [s] of one flight; with
@@ -162,6 +172,8 @@ def run(args: argparse.Namespace, progress_enabled: bool = True) -> dict:
         mode_hits = mode_lookups = 0  # task tables reused from an earlier cycle / asked for
         mode_cold: list[float] = []   # CPU time of each flight's first cycle (arm at rest)
         mode_warm: list[float] = []   # of the following ones (a running plan to follow)
+        mode_no_plan: list[float] = []   # of the cycles that found no state (NoPlan)
+        mode_tries: list[int] = []    # batting times t* each cycle tried (Algorithm 1 l. 8-15)
         for i, (name, (target, x, point, omega)) in enumerate(SCENARIOS.items()):
             obj = load_object(name)
             config = PlannerConfig.load(name, target, x, settings=settings, arm=arm)
@@ -178,9 +190,12 @@ def run(args: argparse.Namespace, progress_enabled: bool = True) -> dict:
                     times.append(dt)
                     cpus.append(dcpu)
                     (mode_cold if k == 0 else mode_warm).append(dcpu)
+                    mode_tries.append(int(result.tries))
                     if isinstance(result, Plan):
                         found += 1
                         areas.append(result.region_area)
+                    else:
+                        mode_no_plan.append(dcpu)
                 bar.update()
             reuse = planner.tables
             if reuse is not None:
@@ -197,6 +212,7 @@ def run(args: argparse.Namespace, progress_enabled: bool = True) -> dict:
         report["modes"][mode] = {
             **summary, "cpu": _percentiles(mode_cpus),
             "cpu_cold": _percentiles(mode_cold), "cpu_warm": _percentiles(mode_warm),
+            "cpu_no_plan": _percentiles(mode_no_plan), "t_star_tried": _tries(mode_tries),
             "task_tables_reused": {"hits": mode_hits, "lookups": mode_lookups},
             "load_average_1min": _load(),
             "fraction_with_plan": mode_found / max(len(mode_times), 1),
