@@ -106,3 +106,19 @@ def test_range_pass_solves_only_the_launch_angles_that_can_raise_its_top(case):
     for a, b in zip(cells_numba.feasible_cells(*args, cached=kept),
                     cells_numba.feasible_cells(*args), strict=True):
         assert np.array_equal(a, b, equal_nan=True)
+
+
+def test_star_floor_is_the_masked_minimum():
+    """`star_floor` (compiled) equals NumPy's minimum over the finite entries, inf when there
+    are none, on 500 random tables with NaN and ±inf among their entries."""
+    rng = np.random.default_rng(2)
+    for i in range(500):
+        star = rng.uniform(0.5, 20.0, (int(rng.integers(1, 20)), int(rng.integers(1, 8))))
+        star[rng.random(star.shape) < 0.2] = np.nan
+        star[rng.random(star.shape) < 0.1] = np.inf
+        star[rng.random(star.shape) < 0.05] = -np.inf
+        if i % 50 == 0:
+            star[:] = np.nan
+        finite = star[np.isfinite(star)]
+        ref = float(finite.min()) if finite.size else math.inf
+        assert cells_numba.star_floor(star) == ref

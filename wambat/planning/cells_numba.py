@@ -348,10 +348,20 @@ def flat_arguments(P, reach1_lo, reach1_hi, reach2_lo, reach2_hi, unit, obj, tab
             float(sight), int(n))
 
 
+@njit(cache=True, error_model="numpy")
+def _finite_min(x):
+    """The smallest finite element of x (inf when none): min is exact, in any order."""
+    low = math.inf
+    for v in x.ravel():
+        if math.isfinite(v) and v < low:
+            low = v
+    return low
+
+
 def star_floor(star_t: np.ndarray) -> float:
-    """The smallest finite target speed v* of a task table [m/s] (inf when it has none)."""
-    finite = star_t[np.isfinite(star_t)]
-    return float(finite.min()) if finite.size else math.inf
+    """The smallest finite target speed v* of a task table [m/s] (inf when it has none), in
+    one compiled pass (`_finite_min`; the tests compare NumPy's masked minimum)."""
+    return float(_finite_min(np.ascontiguousarray(star_t, float)))
 
 
 def feasible_cells(P, reach1_lo, reach1_hi, reach2_lo, reach2_hi, unit, obj, table, pose,

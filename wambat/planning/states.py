@@ -19,7 +19,7 @@ The constraints of Fig. 10 and where they are exerted:
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cache, cached_property
 
 import numpy as np
 
@@ -61,6 +61,14 @@ def _cells_backend():
     except ImportError:  # pragma: no cover - numba is a dependency
         return cells_numpy
     return cells_numba
+
+
+@cache
+def _grid(lo: float, hi: float, samples: int) -> np.ndarray:
+    """np.linspace(lo, hi, samples), made once per range (read-only: shared by the calls)."""
+    grid = np.linspace(lo, hi, samples)
+    grid.flags.writeable = False
+    return grid
 
 
 def _packed_table(table: TaskTable) -> tuple:
@@ -397,8 +405,8 @@ class StateSpace:
         samples' impacts by the impulse table when it is enabled; their ranges in one
         compiled loop over the grid, `paper_numba.coarse_ranges`, unless compiled=False)."""
         m = self.poses.count
-        g1 = np.linspace(*self.limits[0].velocity, samples)
-        g2 = np.linspace(*self.limits[1].velocity, samples)
+        g1 = _grid(*self.limits[0].velocity, samples)
+        g2 = _grid(*self.limits[1].velocity, samples)
         if compiled and self.settings.impulse_table and _cells_backend() is not cells_numpy:
             from wambat.planning import paper_numba  # the grid not built: one compiled loop
 
