@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import brentq
 
-from wambat.config import load_object
+from wambat.config import GRAVITY, load_object
 from wambat.model.flight import simulate_reference
 from wambat.planning import flight_kernel
 from wambat.planning.flight_kernel import (
@@ -83,6 +83,39 @@ def test_target_speeds_pass_d_and_agree_with_a_dense_scan():
         else:
             assert not brackets, r
     assert flights.mean() <= 5.0 and flights.max() <= MAX_FLIGHTS
+
+
+def test_target_speeds_on_threads_pass_d_and_do_not_depend_on_the_thread_count():
+    """threads > 1 (a chain of rows per spin): every v* passes d within DY_TOL, the same rows
+    have a root as the one-chain reference, their v* agree with it to 1e-4 m/s, and the
+    numbers are bit for bit the same on one thread and on two (each chain alone)."""
+    import numba
+
+    obj = load_object("pingpong")
+    sight = np.arctan2(D[1] - P[1], D[0] - P[0])
+    A, S = np.meshgrid(np.linspace(sight + 1e-4, 1.5, 16), np.linspace(-90.0, 75.0, 5),
+                       indexing="ij")            # the ball's cold table has rows without roots
+    args = (P, A.ravel(), S.ravel(), obj.e_d, obj.e_m, D, 1.2)
+    ref, _ = target_speeds(*args, stride=5)
+    two, _ = target_speeds(*args, stride=5, threads=2)
+    lo, hi = SPEED_RANGE
+    one, flights = np.empty(ref.size), np.empty(ref.size, dtype=np.int64)
+    prior = numba.get_num_threads()
+    numba.set_num_threads(1)            # the same kernel on one thread
+    try:
+        flight_kernel._solve_chains(P[0], P[1], np.cos(A.ravel()), np.sin(A.ravel()),
+                                    S.ravel(), obj.e_d, obj.e_m, GRAVITY, D[0], D[1], 1.2,
+                                    flight_kernel._steps(1.2), 1.0 / hi**2, 1.0 / lo**2, 5,
+                                    one, flights)
+    finally:
+        numba.set_num_threads(prior)
+    assert np.array_equal(one, two, equal_nan=True)
+    found = np.isfinite(ref)
+    assert 30 < found.sum() < ref.size and np.array_equal(found, np.isfinite(two))
+    assert np.max(np.abs(two[found] - ref[found])) <= 1e-4
+    v = np.stack([two * np.cos(A.ravel()), two * np.sin(A.ravel())], -1)[found]
+    dy = crossing_dy(P, v, S.ravel()[found], obj.e_d, obj.e_m, D, 1.2)
+    assert np.max(np.abs(dy)) <= DY_TOL
 
 
 def test_target_speeds_without_a_root():

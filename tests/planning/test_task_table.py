@@ -57,3 +57,25 @@ def test_closed_form_table_keeps_the_scan_path():
     v = np.stack([sp * np.cos(A[ok]), sp * np.sin(A[ok])], -1)
     dy = task_test(P, v, S[ok], o.e_d, o.e_m, D, 1.2, predictor="closed_form", n_grid=24).dy
     assert np.max(np.abs(dy)) < 2e-3
+
+
+def test_table_on_threads_is_the_same_grid_and_passes_d():
+    """table_threads > 1: the same (α, ω) grid, the same entries with a root, each through d
+    within DY_TOL; a thread count below 1 is refused naming the value."""
+    import pytest
+
+    from wambat.errors import InputError
+    from wambat.planning import PlannerSettings
+
+    o = load_object("pingpong")
+    one = build_task_table(P, o.e_d, o.e_m, D, "rk4", 1.2, 24, (-90.0, 75.0), 1.5)
+    two = build_task_table(P, o.e_d, o.e_m, D, "rk4", 1.2, 24, (-90.0, 75.0), 1.5, threads=2)
+    assert np.array_equal(one.alpha, two.alpha) and np.array_equal(one.spin, two.spin)
+    ok = np.isfinite(one.speed)
+    assert np.array_equal(ok, np.isfinite(two.speed)) and 0 < ok.sum() < ok.size
+    A, S = np.meshgrid(two.alpha, two.spin, indexing="ij")
+    sp = two.speed[ok]
+    v = np.stack([sp * np.cos(A[ok]), sp * np.sin(A[ok])], -1)
+    assert np.max(np.abs(crossing_dy(P, v, S[ok], o.e_d, o.e_m, D, 1.2))) <= DY_TOL
+    with pytest.raises(InputError, match="table_threads = 0"):
+        PlannerSettings(table_threads=0)

@@ -73,6 +73,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--contact-samples", type=int, default=50)
     parser.add_argument("--omega2-samples", type=int, default=50)
     parser.add_argument("--seed", type=int, default=42)
+    parser.add_argument("--table-threads", type=int, default=1,
+                        help="numba threads for the task table's v* (PlannerSettings."
+                             "table_threads; > 1: a chain of rows per spin)")
     parser.add_argument("--warmup-cycles", type=int, default=1,
                         help="unmeasured cycles per mode before the first flight (the first "
                              "object's first frames: numba's compilation and cache loads)")
@@ -157,6 +160,7 @@ def run(args: argparse.Namespace, progress_enabled: bool = True) -> dict:
                                  "start_s": args.start, "frame_period_s": period,
                                  "contact_samples": args.contact_samples,
                                  "omega2_samples": args.omega2_samples,
+                                 "table_threads": args.table_threads,
                                  "estimate_noise": list(args.estimate_noise)},
                     "targets_p95_ms": TARGETS_MS, "modes": {}}
     jitter = rng.normal(0.0, 0.02, (len(SCENARIOS), args.flights, 2))   # batting points [m]
@@ -164,7 +168,8 @@ def run(args: argparse.Namespace, progress_enabled: bool = True) -> dict:
                    enabled=progress_enabled)
     for mode in args.modes:
         settings = PlannerSettings(mode=mode, contact_samples=args.contact_samples,
-                                   omega2_samples=args.omega2_samples)
+                                   omega2_samples=args.omega2_samples,
+                                   table_threads=args.table_threads)
         mode_times: list[float] = []
         mode_cpus: list[float] = []
         mode_area: list[float] = []

@@ -23,6 +23,9 @@ d_x is provably out of reach (`rk4_numba.first_crossing`'s `prune`; the same res
   A flight that does not reach d_x counts as too slow but is never a bracket's end (no root
   between a flight that falls short of d_x within t_max and one that passes above d); such a
   bracket is halved `NO_CROSSING_HALVINGS` times for a flight below d before 'none'.
+  `threads` > 1 solves each spin's rows as a chain of its own on numba's threads (a row
+  after one without a root then starts from its own chain's last root; docs/planner.md,
+  session 9: no gain measured at load 8-11, so the planner's default stays 1).
 """
 
 from __future__ import annotations
@@ -35,6 +38,9 @@ from wambat.config import GRAVITY
 from wambat.model.flight import rk4_numba
 from wambat.model.flight.rk4 import DEFAULT_MAX_STEP
 from wambat.prediction.crossing import DEFAULT_X_TOL, MAX_REFINE
+
+# imported for its side effect: it loads TBB before numba picks its threading layer
+from wambat.trajectory.quartic import reachable_numba  # noqa: F401
 
 __all__ = ["DY_TOL", "MAX_FLIGHTS", "NO_CROSSING_HALVINGS", "SPEED_RANGE", "available",
            "crossing_dy", "predict_decaying", "predict_one", "target_speeds"]
@@ -150,6 +156,38 @@ def _solve_rows(px, py, ca, sa, w, e_d, e_m, g, dx, dy, t_max, n, u_min, u_max, 
             last = ratios[r]
 
 
+def _solve_chain(j, px, py, ca, sa, w, e_d, e_m, g, dx, dy, t_max, n, u_min, u_max, stride,
+                 speed, flights, ratios):
+    """`_solve_row` for the rows j, j + stride, j + 2 stride, … alone (a table's one spin at
+    rising angles): each started as in `_solve_rows`, but from the chain's own last root when
+    the row before it has none (`_solve_rows` takes the last root of any row there)."""
+    nodes = np.empty((n + 1, 6))
+    out = np.empty(5)
+    h = t_max / n
+    last = 1.0
+    for r in range(j, ca.shape[0], stride):
+        start = last
+        if r >= stride and math.isfinite(speed[r - stride]):
+            start = ratios[r - stride]
+            if r >= 2 * stride and math.isfinite(speed[r - 2 * stride]):   # extrapolated
+                start = 2.0 * ratios[r - stride] - ratios[r - 2 * stride]
+        speed[r], flights[r], ratios[r] = _solve_row(nodes, px, py, ca[r], sa[r], w[r], e_d,
+                                                     e_m, g, h, dx, dy, t_max, n, u_min,
+                                                     u_max, start, out)
+        if math.isfinite(speed[r]):
+            last = ratios[r]
+
+
+def _solve_chains(px, py, ca, sa, w, e_d, e_m, g, dx, dy, t_max, n, u_min, u_max, stride,
+                  speed, flights):
+    """`_solve_chain` for every chain j < stride on numba's threads (each chain's numbers
+    are the same on any number of threads)."""
+    ratios = np.empty(ca.shape[0])
+    for j in _prange(stride):
+        _solve_chain(j, px, py, ca, sa, w, e_d, e_m, g, dx, dy, t_max, n, u_min, u_max,
+                     stride, speed, flights, ratios)
+
+
 def _crossings_dy(px, py, vx, vy, w, e_d, e_m, g, dx, dy, t_max, n, out):
     """q_y − d_y (K,) of K flights from one point, on the predictor's node grid."""
     nodes = np.empty((n + 1, 6))
@@ -200,11 +238,15 @@ def _predict_decaying(px, py, vx, vy, w, rate, e_d, e_m, g, t, n, out):
     out[1], out[3] = rk4_numba._hermite(nodes, k, s, h, 1)
 
 
+_prange = range if rk4_numba.numba is None else rk4_numba.numba.prange
+
 if rk4_numba.numba is not None:
     _jit = rk4_numba.numba.njit(cache=True, error_model="numpy", nogil=True)
-    _dy_at, _solve_row, _solve_rows, _crossings_dy, _predict_one, _predict_decaying = (
-        _jit(f) for f in (_dy_at, _solve_row, _solve_rows, _crossings_dy, _predict_one,
-                          _predict_decaying))
+    (_dy_at, _solve_row, _solve_rows, _solve_chain, _crossings_dy, _predict_one,
+     _predict_decaying) = (_jit(f) for f in (_dy_at, _solve_row, _solve_rows, _solve_chain,
+                                             _crossings_dy, _predict_one, _predict_decaying))
+    _solve_chains = rk4_numba.numba.njit(cache=True, error_model="numpy", nogil=True,
+                                         parallel=True)(_solve_chains)
 
 
 def predict_one(p: np.ndarray, v: np.ndarray, w: float, e_d: float, e_m: float, t: float,
@@ -231,20 +273,35 @@ def predict_decaying(p: np.ndarray, v: np.ndarray, w: float, rate: float, e_d: f
 
 
 def target_speeds(p: np.ndarray, alpha: np.ndarray, w: np.ndarray, e_d: float, e_m: float,
-                  d: np.ndarray, t_max: float, g: float = GRAVITY, stride: int = 1
-                  ) -> tuple[np.ndarray, np.ndarray]:
+                  d: np.ndarray, t_max: float, g: float = GRAVITY, stride: int = 1,
+                  threads: int = 1) -> tuple[np.ndarray, np.ndarray]:
     """v* (R,) [m/s] of the flights from p (2,) [m] at launch angles alpha (R,) [rad] (above
     the line of sight to d, |α| < π/2) with spins w (R,) [rad/s] that pass d (2,) [m] within
     t_max [s] at a speed in `SPEED_RANGE` (inf where none), and the flights each took (R,).
-    Row r starts from row r − stride's root (a table's rows: stride = its spins per angle)."""
+    Row r starts from row r − stride's root (a table's rows: stride = its spins per angle).
+    threads > 1: the rows r ≡ j (mod stride) solved as chains of their own (`_solve_chain`)
+    on up to that many of numba's threads — the same v* to `DY_TOL` in q_y − d_y, not the
+    same bits as threads = 1 (a row after one without a root starts from its chain's last
+    root), and the same numbers on any number of threads."""
     alpha = np.ascontiguousarray(alpha, dtype=float).ravel()
     w = np.ascontiguousarray(np.broadcast_to(np.asarray(w, dtype=float).ravel(), alpha.shape))
     speed, flights = np.empty(alpha.size), np.empty(alpha.size, dtype=np.int64)
     lo, hi = SPEED_RANGE
-    _solve_rows(float(p[0]), float(p[1]), np.cos(alpha), np.sin(alpha), w, float(e_d),
-                float(e_m), float(g), float(d[0]), float(d[1]), float(t_max),
-                _steps(float(t_max)), 1.0 / hi**2, 1.0 / lo**2, max(1, int(stride)), speed,
-                flights)
+    stride = max(1, int(stride))
+    args = (float(p[0]), float(p[1]), np.cos(alpha), np.sin(alpha), w, float(e_d),
+            float(e_m), float(g), float(d[0]), float(d[1]), float(t_max),
+            _steps(float(t_max)), 1.0 / hi**2, 1.0 / lo**2, stride, speed, flights)
+    if threads > 1 and rk4_numba.numba is not None:
+        numba = rk4_numba.numba
+        prior = numba.get_num_threads()
+        most = int(getattr(numba.config, "NUMBA_NUM_THREADS", 1))   # the threads launched
+        numba.set_num_threads(max(1, min(int(threads), most)))
+        try:
+            _solve_chains(*args)
+        finally:
+            numba.set_num_threads(prior)
+    else:
+        _solve_rows(*args)
     return speed, flights
 
 

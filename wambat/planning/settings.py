@@ -60,6 +60,8 @@ class PlannerSettings:
     min_swing: float = 0.02           # [s] smallest t* − t_a planned for
     reuse_shift: float = 1e-3         # [m] a task table kept for a later cycle
                                       # while p(t*) moves at most this (0: never kept)
+    table_threads: int = 1            # numba threads for the task table's v* (1: one chain
+                                      # of rows, the reference; > 1: one chain per spin)
     armature: tuple[float, float] = DRIVE_ARMATURE  # [kg m²] drives' reflected inertia
     # the chosen state's second-contact screen (`second_contact`): the bat's follow-through
     # against the object's predicted post-impact flight, sampled after t*
@@ -95,7 +97,7 @@ class PlannerSettings:
                                  f"{', '.join(map(repr, choices))}")
         for name, lo in (("contact_samples", 2), ("scan_samples", 8), ("omega2_samples", 2),
                          ("omega1_intervals", 1), ("boundary_bisections", 0),
-                         ("task_grid", 1), ("max_tries", 1),
+                         ("task_grid", 1), ("max_tries", 1), ("table_threads", 1),
                          ("second_contact_alternates", 0), ("choice_alternates", 0),
                          ("robust_candidates", 1)):
             value = getattr(self, name)

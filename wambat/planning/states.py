@@ -378,7 +378,7 @@ class StateSpace:
         spin = (spin[0] - margin * spread, spin[1] + margin * spread)
         return build_task_table(self.predicted.position, o.e_d, o.e_m, self.target,
                                 s.predictor, s.task_horizon, s.task_grid, spin,
-                                alpha + margin * 0.5)
+                                alpha + margin * 0.5, threads=s.table_threads)
 
     def _kept_or_built(self, kind: str, spin: tuple[float, float], alpha: float,
                        margin: float, counted: bool = True) -> TaskTable:

@@ -74,9 +74,10 @@ def _dy(p, v, w, e_d, e_m, d, predictor, horizon, n_grid) -> np.ndarray:
 
 def build_task_table(p: np.ndarray, e_d: float, e_m: float, d: np.ndarray, predictor: str,
                      horizon: float, n_grid: int, spin_range: tuple[float, float],
-                     alpha_max: float) -> TaskTable:
+                     alpha_max: float, threads: int = 1) -> TaskTable:
     """The table for flights from p (2,) [m] to d (2,) [m] over spins `spin_range` [rad/s]
-    and launch angles from the line of sight to `alpha_max` [rad]."""
+    and launch angles from the line of sight to `alpha_max` [rad]; "rk4"'s v* on `threads`
+    of numba's threads (`flight_kernel.target_speeds`: one spin's rows per chain)."""
     sight = math.atan2(d[1] - p[1], d[0] - p[0])
     top = max(alpha_max, sight + 1e-3)
     alpha = np.linspace(sight + 1e-4, min(top, math.pi / 2 - 1e-3), ANGLES)
@@ -85,7 +86,7 @@ def build_task_table(p: np.ndarray, e_d: float, e_m: float, d: np.ndarray, predi
     if predictor == "rk4" and flight_kernel.available():   # v* solved in the kernel
         A, S = np.meshgrid(alpha, spin, indexing="ij")               # (A, S)
         speed, _ = flight_kernel.target_speeds(p, A.ravel(), S.ravel(), e_d, e_m, d, horizon,
-                                               stride=spin.size)
+                                               stride=spin.size, threads=threads)
         return TaskTable(alpha=alpha, spin=spin, speed=speed.reshape(A.shape), sight=sight)
     A, S, V = np.meshgrid(alpha, spin, SPEEDS, indexing="ij")           # (A, S, n)
     v = np.stack([V * np.cos(A), V * np.sin(A)], axis=-1).reshape(-1, 2)
