@@ -55,15 +55,20 @@ def test_may_commit():
     assert not may_commit(e, 0.4, s * 0.99, True)
     assert may_commit(e, 0.4, s * 0.99, False)            # no tracked spin: never held
     assert may_commit(e, 0.4, math.inf, True)             # off
+    assert may_commit(e, 0.4, s * 0.99, True, deadline=0.4)   # no time left to wait
+    assert not may_commit(e, 0.4, s * 0.99, True, deadline=0.39)
     unknown = _estimate(rate_sigma=math.nan)
     assert not may_commit(unknown, 0.4, 1.0, True)
     assert may_commit(unknown, 0.4, math.inf, True)
 
 
 @pytest.mark.parametrize("bad", [0.0, -0.1, math.nan])
-def test_bad_commit_sigma_is_refused_naming_it(bad):
+def test_bad_commit_settings_are_refused_naming_them(bad):
     with pytest.raises(InputError, match="commit_sigma"):
         EpisodeSettings(commit_sigma=bad)
+    if bad != 0.0:
+        with pytest.raises(InputError, match="commit_deadline"):
+            EpisodeSettings(commit_deadline=bad)
 
 
 class _HoldingPlanner:
@@ -81,14 +86,15 @@ class _HoldingPlanner:
                                trajectory=_Blend(t0 + 3.25e-3, t0 + 0.4, q, q))
 
 
-@pytest.mark.parametrize("name, target, limit, held", [
-    ("square", "net", 1e-6, True), ("square", "net", math.inf, False),
-    ("pingpong", "board", 1e-6, False)])
+@pytest.mark.parametrize("name, target, limit, deadline, held", [
+    ("square", "net", 1e-6, 0.0, True), ("square", "net", math.inf, 0.0, False),
+    ("square", "net", 1e-6, 0.4, False), ("pingpong", "board", 1e-6, 0.0, False)])
 def test_the_loop_holds_the_first_plan_back_while_the_angle_is_unsure(arm, name, target,
-                                                                      limit, held):
+                                                                      limit, deadline, held):
     from wambat.sim.closed_loop import run_episode
 
-    settings = EpisodeSettings(name, target, commit_sigma=limit, record_series=False)
+    settings = EpisodeSettings(name, target, commit_sigma=limit, commit_deadline=deadline,
+                               record_series=False)
     ep = run_episode(settings, 0, 0, np.random.default_rng(3), arm, _HoldingPlanner)
     if held:
         assert ep.plans == 0 and ep.no_plans.get("UNSURE_ANGLE", 0) > 0

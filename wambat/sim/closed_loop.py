@@ -79,6 +79,7 @@ class EpisodeSettings:
     # [rad] the first plan starts the swing only when the predicted angle at its t* is known
     # to this σ (`sim.commit`; inf: off, every plan runs as Algorithm 1 says)
     commit_sigma: float = math.inf
+    commit_deadline: float = 0.0   # [s] ... unless its t* is at most this far (`sim.commit`)
 
     def __post_init__(self) -> None:
         if self.camera_mode not in CAMERA_MODES:
@@ -90,6 +91,8 @@ class EpisodeSettings:
             raise InputError(f"arm = {self.arm!r} must be 'direct' or 'link'")
         if not float(self.commit_sigma) > 0.0:
             raise InputError(f"commit_sigma = {self.commit_sigma!r} must be > 0 [rad] (inf: off)")
+        if not float(self.commit_deadline) >= 0.0:
+            raise InputError(f"commit_deadline = {self.commit_deadline!r} must be >= 0 [s]")
 
 
 def _radius(shape: Shape) -> float:
@@ -243,7 +246,8 @@ def run_episode(settings: EpisodeSettings, seed: int, index: int, rng: np.random
                 result = planner.plan(est, arm_snapshot(tk, reference(tk), basis), tk)
             if (basis is None and math.isfinite(settings.commit_sigma)
                     and getattr(result, "found", False) and not may_commit(
-                        est, result.t_star - tk, settings.commit_sigma, obj.shape != "ball")):
+                        est, result.t_star - tk, settings.commit_sigma, obj.shape != "ball",
+                        settings.commit_deadline)):
                 no_plans["UNSURE_ANGLE"] += 1     # held back: the swing waits (sim.commit)
                 continue
             check = (None if linked is None or not getattr(result, "found", False)

@@ -12,8 +12,9 @@ quadratic fit, so this is an approximation, not the fit's exact covariance):
     σ*² = σ_θ² + (I σ_ω)² + (ω_o ∂I/∂λ σ_λ)²,
     ∂I/∂λ = Δt e^{−λΔt}/λ − (1 − e^{−λΔt})/λ²   (→ −Δt²/2 as λ → 0).
 
-`may_commit` refuses the first plan (no swing running yet) while σ* exceeds the limit; the
-arm then stays at rest and a later cycle plans again from rest. Objects without a tracked
+`may_commit` refuses the first plan (no swing running yet) while σ* exceeds the limit, unless
+its batting time is at most a deadline away; the arm then stays at rest and a later cycle
+plans again from rest. Objects without a tracked
 spin (the ball: the planner drops its rotation) are never held back. Units: rad, rad/s, 1/s, s.
 """
 
@@ -45,10 +46,12 @@ def angle_sigma(estimate: Any, dt: float) -> float:
     return math.sqrt(sum(t * t for t in terms))
 
 
-def may_commit(estimate: Any, dt: float, limit: float, spinning: bool) -> bool:
+def may_commit(estimate: Any, dt: float, limit: float, spinning: bool,
+               deadline: float = 0.0) -> bool:
     """Whether a plan for Δt [s] after the estimate may start the swing: always when `limit`
-    is infinite (off) or the object has no tracked spin, else when σ* ≤ limit [rad] (a NaN
-    σ* never does)."""
-    if math.isinf(limit) or not spinning:
+    is infinite (off), the object has no tracked spin or Δt ≤ `deadline` [s] (waiting longer
+    would leave the swing from rest too little time), else when σ* ≤ limit [rad] (a NaN σ*
+    never does)."""
+    if math.isinf(limit) or not spinning or dt <= deadline:
         return True
     return bool(angle_sigma(estimate, dt) <= limit)
