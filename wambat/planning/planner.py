@@ -311,8 +311,9 @@ class Planner:
         space = self.space_at(pred, start, t_a)
         if isinstance(space, NoPlan):
             return replace(space, t0=t0)
-        if bool(np.all(space.reach2.is_empty())):   # step 1 leaves no ω2 at any pose: the
-            return NoPlan(t0, Reason.NO_OMEGA2, f"t* = {pred.t:.4f} s", 0)   # search's answer
+        # step 1 leaves no ω2 at any pose: the search's own answer, without its tables
+        if bool(np.all(space.reach2.is_empty())):
+            return NoPlan(t0, Reason.NO_OMEGA2, f"t* = {pred.t:.4f} s", 0)
         space, kept = stoppable_space(space, self.stop_limits)   # stopping.py: stoppable ω2 only
         if not kept:
             return NoPlan(t0, Reason.NO_STOP, f"t* = {pred.t:.4f} s: no reachable ω2 J2 "
