@@ -344,9 +344,14 @@ def reachable_bounds(phi_a, omega_a, psi_a, given, tau, lims, velocity, B, DP, D
                      ints, reals, Bern, bB, sB, rounding, side_step, prune_margin, out_lo,
                      out_hi):
     """`reachable_range` over all states, in `CHUNKS` contiguous parts run on numba's
-    threads (one part below `SERIAL_BELOW` states)."""
+    threads (below `SERIAL_BELOW` states one part, on the calling thread)."""
     n = phi_a.shape[0]
     parts = 1 if n < SERIAL_BELOW else min(CHUNKS, n)
+    if parts == 1:    # on this thread: a parallel region of one part still waits for the
+        reachable_range(0, n, phi_a, omega_a, psi_a, given, tau, lims, velocity, B, DP, DL,
+                        Ucpow, Bc, ints, reals, Bern, bB, sB, rounding, side_step,
+                        prune_margin, out_lo, out_hi)     # pool's threads (ms when loaded)
+        return
     for c in _prange(parts):
         reachable_range(c * n // parts, (c + 1) * n // parts, phi_a, omega_a, psi_a, given,
                         tau, lims, velocity, B, DP, DL, Ucpow, Bc, ints, reals, Bern, bB, sB,
