@@ -17,6 +17,9 @@ from wambat.studies.late_cycles import (
     TStarCells,
     diagnose,
     jerk_limited,
+    nearest_found,
+    scan,
+    summarize,
 )
 
 
@@ -55,6 +58,12 @@ def test_a_planned_cycle_has_swing_cells_at_its_batting_time(arm):
     planned = [t for t in d.tries if abs(t.t_star - result.t_star) < 1e-9]
     assert len(planned) == 1 and planned[0].swing > 0
     assert d.verdict == "found"
+    cells = scan(pl, Cycle(0.2, state, at_rest(0.2), result), 0.02)
+    assert [round((c.t_star - d.t_init) / 0.01) for c in cells] == [-2, -1, 0, 1, 2]
+    assert nearest_found(cells, d.t_init) <= abs(result.t_star - d.t_init) + 1e-9
+    assert nearest_found((), d.t_init) == math.inf
+    assert summarize([d]) == {"cycles": 1, "later": 0, "verdicts_later": {},
+                              "verdicts_first": {"found": 1}}
 
 
 def test_an_arm_running_the_wrong_way_is_the_swing_not_the_velocity_box(arm):
