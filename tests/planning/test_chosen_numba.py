@@ -71,11 +71,12 @@ def test_stop_code_equals_scalar_reason(arm):
     assert cn.stop_code(math.nan, 0.0, 0.0, A, J, L[0], *limits.ranges[0]) == 4
 
 
-def _reference_stage(arm, limits, start, phi, omega, tau):
-    """The stage of `_plan_from`'s Python checks that fails first (0: none)."""
+def _reference_stage(arm, limits, start, phi, omega, tau, with_choice=True):
+    """The stage of `_plan_from`'s Python checks that fails first (0: none); without the
+    choice's stop test (stage 1) when `with_choice` is False."""
     starts = [StartState(*map(float, start[k])) for k in range(2)]
     plan_limits = arm.limits
-    for k in (1, 0):                        # stoppable_choice's test of the choice
+    for k in (1, 0) if with_choice else ():   # stoppable_choice's test of the choice
         a = _alpha_star(starts[k], tau, phi[k], omega[k])
         if scalar_reason(phi[k], omega[k], a, limits.joints[k], limits.ranges[k])[0]:
             return 1
@@ -119,6 +120,31 @@ def test_verdict_equals_the_python_checks(arm):
                                     Terminal(float(phi[k]), float(omega[k])), float(tau))
                 assert np.array_equal(coef[k], want), (k, coef[k], want)
     assert set(stages) >= {0, 1, 2, 3}, stages
+
+
+def test_verdict_without_the_choice_reaches_the_stop_and_jerk_stages(arm):
+    """Without stage 1 the stop from the sampled end (4) and the swing's jerk (5) decide
+    states that stage 1 would have refused: every stage of `verdict(with_choice=False)`
+    equals the Python checks', and 4 and 5 both occur."""
+    rng = np.random.default_rng(RNG_SEED + 3)
+    limits = StopLimits.of(arm)
+    plan_L, stop_L = _limits_array(arm.limits), _limits_array(limits.joints)
+    ranges = np.array(limits.ranges)
+    AJ = np.array([magnitudes(lim) for lim in limits.joints])
+    stages = {}
+    states = _random_states(arm, rng, 3000)
+    # short swings from rest to nearby slow ends: within Ψ by (61)-(64), beyond the jerk
+    for _ in range(1500):
+        start = np.array([[rng.uniform(0.0, 1.0), 0.0, 0.0], [rng.uniform(0.5, 2.0), 0.0, 0.0]])
+        phi = start[:, 0] + rng.uniform(-0.05, 0.05, 2)
+        states.append((start, phi, rng.uniform(-1.5, 1.5, 2), rng.uniform(0.02, 0.15)))
+    for start, phi, omega, tau in states:
+        ref = _reference_stage(arm, limits, start, phi, omega, tau, with_choice=False)
+        got = cn.verdict(start, phi, omega, tau, plan_L, stop_L, ranges, AJ, 0.0,
+                         with_choice=False)[0]
+        assert got == ref, (start, phi, omega, tau)
+        stages[ref] = stages.get(ref, 0) + 1
+    assert {4, 5} <= set(stages), stages
 
 
 def _flight_plans(pl, name, point, omega, frames=8):
