@@ -64,6 +64,9 @@ MAX_SPIN = 2000.0     # [rad/s] likewise for the spin
 MAX_DECAY = 50.0      # [1/s] the spin's decay rate λ: air damps these bodies at ~0.1 1/s
 MAX_MISS = 1e-3       # [m] a plan's crossing of d under the predictor, checked before return
 T_STAR_SAMPLES = 401  # times of the incoming flight where line 7's t* is looked for
+# the online e_d, e_m (a state's, `ObjectState.e_d`) are adopted when either moves by more than
+# this fraction of its Table 2 value from the ones in use; adopting drops the kept task tables
+COEFFICIENT_STEP = 0.005
 # how far a cycle got, to report the constraint that emptied Ξ (later = more informative)
 _PROGRESS = [Reason.T_STAR_PAST, Reason.OUT_OF_REACH, Reason.NO_POSE, Reason.NO_OMEGA2,
              Reason.NO_OMEGA1, Reason.NO_TASK, Reason.NO_TRAJECTORY, Reason.NO_STOP,
@@ -143,6 +146,28 @@ class Planner:
         # line 7's first t*: the incoming flight's samples, compiled for "rk4"
         self._t_samples = np.linspace(0.0, s.task_horizon, T_STAR_SAMPLES)
         self._t_star_kernel = kernel("t_star_numba") if self._direct_rk4 else None
+        self.table2 = config.obj   # the configured object: Table 2's e_d, e_m
+        self.coefficient_updates = 0   # times online coefficients were adopted (`_adopt`)
+
+    def _adopt(self, state: ObjectState) -> None:
+        """Predict with the state's online e_d, e_m (eq. (35), Section 9.1) from now on when
+        they moved by more than COEFFICIENT_STEP × Table 2's from the ones in use: the config's
+        object gets them (so `predict`, `initial_t_star`, the task table, the strike's flight,
+        the robust choice and the second-contact screen all use them) and the task tables kept
+        between cycles, built on the old ones, are dropped. A state without them (NaN) or with
+        a negative e_d changes nothing."""
+        if not (math.isfinite(state.e_d) and math.isfinite(state.e_m)) or state.e_d < 0.0:
+            return
+        o, t2 = self.config.obj, self.table2
+        if (abs(state.e_d - o.e_d) <= COEFFICIENT_STEP * t2.e_d
+                and abs(state.e_m - o.e_m) <= COEFFICIENT_STEP * abs(t2.e_m)):
+            return
+        self.config = replace(self.config, obj=replace(o, e_d=float(state.e_d),
+                                                      e_m=float(state.e_m)))
+        self.second_contact = Screen.of(self.config)
+        s = self.config.settings
+        self.tables = TableReuse(s.reuse_shift) if s.reuse_shift > 0.0 else None
+        self.coefficient_updates += 1
 
     # ------------------------------------------------------------------ prediction
     def predict(self, state: ObjectState, t_star: float) -> PredictedObject:
@@ -226,6 +251,7 @@ class Planner:
                           f"{state.decay_rate:.3g} 1/s outside [0, {MAX_DECAY}]")
         if not state.converged:
             return NoPlan(t0, Reason.NOT_CONVERGED)
+        self._adopt(state)
         t_a = t0 + self.config.tau_p
         start = self._start(arm_state, t_a)
         if start is None:

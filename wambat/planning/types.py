@@ -56,7 +56,9 @@ class ObjectState:
     position, velocity: (2,) [m, m/s]; theta [rad], omega [rad/s]: rotation and spin in the
     work plane; converged: Algorithm 1 line 6; covariance: (4, 4) of (p, v) or None;
     decay_rate: λ [1/s] of ω̇_o = −λ ω_o (0: the paper's constant spin; see
-    `wambat.model.flight.spin_decay`).
+    `wambat.model.flight.spin_decay`); e_d [1/m], e_m [-]: eq. (35)'s coefficients estimated
+    online (Section 9.1) when the estimate carries them, NaN when it does not (the planner then
+    predicts with the configured object's Table 2 values).
     """
 
     t: float
@@ -68,10 +70,15 @@ class ObjectState:
     covariance: np.ndarray | None = None
     decay_rate: float = 0.0
     omega_sigma: float = math.nan   # [rad/s] σ of omega (NaN: not given)
+    e_d: float = math.nan           # [1/m] online drag constant (NaN: Table 2's)
+    e_m: float = math.nan           # [-] online lift constant (NaN: Table 2's)
 
     @classmethod
     def from_estimate(cls, estimate: Any) -> ObjectState:
-        """From a `wambat.estimation.Estimate` (its NaN angle and spin are kept as NaN)."""
+        """From a `wambat.estimation.Estimate` (its NaN angle and spin are kept as NaN; its
+        e_d, e_m only when it estimated them, i.e. its `coefficient_sigma` is finite)."""
+        sigma = getattr(estimate, "coefficient_sigma", (math.nan, math.nan))
+        online = all(math.isfinite(float(x)) for x in sigma)
         return cls(t=float(estimate.t), position=np.array(estimate.position, dtype=float),
                    velocity=np.array(estimate.velocity, dtype=float),
                    theta=float(getattr(estimate, "theta", 0.0)),
@@ -79,7 +86,9 @@ class ObjectState:
                    converged=bool(getattr(estimate, "converged", True)),
                    covariance=getattr(estimate, "covariance", None),
                    decay_rate=float(getattr(estimate, "decay_rate", 0.0)),
-                   omega_sigma=float(getattr(estimate, "omega_sigma", math.nan)))
+                   omega_sigma=float(getattr(estimate, "omega_sigma", math.nan)),
+                   e_d=float(estimate.e_d) if online else math.nan,
+                   e_m=float(estimate.e_m) if online else math.nan)
 
     def without_rotation(self) -> ObjectState:
         """The same state with a NaN angle, spin or decay read as 0 (a ball's rotation is
