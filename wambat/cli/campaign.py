@@ -51,6 +51,8 @@ def register(subparsers, common) -> None:
                    help="the old in-process arm: each plan tracked as planned, no arm-side "
                         "checks (for comparison; --rest ready needs it)")
     p.add_argument("--key-file", type=Path, default=None, help="link key file (with --arm)")
+    p.add_argument("--online-coefficients", action="store_true",
+                   help="estimate e_d, e_m online (Section 9.1) and plan with the estimates")
     p.add_argument("--out", type=out_folder, default=None,
                    help="folder for episodes.jsonl, series/, summary.json, outcome.png")
     p.set_defaults(func=run)
@@ -141,7 +143,8 @@ def run(args) -> dict:
     settings = [CampaignSettings(
         episode=EpisodeSettings(object_name=args.object, target_name=target,
                                 camera_mode=args.camera, noise=NoiseModel(noise),
-                                rest=args.rest, arm="direct" if args.direct else "link"),
+                                rest=args.rest, arm="direct" if args.direct else "link",
+                                online_coefficients=args.online_coefficients),
         throws=args.throws, seed=args.seed, workers=args.workers, planner=planner)
         for _, planner, noise in variants]  # all checked before the first throw
     link = _arm_link(args)

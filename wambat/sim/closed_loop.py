@@ -51,6 +51,7 @@ TRACKING_LIMIT = 0.01       # [rad] tracking error at the strike that is blamed 
 REPLAN_MARGIN = 0.01        # [s] no new cycle this close to the running plan's t*
 READY_WINDOW = 0.4          # [s] the rest pose keeps clear of the flight until zone time + this
 BATTING_X = 0.30            # [m] the batting line when the planner does not say its own
+DEFAULT_BELIEF = 0.05       # relative σ of Table 2's e_d, e_m when the planner states none
 # the arm's start: "ready" (`sim.ready_start`: the neutral pose, then a ready motion chosen from
 # the estimate; nothing looks at the true flight), "neutral" (the neutral pose and no ready
 # motion: the planner plans from rest there), "probe" (`sim.rest` with its planner probed on
@@ -80,6 +81,10 @@ class EpisodeSettings:
     # to this σ (`sim.commit`; inf: off, every plan runs as Algorithm 1 says)
     commit_sigma: float = math.inf
     commit_deadline: float = 0.0   # [s] ... unless its t* is at most this far (`sim.commit`)
+    # the estimator augmented with (e_d, e_m) (Section 9.1), its prior Table 2's values with the
+    # planner's belief (`belief_e_d`, `belief_e_m`: relative σ), and the planner predicting
+    # with the estimates (`Planner._adopt`); False: Table 2's values throughout
+    online_coefficients: bool = False
 
     def __post_init__(self) -> None:
         if self.camera_mode not in CAMERA_MODES:
@@ -178,11 +183,9 @@ def run_episode(settings: EpisodeSettings, seed: int, index: int, rng: np.random
     camera = SimCamera(settings.camera_mode, obj, camera_rng,
                        position_variance=world.position_variance, angle_sigma=world.angle_sigma,
                        latency=world.latency, camera_scale=world.camera_scale)
-    from wambat.estimation import HybridEstimator, HybridSettings
-
-    estimator = HybridEstimator(HybridSettings.from_config(obj.name))
     planner = planner_factory(arm, obj, d)
     planner_settings = getattr(getattr(planner, "config", None), "settings", None)
+    estimator = _estimator(obj, settings.online_coefficients, planner_settings)
     batting_x = getattr(planner_settings, "batting_x", BATTING_X)
     starter = None
     if settings.rest in ("ready", "neutral"):
@@ -320,6 +323,21 @@ def run_episode(settings: EpisodeSettings, seed: int, index: int, rng: np.random
         strike_tracking=strike_tracking, series=series,
         rest={"rule": settings.rest, "pose": np.asarray(rest, float).tolist(),
               "ready": ready_record}, last_plan=plan_record(last_plan))
+
+
+def _estimator(obj: ObjectConfig, online: bool, planner_settings: Any):
+    """The hybrid estimator of the closed loop: Table 2's e_d, e_m, or (online) them estimated
+    with the prior N(Table 2's, (belief × Table 2's)²) each, the planner's belief (relative σ
+    `belief_e_d`, `belief_e_m`; 0.05 when the planner does not state one), never the world's."""
+    from wambat.estimation import HybridEstimator, HybridSettings
+
+    if not online:
+        return HybridEstimator(HybridSettings.from_config(obj.name))
+    rel_d = float(getattr(planner_settings, "belief_e_d", DEFAULT_BELIEF))
+    rel_m = float(getattr(planner_settings, "belief_e_m", DEFAULT_BELIEF))
+    prior = (obj.e_d, rel_d * abs(obj.e_d), obj.e_m, rel_m * abs(obj.e_m))
+    return HybridEstimator(HybridSettings.from_config(
+        obj.name, estimate_coefficients=True, coefficient_prior=prior))
 
 
 def _failure(plans, no_plans, strike, second, judgement, saturated, err) -> Failure | None:
