@@ -122,3 +122,35 @@ def test_star_floor_is_the_masked_minimum():
         finite = star[np.isfinite(star)]
         ref = float(finite.min()) if finite.size else math.inf
         assert cells_numba.star_floor(star) == ref
+
+
+def test_the_bound_s_atan2_is_within_its_error_on_dense_directions():
+    """`_atan2_near` (the speed bound's node range) is within ATAN_ERROR of math.atan2 on
+    200 000 directions spaced evenly round the circle and 200 000 random vectors of
+    magnitudes 1e-6 to 1e3, axes and ±0 included; `_direction_range` holds `_direction`'s
+    index for 20 000 random v⁻ at the three objects' poses."""
+    theta = np.linspace(-np.pi, np.pi, 200_001)
+    rng = np.random.default_rng(4)
+    v = rng.normal(size=(200_000, 2)) * 10.0 ** rng.uniform(-6, 3, (200_000, 1))
+    points = [(np.sin(t), np.cos(t)) for t in theta] + [tuple(p) for p in v]
+    points += [(0.0, 1.0), (0.0, -1.0), (1.0, 0.0), (-1.0, 0.0), (-0.0, -1.0), (0.0, 0.0)]
+    worst = 0.0
+    for y, x in points:
+        err = abs(cells_numba._atan2_near(float(y), float(x)) - math.atan2(y, x))
+        worst = max(worst, min(err, abs(err - 2 * math.pi)))
+    assert worst < cells_numba.ATAN_ERROR
+    assert worst > 0.5 * cells_numba.ATAN_ERROR        # the stated error is the fit's own
+
+
+def test_direction_range_holds_the_exact_index(case):
+    """`_direction_range` brackets `_direction`'s index of random v⁻ at every pose."""
+    space, *_ = case
+    P, _, _, _, _, unit, _ = space._packed
+    D = unit.shape[1]
+    rng = np.random.default_rng(6)
+    for _ in range(20_000):
+        p = int(rng.integers(P.shape[0]))
+        vx, vy = rng.normal(size=2) * 10.0 ** rng.uniform(-3, 1.5)
+        x, inside = cells_numba._direction(P, D, p, float(vx), float(vy))
+        lo, hi, inside2 = cells_numba._direction_range(P, D, p, float(vx), float(vy))
+        assert inside == inside2 and lo <= x <= hi and hi - lo < 0.05   # nodes

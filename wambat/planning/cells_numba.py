@@ -8,7 +8,8 @@ A cell whose points cannot reach the table's slowest target speed is answered wi
 points (`_too_slow`, reason 3, the answer its points would give): every point's v⁻ lies on
 the segment v⁻(ω1) = u_o − J (ω1, ω2), ω1 ∈ [ζ_a, ζ_b], at a speed s ∈ [s_min, s_max] (the
 segment's distance from the origin and its farther end) and a direction between the ends'
-(a point moving on a line turns monotonically; all directions where an end does not approach);
+(a point moving on a line turns monotonically; all directions where an end does not approach;
+the ends' directions by a polynomial atan2 widened by twice its error, `_direction_range`);
 its v⁺ = v_o + s ((1 − f) Î_i + f Î_{i+1}) / m_o, eq. (6), is a convex combination of
 v_o + s Î_i / m_o over those table nodes, and each norm is convex in s, so ‖v⁺‖ ≤ the largest
 ‖v_o + s Î_i / m_o‖ over the nodes and s ∈ {s_min, s_max}. Below the smallest finite v* of
@@ -131,6 +132,40 @@ def _direction(P, D, p, vx, vy):
     return min(max(x, 0.0), D - 1.0), vn < 0.0
 
 
+ATAN_ERROR = 2.5e-4   # [rad] above `_atan2_near`'s largest error, 2.03e-4 (sampled by its test)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _atan2_near(y, x):
+    """atan2(y, x) to within ATAN_ERROR rad without libm's atan2, for the node range of a
+    bound (never for a value the answers use): atan r ≈ r + r³ (c1 + r² (c2 + r² c3)) on
+    the octant's ratio r ∈ [0, 1] (largest error 2.03e-4 rad, measured), then the
+    octant's symmetries."""
+    ax, ay = abs(x), abs(y)
+    big, small = max(ax, ay), min(ax, ay)
+    r = small / big if big > 0.0 else 0.0
+    q = r * r
+    a = ((-0.0464964749 * q + 0.15931422) * q - 0.327622764) * q * r + r
+    if ay > ax:
+        a = 0.5 * math.pi - a
+    if x < 0.0:
+        a = math.pi - a
+    return -a if y < 0.0 else a
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _direction_range(P, D, p, vx, vy):
+    """(lo, hi, approaching): `_direction`'s index of v⁻ = (vx, vy) lies in [lo, hi] (by
+    `_atan2_near`, widened by its error), and v⁻ approaches (v_n⁻ < 0, exact)."""
+    vn = P[p, 11] * vx + P[p, 12] * vy
+    vt = P[p, 13] * vx + P[p, 14] * vy
+    theta = _atan2_near(vn, vt)
+    scale = (D - 1) / math.pi
+    lo = (theta - 2.0 * ATAN_ERROR + math.pi) * scale
+    hi = (theta + 2.0 * ATAN_ERROR + math.pi) * scale
+    return min(max(lo, 0.0), D - 1.0), min(max(hi, 0.0), D - 1.0), vn < 0.0
+
+
 @njit(cache=True, error_model="numpy")
 def _too_slow(P, unit, vox, voy, mass, p, lo, hi, w2, star_min):
     """True when no point of the cell (pose p, ω2, ω1 ∈ [lo, hi]) can reach the speed
@@ -142,12 +177,12 @@ def _too_slow(P, unit, vox, voy, mass, p, lo, hi, w2, star_min):
     bx = P[p, 5] - (P[p, 7] * hi + P[p, 8] * w2)                # at ζ_b
     by = P[p, 6] - (P[p, 9] * hi + P[p, 10] * w2)
     D = unit.shape[1]
-    xa, in_a = _direction(P, D, p, ax, ay)
-    xb, in_b = _direction(P, D, p, bx, by)
+    a_lo, a_hi, in_a = _direction_range(P, D, p, ax, ay)
+    b_lo, b_hi, in_b = _direction_range(P, D, p, bx, by)
     first, last = 0, D - 1                      # the nodes the points' lookups can use
     if in_a and in_b:                           # one margin node each side for rounding
-        first = max(int(math.floor(min(xa, xb))) - 1, 0)
-        last = min(int(math.floor(max(xa, xb))) + 2, D - 1)
+        first = max(int(math.floor(min(a_lo, b_lo))) - 1, 0)
+        last = min(int(math.floor(max(a_hi, b_hi))) + 2, D - 1)
     dx, dy = bx - ax, by - ay
     length = dx * dx + dy * dy
     t = 0.0 if length == 0.0 else min(max(-(ax * dx + ay * dy) / length, 0.0), 1.0)
