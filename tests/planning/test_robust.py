@@ -195,3 +195,20 @@ def test_without_the_rk4_predictor_the_robust_rule_is_the_innermost(arm):
         c = region_search(space).choice
         chosen.append((c.pose, c.omega2))
     assert chosen[0] == chosen[1]
+
+
+@pytest.mark.parametrize("covariance", ["bad", [[1.0, 2.0], [3.0]], {"a": 1.0}, None,
+                                        np.eye(4) * (1 + 1j), np.full((4, 4), np.nan),
+                                        np.eye(3)])
+@pytest.mark.parametrize("omega_sigma", ["x", None, math.nan])
+def test_estimate_uncertainty_never_raises_on_what_an_estimate_holds(covariance, omega_sigma):
+    """Inside the real-time cycle: an unusable covariance gives None, an unusable σ_ω a zero
+    spin term; a usable covariance keeps its velocity block."""
+    class Held:
+        pass
+    state = Held()
+    state.covariance, state.omega_sigma = covariance, omega_sigma
+    assert estimate_uncertainty(state, 0.2) is None
+    state.covariance = np.diag([1e-6, 1e-6, 4e-4, 9e-4])
+    out = estimate_uncertainty(state, 0.2)
+    assert np.array_equal(out, np.diag([4e-4, 9e-4, 0.0]))

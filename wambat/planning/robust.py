@@ -30,6 +30,7 @@ the ranking is the innermost one (`choose_robust` returns None and the search fa
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -119,16 +120,27 @@ def estimate_uncertainty(state, dt: float, rate: float = 0.0) -> np.ndarray | No
     """The covariance (3, 3) of (v_x, v_y, ω_o) at t* = state.t + dt [s] from the estimate:
     its velocity block (the covariance's (2:4, 2:4), (4, 4) of (p, v)) carried unchanged (the
     drag-free flight's v(t*) = v(t0) − g dt to first order, drag's part left out) and its spin
-    σ decayed as the spin, σ_ω e^{−rate·dt}; None when the estimate has no covariance."""
+    σ decayed as the spin, σ_ω e^{−rate·dt}; None when the estimate has no usable covariance
+    (missing, not a real finite (4, 4) array), the spin's term 0 when σ_ω is not a finite
+    real. Never raises: it runs inside the real-time cycle on whatever the estimate holds."""
     cov = getattr(state, "covariance", None)
     if cov is None:
         return None
-    cov = np.asarray(cov, dtype=float)
-    if cov.shape != (4, 4) or not np.all(np.isfinite(cov[2:, 2:])):
+    try:
+        cov = np.asarray(cov)
+        if np.iscomplexobj(cov) or cov.shape != (4, 4):
+            return None
+        cov = cov.astype(float)
+    except (TypeError, ValueError):
+        return None
+    if not np.all(np.isfinite(cov[2:, 2:])):
         return None
     out = np.zeros((3, 3))
     out[:2, :2] = cov[2:, 2:]
-    sigma = float(getattr(state, "omega_sigma", np.nan))
+    try:
+        sigma = float(getattr(state, "omega_sigma", np.nan))
+    except (TypeError, ValueError):
+        sigma = math.nan
     if np.isfinite(sigma):
         out[2, 2] = (sigma * np.exp(-rate * dt)) ** 2
     return out
