@@ -76,7 +76,8 @@ class PlannerSettings:
     choice_alternates: int = 4
     # region mode's choice rule: the innermost cell, or the one whose crossing moves least
     # under the planner's uncertainty (`robust.py`): the belief's relative σ of e, μ, e_d,
-    # e_m, the target's window, the boundary margin kept and the candidates evaluated
+    # e_m, the target's window, the boundary margin kept and the candidates evaluated; not
+    # read in paper mode (its choice is (65))
     region_choice: str = "innermost"
     belief_e: float = 0.05
     belief_mu: float = 0.05
