@@ -138,8 +138,8 @@ def _stop_cut(phi2, theta, w_a, a_a, tau, J, v_lo, v_hi, a_lo, a_hi, slack, r_lo
     """`stop_cut`'s compiled pass: per pose p, J2's band of ω2 it can stop from (α* of eq.
     (59) affine in ω2, `stopping.joint2_band`'s closed form) into band[p] and the reachable
     union (r_lo, r_hi)[p] cut to it into (lo, hi)[p] (`_cut`: the intervals left in front,
-    NaN behind); scalars as
-    `stop_cut`'s arguments [rad, rad/s, rad/s², rad/s³, s]. Returns whether any is left."""
+    NaN behind); scalars as `stop_cut`'s arguments [rad, rad/s, rad/s², rad/s³, s].
+    Returns whether any is left."""
     c1 = 6.0 / tau
     drift = w_a * tau                            # `stopping._alpha_star`'s scalar terms
     accel = 0.5 * a_a * tau * tau
