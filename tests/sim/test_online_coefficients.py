@@ -45,3 +45,11 @@ def test_the_planner_receives_the_online_estimates_only_when_on(arm):
     assert math.isfinite(late[1][0]) and late[1][0] < 0.05 * obj.e_d
     # the estimate moved from the prior (Table 2) towards the world's drawn e_d
     assert abs(late[0] - world) < abs(obj.e_d - world)
+
+
+def test_the_best_configuration_estimates_online_unless_told():
+    from wambat.cli.campaign import coefficients_online
+
+    assert coefficients_online(None, "best") and coefficients_online(None, "best/camera=0")
+    assert not coefficients_online(None, "paper") and not coefficients_online(None, "run")
+    assert not coefficients_online("table2", "best") and coefficients_online("online", "paper")

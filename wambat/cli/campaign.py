@@ -24,6 +24,18 @@ CONFIGURATIONS = {
     "best": {"predictor": "rk4", "generator": "quartic", "inertia": "arm", "mode": "region"},
 }
 
+# e_d, e_m of the closed loop (`EpisodeSettings.online_coefficients`); the best configuration
+# estimates them online since session 9 (docs/results.md, "online coefficients in the loop")
+COEFFICIENTS = ("table2", "online")
+
+
+def coefficients_online(choice: str | None, label: str) -> bool:
+    """Whether a campaign variant (`label` as `_variants` names it) estimates e_d, e_m online:
+    `--coefficients` when given, else only the best configuration's variants."""
+    if choice is not None:
+        return choice == "online"
+    return label.split("/")[0] == "best"
+
 
 # its line in `wambat --help`, which reads it from this file without importing it
 HELP = "simulated batting campaign: throws, success rate, causes"
@@ -51,8 +63,9 @@ def register(subparsers, common) -> None:
                    help="the old in-process arm: each plan tracked as planned, no arm-side "
                         "checks (for comparison; --rest ready needs it)")
     p.add_argument("--key-file", type=Path, default=None, help="link key file (with --arm)")
-    p.add_argument("--online-coefficients", action="store_true",
-                   help="estimate e_d, e_m online (Section 9.1) and plan with the estimates")
+    p.add_argument("--coefficients", choices=COEFFICIENTS, default=None,
+                   help="e_d, e_m: Table 2's, or estimated online (Section 9.1) and planned "
+                        "with (default: online for --compare best, table2 otherwise)")
     p.add_argument("--out", type=out_folder, default=None,
                    help="folder for episodes.jsonl, series/, summary.json, outcome.png")
     p.set_defaults(func=run)
@@ -144,9 +157,10 @@ def run(args) -> dict:
         episode=EpisodeSettings(object_name=args.object, target_name=target,
                                 camera_mode=args.camera, noise=NoiseModel(noise),
                                 rest=args.rest, arm="direct" if args.direct else "link",
-                                online_coefficients=args.online_coefficients),
+                                online_coefficients=coefficients_online(args.coefficients,
+                                                                        label)),
         throws=args.throws, seed=args.seed, workers=args.workers, planner=planner)
-        for _, planner, noise in variants]  # all checked before the first throw
+        for label, planner, noise in variants]  # all checked before the first throw
     link = _arm_link(args)
     summaries = {}
     for (label, _, _), s in zip(variants, settings, strict=True):
