@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from wambat.cli._args import SEED, count, out_folder
+from wambat.cli._args import SEED, count, out_folder, real
 from wambat.config import load_experiments
 from wambat.errors import InputError
 from wambat.sim.camera import CAMERA_MODES
@@ -66,6 +66,9 @@ def register(subparsers, common) -> None:
     p.add_argument("--coefficients", choices=COEFFICIENTS, default=None,
                    help="e_d, e_m: Table 2's, or estimated online (Section 9.1) and planned "
                         "with (default: online for --compare best, table2 otherwise)")
+    p.add_argument("--aim-fraction", type=real(0.0, 1.0), default=0.0, metavar="F",
+                   help="when no state reaches the target's centre d, aim at d +- F x its "
+                        "half-extent (wambat.planning.aim; default 0: the centre only)")
     p.add_argument("--out", type=out_folder, default=None,
                    help="folder for episodes.jsonl, series/, summary.json, outcome.png")
     p.set_defaults(func=run)
@@ -158,7 +161,8 @@ def run(args) -> dict:
                                 camera_mode=args.camera, noise=NoiseModel(noise),
                                 rest=args.rest, arm="direct" if args.direct else "link",
                                 online_coefficients=coefficients_online(args.coefficients,
-                                                                        label)),
+                                                                        label),
+                                aim_fraction=args.aim_fraction),
         throws=args.throws, seed=args.seed, workers=args.workers, planner=planner)
         for label, planner, noise in variants]  # all checked before the first throw
     link = _arm_link(args)

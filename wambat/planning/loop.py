@@ -7,14 +7,20 @@ is following (line 18: a plan switches in at its t_a; line 20: on a `NoPlan` the
 first plan), runs one cycle and adopts a new plan. `finished(t)` says the loop is over: the
 running plan's batting time has come (batting happens — what follows is the simulator's or
 the arm's business).
+
+`Replanner(planner, rest, fallbacks)`: fallback planners aiming at other points inside the
+target (`wambat.planning.aim`), tried in order only when the centre's cycle ends
+`NoPlan(NO_TASK)`; none (the default) is Algorithm 1 as it was.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
+from wambat.planning.aim import AimingPlanner
 from wambat.planning.planner import Planner
 from wambat.planning.types import ArmState, ArmTrajectory, NoPlan, Plan
 
@@ -24,8 +30,10 @@ __all__ = ["Replanner"]
 class Replanner:
     """The state of Algorithm 1 between frames for one flight."""
 
-    def __init__(self, planner: Planner, rest: np.ndarray | tuple[float, float]):
+    def __init__(self, planner: Planner, rest: np.ndarray | tuple[float, float],
+                 fallbacks: Sequence[Planner] = ()):
         self.planner = planner
+        self.aiming = AimingPlanner(planner, fallbacks) if fallbacks else None
         self.rest = np.array(rest, dtype=float)
         self.running: ArmTrajectory | None = None
         self.history: list[Plan | NoPlan] = []
@@ -41,7 +49,8 @@ class Replanner:
 
     def cycle(self, estimate: Any, t0: float) -> Plan | NoPlan:
         """One frame: plan from the estimate at t0; a plan replaces the running trajectories."""
-        result = self.planner.plan(estimate, self.arm_at(t0), t0)
+        planner = self.planner if self.aiming is None else self.aiming
+        result = planner.plan(estimate, self.arm_at(t0), t0)
         if isinstance(result, Plan):
             self.running = result.trajectory
         self.history.append(result)

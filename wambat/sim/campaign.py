@@ -93,6 +93,7 @@ class CampaignResult:
                 "redraws": sum(x.redraws for x in self.episodes),
                 "noise": e.noise.record(), "planner": dict(self.settings.planner),
                 "rest": e.rest, "arm": e.arm, "online_coefficients": e.online_coefficients,
+                "aim_fraction": e.aim_fraction,
                 "workers": self.workers, "wall_time_s": self.wall_time,
                 "throws_per_second_per_core": n / self.wall_time / max(1, self.workers)}
 

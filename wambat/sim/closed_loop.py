@@ -85,6 +85,9 @@ class EpisodeSettings:
     # planner's belief (`belief_e_d`, `belief_e_m`: relative σ), and the planner predicting
     # with the estimates (`Planner._adopt`); False: Table 2's values throughout
     online_coefficients: bool = False
+    # when the centre d has no state (`NoPlan(NO_TASK)`), aim at d ± f x the target's
+    # half-extent along the axis its judge reads (`wambat.planning.aim`); 0: the centre only
+    aim_fraction: float = 0.0
 
     def __post_init__(self) -> None:
         if self.camera_mode not in CAMERA_MODES:
@@ -98,6 +101,8 @@ class EpisodeSettings:
             raise InputError(f"commit_sigma = {self.commit_sigma!r} must be > 0 [rad] (inf: off)")
         if not float(self.commit_deadline) >= 0.0:
             raise InputError(f"commit_deadline = {self.commit_deadline!r} must be >= 0 [s]")
+        if not 0.0 <= float(self.aim_fraction) <= 1.0:
+            raise InputError(f"aim_fraction = {self.aim_fraction!r} must be in [0, 1] (0: off)")
 
 
 def _radius(shape: Shape) -> float:
@@ -184,6 +189,11 @@ def run_episode(settings: EpisodeSettings, seed: int, index: int, rng: np.random
                        position_variance=world.position_variance, angle_sigma=world.angle_sigma,
                        latency=world.latency, camera_scale=world.camera_scale)
     planner = planner_factory(arm, obj, d)
+    if settings.aim_fraction > 0.0:
+        from wambat.planning.aim import AimingPlanner, aim_points
+
+        planner = AimingPlanner(planner, [planner_factory(arm, obj, p) for p in
+                                          aim_points(target, d, settings.aim_fraction)])
     planner_settings = getattr(getattr(planner, "config", None), "settings", None)
     estimator = _estimator(obj, settings.online_coefficients, planner_settings)
     batting_x = getattr(planner_settings, "batting_x", BATTING_X)
