@@ -10,9 +10,10 @@ from dataclasses import replace
 from types import SimpleNamespace
 
 import numpy as np
+import pytest
 
 from wambat.model.flight import simulate_reference
-from wambat.planning import ObjectState, flight_kernel
+from wambat.planning import NoPlan, ObjectState, Plan, Reason, flight_kernel
 from wambat.planning.planner import COEFFICIENT_STEP
 
 from .helpers import at_rest, planner, true_state
@@ -76,6 +77,55 @@ def test_small_moves_are_ignored_and_large_ones_drop_the_kept_tables(arm):
     pl.plan(jump, at_rest(T0), T0)
     assert pl.coefficient_updates == 2 and pl.config.obj.e_d == jump.e_d
     assert pl.tables is not kept
+    # the next plan is the one a fresh planner makes with the jump's coefficients (the new
+    # tables are built on them, not on the old ones)
+    fresh = planner(arm, reuse_shift=0.02)
+    again, first = pl.plan(jump, at_rest(T0), T0), fresh.plan(jump, at_rest(T0), T0)
+    assert fresh.config.obj.e_d == jump.e_d
+    assert again.t_star == first.t_star and np.array_equal(again.omega, first.omega)
+    assert np.array_equal(again.predicted_crossing, first.predicted_crossing)
+
+
+def test_a_state_without_coefficients_after_online_ones_predicts_with_table2(arm):
+    """An estimate that carries none (it used Table 2's) after one that did: the planner goes
+    back to Table 2's, and plans as a planner that never saw the online ones."""
+    pl, fresh = planner(arm), planner(arm)
+    t2 = pl.config.obj
+    state = true_state("pingpong", T0)
+    pl.plan(_online(state, 1.08, 0.93, t2), at_rest(T0), T0)
+    assert pl.config.obj.e_d != t2.e_d
+    back, ref = pl.plan(state, at_rest(T0), T0), fresh.plan(state, at_rest(T0), T0)
+    assert pl.config.obj is t2 and pl.coefficient_updates == 2
+    assert back.t_star == ref.t_star and np.array_equal(back.omega, ref.omega)
+
+
+@pytest.mark.parametrize("e_d, e_m", [(-1.0, 1.0), (1.6, 1.0), (1.0, 1.6), (1.0, -0.2),
+                                      (math.inf, 1.0), (1.0, math.nan), (50.0, 1.0)])
+def test_implausible_online_coefficients_are_refused_and_never_adopted(arm, e_d, e_m):
+    """Beyond MAX_COEFFICIENT_CHANGE of Table 2's (or not finite, or one of the two missing):
+    NoPlan(IMPLAUSIBLE_ESTIMATE) naming them, and the planner keeps Table 2's."""
+    pl = planner(arm)
+    t2 = pl.config.obj
+    state = true_state("pingpong", T0)
+    result = pl.plan(_online(state, e_d, e_m, t2), at_rest(T0), T0)
+    assert isinstance(result, NoPlan) and result.reason is Reason.IMPLAUSIBLE_ESTIMATE
+    assert "online coefficients" in result.detail
+    assert pl.config.obj is t2 and pl.coefficient_updates == 0
+    assert pl.plan(state, at_rest(T0), T0).found
+
+
+@pytest.mark.parametrize("field, value", [("e_d", "x"), ("e_d", None), ("e_m", [1.0]),
+                                          ("omega_sigma", "x"), ("covariance", "bad"),
+                                          ("covariance", {"a": 1.0}),
+                                          ("covariance", [[1.0, 2.0], [3.0]])])
+def test_a_malformed_field_never_raises(arm, field, value):
+    """plan() on a state whose coefficient, σ_ω or covariance is not a number (or array):
+    a NoPlan saying why, or a plan that does not read it; never an exception."""
+    pl = planner(arm, region_choice="robust", mode="region")
+    result = pl.plan(replace(true_state("pingpong", T0), **{field: value}), at_rest(T0), T0)
+    assert isinstance(result, (Plan, NoPlan))
+    if field in ("e_d", "e_m"):
+        assert result.reason is Reason.IMPLAUSIBLE_ESTIMATE
 
 
 def test_without_coefficients_nothing_changes(arm):
@@ -84,7 +134,7 @@ def test_without_coefficients_nothing_changes(arm):
     a, b = planner(arm), planner(arm)
     obj = a.config.obj
     plan_a = a.plan(state, at_rest(T0), T0)
-    plan_b = b.plan(replace(state, e_d=-1.0, e_m=0.0), at_rest(T0), T0)   # refused: e_d < 0
+    plan_b = b.plan(replace(state, e_d=math.nan, e_m=math.nan), at_rest(T0), T0)
     assert a.coefficient_updates == b.coefficient_updates == 0 and a.config.obj is obj
     for x, y in ((plan_a.phi, plan_b.phi), (plan_a.omega, plan_b.omega),
                  (plan_a.predicted_crossing, plan_b.predicted_crossing)):

@@ -67,6 +67,9 @@ T_STAR_SAMPLES = 401  # times of the incoming flight where line 7's t* is looked
 # the online e_d, e_m (a state's, `ObjectState.e_d`) are adopted when either moves by more than
 # this fraction of its Table 2 value from the ones in use; adopting drops the kept task tables
 COEFFICIENT_STEP = 0.005
+# an online e_d or e_m further than this fraction of its Table 2 value from it (ten σ of the
+# planner's 5 % belief) is junk: the estimate that carries it is refused as implausible
+MAX_COEFFICIENT_CHANGE = 0.5
 # how far a cycle got, to report the constraint that emptied Ξ (later = more informative)
 _PROGRESS = [Reason.T_STAR_PAST, Reason.OUT_OF_REACH, Reason.NO_POSE, Reason.NO_OMEGA2,
              Reason.NO_OMEGA1, Reason.NO_TASK, Reason.NO_TRAJECTORY, Reason.NO_STOP,
@@ -149,21 +152,42 @@ class Planner:
         self.table2 = config.obj   # the configured object: Table 2's e_d, e_m
         self.coefficient_updates = 0   # times online coefficients were adopted (`_adopt`)
 
-    def _adopt(self, state: ObjectState) -> None:
-        """Predict with the state's online e_d, e_m (eq. (35), Section 9.1) from now on when
-        they moved by more than COEFFICIENT_STEP × Table 2's from the ones in use: the config's
+    def _online_coefficients(self, state: ObjectState) -> tuple[float, float] | str | None:
+        """The state's online (e_d, e_m); None when it carries none (NaN: the estimate used
+        Table 2's); a reason [str] when they are not numbers, not finite, or further than
+        MAX_COEFFICIENT_CHANGE × Table 2's from Table 2's. Never raises."""
+        try:
+            e_d, e_m = float(state.e_d), float(state.e_m)
+        except (TypeError, ValueError):
+            return f"online coefficients e_d = {state.e_d!r}, e_m = {state.e_m!r} are not numbers"
+        if math.isnan(e_d) and math.isnan(e_m):
+            return None
+        t2 = self.table2
+        if not (abs(e_d - t2.e_d) <= MAX_COEFFICIENT_CHANGE * t2.e_d
+                and abs(e_m - t2.e_m) <= MAX_COEFFICIENT_CHANGE * abs(t2.e_m)):
+            return (f"online coefficients e_d = {e_d:.4g}, e_m = {e_m:.4g} beyond "
+                    f"{MAX_COEFFICIENT_CHANGE:g} × Table 2's ({t2.e_d:.4g}, {t2.e_m:.4g}) from it")
+        return e_d, e_m
+
+    def _adopt(self, coefficients: tuple[float, float] | None) -> None:
+        """Predict with the state's online (e_d, e_m) (eq. (35), Section 9.1) from now on when
+        they moved by more than COEFFICIENT_STEP × Table 2's from the ones in use, and with
+        Table 2's again when a state carries none (its estimate used Table 2's): the config's
         object gets them (so `predict`, `initial_t_star`, the task table, the strike's flight,
         the robust choice and the second-contact screen all use them) and the task tables kept
-        between cycles, built on the old ones, are dropped. A state without them (NaN) or with
-        a negative e_d changes nothing."""
-        if not (math.isfinite(state.e_d) and math.isfinite(state.e_m)) or state.e_d < 0.0:
-            return
+        between cycles, built on the old ones, are dropped."""
         o, t2 = self.config.obj, self.table2
-        if (abs(state.e_d - o.e_d) <= COEFFICIENT_STEP * t2.e_d
-                and abs(state.e_m - o.e_m) <= COEFFICIENT_STEP * abs(t2.e_m)):
-            return
-        self.config = replace(self.config, obj=replace(o, e_d=float(state.e_d),
-                                                      e_m=float(state.e_m)))
+        if coefficients is None:
+            if o is t2:
+                return
+            obj = t2
+        else:
+            e_d, e_m = coefficients
+            if (abs(e_d - o.e_d) <= COEFFICIENT_STEP * t2.e_d
+                    and abs(e_m - o.e_m) <= COEFFICIENT_STEP * abs(t2.e_m)):
+                return
+            obj = replace(o, e_d=e_d, e_m=e_m)
+        self.config = replace(self.config, obj=obj)
         self.second_contact = Screen.of(self.config)
         s = self.config.settings
         self.tables = TableReuse(s.reuse_shift) if s.reuse_shift > 0.0 else None
@@ -251,7 +275,10 @@ class Planner:
                           f"{state.decay_rate:.3g} 1/s outside [0, {MAX_DECAY}]")
         if not state.converged:
             return NoPlan(t0, Reason.NOT_CONVERGED)
-        self._adopt(state)
+        coefficients = self._online_coefficients(state)
+        if isinstance(coefficients, str):
+            return NoPlan(t0, Reason.IMPLAUSIBLE_ESTIMATE, coefficients)
+        self._adopt(coefficients)
         t_a = t0 + self.config.tau_p
         start = self._start(arm_state, t_a)
         if start is None:

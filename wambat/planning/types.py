@@ -34,7 +34,8 @@ class Reason(enum.Enum):
     """Why a cycle returned no plan: the unusable input, or the constraint that emptied Ξ."""
 
     NON_FINITE_ESTIMATE = "the estimate has a non-finite position, velocity, angle or spin"
-    IMPLAUSIBLE_ESTIMATE = "the estimate's speed or spin is beyond any thrown object's"
+    IMPLAUSIBLE_ESTIMATE = ("the estimate's speed, spin, spin decay or online coefficients are "
+                            "beyond any thrown object's")
     NOT_CONVERGED = "the estimate has not converged (Algorithm 1 line 6)"
     BAD_ARM_STATE = "the arm state is non-finite or outside the joint ranges"
     T_STAR_PAST = "the batting time lies before the switch time t_a plus the minimum swing"
