@@ -56,3 +56,11 @@ def test_aim_fraction_off_builds_the_centre_alone_and_bad_values_are_named(arm):
     for bad in (-0.5, 1.5, float("nan")):
         with pytest.raises(InputError, match="aim_fraction"):
             EpisodeSettings(aim_fraction=bad)
+
+
+@pytest.mark.parametrize("value", ["-0.1", "1.5", "nan", "half"])
+def test_campaign_refuses_a_bad_aim_fraction_naming_the_option(value, capsys):
+    from wambat.cli import main
+
+    assert main(["campaign", "--throws", "1", "--aim-fraction", value]) == 2
+    assert "--aim-fraction" in capsys.readouterr().err
