@@ -60,3 +60,14 @@ def test_pair_counts_discordant_throws_and_fits_the_slope(tmp_path):
     other = _folder(tmp_path, "other", [True] * 5, [0.0] * 5, [1.0] * 5)
     with pytest.raises(InputError, match="same throws"):
         pair(off, other)
+
+
+def test_pair_with_one_drawn_e_d_has_no_slope(tmp_path):
+    """With the coefficients' noise off every throw draws Table 2's e_d: no slope (NaN), the
+    counts still paired."""
+    u = [0.0] * 5
+    off = _folder(tmp_path, "off", [False, True, True, False, False], [0.2, 0.0, 0.01, 0.3, 0.1], u)
+    on = _folder(tmp_path, "on", [True, True, True, False, False], [0.0, 0.0, 0.01, 0.3, 0.1], u)
+    s = pair(off, on)
+    assert s.hits == (2, 3) and (s.gained, s.lost) == (1, 0)
+    assert math.isnan(s.miss_slope[0]) and math.isnan(s.miss_slope[1])

@@ -137,7 +137,9 @@ def pair(off: Path, on: Path) -> PairSummary:
         miss = np.array([np.nan if e["outcome"].get("miss") is None else e["outcome"]["miss"]
                          for e in eps], float)
         ok = np.isfinite(miss) & (np.abs(miss) < 0.5)
-        slopes.append(float(np.polyfit(u[ok], miss[ok], 1)[0]) if ok.sum() > 2 else math.nan)
+        # the slope needs misses at more than one drawn e_d (not with the coefficients' noise off)
+        fits = ok.sum() > 2 and np.ptp(u[ok]) > 0.0
+        slopes.append(float(np.polyfit(u[ok], miss[ok], 1)[0]) if fits else math.nan)
         causes.append(dict(Counter(e["outcome"]["failure_cause"] for e in eps
                                    if not e["outcome"]["success"])))
     s0 = [e["outcome"]["success"] for e in runs[0]]
