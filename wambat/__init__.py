@@ -21,7 +21,10 @@ from __future__ import annotations
 
 import importlib
 
+from wambat import _numba_cache
 from wambat.errors import ConfigError, InputError, NumericalError, StateError, WambatError
+
+_numba_cache.configure()   # before any kernel module imports numba (its docstring says why)
 
 __version__ = "0.1.0"
 
