@@ -134,58 +134,51 @@ def _solve_row(nodes, px, py, ca, sa, w, e_d, e_m, g, h, dx, dy, t_max, n, u_min
     return 1.0 / math.sqrt(u), used, u / u_free
 
 
+def _warm_start(r, stride, speed, ratios, last):
+    """Row r's starting ratio: row r − stride's (the same spin at the previous angle) when it
+    has a root, extrapolated from r − 2 stride when that has one too, else `last`."""
+    if r >= stride and math.isfinite(speed[r - stride]):
+        if r >= 2 * stride and math.isfinite(speed[r - 2 * stride]):   # extrapolated
+            return 2.0 * ratios[r - stride] - ratios[r - 2 * stride]
+        return ratios[r - stride]
+    return last
+
+
+def _solve_span(first, step, px, py, ca, sa, w, e_d, e_m, g, dx, dy, t_max, n, u_min,
+                u_max, stride, speed, flights, ratios):
+    """`_solve_row` for the rows first, first + step, … (ca[r], sa[r], w[r]), each
+    warm-started (`_warm_start`) from row r − stride (the same spin at the previous angle)
+    when it has a root, else from the last root of the rows this span solved."""
+    nodes = np.empty((n + 1, 6))
+    out = np.empty(5)
+    h = t_max / n
+    last = 1.0
+    for r in range(first, ca.shape[0], step):
+        speed[r], flights[r], ratios[r] = _solve_row(nodes, px, py, ca[r], sa[r], w[r], e_d,
+                                                     e_m, g, h, dx, dy, t_max, n, u_min,
+                                                     u_max,
+                                                     _warm_start(r, stride, speed, ratios, last),
+                                                     out)
+        if math.isfinite(speed[r]):
+            last = ratios[r]
+
+
 def _solve_rows(px, py, ca, sa, w, e_d, e_m, g, dx, dy, t_max, n, u_min, u_max, stride,
                 speed, flights):
-    """`_solve_row` for every row r (ca[r], sa[r], w[r]), warm-started from row r − stride
-    (the same spin at the previous angle) when it has a root, else from the last root."""
-    nodes = np.empty((n + 1, 6))
-    out = np.empty(5)
-    ratios = np.empty(ca.shape[0])
-    h = t_max / n
-    last = 1.0
-    for r in range(ca.shape[0]):
-        start = last
-        if r >= stride and math.isfinite(speed[r - stride]):
-            start = ratios[r - stride]
-            if r >= 2 * stride and math.isfinite(speed[r - 2 * stride]):   # extrapolated
-                start = 2.0 * ratios[r - stride] - ratios[r - 2 * stride]
-        speed[r], flights[r], ratios[r] = _solve_row(nodes, px, py, ca[r], sa[r], w[r], e_d,
-                                                     e_m, g, h, dx, dy, t_max, n, u_min,
-                                                     u_max, start, out)
-        if math.isfinite(speed[r]):
-            last = ratios[r]
-
-
-def _solve_chain(j, px, py, ca, sa, w, e_d, e_m, g, dx, dy, t_max, n, u_min, u_max, stride,
-                 speed, flights, ratios):
-    """`_solve_row` for the rows j, j + stride, j + 2 stride, … alone (a table's one spin at
-    rising angles): each started as in `_solve_rows`, but from the chain's own last root when
-    the row before it has none (`_solve_rows` takes the last root of any row there)."""
-    nodes = np.empty((n + 1, 6))
-    out = np.empty(5)
-    h = t_max / n
-    last = 1.0
-    for r in range(j, ca.shape[0], stride):
-        start = last
-        if r >= stride and math.isfinite(speed[r - stride]):
-            start = ratios[r - stride]
-            if r >= 2 * stride and math.isfinite(speed[r - 2 * stride]):   # extrapolated
-                start = 2.0 * ratios[r - stride] - ratios[r - 2 * stride]
-        speed[r], flights[r], ratios[r] = _solve_row(nodes, px, py, ca[r], sa[r], w[r], e_d,
-                                                     e_m, g, h, dx, dy, t_max, n, u_min,
-                                                     u_max, start, out)
-        if math.isfinite(speed[r]):
-            last = ratios[r]
+    """`_solve_row` for every row in order (one span of step 1: the last root of any row)."""
+    _solve_span(0, 1, px, py, ca, sa, w, e_d, e_m, g, dx, dy, t_max, n, u_min, u_max, stride,
+                speed, flights, np.empty(ca.shape[0]))
 
 
 def _solve_chains(px, py, ca, sa, w, e_d, e_m, g, dx, dy, t_max, n, u_min, u_max, stride,
                   speed, flights):
-    """`_solve_chain` for every chain j < stride on numba's threads (each chain's numbers
-    are the same on any number of threads)."""
+    """`_solve_span` for every chain j < stride (rows j, j + stride, …: one spin at rising
+    angles, each from its own chain's last root) on numba's threads (each chain's numbers are
+    the same on any number of threads)."""
     ratios = np.empty(ca.shape[0])
-    for j in _prange(stride):
-        _solve_chain(j, px, py, ca, sa, w, e_d, e_m, g, dx, dy, t_max, n, u_min, u_max,
-                     stride, speed, flights, ratios)
+    for j in _prange(stride):      # chain j: the rows j, j + stride, … (a spin's angles)
+        _solve_span(j, stride, px, py, ca, sa, w, e_d, e_m, g, dx, dy, t_max, n, u_min, u_max,
+                    stride, speed, flights, ratios)
 
 
 def _crossings_dy(px, py, vx, vy, w, e_d, e_m, g, dx, dy, t_max, n, out):
@@ -242,9 +235,10 @@ _prange = range if rk4_numba.numba is None else rk4_numba.numba.prange
 
 if rk4_numba.numba is not None:
     _jit = rk4_numba.numba.njit(cache=True, error_model="numpy", nogil=True)
-    (_dy_at, _solve_row, _solve_rows, _solve_chain, _crossings_dy, _predict_one,
-     _predict_decaying) = (_jit(f) for f in (_dy_at, _solve_row, _solve_rows, _solve_chain,
-                                             _crossings_dy, _predict_one, _predict_decaying))
+    (_dy_at, _solve_row, _warm_start, _solve_span, _solve_rows, _crossings_dy, _predict_one,
+     _predict_decaying) = (_jit(f) for f in (_dy_at, _solve_row, _warm_start, _solve_span,
+                                             _solve_rows, _crossings_dy, _predict_one,
+                                             _predict_decaying))
     _solve_chains = rk4_numba.numba.njit(cache=True, error_model="numpy", nogil=True,
                                          parallel=True)(_solve_chains)
 
@@ -279,7 +273,7 @@ def target_speeds(p: np.ndarray, alpha: np.ndarray, w: np.ndarray, e_d: float, e
     the line of sight to d, |α| < π/2) with spins w (R,) [rad/s] that pass d (2,) [m] within
     t_max [s] at a speed in `SPEED_RANGE` (inf where none), and the flights each took (R,).
     Row r starts from row r − stride's root (a table's rows: stride = its spins per angle).
-    threads > 1: the rows r ≡ j (mod stride) solved as chains of their own (`_solve_chain`)
+    threads > 1: the rows r ≡ j (mod stride) solved as chains of their own (`_solve_span`)
     on up to that many of numba's threads — the same v* to `DY_TOL` in q_y − d_y, not the
     same bits as threads = 1 (a row after one without a root starts from its chain's last
     root), and the same numbers on any number of threads."""
