@@ -93,19 +93,33 @@ def _reference_stage(arm, limits, start, phi, omega, tau, with_choice=True):
     return 4 if stop.reason.name == "NO_STOP" else 5
 
 
+def _verdict_limits(arm):
+    """The stop limits and `verdict`'s limit arrays: the plan's and the stop's (2, 6), the
+    stop ranges (2, 2), the stop's (A, J) per joint."""
+    limits = StopLimits.of(arm)
+    return limits, (_limits_array(arm.limits), _limits_array(limits.joints),
+                    np.array(limits.ranges),
+                    np.array([magnitudes(lim) for lim in limits.joints]))
+
+
+def _near_rest(rng, n, reach, omega, tau):
+    """n swings from rest at uniform angles to ends within ±reach of the start [rad], at
+    uniform ω in ±omega [rad/s], over τ uniform in tau [s]."""
+    out = []
+    for _ in range(n):
+        start = np.array([[rng.uniform(0.0, 1.0), 0.0, 0.0], [rng.uniform(0.5, 2.0), 0.0, 0.0]])
+        phi = start[:, 0] + rng.uniform(-reach, reach, 2)
+        out.append((start, phi, rng.uniform(-omega, omega, 2), rng.uniform(*tau)))
+    return out
+
+
 def test_verdict_equals_the_python_checks(arm):
     rng = np.random.default_rng(RNG_SEED + 2)
-    limits = StopLimits.of(arm)
-    plan_L, stop_L = _limits_array(arm.limits), _limits_array(limits.joints)
-    ranges = np.array(limits.ranges)
-    AJ = np.array([magnitudes(lim) for lim in limits.joints])
+    limits, (plan_L, stop_L, ranges, AJ) = _verdict_limits(arm)
     stages = {}
     states = _random_states(arm, rng, 3000)
     # states that pass: a joint's end near its start, slow, over a long swing
-    for _ in range(600):
-        start = np.array([[rng.uniform(0.0, 1.0), 0.0, 0.0], [rng.uniform(0.5, 2.0), 0.0, 0.0]])
-        phi = start[:, 0] + rng.uniform(-0.2, 0.2, 2)
-        states.append((start, phi, rng.uniform(-2.0, 2.0, 2), rng.uniform(0.2, 0.6)))
+    states += _near_rest(rng, 600, 0.2, 2.0, (0.2, 0.6))
     for start, phi, omega, tau in states:
         ref = _reference_stage(arm, limits, start, phi, omega, tau)
         got, coef = cn.verdict(start, phi, omega, tau, plan_L, stop_L, ranges, AJ, 0.0)
@@ -127,17 +141,11 @@ def test_verdict_without_the_choice_reaches_the_stop_and_jerk_stages(arm):
     states that stage 1 would have refused: every stage of `verdict(with_choice=False)`
     equals the Python checks', and 4 and 5 both occur."""
     rng = np.random.default_rng(RNG_SEED + 3)
-    limits = StopLimits.of(arm)
-    plan_L, stop_L = _limits_array(arm.limits), _limits_array(limits.joints)
-    ranges = np.array(limits.ranges)
-    AJ = np.array([magnitudes(lim) for lim in limits.joints])
+    limits, (plan_L, stop_L, ranges, AJ) = _verdict_limits(arm)
     stages = {}
     states = _random_states(arm, rng, 3000)
     # short swings from rest to nearby slow ends: within Ψ by (61)-(64), beyond the jerk
-    for _ in range(1500):
-        start = np.array([[rng.uniform(0.0, 1.0), 0.0, 0.0], [rng.uniform(0.5, 2.0), 0.0, 0.0]])
-        phi = start[:, 0] + rng.uniform(-0.05, 0.05, 2)
-        states.append((start, phi, rng.uniform(-1.5, 1.5, 2), rng.uniform(0.02, 0.15)))
+    states += _near_rest(rng, 1500, 0.05, 1.5, (0.02, 0.15))
     for start, phi, omega, tau in states:
         ref = _reference_stage(arm, limits, start, phi, omega, tau, with_choice=False)
         got = cn.verdict(start, phi, omega, tau, plan_L, stop_L, ranges, AJ, 0.0,
