@@ -94,7 +94,11 @@ def test_demo_command_runs_a_campaign_and_a_miss_is_not_an_error(tmp_path, capsy
     assert status == 0
     assert "pingpong" in out and "board" in out and "/1" in out
     assert (tmp_path / "pingpong" / "episodes.jsonl").exists()
-    assert json.loads((tmp_path / "summary.json").read_text())["configuration"] == "best"
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["configuration"] == "best" and summary["online_coefficients"] is True
+    assert "online e_d, e_m" in out
+    episode = json.loads((tmp_path / "pingpong" / "summary.json").read_text())
+    assert episode["online_coefficients"] is True       # the best configuration, as `campaign`
 
 
 @pytest.mark.parametrize(("argv", "message"), [

@@ -10,7 +10,7 @@ is a result (exit status 0); only bad input or a failure to deliver the result i
 from __future__ import annotations
 
 from wambat.cli._args import SEED, count, out_folder, real
-from wambat.cli.campaign import CONFIGURATIONS
+from wambat.cli.campaign import CONFIGURATIONS, coefficients_online
 from wambat.config import load_experiments
 from wambat.errors import InputError
 from wambat.output import check_folder
@@ -78,7 +78,8 @@ def run(args) -> dict:
         throws=args.throws or DemoCampaigns.throws,
         seed=DemoCampaigns.seed if args.seed is None else args.seed,
         workers=args.workers or 0, objects=objects, configuration=planner,
-        planner=dict(CONFIGURATIONS.get(planner, {})))
+        planner=dict(CONFIGURATIONS.get(planner, {})),
+        online_coefficients=coefficients_online(None, planner))   # as `wambat campaign`'s
     args.formatter = _format
     return run_demo_campaigns(campaigns, args.out or check_folder(CAMPAIGN_OUT),
                               progress=not args.quiet)

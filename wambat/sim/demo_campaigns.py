@@ -39,6 +39,7 @@ class DemoCampaigns:
     objects: tuple[str, ...] = DEMO_OBJECTS
     planner: dict = field(default_factory=dict)          # PlannerSettings fields
     configuration: str = "default"                       # the planner's name in the table
+    online_coefficients: bool = False                    # e_d, e_m estimated online (Sec. 9.1)
 
     def __post_init__(self) -> None:
         bad = [o for o in self.objects if o not in DEMO_OBJECTS]
@@ -65,7 +66,8 @@ def run_demo_campaigns(settings: DemoCampaigns, out: Path, progress: bool = True
 
     PlannerSettings(**settings.planner)  # a bad field is refused before the first throw
     campaigns = [CampaignSettings(
-        episode=EpisodeSettings(object_name=obj, target_name=_target(obj)),
+        episode=EpisodeSettings(object_name=obj, target_name=_target(obj),
+                                online_coefficients=settings.online_coefficients),
         throws=settings.throws, seed=settings.seed, workers=settings.workers,
         planner=dict(settings.planner)) for obj in settings.objects]
     out = Path(out)
@@ -88,6 +90,7 @@ def run_demo_campaigns(settings: DemoCampaigns, out: Path, progress: bool = True
                         "plot": str(out / name / "outcome.png")}})
     table = {"seed": settings.seed, "configuration": settings.configuration,
              "planner": dict(settings.planner), "noise": "default (docs/simulator.md)",
+             "online_coefficients": settings.online_coefficients,
              "campaigns": rows, "wall_time_s": time.perf_counter() - start}
     (out / "summary.json").write_text(json.dumps(table, indent=2) + "\n", encoding="utf-8")
     table["table"] = format_table(table)
@@ -98,8 +101,9 @@ def format_table(table: dict) -> str:
     """The campaigns as a plain-text table (one row per object)."""
     head = (f"{'object':<9} {'target':<6} {'hits':>7} {'rate':>6} {'Wilson 95 %':>15} "
             f"{'paper robot':>12} {'wall':>7}  failures")
-    lines = [f"closed-loop campaigns, seed {table['seed']}, planner {table['configuration']}, "
-             "default noise model", head, "-" * len(head)]
+    coefficients = "online" if table.get("online_coefficients") else "Table 2's"
+    lines = [f"closed-loop campaigns, seed {table['seed']}, planner {table['configuration']} "
+             f"({coefficients} e_d, e_m), default noise model", head, "-" * len(head)]
     for r in table["campaigns"]:
         lo, hi = r["wilson_95"]
         paper = r["paper_robot"]
