@@ -201,10 +201,13 @@ class Planner:
         state's spin decay λ (`spin_decay.decayed_rotation`; λ = 0: line 10's θ_o + ω_o Δt);
         the Magnus term's spin decays along the compiled flight (`predict_decaying`), and is
         the mean spin over [state.t, t*] for the other predictors (which hold it constant)."""
-        o = self.config.obj
+        o, s = self.config.obj, self.config.settings
         dt = t_star - state.t
         rate = state.decay_rate
         theta, omega = decayed_rotation(state.theta, state.omega, rate, dt)
+        # read only by region mode's robust choice (`robust.uncertainty_matrix`)
+        uncertainty = (estimate_uncertainty(state, dt, rate)
+                       if s.mode == "region" and s.region_choice == "robust" else None)
         if self._direct_rk4 and 0.0 <= dt <= MAX_HORIZON:
             if rate == 0.0:
                 p1, v1 = flight_kernel.predict_one(state.position, state.velocity, state.omega,
@@ -214,13 +217,13 @@ class Planner:
                                                         state.omega, rate, o.e_d, o.e_m, dt)
             return PredictedObject(t=float(t_star), position=p1, velocity=v1,
                                    theta=theta, omega=omega,
-                                   uncertainty=estimate_uncertainty(state, dt, rate))
+                                   uncertainty=uncertainty)
         spin = mean_spin(state.omega, rate, dt)
         p, v = self.predictor.predict(state.position, state.velocity, spin, o.e_d, o.e_m,
                                       np.array([t_star - state.t]))
         return PredictedObject(t=float(t_star), position=p[0], velocity=v[0],
                                theta=theta, omega=omega,
-                               uncertainty=estimate_uncertainty(state, dt, rate))
+                               uncertainty=uncertainty)
 
     def initial_t_star(self, state: ObjectState, arm: ArmState, t_a: float,
                        compiled: bool = True) -> float | None:
